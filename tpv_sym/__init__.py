@@ -1,0 +1,16 @@
+"""tpv_sym: the TPV tracking controller of Kabiri, Atrianfar & Menhaj (Nonlinear
+Dynamics, 2017) as exact CasADi models, simulated with CVODES.
+
+Blocks of the paper's Fig. 1, one module each: reference, translational
+(+ projection), extraction, attitude, plant; composed in closed_loop.
+"""
+from .closed_loop import controller_function, plant_function, closed_loop_function
+from .disturbances import Disturbance
+from .params import ParameterError, Params
+from .reference import Reference, helix
+from .simulate import DEFAULT_SEED, SimulationResult, initial_state, simulate
+
+__all__ = ["Params", "ParameterError", "Reference", "Disturbance", "helix", "simulate",
+           "SimulationResult", "initial_state", "DEFAULT_SEED", "controller_function",
+           "plant_function", "closed_loop_function"]
+__version__ = "0.1.0"

@@ -1,0 +1,53 @@
+"""The attitude controller (41)-(47).
+
+Q_tilde = Q_d^-1 (.) Q, omega_tilde = omega - R(Q_tilde) omega_d        (41)-(42)
+Omega = omega_tilde + c1 q_tilde                                        (43)
+Gamma = -c2 Omega - kq q_tilde - nu                                     (44)
+nu = Omega / ||Omega|| (vartheta1_hat + vartheta2_hat ||omega_tilde||),
+     nu = 0 at Omega = 0                                                (45)
+vartheta1_hat' = lambda_vartheta1 ||Omega||                             (46)
+vartheta2_hat' = lambda_vartheta2 ||omega_tilde|| ||Omega||             (47)
+
+nu_eps: (45) is discontinuous at Omega = 0.  The direction Omega/||Omega|| is
+computed as Omega / sqrt(||Omega||^2 + nu_eps^2).  With nu_eps = 0 this is the
+paper's law exactly, including nu = 0 at Omega = 0 (the divisor is replaced
+by 1 where it is 0, and Omega is 0 there); nu_eps > 0 makes it smooth for a
+variable-step integrator.
+
+The law uses q_tilde as given: Q and -Q (the same attitude) give different
+torques, as in the paper (no sign selection is added).
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+from . import quaternion as quat
+
+
+def attitude_errors(Q, omega, Q_d, omega_d):
+    """Q_tilde = Q_d^-1 (.) Q and omega_tilde = omega - R(Q_tilde) omega_d (Sec. 3.2.1)."""
+    Q_tilde = quat.product(quat.inverse(Q_d), Q)
+    omega_tilde = omega - quat.rotation(Q_tilde) @ omega_d
+    return Q_tilde, omega_tilde
+
+
+def unit_direction(Omega, nu_eps):
+    """Omega/||Omega|| (nu_eps = 0, with 0 at Omega = 0) or Omega/sqrt(||Omega||^2 + nu_eps^2)."""
+    r = ca.sqrt(ca.dot(Omega, Omega) + nu_eps**2)
+    return Omega / ca.if_else(r > 0, r, 1)
+
+
+def attitude_law(Q, omega, Q_d, omega_d, vartheta1_hat, vartheta2_hat, P):
+    """Torque Gamma and the adaptation rates (43)-(47), with the errors, as a dict."""
+    Q_tilde, omega_tilde = attitude_errors(Q, omega, Q_d, omega_d)
+    q_tilde = quat.vec(Q_tilde)
+    Omega = omega_tilde + P["c1"] * q_tilde                                          # (43)
+    n_omega_tilde = ca.norm_2(omega_tilde)
+    n_Omega = ca.norm_2(Omega)
+    nu = unit_direction(Omega, P["nu_eps"]) * (vartheta1_hat + vartheta2_hat * n_omega_tilde)  # (45)
+    Gamma = -P["c2"] * Omega - P["kq"] * q_tilde - nu                                 # (44)
+    return {
+        "Q_tilde": Q_tilde, "omega_tilde": omega_tilde, "Omega": Omega, "nu": nu, "Gamma": Gamma,
+        "vartheta1_hat_dot": P["lambda_vartheta1"] * n_Omega,                         # (46)
+        "vartheta2_hat_dot": P["lambda_vartheta2"] * n_omega_tilde * n_Omega,         # (47)
+    }

@@ -1,0 +1,81 @@
+"""Command line: ``tpv-sym simulate ...`` (also ``python -m tpv_sym``)."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .params import ParameterError, Params
+
+
+def _summary_lines(result) -> list[str]:
+    s = result.summary()
+    tc = s["t_conv"]
+    lines = [f"status: {s['status']}" + (f" ({s['reason']})" if s["reason"] else ""),
+             "||p~|| < 5 cm from t = " + (f"{tc:.2f} s on" if tc is not None else "never (does not stay below)"),
+             f"final ||p~||: {s['final_p_tilde_norm']:.3g} m at t = {s['t_end']:.4g} s",
+             f"min kappa1: {s['min_kappa1']:.6g}   min kappa2: {s['min_kappa2']:.6g}",
+             f"final theta_hat: {s['final_theta_hat']:.6g} 1/kg (true 1/m = {1 / result.params.m:.6g})",
+             f"CVODES: {s.get('n_steps', 0)} steps, {s.get('n_rhs', 0)} rhs evaluations, wall {s.get('wall_s', 0):.2f} s"]
+    return lines
+
+
+def cmd_simulate(args) -> int:
+    from . import io
+    from .simulate import DEFAULT_SEED, simulate
+
+    params = Params.load(args.params) if args.params else Params()
+    if args.nu_eps is not None:
+        params = params.replace(nu_eps=args.nu_eps)
+    x0 = None
+    if args.x0:
+        try:
+            x0 = [float(v) for v in args.x0.split(",")]
+        except ValueError:
+            raise ParameterError("x0", f"expected 13 comma-separated numbers, got {args.x0!r}") from None
+    result = simulate(params, seed=DEFAULT_SEED if args.seed is None else args.seed, x0=x0,
+                      t_final=args.t_final, dt=args.dt)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    io.write_trajectory(result, out / "trajectory.csv")
+    io.write_params(result, out / "params.json")
+    for line in _summary_lines(result):
+        print(line)
+    print(f"wrote {out / 'trajectory.csv'} and {out / 'params.json'}")
+    if args.plot:
+        from .plots import write_figures
+        paths = write_figures(result, out)
+        print(f"wrote {len(paths)} figures to {out}")
+    if result.status == "failed":
+        print(f"tpv-sym: simulation failed: {result.reason}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="tpv-sym", description="Kabiri et al. (2017) TPV tracking controller in CasADi")
+    sub = ap.add_subparsers(dest="command", required=True)
+    s = sub.add_parser("simulate", help="simulate the closed loop with CVODES (Section 5 by default)")
+    s.add_argument("--seed", type=int, default=None, help="seed of the Section 5 initial-condition draw (default 9)")
+    s.add_argument("--x0", default=None, help="explicit x(0): 13 comma-separated numbers p,v,q(x,y,z,w),omega")
+    s.add_argument("--t-final", type=float, default=100.0, help="horizon [s] (default 100)")
+    s.add_argument("--dt", type=float, default=0.01, help="output step [s] (default 0.01)")
+    s.add_argument("--params", default=None, help="TOML or JSON file of parameter overrides")
+    s.add_argument("--nu-eps", type=float, default=None, help="smoothing of nu (45); 0 = the paper's law")
+    s.add_argument("--out", default="out", help="output directory (default ./out)")
+    s.add_argument("--plot", action="store_true", help="also write Figs. 2-8 as PNG")
+    s.set_defaults(func=cmd_simulate)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ParameterError as e:
+        print(f"tpv-sym: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

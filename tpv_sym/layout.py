@@ -1,0 +1,85 @@
+"""Vector layouts, defined once.
+
+Every index into a state, controller-state, reference or parameter vector in
+tpv_sym goes through this module, so the simulation, the C export and the CSV
+writer cannot disagree about what lives where.
+
+Plant state ``x`` (13), inertial frame with gravity along +z (paper, Sec. 2.1):
+    p (3) position [m], v (3) velocity [m/s],
+    q = (qx, qy, qz, qw) unit quaternion, vector part first, scalar last,
+    omega (3) body angular velocity [rad/s].
+Controller state ``xc`` (9), the integrators of the laws:
+    u (3) pre-saturation virtual control, F = f(u)        (9)-(10)
+    kappa1, kappa2                                      (17), (31)
+    mu1_hat                                             (37)
+    theta_bar_hat, the estimate of theta_bar = 1/m - theta0   (38)
+    vartheta1_hat, vartheta2_hat                        (46)-(47)
+Reference ``ref`` (12): p_d, v_d, v_d', v_d'' (position, velocity,
+acceleration, jerk of the desired path)                           (12), (29)
+Disturbance ``dist`` (6): b (3) [m/s^2], d (3) [N m]               (1a)-(1b)
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Named slices of one flat vector."""
+
+    name: str
+    fields: tuple[tuple[str, int], ...]
+
+    @property
+    def size(self) -> int:
+        return sum(n for _, n in self.fields)
+
+    def slice(self, field: str) -> slice:
+        start = 0
+        for f, n in self.fields:
+            if f == field:
+                return slice(start, start + n)
+            start += n
+        raise KeyError(f"{self.name} has no field {field!r}; fields: {[f for f, _ in self.fields]}")
+
+    def index(self, field: str) -> int:
+        s = self.slice(field)
+        if s.stop - s.start != 1:
+            raise KeyError(f"{self.name}.{field} is a vector; use slice()")
+        return s.start
+
+    def split(self, vec):
+        """Dict of the fields of ``vec`` (CasADi or NumPy), last axis."""
+        return {f: vec[self.slice(f)] for f, _ in self.fields}
+
+
+X = Layout("x", (("p", 3), ("v", 3), ("q", 4), ("omega", 3)))
+XC = Layout("xc", (("u", 3), ("kappa1", 1), ("kappa2", 1), ("mu1_hat", 1),
+                   ("theta_bar_hat", 1), ("vartheta1_hat", 1), ("vartheta2_hat", 1)))
+REF = Layout("ref", (("p_d", 3), ("v_d", 3), ("a_d", 3), ("j_d", 3)))
+DIST = Layout("dist", (("b", 3), ("d", 3)))
+# Plant parameters: the true (to the controller unknown) mass and inertia,
+# and gravity, which the plant needs as much as the controller does.
+PLANT_PAR = Layout("plant_par", (("m", 1), ("J", 3), ("g", 1)))
+
+NX, NXC, NREF, NDIST, NPLANT_PAR = X.size, XC.size, REF.size, DIST.size, PLANT_PAR.size
+
+# Controller parameter vector ``par``: every constant the control law uses, in
+# this order.  m and J are absent on purpose: the controller does not know them.
+CONTROLLER_PARAMS = (
+    "g", "Um", "um1", "k1", "k2", "k3", "lambda1", "lambda2", "sigma1", "sigma2",
+    "lambda_theta", "lambda_mu1", "epsilon", "c1", "c2", "kq",
+    "lambda_vartheta1", "lambda_vartheta2", "theta0",
+    "proj_B", "proj_eps", "proj_delta", "proj_n", "nu_eps",
+)
+PAR = Layout("par", tuple((name, 1) for name in CONTROLLER_PARAMS))
+NPAR = PAR.size
+
+# Column names of trajectory.csv, in order (issue #2, item 7).
+CSV_COLUMNS = (
+    ["t", "px", "py", "pz", "vx", "vy", "vz", "qx", "qy", "qz", "qw", "wx", "wy", "wz",
+     "ux", "uy", "uz", "kappa1", "kappa2", "mu1_hat", "thetabar_hat",
+     "vartheta1_hat", "vartheta2_hat",
+     "pdx", "pdy", "pdz", "vdx", "vdy", "vdz", "adx", "ady", "adz", "jdx", "jdy", "jdz",
+     "Fx", "Fy", "Fz", "T", "Gx", "Gy", "Gz", "qdx", "qdy", "qdz", "qdw", "wdx", "wdy", "wdz"]
+)

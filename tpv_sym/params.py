@@ -1,0 +1,204 @@
+"""Parameters: every constant of Section 5 under the paper's symbols.
+
+``Params()`` is the Section 5 scenario.  ``Params.load(path)`` reads a TOML or
+JSON file whose keys are a subset of the field names (missing keys keep their
+Section 5 value); ``validate()`` checks Theorem 1's sign conditions and the
+projection bounds and raises ``ParameterError`` naming the parameter.
+
+um1 is not given in the paper.  Theorem 1 (with Assumption 2) needs
+sup||b|| < um1 and um1 + sup||v_d'|| <= Um < g; for Section 5,
+sup||b|| = 0.260 m/s^2 over [0, 100] s (0.269 is the componentwise bound) and
+sup||v_d'|| = 2/pi^2 = 0.203 m/s^2, so um1 must lie in (0.27, 9.297].  The
+default um1 = 1 sits well inside: about four times the disturbance bound, so
+Phi1 (16) can cancel b(t) with margin once kappa1 has decayed, while the
+steady-state demand ||f_d|| <= um1 + ||v_d'|| stays far below the saturation
+Um = 9.5 of F (9), leaving F room to correct transients.  See README for the
+measured effect of other values.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .layout import CONTROLLER_PARAMS, NPAR, NPLANT_PAR, NXC, PLANT_PAR, XC
+
+
+class ParameterError(ValueError):
+    """A parameter violates a condition of the paper; ``.parameter`` names it."""
+
+    def __init__(self, parameter: str, message: str):
+        self.parameter = parameter
+        super().__init__(f"{parameter}: {message}")
+
+
+# Gains and constants the paper requires strictly positive (Theorem 1, (6)-(8), (17), (31), (44)-(47)).
+POSITIVE = ("g", "m", "k1", "k2", "k3", "lambda1", "lambda2", "sigma1", "sigma2",
+            "lambda_theta", "lambda_mu1", "epsilon", "c1", "c2", "kq",
+            "lambda_vartheta1", "lambda_vartheta2", "theta0", "proj_B", "proj_eps",
+            "proj_delta", "um1", "Um", "kappa1_0", "kappa2_0")
+
+
+@dataclass
+class Params:
+    # physics (Section 5): unknown to the controller
+    g: float = 9.8                                  # m/s^2
+    m: float = 0.1                                  # kg
+    J: tuple = (0.25, 0.15, 0.3)                    # kg m^2, diagonal
+    # virtual control (9)-(31)
+    Um: float = 9.5                                 # "uM" in Sec. 5, saturation of F
+    um1: float = 1.0                                # not in the paper: see module docstring
+    k1: float = 4.0
+    k2: float = 1.0
+    k3: float = 8.0
+    lambda1: float = 0.1
+    lambda2: float = 0.01
+    sigma1: float = 0.01
+    sigma2: float = 0.01
+    lambda_theta: float = 2.0
+    lambda_mu1: float = 1.0
+    epsilon: float = 5.0                            # um2 = mu1_hat + epsilon
+    # attitude (43)-(47)
+    c1: float = 1.0
+    c2: float = 1.0
+    kq: float = 5.0
+    lambda_vartheta1: float = 0.01
+    lambda_vartheta2: float = 0.1
+    # mass estimate and projection (6)-(8), (38)
+    theta0: float = 10.0
+    proj_B: float = 4.0
+    proj_eps: float = 0.1
+    proj_delta: float = 1.0                         # delta-bar of (8)
+    proj_n: float = 1.0
+    # smoothing of the sign term (45); 0 is the paper's law exactly
+    nu_eps: float = 1e-3
+    # initial estimates (Section 5); the paper's mu2_hat(0) = 5 is used by no law
+    u0: tuple = (0.0, 0.0, 0.0)                     # F(0) = f(u0); not given in the paper
+    kappa1_0: float = 1.0
+    kappa2_0: float = 2.0
+    mu1_hat0: float = 5.0
+    theta_bar_hat0: float = -1.0
+    vartheta1_hat0: float = 0.1
+    vartheta2_hat0: float = 0.1
+
+    # ---- conversion -------------------------------------------------------
+    def controller_vector(self) -> np.ndarray:
+        """par[NPAR] in the order of layout.CONTROLLER_PARAMS."""
+        v = np.array([float(getattr(self, n)) for n in CONTROLLER_PARAMS])
+        assert v.size == NPAR
+        return v
+
+    def plant_vector(self) -> np.ndarray:
+        """plant_par = [m, J1, J2, J3, g] (layout.PLANT_PAR)."""
+        v = np.zeros(NPLANT_PAR)
+        v[PLANT_PAR.slice("m")] = self.m
+        v[PLANT_PAR.slice("J")] = self.J
+        v[PLANT_PAR.slice("g")] = self.g
+        return v
+
+    def xc0(self) -> np.ndarray:
+        """The initial controller state xc(0) (layout.XC)."""
+        v = np.zeros(NXC)
+        v[XC.slice("u")] = self.u0
+        for name in ("kappa1", "kappa2", "mu1_hat", "theta_bar_hat", "vartheta1_hat", "vartheta2_hat"):
+            v[XC.index(name)] = getattr(self, name + ("_0" if name.startswith("kappa") else "0"))
+        return v
+
+    def to_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()}
+
+    def replace(self, **changes) -> "Params":
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Params":
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(d) - names)
+        if unknown:
+            raise ParameterError(unknown[0], f"unknown parameter (known: {', '.join(sorted(names))})")
+        kw = {}
+        for k, v in d.items():
+            if k in ("J", "u0"):
+                if not isinstance(v, (list, tuple)) or len(v) != 3:
+                    raise ParameterError(k, f"must be a list of 3 numbers, got {v!r}")
+                v = tuple(_number(k, x) for x in v)
+            else:
+                v = _number(k, v)
+            kw[k] = v
+        return cls(**kw)
+
+    @classmethod
+    def load(cls, path) -> "Params":
+        """Read a .toml or .json file of parameter overrides."""
+        path = Path(path)
+        if not path.is_file():
+            raise ParameterError("params", f"file not found: {path}")
+        text = path.read_text()
+        if path.suffix.lower() == ".toml":
+            try:
+                import tomllib
+            except ModuleNotFoundError:  # Python 3.10
+                import tomli as tomllib
+            data = tomllib.loads(text)
+        elif path.suffix.lower() == ".json":
+            data = json.loads(text)
+        else:
+            raise ParameterError("params", f"{path}: expected a .toml or .json file")
+        if isinstance(data, dict) and "params" in data and isinstance(data["params"], dict):
+            data = data["params"]   # accept a params.json written by `tpv-sym simulate`
+        return cls.from_dict(data)
+
+    # ---- validation -------------------------------------------------------
+    def validate(self) -> "Params":
+        """Raise ParameterError for the first violated condition; return self."""
+        for f in dataclasses.fields(self):
+            val = getattr(self, f.name)
+            vals = val if isinstance(val, tuple) else (val,)
+            if f.name in ("J", "u0") and len(vals) != 3:
+                raise ParameterError(f.name, f"must have 3 entries, got {len(vals)}")
+            for x in vals:
+                if not isinstance(x, (int, float)) or not math.isfinite(x):
+                    raise ParameterError(f.name, f"must be a finite number, got {x!r}")
+        for name in POSITIVE:
+            if getattr(self, name) <= 0:
+                raise ParameterError(name, f"must be > 0, got {getattr(self, name)}")
+        if min(self.J) <= 0:
+            raise ParameterError("J", f"inertia entries must be > 0, got {self.J}")
+        if self.Um >= self.g:
+            raise ParameterError("Um", f"Theorem 1 needs Um < g so that F != g zhat (65); got Um={self.Um} >= g={self.g}")
+        if self.nu_eps < 0:
+            raise ParameterError("nu_eps", f"must be >= 0 (0 is the paper's law), got {self.nu_eps}")
+        if self.proj_n < 0 or self.proj_n != int(self.proj_n):
+            raise ParameterError("proj_n", f"must be a non-negative integer (Lemma 1, p4), got {self.proj_n}")
+        lo = self.theta0 - (self.proj_B + self.proj_eps)
+        if lo <= 0:
+            raise ParameterError(
+                "proj_B",
+                f"the projection keeps |theta_bar_hat| <= proj_B + proj_eps = {self.proj_B + self.proj_eps} "
+                f"(Lemma 1, p1), which lets theta_hat = theta0 + theta_bar_hat reach {lo} <= 0 and T (63) "
+                f"become singular; need proj_B + proj_eps < theta0 = {self.theta0} (Remark 1)")
+        if abs(self.theta_bar_hat0) > self.proj_B:
+            raise ParameterError("theta_bar_hat0", f"|theta_bar_hat(0)| = {abs(self.theta_bar_hat0)} must be "
+                                 f"<= proj_B = {self.proj_B} (Lemma 1 starts inside the bound)")
+        for name in ("mu1_hat0", "vartheta1_hat0", "vartheta2_hat0"):
+            if getattr(self, name) < 0:
+                raise ParameterError(name, f"estimates of positive bounds must start >= 0, got {getattr(self, name)}")
+        return self
+
+    def check_assumption2(self, sup_b: float, sup_a_d: float) -> None:
+        """Assumption 2 / Theorem 1: sup||b|| < um1 and um1 + sup||v_d'|| <= Um."""
+        if not self.um1 > sup_b:
+            raise ParameterError("um1", f"Assumption 2 needs um1 > sup||b(t)|| = {sup_b:.6g}; got um1={self.um1}")
+        if self.um1 + sup_a_d > self.Um:
+            raise ParameterError("um1", f"Assumption 2 needs um1 + sup||v_d'(t)|| <= Um; got "
+                                 f"{self.um1} + {sup_a_d:.6g} > Um={self.Um}")
+
+
+def _number(name, v):
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ParameterError(name, f"must be a number, got {v!r}")
+    return float(v)

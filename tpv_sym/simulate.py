@@ -1,0 +1,324 @@
+"""Closed-loop simulation with CVODES, and the result object.
+
+``simulate()`` integrates z = [x, xc] of closed_loop.closed_loop_function with
+CasADi's CVODES interface (BDF, Newton with the exact Jacobian of the SX
+expressions) in chunks, so that a failure keeps everything computed before it
+and says why it stopped.  The result holds named arrays; plotting and file
+output live in plots.py and io.py.
+"""
+from __future__ import annotations
+
+import math
+import re
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from . import disturbances as dist_mod
+from . import reference as ref_mod
+from .closed_loop import SIGNALS, closed_loop_function, signals_function
+from .layout import NX, NXC, X, XC
+from .params import ParameterError, Params
+
+DEFAULT_SEED = 9          # the first seed from 0 that converges; see README, "The default seed"
+CONVERGENCE_RADIUS = 0.05  # m: "converged" means ||p_tilde|| stays below 5 cm
+OMEGA0 = (0.1, 0.2, 0.03)  # rad/s, Section 5
+P0_BOX, V0_BOX = 10.0, 2.0  # p(0) in [-10, 10]^3 m, v(0) in [-2, 2]^3 m/s, Section 5
+QUAT_TOL = 1e-6
+
+
+def random_unit_quaternion(rng) -> np.ndarray:
+    """Uniformly distributed unit quaternion (Shoemake 1992), (qx, qy, qz, qw)."""
+    u1, u2, u3 = rng.random(3)
+    a, b = math.sqrt(1 - u1), math.sqrt(u1)
+    return np.array([a * math.sin(2 * math.pi * u2), a * math.cos(2 * math.pi * u2),
+                     b * math.sin(2 * math.pi * u3), b * math.cos(2 * math.pi * u3)])
+
+
+def initial_state(seed: int = DEFAULT_SEED) -> np.ndarray:
+    """x(0) drawn as in Section 5 from numpy.random.default_rng(seed):
+    p(0) ~ U[-10, 10]^3, v(0) ~ U[-2, 2]^3, Q(0) uniform on S^3, omega(0) = (0.1, 0.2, 0.03)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ParameterError("seed", f"must be a non-negative integer, got {seed!r}")
+    rng = np.random.default_rng(int(seed))
+    p0 = rng.uniform(-P0_BOX, P0_BOX, 3)
+    v0 = rng.uniform(-V0_BOX, V0_BOX, 3)
+    q0 = random_unit_quaternion(rng)
+    return np.concatenate([p0, v0, q0, OMEGA0])
+
+
+def check_state(x0) -> np.ndarray:
+    """Validate a plant state x (13) and return it as a float array."""
+    try:
+        x0 = np.asarray(x0, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ParameterError("x0", f"must be a sequence of {NX} numbers") from None
+    if x0.size != NX:
+        raise ParameterError("x0", f"must have {NX} entries [p(3), v(3), q(4), omega(3)], got {x0.size}")
+    if not np.all(np.isfinite(x0)):
+        bad = [i for i in range(NX) if not np.isfinite(x0[i])]
+        raise ParameterError("x0", f"entries {bad} are not finite")
+    nq = np.linalg.norm(x0[X.slice("q")])
+    if nq == 0:
+        raise ParameterError("x0", "the quaternion (entries 6-9) is zero")
+    if abs(nq - 1) > QUAT_TOL:
+        raise ParameterError("x0", f"the quaternion (entries 6-9) must be unit, ||q|| = {nq:.9g}")
+    return x0
+
+
+@dataclass
+class SimulationResult:
+    """One closed-loop run.  Arrays have one row per output time.
+
+    status: "converged" (||p_tilde|| stays below 5 cm from t_conv on),
+            "not_converged" (horizon reached without that), or
+            "failed" (integration stopped early; ``reason`` says why, and the
+            arrays hold everything up to the last good output time).
+    reason_code: "" or one of "F_saturation", "kappa1_zero", "kappa2_zero",
+            "step_size", "too_much_work", "nan", "cvodes", "not_converged".
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    xc: np.ndarray
+    ref: np.ndarray
+    signals: dict
+    status: str
+    reason: str
+    reason_code: str
+    params: Params
+    x0: np.ndarray
+    seed: int | None
+    t_final: float
+    settings: dict = field(default_factory=dict)
+    stats: dict = field(default_factory=dict)
+
+    def __getattr__(self, name):            # result.F, result.T, result.Gamma, ...
+        sig = self.__dict__.get("signals", {})
+        if name in sig:
+            return sig[name]
+        raise AttributeError(name)
+
+    @property
+    def success(self) -> bool:
+        return self.status != "failed"
+
+    @property
+    def p_tilde_norm(self) -> np.ndarray:
+        return np.linalg.norm(self.signals["p_tilde"], axis=1)
+
+    @property
+    def attitude_error_norm(self) -> np.ndarray:
+        """||q_tilde||, the vector part of Q_tilde = Q_d^-1 (.) Q (Fig. 6)."""
+        return np.linalg.norm(self.signals["Q_tilde"][:, :3], axis=1)
+
+    def state(self, name):
+        """A field of x or xc by its layout name, e.g. result.state('kappa1')."""
+        for lay, arr in ((X, self.x), (XC, self.xc)):
+            if name in dict(lay.fields):
+                return arr[:, lay.slice(name)].squeeze()
+        raise KeyError(name)
+
+    @property
+    def t_conv(self) -> float | None:
+        """Time after which ||p_tilde|| stays below 5 cm (None if it never does)."""
+        return convergence_time(self.t, self.p_tilde_norm)
+
+    def summary(self) -> dict:
+        th = self.signals["theta_hat"]
+        return {
+            "status": self.status, "reason_code": self.reason_code, "reason": self.reason,
+            "t_end": float(self.t[-1]) if self.t.size else 0.0,
+            "t_conv": self.t_conv,
+            "final_p_tilde_norm": float(self.p_tilde_norm[-1]) if self.t.size else math.nan,
+            "min_kappa1": float(np.min(self.state("kappa1"))),
+            "min_kappa2": float(np.min(self.state("kappa2"))),
+            "final_theta_hat": float(th[-1]) if self.t.size else math.nan,
+            **{k: self.stats[k] for k in ("wall_s", "n_steps", "n_rhs", "n_jac") if k in self.stats},
+        }
+
+
+def convergence_time(t, err, radius=CONVERGENCE_RADIUS):
+    above = np.nonzero(err >= radius)[0]
+    if above.size == 0:
+        return float(t[0]) if t.size else None
+    if above[-1] + 1 >= t.size:
+        return None
+    return float(t[above[-1] + 1])
+
+
+class _Integrators:
+    """CVODES integrators of the closed loop over a fixed local grid, built once per length.
+
+    The time of the ODE is t = t_offset + tau, with t_offset a parameter, so one
+    integrator serves every chunk of the same length.
+    """
+
+    def __init__(self, reference, disturbance, dt, opts):
+        f = closed_loop_function(reference, disturbance)
+        tau = ca.SX.sym("tau")
+        z = ca.SX.sym("z", NX + NXC)
+        t_off = ca.SX.sym("t_off")
+        par = ca.SX.sym("par", f.size1_in(2))
+        pp = ca.SX.sym("plant_par", f.size1_in(3))
+        self.dae = {"t": tau, "x": z, "p": ca.vertcat(t_off, par, pp), "ode": f(t_off + tau, z, par, pp)}
+        self.dt, self.opts, self.cache = dt, opts, {}
+
+    def get(self, n):
+        if n not in self.cache:
+            grid = self.dt * np.arange(1, n + 1)
+            self.cache[n] = ca.integrator(f"tpv_cvodes_{n}", "cvodes", self.dae, 0.0, grid, self.opts)
+        return self.cache[n]
+
+
+_CVODES_HINTS = {
+    "CV_TOO_MUCH_WORK": ("too_much_work", "CVODES took max_num_steps steps without reaching the next output time"),
+    "CV_CONV_FAILURE": ("step_size", "CVODES Newton iteration failed repeatedly (step size collapsed)"),
+    "CV_ERR_FAILURE": ("step_size", "CVODES error test failed repeatedly (step size collapsed)"),
+    "CV_RHSFUNC_FAIL": ("nan", "the closed-loop right-hand side returned non-finite values"),
+    "CV_FIRST_RHSFUNC_ERR": ("nan", "the closed-loop right-hand side returned non-finite values"),
+    "CV_REPTD_RHSFUNC_ERR": ("nan", "the closed-loop right-hand side returned non-finite values"),
+}
+
+
+def _cvodes_failure(err: Exception, z, params) -> tuple[str, str]:
+    """(reason_code, reason) for a CVODES failure from state z (the last good one)."""
+    msg = str(err)
+    flags = re.findall(r"CV_[A-Z_]+", msg)
+    code, text = "cvodes", f"CVODES failed: {flags[0] if flags else msg.splitlines()[-1][:200]}"
+    for fl in flags:
+        if fl in _CVODES_HINTS:
+            code, text = _CVODES_HINTS[fl]
+            text = f"{text} ({fl})"
+            break
+    ratio = float(np.max(np.abs(np.tanh(z[NX:][XC.slice("u")] / params.Um))))
+    if ratio > 1 - 1e-6:
+        # u' = cosh^2(u/Um) w (10) overflows once F is pinned at +-Um while w still pushes outward.
+        code = "F_saturation"
+        text = (f"F reached its saturation bound (max |F_i|/Um = {ratio:.10f}), so u of (10) escapes "
+                f"to infinity; {text}")
+    return code, text
+
+
+def _diagnose(z) -> tuple[str, str] | None:
+    """(reason_code, reason) if the state z has left the theorem's domain, else None."""
+    if not np.all(np.isfinite(z)):
+        return "nan", "non-finite state"
+    xc = z[NX:]
+    if xc[XC.index("kappa1")] <= 0:
+        return "kappa1_zero", "kappa1 reached 0 (Phi1 (16) becomes singular as kappa1 -> 0, Sec. 4)"
+    if xc[XC.index("kappa2")] <= 0:
+        return "kappa2_zero", "kappa2 reached 0 (Phi2 (30) becomes singular as kappa2 -> 0, Sec. 4)"
+    return None
+
+
+def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x0=None,
+             t_final: float = 100.0, dt: float = 0.01, reference=None, disturbance=None,
+             rtol: float = 1e-8, atol: float = 1e-8, chunk: float = 1.0,
+             max_num_steps: int = 20000) -> SimulationResult:
+    """Simulate the closed loop (1), (9)-(47), (63)-(64) with CVODES.
+
+    params      Params (default: Section 5).  Validated, with Assumption 2 checked
+                on [0, t_final] for the given reference and disturbance.
+    seed / x0   x(0) is ``initial_state(seed)`` unless ``x0`` (13 numbers) is given.
+    t_final     horizon [s] (> 0); ``dt`` the output step [s].
+    reference   reference.Reference (default: the Section 5 helix).
+    disturbance disturbances.Disturbance (default: Section 5).
+    rtol, atol  CVODES tolerances; ``chunk`` the length [s] integrated per call.
+    """
+    params = (params or Params()).validate()
+    reference = reference or ref_mod.helix()
+    disturbance = disturbance or dist_mod.section5()
+    for name, val in (("t_final", t_final), ("dt", dt), ("rtol", rtol), ("atol", atol), ("chunk", chunk)):
+        if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
+            raise ParameterError(name, f"must be a finite number > 0, got {val!r}")
+    if dt > t_final:
+        raise ParameterError("dt", f"output step {dt} exceeds t_final {t_final}")
+    params.check_assumption2(disturbance.sup_b(t_final), reference.sup_acceleration(t_final))
+    if x0 is None:
+        x0 = initial_state(seed)
+    else:
+        x0, seed = check_state(x0), None
+
+    n_total = int(round(t_final / dt))
+    n_chunk = max(1, int(round(chunk / dt)))
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": max_num_steps,
+            "disable_internal_warnings": True, "show_eval_warnings": False}
+    integ = _Integrators(reference, disturbance, dt, opts)
+    p_fixed = np.concatenate([params.controller_vector(), params.plant_vector()])
+
+    z = np.concatenate([x0, params.xc0()])
+    Z = [z]
+    status, code, reason = None, "", ""
+    stats = {"n_steps": 0, "n_rhs": 0, "n_jac": 0}
+    wall0 = time.perf_counter()
+    k = 0
+    while k < n_total:
+        n = min(n_chunk, n_total - k)
+        zs, err = _integrate(integ, n, k * dt, z, p_fixed, stats)
+        if err is not None and n > 1:
+            # Redo the failed chunk one output step at a time to keep every good sample.
+            zs, err = [], None
+            zk = z
+            for j in range(n):
+                one, err = _integrate(integ, 1, (k + j) * dt, zk, p_fixed, stats)
+                if err is not None:
+                    break
+                zk = one[0]
+                zs.append(zk)
+        for zj in zs:
+            why = _diagnose(zj)
+            if why:
+                status, code, reason = "failed", why[0], f"{why[1]} at t = {len(Z) * dt:.4g} s"
+                break
+            Z.append(zj)
+        if status:
+            break
+        if err is not None:
+            code, reason = _cvodes_failure(err, Z[-1], params)
+            status, reason = "failed", f"{reason}; stopped after t = {(len(Z) - 1) * dt:.4g} s"
+            break
+        z = Z[-1]
+        k += n
+    stats["wall_s"] = time.perf_counter() - wall0
+
+    Z = np.array(Z)
+    t = dt * np.arange(Z.shape[0])
+    x, xc = Z[:, :NX], Z[:, NX:]
+    ref = reference.evaluate(t)
+    par = params.controller_vector()
+    sig_fn = signals_function().map(t.size)
+    vals = sig_fn(x.T, xc.T, ref.T, np.tile(par[:, None], (1, t.size)))
+    signals = {name: np.asarray(v).T.reshape(t.size, -1) for name, v in zip(SIGNALS, vals)}
+    signals["T"] = signals["T"].reshape(-1)
+    signals["theta_hat"] = signals["theta_hat"].reshape(-1)
+    result = SimulationResult(t=t, x=x, xc=xc, ref=ref, signals=signals, status="failed", reason=reason,
+                              reason_code=code,
+                              params=params, x0=x0, seed=seed, t_final=float(t_final), stats=stats,
+                              settings={"dt": dt, "rtol": rtol, "atol": atol, "chunk": chunk,
+                                        "max_num_steps": max_num_steps})
+    if status != "failed":
+        if result.t_conv is None:
+            result.status, result.reason_code, result.reason = "not_converged", "not_converged", (
+                f"||p_tilde|| does not stay below {CONVERGENCE_RADIUS} m by t = {t[-1]:.4g} s")
+        else:
+            result.status, result.reason = "converged", ""
+    return result
+
+
+def _integrate(integ, n, t_off, z, p_fixed, stats):
+    """Integrate n output steps from t_off; return (list of states, error or None)."""
+    F = integ.get(n)
+    try:
+        out = F(x0=z, p=np.concatenate([[t_off], p_fixed]))
+    except RuntimeError as e:
+        return [], e
+    finally:
+        s = F.stats()
+        stats["n_steps"] += int(s.get("nsteps", 0))
+        stats["n_rhs"] += int(s.get("nfevals", 0))
+        stats["n_jac"] += int(s.get("njevals", s.get("nlinsetups", 0)))
+    xf = np.asarray(out["xf"])
+    return [xf[:, j] for j in range(n)], None
