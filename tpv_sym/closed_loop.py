@@ -112,6 +112,6 @@ def omega_d_dot_function(reference, disturbance) -> ca.Function:
     ref_t = reference.function(t)
     ref_dot = ca.vertcat(ref_t[3:], reference.snap(t))   # d/dt [p_d, v_d, a_d, j_d]
     wd_dot = ca.jtimes(wd, ca.vertcat(z, ref), ca.vertcat(x_dot, xc_dot, ref_dot))
-    wd_dot = ca.substitute(wd_dot, ref, ref_t)
+    wd_dot = ca.Function("g", [t, z, par, pp, ref], [wd_dot])(t, z, par, pp, ref_t)
     return ca.Function("omega_d_dot", [t, z, par, pp], [wd_dot],
                        ["t", "z", "par", "plant_par"], ["omega_d_dot"])

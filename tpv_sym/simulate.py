@@ -27,6 +27,7 @@ CONVERGENCE_RADIUS = 0.05  # m: "converged" means ||p_tilde|| stays below 5 cm
 OMEGA0 = (0.1, 0.2, 0.03)  # rad/s, Section 5
 P0_BOX, V0_BOX = 10.0, 2.0  # p(0) in [-10, 10]^3 m, v(0) in [-2, 2]^3 m/s, Section 5
 QUAT_TOL = 1e-6
+ASSUMPTION2_WINDOW = 1000.0  # s, the window on which sup||b|| and sup||v_d'|| are sampled
 
 
 def random_unit_quaternion(rng) -> np.ndarray:
@@ -183,8 +184,23 @@ _CVODES_HINTS = {
 }
 
 
-def _cvodes_failure(err: Exception, z, params) -> tuple[str, str]:
-    """(reason_code, reason) for a CVODES failure from state z (the last good one)."""
+def _time_to_saturation(z, t, reference, params) -> float:
+    """How soon F = f(u) reaches its box |F_i| = Um if F' = w (9)-(10) holds on; inf if never.
+
+    F' = w is finite, but u' = cosh^2(u/Um) w (10) is not once F_i = +-Um: when w pushes
+    F outward, u escapes to infinity in finite time, which is what CVODES then reports."""
+    x, xc = z[:NX], z[NX:]
+    vals = signals_function()(x, xc, reference.function(t), params.controller_vector())
+    sig = dict(zip(SIGNALS, vals))
+    F, w = np.asarray(sig["F"]).ravel(), np.asarray(sig["w"]).ravel()
+    outward = F * w > 0
+    if not np.any(outward):
+        return math.inf
+    return float(np.min((params.Um - np.abs(F[outward])) / np.abs(w[outward])))
+
+
+def _cvodes_failure(err, z, t, dt, reference, params) -> tuple[str, str]:
+    """(reason_code, reason) for a CVODES failure after the last good state z at time t."""
     msg = str(err)
     flags = re.findall(r"CV_[A-Z_]+", msg)
     code, text = "cvodes", f"CVODES failed: {flags[0] if flags else msg.splitlines()[-1][:200]}"
@@ -193,12 +209,12 @@ def _cvodes_failure(err: Exception, z, params) -> tuple[str, str]:
             code, text = _CVODES_HINTS[fl]
             text = f"{text} ({fl})"
             break
-    ratio = float(np.max(np.abs(np.tanh(z[NX:][XC.slice("u")] / params.Um))))
-    if ratio > 1 - 1e-6:
-        # u' = cosh^2(u/Um) w (10) overflows once F is pinned at +-Um while w still pushes outward.
+    t_sat = _time_to_saturation(z, t, reference, params)
+    if t_sat <= 2 * dt:
+        ratio = float(np.max(np.abs(np.tanh(z[NX:][XC.slice("u")] / params.Um))))
         code = "F_saturation"
-        text = (f"F reached its saturation bound (max |F_i|/Um = {ratio:.10f}), so u of (10) escapes "
-                f"to infinity; {text}")
+        text = (f"F reached its saturation bound (max |F_i|/Um = {ratio:.6f} and F' = w pushing outward "
+                f"would reach Um within {t_sat:.2g} s), so u of (10) escapes to infinity; {text}")
     return code, text
 
 
@@ -221,7 +237,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     """Simulate the closed loop (1), (9)-(47), (63)-(64) with CVODES.
 
     params      Params (default: Section 5).  Validated, with Assumption 2 checked
-                on [0, t_final] for the given reference and disturbance.
+                on [0, max(t_final, 1000 s)] for the given reference and disturbance.
     seed / x0   x(0) is ``initial_state(seed)`` unless ``x0`` (13 numbers) is given.
     t_final     horizon [s] (> 0); ``dt`` the output step [s].
     reference   reference.Reference (default: the Section 5 helix).
@@ -236,7 +252,9 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
             raise ParameterError(name, f"must be a finite number > 0, got {val!r}")
     if dt > t_final:
         raise ParameterError("dt", f"output step {dt} exceeds t_final {t_final}")
-    params.check_assumption2(disturbance.sup_b(t_final), reference.sup_acceleration(t_final))
+    # Assumption 2 bounds b and v_d' for all t > 0: sampled on a 10 ms grid over at least 1000 s.
+    t_check = max(t_final, ASSUMPTION2_WINDOW)
+    params.check_assumption2(disturbance.sup_b(t_check), reference.sup_acceleration(t_check))
     if x0 is None:
         x0 = initial_state(seed)
     else:
@@ -277,7 +295,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
         if status:
             break
         if err is not None:
-            code, reason = _cvodes_failure(err, Z[-1], params)
+            code, reason = _cvodes_failure(err, Z[-1], (len(Z) - 1) * dt, dt, reference, params)
             status, reason = "failed", f"{reason}; stopped after t = {(len(Z) - 1) * dt:.4g} s"
             break
         z = Z[-1]
