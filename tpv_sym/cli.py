@@ -52,6 +52,15 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def cmd_codegen(args) -> int:
+    from .codegen import generate
+
+    paths = generate(args.out)
+    for p in paths:
+        print(f"wrote {p}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="tpv-sym", description="Kabiri et al. (2017) TPV tracking controller in CasADi")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -65,6 +74,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="out", help="output directory (default ./out)")
     s.add_argument("--plot", action="store_true", help="also write Figs. 2-8 as PNG")
     s.set_defaults(func=cmd_simulate)
+    c = sub.add_parser("codegen", help="write the C99 controller, plant, reference and parameters")
+    c.add_argument("--out", default="generated", help="output directory (default ./generated)")
+    c.set_defaults(func=cmd_codegen)
     return ap
 
 

@@ -20,6 +20,10 @@ from .layout import NDIST, NPAR, NPLANT_PAR, NREF, NX, NXC, PAR, REF, X, XC
 from .plant import plant_rhs
 from .translational import theta_bar_hat_dot, translational_law
 
+# Common-subexpression elimination: tanh(s1), ||F - g zhat|| and the like appear in
+# several laws; CSE evaluates each once (542 -> 459 instructions for the controller).
+CSE = {"cse": True}
+
 
 def controller_expressions(x, xc, ref, par):
     """Every signal of the controller as a dict of expressions of (x, xc, ref, par)."""
@@ -49,7 +53,7 @@ def controller_function() -> ca.Function:
     x, xc, ref, par = _symbols()
     e = controller_expressions(x, xc, ref, par)
     return ca.Function("controller", [x, xc, ref, par], [e["T"], e["Gamma"], e["xc_dot"]],
-                       ["x", "xc", "ref", "par"], ["thrust", "torque", "xc_dot"])
+                       ["x", "xc", "ref", "par"], ["thrust", "torque", "xc_dot"], CSE)
 
 
 # Signals recorded along a simulation, besides the states and the reference.
@@ -63,7 +67,7 @@ def signals_function() -> ca.Function:
     x, xc, ref, par = _symbols()
     e = controller_expressions(x, xc, ref, par)
     return ca.Function("signals", [x, xc, ref, par], [e[k] for k in SIGNALS],
-                       ["x", "xc", "ref", "par"], list(SIGNALS))
+                       ["x", "xc", "ref", "par"], list(SIGNALS), CSE)
 
 
 @lru_cache(maxsize=None)
@@ -75,7 +79,7 @@ def plant_function() -> ca.Function:
     dist = ca.SX.sym("dist", NDIST)
     pp = ca.SX.sym("plant_par", NPLANT_PAR)
     return ca.Function("plant", [x, T, G, dist, pp], [plant_rhs(x, T, G, dist, pp)],
-                       ["x", "thrust", "torque", "dist", "plant_par"], ["x_dot"])
+                       ["x", "thrust", "torque", "dist", "plant_par"], ["x_dot"], CSE)
 
 
 def closed_loop_expressions(t, x, xc, par, plant_par, reference, disturbance):
@@ -94,7 +98,7 @@ def closed_loop_function(reference, disturbance) -> ca.Function:
     pp = ca.SX.sym("plant_par", NPLANT_PAR)
     x_dot, xc_dot = closed_loop_expressions(t, z[:NX], z[NX:], par, pp, reference, disturbance)
     return ca.Function("closed_loop", [t, z, par, pp], [ca.vertcat(x_dot, xc_dot)],
-                       ["t", "z", "par", "plant_par"], ["z_dot"])
+                       ["t", "z", "par", "plant_par"], ["z_dot"], CSE)
 
 
 def omega_d_dot_function(reference, disturbance) -> ca.Function:

@@ -27,7 +27,7 @@ class Disturbance:
             raise ValueError("Disturbance: t must be a scalar casadi.SX symbol")
         self.name = name
         self.t = t
-        self.expr = ca.vertcat(_vec3(b, "b"), _vec3(d, "d"))
+        self.expr = ca.densify(ca.vertcat(_vec3(b, "b"), _vec3(d, "d")))
         self.function = ca.Function("disturbance", [t], [self.expr], ["t"], ["dist"])
 
     @classmethod

@@ -49,11 +49,11 @@ class Reference:
             raise ValueError(f"Reference {name!r}: p_d(t) must be a 3x1 expression, got shape {expr.shape}")
         self.name = name
         p, v, a, j, s = _time_derivatives(expr, t, 4)
-        ref = ca.vertcat(p, v, a, j)
+        ref = ca.densify(ca.vertcat(p, v, a, j))   # dense: a C caller reads all 12 entries
         assert ref.numel() == NREF
         self.t = t
         self.expr = ref
-        self.snap_expr = s
+        self.snap_expr = s = ca.densify(s)
         self.function = ca.Function("reference", [t], [ref], ["t"], ["ref"])
         self.snap = ca.Function("reference_snap", [t], [s], ["t"], ["snap"])
 

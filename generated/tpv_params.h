@@ -1,0 +1,106 @@
+/* tpv_params.h: the controller parameter vector par[TPV_N_PAR] of tpv_controller,
+ * indexed by the paper's symbols, and the Section 5 scenario (Kabiri et al. 2017).
+ * um1 is not given in the paper (tpv_sym chooses 1.0, see README); nu_eps = 0 is
+ * the paper's discontinuous sign term (45), > 0 a smoothing of it.
+ * Regenerate with: tpv-sym codegen --out generated
+ */
+#ifndef TPV_PARAMS_H
+#define TPV_PARAMS_H
+
+#define TPV_PAR_G 0
+#define TPV_PAR_UM 1
+#define TPV_PAR_UM1 2
+#define TPV_PAR_K1 3
+#define TPV_PAR_K2 4
+#define TPV_PAR_K3 5
+#define TPV_PAR_LAMBDA1 6
+#define TPV_PAR_LAMBDA2 7
+#define TPV_PAR_SIGMA1 8
+#define TPV_PAR_SIGMA2 9
+#define TPV_PAR_LAMBDA_THETA 10
+#define TPV_PAR_LAMBDA_MU1 11
+#define TPV_PAR_EPSILON 12
+#define TPV_PAR_C1 13
+#define TPV_PAR_C2 14
+#define TPV_PAR_KQ 15
+#define TPV_PAR_LAMBDA_VARTHETA1 16
+#define TPV_PAR_LAMBDA_VARTHETA2 17
+#define TPV_PAR_THETA0 18
+#define TPV_PAR_PROJ_B 19
+#define TPV_PAR_PROJ_EPS 20
+#define TPV_PAR_PROJ_DELTA 21
+#define TPV_PAR_PROJ_N 22
+#define TPV_PAR_NU_EPS 23
+#define TPV_N_PAR 24
+#define TPV_NX 13
+#define TPV_NXC 9
+#define TPV_NPLANT_PAR 5
+
+/* Section 5 values of par (nu_eps as in tpv_sym.Params; set it to 0 for the exact law). */
+static const double tpv_par_default[TPV_N_PAR] = {
+  9.8, /* g */
+  9.5, /* Um */
+  1.0, /* um1 */
+  4.0, /* k1 */
+  1.0, /* k2 */
+  8.0, /* k3 */
+  0.1, /* lambda1 */
+  0.01, /* lambda2 */
+  0.01, /* sigma1 */
+  0.01, /* sigma2 */
+  2.0, /* lambda_theta */
+  1.0, /* lambda_mu1 */
+  5.0, /* epsilon */
+  1.0, /* c1 */
+  1.0, /* c2 */
+  5.0, /* kq */
+  0.01, /* lambda_vartheta1 */
+  0.1, /* lambda_vartheta2 */
+  10.0, /* theta0 */
+  4.0, /* proj_B */
+  0.1, /* proj_eps */
+  1.0, /* proj_delta */
+  1.0, /* proj_n */
+  0.001, /* nu_eps */
+};
+
+/* Section 5 plant: m, J (diagonal), g. */
+static const double tpv_plant_par_default[TPV_NPLANT_PAR] = {
+  0.1, /* m */
+  0.25, /* J */
+  0.15, /* J */
+  0.3, /* J */
+  9.8, /* g */
+};
+
+/* Section 5 initial estimates xc(0). */
+static const double tpv_xc0_default[TPV_NXC] = {
+  0.0, /* u */
+  0.0, /* u */
+  0.0, /* u */
+  1.0, /* kappa1 */
+  2.0, /* kappa2 */
+  5.0, /* mu1_hat */
+  -1.0, /* theta_bar_hat */
+  0.1, /* vartheta1_hat */
+  0.1, /* vartheta2_hat */
+};
+
+/* x(0) of tpv_sym's default Section 5 run (tpv_sym.initial_state(9)). */
+static const double tpv_x0_default[TPV_NX] = {
+  7.404984079401693,
+  -4.263655818248893,
+  2.062963001031237,
+  1.1101363316807151,
+  0.8642985184142611,
+  1.6615204819620302,
+  -0.18361666172426733,
+  0.3254093919270791,
+  0.15423676146498547,
+  0.9146609593700159,
+  0.1,
+  0.2,
+  0.03,
+};
+
+#endif /* TPV_PARAMS_H */

@@ -1,0 +1,227 @@
+"""C99 export of the controller, plant, reference and parameters (``tpv-sym codegen``).
+
+Writes into one directory (``generated/`` in the repository):
+    tpv_controller.c/.h   tpv_controller(x, xc, ref, par) -> (thrust, torque, xc_dot)
+                          tpv_controller_signals(x, xc, ref, par) -> (F, Q_d, omega_d)
+    tpv_plant.c/.h        tpv_plant(x, thrust, torque, dist, plant_par) -> x_dot
+    tpv_reference.c/.h    tpv_helix(t) -> ref, tpv_section5_disturbance(t) -> dist
+    tpv_params.h          TPV_PAR_<NAME> indices, TPV_N_PAR, Section 5 defaults
+    Makefile              libtpv.a (and libtpv.so with ``make shared``)
+The C is CasADi's code generator output for the same Functions the simulation
+integrates, with two deterministic edits: a documentation block on each header,
+and ``(void)`` casts of the unused work-array arguments so that the sources are
+warning-free under ``-std=c99 -Wall -Wextra -Wpedantic -Werror``.  Output is a
+pure function of the expressions and the CasADi version (recorded in the files).
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import casadi as ca
+
+from . import disturbances, reference
+from .closed_loop import controller_function, plant_function, signals_function
+from .layout import CONTROLLER_PARAMS, NPAR, NPLANT_PAR, NX, NXC, PLANT_PAR, XC
+from .params import Params
+from .simulate import DEFAULT_SEED, initial_state
+
+REGENERATE = "tpv-sym codegen --out generated"
+
+_COMMON_DOC = """\
+ * Conventions (Kabiri, Atrianfar, Menhaj 2017, Sec. 2.1): SI units; inertial frame
+ * with gravity along +z; thrust T >= 0 acts along -body z; unit quaternion
+ * q = (qx, qy, qz, qw), vector part first, scalar last; R(Q) maps inertial to body;
+ * omega is the body angular velocity [rad/s].
+ *
+ * Layouts:
+ *   x[13]   = p[3] (m), v[3] (m/s), q[4] = (qx, qy, qz, qw), omega[3] (rad/s, body)
+ *   xc[9]   = u[3] (F = Um tanh(u/Um)), kappa1, kappa2, mu1_hat, theta_bar_hat,
+ *             vartheta1_hat, vartheta2_hat
+ *   ref[12] = p_d[3] (m), v_d[3] (m/s), a_d[3] (m/s^2), j_d[3] (m/s^3)
+ *   par[TPV_N_PAR] = controller parameters, indexed by TPV_PAR_<NAME> (tpv_params.h)
+ *   dist[6] = b[3] (m/s^2, inertial), d[3] (N m, body)
+ *   plant_par[5] = m (kg), J[3] (diagonal inertia, kg m^2), g (m/s^2)
+ *
+ * Calling convention (CasADi): arg[] and res[] are arrays of pointers to the
+ * inputs and outputs above (a NULL output is skipped); iw and w are work arrays
+ * the caller provides, of at least <name>_SZ_IW integers and <name>_SZ_W reals
+ * (also returned by <name>_work).  No heap allocation, no I/O, no global mutable
+ * state: the functions are reentrant.  mem is unused (pass 0).  Return value 0.
+ *
+ * Regenerate with: """ + REGENERATE + "\n"
+
+_DOCS = {
+    "tpv_controller": """\
+/* tpv_controller: the tracking controller of Kabiri et al. (2017), (9)-(47), (63)-(66).
+ *
+ *   int tpv_controller(const double** arg, double** res, long long* iw, double* w, int mem);
+ *   inputs  arg[0] = x[13], arg[1] = xc[9], arg[2] = ref[12], arg[3] = par[TPV_N_PAR]
+ *   outputs res[0] = thrust[1] (N, (63)), res[1] = torque[3] (N m, body, (44)),
+ *           res[2] = xc_dot[9] (time derivative of xc: integrate it, e.g.
+ *                    xc += Ts * xc_dot at the sample period Ts)
+ *
+ *   tpv_controller_signals(x, xc, ref, par) -> F[3] (m/s^2, (9)), Q_d[4] (64),
+ *           omega_d[3] (rad/s, (66) by the exact Jacobian of (64)) for telemetry.
+ *
+ * Domain in which every output is finite: kappa1 > 0, kappa2 > 0,
+ * theta0 + theta_bar_hat > 0 (kept by the projection when proj_B + proj_eps <
+ * theta0), |u_i| < 300 Um (cosh(u/Um)^2 of (10) overflows near 355 Um), a unit
+ * quaternion, finite x, ref and par with the parameter conditions of
+ * tpv_sym.Params.validate (Um < g, positive gains, nu_eps >= 0).  The exact
+ * equilibrium (zero errors, Omega = 0) is inside: with nu_eps = 0 the sign term
+ * (45) is 0 there, as in the paper.  Outside the domain (kappa = 0 with zero
+ * error, theta_hat = 0, Um >= g) outputs may be inf or NaN.
+ * q and -q are the same attitude but give different torques (the law uses
+ * q_tilde as it is, as in the paper).
+ *
+""",
+    "tpv_plant": """\
+/* tpv_plant: the vehicle (1a)-(1b) of Kabiri et al. (2017).
+ *
+ *   int tpv_plant(const double** arg, double** res, long long* iw, double* w, int mem);
+ *   inputs  arg[0] = x[13], arg[1] = thrust[1] (N), arg[2] = torque[3] (N m, body),
+ *           arg[3] = dist[6] = (b, d), arg[4] = plant_par[5] = (m, J1, J2, J3, g)
+ *   output  res[0] = x_dot[13]
+ *
+ * Finite for finite inputs with m > 0 and J_i > 0.  The quaternion derivative
+ * keeps |q| constant exactly (q^T q_dot = 0); a fixed-step integrator should
+ * renormalise q now and then.
+ *
+""",
+    "tpv_reference": """\
+/* tpv_reference: the Section 5 scenario of Kabiri et al. (2017).
+ *
+ *   int tpv_helix(const double** arg, double** res, long long* iw, double* w, int mem);
+ *   input   arg[0] = t[1] (s)
+ *   output  res[0] = ref[12] = p_d, v_d, a_d, j_d of p_d(t) = (2 sin(t/pi), 2 cos(t/pi), 0.1 t),
+ *           derivatives exact (CasADi AD)
+ *
+ *   int tpv_section5_disturbance(...): t[1] -> dist[6] = (b(t), d(t)),
+ *       b = (0.2 sin 0.2t, 0.1 cos 0.1t, 0.15 cos 0.01t) m/s^2,
+ *       d = (0.1 sin 0.5t, 0.1 cos t, -0.15 cos 0.25t) N m
+ *
+ * Finite for every finite t.
+ *
+""",
+}
+
+
+def _named(fun: ca.Function, name: str, outputs=None) -> ca.Function:
+    """The same SX Function under another (C) name, with dense outputs.
+
+    CasADi writes only the structural nonzeros of an output; a C caller expects
+    every entry of ref[12], Q_d[4], ... so each output is densified."""
+    args = fun.sx_in()
+    out = dict(zip(fun.name_out(), fun.call(args)))
+    names = outputs or fun.name_out()
+    return ca.Function(name, args, [ca.densify(out[k]) for k in names], fun.name_in(), list(names),
+                       {"cse": True})
+
+
+def exported_functions() -> dict[str, list[ca.Function]]:
+    """file stem -> the Functions generated into it."""
+    signals = _named(signals_function(), "tpv_controller_signals", ["F", "Q_d", "omega_d"])
+    return {
+        "tpv_controller": [_named(controller_function(), "tpv_controller"), signals],
+        "tpv_plant": [_named(plant_function(), "tpv_plant")],
+        "tpv_reference": [_named(reference.helix().function, "tpv_helix"),
+                          _named(disturbances.section5().function, "tpv_section5_disturbance")],
+    }
+
+
+_WORKER = re.compile(r"(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, "
+                     r"casadi_int\* iw, casadi_real\* w, int mem\) \{\n)")
+_RELEASE = re.compile(r"(void \w+_release\(int mem\) \{\n)")
+
+
+def _silence_unused(src: str) -> str:
+    src = _WORKER.sub(r"\1  (void)iw; (void)w; (void)mem;\n", src)
+    return _RELEASE.sub(r"\1  (void)mem;\n", src)
+
+
+def _params_header() -> str:
+    p = Params()
+    vals = p.controller_vector()
+    x0 = initial_state(DEFAULT_SEED)
+    lines = [
+        "/* tpv_params.h: the controller parameter vector par[TPV_N_PAR] of tpv_controller,",
+        " * indexed by the paper's symbols, and the Section 5 scenario (Kabiri et al. 2017).",
+        " * um1 is not given in the paper (tpv_sym chooses 1.0, see README); nu_eps = 0 is",
+        " * the paper's discontinuous sign term (45), > 0 a smoothing of it.",
+        " * Regenerate with: " + REGENERATE,
+        " */",
+        "#ifndef TPV_PARAMS_H",
+        "#define TPV_PARAMS_H",
+        "",
+    ]
+    for i, name in enumerate(CONTROLLER_PARAMS):
+        lines.append(f"#define TPV_PAR_{name.upper()} {i}")
+    lines += [f"#define TPV_N_PAR {NPAR}", f"#define TPV_NX {NX}", f"#define TPV_NXC {NXC}",
+              f"#define TPV_NPLANT_PAR {NPLANT_PAR}", "",
+              "/* Section 5 values of par (nu_eps as in tpv_sym.Params; set it to 0 for the exact law). */",
+              "static const double tpv_par_default[TPV_N_PAR] = {"]
+    lines += [f"  {float(v)!r}, /* {n} */" for n, v in zip(CONTROLLER_PARAMS, vals)]
+    lines += ["};", "", "/* Section 5 plant: m, J (diagonal), g. */",
+              "static const double tpv_plant_par_default[TPV_NPLANT_PAR] = {"]
+    pp = p.plant_vector()
+    names = [f for f, n in PLANT_PAR.fields for _ in range(n)]
+    lines += [f"  {float(v)!r}, /* {n} */" for n, v in zip(names, pp)]
+    lines += ["};", "", "/* Section 5 initial estimates xc(0). */", "static const double tpv_xc0_default[TPV_NXC] = {"]
+    xnames = [f for f, n in XC.fields for _ in range(n)]
+    lines += [f"  {float(v)!r}, /* {n} */" for n, v in zip(xnames, p.xc0())]
+    lines += ["};", "", f"/* x(0) of tpv_sym's default Section 5 run (tpv_sym.initial_state({DEFAULT_SEED})). */",
+              "static const double tpv_x0_default[TPV_NX] = {"]
+    lines += [f"  {float(v)!r}," for v in x0]
+    lines += ["};", "", "#endif /* TPV_PARAMS_H */", ""]
+    return "\n".join(lines)
+
+
+_MAKEFILE = """\
+# Builds libtpv.a from the generated sources (``make shared`` also builds libtpv.so).
+# Regenerate the sources with: {regen}
+CC ?= cc
+CFLAGS ?= -std=c99 -Wall -Wextra -Wpedantic -Werror -O2
+SRC = tpv_controller.c tpv_plant.c tpv_reference.c
+OBJ = $(SRC:.c=.o)
+
+all: libtpv.a
+
+libtpv.a: $(OBJ)
+\t$(AR) rcs $@ $(OBJ)
+
+shared: libtpv.so
+
+libtpv.so: $(SRC)
+\t$(CC) $(CFLAGS) -fPIC -shared -o $@ $(SRC) -lm
+
+%.o: %.c
+\t$(CC) $(CFLAGS) -c -o $@ $<
+
+clean:
+\trm -f $(OBJ) libtpv.a libtpv.so
+
+.PHONY: all shared clean
+""".format(regen=REGENERATE)
+
+
+def generate(out_dir) -> list[Path]:
+    """Write the C sources, headers, tpv_params.h and Makefile into out_dir."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for stem, funs in exported_functions().items():
+        cg = ca.CodeGenerator(stem + ".c", {"with_header": True, "casadi_real": "double",
+                                            "casadi_int": "long long int"})
+        for f in funs:
+            cg.add(f)
+        cg.generate(str(out) + "/")
+        c, h = out / f"{stem}.c", out / f"{stem}.h"
+        c.write_text(_silence_unused(c.read_text()))
+        header = h.read_text()
+        doc = _DOCS[stem] + _COMMON_DOC + " */\n"
+        h.write_text(doc + header)
+        written += [c, h]
+    (out / "tpv_params.h").write_text(_params_header())
+    (out / "Makefile").write_text(_MAKEFILE)
+    return written + [out / "tpv_params.h", out / "Makefile"]
