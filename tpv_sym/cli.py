@@ -7,6 +7,8 @@ from pathlib import Path
 
 from .params import ParameterError, Params
 
+VERIFY_SAMPLES = 1000
+
 
 def _summary_lines(result) -> list[str]:
     s = result.summary()
@@ -61,6 +63,22 @@ def cmd_codegen(args) -> int:
     return 0
 
 
+def cmd_verify(args) -> int:
+    from . import verify
+
+    if args.samples < 1:
+        raise ParameterError("samples", f"must be >= 1, got {args.samples}")
+    entries = verify.run(samples=args.samples, seed=args.seed)
+    print(verify.table(entries))
+    if args.out:
+        verify.to_json(entries, args.out)
+        print(f"wrote {args.out}")
+    if args.markdown:
+        Path(args.markdown).write_text(verify.markdown(entries, args.samples, args.seed))
+        print(f"wrote {args.markdown}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="tpv-sym", description="Kabiri et al. (2017) TPV tracking controller in CasADi")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -77,6 +95,12 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("codegen", help="write the C99 controller, plant, reference and parameters")
     c.add_argument("--out", default="generated", help="output directory (default ./generated)")
     c.set_defaults(func=cmd_codegen)
+    v = sub.add_parser("verify", help="check the paper's identities and inequalities on the symbolic model")
+    v.add_argument("--out", default="report.json", help="JSON report (default report.json; '' for none)")
+    v.add_argument("--samples", type=int, default=VERIFY_SAMPLES, help=f"random points per claim (default {VERIFY_SAMPLES})")
+    v.add_argument("--seed", type=int, default=0, help="seed of the sampler (default 0)")
+    v.add_argument("--markdown", default=None, help="also write the Markdown table (VERIFICATION.md)")
+    v.set_defaults(func=cmd_verify)
     return ap
 
 

@@ -1,0 +1,74 @@
+"""(41)-(54): attitude error dynamics, V_R, and the whole V."""
+import casadi as ca
+
+from .. import quaternion as quat
+from .translational import terms, v_dots, vt_dot
+
+
+def entries(ck):
+    c = ck.ctx
+    e, P = c.e, c.P
+    Qt, wt, Om = e["Q_tilde"], e["omega_tilde"], e["Omega"]
+    qt, et = Qt[0:3], Qt[3]
+    wd = e["omega_d"]
+    wd_dot = c.D(wd)
+    J = c.J
+    Rt = quat.rotation(Qt)
+    w = c.s["omega"]
+    yield ck.identity("41", "Q_tilde' = 1/2 [eta_tilde I + q_tilde^x; -q_tilde^T] omega_tilde",
+                      c.D(Qt), 0.5 * quat.kinematics_matrix(Qt) @ wt,
+                      "Along the closed loop, with Q_d(F(t)) and omega_d from the exact Jacobian: this is "
+                      "the check that omega_d is the angular velocity of Q_d.")
+    yield ck.identity("42", "J omega_tilde' = -omega^x J omega + J (omega_tilde^x R(Q_tilde) omega_d - "
+                      "R(Q_tilde) omega_d') + Gamma + d",
+                      J * c.D(wt), -ca.cross(w, J * w) + J * (ca.cross(wt, Rt @ wd) - Rt @ wd_dot) + e["Gamma"] + c.d)
+
+    nOm, nwt = ca.norm_2(Om), ca.norm_2(wt)
+    th1, th2 = c.k[2], c.k[3]                      # vartheta1, vartheta2: any constants
+    adapt = ((th1 - c.c["vartheta1_hat"]) ** 2 / (2 * P["lambda_vartheta1"])
+             + (th2 - c.c["vartheta2_hat"]) ** 2 / (2 * P["lambda_vartheta2"]))
+    VR_printed = ca.dot(Om, J * Om) + 2 * P["kq"] * (1 - et) + adapt
+    VR = 0.5 * ca.dot(Om, J * Om) + 2 * P["kq"] * (1 - et) + adapt
+    printed = (-ca.dot(Om, ca.cross(-Om - P["c1"] * qt + Rt @ wd, J * (wt + Rt @ wd)))
+               + ca.dot(Om, J * (ca.cross(wt, Rt @ wd) - Rt @ wd_dot)) + ca.dot(Om, e["Gamma"])
+               + P["c1"] / 2 * ca.dot(Om, J * ((quat.skew(qt) + et * ca.DM.eye(3)) @ wt))
+               - P["c1"] * P["kq"] * ca.dot(qt, qt) + ca.dot(Om, c.d)
+               - (th1 - c.c["vartheta1_hat"]) * nOm - (th2 - c.c["vartheta2_hat"]) * nOm * nwt)
+    yield ck.misprint("50-51", "V_R = Omega^T J Omega + 2 kq (1 - eta_tilde) + vartheta_tilde terms, and its "
+                      "derivative as printed after (50)", None,
+                      (c.D(VR_printed), printed), (c.D(VR), printed + P["kq"] * ca.dot(qt, Om)),
+                      "Corrected: V_R = 1/2 Omega^T J Omega + 2 kq (1 - eta_tilde) + ..., whose derivative is "
+                      "the printed expression plus kq q_tilde^T Omega (which the -kq q_tilde of Gamma (44) "
+                      "cancels once substituted).")
+    # (48)-(49) pointwise, with J_bar = ||J|| and d_bar = ||d||/J_bar (Assumptions 3-4)
+    Jbar = ca.mmax(J)
+    nwd = ca.norm_2(wd)
+    th1_p = Jbar * (P["c1"] * nwd + nwd ** 2 + ca.norm_2(c.d) / Jbar + ca.norm_2(wd_dot))
+    th2_p = Jbar * (P["c1"] + 2 * nwd + P["c1"] / 2)
+    VR_dot = (c.D(0.5 * ca.dot(Om, J * Om) + 2 * P["kq"] * (1 - et))
+              - (th1_p - c.c["vartheta1_hat"]) * e["vartheta1_hat_dot"] / P["lambda_vartheta1"]
+              - (th2_p - c.c["vartheta2_hat"]) * e["vartheta2_hat_dot"] / P["lambda_vartheta2"])
+    yield ck.inequality("48-52", "V_R' <= -c2 ||Omega||^2 - c1 kq ||q_tilde||^2 with vartheta1, vartheta2 of "
+                        "(48)-(49) (nu_eps = 0)", VR_dot, -P["c2"] * nOm ** 2 - P["c1"] * P["kq"] * ca.dot(qt, qt),
+                        "J_bar = ||J||, d_bar = ||d||/J_bar, evaluated pointwise (the sup of (48)-(49) only "
+                        "helps). With V_R = 1/2 Omega^T J Omega (see 50-51).")
+    t = terms(c)
+    dV1, dV2 = v_dots(c, t)
+    VT_dot, mu2 = vt_dot(c, t, dV1, dV2)
+    d1, d2 = c.k[0], c.k[1]
+    rhs54 = (-(P["k2"] - d1) * t["nth"] ** 2 - (P["um1"] - t["nb"]) * t["nth"]
+             - (P["k3"] - d2) * ca.dot(e["s2"], e["s2"]) - P["epsilon"] * t["ns2"]
+             - P["c2"] * nOm ** 2 - (P["c1"] * P["kq"] - mu2) * ca.dot(qt, qt))
+    yield ck.inequality("53-54", "V' = V_T' + V_R' <= -(k2 - d1)||tanh s1||^2 - (um1 - ||b||)||tanh s1|| "
+                        "- (k3 - d2)||s2||^2 - epsilon ||s2|| - c2 ||Omega||^2 - (c1 kq - mu2)||q_tilde||^2",
+                        VT_dot + VR_dot, rhs54,
+                        "Inherits the gap of (39); (54) also drops the -d2 of (39) from the tanh s1 term.")
+    # Theorem 1's gain conditions for the Section 5 gains: k2 > d1 + d2 and c1 kq > mu2 = 12 g^2/d1
+    p = c.params
+    need_d1 = 12 * p.g ** 2 / (p.c1 * p.kq)
+    from .core import Entry
+    yield Entry("Thm 1", "the gains satisfy k2 > d1 + d2 and c1 kq > mu2 = 12 g^2/d1 (40) for some d1, d2 > 0",
+                "symbolic", "holds" if need_d1 < p.k2 else "violated", need_d1 - p.k2, 0,
+                f"c1 kq > 12 g^2/d1 needs d1 > 12 g^2/(c1 kq) = {need_d1:.4g}, and k2 > d1 + d2 needs "
+                f"d1 < k2 = {p.k2:g}: no d1 exists for the Section 5 gains (residual = {need_d1:.4g} - "
+                f"{p.k2:g}). The Lyapunov argument cannot apply to the printed gains as stated.")

@@ -1,0 +1,218 @@
+"""The machinery of the verifier: the closed-loop context, the sampler, and the checks.
+
+Every check is built on the expressions the package itself computes
+(closed_loop.controller_expressions, plant.plant_rhs), differentiated exactly with
+CasADi along the closed-loop vector field:
+
+    D(e) = de/dz . z',   z = [x, xc, ref],   z' = [plant(x, T, Gamma, b, d), xc_dot, ref_dot]
+
+with ref_dot = [v_d, a_d, j_d, snap].  The reference values, their fourth
+derivative ``snap``, the disturbances b, d and the true m, J are free symbols, so
+an identity checked here holds for any reference and disturbance, not only
+Section 5's.  Claims are then evaluated at random points of the theorem's domain.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..closed_loop import controller_expressions
+from ..layout import NPAR, NREF, NX, NXC, PAR, REF, X, XC
+from ..params import Params
+from ..plant import plant_rhs
+
+TOL_IDENTITY = 1e-9     # relative residual counted as rounding
+TOL_INEQUALITY = 1e-10  # relative slack counted as rounding for an inequality
+MISPRINT_MIN = 1e-4     # a printed form "leaves a residual far from rounding" above this
+
+
+def fmt_residual(r: float) -> str:
+    """A residual for reading: rounding-level values as a bound, so that the text does not
+    change with the last bits of a libm or NumPy version (the JSON keeps the exact value)."""
+    if abs(r) < 1e-9:
+        return "|r| < 1e-9"
+    return f"{r:.3g}"
+
+
+@dataclass
+class Entry:
+    equation: str
+    claim: str
+    method: str          # "symbolic" | "sampled-identity" | "sampled-inequality"
+    status: str          # "holds" | "misprint" | "violated"
+    residual: float
+    samples: int
+    note: str = ""
+
+    def to_dict(self):
+        return asdict(self)
+
+
+class Context:
+    """Symbols of the closed loop and the derivative D along it."""
+
+    def __init__(self, params: Params | None = None):
+        self.params = params or Params(nu_eps=0.0)      # the paper's law exactly
+        self.x = ca.SX.sym("x", NX)
+        self.xc = ca.SX.sym("xc", NXC)
+        self.ref = ca.SX.sym("ref", NREF)
+        self.snap = ca.SX.sym("snap", 3)
+        self.b = ca.SX.sym("b", 3)
+        self.d = ca.SX.sym("d", 3)
+        self.m = ca.SX.sym("m")
+        self.J = ca.SX.sym("J", 3)
+        self.par = ca.SX.sym("par", NPAR)
+        # constants of the proof that the law does not know: delta1, delta2 of (21),
+        # vartheta1, vartheta2 of (48)-(49), mu1 of (35) (set per sample by the checks)
+        self.k = ca.SX.sym("k", 5)
+        self.inputs = [self.x, self.xc, self.ref, self.snap, self.b, self.d, self.m, self.J, self.par, self.k]
+
+        self.P = PAR.split(self.par)
+        self.s = X.split(self.x)
+        self.c = XC.split(self.xc)
+        self.r = REF.split(self.ref)
+        e = controller_expressions(self.x, self.xc, self.ref, self.par)
+        self.e = e
+        g = self.P["g"]
+        plant_par = ca.vertcat(self.m, self.J, g)
+        self.x_dot = plant_rhs(self.x, e["T"], e["Gamma"], ca.vertcat(self.b, self.d), plant_par)
+        self.xc_dot = e["xc_dot"]
+        self.ref_dot = ca.vertcat(self.r["v_d"], self.r["a_d"], self.r["j_d"], self.snap)
+        self._z = ca.vertcat(self.x, self.xc, self.ref)
+        self._z_dot = ca.vertcat(self.x_dot, self.xc_dot, self.ref_dot)
+        self.theta = 1 / self.m                              # true 1/m
+        self.theta_tilde = self.theta - e["theta_hat"]       # theta_tilde = theta_bar_tilde
+
+    def D(self, expr):
+        """Exact time derivative of expr along the closed loop."""
+        return ca.jtimes(expr, self._z, self._z_dot)
+
+
+class Sampler:
+    """Random points of the domain Theorem 1 assumes (Section 5 gains, nu_eps = 0).
+
+    x: p, v in [-10, 10]^3 and [-5, 5]^3 m(/s) around the reference, Q uniform on S^3,
+    omega in [-3, 3]^3 rad/s, and for a third of the points v set so that ||s1|| is 1e-5 .. 1e-1
+    (near the sliding surface, where Phi1 has its high gain); u in [-3 Um, 3 Um]^3 (so |F_i| < Um, (9)); kappa1, kappa2 in
+    [0.01, 2] (> 0, Sec. 4); mu1_hat in [0, 50]; theta_bar_hat in [-(B + eps), B + eps]
+    (Lemma 1 p1); vartheta_hat in [0, 5].  Reference: p_d, v_d, j_d, snap in [-3, 3]^3,
+    ||a_d|| <= Um - um1 (Assumption 2).  ||b|| < um1 (Assumption 2), d in [-0.5, 0.5]^3 N m;
+    true m in [1/14, 1/6] kg so that |theta_bar| <= B (Remark 1); J_i in [0.05, 1] kg m^2.
+    k = (delta1, delta2, vartheta1, vartheta2, mu1) with delta_i in [0.01, 1] and
+    vartheta_i, mu1 in [0, 20] (overridden where a check sets them as the paper defines).
+    """
+
+    def __init__(self, params: Params, n: int, seed: int = 0):
+        rng = np.random.default_rng(seed)
+        P = params
+        self.n = n
+
+        def box(lo, hi, k):
+            return rng.uniform(lo, hi, (n, k))
+
+        q = rng.normal(size=(n, 4))
+        q /= np.linalg.norm(q, axis=1, keepdims=True)
+        ref = box(-3, 3, NREF)
+        a = rng.normal(size=(n, 3))
+        a *= (rng.uniform(0, 1, (n, 1)) * (P.Um - P.um1)) / np.linalg.norm(a, axis=1, keepdims=True)
+        ref[:, 6:9] = a
+        b = rng.normal(size=(n, 3))
+        b *= rng.uniform(0, 0.999 * P.um1, (n, 1)) / np.linalg.norm(b, axis=1, keepdims=True)
+        x = np.c_[ref[:, 0:3] + box(-10, 10, 3), ref[:, 3:6] + box(-5, 5, 3), q, box(-3, 3, 3)]
+        # A third of the points near the sliding surface s1 = v_tilde + k1 p_tilde ~ 0, where
+        # Phi1 (16) has its high gain um1/(kappa1 sigma1): scales 1e-5 .. 1e-1.
+        near = np.arange(n) % 3 == 0
+        s1 = rng.normal(size=(n, 3)) * 10 ** rng.uniform(-5, -1, (n, 1))
+        p_tilde = x[:, 0:3] - ref[:, 0:3]
+        x[near, 3:6] = (ref[:, 3:6] - P.k1 * p_tilde + s1)[near]
+        xc = np.c_[box(-3 * P.Um, 3 * P.Um, 3), box(0.01, 2, 2), box(0, 50, 1),
+                   box(-(P.proj_B + P.proj_eps), P.proj_B + P.proj_eps, 1), box(0, 5, 2)]
+        theta_true = P.theta0 + rng.uniform(-P.proj_B, P.proj_B, n)
+        self.values = [x, xc, ref, box(-3, 3, 3), b, box(-0.5, 0.5, 3), (1 / theta_true)[:, None],
+                       box(0.05, 1, 3), np.tile(P.controller_vector(), (n, 1)),
+                       np.c_[box(0.01, 1, 2), box(0, 20, 3)]]
+
+    def evaluate(self, ctx: Context, exprs):
+        """Evaluate expressions (of ctx.inputs) at every sample: list of (n, size) arrays."""
+        f = ca.Function("f", ctx.inputs, [ca.densify(ca.vec(e)) for e in exprs], {"cse": True})
+        out = f.map(self.n, "serial")(*[v.T for v in self.values])
+        out = out if isinstance(out, (list, tuple)) else [out]
+        return [np.array(o).T for o in out]
+
+
+def _rel(a, b):
+    """|a - b| / max(1, |a|, |b|); non-finite values count as an infinite residual."""
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        r = np.abs(a - b) / np.maximum(1.0, np.maximum(np.abs(a), np.abs(b)))
+    return np.where(np.isfinite(r), r, np.inf)
+
+
+def _rel_global(a, b):
+    """max |a - b| / max(|a|, |b|) over all samples: the size of an error relative to the quantity."""
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        scale = max(float(np.max(np.abs(a))), float(np.max(np.abs(b))), 1e-300)
+        r = float(np.max(np.abs(a - b))) / scale
+    return r if np.isfinite(r) else float("inf")
+
+
+def _structurally_zero(expr) -> bool:
+    try:
+        return bool(ca.simplify(ca.densify(expr)).is_zero())
+    except Exception:  # noqa: BLE001 - simplification is best effort
+        return False
+
+
+class Checker:
+    """Builds Entries from expressions; one Checker per report run."""
+
+    def __init__(self, ctx: Context, sampler: Sampler):
+        self.ctx, self.sampler = ctx, sampler
+
+    def _residual(self, lhs, rhs):
+        a, b = self.sampler.evaluate(self.ctx, [lhs, rhs])
+        return float(np.max(_rel(a, b))) if a.size else 0.0, a, b
+
+    def identity(self, eq, claim, lhs, rhs, note=""):
+        """lhs == rhs at every sample (and symbolically, where CasADi reduces it to zero)."""
+        res, a, b = self._residual(lhs, rhs)
+        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+            res = float("inf")
+        method = "symbolic" if _structurally_zero(lhs - rhs) else "sampled-identity"
+        status = "holds" if res <= TOL_IDENTITY else "violated"
+        return Entry(eq, claim, method, status, res, self.sampler.n, note)
+
+    def misprint(self, eq, claim, lhs, printed, corrected, note):
+        """The printed form leaves a large residual and the corrected one a rounding-level one.
+
+        ``printed`` and ``corrected`` are right-hand sides compared with ``lhs``, or
+        (lhs, rhs) pairs where the correction is on the left (e.g. a Lyapunov function)."""
+        lp, rp = printed if isinstance(printed, tuple) else (lhs, printed)
+        lc, rc = corrected if isinstance(corrected, tuple) else (lhs, corrected)
+        a, b = self.sampler.evaluate(self.ctx, [lp, rp])
+        r_printed = _rel_global(a, b)
+        r_corr, _, _ = self._residual(lc, rc)
+        if r_corr <= TOL_IDENTITY and r_printed >= MISPRINT_MIN:
+            status = "misprint"
+        elif r_printed <= TOL_IDENTITY:
+            status = "holds"
+        else:
+            status = "violated"
+        note = (f"{note} Printed form: residual {fmt_residual(r_printed)} (relative to the size of the "
+                f"quantity); corrected form: residual {fmt_residual(r_corr)}.")
+        return Entry(eq, claim, "sampled-identity", status, r_corr if status == "misprint" else r_printed,
+                     self.sampler.n, note.strip())
+
+    def inequality(self, eq, claim, lhs, rhs, note=""):
+        """lhs <= rhs at every sample; residual = worst relative excess max((lhs - rhs)/scale)."""
+        a, b = self.sampler.evaluate(self.ctx, [lhs, rhs])
+        excess = (a - b) / np.maximum(1.0, np.maximum(np.abs(a), np.abs(b)))
+        res = float(np.max(excess)) if excess.size else 0.0
+        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+            res = float("inf")
+        status = "holds" if res <= TOL_INEQUALITY else "violated"
+        if status == "violated":
+            frac = float(np.mean(np.any(excess > TOL_INEQUALITY, axis=1)))
+            note = f"{note} Fails at {100 * frac:.1f}% of the samples.".strip()
+        return Entry(eq, claim, "sampled-inequality", status, res, self.sampler.n, note)

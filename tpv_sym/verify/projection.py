@@ -1,0 +1,39 @@
+"""Lemma 1: properties p1-p4 of the smooth projection (6)-(8), on the code's Upsilon (38)."""
+import casadi as ca
+
+from .. import quaternion as quat
+from ..projection import proj
+
+ZHAT = ca.DM([0, 0, 1])
+
+
+def entries(ck):
+    c = ck.ctx
+    e, P = c.e, c.P
+    Ups = -e["T"] * ca.dot(ca.tanh(e["s1"]), quat.rotation(c.s["q"]).T @ ZHAT)      # (38)
+    B, eps, dl, n = P["proj_B"], P["proj_eps"], P["proj_delta"], P["proj_n"]
+    th = c.c["theta_bar_hat"]
+
+    def pr(u, t):
+        return proj(u, t, B, eps, dl, n)
+
+    edge = ca.sign(th) * (B + eps)
+    yield ck.inequality("6-8 p1", "||theta_hat|| <= B + eps: at ||theta_hat|| = B + eps, theta_hat proj(Upsilon, "
+                        "theta_hat) <= 0, so the bound is invariant", edge * pr(Ups, edge), 0 * th,
+                        "Checked on the boundary with the code's Upsilon (38); a trajectory starting inside "
+                        "cannot leave.")
+    theta_bar = 1 / c.m - P["theta0"]
+    tt = theta_bar - th
+    yield ck.inequality("6-8 p2", "theta_tilde^T proj(Upsilon, theta_hat) >= theta_tilde^T Upsilon",
+                        tt * Ups, tt * pr(Ups, th), "For |theta_bar| <= B (Remark 1) and |theta_hat| <= B + eps.")
+    yield ck.inequality("6-8 p3", "||proj|| <= ||Upsilon|| (1 + (B + eps)/B)^2 + (B + eps)/(2 B^2) delta",
+                        ca.fabs(pr(Ups, th)), ca.fabs(Ups) * (1 + (B + eps) / B) ** 2 + (B + eps) / (2 * B**2) * dl,
+                        "The derivation gives the tighter ||Upsilon|| (1 + ((B + eps)/B)^2) + ...; the printed "
+                        "bound is looser, so it holds as well.")
+    ts, us = ca.SX.sym("ts"), ca.SX.sym("us")
+    dpr = ca.Function("dpr", [ts, c.par, us], [ca.jacobian(proj(us, ts, B, eps, dl, n), ts)])
+    h = 1e-14
+    yield ck.identity("6-8 p4", "proj is C^n (n = 1): d proj/d theta_hat is continuous at theta_hat^2 = B^2",
+                      dpr(B * (1 + h), c.par, Ups), dpr(B * (1 - h), c.par, Ups),
+                      "One-sided derivatives at B (1 +- 1e-14), with the code's Upsilon. (7) is printed with the "
+                      "exponent 2 = n + 1 for n = 1; the code uses n + 1.")
