@@ -10,6 +10,9 @@ from .params import ParameterError, Params
 VERIFY_SAMPLES = 1000
 
 
+_RHS = {"sx": "CasADi SX virtual machine", "built": "compiled now", "cached": "compiled, from the cache"}
+
+
 def _summary_lines(result) -> list[str]:
     s = result.summary()
     tc = s["t_conv"]
@@ -18,7 +21,8 @@ def _summary_lines(result) -> list[str]:
              f"final ||p~||: {s['final_p_tilde_norm']:.3g} m at t = {s['t_end']:.4g} s",
              f"min kappa1: {s['min_kappa1']:.6g}   min kappa2: {s['min_kappa2']:.6g}",
              f"final theta_hat: {s['final_theta_hat']:.6g} 1/kg (true 1/m = {1 / result.params.m:.6g})",
-             f"CVODES: {s.get('n_steps', 0)} steps, {s.get('n_rhs', 0)} rhs evaluations, wall {s.get('wall_s', 0):.2f} s"]
+             f"CVODES: {s.get('n_steps', 0)} steps, {s.get('n_rhs', 0)} rhs evaluations, wall {s.get('wall_s', 0):.2f} s"
+             f" (right-hand side: {_RHS.get(result.stats.get('rhs'), '?')})"]
     return lines
 
 

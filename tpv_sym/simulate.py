@@ -157,7 +157,7 @@ class _Integrators:
     integrator serves every chunk of the same length.
     """
 
-    def __init__(self, reference, disturbance, dt, opts):
+    def __init__(self, reference, disturbance, dt, opts, compiled=False):
         f = closed_loop_function(reference, disturbance)
         tau = ca.SX.sym("tau")
         z = ca.SX.sym("z", NX + NXC)
@@ -166,11 +166,15 @@ class _Integrators:
         pp = ca.SX.sym("plant_par", f.size1_in(3))
         self.dae = {"t": tau, "x": z, "p": ca.vertcat(t_off, par, pp), "ode": f(t_off + tau, z, par, pp)}
         self.dt, self.opts, self.cache = dt, opts, {}
+        self.oracle, self.build = self.dae, {"source": "sx", "build_s": 0.0}
+        if compiled:
+            from .compiled import compiled_dae
+            self.oracle, self.build = compiled_dae(self.dae)
 
     def get(self, n):
         if n not in self.cache:
             grid = self.dt * np.arange(1, n + 1)
-            self.cache[n] = ca.integrator(f"tpv_cvodes_{n}", "cvodes", self.dae, 0.0, grid, self.opts)
+            self.cache[n] = ca.integrator(f"tpv_cvodes_{n}", "cvodes", self.oracle, 0.0, grid, self.opts)
         return self.cache[n]
 
 
@@ -232,8 +236,8 @@ def _diagnose(z) -> tuple[str, str] | None:
 
 def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x0=None,
              t_final: float = 100.0, dt: float = 0.01, reference=None, disturbance=None,
-             rtol: float = 1e-8, atol: float = 1e-8, chunk: float = 1.0,
-             max_num_steps: int = 20000) -> SimulationResult:
+             rtol: float = 1e-8, atol: float = 1e-8, chunk: float = 0.25,
+             max_num_steps: int = 20000, compiled: bool | None = None) -> SimulationResult:
     """Simulate the closed loop (1), (9)-(47), (63)-(64) with CVODES.
 
     params      Params (default: Section 5).  Validated, with Assumption 2 checked
@@ -242,7 +246,14 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     t_final     horizon [s] (> 0); ``dt`` the output step [s].
     reference   reference.Reference (default: the Section 5 helix).
     disturbance disturbances.Disturbance (default: Section 5).
-    rtol, atol  CVODES tolerances; ``chunk`` the length [s] integrated per call.
+    rtol, atol  CVODES tolerances; ``chunk`` the length [s] integrated per call (CVODES
+                restarts at each chunk; 0.25 s gives the fewest steps on Section 5:
+                60k against 68k for 1 s and 88k for 5 s, because the restarts reset the
+                step-size controller after the chattering of the boundary layers).
+    compiled    integrate a gcc-compiled right-hand side and Jacobian (compiled.py, cached
+                across processes); None: whenever a C compiler is available.  Same
+                expressions, same trajectory within the tolerances; False uses CasADi's
+                SX virtual machine.
     """
     params = (params or Params()).validate()
     reference = reference or ref_mod.helix()
@@ -264,7 +275,10 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     n_chunk = max(1, int(round(chunk / dt)))
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": max_num_steps,
             "disable_internal_warnings": True, "show_eval_warnings": False}
-    integ = _Integrators(reference, disturbance, dt, opts)
+    if compiled is None:
+        from .compiled import compiler_available
+        compiled = compiler_available()
+    integ = _Integrators(reference, disturbance, dt, opts, compiled=bool(compiled))
     p_fixed = np.concatenate([params.controller_vector(), params.plant_vector()])
 
     z = np.concatenate([x0, params.xc0()])
@@ -301,6 +315,8 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
         z = Z[-1]
         k += n
     stats["wall_s"] = time.perf_counter() - wall0
+    stats["rhs"] = integ.build["source"]          # "sx", "built" (compiled now) or "cached"
+    stats["build_s"] = integ.build["build_s"]
 
     Z = np.array(Z)
     t = dt * np.arange(Z.shape[0])
