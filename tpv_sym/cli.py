@@ -10,7 +10,8 @@ from .params import ParameterError, Params
 VERIFY_SAMPLES = 1000
 
 
-_RHS = {"sx": "CasADi SX virtual machine", "built": "compiled now", "cached": "compiled, from the cache"}
+_RHS = {"sx": "CasADi SX virtual machine", "built": "compiled now", "cached": "compiled, from the cache",
+        "in-process": "already built in this process"}
 
 
 def _summary_lines(result) -> list[str]:

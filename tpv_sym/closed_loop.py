@@ -82,11 +82,11 @@ def plant_function() -> ca.Function:
                        ["x", "thrust", "torque", "dist", "plant_par"], ["x_dot"], CSE)
 
 
-def closed_loop_expressions(t, x, xc, par, plant_par, reference, disturbance):
-    """z' = [x', xc'] of the closed loop at time t, as expressions."""
+def closed_loop_expressions(t, x, xc, par, plant_par, reference, disturbance, dist_scale=1):
+    """z' = [x', xc'] of the closed loop at time t, as expressions (disturbance times dist_scale)."""
     ref = reference.function(t)
     T, Gamma, xc_dot = controller_function()(x, xc, ref, par)
-    x_dot = plant_function()(x, T, Gamma, disturbance.function(t), plant_par)
+    x_dot = plant_function()(x, T, Gamma, dist_scale * disturbance.function(t), plant_par)
     return x_dot, xc_dot
 
 

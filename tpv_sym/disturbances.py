@@ -6,6 +6,8 @@ A user disturbance is, like a reference, a CasADi expression of time:
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 import numpy as np
 
@@ -35,6 +37,12 @@ class Disturbance:
         t = ca.SX.sym("t")
         return cls(b(t), d(t), t, name)
 
+    def scaled(self, k: float) -> "Disturbance":
+        """The same disturbance times k (b and d alike)."""
+        t = ca.SX.sym("t")
+        e = k * ca.substitute(self.expr, self.t, t)
+        return Disturbance(e[0:3], e[3:6], t, f"{self.name} x {k:g}")
+
     def evaluate(self, times) -> np.ndarray:
         times = np.atleast_1d(np.asarray(times, dtype=float))
         return np.asarray(self.function.map(times.size)(times.reshape(1, -1))).T
@@ -45,6 +53,7 @@ class Disturbance:
         return float(np.max(np.linalg.norm(self.evaluate(times)[:, 0:3], axis=1)))
 
 
+@lru_cache(maxsize=None)
 def section5() -> Disturbance:
     """Section 5: b = (0.2 sin 0.2t, 0.1 cos 0.1t, 0.15 cos 0.01t),
     d = (0.1 sin 0.5t, 0.1 cos t, -0.15 cos 0.25t)."""

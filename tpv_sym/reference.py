@@ -17,6 +17,8 @@ or ``Reference(expr, t)`` for an expression ``expr`` (3x1) of an SX symbol ``t``
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 import numpy as np
 
@@ -77,6 +79,7 @@ class Reference:
         return float(np.max(np.linalg.norm(self.evaluate(times)[:, 6:9], axis=1)))
 
 
+@lru_cache(maxsize=None)
 def helix() -> Reference:
     """Section 5: p_d(t) = (2 sin(t/pi), 2 cos(t/pi), 0.1 t) [m]."""
     return Reference.from_callable(

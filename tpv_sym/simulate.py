@@ -18,8 +18,8 @@ import numpy as np
 
 from . import disturbances as dist_mod
 from . import reference as ref_mod
-from .closed_loop import SIGNALS, closed_loop_function, signals_function
-from .layout import NX, NXC, X, XC
+from .closed_loop import SIGNALS, closed_loop_expressions, signals_function
+from .layout import NPAR, NPLANT_PAR, NX, NXC, X, XC
 from .params import ParameterError, Params
 
 DEFAULT_SEED = 9          # the first seed from 0 that converges; see README, "The default seed"
@@ -38,14 +38,15 @@ def random_unit_quaternion(rng) -> np.ndarray:
                      b * math.sin(2 * math.pi * u3), b * math.cos(2 * math.pi * u3)])
 
 
-def initial_state(seed: int = DEFAULT_SEED) -> np.ndarray:
+def initial_state(seed: int = DEFAULT_SEED, p0_box: float = P0_BOX, v0_box: float = V0_BOX) -> np.ndarray:
     """x(0) drawn as in Section 5 from numpy.random.default_rng(seed):
-    p(0) ~ U[-10, 10]^3, v(0) ~ U[-2, 2]^3, Q(0) uniform on S^3, omega(0) = (0.1, 0.2, 0.03)."""
+    p(0) ~ U[-10, 10]^3, v(0) ~ U[-2, 2]^3, Q(0) uniform on S^3, omega(0) = (0.1, 0.2, 0.03).
+    (The boxes can be widened or narrowed for batch studies.)"""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ParameterError("seed", f"must be a non-negative integer, got {seed!r}")
     rng = np.random.default_rng(int(seed))
-    p0 = rng.uniform(-P0_BOX, P0_BOX, 3)
-    v0 = rng.uniform(-V0_BOX, V0_BOX, 3)
+    p0 = rng.uniform(-p0_box, p0_box, 3)
+    v0 = rng.uniform(-v0_box, v0_box, 3)
     q0 = random_unit_quaternion(rng)
     return np.concatenate([p0, v0, q0, OMEGA0])
 
@@ -78,7 +79,7 @@ class SimulationResult:
             "failed" (integration stopped early; ``reason`` says why, and the
             arrays hold everything up to the last good output time).
     reason_code: "" or one of "F_saturation", "kappa1_zero", "kappa2_zero",
-            "step_size", "too_much_work", "nan", "cvodes", "not_converged".
+            "theta_hat_zero", "step_size", "too_much_work", "nan", "cvodes", "not_converged".
     """
 
     t: np.ndarray
@@ -154,17 +155,19 @@ class _Integrators:
     """CVODES integrators of the closed loop over a fixed local grid, built once per length.
 
     The time of the ODE is t = t_offset + tau, with t_offset a parameter, so one
-    integrator serves every chunk of the same length.
+    integrator serves every chunk of the same length; the disturbance gain is a
+    parameter too, so a batch study that scales b and d reuses one compiled library.
     """
 
     def __init__(self, reference, disturbance, dt, opts, compiled=False):
-        f = closed_loop_function(reference, disturbance)
         tau = ca.SX.sym("tau")
         z = ca.SX.sym("z", NX + NXC)
         t_off = ca.SX.sym("t_off")
-        par = ca.SX.sym("par", f.size1_in(2))
-        pp = ca.SX.sym("plant_par", f.size1_in(3))
-        self.dae = {"t": tau, "x": z, "p": ca.vertcat(t_off, par, pp), "ode": f(t_off + tau, z, par, pp)}
+        par = ca.SX.sym("par", NPAR)
+        pp = ca.SX.sym("plant_par", NPLANT_PAR)
+        k = ca.SX.sym("dist_scale")
+        x_dot, xc_dot = closed_loop_expressions(t_off + tau, z[:NX], z[NX:], par, pp, reference, disturbance, k)
+        self.dae = {"t": tau, "x": z, "p": ca.vertcat(t_off, par, pp, k), "ode": ca.vertcat(x_dot, xc_dot)}
         self.dt, self.opts, self.cache = dt, opts, {}
         self.oracle, self.build = self.dae, {"source": "sx", "build_s": 0.0}
         if compiled:
@@ -176,6 +179,23 @@ class _Integrators:
             grid = self.dt * np.arange(1, n + 1)
             self.cache[n] = ca.integrator(f"tpv_cvodes_{n}", "cvodes", self.oracle, 0.0, grid, self.opts)
         return self.cache[n]
+
+
+# Integrators of recent (reference, disturbance, settings), so that repeated runs in one
+# process (batch workers, examples) do not rebuild them.  The key holds the objects alive.
+_INTEGRATOR_CACHE: dict = {}
+
+
+def _integrators(reference, disturbance, dt, opts, compiled) -> _Integrators:
+    key = (reference, disturbance, dt, tuple(sorted(opts.items())), compiled)
+    if key not in _INTEGRATOR_CACHE:
+        if len(_INTEGRATOR_CACHE) >= 8:
+            _INTEGRATOR_CACHE.pop(next(iter(_INTEGRATOR_CACHE)))
+        _INTEGRATOR_CACHE[key] = _Integrators(reference, disturbance, dt, opts, compiled)
+        _INTEGRATOR_CACHE[key].fresh = True
+    else:
+        _INTEGRATOR_CACHE[key].fresh = False
+    return _INTEGRATOR_CACHE[key]
 
 
 _CVODES_HINTS = {
@@ -222,7 +242,7 @@ def _cvodes_failure(err, z, t, dt, reference, params) -> tuple[str, str]:
     return code, text
 
 
-def _diagnose(z) -> tuple[str, str] | None:
+def _diagnose(z, theta0) -> tuple[str, str] | None:
     """(reason_code, reason) if the state z has left the theorem's domain, else None."""
     if not np.all(np.isfinite(z)):
         return "nan", "non-finite state"
@@ -231,13 +251,16 @@ def _diagnose(z) -> tuple[str, str] | None:
         return "kappa1_zero", "kappa1 reached 0 (Phi1 (16) becomes singular as kappa1 -> 0, Sec. 4)"
     if xc[XC.index("kappa2")] <= 0:
         return "kappa2_zero", "kappa2 reached 0 (Phi2 (30) becomes singular as kappa2 -> 0, Sec. 4)"
+    if theta0 + xc[XC.index("theta_bar_hat")] <= 0:
+        return "theta_hat_zero", "theta_hat reached 0 (T = ||F - g zhat||/theta_hat (63) is singular)"
     return None
 
 
 def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x0=None,
              t_final: float = 100.0, dt: float = 0.01, reference=None, disturbance=None,
              rtol: float = 1e-8, atol: float = 1e-8, chunk: float = 0.25,
-             max_num_steps: int = 20000, compiled: bool | None = None) -> SimulationResult:
+             max_num_steps: int = 20000, compiled: bool | None = None,
+             dist_scale: float = 1.0) -> SimulationResult:
     """Simulate the closed loop (1), (9)-(47), (63)-(64) with CVODES.
 
     params      Params (default: Section 5).  Validated, with Assumption 2 checked
@@ -245,7 +268,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     seed / x0   x(0) is ``initial_state(seed)`` unless ``x0`` (13 numbers) is given.
     t_final     horizon [s] (> 0); ``dt`` the output step [s].
     reference   reference.Reference (default: the Section 5 helix).
-    disturbance disturbances.Disturbance (default: Section 5).
+    disturbance disturbances.Disturbance (default: Section 5); ``dist_scale`` multiplies it.
     rtol, atol  CVODES tolerances; ``chunk`` the length [s] integrated per call (CVODES
                 restarts at each chunk; 0.25 s gives the fewest steps on Section 5:
                 60k against 68k for 1 s and 88k for 5 s, because the restarts reset the
@@ -258,6 +281,9 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     params = (params or Params()).validate()
     reference = reference or ref_mod.helix()
     disturbance = disturbance or dist_mod.section5()
+    if isinstance(dist_scale, bool) or not isinstance(dist_scale, (int, float)) or not math.isfinite(dist_scale) \
+            or dist_scale < 0:
+        raise ParameterError("dist_scale", f"must be a finite number >= 0, got {dist_scale!r}")
     for name, val in (("t_final", t_final), ("dt", dt), ("rtol", rtol), ("atol", atol), ("chunk", chunk)):
         if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
             raise ParameterError(name, f"must be a finite number > 0, got {val!r}")
@@ -265,7 +291,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
         raise ParameterError("dt", f"output step {dt} exceeds t_final {t_final}")
     # Assumption 2 bounds b and v_d' for all t > 0: sampled on a 10 ms grid over at least 1000 s.
     t_check = max(t_final, ASSUMPTION2_WINDOW)
-    params.check_assumption2(disturbance.sup_b(t_check), reference.sup_acceleration(t_check))
+    params.check_assumption2(dist_scale * disturbance.sup_b(t_check), reference.sup_acceleration(t_check))
     if x0 is None:
         x0 = initial_state(seed)
     else:
@@ -273,13 +299,14 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
 
     n_total = int(round(t_final / dt))
     n_chunk = max(1, int(round(chunk / dt)))
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": max_num_steps,
+    # lapacklu: dense LU for the 22x22 Newton matrix, ~10% faster here than the default QR
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": max_num_steps, "linear_solver": "lapacklu",
             "disable_internal_warnings": True, "show_eval_warnings": False}
     if compiled is None:
         from .compiled import compiler_available
         compiled = compiler_available()
-    integ = _Integrators(reference, disturbance, dt, opts, compiled=bool(compiled))
-    p_fixed = np.concatenate([params.controller_vector(), params.plant_vector()])
+    integ = _integrators(reference, disturbance, dt, opts, bool(compiled))
+    p_fixed = np.concatenate([params.controller_vector(), params.plant_vector(), [dist_scale]])
 
     z = np.concatenate([x0, params.xc0()])
     Z = [z]
@@ -301,7 +328,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
                 zk = one[0]
                 zs.append(zk)
         for zj in zs:
-            why = _diagnose(zj)
+            why = _diagnose(zj, params.theta0)
             if why:
                 status, code, reason = "failed", why[0], f"{why[1]} at t = {len(Z) * dt:.4g} s"
                 break
@@ -315,8 +342,8 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
         z = Z[-1]
         k += n
     stats["wall_s"] = time.perf_counter() - wall0
-    stats["rhs"] = integ.build["source"]          # "sx", "built" (compiled now) or "cached"
-    stats["build_s"] = integ.build["build_s"]
+    stats["rhs"] = integ.build["source"] if integ.fresh else "in-process"   # sx | built | cached | in-process
+    stats["build_s"] = integ.build["build_s"] if integ.fresh else 0.0
 
     Z = np.array(Z)
     t = dt * np.arange(Z.shape[0])
@@ -332,7 +359,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
                               reason_code=code,
                               params=params, x0=x0, seed=seed, t_final=float(t_final), stats=stats,
                               settings={"dt": dt, "rtol": rtol, "atol": atol, "chunk": chunk,
-                                        "max_num_steps": max_num_steps})
+                                        "max_num_steps": max_num_steps, "dist_scale": dist_scale})
     if status != "failed":
         if result.t_conv is None:
             result.status, result.reason_code, result.reason = "not_converged", "not_converged", (

@@ -1,0 +1,232 @@
+"""Monte Carlo studies over the Section 5 initial conditions (``tpv-sym montecarlo``).
+
+Run i draws x(0) = initial_state(seed + i), the same draw ``tpv-sym simulate --seed
+<seed + i>`` makes, so every row of runs.csv is reproducible alone.  Optionally the
+true mass and inertia are perturbed within Assumptions 1 and 3 and the disturbances
+scaled within Assumptions 2 and 4 (drawn from the same per-run seed, recorded in the
+row).  Runs go through any ``concurrent.futures.Executor``: local processes by
+default, or Dask distributed (``pip install tpv_sym[dask]``).  Rows are written as
+runs finish; Ctrl-C stops cleanly and keeps them.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .params import ParameterError, Params
+
+ROW_FIELDS = ["index", "seed", "p0x", "p0y", "p0z", "v0x", "v0y", "v0z", "q0x", "q0y", "q0z", "q0w",
+              "status", "reason", "t_fail", "t_conv", "final_error", "max_F_over_Um", "min_kappa1",
+              "min_kappa2", "wall_s"]
+PERTURB_FIELDS = ["m", "Jx", "Jy", "Jz", "dist_scale"]
+
+
+@dataclass(frozen=True)
+class Study:
+    """What a batch runs: n draws from ``seed``, with optional perturbations."""
+
+    n: int
+    seed: int = 0
+    t_final: float = 100.0
+    params: Params = field(default_factory=Params)
+    p0_box: float = 10.0           # p(0) in [-p0_box, p0_box]^3 (Section 5: 10)
+    v0_box: float = 2.0            # v(0) in [-v0_box, v0_box]^3 (Section 5: 2)
+    perturb_mass: float = 0.0      # relative spread of the true m, kept within Assumption 1
+    perturb_inertia: float = 0.0   # relative spread of the true J (Assumption 3)
+    dist_scale_max: float = 1.0    # b, d scaled by U[dist_scale_min, dist_scale_max]
+    dist_scale_min: float = 1.0
+
+    @property
+    def perturbed(self) -> bool:
+        return bool(self.perturb_mass or self.perturb_inertia or self.dist_scale_max != 1.0
+                    or self.dist_scale_min != 1.0)
+
+    def validate(self) -> "Study":
+        self.params.validate()
+        if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 1:
+            raise ParameterError("n", f"must be a positive integer, got {self.n!r}")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ParameterError("seed", f"must be a non-negative integer, got {self.seed!r}")
+        for name in ("t_final", "p0_box", "v0_box"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ParameterError(name, f"must be a finite number > 0, got {v!r}")
+        if not 0 <= self.perturb_mass < 1 or not 0 <= self.perturb_inertia < 1:
+            raise ParameterError("perturb_mass", "relative perturbations must be in [0, 1)")
+        if not 0 <= self.dist_scale_min <= self.dist_scale_max:
+            raise ParameterError("dist_scale_max", "need 0 <= dist_scale_min <= dist_scale_max")
+        return self
+
+
+def run_spec(study: Study, index: int) -> dict:
+    """The draw of run ``index``: seed, x(0), and the perturbed plant and disturbance scale."""
+    from .simulate import initial_state
+    seed = study.seed + index
+    x0 = initial_state(seed, study.p0_box, study.v0_box)     # tpv-sym simulate --seed <seed> draws the same
+    P = study.params
+    m, J, scale = P.m, tuple(P.J), 1.0
+    if study.perturbed:
+        prng = np.random.default_rng([seed, 1])               # separate stream: x(0) stays the paper's draw
+        m = P.m * (1 + study.perturb_mass * prng.uniform(-1, 1))
+        J = tuple(float(j * (1 + study.perturb_inertia * prng.uniform(-1, 1))) for j in P.J)
+        scale = float(prng.uniform(study.dist_scale_min, study.dist_scale_max))
+    return {"index": index, "seed": seed, "x0": x0, "m": float(m), "J": J, "dist_scale": scale}
+
+
+def run_one(study: Study, index: int) -> dict:
+    """Simulate run ``index`` and return its row (a dict of ROW_FIELDS, + PERTURB_FIELDS)."""
+    from .disturbances import section5
+    from .simulate import simulate
+    spec = run_spec(study, index)
+    params = study.params.replace(m=spec["m"], J=spec["J"]) if study.perturbed else study.params
+    dist = section5().scaled(spec["dist_scale"]) if spec["dist_scale"] != 1.0 else None
+    t0 = time.perf_counter()
+    try:
+        r = simulate(params, x0=spec["x0"], t_final=study.t_final, disturbance=dist)
+    except ParameterError as e:         # e.g. a scaled disturbance breaking Assumption 2
+        row = _row(spec, "rejected", e.parameter, None, None, math.nan, math.nan, math.nan, math.nan,
+                   time.perf_counter() - t0)
+        return row
+    F = r.signals["F"]
+    row = _row(spec, r.status, r.reason_code if r.status != "converged" else "",
+               float(r.t[-1]) if r.status == "failed" else None, r.t_conv, float(r.p_tilde_norm[-1]),
+               float(np.max(np.abs(F)) / params.Um), float(np.min(r.state("kappa1"))),
+               float(np.min(r.state("kappa2"))), time.perf_counter() - t0)
+    if study.perturbed:
+        row.update({"m": spec["m"], "Jx": spec["J"][0], "Jy": spec["J"][1], "Jz": spec["J"][2],
+                    "dist_scale": spec["dist_scale"]})
+    return row
+
+
+def _row(spec, status, reason, t_fail, t_conv, final_error, max_F, k1, k2, wall):
+    x0 = spec["x0"]
+    row = {"index": spec["index"], "seed": spec["seed"]}
+    for k, name in enumerate(["p0x", "p0y", "p0z", "v0x", "v0y", "v0z", "q0x", "q0y", "q0z", "q0w"]):
+        row[name] = float(x0[k])
+    row.update({"status": status, "reason": reason, "t_fail": t_fail, "t_conv": t_conv,
+                "final_error": final_error, "max_F_over_Um": max_F, "min_kappa1": k1, "min_kappa2": k2,
+                "wall_s": wall})
+    return row
+
+
+class _Progress:
+    def __init__(self, total, stream=sys.stderr):
+        self.total, self.stream, self.t0, self.done = total, stream, time.perf_counter(), 0
+
+    def tick(self):
+        self.done += 1
+        el = time.perf_counter() - self.t0
+        rate = self.done / el if el > 0 else 0.0
+        eta = (self.total - self.done) / rate if rate > 0 else float("inf")
+        self.stream.write(f"\r{self.done}/{self.total} runs, {rate:.2f} runs/s, ETA {eta:.0f} s   ")
+        if self.done == self.total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def make_executor(kind: str = "process", workers: int = 2, address: str | None = None):
+    """A concurrent.futures.Executor: local processes, or Dask (LocalCluster or a scheduler)."""
+    if kind == "process":
+        return ProcessPoolExecutor(max_workers=workers)
+    if kind == "dask":
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ModuleNotFoundError:
+            raise ParameterError("executor", "dask is not installed: pip install 'tpv_sym[dask]'") from None
+        if address:
+            client = Client(address)
+        else:
+            client = Client(LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                         dashboard_address=None))
+        ex = client.get_executor()
+        ex._tpv_client = client              # closed with the executor by run_study
+        return ex
+    raise ParameterError("executor", f"unknown executor {kind!r}; use 'process' or 'dask'")
+
+
+def run_study(study: Study, out_dir, executor=None, progress=True) -> dict:
+    """Run every draw of ``study`` on ``executor`` (default: 2 local processes), writing
+    out_dir/runs.csv as runs finish and out_dir/summary.json at the end (also after Ctrl-C,
+    with ``interrupted: true``).  Returns the summary."""
+    study.validate()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    fields = ROW_FIELDS + (PERTURB_FIELDS if study.perturbed else [])
+    own = executor is None
+    executor = executor or make_executor("process", 2)
+    rows, interrupted = [], False
+    bar = _Progress(study.n) if progress else None
+    t0 = time.perf_counter()
+    with open(out / "runs.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=fields)
+        writer.writeheader()
+        fh.flush()
+        pending = {executor.submit(run_one, study, i) for i in range(study.n)}
+        try:
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for f in done:
+                    row = f.result()
+                    rows.append(row)
+                    writer.writerow({k: _fmt(row.get(k)) for k in fields})
+                    fh.flush()
+                    if bar:
+                        bar.tick()
+        except KeyboardInterrupt:
+            interrupted = True
+            for f in pending:
+                f.cancel()
+            sys.stderr.write(f"\ninterrupted: keeping the {len(rows)} finished runs\n")
+        finally:
+            if own or interrupted:
+                executor.shutdown(wait=not interrupted, cancel_futures=True)
+            client = getattr(executor, "_tpv_client", None)
+            if client is not None:
+                client.close()
+    wall = time.perf_counter() - t0
+    summary = summarize(rows, study, wall, interrupted)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
+
+
+def _fmt(v):
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return "" if math.isnan(v) else repr(v)
+    return v
+
+
+def summarize(rows, study: Study, wall: float, interrupted: bool = False) -> dict:
+    by_status, by_reason = {}, {}
+    for r in rows:
+        by_status[r["status"]] = by_status.get(r["status"], 0) + 1
+        if r["reason"]:
+            by_reason[r["reason"]] = by_reason.get(r["reason"], 0) + 1
+    tc = np.array([r["t_conv"] for r in rows if r["t_conv"] is not None], dtype=float)
+    q = {f"q{int(p * 100):02d}": float(np.quantile(tc, p)) for p in (0.05, 0.25, 0.5, 0.75, 0.95)} if tc.size else {}
+    return {
+        "runs": len(rows), "requested": study.n, "interrupted": interrupted,
+        "converged_fraction": by_status.get("converged", 0) / len(rows) if rows else None,
+        "by_status": by_status, "by_reason": by_reason,
+        "t_conv_quantiles": q, "wall_s": wall, "runs_per_s": len(rows) / wall if wall > 0 else None,
+        "time_in_failing_runs_s": float(sum(r["wall_s"] for r in rows if r["status"] == "failed")),
+        "study": {"n": study.n, "seed": study.seed, "t_final": study.t_final, "p0_box": study.p0_box,
+                  "v0_box": study.v0_box, "perturb_mass": study.perturb_mass,
+                  "perturb_inertia": study.perturb_inertia, "dist_scale_min": study.dist_scale_min,
+                  "dist_scale_max": study.dist_scale_max},
+        "params": study.params.to_dict(),
+    }
+
+
+def read_runs(path) -> list[dict]:
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
