@@ -118,8 +118,8 @@ def _row(spec, status, reason, t_fail, t_conv, final_error, max_F, k1, k2, wall)
 
 
 class _Progress:
-    def __init__(self, total, stream=sys.stderr):
-        self.total, self.stream, self.t0, self.done = total, stream, time.perf_counter(), 0
+    def __init__(self, total, stream=None):
+        self.total, self.stream, self.t0, self.done = total, stream or sys.stderr, time.perf_counter(), 0
 
     def tick(self):
         self.done += 1
@@ -150,6 +150,20 @@ def make_executor(kind: str = "process", workers: int = 2, address: str | None =
         ex._tpv_client = client              # closed with the executor by run_study
         return ex
     raise ParameterError("executor", f"unknown executor {kind!r}; use 'process' or 'dask'")
+
+
+def close_executor(executor, wait=True):
+    """Shut an executor down (cancelling what has not started); close a Dask client we made."""
+    try:
+        executor.shutdown(wait=wait, cancel_futures=True)
+    except TypeError:                      # executors without cancel_futures
+        executor.shutdown(wait=wait)
+    client = getattr(executor, "_tpv_client", None)
+    if client is not None:
+        client.close()
+        cluster = getattr(client, "cluster", None)
+        if cluster is not None:
+            cluster.close()
 
 
 def run_study(study: Study, out_dir, executor=None, progress=True) -> dict:
@@ -187,10 +201,7 @@ def run_study(study: Study, out_dir, executor=None, progress=True) -> dict:
             sys.stderr.write(f"\ninterrupted: keeping the {len(rows)} finished runs\n")
         finally:
             if own or interrupted:
-                executor.shutdown(wait=not interrupted, cancel_futures=True)
-            client = getattr(executor, "_tpv_client", None)
-            if client is not None:
-                client.close()
+                close_executor(executor, wait=not interrupted)
     wall = time.perf_counter() - t0
     summary = summarize(rows, study, wall, interrupted)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")

@@ -41,7 +41,7 @@ def cmd_simulate(args) -> int:
         except ValueError:
             raise ParameterError("x0", f"expected 13 comma-separated numbers, got {args.x0!r}") from None
     result = simulate(params, seed=DEFAULT_SEED if args.seed is None else args.seed, x0=x0,
-                      t_final=args.t_final, dt=args.dt)
+                      t_final=args.t_final, dt=args.dt, dist_scale=args.dist_scale)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     io.write_trajectory(result, out / "trajectory.csv")
@@ -84,6 +84,36 @@ def cmd_verify(args) -> int:
     return 0
 
 
+def cmd_montecarlo(args) -> int:
+    from .batch import Study, close_executor, make_executor, run_study
+
+    params = Params.load(args.params) if args.params else Params()
+    study = Study(n=args.n, seed=args.seed, t_final=args.t_final, params=params, p0_box=args.p0_box,
+                  v0_box=args.v0_box, perturb_mass=args.perturb_mass, perturb_inertia=args.perturb_inertia,
+                  dist_scale_min=args.dist_scale[0], dist_scale_max=args.dist_scale[1]).validate()
+    if args.workers < 1:
+        raise ParameterError("workers", f"must be >= 1, got {args.workers}")
+    executor = make_executor(args.executor, args.workers, args.scheduler)
+    try:
+        summary = run_study(study, args.out, executor)
+    finally:
+        close_executor(executor)
+    out = Path(args.out)
+    frac = summary["converged_fraction"]
+    print(f"{summary['runs']} runs in {summary['wall_s']:.1f} s ({summary['runs_per_s']:.2f} runs/s): "
+          f"converged {summary['by_status'].get('converged', 0)} ({100 * (frac or 0):.1f}%), "
+          f"by status {summary['by_status']}, failure reasons {summary['by_reason']}")
+    q = summary["t_conv_quantiles"]
+    if q:
+        print(f"t_conv quantiles [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in q.items()))
+    print(f"wrote {out / 'runs.csv'} and {out / 'summary.json'}")
+    if args.plot:
+        from .plots import write_study_figures
+        paths = write_study_figures(out / "runs.csv", out, study)
+        print(f"wrote {', '.join(p.name for p in paths)}")
+    return 130 if summary["interrupted"] else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="tpv-sym", description="Kabiri et al. (2017) TPV tracking controller in CasADi")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -94,12 +124,30 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--dt", type=float, default=0.01, help="output step [s] (default 0.01)")
     s.add_argument("--params", default=None, help="TOML or JSON file of parameter overrides")
     s.add_argument("--nu-eps", type=float, default=None, help="smoothing of nu (45); 0 = the paper's law")
+    s.add_argument("--dist-scale", type=float, default=1.0, help="multiply b(t) and d(t) by this (default 1)")
     s.add_argument("--out", default="out", help="output directory (default ./out)")
     s.add_argument("--plot", action="store_true", help="also write Figs. 2-8 as PNG")
     s.set_defaults(func=cmd_simulate)
     c = sub.add_parser("codegen", help="write the C99 controller, plant, reference and parameters")
     c.add_argument("--out", default="generated", help="output directory (default ./generated)")
     c.set_defaults(func=cmd_codegen)
+    mc = sub.add_parser("montecarlo", help="batch study over the Section 5 initial-condition distribution")
+    mc.add_argument("--n", type=int, required=True, help="number of runs")
+    mc.add_argument("--seed", type=int, default=0, help="run i uses seed + i (default 0)")
+    mc.add_argument("--workers", type=int, default=2, help="parallel workers (default 2)")
+    mc.add_argument("--executor", choices=["process", "dask"], default="process")
+    mc.add_argument("--scheduler", default=None, help="Dask scheduler address (default: a LocalCluster)")
+    mc.add_argument("--t-final", type=float, default=100.0)
+    mc.add_argument("--params", default=None, help="TOML or JSON file of parameter overrides")
+    mc.add_argument("--p0-box", type=float, default=10.0, help="p(0) in [-B, B]^3 (default 10, Section 5)")
+    mc.add_argument("--v0-box", type=float, default=2.0, help="v(0) in [-B, B]^3 (default 2, Section 5)")
+    mc.add_argument("--perturb-mass", type=float, default=0.0, help="true m = m (1 + U[-a, a]) (default 0)")
+    mc.add_argument("--perturb-inertia", type=float, default=0.0, help="true J_i = J_i (1 + U[-a, a])")
+    mc.add_argument("--dist-scale", type=float, nargs=2, default=(1.0, 1.0), metavar=("MIN", "MAX"),
+                    help="scale b and d by U[MIN, MAX] (default 1 1)")
+    mc.add_argument("--out", default="mc", help="output directory (default ./mc)")
+    mc.add_argument("--plot", action="store_true", help="region of attraction and t_conv histogram as PNG")
+    mc.set_defaults(func=cmd_montecarlo)
     v = sub.add_parser("verify", help="check the paper's identities and inequalities on the symbolic model")
     v.add_argument("--out", default="report.json", help="JSON report (default report.json; '' for none)")
     v.add_argument("--samples", type=int, default=VERIFY_SAMPLES, help=f"random points per claim (default {VERIFY_SAMPLES})")
