@@ -31,7 +31,8 @@
 #define TPV_PAR_PROJ_DELTA 21
 #define TPV_PAR_PROJ_N 22
 #define TPV_PAR_NU_EPS 23
-#define TPV_N_PAR 24
+#define TPV_PAR_SHORTEST_ROTATION 24
+#define TPV_N_PAR 25
 #define TPV_NX 13
 #define TPV_NXC 9
 #define TPV_NPLANT_PAR 5
@@ -62,6 +63,7 @@ static const double tpv_par_default[TPV_N_PAR] = {
   1.0, /* proj_delta */
   1.0, /* proj_n */
   0.001, /* nu_eps */
+  0.0, /* shortest_rotation */
 };
 
 /* Section 5 plant: m, J (diagonal), g. */

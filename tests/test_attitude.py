@@ -48,3 +48,26 @@ def test_attitude_errors_zero_when_aligned():
     e = law(Q, [0.1, 0.2, 0.3], Q, [0.1, 0.2, 0.3], 1e-3)
     assert np.allclose(np.array(e["Q_tilde"]).ravel(), [0, 0, 0, 1], atol=1e-15)
     assert np.allclose(np.array(e["omega_tilde"]).ravel(), 0, atol=1e-15)
+
+
+def test_shortest_rotation_variant_is_sign_invariant_and_off_by_default():
+    rng = np.random.default_rng(4)
+    assert Params().shortest_rotation == 0
+    for Q, Qd in zip(random_unit_quaternions(rng, 30), random_unit_quaternions(rng, 30)):
+        w, wd = rng.normal(size=3), rng.normal(size=3)
+        P1 = PAR.split(ca.DM(Params(nu_eps=0.0, shortest_rotation=1).controller_vector()))
+        a = attitude_law(ca.DM(Q), ca.DM(w), ca.DM(Qd), ca.DM(wd), 0.1, 0.2, P1)
+        b = attitude_law(ca.DM(-Q), ca.DM(w), ca.DM(Qd), ca.DM(wd), 0.1, 0.2, P1)
+        assert np.allclose(np.array(a["Gamma"]), np.array(b["Gamma"]), atol=1e-14)
+        assert float(a["Q_tilde"][3]) >= 0
+        paper = law(Q, w, Qd, wd, 0.0)                       # the paper's law where eta_tilde >= 0 agrees
+        if float(paper["Q_tilde"][3]) >= 0:
+            assert np.allclose(np.array(paper["Gamma"]), np.array(a["Gamma"]), atol=1e-14)
+
+
+def test_shortest_rotation_variant_converges_where_the_paper_law_saturates():
+    from tpv_sym import simulate
+    paper = simulate(seed=1, t_final=20.0)
+    variant = simulate(Params(shortest_rotation=1), seed=1, t_final=20.0)
+    assert paper.status == "failed" and paper.reason_code == "F_saturation"
+    assert variant.status == "converged" and variant.t_conv < 15.0

@@ -91,11 +91,11 @@ def compare(f_c, f_py, args, n):
         assert rel.max() <= 1e-12, (name, rel.max())
 
 
-@pytest.mark.parametrize("nu_eps", [0.0, 1e-3])
-def test_controller_equals_python(lib, nu_eps):
+@pytest.mark.parametrize("nu_eps,variant", [(0.0, 0), (1e-3, 0), (0.0, 1)])
+def test_controller_equals_python(lib, nu_eps, variant):
     rng = np.random.default_rng(10)
     x, xc, ref = random_inputs(rng, N_POINTS)
-    par = np.tile(Params(nu_eps=nu_eps).controller_vector(), (N_POINTS, 1))
+    par = np.tile(Params(nu_eps=nu_eps, shortest_rotation=variant).controller_vector(), (N_POINTS, 1))
     compare(ca.external("tpv_controller", str(lib)), controller_function(), [x, xc, ref, par], N_POINTS)
     sig = signals_function()
     keep = ca.Function("s", sig.sx_in(), [ca.densify(dict(zip(sig.name_out(), sig.call(sig.sx_in())))[k])

@@ -15,7 +15,14 @@ by 1 where it is 0, and Omega is 0 there); nu_eps > 0 makes it smooth for a
 variable-step integrator.
 
 The law uses q_tilde as given: Q and -Q (the same attitude) give different
-torques, as in the paper (no sign selection is added).
+torques, as in the paper, and from eta_tilde < 0 it turns the long way round to
+eta_tilde = +1 (unwinding).
+
+Variant, not the paper's law (``shortest_rotation = 1``; default 0): Q_tilde is
+taken in the hemisphere eta_tilde >= 0 (Q_tilde -> -Q_tilde when eta_tilde < 0),
+so the law turns by the shorter rotation and Q, -Q give the same torque.  It is
+discontinuous at eta_tilde = 0 (flight code would add hysteresis there).  It
+widens the region of attraction (README, "Batch studies").
 """
 from __future__ import annotations
 
@@ -40,6 +47,8 @@ def unit_direction(Omega, nu_eps):
 def attitude_law(Q, omega, Q_d, omega_d, vartheta1_hat, vartheta2_hat, P):
     """Torque Gamma and the adaptation rates (43)-(47), with the errors, as a dict."""
     Q_tilde, omega_tilde = attitude_errors(Q, omega, Q_d, omega_d)
+    # shortest_rotation = 0: the paper's law, factor 1; = 1: the hemisphere eta_tilde >= 0
+    Q_tilde = (1 - 2 * P["shortest_rotation"] * (quat.scalar(Q_tilde) < 0)) * Q_tilde
     q_tilde = quat.vec(Q_tilde)
     Omega = omega_tilde + P["c1"] * q_tilde                                          # (43)
     n_omega_tilde = ca.norm_2(omega_tilde)

@@ -229,6 +229,7 @@ def summarize(rows, study: Study, wall: float, interrupted: bool = False) -> dic
         "converged_fraction": by_status.get("converged", 0) / len(rows) if rows else None,
         "by_status": by_status, "by_reason": by_reason,
         "t_conv_quantiles": q, "wall_s": wall, "runs_per_s": len(rows) / wall if wall > 0 else None,
+        "time_in_runs_s": float(sum(r["wall_s"] for r in rows)),
         "time_in_failing_runs_s": float(sum(r["wall_s"] for r in rows if r["status"] == "failed")),
         "study": {"n": study.n, "seed": study.seed, "t_final": study.t_final, "p0_box": study.p0_box,
                   "v0_box": study.v0_box, "perturb_mass": study.perturb_mass,

@@ -34,6 +34,8 @@ def cmd_simulate(args) -> int:
     params = Params.load(args.params) if args.params else Params()
     if args.nu_eps is not None:
         params = params.replace(nu_eps=args.nu_eps)
+    if args.shortest_rotation:
+        params = params.replace(shortest_rotation=1.0)
     x0 = None
     if args.x0:
         try:
@@ -88,6 +90,8 @@ def cmd_montecarlo(args) -> int:
     from .batch import Study, close_executor, make_executor, run_study
 
     params = Params.load(args.params) if args.params else Params()
+    if args.shortest_rotation:
+        params = params.replace(shortest_rotation=1.0)
     study = Study(n=args.n, seed=args.seed, t_final=args.t_final, params=params, p0_box=args.p0_box,
                   v0_box=args.v0_box, perturb_mass=args.perturb_mass, perturb_inertia=args.perturb_inertia,
                   dist_scale_min=args.dist_scale[0], dist_scale_max=args.dist_scale[1]).validate()
@@ -125,6 +129,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--params", default=None, help="TOML or JSON file of parameter overrides")
     s.add_argument("--nu-eps", type=float, default=None, help="smoothing of nu (45); 0 = the paper's law")
     s.add_argument("--dist-scale", type=float, default=1.0, help="multiply b(t) and d(t) by this (default 1)")
+    s.add_argument("--shortest-rotation", action="store_true",
+                   help="tpv_sym's variant of the attitude law (not the paper's): turn by the shorter rotation")
     s.add_argument("--out", default="out", help="output directory (default ./out)")
     s.add_argument("--plot", action="store_true", help="also write Figs. 2-8 as PNG")
     s.set_defaults(func=cmd_simulate)
@@ -145,6 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--perturb-inertia", type=float, default=0.0, help="true J_i = J_i (1 + U[-a, a])")
     mc.add_argument("--dist-scale", type=float, nargs=2, default=(1.0, 1.0), metavar=("MIN", "MAX"),
                     help="scale b and d by U[MIN, MAX] (default 1 1)")
+    mc.add_argument("--shortest-rotation", action="store_true",
+                    help="tpv_sym's variant of the attitude law (not the paper's): turn by the shorter rotation")
     mc.add_argument("--out", default="mc", help="output directory (default ./mc)")
     mc.add_argument("--plot", action="store_true", help="region of attraction and t_conv histogram as PNG")
     mc.set_defaults(func=cmd_montecarlo)

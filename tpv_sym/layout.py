@@ -71,6 +71,7 @@ CONTROLLER_PARAMS = (
     "lambda_theta", "lambda_mu1", "epsilon", "c1", "c2", "kq",
     "lambda_vartheta1", "lambda_vartheta2", "theta0",
     "proj_B", "proj_eps", "proj_delta", "proj_n", "nu_eps",
+    "shortest_rotation",   # 0: the paper's law (default); 1: tpv_sym's variant, see attitude.py
 )
 PAR = Layout("par", tuple((name, 1) for name in CONTROLLER_PARAMS))
 NPAR = PAR.size

@@ -76,6 +76,8 @@ class Params:
     proj_n: float = 1.0
     # smoothing of the sign term (45); 0 is the paper's law exactly
     nu_eps: float = 1e-3
+    # 0: the paper's attitude law; 1: tpv_sym's shortest-rotation variant (attitude.py)
+    shortest_rotation: float = 0.0
     # initial estimates (Section 5); the paper's mu2_hat(0) = 5 is used by no law
     u0: tuple = (0.0, 0.0, 0.0)                     # F(0) = f(u0); not given in the paper
     kappa1_0: float = 1.0
@@ -172,6 +174,9 @@ class Params:
             raise ParameterError("Um", f"Theorem 1 needs Um < g so that F != g zhat (65); got Um={self.Um} >= g={self.g}")
         if self.nu_eps < 0:
             raise ParameterError("nu_eps", f"must be >= 0 (0 is the paper's law), got {self.nu_eps}")
+        if self.shortest_rotation not in (0, 1):
+            raise ParameterError("shortest_rotation", f"must be 0 (the paper's law) or 1 (variant), "
+                                 f"got {self.shortest_rotation}")
         if self.proj_n < 0 or self.proj_n != int(self.proj_n):
             raise ParameterError("proj_n", f"must be a non-negative integer (Lemma 1, p4), got {self.proj_n}")
         lo = self.theta0 - (self.proj_B + self.proj_eps)
