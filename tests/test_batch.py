@@ -37,7 +37,7 @@ def test_rows_classified_and_reproducible_alone(tmp_path):
 
 
 def test_failures_stop_early_with_reason():
-    row = run_one(Study(n=1, seed=0, t_final=100.0), 0)       # seed 0: F saturates at 0.39 s
+    row = run_one(Study(n=1, seed=0, t_final=100.0), 0)       # seed 0: F saturates before 0.4 s
     assert row["status"] == "failed" and row["reason"] == "F_saturation"
     assert row["t_fail"] < 1.0 and row["wall_s"] < 5.0
 

@@ -63,6 +63,11 @@ class Study:
             raise ParameterError("perturb_mass", "relative perturbations must be in [0, 1)")
         if not 0 <= self.dist_scale_min <= self.dist_scale_max:
             raise ParameterError("dist_scale_max", "need 0 <= dist_scale_min <= dist_scale_max")
+        P, a = self.params, self.perturb_mass
+        worst = max(abs(1 / (P.m * (1 - a)) - P.theta0), abs(1 / (P.m * (1 + a)) - P.theta0))
+        if worst > P.proj_B:
+            raise ParameterError("perturb_mass", f"a true mass within m (1 +- {a}) gives |1/m - theta0| up to "
+                                 f"{worst:.4g} > proj_B = {P.proj_B}: outside Assumption 1 / Remark 1")
         return self
 
 

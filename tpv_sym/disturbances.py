@@ -31,6 +31,7 @@ class Disturbance:
         self.t = t
         self.expr = ca.densify(ca.vertcat(_vec3(b, "b"), _vec3(d, "d")))
         self.function = ca.Function("disturbance", [t], [self.expr], ["t"], ["dist"])
+        self._sup = {}
 
     @classmethod
     def from_callable(cls, b, d, name="disturbance"):
@@ -49,8 +50,11 @@ class Disturbance:
 
     def sup_b(self, t_final, dt=1e-2) -> float:
         """max ||b(t)|| on a grid of [0, t_final] (Assumption 2 check)."""
-        times = np.linspace(0.0, t_final, max(int(np.ceil(t_final / dt)) + 1, 2))
-        return float(np.max(np.linalg.norm(self.evaluate(times)[:, 0:3], axis=1)))
+        key = ("sup_b", float(t_final), float(dt))
+        if key not in self._sup:        # memoized: batch runs check the same horizon every time
+            times = np.linspace(0.0, t_final, max(int(np.ceil(t_final / dt)) + 1, 2))
+            self._sup[key] = float(np.max(np.linalg.norm(self.evaluate(times)[:, 0:3], axis=1)))
+        return self._sup[key]
 
 
 @lru_cache(maxsize=None)

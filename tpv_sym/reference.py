@@ -58,6 +58,7 @@ class Reference:
         self.snap_expr = s = ca.densify(s)
         self.function = ca.Function("reference", [t], [ref], ["t"], ["ref"])
         self.snap = ca.Function("reference_snap", [t], [s], ["t"], ["snap"])
+        self._sup = {}
 
     @classmethod
     def from_callable(cls, p_d, name="reference"):
@@ -75,8 +76,11 @@ class Reference:
 
     def sup_acceleration(self, t_final, dt=1e-2) -> float:
         """max ||v_d'(t)|| on a grid of [0, t_final] (Assumption 2 check)."""
-        times = np.linspace(0.0, t_final, max(int(np.ceil(t_final / dt)) + 1, 2))
-        return float(np.max(np.linalg.norm(self.evaluate(times)[:, 6:9], axis=1)))
+        key = ("sup_acceleration", float(t_final), float(dt))
+        if key not in self._sup:        # memoized: batch runs check the same horizon every time
+            times = np.linspace(0.0, t_final, max(int(np.ceil(t_final / dt)) + 1, 2))
+            self._sup[key] = float(np.max(np.linalg.norm(self.evaluate(times)[:, 6:9], axis=1)))
+        return self._sup[key]
 
 
 @lru_cache(maxsize=None)

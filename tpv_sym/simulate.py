@@ -174,11 +174,13 @@ class _Integrators:
             from .compiled import compiled_dae
             self.oracle, self.build = compiled_dae(self.dae)
 
-    def get(self, n):
-        if n not in self.cache:
+    def get(self, n, max_num_steps):
+        key = (n, max_num_steps)
+        if key not in self.cache:
             grid = self.dt * np.arange(1, n + 1)
-            self.cache[n] = ca.integrator(f"tpv_cvodes_{n}", "cvodes", self.oracle, 0.0, grid, self.opts)
-        return self.cache[n]
+            opts = {**self.opts, "max_num_steps": max_num_steps}
+            self.cache[key] = ca.integrator(f"tpv_cvodes_{n}", "cvodes", self.oracle, 0.0, grid, opts)
+        return self.cache[key]
 
 
 # Integrators of recent (reference, disturbance, settings), so that repeated runs in one
@@ -269,6 +271,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     t_final     horizon [s] (> 0); ``dt`` the output step [s].
     reference   reference.Reference (default: the Section 5 helix).
     disturbance disturbances.Disturbance (default: Section 5); ``dist_scale`` multiplies it.
+    max_num_steps  CVODES step budget of one chunk.
     rtol, atol  CVODES tolerances; ``chunk`` the length [s] integrated per call (CVODES
                 restarts at each chunk; 0.25 s gives the fewest steps on Section 5:
                 60k against 68k for 1 s and 88k for 5 s, because the restarts reset the
@@ -300,12 +303,16 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     n_total = int(round(t_final / dt))
     n_chunk = max(1, int(round(chunk / dt)))
     # lapacklu: dense LU for the 22x22 Newton matrix, ~10% faster here than the default QR
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": max_num_steps, "linear_solver": "lapacklu",
+    opts = {"abstol": atol, "reltol": rtol, "linear_solver": "lapacklu",
             "disable_internal_warnings": True, "show_eval_warnings": False}
     if compiled is None:
         from .compiled import compiler_available
         compiled = compiler_available()
     integ = _integrators(reference, disturbance, dt, opts, bool(compiled))
+    # Redoing a failed chunk one output step at a time, a step of dt that needs more than
+    # 2e5 dt CVODES steps (2000 for 10 ms: 5 us per step, against ~1 ms in the chattering
+    # of Section 5) is a step-size collapse: stop there instead of spending the whole budget.
+    step_budget = int(min(max_num_steps, max(100, 2e5 * dt)))
     p_fixed = np.concatenate([params.controller_vector(), params.plant_vector(), [dist_scale]])
 
     z = np.concatenate([x0, params.xc0()])
@@ -316,13 +323,13 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     k = 0
     while k < n_total:
         n = min(n_chunk, n_total - k)
-        zs, err = _integrate(integ, n, k * dt, z, p_fixed, stats)
+        zs, err = _integrate(integ, n, max_num_steps, k * dt, z, p_fixed, stats)
         if err is not None and n > 1:
             # Redo the failed chunk one output step at a time to keep every good sample.
             zs, err = [], None
             zk = z
             for j in range(n):
-                one, err = _integrate(integ, 1, (k + j) * dt, zk, p_fixed, stats)
+                one, err = _integrate(integ, 1, step_budget, (k + j) * dt, zk, p_fixed, stats)
                 if err is not None:
                     break
                 zk = one[0]
@@ -369,9 +376,9 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     return result
 
 
-def _integrate(integ, n, t_off, z, p_fixed, stats):
+def _integrate(integ, n, max_num_steps, t_off, z, p_fixed, stats):
     """Integrate n output steps from t_off; return (list of states, error or None)."""
-    F = integ.get(n)
+    F = integ.get(n, max_num_steps)
     try:
         out = F(x0=z, p=np.concatenate([[t_off], p_fixed]))
     except RuntimeError as e:
