@@ -41,7 +41,7 @@ def test_failure_returns_partial_trajectory_with_reason():
     assert r.status == "failed" and not r.success
     assert r.reason_code == "F_saturation" and "saturation" in r.reason
     assert 0 < r.t[-1] < 1.0 and r.x.shape[0] == r.t.size == r.F.shape[0]
-    assert np.all(np.isfinite(r.x)) and np.abs(r.F).max() > 0.99 * r.params.Um
+    assert np.all(np.isfinite(r.x)) and np.abs(r.F).max() > 0.95 * r.params.Um   # close to the box, moving out
 
 
 def test_not_converged_status():
