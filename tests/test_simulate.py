@@ -47,3 +47,10 @@ def test_failure_returns_partial_trajectory_with_reason():
 def test_not_converged_status():
     r = simulate(t_final=2.0)
     assert r.status == "not_converged" and r.t_conv is None
+
+
+def test_kappa_reaching_zero_stops_the_run():
+    """kappa1' <= 0 (17): with a tiny kappa1(0) and a large lambda1 it crosses 0 at once."""
+    r = simulate(Params(kappa1_0=1e-3, lambda1=50.0), t_final=5.0)
+    assert r.status == "failed" and r.reason_code == "kappa1_zero"
+    assert np.all(r.xc[:, 3] > 0) and r.t[-1] < 1.0

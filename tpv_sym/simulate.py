@@ -244,18 +244,26 @@ def _cvodes_failure(err, z, t, dt, reference, params) -> tuple[str, str]:
     return code, text
 
 
-def _diagnose(z, theta0) -> tuple[str, str] | None:
-    """(reason_code, reason) if the state z has left the theorem's domain, else None."""
-    if not np.all(np.isfinite(z)):
-        return "nan", "non-finite state"
-    xc = z[NX:]
-    if xc[XC.index("kappa1")] <= 0:
-        return "kappa1_zero", "kappa1 reached 0 (Phi1 (16) becomes singular as kappa1 -> 0, Sec. 4)"
-    if xc[XC.index("kappa2")] <= 0:
-        return "kappa2_zero", "kappa2 reached 0 (Phi2 (30) becomes singular as kappa2 -> 0, Sec. 4)"
-    if theta0 + xc[XC.index("theta_bar_hat")] <= 0:
-        return "theta_hat_zero", "theta_hat reached 0 (T = ||F - g zhat||/theta_hat (63) is singular)"
-    return None
+_DOMAIN_EXITS = (
+    ("kappa1_zero", "kappa1 reached 0 (Phi1 (16) becomes singular as kappa1 -> 0, Sec. 4)"),
+    ("kappa2_zero", "kappa2 reached 0 (Phi2 (30) becomes singular as kappa2 -> 0, Sec. 4)"),
+    ("theta_hat_zero", "theta_hat reached 0 (T = ||F - g zhat||/theta_hat (63) is singular)"),
+)
+
+
+def _diagnose(zs: np.ndarray, theta0) -> tuple[int, str, str] | None:
+    """(index, reason_code, reason) of the first of the states zs (one per row) that has
+    left the theorem's domain, or None."""
+    xc = zs[:, NX:]
+    bad = np.c_[~np.all(np.isfinite(zs), axis=1), xc[:, XC.index("kappa1")] <= 0,
+                xc[:, XC.index("kappa2")] <= 0, theta0 + xc[:, XC.index("theta_bar_hat")] <= 0]
+    rows = np.nonzero(bad.any(axis=1))[0]
+    if rows.size == 0:
+        return None
+    i = int(rows[0])
+    kind = int(np.argmax(bad[i]))
+    code, text = ("nan", "non-finite state") if kind == 0 else _DOMAIN_EXITS[kind - 1]
+    return i, code, text
 
 
 def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x0=None,
@@ -334,14 +342,13 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
                     break
                 zk = one[0]
                 zs.append(zk)
-        for zj in zs:
-            why = _diagnose(zj, params.theta0)
-            if why:
-                status, code, reason = "failed", why[0], f"{why[1]} at t = {len(Z) * dt:.4g} s"
-                break
-            Z.append(zj)
-        if status:
+        why = _diagnose(np.array(zs), params.theta0) if zs else None
+        if why:
+            i, code, text = why
+            Z.extend(zs[:i])
+            status, reason = "failed", f"{text} at t = {len(Z) * dt:.4g} s"
             break
+        Z.extend(zs)
         if err is not None:
             code, reason = _cvodes_failure(err, Z[-1], (len(Z) - 1) * dt, dt, reference, params)
             status, reason = "failed", f"{reason}; stopped after t = {(len(Z) - 1) * dt:.4g} s"
