@@ -15,6 +15,7 @@ bound.  The one-time cost of generating and compiling the C is measured separate
 an empty cache directory.
 """
 import argparse
+import importlib
 import os
 import statistics
 import sys
@@ -30,6 +31,8 @@ from numpy_closed_loop import make_rhs  # noqa: E402
 from tpv_sym import Params, closed_loop_function, helix, simulate  # noqa: E402
 from tpv_sym.disturbances import section5  # noqa: E402
 from tpv_sym.simulate import initial_state  # noqa: E402
+
+simulate_module = importlib.import_module("tpv_sym.simulate")
 
 
 class Timeout(Exception):
@@ -95,10 +98,13 @@ def main():
         cold_total = time.perf_counter() - t0
         warm_runs = []
         for _ in range(args.reps):
+            simulate_module._INTEGRATOR_CACHE.clear()      # as a new process: load the library from disk
             t0 = time.perf_counter()
             r = simulate(P, x0=x0, t_final=args.t_final)
+            assert r.stats["rhs"] == "cached"
             warm_runs.append((time.perf_counter() - t0, r.stats["wall_s"], r))
     sx_runs = []
+    simulate_module._INTEGRATOR_CACHE.clear()
     for _ in range(args.reps):
         t0 = time.perf_counter()
         rs = simulate(P, x0=x0, t_final=args.t_final, compiled=False)
@@ -122,9 +128,12 @@ def main():
     print(f"CVODES: {r.stats['n_steps']} steps, {r.stats['n_rhs']} rhs evaluations, {r.stats['n_jac']} Jacobian "
           f"evaluations")
     print(f"cold start (generate + compile the C, empty cache): {cold.stats['build_s']:.2f} s "
-          f"(whole first call {cold_total:.2f} s); warm cache load: {r.stats['build_s'] * 1e3:.0f} ms")
+          f"(whole first call {cold_total:.2f} s); with the library cached on disk, as a second process "
+          f"finds it: {statistics.median(w[2].stats['build_s'] for w in warm_runs) * 1e3:.0f} ms")
+    print("wall = the whole simulate() call (checks, integration, recorded signals); real-time factor and "
+          "ratios use it")
     print(f"{'run':<42} {'wall (s)':>10} {'integration (s)':>16} {'real-time factor':>17} {'SciPy best / this':>18}")
-    rows = [("tpv_sym, compiled rhs + Jacobian", fast_total, fast_integ),
+    rows = [("tpv_sym, compiled rhs + Jacobian (disk cache)", fast_total, fast_integ),
             ("tpv_sym, SX virtual machine", sx_total, sx_integ)]
     for name, tot, integ in rows:
         print(f"{name:<42} {tot:>10.3f} {integ:>16.3f} {args.t_final / tot:>17.0f} {best['wall'] / tot:>18.0f}")

@@ -281,9 +281,10 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     disturbance disturbances.Disturbance (default: Section 5); ``dist_scale`` multiplies it.
     max_num_steps  CVODES step budget of one chunk.
     rtol, atol  CVODES tolerances; ``chunk`` the length [s] integrated per call (CVODES
-                restarts at each chunk; 0.25 s gives the fewest steps on Section 5:
-                60k against 68k for 1 s and 88k for 5 s, because the restarts reset the
-                step-size controller after the chattering of the boundary layers).
+                restarts at each chunk; of 0.05 to 5 s, 0.25 s gave the fewest steps on
+                Section 5, 58k against 68k for 1 s and 94k for one call, because the
+                restarts reset the step-size controller after the chattering of the
+                boundary layers).
     compiled    integrate a gcc-compiled right-hand side and Jacobian (compiled.py, cached
                 across processes); None: whenever a C compiler is available.  Same
                 expressions, same trajectory within the tolerances; False uses CasADi's
