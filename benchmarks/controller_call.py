@@ -10,7 +10,6 @@ call.  Beside it: the same Function called from Python (casadi.Function on NumPy
 and through ca.external on the compiled library.  Medians over --reps.
 """
 import argparse
-import ctypes
 import statistics
 import subprocess
 import tempfile

@@ -9,7 +9,6 @@ nu_eps = 0 (the paper's law exactly) is included: CVODES is expected to stall on
 import argparse
 import statistics
 
-import numpy as np
 
 from tpv_sym import Params, simulate
 

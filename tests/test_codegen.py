@@ -11,7 +11,7 @@ import pytest
 from tpv_sym import disturbances, reference
 from tpv_sym.closed_loop import controller_function, plant_function, signals_function
 from tpv_sym.codegen import REGENERATE, generate
-from tpv_sym.layout import CONTROLLER_PARAMS, NPAR, PAR
+from tpv_sym.layout import CONTROLLER_PARAMS, NPAR
 from tpv_sym.params import Params
 
 from c_build import GEN, SOURCES, STRICT, compile_shared

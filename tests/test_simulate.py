@@ -1,7 +1,6 @@
 """The Section 5 run, explicit initial states and failures."""
 import numpy as np
 
-from tpv_sym.layout import CSV_COLUMNS
 from tpv_sym.params import Params
 from tpv_sym.simulate import initial_state, simulate
 

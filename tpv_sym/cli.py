@@ -109,7 +109,7 @@ def cmd_montecarlo(args) -> int:
           f"by status {summary['by_status']}, failure reasons {summary['by_reason']}")
     q = summary["t_conv_quantiles"]
     if q:
-        print(f"t_conv quantiles [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in q.items()))
+        print("t_conv quantiles [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in q.items()))
     print(f"wrote {out / 'runs.csv'} and {out / 'summary.json'}")
     if args.plot:
         from .plots import write_study_figures

@@ -14,7 +14,7 @@ def _h(x):
 
 def terms(c):
     """Shared quantities of the proof, from the code's expressions."""
-    e, P, r = c.e, c.P, c.r
+    e, P = c.e, c.P
     th = ca.tanh(e["s1"])
     R = quat.rotation(c.s["q"])
     Rd = quat.rotation(e["Q_d"])
