@@ -66,7 +66,3 @@ def section5() -> Disturbance:
         lambda t: ca.vertcat(0.1 * ca.sin(0.5 * t), 0.1 * ca.cos(t), -0.15 * ca.cos(0.25 * t)),
         "section5")
 
-
-def none() -> Disturbance:
-    """No disturbance: b = d = 0."""
-    return Disturbance.from_callable(lambda t: [0 * t, 0, 0], lambda t: [0 * t, 0, 0], "none")

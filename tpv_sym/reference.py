@@ -55,7 +55,7 @@ class Reference:
         assert ref.numel() == NREF
         self.t = t
         self.expr = ref
-        self.snap_expr = s = ca.densify(s)
+        s = ca.densify(s)
         self.function = ca.Function("reference", [t], [ref], ["t"], ["ref"])
         self.snap = ca.Function("reference_snap", [t], [s], ["t"], ["snap"])
         self._sup = {}

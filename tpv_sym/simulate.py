@@ -282,7 +282,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     max_num_steps  CVODES step budget of one chunk.
     rtol, atol  CVODES tolerances; ``chunk`` the length [s] integrated per call (CVODES
                 restarts at each chunk; of 0.05 to 5 s, 0.25 s gave the fewest steps on
-                Section 5, 58k against 68k for 1 s and 94k for one call, because the
+                Section 5, 58k against 71k for 1 s and 89k for one call, because the
                 restarts reset the step-size controller after the chattering of the
                 boundary layers).
     compiled    integrate a gcc-compiled right-hand side and Jacobian (compiled.py, cached
