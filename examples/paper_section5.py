@@ -1,9 +1,10 @@
 """Reproduce Section 5 of Kabiri, Atrianfar & Menhaj (2017) and set the results beside
 the paper's statements.
 
-    python examples/paper_section5.py [OUT_DIR]      (default: examples/figures)
+    python examples/paper_section5.py [OUT_DIR]      (default: out/paper_section5)
 
-Writes Figs. 2-8 as PNG into OUT_DIR and prints a comparison table.
+Writes Figs. 2-8 as PNG into OUT_DIR and prints a comparison table.  The README's
+figures are regenerated with ``python examples/paper_section5.py examples/figures``.
 """
 import sys
 from pathlib import Path
@@ -45,5 +46,5 @@ def main(out_dir):
 
 
 if __name__ == "__main__":
-    out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "figures"
+    out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path("out") / "paper_section5"
     sys.exit(main(out))

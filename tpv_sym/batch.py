@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import progress as progress_mod
 from .params import ParameterError, Params
 
 ROW_FIELDS = ["index", "seed", "p0x", "p0y", "p0z", "v0x", "v0y", "v0z", "q0x", "q0y", "q0z", "q0w",
@@ -122,21 +123,6 @@ def _row(spec, status, reason, t_fail, t_conv, final_error, max_F, k1, k2, wall)
     return row
 
 
-class _Progress:
-    def __init__(self, total, stream=None):
-        self.total, self.stream, self.t0, self.done = total, stream or sys.stderr, time.perf_counter(), 0
-
-    def tick(self):
-        self.done += 1
-        el = time.perf_counter() - self.t0
-        rate = self.done / el if el > 0 else 0.0
-        eta = (self.total - self.done) / rate if rate > 0 else float("inf")
-        self.stream.write(f"\r{self.done}/{self.total} runs, {rate:.2f} runs/s, ETA {eta:.0f} s   ")
-        if self.done == self.total:
-            self.stream.write("\n")
-        self.stream.flush()
-
-
 def make_executor(kind: str = "process", workers: int = 2, address: str | None = None):
     """A concurrent.futures.Executor: local processes, or Dask (LocalCluster or a scheduler)."""
     if kind == "process":
@@ -182,7 +168,8 @@ def run_study(study: Study, out_dir, executor=None, progress=True) -> dict:
     own = executor is None
     executor = executor or make_executor("process", 2)
     rows, interrupted = [], False
-    bar = _Progress(study.n) if progress else None
+    bar = progress_mod.bar(study.n, "montecarlo", unit="run", quiet=not progress)
+    n_conv = 0
     t0 = time.perf_counter()
     with open(out / "runs.csv", "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=fields)
@@ -197,14 +184,17 @@ def run_study(study: Study, out_dir, executor=None, progress=True) -> dict:
                     rows.append(row)
                     writer.writerow({k: _fmt(row.get(k)) for k in fields})
                     fh.flush()
-                    if bar:
-                        bar.tick()
+                    n_conv += row["status"] == "converged"
+                    bar.set_postfix_str(f"converged {n_conv}")
+                    bar.update(1)
         except KeyboardInterrupt:
             interrupted = True
             for f in pending:
                 f.cancel()
-            sys.stderr.write(f"\ninterrupted: keeping the {len(rows)} finished runs\n")
+            bar.close()
+            sys.stderr.write(f"interrupted: keeping the {len(rows)} finished runs\n")
         finally:
+            bar.close()
             if own or interrupted:
                 close_executor(executor, wait=not interrupted)
     wall = time.perf_counter() - t0

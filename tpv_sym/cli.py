@@ -99,7 +99,7 @@ def cmd_montecarlo(args) -> int:
         raise ParameterError("workers", f"must be >= 1, got {args.workers}")
     executor = make_executor(args.executor, args.workers, args.scheduler)
     try:
-        summary = run_study(study, args.out, executor)
+        summary = run_study(study, args.out, executor, progress=not args.quiet)
     finally:
         close_executor(executor)
     out = Path(args.out)
@@ -155,6 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="tpv_sym's variant of the attitude law (not the paper's): turn by the shorter rotation")
     mc.add_argument("--out", default="mc", help="output directory (default ./mc)")
     mc.add_argument("--plot", action="store_true", help="region of attraction and t_conv histogram as PNG")
+    mc.add_argument("--quiet", action="store_true", help="no progress on stderr")
     mc.set_defaults(func=cmd_montecarlo)
     v = sub.add_parser("verify", help="check the paper's identities and inequalities on the symbolic model")
     v.add_argument("--out", default="report.json", help="JSON report (default report.json; '' for none)")

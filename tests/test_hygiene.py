@@ -1,0 +1,43 @@
+"""The checkout stays clean: no build product is tracked, and what make and the examples
+write is ignored (#12)."""
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# what `make -C generated`, `make -C examples/embed_c`, the SIL program, the README's
+# commands and the examples write by default
+WRITTEN = ["generated/libtpv.a", "generated/libtpv.so", "generated/tpv_controller.o",
+           "examples/embed_c/sil", "examples/embed_c/sil_trajectory.csv", "sil.csv",
+           "out/trajectory.csv", "out/paper_section5/fig3_tracking_error.png", "mc/runs.csv",
+           "report.json"]
+
+
+def _git(*args):
+    return subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True)
+
+
+@pytest.fixture(scope="module")
+def git_checkout():
+    if shutil.which("git") is None or _git("rev-parse", "--git-dir").returncode != 0:
+        pytest.skip("not a git checkout: tracked files cannot be listed")
+
+
+def test_no_tracked_file_is_ignored(git_checkout):
+    r = _git("ls-files", "-ci", "--exclude-standard")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == [], "tracked files that .gitignore says are build products"
+
+
+def test_build_products_and_outputs_are_ignored(git_checkout):
+    r = _git("check-ignore", "--no-index", *WRITTEN)
+    assert sorted(r.stdout.split()) == sorted(WRITTEN)
+
+
+def test_sources_are_not_ignored(git_checkout):
+    r = _git("check-ignore", "--no-index", "generated/tpv_controller.c", "examples/embed_c/sil.c",
+             "examples/figures/fig3_tracking_error.png", "generated/Makefile")
+    assert r.stdout.split() == []

@@ -1,0 +1,65 @@
+"""tpv_sym.progress: a tqdm bar on a terminal, plain lines elsewhere, nothing when quiet (#12)."""
+import io
+
+from tpv_sym import progress
+
+
+class _Tty(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_plain_lines_when_not_a_terminal():
+    s = io.StringIO()
+    with progress.bar(4, "montecarlo", stream=s, delay=0, interval=0) as b:
+        for _ in range(4):
+            b.update(1)
+            b.set_postfix_str("converged 1")
+    out = s.getvalue()
+    assert "\r" not in out
+    lines = out.splitlines()
+    assert len(lines) == 5                       # one per update (interval 0) and a last one
+    assert lines[0].startswith("montecarlo: 1/4 run (25%)") and "ETA" in lines[0]
+    assert lines[-1].startswith("montecarlo: 4/4 run (100%)") and lines[-1].endswith("converged 1")
+
+
+def test_plain_lines_are_periodic():
+    s = io.StringIO()
+    with progress.bar(1000, "verify", unit="entry", stream=s, delay=0, interval=3600) as b:
+        for _ in range(1000):
+            b.update(1)
+    assert len(s.getvalue().splitlines()) == 2    # the first update, then the final line
+
+
+def test_short_tasks_print_nothing():
+    s = io.StringIO()
+    with progress.bar(3, "simulate", unit="s", stream=s) as b:   # default delay 2 s
+        b.update(3)
+    assert s.getvalue() == ""
+
+
+def test_float_totals():
+    s = io.StringIO()
+    with progress.bar(100.0, "simulate", unit="s", stream=s, delay=0, interval=0) as b:
+        b.update(0.25)
+    assert s.getvalue().splitlines()[0].startswith("simulate: 0.25/100 s (0%)")
+    t = _Tty()
+    with progress.bar(100.0, "simulate", unit="s", stream=t, delay=0) as b:
+        b.update(0.25)
+    assert "0.25/100 s" in t.getvalue()
+
+
+def test_terminal_gets_a_tqdm_bar():
+    t = _Tty()
+    with progress.bar(4, "montecarlo", stream=t, delay=0) as b:
+        b.update(4)
+    out = t.getvalue()
+    assert "\r" in out and "4/4" in out and "100%" in out
+
+
+def test_quiet_prints_nothing():
+    for s in (io.StringIO(), _Tty()):
+        with progress.bar(4, "montecarlo", quiet=True, stream=s, delay=0, interval=0) as b:
+            b.update(4)
+            b.set_postfix_str("x")
+        assert s.getvalue() == ""
