@@ -67,10 +67,13 @@ def test_dask_local_cluster_gives_same_rows(tmp_path):
     assert comparable(read_runs(tmp_path / "local" / "runs.csv")) == comparable(read_runs(tmp_path / "dask" / "runs.csv"))
 
 
-def test_cli_montecarlo_with_plots(tmp_path, capsys):
+def test_cli_montecarlo_with_plots(tmp_path, capsys, monkeypatch):
+    from tpv_sym import progress
+    monkeypatch.setattr(progress, "DELAY", 0.0)          # show progress even for this short study
+    monkeypatch.setattr(progress, "INTERVAL", 0.0)
     assert main(["montecarlo", "--n", "4", "--t-final", "3", "--out", str(tmp_path), "--plot"]) == 0
     out = capsys.readouterr()
-    assert "runs/s" in out.err and "ETA" in out.err                       # progress on stderr
+    assert "run/s" in out.err and "ETA" in out.err and "\r" not in out.err   # plain lines on stderr
     assert "4 runs in" in out.out
     assert (tmp_path / "region_of_attraction.png").stat().st_size > 10000
     assert (tmp_path / "t_conv_histogram.png").is_file()

@@ -110,12 +110,15 @@ class _Lines(_Null):
             self._emit()
 
 
-def bar(total, desc, unit="run", quiet=False, *, stream=None, delay=DELAY, interval=INTERVAL):
+def bar(total, desc, unit="run", quiet=False, *, stream=None, delay=None, interval=None):
     """A progress indicator for ``total`` units of work (see the module docstring).
 
     stream   default sys.stderr; a terminal gets a tqdm bar, anything else plain lines.
-    delay    seconds before anything is shown; interval: seconds between plain lines.
+    delay    seconds before anything is shown (default DELAY); interval: seconds between
+             plain lines (default INTERVAL).
     """
+    delay = DELAY if delay is None else delay
+    interval = INTERVAL if interval is None else interval
     if quiet:
         return _Null()
     stream = sys.stderr if stream is None else stream
