@@ -2,12 +2,25 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import traceback
 from pathlib import Path
 
 from .params import ParameterError, Params
 
 VERIFY_SAMPLES = 1000
+
+# Exit codes (issue #11), shown by ``tpv-sym --help`` and in README "Reliability".
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 70
+EXIT_CODES_HELP = """exit codes:
+  0    success
+  1    integration failure (the partial result is written)
+  2    bad input: one line naming the parameter or path
+  70   internal error: one line (the traceback with --debug or TPV_SYM_DEBUG=1)
+  130  interrupted by SIGINT (Ctrl-C): finished results are kept and the
+       summary says interrupted; a second signal exits at once
+  143  interrupted by SIGTERM (kill, timeout, batch schedulers): as for 130"""
 
 
 _RHS = {"sx": "CasADi SX virtual machine", "built": "compiled now", "cached": "compiled, from the cache",
@@ -42,12 +55,12 @@ def cmd_simulate(args) -> int:
             x0 = [float(v) for v in args.x0.split(",")]
         except ValueError:
             raise ParameterError("x0", f"expected 13 comma-separated numbers, got {args.x0!r}") from None
+    out = io.check_output_dir(args.out, "out")          # before any computation
     result = simulate(params, seed=DEFAULT_SEED if args.seed is None else args.seed, x0=x0,
                       t_final=args.t_final, dt=args.dt, dist_scale=args.dist_scale)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    io.begin_run(out, "params.json")                     # params.json is written last (io.py)
     io.write_trajectory(result, out / "trajectory.csv")
-    io.write_params(result, out / "params.json")
+    io.write_params(result, out / "params.json", trajectory=out / "trajectory.csv")
     for line in _summary_lines(result):
         print(line)
     print(f"wrote {out / 'trajectory.csv'} and {out / 'params.json'}")
@@ -73,15 +86,22 @@ def cmd_codegen(args) -> int:
 def cmd_verify(args) -> int:
     from . import verify
 
+    from .io import atomic_write, check_output_file
+
     if args.samples < 1:
         raise ParameterError("samples", f"must be >= 1, got {args.samples}")
+    if args.seed < 0:
+        raise ParameterError("seed", f"must be a non-negative integer, got {args.seed}")
+    for name in ("out", "markdown"):                     # before any computation
+        if getattr(args, name):
+            check_output_file(getattr(args, name), name)
     entries = verify.run(samples=args.samples, seed=args.seed)
     print(verify.table(entries))
     if args.out:
         verify.to_json(entries, args.out)
         print(f"wrote {args.out}")
     if args.markdown:
-        Path(args.markdown).write_text(verify.markdown(entries, args.samples, args.seed))
+        atomic_write(args.markdown, verify.markdown(entries, args.samples, args.seed))
         print(f"wrote {args.markdown}")
     return 0
 
@@ -119,7 +139,8 @@ def cmd_montecarlo(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="tpv-sym", description="Kabiri et al. (2017) TPV tracking controller in CasADi")
+    ap = argparse.ArgumentParser(prog="tpv-sym", description="Kabiri et al. (2017) TPV tracking controller in CasADi",
+                                 epilog=EXIT_CODES_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
     s = sub.add_parser("simulate", help="simulate the closed loop with CVODES (Section 5 by default)")
     s.add_argument("--seed", type=int, default=None, help="seed of the Section 5 initial-condition draw (default 9)")
@@ -166,13 +187,49 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _add_debug(ap: argparse.ArgumentParser) -> None:
+    """--debug on the top level and on every subcommand (also those added later)."""
+    ap.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
+    for action in ap._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sp in action.choices.values():
+                if "--debug" not in sp._option_string_actions:
+                    sp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                                    help="show the traceback of an internal error")
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    """Run one subcommand and map every outcome to the documented exit code
+    (EXIT_CODES_HELP): no traceback unless --debug."""
+    from . import interrupt
+
+    ap = build_parser()
+    _add_debug(ap)
+    args = ap.parse_args(argv)
+    debug = bool(getattr(args, "debug", False)) or os.environ.get("TPV_SYM_DEBUG", "") not in ("", "0")
+    interrupt.install()
     try:
         return args.func(args)
     except ParameterError as e:
         print(f"tpv-sym: error: {e}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt as e:
+        code = interrupt.exit_code(e)
+        print(f"tpv-sym: interrupted ({interrupt.name(code)})", file=sys.stderr)
+        return code
+    except OSError as e:                  # a file or folder that cannot be read or written
+        if debug:
+            traceback.print_exc()
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"tpv-sym: error: {where}{e.strerror or e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except Exception as e:                # a bug: one line, the traceback only with --debug
+        if debug:
+            traceback.print_exc()
+        msg = str(e).strip().splitlines()
+        print(f"tpv-sym: internal error: {type(e).__name__}: {msg[0][:300] if msg else ''}"
+              + ("" if debug else " (run with --debug for the traceback)"), file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ pure function of the expressions and the CasADi version (recorded in the files).
 from __future__ import annotations
 
 import re
+import tempfile
 from pathlib import Path
 
 import casadi as ca
@@ -207,21 +208,21 @@ clean:
 
 def generate(out_dir) -> list[Path]:
     """Write the C sources, headers, tpv_params.h and Makefile into out_dir."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    from .io import atomic_write, check_output_dir
+    out = check_output_dir(out_dir, "out")
     written = []
     for stem, funs in exported_functions().items():
         cg = ca.CodeGenerator(stem + ".c", {"with_header": True, "casadi_real": "double",
                                             "casadi_int": "long long int"})
         for f in funs:
             cg.add(f)
-        cg.generate(str(out) + "/")
+        with tempfile.TemporaryDirectory() as tmp:     # CasADi writes here; each file then lands atomically
+            cg.generate(tmp + "/")
+            source, header = Path(tmp, f"{stem}.c").read_text(), Path(tmp, f"{stem}.h").read_text()
         c, h = out / f"{stem}.c", out / f"{stem}.h"
-        c.write_text(_silence_unused(c.read_text()))
-        header = h.read_text()
-        doc = _DOCS[stem] + _COMMON_DOC + " */\n"
-        h.write_text(doc + header)
+        atomic_write(c, _silence_unused(source))
+        atomic_write(h, _DOCS[stem] + _COMMON_DOC + " */\n" + header)
         written += [c, h]
-    (out / "tpv_params.h").write_text(_params_header())
-    (out / "Makefile").write_text(_MAKEFILE)
+    atomic_write(out / "tpv_params.h", _params_header())
+    atomic_write(out / "Makefile", _MAKEFILE)
     return written + [out / "tpv_params.h", out / "Makefile"]

@@ -8,6 +8,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from .io import save_figure  # noqa: E402
+
 
 def _fig(title):
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -33,7 +35,7 @@ def write_figures(result, out_dir) -> list[Path]:
     def save(fig, name):
         fig.tight_layout()
         p = out_dir / name
-        fig.savefig(p, dpi=110)
+        save_figure(fig, p, dpi=110)
         plt.close(fig)
         paths.append(p)
 
@@ -126,7 +128,7 @@ def write_study_figures(runs_csv, out_dir, study=None) -> list[Path]:
     a1.legend(fontsize=8)
     fig.tight_layout()
     p = out_dir / "region_of_attraction.png"
-    fig.savefig(p, dpi=110); plt.close(fig); paths.append(p)
+    save_figure(fig, p, dpi=110); plt.close(fig); paths.append(p)
 
     tc = np.array([float(r["t_conv"]) for r in rows if r["t_conv"] not in ("", None)])
     fig, ax = _fig(f"Convergence times ({tc.size} of {len(rows)} runs converge)")
@@ -135,5 +137,5 @@ def write_study_figures(runs_csv, out_dir, study=None) -> list[Path]:
     ax.set_xlabel("t_conv: ||p~|| < 5 cm from then on [s]"); ax.set_ylabel("runs")
     fig.tight_layout()
     p = out_dir / "t_conv_histogram.png"
-    fig.savefig(p, dpi=110); plt.close(fig); paths.append(p)
+    save_figure(fig, p, dpi=110); plt.close(fig); paths.append(p)
     return paths

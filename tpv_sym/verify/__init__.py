@@ -27,7 +27,8 @@ def run(samples: int = 200, seed: int = 0, params: Params | None = None) -> list
 def to_json(entries, path=None) -> str:
     text = json.dumps([e.to_dict() for e in entries], indent=2) + "\n"
     if path:
-        Path(path).write_text(text)
+        from ..io import atomic_write
+        atomic_write(path, text)
     return text
 
 

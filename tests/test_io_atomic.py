@@ -1,0 +1,122 @@
+"""The atomic-write helper (io.py) and the exit-code framework (cli.main), issue #11."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from tpv_sym import cli, io
+from tpv_sym.params import ParameterError
+
+
+def test_atomic_write_replaces_whole_file_and_leaves_no_temporary(tmp_path):
+    p = tmp_path / "a.txt"
+    io.atomic_write(p, "old\n")
+    io.atomic_write(p, "new\n")
+    io.atomic_write(tmp_path / "b.bin", b"\x00\x01")
+    assert p.read_text() == "new\n" and (tmp_path / "b.bin").read_bytes() == b"\x00\x01"
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["a.txt", "b.bin"]
+    assert oct(p.stat().st_mode & 0o777) == oct(0o666 & ~io._umask())
+
+
+def test_atomic_open_failure_keeps_previous_file(tmp_path):
+    p = tmp_path / "runs.csv"
+    p.write_text("complete\n")
+    with pytest.raises(RuntimeError):
+        with io.atomic_open(p) as fh:
+            fh.write("half")
+            raise RuntimeError("killed")
+    assert p.read_text() == "complete\n" and list(tmp_path.iterdir()) == [p]
+
+
+def test_atomic_path_keeps_the_suffix_for_format_sniffing_writers(tmp_path):
+    with io.atomic_path(tmp_path / "fig.png") as tmp:
+        assert tmp.suffix == ".png" and tmp.parent == tmp_path and tmp.name.startswith(".fig.png.")
+        tmp.write_bytes(b"png")
+    assert (tmp_path / "fig.png").read_bytes() == b"png"
+
+
+# A simulate run killed (SIGKILL, nothing can be cleaned up) at a controlled point: just
+# before the rename of a given file.  The hook is installed by the test, not by tpv_sym.
+KILL_AT = textwrap.dedent("""
+    import os, signal, sys
+    import tpv_sym.io as io
+    real = os.replace
+    def replace(src, dst):
+        if os.path.basename(str(dst)) == sys.argv[1]:
+            os.kill(os.getpid(), signal.SIGKILL)
+        real(src, dst)
+    io.os.replace = replace
+    from tpv_sym.cli import main
+    sys.exit(main(["simulate", "--t-final", sys.argv[2], "--out", sys.argv[3]]))
+""")
+
+
+def _run_killed(target, t_final, out):
+    p = subprocess.run([sys.executable, "-c", KILL_AT, target, str(t_final), str(out)], capture_output=True)
+    assert p.returncode == -signal.SIGKILL, p.stderr.decode()[-500:]
+
+
+@pytest.mark.parametrize("target", ["trajectory.csv", "params.json"])
+def test_kill_during_write_leaves_consistent_files(tmp_path, target):
+    assert cli.main(["simulate", "--t-final", "1", "--out", str(tmp_path)]) == 0    # a previous run: 101 rows
+    _run_killed(target, 2, tmp_path)                                              # the new one: 201 rows
+    names = {f.name for f in tmp_path.iterdir() if not f.name.startswith(".")}
+    # no partial file under a final name; params.json (written last) is gone, so the
+    # folder says "unfinished" instead of pairing old metadata with other data
+    assert "params.json" not in names
+    rows = np.loadtxt(tmp_path / "trajectory.csv", delimiter=",", skiprows=1).shape[0]
+    assert rows == (101 if target == "trajectory.csv" else 201)       # old or new, complete either way
+    # a run that finishes restores a consistent pair, with the trajectory's checksum
+    assert cli.main(["simulate", "--t-final", "2", "--out", str(tmp_path)]) == 0
+    doc = json.loads((tmp_path / "params.json").read_text())
+    assert doc["trajectory"]["rows"] == 201 and doc["t_final"] == 2.0
+    assert doc["trajectory"]["sha256"] == io.sha256_file(tmp_path / "trajectory.csv")
+
+
+def test_output_dir_checks(tmp_path):
+    f = tmp_path / "file"
+    f.write_text("x")
+    with pytest.raises(ParameterError, match="exists and is not a directory"):
+        io.check_output_dir(f)
+    with pytest.raises(ParameterError, match="which is a file"):
+        io.check_output_dir(f / "sub" / "deeper")
+    # /proc/1 exists and is a directory but nobody, root included, can create files in it
+    if os.path.isdir("/proc/1"):
+        with pytest.raises(ParameterError, match="not writable"):
+            io.check_output_dir("/proc/1")
+    with pytest.raises(ParameterError, match="does not exist"):
+        io.check_output_file(tmp_path / "missing" / "report.json", "out")
+    with pytest.raises(ParameterError, match="is a directory"):
+        io.check_output_file(tmp_path, "markdown")
+
+
+def test_exit_code_internal_error_is_one_line(monkeypatch, capsys):
+    def boom(args):
+        raise ZeroDivisionError("a bug\nsecond line")
+    monkeypatch.setattr(cli, "cmd_codegen", boom)
+    monkeypatch.delenv("TPV_SYM_DEBUG", raising=False)
+    real = cli.build_parser
+
+    def parser():
+        ap = real()
+        ap._subparsers._group_actions[0].choices["codegen"].set_defaults(func=boom)
+        return ap
+    monkeypatch.setattr(cli, "build_parser", parser)
+    assert cli.main(["codegen"]) == cli.EXIT_INTERNAL == 70
+    err = capsys.readouterr().err
+    assert err.strip().count("\n") == 0 and "ZeroDivisionError: a bug" in err and "--debug" in err
+    assert cli.main(["codegen", "--debug"]) == 70
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "boom" in err
+
+
+def test_exit_codes_in_help():
+    p = subprocess.run([sys.executable, "-m", "tpv_sym", "--help"], capture_output=True, text=True)
+    assert p.returncode == 0
+    for code in ("0 ", "1 ", "2 ", "70 ", "130 ", "143 "):
+        assert f"\n  {code}" in p.stdout, code

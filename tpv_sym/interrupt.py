@@ -1,0 +1,56 @@
+"""Signals of the command line (issue #11): SIGINT and SIGTERM end a command cleanly.
+
+``install()`` (called by cli.main) makes the first SIGINT raise KeyboardInterrupt
+and the first SIGTERM raise ``Terminated`` (a KeyboardInterrupt, so every
+``except KeyboardInterrupt`` that keeps finished results handles both); the
+command then writes what it has, says it was interrupted, and exits 130 (SIGINT)
+or 143 (SIGTERM).  A second signal ends the process at once (os._exit, exit
+128 + signal number) without waiting for anything; worker processes watch their
+parent and end with it (batch.py).
+"""
+from __future__ import annotations
+
+import os
+import signal
+
+EXIT_SIGINT, EXIT_SIGTERM = 128 + signal.SIGINT, 128 + signal.SIGTERM   # 130, 143
+
+
+class Terminated(KeyboardInterrupt):
+    """Raised by the SIGTERM handler."""
+
+
+_received: list[int] = []
+
+
+def _handler(signum, frame):
+    _received.append(signum)
+    if len(_received) > 1:
+        os.write(2, f"\ntpv-sym: second signal ({signal.Signals(signum).name}), exiting now\n".encode())
+        os._exit(128 + signum)
+    if signum == signal.SIGTERM:
+        raise Terminated()
+    raise KeyboardInterrupt()
+
+
+def install() -> None:
+    """Handle SIGINT and SIGTERM as described above (main thread only)."""
+    _received.clear()
+    signal.signal(signal.SIGINT, _handler)
+    signal.signal(signal.SIGTERM, _handler)
+
+
+def received() -> int | None:
+    """The first signal received since install(), or None."""
+    return _received[0] if _received else None
+
+
+def exit_code(exc: BaseException | None = None) -> int:
+    """130 for SIGINT (or a KeyboardInterrupt raised otherwise), 143 for SIGTERM."""
+    if isinstance(exc, Terminated) or received() == signal.SIGTERM:
+        return EXIT_SIGTERM
+    return EXIT_SIGINT
+
+
+def name(code: int) -> str:
+    return "SIGTERM" if code == EXIT_SIGTERM else "SIGINT"
