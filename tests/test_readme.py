@@ -1,0 +1,148 @@
+"""README.md cannot drift (#12): every code block in it is run as printed.
+
+- ```python blocks are executed, each on its own, in a fresh interpreter;
+- ```c blocks are compiled with -std=c99 -Wall -Wextra -Wpedantic -Werror against
+  generated/ (with its sources linked in) and the program is run;
+- ```sh blocks (also ```bash, ```shell) are run by bash -eo pipefail in a temporary
+  folder holding a copy of generated/ and examples/ (so repository-relative commands
+  work and nothing is written into the checkout), with this interpreter's bin/ first
+  on PATH;
+- ```text, ```toml, ```json, ```csv, ```ini and ```markdown blocks are listings and are
+  not run; a block without a language is an error (say what it is).
+
+A block that is too expensive or needs what CI lacks is preceded by the line
+``<!-- readme-test: skip (the reason) -->``: it is reported as skipped with that
+reason (``pytest -rs tests/test_readme.py`` lists them), never silently passed.
+"""
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+GENERATED = ROOT / "generated"
+RUN = {"python": "python", "c": "c", "sh": "sh", "bash": "sh", "shell": "sh"}
+LISTING = {"text", "toml", "json", "csv", "ini", "markdown"}
+SKIP = re.compile(r"^<!--\s*readme-test:\s*skip\s*\((?P<reason>.*)\)\s*-->\s*$")
+FENCE = re.compile(r"^```(?P<lang>[^`\s]*)\s*$")
+CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O1"]
+TIMEOUT = 300
+
+
+@dataclass
+class Block:
+    line: int             # 1-based line of the opening fence
+    lang: str
+    code: str
+    skip: str | None      # the reason, if marked
+
+    @property
+    def id(self):
+        return f"README.md:{self.line}-{self.lang or 'nolang'}"
+
+
+def parse(text: str) -> tuple[list[Block], list[int]]:
+    """The fenced blocks of a Markdown text, and the lines of skip markers that precede no block."""
+    lines = text.splitlines()
+    blocks, dangling, i = [], [], 0
+    pending = None          # (line, reason) of a skip marker waiting for its block
+    while i < len(lines):
+        m = FENCE.match(lines[i])
+        s = SKIP.match(lines[i].strip())
+        if s:
+            if pending:
+                dangling.append(pending[0])
+            pending = (i + 1, s.group("reason").strip())
+        elif m:
+            j = i + 1
+            while j < len(lines) and lines[j].rstrip() != "```":
+                j += 1
+            blocks.append(Block(i + 1, m.group("lang").lower(), "\n".join(lines[i + 1:j]) + "\n",
+                                pending[1] if pending else None))
+            pending, i = None, j
+        elif lines[i].strip() and pending:
+            dangling.append(pending[0])         # a marker must sit right above its block
+            pending = None
+        i += 1
+    if pending:
+        dangling.append(pending[0])
+    return blocks, dangling
+
+
+BLOCKS, DANGLING = parse(README.read_text())
+
+
+def test_markers_and_languages():
+    assert DANGLING == [], f"skip markers not directly above a code block at README.md lines {DANGLING}"
+    bad = [b.id for b in BLOCKS if b.lang not in RUN and b.lang not in LISTING]
+    assert bad == [], f"code blocks without a known language ({sorted(RUN) + sorted(LISTING)}): {bad}"
+    empty = [b.id for b in BLOCKS if b.skip is not None and not b.skip]
+    assert empty == [], f"skip markers without a reason: {empty}"
+
+
+def _env():
+    env = dict(os.environ)
+    env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")
+    env["MPLBACKEND"] = "Agg"
+    env.setdefault("PYTHONHASHSEED", "0")
+    return env
+
+
+def _check(proc, block):
+    assert proc.returncode == 0, (f"{block.id} exited with {proc.returncode}\n--- block ---\n{block.code}"
+                                  f"--- stdout ---\n{proc.stdout[-3000:]}\n--- stderr ---\n{proc.stderr[-3000:]}")
+
+
+def _run_python(block, tmp):
+    return subprocess.run([sys.executable, "-c", block.code], cwd=tmp, env=_env(), capture_output=True,
+                          text=True, timeout=TIMEOUT)
+
+
+def _run_c(block, tmp):
+    cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+    if cc is None:
+        pytest.skip("no C compiler")          # reported as skipped, never passed
+    src = tmp / "block.c"
+    src.write_text(block.code)
+    exe = tmp / "block"
+    build = subprocess.run([cc, *CFLAGS, f"-I{GENERATED}", "-o", str(exe), str(src),
+                            *sorted(str(p) for p in GENERATED.glob("*.c")), "-lm"],
+                           capture_output=True, text=True, timeout=TIMEOUT)
+    assert build.returncode == 0, f"{block.id} does not compile strictly:\n{build.stderr[-4000:]}"
+    return subprocess.run([str(exe)], cwd=tmp, capture_output=True, text=True, timeout=TIMEOUT)
+
+
+def _run_sh(block, tmp):
+    ignore = shutil.ignore_patterns("*.o", "*.a", "*.so", "sil", "*.csv", "__pycache__")
+    for d in ("generated", "examples", "benchmarks"):
+        if (ROOT / d).is_dir():
+            shutil.copytree(ROOT / d, tmp / d, ignore=ignore)
+    return subprocess.run(["bash", "-eo", "pipefail", "-c", block.code], cwd=tmp, env=_env(),
+                          capture_output=True, text=True, timeout=TIMEOUT)
+
+
+RUNNERS = {"python": _run_python, "c": _run_c, "sh": _run_sh}
+
+
+@pytest.mark.parametrize("block", [b for b in BLOCKS if b.lang in RUN], ids=lambda b: b.id)
+def test_block(block, tmp_path):
+    if block.skip is not None:
+        pytest.skip(f"{block.id}: {block.skip}")
+    _check(RUNNERS[RUN[block.lang]](block, tmp_path), block)
+
+
+def test_parser():
+    text = ("a\n```python\nprint(1)\n```\n\n<!-- readme-test: skip (too slow) -->\n```sh\nsleep 99\n```\n"
+            "<!-- readme-test: skip (x) -->\n\nprose\n```text\nout\n```\n```\nno language\n```\n")
+    blocks, dangling = parse(text)
+    assert [(b.line, b.lang, b.skip) for b in blocks] == [(2, "python", None), (7, "sh", "too slow"),
+                                                          (13, "text", None), (16, "", None)]
+    assert blocks[0].code == "print(1)\n" and dangling == [10]
