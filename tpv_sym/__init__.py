@@ -5,6 +5,7 @@ Blocks of the paper's Fig. 1, one module each: reference, translational
 (+ projection), extraction, attitude, plant; composed in closed_loop.
 """
 from .closed_loop import controller_function, plant_function, closed_loop_function
+from .controller import Controller
 from .disturbances import Disturbance
 from .params import ParameterError, Params
 from .reference import Reference, helix
@@ -12,5 +13,5 @@ from .simulate import DEFAULT_SEED, SimulationResult, initial_state, simulate
 
 __all__ = ["Params", "ParameterError", "Reference", "Disturbance", "helix", "simulate",
            "SimulationResult", "initial_state", "DEFAULT_SEED", "controller_function",
-           "plant_function", "closed_loop_function"]
+           "plant_function", "closed_loop_function", "Controller"]
 __version__ = "0.1.0"

@@ -5,6 +5,9 @@ Writes into one directory (``generated/`` in the repository):
                           tpv_controller_signals(x, xc, ref, par) -> (F, Q_d, omega_d)
     tpv_plant.c/.h        tpv_plant(x, thrust, torque, dist, plant_par) -> x_dot
     tpv_reference.c/.h    tpv_helix(t) -> ref, tpv_section5_disturbance(t) -> dist
+    tpv_sampled.c/.h      tpv_sampled_step(x, xc, ref, par, Ts, ...) -> health: the controller
+                          at a sample rate with a zero-order hold and the Euler update of xc
+                          (tpv_sym/sampled.py), self-contained (needs no other file)
     tpv_params.h          TPV_PAR_<NAME> indices, TPV_N_PAR, Section 5 defaults
     Makefile              libtpv.a (and libtpv.so with ``make shared``)
 The C is CasADi's code generator output for the same Functions the simulation
@@ -23,7 +26,9 @@ import casadi as ca
 
 from . import disturbances, reference
 from .closed_loop import controller_function, plant_function, signals_function
-from .layout import CONTROLLER_PARAMS, NPAR, NPLANT_PAR, NX, NXC, PLANT_PAR, XC
+from .layout import CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NTELEMETRY, NX, NXC, PLANT_PAR, \
+    TELEMETRY, XC
+from .sampled import SAT_TOL, sampled_step_function
 from .params import Params
 from .simulate import DEFAULT_SEED, initial_state
 
@@ -128,7 +133,76 @@ def exported_functions() -> dict[str, list[ca.Function]]:
         "tpv_plant": [_named(plant_function(), "tpv_plant")],
         "tpv_reference": [_named(reference.helix().function, "tpv_helix"),
                           _named(disturbances.section5().function, "tpv_section5_disturbance")],
+        "tpv_sampled": [_named(sampled_step_function(), "tpv_sampled")],
     }
+
+
+def _sampled_doc() -> str:
+    health = "\n".join(f" *   {i} TPV_HEALTH_{c.upper()}" for i, c in enumerate(HEALTH_CODES))
+    tel = ", ".join(f"{f}[{n}]" if n > 1 else f for f, n in TELEMETRY.fields)
+    return f"""\
+/* tpv_sampled: the controller of Kabiri et al. (2017) at a fixed sample rate, with a
+ * zero-order hold, as flight code (or a sampled-data simulation) runs it; tpv_sym/sampled.py.
+ *
+ *   int tpv_sampled_step(const double x[13], double xc[9], const double ref[12],
+ *                        const double par[TPV_N_PAR], double Ts,
+ *                        double *thrust, double torque[3], double telemetry[TPV_NTELEMETRY]);
+ *
+ * One call per sample t_k: evaluates the law (9)-(47), (63)-(66) at (x, xc, ref),
+ * writes the command (*thrust in N along -body z, torque[3] in N m, body), which the
+ * caller holds over [t_k, t_k + Ts) (zero-order hold), and advances the controller's
+ * integrators in place by one forward-Euler step, xc <- xc + Ts xc_dot (as
+ * examples/embed_c/sil.c).  telemetry may be NULL; otherwise it receives
+ * {tel}, at (x, xc) before the update (offsets TPV_TEL_<NAME> below).
+ * Returns the health code (the first that applies):
+{health}
+ *   kappa1/kappa2 <= 0 or theta0 + theta_bar_hat <= 0 before or after the step ((16), (30), (63)
+ *   singular); F_SATURATION: some |F_i| >= Um (1 - {SAT_TOL:g}) with F_i w_i > 0, F at its box (9)
+ *   with w pushing outward, so u of (10) escapes; NON_FINITE: NaN/inf in x, xc, ref, Ts or in the
+ *   law's outputs.  When the code is not 0 the command is the hold command
+ *   thrust = g/theta0 (hover thrust of the nominal mass), torque = -c2 omega (0 if omega is not
+ *   finite), and xc is left unchanged: the caller never receives NaN and should switch to its
+ *   failsafe.  The law's own thrust and torque stay in telemetry (THRUST_LAW, TORQUE_LAW).
+ *
+ *   int tpv_sampled(const double** arg, double** res, long long* iw, double* w, int mem):
+ *   the same step in CasADi's calling convention, arg = (x, xc, ref, par, Ts),
+ *   res = (thrust, torque[3], xc_next[9], health, telemetry[TPV_NTELEMETRY]).
+ *
+ * Needs no other generated file.  No heap allocation, no I/O, no global mutable state.
+ *
+"""
+
+
+def _sampled_header_block() -> str:
+    lines = ["/* tpv_sampled_step (see the top of this file) */",
+             f"#define TPV_NTELEMETRY {NTELEMETRY}"]
+    lines += [f"#define TPV_HEALTH_{c.upper()} {i}" for i, c in enumerate(HEALTH_CODES)]
+    lines += [f"#define TPV_TEL_{f.upper()} {TELEMETRY.slice(f).start}" for f, _ in TELEMETRY.fields]
+    lines += ["int tpv_sampled_step(const double *x, double *xc, const double *ref, const double *par, double Ts,",
+              "                     double *thrust, double *torque, double *telemetry);", ""]
+    return "\n".join(lines)
+
+
+def _sampled_c() -> str:
+    f = sampled_step_function()
+    return f"""
+/* Flat wrapper: one sampled step, xc advanced in place; returns the health code. */
+CASADI_SYMBOL_EXPORT int tpv_sampled_step(const double *x, double *xc, const double *ref, const double *par,
+                                          double Ts, double *thrust, double *torque, double *telemetry) {{
+  const casadi_real *arg[{f.sz_arg()}];
+  casadi_real *res[{f.sz_res()}];
+  casadi_int iw[{f.sz_iw() + 1}];
+  casadi_real w[{f.sz_w() + 1}];
+  casadi_real xc_next[{NXC}], health = 5.0;
+  int i;
+  arg[0] = x; arg[1] = xc; arg[2] = ref; arg[3] = par; arg[4] = &Ts;
+  res[0] = thrust; res[1] = torque; res[2] = xc_next; res[3] = &health; res[4] = telemetry;
+  tpv_sampled(arg, res, iw, w, 0);
+  for (i = 0; i < {NXC}; ++i) xc[i] = xc_next[i];
+  return (int)health;
+}}
+
+"""
 
 
 _WORKER = re.compile(r"(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, "
@@ -183,7 +257,7 @@ _MAKEFILE = """\
 # Regenerate the sources with: {regen}
 CC ?= cc
 CFLAGS ?= -std=c99 -Wall -Wextra -Wpedantic -Werror -O2
-SRC = tpv_controller.c tpv_plant.c tpv_reference.c
+SRC = tpv_controller.c tpv_plant.c tpv_reference.c tpv_sampled.c
 OBJ = $(SRC:.c=.o)
 
 all: libtpv.a
@@ -206,23 +280,43 @@ clean:
 """.format(regen=REGENERATE)
 
 
+def _write_stem(out: Path, stem: str, funs) -> list[Path]:
+    from .io import atomic_write
+    cg = ca.CodeGenerator(stem + ".c", {"with_header": True, "casadi_real": "double",
+                                        "casadi_int": "long long int"})
+    for f in funs:
+        cg.add(f)
+    with tempfile.TemporaryDirectory() as tmp:     # CasADi writes here; each file then lands atomically
+        cg.generate(tmp + "/")
+        source, header = Path(tmp, f"{stem}.c").read_text(), Path(tmp, f"{stem}.h").read_text()
+    src = _silence_unused(source)
+    if stem == "tpv_sampled":   # the flat wrapper, inside the extern "C" block of both files
+        tail = '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
+        assert header.endswith(tail) and src.rstrip("\n").endswith(tail.rstrip("\n"))
+        header = header[:-len(tail)] + _sampled_header_block() + tail
+        src = src[:src.rindex("#ifdef __cplusplus")] + _sampled_c().lstrip("\n") + tail
+    c, h = out / f"{stem}.c", out / f"{stem}.h"
+    atomic_write(c, src)
+    doc = (_sampled_doc() if stem == "tpv_sampled" else _DOCS[stem]) + _COMMON_DOC + " */\n"
+    atomic_write(h, doc + header)
+    return [c, h]
+
+
+def write_sampled(out_dir) -> Path:
+    """Write only tpv_sampled.c/.h (the C backend of tpv_sym.Controller) into out_dir; the
+    same bytes as in generated/.  Returns the path of the .c file."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    return _write_stem(out, "tpv_sampled", exported_functions()["tpv_sampled"])[0]
+
+
 def generate(out_dir) -> list[Path]:
     """Write the C sources, headers, tpv_params.h and Makefile into out_dir."""
     from .io import atomic_write, check_output_dir
     out = check_output_dir(out_dir, "out")
     written = []
     for stem, funs in exported_functions().items():
-        cg = ca.CodeGenerator(stem + ".c", {"with_header": True, "casadi_real": "double",
-                                            "casadi_int": "long long int"})
-        for f in funs:
-            cg.add(f)
-        with tempfile.TemporaryDirectory() as tmp:     # CasADi writes here; each file then lands atomically
-            cg.generate(tmp + "/")
-            source, header = Path(tmp, f"{stem}.c").read_text(), Path(tmp, f"{stem}.h").read_text()
-        c, h = out / f"{stem}.c", out / f"{stem}.h"
-        atomic_write(c, _silence_unused(source))
-        atomic_write(h, _DOCS[stem] + _COMMON_DOC + " */\n" + header)
-        written += [c, h]
+        written += _write_stem(out, stem, funs)
     atomic_write(out / "tpv_params.h", _params_header())
     atomic_write(out / "Makefile", _MAKEFILE)
     return written + [out / "tpv_params.h", out / "Makefile"]

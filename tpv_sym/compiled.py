@@ -66,6 +66,29 @@ def _dae_function(dae: dict) -> tuple[ca.Function, ca.Function]:
     return f, jac
 
 
+def cached_library(c_file: Path, stem: str, flags=None) -> tuple[Path, str]:
+    """Compile the C file into ``cache_dir()/<stem>_<key>.so`` unless it is there already.
+
+    key = SHA-256 of the source, compiler, flags, CasADi version and platform; the library
+    is written under a temporary name and renamed into place.  Returns (path, 'cached' |
+    'built')."""
+    flags = list(CFLAGS if flags is None else flags)
+    source = Path(c_file).read_text()
+    key = hashlib.sha256("\n".join([source, CC, " ".join(flags), ca.__version__, platform.platform(),
+                                    platform.machine()]).encode()).hexdigest()[:24]
+    lib = cache_dir() / f"{stem}_{key}.so"
+    if lib.is_file():
+        return lib, "cached"
+    lib.parent.mkdir(parents=True, exist_ok=True)
+    partial = lib.with_name(f"{lib.name}.{os.getpid()}.tmp")
+    proc = subprocess.run([CC, *flags, "-o", str(partial), str(c_file), "-lm"], capture_output=True, text=True)
+    if proc.returncode != 0:
+        partial.unlink(missing_ok=True)
+        raise RuntimeError(f"compiling {stem} failed: {proc.stderr[-500:]}")
+    os.replace(partial, lib)
+    return lib, "built"
+
+
 def compiled_dae(dae: dict) -> tuple[ca.Function, dict]:
     """The DAE oracle as a compiled external Function, and what it cost: 'source' =
     'cached' or 'built', 'build_s' the time to generate, compile (if needed) and load."""
@@ -76,20 +99,6 @@ def compiled_dae(dae: dict) -> tuple[ca.Function, dict]:
         cg.add(f)
         cg.add(jac)
         cg.generate(tmp + "/")
-        source = Path(tmp, "tpv_dae.c").read_text()
-        key = hashlib.sha256("\n".join([source, CC, " ".join(CFLAGS), ca.__version__, platform.platform(),
-                                        platform.machine()]).encode()).hexdigest()[:24]
-        lib = cache_dir() / f"tpv_dae_{key}.so"
-        how = "cached"
-        if not lib.is_file():
-            how = "built"
-            lib.parent.mkdir(parents=True, exist_ok=True)
-            partial = lib.with_name(f"{lib.name}.{os.getpid()}.tmp")
-            proc = subprocess.run([CC, *CFLAGS, "-o", str(partial), str(Path(tmp, "tpv_dae.c")), "-lm"],
-                                  capture_output=True, text=True)
-            if proc.returncode != 0:
-                partial.unlink(missing_ok=True)
-                raise RuntimeError(f"compiling the closed loop failed: {proc.stderr[-500:]}")
-            os.replace(partial, lib)
+        lib, how = cached_library(Path(tmp, "tpv_dae.c"), "tpv_dae")
     ext = ca.external("tpv_dae", str(lib))
     return ext, {"source": how, "build_s": time.perf_counter() - t0, "library": str(lib)}

@@ -84,3 +84,21 @@ CSV_COLUMNS = (
      "pdx", "pdy", "pdz", "vdx", "vdy", "vdz", "adx", "ady", "adz", "jdx", "jdy", "jdz",
      "Fx", "Fy", "Fz", "T", "Gx", "Gy", "Gz", "qdx", "qdy", "qdz", "qdw", "wdx", "wdy", "wdz"]
 )
+
+# ---- the sampled controller (tpv_sym/sampled.py, generated/tpv_sampled.h) ----
+# Telemetry vector of one sampled step, evaluated at the sample's (x, xc, ref)
+# before xc is advanced: the virtual control F (9), the demanded f_d (15), the
+# desired attitude Q_d (64) and omega_d (66), the sliding variables s1 (12),
+# s2 = F - f_d, F' = w (29), the errors p_tilde, Q_tilde (41), Omega (43), the
+# estimate theta_hat = theta0 + theta_bar_hat of 1/m, and the law's own thrust
+# and torque (which differ from the returned command only when the step is
+# unhealthy and the hold command is returned instead).
+TELEMETRY = Layout("telemetry", (("F", 3), ("f_d", 3), ("Q_d", 4), ("omega_d", 3), ("s1", 3), ("s2", 3),
+                                 ("w", 3), ("p_tilde", 3), ("Q_tilde", 4), ("Omega", 3), ("theta_hat", 1),
+                                 ("thrust_law", 1), ("torque_law", 3)))
+NTELEMETRY = TELEMETRY.size
+
+# Health codes of a sampled step, in the order they are tested (the first that
+# applies is reported).  0 is healthy; any other code means the law has left the
+# domain of Theorem 1 and the step returned the hold command (sampled.py).
+HEALTH_CODES = ("ok", "kappa1_zero", "kappa2_zero", "theta_hat_zero", "F_saturation", "non_finite")
