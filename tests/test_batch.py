@@ -90,7 +90,7 @@ def test_ctrl_c_keeps_finished_rows(tmp_path):
     os.killpg(p.pid, signal.SIGINT)
     _, err = p.communicate(timeout=120)
     assert p.returncode == 130, err
-    assert "interrupted: keeping the" in err
+    assert "interrupted (SIGINT): keeping the" in err
     rows = read_runs(runs)
     assert 5 <= len(rows) < 400
     summary = json.loads((tmp_path / "summary.json").read_text())

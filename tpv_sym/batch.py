@@ -5,15 +5,20 @@ Run i draws x(0) = initial_state(seed + i), the same draw ``tpv-sym simulate --s
 true mass and inertia are perturbed within Assumptions 1 and 3 and the disturbances
 scaled within Assumptions 2 and 4 (drawn from the same per-run seed, recorded in the
 row).  Runs go through any ``concurrent.futures.Executor``: local processes by
-default, or Dask distributed (``pip install tpv_sym[dask]``).  Rows are written as
-runs finish; Ctrl-C stops cleanly and keeps them.
+default, or Dask distributed (``pip install tpv_sym[dask]``).  runs.csv is rewritten
+atomically as runs finish; SIGINT/SIGTERM stop cleanly and keep them, with a
+summary that says interrupted; local workers never outlive the parent (see
+``run_study`` and README "Reliability").
 """
 from __future__ import annotations
 
 import csv
 import json
 import math
+import os
+import signal
 import sys
+import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
@@ -22,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from . import progress as progress_mod
+from .io import atomic_open
 from .params import ParameterError, Params
 
 ROW_FIELDS = ["index", "seed", "p0x", "p0y", "p0z", "v0x", "v0y", "v0z", "q0x", "q0y", "q0z", "q0w",
@@ -123,17 +129,92 @@ def _row(spec, status, reason, t_fail, t_conv, final_error, max_F, k1, k2, wall)
     return row
 
 
+CHECKPOINT_S = 5.0     # runs.csv is rewritten (atomically) at most this often while a study runs
+DASK_CONNECT_S = 5.0   # how long to try a --scheduler address before giving up
+
+
+def _watch_parent(parent_pid: int) -> None:
+    while True:
+        if os.getppid() != parent_pid:
+            os._exit(1)
+        time.sleep(0.5)
+
+
+def _worker_init(parent_pid: int) -> None:
+    """Initializer of local worker processes: never outlive the parent.
+
+    SIGINT is ignored (Ctrl-C reaches the whole process group; the parent decides and
+    terminates the workers), SIGTERM ends the worker.  On Linux the kernel sends
+    SIGKILL when the parent dies (PR_SET_PDEATHSIG), which covers a parent killed by
+    SIGKILL; a thread that polls the parent's pid covers the other platforms."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG = 1
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent_pid:             # the parent died before the prctl took effect
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
+
+
+def usable_cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
+def cap_workers(requested: int, n_runs: int, kind: str = "process") -> tuple[int, str]:
+    """Workers actually started: at most one per run and, for local processes, one per
+    usable CPU; and the note saying so ('' if nothing was capped)."""
+    if isinstance(requested, bool) or not isinstance(requested, int) or requested < 1:
+        raise ParameterError("workers", f"must be a positive integer, got {requested!r}")
+    limit, why = n_runs, f"{n_runs} runs"
+    if kind == "process" and usable_cpus() < limit:
+        limit, why = usable_cpus(), f"{usable_cpus()} usable CPUs"
+    if requested <= limit:
+        return requested, ""
+    return limit, f"note: --workers {requested} capped at {limit} ({why})"
+
+
+def _check_scheduler(address: str) -> str:
+    """Fail fast on a malformed or unreachable Dask scheduler address (one line, exit 2)."""
+    from urllib.parse import urlsplit
+    import socket
+    url = urlsplit(address if "://" in address else "tcp://" + address)
+    try:
+        host, port = url.hostname, url.port
+    except ValueError:
+        host, port = None, None
+    if url.scheme not in ("tcp", "tls") or not host or port is None or url.path not in ("", "/"):
+        raise ParameterError("scheduler", f"{address!r} is not a scheduler address like tcp://host:8786")
+    try:
+        socket.create_connection((host, port), timeout=DASK_CONNECT_S).close()
+    except OSError as e:
+        raise ParameterError("scheduler", f"cannot connect to {address!r} "
+                             f"({e.strerror or type(e).__name__})") from None
+    return f"{url.scheme}://{host}:{port}"
+
+
 def make_executor(kind: str = "process", workers: int = 2, address: str | None = None):
     """A concurrent.futures.Executor: local processes, or Dask (LocalCluster or a scheduler)."""
     if kind == "process":
-        return ProcessPoolExecutor(max_workers=workers)
+        return ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(os.getpid(),))
     if kind == "dask":
         try:
             from dask.distributed import Client, LocalCluster
         except ModuleNotFoundError:
             raise ParameterError("executor", "dask is not installed: pip install 'tpv_sym[dask]'") from None
         if address:
-            client = Client(address)
+            address = _check_scheduler(address)
+            try:
+                client = Client(address, timeout=DASK_CONNECT_S)
+            except (OSError, TimeoutError) as e:
+                raise ParameterError("scheduler", f"no Dask scheduler answered at {address!r} "
+                                     f"within {DASK_CONNECT_S:g} s ({type(e).__name__})") from None
         else:
             client = Client(LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                          dashboard_address=None))
@@ -143,8 +224,24 @@ def make_executor(kind: str = "process", workers: int = 2, address: str | None =
     raise ParameterError("executor", f"unknown executor {kind!r}; use 'process' or 'dask'")
 
 
+def _stop_workers(executor, grace: float = 2.0) -> None:
+    """Terminate the local worker processes now (runs in progress are abandoned)."""
+    procs = list((getattr(executor, "_processes", None) or {}).values())
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    deadline = time.monotonic() + grace
+    for p in procs:
+        p.join(max(0.0, deadline - time.monotonic()))
+        if p.is_alive():
+            p.kill()
+            p.join(1.0)
+
+
 def close_executor(executor, wait=True):
     """Shut an executor down (cancelling what has not started); close a Dask client we made."""
+    if not wait:
+        _stop_workers(executor)
     try:
         executor.shutdown(wait=wait, cancel_futures=True)
     except TypeError:                      # executors without cancel_futures
@@ -157,49 +254,77 @@ def close_executor(executor, wait=True):
             cluster.close()
 
 
+def _error_row(study: Study, index: int, exc: BaseException) -> dict:
+    """The row of a run whose worker raised (or died): status 'error', the exception in 'reason'."""
+    msg = (str(exc).strip().splitlines() or [""])[0][:200]
+    return _row(run_spec(study, index), "error", f"{type(exc).__name__}: {msg}".rstrip(": "), None, None,
+                math.nan, math.nan, math.nan, math.nan, 0.0)
+
+
+def _write_runs(path: Path, rows: list, fields: list) -> None:
+    with atomic_open(path, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=fields)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: _fmt(row.get(k)) for k in fields})
+
+
 def run_study(study: Study, out_dir, executor=None, progress=True) -> dict:
-    """Run every draw of ``study`` on ``executor`` (default: 2 local processes), writing
-    out_dir/runs.csv as runs finish and out_dir/summary.json at the end (also after Ctrl-C,
-    with ``interrupted: true``).  Returns the summary."""
+    """Run every draw of ``study`` on ``executor`` (default: 2 local processes).
+
+    Files (io.py): summary.json of a previous study in ``out_dir`` is removed first and
+    written last, so it always describes the runs.csv beside it; runs.csv is rewritten
+    atomically as runs finish (at most every CHECKPOINT_S) and at the end.  A run whose
+    worker raises becomes a row with status 'error'; the study goes on.  On SIGINT or
+    SIGTERM (KeyboardInterrupt) the workers are terminated at once, the finished rows
+    kept, and summary.json says ``interrupted: true`` and by which signal.  Returns the
+    summary."""
+    from . import interrupt
+    from .io import atomic_write, begin_run, check_output_dir
     study.validate()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_output_dir(out_dir, "out")
+    begin_run(out, "summary.json")
     fields = ROW_FIELDS + (PERTURB_FIELDS if study.perturbed else [])
     own = executor is None
-    executor = executor or make_executor("process", 2)
-    rows, interrupted = [], False
+    executor = executor or make_executor("process", min(2, study.n))
+    rows, interrupted = [], None
     bar = progress_mod.bar(study.n, "montecarlo", unit="run", quiet=not progress)
     n_conv = 0
     t0 = time.perf_counter()
-    with open(out / "runs.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=fields)
-        writer.writeheader()
-        fh.flush()
-        pending = {executor.submit(run_one, study, i) for i in range(study.n)}
-        try:
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for f in done:
+    _write_runs(out / "runs.csv", rows, fields)
+    last = time.monotonic()
+    index = {}
+    try:
+        for i in range(study.n):
+            index[executor.submit(run_one, study, i)] = i
+        pending = set(index)
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in done:
+                try:
                     row = f.result()
-                    rows.append(row)
-                    writer.writerow({k: _fmt(row.get(k)) for k in fields})
-                    fh.flush()
-                    n_conv += row["status"] == "converged"
-                    bar.set_postfix_str(f"converged {n_conv}")
-                    bar.update(1)
-        except KeyboardInterrupt:
-            interrupted = True
-            for f in pending:
-                f.cancel()
-            bar.close()
-            sys.stderr.write(f"interrupted: keeping the {len(rows)} finished runs\n")
-        finally:
-            bar.close()
-            if own or interrupted:
-                close_executor(executor, wait=not interrupted)
+                except Exception as e:             # a worker raised or died: record it, go on
+                    row = _error_row(study, index[f], e)
+                rows.append(row)
+                n_conv += row["status"] == "converged"
+                bar.set_postfix_str(f"converged {n_conv}")
+                bar.update(1)
+            if time.monotonic() - last > CHECKPOINT_S:
+                _write_runs(out / "runs.csv", rows, fields)
+                last = time.monotonic()
+    except KeyboardInterrupt as e:
+        interrupted = interrupt.name(interrupt.exit_code(e))
+        bar.close()
+        sys.stderr.write(f"interrupted ({interrupted}): keeping the {len(rows)} finished runs\n")
+    finally:
+        bar.close()
+        if own or interrupted:
+            close_executor(executor, wait=not interrupted)
     wall = time.perf_counter() - t0
-    summary = summarize(rows, study, wall, interrupted)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    _write_runs(out / "runs.csv", rows, fields)
+    summary = summarize(rows, study, wall, bool(interrupted))
+    summary["interrupted_by"] = interrupted
+    atomic_write(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     return summary
 
 

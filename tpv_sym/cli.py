@@ -40,6 +40,16 @@ def _summary_lines(result) -> list[str]:
     return lines
 
 
+def _write_run(result, out: Path) -> None:
+    from . import io
+
+    io.write_trajectory(result, out / "trajectory.csv")
+    io.write_params(result, out / "params.json", trajectory=out / "trajectory.csv")
+    for line in _summary_lines(result):
+        print(line)
+    print(f"wrote {out / 'trajectory.csv'} and {out / 'params.json'}")
+
+
 def cmd_simulate(args) -> int:
     from . import io
     from .simulate import DEFAULT_SEED, simulate
@@ -56,14 +66,15 @@ def cmd_simulate(args) -> int:
         except ValueError:
             raise ParameterError("x0", f"expected 13 comma-separated numbers, got {args.x0!r}") from None
     out = io.check_output_dir(args.out, "out")          # before any computation
-    result = simulate(params, seed=DEFAULT_SEED if args.seed is None else args.seed, x0=x0,
-                      t_final=args.t_final, dt=args.dt, dist_scale=args.dist_scale)
     io.begin_run(out, "params.json")                     # params.json is written last (io.py)
-    io.write_trajectory(result, out / "trajectory.csv")
-    io.write_params(result, out / "params.json", trajectory=out / "trajectory.csv")
-    for line in _summary_lines(result):
-        print(line)
-    print(f"wrote {out / 'trajectory.csv'} and {out / 'params.json'}")
+    try:
+        result = simulate(params, seed=DEFAULT_SEED if args.seed is None else args.seed, x0=x0,
+                          t_final=args.t_final, dt=args.dt, dist_scale=args.dist_scale)
+    except KeyboardInterrupt as e:                       # SIGINT/SIGTERM: write the partial run, then exit 130/143
+        if getattr(e, "result", None) is not None:
+            _write_run(e.result, out)
+        raise
+    _write_run(result, out)
     if args.plot:
         from .plots import write_figures
         paths = write_figures(result, out)
@@ -107,7 +118,8 @@ def cmd_verify(args) -> int:
 
 
 def cmd_montecarlo(args) -> int:
-    from .batch import Study, close_executor, make_executor, run_study
+    from . import interrupt
+    from .batch import Study, cap_workers, close_executor, make_executor, run_study
 
     params = Params.load(args.params) if args.params else Params()
     if args.shortest_rotation:
@@ -115,13 +127,17 @@ def cmd_montecarlo(args) -> int:
     study = Study(n=args.n, seed=args.seed, t_final=args.t_final, params=params, p0_box=args.p0_box,
                   v0_box=args.v0_box, perturb_mass=args.perturb_mass, perturb_inertia=args.perturb_inertia,
                   dist_scale_min=args.dist_scale[0], dist_scale_max=args.dist_scale[1]).validate()
-    if args.workers < 1:
-        raise ParameterError("workers", f"must be >= 1, got {args.workers}")
-    executor = make_executor(args.executor, args.workers, args.scheduler)
+    from .io import check_output_dir
+    check_output_dir(args.out, "out")                    # before any computation
+    workers, note = cap_workers(args.workers, study.n, args.executor)
+    if note:
+        print(note, file=sys.stderr)
+    executor = make_executor(args.executor, workers, args.scheduler)
+    summary = None
     try:
         summary = run_study(study, args.out, executor, progress=not args.quiet)
-    finally:
-        close_executor(executor)
+    finally:                                             # after a signal: do not wait for workers
+        close_executor(executor, wait=summary is not None and not summary["interrupted"])
     out = Path(args.out)
     frac = summary["converged_fraction"]
     print(f"{summary['runs']} runs in {summary['wall_s']:.1f} s ({summary['runs_per_s']:.2f} runs/s): "
@@ -135,7 +151,13 @@ def cmd_montecarlo(args) -> int:
         from .plots import write_study_figures
         paths = write_study_figures(out / "runs.csv", out, study)
         print(f"wrote {', '.join(p.name for p in paths)}")
-    return 130 if summary["interrupted"] else 0
+    if summary["interrupted"]:
+        return interrupt.exit_code()
+    n_err = summary["by_status"].get("error", 0)
+    if n_err:
+        print(f"tpv-sym: {n_err} runs raised an exception (status 'error' in runs.csv)", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import signal
+import threading
 
 EXIT_SIGINT, EXIT_SIGTERM = 128 + signal.SIGINT, 128 + signal.SIGTERM   # 130, 143
 
@@ -54,3 +55,38 @@ def exit_code(exc: BaseException | None = None) -> int:
 
 def name(code: int) -> str:
     return "SIGTERM" if code == EXIT_SIGTERM else "SIGINT"
+
+
+class guard:
+    """Context manager for code that runs inside CasADi: CasADi catches the
+    KeyboardInterrupt a signal handler raises during a callback (printing
+    "rhs failed: KeyboardInterrupt") and reports a solver failure instead, so the
+    signal would be lost.  Inside ``with guard() as g``, SIGINT/SIGTERM are recorded
+    (and passed on to the handler that was installed), and ``g.check()`` raises
+    KeyboardInterrupt / Terminated if one arrived.  Main thread only (elsewhere a no-op)."""
+
+    def __init__(self):
+        self.seen: list[int] = []
+        self.prev: dict = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for s in (signal.SIGINT, signal.SIGTERM):
+                prev = signal.getsignal(s)
+                if callable(prev):
+                    self.prev[s] = prev
+                    signal.signal(s, self._handler)
+        return self
+
+    def _handler(self, signum, frame):
+        self.seen.append(signum)
+        self.prev[signum](signum, frame)
+
+    def check(self) -> None:
+        if self.seen:
+            raise Terminated() if self.seen[0] == signal.SIGTERM else KeyboardInterrupt()
+
+    def __exit__(self, *exc):
+        for s, prev in self.prev.items():
+            signal.signal(s, prev)
+        return False

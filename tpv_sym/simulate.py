@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 
 from . import disturbances as dist_mod
+from . import interrupt
 from . import reference as ref_mod
 from .closed_loop import SIGNALS, closed_loop_expressions, signals_function
 from .layout import NPAR, NPLANT_PAR, NX, NXC, X, XC
@@ -77,7 +78,9 @@ class SimulationResult:
     status: "converged" (||p_tilde|| stays below 5 cm from t_conv on),
             "not_converged" (horizon reached without that), or
             "failed" (integration stopped early; ``reason`` says why, and the
-            arrays hold everything up to the last good output time).
+            arrays hold everything up to the last good output time), or
+            "interrupted" (SIGINT/SIGTERM: never returned; simulate() re-raises the
+            KeyboardInterrupt with this partial result as its ``.result``).
     reason_code: "" or one of "F_saturation", "kappa1_zero", "kappa2_zero",
             "theta_hat_zero", "step_size", "too_much_work", "nan", "cvodes", "not_converged".
     """
@@ -330,32 +333,39 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     stats = {"n_steps": 0, "n_rhs": 0, "n_jac": 0}
     wall0 = time.perf_counter()
     k = 0
-    while k < n_total:
-        n = min(n_chunk, n_total - k)
-        zs, err = _integrate(integ, n, max_num_steps, k * dt, z, p_fixed, stats)
-        if err is not None and n > 1:
-            # Redo the failed chunk one output step at a time to keep every good sample.
-            zs, err = [], None
-            zk = z
-            for j in range(n):
-                one, err = _integrate(integ, 1, step_budget, (k + j) * dt, zk, p_fixed, stats)
-                if err is not None:
+    interrupted = None
+    with interrupt.guard() as sig:      # a signal inside CasADi must not become a "solver failure"
+        try:
+            while k < n_total:
+                n = min(n_chunk, n_total - k)
+                zs, err = _integrate(integ, n, max_num_steps, k * dt, z, p_fixed, stats)
+                sig.check()
+                if err is not None and n > 1:
+                    # Redo the failed chunk one output step at a time to keep every good sample.
+                    zs, err = [], None
+                    zk = z
+                    for j in range(n):
+                        one, err = _integrate(integ, 1, step_budget, (k + j) * dt, zk, p_fixed, stats)
+                        sig.check()
+                        if err is not None:
+                            break
+                        zk = one[0]
+                        zs.append(zk)
+                why = _diagnose(np.array(zs), params.theta0) if zs else None
+                if why:
+                    i, code, text = why
+                    Z.extend(zs[:i])
+                    status, reason = "failed", f"{text} at t = {len(Z) * dt:.4g} s"
                     break
-                zk = one[0]
-                zs.append(zk)
-        why = _diagnose(np.array(zs), params.theta0) if zs else None
-        if why:
-            i, code, text = why
-            Z.extend(zs[:i])
-            status, reason = "failed", f"{text} at t = {len(Z) * dt:.4g} s"
-            break
-        Z.extend(zs)
-        if err is not None:
-            code, reason = _cvodes_failure(err, Z[-1], (len(Z) - 1) * dt, dt, reference, params)
-            status, reason = "failed", f"{reason}; stopped after t = {(len(Z) - 1) * dt:.4g} s"
-            break
-        z = Z[-1]
-        k += n
+                Z.extend(zs)
+                if err is not None:
+                    code, reason = _cvodes_failure(err, Z[-1], (len(Z) - 1) * dt, dt, reference, params)
+                    status, reason = "failed", f"{reason}; stopped after t = {(len(Z) - 1) * dt:.4g} s"
+                    break
+                z = Z[-1]
+                k += n
+        except KeyboardInterrupt as e:  # SIGINT / SIGTERM: keep what is integrated, re-raised below
+            interrupted = e
     stats["wall_s"] = time.perf_counter() - wall0
     stats["rhs"] = integ.build["source"] if integ.fresh else "in-process"   # sx | built | cached | in-process
     stats["build_s"] = integ.build["build_s"] if integ.fresh else 0.0
@@ -375,6 +385,12 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
                               params=params, x0=x0, seed=seed, t_final=float(t_final), stats=stats,
                               settings={"dt": dt, "rtol": rtol, "atol": atol, "chunk": chunk,
                                         "max_num_steps": max_num_steps, "dist_scale": dist_scale})
+    if interrupted is not None:
+        # the caller (cli) can write the partial run from the exception: e.result
+        result.status = result.reason_code = "interrupted"
+        result.reason = f"{interrupt.name(interrupt.exit_code(interrupted))} after t = {t[-1]:.4g} s"
+        interrupted.result = result
+        raise interrupted
     if status != "failed":
         if result.t_conv is None:
             result.status, result.reason_code, result.reason = "not_converged", "not_converged", (

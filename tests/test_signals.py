@@ -1,0 +1,176 @@
+"""Signals (issue #11): SIGINT/SIGTERM to simulate and montecarlo, a killed parent,
+a second signal.  Each case runs in a subprocess and the signal arrives at a point the
+test controls (a hook installed by the test script, not by tpv_sym)."""
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+from tpv_sym import batch
+from tpv_sym.simulate import simulate
+
+# simulate, with a signal sent to itself when CVODES is called for the 3rd time (after 2
+# chunks of 0.25 s): the run must stop, write the partial run and exit 130/143.
+SIM = textwrap.dedent("""
+    import importlib, os, signal, sys
+    S = importlib.import_module("tpv_sym.simulate")
+    real, calls = S._integrate, []
+    def hooked(*a, **k):
+        calls.append(1)
+        if len(calls) == 3:
+            os.kill(os.getpid(), getattr(signal, sys.argv[1]))
+        return real(*a, **k)
+    S._integrate = hooked
+    from tpv_sym.cli import main
+    sys.exit(main(["simulate", "--t-final", "5", "--out", sys.argv[2]]))
+""")
+
+
+@pytest.mark.parametrize("sig,code", [("SIGINT", 130), ("SIGTERM", 143)])
+def test_signal_to_simulate_is_not_swallowed(tmp_path, sig, code):
+    p = subprocess.run([sys.executable, "-c", SIM, sig, str(tmp_path)], capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == code, p.stderr[-800:]
+    assert f"interrupted ({sig})" in p.stderr and "Traceback" not in p.stderr
+    doc = json.loads((tmp_path / "params.json").read_text())
+    assert doc["status"] == "interrupted" and sig in doc["reason"]
+    data = np.loadtxt(tmp_path / "trajectory.csv", delimiter=",", skiprows=1)
+    assert data.shape[0] == doc["trajectory"]["rows"] == 51        # x(0) + the 2 finished chunks
+    # what is kept is exactly the uninterrupted run up to there
+    ref = simulate(t_final=0.5)
+    assert np.array_equal(data[:, 1:14], ref.x)
+
+
+# montecarlo with 2 local workers: run 0 is real and short; runs >= 1 announce themselves
+# with a file and then hang, so when the test signals the parent, 1 row is finished and
+# 2 workers are busy.
+MC = textwrap.dedent("""
+    import os, sys, time
+    import tpv_sym.batch as B
+    real = B.run_one
+    def run_one(study, index):
+        if index == 0:
+            return real(study, 0)
+        open(os.path.join(sys.argv[1], f"started_{index}"), "w").close()
+        time.sleep(120)
+    B.run_one = run_one
+    from tpv_sym.cli import main
+    sys.exit(main(["montecarlo", "--n", "6", "--workers", "2", "--t-final", "0.3", "--quiet",
+                   "--out", os.path.join(sys.argv[1], "mc")]))
+""")
+
+
+def _children(pid):
+    kids = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                kids.append(int(d))
+    return kids
+
+
+def _alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _start_batch(tmp_path, env=None):
+    proc = subprocess.Popen([sys.executable, "-c", MC, str(tmp_path)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env)
+    deadline = time.monotonic() + 60
+    while len(list(tmp_path.glob("started_*"))) < 2:
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()[1][-800:]
+        time.sleep(0.05)
+    workers = _children(proc.pid)
+    assert len([w for w in workers if _alive(w)]) >= 2
+    return proc, workers
+
+
+def _no_orphans(workers, within=5.0):
+    deadline = time.monotonic() + within
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return [w for w in workers if _alive(w)]
+
+
+def test_sigterm_to_montecarlo_writes_summary_and_stops_workers(tmp_path):
+    proc, workers = _start_batch(tmp_path)
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=20)
+    assert proc.returncode == 143, err[-800:]
+    assert "Traceback" not in err and "interrupted (SIGTERM)" in err
+    summary = json.loads((tmp_path / "mc" / "summary.json").read_text())
+    assert summary["interrupted"] is True and summary["interrupted_by"] == "SIGTERM"
+    assert summary["runs"] == 1 and summary["requested"] == 6
+    with open(tmp_path / "mc" / "runs.csv", newline="") as fh:
+        assert [r["index"] for r in csv.DictReader(fh)] == ["0"]
+    assert _no_orphans(workers) == []
+
+
+def test_killed_parent_takes_its_workers_along(tmp_path):
+    proc, workers = _start_batch(tmp_path)
+    proc.kill()                                   # SIGKILL: no handler runs in the parent
+    proc.communicate(timeout=20)
+    assert _no_orphans(workers) == []
+    assert not (tmp_path / "mc" / "summary.json").exists()   # the folder says "unfinished"
+
+
+def test_second_signal_ends_at_once(tmp_path):
+    # make the clean-up after the first signal hang, as a stuck worker or file system would
+    hang = MC.replace("B.run_one = run_one", "B.run_one = run_one\nB._stop_workers = lambda *a, **k: "
+                      "time.sleep(120)")
+    proc = subprocess.Popen([sys.executable, "-c", hang, str(tmp_path)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    while len(list(tmp_path.glob("started_*"))) < 2:
+        assert proc.poll() is None
+        time.sleep(0.05)
+    workers = _children(proc.pid)
+    proc.send_signal(signal.SIGINT)
+    time.sleep(0.5)
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=10)
+    assert time.monotonic() - t0 < 5 and proc.returncode == 130
+    assert "second signal" in err
+    assert _no_orphans(workers) == []
+
+
+def test_worker_exception_becomes_an_error_row_and_the_study_goes_on(tmp_path, monkeypatch):
+    real = batch.run_one
+
+    def run_one(study, index):
+        if index == 1:
+            raise ZeroDivisionError("boom in a worker")
+        return real(study, index)
+    monkeypatch.setattr(batch, "run_one", run_one)
+    (tmp_path / "summary.json").write_text('{"stale": true}')
+    with ThreadPoolExecutor(1) as ex:
+        summary = batch.run_study(batch.Study(n=3, t_final=0.2), tmp_path, ex, progress=False)
+    assert summary["runs"] == 3 and summary["by_status"]["error"] == 1
+    rows = batch.read_runs(tmp_path / "runs.csv")
+    err = [r for r in rows if r["status"] == "error"]
+    assert len(err) == 1 and err[0]["index"] == "1" and "ZeroDivisionError: boom" in err[0]["reason"]
+    assert json.loads((tmp_path / "summary.json").read_text())["runs"] == 3
+
+
+def test_workers_capped_at_runs_and_cpus():
+    assert batch.cap_workers(1000, 12)[0] == min(12, batch.usable_cpus())
+    assert "capped" in batch.cap_workers(1000, 12)[1]
+    assert batch.cap_workers(1, 12) == (1, "")
+    assert batch.cap_workers(8, 3, "dask")[0] == 3
