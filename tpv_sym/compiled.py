@@ -12,6 +12,14 @@ version and platform, so any change of the expressions (reference, disturbance,
 laws) or of the build gives a new key: a stale library is never loaded.  The
 library is written to a temporary name and renamed into place, so concurrent
 processes (batch workers) never see a half-written file.
+
+Trust (issue #11): beside each library ``<name>.so.sha256`` records the SHA-256 of
+the binary at build time; it is checked before every load, so a truncated or
+corrupted file is never mapped (which could end the process with SIGBUS/SIGSEGV).
+A mismatch, a missing checksum or a failed load rebuilds the library, with one
+warning line.  When the library cannot be built or written (no compiler, a failing
+compiler, an unwritable cache), the closed loop runs on the CasADi SX virtual
+machine instead, again with one warning line: same expressions, slower.
 """
 from __future__ import annotations
 
@@ -20,14 +28,34 @@ import os
 import platform
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 import casadi as ca
 
-CC = os.environ.get("CC", "gcc")
 CFLAGS = ["-O2", "-fPIC", "-shared"]
+
+
+class BuildError(RuntimeError):
+    """The cache cannot provide a library: no compiler, compiler failure, unwritable cache."""
+
+
+def compiler() -> str:
+    """The C compiler: $CC (read at each call) or gcc."""
+    return os.environ.get("CC") or "gcc"
+
+
+_WARNED: set = set()
+
+
+def warn(message: str) -> None:
+    """One warning line on stderr (once per message and process)."""
+    if message not in _WARNED:
+        _WARNED.add(message)
+        sys.stderr.write(f"tpv_sym: warning: {message}\n")
+        sys.stderr.flush()
 
 
 def cache_dir() -> Path:
@@ -36,7 +64,7 @@ def cache_dir() -> Path:
 
 
 def compiler_available() -> bool:
-    return shutil.which(CC) is not None
+    return shutil.which(compiler()) is not None
 
 
 def _dae_function(dae: dict) -> tuple[ca.Function, ca.Function]:
@@ -66,27 +94,80 @@ def _dae_function(dae: dict) -> tuple[ca.Function, ca.Function]:
     return f, jac
 
 
-def cached_library(c_file: Path, stem: str, flags=None) -> tuple[Path, str]:
-    """Compile the C file into ``cache_dir()/<stem>_<key>.so`` unless it is there already.
+def _checksum_file(lib: Path) -> Path:
+    return lib.with_name(lib.name + ".sha256")
 
-    key = SHA-256 of the source, compiler, flags, CasADi version and platform; the library
-    is written under a temporary name and renamed into place.  Returns (path, 'cached' |
-    'built')."""
+
+def _why_untrusted(lib: Path) -> str | None:
+    """Why the cached ``lib`` must not be loaded (None: its checksum matches)."""
+    from .io import sha256_file
+    try:
+        recorded = _checksum_file(lib).read_text().split()[0]
+    except (OSError, IndexError):
+        return "has no recorded checksum"
+    try:
+        actual = sha256_file(lib)
+    except OSError as e:
+        return f"cannot be read ({e.strerror})"
+    return None if actual == recorded else "does not match its recorded checksum (truncated or corrupted)"
+
+
+def _build(c_file: Path, lib: Path, flags: list) -> None:
+    """Compile into a temporary file beside ``lib``, record its checksum, rename it into place."""
+    from .io import atomic_path, atomic_write, sha256_file
+    cc = compiler()
+    try:
+        lib.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(lib) as partial:
+            try:
+                proc = subprocess.run([cc, *flags, "-o", str(partial), str(c_file), "-lm"], capture_output=True,
+                                      text=True)
+            except OSError as e:
+                raise BuildError(f"the C compiler {cc!r} cannot be run ({e.strerror})") from None
+            if proc.returncode != 0:
+                last = (proc.stderr.strip().splitlines() or [f"exit status {proc.returncode}"])[-1][:200]
+                raise BuildError(f"the C compiler {cc!r} failed: {last}")
+            atomic_write(_checksum_file(lib), sha256_file(partial) + "\n")
+    except OSError as e:
+        raise BuildError(f"the compile cache {str(lib.parent)!r} is not writable ({e.strerror}); "
+                         "set TPV_SYM_CACHE to a writable folder") from None
+
+
+def cached_library(c_file: Path, stem: str, flags=None, rebuild: bool = False) -> tuple[Path, str]:
+    """Compile the C file into ``cache_dir()/<stem>_<key>.so`` unless a verified copy is there.
+
+    key = SHA-256 of the source, compiler, flags, CasADi version and platform.  A cached
+    file whose checksum does not match is rebuilt (one warning line).  Returns (path,
+    'cached' | 'built'); raises BuildError if it cannot be built or written.  ``rebuild``
+    builds even over a verified copy."""
     flags = list(CFLAGS if flags is None else flags)
     source = Path(c_file).read_text()
-    key = hashlib.sha256("\n".join([source, CC, " ".join(flags), ca.__version__, platform.platform(),
+    key = hashlib.sha256("\n".join([source, compiler(), " ".join(flags), ca.__version__, platform.platform(),
                                     platform.machine()]).encode()).hexdigest()[:24]
     lib = cache_dir() / f"{stem}_{key}.so"
-    if lib.is_file():
-        return lib, "cached"
-    lib.parent.mkdir(parents=True, exist_ok=True)
-    partial = lib.with_name(f"{lib.name}.{os.getpid()}.tmp")
-    proc = subprocess.run([CC, *flags, "-o", str(partial), str(c_file), "-lm"], capture_output=True, text=True)
-    if proc.returncode != 0:
-        partial.unlink(missing_ok=True)
-        raise RuntimeError(f"compiling {stem} failed: {proc.stderr[-500:]}")
-    os.replace(partial, lib)
+    if lib.is_file() and not rebuild:
+        why = _why_untrusted(lib)
+        if why is None:
+            return lib, "cached"
+        warn(f"cached library {lib} {why}; rebuilding it")
+    _build(Path(c_file), lib, flags)
     return lib, "built"
+
+
+def load_library(loader, c_file: Path, stem: str, flags=None):
+    """``loader(path)`` of the verified cached library (cached_library); if loading fails,
+    rebuild once (one warning line) and load again.  Returns (handle, 'cached' | 'built');
+    raises BuildError when no library can be built or loaded."""
+    lib, how = cached_library(c_file, stem, flags)
+    try:
+        return loader(str(lib)), how
+    except Exception as e:                      # casadi RuntimeError, ctypes OSError
+        warn(f"loading {lib} failed ({type(e).__name__}); rebuilding it")
+    lib, how = cached_library(c_file, stem, flags, rebuild=True)
+    try:
+        return loader(str(lib)), "built"
+    except Exception as e:
+        raise BuildError(f"the rebuilt library {lib} cannot be loaded either ({type(e).__name__})") from None
 
 
 def compiled_dae(dae: dict) -> tuple[ca.Function, dict]:
@@ -99,6 +180,9 @@ def compiled_dae(dae: dict) -> tuple[ca.Function, dict]:
         cg.add(f)
         cg.add(jac)
         cg.generate(tmp + "/")
-        lib, how = cached_library(Path(tmp, "tpv_dae.c"), "tpv_dae")
-    ext = ca.external("tpv_dae", str(lib))
-    return ext, {"source": how, "build_s": time.perf_counter() - t0, "library": str(lib)}
+        try:
+            ext, how = load_library(lambda path: ca.external("tpv_dae", path), Path(tmp, "tpv_dae.c"), "tpv_dae")
+        except BuildError as e:
+            warn(f"{e}; running the closed loop on the CasADi SX virtual machine instead (slower)")
+            return dae, {"source": "sx", "build_s": time.perf_counter() - t0, "fallback": str(e)}
+    return ext, {"source": how, "build_s": time.perf_counter() - t0}

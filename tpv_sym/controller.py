@@ -77,13 +77,15 @@ def _c_library():
     global _LIB
     if _LIB is None:
         from . import codegen
-        from .compiled import CFLAGS, cached_library, compiler_available
+        from .compiled import CFLAGS, BuildError, compiler_available, load_library
         if not compiler_available():
             raise ParameterError("backend", "backend='c' needs a C compiler (gcc, or $CC); use backend='casadi'")
         with tempfile.TemporaryDirectory() as tmp:
             c_file = codegen.write_sampled(tmp)
-            lib, _ = cached_library(c_file, "tpv_sampled", CFLAGS + ["-std=c99"])
-        dll = ctypes.CDLL(str(lib))
+            try:
+                dll, _ = load_library(ctypes.CDLL, c_file, "tpv_sampled", CFLAGS + ["-std=c99"])
+            except BuildError as e:
+                raise ParameterError("backend", f"backend='c' is unavailable: {e}; use backend='casadi'") from None
         fn = dll.tpv_sampled_step
         p = ctypes.c_void_p
         fn.argtypes = [p, p, p, p, ctypes.c_double, p, p, p]
