@@ -66,6 +66,8 @@ class Study:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ParameterError(name, f"must be a finite number > 0, got {v!r}")
+        from .simulate import check_horizon
+        check_horizon(self.t_final, 0.01)             # each run's rows (dt = 0.01 s), up front
         if not 0 <= self.perturb_mass < 1 or not 0 <= self.perturb_inertia < 1:
             raise ParameterError("perturb_mass", "relative perturbations must be in [0, 1)")
         if not 0 <= self.dist_scale_min <= self.dist_scale_max:

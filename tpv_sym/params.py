@@ -87,6 +87,19 @@ class Params:
     vartheta1_hat0: float = 0.1
     vartheta2_hat0: float = 0.1
 
+    def __post_init__(self):
+        # Python API strictness (issue #11): J / u0 as a list, tuple or NumPy array, and NumPy
+        # scalars (np.float32, np.int64, ...) are accepted and stored as tuples / floats;
+        # anything else is left for validate() to name.
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name in ("J", "u0"):
+                if isinstance(v, (list, tuple, np.ndarray)) and np.ndim(v) == 1:
+                    v = tuple(_as_real(x) for x in v)
+            else:
+                v = _as_real(v)
+            object.__setattr__(self, f.name, v)
+
     # ---- conversion -------------------------------------------------------
     def controller_vector(self) -> np.ndarray:
         """par[NPAR] in the order of layout.CONTROLLER_PARAMS."""
@@ -125,7 +138,7 @@ class Params:
         kw = {}
         for k, v in d.items():
             if k in ("J", "u0"):
-                if not isinstance(v, (list, tuple)) or len(v) != 3:
+                if not isinstance(v, (list, tuple, np.ndarray)) or np.ndim(v) != 1 or len(v) != 3:
                     raise ParameterError(k, f"must be a list of 3 numbers, got {v!r}")
                 v = tuple(_number(k, x) for x in v)
             else:
@@ -137,20 +150,41 @@ class Params:
     def load(cls, path) -> "Params":
         """Read a .toml or .json file of parameter overrides."""
         path = Path(path)
+        kind = path.suffix.lower()
+        if kind not in (".toml", ".json"):
+            raise ParameterError("params", f"{path}: expected a .toml or .json file")
+        if path.is_dir():
+            raise ParameterError("params", f"{path} is a directory, expected a .toml or .json file")
         if not path.is_file():
             raise ParameterError("params", f"file not found: {path}")
-        text = path.read_text()
-        if path.suffix.lower() == ".toml":
+        try:
+            raw = path.read_bytes()
+        except OSError as e:
+            raise ParameterError("params", f"{path} cannot be read ({e.strerror})") from None
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError:
+            raise ParameterError("params", f"{path} is not UTF-8 text (a binary file?)") from None
+        if not text.strip():
+            raise ParameterError("params", f"{path} is empty (expected name = value overrides)")
+        if kind == ".toml":
             try:
                 import tomllib
             except ModuleNotFoundError:  # Python 3.10
                 import tomli as tomllib
-            data = tomllib.loads(text)
-        elif path.suffix.lower() == ".json":
-            data = json.loads(text)
+            try:
+                data = tomllib.loads(text)
+            except tomllib.TOMLDecodeError as e:
+                raise ParameterError("params", f"{path} is not valid TOML: {e}") from None
         else:
-            raise ParameterError("params", f"{path}: expected a .toml or .json file")
-        if isinstance(data, dict) and "params" in data and isinstance(data["params"], dict):
+            try:
+                data = json.loads(text)
+            except ValueError as e:
+                raise ParameterError("params", f"{path} is not valid JSON: {e}") from None
+        if not isinstance(data, dict):
+            raise ParameterError("params", f"{path} must hold a table/object of name = value overrides, "
+                                 f"got a {type(data).__name__}")
+        if "params" in data and isinstance(data["params"], dict):
             data = data["params"]   # accept a params.json written by `tpv-sym simulate`
         return cls.from_dict(data)
 
@@ -160,10 +194,12 @@ class Params:
         for f in dataclasses.fields(self):
             val = getattr(self, f.name)
             vals = val if isinstance(val, tuple) else (val,)
+            if f.name in ("J", "u0") and not isinstance(val, tuple):
+                raise ParameterError(f.name, f"must be 3 numbers (a list, tuple or 1-D array), got {val!r}")
             if f.name in ("J", "u0") and len(vals) != 3:
                 raise ParameterError(f.name, f"must have 3 entries, got {len(vals)}")
             for x in vals:
-                if not isinstance(x, (int, float)) or not math.isfinite(x):
+                if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
                     raise ParameterError(f.name, f"must be a finite number, got {x!r}")
         for name in POSITIVE:
             if getattr(self, name) <= 0:
@@ -203,7 +239,15 @@ class Params:
                                  f"{self.um1} + {sup_a_d:.6g} > Um={self.Um}")
 
 
+def _as_real(v):
+    """A NumPy scalar as a Python float (other values unchanged)."""
+    if isinstance(v, (np.floating, np.integer)) and not isinstance(v, np.bool_):
+        return float(v)
+    return v
+
+
 def _number(name, v):
+    v = _as_real(v)
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ParameterError(name, f"must be a number, got {v!r}")
     return float(v)

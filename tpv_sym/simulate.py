@@ -29,6 +29,56 @@ OMEGA0 = (0.1, 0.2, 0.03)  # rad/s, Section 5
 P0_BOX, V0_BOX = 10.0, 2.0  # p(0) in [-10, 10]^3 m, v(0) in [-2, 2]^3 m/s, Section 5
 QUAT_TOL = 1e-6
 ASSUMPTION2_WINDOW = 1000.0  # s, the window on which sup||b|| and sup||v_d'|| are sampled
+# Limits checked before any computation (issue #11, README "Reliability").  Measured
+# (tpv-sym 2026-12, x86-64): a run holds ~3.5 KB of memory per output row at its peak
+# and trajectory.csv takes ~930 bytes per row.
+MAX_ROWS = 2_000_000         # output rows t_final/dt + 1: ~7 GB of memory, ~1.9 GB of CSV
+BYTES_PER_ROW = 4096         # memory estimate per output row (measured ~3.5 KB, rounded up)
+MAX_NUM_STEPS_LIMIT = 10**9
+
+
+def _real(name, val) -> float:
+    """A finite number > 0 (Python or NumPy scalar), as float; else ParameterError naming it."""
+    if isinstance(val, (np.floating, np.integer)) and not isinstance(val, np.bool_):
+        val = float(val)
+    if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
+        raise ParameterError(name, f"must be a finite number > 0, got {val!r}")
+    return float(val)
+
+
+def _available_memory() -> int | None:
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def check_horizon(t_final: float, dt: float) -> int:
+    """The number of output steps t_final/dt, after checking that dt divides t_final
+    and that the rows fit the limits (MAX_ROWS, and memory: BYTES_PER_ROW per row within
+    80% of the available memory).  Raises ParameterError before anything is computed."""
+    t_final, dt = _real("t_final", t_final), _real("dt", dt)
+    if dt > t_final:
+        raise ParameterError("dt", f"output step {dt} exceeds t_final {t_final}")
+    ratio = t_final / dt
+    if ratio + 1 > MAX_ROWS:
+        raise ParameterError("dt", f"t_final / dt = {ratio:.4g} output rows exceed the limit of {MAX_ROWS} "
+                             f"(~{MAX_ROWS * BYTES_PER_ROW / 1e9:.0f} GB of memory); use a larger dt or a "
+                             f"shorter t_final")
+    n = int(round(ratio))
+    if abs(n * dt - t_final) > 1e-9 * t_final:
+        raise ParameterError("dt", f"must divide t_final: t_final / dt = {ratio:.12g} is not an integer "
+                             f"(the run would end at {n * dt:.12g} s instead of {t_final:.12g} s)")
+    avail = _available_memory()
+    if avail is not None and (n + 1) * BYTES_PER_ROW > 0.8 * avail:
+        raise ParameterError("dt", f"{n + 1} output rows need ~{(n + 1) * BYTES_PER_ROW / 1e9:.1f} GB, more "
+                             f"than 80% of the {avail / 1e9:.1f} GB of memory available; use a larger dt "
+                             f"or a shorter t_final")
+    return n
 
 
 def random_unit_quaternion(rng) -> np.ndarray:
@@ -296,23 +346,33 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     params = (params or Params()).validate()
     reference = reference or ref_mod.helix()
     disturbance = disturbance or dist_mod.section5()
+    if isinstance(dist_scale, (np.floating, np.integer)):
+        dist_scale = float(dist_scale)
     if isinstance(dist_scale, bool) or not isinstance(dist_scale, (int, float)) or not math.isfinite(dist_scale) \
             or dist_scale < 0:
         raise ParameterError("dist_scale", f"must be a finite number >= 0, got {dist_scale!r}")
-    for name, val in (("t_final", t_final), ("dt", dt), ("rtol", rtol), ("atol", atol), ("chunk", chunk)):
-        if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
-            raise ParameterError(name, f"must be a finite number > 0, got {val!r}")
-    if dt > t_final:
-        raise ParameterError("dt", f"output step {dt} exceeds t_final {t_final}")
+    rtol, atol, chunk = _real("rtol", rtol), _real("atol", atol), _real("chunk", chunk)
+    n_total = check_horizon(t_final, dt)          # limits first: nothing below runs for a bad horizon
+    t_final, dt = float(t_final), float(dt)
+    if isinstance(max_num_steps, np.integer):
+        max_num_steps = int(max_num_steps)
+    if isinstance(max_num_steps, bool) or not isinstance(max_num_steps, int) \
+            or not 1 <= max_num_steps <= MAX_NUM_STEPS_LIMIT:
+        raise ParameterError("max_num_steps", f"must be an integer in [1, {MAX_NUM_STEPS_LIMIT}], "
+                             f"got {max_num_steps!r}")
     # Assumption 2 bounds b and v_d' for all t > 0: sampled on a 10 ms grid over at least 1000 s.
+    # Its cost does not grow with the horizon: the 10 ms grid covers [0, 1000 s] (a whole
+    # period of Section 5's b and v_d'), and a longer horizon adds 1e5 evenly spaced samples.
     t_check = max(t_final, ASSUMPTION2_WINDOW)
-    params.check_assumption2(dist_scale * disturbance.sup_b(t_check), reference.sup_acceleration(t_check))
+    coarse = max(1e-2, t_check / 1e5)
+    params.check_assumption2(
+        dist_scale * max(disturbance.sup_b(ASSUMPTION2_WINDOW), disturbance.sup_b(t_check, coarse)),
+        max(reference.sup_acceleration(ASSUMPTION2_WINDOW), reference.sup_acceleration(t_check, coarse)))
     if x0 is None:
         x0 = initial_state(seed)
     else:
         x0, seed = check_state(x0), None
 
-    n_total = int(round(t_final / dt))
     n_chunk = max(1, int(round(chunk / dt)))
     # lapacklu: dense LU for the 22x22 Newton matrix, ~10% faster here than the default QR
     opts = {"abstol": atol, "reltol": rtol, "linear_solver": "lapacklu",
