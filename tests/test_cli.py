@@ -41,7 +41,7 @@ def test_params_file_toml(tmp_path, capsys):
 def test_failure_exit_code_and_partial_output(tmp_path, capsys):
     assert main(["simulate", "--seed", "0", "--t-final", "5", "--out", str(tmp_path)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("tpv-sym: simulation failed: F reached its saturation bound")
+    assert len(err) == 1 and err[0].startswith("tpv-sym: simulation failed (F_saturation): F reached its saturation bound")
     assert read_trajectory(tmp_path / "trajectory.csv")["t"][-1] < 1.0
 
 

@@ -9,9 +9,10 @@ from .controller import Controller
 from .disturbances import Disturbance
 from .params import ParameterError, Params
 from .reference import Reference, helix
+from .replay import replay
 from .simulate import DEFAULT_SEED, SimulationResult, initial_state, simulate
 
 __all__ = ["Params", "ParameterError", "Reference", "Disturbance", "helix", "simulate",
            "SimulationResult", "initial_state", "DEFAULT_SEED", "controller_function",
-           "plant_function", "closed_loop_function", "Controller"]
+           "plant_function", "closed_loop_function", "Controller", "replay"]
 __version__ = "0.1.0"

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 import traceback
 from pathlib import Path
@@ -30,7 +31,7 @@ _RHS = {"sx": "CasADi SX virtual machine", "built": "compiled now", "cached": "c
 def _summary_lines(result) -> list[str]:
     s = result.summary()
     tc = s["t_conv"]
-    lines = [f"status: {s['status']}" + (f" ({s['reason']})" if s["reason"] else ""),
+    lines = [f"status: {s['status']}" + (f" ({s['reason_code']}: {s['reason']})" if s["reason"] else ""),
              "||p~|| < 5 cm from t = " + (f"{tc:.2f} s on" if tc is not None else "never (does not stay below)"),
              f"final ||p~||: {s['final_p_tilde_norm']:.3g} m at t = {s['t_end']:.4g} s",
              f"min kappa1: {s['min_kappa1']:.6g}   min kappa2: {s['min_kappa2']:.6g}",
@@ -50,37 +51,82 @@ def _write_run(result, out: Path) -> None:
     print(f"wrote {out / 'trajectory.csv'} and {out / 'params.json'}")
 
 
+def _refuse_with(args, name: str, flag: str, why: str, others) -> None:
+    """One-line refusal when ``flag`` is combined with any of ``others`` (attribute names)."""
+    for o in others:
+        v = getattr(args, o, None)
+        if v not in (None, False):
+            raise ParameterError(name, f"--{o.replace('_', '-')} cannot be combined with {flag}: {why}")
+
+
+def _load_overrides(path) -> Params:
+    """--params: a TOML/JSON file of parameter overrides of the Section 5 values."""
+    params = Params.load(path)
+    if str(path).lower().endswith(".json"):
+        import json
+        try:
+            doc = json.loads(Path(path).read_text())
+        except ValueError:
+            doc = {}
+        if isinstance(doc, dict) and "x0" in doc and "settings" in doc:
+            print(f"tpv-sym: note: --params takes only the parameters of {path}; "
+                  f"--replay {path} repeats that run exactly (x0, seed, horizon, settings)", file=sys.stderr)
+    return params
+
+
 def cmd_simulate(args) -> int:
     from . import io
     from .simulate import DEFAULT_SEED, simulate
 
-    params = Params.load(args.params) if args.params else Params()
-    if args.nu_eps is not None:
-        params = params.replace(nu_eps=args.nu_eps)
-    if args.shortest_rotation:
-        params = params.replace(shortest_rotation=1.0)
-    x0 = None
-    if args.x0:
-        try:
-            x0 = [float(v) for v in args.x0.split(",")]
-        except ValueError:
-            raise ParameterError("x0", f"expected 13 comma-separated numbers, got {args.x0!r}") from None
+    if args.replay:
+        _refuse_with(args, "replay", "--replay", "a replay repeats the recorded run exactly",
+                     ("seed", "x0", "t_final", "dt", "params", "nu_eps", "dist_scale", "shortest_rotation"))
+        from .replay import load, params_file, recorded_trajectory
+        src = params_file(args.replay)
+        if Path(args.out).resolve() == src.parent.resolve():
+            raise ParameterError("out", f"{args.out!r} is the folder of the replayed run; write the replay elsewhere")
+        kw = load(src)
+        recorded = recorded_trajectory(src)
+    else:
+        _refuse_with(args, "seed", "--x0", "--seed draws x(0), --x0 gives it", ("seed",) if args.x0 else ())
+        params = _load_overrides(args.params) if args.params else Params()
+        if args.nu_eps is not None:
+            params = params.replace(nu_eps=args.nu_eps)
+        if args.shortest_rotation:
+            params = params.replace(shortest_rotation=1.0)
+        x0 = None
+        if args.x0:
+            try:
+                x0 = [float(v) for v in args.x0.split(",")]
+            except ValueError:
+                raise ParameterError("x0", f"expected 13 comma-separated numbers, got {args.x0!r}") from None
+        kw = dict(params=params, seed=DEFAULT_SEED if args.seed is None else args.seed, x0=x0,
+                  t_final=100.0 if args.t_final is None else args.t_final,
+                  dt=0.01 if args.dt is None else args.dt,
+                  dist_scale=1.0 if args.dist_scale is None else args.dist_scale)
+        recorded = None
+    fig_kw = _figure_options(args)
     out = io.check_output_dir(args.out, "out")          # before any computation
     io.begin_run(out, "params.json")                     # params.json is written last (io.py)
     try:
-        result = simulate(params, seed=DEFAULT_SEED if args.seed is None else args.seed, x0=x0,
-                          t_final=args.t_final, dt=args.dt, dist_scale=args.dist_scale)
+        result = simulate(**kw, progress=not args.quiet)
     except KeyboardInterrupt as e:                       # SIGINT/SIGTERM: write the partial run, then exit 130/143
         if getattr(e, "result", None) is not None:
             _write_run(e.result, out)
         raise
     _write_run(result, out)
+    if recorded is not None:
+        new = io.sha256_file(out / "trajectory.csv")
+        same = new == recorded.get("sha256")
+        print(f"replay of {src}: trajectory.csv " + ("identical to the recorded one" if same else
+              f"DIFFERS from the recorded one ({recorded.get('rows')} rows, sha256 {recorded.get('sha256', '?')[:12]}"
+              f" recorded, {result.t.size} rows, sha256 {new[:12]} now)"))
     if args.plot:
         from .plots import write_figures
-        paths = write_figures(result, out)
+        paths = write_figures(result, out, **fig_kw)
         print(f"wrote {len(paths)} figures to {out}")
     if result.status == "failed":
-        print(f"tpv-sym: simulation failed: {result.reason}", file=sys.stderr)
+        print(f"tpv-sym: simulation failed ({result.reason_code}): {result.reason}", file=sys.stderr)
         return 1
     return 0
 
@@ -106,7 +152,7 @@ def cmd_verify(args) -> int:
     for name in ("out", "markdown"):                     # before any computation
         if getattr(args, name):
             check_output_file(getattr(args, name), name)
-    entries = verify.run(samples=args.samples, seed=args.seed)
+    entries = verify.run(samples=args.samples, seed=args.seed, progress=not args.quiet)
     print(verify.table(entries))
     if args.out:
         verify.to_json(entries, args.out)
@@ -121,7 +167,14 @@ def cmd_montecarlo(args) -> int:
     from . import interrupt
     from .batch import Study, cap_workers, close_executor, make_executor, run_study
 
-    params = Params.load(args.params) if args.params else Params()
+    if args.scheduler and args.executor != "dask":
+        raise ParameterError("scheduler", "a Dask scheduler address needs --executor dask")
+    if args.scheduler and args.workers is not None:
+        raise ParameterError("workers", "--workers cannot be combined with --scheduler: the Dask cluster at that "
+                             "address has its own workers")
+    workers = 2 if args.workers is None else args.workers
+    fig_kw = _figure_options(args)
+    params = _load_overrides(args.params) if args.params else Params()
     if args.shortest_rotation:
         params = params.replace(shortest_rotation=1.0)
     study = Study(n=args.n, seed=args.seed, t_final=args.t_final, params=params, p0_box=args.p0_box,
@@ -129,7 +182,7 @@ def cmd_montecarlo(args) -> int:
                   dist_scale_min=args.dist_scale[0], dist_scale_max=args.dist_scale[1]).validate()
     from .io import check_output_dir
     check_output_dir(args.out, "out")                    # before any computation
-    workers, note = cap_workers(args.workers, study.n, args.executor)
+    workers, note = cap_workers(workers, study.n, args.executor)
     if note:
         print(note, file=sys.stderr)
     executor = make_executor(args.executor, workers, args.scheduler)
@@ -149,7 +202,7 @@ def cmd_montecarlo(args) -> int:
     print(f"wrote {out / 'runs.csv'} and {out / 'summary.json'}")
     if args.plot:
         from .plots import write_study_figures
-        paths = write_study_figures(out / "runs.csv", out, study)
+        paths = write_study_figures(out / "runs.csv", out, study, **fig_kw)
         print(f"wrote {', '.join(p.name for p in paths)}")
     if summary["interrupted"]:
         return interrupt.exit_code()
@@ -160,22 +213,61 @@ def cmd_montecarlo(args) -> int:
     return EXIT_OK
 
 
+PARAMS_HELP = ("TOML or JSON file of parameter overrides: its keys replace the Section 5 values (a "
+               "params.json of an earlier run contributes only its parameters; --replay repeats that run)")
+VARIANT_HELP = "tpv_sym's variant of the attitude law (not the paper's): turn by the shorter rotation"
+
+
+def _add_figure_options(p, what: str) -> None:
+    p.add_argument("--plot", action="store_true", help=f"also write {what}")
+    p.add_argument("--format", choices=["png", "pdf", "svg"], default=None,
+                   help="figure file format, with --plot (default png; pdf and svg are vector)")
+    p.add_argument("--dpi", type=float, default=None,
+                   help="figure resolution [dots per inch], with --plot (default 200; 300 for print)")
+
+
+def _figure_options(args) -> dict:
+    """fmt/dpi for the plots, checked before any computation; refused without --plot."""
+    if not args.plot:
+        for o in ("format", "dpi"):
+            if getattr(args, o) is not None:
+                raise ParameterError(o, f"--{o} applies to the figures, which only --plot writes")
+        return {}
+    from .plots import DPI, check_figure_options
+    kw = {"fmt": args.format or "png", "dpi": DPI if args.dpi is None else args.dpi}
+    check_figure_options(**kw)
+    return kw
+
+
 def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
     ap = argparse.ArgumentParser(prog="tpv-sym", description="Kabiri et al. (2017) TPV tracking controller in CasADi",
                                  epilog=EXIT_CODES_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--version", action="version", version=f"tpv-sym {__version__}",
+                    help="print the version and exit")
     sub = ap.add_subparsers(dest="command", required=True)
     s = sub.add_parser("simulate", help="simulate the closed loop with CVODES (Section 5 by default)")
-    s.add_argument("--seed", type=int, default=None, help="seed of the Section 5 initial-condition draw (default 9)")
-    s.add_argument("--x0", default=None, help="explicit x(0): 13 comma-separated numbers p,v,q(x,y,z,w),omega")
-    s.add_argument("--t-final", type=float, default=100.0, help="horizon [s] (default 100)")
-    s.add_argument("--dt", type=float, default=0.01, help="output step [s] (default 0.01)")
-    s.add_argument("--params", default=None, help="TOML or JSON file of parameter overrides")
-    s.add_argument("--nu-eps", type=float, default=None, help="smoothing of nu (45); 0 = the paper's law")
-    s.add_argument("--dist-scale", type=float, default=1.0, help="multiply b(t) and d(t) by this (default 1)")
-    s.add_argument("--shortest-rotation", action="store_true",
-                   help="tpv_sym's variant of the attitude law (not the paper's): turn by the shorter rotation")
+    s.add_argument("--seed", type=int, default=None,
+                   help="seed of the Section 5 initial-condition draw (default 9; not with --x0)")
+    s.add_argument("--x0", default=None, metavar="P,V,Q,W",
+                   help="explicit x(0): 13 comma-separated numbers, p [m] (3), v [m/s] (3), "
+                        "q = (qx, qy, qz, qw) (unit), omega [rad/s, body] (3); negative first values "
+                        "work as --x0 -1,2,...")
+    s.add_argument("--t-final", type=float, default=None, help="horizon [s] (default 100)")
+    s.add_argument("--dt", type=float, default=None, help="output step [s] (default 0.01)")
+    s.add_argument("--params", default=None, metavar="FILE", help=PARAMS_HELP)
+    s.add_argument("--replay", default=None, metavar="RUN",
+                   help="repeat an earlier run exactly: its folder or params.json (parameters, x(0), seed, "
+                        "horizon, output step, disturbance scale, integrator settings); takes no other run option")
+    s.add_argument("--nu-eps", type=float, default=None,
+                   help="smoothing of nu (45) [rad/s] (default 1e-3); 0 = the paper's law")
+    s.add_argument("--dist-scale", type=float, default=None,
+                   help="multiply b(t) and d(t) by this factor [-] (default 1)")
+    s.add_argument("--shortest-rotation", action="store_true", help=VARIANT_HELP)
     s.add_argument("--out", default="out", help="output directory (default ./out)")
-    s.add_argument("--plot", action="store_true", help="also write Figs. 2-8 as PNG")
+    _add_figure_options(s, "Figs. 2-8")
+    s.add_argument("--quiet", action="store_true", help="no progress on stderr")
     s.set_defaults(func=cmd_simulate)
     c = sub.add_parser("codegen", help="write the C99 controller, plant, reference and parameters")
     c.add_argument("--out", default="generated", help="output directory (default ./generated)")
@@ -183,30 +275,63 @@ def build_parser() -> argparse.ArgumentParser:
     mc = sub.add_parser("montecarlo", help="batch study over the Section 5 initial-condition distribution")
     mc.add_argument("--n", type=int, required=True, help="number of runs")
     mc.add_argument("--seed", type=int, default=0, help="run i uses seed + i (default 0)")
-    mc.add_argument("--workers", type=int, default=2, help="parallel workers (default 2)")
-    mc.add_argument("--executor", choices=["process", "dask"], default="process")
-    mc.add_argument("--scheduler", default=None, help="Dask scheduler address (default: a LocalCluster)")
-    mc.add_argument("--t-final", type=float, default=100.0)
-    mc.add_argument("--params", default=None, help="TOML or JSON file of parameter overrides")
-    mc.add_argument("--p0-box", type=float, default=10.0, help="p(0) in [-B, B]^3 (default 10, Section 5)")
-    mc.add_argument("--v0-box", type=float, default=2.0, help="v(0) in [-B, B]^3 (default 2, Section 5)")
-    mc.add_argument("--perturb-mass", type=float, default=0.0, help="true m = m (1 + U[-a, a]) (default 0)")
-    mc.add_argument("--perturb-inertia", type=float, default=0.0, help="true J_i = J_i (1 + U[-a, a])")
+    mc.add_argument("--workers", type=int, default=None,
+                    help="parallel worker processes (default 2; not with --scheduler)")
+    mc.add_argument("--executor", choices=["process", "dask"], default="process",
+                    help="where runs execute: local processes, or Dask distributed (default process)")
+    mc.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="Dask scheduler address, with --executor dask (default: a LocalCluster)")
+    mc.add_argument("--t-final", type=float, default=100.0, help="horizon of every run [s] (default 100)")
+    mc.add_argument("--params", default=None, metavar="FILE", help=PARAMS_HELP)
+    mc.add_argument("--p0-box", type=float, default=10.0, metavar="B",
+                    help="p(0) in [-B, B]^3 [m] (default 10, Section 5)")
+    mc.add_argument("--v0-box", type=float, default=2.0, metavar="B",
+                    help="v(0) in [-B, B]^3 [m/s] (default 2, Section 5)")
+    mc.add_argument("--perturb-mass", type=float, default=0.0, metavar="A",
+                    help="true m = m (1 + U[-A, A]), relative [-] (default 0)")
+    mc.add_argument("--perturb-inertia", type=float, default=0.0, metavar="A",
+                    help="true J_i = J_i (1 + U[-A, A]), relative [-] (default 0)")
     mc.add_argument("--dist-scale", type=float, nargs=2, default=(1.0, 1.0), metavar=("MIN", "MAX"),
-                    help="scale b and d by U[MIN, MAX] (default 1 1)")
-    mc.add_argument("--shortest-rotation", action="store_true",
-                    help="tpv_sym's variant of the attitude law (not the paper's): turn by the shorter rotation")
+                    help="scale b and d by U[MIN, MAX] [-] (default 1 1)")
+    mc.add_argument("--shortest-rotation", action="store_true", help=VARIANT_HELP)
     mc.add_argument("--out", default="mc", help="output directory (default ./mc)")
-    mc.add_argument("--plot", action="store_true", help="region of attraction and t_conv histogram as PNG")
+    _add_figure_options(mc, "the region of attraction and the t_conv histogram")
     mc.add_argument("--quiet", action="store_true", help="no progress on stderr")
     mc.set_defaults(func=cmd_montecarlo)
     v = sub.add_parser("verify", help="check the paper's identities and inequalities on the symbolic model")
     v.add_argument("--out", default="report.json", help="JSON report (default report.json; '' for none)")
     v.add_argument("--samples", type=int, default=VERIFY_SAMPLES, help=f"random points per claim (default {VERIFY_SAMPLES})")
     v.add_argument("--seed", type=int, default=0, help="seed of the sampler (default 0)")
-    v.add_argument("--markdown", default=None, help="also write the Markdown table (VERIFICATION.md)")
+    v.add_argument("--markdown", default=None, metavar="FILE",
+                   help="also write the Markdown table (VERIFICATION.md)")
+    v.add_argument("--quiet", action="store_true", help="no progress on stderr")
     v.set_defaults(func=cmd_verify)
     return ap
+
+
+def _join_negative_values(ap: argparse.ArgumentParser, argv: list[str]) -> list[str]:
+    """``--x0 -1,2,...`` (or ``--nu-eps -1e-3``): argparse takes a value that starts with
+    '-' and is not a plain number for an option; join such values to their single-valued
+    option as ``--x0=-1,2,...`` so that negative numbers work in either spelling."""
+    single = set()
+    stack = [ap]
+    while stack:
+        p = stack.pop()
+        for a in p._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                stack.extend(a.choices.values())
+            elif a.option_strings and a.nargs is None and isinstance(a, argparse._StoreAction):
+                single.update(a.option_strings)
+    out, i = [], 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok in single and i + 1 < len(argv) and re.match(r"^-(\d|\.\d)", argv[i + 1]):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
 
 
 def _add_debug(ap: argparse.ArgumentParser) -> None:
@@ -227,7 +352,7 @@ def main(argv=None) -> int:
 
     ap = build_parser()
     _add_debug(ap)
-    args = ap.parse_args(argv)
+    args = ap.parse_args(_join_negative_values(ap, sys.argv[1:] if argv is None else list(argv)))
     debug = bool(getattr(args, "debug", False)) or os.environ.get("TPV_SYM_DEBUG", "") not in ("", "0")
     interrupt.install()
     try:

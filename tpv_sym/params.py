@@ -217,11 +217,12 @@ class Params:
             raise ParameterError("proj_n", f"must be a non-negative integer (Lemma 1, p4), got {self.proj_n}")
         lo = self.theta0 - (self.proj_B + self.proj_eps)
         if lo <= 0:
+            name = self._changed("theta0", "proj_B", "proj_eps")
             raise ParameterError(
-                "proj_B",
-                f"the projection keeps |theta_bar_hat| <= proj_B + proj_eps = {self.proj_B + self.proj_eps} "
-                f"(Lemma 1, p1), which lets theta_hat = theta0 + theta_bar_hat reach {lo} <= 0 and T (63) "
-                f"become singular; need proj_B + proj_eps < theta0 = {self.theta0} (Remark 1)")
+                name,
+                f"the projection keeps |theta_bar_hat| <= proj_B + proj_eps = {self.proj_B + self.proj_eps:.6g} "
+                f"(Lemma 1, p1), which lets theta_hat = theta0 + theta_bar_hat reach {lo:.6g} <= 0 and T (63) "
+                f"become singular; need theta0 > proj_B + proj_eps (Remark 1), got theta0 = {self.theta0:.6g}")
         if abs(self.theta_bar_hat0) > self.proj_B:
             raise ParameterError("theta_bar_hat0", f"|theta_bar_hat(0)| = {abs(self.theta_bar_hat0)} must be "
                                  f"<= proj_B = {self.proj_B} (Lemma 1 starts inside the bound)")
@@ -230,12 +231,30 @@ class Params:
                 raise ParameterError(name, f"estimates of positive bounds must start >= 0, got {getattr(self, name)}")
         return self
 
-    def check_assumption2(self, sup_b: float, sup_a_d: float) -> None:
-        """Assumption 2 / Theorem 1: sup||b|| < um1 and um1 + sup||v_d'|| <= Um."""
+    def _changed(self, *names) -> str:
+        """The first of ``names`` whose value differs from Section 5 (else the first): the
+        parameter an error about a condition linking them should name."""
+        default = Params()
+        for n in names:
+            if getattr(self, n) != getattr(default, n):
+                return n
+        return names[0]
+
+    def check_assumption2(self, sup_b: float, sup_a_d: float, dist_scale: float = 1.0) -> None:
+        """Assumption 2 / Theorem 1: sup||b|| < um1 and um1 + sup||v_d'|| <= Um.
+
+        ``sup_b`` is the bound of the disturbance as simulated (already times ``dist_scale``);
+        when um1 is the Section 5 value and the disturbance was scaled, the error names
+        dist_scale, the input that broke the condition."""
         if not self.um1 > sup_b:
+            if dist_scale != 1.0 and self.um1 == Params().um1:
+                raise ParameterError("dist_scale", f"b(t) times {dist_scale:g} has sup||b(t)|| = {sup_b:.6g} >= "
+                                     f"um1 = {self.um1:g}; Assumption 2 needs um1 > sup||b(t)|| "
+                                     f"(lower dist_scale or raise um1)")
             raise ParameterError("um1", f"Assumption 2 needs um1 > sup||b(t)|| = {sup_b:.6g}; got um1={self.um1}")
         if self.um1 + sup_a_d > self.Um:
-            raise ParameterError("um1", f"Assumption 2 needs um1 + sup||v_d'(t)|| <= Um; got "
+            name = self._changed("um1", "Um")
+            raise ParameterError(name, f"Assumption 2 needs um1 + sup||v_d'(t)|| <= Um; got "
                                  f"{self.um1} + {sup_a_d:.6g} > Um={self.Um}")
 
 

@@ -1,84 +1,240 @@
-"""The paper's Figs. 2-8 from a SimulationResult (plotting only; no simulation here)."""
+"""The paper's Figs. 2-8 from a SimulationResult, and the batch-study figures
+(plotting only; no simulation here).
+
+Every figure uses the paper's symbols (matplotlib mathtext), labels and units on
+every axis, and a footer with the seed, the parameter preset and the run's status;
+a failed run marks its failure time on every time axis.  The tracking and attitude
+errors get a log-scale panel, so the steady error is visible.  ``make_figures``
+builds the figures (tested for this metadata), ``write_figures`` saves them as
+png, pdf or svg at a chosen resolution.
+
+Units of the adaptive quantities: kappa1, kappa2 multiply sigma1 ||.||, sigma2 ||.||
+inside the boundary layers of (16), (30), and the paper applies tanh to p_tilde
+and s1 directly, so its laws are not dimensionally homogeneous; the gains are
+plotted as pure numbers [-].  mu1_hat bounds a term of w = F' (29), so it is in
+m/s^3; vartheta1_hat, vartheta2_hat multiply ||Omega|| and ||Omega|| ||omega_tilde||
+in V_R' (48)-(49), so they are in N m and N m s.
+"""
 from __future__ import annotations
 
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from .io import save_figure  # noqa: E402
 
-
-def _fig(title):
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.set_title(title)
-    ax.grid(True, alpha=0.3)
-    return fig, ax
+FORMATS = ("png", "pdf", "svg")
+DPI = 200
+FIGURES = ("fig2_path3d", "fig3_tracking_error", "fig4_kappa", "fig5_estimates", "fig6_attitude_error",
+           "fig7_theta_hat", "fig8_inputs")
 
 
-def _lines(ax, t, y, labels, ylabel):
-    for k, lab in enumerate(labels):
-        ax.plot(t, y[:, k] if y.ndim > 1 else y, label=lab)
-    ax.set_xlabel("time [s]")
+def preset_name(params) -> str:
+    """The parameter set's name: its preset metadata when it has any, else "section5" for
+    the paper's values and "custom" for anything else."""
+    for attr in ("preset", "preset_name", "name"):
+        v = getattr(params, attr, None)
+        if isinstance(v, str) and v:
+            return v
+    for attr in ("meta", "metadata"):
+        m = getattr(params, attr, None)
+        if isinstance(m, dict):
+            for key in ("preset", "name"):
+                if isinstance(m.get(key), str) and m[key]:
+                    return m[key]
+    from .params import Params
+    try:
+        same = params.to_dict() == Params().to_dict()
+    except Exception:
+        same = False
+    return "section5" if same else "custom"
+
+
+def failure_time(result) -> float | None:
+    """The time at which a failed run stopped (its last good sample), else None."""
+    if result.status != "failed" or not result.t.size:
+        return None
+    return float(result.t[-1])
+
+
+def footer(result) -> str:
+    """Seed (or "x(0) given"), preset, status with the reason code and times."""
+    seed = f"seed {result.seed}" if result.seed is not None else "x(0) given"
+    status = f"status: {result.status}"
+    if result.status == "converged" and result.t_conv is not None:
+        status += f" ($\\|\\tilde{{p}}\\|$ < 5 cm from t = {result.t_conv:.2f} s)"
+    elif result.status == "failed":
+        status += f" ({result.reason_code} at t = {failure_time(result):.3g} s)"
+    elif result.reason_code:
+        status += f" ({result.reason_code})"
+    variant = "  |  variant: shortest rotation" if getattr(result.params, "shortest_rotation", 0) else ""
+    return f"{seed}  |  preset: {preset_name(result.params)}{variant}  |  {status}"
+
+
+def _finish(fig, text):
+    fig.tight_layout(rect=(0, 0.045, 1, 1))
+    fig.text(0.5, 0.012, text, ha="center", va="bottom", fontsize=8, color="0.25")
+
+
+def _mark_failure(ax, result):
+    tf = failure_time(result)
+    if tf is not None:
+        ax.axvline(tf, color="tab:red", ls="--", lw=1.2, label=f"failure ({result.reason_code})")
+
+
+def _time_axes(ax, result, ylabel, log=False):
+    ax.set_xlabel("time $t$ [s]")
     ax.set_ylabel(ylabel)
-    ax.legend()
+    if log:
+        ax.set_yscale("log")
+    ax.grid(True, alpha=0.3, which="both" if log else "major")
+    _mark_failure(ax, result)
+    ax.legend(fontsize=8, loc="best")
 
 
-def write_figures(result, out_dir) -> list[Path]:
-    """Write fig2_path3d.png ... fig8_inputs.png into out_dir; return the paths."""
+def _positive(y):
+    """For a log axis: exact zeros (e.g. at an equilibrium) would vanish; show them at the floor."""
+    y = np.asarray(y, dtype=float)
+    pos = y[y > 0]
+    return np.maximum(y, pos.min() if pos.size else 1e-300)
+
+
+def make_figures(result, only=None) -> dict:
+    """{name: matplotlib Figure} for Figs. 2-8 of the paper (names as in FIGURES; ``only``:
+    a subset of the names)."""
+    t, s, P = result.t, result.signals, result.params
+    foot = footer(result)
+    figs = {}
+    unknown = set(only or ()) - set(FIGURES)
+    if unknown:
+        raise ValueError(f"unknown figures {sorted(unknown)}; known: {FIGURES}")
+
+    def want(name):
+        return only is None or name in only
+
+    if want("fig2_path3d"):
+        fig = plt.figure(figsize=(6.4, 6.4))
+        ax = fig.add_subplot(projection="3d")
+        ax.plot(*result.x[:, 0:3].T, label="vehicle $p(t)$")
+        ax.plot(*result.ref[:, 0:3].T, "--", label="desired $p_d(t)$")
+        ax.scatter(*result.x[0, 0:3], marker="o", label="$p(0)$")
+        if failure_time(result) is not None:
+            ax.scatter(*result.x[-1, 0:3], marker="x", color="tab:red", s=60,
+                       label=f"failure ({result.reason_code}, t = {failure_time(result):.3g} s)")
+        ax.set_xlabel("$x$ [m]"); ax.set_ylabel("$y$ [m]"); ax.set_zlabel("$z$ [m] (down)")
+        ax.invert_zaxis()
+        ax.set_title("Fig. 2: vehicle path $p(t)$ and desired path $p_d(t)$")
+        ax.legend(fontsize=8)
+        _finish(fig, foot)
+        figs["fig2_path3d"] = fig
+
+    if want("fig3_tracking_error"):
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+        a1.set_title(r"Fig. 3: tracking error $\tilde{p} = p - p_d$")
+        for k, c in enumerate("xyz"):
+            a1.plot(t, s["p_tilde"][:, k], label=rf"$\tilde{{p}}_{c}$")
+        _time_axes(a1, result, r"$\tilde{p}$ [m]")
+        a1.set_xlabel("")
+        a2.plot(t, _positive(result.p_tilde_norm), color="k", label=r"$\|\tilde{p}\|$")
+        a2.axhline(0.05, color="tab:green", ls=":", label="5 cm (convergence radius)")
+        _time_axes(a2, result, r"$\|\tilde{p}\|$ [m] (log)", log=True)
+        _finish(fig, foot)
+        figs["fig3_tracking_error"] = fig
+
+    if want("fig4_kappa"):
+        fig, ax = plt.subplots(figsize=(7, 4))
+        ax.set_title(r"Fig. 4: adaptive gains $\kappa_1$, $\kappa_2$ (17), (31)")
+        ax.plot(t, result.state("kappa1"), label=r"$\kappa_1$")
+        ax.plot(t, result.state("kappa2"), label=r"$\kappa_2$")
+        ax.axhline(0, color="k", lw=0.6)
+        _time_axes(ax, result, r"$\kappa_1$, $\kappa_2$ [–]")
+        _finish(fig, foot)
+        figs["fig4_kappa"] = fig
+
+    if want("fig5_estimates"):
+        fig, axes = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True)
+        axes[0].set_title(r"Fig. 5: estimates $\hat{\mu}_1$ (37), $\hat{\vartheta}_1$, $\hat{\vartheta}_2$ (46)-(47)")
+        for a, name, lab, unit in ((axes[0], "mu1_hat", r"\hat{\mu}_1", "m/s$^3$"),
+                                   (axes[1], "vartheta1_hat", r"\hat{\vartheta}_1", "N m"),
+                                   (axes[2], "vartheta2_hat", r"\hat{\vartheta}_2", "N m s")):
+            a.plot(t, result.state(name), label=f"${lab}$")
+            _time_axes(a, result, f"${lab}$ [{unit}]")
+            if a is not axes[2]:
+                a.set_xlabel("")
+        _finish(fig, foot)
+        figs["fig5_estimates"] = fig
+
+    if want("fig6_attitude_error"):
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+        a1.set_title(r"Fig. 6: attitude error $\|\tilde{q}\|$, $\tilde{Q} = Q_d^{-1} \odot Q$")
+        a1.plot(t, result.attitude_error_norm, label=r"$\|\tilde{q}\|$")
+        _time_axes(a1, result, r"$\|\tilde{q}\|$ [–]")
+        a1.set_xlabel("")
+        a2.plot(t, _positive(result.attitude_error_norm), color="k", label=r"$\|\tilde{q}\|$")
+        _time_axes(a2, result, r"$\|\tilde{q}\|$ [–] (log)", log=True)
+        _finish(fig, foot)
+        figs["fig6_attitude_error"] = fig
+
+    if want("fig7_theta_hat"):
+        fig, ax = plt.subplots(figsize=(7, 4.4))
+        ax.set_title(r"Fig. 7: $\hat{\theta} = \theta_0 + \hat{\bar{\theta}}$, the estimate of $1/m$ (38)")
+        ax.plot(t, s["theta_hat"], label=r"$\hat{\theta}$")
+        ax.axhline(1 / P.m, color="k", ls=":", label=f"$1/m$ = {1 / P.m:.4g}")
+        B, eps = P.proj_B, P.proj_eps
+        for sgn in (-1, 1):
+            ax.axhline(P.theta0 + sgn * B, color="tab:orange", ls="--", lw=1,
+                       label=r"$\theta_0 \pm B$ (projection acts, (7))" if sgn < 0 else None)
+            ax.axhline(P.theta0 + sgn * (B + eps), color="tab:red", ls="-", lw=1,
+                       label=r"$\theta_0 \pm (B + \varepsilon)$ (bound, Lemma 1)" if sgn < 0 else None)
+        _time_axes(ax, result, r"$\hat{\theta}$ [1/kg]")
+        _finish(fig, foot)
+        figs["fig7_theta_hat"] = fig
+
+    if want("fig8_inputs"):
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+        a1.set_title(r"Fig. 8: thrust $T$ (63) and torque $\Gamma$ (44)")
+        a1.plot(t, s["T"], label="$T$")
+        _time_axes(a1, result, "$T$ [N]")
+        a1.set_xlabel("")
+        for k in range(3):
+            a2.plot(t, s["Gamma"][:, k], label=rf"$\Gamma_{k + 1}$")
+        _time_axes(a2, result, r"$\Gamma$ [N m]")
+        _finish(fig, foot)
+        figs["fig8_inputs"] = fig
+    return figs
+
+
+def check_figure_options(fmt, dpi):
+    """Raise ParameterError for a figure format or resolution that cannot be written."""
+    from .params import ParameterError
+    if fmt not in FORMATS:
+        raise ParameterError("format", f"must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    if isinstance(dpi, bool) or not isinstance(dpi, (int, float)) or not np.isfinite(dpi) or not 10 <= dpi <= 2400:
+        raise ParameterError("dpi", f"must be a number of dots per inch in [10, 2400], got {dpi!r}")
+
+
+def _save_all(figs, out_dir, fmt, dpi) -> list[Path]:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    t, s, paths = result.t, result.signals, []
-
-    def save(fig, name):
-        fig.tight_layout()
-        p = out_dir / name
-        save_figure(fig, p, dpi=110)
+    paths = []
+    for name, fig in figs.items():
+        p = out_dir / f"{name}.{fmt}"
+        save_figure(fig, p, dpi=dpi, metadata={"Title": name})
         plt.close(fig)
         paths.append(p)
-
-    fig = plt.figure(figsize=(6, 6))
-    ax = fig.add_subplot(projection="3d")
-    ax.plot(*result.x[:, 0:3].T, label="vehicle p(t)")
-    ax.plot(*result.ref[:, 0:3].T, "--", label="desired p_d(t)")
-    ax.scatter(*result.x[0, 0:3], marker="o", label="p(0)")
-    ax.set_xlabel("x [m]"); ax.set_ylabel("y [m]"); ax.set_zlabel("z [m] (down)")
-    ax.invert_zaxis()
-    ax.set_title("Fig. 2: vehicle path and desired path")
-    ax.legend()
-    save(fig, "fig2_path3d.png")
-
-    fig, ax = _fig("Fig. 3: tracking error p - p_d")
-    _lines(ax, t, s["p_tilde"], ["p~x", "p~y", "p~z"], "[m]")
-    save(fig, "fig3_tracking_error.png")
-
-    fig, ax = _fig("Fig. 4: kappa1, kappa2")
-    _lines(ax, t, result.xc[:, 3:5], ["kappa1", "kappa2"], "")
-    save(fig, "fig4_kappa.png")
-
-    fig, ax = _fig("Fig. 5: estimates mu1_hat, vartheta1_hat, vartheta2_hat")
-    _lines(ax, t, result.xc[:, [5, 7, 8]], ["mu1_hat", "vartheta1_hat", "vartheta2_hat"], "")
-    save(fig, "fig5_estimates.png")
-
-    fig, ax = _fig("Fig. 6: attitude error ||q~||, Q~ = Q_d^-1 (.) Q")
-    _lines(ax, t, result.attitude_error_norm, ["||q~||"], "")
-    save(fig, "fig6_attitude_error.png")
-
-    fig, ax = _fig("Fig. 7: theta_hat, the estimate of 1/m")
-    _lines(ax, t, s["theta_hat"], ["theta_hat"], "[1/kg]")
-    ax.axhline(1 / result.params.m, color="k", ls=":", label="1/m")
-    ax.legend()
-    save(fig, "fig7_theta_hat.png")
-
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    a1.set_title("Fig. 8: thrust T and torque Gamma")
-    a1.plot(t, s["T"], label="T [N]"); a1.legend(); a1.grid(True, alpha=0.3)
-    _lines(a2, t, s["Gamma"], ["Gx", "Gy", "Gz"], "[N m]")
-    a2.grid(True, alpha=0.3)
-    save(fig, "fig8_inputs.png")
     return paths
+
+
+def write_figures(result, out_dir, fmt: str = "png", dpi: float = DPI, only=None) -> list[Path]:
+    """Write fig2_path3d.<fmt> ... fig8_inputs.<fmt> (or the subset ``only``) into out_dir;
+    return the paths."""
+    check_figure_options(fmt, dpi)
+    return _save_all(make_figures(result, only), out_dir, fmt, dpi)
 
 
 REASON_COLORS = {"converged": "tab:green", "F_saturation": "tab:red", "kappa1_zero": "tab:orange",
@@ -87,55 +243,76 @@ REASON_COLORS = {"converged": "tab:green", "F_saturation": "tab:red", "kappa1_ze
                  "rejected": "tab:gray", "cvodes": "tab:cyan"}
 
 
-def write_study_figures(runs_csv, out_dir, study=None) -> list[Path]:
-    """Region of attraction (||p~(0)|| against ||v~(0)||, and against the initial tilt) and
-    the histogram of convergence times of a batch study, as PNG."""
-    import numpy as np
+def study_footer(rows, study=None) -> str:
+    from .params import Params
+    seeds = sorted(int(r["seed"]) for r in rows)
+    span = f"seeds {seeds[0]}–{seeds[-1]}" if seeds else "no runs"
+    params = study.params if study is not None else Params()
+    n_conv = sum(r["status"] == "converged" for r in rows)
+    extra = ""
+    if study is not None and study.n != len(rows):
+        extra = f" (of {study.n} requested: interrupted)"
+    variant = "  |  variant: shortest rotation" if getattr(params, "shortest_rotation", 0) else ""
+    return (f"{len(rows)} runs{extra}, {span}  |  preset: {preset_name(params)}{variant}  |  "
+            f"converged {n_conv} of {len(rows)}")
 
-    from .batch import read_runs
-    from .reference import helix
 
-    rows = read_runs(runs_csv)
-    out_dir = Path(out_dir)
-    r0 = helix().evaluate([0.0])[0]
-    pt = np.array([[float(r[k]) for k in ("p0x", "p0y", "p0z")] for r in rows]) - r0[0:3]
-    vt = np.array([[float(r[k]) for k in ("v0x", "v0y", "v0z")] for r in rows]) - r0[3:6]
+def make_study_figures(rows, study=None) -> dict:
+    """{"region_of_attraction": Figure, "t_conv_histogram": Figure} of a batch study's rows."""
     import casadi as ca
 
     from . import quaternion as quat
     from .extraction import desired_attitude
     from .params import Params
+    from .reference import helix
 
-    q = np.array([[float(r[k]) for k in ("q0x", "q0y", "q0z", "q0w")] for r in rows])
+    r0 = helix().evaluate([0.0])[0]
+    pt = np.array([[float(r[k]) for k in ("p0x", "p0y", "p0z")] for r in rows]).reshape(-1, 3) - r0[0:3]
+    vt = np.array([[float(r[k]) for k in ("v0x", "v0y", "v0z")] for r in rows]).reshape(-1, 3) - r0[3:6]
+    q = np.array([[float(r[k]) for k in ("q0x", "q0y", "q0z", "q0w")] for r in rows]).reshape(-1, 4)
     P = study.params if study is not None else Params()
     Qd0 = desired_attitude(P.Um * np.tanh(np.array(P.u0) / P.Um), P.g)      # Q_d(0) from F(0) = f(u0) (64)
     eta_t = np.array([float(quat.product(quat.inverse(Qd0), ca.DM(qi))[3]) for qi in q])
     turn = np.degrees(2 * np.arccos(np.clip(eta_t, -1, 1)))   # the law steers Q_tilde to eta_tilde = +1
     label = np.array(["converged" if r["status"] == "converged" else (r["reason"] or r["status"]) for r in rows])
-    paths = []
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
+    foot = study_footer(rows, study)
+    figs = {}
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.8))
     for lab in sorted(set(label)):
         m = label == lab
         kw = dict(s=14, color=REASON_COLORS.get(lab, "gray"), label=f"{lab} ({m.sum()})")
         a1.scatter(np.linalg.norm(pt[m], axis=1), np.linalg.norm(vt[m], axis=1), **kw)
         a2.scatter(turn[m], np.linalg.norm(vt[m], axis=1), **kw)
-    a1.set_xlabel("||p~(0)|| [m]"); a1.set_ylabel("||v~(0)|| [m/s]")
-    a2.set_xlabel("rotation to eta_tilde = +1, 2 arccos(eta_tilde(0)) [deg]"); a2.set_ylabel("||v~(0)|| [m/s]")
+    a1.set_xlabel(r"$\|\tilde{p}(0)\|$ [m]"); a1.set_ylabel(r"$\|\tilde{v}(0)\|$ [m/s]")
+    a2.set_xlabel(r"rotation to $\tilde{\eta} = +1$, $2 \arccos \tilde{\eta}(0)$ [deg]")
+    a2.set_ylabel(r"$\|\tilde{v}(0)\|$ [m/s]")
     a1.set_title("Region of attraction: outcome by initial errors")
     a2.set_title("Outcome by initial attitude")
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
     a1.legend(fontsize=8)
-    fig.tight_layout()
-    p = out_dir / "region_of_attraction.png"
-    save_figure(fig, p, dpi=110); plt.close(fig); paths.append(p)
+    _finish(fig, foot)
+    figs["region_of_attraction"] = fig
 
     tc = np.array([float(r["t_conv"]) for r in rows if r["t_conv"] not in ("", None)])
-    fig, ax = _fig(f"Convergence times ({tc.size} of {len(rows)} runs converge)")
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.set_title(f"Convergence times ({tc.size} of {len(rows)} runs converge)")
     if tc.size:
         ax.hist(tc, bins=min(30, max(5, tc.size // 2)), color="tab:green")
-    ax.set_xlabel("t_conv: ||p~|| < 5 cm from then on [s]"); ax.set_ylabel("runs")
-    fig.tight_layout()
-    p = out_dir / "t_conv_histogram.png"
-    save_figure(fig, p, dpi=110); plt.close(fig); paths.append(p)
-    return paths
+    ax.set_xlabel(r"$t_\mathrm{conv}$: $\|\tilde{p}\|$ < 5 cm from then on [s]")
+    ax.set_ylabel("runs [count]")
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.grid(True, alpha=0.3)
+    _finish(fig, foot)
+    figs["t_conv_histogram"] = fig
+    return figs
+
+
+def write_study_figures(runs_csv, out_dir, study=None, fmt: str = "png", dpi: float = DPI) -> list[Path]:
+    """Region of attraction (||p~(0)|| against ||v~(0)||, and against the initial rotation)
+    and the histogram of convergence times of a batch study."""
+    from .batch import read_runs
+
+    check_figure_options(fmt, dpi)
+    return _save_all(make_study_figures(read_runs(runs_csv), study), out_dir, fmt, dpi)

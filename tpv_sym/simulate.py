@@ -150,6 +150,22 @@ class SimulationResult:
     settings: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
 
+    def __repr__(self) -> str:               # concise: print(result) must not dump the arrays
+        n = self.t.size
+        span = f"t = 0..{self.t[-1]:.4g} s ({n} samples)" if n else "no samples"
+        parts = [f"status={self.status!r}"]
+        if self.reason_code:
+            parts.append(f"reason_code={self.reason_code!r}")
+        parts.append(span)
+        parts.append(f"seed={self.seed}" if self.seed is not None else "x0 given")
+        if self.status == "converged":
+            parts.append(f"t_conv={self.t_conv:.4g} s")
+        if n:
+            parts.append(f"final ||p~||={self.p_tilde_norm[-1]:.3g} m")
+        if "n_steps" in self.stats:
+            parts.append(f"{self.stats['n_steps']} CVODES steps")
+        return "SimulationResult(" + ", ".join(parts) + ")"
+
     def __getattr__(self, name):            # result.F, result.T, result.Gamma, ...
         sig = self.__dict__.get("signals", {})
         if name in sig:
@@ -254,7 +270,8 @@ def _integrators(reference, disturbance, dt, opts, compiled) -> _Integrators:
 
 
 _CVODES_HINTS = {
-    "CV_TOO_MUCH_WORK": ("too_much_work", "CVODES took max_num_steps steps without reaching the next output time"),
+    "CV_TOO_MUCH_WORK": ("too_much_work", "CVODES took max_num_steps steps (its step limit) without reaching the "
+                                          "next output time"),
     "CV_CONV_FAILURE": ("step_size", "CVODES Newton iteration failed repeatedly (step size collapsed)"),
     "CV_ERR_FAILURE": ("step_size", "CVODES error test failed repeatedly (step size collapsed)"),
     "CV_RHSFUNC_FAIL": ("nan", "the closed-loop right-hand side returned non-finite values"),
@@ -278,15 +295,17 @@ def _time_to_saturation(z, t, reference, params) -> float:
     return float(np.min((params.Um - np.abs(F[outward])) / np.abs(w[outward])))
 
 
-def _cvodes_failure(err, z, t, dt, reference, params) -> tuple[str, str]:
-    """(reason_code, reason) for a CVODES failure after the last good state z at time t."""
+def _cvodes_failure(err, z, t, dt, reference, params, budget) -> tuple[str, str]:
+    """(reason_code, reason) for a CVODES failure after the last good state z at time t;
+    ``budget`` is the step limit of the call that failed (max_num_steps for a chunk, the
+    smaller per-output-step budget when a failed chunk is redone step by step)."""
     msg = str(err)
     flags = re.findall(r"CV_[A-Z_]+", msg)
     code, text = "cvodes", f"CVODES failed: {flags[0] if flags else msg.splitlines()[-1][:200]}"
     for fl in flags:
         if fl in _CVODES_HINTS:
             code, text = _CVODES_HINTS[fl]
-            text = f"{text} ({fl})"
+            text = f"{text.replace('max_num_steps', str(budget))} ({fl})"
             break
     t_sat = _time_to_saturation(z, t, reference, params)
     if t_sat <= 2 * dt:
@@ -323,7 +342,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
              t_final: float = 100.0, dt: float = 0.01, reference=None, disturbance=None,
              rtol: float = 1e-8, atol: float = 1e-8, chunk: float = 0.25,
              max_num_steps: int = 20000, compiled: bool | None = None,
-             dist_scale: float = 1.0) -> SimulationResult:
+             dist_scale: float = 1.0, progress: bool = False) -> SimulationResult:
     """Simulate the closed loop (1), (9)-(47), (63)-(64) with CVODES.
 
     params      Params (default: Section 5).  Validated, with Assumption 2 checked
@@ -342,7 +361,9 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
                 across processes); None: whenever a C compiler is available.  Same
                 expressions, same trajectory within the tolerances; False uses CasADi's
                 SX virtual machine.
+    progress    show progress (simulated seconds, ETA) on stderr, per chunk (progress.py).
     """
+    scenario = "section5" if reference is None and disturbance is None else "custom"
     params = (params or Params()).validate()
     reference = reference or ref_mod.helix()
     disturbance = disturbance or dist_mod.section5()
@@ -367,7 +388,8 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     coarse = max(1e-2, t_check / 1e5)
     params.check_assumption2(
         dist_scale * max(disturbance.sup_b(ASSUMPTION2_WINDOW), disturbance.sup_b(t_check, coarse)),
-        max(reference.sup_acceleration(ASSUMPTION2_WINDOW), reference.sup_acceleration(t_check, coarse)))
+        max(reference.sup_acceleration(ASSUMPTION2_WINDOW), reference.sup_acceleration(t_check, coarse)),
+        dist_scale)
     if x0 is None:
         x0 = initial_state(seed)
     else:
@@ -394,13 +416,17 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     wall0 = time.perf_counter()
     k = 0
     interrupted = None
+    from . import progress as progress_mod
+    bar = progress_mod.bar(float(t_final), "simulate", unit="s", quiet=not progress)
     with interrupt.guard() as sig:      # a signal inside CasADi must not become a "solver failure"
         try:
             while k < n_total:
                 n = min(n_chunk, n_total - k)
                 zs, err = _integrate(integ, n, max_num_steps, k * dt, z, p_fixed, stats)
                 sig.check()
+                budget = max_num_steps
                 if err is not None and n > 1:
+                    budget = step_budget
                     # Redo the failed chunk one output step at a time to keep every good sample.
                     zs, err = [], None
                     zk = z
@@ -419,13 +445,16 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
                     break
                 Z.extend(zs)
                 if err is not None:
-                    code, reason = _cvodes_failure(err, Z[-1], (len(Z) - 1) * dt, dt, reference, params)
+                    code, reason = _cvodes_failure(err, Z[-1], (len(Z) - 1) * dt, dt, reference, params, budget)
                     status, reason = "failed", f"{reason}; stopped after t = {(len(Z) - 1) * dt:.4g} s"
                     break
                 z = Z[-1]
                 k += n
+                bar.update(n * dt)
         except KeyboardInterrupt as e:  # SIGINT / SIGTERM: keep what is integrated, re-raised below
             interrupted = e
+        finally:
+            bar.close()
     stats["wall_s"] = time.perf_counter() - wall0
     stats["rhs"] = integ.build["source"] if integ.fresh else "in-process"   # sx | built | cached | in-process
     stats["build_s"] = integ.build["build_s"] if integ.fresh else 0.0
@@ -444,7 +473,8 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
                               reason_code=code,
                               params=params, x0=x0, seed=seed, t_final=float(t_final), stats=stats,
                               settings={"dt": dt, "rtol": rtol, "atol": atol, "chunk": chunk,
-                                        "max_num_steps": max_num_steps, "dist_scale": dist_scale})
+                                        "max_num_steps": max_num_steps, "dist_scale": dist_scale,
+                                        "compiled": bool(compiled), "scenario": scenario})
     if interrupted is not None:
         # the caller (cli) can write the partial run from the exception: e.result
         result.status = result.reason_code = "interrupted"

@@ -17,11 +17,22 @@ from .core import Checker, Context, Entry, Sampler, fmt_residual
 GROUPS = (kinematics, translational, projection, attitude, extraction)
 
 
-def run(samples: int = 200, seed: int = 0, params: Params | None = None) -> list[Entry]:
-    """Every entry of the report, in the order of the paper's equations."""
+def run(samples: int = 200, seed: int = 0, params: Params | None = None, progress: bool = False) -> list[Entry]:
+    """Every entry of the report, in the order of the paper's equations; with ``progress``,
+    one tick per entry on stderr (progress.py; the number of entries is known only at the
+    end, so it shows the count and rate, not an ETA)."""
+    from .. import progress as progress_mod
+
     ctx = Context(params)
     ck = Checker(ctx, Sampler(ctx.params, samples, seed))
-    return [entry for group in GROUPS for entry in group.entries(ck)]
+    entries = []
+    with progress_mod.bar(None, "verify", unit="entry", quiet=not progress) as bar:
+        for group in GROUPS:
+            for entry in group.entries(ck):
+                entries.append(entry)
+                bar.set_postfix_str(f"({entry.equation})")
+                bar.update(1)
+    return entries
 
 
 def to_json(entries, path=None) -> str:
