@@ -87,14 +87,14 @@ def _mark_failure(ax, result):
         ax.axvline(tf, color="tab:red", ls="--", lw=1.2, label=f"failure ({result.reason_code})")
 
 
-def _time_axes(ax, result, ylabel, log=False):
+def _time_axes(ax, result, ylabel, log=False, legend="best"):
     ax.set_xlabel("time $t$ [s]")
     ax.set_ylabel(ylabel)
     if log:
         ax.set_yscale("log")
     ax.grid(True, alpha=0.3, which="both" if log else "major")
     _mark_failure(ax, result)
-    ax.legend(fontsize=8, loc="best")
+    ax.legend(fontsize=8, loc=legend)
 
 
 def _positive(y):
@@ -191,7 +191,7 @@ def make_figures(result, only=None) -> dict:
                        label=r"$\theta_0 \pm B$ (projection acts, (7))" if sgn < 0 else None)
             ax.axhline(P.theta0 + sgn * (B + eps), color="tab:red", ls="-", lw=1,
                        label=r"$\theta_0 \pm (B + \varepsilon)$ (bound, Lemma 1)" if sgn < 0 else None)
-        _time_axes(ax, result, r"$\hat{\theta}$ [1/kg]")
+        _time_axes(ax, result, r"$\hat{\theta}$ [1/kg]", legend="center right")
         _finish(fig, foot)
         figs["fig7_theta_hat"] = fig
 
