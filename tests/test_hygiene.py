@@ -41,3 +41,16 @@ def test_sources_are_not_ignored(git_checkout):
     r = _git("check-ignore", "--no-index", "generated/tpv_controller.c", "examples/embed_c/sil.c",
              "examples/figures/fig3_tracking_error.png", "generated/Makefile")
     assert r.stdout.split() == []
+
+
+def test_every_subpackage_is_in_the_wheel():
+    """pyproject.toml lists packages explicitly: a subpackage missing from the list would be
+    absent from a non-editable install."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:            # Python 3.10
+        import tomli as tomllib
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "tpv_sym").rglob("__init__.py")
+             if "__pycache__" not in p.parts}
+    assert found - listed == set(), "subpackages missing from [tool.setuptools] packages"

@@ -31,7 +31,8 @@ _RHS = {"sx": "CasADi SX virtual machine", "built": "compiled now", "cached": "c
 def _summary_lines(result) -> list[str]:
     s = result.summary()
     tc = s["t_conv"]
-    lines = [f"status: {s['status']}" + (f" ({s['reason_code']}: {s['reason']})" if s["reason"] else ""),
+    code = f"{s['reason_code']}: " if s["reason_code"] and s["reason_code"] != s["status"] else ""
+    lines = [f"status: {s['status']}" + (f" ({code}{s['reason']})" if s["reason"] else ""),
              "||p~|| < 5 cm from t = " + (f"{tc:.2f} s on" if tc is not None else "never (does not stay below)"),
              f"final ||p~||: {s['final_p_tilde_norm']:.3g} m at t = {s['t_end']:.4g} s",
              f"min kappa1: {s['min_kappa1']:.6g}   min kappa2: {s['min_kappa2']:.6g}",
