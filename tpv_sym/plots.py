@@ -191,7 +191,11 @@ def make_figures(result, only=None) -> dict:
                        label=r"$\theta_0 \pm B$ (projection acts, (7))" if sgn < 0 else None)
             ax.axhline(P.theta0 + sgn * (B + eps), color="tab:red", ls="-", lw=1,
                        label=r"$\theta_0 \pm (B + \varepsilon)$ (bound, Lemma 1)" if sgn < 0 else None)
-        _time_axes(ax, result, r"$\hat{\theta}$ [1/kg]", legend="center right")
+        _time_axes(ax, result, r"$\hat{\theta}$ [1/kg]")
+        th = s["theta_hat"]
+        lo, hi = min(P.theta0 - B - eps, th.min()), max(P.theta0 + B + eps, th.max())
+        ax.set_ylim(lo - 0.05 * (hi - lo), hi + 0.3 * (hi - lo))      # headroom for the legend
+        ax.legend(fontsize=8, loc="upper center", ncol=2)
         _finish(fig, foot)
         figs["fig7_theta_hat"] = fig
 
@@ -299,7 +303,7 @@ def make_study_figures(rows, study=None) -> dict:
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.set_title(f"Convergence times ({tc.size} of {len(rows)} runs converge)")
     if tc.size:
-        ax.hist(tc, bins=min(30, max(5, tc.size // 2)), color="tab:green")
+        ax.hist(tc, bins=min(30, max(5, tc.size // 2)), color="tab:green", edgecolor="white")
     ax.set_xlabel(r"$t_\mathrm{conv}$: $\|\tilde{p}\|$ < 5 cm from then on [s]")
     ax.set_ylabel("runs [count]")
     ax.yaxis.set_major_locator(MaxNLocator(integer=True))
