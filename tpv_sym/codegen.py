@@ -70,11 +70,16 @@ _DOCS = {
  *   tpv_controller_signals(x, xc, ref, par) -> F[3] (m/s^2, (9)), Q_d[4] (64),
  *           omega_d[3] (rad/s, (66) by the exact Jacobian of (64)) for telemetry.
  *
- * Domain in which every output is finite: kappa1 > 0, kappa2 > 0,
- * theta0 + theta_bar_hat > 0 (kept by the projection when proj_B + proj_eps <
- * theta0), |u_i| < 300 Um (cosh(u/Um)^2 of (10) overflows near 355 Um), a unit
- * quaternion, finite x, ref and par with the parameter conditions of
- * tpv_sym.Params.validate (Um < g, positive gains, nu_eps >= 0).  The exact
+ * Domain in which every output is finite (tested at its edges in
+ * tests/test_c_domain.py): a unit quaternion; kappa1 sigma1 >= 1e-150 and
+ * kappa2 sigma2 >= 1e-150 (below ~1e-161 (kappa sigma)^2 underflows to 0 and
+ * Phi1 (16), Phi2 (30) are 0/0 at s = 0); theta0 + theta_bar_hat > 0 (kept by
+ * the projection when proj_B + proj_eps < theta0); the parameter conditions of
+ * tpv_sym.Params.validate (Um < g, positive gains, nu_eps >= 0); and magnitudes
+ * within one of two boxes: |u_i| <= 20 Um with every other entry of x, xc and
+ * ref at most 1e140, or |u_i| <= 300 Um with those entries at most 1e40
+ * (cosh(u/Um)^2 of (10) multiplies w, and squared norms overflow once an
+ * error reaches ~1e154: a velocity of 1e154 m/s already gives NaN).  The exact
  * equilibrium (zero errors, Omega = 0) is inside: with nu_eps = 0 the sign term
  * (45) is 0 there, as in the paper.  Outside the domain (kappa = 0 with zero
  * error, theta_hat = 0, Um >= g) outputs may be inf or NaN.
