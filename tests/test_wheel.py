@@ -1,0 +1,46 @@
+"""The non-editable install carries the whole package (issue #11 item 6): build the wheel
+from the tracked source tree, offline, and compare its tpv_sym/ files with the tree's."""
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def tracked_package_files():
+    out = subprocess.run(["git", "ls-files", "tpv_sym"], cwd=ROOT, capture_output=True, text=True)
+    if out.returncode == 0 and out.stdout.strip():
+        names = out.stdout.split()
+    else:                                   # not a git checkout (e.g. an sdist): every file on disk
+        names = [str(p.relative_to(ROOT)) for p in (ROOT / "tpv_sym").rglob("*") if p.is_file()]
+    return sorted(n for n in names if "__pycache__" not in n and not n.endswith(".pyc"))
+
+
+def test_wheel_contains_every_package_file(tmp_path):
+    src = tmp_path / "src"
+    for name in tracked_package_files() + ["pyproject.toml", "README.md"]:
+        (src / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / name, src / name)
+    p = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
+                        "-w", str(tmp_path / "dist"), str(src)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr[-1500:]
+    (whl,) = (tmp_path / "dist").glob("tpv_sym-*.whl")
+    with zipfile.ZipFile(whl) as z:
+        in_wheel = sorted(n for n in z.namelist() if n.startswith("tpv_sym/"))
+        entry_points = next(z.read(n).decode() for n in z.namelist() if n.endswith("entry_points.txt"))
+    missing = sorted(set(tracked_package_files()) - set(in_wheel))
+    extra = sorted(set(in_wheel) - set(tracked_package_files()))
+    assert missing == [], f"files of tpv_sym/ missing from the wheel (register them in pyproject.toml): {missing}"
+    assert extra == [], f"files in the wheel that are not in the source tree: {extra}"
+    assert "tpv-sym = tpv_sym.cli:main" in entry_points
+    # and the installed wheel (not the source tree) imports and runs
+    site = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(whl)],
+                   check=True, capture_output=True)
+    code = "import tpv_sym, tpv_sym.verify, tpv_sym.cli; print(tpv_sym.__file__)"
+    p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True,
+                       env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"})
+    assert p.returncode == 0, p.stderr[-800:]
+    assert p.stdout.strip().startswith(str(site))
