@@ -164,3 +164,12 @@ def test_concise_repr():
     assert text == str(r) and len(text) < 200 and "array" not in text
     assert text.startswith("SimulationResult(status='failed', reason_code='F_saturation', t = 0..0.38 s")
     assert "seed=0" in text
+
+
+@pytest.mark.parametrize("argv", [["simulate", "--x0"], ["bogus"], ["montecarlo"], ["simulate", "--format", "jpg"],
+                                  ["simulate", "--seed", "x"]])
+def test_usage_errors_are_one_line(argv, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert e.value.code == 2 and len(err) == 1 and "error: " in err[0] and err[0].endswith("--help)")

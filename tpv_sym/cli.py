@@ -223,7 +223,7 @@ def _add_figure_options(p, what: str) -> None:
     p.add_argument("--plot", action="store_true", help=f"also write {what}")
     p.add_argument("--format", choices=["png", "pdf", "svg"], default=None,
                    help="figure file format, with --plot (default png; pdf and svg are vector)")
-    p.add_argument("--dpi", type=float, default=None,
+    p.add_argument("--dpi", type=float, default=None, metavar="N",
                    help="figure resolution [dots per inch], with --plot (default 200; 300 for print)")
 
 
@@ -240,33 +240,42 @@ def _figure_options(args) -> dict:
     return kw
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors in one line (exit 2), like every other bad input: the offending
+    argument and where to look, not the whole usage block."""
+
+    def error(self, message):
+        sys.stderr.write(f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        sys.exit(EXIT_BAD_INPUT)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
-    ap = argparse.ArgumentParser(prog="tpv-sym", description="Kabiri et al. (2017) TPV tracking controller in CasADi",
+    ap = _Parser(prog="tpv-sym", description="Kabiri et al. (2017) TPV tracking controller in CasADi",
                                  epilog=EXIT_CODES_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--version", action="version", version=f"tpv-sym {__version__}",
                     help="print the version and exit")
     sub = ap.add_subparsers(dest="command", required=True)
     s = sub.add_parser("simulate", help="simulate the closed loop with CVODES (Section 5 by default)")
-    s.add_argument("--seed", type=int, default=None,
+    s.add_argument("--seed", type=int, default=None, metavar="N",
                    help="seed of the Section 5 initial-condition draw (default 9; not with --x0)")
     s.add_argument("--x0", default=None, metavar="P,V,Q,W",
                    help="explicit x(0): 13 comma-separated numbers, p [m] (3), v [m/s] (3), "
                         "q = (qx, qy, qz, qw) (unit), omega [rad/s, body] (3); negative first values "
                         "work as --x0 -1,2,...")
-    s.add_argument("--t-final", type=float, default=None, help="horizon [s] (default 100)")
-    s.add_argument("--dt", type=float, default=None, help="output step [s] (default 0.01)")
+    s.add_argument("--t-final", type=float, default=None, metavar="S", help="horizon [s] (default 100)")
+    s.add_argument("--dt", type=float, default=None, metavar="S", help="output step [s] (default 0.01)")
     s.add_argument("--params", default=None, metavar="FILE", help=PARAMS_HELP)
     s.add_argument("--replay", default=None, metavar="RUN",
                    help="repeat an earlier run exactly: its folder or params.json (parameters, x(0), seed, "
                         "horizon, output step, disturbance scale, integrator settings); takes no other run option")
-    s.add_argument("--nu-eps", type=float, default=None,
+    s.add_argument("--nu-eps", type=float, default=None, metavar="E",
                    help="smoothing of nu (45) [rad/s] (default 1e-3); 0 = the paper's law")
-    s.add_argument("--dist-scale", type=float, default=None,
+    s.add_argument("--dist-scale", type=float, default=None, metavar="K",
                    help="multiply b(t) and d(t) by this factor [-] (default 1)")
     s.add_argument("--shortest-rotation", action="store_true", help=VARIANT_HELP)
-    s.add_argument("--out", default="out", help="output directory (default ./out)")
+    s.add_argument("--out", default="out", metavar="DIR", help="output directory (default ./out)")
     _add_figure_options(s, "Figs. 2-8")
     s.add_argument("--quiet", action="store_true", help="no progress on stderr")
     s.set_defaults(func=cmd_simulate)
