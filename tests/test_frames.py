@@ -12,6 +12,18 @@ from tpv_sym.closed_loop import plant_function
 from conftest import random_unit_quaternions
 
 
+def test_nwu_attitude_map_is_N_R_N():
+    rng = np.random.default_rng(2)
+    for q in random_unit_quaternions(rng, 20):
+        R = Rotation.from_quat(q).as_matrix()
+        Q = frames.quat_zup_to_paper(q, "nwu")
+        assert np.allclose(Rotation.from_quat(Q).as_matrix(), frames.N_FLU_FRD @ R @ frames.N_FLU_FRD, atol=1e-12)
+        back = frames.quat_paper_to_zup(Q, "nwu")
+        assert np.allclose(back, q if q[3] >= 0 else -q, atol=1e-12)
+    with pytest.raises(Exception, match="world"):
+        frames.world_to_paper([1, 2, 3], "xyz")
+
+
 def test_attitude_map_is_M_R_N():
     rng = np.random.default_rng(1)
     for q in random_unit_quaternions(rng, 50):
@@ -34,8 +46,10 @@ def test_hover_and_yaw():
     assert np.allclose(R_b2i @ [1, 0, 0], [0, 1, 0])             # nose east
     for psi in (0.0, 0.4, -2.0):
         q = Rotation.from_euler("z", psi).as_quat()
-        yaw_ned = Rotation.from_quat(frames.quat_enu_flu_to_ned_frd(q)).as_euler("ZYX")[0]
-        assert np.isclose(np.angle(np.exp(1j * (yaw_ned - frames.yaw_enu_to_ned(psi)))), 0, atol=1e-12)
+        for world in ("enu", "nwu"):
+            yaw_ned = Rotation.from_quat(frames.quat_zup_to_paper(q, world)).as_euler("ZYX")[0]
+            assert np.isclose(np.angle(np.exp(1j * (yaw_ned - frames.yaw_zup_to_paper(psi, world)))), 0, atol=1e-12)
+    assert np.allclose(frames.quat_zup_to_paper([0, 0, 0, 1], "nwu"), [0, 0, 0, 1])   # yaw 0 = the identity
 
 
 def _enu_rigid_body(m, J, g, thrust, moment):
@@ -52,7 +66,8 @@ def _enu_rigid_body(m, J, g, thrust, moment):
     return rhs
 
 
-def test_same_motion_in_both_frames():
+@pytest.mark.parametrize("world", ["enu", "nwu"])
+def test_same_motion_in_both_frames(world):
     """A tumbling flight with time-varying thrust and moments, integrated in ENU/FLU by the model
     above and in the paper's frame by tpv_sym's plant (1a)-(1b); frames.state_from_enu maps one
     onto the other along the whole path."""
@@ -70,18 +85,18 @@ def test_same_motion_in_both_frames():
     def paper_rhs(t, x):
         tau_frd = frames.flu_to_frd(moment(t))
         return np.asarray(plant(x, thrust(t), tau_frd, np.zeros(6), pp)).ravel()
-    x0 = frames.state_from_enu(s0[:3], s0[3:6], s0[6:10], s0[10:13])
+    x0 = frames.state_from_zup(s0[:3], s0[3:6], s0[6:10], s0[10:13], world)
     ned = solve_ivp(paper_rhs, (0, 3), x0, t_eval=t_eval, rtol=1e-11, atol=1e-12)
     assert np.max(np.abs(enu.y[:3] - enu.y[:3, :1])) > 1.0               # it moved (and fell/climbed)
     for k in range(len(t_eval)):
         s = enu.y[:, k]
-        xk = frames.state_from_enu(s[:3], s[3:6], s[6:10] / np.linalg.norm(s[6:10]), s[10:13])
+        xk = frames.state_from_zup(s[:3], s[3:6], s[6:10] / np.linalg.norm(s[6:10]), s[10:13], world)
         xn = ned.y[:, k]
         xn_q = xn[6:10] * np.sign(xn[9])
         assert np.allclose(xk[:6], xn[:6], atol=1e-7), k
         assert np.allclose(xk[6:10], xn_q, atol=1e-7), k
         assert np.allclose(xk[10:], xn[10:], atol=1e-7), k
-        p, v, q, w = frames.state_to_enu(xn)
+        p, v, q, w = frames.state_to_zup(xn, world)
         assert np.allclose(p, s[:3], atol=1e-7) and np.allclose(w, s[10:13], atol=1e-7)
 
 

@@ -20,6 +20,12 @@ thrust, its ``state['q']`` = [i, j, k, w] mapping body to world vectors, its
   The collective thrust is the same number (along -z_FRD = +z_FLU); body
   moments and rates map by N; yaw psi_NED = pi/2 - psi_ENU.
 
+NWU/FLU (x north, y west, z up; a z-up world whose x axis is the heading of
+yaw 0, as RotorPy's trajectories and SE3 controller use it) maps to NED by
+N = diag(1, -1, -1) for the world as for the body, so the attitude identity is
+the identity in both and psi_NED = -psi_NWU.  The ``*_zup`` functions take
+``world="enu"`` (default) or ``"nwu"``.
+
 PX4 (NED/FRD) differs from the paper only in the quaternion order: PX4 stores
 q = [w, x, y, z] (scalar first); ``wxyz_to_xyzw`` / ``xyzw_to_wxyz`` convert.
 
@@ -83,16 +89,45 @@ def flu_to_frd(b):
 frd_to_flu = flu_to_frd          # N is its own inverse
 
 
+# z-up worlds: ENU (REP 103: x east, y north) and NWU (x north, y west: RotorPy's default use,
+# where yaw 0 looks along +x).  Both map to NED by a half turn: M (about (x+y)/sqrt2) or N (about x).
+WORLDS = {"enu": (M_ENU_NED, Q_M), "nwu": (N_FLU_FRD, Q_N)}
+
+
+def _world(world):
+    try:
+        return WORLDS[world]
+    except KeyError:
+        from .params import ParameterError
+        raise ParameterError("world", f"must be one of {sorted(WORLDS)}, got {world!r}") from None
+
+
+def world_to_paper(v, world="enu"):
+    """A world vector (position, velocity, acceleration, jerk, force) of a z-up world -> NED (= paper)."""
+    return np.asarray(v, float) @ _world(world)[0].T
+
+
+paper_to_world = world_to_paper  # both half turns are their own inverses
+
+
+def quat_zup_to_paper(q, world="enu"):
+    """Attitude (x, y, z, w) of an FLU body in a z-up world -> of FRD in NED (the paper's Q), qw >= 0."""
+    return _positive_scalar(quat_product(quat_product(_world(world)[1], q), Q_N))
+
+
+def quat_paper_to_zup(Q, world="enu"):
+    """The paper's Q (FRD in NED) -> (x, y, z, w) of FLU in the z-up world, qw >= 0."""
+    return _positive_scalar(quat_product(quat_product(_world(world)[1], Q), Q_N))  # half turns: own inverses
+
+
 def quat_enu_flu_to_ned_frd(q):
     """Attitude (x, y, z, w) of FLU in ENU -> of FRD in NED (the paper's Q), sign with qw >= 0."""
-    Q = quat_product(quat_product(Q_M, q), Q_N)
-    return _positive_scalar(Q)
+    return quat_zup_to_paper(q, "enu")
 
 
 def quat_ned_frd_to_enu_flu(Q):
     """The paper's Q (FRD in NED) -> (x, y, z, w) of FLU in ENU, sign with qw >= 0."""
-    q = quat_product(quat_product(Q_M, Q), Q_N)   # q_M and q_N are their own inverses up to sign
-    return _positive_scalar(q)
+    return quat_paper_to_zup(Q, "enu")
 
 
 def _positive_scalar(Q):
@@ -100,28 +135,47 @@ def _positive_scalar(Q):
     return np.where(Q[..., 3:] < 0, -Q, Q)
 
 
+def yaw_zup_to_paper(psi, world="enu"):
+    """Heading about up (from the world x axis, counter-clockwise) -> about down in NED (from north,
+    clockwise): pi/2 - psi for ENU, -psi for NWU.  Its own inverse."""
+    psi = np.asarray(psi, float)
+    _world(world)
+    return np.pi / 2 - psi if world == "enu" else -psi
+
+
 def yaw_enu_to_ned(psi):
-    """Heading about up (ENU, from east, counter-clockwise) -> about down (NED, from north, clockwise)."""
-    return np.pi / 2 - np.asarray(psi, float)
+    """Heading ENU (from east, counter-clockwise) -> NED (from north, clockwise): pi/2 - psi."""
+    return yaw_zup_to_paper(psi, "enu")
 
 
 yaw_ned_to_enu = yaw_enu_to_ned  # the map is its own inverse
 
 
-def state_from_enu(p, v, q_xyzw, omega_flu) -> np.ndarray:
-    """x[13] in the paper's frame from an ENU/FLU state (RotorPy's x, v, q, w)."""
+def state_from_zup(p, v, q_xyzw, omega_flu, world="enu") -> np.ndarray:
+    """x[13] in the paper's frame from a z-up world / FLU body state (RotorPy's x, v, q, w)."""
     x = np.zeros(NX)
-    x[X.slice("p")] = enu_to_ned(p)
-    x[X.slice("v")] = enu_to_ned(v)
-    x[X.slice("q")] = quat_enu_flu_to_ned_frd(q_xyzw)
+    x[X.slice("p")] = world_to_paper(p, world)
+    x[X.slice("v")] = world_to_paper(v, world)
+    x[X.slice("q")] = quat_zup_to_paper(q_xyzw, world)
     x[X.slice("omega")] = flu_to_frd(omega_flu)
     return x
 
 
+def state_to_zup(x, world="enu"):
+    """(p, v, q_xyzw, omega_flu) in the z-up world / FLU body from x[13] in the paper's frame."""
+    s = X.split(np.asarray(x, float))
+    return (paper_to_world(s["p"], world), paper_to_world(s["v"], world), quat_paper_to_zup(s["q"], world),
+            frd_to_flu(s["omega"]))
+
+
+def state_from_enu(p, v, q_xyzw, omega_flu) -> np.ndarray:
+    """x[13] in the paper's frame from an ENU/FLU state."""
+    return state_from_zup(p, v, q_xyzw, omega_flu, "enu")
+
+
 def state_to_enu(x):
     """(p, v, q_xyzw, omega_flu) in ENU/FLU from x[13] in the paper's frame."""
-    s = X.split(np.asarray(x, float))
-    return ned_to_enu(s["p"]), ned_to_enu(s["v"]), quat_ned_frd_to_enu_flu(s["q"]), frd_to_flu(s["omega"])
+    return state_to_zup(x, "enu")
 
 
 def state_from_ned(p, v, q_wxyz, omega_frd) -> np.ndarray:
@@ -130,9 +184,14 @@ def state_from_ned(p, v, q_wxyz, omega_frd) -> np.ndarray:
                            np.asarray(omega_frd, float)])
 
 
+def ref_from_zup(p_d, v_d, a_d, j_d, world="enu") -> np.ndarray:
+    """ref[12] (p_d, v_d, a_d, j_d) in the paper's frame from derivatives in a z-up world."""
+    return np.concatenate([world_to_paper(a, world) for a in (p_d, v_d, a_d, j_d)])
+
+
 def ref_from_enu(p_d, v_d, a_d, j_d) -> np.ndarray:
     """ref[12] (p_d, v_d, a_d, j_d) in the paper's frame from ENU derivatives."""
-    return np.concatenate([enu_to_ned(p_d), enu_to_ned(v_d), enu_to_ned(a_d), enu_to_ned(j_d)])
+    return ref_from_zup(p_d, v_d, a_d, j_d, "enu")
 
 
 def command_to_flu(thrust, torque_frd):

@@ -188,6 +188,15 @@ class Params:
             data = data["params"]   # accept a params.json written by `tpv-sym simulate`
         return cls.from_dict(data)
 
+    @classmethod
+    def for_vehicle(cls, mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
+                    disturbance_bound=None, g: float = 9.81) -> "Params":
+        """Parameters derived for a real vehicle (tpv_sym/vehicles.py); ``.derivation`` holds every
+        derived value with its reason."""
+        from .vehicles import for_vehicle
+        return for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant,
+                           disturbance_bound, g)
+
     # ---- validation -------------------------------------------------------
     def validate(self) -> "Params":
         """Raise ParameterError for the first violated condition; return self."""

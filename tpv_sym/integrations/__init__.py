@@ -1,0 +1,1 @@
+"""Adapters that let other simulators and flight stacks call tpv_sym.Controller."""

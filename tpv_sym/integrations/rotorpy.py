@@ -1,0 +1,114 @@
+"""tpv_sym.Controller as a RotorPy controller (``pip install -e ".[rotorpy]"``, RotorPy 3.0.0).
+
+RotorPy calls ``controller.update(t, state, flat_output)`` once per simulator step
+(``Environment(sim_rate=...)``) and holds the returned command over the step; with
+``control_abstraction="cmd_ctbm"`` the vehicle reads ``cmd_thrust`` (collective
+thrust, N, along +body z) and ``cmd_moment`` (body moments, N m, FLU) and turns
+them into rotor speeds through its own allocation (clipped to the rotor limits).
+
+RotorPy's conventions (rotorpy/vehicles/multirotor.py, rotorpy/simulate.py):
+world z up with gravity -9.81 z; ``state = {x, v, q = [i, j, k, w] body to world,
+w = body rate, rotor_speeds, wind}``; ``flat_output = {x, x_dot, x_ddot, x_dddot,
+x_ddddot, yaw, yaw_dot}`` in the world frame.  ``RotorPyController`` converts them
+to the paper's frame (NED/FRD) with tpv_sym.frames, steps the Controller and
+converts the command back.  RotorPy's world is only "z up"; by default it is read
+as NWU (x kept, y and z flipped: a half turn about x, the same map as FLU -> FRD
+for the body), so that RotorPy's yaw 0 (heading along +x) is the paper's
+identity attitude, the heading the extraction (64) holds (q_d3 = 0).  With
+``world="enu"`` (REP 103) the same law would hold the heading along +y.
+
+The Controller's sample rate must equal the simulator's rate (each update is one
+sample); ``fly()`` sets both.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .. import frames
+from ..controller import Controller
+from ..layout import TELEMETRY
+from ..params import ParameterError, Params
+
+
+def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: float = 0.2, **kw) -> Params:
+    """Params.for_vehicle from a RotorPy ``quad_params`` dict (crazyflie_params, hummingbird_params):
+    nominal mass, diagonal inertia, maximum collective thrust = num_rotors k_eta rotor_speed_max^2,
+    motor time constant tau_m."""
+    J = (quad_params["Ixx"], quad_params["Iyy"], quad_params["Izz"])
+    max_thrust = quad_params["num_rotors"] * quad_params["k_eta"] * quad_params["rotor_speed_max"] ** 2
+    kw.setdefault("g", 9.81)                       # RotorPy's gravity
+    return Params.for_vehicle(quad_params["mass"], mass_uncertainty, J, max_thrust, sample_rate,
+                              motor_time_constant=quad_params.get("tau_m"), **kw)
+
+
+class RotorPyController:
+    """A tpv_sym Controller behind RotorPy's controller interface (cmd_ctbm)."""
+
+    def __init__(self, controller: Controller, quad_params: dict | None = None, world: str = "nwu"):
+        self.controller = controller
+        self.world = world
+        frames.world_to_paper(np.zeros(3), world)        # a bad world name fails here, not in flight
+        self._t_prev = None
+        self._TM_to_f = self._k_eta = None
+        if quad_params is not None:     # RotorPy's allocation, only to log cmd_motor_speeds like SE3Control
+            from rotorpy.controllers.quadrotor_control import SE3Control
+            se3 = SE3Control(quad_params)
+            self._TM_to_f, self._k_eta = se3.TM_to_f, se3.k_eta
+
+    def update(self, t, state, flat_output):
+        ctl = self.controller
+        if self._t_prev is not None and abs((t - self._t_prev) - ctl.Ts) > 1e-9 * max(1.0, t):
+            raise ParameterError("sample_rate", f"RotorPy called update after {t - self._t_prev:.6g} s but the "
+                                 f"Controller samples every {ctl.Ts:.6g} s; use sim_rate = sample_rate")
+        self._t_prev = t
+        x = frames.state_from_zup(state["x"], state["v"], state["q"], state["w"], self.world)
+        ref = frames.ref_from_zup(flat_output["x"], flat_output["x_dot"], flat_output["x_ddot"],
+                                  flat_output["x_dddot"], self.world)
+        thrust, torque = ctl.step(t, x, ref)
+        cmd_thrust, cmd_moment = frames.command_to_flu(thrust, torque)
+        tel = ctl._tel
+        speeds = np.zeros(4)
+        if self._TM_to_f is not None:
+            f = self._TM_to_f @ np.r_[cmd_thrust, cmd_moment] / self._k_eta
+            speeds = np.sign(f) * np.sqrt(np.abs(f))
+        return {"cmd_thrust": cmd_thrust, "cmd_moment": cmd_moment, "cmd_motor_speeds": speeds,
+                "cmd_q": frames.quat_paper_to_zup(tel[TELEMETRY.slice("Q_d")], self.world),
+                "cmd_w": frames.frd_to_flu(tel[TELEMETRY.slice("omega_d")]),
+                "tpv_health": ctl.health.code,
+                "tpv_F_over_Um": float(np.max(np.abs(tel[TELEMETRY.slice("F")]))) / ctl.params.Um}
+
+
+def hover_rotor_speed(quad_params: dict) -> float:
+    """Rotor speed [rad/s] at which the rotors carry the nominal weight (RotorPy's g = 9.81)."""
+    return float(np.sqrt(quad_params["mass"] * 9.81 / (quad_params["num_rotors"] * quad_params["k_eta"])))
+
+
+def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: float, x0=None, aero: bool = True):
+    """Fly one RotorPy simulation (rotorpy.simulate.simulate, never terminated early except by its
+    safety checks); ``controller`` is a RotorPy controller (RotorPyController, or rotorpy's
+    SE3Control).  x0: the initial position (default: the trajectory's at t = 0); the vehicle starts
+    at rest, level, yaw 0, rotors at hover speed; no wind, exact state feedback.  Returns a dict with
+    RotorPy's time, state, control, flat and exit status."""
+    from rotorpy.estimators.nullestimator import NullEstimator
+    from rotorpy.sensors.external_mocap import MotionCapture
+    from rotorpy.sensors.imu import Imu
+    from rotorpy.simulate import simulate
+    from rotorpy.vehicles.multirotor import Multirotor
+    from rotorpy.wind.default_winds import NoWind
+    from rotorpy.world import World
+
+    p0 = np.asarray(trajectory.update(0.0)["x"], float) if x0 is None else np.asarray(x0, float)
+    w0 = hover_rotor_speed(quad_params)
+    state0 = {"x": p0, "v": np.zeros(3), "q": np.array([0.0, 0.0, 0.0, 1.0]), "w": np.zeros(3),
+              "wind": np.zeros(3), "rotor_speeds": np.full(quad_params["num_rotors"], w0)}
+    vehicle = Multirotor(quad_params, initial_state=state0, control_abstraction="cmd_ctbm", aero=aero)
+    mocap = MotionCapture(sampling_rate=sim_rate, mocap_params={
+        k: np.zeros(3) if k.endswith("density") else 0.0 for k in (
+            "pos_noise_density", "vel_noise_density", "att_noise_density", "rate_noise_density",
+            "vel_artifact_max", "vel_artifact_prob", "rate_artifact_max", "rate_artifact_prob")},
+        with_artifacts=False)
+    world = World.empty((-50, 50, -50, 50, -50, 50))
+    out = simulate(world, state0, vehicle, controller, trajectory, NoWind(), Imu(sampling_rate=sim_rate), mocap,
+                   NullEstimator(), t_final, 1.0 / sim_rate, 0.25, False, terminate=False)
+    time, state, control, flat = out[:4]
+    return {"time": time, "state": state, "control": control, "flat": flat, "exit": out[8]}
