@@ -31,22 +31,27 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   2 J_ref omega_att^2 - c1 c2 = J_ref omega_att^2: gains scale with the
   inertia.  omega_att = min(2 pi f_s / 20 (a zero-order hold at f_s adds a
   delay Ts/2: 20 samples per radian keep its phase lag under 10 deg at
-  omega_att), 1 / (2 tau_m) (the rotors follow their command with the time
+  omega_att), 1 / tau_m (the rotors follow their command with the time
   constant tau_m), 60 rad/s).  The sign term (45) is smoothed at
   nu_eps = 0.05 rad/s and its estimates start at 0 and grow slowly
   (lambda_vartheta1 = 0.1 J_ref omega_att, lambda_vartheta2 = 0.1 J_ref).
 * Translational (12)-(37): the virtual control F is realised through the
-  attitude, so its loops run below omega_att: k3 = omega_att / 3 (s2 -> 0),
-  k1 = k3 / 4 (p_tilde -> 0 on s1 = 0), k2 = Um / 4 (the saturated part of
-  f_d (15)).  The boundary layers of Phi1 (16) and Phi2 (30) have linear gains
-  um1/(kappa1 sigma1) and um2/(kappa2 sigma2) inside; with kappa(0) = 1 they are
-  set to omega_att / 3 and omega_att / 2: sigma1 = 3 um1 / omega_att,
-  sigma2 = 2 um2(0) / omega_att, um2(0) = epsilon = um1, mu1_hat(0) = 0.  The
-  adaptive layers shrink as kappa decays; lambda1, lambda2 are chosen so that
-  kappa1, kappa2 lose at most half their value in the first DESIGN_HORIZON s
-  (|kappa1'| <= lambda1 um1 by (17)), and lambda_mu1 = 0.05 so mu1_hat grows slowly.
-  The Euler update of xc is stable when (k3 + um2/(kappa2 sigma2)) Ts < 1/2,
-  which is checked.
+  attitude, so its loops run below omega_att: k3 = omega_att / 2 (s2 -> 0),
+  k1 = min(k3 / 2, Um / (1 m/s)) (p_tilde -> 0 on s1 = 0; the term -k1 v_tilde
+  of f_d (15) is not saturated, and the cap keeps it inside the box up to a
+  velocity error of 1 m/s), k2 = Um / 8 (the saturated part of f_d).  The
+  boundary layers of Phi1 (16) and Phi2 (30) have linear gains um1/(kappa1
+  sigma1) and um2/(kappa2 sigma2) inside; with kappa(0) = 1 both are set to
+  omega_att / 2: sigma1 = 2 um1 / omega_att, sigma2 = 2 um2(0) / omega_att,
+  um2(0) = epsilon = um1, mu1_hat(0) = 0.  The adaptive layers shrink as kappa
+  decays; lambda1, lambda2 are chosen so that kappa1, kappa2 lose at most half
+  their value in the first DESIGN_HORIZON s (|kappa1'| <= lambda1 um1 by (17)),
+  and lambda_mu1 = 0.05 so mu1_hat grows slowly.  The Euler update of xc is
+  stable when (k3 + um2/(kappa2 sigma2)) Ts < 1/2, which is checked.
+  These ratios (K3_RATIO, K1_RATIO, K2_RATIO, PHI1_RATIO, PHI2_RATIO, V_ERR,
+  MOTOR_LAG_FACTOR) were chosen once on RotorPy's two vehicles (README,
+  "Flying it"): with omega_att <= 2/tau_m the Crazyflie flew away
+  (F_saturation), and without the cap on k1 the Hummingbird did (k1 = 15).
 * lambda_theta (38): theta_hat may cross its whole interval (2 B) in about
   2 s under a full-size update (|Upsilon| ~ T ~ m g): lambda_theta = B / (m g).
 """
@@ -58,6 +63,10 @@ from .params import ParameterError, Params
 
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
 DESIGN_HORIZON = 100.0        # s, over which the adaptive boundary layers may halve
+# Ratios of the translational loops to omega_att (module docstring)
+K3_RATIO, K1_RATIO, PHI1_RATIO, PHI2_RATIO = 1 / 2, 1 / 2, 1 / 2, 1 / 2
+K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
+V_ERR = 1.0                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
 
 
@@ -141,15 +150,19 @@ def for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_c
     put("vartheta1_hat0", 0.0, "no torque disturbance assumed at the start")
     put("vartheta2_hat0", 0.0, "no torque disturbance assumed at the start")
     # -- translational (12)-(37)
-    k3 = put("k3", w_att / 3, "s2 -> 0 three times slower than the attitude")
-    put("k1", k3 / 4, "p_tilde -> 0 on s1 = 0, four times slower than s2")
-    put("k2", Um / 4, "the saturated term of f_d (15) uses a quarter of the box")
+    k3 = put("k3", K3_RATIO * w_att, f"s2 -> 0 at {K3_RATIO:.3g} omega_att, slower than the attitude")
+    k1 = min(K1_RATIO * k3, Um / V_ERR)
+    put("k1", k1, f"p_tilde -> 0 on s1 = 0 at min({K1_RATIO:.3g} k3, Um/({V_ERR:g} m/s)): slower than s2, and "
+        f"-k1 v_tilde of (15) fills the box only at a velocity error of {V_ERR:g} m/s")
+    put("k2", K2_RATIO * Um, f"the saturated term of f_d (15) uses {K2_RATIO:.3g} of the box")
     put("kappa1_0", 1.0, "kappa1(0) = 1; sigma1 sets the layer")
     put("kappa2_0", 1.0, "kappa2(0) = 1; sigma2 sets the layer")
-    put("sigma1", 3 * um1 / w_att, "Phi1 (16) gain um1/(kappa1 sigma1) = omega_att/3 inside its layer")
+    put("sigma1", um1 / (PHI1_RATIO * w_att),
+        f"Phi1 (16) gain um1/(kappa1 sigma1) = {PHI1_RATIO:.3g} omega_att inside its layer")
     eps2 = put("epsilon", um1, "um2(0) = epsilon = um1: Phi2 as strong as Phi1")
     put("mu1_hat0", 0.0, "mu1_hat(0) = 0, um2 = mu1_hat + epsilon")
-    sigma2 = put("sigma2", 2 * eps2 / w_att, "Phi2 (30) gain um2/(kappa2 sigma2) = omega_att/2 inside its layer")
+    sigma2 = put("sigma2", eps2 / (PHI2_RATIO * w_att),
+                 f"Phi2 (30) gain um2/(kappa2 sigma2) = {PHI2_RATIO:.3g} omega_att inside its layer")
     put("lambda1", 0.5 / (DESIGN_HORIZON * um1), f"kappa1 loses at most half in {DESIGN_HORIZON:g} s (|kappa1'| <= lambda1 um1)")
     put("lambda_mu1", 0.05, "slow growth of mu1_hat (37)")
     put("lambda2", 0.5 / (DESIGN_HORIZON * 2 * eps2),

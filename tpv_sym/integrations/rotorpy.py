@@ -26,7 +26,7 @@ import numpy as np
 
 from .. import frames
 from ..controller import Controller
-from ..layout import TELEMETRY
+from ..layout import HEALTH_CODES, TELEMETRY
 from ..params import ParameterError, Params
 
 
@@ -112,3 +112,48 @@ def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: flo
                    NullEstimator(), t_final, 1.0 / sim_rate, 0.25, False, terminate=False)
     time, state, control, flat = out[:4]
     return {"time": time, "state": state, "control": control, "flat": flat, "exit": out[8]}
+
+
+def _stay_within(t, e, tol):
+    """First time from which e stays below tol to the end (nan if it never does)."""
+    above = np.nonzero(e >= tol)[0]
+    if above.size == 0:
+        return float(t[0])
+    return float(t[above[-1] + 1]) if above[-1] + 1 < len(t) else float("nan")
+
+
+def flight_metrics(result: dict, quad_params: dict, t_transient: float = 5.0, tol: float = 0.05) -> dict:
+    """Position error ||x - x_d|| (final, RMS overall and for t >= t_transient), the time from which it
+    stays below ``tol``, the yaw error (RMS and max of the wrapped difference between the vehicle's
+    ZYX yaw and the flat output's, for t >= t_transient), the fraction of samples with a commanded
+    rotor speed outside [rotor_speed_min, rotor_speed_max] (RotorPy clips those), the largest
+    |F_i|/Um and the worst health code (tpv_sym only), and RotorPy's exit status."""
+    from scipy.spatial.transform import Rotation
+
+    t = np.asarray(result["time"])
+    e = np.linalg.norm(result["state"]["x"] - result["flat"]["x"], axis=1)
+    late = t >= t_transient
+    yaw = Rotation.from_quat(result["state"]["q"]).as_euler("ZYX")[:, 0]
+    dyaw = np.abs(np.angle(np.exp(1j * (yaw - np.asarray(result["flat"]["yaw"], float)))))
+    c = result["control"]
+    speeds = np.asarray(c["cmd_motor_speeds"])
+    sat = np.any((speeds > quad_params["rotor_speed_max"]) | (speeds < quad_params["rotor_speed_min"]), axis=1)
+    finite = bool(np.all(np.isfinite(result["state"]["x"])))
+    out = {
+        "exit": getattr(result["exit"], "name", str(result["exit"])),
+        "t_end": float(t[-1]),
+        "final_error": float(e[-1]),
+        "rms_error": float(np.sqrt(np.mean(e ** 2))),
+        "rms_error_late": float(np.sqrt(np.mean(e[late] ** 2))) if late.any() else float("nan"),
+        "max_error_late": float(np.max(e[late])) if late.any() else float("nan"),
+        "t_within_5cm" if tol == 0.05 else "t_within": _stay_within(t, e, tol),
+        "yaw_rms_late": float(np.sqrt(np.mean(dyaw[late] ** 2))) if late.any() else float("nan"),
+        "yaw_max_late": float(np.max(dyaw[late])) if late.any() else float("nan"),
+        "rotor_saturation": float(np.mean(sat)),
+        "fly_away": (not finite) or float(np.max(e)) > 5.0,
+    }
+    if "tpv_health" in c:
+        out["max_F_over_Um"] = float(np.max(c["tpv_F_over_Um"]))
+        h = np.asarray(c["tpv_health"]).astype(int)
+        out["health"] = "ok" if not h.any() else f"{HEALTH_CODES[int(h[np.argmax(h > 0)])]} at t = {t[np.argmax(h > 0)]:.2f} s"
+    return out

@@ -1,0 +1,179 @@
+"""Fly RotorPy's Crazyflie and Hummingbird with tpv_sym and with RotorPy's SE3 controller.
+
+    python examples/rotorpy_flights.py [--out out] [--t-final 15] [--rate 200] [--quiet]
+                                       [--vehicles crazyflie,hummingbird] [--paths hover,circle,minsnap]
+
+Needs the rotorpy extra (pip install -e ".[rotorpy]").  For each vehicle, tpv_sym's
+parameters come from Params.for_vehicle (tpv_sym.integrations.rotorpy.vehicle_params:
+nominal mass known within +-20 %, inertia, maximum thrust, rotor time constant,
+the sample rate; nothing tuned per case) and the law runs as tpv_sym.Controller
+(C backend) at the simulator rate through RotorPyController (cmd_ctbm).  SE3Control
+is RotorPy's own controller with its default gains, same simulator, same rate.
+Paths (RotorPy's trajectory classes):
+  hover    HoverTraj at the origin, from the offset (0.5, -0.5, 0.3) m, at rest
+  circle   ThreeDCircularTraj, radius 1 m in the x-y plane, 0.15 Hz (|a_d| = 0.89 m/s^2)
+  minsnap  MinSnap through 5 waypoints of a 1 m box, v_avg = 0.5 m/s
+Every flight starts level and at rest with the rotors at hover speed; no wind, exact
+state feedback, RotorPy's aerodynamics on.  Writes, under --out (default out/):
+rotorpy_flights.csv (one row per flight), rotorpy_flights.md (the table), and
+rotorpy_flights.png (position error against time).
+Exit status 0, or 2 for bad options (one line).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import sys
+
+import numpy as np
+
+COLUMNS = ["vehicle", "path", "controller", "exit", "fly_away", "final_error", "rms_error", "rms_error_late",
+           "t_within_5cm", "yaw_rms_late", "rotor_saturation", "max_F_over_Um", "health"]
+
+
+def paths(names):
+    from rotorpy.trajectories.circular_traj import ThreeDCircularTraj
+    from rotorpy.trajectories.hover_traj import HoverTraj
+    from rotorpy.trajectories.minsnap import MinSnap
+    out = {}
+    for n in names:
+        if n == "hover":
+            out[n] = (HoverTraj(x0=np.zeros(3)), np.array([0.5, -0.5, 0.3]))
+        elif n == "circle":
+            f = 0.15
+            out[n] = (ThreeDCircularTraj(center=np.zeros(3), radius=np.array([1.0, 1.0, 0.0]),
+                                         freq=np.array([f, f, f])), None)
+        elif n == "minsnap":
+            pts = np.array([[0, 0, 0], [1, 0, 0.5], [1, 1, 1], [0, 1, 0.5], [0, 0, 0]], float)
+            out[n] = (MinSnap(points=pts, v_avg=0.5, verbose=False), None)
+    return out
+
+
+def vehicles(names):
+    from rotorpy.vehicles.crazyflie_params import quad_params as cf
+    from rotorpy.vehicles.hummingbird_params import quad_params as hb
+    return {n: {"crazyflie": cf, "hummingbird": hb}[n] for n in names}
+
+
+def fly_all(vehicle_names, path_names, t_final, rate, quiet=False):
+    """Every (vehicle, path, controller) flight: list of (row dict, result)."""
+    from rotorpy.controllers.quadrotor_control import SE3Control
+
+    from tpv_sym import Controller
+    from tpv_sym.integrations.rotorpy import RotorPyController, flight_metrics, fly, vehicle_params
+    from tpv_sym.progress import bar
+
+    vs, ps = vehicles(vehicle_names), paths(path_names)
+    rows = []
+    with bar(len(vs) * len(ps) * 2, "RotorPy flights", unit="flight", quiet=quiet) as pb:
+        for vname, qp in vs.items():
+            params = vehicle_params(qp, rate)
+            for pname, (traj, x0) in ps.items():
+                for cname in ("tpv_sym", "SE3"):
+                    if cname == "tpv_sym":
+                        ctl = RotorPyController(Controller(params, backend="c", sample_rate=rate), qp)
+                    else:
+                        ctl = SE3Control(qp)
+                    res = fly(qp, ctl, traj, t_final, rate, x0=x0)
+                    row = {"vehicle": vname, "path": pname, "controller": cname, **flight_metrics(res, qp)}
+                    rows.append((row, res))
+                    pb.update(1)
+                    pb.set_postfix_str(f"{vname} {pname} {cname}: rms(t>=5) {row['rms_error_late']:.4f} m")
+    return rows
+
+
+def _fmt(v):
+    if isinstance(v, float):
+        return "–" if np.isnan(v) else f"{v:.4g}"
+    return str(v)
+
+
+def table_markdown(rows, command):
+    head = ["vehicle", "path", "controller", "exit", "final ‖p̃‖ (m)", "RMS ‖p̃‖ (m)", "RMS ‖p̃‖, t ≥ 5 s (m)",
+            "within 5 cm from (s)", "yaw RMS, t ≥ 5 s (rad)", "rotor sat.", "max ‖F‖∞/U_m", "health"]
+    keys = ["vehicle", "path", "controller", "exit", "final_error", "rms_error", "rms_error_late", "t_within_5cm",
+            "yaw_rms_late", "rotor_saturation", "max_F_over_Um", "health"]
+    lines = [f"Produced by `{command}`.", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        vals = []
+        for k in keys:
+            v = r.get(k, "–")
+            if k == "exit" and r.get("fly_away"):
+                v = f"{v} (fly-away)"
+            if k == "rotor_saturation" and isinstance(v, float):
+                v = f"{100 * v:.1f} %"
+            vals.append(_fmt(v))
+        lines.append("| " + " | ".join(vals) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def plot(flights, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from tpv_sym.io import save_figure
+    vnames = sorted({r["vehicle"] for r, _ in flights})
+    pnames = list(dict.fromkeys(r["path"] for r, _ in flights))
+    fig, axes = plt.subplots(len(vnames), len(pnames), figsize=(4.2 * len(pnames), 3.0 * len(vnames)),
+                             squeeze=False, sharex=True)
+    for r, res in flights:
+        ax = axes[vnames.index(r["vehicle"]), pnames.index(r["path"])]
+        e = np.linalg.norm(res["state"]["x"] - res["flat"]["x"], axis=1)
+        ax.semilogy(res["time"], np.maximum(e, 1e-6), label=r["controller"])
+        ax.set_title(f"{r['vehicle']}, {r['path']}")
+        ax.axhline(0.05, color="grey", lw=0.5, ls="--")
+        ax.axvline(5.0, color="grey", lw=0.5, ls=":")
+    for ax in axes[-1]:
+        ax.set_xlabel("t (s)")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("‖p − p_d‖ (m)")
+    axes[0, 0].legend()
+    fig.tight_layout()
+    save_figure(fig, path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="out")
+    ap.add_argument("--t-final", type=float, default=15.0)
+    ap.add_argument("--rate", type=float, default=200.0, help="simulator = controller rate (Hz)")
+    ap.add_argument("--vehicles", default="crazyflie,hummingbird")
+    ap.add_argument("--paths", default="hover,circle,minsnap")
+    ap.add_argument("--quiet", action="store_true")
+    a = ap.parse_args(argv)
+    vn, pn = a.vehicles.split(","), a.paths.split(",")
+    bad = [v for v in vn if v not in ("crazyflie", "hummingbird")] + [p for p in pn if p not in ("hover", "circle", "minsnap")]
+    if bad or not (a.t_final > 0) or not (a.rate > 0):
+        print(f"rotorpy_flights: bad option ({bad[0] if bad else 't-final and rate must be > 0'})", file=sys.stderr)
+        return 2
+    try:
+        import rotorpy  # noqa: F401
+    except ImportError:
+        print("rotorpy_flights: needs RotorPy: pip install -e \".[rotorpy]\"", file=sys.stderr)
+        return 2
+    from tpv_sym.io import atomic_write, check_output_dir
+    out = check_output_dir(a.out, "out")
+    flights = fly_all(vn, pn, a.t_final, a.rate, a.quiet)
+    rows = [r for r, _ in flights]
+    command = "python examples/rotorpy_flights.py" + ("" if argv is None and len(sys.argv) == 1 else
+                                                      " " + " ".join(argv if argv is not None else sys.argv[1:]))
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=COLUMNS, extrasaction="ignore")
+    w.writeheader()
+    for r in rows:
+        w.writerow(r)
+    atomic_write(out / "rotorpy_flights.csv", buf.getvalue())
+    md = table_markdown(rows, command)
+    atomic_write(out / "rotorpy_flights.md", md)
+    plot(flights, out / "rotorpy_flights.png")
+    if not a.quiet:
+        print(md)
+        print(f"wrote {out / 'rotorpy_flights.csv'}, {out / 'rotorpy_flights.md'} and {out / 'rotorpy_flights.png'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,60 @@
+"""Params.for_vehicle: derived values meet the conditions they are derived from."""
+import math
+
+import numpy as np
+import pytest
+
+from tpv_sym import Controller, ParameterError, Params
+from tpv_sym.vehicles import MOMENT_RESERVE, print_derivation
+
+HB = dict(mass=0.5, mass_uncertainty=0.2, J=(3.65e-3, 3.68e-3, 7.03e-3), max_thrust=50.13, sample_rate=200.0,
+          motor_time_constant=0.005)
+CF = dict(mass=0.03, mass_uncertainty=0.2, J=(1.43e-5, 1.43e-5, 2.89e-5), max_thrust=0.575, sample_rate=200.0,
+          motor_time_constant=0.072)
+
+
+@pytest.mark.parametrize("v", [HB, CF], ids=["hummingbird", "crazyflie"])
+def test_derived_conditions(v):
+    p = Params.for_vehicle(**v)
+    m, d = v["mass"], v["mass_uncertainty"]
+    for mm in np.linspace(m * (1 - d), m * (1 + d), 21):            # the interval contains every 1/m
+        assert abs(1 / mm - p.theta0) <= p.proj_B * (1 + 1e-12)
+    th_min = p.theta0 - p.proj_B - p.proj_eps
+    assert th_min > 0 and p.Um < p.g
+    T_worst = math.sqrt(2 * p.Um ** 2 + (p.g + p.Um) ** 2) / th_min   # (63) at the corner of the box
+    assert T_worst <= (1 - MOMENT_RESERVE) * v["max_thrust"] * (1 + 1e-9)
+    assert p.theta0 + p.theta_bar_hat0 == pytest.approx(1 / m)
+    D = p.derivation
+    assert p.um1 + D["max_reference_acceleration"][0] == pytest.approx(p.Um)
+    assert (p.k3 + p.epsilon / (p.kappa2_0 * p.sigma2)) / v["sample_rate"] < 0.5
+    for name in ("Um", "um1", "k1", "k2", "k3", "c1", "c2", "kq", "theta0", "proj_B", "sigma1", "sigma2"):
+        assert D[name][0] == getattr(p, name) and D[name][1]            # every value has its reason
+    assert "theta0" in print_derivation(p) and print_derivation(Params()).startswith("(not")
+
+
+def test_attitude_gains_scale_with_inertia():
+    a = Params.for_vehicle(**HB)
+    b = Params.for_vehicle(**{**HB, "J": tuple(2 * j for j in HB["J"])})
+    assert b.c2 == pytest.approx(2 * a.c2) and b.kq == pytest.approx(2 * a.kq) and b.c1 == a.c1
+    slow = Params.for_vehicle(**{**HB, "motor_time_constant": 0.1})   # a slower motor slows every loop
+    assert slow.derivation["omega_att"][0] == pytest.approx(10.0) and slow.k3 < a.k3
+
+
+def test_hover_thrust_is_the_weight_and_healthy():
+    p = Params.for_vehicle(**HB)
+    ctl = Controller(p, backend="casadi", sample_rate=HB["sample_rate"])
+    x = np.r_[np.zeros(6), 0, 0, 0, 1, np.zeros(3)]
+    T, G = ctl.step(0.0, x, np.zeros(12))
+    assert T == pytest.approx(HB["mass"] * p.g, rel=1e-12) and np.allclose(G, 0, atol=1e-12)
+    assert ctl.health.ok
+
+
+@pytest.mark.parametrize("change, name", [
+    ({"mass": -1}, "mass"), ({"mass_uncertainty": 0.6}, "mass_uncertainty"), ({"J": (1, 2)}, "J"),
+    ({"J": (1, 0, 1)}, "J"), ({"max_thrust": 4.0}, "max_thrust"), ({"sample_rate": 0}, "sample_rate"),
+    ({"sample_rate": "fast"}, "sample_rate"), ({"motor_time_constant": -1}, "motor_time_constant"),
+    ({"disturbance_bound": 30.0}, "disturbance_bound")])
+def test_bad_input_names_the_parameter(change, name):
+    with pytest.raises(ParameterError) as e:
+        Params.for_vehicle(**{**HB, **change})
+    assert e.value.parameter == name
