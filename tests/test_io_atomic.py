@@ -120,3 +120,10 @@ def test_exit_codes_in_help():
     assert p.returncode == 0
     for code in ("0 ", "1 ", "2 ", "70 ", "130 ", "143 "):
         assert f"\n  {code}" in p.stdout, code
+
+
+def test_readme_exit_code_table_is_the_help_text():
+    from pathlib import Path
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = readme.split("## Reliability", 1)[1].split("```text\n", 1)[1].split("```", 1)[0]
+    assert block.strip() in cli.EXIT_CODES_HELP

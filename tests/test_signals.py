@@ -91,6 +91,8 @@ def _alive(pid):
 
 
 def _start_batch(tmp_path, env=None):
+    (tmp_path / "mc").mkdir()
+    (tmp_path / "mc" / "summary.json").write_text('{"runs": 99, "from": "an earlier study"}')
     proc = subprocess.Popen([sys.executable, "-c", MC, str(tmp_path)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env)
     deadline = time.monotonic() + 60
@@ -128,7 +130,8 @@ def test_killed_parent_takes_its_workers_along(tmp_path):
     proc.kill()                                   # SIGKILL: no handler runs in the parent
     proc.communicate(timeout=20)
     assert _no_orphans(workers) == []
-    assert not (tmp_path / "mc" / "summary.json").exists()   # the folder says "unfinished"
+    # the earlier study's summary was removed before the first run: the folder says "unfinished"
+    assert not (tmp_path / "mc" / "summary.json").exists()
 
 
 def test_second_signal_ends_at_once(tmp_path):
@@ -174,3 +177,28 @@ def test_workers_capped_at_runs_and_cpus():
     assert "capped" in batch.cap_workers(1000, 12)[1]
     assert batch.cap_workers(1, 12) == (1, "")
     assert batch.cap_workers(8, 3, "dask")[0] == 3
+
+
+VERIFY = textwrap.dedent("""
+    import importlib, os, signal, sys
+    V = importlib.import_module("tpv_sym.verify")
+    real = V.GROUPS[1].entries
+    def hooked(ck):
+        for i, e in enumerate(real(ck)):
+            yield e
+            if i == 1:
+                os.kill(os.getpid(), signal.SIGTERM)
+    V.GROUPS[1].entries = hooked
+    from tpv_sym.cli import main
+    sys.exit(main(["verify", "--samples", "3", "--quiet", "--out", sys.argv[1]]))
+""")
+
+
+def test_sigterm_to_verify_keeps_the_previous_report(tmp_path):
+    report = tmp_path / "report.json"
+    report.write_text('["the previous report"]\n')
+    p = subprocess.run([sys.executable, "-c", VERIFY, str(report)], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 143, p.stderr[-800:]
+    assert "entries: " in p.stdout and "interrupted after" in p.stderr and "Traceback" not in p.stderr
+    assert report.read_text() == '["the previous report"]\n'
+    assert [f.name for f in tmp_path.iterdir()] == ["report.json"]

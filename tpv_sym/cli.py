@@ -16,7 +16,8 @@ VERIFY_SAMPLES = 1000
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 70
 EXIT_CODES_HELP = """exit codes:
   0    success
-  1    integration failure (the partial result is written)
+  1    integration failure (the partial result is written); montecarlo: some
+       runs raised an exception (rows with status "error"; the summary is written)
   2    bad input: one line naming the parameter or path
   70   internal error: one line (the traceback with --debug or TPV_SYM_DEBUG=1)
   130  interrupted by SIGINT (Ctrl-C): finished results are kept and the
@@ -153,7 +154,15 @@ def cmd_verify(args) -> int:
     for name in ("out", "markdown"):                     # before any computation
         if getattr(args, name):
             check_output_file(getattr(args, name), name)
-    entries = verify.run(samples=args.samples, seed=args.seed, progress=not args.quiet)
+    try:
+        entries = verify.run(samples=args.samples, seed=args.seed, progress=not args.quiet)
+    except KeyboardInterrupt as e:      # show what was checked; no report: an incomplete one is not one
+        done = getattr(e, "entries", [])
+        if done:
+            print(verify.table(done))
+        print(f"interrupted after {len(done)} entries: no report written (an existing one is left as it was)",
+              file=sys.stderr)
+        raise
     print(verify.table(entries))
     if args.out:
         verify.to_json(entries, args.out)

@@ -26,12 +26,16 @@ def run(samples: int = 200, seed: int = 0, params: Params | None = None, progres
     ctx = Context(params)
     ck = Checker(ctx, Sampler(ctx.params, samples, seed))
     entries = []
-    with progress_mod.bar(None, "verify", unit="entry", quiet=not progress) as bar:
-        for group in GROUPS:
-            for entry in group.entries(ck):
-                entries.append(entry)
-                bar.set_postfix_str(f"({entry.equation})")
-                bar.update(1)
+    try:
+        with progress_mod.bar(None, "verify", unit="entry", quiet=not progress) as bar:
+            for group in GROUPS:
+                for entry in group.entries(ck):
+                    entries.append(entry)
+                    bar.set_postfix_str(f"({entry.equation})")
+                    bar.update(1)
+    except KeyboardInterrupt as e:      # SIGINT/SIGTERM: the caller gets the finished entries
+        e.entries = entries
+        raise
     return entries
 
 
