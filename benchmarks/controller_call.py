@@ -36,7 +36,7 @@ DRIVER = r"""
 #include "tpv_params.h"
 #define RING 1024
 static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
-static double X[RING][13], XC[RING][9], REF[RING][12];
+static double X[RING][13], XC[RING][9], REF[RING][15];
 volatile double sink;
 int main(int argc, char **argv) {
   long n = atol(argv[1]), k; int i, j; double T, G[3], xcd[9], acc = 0, t0, ns, a, b;
@@ -44,7 +44,7 @@ int main(int argc, char **argv) {
   FILE *f = fopen(argv[2], "r");
   for (i = 0; i < RING; ++i) { for (j = 0; j < 13; ++j) if (fscanf(f, "%lf", &X[i][j]) != 1) return 2;
     for (j = 0; j < 9; ++j) if (fscanf(f, "%lf", &XC[i][j]) != 1) return 2;
-    for (j = 0; j < 12; ++j) if (fscanf(f, "%lf", &REF[i][j]) != 1) return 2; }
+    for (j = 0; j < 15; ++j) if (fscanf(f, "%lf", &REF[i][j]) != 1) return 2; }
   fclose(f);
   t0 = now();
   for (k = 0; k < n; ++k) {
@@ -92,7 +92,7 @@ def main():
     P = Params()
     x = np.array([initial_state(s) for s in range(1024)])
     xc = np.tile(P.xc0(), (1024, 1)); xc[:, :3] = rng.uniform(-5, 5, (1024, 3))
-    ref = rng.uniform(-2, 2, (1024, 12))
+    ref = rng.uniform(-2, 2, (1024, 15))
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
         (d / "drv.c").write_text(DRIVER)

@@ -1,13 +1,26 @@
 /* tpv_controller: the tracking controller of Kabiri et al. (2017), (9)-(47), (63)-(66).
  *
  *   int tpv_controller(const double** arg, double** res, long long* iw, double* w, int mem);
- *   inputs  arg[0] = x[13], arg[1] = xc[9], arg[2] = ref[12], arg[3] = par[TPV_N_PAR]
+ *   inputs  arg[0] = x[13], arg[1] = xc[9], arg[2] = ref[15], arg[3] = par[TPV_N_PAR]
  *   outputs res[0] = thrust[1] (N, (63)), res[1] = torque[3] (N m, body, (44)),
  *           res[2] = xc_dot[9] (time derivative of xc: integrate it, e.g.
  *                    xc += Ts * xc_dot at the sample period Ts)
  *
  *   tpv_controller_signals(x, xc, ref, par) -> F[3] (m/s^2, (9)), Q_d[4] (64),
  *           omega_d[3] (rad/s, (66) by the exact Jacobian of (64)) for telemetry.
+ *
+ * Yaw reference (par[TPV_PAR_YAW_TRACKING]; an extension, not the paper's law):
+ *   0 (default): Q_d is the paper's extraction (64), whose heading is implied by
+ *     the tilt (q_d3 = 0); ref's psi entries are ignored and the outputs are the
+ *     paper's law exactly.
+ *   1: Q_d = Q_d(64) (.) (0, 0, sin(psi_d/2), cos(psi_d/2)), the extraction's
+ *     attitude turned by psi_d about the body thrust axis, so the thrust
+ *     direction and the translational loop are unchanged while the heading
+ *     2 atan2(q_z, eta) of Q_d equals psi_d (at zero tilt: the angle from the
+ *     inertial x axis to the body x axis about +z); omega_d is the exact
+ *     Jacobian through F and psi_d (= R(Q_z(psi_d)) omega_d(66) + psi_d_dot zhat).
+ *     Why: the paper leaves the heading uncontrolled; a vehicle with a camera or
+ *     a yaw set-point needs it (tpv_sym.extraction).
  *
  * Domain in which every output is finite (tested at its edges in
  * tests/test_c_domain.py): a unit quaternion; kappa1 sigma1 >= 1e-150 and
@@ -34,7 +47,10 @@
  *   x[13]   = p[3] (m), v[3] (m/s), q[4] = (qx, qy, qz, qw), omega[3] (rad/s, body)
  *   xc[9]   = u[3] (F = Um tanh(u/Um)), kappa1, kappa2, mu1_hat, theta_bar_hat,
  *             vartheta1_hat, vartheta2_hat
- *   ref[12] = p_d[3] (m), v_d[3] (m/s), a_d[3] (m/s^2), j_d[3] (m/s^3)
+ *   ref[15] = p_d[3] (m), v_d[3] (m/s), a_d[3] (m/s^2), j_d[3] (m/s^3),
+ *             psi_d (rad), psi_d_dot (rad/s), psi_d_ddot (rad/s^2): heading reference,
+ *             read only when par[TPV_PAR_YAW_TRACKING] = 1, the yaw extension (not
+ *             the paper's law; documented in tpv_controller.h); 0 for the helix
  *   par[TPV_N_PAR] = controller parameters, indexed by TPV_PAR_<NAME> (tpv_params.h)
  *   dist[6] = b[3] (m/s^2, inertial), d[3] (N m, body)
  *   plant_par[5] = m (kg), J[3] (diagonal inertia, kg m^2), g (m/s^2)

@@ -1,7 +1,8 @@
 /* tpv_params.h: the controller parameter vector par[TPV_N_PAR] of tpv_controller,
  * indexed by the paper's symbols, and the Section 5 scenario (Kabiri et al. 2017).
  * um1 is not given in the paper (tpv_sym chooses 1.0, see README); nu_eps = 0 is
- * the paper's discontinuous sign term (45), > 0 a smoothing of it.
+ * the paper's discontinuous sign term (45), > 0 a smoothing of it; yaw_tracking = 0
+ * is the paper's extraction (64), 1 the yaw extension (see tpv_controller.h).
  * Regenerate with: tpv-sym codegen --out generated
  */
 #ifndef TPV_PARAMS_H
@@ -32,9 +33,11 @@
 #define TPV_PAR_PROJ_N 22
 #define TPV_PAR_NU_EPS 23
 #define TPV_PAR_SHORTEST_ROTATION 24
-#define TPV_N_PAR 25
+#define TPV_PAR_YAW_TRACKING 25
+#define TPV_N_PAR 26
 #define TPV_NX 13
 #define TPV_NXC 9
+#define TPV_NREF 15
 #define TPV_NPLANT_PAR 5
 
 /* Section 5 values of par (nu_eps as in tpv_sym.Params; set it to 0 for the exact law). */
@@ -64,6 +67,7 @@ static const double tpv_par_default[TPV_N_PAR] = {
   1.0, /* proj_n */
   0.001, /* nu_eps */
   0.0, /* shortest_rotation */
+  0.0, /* yaw_tracking */
 };
 
 /* Section 5 plant: m, J (diagonal), g. */

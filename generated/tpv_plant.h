@@ -18,7 +18,10 @@
  *   x[13]   = p[3] (m), v[3] (m/s), q[4] = (qx, qy, qz, qw), omega[3] (rad/s, body)
  *   xc[9]   = u[3] (F = Um tanh(u/Um)), kappa1, kappa2, mu1_hat, theta_bar_hat,
  *             vartheta1_hat, vartheta2_hat
- *   ref[12] = p_d[3] (m), v_d[3] (m/s), a_d[3] (m/s^2), j_d[3] (m/s^3)
+ *   ref[15] = p_d[3] (m), v_d[3] (m/s), a_d[3] (m/s^2), j_d[3] (m/s^3),
+ *             psi_d (rad), psi_d_dot (rad/s), psi_d_ddot (rad/s^2): heading reference,
+ *             read only when par[TPV_PAR_YAW_TRACKING] = 1, the yaw extension (not
+ *             the paper's law; documented in tpv_controller.h); 0 for the helix
  *   par[TPV_N_PAR] = controller parameters, indexed by TPV_PAR_<NAME> (tpv_params.h)
  *   dist[6] = b[3] (m/s^2, inertial), d[3] (N m, body)
  *   plant_par[5] = m (kg), J[3] (diagonal inertia, kg m^2), g (m/s^2)

@@ -60,10 +60,10 @@ CASADI_SYMBOL_EXPORT int tpv_reference_casadi_int_size(void) { return (int) size
 CASADI_SYMBOL_EXPORT int tpv_reference_casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
 static const casadi_int casadi_s0[3] = {1, 1, 1};
-static const casadi_int casadi_s1[3] = {12, 1, 1};
+static const casadi_int casadi_s1[3] = {15, 1, 1};
 static const casadi_int casadi_s2[3] = {6, 1, 1};
 
-/* tpv_helix:(t)->(ref[12]) */
+/* tpv_helix:(t)->(ref[15]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a0, a1, a2, a3;
@@ -106,6 +106,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a0=(a0*a2);
   if (res[0]!=0) res[0][10]=a0;
   if (res[0]!=0) res[0][11]=a3;
+  if (res[0]!=0) res[0][12]=a3;
+  if (res[0]!=0) res[0][13]=a3;
+  if (res[0]!=0) res[0][14]=a3;
   return 0;
 }
 

@@ -9,6 +9,7 @@ import pytest
 
 from c_build import compile_shared
 from conftest import random_unit_quaternions
+from tpv_sym.layout import NREF
 from tpv_sym.params import Params
 
 UM, SIGMA = 9.5, 0.01
@@ -29,7 +30,7 @@ def finite(f, x, xc, ref, P):
 def equilibrium(P, kappa1=None, kappa2=None, dv=0.0):
     """Hover at p = p_d, v = v_d, Q = Q_d = identity, omega = 0: s1 = s2 = 0, Omega = 0."""
     x = np.r_[1.0, -2.0, 3.0, 0.5 + dv, 0.0, 0.0, 0, 0, 0, 1.0, 0.0, 0.0, 0.0][None, :]
-    ref = np.r_[1.0, -2.0, 3.0, 0.5, 0.0, 0.0, np.zeros(6)][None, :]
+    ref = np.r_[1.0, -2.0, 3.0, 0.5, 0.0, 0.0, np.zeros(NREF - 6)][None, :]
     xc = P.xc0()[None, :].copy()
     if kappa1 is not None:
         xc[0, 3] = kappa1
@@ -68,7 +69,7 @@ def box(rng, n, B, U, corners):
         kap = 10 ** rng.uniform(np.log10(1e-150 / SIGMA), np.log10(B), (n, 2))
     x = np.c_[mag((n, 6)), random_unit_quaternions(rng, n), mag((n, 3))]
     xc = np.c_[u, kap, np.abs(mag(n)), rng.uniform(-4.1, 4.1, n), np.abs(mag((n, 2)))]
-    return x, xc, mag((n, 12))
+    return x, xc, mag((n, NREF))
 
 
 @pytest.mark.parametrize("B,U", [(1e140, 20), (1e40, 300)])

@@ -11,7 +11,7 @@ import pytest
 from tpv_sym import disturbances, reference
 from tpv_sym.closed_loop import controller_function, plant_function, signals_function
 from tpv_sym.codegen import REGENERATE, generate
-from tpv_sym.layout import CONTROLLER_PARAMS, NPAR
+from tpv_sym.layout import CONTROLLER_PARAMS, NPAR, NREF
 from tpv_sym.params import Params
 
 from c_build import GEN, SOURCES, STRICT, compile_shared
@@ -75,7 +75,7 @@ def random_inputs(rng, n, large=False):
                10 ** rng.uniform(-4 if large else -2, 0.5, (n, 2)),
                rng.uniform(0, 1000 if large else 50, n), rng.uniform(-4.1, 4.1, n),
                rng.uniform(0, 100 if large else 5, (n, 2))]
-    ref = rng.uniform(-5, 5, (n, 12)) * s
+    ref = rng.uniform(-5, 5, (n, NREF)) * s
     return x, xc, ref
 
 
@@ -91,11 +91,12 @@ def compare(f_c, f_py, args, n):
         assert rel.max() <= 1e-12, (name, rel.max())
 
 
-@pytest.mark.parametrize("nu_eps,variant", [(0.0, 0), (1e-3, 0), (0.0, 1)])
-def test_controller_equals_python(lib, nu_eps, variant):
+@pytest.mark.parametrize("nu_eps,variant,yaw", [(0.0, 0, 0), (1e-3, 0, 0), (0.0, 1, 0), (1e-3, 0, 1)])
+def test_controller_equals_python(lib, nu_eps, variant, yaw):
     rng = np.random.default_rng(10)
     x, xc, ref = random_inputs(rng, N_POINTS)
-    par = np.tile(Params(nu_eps=nu_eps, shortest_rotation=variant).controller_vector(), (N_POINTS, 1))
+    par = np.tile(Params(nu_eps=nu_eps, shortest_rotation=variant, yaw_tracking=yaw).controller_vector(),
+                  (N_POINTS, 1))
     compare(ca.external("tpv_controller", str(lib)), controller_function(), [x, xc, ref, par], N_POINTS)
     sig = signals_function()
     keep = ca.Function("s", sig.sx_in(), [ca.densify(dict(zip(sig.name_out(), sig.call(sig.sx_in())))[k])
@@ -135,7 +136,7 @@ def hover_equilibrium(P, q=(0, 0, 0, 1.0)):
     """Exact equilibrium: p = p_d, v = v_d, F = f_d, Q = Q_d, omega = omega_d, so s1 = s2 = 0,
     Omega = 0.  Hover with a_d = j_d = 0 makes Q_d = identity and omega_d = 0 exactly."""
     x = np.r_[1.0, -2.0, 3.0, 0.5, 0.0, 0.0, q, 0.0, 0.0, 0.0]
-    ref = np.r_[1.0, -2.0, 3.0, 0.5, 0.0, 0.0, np.zeros(6)]
+    ref = np.r_[1.0, -2.0, 3.0, 0.5, 0.0, 0.0, np.zeros(NREF - 6)]
     return x, P.xc0(), ref
 
 
@@ -190,14 +191,15 @@ def test_minus_q_same_thrust_other_torque(lib):
     assert np.all(G == 0) and np.all(np.isfinite(xcd))
 
 
-@pytest.mark.parametrize("nu_eps", [0.0, 1e-3])
-def test_outputs_finite_over_domain_with_large_errors(lib, nu_eps):
+@pytest.mark.parametrize("nu_eps,yaw", [(0.0, 0), (1e-3, 0), (0.0, 1)])
+def test_outputs_finite_over_domain_with_large_errors(lib, nu_eps, yaw):
     """Randomised over the documented domain (kappa > 0, theta_hat > 0, unit q, |u| < 300 Um),
-    with position errors up to 400 m, velocities to 100 m/s, rates to 60 rad/s, kappa down to 1e-4."""
+    with position errors up to 400 m, velocities to 100 m/s, rates to 60 rad/s, kappa down to 1e-4
+    (and the yaw extension on, psi_d and its rates up to 100)."""
     rng = np.random.default_rng(12)
     n = 4000
     x, xc, ref = random_inputs(rng, n, large=True)
-    par = np.tile(Params(nu_eps=nu_eps).controller_vector(), (n, 1))
+    par = np.tile(Params(nu_eps=nu_eps, yaw_tracking=yaw).controller_vector(), (n, 1))
     f = ca.external("tpv_controller", str(lib)).map(n)
     for out in f(x.T, xc.T, ref.T, par.T):
         assert np.all(np.isfinite(np.array(out)))

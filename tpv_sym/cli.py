@@ -43,6 +43,17 @@ def _summary_lines(result) -> list[str]:
     return lines
 
 
+def _yaw_line(result) -> str:
+    """|heading(Q) - psi_d| (extraction.heading): final, and max over the second half of the run."""
+    import numpy as np
+
+    from .extraction import heading
+    from .layout import REF, X
+    e = np.abs(np.angle(np.exp(1j * (heading(result.x[:, X.slice("q")]) - result.ref[:, REF.index("psi_d")]))))
+    half = result.t >= result.t[-1] / 2
+    return f"yaw error |heading - psi_d|: final {e[-1]:.3g} rad, max over t >= {result.t[-1] / 2:.4g} s {e[half].max():.3g} rad"
+
+
 def _write_run(result, out: Path) -> None:
     from . import io
 
@@ -50,6 +61,8 @@ def _write_run(result, out: Path) -> None:
     io.write_params(result, out / "params.json", trajectory=out / "trajectory.csv")
     for line in _summary_lines(result):
         print(line)
+    if result.params.yaw_tracking:
+        print(_yaw_line(result))
     print(f"wrote {out / 'trajectory.csv'} and {out / 'params.json'}")
 
 
@@ -82,7 +95,8 @@ def cmd_simulate(args) -> int:
 
     if args.replay:
         _refuse_with(args, "replay", "--replay", "a replay repeats the recorded run exactly",
-                     ("seed", "x0", "t_final", "dt", "params", "nu_eps", "dist_scale", "shortest_rotation"))
+                     ("seed", "x0", "t_final", "dt", "params", "nu_eps", "dist_scale", "shortest_rotation",
+                      "yaw_rate"))
         from .replay import load, params_file, recorded_trajectory
         src = params_file(args.replay)
         if Path(args.out).resolve() == src.parent.resolve():
@@ -106,6 +120,9 @@ def cmd_simulate(args) -> int:
                   t_final=100.0 if args.t_final is None else args.t_final,
                   dt=0.01 if args.dt is None else args.dt,
                   dist_scale=1.0 if args.dist_scale is None else args.dist_scale)
+        if args.yaw_rate is not None:   # the yaw extension: psi_d = rate t on the helix
+            from .reference import helix
+            kw.update(params=params.replace(yaw_tracking=1.0), reference=helix(args.yaw_rate))
         recorded = None
     fig_kw = _figure_options(args)
     out = io.check_output_dir(args.out, "out")          # before any computation
@@ -284,6 +301,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--dist-scale", type=float, default=None, metavar="K",
                    help="multiply b(t) and d(t) by this factor [-] (default 1)")
     s.add_argument("--shortest-rotation", action="store_true", help=VARIANT_HELP)
+    s.add_argument("--yaw-rate", type=float, default=None, metavar="RAD_PER_S",
+                   help="tpv_sym's yaw extension (not the paper's law): track the heading psi_d = RATE t "
+                        "[rad/s] on the helix")
     s.add_argument("--out", default="out", metavar="DIR", help="output directory (default ./out)")
     _add_figure_options(s, "Figs. 2-8")
     s.add_argument("--quiet", action="store_true", help="no progress on stderr")

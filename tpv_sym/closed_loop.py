@@ -15,7 +15,7 @@ import casadi as ca
 
 from . import quaternion as quat
 from .attitude import attitude_law
-from .extraction import desired_attitude, omega_d, thrust
+from .extraction import desired, thrust
 from .layout import NDIST, NPAR, NPLANT_PAR, NREF, NX, NXC, PAR, REF, X, XC
 from .plant import plant_rhs
 from .translational import theta_bar_hat_dot, translational_law
@@ -32,8 +32,8 @@ def controller_expressions(x, xc, ref, par):
     out = translational_law(s["p"], s["v"], r, c, P)                     # (9)-(37)
     F, w = out["F"], out["w"]
     out["T"] = thrust(F, out["theta_hat"], P["g"])                       # (63)
-    out["Q_d"] = desired_attitude(F, P["g"])                             # (64)
-    out["omega_d"] = omega_d(F, w, P["g"])                               # (66), exact Jacobian
+    # (64), (66) by the exact Jacobian; with yaw_tracking = 1 turned by psi_d (extraction.py)
+    out["Q_d"], out["omega_d"] = desired(F, w, P["g"], r["psi_d"], r["psi_d_dot"], P["yaw_tracking"])
     out["theta_bar_hat_dot"] = theta_bar_hat_dot(                        # (38)
         out["T"], out["s1"], quat.rotation(s["q"]), c["theta_bar_hat"], P)
     out.update(attitude_law(s["q"], s["omega"], out["Q_d"], out["omega_d"],
@@ -114,7 +114,7 @@ def omega_d_dot_function(reference, disturbance) -> ca.Function:
     wd = controller_expressions(z[:NX], z[NX:], ref, par)["omega_d"]
     x_dot, xc_dot = closed_loop_expressions(t, z[:NX], z[NX:], par, pp, reference, disturbance)
     ref_t = reference.function(t)
-    ref_dot = ca.vertcat(ref_t[3:], reference.snap(t))   # d/dt [p_d, v_d, a_d, j_d]
+    ref_dot = reference.ref_dot(t)                       # d/dt ref, exact (snap, psi_d third derivative)
     wd_dot = ca.jtimes(wd, ca.vertcat(z, ref), ca.vertcat(x_dot, xc_dot, ref_dot))
     wd_dot = ca.Function("g", [t, z, par, pp, ref], [wd_dot])(t, z, par, pp, ref_t)
     return ca.Function("omega_d_dot", [t, z, par, pp], [wd_dot],

@@ -26,7 +26,7 @@ import casadi as ca
 
 from . import disturbances, reference
 from .closed_loop import controller_function, plant_function, signals_function
-from .layout import CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NTELEMETRY, NX, NXC, PLANT_PAR, \
+from .layout import CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, NTELEMETRY, NX, NXC, PLANT_PAR, \
     TELEMETRY, XC
 from .sampled import SAT_TOL, sampled_step_function
 from .params import Params
@@ -44,7 +44,10 @@ _COMMON_DOC = """\
  *   x[13]   = p[3] (m), v[3] (m/s), q[4] = (qx, qy, qz, qw), omega[3] (rad/s, body)
  *   xc[9]   = u[3] (F = Um tanh(u/Um)), kappa1, kappa2, mu1_hat, theta_bar_hat,
  *             vartheta1_hat, vartheta2_hat
- *   ref[12] = p_d[3] (m), v_d[3] (m/s), a_d[3] (m/s^2), j_d[3] (m/s^3)
+ *   ref[15] = p_d[3] (m), v_d[3] (m/s), a_d[3] (m/s^2), j_d[3] (m/s^3),
+ *             psi_d (rad), psi_d_dot (rad/s), psi_d_ddot (rad/s^2): heading reference,
+ *             read only when par[TPV_PAR_YAW_TRACKING] = 1, the yaw extension (not
+ *             the paper's law; documented in tpv_controller.h); 0 for the helix
  *   par[TPV_N_PAR] = controller parameters, indexed by TPV_PAR_<NAME> (tpv_params.h)
  *   dist[6] = b[3] (m/s^2, inertial), d[3] (N m, body)
  *   plant_par[5] = m (kg), J[3] (diagonal inertia, kg m^2), g (m/s^2)
@@ -62,13 +65,26 @@ _DOCS = {
 /* tpv_controller: the tracking controller of Kabiri et al. (2017), (9)-(47), (63)-(66).
  *
  *   int tpv_controller(const double** arg, double** res, long long* iw, double* w, int mem);
- *   inputs  arg[0] = x[13], arg[1] = xc[9], arg[2] = ref[12], arg[3] = par[TPV_N_PAR]
+ *   inputs  arg[0] = x[13], arg[1] = xc[9], arg[2] = ref[15], arg[3] = par[TPV_N_PAR]
  *   outputs res[0] = thrust[1] (N, (63)), res[1] = torque[3] (N m, body, (44)),
  *           res[2] = xc_dot[9] (time derivative of xc: integrate it, e.g.
  *                    xc += Ts * xc_dot at the sample period Ts)
  *
  *   tpv_controller_signals(x, xc, ref, par) -> F[3] (m/s^2, (9)), Q_d[4] (64),
  *           omega_d[3] (rad/s, (66) by the exact Jacobian of (64)) for telemetry.
+ *
+ * Yaw reference (par[TPV_PAR_YAW_TRACKING]; an extension, not the paper's law):
+ *   0 (default): Q_d is the paper's extraction (64), whose heading is implied by
+ *     the tilt (q_d3 = 0); ref's psi entries are ignored and the outputs are the
+ *     paper's law exactly.
+ *   1: Q_d = Q_d(64) (.) (0, 0, sin(psi_d/2), cos(psi_d/2)), the extraction's
+ *     attitude turned by psi_d about the body thrust axis, so the thrust
+ *     direction and the translational loop are unchanged while the heading
+ *     2 atan2(q_z, eta) of Q_d equals psi_d (at zero tilt: the angle from the
+ *     inertial x axis to the body x axis about +z); omega_d is the exact
+ *     Jacobian through F and psi_d (= R(Q_z(psi_d)) omega_d(66) + psi_d_dot zhat).
+ *     Why: the paper leaves the heading uncontrolled; a vehicle with a camera or
+ *     a yaw set-point needs it (tpv_sym.extraction).
  *
  * Domain in which every output is finite (tested at its edges in
  * tests/test_c_domain.py): a unit quaternion; kappa1 sigma1 >= 1e-150 and
@@ -105,8 +121,8 @@ _DOCS = {
  *
  *   int tpv_helix(const double** arg, double** res, long long* iw, double* w, int mem);
  *   input   arg[0] = t[1] (s)
- *   output  res[0] = ref[12] = p_d, v_d, a_d, j_d of p_d(t) = (2 sin(t/pi), 2 cos(t/pi), 0.1 t),
- *           derivatives exact (CasADi AD)
+ *   output  res[0] = ref[15] = p_d, v_d, a_d, j_d of p_d(t) = (2 sin(t/pi), 2 cos(t/pi), 0.1 t),
+ *           derivatives exact (CasADi AD), and psi_d = psi_d_dot = psi_d_ddot = 0
  *
  *   int tpv_section5_disturbance(...): t[1] -> dist[6] = (b(t), d(t)),
  *       b = (0.2 sin 0.2t, 0.1 cos 0.1t, 0.15 cos 0.01t) m/s^2,
@@ -122,7 +138,7 @@ def _named(fun: ca.Function, name: str, outputs=None) -> ca.Function:
     """The same SX Function under another (C) name, with dense outputs.
 
     CasADi writes only the structural nonzeros of an output; a C caller expects
-    every entry of ref[12], Q_d[4], ... so each output is densified."""
+    every entry of ref[15], Q_d[4], ... so each output is densified."""
     args = fun.sx_in()
     out = dict(zip(fun.name_out(), fun.call(args)))
     names = outputs or fun.name_out()
@@ -149,7 +165,7 @@ def _sampled_doc() -> str:
 /* tpv_sampled: the controller of Kabiri et al. (2017) at a fixed sample rate, with a
  * zero-order hold, as flight code (or a sampled-data simulation) runs it; tpv_sym/sampled.py.
  *
- *   int tpv_sampled_step(const double x[13], double xc[9], const double ref[12],
+ *   int tpv_sampled_step(const double x[13], double xc[9], const double ref[15],
  *                        const double par[TPV_N_PAR], double Ts,
  *                        double *thrust, double torque[3], double telemetry[TPV_NTELEMETRY]);
  *
@@ -228,7 +244,8 @@ def _params_header() -> str:
         "/* tpv_params.h: the controller parameter vector par[TPV_N_PAR] of tpv_controller,",
         " * indexed by the paper's symbols, and the Section 5 scenario (Kabiri et al. 2017).",
         " * um1 is not given in the paper (tpv_sym chooses 1.0, see README); nu_eps = 0 is",
-        " * the paper's discontinuous sign term (45), > 0 a smoothing of it.",
+        " * the paper's discontinuous sign term (45), > 0 a smoothing of it; yaw_tracking = 0",
+        " * is the paper's extraction (64), 1 the yaw extension (see tpv_controller.h).",
         " * Regenerate with: " + REGENERATE,
         " */",
         "#ifndef TPV_PARAMS_H",
@@ -238,6 +255,7 @@ def _params_header() -> str:
     for i, name in enumerate(CONTROLLER_PARAMS):
         lines.append(f"#define TPV_PAR_{name.upper()} {i}")
     lines += [f"#define TPV_N_PAR {NPAR}", f"#define TPV_NX {NX}", f"#define TPV_NXC {NXC}",
+              f"#define TPV_NREF {NREF}",
               f"#define TPV_NPLANT_PAR {NPLANT_PAR}", "",
               "/* Section 5 values of par (nu_eps as in tpv_sym.Params; set it to 0 for the exact law). */",
               "static const double tpv_par_default[TPV_N_PAR] = {"]

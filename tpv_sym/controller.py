@@ -159,14 +159,15 @@ class Controller:
         if hasattr(ref, "function"):                      # a tpv_sym.Reference
             self._ref[:] = np.asarray(ref.function(t), dtype=float).ravel()
         elif isinstance(ref, dict):
-            for f, _ in REF.fields:
-                self._ref[REF.slice(f)] = ref[f]
+            for f, _ in REF.fields:                      # the yaw fields (psi_d, ...) default to 0
+                self._ref[REF.slice(f)] = ref.get(f, 0.0) if f.startswith("psi_d") else ref[f]
         else:
             self._ref[:] = ref
 
     def step(self, t, x, ref):
-        """One sample at time t: x (13, paper frame), ref (12 = p_d, v_d, a_d, j_d; or a dict of
-        those, or a tpv_sym.Reference evaluated at t).  Returns (thrust [N], torque[3] [N m])."""
+        """One sample at time t: x (13, paper frame), ref (15 = p_d, v_d, a_d, j_d, psi_d,
+        psi_d', psi_d''; or a dict of those, the psi_d fields optional, or a tpv_sym.Reference
+        evaluated at t).  Returns (thrust [N], torque[3] [N m])."""
         try:
             self._x[:] = x
             self._set_ref(t, ref)

@@ -14,8 +14,11 @@ Controller state ``xc`` (9), the integrators of the laws:
     mu1_hat                                             (37)
     theta_bar_hat, the estimate of theta_bar = 1/m - theta0   (38)
     vartheta1_hat, vartheta2_hat                        (46)-(47)
-Reference ``ref`` (12): p_d, v_d, v_d', v_d'' (position, velocity,
+Reference ``ref`` (15): p_d, v_d, v_d', v_d'' (position, velocity,
 acceleration, jerk of the desired path)                           (12), (29)
+    then psi_d, psi_d', psi_d'': the heading reference of the yaw extension
+    (extraction.py; used only when par yaw_tracking = 1, psi_d'' only by the
+    analysis of omega_d'), 0 for the Section 5 helix.
 Disturbance ``dist`` (6): b (3) [m/s^2], d (3) [N m]               (1a)-(1b)
 """
 from __future__ import annotations
@@ -56,7 +59,8 @@ class Layout:
 X = Layout("x", (("p", 3), ("v", 3), ("q", 4), ("omega", 3)))
 XC = Layout("xc", (("u", 3), ("kappa1", 1), ("kappa2", 1), ("mu1_hat", 1),
                    ("theta_bar_hat", 1), ("vartheta1_hat", 1), ("vartheta2_hat", 1)))
-REF = Layout("ref", (("p_d", 3), ("v_d", 3), ("a_d", 3), ("j_d", 3)))
+REF = Layout("ref", (("p_d", 3), ("v_d", 3), ("a_d", 3), ("j_d", 3),
+                     ("psi_d", 1), ("psi_d_dot", 1), ("psi_d_ddot", 1)))
 DIST = Layout("dist", (("b", 3), ("d", 3)))
 # Plant parameters: the true (to the controller unknown) mass and inertia,
 # and gravity, which the plant needs as much as the controller does.
@@ -72,6 +76,7 @@ CONTROLLER_PARAMS = (
     "lambda_vartheta1", "lambda_vartheta2", "theta0",
     "proj_B", "proj_eps", "proj_delta", "proj_n", "nu_eps",
     "shortest_rotation",   # 0: the paper's law (default); 1: tpv_sym's variant, see attitude.py
+    "yaw_tracking",        # 0: the paper's extraction (64) (default); 1: Q_d with heading psi_d, see extraction.py
 )
 PAR = Layout("par", tuple((name, 1) for name in CONTROLLER_PARAMS))
 NPAR = PAR.size
@@ -82,6 +87,7 @@ CSV_COLUMNS = (
      "ux", "uy", "uz", "kappa1", "kappa2", "mu1_hat", "thetabar_hat",
      "vartheta1_hat", "vartheta2_hat",
      "pdx", "pdy", "pdz", "vdx", "vdy", "vdz", "adx", "ady", "adz", "jdx", "jdy", "jdz",
+     "psid", "psid_dot", "psid_ddot",
      "Fx", "Fy", "Fz", "T", "Gx", "Gy", "Gz", "qdx", "qdy", "qdz", "qdw", "wdx", "wdy", "wdz"]
 )
 

@@ -78,6 +78,9 @@ class Params:
     nu_eps: float = 1e-3
     # 0: the paper's attitude law; 1: tpv_sym's shortest-rotation variant (attitude.py)
     shortest_rotation: float = 0.0
+    # 0: the paper's extraction (64), heading implied by the tilt; 1: tpv_sym's yaw
+    # extension, Q_d turned by the reference's psi_d about the thrust axis (extraction.py)
+    yaw_tracking: float = 0.0
     # initial estimates (Section 5); the paper's mu2_hat(0) = 5 is used by no law
     u0: tuple = (0.0, 0.0, 0.0)                     # F(0) = f(u0); not given in the paper
     kappa1_0: float = 1.0
@@ -222,6 +225,9 @@ class Params:
         if self.shortest_rotation not in (0, 1):
             raise ParameterError("shortest_rotation", f"must be 0 (the paper's law) or 1 (variant), "
                                  f"got {self.shortest_rotation}")
+        if self.yaw_tracking not in (0, 1):
+            raise ParameterError("yaw_tracking", f"must be 0 (the paper's extraction) or 1 (yaw extension), "
+                                 f"got {self.yaw_tracking}")
         if self.proj_n < 0 or self.proj_n != int(self.proj_n):
             raise ParameterError("proj_n", f"must be a non-negative integer (Lemma 1, p4), got {self.proj_n}")
         lo = self.theta0 - (self.proj_B + self.proj_eps)

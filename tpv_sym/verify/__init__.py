@@ -11,10 +11,10 @@ import json
 from pathlib import Path
 
 from ..params import Params
-from . import attitude, extraction, kinematics, projection, translational
+from . import attitude, extraction, kinematics, projection, translational, yaw
 from .core import Checker, Context, Entry, Sampler, fmt_residual
 
-GROUPS = (kinematics, translational, projection, attitude, extraction)
+GROUPS = (kinematics, translational, projection, attitude, extraction, yaw)
 
 
 def run(samples: int = 200, seed: int = 0, params: Params | None = None, progress: bool = False) -> list[Entry]:

@@ -6,8 +6,8 @@ CasADi along the closed-loop vector field:
 
     D(e) = de/dz . z',   z = [x, xc, ref],   z' = [plant(x, T, Gamma, b, d), xc_dot, ref_dot]
 
-with ref_dot = [v_d, a_d, j_d, snap].  The reference values, their fourth
-derivative ``snap``, the disturbances b, d and the true m, J are free symbols, so
+with ref_dot = [v_d, a_d, j_d, snap, psi_d', psi_d'', psi_d'''].  The reference
+values, their fourth derivative ``snap`` (and psi_d''' of the yaw extension), the disturbances b, d and the true m, J are free symbols, so
 an identity checked here holds for any reference and disturbance, not only
 Section 5's.  Claims are then evaluated at random points of the theorem's domain.
 """
@@ -67,7 +67,9 @@ class Context:
         # constants of the proof that the law does not know: delta1, delta2 of (21),
         # vartheta1, vartheta2 of (48)-(49), mu1 of (35) (set per sample by the checks)
         self.k = ca.SX.sym("k", 5)
-        self.inputs = [self.x, self.xc, self.ref, self.snap, self.b, self.d, self.m, self.J, self.par, self.k]
+        self.psi_dddot = ca.SX.sym("psi_dddot")     # psi_d''' of the yaw extension (verify/yaw.py)
+        self.inputs = [self.x, self.xc, self.ref, self.snap, self.b, self.d, self.m, self.J, self.par, self.k,
+                       self.psi_dddot]
 
         self.P = PAR.split(self.par)
         self.s = X.split(self.x)
@@ -79,7 +81,8 @@ class Context:
         plant_par = ca.vertcat(self.m, self.J, g)
         self.x_dot = plant_rhs(self.x, e["T"], e["Gamma"], ca.vertcat(self.b, self.d), plant_par)
         self.xc_dot = e["xc_dot"]
-        self.ref_dot = ca.vertcat(self.r["v_d"], self.r["a_d"], self.r["j_d"], self.snap)
+        self.ref_dot = ca.vertcat(self.r["v_d"], self.r["a_d"], self.r["j_d"], self.snap,
+                                  self.r["psi_d_dot"], self.r["psi_d_ddot"], self.psi_dddot)
         self._z = ca.vertcat(self.x, self.xc, self.ref)
         self._z_dot = ca.vertcat(self.x_dot, self.xc_dot, self.ref_dot)
         self.theta = 1 / self.m                              # true 1/m
@@ -98,7 +101,8 @@ class Sampler:
     (near the sliding surface, where Phi1 has its high gain); u in [-3 Um, 3 Um]^3 (so |F_i| < Um, (9)); kappa1, kappa2 in
     [0.01, 2] (> 0, Sec. 4); mu1_hat in [0, 50]; theta_bar_hat in [-(B + eps), B + eps]
     (Lemma 1 p1); vartheta_hat in [0, 5].  Reference: p_d, v_d, j_d, snap in [-3, 3]^3,
-    ||a_d|| <= Um - um1 (Assumption 2).  ||b|| < um1 (Assumption 2), d in [-0.5, 0.5]^3 N m;
+    ||a_d|| <= Um - um1 (Assumption 2); psi_d, psi_d', psi_d'', psi_d''' in [-3, 3]
+    (drawn last, so that the other draws do not depend on them).  ||b|| < um1 (Assumption 2), d in [-0.5, 0.5]^3 N m;
     true m in [1/14, 1/6] kg so that |theta_bar| <= B (Remark 1); J_i in [0.05, 1] kg m^2.
     k = (delta1, delta2, vartheta1, vartheta2, mu1) with delta_i in [0.01, 1] and
     vartheta_i, mu1 in [0, 20] (overridden where a check sets them as the paper defines).
@@ -114,7 +118,7 @@ class Sampler:
 
         q = rng.normal(size=(n, 4))
         q /= np.linalg.norm(q, axis=1, keepdims=True)
-        ref = box(-3, 3, NREF)
+        ref = np.c_[box(-3, 3, REF.slice("psi_d").start), np.zeros((n, 3))]
         a = rng.normal(size=(n, 3))
         a *= (rng.uniform(0, 1, (n, 1)) * (P.Um - P.um1)) / np.linalg.norm(a, axis=1, keepdims=True)
         ref[:, 6:9] = a
@@ -133,6 +137,8 @@ class Sampler:
         self.values = [x, xc, ref, box(-3, 3, 3), b, box(-0.5, 0.5, 3), (1 / theta_true)[:, None],
                        box(0.05, 1, 3), np.tile(P.controller_vector(), (n, 1)),
                        np.c_[box(0.01, 1, 2), box(0, 20, 3)]]
+        ref[:, REF.slice("psi_d").start:] = box(-3, 3, 3)
+        self.values.append(box(-3, 3, 1))
 
     def evaluate(self, ctx: Context, exprs):
         """Evaluate expressions (of ctx.inputs) at every sample: list of (n, size) arrays."""
