@@ -106,7 +106,7 @@ def test_px4_state_and_reference():
     x = frames.state_from_ned([1, 2, 3], [0, 0, 1], frames.xyzw_to_wxyz(Q), [0.1, 0.2, 0.3])
     assert np.allclose(x[6:10], Q) and np.allclose(x[:3], [1, 2, 3])
     ref = frames.ref_from_enu([1, 2, 3], [4, 5, 6], [7, 8, 9], [1, 1, 1])
-    assert np.allclose(ref, [2, 1, -3, 5, 4, -6, 8, 7, -9, 1, 1, -1])
+    assert np.allclose(ref, [2, 1, -3, 5, 4, -6, 8, 7, -9, 1, 1, -1, 0, 0, 0])   # psi_d entries 0 without a yaw
     T, tau = frames.command_to_flu(2.0, [1.0, 2.0, 3.0])
     assert T == 2.0 and np.allclose(tau, [1, -2, -3])
     with pytest.raises(Exception):

@@ -157,3 +157,17 @@ def test_cli_yaw_rate(tmp_path, capsys):
     data = read_trajectory(tmp_path / "trajectory.csv")
     assert np.allclose(data["psid"], 0.2 * data["t"], atol=1e-14) and np.all(data["psid_dot"] == 0.2)
     assert '"yaw_tracking": 1.0' in (tmp_path / "params.json").read_text()
+
+
+@pytest.mark.parametrize("world", ["enu", "nwu"])
+def test_frames_yaw_maps_to_psi_d(world):
+    """A z-up world's yaw through frames.ref_from_zup: at zero tilt the body x axis of Q_d, taken
+    back to that world, points at the world's heading yaw."""
+    from tpv_sym import frames
+    for yaw in (0.0, 0.4, -2.0, 3.0):
+        ref = frames.ref_from_zup([1, 2, 3], [0, 0, 0], [0, 0, 0], [0, 0, 0], world, yaw=yaw, yaw_dot=0.3)
+        assert ref.size == NREF and ref[REF.index("psi_d_dot")] == -0.3
+        Q = desired_attitude_yaw(ca.DM.zeros(3), G, ref[REF.index("psi_d")])
+        b1 = frames.paper_to_world(np.array(quat.rotation(Q)).T @ [1, 0, 0], world)
+        assert np.allclose(b1, [np.cos(yaw), np.sin(yaw), 0], atol=1e-15)
+    assert np.all(frames.ref_from_zup([1, 2, 3], [0] * 3, [0] * 3, [0] * 3, world)[12:] == 0)

@@ -184,14 +184,22 @@ def state_from_ned(p, v, q_wxyz, omega_frd) -> np.ndarray:
                            np.asarray(omega_frd, float)])
 
 
-def ref_from_zup(p_d, v_d, a_d, j_d, world="enu") -> np.ndarray:
-    """ref[12] (p_d, v_d, a_d, j_d) in the paper's frame from derivatives in a z-up world."""
-    return np.concatenate([world_to_paper(a, world) for a in (p_d, v_d, a_d, j_d)])
+def ref_from_zup(p_d, v_d, a_d, j_d, world="enu", yaw=None, yaw_dot=0.0, yaw_ddot=0.0) -> np.ndarray:
+    """ref[15] (p_d, v_d, a_d, j_d, psi_d, psi_d', psi_d'') in the paper's frame from derivatives
+    in a z-up world.  ``yaw`` [rad] (with its rates) is the heading in that world, read by the
+    controller only with yaw_tracking = 1 (extraction.py): psi_d = pi/2 - yaw (ENU) or -yaw
+    (NWU), psi_d' = -yaw_dot, psi_d'' = -yaw_ddot; without it the psi_d entries are 0."""
+    vecs = [world_to_paper(a, world) for a in (p_d, v_d, a_d, j_d)]
+    if yaw is None:
+        psi = (0.0, 0.0, 0.0)
+    else:
+        psi = ((np.pi / 2 if world == "enu" else 0.0) - float(yaw), -float(yaw_dot), -float(yaw_ddot))
+    return np.concatenate(vecs + [np.array(psi)])
 
 
-def ref_from_enu(p_d, v_d, a_d, j_d) -> np.ndarray:
-    """ref[12] (p_d, v_d, a_d, j_d) in the paper's frame from ENU derivatives."""
-    return ref_from_zup(p_d, v_d, a_d, j_d, "enu")
+def ref_from_enu(p_d, v_d, a_d, j_d, yaw=None, yaw_dot=0.0, yaw_ddot=0.0) -> np.ndarray:
+    """ref[15] in the paper's frame from ENU derivatives (and optionally the ENU yaw)."""
+    return ref_from_zup(p_d, v_d, a_d, j_d, "enu", yaw, yaw_dot, yaw_ddot)
 
 
 def command_to_flu(thrust, torque_frd):
