@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from tpv_sym import Controller, ParameterError, Params
+from tpv_sym.layout import NREF
 from tpv_sym.vehicles import MOMENT_RESERVE, print_derivation
 
 HB = dict(mass=0.5, mass_uncertainty=0.2, J=(3.65e-3, 3.68e-3, 7.03e-3), max_thrust=50.13, sample_rate=200.0,
@@ -44,7 +45,7 @@ def test_hover_thrust_is_the_weight_and_healthy():
     p = Params.for_vehicle(**HB)
     ctl = Controller(p, backend="casadi", sample_rate=HB["sample_rate"])
     x = np.r_[np.zeros(6), 0, 0, 0, 1, np.zeros(3)]
-    T, G = ctl.step(0.0, x, np.zeros(12))
+    T, G = ctl.step(0.0, x, np.zeros(NREF))
     assert T == pytest.approx(HB["mass"] * p.g, rel=1e-12) and np.allclose(G, 0, atol=1e-12)
     assert ctl.health.ok
 
