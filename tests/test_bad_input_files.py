@@ -145,3 +145,41 @@ def test_no_traceback_when_run_as_a_program(tmp_path):
     p = subprocess.run([sys.executable, "-m", "tpv_sym", "simulate", "--params", str(f)], capture_output=True,
                        text=True, env={**os.environ, "TPV_SYM_DEBUG": ""})
     assert p.returncode == 2 and p.stderr.count("\n") == 1 and "bad.json" in p.stderr
+
+
+def test_study_and_verify_size_limits(tmp_path, capsys):
+    one_line_error(capsys, "montecarlo", "--n", str(batch.MAX_RUNS + 1), "--out", str(tmp_path),
+                   match=f"at most {batch.MAX_RUNS} runs")
+    one_line_error(capsys, "verify", "--samples", str(cli.MAX_VERIFY_SAMPLES + 1), "--out", "",
+                   match="samples: at most")
+
+
+def test_runs_are_submitted_in_a_bounded_window(tmp_path, monkeypatch):
+    """A large n does not create n futures up front: memory stays flat, a signal has little
+    to cancel."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+    live, peak, lock = [0], [0], threading.Lock()
+
+    def run_one(study, index):
+        with lock:
+            peak[0] = max(peak[0], live[0])
+        spec = batch.run_spec(study, index)
+        return batch._row(spec, "converged", "", None, 1.0, 0.0, 0.5, 0.9, 1.9, 0.0)
+
+    class Counting(ThreadPoolExecutor):
+        def submit(self, fn, *a):
+            with lock:
+                live[0] += 1
+            f = super().submit(fn, *a)
+            f.add_done_callback(lambda _: self._done())
+            return f
+
+        def _done(self):
+            with lock:
+                live[0] -= 1
+    monkeypatch.setattr(batch, "run_one", run_one)
+    with Counting(2) as ex:
+        summary = batch.run_study(batch.Study(n=300, t_final=0.2), tmp_path, ex, progress=False)
+    assert summary["runs"] == 300 and len(batch.read_runs(tmp_path / "runs.csv")) == 300
+    assert peak[0] <= max(8, 4 * 2)

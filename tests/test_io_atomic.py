@@ -63,18 +63,18 @@ def _run_killed(target, t_final, out):
 
 @pytest.mark.parametrize("target", ["trajectory.csv", "params.json"])
 def test_kill_during_write_leaves_consistent_files(tmp_path, target):
-    assert cli.main(["simulate", "--t-final", "1", "--out", str(tmp_path)]) == 0    # a previous run: 101 rows
-    _run_killed(target, 2, tmp_path)                                              # the new one: 201 rows
+    assert cli.main(["simulate", "--t-final", "0.5", "--out", str(tmp_path)]) == 0  # a previous run: 51 rows
+    _run_killed(target, 1, tmp_path)                                                # the new one: 101 rows
     names = {f.name for f in tmp_path.iterdir() if not f.name.startswith(".")}
     # no partial file under a final name; params.json (written last) is gone, so the
     # folder says "unfinished" instead of pairing old metadata with other data
     assert "params.json" not in names
     rows = np.loadtxt(tmp_path / "trajectory.csv", delimiter=",", skiprows=1).shape[0]
-    assert rows == (101 if target == "trajectory.csv" else 201)       # old or new, complete either way
+    assert rows == (51 if target == "trajectory.csv" else 101)        # old or new, complete either way
     # a run that finishes restores a consistent pair, with the trajectory's checksum
-    assert cli.main(["simulate", "--t-final", "2", "--out", str(tmp_path)]) == 0
+    assert cli.main(["simulate", "--t-final", "1", "--out", str(tmp_path)]) == 0
     doc = json.loads((tmp_path / "params.json").read_text())
-    assert doc["trajectory"]["rows"] == 201 and doc["t_final"] == 2.0
+    assert doc["trajectory"]["rows"] == 101 and doc["t_final"] == 1.0
     assert doc["trajectory"]["sha256"] == io.sha256_file(tmp_path / "trajectory.csv")
 
 
@@ -115,11 +115,13 @@ def test_exit_code_internal_error_is_one_line(monkeypatch, capsys):
     assert "Traceback" in err and "boom" in err
 
 
-def test_exit_codes_in_help():
-    p = subprocess.run([sys.executable, "-m", "tpv_sym", "--help"], capture_output=True, text=True)
-    assert p.returncode == 0
+def test_exit_codes_in_help(capsys):
+    with pytest.raises(SystemExit) as e:
+        cli.main(["--help"])
+    out = capsys.readouterr().out
+    assert e.value.code == 0
     for code in ("0 ", "1 ", "2 ", "70 ", "130 ", "143 "):
-        assert f"\n  {code}" in p.stdout, code
+        assert f"\n  {code}" in out, code
 
 
 def test_readme_exit_code_table_is_the_help_text():

@@ -60,6 +60,9 @@ class Study:
         self.params.validate()
         if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 1:
             raise ParameterError("n", f"must be a positive integer, got {self.n!r}")
+        if self.n > MAX_RUNS:
+            raise ParameterError("n", f"at most {MAX_RUNS} runs per study (their rows are kept in memory), "
+                                 f"got {self.n}; split it into studies with different --seed")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError("seed", f"must be a non-negative integer, got {self.seed!r}")
         for name in ("t_final", "p0_box", "v0_box"):
@@ -131,6 +134,8 @@ def _row(spec, status, reason, t_fail, t_conv, final_error, max_F, k1, k2, wall)
     return row
 
 
+MAX_RUNS = 1_000_000   # rows of one study: ~0.9 KB each in memory, ~0.26 KB in runs.csv (measured,
+                       # benchmarks/memory_per_row.py)
 CHECKPOINT_S = 5.0     # runs.csv is rewritten (atomically) at most this often while a study runs
 DASK_CONNECT_S = 5.0   # how long to try a --scheduler address before giving up
 
@@ -295,12 +300,16 @@ def run_study(study: Study, out_dir, executor=None, progress=True) -> dict:
     t0 = time.perf_counter()
     _write_runs(out / "runs.csv", rows, fields)
     last = time.monotonic()
-    index = {}
+    index, pending, every = {}, set(), CHECKPOINT_S
+    # at most `window` runs submitted ahead: memory stays flat for any n, and a signal has
+    # little to cancel
+    window = max(8, 4 * int(getattr(executor, "_max_workers", 0) or 16))
     try:
-        for i in range(study.n):
-            index[executor.submit(run_one, study, i)] = i
-        pending = set(index)
-        while pending:
+        while pending or len(index) < study.n:
+            while len(index) < study.n and len(pending) < window:
+                f = executor.submit(run_one, study, len(index))
+                index[f] = len(index)
+                pending.add(f)
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for f in done:
                 try:
@@ -311,9 +320,11 @@ def run_study(study: Study, out_dir, executor=None, progress=True) -> dict:
                 n_conv += row["status"] == "converged"
                 bar.set_postfix_str(f"converged {n_conv}")
                 bar.update(1)
-            if time.monotonic() - last > CHECKPOINT_S:
+            if time.monotonic() - last > every:
+                w0 = time.monotonic()
                 _write_runs(out / "runs.csv", rows, fields)
                 last = time.monotonic()
+                every = max(CHECKPOINT_S, 10 * (last - w0))   # rewriting costs O(rows): <~10% of the time
     except KeyboardInterrupt as e:
         interrupted = interrupt.name(interrupt.exit_code(e))
         bar.close()
