@@ -16,6 +16,7 @@ MAX_VERIFY_SAMPLES = 1_000_000
 
 # Exit codes (issue #11), shown by ``tpv-sym --help`` and in README "Reliability".
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 70
+EXIT_SIGPIPE = 141                       # 128 + SIGPIPE: the reader of stdout went away
 EXIT_CODES_HELP = """exit codes:
   0    success
   1    integration failure (the partial result is written); montecarlo: some
@@ -24,7 +25,8 @@ EXIT_CODES_HELP = """exit codes:
   70   internal error: one line (the traceback with --debug or TPV_SYM_DEBUG=1)
   130  interrupted by SIGINT (Ctrl-C): finished results are kept and the
        summary says interrupted; a second signal exits at once
-  143  interrupted by SIGTERM (kill, timeout, batch schedulers): as for 130"""
+  143  interrupted by SIGTERM (kill, timeout, batch schedulers): as for 130
+  141  stdout closed by its reader (e.g. piped into head): no message"""
 
 
 _RHS = {"sx": "CasADi SX virtual machine", "built": "compiled now", "cached": "compiled, from the cache",
@@ -404,6 +406,12 @@ def main(argv=None) -> int:
     except ParameterError as e:
         print(f"tpv-sym: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:               # stdout closed early (`tpv-sym verify | head`): quietly, as cat does
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        return EXIT_SIGPIPE
     except KeyboardInterrupt as e:
         code = interrupt.exit_code(e)
         print(f"tpv-sym: interrupted ({interrupt.name(code)})", file=sys.stderr)

@@ -59,8 +59,15 @@ def warn(message: str) -> None:
 
 
 def cache_dir() -> Path:
+    """$TPV_SYM_CACHE, else ~/.cache/tpv_sym; without a home directory (a container user
+    without a passwd entry and no $HOME) a per-user folder in the temporary directory."""
     d = os.environ.get("TPV_SYM_CACHE")
-    return Path(d) if d else Path.home() / ".cache" / "tpv_sym"
+    if d:
+        return Path(d)
+    try:
+        return Path.home() / ".cache" / "tpv_sym"
+    except (RuntimeError, KeyError):
+        return Path(tempfile.gettempdir()) / f"tpv_sym-cache-{os.getuid()}"
 
 
 def compiler_available() -> bool:

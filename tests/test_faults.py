@@ -1,9 +1,11 @@
-"""The atomic-write helper (io.py) and the exit-code framework (cli.main), issue #11."""
+"""Faults (issue #11): the atomic-write helper (io.py) under a kill during a write, the
+exit-code framework (cli.main), a closed stdout, a missing home directory."""
 import json
 import os
 import signal
 import subprocess
 import sys
+import tempfile
 import textwrap
 
 import numpy as np
@@ -129,3 +131,26 @@ def test_readme_exit_code_table_is_the_help_text():
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     block = readme.split("## Reliability", 1)[1].split("```text\n", 1)[1].split("```", 1)[0]
     assert block.strip() in cli.EXIT_CODES_HELP
+
+
+def test_closed_stdout_is_not_an_error(tmp_path):
+    """`tpv-sym verify | head -1`: the reader goes away; exit 141 (128 + SIGPIPE), no message."""
+    p = subprocess.Popen([sys.executable, "-m", "tpv_sym", "verify", "--samples", "2", "--out", "", "--quiet"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p.stdout.close()                     # before the child writes anything (it is still importing)
+    err = p.stderr.read()
+    assert p.wait(timeout=120) == cli.EXIT_SIGPIPE == 141, err
+    assert err == ""
+
+
+def test_cache_without_a_home_directory(monkeypatch, tmp_path):
+    from pathlib import Path
+
+    from tpv_sym import compiled
+
+    def no_home():
+        raise RuntimeError("Could not determine home directory.")
+    monkeypatch.delenv("TPV_SYM_CACHE", raising=False)
+    monkeypatch.setattr(Path, "home", staticmethod(no_home))
+    d = compiled.cache_dir()
+    assert d.name == f"tpv_sym-cache-{os.getuid()}" and str(d).startswith(tempfile.gettempdir())
