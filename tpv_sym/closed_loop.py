@@ -49,7 +49,7 @@ def _symbols():
 
 @lru_cache(maxsize=None)
 def controller_function() -> ca.Function:
-    """controller(x[13], xc[9], ref[12], par[NPAR]) -> (thrust, torque[3], xc_dot[9])."""
+    """controller(x[13], xc[9], ref[15], par[NPAR]) -> (thrust, torque[3], xc_dot[9])."""
     x, xc, ref, par = _symbols()
     e = controller_expressions(x, xc, ref, par)
     return ca.Function("controller", [x, xc, ref, par], [e["T"], e["Gamma"], e["xc_dot"]],

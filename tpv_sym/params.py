@@ -201,8 +201,15 @@ class Params:
                            disturbance_bound, g)
 
     # ---- validation -------------------------------------------------------
-    def validate(self) -> "Params":
-        """Raise ParameterError for the first violated condition; return self."""
+    def validate(self, plant_mass: float | None = None, reference=None, disturbance=None,
+                 horizon: float = 1000.0) -> "Params":
+        """Raise ParameterError for the first violated condition; return self.
+
+        Besides the sign and projection conditions: the projection interval theta0 +- proj_B
+        must contain the plant's true 1/m (Lemma 1 p2, Remark 1), for ``plant_mass`` when
+        given (a vehicle's measured mass) and for ``m``, the mass tpv_sym simulates; and,
+        when a ``reference`` or a ``disturbance`` is given (the other defaulting to Section
+        5's), Assumption 2 on [0, max(horizon, 1000 s)] (tpv_sym.assumptions)."""
         for f in dataclasses.fields(self):
             val = getattr(self, f.name)
             vals = val if isinstance(val, tuple) else (val,)
@@ -244,6 +251,12 @@ class Params:
         for name in ("mu1_hat0", "vartheta1_hat0", "vartheta2_hat0"):
             if getattr(self, name) < 0:
                 raise ParameterError(name, f"estimates of positive bounds must start >= 0, got {getattr(self, name)}")
+        from .assumptions import check_assumption2, check_mass_interval
+        check_mass_interval(self)
+        if plant_mass is not None:
+            check_mass_interval(self, plant_mass)
+        if reference is not None or disturbance is not None:
+            check_assumption2(self, reference, disturbance, horizon)
         return self
 
     def _changed(self, *names) -> str:

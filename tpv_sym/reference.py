@@ -19,7 +19,7 @@ or ``Reference(expr, t)`` for an expression ``expr`` (3x1) of an SX symbol ``t``
 A heading reference (it acts only with par yaw_tracking = 1) is given the same way:
 
     >>> turning = ref.with_yaw(lambda t: 0.2 * t)       # psi_d(t) = 0.2 t rad
-    >>> [float(v) for v in turning.function(1.0)[12:]]
+    >>> turning.evaluate(1.0)[0, 12:].tolist()
     [0.2, 0.2, 0.0]
 """
 from __future__ import annotations

@@ -19,6 +19,7 @@ import numpy as np
 from . import disturbances as dist_mod
 from . import interrupt
 from . import reference as ref_mod
+from .assumptions import check_assumption2
 from .closed_loop import SIGNALS, closed_loop_expressions, signals_function
 from .layout import NPAR, NPLANT_PAR, NX, NXC, X, XC
 from .params import ParameterError, Params
@@ -28,7 +29,6 @@ CONVERGENCE_RADIUS = 0.05  # m: "converged" means ||p_tilde|| stays below 5 cm
 OMEGA0 = (0.1, 0.2, 0.03)  # rad/s, Section 5
 P0_BOX, V0_BOX = 10.0, 2.0  # p(0) in [-10, 10]^3 m, v(0) in [-2, 2]^3 m/s, Section 5
 QUAT_TOL = 1e-6
-ASSUMPTION2_WINDOW = 1000.0  # s, the window on which sup||b|| and sup||v_d'|| are sampled
 # Limits checked before any computation (issue #11, README "Reliability").  Measured
 # (tpv-sym 2026-12, x86-64): a run holds ~3.5 KB of memory per output row at its peak
 # and trajectory.csv takes ~930 bytes per row.
@@ -381,15 +381,10 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
             or not 1 <= max_num_steps <= MAX_NUM_STEPS_LIMIT:
         raise ParameterError("max_num_steps", f"must be an integer in [1, {MAX_NUM_STEPS_LIMIT}], "
                              f"got {max_num_steps!r}")
-    # Assumption 2 bounds b and v_d' for all t > 0: sampled on a 10 ms grid over at least 1000 s.
-    # Its cost does not grow with the horizon: the 10 ms grid covers [0, 1000 s] (a whole
-    # period of Section 5's b and v_d'), and a longer horizon adds 1e5 evenly spaced samples.
-    t_check = max(t_final, ASSUMPTION2_WINDOW)
-    coarse = max(1e-2, t_check / 1e5)
-    params.check_assumption2(
-        dist_scale * max(disturbance.sup_b(ASSUMPTION2_WINDOW), disturbance.sup_b(t_check, coarse)),
-        max(reference.sup_acceleration(ASSUMPTION2_WINDOW), reference.sup_acceleration(t_check, coarse)),
-        dist_scale)
+    # Assumption 2 bounds b and v_d' for all t > 0: sampled on a 10 ms grid over [0, 1000 s]
+    # and, for a longer horizon, 1e5 evenly spaced samples, so its cost does not grow with the
+    # horizon (tpv_sym.assumptions).
+    check_assumption2(params, reference, disturbance, t_final, dist_scale)
     if x0 is None:
         x0 = initial_state(seed)
     else:
