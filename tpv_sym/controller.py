@@ -118,6 +118,9 @@ class Controller:
             self._fn = _c_library()
             self._ptrs = [a.ctypes.data for a in (self._x, self._xc, self._ref, self._par)]
             self._out_ptrs = [ctypes.addressof(self._thrust), self._torque.ctypes.data, self._tel.ctypes.data]
+            # the call's arguments as ready ctypes objects: no conversion per call (benchmarks/controller_step.py)
+            self._cargs = (tuple(ctypes.c_void_p(a) for a in self._ptrs) + (ctypes.c_double(self.Ts),)
+                           + tuple(ctypes.c_void_p(a) for a in self._out_ptrs))
         else:
             from .sampled import sampled_step_function
             self._fun = sampled_step_function()
@@ -170,11 +173,14 @@ class Controller:
         evaluated at t).  Returns (thrust [N], torque[3] [N m])."""
         try:
             self._x[:] = x
-            self._set_ref(t, ref)
+            if type(ref) is np.ndarray:
+                self._ref[:] = ref
+            else:
+                self._set_ref(t, ref)
         except (ValueError, TypeError, KeyError) as e:
             raise ParameterError("x/ref", f"x must be {NX} numbers and ref {NREF} (layout.REF): {e}") from None
         if self.backend == "c":
-            code = self._fn(self._ptrs[0], self._ptrs[1], self._ptrs[2], self._ptrs[3], self.Ts, *self._out_ptrs)
+            code = self._fn(*self._cargs)
             thrust = self._thrust.value
         else:
             T, G, xcn, h, tel = self._fun(self._x, self._xc, self._ref, self._par, self.Ts)

@@ -41,8 +41,8 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   of f_d (15) is not saturated, and the cap keeps it inside the box up to a
   velocity error of 1 m/s), k2 = Um / 8 (the saturated part of f_d).  The
   boundary layers of Phi1 (16) and Phi2 (30) have linear gains um1/(kappa1
-  sigma1) and um2/(kappa2 sigma2) inside; with kappa(0) = 1 both are set to
-  omega_att / 2: sigma1 = 2 um1 / omega_att, sigma2 = 2 um2(0) / omega_att,
+  sigma1) and um2/(kappa2 sigma2) inside; with kappa(0) = 1 they are set to
+  omega_att and omega_att / 2: sigma1 = um1 / omega_att, sigma2 = 2 um2(0) / omega_att,
   um2(0) = epsilon = um1, mu1_hat(0) = 0.  The adaptive layers shrink as kappa
   decays; lambda1, lambda2 are chosen so that kappa1, kappa2 lose at most half
   their value in the first DESIGN_HORIZON s (|kappa1'| <= lambda1 um1 by (17)),
@@ -64,7 +64,7 @@ from .params import ParameterError, Params
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
 DESIGN_HORIZON = 100.0        # s, over which the adaptive boundary layers may halve
 # Ratios of the translational loops to omega_att (module docstring)
-K3_RATIO, K1_RATIO, PHI1_RATIO, PHI2_RATIO = 1 / 2, 1 / 2, 1 / 2, 1 / 2
+K3_RATIO, K1_RATIO, PHI1_RATIO, PHI2_RATIO = 1 / 2, 1 / 2, 1.0, 1 / 2
 K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
 V_ERR = 1.0                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
