@@ -1,7 +1,8 @@
 """Fly RotorPy's Crazyflie and Hummingbird with tpv_sym and with RotorPy's SE3 controller.
 
     python examples/rotorpy_flights.py [--out out] [--t-final 15] [--rate 200] [--quiet]
-                                       [--vehicles crazyflie,hummingbird] [--paths hover,circle,minsnap]
+                                       [--vehicles crazyflie,hummingbird]
+                                       [--paths hover,circle,minsnap,circle_yaw]
 
 Needs the rotorpy extra (pip install -e ".[rotorpy]").  For each vehicle, tpv_sym's
 parameters come from Params.for_vehicle (tpv_sym.integrations.rotorpy.vehicle_params:
@@ -13,6 +14,9 @@ Paths (RotorPy's trajectory classes):
   hover    HoverTraj at the origin, from the offset (0.5, -0.5, 0.3) m, at rest
   circle   ThreeDCircularTraj, radius 1 m in the x-y plane, 0.15 Hz (|a_d| = 0.89 m/s^2)
   minsnap  MinSnap through 5 waypoints of a 1 m box, v_avg = 0.5 m/s
+  circle_yaw  the circle with RotorPy's yaw reference (yaw_bool: yaw = 0.4 pi sin 2.5t);
+           tpv_sym flies it with the yaw extension (yaw_tracking = 1), the paper's law
+           (yaw_tracking = 0, no heading control) on the other paths
 Every flight starts level and at rest with the rotors at hover speed; no wind, exact
 state feedback, RotorPy's aerodynamics on.  Writes, under --out (default out/):
 rotorpy_flights.csv (one row per flight), rotorpy_flights.md (the table), and
@@ -44,6 +48,10 @@ def paths(names):
             f = 0.15
             out[n] = (ThreeDCircularTraj(center=np.zeros(3), radius=np.array([1.0, 1.0, 0.0]),
                                          freq=np.array([f, f, f])), None)
+        elif n == "circle_yaw":
+            f = 0.15
+            out[n] = (ThreeDCircularTraj(center=np.zeros(3), radius=np.array([1.0, 1.0, 0.0]),
+                                         freq=np.array([f, f, f]), yaw_bool=True), None)
         elif n == "minsnap":
             pts = np.array([[0, 0, 0], [1, 0, 0.5], [1, 1, 1], [0, 1, 0.5], [0, 0, 0]], float)
             out[n] = (MinSnap(points=pts, v_avg=0.5, verbose=False), None)
@@ -64,15 +72,17 @@ def fly_all(vehicle_names, path_names, t_final, rate, quiet=False):
     from tpv_sym.integrations.rotorpy import RotorPyController, flight_metrics, fly, vehicle_params
     from tpv_sym.progress import bar
 
-    vs, ps = vehicles(vehicle_names), paths(path_names)
+    vs = vehicles(vehicle_names)
     rows = []
-    with bar(len(vs) * len(ps) * 2, "RotorPy flights", unit="flight", quiet=quiet) as pb:
+    with bar(len(vs) * len(path_names) * 2, "RotorPy flights", unit="flight", quiet=quiet) as pb:
         for vname, qp in vs.items():
             params = vehicle_params(qp, rate)
-            for pname, (traj, x0) in ps.items():
+            for pname in path_names:
                 for cname in ("tpv_sym", "SE3"):
+                    traj, x0 = paths([pname])[pname]          # a fresh trajectory object per flight
                     if cname == "tpv_sym":
-                        ctl = RotorPyController(Controller(params, backend="c", sample_rate=rate), qp)
+                        p = params.replace(yaw_tracking=1.0) if pname.endswith("_yaw") else params
+                        ctl = RotorPyController(Controller(p, backend="c", sample_rate=rate), qp)
                     else:
                         ctl = SE3Control(qp)
                     res = fly(qp, ctl, traj, t_final, rate, x0=x0)
@@ -120,9 +130,15 @@ def plot(flights, path):
                              squeeze=False, sharex=True)
     for r, res in flights:
         ax = axes[vnames.index(r["vehicle"]), pnames.index(r["path"])]
-        e = np.linalg.norm(res["state"]["x"] - res["flat"]["x"], axis=1)
+        if r["path"].endswith("_yaw"):      # the yaw case: the heading error
+            from scipy.spatial.transform import Rotation
+            yaw = Rotation.from_quat(res["state"]["q"]).as_euler("ZYX")[:, 0]
+            e = np.abs(np.angle(np.exp(1j * (yaw - np.asarray(res["flat"]["yaw"], float)))))
+            ax.set_title(f"{r['vehicle']}, {r['path']}: |ψ − ψ_d| (rad)")
+        else:
+            e = np.linalg.norm(res["state"]["x"] - res["flat"]["x"], axis=1)
+            ax.set_title(f"{r['vehicle']}, {r['path']}")
         ax.semilogy(res["time"], np.maximum(e, 1e-6), label=r["controller"])
-        ax.set_title(f"{r['vehicle']}, {r['path']}")
         ax.axhline(0.05, color="grey", lw=0.5, ls="--")
         ax.axvline(5.0, color="grey", lw=0.5, ls=":")
     for ax in axes[-1]:
@@ -141,11 +157,11 @@ def main(argv=None):
     ap.add_argument("--t-final", type=float, default=15.0)
     ap.add_argument("--rate", type=float, default=200.0, help="simulator = controller rate (Hz)")
     ap.add_argument("--vehicles", default="crazyflie,hummingbird")
-    ap.add_argument("--paths", default="hover,circle,minsnap")
+    ap.add_argument("--paths", default="hover,circle,minsnap,circle_yaw")
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args(argv)
     vn, pn = a.vehicles.split(","), a.paths.split(",")
-    bad = [v for v in vn if v not in ("crazyflie", "hummingbird")] + [p for p in pn if p not in ("hover", "circle", "minsnap")]
+    bad = [v for v in vn if v not in ("crazyflie", "hummingbird")] + [p for p in pn if p not in ("hover", "circle", "minsnap", "circle_yaw")]
     if bad or not (a.t_final > 0) or not (a.rate > 0):
         print(f"rotorpy_flights: bad option ({bad[0] if bad else 't-final and rate must be > 0'})", file=sys.stderr)
         return 2

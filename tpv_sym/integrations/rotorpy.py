@@ -15,7 +15,9 @@ converts the command back.  RotorPy's world is only "z up"; by default it is rea
 as NWU (x kept, y and z flipped: a half turn about x, the same map as FLU -> FRD
 for the body), so that RotorPy's yaw 0 (heading along +x) is the paper's
 identity attitude, the heading the extraction (64) holds (q_d3 = 0).  With
-``world="enu"`` (REP 103) the same law would hold the heading along +y.
+``world="enu"`` (REP 103) the same law would hold the heading along +y.  The flat
+output's yaw, yaw_dot, yaw_ddot go into ref as psi_d, psi_d', psi_d'' (frames); the
+law follows them only with the yaw extension on (Params yaw_tracking = 1).
 
 The Controller's sample rate must equal the simulator's rate (each update is one
 sample); ``fly()`` sets both.
@@ -63,7 +65,8 @@ class RotorPyController:
         self._t_prev = t
         x = frames.state_from_zup(state["x"], state["v"], state["q"], state["w"], self.world)
         ref = frames.ref_from_zup(flat_output["x"], flat_output["x_dot"], flat_output["x_ddot"],
-                                  flat_output["x_dddot"], self.world)
+                                  flat_output["x_dddot"], self.world, flat_output.get("yaw", 0.0),
+                                  flat_output.get("yaw_dot", 0.0), flat_output.get("yaw_ddot", 0.0))
         thrust, torque = ctl.step(t, x, ref)
         cmd_thrust, cmd_moment = frames.command_to_flu(thrust, torque)
         tel = ctl._tel
