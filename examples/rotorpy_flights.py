@@ -157,7 +157,7 @@ def main(argv=None):
     ap.add_argument("--t-final", type=float, default=15.0)
     ap.add_argument("--rate", type=float, default=200.0, help="simulator = controller rate (Hz)")
     ap.add_argument("--vehicles", default="crazyflie,hummingbird")
-    ap.add_argument("--paths", default="hover,circle,minsnap,circle_yaw")
+    ap.add_argument("--paths", default="hover,circle,minsnap")
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args(argv)
     vn, pn = a.vehicles.split(","), a.paths.split(",")
