@@ -33,6 +33,9 @@ _RHS = {"sx": "CasADi SX virtual machine", "built": "compiled now", "cached": "c
         "in-process": "already built in this process"}
 
 
+_INTEGRATOR = {"native": "native CVODES driver", "casadi": "CasADi's CVODES interface"}
+
+
 def _summary_lines(result) -> list[str]:
     s = result.summary()
     tc = s["t_conv"]
@@ -43,7 +46,8 @@ def _summary_lines(result) -> list[str]:
              f"min kappa1: {s['min_kappa1']:.6g}   min kappa2: {s['min_kappa2']:.6g}",
              f"final theta_hat: {s['final_theta_hat']:.6g} 1/kg (true 1/m = {1 / result.params.m:.6g})",
              f"CVODES: {s.get('n_steps', 0)} steps, {s.get('n_rhs', 0)} rhs evaluations, wall {s.get('wall_s', 0):.2f} s"
-             f" (right-hand side: {_RHS.get(result.stats.get('rhs'), '?')})"]
+             f" ({_INTEGRATOR.get(result.stats.get('integrator'), '?')}; right-hand side: "
+             f"{_RHS.get(result.stats.get('rhs'), '?')})"]
     return lines
 
 

@@ -301,13 +301,19 @@ def _cvodes_failure(err, z, t, dt, reference, params, budget) -> tuple[str, str]
     smaller per-output-step budget when a failed chunk is redone step by step)."""
     msg = str(err)
     flags = re.findall(r"CV_[A-Z_]+", msg)
-    code, text = "cvodes", f"CVODES failed: {flags[0] if flags else msg.splitlines()[-1][:200]}"
+    return _failure_reason(flags, msg.splitlines()[-1][:200], _time_to_saturation(z, t, reference, params),
+                           z, dt, params, budget)
+
+
+def _failure_reason(flags, message, t_sat, z, dt, params, budget) -> tuple[str, str]:
+    """(reason_code, reason) from the CVODES flags of a failure, and t_sat, the time F = f(u)
+    needs to reach its box from the last good state z (shared by the CasADi and native paths)."""
+    code, text = "cvodes", f"CVODES failed: {flags[0] if flags else message}"
     for fl in flags:
         if fl in _CVODES_HINTS:
             code, text = _CVODES_HINTS[fl]
             text = f"{text.replace('max_num_steps', str(budget))} ({fl})"
             break
-    t_sat = _time_to_saturation(z, t, reference, params)
     if t_sat <= 2 * dt:
         ratio = float(np.max(np.abs(np.tanh(z[NX:][XC.slice("u")] / params.Um))))
         code = "F_saturation"
@@ -342,7 +348,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
              t_final: float = 100.0, dt: float = 0.01, reference=None, disturbance=None,
              rtol: float = 1e-8, atol: float = 1e-8, chunk: float = 0.25,
              max_num_steps: int = 20000, compiled: bool | None = None,
-             dist_scale: float = 1.0, progress: bool = False) -> SimulationResult:
+             dist_scale: float = 1.0, progress: bool = False, native: bool | None = None) -> SimulationResult:
     """Simulate the closed loop (1), (9)-(47), (63)-(64) with CVODES.
 
     params      Params (default: Section 5).  Validated, with Assumption 2 checked
@@ -362,6 +368,11 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
                 expressions, same trajectory within the tolerances; False uses CasADi's
                 SX virtual machine.
     progress    show progress (simulated seconds, ETA) on stderr, per chunk (progress.py).
+    native      drive SUNDIALS CVODES from compiled C over the whole horizon (native.py: the
+                same expressions, chunk restarts, diagnosis and signals in one call, the
+                same result); None: whenever it can be built (gcc and SUNDIALS present,
+                TPV_SYM_NATIVE not 0) and ``compiled`` is not False, else the CasADi path.
+                True insists (native.NativeUnavailable if it cannot be built).
     """
     scenario = "section5" if reference is None and disturbance is None else "custom"
     params = (params or Params()).validate()
@@ -394,15 +405,26 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     # lapacklu: dense LU for the 22x22 Newton matrix, ~10% faster here than the default QR
     opts = {"abstol": atol, "reltol": rtol, "linear_solver": "lapacklu",
             "disable_internal_warnings": True, "show_eval_warnings": False}
+    p_fixed = np.concatenate([params.controller_vector(), params.plant_vector(), [dist_scale]])
+    insist = native is True
+    if native is None:
+        native = compiled is not False
+    if native:
+        from . import native as native_mod
+        try:
+            sim, fresh = native_mod.simulator(reference, disturbance)
+        except native_mod.NativeUnavailable:
+            if insist:
+                raise
+            sim = None
+        if sim is not None:
+            return _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chunk,
+                                    max_num_steps, dist_scale, p_fixed, n_total, n_chunk, scenario)
     if compiled is None:
         from .compiled import compiler_available
         compiled = compiler_available()
     integ = _integrators(reference, disturbance, dt, opts, bool(compiled))
-    # Redoing a failed chunk one output step at a time, a step of dt that needs more than
-    # 2e5 dt CVODES steps (2000 for 10 ms: 5 us per step, against ~1 ms in the chattering
-    # of Section 5) is a step-size collapse: stop there instead of spending the whole budget.
-    step_budget = int(min(max_num_steps, max(100, 2e5 * dt)))
-    p_fixed = np.concatenate([params.controller_vector(), params.plant_vector(), [dist_scale]])
+    step_budget = _step_budget(max_num_steps, dt)
 
     z = np.concatenate([x0, params.xc0()])
     Z = [z]
@@ -464,12 +486,58 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     signals = {name: np.asarray(v).T.reshape(t.size, -1) for name, v in zip(SIGNALS, vals)}
     signals["T"] = signals["T"].reshape(-1)
     signals["theta_hat"] = signals["theta_hat"].reshape(-1)
+    stats["integrator"] = "casadi"
+    return _result(t, x, xc, ref, signals, status, code, reason, params, x0, seed, t_final, stats,
+                   {"dt": dt, "rtol": rtol, "atol": atol, "chunk": chunk, "max_num_steps": max_num_steps,
+                    "dist_scale": dist_scale, "compiled": bool(compiled), "scenario": scenario}, interrupted)
+
+
+def _step_budget(max_num_steps, dt) -> int:
+    """CVODES steps for one output step before a failing run is stopped.  Redoing a failed
+    chunk one output step at a time (CasADi path), or before checking whether F is
+    saturating (native path), a step of dt that needs more than 2e5 dt CVODES steps (2000
+    for 10 ms: 5 us per step, against ~1 ms in the chattering of Section 5) is a step-size
+    collapse: stop there instead of spending the whole budget."""
+    return int(min(max_num_steps, max(100, 2e5 * dt)))
+
+
+def _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chunk, max_num_steps,
+                     dist_scale, p_fixed, n_total, n_chunk, scenario) -> SimulationResult:
+    """The run on the native CVODES driver (native.py): one compiled call for the horizon."""
+    from .native import CV_FLAGS, DOMAIN_CODES
+    wall0 = time.perf_counter()
+    # One C call for the horizon (a fraction of a second on Section 5): a SIGINT/SIGTERM
+    # arriving during it is raised when it returns, and the run is kept as interrupted.
+    rc, Z, S, stats, t_sat, interrupted = sim.run(p_fixed, np.concatenate([x0, params.xc0()]), n_total, dt,
+                                                  n_chunk, rtol, atol, max_num_steps,
+                                                  _step_budget(max_num_steps, dt), params.theta0, params.Um)
+    stats["wall_s"] = time.perf_counter() - wall0
+    stats["rhs"] = sim.source if fresh else "in-process"
+    stats["build_s"] = sim.build_s if fresh else 0.0
+    stats["integrator"] = "native"
+    status, code, reason = None, "", ""
+    if rc in DOMAIN_CODES:          # the first state outside the domain is not kept, as in _diagnose
+        code = DOMAIN_CODES[rc]
+        text = "non-finite state" if code == "nan" else dict(_DOMAIN_EXITS)[code]
+        status, reason = "failed", f"{text} at t = {Z.shape[0] * dt:.4g} s"
+    elif rc < 0:
+        flag = CV_FLAGS.get(rc, f"CVODES flag {rc}")
+        # the native driver stops a saturating run after step_budget steps, others after max_num_steps
+        budget = _step_budget(max_num_steps, dt) if t_sat <= 2 * dt else max_num_steps
+        code, reason = _failure_reason([flag], flag, t_sat, Z[-1], dt, params, budget)
+        status, reason = "failed", f"{reason}; stopped after t = {(Z.shape[0] - 1) * dt:.4g} s"
+    t = dt * np.arange(Z.shape[0])
+    ref, signals = sim.signals(S)
+    return _result(t, Z[:, :NX], Z[:, NX:], ref, signals, status, code, reason, params, x0, seed, t_final,
+                   stats, {"dt": dt, "rtol": rtol, "atol": atol, "chunk": chunk, "max_num_steps": max_num_steps,
+                           "dist_scale": dist_scale, "compiled": True, "scenario": scenario}, interrupted)
+
+
+def _result(t, x, xc, ref, signals, status, code, reason, params, x0, seed, t_final, stats, settings,
+            interrupted=None):
     result = SimulationResult(t=t, x=x, xc=xc, ref=ref, signals=signals, status="failed", reason=reason,
-                              reason_code=code,
-                              params=params, x0=x0, seed=seed, t_final=float(t_final), stats=stats,
-                              settings={"dt": dt, "rtol": rtol, "atol": atol, "chunk": chunk,
-                                        "max_num_steps": max_num_steps, "dist_scale": dist_scale,
-                                        "compiled": bool(compiled), "scenario": scenario})
+                              reason_code=code, params=params, x0=x0, seed=seed, t_final=float(t_final),
+                              stats=stats, settings=settings)
     if interrupted is not None:
         # the caller (cli) can write the partial run from the exception: e.result
         result.status = result.reason_code = "interrupted"

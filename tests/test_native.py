@@ -1,0 +1,119 @@
+"""The native CVODES driver (native.py): same trajectory, failures and result as the CasADi
+path, cached across processes, and a clean fallback when it cannot be built."""
+import importlib
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tpv_sym import Params, native, simulate
+
+simulate_module = importlib.import_module("tpv_sym.simulate")
+
+
+def _native_or_skip():
+    try:
+        native.simulator(simulate_module.ref_mod.helix(), simulate_module.dist_mod.section5())
+    except native.NativeUnavailable as e:      # reported as a skip, never as a pass
+        pytest.skip(f"native path not buildable here: {e}")
+
+
+def test_native_matches_casadi_path():
+    """Section 5, seed 9, 25 s (through the torque chattering of 15-24 s): both paths take
+    their own CVODES steps (the native one reuses Jacobians, CasADi's re-evaluates one per
+    setup), so the trajectories agree to the integrator tolerances, not bit for bit."""
+    _native_or_skip()
+    a = simulate(t_final=25.0)
+    b = simulate(t_final=25.0, native=False)
+    assert a.stats["integrator"] == "native" and b.stats["integrator"] == "casadi"
+    assert a.status == b.status and a.t.size == b.t.size and np.array_equal(a.t, b.t)
+    assert abs(a.t_conv - b.t_conv) < 0.02
+    # Yardstick: the CasADi path against itself with chunk = 0.5 s instead of 0.25 s differs
+    # by 3.3e-6 (p), 4.6e-5 (v), 3.9e-5 (q), 1.6e-3 (omega, in the 15-24 s chattering of the
+    # boundary layers) and 1.4e-3 (xc); native against CasADi, measured: 7.9e-7, 1.1e-5,
+    # 9.4e-6, 3.8e-4, 3.4e-4.  The bounds sit at the yardstick's level.
+    d = np.abs(a.x - b.x)
+    assert d[:, 0:3].max() < 5e-6 and d[:, 3:10].max() < 1e-4 and d[:, 10:13].max() < 2e-3
+    assert np.abs(a.xc - b.xc).max() < 2e-3 * max(1.0, np.abs(b.xc).max())
+    assert np.abs(a.ref - b.ref).max() < 1e-12          # reference evaluated in C at the same times
+    for name in ("F", "T", "Q_d", "p_tilde", "theta_hat"):
+        assert np.abs(a.signals[name] - b.signals[name]).max() < 1e-3, name
+    # Signals of the native path are those of the recorded states (same pass, in C)
+    vals = simulate_module.signals_function()(a.x[100], a.xc[100], a.ref[100], a.params.controller_vector())
+    assert np.allclose(np.asarray(vals[0]).ravel(), a.F[100], rtol=1e-12, atol=1e-12)
+    assert set(a.summary()) == set(b.summary()) and a.settings == b.settings
+
+
+def test_native_failures_match_casadi_path():
+    _native_or_skip()
+    for kw in ({"seed": 0, "t_final": 5.0}, {"params": Params(kappa1_0=1e-3, lambda1=50.0), "t_final": 5.0}):
+        a = simulate(**kw)
+        b = simulate(**kw, native=False)
+        assert a.stats["integrator"] == "native"
+        assert a.status == b.status == "failed" and a.reason_code == b.reason_code
+        assert a.t.size == b.t.size and abs(a.t[-1] - b.t[-1]) < 1e-12
+        assert np.abs(a.x - b.x).max() < 1e-4
+    # the step-size collapse of a saturating run costs step_budget steps, not max_num_steps
+    a = simulate(seed=0, t_final=5.0)
+    assert a.reason_code == "F_saturation" and a.stats["n_steps"] < 20000
+
+
+def test_native_library_cached_on_disk(tmp_path, monkeypatch):
+    """Built once into the cache (atomically renamed), then loaded from disk, as a second
+    process finds it (simulated by forgetting this process's drivers)."""
+    _native_or_skip()
+    monkeypatch.setenv("TPV_SYM_CACHE", str(tmp_path))
+    monkeypatch.setattr(native, "_SIMULATORS", {})
+    first = simulate(t_final=0.3)
+    monkeypatch.setattr(native, "_SIMULATORS", {})
+    second = simulate(t_final=0.3)
+    third = simulate(t_final=0.3)
+    assert [r.stats["rhs"] for r in (first, second, third)] == ["built", "cached", "in-process"]
+    assert {r.stats["integrator"] for r in (first, second, third)} == {"native"}
+    assert [p.name.startswith("tpv_native_") and p.suffix == ".so" for p in tmp_path.iterdir()] == [True]
+    assert np.array_equal(first.x, second.x)
+
+
+def test_fallback_when_switched_off(monkeypatch):
+    monkeypatch.setenv("TPV_SYM_NATIVE", "0")
+    assert not native.available() and "TPV_SYM_NATIVE" in native.unavailable_reason()
+    r = simulate(t_final=0.5)
+    assert r.stats["integrator"] == "casadi" and r.status == "not_converged"
+    with pytest.raises(native.NativeUnavailable):
+        simulate(t_final=0.5, native=True)
+
+
+def test_fallback_when_sundials_is_missing(tmp_path, monkeypatch):
+    """SUNDIALS headers absent (as on a machine without libsundials-dev; simulated by a
+    driver that includes a header that does not exist): simulate falls back to the CasADi
+    path and gives the same run; native=True says why it cannot."""
+    driver = tmp_path / "driver.c"
+    driver.write_text("#include <sundials_absent_for_the_test.h>\n" + native.DRIVER.read_text())
+    monkeypatch.setattr(native, "DRIVER", driver)
+    monkeypatch.setattr(native, "_SIMULATORS", {})
+    monkeypatch.setattr(native, "_unavailable", None)
+    r = simulate(t_final=0.5)
+    assert r.stats["integrator"] == "casadi" and r.status == "not_converged" and r.t[-1] == 0.5
+    assert "sundials_absent_for_the_test.h" in native.unavailable_reason()
+    assert not list(native.cache_dir().glob(f"tpv_native_*.{os.getpid()}.tmp"))   # nothing half-built left
+    with pytest.raises(native.NativeUnavailable, match="native CVODES driver"):
+        simulate(t_final=0.5, native=True)
+    ref = simulate(t_final=0.5, native=False)
+    assert np.array_equal(r.x, ref.x)
+
+
+def test_fallback_without_compiler(monkeypatch):
+    monkeypatch.setattr(native, "compiler_available", lambda: False)
+    assert native.unavailable_reason().startswith("no C compiler")
+    r = simulate(t_final=0.3)
+    assert r.stats["integrator"] == "casadi"
+
+
+def test_cli_on_the_fallback(tmp_path):
+    env = {**os.environ, "TPV_SYM_NATIVE": "0"}
+    p = subprocess.run([sys.executable, "-m", "tpv_sym", "simulate", "--t-final", "0.5", "--out", str(tmp_path)],
+                       env=env, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "CasADi" in p.stdout and (tmp_path / "trajectory.csv").is_file()
