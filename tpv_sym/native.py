@@ -157,7 +157,8 @@ class NativeSimulator:
         os.replace(partial, self.library)
 
     def run(self, p, z0, n_total, dt, n_chunk, rtol, atol, max_num_steps, step_budget, theta0, Um):
-        """Integrate n_total output steps; returns (code, Z[n_good, nz], S[n_good, ns], stats, t_sat)."""
+        """Integrate n_total output steps; returns (code, Z[n_good, nz], S[n_good, ns], stats, t_sat,
+        the KeyboardInterrupt that arrived during the call or None)."""
         nz = NX + NXC
         p = np.ascontiguousarray(p, dtype=float)
         z0 = np.ascontiguousarray(z0, dtype=float)
@@ -165,15 +166,17 @@ class NativeSimulator:
         S = np.empty((n_total + 1, self.ns))
         stats = np.zeros(6, dtype=ctypes.c_long)
         n_good, t_sat = ctypes.c_int(0), ctypes.c_double(0.0)
+
         def ptr(a):
             return a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
         interrupted = None
         try:
             code = self.fn(ptr(p), ptr(z0), int(n_total), float(dt), int(n_chunk), float(rtol), float(atol),
-                       int(max_num_steps), int(step_budget), NX + XC.index("kappa1"), NX + XC.index("kappa2"),
-                       NX + XC.index("theta_bar_hat"), float(theta0), self.offsets["F"][0], self.offsets["w"][0], float(Um), ptr(Z), ptr(S),
-                       stats.ctypes.data_as(ctypes.POINTER(ctypes.c_long)), ctypes.byref(n_good),
-                              ctypes.byref(t_sat))
+                           int(max_num_steps), int(step_budget), NX + XC.index("kappa1"), NX + XC.index("kappa2"),
+                           NX + XC.index("theta_bar_hat"), float(theta0), self.offsets["F"][0],
+                           self.offsets["w"][0], float(Um), ptr(Z), ptr(S),
+                           stats.ctypes.data_as(ctypes.POINTER(ctypes.c_long)), ctypes.byref(n_good),
+                           ctypes.byref(t_sat))
         except KeyboardInterrupt as e:       # a signal during the call: raised as it returns
             interrupted, code = e, 0
         if code == SETUP_FAILED:
