@@ -36,8 +36,9 @@ SIM = textwrap.dedent("""
 
 @pytest.mark.parametrize("sig,code", [("SIGINT", 130), ("SIGTERM", 143)])
 def test_signal_to_simulate_is_not_swallowed(tmp_path, sig, code):
+    # the hook is in the CasADi path's chunk loop (the native path is one C call: test_native.py)
     p = subprocess.run([sys.executable, "-c", SIM, sig, str(tmp_path)], capture_output=True, text=True,
-                       timeout=60)
+                       timeout=60, env={**os.environ, "TPV_SYM_NATIVE": "0"})
     assert p.returncode == code, p.stderr[-800:]
     assert f"interrupted ({sig})" in p.stderr and "Traceback" not in p.stderr
     doc = json.loads((tmp_path / "params.json").read_text())
@@ -45,7 +46,7 @@ def test_signal_to_simulate_is_not_swallowed(tmp_path, sig, code):
     data = np.loadtxt(tmp_path / "trajectory.csv", delimiter=",", skiprows=1)
     assert data.shape[0] == doc["trajectory"]["rows"] == 51        # x(0) + the 2 finished chunks
     # what is kept is exactly the uninterrupted run up to there
-    ref = simulate(t_final=0.5)
+    ref = simulate(t_final=0.5, native=False)
     assert np.array_equal(data[:, 1:14], ref.x)
 
 
