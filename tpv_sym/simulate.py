@@ -348,7 +348,8 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
              t_final: float = 100.0, dt: float = 0.01, reference=None, disturbance=None,
              rtol: float = 1e-8, atol: float = 1e-8, chunk: float = 0.25,
              max_num_steps: int = 20000, compiled: bool | None = None,
-             dist_scale: float = 1.0, progress: bool = False, native: bool | None = None) -> SimulationResult:
+             dist_scale: float = 1.0, progress: bool = False, native: bool | None = None,
+             sample_rate: float | None = None, substeps: int = 1) -> SimulationResult:
     """Simulate the closed loop (1), (9)-(47), (63)-(64) with CVODES.
 
     params      Params (default: Section 5).  Validated, with Assumption 2 checked
@@ -373,6 +374,11 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
                 same result); None: whenever it can be built (gcc and SUNDIALS present,
                 TPV_SYM_NATIVE not 0) and ``compiled`` is not False, else the CasADi path.
                 True insists (native.NativeUnavailable if it cannot be built).
+    sample_rate sampled-data mode (sampled_sim.py): the generated C controller at this rate
+                [Hz] with a zero-order hold, the plant by RK4 with ``substeps`` steps per
+                sample; dt must be a whole number of samples.  The same result object; the
+                only mode that runs nu_eps = 0.  rtol, atol, chunk, max_num_steps, compiled
+                and native do not apply.
     """
     scenario = "section5" if reference is None and disturbance is None else "custom"
     params = (params or Params()).validate()
@@ -405,6 +411,9 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     # lapacklu: dense LU for the 22x22 Newton matrix, ~10% faster here than the default QR
     opts = {"abstol": atol, "reltol": rtol, "linear_solver": "lapacklu",
             "disable_internal_warnings": True, "show_eval_warnings": False}
+    if sample_rate is not None:
+        return _simulate_sampled(params, reference, disturbance, x0, seed, t_final, dt, sample_rate, substeps,
+                                 dist_scale, scenario)
     p_fixed = np.concatenate([params.controller_vector(), params.plant_vector(), [dist_scale]])
     insist = native is True
     if native is None:
@@ -531,6 +540,29 @@ def _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chun
     return _result(t, Z[:, :NX], Z[:, NX:], ref, signals, status, code, reason, params, x0, seed, t_final,
                    stats, {"dt": dt, "rtol": rtol, "atol": atol, "chunk": chunk, "max_num_steps": max_num_steps,
                            "dist_scale": dist_scale, "compiled": True, "scenario": scenario}, interrupted)
+
+
+def _simulate_sampled(params, reference, disturbance, x0, seed, t_final, dt, sample_rate, substeps,
+                      dist_scale, scenario) -> SimulationResult:
+    """The run in sampled-data mode (sampled_sim.py)."""
+    from .sampled_sim import HEALTH_REASONS, simulate_sampled
+    rc, Z, S, stats, t_fail, interrupted, offsets = simulate_sampled(
+        params, reference, disturbance, x0, dt, t_final, sample_rate, substeps, dist_scale)
+    status, code, reason = None, "", ""
+    if rc:
+        why = _diagnose(Z, params.theta0)     # a recorded state already outside the domain is not kept
+        if why:
+            Z, S = Z[:why[0]], S[:why[0]]
+        code, text = HEALTH_REASONS.get(rc, ("nan", f"sampled controller health {rc}"))
+        status, reason = "failed", f"{text} at the sample t = {t_fail:.6g} s"
+    t = dt * np.arange(Z.shape[0])
+    ref = S[:, offsets["ref"][0]:offsets["ref"][0] + offsets["ref"][1]].copy()
+    signals = {name: S[:, o:o + n].copy() for name, (o, n) in offsets.items() if name != "ref"}
+    signals["T"] = signals["T"].reshape(-1)
+    signals["theta_hat"] = signals["theta_hat"].reshape(-1)
+    return _result(t, Z[:, :NX], Z[:, NX:], ref, signals, status, code, reason, params, x0, seed, t_final, stats,
+                   {"dt": dt, "dist_scale": dist_scale, "sample_rate": float(sample_rate),
+                    "substeps": int(substeps)}, interrupted)
 
 
 def _result(t, x, xc, ref, signals, status, code, reason, params, x0, seed, t_final, stats, settings,

@@ -1,0 +1,109 @@
+/* Sampled-data simulation of the tpv_sym closed loop (tpv_sym/sampled_sim.py).
+ *
+ * The controller is tpv_sampled_step of generated/tpv_sampled.c (the one implementation
+ * of "the controller at f Hz with a zero-order hold", tpv_sym/sampled.py; compiled here
+ * from the same generated source): at each sample t_k = k Ts it evaluates the law at
+ * (x(t_k), xc_k, ref(t_k)), returns the command and advances xc by forward Euler.  The
+ * command is held over [t_k, t_k + Ts) while the plant (1a)-(1b) with its disturbances
+ * (tpv_sd_plant, generated for the run's disturbance) is integrated by classical RK4 with
+ * `substeps` steps per sample; the quaternion is renormalised after each sample, as in
+ * examples/embed_c/sil.c.  Every out_every samples the state is recorded; at the end the
+ * recorded signals (tpv_nat_sig, as the native continuous path) are evaluated at those
+ * times.  All in one call.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tpv_sampled.h"
+#include "tpv_sd_fun.h"
+
+#define NX 13
+#ifndef TPV_NZ
+#error "compile with -DTPV_NZ=<state size>"
+#endif
+#define NXC (TPV_NZ - NX)
+#ifndef TPV_NPAR
+#error "compile with -DTPV_NPAR=<controller parameter count>"
+#endif
+
+typedef struct {
+    const double *pp;              /* [plant_par, dist_scale] */
+    casadi_int *iw;
+    double *w;
+} sd_user;
+
+static void plant(const sd_user *u, double t, const double *x, double T, const double *G, double *xd) {
+    const double *arg[5] = {&t, x, &T, G, u->pp};
+    double *res[1] = {xd};
+    tpv_sd_plant(arg, res, u->iw, u->w, 0);
+}
+
+static void rk4(const sd_user *u, double t, double h, double *x, double T, const double *G) {
+    double k1[NX], k2[NX], k3[NX], k4[NX], y[NX];
+    plant(u, t, x, T, G, k1);
+    for (int i = 0; i < NX; ++i) y[i] = x[i] + 0.5 * h * k1[i];
+    plant(u, t + 0.5 * h, y, T, G, k2);
+    for (int i = 0; i < NX; ++i) y[i] = x[i] + 0.5 * h * k2[i];
+    plant(u, t + 0.5 * h, y, T, G, k3);
+    for (int i = 0; i < NX; ++i) y[i] = x[i] + h * k3[i];
+    plant(u, t + h, y, T, G, k4);
+    for (int i = 0; i < NX; ++i) x[i] += h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+}
+
+/* p = [par (TPV_N_PAR), plant_par, dist_scale]; z0 = [x0, xc0].
+ * Z, S: (n_samples / out_every + 1) rows of the state and of tpv_nat_sig.
+ * Returns 0 (horizon reached), the health code of the first unhealthy sample
+ * (TPV_HEALTH_*, tpv_sampled.h), or 6 if the plant state became non-finite;
+ * *n_good = rows of Z and S written, *k_fail = the sample index where it stopped. */
+int tpv_sampled_simulate(const double *p, const double *z0, long n_samples, double Ts, int out_every,
+                         int substeps, double *Z, double *S, int *n_good, long *k_fail) {
+    casadi_int sz_arg, sz_res, sz_iw, sz_w, a, r, iw, w;
+    tpv_sd_plant_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+    tpv_sd_ref_work(&a, &r, &iw, &w); if (iw > sz_iw) sz_iw = iw; if (w > sz_w) sz_w = w;
+    tpv_nat_sig_work(&a, &r, &iw, &w); if (iw > sz_iw) sz_iw = iw; if (w > sz_w) sz_w = w;
+    const int ns = (int)tpv_nat_sig_sparsity_out(0)[0];
+    sd_user u = {p + TPV_NPAR, malloc(sizeof(casadi_int) * (size_t)(sz_iw + 1)),
+                 malloc(sizeof(double) * (size_t)(sz_w + 1))};
+    double x[NX], xc[NXC], ref[12], T, G[3];
+    int code = 0, good = 1;
+    long k = 0;
+    const double h = Ts / substeps;
+    memcpy(x, z0, sizeof x);
+    memcpy(xc, z0 + NX, sizeof xc);
+    memcpy(Z, z0, sizeof(double) * TPV_NZ);
+    if (!u.iw || !u.w) { code = 7; goto done; }
+    for (k = 0; k < n_samples; ++k) {
+        const double t = k * Ts;
+        {
+            const double *arg[1] = {&t};
+            double *res[1] = {ref};
+            tpv_sd_ref(arg, res, u.iw, u.w, 0);
+        }
+        const int health = tpv_sampled_step(x, xc, ref, p, Ts, &T, G, NULL);
+        if (health) { code = health; break; }
+        for (int i = 0; i < substeps; ++i) rk4(&u, t + i * h, h, x, T, G);
+        const double nq = sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9]);
+        for (int i = 6; i < 10; ++i) x[i] /= nq;
+        int finite = 1;
+        for (int i = 0; i < NX; ++i) finite = finite && isfinite(x[i]);
+        if (!finite) { code = 6; ++k; break; }
+        if ((k + 1) % out_every == 0) {
+            memcpy(Z + (size_t)good * TPV_NZ, x, sizeof x);
+            memcpy(Z + (size_t)good * TPV_NZ + NX, xc, sizeof xc);
+            ++good;
+        }
+    }
+    for (int i = 0; i < good; ++i) {
+        const double t = (double)i * out_every * Ts;
+        const double *arg[3] = {&t, Z + (size_t)i * TPV_NZ, p};
+        double *res[1] = {S + (size_t)i * ns};
+        tpv_nat_sig(arg, res, u.iw, u.w, 0);
+    }
+done:
+    *n_good = good;
+    *k_fail = k;
+    free(u.iw);
+    free(u.w);
+    return code;
+}
