@@ -54,6 +54,11 @@ def load(path) -> dict:
     kw["max_num_steps"] = int(kw["max_num_steps"])
     if "compiled" in settings:
         kw["compiled"] = bool(settings["compiled"])
+    if settings.get("native") is False:          # a CasADi-path run stays on that path
+        kw["native"] = False
+    if settings.get("sample_rate") is not None:  # a sampled-data run (simulate(sample_rate=...))
+        kw["sample_rate"] = float(settings["sample_rate"])
+        kw["substeps"] = int(settings.get("substeps", 1))
     kw["params"] = Params.from_dict(doc["params"])
     kw["t_final"] = doc["t_final"]
     x0 = np.asarray(doc["x0"], dtype=float)

@@ -413,7 +413,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
             "disable_internal_warnings": True, "show_eval_warnings": False}
     if sample_rate is not None:
         return _simulate_sampled(params, reference, disturbance, x0, seed, t_final, dt, sample_rate, substeps,
-                                 dist_scale, scenario)
+                                 dist_scale, scenario, rtol, atol, chunk, max_num_steps)
     p_fixed = np.concatenate([params.controller_vector(), params.plant_vector(), [dist_scale]])
     insist = native is True
     if native is None:
@@ -498,7 +498,8 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     stats["integrator"] = "casadi"
     return _result(t, x, xc, ref, signals, status, code, reason, params, x0, seed, t_final, stats,
                    {"dt": dt, "rtol": rtol, "atol": atol, "chunk": chunk, "max_num_steps": max_num_steps,
-                    "dist_scale": dist_scale, "compiled": bool(compiled), "scenario": scenario}, interrupted)
+                    "dist_scale": dist_scale, "compiled": bool(compiled), "native": False, "scenario": scenario},
+                   interrupted)
 
 
 def _step_budget(max_num_steps, dt) -> int:
@@ -539,11 +540,12 @@ def _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chun
     ref, signals = sim.signals(S)
     return _result(t, Z[:, :NX], Z[:, NX:], ref, signals, status, code, reason, params, x0, seed, t_final,
                    stats, {"dt": dt, "rtol": rtol, "atol": atol, "chunk": chunk, "max_num_steps": max_num_steps,
-                           "dist_scale": dist_scale, "compiled": True, "scenario": scenario}, interrupted)
+                           "dist_scale": dist_scale, "compiled": True, "native": True, "scenario": scenario},
+                   interrupted)
 
 
 def _simulate_sampled(params, reference, disturbance, x0, seed, t_final, dt, sample_rate, substeps,
-                      dist_scale, scenario) -> SimulationResult:
+                      dist_scale, scenario, rtol, atol, chunk, max_num_steps) -> SimulationResult:
     """The run in sampled-data mode (sampled_sim.py)."""
     from .sampled_sim import HEALTH_REASONS, simulate_sampled
     rc, Z, S, stats, t_fail, interrupted, offsets = simulate_sampled(
@@ -561,8 +563,9 @@ def _simulate_sampled(params, reference, disturbance, x0, seed, t_final, dt, sam
     signals["T"] = signals["T"].reshape(-1)
     signals["theta_hat"] = signals["theta_hat"].reshape(-1)
     return _result(t, Z[:, :NX], Z[:, NX:], ref, signals, status, code, reason, params, x0, seed, t_final, stats,
-                   {"dt": dt, "dist_scale": dist_scale, "sample_rate": float(sample_rate),
-                    "substeps": int(substeps)}, interrupted)
+                   {"dt": dt, "rtol": rtol, "atol": atol, "chunk": chunk, "max_num_steps": max_num_steps,
+                    "dist_scale": dist_scale, "sample_rate": float(sample_rate), "substeps": int(substeps),
+                    "scenario": scenario}, interrupted)
 
 
 def _result(t, x, xc, ref, signals, status, code, reason, params, x0, seed, t_final, stats, settings,
