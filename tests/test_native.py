@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from tpv_sym import Params, native, simulate
+from tpv_sym.compiled import cache_dir
 
 simulate_module = importlib.import_module("tpv_sym.simulate")
 
@@ -43,7 +44,8 @@ def test_native_matches_casadi_path():
     # Signals of the native path are those of the recorded states (same pass, in C)
     vals = simulate_module.signals_function()(a.x[100], a.xc[100], a.ref[100], a.params.controller_vector())
     assert np.allclose(np.asarray(vals[0]).ravel(), a.F[100], rtol=1e-12, atol=1e-12)
-    assert set(a.summary()) == set(b.summary()) and a.settings == b.settings
+    assert set(a.summary()) == set(b.summary())
+    assert a.settings == {**b.settings, "native": True}      # the path is recorded, for replay
 
 
 def test_native_failures_match_casadi_path():
@@ -72,7 +74,7 @@ def test_native_library_cached_on_disk(tmp_path, monkeypatch):
     third = simulate(t_final=0.3)
     assert [r.stats["rhs"] for r in (first, second, third)] == ["built", "cached", "in-process"]
     assert {r.stats["integrator"] for r in (first, second, third)} == {"native"}
-    assert [p.name.startswith("tpv_native_") and p.suffix == ".so" for p in tmp_path.iterdir()] == [True]
+    assert len(list(tmp_path.glob("tpv_native_*.so"))) == 1
     assert np.array_equal(first.x, second.x)
 
 
@@ -96,8 +98,9 @@ def test_fallback_when_sundials_is_missing(tmp_path, monkeypatch):
     monkeypatch.setattr(native, "_unavailable", None)
     r = simulate(t_final=0.5)
     assert r.stats["integrator"] == "casadi" and r.status == "not_converged" and r.t[-1] == 0.5
-    assert "sundials_absent_for_the_test.h" in native.unavailable_reason()
-    assert not list(native.cache_dir().glob(f"tpv_native_*.{os.getpid()}.tmp"))   # nothing half-built left
+    assert "native CVODES driver failed" in native.unavailable_reason() \
+        and "libsundials-dev" in native.unavailable_reason()
+    assert not list(cache_dir().glob(f"tpv_native_*.{os.getpid()}*tmp*"))   # nothing half-built left
     with pytest.raises(native.NativeUnavailable, match="native CVODES driver"):
         simulate(t_final=0.5, native=True)
     ref = simulate(t_final=0.5, native=False)

@@ -137,6 +137,7 @@ def test_reason_code_printed_with_the_prose(tmp_path, capsys):
 
 
 def test_simulate_progress_plain_lines_and_quiet(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("TPV_SYM_NATIVE", "0")     # per-chunk progress is the CasADi path's (native: one call)
     monkeypatch.setattr(progress, "DELAY", 0.0)
     monkeypatch.setattr(progress, "INTERVAL", 0.0)
     assert main(["simulate", "--t-final", "1", "--out", str(tmp_path)]) == 0

@@ -26,10 +26,8 @@ or ``TPV_SYM_NATIVE=0`` is set, ``available()`` is False with the reason in
 from __future__ import annotations
 
 import ctypes
-import hashlib
+import re
 import os
-import platform
-import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -38,7 +36,7 @@ import casadi as ca
 import numpy as np
 
 from .closed_loop import SIGNALS, closed_loop_expressions, signals_function
-from .compiled import CC, cache_dir, compiler_available
+from .compiled import BuildError, compiler, compiler_available, load_library
 from .layout import NPAR, NPLANT_PAR, NREF, NX, NXC, XC
 
 CFLAGS = ["-O2", "-fPIC", "-shared"]
@@ -96,6 +94,21 @@ def _sundials_flags() -> tuple[list[str], list[str], str]:
     return inc, lib, version
 
 
+def inline_headers(sources: list[str], folder: Path) -> str:
+    """The sources as one translation unit, each local ``#include "name.h"`` of folder
+    replaced by the header's text the first time (so the unit, hence its cache key, does
+    not depend on where the temporary folder was)."""
+    seen: set = set()
+
+    def repl(m):
+        name = m.group(1)
+        if name in seen or not (folder / name).is_file():
+            return "" if name in seen else m.group(0)
+        seen.add(name)
+        return (folder / name).read_text()
+    return "\n".join(re.sub(r'^#include "([^"/]+\.h)"[^\n]*$', repl, s, flags=re.M) for s in sources)
+
+
 class NativeUnavailable(RuntimeError):
     """The native path cannot be built here (no compiler, no SUNDIALS, or switched off)."""
 
@@ -108,25 +121,23 @@ class NativeSimulator:
         self.blocks, self.ns = _sig_layout()
         funs = _functions(reference, disturbance)
         inc, lib, version = _sundials_flags()
-        driver = DRIVER.read_text()
         with tempfile.TemporaryDirectory() as tmp:
             cg = ca.CodeGenerator("tpv_nat_fun.c", {"with_header": True})
             for f in funs:
                 cg.add(f)
             cg.generate(tmp + "/")
-            Path(tmp, "driver.c").write_text(driver)
-            source = Path(tmp, "tpv_nat_fun.c").read_text()
-            key = hashlib.sha256("\n".join([source, driver, CC, " ".join(CFLAGS + inc + lib + LIBS), str(NX + NXC), version,
-                                            ca.__version__, platform.platform(), platform.machine()]).encode())
-            self.library = cache_dir() / f"tpv_native_{key.hexdigest()[:24]}.so"
-            self.source = "cached"
-            if not self.library.is_file():
-                self.source = "built"
-                self._build(Path(tmp), inc, lib)
-        try:
-            self.lib = ctypes.CDLL(str(self.library))
-        except OSError as e:
-            raise NativeUnavailable(f"loading the native CVODES driver failed: {e}") from None
+            # one translation unit: the driver first (absent SUNDIALS headers stop the compiler
+            # at once), then the generated functions; compiled and verified by compiled.py's cache
+            unit = Path(tmp, "tpv_native.c")
+            unit.write_text(f"/* SUNDIALS {version} */\n" + inline_headers(
+                [DRIVER.read_text(), Path(tmp, "tpv_nat_fun.c").read_text()], Path(tmp)))
+            flags = [*CFLAGS, f"-DTPV_NZ={NX + NXC}", *inc, *lib, "-Wl,--no-as-needed", *LIBS]
+            try:
+                self.lib, self.source = load_library(ctypes.CDLL, unit, "tpv_native", flags)
+            except BuildError as e:
+                raise NativeUnavailable(f"building the native CVODES driver failed ({e}); it needs the SUNDIALS "
+                                        "headers and libraries (Debian: apt-get install libsundials-dev, or "
+                                        "$SUNDIALS_DIR)") from None
         fn = self.lib.tpv_native_simulate
         D, I, L, P = ctypes.c_double, ctypes.c_int, ctypes.c_long, ctypes.POINTER
         fn.argtypes = [P(D), P(D), I, D, I, D, D, L, L, I, I, I, D, I, I, D, P(D), P(D), P(L), P(I), P(D)]
@@ -138,23 +149,6 @@ class NativeSimulator:
             o += n
         self.offsets = offs
         self.build_s = time.perf_counter() - t0
-
-    def _build(self, tmp: Path, inc, lib):
-        """Compile the driver (first and alone, so that absent SUNDIALS headers fail in a
-        fraction of a second), then the generated functions, and link; rename into place."""
-        self.library.parent.mkdir(parents=True, exist_ok=True)
-        partial = self.library.with_name(f"{self.library.name}.{os.getpid()}.tmp")
-        flags = [*CFLAGS, f"-DTPV_NZ={NX + NXC}", *inc, f"-I{tmp}"]
-        steps = [[CC, *flags, "-c", "-o", str(tmp / "driver.o"), str(tmp / "driver.c")],
-                 [CC, *flags, "-o", str(partial), str(tmp / "driver.o"), str(tmp / "tpv_nat_fun.c"), *lib, *LIBS]]
-        for cmd in steps:
-            proc = subprocess.run(cmd, capture_output=True, text=True)
-            if proc.returncode != 0:
-                partial.unlink(missing_ok=True)
-                lines = proc.stderr.strip().splitlines() or ["?"]
-                first = next((ln for ln in lines if "error" in ln), lines[-1])[:300]
-                raise NativeUnavailable(f"building the native CVODES driver failed: {first}")
-        os.replace(partial, self.library)
 
     def run(self, p, z0, n_total, dt, n_chunk, rtol, atol, max_num_steps, step_budget, theta0, Um):
         """Integrate n_total output steps; returns (code, Z[n_good, nz], S[n_good, ns], stats, t_sat,
@@ -209,7 +203,7 @@ def unavailable_reason() -> str | None:
     if switched_off():
         return "switched off by TPV_SYM_NATIVE=0"
     if not compiler_available():
-        return f"no C compiler ({CC})"
+        return f"no C compiler ({compiler()})"
     return _unavailable
 
 

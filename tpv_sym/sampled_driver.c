@@ -33,25 +33,35 @@ typedef struct {
     double *w;
 } sd_user;
 
-static void plant(const sd_user *u, double t, const double *x, double T, const double *G, double *xd) {
-    const double *arg[5] = {&t, x, &T, G, u->pp};
+static void plant(const sd_user *u, const double *x, double T, const double *G, const double *d, double *xd) {
+    const double *arg[5] = {x, &T, G, d, u->pp};
     double *res[1] = {xd};
     tpv_sd_plant(arg, res, u->iw, u->w, 0);
 }
 
-static void rk4(const sd_user *u, double t, double h, double *x, double T, const double *G) {
-    double k1[NX], k2[NX], k3[NX], k4[NX], y[NX];
-    plant(u, t, x, T, G, k1);
+static void disturbance(const sd_user *u, double t, double *d) {
+    const double *arg[2] = {&t, u->pp};
+    double *res[1] = {d};
+    tpv_sd_dist(arg, res, u->iw, u->w, 0);
+}
+
+/* One classical RK4 step of the plant with the command (T, G) held; d0 = dist(t) on
+ * entry, dist(t + h) on return (shared with the next step). */
+static void rk4(const sd_user *u, double t, double h, double *x, double T, const double *G, double *d0) {
+    double k1[NX], k2[NX], k3[NX], k4[NX], y[NX], dm[6];
+    disturbance(u, t + 0.5 * h, dm);
+    plant(u, x, T, G, d0, k1);
     for (int i = 0; i < NX; ++i) y[i] = x[i] + 0.5 * h * k1[i];
-    plant(u, t + 0.5 * h, y, T, G, k2);
+    plant(u, y, T, G, dm, k2);
     for (int i = 0; i < NX; ++i) y[i] = x[i] + 0.5 * h * k2[i];
-    plant(u, t + 0.5 * h, y, T, G, k3);
+    plant(u, y, T, G, dm, k3);
     for (int i = 0; i < NX; ++i) y[i] = x[i] + h * k3[i];
-    plant(u, t + h, y, T, G, k4);
+    disturbance(u, t + h, d0);
+    plant(u, y, T, G, d0, k4);
     for (int i = 0; i < NX; ++i) x[i] += h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
 }
 
-/* p = [par (TPV_N_PAR), plant_par, dist_scale]; z0 = [x0, xc0].
+/* p = [par (TPV_NPAR), plant_par, dist_scale]; z0 = [x0, xc0].
  * Z, S: (n_samples / out_every + 1) rows of the state and of tpv_nat_sig.
  * Returns 0 (horizon reached), the health code of the first unhealthy sample
  * (TPV_HEALTH_*, tpv_sampled.h), or 6 if the plant state became non-finite;
@@ -61,11 +71,12 @@ int tpv_sampled_simulate(const double *p, const double *z0, long n_samples, doub
     casadi_int sz_arg, sz_res, sz_iw, sz_w, a, r, iw, w;
     tpv_sd_plant_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
     tpv_sd_ref_work(&a, &r, &iw, &w); if (iw > sz_iw) sz_iw = iw; if (w > sz_w) sz_w = w;
+    tpv_sd_dist_work(&a, &r, &iw, &w); if (iw > sz_iw) sz_iw = iw; if (w > sz_w) sz_w = w;
     tpv_nat_sig_work(&a, &r, &iw, &w); if (iw > sz_iw) sz_iw = iw; if (w > sz_w) sz_w = w;
     const int ns = (int)tpv_nat_sig_sparsity_out(0)[0];
     sd_user u = {p + TPV_NPAR, malloc(sizeof(casadi_int) * (size_t)(sz_iw + 1)),
                  malloc(sizeof(double) * (size_t)(sz_w + 1))};
-    double x[NX], xc[NXC], ref[12], T, G[3];
+    double x[NX], xc[NXC], ref[12], T, G[3], d[6];
     int code = 0, good = 1;
     long k = 0;
     const double h = Ts / substeps;
@@ -73,6 +84,7 @@ int tpv_sampled_simulate(const double *p, const double *z0, long n_samples, doub
     memcpy(xc, z0 + NX, sizeof xc);
     memcpy(Z, z0, sizeof(double) * TPV_NZ);
     if (!u.iw || !u.w) { code = 7; goto done; }
+    disturbance(&u, 0.0, d);
     for (k = 0; k < n_samples; ++k) {
         const double t = k * Ts;
         {
@@ -82,7 +94,7 @@ int tpv_sampled_simulate(const double *p, const double *z0, long n_samples, doub
         }
         const int health = tpv_sampled_step(x, xc, ref, p, Ts, &T, G, NULL);
         if (health) { code = health; break; }
-        for (int i = 0; i < substeps; ++i) rk4(&u, t + i * h, h, x, T, G);
+        for (int i = 0; i < substeps; ++i) rk4(&u, t + i * h, h, x, T, G, d);
         const double nq = sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9]);
         for (int i = 6; i < 10; ++i) x[i] /= nq;
         int finite = 1;

@@ -24,11 +24,8 @@ pushing outward (F_saturation, the failure mode of the paper's law), or a non-fi
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import math
 import os
-import platform
-import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -36,7 +33,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .compiled import CC, cache_dir, compiler_available
+from .compiled import BuildError, compiler_available, load_library
 from .layout import NPAR, NPLANT_PAR, NX, NXC
 from .params import ParameterError
 
@@ -64,10 +61,13 @@ def _functions(reference, disturbance):
     x = ca.SX.sym("x", NX)
     T = ca.SX.sym("T")
     G = ca.SX.sym("G", 3)
+    dist = ca.SX.sym("dist", 6)
     pk = ca.SX.sym("pk", NPLANT_PAR + 1)
-    xd = plant_rhs(x, T, G, pk[-1] * disturbance.function(t), pk[:NPLANT_PAR])
+    xd = plant_rhs(x, T, G, dist, pk[:NPLANT_PAR])
     opts = {"cse": True}
-    return [ca.Function("tpv_sd_plant", [t, x, T, G, pk], [xd], opts),
+    # the disturbance apart from the plant: RK4 needs it at 3 distinct times per step, not 4
+    return [ca.Function("tpv_sd_plant", [x, T, G, dist, pk], [xd], opts),
+            ca.Function("tpv_sd_dist", [t, pk], [pk[-1] * disturbance.function(t)], opts),
             ca.Function("tpv_sd_ref", [t], [reference.function(t)], opts),
             native_functions(reference, disturbance)[2]]
 
@@ -77,7 +77,7 @@ class SampledLibrary:
 
     def __init__(self, reference, disturbance):
         from . import codegen
-        from .native import _sig_layout
+        from .native import _sig_layout, inline_headers
         t0 = time.perf_counter()
         self.blocks, self.ns = _sig_layout()
         with tempfile.TemporaryDirectory() as tmp:
@@ -87,25 +87,13 @@ class SampledLibrary:
             for f in _functions(reference, disturbance):
                 cg.add(f)
             cg.generate(str(tmp) + "/")
-            driver = DRIVER.read_text()
-            (tmp / "driver.c").write_text(driver)
-            sources = [driver, (tmp / "tpv_sampled.c").read_text(), (tmp / "tpv_sd_fun.c").read_text()]
-            key = hashlib.sha256("\n".join(sources + [CC, " ".join(CFLAGS), str(NX + NXC), str(NPAR), ca.__version__,
-                                                      platform.platform(), platform.machine()]).encode())
-            self.library = cache_dir() / f"tpv_sampled_sim_{key.hexdigest()[:24]}.so"
-            self.source = "cached"
-            if not self.library.is_file():
-                self.source = "built"
-                self.library.parent.mkdir(parents=True, exist_ok=True)
-                partial = self.library.with_name(f"{self.library.name}.{os.getpid()}.tmp")
-                cmd = [CC, *CFLAGS, f"-DTPV_NZ={NX + NXC}", f"-DTPV_NPAR={NPAR}", f"-I{tmp}", "-o", str(partial), str(tmp / "driver.c"),
-                       str(tmp / "tpv_sampled.c"), str(tmp / "tpv_sd_fun.c"), "-lm"]
-                proc = subprocess.run(cmd, capture_output=True, text=True)
-                if proc.returncode != 0:
-                    partial.unlink(missing_ok=True)
-                    raise RuntimeError(f"building the sampled-data driver failed: {proc.stderr[-300:]}")
-                os.replace(partial, self.library)
-        self.lib = ctypes.CDLL(str(self.library))
+            # one translation unit: the driver, the sampled controller (codegen.write_sampled:
+            # the bytes of generated/tpv_sampled.c) and the run's plant/reference/signals
+            unit = tmp / "tpv_sampled_sim.c"
+            unit.write_text(inline_headers([DRIVER.read_text(), (tmp / "tpv_sampled.c").read_text(),
+                                            (tmp / "tpv_sd_fun.c").read_text()], tmp))
+            flags = [*CFLAGS, f"-DTPV_NZ={NX + NXC}", f"-DTPV_NPAR={NPAR}"]
+            self.lib, self.source = load_library(ctypes.CDLL, unit, "tpv_sampled_sim", flags)
         fn = self.lib.tpv_sampled_simulate
         P = ctypes.POINTER
         fn.argtypes = [P(ctypes.c_double), P(ctypes.c_double), ctypes.c_long, ctypes.c_double, ctypes.c_int,
@@ -154,7 +142,7 @@ def library(reference, disturbance):
         return _LIBS[key], False
     try:
         lib = SampledLibrary(reference, disturbance)
-    except (RuntimeError, OSError) as e:
+    except (BuildError, OSError) as e:
         _unavailable = str(e)
         return None, False
     if len(_LIBS) >= 8:

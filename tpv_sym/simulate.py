@@ -428,7 +428,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
             sim = None
         if sim is not None:
             return _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chunk,
-                                    max_num_steps, dist_scale, p_fixed, n_total, n_chunk, scenario)
+                                    max_num_steps, dist_scale, p_fixed, n_total, n_chunk, scenario, progress)
     if compiled is None:
         from .compiled import compiler_available
         compiled = compiler_available()
@@ -512,7 +512,7 @@ def _step_budget(max_num_steps, dt) -> int:
 
 
 def _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chunk, max_num_steps,
-                     dist_scale, p_fixed, n_total, n_chunk, scenario) -> SimulationResult:
+                     dist_scale, p_fixed, n_total, n_chunk, scenario, progress=False) -> SimulationResult:
     """The run on the native CVODES driver (native.py): one compiled call for the horizon."""
     from .native import CV_FLAGS, DOMAIN_CODES
     wall0 = time.perf_counter()
@@ -522,6 +522,10 @@ def _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chun
                                                   n_chunk, rtol, atol, max_num_steps,
                                                   _step_budget(max_num_steps, dt), params.theta0, params.Um)
     stats["wall_s"] = time.perf_counter() - wall0
+    if progress:                 # one C call, no chunk boundaries to report: the last line only
+        from . import progress as progress_mod
+        with progress_mod.bar(float(t_final), "simulate", unit="s") as bar:
+            bar.update((Z.shape[0] - 1) * dt)
     stats["rhs"] = sim.source if fresh else "in-process"
     stats["build_s"] = sim.build_s if fresh else 0.0
     stats["integrator"] = "native"
