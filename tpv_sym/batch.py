@@ -50,6 +50,7 @@ class Study:
     perturb_inertia: float = 0.0   # relative spread of the true J (Assumption 3)
     dist_scale_max: float = 1.0    # b, d scaled by U[dist_scale_min, dist_scale_max]
     dist_scale_min: float = 1.0
+    sample_rate: float | None = None  # None: continuous (CVODES); else the sampled-data mode at this rate [Hz]
 
     @property
     def perturbed(self) -> bool:
@@ -65,6 +66,9 @@ class Study:
                                  f"got {self.n}; split it into studies with different --seed")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError("seed", f"must be a non-negative integer, got {self.seed!r}")
+        if self.sample_rate is not None:
+            from .sampled_sim import check_rate
+            check_rate(self.sample_rate, 0.01, self.t_final, 1)      # the output step of every run
         for name in ("t_final", "p0_box", "v0_box"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -107,7 +111,8 @@ def run_one(study: Study, index: int) -> dict:
     dist = section5().scaled(spec["dist_scale"]) if spec["dist_scale"] != 1.0 else None
     t0 = time.perf_counter()
     try:
-        r = simulate(params, x0=spec["x0"], t_final=study.t_final, disturbance=dist)
+        r = simulate(params, x0=spec["x0"], t_final=study.t_final, disturbance=dist,
+                     sample_rate=study.sample_rate)
     except ParameterError as e:         # e.g. a scaled disturbance breaking Assumption 2
         row = _row(spec, "rejected", e.parameter, None, None, math.nan, math.nan, math.nan, math.nan,
                    time.perf_counter() - t0)
@@ -367,9 +372,21 @@ def summarize(rows, study: Study, wall: float, interrupted: bool = False) -> dic
         "study": {"n": study.n, "seed": study.seed, "t_final": study.t_final, "p0_box": study.p0_box,
                   "v0_box": study.v0_box, "perturb_mass": study.perturb_mass,
                   "perturb_inertia": study.perturb_inertia, "dist_scale_min": study.dist_scale_min,
-                  "dist_scale_max": study.dist_scale_max},
+                  "dist_scale_max": study.dist_scale_max, "sample_rate": study.sample_rate},
+        "cost_by_status": _cost_by_status(rows),
         "params": study.params.to_dict(),
     }
+
+
+def _cost_by_status(rows) -> dict:
+    """Wall time per run by outcome (converged, not_converged, failed, ...): runs, total,
+    mean and median seconds (issue #13: what a batch spends on each kind of run)."""
+    out = {}
+    for status in sorted({r["status"] for r in rows}):
+        w = sorted(float(r["wall_s"]) for r in rows if r["status"] == status)
+        out[status] = {"runs": len(w), "total_s": float(sum(w)), "mean_s": float(sum(w) / len(w)),
+                       "median_s": float(w[len(w) // 2] if len(w) % 2 else (w[len(w) // 2 - 1] + w[len(w) // 2]) / 2)}
+    return out
 
 
 def read_runs(path) -> list[dict]:

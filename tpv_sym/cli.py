@@ -40,14 +40,20 @@ def _summary_lines(result) -> list[str]:
     s = result.summary()
     tc = s["t_conv"]
     code = f"{s['reason_code']}: " if s["reason_code"] and s["reason_code"] != s["status"] else ""
+    st = result.stats
+    if st.get("integrator") == "sampled":
+        run = (f"sampled: controller at {st['sample_rate']:g} Hz (zero-order hold), plant RK4 x{st['substeps']}: "
+               f"{st['n_samples']} samples, wall {st['wall_s']:.2f} s"
+               + (f" (Python fallback: {st['fallback']})" if st.get("fallback") else ""))
+    else:
+        run = (f"CVODES: {s.get('n_steps', 0)} steps, {s.get('n_rhs', 0)} rhs evaluations, wall "
+               f"{s.get('wall_s', 0):.2f} s ({_INTEGRATOR.get(st.get('integrator'), '?')}; right-hand side: "
+               f"{_RHS.get(st.get('rhs'), '?')})")
     lines = [f"status: {s['status']}" + (f" ({code}{s['reason']})" if s["reason"] else ""),
              "||p~|| < 5 cm from t = " + (f"{tc:.2f} s on" if tc is not None else "never (does not stay below)"),
              f"final ||p~||: {s['final_p_tilde_norm']:.3g} m at t = {s['t_end']:.4g} s",
              f"min kappa1: {s['min_kappa1']:.6g}   min kappa2: {s['min_kappa2']:.6g}",
-             f"final theta_hat: {s['final_theta_hat']:.6g} 1/kg (true 1/m = {1 / result.params.m:.6g})",
-             f"CVODES: {s.get('n_steps', 0)} steps, {s.get('n_rhs', 0)} rhs evaluations, wall {s.get('wall_s', 0):.2f} s"
-             f" ({_INTEGRATOR.get(result.stats.get('integrator'), '?')}; right-hand side: "
-             f"{_RHS.get(result.stats.get('rhs'), '?')})"]
+             f"final theta_hat: {s['final_theta_hat']:.6g} 1/kg (true 1/m = {1 / result.params.m:.6g})", run]
     return lines
 
 
@@ -104,7 +110,7 @@ def cmd_simulate(args) -> int:
     if args.replay:
         _refuse_with(args, "replay", "--replay", "a replay repeats the recorded run exactly",
                      ("seed", "x0", "t_final", "dt", "params", "nu_eps", "dist_scale", "shortest_rotation",
-                      "yaw_rate"))
+                      "yaw_rate", "sample_rate", "substeps"))
         from .replay import load, params_file, recorded_trajectory
         src = params_file(args.replay)
         if Path(args.out).resolve() == src.parent.resolve():
@@ -131,6 +137,10 @@ def cmd_simulate(args) -> int:
         if args.yaw_rate is not None:   # the yaw extension: psi_d = rate t on the helix
             from .reference import helix
             kw.update(params=params.replace(yaw_tracking=1.0), reference=helix(args.yaw_rate))
+        if args.sample_rate is not None:
+            kw.update(sample_rate=args.sample_rate, substeps=1 if args.substeps is None else args.substeps)
+        elif args.substeps is not None:
+            raise ParameterError("substeps", "--substeps needs --sample-rate (the sampled-data mode)")
         recorded = None
     fig_kw = _figure_options(args)
     out = io.check_output_dir(args.out, "out")          # before any computation
@@ -217,7 +227,8 @@ def cmd_montecarlo(args) -> int:
         params = params.replace(shortest_rotation=1.0)
     study = Study(n=args.n, seed=args.seed, t_final=args.t_final, params=params, p0_box=args.p0_box,
                   v0_box=args.v0_box, perturb_mass=args.perturb_mass, perturb_inertia=args.perturb_inertia,
-                  dist_scale_min=args.dist_scale[0], dist_scale_max=args.dist_scale[1]).validate()
+                  dist_scale_min=args.dist_scale[0], dist_scale_max=args.dist_scale[1],
+                  sample_rate=args.sample_rate).validate()
     from .io import check_output_dir
     check_output_dir(args.out, "out")                    # before any computation
     workers, note = cap_workers(workers, study.n, args.executor)
@@ -315,6 +326,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--yaw-rate", type=float, default=None, metavar="RAD_PER_S",
                    help="tpv_sym's yaw extension (not the paper's law): track the heading psi_d = RATE t "
                         "[rad/s] on the helix")
+    s.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
+                   help="sampled-data mode: the generated C controller at HZ with a zero-order hold, the plant by "
+                        "RK4 (the only mode for --nu-eps 0); the output step must be a whole number of samples")
+    s.add_argument("--substeps", type=int, default=None, metavar="N",
+                   help="RK4 steps of the plant per sample in the sampled-data mode (default 1)")
     s.add_argument("--out", default="out", metavar="DIR", help="output directory (default ./out)")
     _add_figure_options(s, "Figs. 2-8")
     s.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -344,6 +360,8 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--dist-scale", type=float, nargs=2, default=(1.0, 1.0), metavar=("MIN", "MAX"),
                     help="scale b and d by U[MIN, MAX] [-] (default 1 1)")
     mc.add_argument("--shortest-rotation", action="store_true", help=VARIANT_HELP)
+    mc.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
+                    help="every run in the sampled-data mode at HZ (as tpv-sym simulate --sample-rate)")
     mc.add_argument("--out", default="mc", help="output directory (default ./mc)")
     _add_figure_options(mc, "the region of attraction and the t_conv histogram")
     mc.add_argument("--quiet", action="store_true", help="no progress on stderr")
