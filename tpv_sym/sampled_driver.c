@@ -23,6 +23,9 @@
 #error "compile with -DTPV_NZ=<state size>"
 #endif
 #define NXC (TPV_NZ - NX)
+#ifndef TPV_NREF
+#error "compile with -DTPV_NREF=<reference size>"
+#endif
 #ifndef TPV_NPAR
 #error "compile with -DTPV_NPAR=<controller parameter count>"
 #endif
@@ -76,7 +79,7 @@ int tpv_sampled_simulate(const double *p, const double *z0, long n_samples, doub
     const int ns = (int)tpv_nat_sig_sparsity_out(0)[0];
     sd_user u = {p + TPV_NPAR, malloc(sizeof(casadi_int) * (size_t)(sz_iw + 1)),
                  malloc(sizeof(double) * (size_t)(sz_w + 1))};
-    double x[NX], xc[NXC], ref[12], T, G[3], d[6];
+    double x[NX], xc[NXC], ref[TPV_NREF], T, G[3], d[6];
     int code = 0, good = 1;
     long k = 0;
     const double h = Ts / substeps;

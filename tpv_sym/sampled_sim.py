@@ -34,7 +34,7 @@ import casadi as ca
 import numpy as np
 
 from .compiled import BuildError, compiler_available, load_library
-from .layout import NPAR, NPLANT_PAR, NX, NXC
+from .layout import NPAR, NPLANT_PAR, NREF, NX, NXC
 from .params import ParameterError
 
 CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99"]
@@ -92,7 +92,7 @@ class SampledLibrary:
             unit = tmp / "tpv_sampled_sim.c"
             unit.write_text(inline_headers([DRIVER.read_text(), (tmp / "tpv_sampled.c").read_text(),
                                             (tmp / "tpv_sd_fun.c").read_text()], tmp))
-            flags = [*CFLAGS, f"-DTPV_NZ={NX + NXC}", f"-DTPV_NPAR={NPAR}"]
+            flags = [*CFLAGS, f"-DTPV_NZ={NX + NXC}", f"-DTPV_NPAR={NPAR}", f"-DTPV_NREF={NREF}"]
             self.lib, self.source = load_library(ctypes.CDLL, unit, "tpv_sampled_sim", flags)
         fn = self.lib.tpv_sampled_simulate
         P = ctypes.POINTER
