@@ -171,3 +171,21 @@ def test_frames_yaw_maps_to_psi_d(world):
         b1 = frames.paper_to_world(np.array(quat.rotation(Q)).T @ [1, 0, 0], world)
         assert np.allclose(b1, [np.cos(yaw), np.sin(yaw), 0], atol=1e-15)
     assert np.all(frames.ref_from_zup([1, 2, 3], [0] * 3, [0] * 3, [0] * 3, world)[12:] == 0)
+
+
+def test_heading_versus_zyx_yaw():
+    """heading (the twist about the thrust axis) and the ZYX-Euler yaw agree at zero tilt and
+    differ by O(tilt^2): at most 0.0020 rad at 5 deg and 0.075 rad at 30 deg of tilt (README)."""
+    from scipy.spatial.transform import Rotation
+    F, psi = ca.SX.sym("F", 3), ca.SX.sym("psi")
+    f = ca.Function("Qd", [F, psi], [desired_attitude_yaw(F, G, psi)]).map(2000)
+    rng = np.random.default_rng(0)
+    worst = {}
+    for tilt in (0.0, 5.0, 30.0):
+        a, phi, yaw = np.radians(tilt), rng.uniform(0, 2 * np.pi, 2000), rng.uniform(-np.pi, np.pi, 2000)
+        d = np.c_[np.sin(a) * np.cos(phi), np.sin(a) * np.sin(phi), np.full(2000, np.cos(a))]
+        Q = np.array(f((G * ZHAT - 5.0 * d).T, yaw[None, :])).T           # thrust axis tilted by a
+        zyx = Rotation.from_quat(Q).as_euler("ZYX")[:, 0]
+        assert np.allclose(np.angle(np.exp(1j * (heading(Q) - yaw))), 0, atol=1e-12)
+        worst[tilt] = np.abs(np.angle(np.exp(1j * (zyx - yaw)))).max()
+    assert worst[0.0] < 1e-12 and 1e-3 < worst[5.0] < 0.0020 and 0.05 < worst[30.0] < 0.075, worst
