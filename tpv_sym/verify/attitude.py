@@ -59,16 +59,27 @@ def entries(ck):
     rhs54 = (-(P["k2"] - d1) * t["nth"] ** 2 - (P["um1"] - t["nb"]) * t["nth"]
              - (P["k3"] - d2) * ca.dot(e["s2"], e["s2"]) - P["epsilon"] * t["ns2"]
              - P["c2"] * nOm ** 2 - (P["c1"] * P["kq"] - mu2) * ca.dot(qt, qt))
-    yield ck.inequality("53-54", "V' = V_T' + V_R' <= -(k2 - d1)||tanh s1||^2 - (um1 - ||b||)||tanh s1|| "
+    e54 = ck.inequality("53-54", "V' = V_T' + V_R' <= -(k2 - d1)||tanh s1||^2 - (um1 - ||b||)||tanh s1|| "
                         "- (k3 - d2)||s2||^2 - epsilon ||s2|| - c2 ||Omega||^2 - (c1 kq - mu2)||q_tilde||^2",
                         VT_dot + VR_dot, rhs54,
                         "Inherits the gap of (39); (54) also drops the -d2 of (39) from the tanh s1 term.")
+    yield e54
     # Theorem 1's gain conditions for the Section 5 gains: k2 > d1 + d2 and c1 kq > mu2 = 12 g^2/d1
     p = c.params
     need_d1 = 12 * p.g ** 2 / (p.c1 * p.kq)
     from .core import Entry
     yield Entry("Thm 1", "the gains satisfy k2 > d1 + d2 and c1 kq > mu2 = 12 g^2/d1 (40) for some d1, d2 > 0",
-                "symbolic", "holds" if need_d1 < p.k2 else "violated", need_d1 - p.k2, 0,
+                "argument", "holds" if need_d1 < p.k2 else "violated", need_d1 - p.k2, 0,
                 f"c1 kq > 12 g^2/d1 needs d1 > 12 g^2/(c1 kq) = {need_d1:.4g}, and k2 > d1 + d2 needs "
                 f"d1 < k2 = {p.k2:g}: no d1 exists for the Section 5 gains (residual = {need_d1:.4g} - "
-                f"{p.k2:g}). The Lyapunov argument cannot apply to the printed gains as stated.")
+                f"{p.k2:g}). The Lyapunov argument cannot apply to the printed gains as stated.",
+                witness={"point": {"k2": p.k2, "c1": p.c1, "kq": p.kq, "g": p.g},
+                         "d1_needed_above": need_d1, "d1_needed_below": p.k2})
+    yield Entry("Thm 1 (proof)", "Theorem 1's premises (Assumptions 2-4, the gain conditions) give (54) and with it the "
+                "conclusion p -> p_d", "argument", "violated" if e54.status == "violated" else "holds",
+                e54.residual, e54.samples,
+                "The proof rests on (54); the verifier finds (54) violated at the closed-loop point in the witness "
+                "(the entry 53-54's, re-evaluated at 113 bits), through the step (33) (entries 33, 33 (corrected), "
+                "39). The premises also leave out Assumption 1, which Remark 1's projection bound needs. "
+                "The conclusion itself is observed in simulation (README), not proved here.",
+                witness=e54.witness)

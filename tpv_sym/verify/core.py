@@ -13,10 +13,13 @@ Section 5's.  Claims are then evaluated at random points of the theorem's domain
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+import time
+from dataclasses import asdict, dataclass, field
 
 import casadi as ca
 import numpy as np
+
+from . import interval
 
 from ..closed_loop import controller_expressions
 from ..layout import NPAR, NREF, NX, NXC, PAR, REF, X, XC
@@ -26,6 +29,10 @@ from ..plant import plant_rhs
 TOL_IDENTITY = 1e-9     # relative residual counted as rounding
 TOL_INEQUALITY = 1e-10  # relative slack counted as rounding for an inequality
 MISPRINT_MIN = 1e-4     # a printed form "leaves a residual far from rounding" above this
+TOL_MP = 1e-20          # relative residual counted as rounding at interval.MP_PREC (113) bits
+MP_POINTS = 4           # sample points evaluated at high precision per identity
+METHODS = ("sample", "interval", "both")
+STATUSES = ("holds", "misprint", "violated", "inconsistent", "not checkable")
 
 
 def fmt_residual(r: float) -> str:
@@ -40,11 +47,15 @@ def fmt_residual(r: float) -> str:
 class Entry:
     equation: str
     claim: str
-    method: str          # "symbolic" | "sampled-identity" | "sampled-inequality"
-    status: str          # "holds" | "misprint" | "violated"
+    method: str          # "symbolic" | "mp-identity" | "sampled-identity" | "sampled-inequality" |
+    #                      "interval-proof" | "argument" | "none"
+    status: str          # one of STATUSES
     residual: float
     samples: int
     note: str = ""
+    certificate: dict | None = None   # interval proof / high-precision evaluation, see interval.py
+    witness: dict | None = None       # the point of a violation, re-evaluated
+    covers: list = field(default_factory=list)   # paper items, see coverage.items_of
 
     def to_dict(self):
         return asdict(self)
@@ -67,9 +78,14 @@ class Context:
         # constants of the proof that the law does not know: delta1, delta2 of (21),
         # vartheta1, vartheta2 of (48)-(49), mu1 of (35) (set per sample by the checks)
         self.k = ca.SX.sym("k", 5)
+<<<<<<< HEAD
         self.psi_dddot = ca.SX.sym("psi_dddot")     # psi_d''' of the yaw extension (verify/yaw.py)
         self.inputs = [self.x, self.xc, self.ref, self.snap, self.b, self.d, self.m, self.J, self.par, self.k,
                        self.psi_dddot]
+=======
+        self.inputs = [self.x, self.xc, self.ref, self.snap, self.b, self.d, self.m, self.J, self.par, self.k]
+        self.input_names = ["x", "xc", "ref", "snap", "b", "d", "m", "J", "par", "k"]
+>>>>>>> 27b9b67 (verify: interval prover over CasADi's instruction list (mpmath.iv), box proofs, new entries, coverage items (WIP))
 
         self.P = PAR.split(self.par)
         self.s = X.split(self.x)
@@ -164,41 +180,101 @@ def _rel_global(a, b):
 
 
 def _structurally_zero(expr) -> bool:
-    try:
-        return bool(ca.simplify(ca.densify(expr)).is_zero())
-    except Exception:  # noqa: BLE001 - simplification is best effort
-        return False
+    return interval.symbolic_zero(expr)
 
 
 class Checker:
-    """Builds Entries from expressions; one Checker per report run."""
+    """Builds Entries from expressions; one Checker per report run.
 
-    def __init__(self, ctx: Context, sampler: Sampler):
-        self.ctx, self.sampler = ctx, sampler
+    ``method``: "sample" (floating point at the sampler's points), "interval" (CasADi's
+    symbolic zero test, else high-precision evaluation, for identities; the interval
+    prover for the claims on boxes), or "both".  ``budget``: seconds per entry for the
+    prover and the high-precision evaluation."""
+
+    def __init__(self, ctx: Context, sampler: Sampler, method: str = "sample", budget: float = 30.0):
+        if method not in METHODS:
+            from ..params import ParameterError
+            raise ParameterError("method", f"must be one of {', '.join(METHODS)}, got {method!r}")
+        self.ctx, self.sampler, self.method, self.budget = ctx, sampler, method, budget
+        self.sample = method in ("sample", "both")
+        self.interval = method in ("interval", "both")
 
     def _residual(self, lhs, rhs):
         a, b = self.sampler.evaluate(self.ctx, [lhs, rhs])
         return float(np.max(_rel(a, b))) if a.size else 0.0, a, b
 
-    def identity(self, eq, claim, lhs, rhs, note=""):
-        """lhs == rhs at every sample (and symbolically, where CasADi reduces it to zero)."""
+    def _point(self, k):
+        return {n: np.asarray(v[k]).ravel().tolist() for n, v in zip(self.ctx.input_names, self.sampler.values)}
+
+    def _mp(self, lhs, rhs, order):
+        """Relative residual at the first MP_POINTS points of ``order`` at 113 bits (within the budget)."""
+        t0 = time.perf_counter()
+        worst, done = 0.0, 0
+        for k in order[:MP_POINTS]:
+            worst = max(worst, interval.mp_residual(self.ctx.inputs, self.sampler.values, lhs, rhs, [k]))
+            done += 1
+            if time.perf_counter() - t0 > self.budget:
+                break
+        return {"mp_bits": interval.MP_PREC, "points": [int(k) for k in order[:done]], "mp_residual": worst,
+                "seconds": round(time.perf_counter() - t0, 3)}
+
+    def identity(self, eq, claim, lhs, rhs, note="", mp=True):
+        """lhs == rhs at every sample; with the interval method also symbolically (CasADi's
+        simplify to zero) or, where that does not decide, at 113-bit precision."""
         res, a, b = self._residual(lhs, rhs)
         if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
             res = float("inf")
-        method = "symbolic" if _structurally_zero(lhs - rhs) else "sampled-identity"
         status = "holds" if res <= TOL_IDENTITY else "violated"
-        return Entry(eq, claim, method, status, res, self.sampler.n, note)
+        if _structurally_zero(lhs - rhs):
+            return Entry(eq, claim, "symbolic", "holds", res, self.sampler.n, note,
+                         certificate={"symbolic": "simplify(lhs - rhs) is zero"})
+        if not (self.interval and mp):
+            return Entry(eq, claim, "sampled-identity", status, res, self.sampler.n, note,
+                         witness=self._witness_identity(a, b, lhs, rhs) if status == "violated" else None)
+        r = _rel(a, b).reshape(len(a), -1).max(axis=1) if a.size else np.zeros(0)
+        order = list(np.argsort(-r, kind="stable"))           # the worst float points first
+        cert = self._mp(lhs, rhs, order)
+        status = "holds" if cert["mp_residual"] <= TOL_MP else "violated"
+        note = (f"{note} Not reduced to zero by CasADi's simplify; 113-bit evaluation at {len(cert['points'])} "
+                f"points: residual {cert['mp_residual']:.2g}.").strip()
+        return Entry(eq, claim, "mp-identity", status, res, self.sampler.n, note, certificate=cert,
+                     witness=self._witness_identity(a, b, lhs, rhs) if status == "violated" else None)
+
+    def _witness_identity(self, a, b, lhs, rhs):
+        r = _rel(a, b)
+        k = int(np.unravel_index(np.argmax(r), r.shape)[0])
+        return self._witness(k, lhs, rhs, a, b, excess=False)
+
+    def _witness(self, k, lhs, rhs, a, b, excess=True):
+        """The sample k as a witness, with lhs and rhs re-evaluated at 113 bits on the instruction list."""
+        f = ca.Function("w", self.ctx.inputs, [ca.densify(ca.vec(lhs)), ca.densify(ca.vec(rhs))])
+        la, lb = interval.Program(f).mp([np.asarray(v[k]).ravel().tolist() for v in self.sampler.values])
+        d = [float(x - y) for x, y in zip(la, lb)]
+        j = int(np.argmax(d)) if excess else int(np.argmax(np.abs(d)))
+        return {"sample": k, "component": j, "lhs": float(a[k].ravel()[j]), "rhs": float(b[k].ravel()[j]),
+                "lhs_mp": float(la[j]), "rhs_mp": float(lb[j]), "mp_bits": interval.MP_PREC,
+                "point": self._point(k)}
 
     def misprint(self, eq, claim, lhs, printed, corrected, note):
         """The printed form leaves a large residual and the corrected one a rounding-level one.
 
         ``printed`` and ``corrected`` are right-hand sides compared with ``lhs``, or
-        (lhs, rhs) pairs where the correction is on the left (e.g. a Lyapunov function)."""
+        (lhs, rhs) pairs where the correction is on the left (e.g. a Lyapunov function).
+        With the interval method both ways are also evaluated at 113 bits."""
         lp, rp = printed if isinstance(printed, tuple) else (lhs, printed)
         lc, rc = corrected if isinstance(corrected, tuple) else (lhs, corrected)
         a, b = self.sampler.evaluate(self.ctx, [lp, rp])
         r_printed = _rel_global(a, b)
         r_corr, _, _ = self._residual(lc, rc)
+        cert = None
+        method = "sampled-identity"
+        if self.interval:
+            order = list(range(self.sampler.n))
+            cc, cp = self._mp(lc, rc, order), self._mp(lp, rp, order)
+            cert = {"mp_bits": interval.MP_PREC, "points": cc["points"], "mp_residual_corrected": cc["mp_residual"],
+                    "mp_residual_printed": cp["mp_residual"]}
+            r_corr = r_corr if cc["mp_residual"] <= TOL_MP else max(r_corr, 1.0)
+            method = "mp-identity"
         if r_corr <= TOL_IDENTITY and r_printed >= MISPRINT_MIN:
             status = "misprint"
         elif r_printed <= TOL_IDENTITY:
@@ -207,18 +283,81 @@ class Checker:
             status = "violated"
         note = (f"{note} Printed form: residual {fmt_residual(r_printed)} (relative to the size of the "
                 f"quantity); corrected form: residual {fmt_residual(r_corr)}.")
-        return Entry(eq, claim, "sampled-identity", status, r_corr if status == "misprint" else r_printed,
-                     self.sampler.n, note.strip())
+        if cert:
+            note += (f" At 113 bits: corrected {cert['mp_residual_corrected']:.2g}, printed "
+                     f"{cert['mp_residual_printed']:.2g} (pointwise relative).")
+        return Entry(eq, claim, method, status, r_corr if status == "misprint" else r_printed,
+                     self.sampler.n, note.strip(), certificate=cert)
 
     def inequality(self, eq, claim, lhs, rhs, note=""):
-        """lhs <= rhs at every sample; residual = worst relative excess max((lhs - rhs)/scale)."""
+        """lhs <= rhs at every sample; residual = worst relative excess max((lhs - rhs)/scale).
+        A violation keeps its worst sample as the witness, re-evaluated at 113 bits."""
         a, b = self.sampler.evaluate(self.ctx, [lhs, rhs])
         excess = (a - b) / np.maximum(1.0, np.maximum(np.abs(a), np.abs(b)))
         res = float(np.max(excess)) if excess.size else 0.0
         if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
             res = float("inf")
         status = "holds" if res <= TOL_INEQUALITY else "violated"
+        witness = None
         if status == "violated":
             frac = float(np.mean(np.any(excess > TOL_INEQUALITY, axis=1)))
             note = f"{note} Fails at {100 * frac:.1f}% of the samples.".strip()
-        return Entry(eq, claim, "sampled-inequality", status, res, self.sampler.n, note)
+            k = int(np.argmax(np.nan_to_num(excess, nan=np.inf).max(axis=1)))
+            witness = self._witness(k, lhs, rhs, a, b)
+            if not witness["lhs_mp"] > witness["rhs_mp"]:
+                status, note = "holds", f"{note} (the float excess vanishes at 113 bits: rounding)"
+        return Entry(eq, claim, "sampled-inequality", status, res, self.sampler.n, note, witness=witness)
+
+    def proof(self, eq, claim, lhs, rhs, variables, box, *, names=None, tol=0.0, exclude=(), note="",
+              max_boxes=20000, max_depth=60):
+        """lhs <= rhs + tol for all the ``variables`` (scalar SX symbols of the claim itself, not of the
+        closed loop) in ``box``, outside the ``exclude`` boxes: the interval prover (interval.prove)
+        and/or uniform samples of the box."""
+        g = ca.densify(ca.vec(ca.SX(lhs - rhs)))
+        x = ca.vertcat(*variables)
+        names = names or [str(v) for v in variables]
+        res, wit, status_s = 0.0, None, "holds"
+        if self.sample:
+            rng = np.random.default_rng(self.sampler.n)
+            lo, hi = np.array([b[0] for b in box], float), np.array([b[1] for b in box], float)
+            pts = lo + (hi - lo) * rng.uniform(size=(self.sampler.n, len(box)))
+            keep = ~np.array([any(all(e[i][0] < p[i] < e[i][1] for i in range(len(box))) for e in exclude)
+                              for p in pts], bool) if exclude else np.ones(len(pts), bool)
+            pts = pts[keep]
+            f = ca.Function("g", [x], [g, ca.densify(ca.vec(ca.SX(lhs))), ca.densify(ca.vec(ca.SX(rhs)))])
+            gv, lv, rv = (np.array(o).reshape(-1, len(pts)).T for o in f.map(len(pts))(pts.T))
+            ex = (gv - tol) / np.maximum(1.0, np.maximum(np.abs(lv), np.abs(rv)))
+            res = float(np.max(ex)) if ex.size else 0.0
+            if not np.all(np.isfinite(gv)):
+                res = float("inf")
+            if res > TOL_INEQUALITY:
+                status_s = "violated"
+                k = int(np.argmax(np.nan_to_num(ex, nan=np.inf).max(axis=1)))
+                wit = {"point": dict(zip(names, pts[k].tolist())), "g": float(np.max(gv[k])), "tol": tol}
+        if not self.interval:
+            if status_s == "violated":
+                note = f"{note} Fails on the box at {100 * np.mean(np.any(ex > TOL_INEQUALITY, axis=1)):.1f}% of the samples."
+            return Entry(eq, claim, "sampled-inequality", status_s, res, self.sampler.n if self.sample else 0,
+                         note.strip(), witness=wit)
+        cert = interval.prove(g, variables, box, tol=tol, exclude=exclude, names=names, budget=self.budget,
+                              max_boxes=max_boxes, max_depth=max_depth)
+        cd = cert.to_dict()
+        n_s = self.sampler.n if self.sample else 0
+        if cert.status == "proved":
+            return Entry(eq, claim, "interval-proof", "holds", res, n_s, f"{note} {cert.summary()}.".strip(),
+                         certificate=cd)
+        if cert.status == "counterexample":
+            wit = {"point": cert.point, "g": cert.value, "tol": tol, "rechecked": "float64 and interval"}
+            return Entry(eq, claim, "interval-proof", "violated", max(res, cert.value), n_s,
+                         f"{note} {cert.summary()}.".strip(), certificate=cd, witness=wit)
+        if self.sample:   # undecided: the sampled verdict stands, labelled as such
+            return Entry(eq, claim, "sampled-inequality", status_s, res, n_s,
+                         f"{note} Interval method: {cert.summary()}.".strip(), certificate=cd, witness=wit)
+        return Entry(eq, claim, "none", "not checkable", res, 0, f"{note} Interval method: {cert.summary()}.".strip(),
+                     certificate=cd)
+
+    def statement(self, eq, claim, status, note, method="argument", witness=None):
+        """An entry decided by a stated argument (or not checkable, with the reason)."""
+        assert status in STATUSES, status
+        return Entry(eq, claim, method if status != "not checkable" else "none", status, 0.0, 0, note,
+                     witness=witness)

@@ -30,6 +30,13 @@ def entries(ck):
                         ca.fabs(pr(Ups, th)), ca.fabs(Ups) * (1 + (B + eps) / B) ** 2 + (B + eps) / (2 * B**2) * dl,
                         "The derivation gives the tighter ||Upsilon|| (1 + ((B + eps)/B)^2) + ...; the printed "
                         "bound is looser, so it holds as well.")
+    K = 2 * (eps ** 2 + 2 * eps * B) ** (n + 1) * B ** 2
+    varpi1 = ca.if_else(th ** 2 > B ** 2, (th ** 2 - B ** 2) ** (n + 1), 0)             # (7), exponent n + 1
+    varpi2 = th * Ups + ca.sqrt((th * Ups) ** 2 + dl ** 2)                              # (8)
+    yield ck.identity("6-8 (factored)", "proj(Upsilon, theta_hat) = Upsilon - varpi1 varpi2 theta_hat / (2 (eps^2 + "
+                      "2 eps B)^(n+1) B^2) with varpi1, varpi2 as printed in (7)-(8): the code against the formula",
+                      pr(Ups, th), Ups - varpi1 * varpi2 * th / K,
+                      "The factored form the '6-8 p2 (box)' proofs use; samples on both sides of |theta_hat| = B.")
     ts, us = ca.SX.sym("ts"), ca.SX.sym("us")
     dpr = ca.Function("dpr", [ts, c.par, us], [ca.jacobian(proj(us, ts, B, eps, dl, n), ts)])
     h = 1e-14

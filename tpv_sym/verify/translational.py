@@ -35,15 +35,21 @@ def terms(c):
                 nq=ca.norm_2(q_tilde), nb=ca.norm_2(c.b), nFg=ca.norm_2(e["F"] - P["g"] * ZHAT))
 
 
+def mu1_pointwise(c, t):
+    """The left side of (35) at the point, phi1_bar = ||phi1||_F, phi2_bar = ||phi2||."""
+    e, P = c.e, c.P
+    return (P["k2"] + ca.norm_fro(t["phi1"]) + P["k1"]) * (
+        ca.sqrt(3) * P["k2"] + ca.sqrt(3) * (1 + P["um1"]) + t["nb"] + ca.sqrt(3) + ca.norm_2(t["phi2"])
+        + 2 * ca.sqrt(12) * P["g"] + ca.fabs(c.theta_tilde) * e["T"])
+
+
 def vt_dot(c, t, dV1, dV2):
     """V_T' of (36) with mu1 of (35) evaluated pointwise, and mu2 of (40).
 
     The pointwise mu1 is a lower bound of the sup the paper takes; since the term
     -mu1_tilde mu1_hat'/lambda_mu1 decreases in mu1, this is the side favourable to (39)."""
     e, P = c.e, c.P
-    mu1 = (P["k2"] + ca.norm_fro(t["phi1"]) + P["k1"]) * (
-        ca.sqrt(3) * P["k2"] + ca.sqrt(3) * (1 + P["um1"]) + t["nb"] + ca.sqrt(3) + ca.norm_2(t["phi2"])
-        + 2 * ca.sqrt(12) * P["g"] + ca.fabs(c.theta_tilde) * e["T"])
+    mu1 = mu1_pointwise(c, t)
     VT_dot = (dV1 + dV2 + c.D(c.theta_tilde ** 2 / (2 * P["lambda_theta"]))
               - (mu1 - c.c["mu1_hat"]) * e["mu1_hat_dot"] / P["lambda_mu1"])
     return VT_dot, 12 * P["g"] ** 2 / c.k[0]
@@ -180,7 +186,7 @@ def entries(ck):
     VT_dot, mu2 = vt_dot(c, t, dV1, dV2)
     rhs39 = (-(P["k2"] - d1 - d2) * t["nth"] ** 2 - (P["um1"] - t["nb"]) * t["nth"]
              - (P["k3"] - d2) * ca.dot(s2, s2) - P["epsilon"] * t["ns2"] + mu2 * t["nq"] ** 2)
-    yield ck.inequality("35-39", "V_T' <= -(k2 - d1 - d2)||tanh s1||^2 - (um1 - ||b||)||tanh s1|| - (k3 - d2)||s2||^2 "
+    yield ck.inequality("39", "V_T' <= -(k2 - d1 - d2)||tanh s1||^2 - (um1 - ||b||)||tanh s1|| - (k3 - d2)||s2||^2 "
                         "- epsilon ||s2|| + mu2 ||q_tilde||^2, with mu1 of (35) and mu2 of (40)", VT_dot, rhs39,
                         "mu1 set pointwise by (35) with phi1_bar = ||phi1||_F (>= the 2-norm), phi2_bar = ||phi2||. The step (33) "
                         "bounds s2^T A s2 by a term linear in ||s2|| (it writes ||tanh(s2)||): but s2^T A s2 is "

@@ -1,0 +1,148 @@
+"""Numbered steps and stated conditions that had no entry of their own (issue #14):
+(1a), the definitions of Sec. 3 and 3.1, the laws (15)-(17), (30)-(31), (37), (43)-(47)
+against their printed formulas, (33), (34), (36)-(37), (51), (55)-(62), Assumptions 1 and 3,
+Remark 1 of Sec. 4 and Theorem 1's proof."""
+import casadi as ca
+
+from .. import quaternion as quat
+from ..layout import X
+from .translational import _h, mu1_pointwise, terms, v_dots
+
+ZHAT = ca.DM([0, 0, 1])
+
+
+def translational(ck):
+    c = ck.ctx
+    e, P, r = c.e, c.P, c.r
+    xd = X.split(c.x_dot)
+    R = quat.rotation(c.s["q"])
+    yield ck.identity("1a", "p' = v, v' = g zhat - (T/m) R(Q)^T zhat + b (1a): the plant the verifier differentiates along",
+                      ca.vertcat(xd["p"], xd["v"]),
+                      ca.vertcat(c.s["v"], P["g"] * ZHAT - e["T"] / c.m * R.T @ ZHAT + c.b))
+    yield ck.identity("1b", "J omega' = Gamma - omega^x J omega + d (1b), J = diag(J)",
+                      c.J * xd["omega"], e["Gamma"] - ca.cross(c.s["omega"], c.J * c.s["omega"]) + c.d)
+    yield ck.identity("Sec 3 (theta_hat)", "theta_hat = theta0 + theta_bar_hat, theta_tilde = theta_bar_tilde (Sec. 3)",
+                      e["theta_hat"], P["theta0"] + c.c["theta_bar_hat"])
+    yield ck.identity("12", "s1 = v_tilde + k1 p_tilde (12), p_tilde = p - p_d, v_tilde = v - v_d",
+                      ca.vertcat(e["s1"], e["p_tilde"], e["v_tilde"]),
+                      ca.vertcat(e["v_tilde"] + P["k1"] * e["p_tilde"], c.s["p"] - r["p_d"], c.s["v"] - r["v_d"]))
+    th = ca.tanh(e["s1"])
+    nth2 = ca.dot(th, th)
+    rt1 = ca.sqrt(nth2 + (c.c["kappa1"] * P["sigma1"]) ** 2)
+    yield ck.identity("15", "f_d = -k2 tanh(s1) - Phi1 + v_d' - k1 v_tilde (15)", e["f_d"],
+                      -P["k2"] * th - e["Phi1"] + r["a_d"] - P["k1"] * e["v_tilde"])
+    yield ck.identity("16-17", "Phi1 = um1 tanh(s1)/sqrt(||tanh s1||^2 + (kappa1 sigma1)^2) (16), kappa1' = "
+                      "-lambda1 um1 ||tanh s1|| sigma1/sqrt(.) (17): the code against the printed formulas",
+                      ca.vertcat(e["Phi1"], e["kappa1_dot"]),
+                      ca.vertcat(P["um1"] * th / rt1, -P["lambda1"] * P["um1"] * ca.sqrt(nth2) * P["sigma1"] / rt1))
+    yield ck.identity("Sec 3.1 (s2)", "s2 = f(u) - f_d (after (21)), f(u) = F (9)", e["s2"], e["F"] - e["f_d"])
+    s2 = e["s2"]
+    ns2 = ca.norm_2(s2)
+    um2 = c.c["mu1_hat"] + P["epsilon"]
+    rt2 = ca.sqrt(ns2 ** 2 + (c.c["kappa2"] * P["sigma2"]) ** 2)
+    yield ck.identity("30-31, 37", "Phi2 = um2 s2/sqrt(||s2||^2 + (kappa2 sigma2)^2) (30), kappa2' = -lambda2 um2 ||s2|| "
+                      "sigma2/sqrt(.) (31), um2 = mu1_hat + epsilon, mu1_hat' = lambda_mu1 ||s2|| (37)",
+                      ca.vertcat(e["Phi2"], e["kappa2_dot"], e["mu1_hat_dot"]),
+                      ca.vertcat(um2 * s2 / rt2, -P["lambda2"] * um2 * ns2 * P["sigma2"] / rt2,
+                                 P["lambda_mu1"] * ns2))
+
+    t = terms(c)
+    A = t["A"]
+    a_bar = P["k2"] + ca.norm_fro(t["phi1"]) + P["k1"]
+    yield ck.inequality("33", "the step of (33) that bounds s2^T A s2 (A = k2 h(s1) + phi1 + k1 I): "
+                        "s2^T A s2 <= (k2 + phi1_bar + k1) ||tanh(s2)|| ||s2||", ca.dot(s2, A @ s2),
+                        a_bar * ca.norm_2(ca.tanh(s2)) * ns2,
+                        "phi1_bar = ||phi1||_F (>= the 2-norm). s2^T A s2 is quadratic in s2 and (33) bounds it by a "
+                        "term that grows linearly (||tanh s2|| <= sqrt 3). (33) also prints matrix-valued terms "
+                        "((k2 h(s1) + phi1 + k1) um1 and (...) theta_tilde T R^T zhat) in a scalar inequality, and "
+                        "sqrt(3) k2 (...) ||tanh(s2)|| where s2^T A tanh(s1) gives ||s2||.")
+    dV1, dV2 = v_dots(c, t)
+    d1, d2 = c.k[0], c.k[1]
+    mu1 = mu1_pointwise(c, t)
+    Ups = -e["T"] * ca.dot(th, t["R"].T @ ZHAT)
+    rhs34 = (-(P["k2"] - d1 - d2) * t["nth"] ** 2 - (P["um1"] - t["nb"]) * t["nth"] - P["k3"] * ns2 ** 2
+             + mu1 * ns2 + 2 / d1 * t["nFg"] ** 2 * t["nq"] ** 2 - um2 * ns2 + c.theta_tilde * Ups)
+    yield ck.inequality("34", "V1T' + V2T' <= -(k2 - d1 - d2)||tanh s1||^2 - (um1 - ||b||)||tanh s1|| - k3 ||s2||^2 "
+                        "+ mu1 ||s2|| + (2/d1) ||F - g zhat||^2 ||q_tilde||^2 - um2 ||s2|| + theta_tilde Upsilon",
+                        dV1 + dV2, rhs34,
+                        "mu1 of (35) pointwise (as in '39'). The last term is read as the theta_tilde term of (21), "
+                        "theta_tilde Upsilon with Upsilon of (38) (printed -k2 h(s1) theta_tilde R^T zhat, a vector); "
+                        "(34) also drops the +||s2||^2/(4 d2) of (21). Inherits the gap of (33).")
+    mu1_c = c.k[4]
+    yield ck.identity("36-37", "with um2 = mu1_hat + epsilon and mu1_hat' of (37): mu1 ||s2|| - um2 ||s2|| "
+                      "- (mu1 - mu1_hat) mu1_hat'/lambda_mu1 = -epsilon ||s2|| (the mu terms of (36) in (39))",
+                      mu1_c * ns2 - um2 * ns2 - (mu1_c - c.c["mu1_hat"]) * e["mu1_hat_dot"] / P["lambda_mu1"],
+                      -P["epsilon"] * ns2, "mu1 any constant (sampled in [0, 20]).")
+    yield ck.statement("36", "V_T of (36) is positive definite", "holds",
+                       "A sum of ln cosh(s1i) >= 0 (entry '13 (box)'), 1/2 ||s2||^2 and squares of kappa1, kappa2, "
+                       "theta_bar_tilde, mu1_tilde over positive constants; zero only at the origin of (s1, s2) with "
+                       "zero kappas and estimation errors.")
+    yield ck.statement("35 (mu1 constant)", "mu1 of (35) is a constant", "not checkable",
+                       "mu1 bounds a function of phi1_bar = sup ||phi1|| and phi2_bar, which are finite only if kappa1 "
+                       "stays away from 0 (phi1 grows like um1/(kappa1 sigma1)); that is (61), derived in Sec. 4 from "
+                       "(57), i.e. from the Lyapunov bound (54) that uses mu1: the argument is circular, and along "
+                       "trajectories it is not a property of the expressions. The bound ||F - g zhat|| ||q_tilde|| "
+                       "<= sqrt(6) g that (35) uses is proved ('35 (box)').")
+
+
+def attitude(ck):
+    c = ck.ctx
+    e, P = c.e, c.P
+    Om, wt, qt = e["Omega"], e["omega_tilde"], e["Q_tilde"][0:3]
+    nOm, nwt = ca.norm_2(Om), ca.norm_2(wt)
+    yield ck.identity("43", "Omega = omega_tilde + c1 q_tilde (43)", Om, wt + P["c1"] * qt)
+    yield ck.identity("44-45", "Gamma = -c2 Omega - kq q_tilde - nu (44), nu = Omega/||Omega|| (vartheta1_hat + "
+                      "vartheta2_hat ||omega_tilde||) for Omega != 0 (45) (nu_eps = 0)",
+                      ca.vertcat(e["Gamma"], e["nu"]),
+                      ca.vertcat(-P["c2"] * Om - P["kq"] * qt - e["nu"],
+                                 Om / nOm * (c.c["vartheta1_hat"] + c.c["vartheta2_hat"] * nwt)),
+                      "At the samples Omega != 0; at Omega = 0 the code sets nu = 0 as (45) does.")
+    yield ck.identity("46-47", "vartheta1_hat' = lambda_vartheta1 ||Omega|| (46), vartheta2_hat' = lambda_vartheta2 "
+                      "||omega_tilde|| ||Omega|| (47)", ca.vertcat(e["vartheta1_hat_dot"], e["vartheta2_hat_dot"]),
+                      ca.vertcat(P["lambda_vartheta1"] * nOm, P["lambda_vartheta2"] * nwt * nOm))
+    # (51) with the corrected V_R (1/2 Omega^T J Omega, see 50-51), ||J|| = max J_i, J_bar d_bar >= ||d||
+    Qt = e["Q_tilde"]
+    J = c.J
+    wd = e["omega_d"]
+    nwd, nwdd = ca.norm_2(wd), ca.norm_2(c.D(wd))
+    th1, th2 = c.k[2], c.k[3]
+    VR = (0.5 * ca.dot(Om, J * Om) + 2 * P["kq"] * (1 - Qt[3])
+          + (th1 - c.c["vartheta1_hat"]) ** 2 / (2 * P["lambda_vartheta1"])
+          + (th2 - c.c["vartheta2_hat"]) ** 2 / (2 * P["lambda_vartheta2"]))
+    Jn = ca.mmax(J)
+    rhs51 = (nOm * Jn * ((P["c1"] + nwd) * (nwt + nwd) + nwd * nwt + nwdd + P["c1"] / 2 * nwt) + nOm * ca.norm_2(c.d)
+             - P["c1"] * P["kq"] * ca.dot(qt, qt) + ca.dot(Om, e["Gamma"])
+             - (th1 - c.c["vartheta1_hat"]) * nOm - (th2 - c.c["vartheta2_hat"]) * nOm * nwt)
+    yield ck.inequality("51", "V_R' <= ||Omega|| ||J|| ((c1 + ||omega_d||)(||omega_tilde|| + ||omega_d||) + ||omega_d|| "
+                        "||omega_tilde|| + ||omega_d'|| + c1/2 ||omega_tilde||) + ||Omega|| J_bar d_bar - c1 kq "
+                        "||q_tilde||^2 + Omega^T Gamma - vartheta1_tilde ||Omega|| - vartheta2_tilde ||Omega|| "
+                        "||omega_tilde|| (51)", c.D(VR), rhs51 + P["kq"] * ca.dot(qt, Om),
+                        "With the corrected V_R (entry 50-51), whose derivative carries + kq q_tilde^T Omega; "
+                        "||J|| = max J_i and J_bar d_bar = ||d(t)|| (the least values Assumptions 3-4 allow).")
+
+
+def stability(ck):
+    yield ck.statement("55-56", "integrals of ||tanh s1|| and ||s2|| bounded by (V(0) - V(inf))/(um1 - ||b||) and "
+                       "/epsilon", "not checkable",
+                       "Statements about trajectories (integrals over [0, inf)); they follow from (54) by integration "
+                       "with V >= 0, and (54) itself is violated (entry 53-54), so their premise fails.")
+    yield ck.statement("57-58", "there exist gamma1, gamma2 bounding those integrals", "not checkable",
+                       "Existence of constants along trajectories, from (55)-(56); same premise as there.")
+    yield ck.statement("61", "kappa1(t) >= sqrt(kappa1(0)^2 - 2 um1 lambda1 gamma1) (61)", "holds",
+                       "d(kappa1^2)/dt = 2 kappa1 kappa1' >= -2 lambda1 um1 ||tanh s1|| by (59) (proved, '59 (box)'); "
+                       "integrating and using (57) gives (61). Conditional on (57); kappa1 > 0 needs kappa1(0)^2 > "
+                       "2 um1 lambda1 gamma1, with gamma1 unknown (the paper says so).")
+    yield ck.statement("62", "kappa2(t)^2 >= kappa2(0)^2 - 2 lambda2 epsilon gamma2^2 and kappa2(t) >= sqrt(kappa2(0)^2 "
+                       "- 2 um2 lambda2 epsilon gamma2^2) (62)", "inconsistent",
+                       "Integrating (60) needs an upper bound of um2(t) = mu1_hat(t) + epsilon; by (37) and (58) "
+                       "mu1_hat(t) <= mu1_hat(0) + lambda_mu1 gamma2, so kappa2(t)^2 >= kappa2(0)^2 - 2 lambda2 "
+                       "(mu1_hat(0) + epsilon + lambda_mu1 gamma2) gamma2. The text uses um2 >= epsilon + lambda_mu1 "
+                       "gamma2 (a lower bound, the wrong direction), and its two printed forms disagree with each "
+                       "other (epsilon gamma2^2 vs um2 epsilon gamma2^2).")
+    yield ck.statement("A3", "||J|| < J_bar for some constant (Assumption 3)", "holds",
+                       "J is constant; Section 5's J = diag(0.25, 0.15, 0.3) has ||J|| = 0.3. The verifier leaves J "
+                       "free (J_i in [0.05, 1]) in every closed-loop entry.")
+    yield ck.statement("Rem 1 (Sec. 4)", "theta_hat converges to a neighbourhood of theta; exact estimation is not "
+                       "needed", "not checkable",
+                       "A statement about trajectories, not about the expressions; the simulations (README) show "
+                       "theta_hat inside its projection bound.")
