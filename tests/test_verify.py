@@ -5,8 +5,9 @@ import casadi as ca
 import pytest
 
 from tpv_sym import verify
-from tpv_sym.cli import VERIFY_SAMPLES, main
-from tpv_sym.verify.core import Checker, Context, Sampler
+from tpv_sym.cli import main
+from tpv_sym.verify import bounds, coverage
+from tpv_sym.verify.core import METHODS, STATUSES, Checker, Context, Sampler, fmt_residual
 
 from c_build import ROOT
 
@@ -49,27 +50,112 @@ def test_inequality_checks(checker):
 def test_full_report_small_sample():
     entries = verify.run(samples=40, seed=3)
     by_eq = {e.equation: e for e in entries}
-    for eq in ("1b", "2", "3-5", "9, 65", "13-14", "19", "21", "23", "24", "27", "29", "30-31", "38",
-               "6-8 p1", "6-8 p2", "6-8 p3", "41", "42", "48-52", "63-64", "66", "67"):
+    for eq in ("1a", "1b", "2", "3-5", "9, 65", "12", "13-14", "19", "21", "23", "24", "27", "29", "30-31", "38",
+               "6-8 p1", "6-8 p2", "6-8 p3", "41", "42", "43", "44-45", "46-47", "48-52", "63-64", "66", "67",
+               "9 (box)", "18 (box)", "6-8 p3 (box)", "A2 (b)"):
         assert by_eq[eq].status == "holds", (eq, by_eq[eq].residual, by_eq[eq].note)
     for eq in ("10-11", "11", "22-23", "25", "26", "28", "50-51", "68", "B (s2')", "69"):
         assert by_eq[eq].status == "misprint", (eq, by_eq[eq].note)
-    assert by_eq["Thm 1"].status == "violated"
+    for eq in ("Thm 1", "33", "39", "53-54"):
+        assert by_eq[eq].status == "violated" and by_eq[eq].witness, eq
+    assert by_eq["62"].status == "inconsistent"
     for e in entries:
-        assert set(e.to_dict()) == {"equation", "claim", "method", "status", "residual", "samples", "note"}
-        assert e.method in ("symbolic", "sampled-identity", "sampled-inequality")
+        assert set(e.to_dict()) == {"equation", "claim", "method", "status", "residual", "samples", "note",
+                                    "certificate", "witness", "covers"}
+        assert e.method in ("symbolic", "sampled-identity", "sampled-inequality", "argument", "none"), e.method
+        assert e.status in STATUSES
+    # every numbered equation and statement of the paper has an entry
+    rows = coverage.table(entries)
+    assert len(rows) == len(coverage.ITEMS) >= 69 + 4 + 4
+    assert [r[0] for r in rows if r[1] == "missing"] == []
+
+
+def test_violation_witness_is_reevaluated(checker):
+    c = checker.ctx
+    n = ca.norm_2(c.e["s1"])
+    bad = checker.inequality("t", "", n, ca.fabs(c.e["s1"][0]))
+    w = bad.witness
+    assert w["lhs_mp"] > w["rhs_mp"] and set(w["point"]) == set(c.input_names)
+    f = ca.Function("f", c.inputs, [n, ca.fabs(c.e["s1"][0])])
+    lhs, rhs = f(*[ca.DM(w["point"][k]) for k in c.input_names])
+    assert float(lhs) > float(rhs)
+
+
+def test_coverage_labels():
+    assert coverage.items_of("3-5") == ["(3)", "(4)", "(5)"]
+    assert coverage.items_of("6-8 p1 (box +)") == ["(6)", "(7)", "(8)", "Lemma 1"]
+    assert coverage.items_of("Rem 1 + p2") == ["Lemma 1", "Remark 1 (Sec. 3)"]
+    assert coverage.items_of("Thm 1 (proof)") == ["Theorem 1"]
+    assert coverage.items_of("yaw (attitude)") == []          # an extension's entry need not cover an item
+
+
+def test_method_option_is_checked(checker):
+    for m in METHODS:
+        Checker(checker.ctx, checker.sampler, method=m)
+    with pytest.raises(ValueError, match="method"):
+        Checker(checker.ctx, checker.sampler, method="proof")
+
+
+FAST_PROOFS = ("9 (box)", "20 (box)", "40 (box)", "65 (box)", "6-8 p1 (box +)", "Rem 1 + p2", "A2 (b)")
+
+
+class _FastChecker(Checker):
+    def proof(self, eq, *args, **kw):
+        return super().proof(eq, *args, **kw) if eq in FAST_PROOFS else None
+
+
+def test_interval_entries_prove_and_refute():
+    ctx = Context()
+    ck = _FastChecker(ctx, Sampler(ctx.params, 20, seed=0), method="interval", budget=30)
+    got = {e.equation: e for e in bounds.entries(ck) if e is not None and e.equation in FAST_PROOFS}
+    for eq in FAST_PROOFS[:-2] + ("A2 (b)",):
+        assert got[eq].method == "interval-proof" and got[eq].status == "holds", (eq, got[eq].note)
+        assert got[eq].certificate["status"] == "proved" and got[eq].certificate["worst_bound"] <= got[eq].certificate["tol"]
+    rem = got["Rem 1 + p2"]
+    assert rem.status == "inconsistent" and rem.certificate["status"] == "counterexample"
+    pt = rem.witness["point"]
+    assert pt["theta_bar"] > ctx.params.proj_B and rem.witness["g"] > 0
 
 
 def test_verification_md_in_sync():
-    fresh = verify.markdown(verify.run(samples=VERIFY_SAMPLES, seed=0), VERIFY_SAMPLES, 0)
-    assert (ROOT / "VERIFICATION.md").read_text() == fresh, (
-        f"VERIFICATION.md is stale; regenerate with: tpv-sym verify --samples {VERIFY_SAMPLES} --seed 0 "
-        "--markdown VERIFICATION.md")
+    """VERIFICATION.md is the rendering of VERIFICATION.json, whose sampled part is re-run here
+    and whose fast proofs are re-proved (the full proofs run in `tpv-sym verify --method both`)."""
+    meta, committed = verify.load_json(ROOT / "VERIFICATION.json")
+    md = verify.markdown(committed, meta["samples"], meta["seed"], meta["method"], meta["budget"])
+    regen = (f"tpv-sym verify --method {meta['method']} --samples {meta['samples']} --seed {meta['seed']} "
+             f"--budget {meta['budget']:g} --out VERIFICATION.json --markdown VERIFICATION.md")
+    assert (ROOT / "VERIFICATION.md").read_text() == md, f"VERIFICATION.md is stale; regenerate with: {regen}"
+    fresh = verify.run(samples=meta["samples"], seed=meta["seed"], method="sample")
+    assert [(e.equation, e.claim) for e in fresh] == [(e.equation, e.claim) for e in committed], (
+        f"the entries changed; regenerate with: {regen}")
+    for f, c in zip(fresh, committed):
+        if c.method in ("sampled-identity", "sampled-inequality", "symbolic", "argument", "none"):
+            assert (f.status, fmt_residual(f.residual)) == (c.status, fmt_residual(c.residual)), (c.equation, regen)
+        elif c.method == "mp-identity":        # the float check agrees with the 113-bit one
+            assert f.status == c.status, (c.equation, regen)
+        elif c.status == "holds":              # proved: the samples of the box agree
+            assert f.status == "holds", c.equation
+    ctx = Context()
+    ck = _FastChecker(ctx, Sampler(ctx.params, meta["samples"], meta["seed"]), method=meta["method"],
+                      budget=meta["budget"])
+    by_eq = {e.equation: e for e in committed}
+    for e in bounds.entries(ck):
+        if e is not None and e.equation in FAST_PROOFS:
+            keep = ("status", "depth", "boxes", "worst_bound", "box", "point")
+            assert {k: e.certificate[k] for k in keep} == {k: by_eq[e.equation].certificate[k] for k in keep}, (
+                e.equation, regen)
 
 
 def test_cli_writes_json(tmp_path, capsys):
     out = tmp_path / "r.json"
-    assert main(["verify", "--samples", "20", "--out", str(out)]) == 0
+    assert main(["verify", "--samples", "20", "--out", str(out), "--quiet"]) == 0
     data = json.loads(out.read_text())
-    assert len(data) >= 40 and {"holds", "misprint"} <= {d["status"] for d in data}
-    assert "entries:" in capsys.readouterr().out
+    assert len(data["entries"]) >= 90 and {"holds", "misprint", "violated"} <= {d["status"] for d in data["entries"]}
+    assert data["meta"]["method"] == "sample"
+    text = capsys.readouterr().out
+    assert "entries:" in text and "coverage: " in text and "by method:" in text
+
+
+def test_cli_bad_method_and_budget(capsys):
+    assert main(["verify", "--budget", "0", "--out", ""]) == 2
+    assert "budget" in capsys.readouterr().err

@@ -13,6 +13,7 @@ from .params import ParameterError, Params
 VERIFY_SAMPLES = 1000
 # measured: 10^4 samples took 25 s and 94 MB of peak RSS against 3 s and 58 MB for 10^3
 MAX_VERIFY_SAMPLES = 1_000_000
+VERIFY_BUDGET = 60.0
 
 # Exit codes (issue #11), shown by ``tpv-sym --help`` and in README "Reliability".
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 70
@@ -189,11 +190,14 @@ def cmd_verify(args) -> int:
                              f"got {args.samples}")
     if args.seed < 0:
         raise ParameterError("seed", f"must be a non-negative integer, got {args.seed}")
+    if not args.budget > 0:
+        raise ParameterError("budget", f"must be > 0 seconds, got {args.budget}")
     for name in ("out", "markdown"):                     # before any computation
         if getattr(args, name):
             check_output_file(getattr(args, name), name)
     try:
-        entries = verify.run(samples=args.samples, seed=args.seed, progress=not args.quiet)
+        entries = verify.run(samples=args.samples, seed=args.seed, progress=not args.quiet, method=args.method,
+                             budget=args.budget)
     except KeyboardInterrupt as e:      # show what was checked; no report: an incomplete one is not one
         done = getattr(e, "entries", [])
         if done:
@@ -202,11 +206,12 @@ def cmd_verify(args) -> int:
               file=sys.stderr)
         raise
     print(verify.table(entries))
+    meta = {"samples": args.samples, "seed": args.seed, "method": args.method, "budget": args.budget}
     if args.out:
-        verify.to_json(entries, args.out)
+        verify.to_json(entries, args.out, meta)
         print(f"wrote {args.out}")
     if args.markdown:
-        atomic_write(args.markdown, verify.markdown(entries, args.samples, args.seed))
+        atomic_write(args.markdown, verify.markdown(entries, args.samples, args.seed, args.method, args.budget))
         print(f"wrote {args.markdown}")
     return 0
 
@@ -372,6 +377,11 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--seed", type=int, default=0, help="seed of the sampler (default 0)")
     v.add_argument("--markdown", default=None, metavar="FILE",
                    help="also write the Markdown table (VERIFICATION.md)")
+    v.add_argument("--method", choices=("sample", "interval", "both"), default="sample",
+                   help="sample: floating point at random points (fast); interval: symbolic zero test / 113-bit "
+                   "evaluation for identities and interval proofs on boxes; both (default sample)")
+    v.add_argument("--budget", type=float, default=VERIFY_BUDGET,
+                   help=f"CPU seconds per entry for the interval prover and the 113-bit evaluation (default {VERIFY_BUDGET:g})")
     v.add_argument("--quiet", action="store_true", help="no progress on stderr")
     v.set_defaults(func=cmd_verify)
     return ap

@@ -11,71 +11,156 @@ import json
 from pathlib import Path
 
 from ..params import Params
-from . import attitude, extraction, kinematics, projection, translational, yaw
-from .core import Checker, Context, Entry, Sampler, fmt_residual
+from . import attitude, bounds, coverage, extraction, kinematics, projection, steps, translational, yaw
+from .core import METHODS, STATUSES, Checker, Context, Entry, Sampler, fmt_residual
 
-GROUPS = (kinematics, translational, projection, attitude, extraction, yaw)
+# One module per group of equations, each with entries(ck).  A new group (e.g. an extension's
+# claims) is registered by adding its module here; its entries need not cover a paper item.
+GROUPS = (kinematics, translational, projection, attitude, extraction, yaw, steps, bounds)
 
 
-def run(samples: int = 200, seed: int = 0, params: Params | None = None, progress: bool = False) -> list[Entry]:
-    """Every entry of the report, in the order of the paper's equations; with ``progress``,
-    one tick per entry on stderr (progress.py; the number of entries is known only at the
-    end, so it shows the count and rate, not an ETA)."""
+def _iter(ck):
+    for group in GROUPS:
+        yield from group.entries(ck)
+
+
+def run(samples: int = 200, seed: int = 0, params: Params | None = None, progress: bool = False,
+        method: str = "sample", budget: float = 30.0) -> list[Entry]:
+    """Every entry of the report, in the order of the paper's items (coverage.ITEMS).
+
+    method: "sample", "interval" or "both" (core.Checker); budget: CPU seconds per entry for
+    the interval prover and the high-precision evaluation.  With ``progress``, one tick per
+    entry on stderr (progress.py; the number of entries is known only at the end, so it
+    shows the count and rate, not an ETA)."""
     from .. import progress as progress_mod
 
     ctx = Context(params)
-    ck = Checker(ctx, Sampler(ctx.params, samples, seed))
-    entries = []
+    ck = Checker(ctx, Sampler(ctx.params, samples, seed), method=method, budget=budget)
+    out = []
     try:
         with progress_mod.bar(None, "verify", unit="entry", quiet=not progress) as bar:
-            for group in GROUPS:
-                for entry in group.entries(ck):
-                    entries.append(entry)
-                    bar.set_postfix_str(f"({entry.equation})")
-                    bar.update(1)
+            for e in _iter(ck):
+                e.covers = e.covers or coverage.items_of(e.equation)
+                out.append(e)
+                bar.set_postfix_str(f"({e.equation})")
+                bar.update(1)
     except KeyboardInterrupt as e:      # SIGINT/SIGTERM: the caller gets the finished entries
-        e.entries = entries
+        e.entries = out
         raise
-    return entries
+    return sorted(out, key=coverage.order_key)
 
 
-def to_json(entries, path=None) -> str:
-    text = json.dumps([e.to_dict() for e in entries], indent=2) + "\n"
+def to_json(entries, path=None, meta=None) -> str:
+    text = json.dumps({"meta": meta or {}, "entries": [e.to_dict() for e in entries]}, indent=1) + "\n"
     if path:
         from ..io import atomic_write
         atomic_write(path, text)
     return text
 
 
-def table(entries) -> str:
-    lines = [f"{'eq.':<10} {'status':<9} {'method':<19} {'residual':>10}  claim"]
+def load_json(path):
+    """(meta, entries) of a report written by to_json."""
+    data = json.loads(Path(path).read_text())
+    return data["meta"], [Entry(**d) for d in data["entries"]]
+
+
+def _counts(entries, key, order):
+    c = {k: 0 for k in order}
     for e in entries:
-        lines.append(f"{e.equation:<10} {e.status:<9} {e.method:<19} {e.residual:>10.3g}  {e.claim[:90]}")
-    counts = {s: sum(e.status == s for e in entries) for s in ("holds", "misprint", "violated")}
-    lines.append(f"{len(entries)} entries: " + ", ".join(f"{v} {k}" for k, v in counts.items()))
+        c[getattr(e, key)] = c.get(getattr(e, key), 0) + 1
+    return {k: v for k, v in c.items() if v}
+
+
+METHOD_ORDER = ("symbolic", "mp-identity", "interval-proof", "sampled-identity", "sampled-inequality", "argument",
+                "none")
+
+
+def table(entries) -> str:
+    lines = [f"{'eq.':<18} {'status':<13} {'method':<18} {'residual':>10}  claim"]
+    for e in entries:
+        lines.append(f"{e.equation:<18} {e.status:<13} {e.method:<18} {e.residual:>10.3g}  {e.claim[:80]}")
+    st = _counts(entries, "status", STATUSES)
+    lines.append(f"{len(entries)} entries: " + ", ".join(f"{v} {k}" for k, v in st.items()))
+    me = _counts(entries, "method", METHOD_ORDER)
+    lines.append("by method: " + ", ".join(f"{v} {k}" for k, v in me.items()))
+    rows = coverage.table(entries)
+    missing = [r[0] for r in rows if r[1] == "missing"]
+    lines.append(f"coverage: {len(rows) - len(missing)} of {len(rows)} paper items"
+                 + (f" (missing: {', '.join(missing)})" if missing else ""))
     return "\n".join(lines)
 
 
-def markdown(entries, samples: int, seed: int) -> str:
-    """VERIFICATION.md, generated from the report."""
-    def cell(s):
-        return str(s).replace("|", "\\|").replace("\n", " ")
+def _cell(s):
+    return str(s).replace("|", "\\|").replace("\n", " ")
 
-    counts = {s: sum(e.status == s for e in entries) for s in ("holds", "misprint", "violated")}
+
+def _fmt_point(w):
+    pt = w.get("point") or {}
+    parts = []
+    for k, v in pt.items():
+        if isinstance(v, list):
+            v = "[" + ", ".join(f"{x:.17g}" for x in v) + "]"
+        else:
+            v = f"{v:.17g}"
+        parts.append(f"{k} = {v}")
+    return "; ".join(parts)
+
+
+def markdown(entries, samples: int, seed: int, method: str = "sample", budget: float = 30.0) -> str:
+    """VERIFICATION.md, generated from the report."""
+    st = _counts(entries, "status", STATUSES)
+    me = _counts(entries, "method", METHOD_ORDER)
+    rows = coverage.table(entries)
+    ist = _counts([type("R", (), {"status": r[1]}) for r in rows], "status", STATUSES + ("missing",))
     out = ["# Verification of the paper's derivations", "",
-           f"Generated by `tpv-sym verify --samples {samples} --seed {seed} --markdown VERIFICATION.md`; "
-           "do not edit by hand (a test regenerates it and compares).", "",
-           "Every claim is checked on the expressions tpv_sym computes, differentiated exactly with "
-           "CasADi along the closed-loop vector field (reference, disturbances, m and J free), at random "
-           "points of the domain Theorem 1 assumes (see `tpv_sym/verify/core.py`, `Sampler`). "
-           "`residual` is the worst relative residual (identities) or the worst relative excess of the "
-           "left side over the right (inequalities; <= 0 holds). A misprint is confirmed both ways: the "
-           "printed form leaves a residual far from rounding, the corrected form (in the note) one at "
-           "rounding level.", "",
-           f"**{len(entries)} entries: {counts['holds']} hold, {counts['misprint']} misprints, "
-           f"{counts['violated']} violated.**", "",
-           "| equation | claim | method | status | residual | note |", "|---|---|---|---|---|---|"]
+           f"Generated by `tpv-sym verify --method {method} --samples {samples} --seed {seed} --budget {budget:g} "
+           "--out VERIFICATION.json --markdown VERIFICATION.md`; do not edit by hand (a test checks it against "
+           "VERIFICATION.json and re-runs the sampled checks and some proofs).", "",
+           "Every claim is checked on the expressions tpv_sym computes. Methods:", "",
+           "- `symbolic`: CasADi's `simplify` reduces lhs - rhs to zero.",
+           "- `mp-identity`: an identity CasADi does not reduce is evaluated on CasADi's instruction list with "
+           "113-bit mpmath numbers at the sampled points where the float residual is worst (fallback, stated as "
+           "such: evidence at points, not a proof); misprints are confirmed both ways the same way.",
+           "- `interval-proof`: an inequality on an explicit box of a few variables, decided by interval arithmetic "
+           "(mpmath.iv, outward rounding) over CasADi's instruction list with branch-and-bound "
+           "(`tpv_sym/verify/interval.py`): `proved on <box>` with the depth reached, the boxes and the worst upper "
+           "bound, or `counterexample at <point>` re-checked in floating point.",
+           "- `sampled-identity`, `sampled-inequality`: floating point at random points of the domain Theorem 1 "
+           "assumes (`tpv_sym/verify/core.py`, `Sampler`), differentiated exactly along the closed-loop vector "
+           "field (reference, disturbances, m and J free); used where a claim lives on the whole closed-loop state "
+           "(too many variables for a box), and where a proof was left undecided (the note says so).",
+           "- `argument`: decided by the stated argument or parameter arithmetic; `none`: not checkable, with the "
+           "reason.", "",
+           "`residual`: the worst relative residual (identities) or worst relative excess of the left side over "
+           "the right (inequalities; <= 0 holds) at the samples. Every violation has a witness point, "
+           "re-evaluated at 113 bits (section Witnesses).", "",
+           f"**{len(entries)} entries: " + ", ".join(f"{v} {k}" for k, v in st.items()) + ".**", "",
+           "By method: " + ", ".join(f"{v} {k}" for k, v in me.items()) + ".", "",
+           "## Coverage of the paper", "",
+           f"{len(rows)} items (every numbered equation, assumption, lemma, remark, the theorem and the "
+           "definitions of Sec. 3 and 3.1): " + ", ".join(f"{v} {k}" for k, v in ist.items()) + ". An item's "
+           "status is the most serious of its entries' (violated, inconsistent, misprint, holds, not checkable).",
+           "", "| item | status | methods | entries |", "|---|---|---|---|"]
+    for item, status, methods, labels in rows:
+        out.append(f"| {item} | **{status}** | {', '.join(methods)} | {_cell('; '.join(labels))} |")
+    out += ["", "## Entries", "", "| equation | claim | method | status | residual | note |", "|---|---|---|---|---|---|"]
     for e in entries:
-        out.append(f"| {cell(e.equation)} | {cell(e.claim)} | {e.method} | **{e.status}** | {cell(fmt_residual(e.residual))} | "
-                   f"{cell(e.note)} |")
+        out.append(f"| {_cell(e.equation)} | {_cell(e.claim)} | {e.method} | **{e.status}** | "
+                   f"{_cell(fmt_residual(e.residual))} | {_cell(e.note)} |")
+    wits = [e for e in entries if e.witness]
+    if wits:
+        out += ["", "## Witnesses", "",
+                "The point of each violation (full inputs in VERIFICATION.json). Closed-loop points: the sampler's "
+                "inputs (x, xc, ref, snap, b, d, m, J, par, k in `core.Context.inputs`), with lhs and rhs "
+                "re-evaluated at 113 bits.", ""]
+        for e in wits:
+            w = e.witness
+            if "lhs_mp" in w:
+                head = (f"sample {w['sample']}, component {w['component']}: lhs = {w['lhs_mp']:.10g}, rhs = "
+                        f"{w['rhs_mp']:.10g} at 113 bits (float: {w['lhs']:.10g}, {w['rhs']:.10g})")
+            elif "g" in w:
+                head = f"g = lhs - rhs = {w['g']:.10g} > tol {w['tol']:g}"
+            else:
+                head = ", ".join(f"{k} = {v:.6g}" for k, v in w.items() if k != "point")
+            out.append(f"- **{_cell(e.equation)}** ({e.status}): {head}; at {_cell(_fmt_point(w))}")
     return "\n".join(out) + "\n"

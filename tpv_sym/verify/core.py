@@ -78,14 +78,10 @@ class Context:
         # constants of the proof that the law does not know: delta1, delta2 of (21),
         # vartheta1, vartheta2 of (48)-(49), mu1 of (35) (set per sample by the checks)
         self.k = ca.SX.sym("k", 5)
-<<<<<<< HEAD
         self.psi_dddot = ca.SX.sym("psi_dddot")     # psi_d''' of the yaw extension (verify/yaw.py)
         self.inputs = [self.x, self.xc, self.ref, self.snap, self.b, self.d, self.m, self.J, self.par, self.k,
                        self.psi_dddot]
-=======
-        self.inputs = [self.x, self.xc, self.ref, self.snap, self.b, self.d, self.m, self.J, self.par, self.k]
-        self.input_names = ["x", "xc", "ref", "snap", "b", "d", "m", "J", "par", "k"]
->>>>>>> 27b9b67 (verify: interval prover over CasADi's instruction list (mpmath.iv), box proofs, new entries, coverage items (WIP))
+        self.input_names = ["x", "xc", "ref", "snap", "b", "d", "m", "J", "par", "k", "psi_dddot"]
 
         self.P = PAR.split(self.par)
         self.s = X.split(self.x)
@@ -203,20 +199,31 @@ class Checker:
         a, b = self.sampler.evaluate(self.ctx, [lhs, rhs])
         return float(np.max(_rel(a, b))) if a.size else 0.0, a, b
 
+    @staticmethod
+    def _unit_q(cols):
+        """Project the sampled attitude Q = x[6:10] onto ||Q|| = 1 at full (mp) precision: the float
+        samples are unit only to rounding, and (1b), (41), (50) hold on the unit sphere."""
+        from mpmath import mp as _mp
+        x = cols[0]
+        n = _mp.sqrt(sum(v * v for v in x[6:10]))
+        x[6:10] = [v / n for v in x[6:10]]
+        return cols
+
     def _point(self, k):
         return {n: np.asarray(v[k]).ravel().tolist() for n, v in zip(self.ctx.input_names, self.sampler.values)}
 
     def _mp(self, lhs, rhs, order):
         """Relative residual at the first MP_POINTS points of ``order`` at 113 bits (within the budget)."""
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         worst, done = 0.0, 0
         for k in order[:MP_POINTS]:
-            worst = max(worst, interval.mp_residual(self.ctx.inputs, self.sampler.values, lhs, rhs, [k]))
+            worst = max(worst, interval.mp_residual(self.ctx.inputs, self.sampler.values, lhs, rhs, [k],
+                                                    prep=self._unit_q))
             done += 1
-            if time.perf_counter() - t0 > self.budget:
+            if time.process_time() - t0 > self.budget:
                 break
         return {"mp_bits": interval.MP_PREC, "points": [int(k) for k in order[:done]], "mp_residual": worst,
-                "seconds": round(time.perf_counter() - t0, 3)}
+                "seconds": round(time.process_time() - t0, 3)}
 
     def identity(self, eq, claim, lhs, rhs, note="", mp=True):
         """lhs == rhs at every sample; with the interval method also symbolically (CasADi's
@@ -236,7 +243,7 @@ class Checker:
         cert = self._mp(lhs, rhs, order)
         status = "holds" if cert["mp_residual"] <= TOL_MP else "violated"
         note = (f"{note} Not reduced to zero by CasADi's simplify; 113-bit evaluation at {len(cert['points'])} "
-                f"points: residual {cert['mp_residual']:.2g}.").strip()
+                f"points (Q projected onto the unit sphere at 113 bits): residual {cert['mp_residual']:.2g}.").strip()
         return Entry(eq, claim, "mp-identity", status, res, self.sampler.n, note, certificate=cert,
                      witness=self._witness_identity(a, b, lhs, rhs) if status == "violated" else None)
 
@@ -248,7 +255,8 @@ class Checker:
     def _witness(self, k, lhs, rhs, a, b, excess=True):
         """The sample k as a witness, with lhs and rhs re-evaluated at 113 bits on the instruction list."""
         f = ca.Function("w", self.ctx.inputs, [ca.densify(ca.vec(lhs)), ca.densify(ca.vec(rhs))])
-        la, lb = interval.Program(f).mp([np.asarray(v[k]).ravel().tolist() for v in self.sampler.values])
+        la, lb = interval.Program(f).mp([np.asarray(v[k]).ravel().tolist() for v in self.sampler.values],
+                                        prep=self._unit_q)
         d = [float(x - y) for x, y in zip(la, lb)]
         j = int(np.argmax(d)) if excess else int(np.argmax(np.abs(d)))
         return {"sample": k, "component": j, "lhs": float(a[k].ravel()[j]), "rhs": float(b[k].ravel()[j]),

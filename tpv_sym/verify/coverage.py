@@ -48,8 +48,13 @@ _KEYWORDS = (
 )
 
 
+EXTENSION_TAGS = ("yaw",)   # entries of tpv_sym's extensions (verify/yaw.py): they check no paper item
+
+
 def items_of(label: str) -> list[str]:
-    """The ITEMS an entry label names, in the paper's order."""
+    """The ITEMS an entry label names, in the paper's order (none for an extension's entry)."""
+    if any(tag in label for tag in EXTENSION_TAGS):
+        return []
     found, rest = set(), label
     for rx, item in _KEYWORDS:
         for m in list(rx.finditer(rest)):

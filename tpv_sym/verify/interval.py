@@ -100,9 +100,9 @@ def _div(x, y):
 def _pow(x, y):
     if y.a == y.b and y.a == int(y.a):
         return x ** int(y.a)
-    if x.a <= 0:
-        raise DomainError("pow with a non-integer exponent of an interval reaching 0")
-    return iv.exp(y * iv.log(x))
+    if x.a < 0 or (x.a == 0 and not y.a > 0):
+        raise DomainError("pow with a non-integer exponent of an interval reaching below 0")
+    return x ** y          # mpmath.iv power, outward rounded
 
 
 def _fmax(x, y):
@@ -129,6 +129,12 @@ def _if_else_zero(c, x):
     return iv.mpf([min(x.a, 0), max(x.b, 0)])
 
 
+def _atan2(y, x):
+    if x.a <= 0 and y.a <= 0 <= y.b:
+        raise DomainError("atan2 on a box touching its branch cut (x <= 0, y = 0)")
+    return iv.atan2(y, x)
+
+
 def _sign(x):
     lo = -1 if x.a < 0 else (0 if x.a == 0 else 1)
     hi = 1 if x.b > 0 else (0 if x.b == 0 else -1)
@@ -151,6 +157,7 @@ IV_OPS = {
     ca.OP_OR: lambda x, y: _bool((x.a > 0 or x.b < 0) or (y.a > 0 or y.b < 0),
                                  (x.a == x.b == 0) and (y.a == y.b == 0)),
     ca.OP_IF_ELSE_ZERO: _if_else_zero, ca.OP_ASSIGN: lambda x: x,
+    ca.OP_ATAN2: lambda y, x: _atan2(y, x),
 }
 
 
@@ -170,6 +177,7 @@ MP_OPS = {
     ca.OP_NOT: lambda x: _mp_bool(x == 0), ca.OP_AND: lambda x, y: _mp_bool(x != 0 and y != 0),
     ca.OP_OR: lambda x, y: _mp_bool(x != 0 or y != 0),
     ca.OP_IF_ELSE_ZERO: lambda c, x: x if c != 0 else mp.mpf(0), ca.OP_ASSIGN: lambda x: x,
+    ca.OP_ATAN2: mp.atan2,
 }
 
 
@@ -217,15 +225,18 @@ class Program:
         finally:
             iv.prec = old
 
-    def mp(self, inputs, prec=MP_PREC):
+    def mp(self, inputs, prec=MP_PREC, prep=None):
+        """inputs: float columns, converted exactly; ``prep`` may then adjust the mp columns
+        (e.g. project a quaternion onto the unit sphere at full precision)."""
         with mp.workprec(prec):
-            return self._run([[mp.mpf(float(v)) for v in col] for col in inputs], MP_OPS, mp.mpf)
+            cols = [[mp.mpf(float(v)) for v in col] for col in inputs]
+            return self._run(prep(cols) if prep else cols, MP_OPS, mp.mpf)
 
 
 def _arity(op):
     return 2 if op in (ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_DIV, ca.OP_POW, ca.OP_CONSTPOW, ca.OP_FMAX,
                        ca.OP_FMIN, ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE, ca.OP_AND, ca.OP_OR,
-                       ca.OP_IF_ELSE_ZERO) else 1
+                       ca.OP_IF_ELSE_ZERO, ca.OP_ATAN2) else 1
 
 
 # ---- identities ----------------------------------------------------------------------
@@ -238,7 +249,7 @@ def symbolic_zero(expr) -> bool:
         return False
 
 
-def mp_residual(inputs, values, lhs, rhs, points, prec=MP_PREC):
+def mp_residual(inputs, values, lhs, rhs, points, prec=MP_PREC, prep=None):
     """max |lhs - rhs| / max(1, |lhs|, |rhs|) at the given sample points, evaluated on the
     instruction list with ``prec``-bit mpmath numbers (the inputs are the exact floats)."""
     f = ca.Function("mp_identity", inputs, [ca.densify(ca.vec(lhs)), ca.densify(ca.vec(rhs))])
@@ -247,7 +258,7 @@ def mp_residual(inputs, values, lhs, rhs, points, prec=MP_PREC):
     with mp.workprec(prec):
         for k in points:
             cols = [np.asarray(v[k]).ravel().tolist() for v in values]
-            a, b = prog.mp(cols, prec)
+            a, b = prog.mp(cols, prec, prep)
             for x, y in zip(a, b):
                 r = abs(x - y) / max(mp.mpf(1), abs(x), abs(y))
                 worst = max(worst, r)
@@ -292,7 +303,7 @@ def prove(g, variables, box, *, tol=0.0, exclude=(), max_depth=40, budget=20.0, 
           seed=0, names=None, max_boxes=20000) -> Certificate:
     """Decide ``g(x) <= tol`` for every x in ``box`` (list of (lo, hi), one per scalar symbol in
     ``variables``), outside the ``exclude`` boxes.  See the module docstring for the method."""
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     x = ca.vertcat(*variables)
     g = ca.densify(ca.vec(ca.SX(g)))
     names = names or [str(v) for v in variables]
@@ -325,7 +336,7 @@ def prove(g, variables, box, *, tol=0.0, exclude=(), max_depth=40, budget=20.0, 
 
     def found(p, val):
         cert.status, cert.point, cert.value = "counterexample", dict(zip(names, map(float, p))), val
-        cert.seconds = time.perf_counter() - t0
+        cert.seconds = time.process_time() - t0
         return cert
 
     # a quick floating-point search first: a false claim usually shows at random points
@@ -344,7 +355,7 @@ def prove(g, variables, box, *, tol=0.0, exclude=(), max_depth=40, budget=20.0, 
     stack = [(-math.inf, 0, box, 0)]
     tick = 0
     while stack:
-        if time.perf_counter() - t0 > budget:
+        if time.process_time() - t0 > budget:
             cert.reason = f"time budget {budget:g} s spent after {cert.boxes} boxes (depth {cert.depth})"
             cert.point = dict(zip(names, [list(b) for b in stack[0][2]]))
             break
@@ -412,5 +423,5 @@ def prove(g, variables, box, *, tol=0.0, exclude=(), max_depth=40, budget=20.0, 
             heapq.heappush(stack, (-ub, tick, nb, depth + 1))
     else:
         cert.status = "proved"
-    cert.seconds = time.perf_counter() - t0
+    cert.seconds = time.process_time() - t0
     return cert

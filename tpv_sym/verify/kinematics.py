@@ -1,11 +1,19 @@
-"""(1b): quaternion kinematics and the rotation matrix."""
+"""(1a)-(1b): the plant, quaternion kinematics and the rotation matrix."""
 import casadi as ca
 
 from .. import quaternion as quat
+from ..layout import X
+
+ZHAT = ca.DM([0, 0, 1])
 
 
 def entries(ck):
     c = ck.ctx
+    e, P = c.e, c.P
+    xd = X.split(c.x_dot)
+    yield ck.identity("1a", "p' = v, v' = g zhat - (T/m) R(Q)^T zhat + b (1a): the plant the verifier differentiates along",
+                      ca.vertcat(xd["p"], xd["v"]),
+                      ca.vertcat(c.s["v"], P["g"] * ZHAT - e["T"] / c.m * quat.rotation(c.s["q"]).T @ ZHAT + c.b))
     Q, w = c.s["q"], c.s["omega"]
     R = quat.rotation(Q)
     Q_dot = c.D(Q)

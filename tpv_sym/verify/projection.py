@@ -41,6 +41,8 @@ def entries(ck):
     dpr = ca.Function("dpr", [ts, c.par, us], [ca.jacobian(proj(us, ts, B, eps, dl, n), ts)])
     h = 1e-14
     yield ck.identity("6-8 p4", "proj is C^n (n = 1): d proj/d theta_hat is continuous at theta_hat^2 = B^2",
-                      dpr(B * (1 + h), c.par, Ups), dpr(B * (1 - h), c.par, Ups),
-                      "One-sided derivatives at B (1 +- 1e-14), with the code's Upsilon. (7) is printed with the "
+                      dpr(B * (1 + h), c.par, Ups), dpr(B * (1 - h), c.par, Ups), mp=False, note=
+                      "One-sided derivatives at B (1 +- 1e-14), with the code's Upsilon, equal to rounding in floating "
+                      "point (a continuity check, not an identity: no 113-bit evaluation). The derivative of "
+                      "max(t^2 - B^2, 0)^(n+1) is (n+1) max(.)^n 2t, continuous for n >= 1. (7) is printed with the "
                       "exponent 2 = n + 1 for n = 1; the code uses n + 1.")

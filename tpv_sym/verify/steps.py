@@ -1,5 +1,5 @@
 """Numbered steps and stated conditions that had no entry of their own (issue #14):
-(1a), the definitions of Sec. 3 and 3.1, the laws (15)-(17), (30)-(31), (37), (43)-(47)
+the definitions of Sec. 3 and 3.1, the laws (15)-(17), (30)-(31), (37), (43)-(47)
 against their printed formulas, (33), (34), (36)-(37), (51), (55)-(62), Assumptions 1 and 3,
 Remark 1 of Sec. 4 and Theorem 1's proof."""
 import casadi as ca
@@ -16,9 +16,6 @@ def translational(ck):
     e, P, r = c.e, c.P, c.r
     xd = X.split(c.x_dot)
     R = quat.rotation(c.s["q"])
-    yield ck.identity("1a", "p' = v, v' = g zhat - (T/m) R(Q)^T zhat + b (1a): the plant the verifier differentiates along",
-                      ca.vertcat(xd["p"], xd["v"]),
-                      ca.vertcat(c.s["v"], P["g"] * ZHAT - e["T"] / c.m * R.T @ ZHAT + c.b))
     yield ck.identity("1b", "J omega' = Gamma - omega^x J omega + d (1b), J = diag(J)",
                       c.J * xd["omega"], e["Gamma"] - ca.cross(c.s["omega"], c.J * c.s["omega"]) + c.d)
     yield ck.identity("Sec 3 (theta_hat)", "theta_hat = theta0 + theta_bar_hat, theta_tilde = theta_bar_tilde (Sec. 3)",
@@ -146,3 +143,9 @@ def stability(ck):
                        "needed", "not checkable",
                        "A statement about trajectories, not about the expressions; the simulations (README) show "
                        "theta_hat inside its projection bound.")
+
+
+def entries(ck):
+    yield from translational(ck)
+    yield from attitude(ck)
+    yield from stability(ck)
