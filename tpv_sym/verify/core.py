@@ -19,8 +19,6 @@ from dataclasses import asdict, dataclass, field
 import casadi as ca
 import numpy as np
 
-from . import interval
-
 from ..closed_loop import controller_expressions
 from ..layout import NPAR, NREF, NX, NXC, PAR, REF, X, XC
 from ..params import Params
@@ -176,7 +174,22 @@ def _rel_global(a, b):
 
 
 def _structurally_zero(expr) -> bool:
-    return interval.symbolic_zero(expr)
+    """CasADi decides expr == 0 (simplify, then is_zero); False means "not decided"."""
+    try:
+        return bool(ca.simplify(ca.densify(ca.SX(expr))).is_zero())
+    except Exception:  # noqa: BLE001 - simplification is best effort
+        return False
+
+
+def _interval():
+    """tpv_sym.verify.interval, which needs mpmath (the `proof` extra)."""
+    try:
+        from . import interval
+    except ImportError as exc:   # pragma: no cover - mpmath is in the test extra
+        from ..params import ParameterError
+        raise ParameterError("method", f"the interval method and the 113-bit re-evaluation need mpmath "
+                             f"(pip install 'tpv_sym[proof]'): {exc}") from None
+    return interval
 
 
 class Checker:
@@ -214,6 +227,7 @@ class Checker:
 
     def _mp(self, lhs, rhs, order):
         """Relative residual at the first MP_POINTS points of ``order`` at 113 bits (within the budget)."""
+        interval = _interval()
         t0 = time.process_time()
         worst, done = 0.0, 0
         for k in order[:MP_POINTS]:
@@ -254,6 +268,7 @@ class Checker:
 
     def _witness(self, k, lhs, rhs, a, b, excess=True):
         """The sample k as a witness, with lhs and rhs re-evaluated at 113 bits on the instruction list."""
+        interval = _interval()
         f = ca.Function("w", self.ctx.inputs, [ca.densify(ca.vec(lhs)), ca.densify(ca.vec(rhs))])
         la, lb = interval.Program(f).mp([np.asarray(v[k]).ravel().tolist() for v in self.sampler.values],
                                         prep=self._unit_q)
@@ -269,6 +284,7 @@ class Checker:
         ``printed`` and ``corrected`` are right-hand sides compared with ``lhs``, or
         (lhs, rhs) pairs where the correction is on the left (e.g. a Lyapunov function).
         With the interval method both ways are also evaluated at 113 bits."""
+        interval = _interval() if self.interval else None
         lp, rp = printed if isinstance(printed, tuple) else (lhs, printed)
         lc, rc = corrected if isinstance(corrected, tuple) else (lhs, corrected)
         a, b = self.sampler.evaluate(self.ctx, [lp, rp])
@@ -347,7 +363,7 @@ class Checker:
                 note = f"{note} Fails on the box at {100 * np.mean(np.any(ex > TOL_INEQUALITY, axis=1)):.1f}% of the samples."
             return Entry(eq, claim, "sampled-inequality", status_s, res, self.sampler.n if self.sample else 0,
                          note.strip(), witness=wit)
-        cert = interval.prove(g, variables, box, tol=tol, exclude=exclude, names=names, budget=self.budget,
+        cert = _interval().prove(g, variables, box, tol=tol, exclude=exclude, names=names, budget=self.budget,
                               max_boxes=max_boxes, max_depth=max_depth)
         cd = cert.to_dict()
         n_s = self.sampler.n if self.sample else 0
