@@ -12,7 +12,7 @@ from pathlib import Path
 
 from ..params import Params
 from . import attitude, bounds, coverage, extraction, kinematics, projection, steps, translational, yaw
-from .core import METHODS, STATUSES, Checker, Context, Entry, Sampler, fmt_residual
+from .core import STATUSES, Checker, Context, Entry, Sampler, fmt_residual
 
 # One module per group of equations, each with entries(ck).  A new group (e.g. an extension's
 # claims) is registered by adding its module here; its entries need not cover a paper item.

@@ -178,7 +178,6 @@ def entries(ck):
     p2_l, p2_r = tt * ups, tt * proj(ups, tb, B, eps, dl, n)
     # p2 through the factored form of (6): proj - Upsilon = -varpi1 varpi2 theta_hat / K, K = 2 (eps^2 + 2 eps B)^(n+1) B^2.
     # The printed (7)-(8) (with n + 1 for the exponent) written out here; projection.py ties it to the code.
-    K = 2 * (eps ** 2 + 2 * eps * B) ** (n + 1) * B ** 2
     varpi1 = ca.if_else(tb ** 2 > B ** 2, (tb ** 2 - B ** 2) ** (n + 1), 0)
     varpi2 = tb * ups + ca.sqrt((tb * ups) ** 2 + dl ** 2)
     for lo_hi, tag in (((B, B + eps), "+"), ((-(B + eps), -B), "-")):
@@ -218,7 +217,7 @@ def entries(ck):
                    ca.norm_2(dist.expr[0:3]), um1, [t_d], [(0.0, 1e6)], names=["t"], tol=-1e-9,
                    note="um1 is not in the paper; the package's default (params.py).")
     t_r = ref.t
-    yield ck.proof("A2 (v_d')", f"sup ||v_d'(t)|| + um1 < Um < g (Assumption 2), Section 5's helix, 0 <= t <= 1e6",
+    yield ck.proof("A2 (v_d')", "sup ||v_d'(t)|| + um1 < Um < g (Assumption 2), Section 5's helix, 0 <= t <= 1e6",
                    ca.vertcat(ca.norm_2(ref.expr[6:9]) + um1 - Um, Um - g), ca.DM.zeros(2), [t_r], [(0.0, 1e6)],
                    names=["t"], tol=-1e-9, note="v_d'' and v_d''' are bounded as well (sines of t/pi).")
     yield ck.proof("A4", "sup ||d(t)|| = J_bar d_bar is finite (Assumption 4): ||d(t)|| <= 0.21 N m, Section 5's d(t)",

@@ -4,9 +4,8 @@ against their printed formulas, (33), (34), (36)-(37), (51), (55)-(62), Assumpti
 Remark 1 of Sec. 4 and Theorem 1's proof."""
 import casadi as ca
 
-from .. import quaternion as quat
 from ..layout import X
-from .translational import _h, mu1_pointwise, terms, v_dots
+from .translational import mu1_pointwise, terms, v_dots
 
 ZHAT = ca.DM([0, 0, 1])
 
@@ -15,7 +14,6 @@ def translational(ck):
     c = ck.ctx
     e, P, r = c.e, c.P, c.r
     xd = X.split(c.x_dot)
-    R = quat.rotation(c.s["q"])
     yield ck.identity("1b", "J omega' = Gamma - omega^x J omega + d (1b), J = diag(J)",
                       c.J * xd["omega"], e["Gamma"] - ca.cross(c.s["omega"], c.J * c.s["omega"]) + c.d)
     yield ck.identity("Sec 3 (theta_hat)", "theta_hat = theta0 + theta_bar_hat, theta_tilde = theta_bar_tilde (Sec. 3)",
