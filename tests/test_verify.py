@@ -159,3 +159,14 @@ def test_cli_writes_json(tmp_path, capsys):
 def test_cli_bad_method_and_budget(capsys):
     assert main(["verify", "--budget", "0", "--out", ""]) == 2
     assert "budget" in capsys.readouterr().err
+
+
+def test_interval_rules_cover_every_opcode_of_the_closed_loop(checker):
+    """The instruction lists the verifier runs at 113 bits (and could bound) use only opcodes with
+    rules: the controller, the plant, omega_d' along the closed loop and the yaw extension."""
+    from tpv_sym.verify.interval import Program
+
+    c = checker.ctx
+    exprs = [ca.densify(ca.vec(v)) for v in c.e.values() if isinstance(v, ca.SX)]
+    f = ca.Function("all", c.inputs, [ca.vertcat(*exprs), c.x_dot, c.D(c.e["omega_d"])])
+    assert Program(f).code                      # raises UnsupportedOp on an opcode without a rule

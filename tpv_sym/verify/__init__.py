@@ -1,9 +1,12 @@
-"""Symbolic verification of the paper's derivations (`tpv-sym verify`).
+"""Verification of the paper's derivations (`tpv-sym verify`).
 
 Each group module yields Entries built from the package's own expressions
 (closed_loop.controller_expressions, plant.plant_rhs), differentiated exactly
-along the closed loop (core.Context.D) and evaluated at random points of the
-theorem's domain (core.Sampler).
+along the closed loop (core.Context.D), and checked by the methods of core.Checker:
+floating point at random points of the theorem's domain (core.Sampler), CasADi's
+symbolic zero test or 113-bit evaluation for identities, and interval proofs on
+boxes (interval.py, bounds.py).  coverage.py lists the paper's items and which
+entries cover them; the report (VERIFICATION.json) renders as VERIFICATION.md.
 """
 from __future__ import annotations
 
