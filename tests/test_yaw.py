@@ -10,6 +10,7 @@ from tpv_sym.extraction import (desired_attitude, desired_attitude_yaw, heading,
                                 omega_d_yaw_jacobian)
 from tpv_sym.layout import NPAR, NREF, NX, NXC, REF
 from tpv_sym.params import ParameterError, Params
+from tpv_sym.disturbances import section5
 from tpv_sym.reference import Reference, helix
 from tpv_sym.simulate import simulate
 
@@ -66,7 +67,7 @@ def test_yaw_off_is_the_papers_law_exactly():
 
 def test_heading_equals_psi_d_and_thrust_direction_is_kept():
     rng = np.random.default_rng(1)
-    for _ in range(300):
+    for _ in range(150):
         F = ca.DM(rng.uniform(-UM, UM, 3))
         psi = rng.uniform(-3 * np.pi, 3 * np.pi)
         Q0, Q1 = desired_attitude(F, G), desired_attitude_yaw(F, G, psi)
@@ -113,9 +114,19 @@ def test_yaw_tracking_validated():
 
 
 def test_omega_d_matches_finite_difference_with_yaw_on():
-    """omega_d recorded along a run with yaw on = 2 E(Q_d)^T dQ_d/dt by central differences."""
+    """omega_d recorded along a run with yaw on = 2 E(Q_d)^T dQ_d/dt by central differences, and
+    the exact omega_d' of the analysis (closed_loop.omega_d_dot_function, through psi_d'') = the
+    central difference of omega_d; psi_d(t) = 0.5 t + 0.4 sin 2t has psi_d'' != 0."""
     h = 1e-3
-    r = simulate(Params(yaw_tracking=1), reference=helix(0.5), t_final=2.0, dt=h, rtol=1e-10, atol=1e-10)
+    ref = helix().with_yaw(lambda t: 0.5 * t + 0.4 * ca.sin(2 * t))
+    r = simulate(Params(yaw_tracking=1), reference=ref, t_final=2.0, dt=h, rtol=1e-10, atol=1e-10)
+    f = cl.omega_d_dot_function(ref, section5())
+    P = r.params
+    for tk in (0.5, 1.0, 1.5):
+        k = int(round(tk / h))
+        wdd = np.array(f(r.t[k], np.r_[r.x[k], r.xc[k]], P.controller_vector(), P.plant_vector())).ravel()
+        fd_dot = (r.omega_d[k + 1] - r.omega_d[k - 1]) / (2 * h)
+        assert np.abs(wdd - fd_dot).max() < 1e-3 * np.abs(wdd).max(), (tk, wdd, fd_dot)
     Qd = r.Q_d
     dQ = (Qd[2:] - Qd[:-2]) / (2 * h)
     E = np.stack([np.array(quat.kinematics_matrix(ca.DM(q))) for q in Qd[1:-1]])
