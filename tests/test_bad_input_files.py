@@ -183,3 +183,12 @@ def test_runs_are_submitted_in_a_bounded_window(tmp_path, monkeypatch):
         summary = batch.run_study(batch.Study(n=300, t_final=0.2), tmp_path, ex, progress=False)
     assert summary["runs"] == 300 and len(batch.read_runs(tmp_path / "runs.csv")) == 300
     assert peak[0] <= max(8, 4 * 2)
+
+
+@pytest.mark.parametrize("command,name", [("simulate", "trajectory.csv"), ("simulate", "params.json"),
+                                          ("montecarlo", "runs.csv"), ("montecarlo", "summary.json")])
+def test_output_file_name_taken_by_a_directory(tmp_path, capsys, command, name):
+    (tmp_path / name).mkdir()
+    extra = ["--n", "1"] if command == "montecarlo" else []
+    one_line_error(capsys, command, *extra, "--out", str(tmp_path), match=f"{name} cannot be written")
+    assert sorted(f.name for f in tmp_path.iterdir()) == [name]

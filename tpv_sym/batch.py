@@ -294,7 +294,7 @@ def run_study(study: Study, out_dir, executor=None, progress=True) -> dict:
     from . import interrupt
     from .io import atomic_write, begin_run, check_output_dir
     study.validate()
-    out = check_output_dir(out_dir, "out")
+    out = check_output_dir(out_dir, "out", files=("runs.csv", "summary.json"))
     begin_run(out, "summary.json")
     fields = ROW_FIELDS + (PERTURB_FIELDS if study.perturbed else [])
     own = executor is None

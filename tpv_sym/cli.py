@@ -144,7 +144,7 @@ def cmd_simulate(args) -> int:
             raise ParameterError("substeps", "--substeps needs --sample-rate (the sampled-data mode)")
         recorded = None
     fig_kw = _figure_options(args)
-    out = io.check_output_dir(args.out, "out")          # before any computation
+    out = io.check_output_dir(args.out, "out", files=("trajectory.csv", "params.json"))  # before computing
     io.begin_run(out, "params.json")                     # params.json is written last (io.py)
     try:
         result = simulate(**kw, progress=not args.quiet)
@@ -235,7 +235,7 @@ def cmd_montecarlo(args) -> int:
                   dist_scale_min=args.dist_scale[0], dist_scale_max=args.dist_scale[1],
                   sample_rate=args.sample_rate).validate()
     from .io import check_output_dir
-    check_output_dir(args.out, "out")                    # before any computation
+    check_output_dir(args.out, "out", files=("runs.csv", "summary.json"))   # before any computation
     workers, note = cap_workers(workers, study.n, args.executor)
     if note:
         print(note, file=sys.stderr)

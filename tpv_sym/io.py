@@ -105,10 +105,14 @@ def _why_not_writable(folder: Path) -> str | None:
     return None
 
 
-def check_output_dir(path, parameter: str = "out", create: bool = True) -> Path:
+def check_output_dir(path, parameter: str = "out", create: bool = True, files=()) -> Path:
     """Check, before any computation, that ``path`` is (or can be made) a writable
-    folder; create it if ``create``.  Raises ParameterError naming ``parameter``."""
+    folder, and that none of the ``files`` to be written in it is a directory; create it
+    if ``create``.  Raises ParameterError naming ``parameter``."""
     path = Path(path)
+    for name in files:
+        if (path / name).is_dir():
+            raise ParameterError(parameter, f"{str(path / name)!r} is a directory, so {name} cannot be written")
     if path.exists() and not path.is_dir():
         raise ParameterError(parameter, f"{str(path)!r} exists and is not a directory")
     anc = path
