@@ -154,3 +154,25 @@ def test_cache_without_a_home_directory(monkeypatch, tmp_path):
     monkeypatch.setattr(Path, "home", staticmethod(no_home))
     d = compiled.cache_dir()
     assert d.name == f"tpv_sym-cache-{os.getuid()}" and str(d).startswith(tempfile.gettempdir())
+
+
+FULL_DISK = textwrap.dedent("""
+    import resource, sys
+    resource.setrlimit(resource.RLIMIT_FSIZE, (500000, 500000))  # files above 500 kB fail: EFBIG
+    from tpv_sym.cli import main
+    sys.exit(main(["simulate", "--t-final", "6", "--out", sys.argv[1]]))   # 601 rows, ~560 kB
+""")
+
+
+def test_full_disk_while_writing(tmp_path):
+    """A write that fails half-way (RLIMIT_FSIZE stands in for a full disk: the same
+    OSError from write()) leaves the previous trajectory intact, no params.json, no
+    temporary file, and one line naming the file."""
+    assert cli.main(["simulate", "--t-final", "0.1", "--out", str(tmp_path)]) == 0      # 11 rows, ~10 kB
+    before = (tmp_path / "trajectory.csv").read_bytes()
+    p = subprocess.run([sys.executable, "-c", FULL_DISK, str(tmp_path)], capture_output=True, text=True)
+    assert p.returncode == 2, p.stderr[-800:]
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "trajectory.csv: File too large" in lines[0], p.stderr
+    assert (tmp_path / "trajectory.csv").read_bytes() == before
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["trajectory.csv"]
