@@ -2,7 +2,8 @@
 
 - ```python blocks are executed, each on its own, in a fresh interpreter;
 - ```c blocks are compiled with -std=c99 -Wall -Wextra -Wpedantic -Werror against
-  generated/ (with its sources linked in) and the program is run;
+  generated/ (with its sources linked in) and the program is run, under
+  AddressSanitizer and UBSan when the compiler has them;
 - ```sh blocks (also ```bash, ```shell) are run by bash -eo pipefail in a temporary
   folder holding a copy of generated/ and examples/ (so repository-relative commands
   work and nothing is written into the checkout), with this interpreter's bin/ first
@@ -21,6 +22,7 @@ import re
 import shutil
 import subprocess
 import sys
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +36,7 @@ LISTING = {"text", "toml", "json", "csv", "ini", "markdown"}
 SKIP = re.compile(r"^<!--\s*readme-test:\s*skip\s*\((?P<reason>.*)\)\s*-->\s*$")
 FENCE = re.compile(r"^```(?P<lang>[^`\s]*)\s*$")
 CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O1"]
+SANITIZE = ["-fsanitize=address,undefined", "-fno-sanitize-recover=undefined", "-fno-omit-frame-pointer"]
 TIMEOUT = 300
 
 
@@ -113,11 +116,22 @@ def _run_c(block, tmp):
     src = tmp / "block.c"
     src.write_text(block.code)
     exe = tmp / "block"
-    build = subprocess.run([cc, *CFLAGS, f"-I{GENERATED}", "-o", str(exe), str(src),
-                            *sorted(str(p) for p in GENERATED.glob("*.c")), "-lm"],
-                           capture_output=True, text=True, timeout=TIMEOUT)
-    assert build.returncode == 0, f"{block.id} does not compile strictly:\n{build.stderr[-4000:]}"
-    return subprocess.run([str(exe)], cwd=tmp, capture_output=True, text=True, timeout=TIMEOUT)
+
+    def build(extra):
+        return subprocess.run([cc, *CFLAGS, *extra, f"-I{GENERATED}", "-o", str(exe), str(src),
+                               *sorted(str(p) for p in GENERATED.glob("*.c")), "-lm"],
+                              capture_output=True, text=True, timeout=TIMEOUT)
+
+    strict = build([])
+    assert strict.returncode == 0, f"{block.id} does not compile strictly:\n{strict.stderr[-4000:]}"
+    # run it under AddressSanitizer/UBSan when the toolchain has them: a buffer sized for an
+    # older layout (e.g. ref[12] after ref grew) compiles cleanly but writes out of bounds
+    if build(SANITIZE).returncode != 0:
+        warnings.warn(f"{block.id}: {cc} has no {' '.join(SANITIZE)}; run without sanitizers")
+        assert build([]).returncode == 0
+    return subprocess.run([str(exe)], cwd=tmp, capture_output=True, text=True, timeout=TIMEOUT,
+                          env={**os.environ, "ASAN_OPTIONS": "detect_leaks=0",
+                               "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1"})
 
 
 def _run_sh(block, tmp):
