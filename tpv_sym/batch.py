@@ -32,7 +32,7 @@ from .params import ParameterError, Params
 
 ROW_FIELDS = ["index", "seed", "p0x", "p0y", "p0z", "v0x", "v0y", "v0z", "q0x", "q0y", "q0z", "q0w",
               "status", "reason", "t_fail", "t_conv", "final_error", "max_F_over_Um", "min_kappa1",
-              "min_kappa2", "wall_s"]
+              "min_kappa2", "wall_s", "max_T", "max_Gamma"]
 PERTURB_FIELDS = ["m", "Jx", "Jy", "Jz", "dist_scale"]
 
 
@@ -116,12 +116,16 @@ def run_one(study: Study, index: int) -> dict:
     except ParameterError as e:         # e.g. a scaled disturbance breaking Assumption 2
         row = _row(spec, "rejected", e.parameter, None, None, math.nan, math.nan, math.nan, math.nan,
                    time.perf_counter() - t0)
+        row.update({"max_T": math.nan, "max_Gamma": math.nan})
         return row
     F = r.signals["F"]
     row = _row(spec, r.status, r.reason_code if r.status != "converged" else "",
                float(r.t[-1]) if r.status == "failed" else None, r.t_conv, float(r.p_tilde_norm[-1]),
                float(np.max(np.abs(F)) / params.Um), float(np.min(r.state("kappa1"))),
                float(np.min(r.state("kappa2"))), time.perf_counter() - t0)
+    # control effort: peak thrust T (63) and peak ||Gamma|| (44) over the run
+    row.update({"max_T": float(np.max(r.signals["T"])),
+                "max_Gamma": float(np.max(np.linalg.norm(r.signals["Gamma"], axis=1)))})
     if study.perturbed:
         row.update({"m": spec["m"], "Jx": spec["J"][0], "Jy": spec["J"][1], "Jz": spec["J"][2],
                     "dist_scale": spec["dist_scale"]})

@@ -89,9 +89,9 @@ def _refuse_with(args, name: str, flag: str, why: str, others) -> None:
             raise ParameterError(name, f"--{o.replace('_', '-')} cannot be combined with {flag}: {why}")
 
 
-def _load_overrides(path) -> Params:
-    """--params: a TOML/JSON file of parameter overrides of the Section 5 values."""
-    params = Params.load(path)
+def _load_overrides(path, base: Params | None = None) -> Params:
+    """--params: a TOML/JSON file of parameter overrides of the Section 5 values (or of ``base``)."""
+    params = Params.load(path, base=base)
     if str(path).lower().endswith(".json"):
         import json
         try:
@@ -102,6 +102,18 @@ def _load_overrides(path) -> Params:
             print(f"tpv-sym: note: --params takes only the parameters of {path}; "
                   f"--replay {path} repeats that run exactly (x0, seed, horizon, settings)", file=sys.stderr)
     return params
+
+
+def _params(args) -> Params:
+    """The parameters of a subcommand: --preset (default section5, the paper's values), then
+    the overrides of --params on top."""
+    base = Params.preset(args.preset)
+    return _load_overrides(args.params, base) if getattr(args, "params", None) else base
+
+
+def _add_preset(p):
+    p.add_argument("--preset", default="section5",
+                   help="named parameter set (tpv_sym/presets/*.toml; default section5 = the paper's values)")
 
 
 def cmd_simulate(args) -> int:
@@ -120,7 +132,7 @@ def cmd_simulate(args) -> int:
         recorded = recorded_trajectory(src)
     else:
         _refuse_with(args, "seed", "--x0", "--seed draws x(0), --x0 gives it", ("seed",) if args.x0 else ())
-        params = _load_overrides(args.params) if args.params else Params()
+        params = _params(args)
         if args.nu_eps is not None:
             params = params.replace(nu_eps=args.nu_eps)
         if args.shortest_rotation:
@@ -172,7 +184,7 @@ def cmd_simulate(args) -> int:
 def cmd_codegen(args) -> int:
     from .codegen import generate
 
-    paths = generate(args.out)
+    paths = generate(args.out, preset=args.preset)
     for p in paths:
         print(f"wrote {p}")
     return 0
@@ -195,9 +207,10 @@ def cmd_verify(args) -> int:
     for name in ("out", "markdown"):                     # before any computation
         if getattr(args, name):
             check_output_file(getattr(args, name), name)
+    params = Params.preset(args.preset).replace(nu_eps=0.0) if args.preset else None
     try:
         entries = verify.run(samples=args.samples, seed=args.seed, progress=not args.quiet, method=args.method,
-                             budget=args.budget)
+                             budget=args.budget, params=params)
     except KeyboardInterrupt as e:      # show what was checked; no report: an incomplete one is not one
         done = getattr(e, "entries", [])
         if done:
@@ -227,7 +240,7 @@ def cmd_montecarlo(args) -> int:
                              "address has its own workers")
     workers = 2 if args.workers is None else args.workers
     fig_kw = _figure_options(args)
-    params = _load_overrides(args.params) if args.params else Params()
+    params = _params(args)
     if args.shortest_rotation:
         params = params.replace(shortest_rotation=1.0)
     study = Study(n=args.n, seed=args.seed, t_final=args.t_final, params=params, p0_box=args.p0_box,
@@ -339,9 +352,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="out", metavar="DIR", help="output directory (default ./out)")
     _add_figure_options(s, "Figs. 2-8")
     s.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    _add_preset(s)
     s.set_defaults(func=cmd_simulate)
     c = sub.add_parser("codegen", help="write the C99 controller, plant, reference and parameters")
     c.add_argument("--out", default="generated", help="output directory (default ./generated)")
+    _add_preset(c)
     c.set_defaults(func=cmd_codegen)
     mc = sub.add_parser("montecarlo", help="batch study over the Section 5 initial-condition distribution")
     mc.add_argument("--n", type=int, required=True, help="number of runs")
@@ -370,6 +385,7 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--out", default="mc", help="output directory (default ./mc)")
     _add_figure_options(mc, "the region of attraction and the t_conv histogram")
     mc.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    _add_preset(mc)
     mc.set_defaults(func=cmd_montecarlo)
     v = sub.add_parser("verify", help="check the paper's identities and inequalities on the symbolic model")
     v.add_argument("--out", default="report.json", help="JSON report (default report.json; '' for none)")
@@ -383,7 +399,11 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--budget", type=float, default=VERIFY_BUDGET,
                    help=f"CPU seconds per entry for the interval prover and the 113-bit evaluation (default {VERIFY_BUDGET:g})")
     v.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    v.add_argument("--preset", default=None,
+                   help="check the inequalities with a preset's gains (default: the Section 5 gains)")
     v.set_defaults(func=cmd_verify)
+    from .tune_cli import add_parser as _add_tune
+    _add_tune(sub, _add_preset)
     return ap
 
 

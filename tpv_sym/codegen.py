@@ -236,8 +236,8 @@ def _silence_unused(src: str) -> str:
     return _RELEASE.sub(r"\1  (void)mem;\n", src)
 
 
-def _params_header() -> str:
-    p = Params()
+def _params_header(preset: str = "section5") -> str:
+    p = Params.preset(preset)
     vals = p.controller_vector()
     x0 = initial_state(DEFAULT_SEED)
     lines = [
@@ -248,6 +248,11 @@ def _params_header() -> str:
         " * is the paper's extraction (64), 1 the yaw extension (see tpv_controller.h).",
         " * Regenerate with: " + REGENERATE,
         " */",
+    ] + ([] if preset == "section5" else [
+        f"/* PRESET {preset!r} (tpv_sym/presets/{preset}.toml, written by `tpv-sym codegen --preset {preset}`):",
+        " * tpv_par_default holds these gains, NOT the paper's Section 5 values; how they were found",
+        " * and what they achieved on held-out draws is in the preset file's header:",
+    ] + [" *   " + ln.lstrip("# ").rstrip() for ln in _preset_header(preset)] + [" */"]) + [
         "#ifndef TPV_PARAMS_H",
         "#define TPV_PARAMS_H",
         "",
@@ -257,7 +262,9 @@ def _params_header() -> str:
     lines += [f"#define TPV_N_PAR {NPAR}", f"#define TPV_NX {NX}", f"#define TPV_NXC {NXC}",
               f"#define TPV_NREF {NREF}",
               f"#define TPV_NPLANT_PAR {NPLANT_PAR}", "",
-              "/* Section 5 values of par (nu_eps as in tpv_sym.Params; set it to 0 for the exact law). */",
+              ("/* Section 5 values of par (nu_eps as in tpv_sym.Params; set it to 0 for the exact law). */"
+               if preset == "section5" else
+               f"/* Values of par from the preset {preset!r} (nu_eps as in tpv_sym.Params; 0 is the exact law). */"),
               "static const double tpv_par_default[TPV_N_PAR] = {"]
     lines += [f"  {float(v)!r}, /* {n} */" for n, v in zip(CONTROLLER_PARAMS, vals)]
     lines += ["};", "", "/* Section 5 plant: m, J (diagonal), g. */",
@@ -333,13 +340,21 @@ def write_sampled(out_dir) -> Path:
     return _write_stem(out, "tpv_sampled", exported_functions()["tpv_sampled"])[0]
 
 
-def generate(out_dir) -> list[Path]:
-    """Write the C sources, headers, tpv_params.h and Makefile into out_dir."""
+def _preset_header(preset: str) -> list[str]:
+    from importlib import resources
+    text = resources.files("tpv_sym.presets").joinpath(f"{preset}.toml").read_text()
+    return [ln.replace("*/", "* /") for ln in text.splitlines() if ln.startswith("#")]
+
+
+def generate(out_dir, preset: str = "section5") -> list[Path]:
+    """Write the C sources, headers, tpv_params.h and Makefile into out_dir.  ``preset``
+    (default the paper's Section 5 values) sets the values of tpv_par_default and xc(0)."""
     from .io import atomic_write, check_output_dir
+    Params.preset(preset)                        # unknown name: ParameterError before writing
     out = check_output_dir(out_dir, "out")
     written = []
     for stem, funs in exported_functions().items():
         written += _write_stem(out, stem, funs)
-    atomic_write(out / "tpv_params.h", _params_header())
+    atomic_write(out / "tpv_params.h", _params_header(preset))
     atomic_write(out / "Makefile", _MAKEFILE)
     return written + [out / "tpv_params.h", out / "Makefile"]

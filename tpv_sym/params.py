@@ -133,7 +133,46 @@ class Params:
         return dataclasses.replace(self, **changes)
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Params":
+    def presets(cls) -> list[str]:
+        """Names of the shipped presets (tpv_sym/presets/*.toml); 'section5' is the paper's values."""
+        from importlib import resources
+        return sorted(p.name[:-5] for p in resources.files("tpv_sym.presets").iterdir() if p.name.endswith(".toml"))
+
+    @classmethod
+    def preset(cls, name: str) -> "Params":
+        """The shipped preset ``name`` (see presets(); each file's header says how it was found)."""
+        from importlib import resources
+        names = cls.presets()
+        if name not in names:
+            raise ParameterError("preset", f"unknown preset {name!r} (known: {', '.join(names)})")
+        return cls.load_text(resources.files("tpv_sym.presets").joinpath(f"{name}.toml").read_text(), ".toml",
+                             f"preset {name}")
+
+    @classmethod
+    def load_text(cls, text: str, suffix: str, what: str = "params", base: "Params | None" = None) -> "Params":
+        if suffix == ".toml":
+            try:
+                import tomllib
+            except ModuleNotFoundError:  # Python 3.10
+                import tomli as tomllib
+            try:
+                data = tomllib.loads(text)
+            except tomllib.TOMLDecodeError as e:
+                raise ParameterError("params", f"{what}: not valid TOML ({e})") from None
+        else:
+            try:
+                data = json.loads(text)
+            except json.JSONDecodeError as e:
+                raise ParameterError("params", f"{what}: not valid JSON ({e})") from None
+        if isinstance(data, dict) and "params" in data and isinstance(data["params"], dict):
+            data = data["params"]   # accept a params.json written by `tpv-sym simulate`
+        if not isinstance(data, dict):
+            raise ParameterError("params", f"{what}: expected a table of parameter names")
+        return cls.from_dict(data, base=base)
+
+    @classmethod
+    def from_dict(cls, d: dict, base: "Params | None" = None) -> "Params":
+        """Parameters from a dict of overrides: of the Section 5 values, or of ``base``."""
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(d) - names)
         if unknown:
@@ -147,11 +186,11 @@ class Params:
             else:
                 v = _number(k, v)
             kw[k] = v
-        return cls(**kw)
+        return dataclasses.replace(base, **kw) if base is not None else cls(**kw)
 
     @classmethod
-    def load(cls, path) -> "Params":
-        """Read a .toml or .json file of parameter overrides."""
+    def load(cls, path, base: "Params | None" = None) -> "Params":
+        """Read a .toml or .json file of parameter overrides (of Section 5, or of ``base``)."""
         path = Path(path)
         kind = path.suffix.lower()
         if kind not in (".toml", ".json"):
@@ -189,7 +228,7 @@ class Params:
                                  f"got a {type(data).__name__}")
         if "params" in data and isinstance(data["params"], dict):
             data = data["params"]   # accept a params.json written by `tpv-sym simulate`
-        return cls.from_dict(data)
+        return cls.from_dict(data, base=base)
 
     @classmethod
     def for_vehicle(cls, mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,

@@ -320,3 +320,81 @@ def write_study_figures(runs_csv, out_dir, study=None, fmt: str = "png", dpi: fl
 
     check_figure_options(fmt, dpi)
     return _save_all(make_study_figures(read_runs(runs_csv), study), out_dir, fmt, dpi)
+
+
+def _roa_points(rows, P):
+    """(||p~(0)||, ||v~(0)||, rotation to eta_tilde = +1 [deg], outcome label) of batch rows."""
+    import casadi as ca
+    import numpy as np
+
+    from . import quaternion as quat
+    from .extraction import desired_attitude
+    from .reference import helix
+    r0 = helix().evaluate([0.0])[0]
+    pt = np.array([[float(r[k]) for k in ("p0x", "p0y", "p0z")] for r in rows]) - r0[0:3]
+    vt = np.array([[float(r[k]) for k in ("v0x", "v0y", "v0z")] for r in rows]) - r0[3:6]
+    q = np.array([[float(r[k]) for k in ("q0x", "q0y", "q0z", "q0w")] for r in rows])
+    Qd0 = desired_attitude(P.Um * np.tanh(np.array(P.u0) / P.Um), P.g)      # Q_d(0) from F(0) = f(u0) (64)
+    eta_t = np.array([float(quat.product(quat.inverse(Qd0), ca.DM(qi))[3]) for qi in q])
+    turn = np.degrees(2 * np.arccos(np.clip(eta_t, -1, 1)))
+    label = np.array(["converged" if r["status"] == "converged" else (r["reason"] or r["status"]) for r in rows])
+    return np.linalg.norm(pt, axis=1), np.linalg.norm(vt, axis=1), turn, label
+
+
+def write_roa_comparison(runs_csvs, titles, params, path) -> Path:
+    """Region-of-attraction figures of montecarlo side by side (one column per parameter set,
+    the same draws): outcome against (||p~(0)||, ||v~(0)||) and against the initial rotation."""
+    from .batch import read_runs
+    fig, axes = plt.subplots(2, len(runs_csvs), figsize=(5.5 * len(runs_csvs), 8.5), squeeze=False)
+    for j, (csv_path, title, P) in enumerate(zip(runs_csvs, titles, params)):
+        rows = read_runs(csv_path)
+        pn, vn, turn, label = _roa_points(rows, P)
+        a1, a2 = axes[0, j], axes[1, j]
+        for lab in sorted(set(label)):
+            m = label == lab
+            kw = dict(s=8, color=REASON_COLORS.get(lab, "gray"), label=f"{lab} ({m.sum()})")
+            a1.scatter(pn[m], vn[m], **kw)
+            a2.scatter(turn[m], vn[m], **kw)
+        conv = int((label == "converged").sum())
+        a1.set_title(f"{title}: {conv}/{len(rows)} converge", fontsize=10)
+        a1.set_xlabel("||p~(0)|| [m]"); a1.set_ylabel("||v~(0)|| [m/s]")
+        a2.set_xlabel("rotation to eta_tilde = +1 [deg]"); a2.set_ylabel("||v~(0)|| [m/s]")
+        for a in (a1, a2):
+            a.grid(True, alpha=0.3)
+        a1.legend(fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=100); plt.close(fig)
+    return path
+
+
+def write_pareto(trial_rows, path, best=None) -> Path:
+    """The search's trials: converged fraction against median t_conv, coloured by how close
+    F comes to its box (max |F_i|/Um); pruned trials (first draws all failed) as grey crosses at their fraction 0."""
+    import numpy as np
+    done = [r for r in trial_rows if r["state"] == "COMPLETE"]
+    pruned = [r for r in trial_rows if r["state"] == "PRUNED"]
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+    if done:
+        f = np.array([r["converged_fraction"] for r in done], float)
+        t = np.array([r["t_conv_q50"] for r in done], float)
+        e = np.array([r["max_F_over_Um"] for r in done], float)
+        sc = ax.scatter(t, 100 * f, c=e, cmap="viridis", s=22)
+        fig.colorbar(sc, ax=ax, label="effort: max |F_i|/Um over the draws")
+        for r in done:
+            if r["number"] == 0 or f"trial{r['number']}" == best:
+                ax.annotate("section5 (trial 0)" if r["number"] == 0 else f"chosen: trial {r['number']}",
+                            (r["t_conv_q50"], 100 * r["converged_fraction"]), fontsize=8,
+                            xytext=(5, -12 if r["number"] == 0 else 5), textcoords="offset points")
+    if pruned:
+        ax.scatter([r["t_conv_q50"] for r in pruned], [100 * r["converged_fraction"] for r in pruned],
+                   marker="x", color="gray", s=14, label=f"pruned ({len(pruned)})")
+        ax.legend(fontsize=8, loc="lower right")
+    ax.set_xlabel("median t_conv of the converged runs [s] (the horizon if none)")
+    ax.set_ylabel("converged fraction of the search draws [%]")
+    ax.set_title("tpv-sym tune: trials (search draws, short horizon)")
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110); plt.close(fig)
+    return path

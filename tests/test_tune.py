@@ -1,0 +1,172 @@
+"""tpv-sym tune (issue #9): the search plumbing, held-out seeds, presets, Ctrl-C and resume."""
+import csv
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tpv_sym import Params
+from tpv_sym.cli import main
+from tpv_sym.params import ParameterError
+
+optuna = pytest.importorskip("optuna")
+from tpv_sym.tune import TuneConfig, run, wilson  # noqa: E402
+
+TINY = dict(n_trials=3, draws=2, horizon=1.0, prune_after=0, startup_trials=2, validate_draws=2,
+            validate_horizon=1.0, validate_seed=500, theory_samples=20)
+
+
+def _trials(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_tiny_search_end_to_end(tmp_path):
+    from tpv_sym.batch import make_executor, close_executor
+    cfg = TuneConfig(out=str(tmp_path / "t"), law="variant", preset_name="tiny", **TINY)
+    ex = make_executor("process", 2)
+    try:
+        s = run(cfg, ex, progress=False, command="tpv-sym tune (test)")
+    finally:
+        close_executor(ex)
+    out = Path(cfg.out)
+    rows = _trials(out / "trials.csv")
+    assert len(rows) == 3 and [r["number"] for r in rows] == ["0", "1", "2"]
+    # trial 0 is the paper's gains (the reference point of the front)
+    assert float(rows[0]["k1"]) == 4.0 and float(rows[0]["kq"]) == 5.0
+    assert all(r["state"] == "COMPLETE" and int(r["n_draws"]) == 2 for r in rows)
+    # on a 1 s horizon nothing converges, and every run has a reason
+    assert all(float(r["converged_fraction"]) == 0.0 and r["failures"] for r in rows)
+    assert s["best"].startswith("trial") and not s["interrupted"]
+    v = s["validation"]
+    assert set(v) == {"section5", s["best"]}
+    for name in v:
+        for dist in ("section5", "wide"):
+            r = v[name][dist]
+            assert r["n_draws"] == 2 and r["unexplained_failures"] == 0
+            assert sum(r["failures"].values()) + r["converged"] == 2
+    assert v["section5"]["section5"]["seeds"] == [500, 502] and v["section5"]["wide"]["seeds"] == [502, 504]
+    assert s["targets"]["section5_99pct"]["met"] is False           # measured, not assumed
+    assert (out / "pareto.png").stat().st_size > 0 and (out / "region_of_attraction_section5.png").is_file()
+    preset = (out / "preset_tiny.toml").read_text()
+    assert "# Command: tpv-sym tune (test)" in preset and "shortest_rotation = 1.0" in preset
+    P = Params.load(out / "preset_tiny.toml")
+    assert P.shortest_rotation == 1.0 and P.validate()
+    th = s["theory"][s["best"]]
+    assert {"Thm 1", "35-39", "33 (corrected)", "k3_corrected_39"} <= set(th)
+    assert json.loads((out / "summary.json").read_text())["best"] == s["best"]
+
+
+def test_held_out_seeds_are_disjoint():
+    cfg = TuneConfig().validate()
+    search, val, wide = set(cfg.search_seeds()), set(cfg.validation_seeds()), set(cfg.wide_seeds())
+    assert len(val) >= 1000 and len(wide) >= 1000
+    assert not (search & val) and not (search & wide) and not (val & wide)
+    with pytest.raises(ParameterError, match="overlap"):
+        TuneConfig(draws=24, validate_seed=10).validate()
+    with pytest.raises(ParameterError, match="overlap"):
+        TuneConfig(search_seed=1_000_500).validate()
+
+
+def test_bad_options_name_the_parameter(tmp_path, capsys):
+    assert main(["tune", "--out", str(tmp_path), "--bound", "k1=3"]) == 2
+    assert "bound" in capsys.readouterr().err
+    assert main(["tune", "--out", str(tmp_path), "--bound", "nope=1:2"]) == 2
+    assert main(["tune", "--out", str(tmp_path), "--draws", "0"]) == 2
+    assert main(["tune", "--out", str(tmp_path), "--preset", "nope"]) == 2
+    assert "preset" in capsys.readouterr().err
+
+
+def test_wilson_interval():
+    lo, hi = wilson(990, 1000)
+    assert 0.981 < lo < 0.99 < hi < 0.996
+    assert wilson(0, 10)[0] == 0.0 and wilson(10, 10)[1] == pytest.approx(1.0)
+
+
+# ---- presets --------------------------------------------------------------------------
+def test_presets_load_in_python():
+    names = Params.presets()
+    assert "section5" in names
+    assert Params.preset("section5") == Params()
+    for name in names:
+        P = Params.preset(name).validate()
+        if name != "section5":
+            assert P != Params()
+            text = (Path(__file__).parents[1] / "tpv_sym" / "presets" / f"{name}.toml").read_text()
+            assert "# Command: tpv-sym tune" in text and "held-out" in text.lower()
+    with pytest.raises(ParameterError, match="unknown preset"):
+        Params.preset("no_such_preset")
+
+
+@pytest.mark.parametrize("name", Params.presets())
+def test_preset_on_the_cli(tmp_path, name):
+    assert main(["simulate", "--preset", name, "--t-final", "0.05", "--out", str(tmp_path / "s")]) == 0
+    saved = json.loads((tmp_path / "s" / "params.json").read_text())["params"]
+    assert Params.from_dict(saved) == Params.preset(name)
+
+
+def test_preset_over_params_file(tmp_path):
+    f = tmp_path / "p.toml"
+    f.write_text("k2 = 2.5\n")
+    name = Params.presets()[-1]
+    P = Params.load(f, base=Params.preset(name))
+    assert P.k2 == 2.5 and P.kq == Params.preset(name).kq
+
+
+def test_codegen_preset(tmp_path):
+    name = next((n for n in Params.presets() if n != "section5"), None)
+    if name is None:
+        pytest.skip("no tuned preset shipped yet")
+    assert main(["codegen", "--preset", name, "--out", str(tmp_path / "g")]) == 0
+    h = (tmp_path / "g" / "tpv_params.h").read_text()
+    ref = (Path(__file__).parents[1] / "generated" / "tpv_params.h").read_text()
+    assert h != ref and f"PRESET '{name}'" in h and "NOT the paper's Section 5 values" in h
+    P = Params.preset(name)
+    assert f"  {P.kq!r}, /* kq */" in h and f"  {P.k1!r}, /* k1 */" in h
+    # the committed generated/ stays section5
+    assert f"  {Params().kq!r}, /* kq */" in ref
+    for stem in ("tpv_controller.c", "tpv_plant.c"):
+        assert (tmp_path / "g" / stem).read_text() == (Path(__file__).parents[1] / "generated" / stem).read_text()
+
+
+# ---- Ctrl-C keeps the trials, a rerun resumes -----------------------------------------
+def test_sigint_keeps_trials_and_resume_continues(tmp_path):
+    out = tmp_path / "t"
+    args = [sys.executable, "-m", "tpv_sym", "tune", "--out", str(out), "--draws", "2", "--horizon", "0.3",
+            "--prune-after", "0", "--startup-trials", "50", "--validate-top", "0", "--quiet", "--workers", "1"]
+    proc = subprocess.Popen(args + ["--trials", "200"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    db = f"sqlite:///{out / 'optuna.db'}"
+    deadline = time.time() + 60
+    n = 0
+    while time.time() < deadline and n < 2:
+        time.sleep(0.5)
+        if (out / "optuna.db").exists():
+            try:
+                n = sum(t.state.name == "COMPLETE" for t in optuna.load_study(study_name="tpv_tune", storage=db).trials)
+            except Exception:
+                n = 0
+    assert n >= 2, "no trial finished"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["interrupted"] is True
+    first = _trials(out / "trials.csv")
+    done = [r for r in first if r["state"] == "COMPLETE"]
+    assert len(done) >= 2
+    target = len(done) + 2
+    r = subprocess.run(args + ["--trials", str(target)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    again = _trials(out / "trials.csv")
+    done2 = [r for r in again if r["state"] == "COMPLETE"]
+    assert len(done2) == target
+    # the finished trials of the first run are kept as they were
+    keep = ("number", "k1", "kq", "converged_fraction")
+    assert [{k: r[k] for k in keep} for r in done] == [{k: r[k] for k in keep} for r in done2[:len(done)]]
+    # a different search on the same folder is refused, not mixed in
+    r = subprocess.run(args + ["--draws", "3", "--trials", "1"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "other settings" in r.stderr
