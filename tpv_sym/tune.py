@@ -645,7 +645,7 @@ def markdown_table(summary: dict, names: dict | None = None) -> str:
                          f"| {r['converged']}/{r['n_draws']} = {100 * r['converged_fraction']:.1f} % "
                          f"[{100 * lo:.1f}, {100 * hi:.1f}] "
                          f"| {r['t_conv_q50']:.2f} s | {r['t_conv_q95']:.2f} s |" if conv else
-                         f"| {names.get(name, name)} | {dist} | 0/{r['n_draws']} | – | – |")
+                         f"| {names.get(name, name)} | {'Section 5' if dist == 'section5' else 'wide'} | 0/{r['n_draws']} | – | – |")
             lines[-1] += (f" {r['peak_T_converged']:.3g} N | {r['peak_Gamma_converged']:.3g} N m | {fails} |"
                           if conv else f" – | – | {fails} |")
     return "\n".join(lines)
