@@ -67,7 +67,7 @@ class TuneConfig:
     """Every bound, prior and budget of a search (the CLI options of ``tpv-sym tune``)."""
 
     out: str = "tune"
-    n_trials: int = 60               # finished (complete or pruned) trials of the study
+    n_trials: int = 24               # finished (complete or pruned) trials of the study
     draws: int = 24                  # initial conditions per trial (the same for every trial)
     horizon: float = 40.0            # s, search horizon (convergence = ||p~|| < 5 cm until then)
     prune_after: int = 6             # prune a trial whose first prune_after draws all fail (0: never)
@@ -366,7 +366,10 @@ def validate_one(cfg: TuneConfig, name: str, P: Params, wide: bool, executor, pr
                 and s.get("runs") == study.n and s.get("study", {}).get("t_final") == study.t_final:
             return _validated(folder, s, study)
     s = run_study(study, folder, executor, progress=progress)
-    return _validated(folder, s, study)
+    v = _validated(folder, s, study)
+    if v["interrupted"]:            # montecarlo kept its finished rows; stop here (the pool is gone)
+        raise KeyboardInterrupt
+    return v
 
 
 def _validated(folder, summary, study) -> dict:
@@ -411,8 +414,7 @@ def run(cfg: TuneConfig, executor=None, progress=True, command: str | None = Non
         cands = [(f"trial{t.number}", cfg.base_params().replace(**_trial_changes(t, cfg)), t) for t in best]
         val = summary["validation"]
         try:
-            val[base_name] = {"section5": validate_one(cfg, base_name, Params.preset(base_name), False, executor,
-                                                       progress)}
+            val[base_name] = {}
             for name, P, t in cands:
                 v = validate_one(cfg, name, P, False, executor, progress)
                 lo, hi = wilson(t.user_attrs["converged"], t.user_attrs["n_draws"])
@@ -423,10 +425,15 @@ def run(cfg: TuneConfig, executor=None, progress=True, command: str | None = Non
                 chosen = max(cands, key=lambda c: (val[c[0]]["section5"]["converged_fraction"],
                                                    -val[c[0]]["section5"]["t_conv_q50"]))
                 summary["best"] = chosen[0]
+                # the best first (its figures are the ones the targets are about), then the
+                # paper's gains on the same draws
+                if cfg.wide:
+                    val[chosen[0]]["wide"] = validate_one(cfg, chosen[0], chosen[1], True, executor, progress)
+                val[base_name]["section5"] = validate_one(cfg, base_name, Params.preset(base_name), False,
+                                                          executor, progress)
                 if cfg.wide:
                     val[base_name]["wide"] = validate_one(cfg, base_name, Params.preset(base_name), True,
                                                           executor, progress)
-                    val[chosen[0]]["wide"] = validate_one(cfg, chosen[0], chosen[1], True, executor, progress)
                 summary["targets"] = targets(val[chosen[0]], val[base_name])
                 write_preset(out / f"preset_{cfg.preset_name}.toml", cfg, chosen[1], val[chosen[0]],
                              val[base_name], command, chosen[0])
@@ -434,6 +441,7 @@ def run(cfg: TuneConfig, executor=None, progress=True, command: str | None = Non
             summary["interrupted"] = True
         if any(v.get(k, {}).get("interrupted") for v in val.values() for k in ("section5", "wide")):
             summary["interrupted"] = True
+        val = summary["validation"] = {k: v for k, v in val.items() if v.get("section5")}
         summary["theory"] = {name: theory_conditions(Params.preset(base_name) if name == base_name else
                                                      cfg.base_params().replace(**val[name]["params"]),
                                                      val[name], cfg.theory_samples) for name in val}
