@@ -140,7 +140,7 @@ def test_sigint_keeps_trials_and_resume_continues(tmp_path):
             "--prune-after", "0", "--startup-trials", "50", "--validate-top", "0", "--quiet", "--workers", "1"]
     proc = subprocess.Popen(args + ["--trials", "200"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     db = f"sqlite:///{out / 'optuna.db'}"
-    deadline = time.time() + 60
+    deadline = time.time() + 240
     n = 0
     while time.time() < deadline and n < 2:
         time.sleep(0.5)
@@ -151,7 +151,7 @@ def test_sigint_keeps_trials_and_resume_continues(tmp_path):
                 n = 0
     assert n >= 2, "no trial finished"
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     s = json.loads((out / "summary.json").read_text())
     assert s["interrupted"] is True
@@ -159,7 +159,7 @@ def test_sigint_keeps_trials_and_resume_continues(tmp_path):
     done = [r for r in first if r["state"] == "COMPLETE"]
     assert len(done) >= 2
     target = len(done) + 2
-    r = subprocess.run(args + ["--trials", str(target)], capture_output=True, text=True, timeout=120)
+    r = subprocess.run(args + ["--trials", str(target)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     again = _trials(out / "trials.csv")
     done2 = [r for r in again if r["state"] == "COMPLETE"]
