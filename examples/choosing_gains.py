@@ -72,6 +72,8 @@ def main(argv=None):
     ap.add_argument("sets", nargs="+", metavar="NAME=FOLDER[,FOLDER...]")
     ap.add_argument("--figure", default=None, help="region-of-attraction comparison of the given folders")
     ap.add_argument("--json", default=None, help="also write the merged figures as JSON")
+    ap.add_argument("--figure-same-seeds", action="store_true",
+                    help="the figure shows only the seeds every set has (the same draws side by side)")
     args = ap.parse_args(argv)
     print("| preset | distribution | converged [95 % Wilson CI] | t_conv median | t_conv q95 | peak T | peak ‖Γ‖ "
           "| failures by reason |\n|---|---|---|---|---|---|---|---|")
@@ -92,6 +94,9 @@ def main(argv=None):
 
         from tpv_sym.batch import ROW_FIELDS
         from tpv_sym.plots import write_roa_comparison
+        if args.figure_same_seeds:
+            common = set.intersection(*({r["seed"] for r in f[3]} for f in fig))
+            fig = [(f[0], f[1], f[2], [r for r in f[3] if r["seed"] in common]) for f in fig]
         with tempfile.TemporaryDirectory() as tmp:
             paths = []
             for i, (_, name, P, rows) in enumerate(fig):

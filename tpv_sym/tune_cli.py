@@ -65,7 +65,8 @@ def add_parser(sub, add_preset):
     t.add_argument("--v0-box", type=float, default=d.v0_box, help="search v(0) in [-B, B]^3 (default 2)")
     t.add_argument("--perturb-mass", type=float, default=0.0, help="as in montecarlo (default 0)")
     t.add_argument("--perturb-inertia", type=float, default=0.0, help="as in montecarlo (default 0)")
-    t.add_argument("--dist-scale", type=float, nargs=2, default=(1.0, 1.0), metavar=("MIN", "MAX"))
+    t.add_argument("--dist-scale", type=float, nargs=2, default=(1.0, 1.0), metavar=("MIN", "MAX"),
+                   help="search with b and d scaled by U[MIN, MAX], as in montecarlo (default 1 1)")
     t.add_argument("--validate-top", type=int, default=d.validate_top,
                    help=f"best trials validated on held-out draws (default {d.validate_top}; 0 none)")
     t.add_argument("--validate-draws", type=int, default=d.validate_draws,
@@ -77,7 +78,8 @@ def add_parser(sub, add_preset):
     t.add_argument("--preset-name", default=d.preset_name, help="name of the preset file written (default tuned)")
     add_preset(t)
     t.add_argument("--workers", type=int, default=2, help="parallel workers (default 2)")
-    t.add_argument("--executor", choices=["process", "dask"], default="process")
+    t.add_argument("--executor", choices=["process", "dask"], default="process",
+                   help="where the trials' runs go: local processes (default) or Dask, as in montecarlo")
     t.add_argument("--scheduler", default=None, help="Dask scheduler address (default: a LocalCluster)")
     t.add_argument("--quiet", action="store_true", help="no progress on stderr")
     t.set_defaults(func=cmd_tune)
