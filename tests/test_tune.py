@@ -57,7 +57,7 @@ def test_tiny_search_end_to_end(tmp_path):
     P = Params.load(out / "preset_tiny.toml")
     assert P.shortest_rotation == 1.0 and P.validate()
     th = s["theory"][s["best"]]
-    assert {"Thm 1", "35-39", "33 (corrected)", "k3_corrected_39"} <= set(th)
+    assert {"Thm 1", "39", "33 (corrected)", "k3_corrected_39"} <= set(th)
     assert json.loads((out / "summary.json").read_text())["best"] == s["best"]
 
 

@@ -490,7 +490,7 @@ def targets(best: dict, paper: dict) -> dict:
     }
 
 
-THEOREM_ENTRIES = ("Thm 1", "35-39", "33 (corrected)", "48-52", "53-54")
+THEOREM_ENTRIES = ("Thm 1", "39", "35-39", "33 (corrected)", "48-52", "53-54")
 
 
 def theory_conditions(P: Params, val: dict, samples: int = 1000, seed: int = 0) -> dict:
