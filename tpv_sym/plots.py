@@ -383,7 +383,7 @@ def write_pareto(trial_rows, path, best=None) -> Path:
         fig.colorbar(sc, ax=ax, label="effort: max |F_i|/Um over the draws")
         for r in done:
             if r["number"] == 0 or f"trial{r['number']}" == best:
-                ax.annotate("section5 (trial 0)" if r["number"] == 0 else f"chosen: trial {r['number']}",
+                ax.annotate("trial 0: the base preset's gains" if r["number"] == 0 else f"chosen: trial {r['number']}",
                             (r["t_conv_q50"], 100 * r["converged_fraction"]), fontsize=8,
                             xytext=(5, -12 if r["number"] == 0 else 5), textcoords="offset points")
     if pruned:
