@@ -94,13 +94,13 @@ def main():
     with tempfile.TemporaryDirectory() as cache:          # cold start: an empty cache
         os.environ["TPV_SYM_CACHE"] = cache
         t0 = time.perf_counter()
-        cold = simulate(P, x0=x0, t_final=args.t_final)
+        cold = simulate(P, x0=x0, t_final=args.t_final, native=False)
         cold_total = time.perf_counter() - t0
         warm_runs = []
         for _ in range(args.reps):
             simulate_module._INTEGRATOR_CACHE.clear()      # as a new process: load the library from disk
             t0 = time.perf_counter()
-            r = simulate(P, x0=x0, t_final=args.t_final)
+            r = simulate(P, x0=x0, t_final=args.t_final, native=False)
             assert r.stats["rhs"] == "cached"
             warm_runs.append((time.perf_counter() - t0, r.stats["wall_s"], r))
     sx_runs = []
