@@ -179,13 +179,18 @@ def entries(ck):
     # p2 through the factored form of (6): proj - Upsilon = -varpi1 varpi2 theta_hat / K, K = 2 (eps^2 + 2 eps B)^(n+1) B^2.
     # The printed (7)-(8) (with n + 1 for the exponent) written out here; projection.py ties it to the code.
     varpi1 = ca.if_else(tb ** 2 > B ** 2, (tb ** 2 - B ** 2) ** (n + 1), 0)
-    varpi2 = tb * ups + ca.sqrt((tb * ups) ** 2 + dl ** 2)
+    y, = _sym("theta_hat_Upsilon")
+    yield ck.proof("8 (box)", "varpi2 = theta_hat Upsilon + sqrt((theta_hat Upsilon)^2 + delta^2) > 0 (8), "
+                   "|theta_hat Upsilon| <= (B + eps) 10", -(y + ca.sqrt(y ** 2 + dl ** 2)), 0, [y],
+                   [(-(B + eps) * UPS_MAX, (B + eps) * UPS_MAX)], tol=-1e-12, names=["theta_hat_Upsilon"],
+                   note="Strict: proved with the bound lowered by 1e-12.")
     for lo_hi, tag in (((B, B + eps), "+"), ((-(B + eps), -B), "-")):
         yield ck.proof(f"6-8 p2 (box {tag})", "theta_tilde proj(Upsilon, theta_hat) >= theta_tilde Upsilon (p2), "
                        "|theta_bar| <= B, where the projection acts (B <= |theta_bar_hat| <= B + eps): by the factored "
-                       "form, theta_tilde theta_hat varpi1 varpi2 <= 0", tt * tb * varpi1 * varpi2, 0, [ups, tbar, tb],
-                       [(-UPS_MAX, UPS_MAX), (-B, B), lo_hi], names=["Upsilon", "theta_bar", "theta_bar_hat"],
-                       note="With the factored form of (6) (entry '6-8 (factored)'), K > 0. Where |theta_bar_hat| <= B, "
+                       "form theta_tilde (proj - Upsilon) = -theta_tilde theta_hat varpi1 varpi2 / K, with varpi2 > 0 "
+                       "('8 (box)') and K > 0, this is theta_tilde theta_hat varpi1 <= 0",
+                       tt * tb * varpi1, 0, [tbar, tb], [(-B, B), lo_hi], names=["theta_bar", "theta_bar_hat"],
+                       note="With the factored form of (6) (entry '6-8 (factored)'). Where |theta_bar_hat| <= B, "
                        "varpi1 = 0 by (7) and p2 is an equality.")
     e = ck.proof("Rem 1 + p2", "Remark 1 chooses B = (1/mL - 1/mU)/2 - eps, so Assumption 1 allows |theta_bar| up to "
                  "B + eps; p2 on that range", p2_l, p2_r, [ups, tbar, tb],
