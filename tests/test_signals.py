@@ -203,3 +203,36 @@ def test_sigterm_to_verify_keeps_the_previous_report(tmp_path):
     assert "entries: " in p.stdout and "interrupted after" in p.stderr and "Traceback" not in p.stderr
     assert report.read_text() == '["the previous report"]\n'
     assert [f.name for f in tmp_path.iterdir()] == ["report.json"]
+
+
+# A long C call that releases the GIL (as the native CVODES driver does): Python runs
+# signal handlers only when it returns, so the second signal must be seen elsewhere.
+SPIN = textwrap.dedent("""
+    import ctypes, subprocess, sys, tempfile, os
+    d = tempfile.mkdtemp()
+    open(os.path.join(d, "spin.c"), "w").write(
+        "#include <time.h>\\nvoid spin(double s){struct timespec a,b;clock_gettime(CLOCK_MONOTONIC,&a);"
+        "do clock_gettime(CLOCK_MONOTONIC,&b); while(b.tv_sec-a.tv_sec+1e-9*(b.tv_nsec-a.tv_nsec)<s);}")
+    subprocess.run(["gcc", "-O1", "-shared", "-fPIC", "-o", os.path.join(d, "spin.so"), os.path.join(d, "spin.c")],
+                   check=True)
+    spin = ctypes.CDLL(os.path.join(d, "spin.so")).spin
+    spin.argtypes = [ctypes.c_double]
+    from tpv_sym import interrupt
+    interrupt.install()
+    print("ready", flush=True)
+    spin(60.0)
+    print("returned", flush=True)
+""")
+
+
+def test_second_signal_ends_a_long_c_call_at_once():
+    proc = subprocess.Popen([sys.executable, "-c", SPIN], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    assert proc.stdout.readline().strip() == "ready"
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGINT)          # the first: waits for the C call (60 s)
+    time.sleep(0.5)
+    assert proc.poll() is None
+    proc.send_signal(signal.SIGINT)          # the second: ends the process now
+    out, err = proc.communicate(timeout=20)  # far less than the 60 s the call would take
+    assert proc.returncode == 130 and "second signal" in err and "returned" not in out

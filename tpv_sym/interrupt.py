@@ -5,8 +5,9 @@ and the first SIGTERM raise ``Terminated`` (a KeyboardInterrupt, so every
 ``except KeyboardInterrupt`` that keeps finished results handles both); the
 command then writes what it has, says it was interrupted, and exits 130 (SIGINT)
 or 143 (SIGTERM).  A second signal ends the process at once (os._exit, exit
-128 + signal number) without waiting for anything; worker processes watch their
-parent and end with it (batch.py).
+128 + signal number) without waiting for anything, even inside a long C call (a
+thread watches the signal wakeup pipe); worker processes watch their parent and end
+with it (batch.py).
 """
 from __future__ import annotations
 
@@ -34,11 +35,44 @@ def _handler(signum, frame):
     raise KeyboardInterrupt()
 
 
+_watch = {"fd": None, "seen": 0}
+
+
+def _watcher(fd: int) -> None:
+    """Count SIGINT/SIGTERM from the wakeup pipe.  Python runs signal handlers only in the
+    main thread between bytecodes, so during a long C call (the native CVODES driver, a
+    ctypes call that releases the GIL) even the second signal would wait for the call to
+    return; this thread sees it at once and ends the process."""
+    while True:
+        try:
+            data = os.read(fd, 64)
+        except OSError:
+            return
+        if not data:
+            return
+        for signum in data:
+            if signum in (signal.SIGINT, signal.SIGTERM):
+                _watch["seen"] += 1
+                if _watch["seen"] > 1:
+                    os.write(2, f"\ntpv-sym: second signal ({signal.Signals(signum).name}), exiting now\n".encode())
+                    os._exit(128 + signum)
+
+
 def install() -> None:
     """Handle SIGINT and SIGTERM as described above (main thread only)."""
     _received.clear()
+    _watch["seen"] = 0
     signal.signal(signal.SIGINT, _handler)
     signal.signal(signal.SIGTERM, _handler)
+    if _watch["fd"] is None:
+        try:
+            r, w = os.pipe()
+            os.set_blocking(w, False)
+            signal.set_wakeup_fd(w, warn_on_full_buffer=False)
+        except (OSError, ValueError):      # not the main thread, or no pipes: handlers alone
+            return
+        _watch["fd"] = w
+        threading.Thread(target=_watcher, args=(r,), daemon=True, name="tpv-sym-signals").start()
 
 
 def received() -> int | None:
