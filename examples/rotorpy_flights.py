@@ -14,9 +14,11 @@ Paths (RotorPy's trajectory classes):
   hover    HoverTraj at the origin, from the offset (0.5, -0.5, 0.3) m, at rest
   circle   ThreeDCircularTraj, radius 1 m in the x-y plane, 0.15 Hz (|a_d| = 0.89 m/s^2)
   minsnap  MinSnap through 5 waypoints of a 1 m box, v_avg = 0.5 m/s
-  circle_yaw  the circle with RotorPy's yaw reference (yaw_bool: yaw = 0.4 pi sin 2.5t);
-           tpv_sym flies it with the yaw extension (yaw_tracking = 1), the paper's law
-           (yaw_tracking = 0, no heading control) on the other paths
+  circle_yaw  the circle with the yaw reference yaw = (pi/4) sin(0.5 t) (SineYaw below)
+  circle_fastyaw  the circle with RotorPy's own yaw reference (yaw_bool: yaw =
+           0.4 pi sin 2.5t, yaw rate up to 3.1 rad/s from t = 0)
+  tpv_sym flies the *_yaw paths with the yaw extension (yaw_tracking = 1), the paper's
+  law (yaw_tracking = 0, heading from the extraction (64)) on the others.
 Every flight starts level and at rest with the rotors at hover speed; no wind, exact
 state feedback, RotorPy's aerodynamics on.  Writes, under --out (default out/):
 rotorpy_flights.csv (one row per flight), rotorpy_flights.md (the table), and
@@ -31,6 +33,20 @@ import io
 import sys
 
 import numpy as np
+
+PATHS = ("hover", "circle", "minsnap", "circle_yaw", "circle_fastyaw")
+
+
+class SineYaw:
+    """A yaw_traj for RotorPy's trajectories: yaw = A sin(w t) with exact rates."""
+
+    def __init__(self, amplitude=np.pi / 4, rate=0.5):
+        self.a, self.w = amplitude, rate
+
+    def update(self, t, x_dot=None):
+        a, w = self.a, self.w
+        return {"yaw": a * np.sin(w * t), "yaw_dot": a * w * np.cos(w * t), "yaw_ddot": -a * w * w * np.sin(w * t)}
+
 
 COLUMNS = ["vehicle", "path", "controller", "exit", "fly_away", "final_error", "rms_error", "rms_error_late",
            "t_within_5cm", "yaw_rms_late", "rotor_saturation", "max_F_over_Um", "health"]
@@ -48,10 +64,11 @@ def paths(names):
             f = 0.15
             out[n] = (ThreeDCircularTraj(center=np.zeros(3), radius=np.array([1.0, 1.0, 0.0]),
                                          freq=np.array([f, f, f])), None)
-        elif n == "circle_yaw":
+        elif n in ("circle_yaw", "circle_fastyaw"):
             f = 0.15
+            yaw = {"yaw_traj": SineYaw()} if n == "circle_yaw" else {"yaw_bool": True}
             out[n] = (ThreeDCircularTraj(center=np.zeros(3), radius=np.array([1.0, 1.0, 0.0]),
-                                         freq=np.array([f, f, f]), yaw_bool=True), None)
+                                         freq=np.array([f, f, f]), **yaw), None)
         elif n == "minsnap":
             pts = np.array([[0, 0, 0], [1, 0, 0.5], [1, 1, 1], [0, 1, 0.5], [0, 0, 0]], float)
             out[n] = (MinSnap(points=pts, v_avg=0.5, verbose=False), None)
@@ -64,33 +81,50 @@ def vehicles(names):
     return {n: {"crazyflie": cf, "hummingbird": hb}[n] for n in names}
 
 
-def fly_all(vehicle_names, path_names, t_final, rate, quiet=False):
-    """Every (vehicle, path, controller) flight: list of (row dict, result)."""
+def fly_one(vname, pname, cname, t_final, rate):
+    """One flight: (row dict, result)."""
     from rotorpy.controllers.quadrotor_control import SE3Control
 
     from tpv_sym import Controller
     from tpv_sym.integrations.rotorpy import RotorPyController, flight_metrics, fly, vehicle_params
-    from tpv_sym.progress import bar
+    qp = vehicles([vname])[vname]
+    traj, x0 = paths([pname])[pname]                       # a fresh trajectory object per flight
+    if cname == "tpv_sym":
+        params = vehicle_params(qp, rate)
+        p = params.replace(yaw_tracking=1.0) if pname.endswith("_yaw") else params
+        ctl = RotorPyController(Controller(p, backend="c", sample_rate=rate), qp)
+    else:
+        ctl = SE3Control(qp)
+    res = fly(qp, ctl, traj, t_final, rate, x0=x0)
+    keep = {"time": res["time"], "state": {k: res["state"][k] for k in ("x", "q")},
+            "flat": {k: res["flat"][k] for k in ("x", "yaw")}}
+    return {"vehicle": vname, "path": pname, "controller": cname, **flight_metrics(res, qp)}, keep
 
-    vs = vehicles(vehicle_names)
-    rows = []
-    with bar(len(vs) * len(path_names) * 2, "RotorPy flights", unit="flight", quiet=quiet) as pb:
-        for vname, qp in vs.items():
-            params = vehicle_params(qp, rate)
-            for pname in path_names:
-                for cname in ("tpv_sym", "SE3"):
-                    traj, x0 = paths([pname])[pname]          # a fresh trajectory object per flight
-                    if cname == "tpv_sym":
-                        p = params.replace(yaw_tracking=1.0) if pname.endswith("_yaw") else params
-                        ctl = RotorPyController(Controller(p, backend="c", sample_rate=rate), qp)
-                    else:
-                        ctl = SE3Control(qp)
-                    res = fly(qp, ctl, traj, t_final, rate, x0=x0)
-                    row = {"vehicle": vname, "path": pname, "controller": cname, **flight_metrics(res, qp)}
-                    rows.append((row, res))
+
+def fly_all(vehicle_names, path_names, t_final, rate, quiet=False, workers=1):
+    """Every (vehicle, path, controller) flight, in this order: list of (row dict, result)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from tpv_sym.progress import bar
+    jobs = [(v, p, c) for v in vehicle_names for p in path_names for c in ("tpv_sym", "SE3")]
+    out = [None] * len(jobs)
+    with bar(len(jobs), "RotorPy flights", unit="flight", quiet=quiet) as pb:
+        if workers <= 1:
+            done = ((i, fly_one(*j, t_final, rate)) for i, j in enumerate(jobs))
+            for i, r in done:
+                out[i] = r
+                pb.update(1)
+                pb.set_postfix_str(f"{' '.join(jobs[i])}: rms(t>=5) {r[0]['rms_error_late']:.4f} m")
+        else:
+            with ProcessPoolExecutor(max_workers=workers) as ex:
+                futs = {ex.submit(fly_one, *j, t_final, rate): i for i, j in enumerate(jobs)}
+                from concurrent.futures import as_completed
+                for f in as_completed(futs):
+                    i = futs[f]
+                    out[i] = f.result()
                     pb.update(1)
-                    pb.set_postfix_str(f"{vname} {pname} {cname}: rms(t>=5) {row['rms_error_late']:.4f} m")
-    return rows
+                    pb.set_postfix_str(f"{' '.join(jobs[i])}: rms(t>=5) {out[i][0]['rms_error_late']:.4f} m")
+    return out
 
 
 def _fmt(v):
@@ -157,11 +191,12 @@ def main(argv=None):
     ap.add_argument("--t-final", type=float, default=15.0)
     ap.add_argument("--rate", type=float, default=200.0, help="simulator = controller rate (Hz)")
     ap.add_argument("--vehicles", default="crazyflie,hummingbird")
-    ap.add_argument("--paths", default="hover,circle,minsnap")
+    ap.add_argument("--paths", default=",".join(PATHS))
+    ap.add_argument("--workers", type=int, default=1, help="flights in parallel processes")
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args(argv)
     vn, pn = a.vehicles.split(","), a.paths.split(",")
-    bad = [v for v in vn if v not in ("crazyflie", "hummingbird")] + [p for p in pn if p not in ("hover", "circle", "minsnap", "circle_yaw")]
+    bad = [v for v in vn if v not in ("crazyflie", "hummingbird")] + [p for p in pn if p not in PATHS]
     if bad or not (a.t_final > 0) or not (a.rate > 0):
         print(f"rotorpy_flights: bad option ({bad[0] if bad else 't-final and rate must be > 0'})", file=sys.stderr)
         return 2
@@ -172,7 +207,10 @@ def main(argv=None):
         return 2
     from tpv_sym.io import atomic_write, check_output_dir
     out = check_output_dir(a.out, "out")
-    flights = fly_all(vn, pn, a.t_final, a.rate, a.quiet)
+    if a.workers < 1:
+        print("rotorpy_flights: bad option (--workers must be >= 1)", file=sys.stderr)
+        return 2
+    flights = fly_all(vn, pn, a.t_final, a.rate, a.quiet, a.workers)
     rows = [r for r, _ in flights]
     command = "python examples/rotorpy_flights.py" + ("" if argv is None and len(sys.argv) == 1 else
                                                       " " + " ".join(argv if argv is not None else sys.argv[1:]))

@@ -37,9 +37,9 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   (lambda_vartheta1 = 0.1 J_ref omega_att, lambda_vartheta2 = 0.1 J_ref).
 * Translational (12)-(37): the virtual control F is realised through the
   attitude, so its loops run below omega_att: k3 = omega_att / 2 (s2 -> 0),
-  k1 = min(k3 / 2, Um / (1 m/s)) (p_tilde -> 0 on s1 = 0; the term -k1 v_tilde
+  k1 = min(k3 / 2, Um / (1.5 m/s)) (p_tilde -> 0 on s1 = 0; the term -k1 v_tilde
   of f_d (15) is not saturated, and the cap keeps it inside the box up to a
-  velocity error of 1 m/s), k2 = Um / 8 (the saturated part of f_d).  The
+  velocity error of 1.5 m/s), k2 = Um / 8 (the saturated part of f_d).  The
   boundary layers of Phi1 (16) and Phi2 (30) have linear gains um1/(kappa1
   sigma1) and um2/(kappa2 sigma2) inside; with kappa(0) = 1 they are set to
   omega_att and omega_att / 2: sigma1 = um1 / omega_att, sigma2 = 2 um2(0) / omega_att,
@@ -51,7 +51,9 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   These ratios (K3_RATIO, K1_RATIO, K2_RATIO, PHI1_RATIO, PHI2_RATIO, V_ERR,
   MOTOR_LAG_FACTOR) were chosen once on RotorPy's two vehicles (README,
   "Flying it"): with omega_att <= 2/tau_m the Crazyflie flew away
-  (F_saturation), and without the cap on k1 the Hummingbird did (k1 = 15).
+  (F_saturation), and without the cap on k1 the Hummingbird did (k1 = 15);
+  with the cap at Um/(1 m/s) the Hummingbird's circle start (at rest while
+  v_d(0) = 0.94 m/s) reached |F_i| = 0.95 Um, with Um/(1.5 m/s) 0.66 Um.
 * lambda_theta (38): theta_hat may cross its whole interval (2 B) in about
   2 s under a full-size update (|Upsilon| ~ T ~ m g): lambda_theta = B / (m g).
 """
@@ -66,7 +68,7 @@ DESIGN_HORIZON = 100.0        # s, over which the adaptive boundary layers may h
 # Ratios of the translational loops to omega_att (module docstring)
 K3_RATIO, K1_RATIO, PHI1_RATIO, PHI2_RATIO = 1 / 2, 1 / 2, 1.0, 1 / 2
 K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
-V_ERR = 1.0                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
+V_ERR = 1.5                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
 
 
