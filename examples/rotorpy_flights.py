@@ -17,7 +17,7 @@ Paths (RotorPy's trajectory classes):
   circle_yaw  the circle with the yaw reference yaw = (pi/4) sin(0.5 t) (SineYaw below)
   circle_fastyaw  the circle with RotorPy's own yaw reference (yaw_bool: yaw =
            0.4 pi sin 2.5t, yaw rate up to 3.1 rad/s from t = 0)
-  tpv_sym flies the *_yaw paths with the yaw extension (yaw_tracking = 1), the paper's
+  tpv_sym flies the two yaw paths with the yaw extension (yaw_tracking = 1), the paper's
   law (yaw_tracking = 0, heading from the extraction (64)) on the others.
 Every flight starts level and at rest with the rotors at hover speed; no wind, exact
 state feedback, RotorPy's aerodynamics on.  Writes, under --out (default out/):
@@ -91,7 +91,7 @@ def fly_one(vname, pname, cname, t_final, rate):
     traj, x0 = paths([pname])[pname]                       # a fresh trajectory object per flight
     if cname == "tpv_sym":
         params = vehicle_params(qp, rate)
-        p = params.replace(yaw_tracking=1.0) if pname.endswith("_yaw") else params
+        p = params.replace(yaw_tracking=1.0) if "yaw" in pname else params
         ctl = RotorPyController(Controller(p, backend="c", sample_rate=rate), qp)
     else:
         ctl = SE3Control(qp)
@@ -164,7 +164,7 @@ def plot(flights, path):
                              squeeze=False, sharex=True)
     for r, res in flights:
         ax = axes[vnames.index(r["vehicle"]), pnames.index(r["path"])]
-        if r["path"].endswith("_yaw"):      # the yaw case: the heading error
+        if "yaw" in r["path"]:      # the yaw cases: the heading error
             from scipy.spatial.transform import Rotation
             yaw = Rotation.from_quat(res["state"]["q"]).as_euler("ZYX")[:, 0]
             e = np.abs(np.angle(np.exp(1j * (yaw - np.asarray(res["flat"]["yaw"], float)))))
