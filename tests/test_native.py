@@ -114,12 +114,11 @@ def test_fallback_without_compiler(monkeypatch):
     assert r.stats["integrator"] == "casadi"
 
 
-def test_cli_on_the_fallback(tmp_path):
-    env = {**os.environ, "TPV_SYM_NATIVE": "0"}
-    p = subprocess.run([sys.executable, "-m", "tpv_sym", "simulate", "--t-final", "0.5", "--out", str(tmp_path)],
-                       env=env, capture_output=True, text=True)
-    assert p.returncode == 0, p.stderr
-    assert "CasADi" in p.stdout and (tmp_path / "trajectory.csv").is_file()
+def test_cli_on_the_fallback(tmp_path, capsys, monkeypatch):
+    from tpv_sym.cli import main
+    monkeypatch.setenv("TPV_SYM_NATIVE", "0")
+    assert main(["simulate", "--quiet", "--t-final", "0.5", "--out", str(tmp_path)]) == 0
+    assert "CasADi" in capsys.readouterr().out and (tmp_path / "trajectory.csv").is_file()
 
 
 # a signal arriving while the native driver runs (sent as its C call returns, which is when

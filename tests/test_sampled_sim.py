@@ -2,8 +2,6 @@
 zero-order hold and the plant by RK4, returning the continuous path's result object."""
 import importlib
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -73,20 +71,18 @@ def test_bad_sample_rate(kw, param):
     assert e.value.parameter == param
 
 
-def test_cli_sample_rate_and_replay(tmp_path):
-    run = [sys.executable, "-m", "tpv_sym", "simulate", "--quiet"]
-    p = subprocess.run(run + ["--sample-rate", "1000", "--nu-eps", "0", "--t-final", "2", "--out", str(tmp_path / "a")],
-                       capture_output=True, text=True)
-    assert p.returncode == 0, p.stderr
-    assert "controller at 1000 Hz (zero-order hold)" in p.stdout
+def test_cli_sample_rate_and_replay(tmp_path, capsys):
+    from tpv_sym.cli import main
+    assert main(["simulate", "--quiet", "--sample-rate", "1000", "--nu-eps", "0", "--t-final", "2",
+                 "--out", str(tmp_path / "a")]) == 0
+    assert "controller at 1000 Hz (zero-order hold)" in capsys.readouterr().out
     doc = json.loads((tmp_path / "a" / "params.json").read_text())
     assert doc["settings"]["sample_rate"] == 1000.0 and doc["params"]["nu_eps"] == 0.0
-    p = subprocess.run(run + ["--replay", str(tmp_path / "a"), "--out", str(tmp_path / "b")],
-                       capture_output=True, text=True)
-    assert p.returncode == 0 and "identical to the recorded one" in p.stdout, p.stdout + p.stderr
-    p = subprocess.run(run + ["--substeps", "2", "--t-final", "1", "--out", str(tmp_path / "c")],
-                       capture_output=True, text=True)
-    assert p.returncode == 2 and "substeps" in p.stderr and "Traceback" not in p.stderr
+    assert main(["simulate", "--quiet", "--replay", str(tmp_path / "a"), "--out", str(tmp_path / "b")]) == 0
+    assert "identical to the recorded one" in capsys.readouterr().out
+    assert main(["simulate", "--quiet", "--substeps", "2", "--t-final", "1", "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err
+    assert "substeps" in err and "Traceback" not in err
 
 
 def test_montecarlo_in_sampled_mode(tmp_path):
