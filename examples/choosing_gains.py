@@ -37,11 +37,16 @@ def load(folders):
                 r[k] = float(r[k]) if r.get(k) not in ("", None) else (None if k == "t_conv" else math.nan)
             rows.append(r)
     studies = {(i[0]["p0_box"], i[0]["v0_box"], i[0]["t_final"]) for i in info}
-    params = {json.dumps(i[1], sort_keys=True) for i in info}
-    if len(studies) != 1 or len(params) != 1:
+    # summaries written before a parameter was added lack it: compare the keys all have, and
+    # require the others to hold their default value
+    common = set.intersection(*(set(i[1]) for i in info))
+    default = Params().to_dict()
+    params = {json.dumps({k: i[1][k] for k in sorted(common)}) for i in info}
+    extra_ok = all(i[1][k] == default.get(k) for i in info for k in set(i[1]) - common)
+    if len(studies) != 1 or len(params) != 1 or not extra_ok:
         sys.exit(f"choosing_gains: the folders {folders} are not one parameter set on one distribution")
     st = info[0][0]
-    return rows, st, Params.from_dict(info[0][1]), any(i[2] for i in info)
+    return rows, st, Params.from_dict({k: info[0][1][k] for k in common}), any(i[2] for i in info)
 
 
 def summarize(rows, study):
