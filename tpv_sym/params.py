@@ -150,6 +150,7 @@ class Params:
 
     @classmethod
     def load_text(cls, text: str, suffix: str, what: str = "params", base: "Params | None" = None) -> "Params":
+        """Parse TOML (``suffix == ".toml"``) or JSON text of overrides; ``what`` names the source in errors."""
         if suffix == ".toml":
             try:
                 import tomllib
@@ -158,16 +159,17 @@ class Params:
             try:
                 data = tomllib.loads(text)
             except tomllib.TOMLDecodeError as e:
-                raise ParameterError("params", f"{what}: not valid TOML ({e})") from None
+                raise ParameterError("params", f"{what} is not valid TOML: {e}") from None
         else:
             try:
                 data = json.loads(text)
-            except json.JSONDecodeError as e:
-                raise ParameterError("params", f"{what}: not valid JSON ({e})") from None
-        if isinstance(data, dict) and "params" in data and isinstance(data["params"], dict):
-            data = data["params"]   # accept a params.json written by `tpv-sym simulate`
+            except ValueError as e:
+                raise ParameterError("params", f"{what} is not valid JSON: {e}") from None
         if not isinstance(data, dict):
-            raise ParameterError("params", f"{what}: expected a table of parameter names")
+            raise ParameterError("params", f"{what} must hold a table/object of name = value overrides, "
+                                 f"got a {type(data).__name__}")
+        if "params" in data and isinstance(data["params"], dict):
+            data = data["params"]   # accept a params.json written by `tpv-sym simulate`
         return cls.from_dict(data, base=base)
 
     @classmethod
@@ -209,26 +211,7 @@ class Params:
             raise ParameterError("params", f"{path} is not UTF-8 text (a binary file?)") from None
         if not text.strip():
             raise ParameterError("params", f"{path} is empty (expected name = value overrides)")
-        if kind == ".toml":
-            try:
-                import tomllib
-            except ModuleNotFoundError:  # Python 3.10
-                import tomli as tomllib
-            try:
-                data = tomllib.loads(text)
-            except tomllib.TOMLDecodeError as e:
-                raise ParameterError("params", f"{path} is not valid TOML: {e}") from None
-        else:
-            try:
-                data = json.loads(text)
-            except ValueError as e:
-                raise ParameterError("params", f"{path} is not valid JSON: {e}") from None
-        if not isinstance(data, dict):
-            raise ParameterError("params", f"{path} must hold a table/object of name = value overrides, "
-                                 f"got a {type(data).__name__}")
-        if "params" in data and isinstance(data["params"], dict):
-            data = data["params"]   # accept a params.json written by `tpv-sym simulate`
-        return cls.from_dict(data, base=base)
+        return cls.load_text(text, kind, str(path), base=base)
 
     @classmethod
     def for_vehicle(cls, mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
