@@ -236,3 +236,26 @@ def test_second_signal_ends_a_long_c_call_at_once():
     proc.send_signal(signal.SIGINT)          # the second: ends the process now
     out, err = proc.communicate(timeout=20)  # far less than the 60 s the call would take
     assert proc.returncode == 130 and "second signal" in err and "returned" not in out
+
+
+def test_check_raises_after_a_swallowed_signal():
+    """A KeyboardInterrupt raised inside a weakref callback (as SQLAlchemy's run during
+    garbage collection) is printed as "Exception ignored" and lost; interrupt.check() at a
+    loop boundary must still end the loop (this is how tune lost a Ctrl-C)."""
+    code = (
+        "import signal, weakref\n"
+        "from tpv_sym import interrupt\n"
+        "interrupt.install()\n"
+        "class A: pass\n"
+        "a = A()\n"
+        "r = weakref.ref(a, lambda _: signal.raise_signal(signal.SIGINT))\n"
+        "del a\n"
+        "print('went on')\n"
+        "try:\n"
+        "    interrupt.check()\n"
+        "except KeyboardInterrupt:\n"
+        "    print('check raised', interrupt.exit_code())\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert "Exception ignored" in r.stderr          # the handler's own exception was lost ...
+    assert r.stdout.split("\n")[:2] == ["went on", "check raised 130"], (r.stdout, r.stderr)

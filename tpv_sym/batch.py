@@ -320,6 +320,7 @@ def run_study(study: Study, out_dir, executor=None, progress=True) -> dict:
                 index[f] = len(index)
                 pending.add(f)
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            interrupt.check()      # a signal whose KeyboardInterrupt was swallowed elsewhere
             for f in done:
                 try:
                     row = f.result()

@@ -80,6 +80,16 @@ def received() -> int | None:
     return _received[0] if _received else None
 
 
+def check() -> None:
+    """Raise KeyboardInterrupt / Terminated if a signal arrived since install().  The
+    handler's own exception can be lost: raised inside a weakref or __del__ callback
+    (SQLAlchemy's, during garbage collection), Python prints "Exception ignored" and goes
+    on.  Loops that keep results call this at their boundaries so the signal still ends
+    them."""
+    if _received:
+        raise Terminated() if _received[0] == signal.SIGTERM else KeyboardInterrupt()
+
+
 def exit_code(exc: BaseException | None = None) -> int:
     """130 for SIGINT (or a KeyboardInterrupt raised otherwise), 143 for SIGTERM."""
     if isinstance(exc, Terminated) or received() == signal.SIGTERM:

@@ -43,6 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import interrupt
 from .batch import Study, close_executor, make_executor, run_one, run_study
 from .params import ParameterError, Params
 
@@ -280,6 +281,7 @@ def search(cfg: TuneConfig, executor, progress=True) -> tuple[object, bool]:
     bar = _bar(max(remaining, 0), "search", "trial", not progress)
 
     def objective(trial):
+        interrupt.check()      # a signal whose KeyboardInterrupt was swallowed (e.g. in SQLAlchemy's GC callbacks)
         P = _suggest(trial, cfg, base)
         t0 = time.perf_counter()
         m, pruned = evaluate(cfg.search_study(P), executor, cfg.prune_after)
@@ -293,6 +295,7 @@ def search(cfg: TuneConfig, executor, progress=True) -> tuple[object, bool]:
         return m["converged_fraction"], m["t_conv_q50"], m["max_F_over_Um"]
 
     def tick(study_, trial):
+        interrupt.check()
         best = max((t.user_attrs.get("converged_fraction", 0) for t in finished(study_)), default=0)
         bar.update(1)
         bar.set_postfix_str(f"best {100 * best:.0f}% converged")
@@ -301,6 +304,7 @@ def search(cfg: TuneConfig, executor, progress=True) -> tuple[object, bool]:
     try:
         if remaining > 0:
             study.optimize(objective, n_trials=remaining, callbacks=[tick], catch=())
+        interrupt.check()
     except KeyboardInterrupt:
         interrupted = True
         sys.stderr.write(f"\ninterrupted: keeping the {len(finished(study))} finished trials in "
