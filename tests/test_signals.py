@@ -259,3 +259,69 @@ def test_check_raises_after_a_swallowed_signal():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert "Exception ignored" in r.stderr          # the handler's own exception was lost ...
     assert r.stdout.split("\n")[:2] == ["went on", "check raised 130"], (r.stdout, r.stderr)
+
+
+# The first signal during the one C call of the native CVODES driver (or of the sampled-data
+# driver) must stop it promptly, not when the whole horizon is done: the hook only marks the
+# moment the call starts; the driver itself must notice the flag interrupt.py sets.
+LONG_CALL = textwrap.dedent("""
+    import os, sys
+    from tpv_sym.simulate import dist_mod, ref_mod
+    out, mode = sys.argv[2], sys.argv[3]
+    if mode == "native":
+        from tpv_sym import native
+        lib, _ = native.simulator(ref_mod.helix(), dist_mod.section5())
+        args = ["--t-final", "10000", "--dt", "0.05"]
+    else:
+        from tpv_sym import sampled_sim
+        lib, _ = sampled_sim.library(ref_mod.helix(), dist_mod.section5())
+        # 5000 s (Section 5's law sampled at 1 kHz fails at 5392 s: kappa1 decays to 0)
+        args = ["--t-final", "5000", "--dt", "0.5", "--sample-rate", "1000", "--substeps", "4"]
+    assert lib is not None, "no compiled driver"
+    real = lib.fn
+    def marked(*a):
+        open(os.path.join(out, "..", "started"), "w").close()
+        return real(*a)
+    lib.fn = marked
+    from tpv_sym.cli import main
+    sys.exit(main(["simulate", "--quiet", *args, "--out", out]))
+""")
+
+
+@pytest.mark.parametrize("mode,sig,code", [("native", "SIGINT", 130), ("sampled", "SIGTERM", 143)])
+def test_first_signal_stops_a_long_driver_call(tmp_path, mode, sig, code):
+    from tpv_sym import io, native
+    if mode == "native" and not native.available():
+        pytest.skip(f"native path not available here: {native.unavailable_reason()}")
+    out = tmp_path / "run"
+    out.mkdir()
+    proc = subprocess.Popen([sys.executable, "-c", LONG_CALL, sig, str(out), mode], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not (tmp_path / "started").exists():
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()[1][-800:]
+        time.sleep(0.05)
+    time.sleep(1.0)
+    proc.send_signal(getattr(signal, sig))
+    try:   # the whole call takes ~40 s native (10^4 s), ~10 s sampled; stopping takes ~1 s
+        _, err = proc.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        pytest.fail(f"the first {sig} did not stop the {mode} driver's C call within 20 s")
+    assert proc.returncode == code, err[-800:]
+    assert f"interrupted ({sig})" in err and "Traceback" not in err
+    doc = json.loads((out / "params.json").read_text())
+    assert doc["status"] == "interrupted" and sig in doc["reason"]
+    data = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    dt = doc["settings"]["dt"]
+    # a part of the horizon (at most half: a run that went on would have more rows), consistent
+    # with params.json (rows, SHA-256) and with its own times
+    assert 20 < data.shape[0] == doc["trajectory"]["rows"] < int(doc["t_final"] / dt) // 2
+    assert doc["trajectory"]["sha256"] == io.sha256_file(out / "trajectory.csv")
+    assert np.allclose(data[:, 0], dt * np.arange(data.shape[0]))
+    assert f"after t = {data[-1, 0]:.4g} s" in doc["reason"]
+    # the rows kept are the run's own: the start equals a short run with the same settings
+    kw = {"sample_rate": 1000.0, "substeps": 4} if mode == "sampled" else {}
+    ref = simulate(t_final=20 * dt, dt=dt, **kw)
+    assert np.array_equal(data[:21, 1:14], ref.x)

@@ -8,12 +8,20 @@ or 143 (SIGTERM).  A second signal ends the process at once (os._exit, exit
 128 + signal number) without waiting for anything, even inside a long C call (a
 thread watches the signal wakeup pipe); worker processes watch their parent and end
 with it (batch.py).
+
+Compiled loops that run long inside one C call (native_driver.c, sampled_driver.c) read
+``stop_flag()``, a C int the watcher thread sets to the signal number as the first signal
+arrives (the main thread's handler cannot run until the call returns): they stop at the
+next output step or sample and return what they computed, and ``raise_pending()`` then
+raises the signal's exception at that known point, so the partial run is kept.
 """
 from __future__ import annotations
 
+import ctypes
 import os
 import signal
 import threading
+import time
 
 EXIT_SIGINT, EXIT_SIGTERM = 128 + signal.SIGINT, 128 + signal.SIGTERM   # 130, 143
 
@@ -23,10 +31,13 @@ class Terminated(KeyboardInterrupt):
 
 
 _received: list[int] = []
+_stop = ctypes.c_int(0)     # the first signal's number once it arrives (stop_flag())
 
 
 def _handler(signum, frame):
     _received.append(signum)
+    if not _stop.value:
+        _stop.value = signum
     if len(_received) > 1:
         os.write(2, f"\ntpv-sym: second signal ({signal.Signals(signum).name}), exiting now\n".encode())
         os._exit(128 + signum)
@@ -53,6 +64,8 @@ def _watcher(fd: int) -> None:
         for signum in data:
             if signum in (signal.SIGINT, signal.SIGTERM):
                 _watch["seen"] += 1
+                if _watch["seen"] == 1:
+                    _stop.value = signum     # read by a compiled loop the main thread is in
                 if _watch["seen"] > 1:
                     os.write(2, f"\ntpv-sym: second signal ({signal.Signals(signum).name}), exiting now\n".encode())
                     os._exit(128 + signum)
@@ -62,6 +75,7 @@ def install() -> None:
     """Handle SIGINT and SIGTERM as described above (main thread only)."""
     _received.clear()
     _watch["seen"] = 0
+    _stop.value = 0
     signal.signal(signal.SIGINT, _handler)
     signal.signal(signal.SIGTERM, _handler)
     if _watch["fd"] is None:
@@ -88,6 +102,28 @@ def check() -> None:
     them."""
     if _received:
         raise Terminated() if _received[0] == signal.SIGTERM else KeyboardInterrupt()
+
+
+def stop_flag() -> ctypes.c_int:
+    """The C int a compiled loop passes as ``const volatile int *stop`` and reads at every
+    output step or sample: 0, or the number of the first SIGINT/SIGTERM since install().
+    Reset to 0 when this module's handlers are not installed (library use, a worker
+    process, a test that restored the default handlers), so a stale flag never stops a run."""
+    if signal.getsignal(signal.SIGINT) is not _handler and signal.getsignal(signal.SIGTERM) is not _handler:
+        _stop.value = 0
+    return _stop
+
+
+def raise_pending(timeout: float = 1.0) -> None:
+    """After a compiled loop stopped on ``stop_flag()``: raise the signal's exception here.
+    The main thread's handler is pending as the call returns; it runs (and raises) in the
+    sleeps below, within microseconds.  If it has already run and its exception was lost,
+    or it does not run within ``timeout`` seconds, the exception is raised from the flag."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        check()
+        time.sleep(0.002)
+    raise Terminated() if _stop.value == signal.SIGTERM else KeyboardInterrupt()
 
 
 def exit_code(exc: BaseException | None = None) -> int:

@@ -46,6 +46,7 @@ DRIVER = Path(__file__).with_name("native_driver.c")
 # Return codes of tpv_native_simulate besides the negative CVODES flags (native_driver.c).
 DOMAIN_CODES = {1: "nan", 2: "kappa1_zero", 3: "kappa2_zero", 4: "theta_hat_zero"}
 SETUP_FAILED = 90
+INTERRUPTED = 91        # the driver saw interrupt.stop_flag() set and stopped at an output step
 # CVODES return flags (cvodes.h) by value, for the reason text of simulate.py.
 CV_FLAGS = {-1: "CV_TOO_MUCH_WORK", -2: "CV_TOO_MUCH_ACC", -3: "CV_ERR_FAILURE", -4: "CV_CONV_FAILURE",
             -5: "CV_LINIT_FAIL", -6: "CV_LSETUP_FAIL", -7: "CV_LSOLVE_FAIL", -8: "CV_RHSFUNC_FAIL",
@@ -140,7 +141,7 @@ class NativeSimulator:
                                         "$SUNDIALS_DIR)") from None
         fn = self.lib.tpv_native_simulate
         D, I, L, P = ctypes.c_double, ctypes.c_int, ctypes.c_long, ctypes.POINTER
-        fn.argtypes = [P(D), P(D), I, D, I, D, D, L, L, I, I, I, D, I, I, D, P(D), P(D), P(L), P(I), P(D)]
+        fn.argtypes = [P(D), P(D), I, D, I, D, D, L, L, I, I, I, D, I, I, D, P(D), P(D), P(L), P(I), P(D), P(I)]
         fn.restype = I
         self.fn = fn
         offs, o = {}, 0
@@ -152,7 +153,11 @@ class NativeSimulator:
 
     def run(self, p, z0, n_total, dt, n_chunk, rtol, atol, max_num_steps, step_budget, theta0, Um):
         """Integrate n_total output steps; returns (code, Z[n_good, nz], S[n_good, ns], stats, t_sat,
-        the KeyboardInterrupt that arrived during the call or None)."""
+        the KeyboardInterrupt that arrived during the call or None).  A SIGINT/SIGTERM during
+        the call sets interrupt.stop_flag(), which the driver reads before every output step:
+        it stops there with the rows so far, and the signal's exception is raised (and kept
+        as ``interrupted``) as the call returns."""
+        from . import interrupt
         nz = NX + NXC
         p = np.ascontiguousarray(p, dtype=float)
         z0 = np.ascontiguousarray(z0, dtype=float)
@@ -170,7 +175,9 @@ class NativeSimulator:
                            NX + XC.index("theta_bar_hat"), float(theta0), self.offsets["F"][0],
                            self.offsets["w"][0], float(Um), ptr(Z), ptr(S),
                            stats.ctypes.data_as(ctypes.POINTER(ctypes.c_long)), ctypes.byref(n_good),
-                           ctypes.byref(t_sat))
+                           ctypes.byref(t_sat), ctypes.byref(interrupt.stop_flag()))
+            if code == INTERRUPTED:
+                interrupt.raise_pending()
         except KeyboardInterrupt as e:       # a signal during the call: raised as it returns
             interrupted, code = e, 0
         if code == SETUP_FAILED:

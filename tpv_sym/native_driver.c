@@ -31,6 +31,7 @@
 #define TPV_KAPPA2_ZERO 3
 #define TPV_THETA_HAT_ZERO 4
 #define TPV_SETUP_FAILED 90
+#define TPV_INTERRUPTED 91        /* *stop became nonzero (SIGINT/SIGTERM, tpv_sym/interrupt.py) */
 
 typedef struct {
     const double *p;              /* [par, plant_par, dist_scale] */
@@ -214,14 +215,18 @@ static void add_stats(void *mem, long *stats) {
  *         saturating (then the run stops there); up to max_num_steps otherwise.
  * t_sat   for a CVODES failure: how soon F = f(u) would reach its box |F_i| = Um if
  *         F' = w held on, at the last good state (INFINITY if never): (9)-(10).
+ * stop    NULL, or a flag another thread sets on SIGINT/SIGTERM (interrupt.stop_flag()):
+ *         read before every output step; when nonzero the run stops there, keeping the
+ *         rows integrated so far (and their signals), and returns TPV_INTERRUPTED.
  * Returns TPV_OK, a TPV_* domain exit (the first bad row is not counted in n_good),
- * or the negative CVODES flag of the failed call.
+ * TPV_INTERRUPTED, or the negative CVODES flag of the failed call.
  */
 int tpv_native_simulate(const double *p, const double *z0, int n_total, double dt, int n_chunk,
                         double rtol, double atol, long max_num_steps, long step_budget,
                         int i_kappa1, int i_kappa2, int i_theta_bar, double theta0,
                         int i_F, int i_w, double Um,
-                        double *Z, double *S, long *stats, int *n_good, double *t_sat) {
+                        double *Z, double *S, long *stats, int *n_good, double *t_sat,
+                        const volatile int *stop) {
     casadi_int sz_arg, sz_res, sz_iw, sz_w, a, r, iw, w;
     tpv_nat_rhs_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
     tpv_nat_jac_work(&a, &r, &iw, &w); if (iw > sz_iw) sz_iw = iw; if (w > sz_w) sz_w = w;
@@ -265,6 +270,7 @@ int tpv_native_simulate(const double *p, const double *z0, int n_total, double d
         CVodeSetStopTime(mem, (k + n) * dt);
         for (int j = 1; j <= n; ++j) {
             double tret;
+            if (stop && *stop) { code = TPV_INTERRUPTED; break; }
             int flag = CVode(mem, (k + j) * dt, y, &tret, CV_NORMAL);
             if (flag == CV_TOO_MUCH_WORK && step_budget < max_num_steps) {
                 /* step_budget steps for one output step: unless F = f(u) is at its box with

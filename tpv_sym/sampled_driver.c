@@ -66,11 +66,15 @@ static void rk4(const sd_user *u, double t, double h, double *x, double T, const
 
 /* p = [par (TPV_NPAR), plant_par, dist_scale]; z0 = [x0, xc0].
  * Z, S: (n_samples / out_every + 1) rows of the state and of tpv_nat_sig.
+ * stop: NULL, or a flag another thread sets on SIGINT/SIGTERM (interrupt.stop_flag()),
+ * read before every sample; when nonzero the run stops there (keeping the rows recorded
+ * so far and their signals) and returns 91.
  * Returns 0 (horizon reached), the health code of the first unhealthy sample
- * (TPV_HEALTH_*, tpv_sampled.h), or 6 if the plant state became non-finite;
+ * (TPV_HEALTH_*, tpv_sampled.h), 6 if the plant state became non-finite, or 91;
  * *n_good = rows of Z and S written, *k_fail = the sample index where it stopped. */
 int tpv_sampled_simulate(const double *p, const double *z0, long n_samples, double Ts, int out_every,
-                         int substeps, double *Z, double *S, int *n_good, long *k_fail) {
+                         int substeps, double *Z, double *S, int *n_good, long *k_fail,
+                         const volatile int *stop) {
     casadi_int sz_arg, sz_res, sz_iw, sz_w, a, r, iw, w;
     tpv_sd_plant_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
     tpv_sd_ref_work(&a, &r, &iw, &w); if (iw > sz_iw) sz_iw = iw; if (w > sz_w) sz_w = w;
@@ -90,6 +94,7 @@ int tpv_sampled_simulate(const double *p, const double *z0, long n_samples, doub
     disturbance(&u, 0.0, d);
     for (k = 0; k < n_samples; ++k) {
         const double t = k * Ts;
+        if (stop && *stop) { code = 91; break; }
         {
             const double *arg[1] = {&t};
             double *res[1] = {ref};

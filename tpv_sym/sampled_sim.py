@@ -50,6 +50,7 @@ HEALTH_REASONS = {
     6: ("nan", "the plant state became non-finite"),
 }
 
+INTERRUPTED = 91        # the driver saw interrupt.stop_flag() set and stopped before a sample
 _LIBS: dict = {}
 _unavailable: str | None = None
 
@@ -97,7 +98,8 @@ class SampledLibrary:
         fn = self.lib.tpv_sampled_simulate
         P = ctypes.POINTER
         fn.argtypes = [P(ctypes.c_double), P(ctypes.c_double), ctypes.c_long, ctypes.c_double, ctypes.c_int,
-                       ctypes.c_int, P(ctypes.c_double), P(ctypes.c_double), P(ctypes.c_int), P(ctypes.c_long)]
+                       ctypes.c_int, P(ctypes.c_double), P(ctypes.c_double), P(ctypes.c_int), P(ctypes.c_long),
+                       P(ctypes.c_int)]
         fn.restype = ctypes.c_int
         self.fn = fn
         self.offsets, o = {}, 0
@@ -107,6 +109,9 @@ class SampledLibrary:
         self.build_s = time.perf_counter() - t0
 
     def run(self, p, z0, n_samples, Ts, out_every, substeps):
+        """The driver over n_samples; a SIGINT/SIGTERM during the call stops it at the next
+        sample (interrupt.stop_flag()) and is returned as ``interrupted`` with the rows so far."""
+        from . import interrupt
         n_rows = n_samples // out_every + 1
         Z = np.empty((n_rows, NX + NXC))
         S = np.empty((n_rows, self.ns))
@@ -121,7 +126,9 @@ class SampledLibrary:
             code = self.fn(ptr(p), ptr(z0), int(n_samples), float(Ts), int(out_every), int(substeps),
                            Z.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
                            S.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), ctypes.byref(n_good),
-                           ctypes.byref(k_fail))
+                           ctypes.byref(k_fail), ctypes.byref(interrupt.stop_flag()))
+            if code == INTERRUPTED:
+                interrupt.raise_pending()
         except KeyboardInterrupt as e:       # a signal during the call: raised as it returns
             interrupted, code = e, 0
         if interrupted is not None and n_good.value == 0:
@@ -169,6 +176,7 @@ def check_rate(sample_rate, dt, t_final, substeps) -> tuple[int, int, float]:
 
 def _python_run(params, reference, disturbance, z0, n_samples, Ts, out_every, substeps, dist_scale):
     """The same scheme on CasADi Functions, without a compiler (slow: for the fallback only)."""
+    from . import interrupt
     from .closed_loop import plant_function
     from .native import _functions as native_functions
     from .sampled import sampled_step_function
@@ -185,31 +193,36 @@ def _python_run(params, reference, disturbance, z0, n_samples, Ts, out_every, su
     def f(t, x, T, G):
         d = dist_scale * np.asarray(disturbance.evaluate(np.array([t]))).reshape(-1)
         return np.asarray(plant(x, T, G, d, pp)).ravel()
-    for k in range(n_samples):
-        t = k * Ts
-        ref = np.asarray(reference.evaluate(np.array([t]))).reshape(-1)
-        T, G, xc_next, health, _ = step(x, xc, ref, par, Ts)
-        if int(health):
-            code = int(health)
-            break
-        T, G, xc = float(T), np.asarray(G).ravel(), np.asarray(xc_next).ravel()
-        for i in range(substeps):
-            ti = t + i * h
-            k1 = f(ti, x, T, G)
-            k2 = f(ti + h / 2, x + h / 2 * k1, T, G)
-            k3 = f(ti + h / 2, x + h / 2 * k2, T, G)
-            k4 = f(ti + h, x + h * k3, T, G)
-            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        x[6:10] /= np.linalg.norm(x[6:10])
-        if not np.all(np.isfinite(x)):
-            code, k = 6, k + 1
-            break
-        if (k + 1) % out_every == 0:
-            rows.append(np.concatenate([x, xc]))
+    interrupted = None
+    try:                     # SIGINT/SIGTERM: keep the samples so far, as the compiled driver does
+        for k in range(n_samples):
+            interrupt.check()        # a swallowed signal still stops the loop
+            t = k * Ts
+            ref = np.asarray(reference.evaluate(np.array([t]))).reshape(-1)
+            T, G, xc_next, health, _ = step(x, xc, ref, par, Ts)
+            if int(health):
+                code = int(health)
+                break
+            T, G, xc = float(T), np.asarray(G).ravel(), np.asarray(xc_next).ravel()
+            for i in range(substeps):
+                ti = t + i * h
+                k1 = f(ti, x, T, G)
+                k2 = f(ti + h / 2, x + h / 2 * k1, T, G)
+                k3 = f(ti + h / 2, x + h / 2 * k2, T, G)
+                k4 = f(ti + h, x + h * k3, T, G)
+                x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            x[6:10] /= np.linalg.norm(x[6:10])
+            if not np.all(np.isfinite(x)):
+                code, k = 6, k + 1
+                break
+            if (k + 1) % out_every == 0:
+                rows.append(np.concatenate([x, xc]))
+    except KeyboardInterrupt as e:
+        interrupted = e
     Z = np.array(rows)
     t_out = Ts * out_every * np.arange(Z.shape[0])
     S = np.array(sig.map(Z.shape[0])(t_out, Z.T, np.tile(p[:, None], (1, Z.shape[0])))).T
-    return code, Z, S, k, None
+    return code, Z, S, k, interrupted
 
 
 def simulate_sampled(params, reference, disturbance, x0, dt, t_final, sample_rate, substeps, dist_scale):
