@@ -176,3 +176,55 @@ def test_full_disk_while_writing(tmp_path):
     assert len(lines) == 1 and "trajectory.csv: File too large" in lines[0], p.stderr
     assert (tmp_path / "trajectory.csv").read_bytes() == before
     assert sorted(f.name for f in tmp_path.iterdir()) == ["trajectory.csv"]
+
+
+# A writer that stops half-way through a large atomic write: prints "writing" once 1 MB is
+# in its temporary file, then waits for a line on stdin before finishing.
+WRITER = textwrap.dedent("""
+    import sys
+    from tpv_sym import io
+    with io.atomic_open(sys.argv[1]) as fh:
+        for i in range(16):
+            fh.write("x" * 65536 + "\\n")
+        fh.flush()
+        print("writing", flush=True)
+        sys.stdin.readline()
+        fh.write("end\\n")
+""")
+
+
+def _writer(path):
+    p = subprocess.Popen([sys.executable, "-c", WRITER, str(path)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                         text=True)
+    assert p.stdout.readline().strip() == "writing"
+    return p
+
+
+def _temporaries(folder, name):
+    return sorted(f.name for f in folder.iterdir() if f.name.startswith(f".{name}.") and ".tmp" in f.name)
+
+
+def test_stale_temporary_of_a_killed_writer_is_removed_by_the_next_write(tmp_path):
+    (tmp_path / "big.csv").write_text("the previous big.csv\n")
+    killed = _writer(tmp_path / "big.csv")
+    live = _writer(tmp_path / "other.csv")
+    killed.kill()                                      # SIGKILL mid-write: nothing cleans up
+    killed.wait()
+    [stale] = _temporaries(tmp_path, "big.csv")
+    assert f"-{killed.pid}-" in stale and (tmp_path / stale).stat().st_size >= 16 * 65536
+    [pending] = _temporaries(tmp_path, "other.csv")
+    # a temporary of the same form from another host (or PID namespace) sharing the folder
+    foreign = tmp_path / f".x.csv.tpv-{'0' if io._HOST[0] != '0' else '1'}{io._HOST[1:]}-{killed.pid}-abc.tmp.csv"
+    foreign.write_text("not ours to judge")
+    # the next write into the folder (a simulate run) removes the dead writer's temporary only
+    assert cli.main(["simulate", "--quiet", "--t-final", "0.1", "--out", str(tmp_path)]) == 0
+    assert _temporaries(tmp_path, "big.csv") == [] and (tmp_path / "big.csv").read_text() == "the previous big.csv\n"
+    assert _temporaries(tmp_path, "other.csv") == [pending] and foreign.exists()
+    doc = json.loads((tmp_path / "params.json").read_text())
+    assert doc["trajectory"]["rows"] == 11 and doc["trajectory"]["sha256"] == io.sha256_file(tmp_path / "trajectory.csv")
+    # the live writer was not disturbed: it finishes its file
+    live.communicate("\n", timeout=30)
+    assert live.returncode == 0 and (tmp_path / "other.csv").read_text().endswith("end\n")
+    assert _temporaries(tmp_path, "other.csv") == []
+    assert sorted(f.name for f in tmp_path.iterdir()) == sorted(
+        [foreign.name, "big.csv", "other.csv", "params.json", "trajectory.csv"])

@@ -7,8 +7,16 @@ reports, generated C, the compile cache) goes through ``atomic_write`` /
 folder (``.<name>.<random>.tmp<suffix>``), are flushed and fsync'ed, and the
 temporary file is renamed over the final name with ``os.replace``.  A reader, or
 a run killed at any point, therefore sees either the previous complete file or
-the new complete file under the final name, never a partial one; a killed run
-can leave only a hidden ``.*.tmp*`` file beside it.
+the new complete file under the final name, never a partial one.
+
+A run killed with SIGKILL (nothing can clean up) leaves its hidden temporary
+file behind.  The temporary name says whose it is:
+``.<name>.tpv-<host>-<pid>-<random>.tmp<suffix>``, where ``<host>`` is 8 hex
+digits of a hash of the host name and PID namespace, so a PID is only ever
+compared with PIDs it can mean.  Before each write into a folder, the temporary
+files there whose owner is of this host and namespace and no longer alive are
+removed (``remove_stale_temporaries``); those of live processes, of other hosts
+sharing the folder, or of unknown form are never touched.
 
 Several files of one run are kept consistent by ordering: ``begin_run`` removes
 the run's commit file (params.json for simulate, summary.json for montecarlo)
@@ -22,6 +30,8 @@ import contextlib
 import hashlib
 import json
 import os
+import re
+import socket
 import tempfile
 from pathlib import Path
 
@@ -40,14 +50,68 @@ def _umask() -> int:
 _MODE = 0o666 & ~_umask()      # what open(path, "w") would have given the final file
 
 
+def _host_tag() -> str:
+    """8 hex digits naming this host and PID namespace (a PID means a process only there)."""
+    try:
+        ns = os.readlink("/proc/self/ns/pid")
+    except OSError:
+        ns = ""
+    return hashlib.sha256(f"{socket.gethostname()}\0{ns}".encode()).hexdigest()[:8]
+
+
+_HOST = _host_tag()
+# the owner part of a temporary name: tpv-<host>-<pid>-, then mkstemp's random characters
+_TEMP = re.compile(r"^\..*\.tpv-([0-9a-f]{8})-([0-9]+)-[A-Za-z0-9_]+\.tmp")
+
+
+def _owner_prefix() -> str:
+    return f"tpv-{_HOST}-{os.getpid()}-"      # the PID read at each write: forked workers differ
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:              # EPERM: it exists, as another user's process
+        return True
+    return True
+
+
+def remove_stale_temporaries(folder) -> list[Path]:
+    """Remove the temporary files that atomic writes of dead processes left in ``folder``
+    (see the module docstring); return them.  Never raises: a folder that cannot be
+    listed, or a file another process removes first, is skipped."""
+    removed = []
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return removed
+    for e in entries:
+        m = _TEMP.match(e.name) if e.name.startswith(".") else None
+        if not m or m.group(1) != _HOST or _alive(int(m.group(2))):
+            continue
+        try:
+            if e.is_file(follow_symlinks=False):
+                os.unlink(e.path)
+                removed.append(Path(e.path))
+        except OSError:
+            pass
+    return removed
+
+
 @contextlib.contextmanager
 def atomic_path(path):
     """Yield a temporary path in the folder of ``path`` (same suffix, so writers that
     infer the format from it work); when the block ends without an exception it is
     fsync'ed and renamed to ``path``, otherwise it is removed."""
     path = Path(path)
+    remove_stale_temporaries(path.parent)
     try:
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp" + path.suffix)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.{_owner_prefix()}",
+                                   suffix=".tmp" + path.suffix)
     except OSError as e:
         raise OSError(e.errno, e.strerror, str(path)) from None
     os.close(fd)
@@ -104,7 +168,7 @@ def _why_not_writable(folder: Path) -> str | None:
     Probed by creating and removing a temporary file: permission bits do not stop
     root, a read-only mount or /proc do."""
     try:
-        fd, probe = tempfile.mkstemp(dir=folder, prefix=".tpv_sym_probe.")
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=f".tpv_sym_probe.{_owner_prefix()}", suffix=".tmp")
     except OSError as e:
         return f"is not writable ({e.strerror})"
     os.close(fd)
