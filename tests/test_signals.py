@@ -238,6 +238,38 @@ def test_second_signal_ends_a_long_c_call_at_once():
     assert proc.returncode == 130 and "second signal" in err and "returned" not in out
 
 
+# verify (which tune runs for every validated preset, among SQLAlchemy's GC callbacks): a
+# SIGINT whose KeyboardInterrupt is lost while the second entry is computed must still stop
+# it when that entry is done (without interrupt.check() all 4 entries of the group ran).
+VERIFY_SWALLOWED = textwrap.dedent("""
+    import signal, weakref
+    from tpv_sym import interrupt, verify
+    real = verify.kinematics.entries
+    class A: pass
+    def hooked(ck):
+        for i, e in enumerate(real(ck)):
+            yield e
+            if i == 0:
+                a = A()
+                r = weakref.ref(a, lambda _: signal.raise_signal(signal.SIGINT))
+                del a                                  # the handler's exception is printed, then lost
+    verify.kinematics.entries = hooked
+    verify.GROUPS = (verify.kinematics,)
+    interrupt.install()
+    try:
+        entries = verify.run(samples=5)
+        print("finished", len(entries))
+    except KeyboardInterrupt as e:
+        print("interrupted after", len(e.entries), interrupt.exit_code())
+""")
+
+
+def test_swallowed_signal_stops_verify_at_the_next_entry():
+    r = subprocess.run([sys.executable, "-c", VERIFY_SWALLOWED], capture_output=True, text=True, timeout=60)
+    assert "Exception ignored" in r.stderr          # the signal's own exception was lost ...
+    assert r.stdout.strip() == "interrupted after 2 130", (r.stdout, r.stderr[-800:])   # ... not the signal
+
+
 def test_check_raises_after_a_swallowed_signal():
     """A KeyboardInterrupt raised inside a weakref callback (as SQLAlchemy's run during
     garbage collection) is printed as "Exception ignored" and lost; interrupt.check() at a
@@ -272,38 +304,46 @@ LONG_CALL = textwrap.dedent("""
         from tpv_sym import native
         lib, _ = native.simulator(ref_mod.helix(), dist_mod.section5())
         args = ["--t-final", "10000", "--dt", "0.05"]
-    else:
+    elif mode == "sampled":
         from tpv_sym import sampled_sim
         lib, _ = sampled_sim.library(ref_mod.helix(), dist_mod.section5())
         # 5000 s (Section 5's law sampled at 1 kHz fails at 5392 s: kappa1 decays to 0)
         args = ["--t-final", "5000", "--dt", "0.5", "--sample-rate", "1000", "--substeps", "4"]
+    else:   # the Python loop of the sampled mode without a compiler (TPV_SYM_NATIVE=0): ~1000 samples/s
+        from tpv_sym import sampled_sim as lib
+        lib.fn = lib._python_run
+        args = ["--t-final", "100", "--dt", "0.01", "--sample-rate", "1000"]
     assert lib is not None, "no compiled driver"
     real = lib.fn
     def marked(*a):
         open(os.path.join(out, "..", "started"), "w").close()
         return real(*a)
     lib.fn = marked
+    if mode == "fallback":
+        lib._python_run = marked
     from tpv_sym.cli import main
     sys.exit(main(["simulate", "--quiet", *args, "--out", out]))
 """)
 
 
-@pytest.mark.parametrize("mode,sig,code", [("native", "SIGINT", 130), ("sampled", "SIGTERM", 143)])
-def test_first_signal_stops_a_long_driver_call(tmp_path, mode, sig, code):
+@pytest.mark.parametrize("mode,sig,code", [("native", "SIGINT", 130), ("sampled", "SIGTERM", 143),
+                                           ("fallback", "SIGINT", 130)])
+def test_first_signal_stops_a_long_driver_call(tmp_path, monkeypatch, mode, sig, code):
     from tpv_sym import io, native
     if mode == "native" and not native.available():
         pytest.skip(f"native path not available here: {native.unavailable_reason()}")
     out = tmp_path / "run"
     out.mkdir()
+    env = {**os.environ, "TPV_SYM_NATIVE": "0"} if mode == "fallback" else None
     proc = subprocess.Popen([sys.executable, "-c", LONG_CALL, sig, str(out), mode], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, env=env)
     deadline = time.monotonic() + 60
     while not (tmp_path / "started").exists():
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()[1][-800:]
         time.sleep(0.05)
     time.sleep(1.0)
     proc.send_signal(getattr(signal, sig))
-    try:   # the whole call takes ~40 s native (10^4 s), ~10 s sampled; stopping takes ~1 s
+    try:   # the whole call takes ~40 s native (10^4 s), ~10 s sampled, ~90 s fallback; stopping ~1 s
         _, err = proc.communicate(timeout=20)
     except subprocess.TimeoutExpired:
         proc.kill()
@@ -322,6 +362,10 @@ def test_first_signal_stops_a_long_driver_call(tmp_path, mode, sig, code):
     assert np.allclose(data[:, 0], dt * np.arange(data.shape[0]))
     assert f"after t = {data[-1, 0]:.4g} s" in doc["reason"]
     # the rows kept are the run's own: the start equals a short run with the same settings
-    kw = {"sample_rate": 1000.0, "substeps": 4} if mode == "sampled" else {}
+    kw = {"native": mode == "native"}
+    if mode != "native":
+        kw = {"sample_rate": 1000.0, "substeps": 4 if mode == "sampled" else 1}
+    if mode == "fallback":
+        monkeypatch.setenv("TPV_SYM_NATIVE", "0")
     ref = simulate(t_final=20 * dt, dt=dt, **kw)
     assert np.array_equal(data[:21, 1:14], ref.x)

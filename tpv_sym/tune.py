@@ -198,16 +198,21 @@ def evaluate(study: Study, executor, prune_after: int = 0) -> tuple[dict, bool]:
     """Run the draws of ``study``; return (metrics, pruned).  Pruned: the first
     ``prune_after`` draws (by index) all failed, and the rest were cancelled."""
     futures = [executor.submit(run_one, study, i) for i in range(study.n)]
+
+    def results(fs):
+        pending = set(fs)
+        while pending:           # short waits: a swallowed signal ends the trial, not only the next one
+            _, pending = wait(pending, timeout=0.5)
+            interrupt.check()
+        return [f.result() for f in fs]
     try:
         if 0 < prune_after < study.n:
-            head = futures[:prune_after]
-            wait(head)
-            rows = [f.result() for f in head]
+            rows = results(futures[:prune_after])
             if not any(r["status"] == "converged" for r in rows):
                 for f in futures[prune_after:]:
                     f.cancel()
                 return metrics(rows, study.t_final), True
-        rows = [f.result() for f in futures]
+        rows = results(futures)
     except BaseException:
         for f in futures:
             f.cancel()

@@ -35,7 +35,7 @@ def run(samples: int = 200, seed: int = 0, params: Params | None = None, progres
     the interval prover and the high-precision evaluation.  With ``progress``, one tick per
     entry on stderr (progress.py; the number of entries is known only at the end, so it
     shows the count and rate, not an ETA)."""
-    from .. import progress as progress_mod
+    from .. import interrupt, progress as progress_mod
 
     ctx = Context(params)
     ck = Checker(ctx, Sampler(ctx.params, samples, seed), method=method, budget=budget)
@@ -47,6 +47,7 @@ def run(samples: int = 200, seed: int = 0, params: Params | None = None, progres
                 out.append(e)
                 bar.set_postfix_str(f"({e.equation})")
                 bar.update(1)
+                interrupt.check()   # a signal whose KeyboardInterrupt was swallowed (tune runs this)
     except KeyboardInterrupt as e:      # SIGINT/SIGTERM: the caller gets the finished entries
         e.entries = out
         raise
