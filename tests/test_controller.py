@@ -2,11 +2,14 @@
 import ctypes
 import filecmp
 import math
+import sys
+import sysconfig
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from tpv_sym import Controller, ParameterError, Params
+from tpv_sym import Controller, ParameterError, Params, compiled, controller
 from tpv_sym.closed_loop import controller_function, plant_function
 from tpv_sym.codegen import write_sampled
 from tpv_sym.layout import HEALTH_CODES, NTELEMETRY, XC
@@ -16,6 +19,21 @@ from tpv_sym.simulate import initial_state
 from c_build import GEN, STRICT
 
 pytestmark = pytest.mark.filterwarnings("ignore::RuntimeWarning")
+
+# the extension binding can be built where this interpreter has its headers and gcc is there
+HAS_HEADERS = Path(sysconfig.get_paths()["include"], "Python.h").is_file() and compiled.compiler_available()
+C_BINDINGS = ["extension", "ctypes"]
+ALL = [("casadi", None), ("c", "extension"), ("c", "ctypes")]
+
+
+def make(p=None, backend="c", binding=None, **kw):
+    """A Controller on the given binding; the extension binding is skipped only where it cannot
+    be built (no Python.h: test_extension_is_used_where_it_can_be_built checks the fallback)."""
+    if binding == "extension" and not HAS_HEADERS:
+        pytest.skip("no Python.h for this interpreter: the extension binding cannot be built here")
+    ctl = Controller(p or Params(), backend=backend, binding=binding, **kw)
+    assert ctl.binding == (binding or "casadi")
+    return ctl
 
 
 def _rk4(x, T, G, pp, h):
@@ -31,12 +49,14 @@ def _rk4(x, T, G, pp, h):
     return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
-def test_c_backend_equals_casadi_over_a_closed_loop():
-    """300 samples at 1 kHz of Section 5 (seed 9) flown by the C backend; the CasADi backend
-    is fed the same (t, x, ref) and must give the same command, xc and telemetry to 1e-12."""
+@pytest.mark.parametrize("binding", C_BINDINGS)
+def test_c_backend_equals_casadi_over_a_closed_loop(binding):
+    """300 samples at 1 kHz of Section 5 (seed 9) flown by the C backend (each binding); the
+    CasADi backend is fed the same (t, x, ref) and must give the same command, xc and
+    telemetry to 1e-12."""
     p = Params()
     ref = helix()
-    a, b = Controller(p, backend="casadi"), Controller(p, backend="c", sample_rate=1000.0)
+    a, b = Controller(p, backend="casadi"), make(p, binding=binding, sample_rate=1000.0)
     x, pp = initial_state(9), p.plant_vector()
     worst = 0.0
     for k in range(300):
@@ -49,14 +69,15 @@ def test_c_backend_equals_casadi_over_a_closed_loop():
             worst = max(worst, float(np.max(np.abs(u - v) / np.maximum(1.0, np.abs(u)))))
         x = _rk4(x, Tb, Gb, pp, b.Ts)
     assert worst <= 1e-12
-    assert a.health.ok and b.health.ok and a.steps == 300
+    assert a.health.ok and b.health.ok and a.steps == b.steps == 300 and b.t == 299 * b.Ts
     assert np.linalg.norm(x[:3] - initial_state(9)[:3]) > 1e-3      # it did fly
 
 
-def test_step_is_the_law_plus_forward_euler():
+@pytest.mark.parametrize("binding", C_BINDINGS)
+def test_step_is_the_law_plus_forward_euler(binding):
     """Independent of sampled.py: the command is controller_function's, xc advances by Ts xc_dot."""
     p = Params()
-    ctl = Controller(p, backend="c", sample_rate=250.0)
+    ctl = make(p, binding=binding, sample_rate=250.0)
     x = initial_state(3)
     r = np.asarray(helix().function(0.7)).ravel()
     xc0 = ctl.xc
@@ -88,15 +109,15 @@ def _cases():
             "theta_hat_zero": (x, th, r), "F_saturation": (fast, sat, r)}
 
 
-@pytest.mark.parametrize("backend", ["casadi", "c"])
+@pytest.mark.parametrize("backend, binding", ALL)
 @pytest.mark.parametrize("code", ["non_finite", "kappa1_zero", "kappa2_zero", "theta_hat_zero", "F_saturation"])
-def test_health_codes_and_hold_command(backend, code):
+def test_health_codes_and_hold_command(backend, binding, code):
     p = Params()
     x, xc, r = _cases()[code]
-    ctl = Controller(p, backend=backend)
+    ctl = make(p, backend, binding)
     ctl.reset(xc)
     if code == "F_saturation":   # the case must really have w pushing F3 outward
-        tel = Controller(p, backend=backend)
+        tel = make(p, backend, binding)
         tel.reset(xc)
         tel.step(0.0, x, r)
         assert tel.telemetry["w"][2] * tel.telemetry["F"][2] > 0
@@ -110,18 +131,24 @@ def test_health_codes_and_hold_command(backend, code):
     assert np.array_equal(ctl.xc, xc)                              # integrators frozen
 
 
-def test_healthy_again_and_reset_clears_first_fault():
+@pytest.mark.parametrize("backend, binding", ALL)
+def test_healthy_again_and_reset_clears_first_fault(backend, binding):
     p = Params()
     x, r = initial_state(9), np.asarray(helix().function(0.0)).ravel()
-    ctl = Controller(p, backend="c")
-    bad = x.copy()
+    ctl = make(p, backend, binding)
+    ctl.step(0.0, x, r)
+    assert ctl.first_fault is None and ctl.health == (True, 0, "ok")
+    bad = list(x)                                   # a list: the extension's sequence path
     bad[0] = np.inf
-    ctl.step(0.0, bad, r)
-    assert ctl.health.reason == "non_finite"
-    ctl.step(ctl.Ts, x, r)
-    assert ctl.health.ok and ctl.first_fault[1].reason == "non_finite"
+    T, G = ctl.step(0.5, bad, r)
+    assert ctl.health.reason == "non_finite" and ctl.first_fault == (0.5, ctl.health)
+    assert T == pytest.approx(p.g / p.theta0) and np.array_equal(G, -p.c2 * x[10:13])      # the hold command
+    ctl.step(0.75, x, r)
+    assert ctl.health.ok and ctl.first_fault[0] == 0.5 and ctl.first_fault[1].reason == "non_finite"
+    assert ctl.steps == 3 and ctl.t == 0.75
     ctl.reset()
-    assert ctl.first_fault is None and ctl.steps == 0 and np.array_equal(ctl.xc, p.xc0())
+    assert ctl.first_fault is None and ctl.steps == 0 and ctl.t is None and np.array_equal(ctl.xc, p.xc0())
+    assert ctl.health == (True, 0, "ok")
 
 
 def test_library_source_is_the_committed_generated_file(tmp_path):
@@ -164,7 +191,104 @@ def test_bad_construction(kw, name):
     assert e.value.parameter == name
 
 
-def test_bad_step_input():
-    ctl = Controller()
-    with pytest.raises(ParameterError, match="x/ref"):
-        ctl.step(0.0, np.zeros(12), np.zeros(12))
+# ---- the bindings of backend "c" ----------------------------------------------
+def test_extension_is_used_where_it_can_be_built():
+    """Not skipped anywhere: with Python.h and gcc the default binding must be the extension
+    (a silent fallback to ctypes fails here); without them, ctypes."""
+    ctl = Controller(backend="c")
+    assert ctl.binding == ("extension" if HAS_HEADERS else "ctypes")
+    if HAS_HEADERS:
+        assert type(ctl.step).__name__ == "builtin_function_or_method"      # the C method itself
+
+
+def test_fallback_to_ctypes_when_the_extension_cannot_be_built(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(controller, "_EXT", None)
+    monkeypatch.setattr(controller, "_python_include", lambda: str(tmp_path))      # a folder without Python.h
+    monkeypatch.setattr(compiled, "_WARNED", set())
+    ctl = Controller(backend="c")
+    Controller(backend="c")
+    err = capsys.readouterr().err
+    assert ctl.binding == "ctypes" and err.count("\n") == 1 and "Python.h is not in" in err and "ctypes" in err
+    T, G = ctl.step(0.0, initial_state(9), helix())
+    assert ctl.health.ok and np.all(np.isfinite(G))
+    with pytest.raises(ParameterError, match="Python.h") as e:
+        Controller(backend="c", binding="extension")
+    assert e.value.parameter == "binding"
+
+
+def test_binding_by_argument_and_environment(monkeypatch):
+    monkeypatch.setenv("TPV_SYM_BINDING", "ctypes")
+    assert Controller(backend="c").binding == "ctypes"
+    assert Controller(backend="casadi").binding == "casadi"
+    monkeypatch.setenv("TPV_SYM_BINDING", "cffi")
+    with pytest.raises(ParameterError) as e:
+        Controller(backend="c")
+    assert e.value.parameter == "TPV_SYM_BINDING"
+    monkeypatch.delenv("TPV_SYM_BINDING")
+    with pytest.raises(ParameterError) as e:
+        Controller(backend="c", binding="cffi")
+    assert e.value.parameter == "binding"
+
+
+def _inputs():
+    x, r = initial_state(9), np.asarray(helix().function(0.3)).ravel()
+    return x, r
+
+
+@pytest.mark.parametrize("backend, binding", ALL)
+def test_input_forms_give_the_float64_answer(backend, binding):
+    """float32, strided, byte-swapped arrays, lists, tuples, a dict or a Reference: the same
+    command as the float64 array they stand for (never bytes read as the wrong type)."""
+    x, r = _inputs()
+    x32 = x.astype(np.float32)
+    wide = np.zeros((13, 3))
+    wide[:, 1] = x
+    d = {"p_d": r[0:3], "v_d": r[3:6], "a_d": r[6:9], "j_d": r[9:12]}
+    cases = [(x, r, x, r), (x32, r, x32.astype(float), r), (wide[:, 1], r[::-1][::-1], x, r),
+             (x.astype(">f8"), r.astype(">f8"), x, r), (list(x), tuple(r.tolist()), x, r),
+             (x.tolist(), list(r), x, r), (x, d, x, r), (x, helix(), x, r), (memoryview(x), r, x, r)]
+    for xin, rin, xref, rref in cases:
+        a, b = make(None, backend, binding), make(None, backend, binding)
+        Ta, Ga = a.step(0.3, xin, rin)
+        Tb, Gb = b.step(0.3, xref, rref)
+        assert Ta == Tb and np.array_equal(Ga, Gb) and np.array_equal(a.xc, b.xc), type(xin)
+    ways = [lambda c: c.step(t=0.3, x=x, ref=r), lambda c: Controller.step(c, 0.3, x, r)]  # keywords, unbound
+    for way in ways:
+        c = make(None, backend, binding)
+        assert way(c)[0] == Tb and c.steps == 1
+
+
+@pytest.mark.parametrize("backend, binding", ALL)
+def test_bad_step_input_is_one_line_and_changes_nothing(backend, binding):
+    x, r = _inputs()
+    ctl = make(None, backend, binding)
+    ctl.step(0.0, x, r)
+    xc = ctl.xc
+    bad = [("x", np.zeros(12), r), ("x", x.reshape(1, 13), r), ("x", np.zeros((13, 13)), r), ("x", 1.0, r),
+           ("x", ["a"] * 13, r), ("x", [None] * 13, r), ("x", x.astype(complex), r), ("x", {"p": 1}, r),
+           ("ref", x, np.zeros(12)), ("ref", x, r.reshape(15, 1)), ("ref", x, {"p_d": r[:3]}),
+           ("ref['v_d']", x, {"p_d": r[:3], "v_d": [1, 2], "a_d": r[6:9], "j_d": r[9:12]}), ("ref", x, "helix")]
+    for name, xin, rin in bad:
+        with pytest.raises(ParameterError) as e:
+            ctl.step(1.0, xin, rin)
+        assert e.value.parameter == name and "\n" not in str(e.value), (name, str(e.value))
+    assert ctl.steps == 1 and ctl.t == 0.0 and np.array_equal(ctl.xc, xc) and ctl.health.ok
+
+
+def test_extension_returns_fresh_arrays_and_keeps_no_references():
+    ctl = make(binding="extension")
+    x, r = _inputs()
+    t = 12345.678
+    counts = [sys.getrefcount(v) for v in (x, r)]
+    outs = [ctl.step(t, x, r) for _ in range(200)]
+    assert [sys.getrefcount(v) for v in (x, r)] == counts
+    assert outs[0][1] is not outs[1][1] and outs[0][1].dtype == np.float64 and outs[0][1].shape == (3,)
+    outs[0][1][:] = 7.0
+    assert not np.array_equal(outs[1][1], outs[0][1])
+    del outs
+    n = sys.getrefcount(t)
+    for _ in range(200):
+        ctl.step(t, x, r)
+    assert sys.getrefcount(t) == n                  # t is kept (ctl.t), once
+
+

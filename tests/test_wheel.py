@@ -3,6 +3,7 @@ from the tracked source tree, offline, and compare its tpv_sym/ files with the t
 import shutil
 import subprocess
 import sys
+import sysconfig
 import zipfile
 from pathlib import Path
 
@@ -34,13 +35,18 @@ def test_wheel_contains_every_package_file(tmp_path):
     extra = sorted(set(in_wheel) - set(tracked_package_files()))
     assert missing == [], f"files of tpv_sym/ missing from the wheel (register them in pyproject.toml): {missing}"
     assert extra == [], f"files in the wheel that are not in the source tree: {extra}"
+    assert "tpv_sym/_sampled_ext.c" in in_wheel          # the extension binding of Controller, built at first use
     assert "tpv-sym = tpv_sym.cli:main" in entry_points
     # and the installed wheel (not the source tree) imports and runs
     site = tmp_path / "site"
     subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(whl)],
                    check=True, capture_output=True)
-    code = "import tpv_sym, tpv_sym.verify, tpv_sym.cli; print(tpv_sym.__file__)"
+    code = ("import tpv_sym, tpv_sym.verify, tpv_sym.cli; print(tpv_sym.__file__); "
+            "print(tpv_sym.Controller(backend='c').binding)")       # the extension from the wheel's source
     p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True,
-                       env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"})
+                       env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin", "TPV_SYM_CACHE": str(tmp_path / "cache")})
     assert p.returncode == 0, p.stderr[-800:]
-    assert p.stdout.strip().startswith(str(site))
+    where, binding = p.stdout.split()
+    assert where.startswith(str(site))
+    headers = Path(sysconfig.get_paths()["include"], "Python.h").is_file() and shutil.which("gcc")
+    assert binding == ("extension" if headers else "ctypes"), p.stderr[-800:]

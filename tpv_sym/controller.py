@@ -23,17 +23,34 @@ non_finite).  When a step is unhealthy it returns the hold command, thrust =
 g/theta0 and torque = -c2 omega, and leaves xc unchanged, so a caller never
 receives NaN; the first fault is kept in ``ctl.first_fault`` until ``reset()``.
 
-Backends: ``"casadi"`` evaluates the CasADi Function (about 50 us a call);
-``"c"`` calls tpv_sampled_step through ctypes from a library compiled from the
-same generated C into the cache directory of tpv_sym.compiled (needs gcc).  Both
-give the same outputs to rounding (tested to 1e-12).
+Backends: ``"casadi"`` evaluates the CasADi Function (about 100 us a call);
+``"c"`` calls tpv_sampled_step, compiled from the same generated C into the cache
+directory of tpv_sym.compiled (needs gcc).  Both give the same outputs to rounding
+(tested to 1e-12).
+
+Bindings of backend "c" (``ctl.binding``): ``"extension"``, a CPython extension
+(tpv_sym/_sampled_ext.c compiled with generated/tpv_sampled.c at first use, against
+this interpreter's and NumPy's headers): ``ctl.step`` is then one C method that copies
+x and ref, calls the C and keeps the health bookkeeping, because through ctypes the
+foreign call alone costs about 1 us (benchmarks/controller_step.py).  ``"ctypes"``,
+the fallback when the extension cannot be built (no Python.h, e.g. Debian's python3
+without python3-dev), with one warning line.  Choose with ``binding="auto"`` (default:
+the extension, else ctypes), ``"extension"`` (an error if unavailable) or ``"ctypes"``;
+``$TPV_SYM_BINDING`` sets the default.  ``binding`` is ignored by backend "casadi"
+(``ctl.binding == "casadi"``).
 """
 from __future__ import annotations
 
 import ctypes
+import importlib.machinery
+import importlib.util
 import math
+import os
+import sysconfig
 import tempfile
 from collections import namedtuple
+from importlib import resources
+from pathlib import Path
 
 import numpy as np
 
@@ -52,6 +69,8 @@ REASONS = {
 }
 
 DEFAULT_SAMPLE_RATE = 1000.0   # Hz, as examples/embed_c/sil.c
+BINDINGS = ("auto", "extension", "ctypes")
+_HEALTH = tuple(Health(c == 0, c, name) for c, name in enumerate(HEALTH_CODES))
 
 
 def _resolve_params(params) -> Params:
@@ -69,6 +88,51 @@ def _resolve_params(params) -> Params:
     raise ParameterError("params", f"must be a Params or a preset name, got {type(params).__name__}")
 
 
+
+# ---- inputs ------------------------------------------------------------------
+def _ref_from_dict(ref: dict) -> np.ndarray:
+    out = np.zeros(NREF)
+    for f, n in REF.fields:                              # the yaw fields (psi_d, ...) default to 0
+        if f not in ref and not f.startswith("psi_d"):
+            raise ParameterError("ref", f"the dict has no field {f!r} (layout.REF: {', '.join(g for g, _ in REF.fields)})")
+        out[REF.slice(f)] = _as_vector(None, ref.get(f, 0.0), None, n, f"ref[{f!r}]")
+    return out
+
+
+def _as_vector(t, value, which, n=None, name=None) -> np.ndarray:
+    """``value`` as a C-contiguous float64 vector: x (which 0, 13 numbers, layout.X) or ref
+    (which 1: 15 numbers, layout.REF, a dict of its fields or a tpv_sym.Reference evaluated
+    at t).  Raises ParameterError (one line) for anything else: the wrong length, a 2-D
+    array, non-numbers.  The one converter of both bindings (the extension calls it for
+    whatever is not already a float64 vector or a list of floats)."""
+    if which is not None:
+        n, name = (NX, "x") if which == 0 else (NREF, "ref")
+    if which == 1 and not isinstance(value, np.ndarray):
+        if hasattr(value, "function"):                   # a tpv_sym.Reference
+            value = np.asarray(value.function(t), dtype=float).ravel()
+        elif isinstance(value, dict):
+            return _ref_from_dict(value)
+    what = f"must be {n} numbers" + (" (layout.X)" if name == "x" else " (layout.REF)" if name == "ref" else "")
+    try:
+        a = np.asarray(value)
+        if a.dtype.kind == "O":                          # float() of each: None or a str is an error, not NaN
+            items = a.ravel().tolist()
+            if any(isinstance(v, (str, bytes)) for v in items):
+                raise TypeError("got a string")
+            a = np.array([float(v) for v in items]).reshape(a.shape)
+        if a.dtype.kind not in "biuf":
+            raise TypeError(f"got dtype {a.dtype}")
+        a = np.ascontiguousarray(a, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise ParameterError(name, f"{what}: {e}") from None
+    if n == 1 and a.ndim == 0:
+        a = a.reshape(1)
+    if a.shape != (n,):
+        raise ParameterError(name, f"{what} in a 1-D sequence, got shape {a.shape}")
+    return a
+
+
+# ---- the C library through ctypes (the fallback binding) ----------------------
 _LIB = None
 
 
@@ -77,9 +141,7 @@ def _c_library():
     global _LIB
     if _LIB is None:
         from . import codegen
-        from .compiled import CFLAGS, BuildError, compiler_available, load_library
-        if not compiler_available():
-            raise ParameterError("backend", "backend='c' needs a C compiler (gcc, or $CC); use backend='casadi'")
+        from .compiled import CFLAGS, BuildError, load_library
         with tempfile.TemporaryDirectory() as tmp:
             c_file = codegen.write_sampled(tmp)
             try:
@@ -94,16 +156,154 @@ def _c_library():
     return _LIB[1]
 
 
+# ---- the CPython extension (the default binding) ------------------------------
+_EXT = None             # the module, or the BuildError that prevented it (not retried in this process)
+_EXT_NAME = "tpv_sym._sampled_ext"
+_EXT_MARK = '#include "tpv_sampled.c"\n'
+
+
+def _python_include() -> str:
+    return sysconfig.get_paths()["include"]
+
+
+def _load_extension(path: str):
+    """Import the compiled extension from ``path`` (the module name matches PyInit__sampled_ext)."""
+    loader = importlib.machinery.ExtensionFileLoader(_EXT_NAME, path)
+    spec = importlib.util.spec_from_file_location(_EXT_NAME, path, loader=loader)
+    module = importlib.util.module_from_spec(spec)
+    loader.exec_module(module)
+    return module
+
+
+def _extension():
+    """tpv_sym._sampled_ext, built once into the cache of tpv_sym.compiled: the wrapper
+    with generated/tpv_sampled.c pasted in, against this interpreter's Python.h and
+    NumPy's headers.  Raises compiled.BuildError if it cannot be built or loaded."""
+    global _EXT
+    from .compiled import CFLAGS, BuildError, load_library
+    if _EXT is None:
+        try:
+            include = _python_include()
+            if not Path(include, "Python.h").is_file():
+                raise BuildError(f"Python.h is not in {include} (install the Python headers, e.g. python3-dev)")
+            from . import codegen
+            wrapper = resources.files("tpv_sym").joinpath("_sampled_ext.c").read_text()
+            with tempfile.TemporaryDirectory() as tmp:
+                generated = codegen.write_sampled(tmp).read_text()
+                # the ABI in the source, hence in the cache key (compiled.cached_library)
+                abi = (f"/* built for {sysconfig.get_config_var('EXT_SUFFIX')}, Python {sysconfig.get_python_version()}"
+                       f", NumPy {np.__version__} */\n")
+                c_file = Path(tmp, "tpv_sampled_ext.c")
+                c_file.write_text(abi + wrapper.replace(_EXT_MARK, generated))
+                flags = CFLAGS + ["-I", include, "-I", np.get_include()]
+                _EXT, _ = load_library(_load_extension, c_file, "tpv_sampled_ext", flags)
+        except BuildError as e:
+            _EXT = e
+    if isinstance(_EXT, BuildError):
+        raise _EXT
+    return _EXT
+
+
+# ---- the step, per binding: same interface as _sampled_ext.Stepper -------------
+class _PyStepper:
+    """Health bookkeeping of the Python bindings (what the extension's Stepper keeps in C)."""
+
+    def reset(self):
+        self.t, self.steps, self.code, self.fault_code, self.fault_t = None, 0, 0, -1, None
+
+    def _book(self, t, code):
+        self.t = t
+        self.steps += 1
+        self.code = code
+        if code and self.fault_code < 0:
+            self.fault_code, self.fault_t = code, t
+
+    def _fill(self, t, x, ref):
+        if type(x) is np.ndarray and x.shape == (NX,) and x.dtype.kind == "f":
+            self._x[:] = x
+        else:
+            self._x[:] = _as_vector(t, x, 0)
+        if type(ref) is np.ndarray and ref.shape == (NREF,) and ref.dtype.kind == "f":
+            self._ref[:] = ref
+        else:
+            self._ref[:] = _as_vector(t, ref, 1)
+
+
+class _CtypesStepper(_PyStepper):
+    def __init__(self, x, xc, ref, par, tel, Ts):
+        self._fn = _c_library()
+        self._x, self._ref = x, ref
+        self._torque = np.zeros(3)
+        self._thrust = ctypes.c_double(0.0)
+        # the call's arguments as ready ctypes objects: no conversion per call (benchmarks/controller_step.py)
+        ptrs = [a.ctypes.data for a in (x, xc, ref, par)]
+        outs = [ctypes.addressof(self._thrust), self._torque.ctypes.data, tel.ctypes.data]
+        self._cargs = (tuple(ctypes.c_void_p(a) for a in ptrs) + (ctypes.c_double(Ts),)
+                       + tuple(ctypes.c_void_p(a) for a in outs))
+        self.reset()
+
+    def step(self, t, x, ref):
+        self._fill(t, x, ref)
+        code = self._fn(*self._cargs)
+        self._book(t, code)
+        return self._thrust.value, self._torque.copy()
+
+
+class _CasadiStepper(_PyStepper):
+    def __init__(self, x, xc, ref, par, tel, Ts):
+        from .sampled import sampled_step_function
+        self._fun = sampled_step_function()
+        self._x, self._xc, self._ref, self._par, self._tel, self._Ts = x, xc, ref, par, tel, Ts
+        self.reset()
+
+    def step(self, t, x, ref):
+        self._fill(t, x, ref)
+        T, G, xcn, h, tel = self._fun(self._x, self._xc, self._ref, self._par, self._Ts)
+        self._xc[:] = np.asarray(xcn).ravel()
+        self._tel[:] = np.asarray(tel).ravel()
+        self._book(t, int(h))
+        return float(T), np.asarray(G, dtype=float).ravel()
+
+
+def _resolve_binding(binding) -> str:
+    name = "binding"
+    if binding is None:
+        binding, name = os.environ.get("TPV_SYM_BINDING") or "auto", "TPV_SYM_BINDING"
+    if binding not in BINDINGS:
+        raise ParameterError(name, f"must be one of {', '.join(BINDINGS)}, got {binding!r}")
+    return binding
+
+
+def _c_stepper(binding: str, arrays, Ts):
+    """(stepper, binding name) of backend "c" (module docstring)."""
+    from .compiled import BuildError, compiler_available, warn
+    if not compiler_available():
+        raise ParameterError("backend", "backend='c' needs a C compiler (gcc, or $CC); use backend='casadi'")
+    if binding != "ctypes":
+        try:
+            ext = _extension()
+        except BuildError as e:
+            if binding == "extension":
+                raise ParameterError("binding", f"the extension binding is unavailable: {e}") from None
+            warn(f"the extension binding of Controller(backend='c') cannot be built ({e}); "
+                 "using ctypes instead (about 2 us more per step)")
+        else:
+            return ext.Stepper(*arrays, Ts, _as_vector), "extension"
+    return _CtypesStepper(*arrays, Ts), "ctypes"
+
+
 class Controller:
     """The paper's controller sampled at ``sample_rate`` Hz (module docstring)."""
 
-    def __init__(self, params=None, backend: str = "casadi", sample_rate: float = DEFAULT_SAMPLE_RATE):
+    def __init__(self, params=None, backend: str = "casadi", sample_rate: float = DEFAULT_SAMPLE_RATE,
+                 binding: str | None = None):
         self.params = _resolve_params(params).validate()
         if backend not in ("casadi", "c"):
             raise ParameterError("backend", f"must be 'casadi' or 'c', got {backend!r}")
         if isinstance(sample_rate, bool) or not isinstance(sample_rate, (int, float)) \
                 or not math.isfinite(sample_rate) or sample_rate <= 0:
             raise ParameterError("sample_rate", f"must be a finite number of Hz > 0, got {sample_rate!r}")
+        binding = _resolve_binding(binding)
         self.backend = backend
         self.sample_rate = float(sample_rate)
         self.Ts = 1.0 / self.sample_rate
@@ -111,19 +311,15 @@ class Controller:
         self._x = np.zeros(NX)
         self._xc = np.zeros(NXC)
         self._ref = np.zeros(NREF)
-        self._torque = np.zeros(3)
-        self._thrust = ctypes.c_double(0.0)
         self._tel = np.full(NTELEMETRY, np.nan)
+        arrays = (self._x, self._xc, self._ref, self._par, self._tel)
         if backend == "c":
-            self._fn = _c_library()
-            self._ptrs = [a.ctypes.data for a in (self._x, self._xc, self._ref, self._par)]
-            self._out_ptrs = [ctypes.addressof(self._thrust), self._torque.ctypes.data, self._tel.ctypes.data]
-            # the call's arguments as ready ctypes objects: no conversion per call (benchmarks/controller_step.py)
-            self._cargs = (tuple(ctypes.c_void_p(a) for a in self._ptrs) + (ctypes.c_double(self.Ts),)
-                           + tuple(ctypes.c_void_p(a) for a in self._out_ptrs))
+            self._stepper, self.binding = _c_stepper(binding, arrays, self.Ts)
         else:
-            from .sampled import sampled_step_function
-            self._fun = sampled_step_function()
+            self._stepper, self.binding = _CasadiStepper(*arrays, self.Ts), "casadi"
+        # ctl.step is the binding's step itself (for the extension, one C method): no Python
+        # frame in between (benchmarks/controller_step.py); Controller.step documents it
+        self.step = self._stepper.step
         self.reset()
 
     # ---- state --------------------------------------------------------------
@@ -134,10 +330,28 @@ class Controller:
             raise ParameterError("xc0", f"must be {NXC} finite numbers (layout.XC), got shape {xc0.shape}")
         self._xc[:] = xc0
         self._tel[:] = np.nan
-        self.t = None
-        self.steps = 0
-        self.health = Health(True, 0, "ok")
-        self.first_fault = None      # (t, Health) of the first unhealthy step since reset
+        self._stepper.reset()
+
+    @property
+    def health(self) -> Health:
+        """Health(ok, code, reason) of the last step (Health(True, 0, 'ok') after reset)."""
+        return _HEALTH[self._stepper.code]
+
+    @property
+    def first_fault(self):
+        """(t, Health) of the first unhealthy step since reset, or None."""
+        s = self._stepper
+        return None if s.fault_code < 0 else (s.fault_t, _HEALTH[s.fault_code])
+
+    @property
+    def t(self):
+        """t of the last step (None after reset)."""
+        return self._stepper.t
+
+    @property
+    def steps(self) -> int:
+        """Steps since reset."""
+        return self._stepper.steps
 
     @property
     def xc(self) -> np.ndarray:
@@ -158,43 +372,10 @@ class Controller:
         return d
 
     # ---- the sampled step ---------------------------------------------------
-    def _set_ref(self, t, ref):
-        if hasattr(ref, "function"):                      # a tpv_sym.Reference
-            self._ref[:] = np.asarray(ref.function(t), dtype=float).ravel()
-        elif isinstance(ref, dict):
-            for f, _ in REF.fields:                      # the yaw fields (psi_d, ...) default to 0
-                self._ref[REF.slice(f)] = ref.get(f, 0.0) if f.startswith("psi_d") else ref[f]
-        else:
-            self._ref[:] = ref
-
     def step(self, t, x, ref):
         """One sample at time t: x (13, paper frame), ref (15 = p_d, v_d, a_d, j_d, psi_d,
         psi_d', psi_d''; or a dict of those, the psi_d fields optional, or a tpv_sym.Reference
-        evaluated at t).  Returns (thrust [N], torque[3] [N m])."""
-        try:
-            self._x[:] = x
-            if type(ref) is np.ndarray:
-                self._ref[:] = ref
-            else:
-                self._set_ref(t, ref)
-        except (ValueError, TypeError, KeyError) as e:
-            raise ParameterError("x/ref", f"x must be {NX} numbers and ref {NREF} (layout.REF): {e}") from None
-        if self.backend == "c":
-            code = self._fn(*self._cargs)
-            thrust = self._thrust.value
-        else:
-            T, G, xcn, h, tel = self._fun(self._x, self._xc, self._ref, self._par, self.Ts)
-            thrust = float(T)
-            self._torque[:] = np.asarray(G).ravel()
-            self._xc[:] = np.asarray(xcn).ravel()
-            self._tel[:] = np.asarray(tel).ravel()
-            code = int(h)
-        self.t = t
-        self.steps += 1
-        if code != self.health.code:
-            name = HEALTH_CODES[code]
-            self.health = Health(code == 0, code, name)
-        if code and self.first_fault is None:
-            self.first_fault = (t, self.health)
-        return thrust, self._torque.copy()
-
+        evaluated at t).  Returns (thrust [N], torque[3] [N m], a fresh array).  Bad x or ref
+        (wrong length, 2-D, not numbers) raise ParameterError.  (Each instance binds
+        ``step`` to its binding's step in __init__; this method is the same call.)"""
+        return self._stepper.step(t, x, ref)
