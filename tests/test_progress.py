@@ -63,3 +63,22 @@ def test_quiet_prints_nothing():
             b.update(4)
             b.set_postfix_str("x")
         assert s.getvalue() == ""
+
+
+def test_verify_progress_has_a_total_and_an_eta(monkeypatch, capsys, tmp_path):
+    """`tpv-sym verify` (~2 min with --method both) ticks against the number of entries a
+    checking-free pass counts, so its progress says n/total and an ETA; --quiet shows none.
+    One group (kinematics, 4 entries) and 3 samples keep it cheap."""
+    from tpv_sym import cli, verify
+    from tpv_sym.verify.core import Context
+    monkeypatch.setattr(progress, "DELAY", 0.0)
+    monkeypatch.setattr(progress, "INTERVAL", 0.0)
+    monkeypatch.chdir(tmp_path)
+    assert verify.count(Context(None), "sample") == len(verify.run(samples=3))   # the count is the real one
+    monkeypatch.setattr(verify, "GROUPS", (verify.kinematics,))
+    assert cli.main(["verify", "--samples", "3", "--out", ""]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err[0].startswith("verify: 1/4 entry (25%)") and "ETA" in err[0], err
+    assert err[-1].startswith("verify: 4/4 entry (100%)"), err
+    assert cli.main(["verify", "--samples", "3", "--out", "", "--quiet"]) == 0
+    assert "verify:" not in capsys.readouterr().err

@@ -369,3 +369,39 @@ def test_first_signal_stops_a_long_driver_call(tmp_path, monkeypatch, mode, sig,
         monkeypatch.setenv("TPV_SYM_NATIVE", "0")
     ref = simulate(t_final=20 * dt, dt=dt, **kw)
     assert np.array_equal(data[:21, 1:14], ref.x)
+
+
+def _descendants(pid):
+    out, todo = [], [pid]
+    while todo:
+        kids = _children(todo.pop())
+        out += kids
+        todo += kids
+    return out
+
+
+def _cmdline(pid):
+    try:
+        with open(f"/proc/{pid}/cmdline") as fh:
+            return fh.read().replace("\0", " ")
+    except OSError:
+        return ""
+
+
+def test_killed_parent_takes_its_dask_workers_along(tmp_path):
+    """SIGKILL to `montecarlo --executor dask` (a LocalCluster: its nannies live in the parent,
+    its 2 worker processes are spawned children): no process of it is left (~4 s in all)."""
+    pytest.importorskip("distributed")
+    proc = subprocess.Popen([sys.executable, "-m", "tpv_sym", "montecarlo", "--executor", "dask", "--workers", "2",
+                             "--n", "8", "--t-final", "300", "--quiet", "--out", str(tmp_path / "mc")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while sum("spawn_main" in _cmdline(p) for p in _descendants(proc.pid) if _alive(p)) < 2:
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()[1].decode()[-800:]
+        time.sleep(0.1)
+    time.sleep(2.0)                               # the workers are running the study's draws
+    tree = _descendants(proc.pid)
+    assert proc.poll() is None and sum("spawn_main" in _cmdline(p) for p in tree) >= 2
+    proc.kill()                                   # nothing runs in the parent after this
+    proc.communicate(timeout=20)
+    assert _no_orphans(tree, within=10.0) == []

@@ -27,21 +27,46 @@ def _iter(ck):
         yield from group.entries(ck)
 
 
+class _Counter(Checker):
+    """A Checker that checks nothing: every method returns a placeholder Entry at once, so
+    going through the groups with it counts the entries (for the progress total; about
+    0.2 s, the expressions are still built)."""
+
+    def _placeholder(self, eq, claim="", *args, **kwargs):
+        return Entry(eq, claim, "none", "holds", 0.0, 0)
+
+    identity = inequality = misprint = proof = _placeholder
+
+    def statement(self, eq, claim, status, note, method="argument", witness=None):
+        return Entry(eq, claim, method, status, 0.0, 0)
+
+
+def count(ctx: Context, method: str = "sample") -> int | None:
+    """The number of entries ``run`` yields for ``method`` (None if the counting pass fails:
+    then the progress bar shows no total)."""
+    try:
+        return sum(1 for _ in _iter(_Counter(ctx, Sampler(ctx.params, 1, 0), method=method)))
+    except Exception:          # a group that looks at a result in a way the placeholder cannot serve
+        return None
+
+
 def run(samples: int = 200, seed: int = 0, params: Params | None = None, progress: bool = False,
         method: str = "sample", budget: float = 30.0) -> list[Entry]:
     """Every entry of the report, in the order of the paper's items (coverage.ITEMS).
 
     method: "sample", "interval" or "both" (core.Checker); budget: CPU seconds per entry for
     the interval prover and the high-precision evaluation.  With ``progress``, one tick per
-    entry on stderr (progress.py; the number of entries is known only at the end, so it
-    shows the count and rate, not an ETA)."""
+    entry on stderr (progress.py), against the total that ``count`` finds by a checking-free
+    pass, so it shows an ETA (from the mean time per entry so far; interval proofs cost
+    more than most entries, so it is a rough one with ``method="both"``)."""
     from .. import interrupt, progress as progress_mod
 
     ctx = Context(params)
     ck = Checker(ctx, Sampler(ctx.params, samples, seed), method=method, budget=budget)
     out = []
     try:
-        with progress_mod.bar(None, "verify", unit="entry", quiet=not progress) as bar:
+        total = count(ctx, method) if progress else None
+        with progress_mod.bar(total, "verify", unit="entry", quiet=not progress) as bar:
             for e in _iter(ck):
                 e.covers = e.covers or coverage.items_of(e.equation)
                 out.append(e)
