@@ -156,7 +156,7 @@ def test_verify_progress_per_entry(capsys, monkeypatch):
     entries = verify.run(samples=4, progress=True)
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == len(entries) + 1
-    assert lines[0].startswith("verify: 1 entry") and lines[0].endswith(f"({entries[0].equation})")
+    assert lines[0].startswith(f"verify: 1/{len(entries)} entry") and lines[0].endswith(f"({entries[0].equation})")
 
 
 def test_concise_repr():
