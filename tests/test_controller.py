@@ -266,6 +266,7 @@ def test_bad_step_input_is_one_line_and_changes_nothing(backend, binding):
     xc = ctl.xc
     bad = [("x", np.zeros(12), r), ("x", x.reshape(1, 13), r), ("x", np.zeros((13, 13)), r), ("x", 1.0, r),
            ("x", ["a"] * 13, r), ("x", [None] * 13, r), ("x", x.astype(complex), r), ("x", {"p": 1}, r),
+           ("x", [10 ** 400] + [0.0] * 12, r), ("x", "x" * 13, r), ("x", None, r),
            ("ref", x, np.zeros(12)), ("ref", x, r.reshape(15, 1)), ("ref", x, {"p_d": r[:3]}),
            ("ref['v_d']", x, {"p_d": r[:3], "v_d": [1, 2], "a_d": r[6:9], "j_d": r[9:12]}), ("ref", x, "helix")]
     for name, xin, rin in bad:

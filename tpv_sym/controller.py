@@ -123,7 +123,7 @@ def _as_vector(t, value, which, n=None, name=None) -> np.ndarray:
         if a.dtype.kind not in "biuf":
             raise TypeError(f"got dtype {a.dtype}")
         a = np.ascontiguousarray(a, dtype=np.float64)
-    except (TypeError, ValueError) as e:
+    except (TypeError, ValueError, OverflowError) as e:
         raise ParameterError(name, f"{what}: {e}") from None
     if n == 1 and a.ndim == 0:
         a = a.reshape(1)
