@@ -88,13 +88,13 @@ def _resolve_params(params) -> Params:
     raise ParameterError("params", f"must be a Params or a preset name, got {type(params).__name__}")
 
 
-
 # ---- inputs ------------------------------------------------------------------
 def _ref_from_dict(ref: dict) -> np.ndarray:
     out = np.zeros(NREF)
     for f, n in REF.fields:                              # the yaw fields (psi_d, ...) default to 0
         if f not in ref and not f.startswith("psi_d"):
-            raise ParameterError("ref", f"the dict has no field {f!r} (layout.REF: {', '.join(g for g, _ in REF.fields)})")
+            names = ", ".join(g for g, _ in REF.fields)
+            raise ParameterError("ref", f"the dict has no field {f!r} (layout.REF: {names})")
         out[REF.slice(f)] = _as_vector(None, ref.get(f, 0.0), None, n, f"ref[{f!r}]")
     return out
 
@@ -124,7 +124,7 @@ def _as_vector(t, value, which, n=None, name=None) -> np.ndarray:
             raise TypeError(f"got dtype {a.dtype}")
         a = np.ascontiguousarray(a, dtype=np.float64)
     except (TypeError, ValueError, OverflowError) as e:
-        raise ParameterError(name, f"{what}: {e}") from None
+        raise ParameterError(name, f"{what}: {' '.join(str(e).split())}") from None      # one line
     if n == 1 and a.ndim == 0:
         a = a.reshape(1)
     if a.shape != (n,):
