@@ -192,9 +192,10 @@ def test_bad_construction(kw, name):
 
 
 # ---- the bindings of backend "c" ----------------------------------------------
-def test_extension_is_used_where_it_can_be_built():
+def test_extension_is_used_where_it_can_be_built(monkeypatch):
     """Not skipped anywhere: with Python.h and gcc the default binding must be the extension
     (a silent fallback to ctypes fails here); without them, ctypes."""
+    monkeypatch.delenv("TPV_SYM_BINDING", raising=False)
     ctl = Controller(backend="c")
     assert ctl.binding == ("extension" if HAS_HEADERS else "ctypes")
     if HAS_HEADERS:
@@ -202,6 +203,7 @@ def test_extension_is_used_where_it_can_be_built():
 
 
 def test_fallback_to_ctypes_when_the_extension_cannot_be_built(monkeypatch, tmp_path, capsys):
+    monkeypatch.delenv("TPV_SYM_BINDING", raising=False)
     monkeypatch.setattr(controller, "_EXT", None)
     monkeypatch.setattr(controller, "_python_include", lambda: str(tmp_path))      # a folder without Python.h
     monkeypatch.setattr(compiled, "_WARNED", set())
