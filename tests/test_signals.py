@@ -405,3 +405,51 @@ def test_killed_parent_takes_its_dask_workers_along(tmp_path):
     proc.kill()                                   # nothing runs in the parent after this
     proc.communicate(timeout=20)
     assert _no_orphans(tree, within=10.0) == []
+
+
+# Library use (no interrupt.install(), Python's default SIGINT handler): Ctrl-C during the
+# native driver's call stops it too, and simulate raises KeyboardInterrupt with the partial run.
+LIBRARY_CALL = textwrap.dedent("""
+    import os, sys, time
+    from tpv_sym import native
+    from tpv_sym.simulate import dist_mod, ref_mod, simulate
+    lib, _ = native.simulator(ref_mod.helix(), dist_mod.section5())
+    real = lib.fn
+    def marked(*a):
+        open(sys.argv[1], "w").close()
+        return real(*a)
+    lib.fn = marked
+    t0 = time.monotonic()
+    try:
+        simulate(t_final=10000.0, dt=0.05)
+        print("finished")
+    except KeyboardInterrupt as e:
+        r = e.result
+        print(r.status, r.t.size, r.t[-1] < 5000, f"{time.monotonic() - t0:.1f}")
+    r = simulate(t_final=1.0)                          # the next run is not stopped by a stale flag
+    print(r.t.size)
+""")
+
+
+def test_ctrl_c_stops_a_long_native_call_in_library_use(tmp_path):
+    from tpv_sym import native
+    if not native.available():
+        pytest.skip(f"native path not available here: {native.unavailable_reason()}")
+    marker = tmp_path / "started"
+    proc = subprocess.Popen([sys.executable, "-c", LIBRARY_CALL, str(marker)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not marker.exists():
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()[1][-800:]
+        time.sleep(0.05)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    try:                                      # the whole call takes ~40 s
+        out, err = proc.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        pytest.fail("Ctrl-C did not stop the native driver's call within 20 s")
+    lines = out.split()
+    assert proc.returncode == 0 and lines[0] == "interrupted" and lines[2] == "True", (out, err[-800:])
+    assert int(lines[1]) > 20 and lines[-1] == "101"

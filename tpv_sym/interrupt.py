@@ -10,13 +10,16 @@ thread watches the signal wakeup pipe); worker processes watch their parent and 
 with it (batch.py).
 
 Compiled loops that run long inside one C call (native_driver.c, sampled_driver.c) read
-``stop_flag()``, a C int the watcher thread sets to the signal number as the first signal
-arrives (the main thread's handler cannot run until the call returns): they stop at the
-next output step or sample and return what they computed, and ``raise_pending()`` then
-raises the signal's exception at that known point, so the partial run is kept.
+the flag of ``c_call()``, a C int the watcher thread sets to the signal number as the
+first signal arrives (the main thread's handler cannot run until the call returns): they
+stop at the next output step or sample and return what they computed, and
+``raise_pending()`` then raises the signal's exception at that known point, so the partial
+run is kept.  In library use (no install()) c_call() does the same for Ctrl-C while the
+call runs, if Python's default SIGINT handler is in place.
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import signal
@@ -31,7 +34,7 @@ class Terminated(KeyboardInterrupt):
 
 
 _received: list[int] = []
-_stop = ctypes.c_int(0)     # the first signal's number once it arrives (stop_flag())
+_stop = ctypes.c_int(0)     # the first signal's number once it arrives (c_call() under install())
 
 
 def _handler(signum, frame):
@@ -104,26 +107,76 @@ def check() -> None:
         raise Terminated() if _received[0] == signal.SIGTERM else KeyboardInterrupt()
 
 
-def stop_flag() -> ctypes.c_int:
-    """The C int a compiled loop passes as ``const volatile int *stop`` and reads at every
-    output step or sample: 0, or the number of the first SIGINT/SIGTERM since install().
-    Reset to 0 when this module's handlers are not installed (library use, a worker
-    process, a test that restored the default handlers), so a stale flag never stops a run."""
-    if signal.getsignal(signal.SIGINT) is not _handler and signal.getsignal(signal.SIGTERM) is not _handler:
-        _stop.value = 0
-    return _stop
+_lib = {"w": None}
+_lib_stop = ctypes.c_int(0)       # the flag of c_call() in library use (no install())
 
 
-def raise_pending(timeout: float = 1.0) -> None:
-    """After a compiled loop stopped on ``stop_flag()``: raise the signal's exception here.
-    The main thread's handler is pending as the call returns; it runs (and raises) in the
-    sleeps below, within microseconds.  If it has already run and its exception was lost,
-    or it does not run within ``timeout`` seconds, the exception is raised from the flag."""
+def _lib_watcher(fd: int) -> None:
+    """Library use: set the flag of the running c_call() when SIGINT arrives (Python's
+    default handler will raise KeyboardInterrupt as the call returns)."""
+    while True:
+        try:
+            data = os.read(fd, 64)
+        except OSError:
+            return
+        if not data:
+            return
+        if signal.SIGINT in data:
+            _lib_stop.value = signal.SIGINT
+
+
+@contextlib.contextmanager
+def c_call():
+    """The stop flag for one long C call of the main thread (native_driver.c and
+    sampled_driver.c take it as ``const volatile int *stop`` and read it at every output
+    step or sample), nonzero once a signal that will raise KeyboardInterrupt has arrived:
+
+    - under install() (the command line): the flag the watcher thread sets on the first
+      SIGINT/SIGTERM;
+    - in library use, with Python's default SIGINT handler and no other owner of the signal
+      wakeup fd (asyncio has one): for the duration of the call the wakeup fd is a private
+      pipe, whose thread sets the flag on SIGINT, so Ctrl-C stops the call there too;
+    - otherwise (another SIGINT handler, not the main thread, a worker process that ignores
+      SIGINT): a flag that stays 0, and the call runs to its end."""
+    if _handler in (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)):
+        yield _stop
+        return
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield ctypes.c_int(0)
+        return
+    if _lib["w"] is None:
+        try:
+            r, w = os.pipe()
+            os.set_blocking(w, False)
+        except OSError:
+            yield ctypes.c_int(0)
+            return
+        _lib["w"] = w
+        threading.Thread(target=_lib_watcher, args=(r,), daemon=True, name="tpv-sym-c-call").start()
+    _lib_stop.value = 0
+    old = signal.set_wakeup_fd(_lib["w"], warn_on_full_buffer=False)
+    if old != -1:                        # someone else's wakeup fd: leave it to them
+        signal.set_wakeup_fd(old)
+        yield ctypes.c_int(0)
+        return
+    try:
+        yield _lib_stop
+    finally:
+        signal.set_wakeup_fd(-1)
+
+
+def raise_pending(flag: ctypes.c_int, timeout: float = 1.0) -> None:
+    """After a compiled loop stopped on the ``flag`` of c_call(): raise the signal's
+    exception here.  The main thread's handler is pending as the call returns; it runs (and
+    raises) in the sleeps below, within microseconds.  If it has already run and its
+    exception was lost, or it does not run within ``timeout`` seconds, the exception is
+    raised from the flag."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         check()
         time.sleep(0.002)
-    raise Terminated() if _stop.value == signal.SIGTERM else KeyboardInterrupt()
+    raise Terminated() if flag.value == signal.SIGTERM else KeyboardInterrupt()
 
 
 def exit_code(exc: BaseException | None = None) -> int:

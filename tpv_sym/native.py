@@ -46,7 +46,7 @@ DRIVER = Path(__file__).with_name("native_driver.c")
 # Return codes of tpv_native_simulate besides the negative CVODES flags (native_driver.c).
 DOMAIN_CODES = {1: "nan", 2: "kappa1_zero", 3: "kappa2_zero", 4: "theta_hat_zero"}
 SETUP_FAILED = 90
-INTERRUPTED = 91        # the driver saw interrupt.stop_flag() set and stopped at an output step
+INTERRUPTED = 91        # the driver saw the flag of interrupt.c_call() set and stopped at an output step
 # CVODES return flags (cvodes.h) by value, for the reason text of simulate.py.
 CV_FLAGS = {-1: "CV_TOO_MUCH_WORK", -2: "CV_TOO_MUCH_ACC", -3: "CV_ERR_FAILURE", -4: "CV_CONV_FAILURE",
             -5: "CV_LINIT_FAIL", -6: "CV_LSETUP_FAIL", -7: "CV_LSOLVE_FAIL", -8: "CV_RHSFUNC_FAIL",
@@ -154,9 +154,9 @@ class NativeSimulator:
     def run(self, p, z0, n_total, dt, n_chunk, rtol, atol, max_num_steps, step_budget, theta0, Um):
         """Integrate n_total output steps; returns (code, Z[n_good, nz], S[n_good, ns], stats, t_sat,
         the KeyboardInterrupt that arrived during the call or None).  A SIGINT/SIGTERM during
-        the call sets interrupt.stop_flag(), which the driver reads before every output step:
-        it stops there with the rows so far, and the signal's exception is raised (and kept
-        as ``interrupted``) as the call returns."""
+        the call sets the flag of interrupt.c_call(), which the driver reads before every
+        output step: it stops there with the rows so far, and the signal's exception is
+        raised (and kept as ``interrupted``) as the call returns."""
         from . import interrupt
         nz = NX + NXC
         p = np.ascontiguousarray(p, dtype=float)
@@ -169,17 +169,18 @@ class NativeSimulator:
         def ptr(a):
             return a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
         interrupted = None
-        try:
-            code = self.fn(ptr(p), ptr(z0), int(n_total), float(dt), int(n_chunk), float(rtol), float(atol),
-                           int(max_num_steps), int(step_budget), NX + XC.index("kappa1"), NX + XC.index("kappa2"),
-                           NX + XC.index("theta_bar_hat"), float(theta0), self.offsets["F"][0],
-                           self.offsets["w"][0], float(Um), ptr(Z), ptr(S),
-                           stats.ctypes.data_as(ctypes.POINTER(ctypes.c_long)), ctypes.byref(n_good),
-                           ctypes.byref(t_sat), ctypes.byref(interrupt.stop_flag()))
-            if code == INTERRUPTED:
-                interrupt.raise_pending()
-        except KeyboardInterrupt as e:       # a signal during the call: raised as it returns
-            interrupted, code = e, 0
+        with interrupt.c_call() as stop:     # set on SIGINT/SIGTERM while the call runs
+            try:
+                code = self.fn(ptr(p), ptr(z0), int(n_total), float(dt), int(n_chunk), float(rtol), float(atol),
+                               int(max_num_steps), int(step_budget), NX + XC.index("kappa1"), NX + XC.index("kappa2"),
+                               NX + XC.index("theta_bar_hat"), float(theta0), self.offsets["F"][0],
+                               self.offsets["w"][0], float(Um), ptr(Z), ptr(S),
+                               stats.ctypes.data_as(ctypes.POINTER(ctypes.c_long)), ctypes.byref(n_good),
+                               ctypes.byref(t_sat), ctypes.byref(stop))
+                if code == INTERRUPTED:
+                    interrupt.raise_pending(stop)
+            except KeyboardInterrupt as e:       # a signal during the call: raised as it returns
+                interrupted, code = e, 0
         if code == SETUP_FAILED:
             raise NativeUnavailable("the native CVODES driver could not set up SUNDIALS")
         g = n_good.value

@@ -215,7 +215,7 @@ static void add_stats(void *mem, long *stats) {
  *         saturating (then the run stops there); up to max_num_steps otherwise.
  * t_sat   for a CVODES failure: how soon F = f(u) would reach its box |F_i| = Um if
  *         F' = w held on, at the last good state (INFINITY if never): (9)-(10).
- * stop    NULL, or a flag another thread sets on SIGINT/SIGTERM (interrupt.stop_flag()):
+ * stop    NULL, or a flag another thread sets on SIGINT/SIGTERM (interrupt.c_call()):
  *         read before every output step; when nonzero the run stops there, keeping the
  *         rows integrated so far (and their signals), and returns TPV_INTERRUPTED.
  * Returns TPV_OK, a TPV_* domain exit (the first bad row is not counted in n_good),

@@ -66,7 +66,7 @@ static void rk4(const sd_user *u, double t, double h, double *x, double T, const
 
 /* p = [par (TPV_NPAR), plant_par, dist_scale]; z0 = [x0, xc0].
  * Z, S: (n_samples / out_every + 1) rows of the state and of tpv_nat_sig.
- * stop: NULL, or a flag another thread sets on SIGINT/SIGTERM (interrupt.stop_flag()),
+ * stop: NULL, or a flag another thread sets on SIGINT/SIGTERM (interrupt.c_call()),
  * read before every sample; when nonzero the run stops there (keeping the rows recorded
  * so far and their signals) and returns 91.
  * Returns 0 (horizon reached), the health code of the first unhealthy sample

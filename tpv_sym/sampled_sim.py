@@ -50,7 +50,7 @@ HEALTH_REASONS = {
     6: ("nan", "the plant state became non-finite"),
 }
 
-INTERRUPTED = 91        # the driver saw interrupt.stop_flag() set and stopped before a sample
+INTERRUPTED = 91        # the driver saw the flag of interrupt.c_call() set and stopped before a sample
 _LIBS: dict = {}
 _unavailable: str | None = None
 
@@ -110,7 +110,7 @@ class SampledLibrary:
 
     def run(self, p, z0, n_samples, Ts, out_every, substeps):
         """The driver over n_samples; a SIGINT/SIGTERM during the call stops it at the next
-        sample (interrupt.stop_flag()) and is returned as ``interrupted`` with the rows so far."""
+        sample (interrupt.c_call()) and is returned as ``interrupted`` with the rows so far."""
         from . import interrupt
         n_rows = n_samples // out_every + 1
         Z = np.empty((n_rows, NX + NXC))
@@ -122,15 +122,16 @@ class SampledLibrary:
         p = np.ascontiguousarray(p, dtype=float)
         z0 = np.ascontiguousarray(z0, dtype=float)
         interrupted = None
-        try:
-            code = self.fn(ptr(p), ptr(z0), int(n_samples), float(Ts), int(out_every), int(substeps),
-                           Z.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
-                           S.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), ctypes.byref(n_good),
-                           ctypes.byref(k_fail), ctypes.byref(interrupt.stop_flag()))
-            if code == INTERRUPTED:
-                interrupt.raise_pending()
-        except KeyboardInterrupt as e:       # a signal during the call: raised as it returns
-            interrupted, code = e, 0
+        with interrupt.c_call() as stop:     # set on SIGINT/SIGTERM while the call runs
+            try:
+                code = self.fn(ptr(p), ptr(z0), int(n_samples), float(Ts), int(out_every), int(substeps),
+                               Z.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
+                               S.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), ctypes.byref(n_good),
+                               ctypes.byref(k_fail), ctypes.byref(stop))
+                if code == INTERRUPTED:
+                    interrupt.raise_pending(stop)
+            except KeyboardInterrupt as e:       # a signal during the call: raised as it returns
+                interrupted, code = e, 0
         if interrupted is not None and n_good.value == 0:
             raise interrupted
         g = n_good.value

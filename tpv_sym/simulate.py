@@ -517,7 +517,7 @@ def _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chun
     from .native import CV_FLAGS, DOMAIN_CODES
     wall0 = time.perf_counter()
     # One C call for the horizon: a SIGINT/SIGTERM arriving during it stops the driver at the
-    # next output step (interrupt.stop_flag()); the rows so far are kept as an interrupted run.
+    # next output step (interrupt.c_call()); the rows so far are kept as an interrupted run.
     rc, Z, S, stats, t_sat, interrupted = sim.run(p_fixed, np.concatenate([x0, params.xc0()]), n_total, dt,
                                                   n_chunk, rtol, atol, max_num_steps,
                                                   _step_budget(max_num_steps, dt), params.theta0, params.Um)
