@@ -295,3 +295,20 @@ def test_extension_returns_fresh_arrays_and_keeps_no_references():
     assert sys.getrefcount(t) == n                  # t is kept (ctl.t), once
 
 
+
+
+def test_extension_stepper_refuses_misuse():
+    """The C object checks its arrays (never reads past a buffer or the wrong type) and its state."""
+    ctl = make(binding="extension")
+    S = type(ctl._stepper)
+    arrays = [ctl._x, ctl._xc, ctl._ref, ctl._par, ctl._tel]
+    for k, bad in [(0, np.zeros(12)), (0, np.zeros(13, dtype=np.float32)), (1, np.zeros(18)[::2]),
+                   (3, np.zeros(3))]:
+        args = list(arrays)
+        args[k] = bad
+        with pytest.raises((ValueError, BufferError)):
+            S(*args, ctl.Ts, controller._as_vector)
+    with pytest.raises(TypeError, match="not initialised"):
+        S.__new__(S).step(0.0, ctl._x, ctl._ref)
+    with pytest.raises(TypeError, match="already initialised"):
+        ctl._stepper.__init__(*arrays, ctl.Ts, controller._as_vector)

@@ -131,6 +131,10 @@ static PyObject *Stepper_step(Stepper *s, PyObject *const *args, Py_ssize_t narg
     double thrust;
     npy_intp three = 3;
     int code;
+    if (!s->have_views) {
+        PyErr_SetString(PyExc_TypeError, "Stepper is not initialised");
+        return NULL;
+    }
     if (nargs > 3) {
         PyErr_Format(PyExc_TypeError, "step(t, x, ref) takes 3 arguments (%zd given)", nargs);
         return NULL;
