@@ -393,7 +393,7 @@ def test_killed_parent_takes_its_dask_workers_along(tmp_path):
     its 2 worker processes are spawned children): no process of it is left (~4 s in all)."""
     pytest.importorskip("distributed")
     proc = subprocess.Popen([sys.executable, "-m", "tpv_sym", "montecarlo", "--executor", "dask", "--workers", "2",
-                             "--n", "8", "--t-final", "300", "--quiet", "--out", str(tmp_path / "mc")],
+                             "--n", "64", "--t-final", "300", "--quiet", "--out", str(tmp_path / "mc")],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 60
     while sum("spawn_main" in _cmdline(p) for p in _descendants(proc.pid) if _alive(p)) < 2:
