@@ -17,8 +17,12 @@ Paths (RotorPy's trajectory classes):
   circle_yaw  the circle with the yaw reference yaw = (pi/4) sin(0.5 t) (SineYaw below)
   circle_fastyaw  the circle with RotorPy's own yaw reference (yaw_bool: yaw =
            0.4 pi sin 2.5t, yaw rate up to 3.1 rad/s from t = 0)
-  tpv_sym flies the two yaw paths with the yaw extension (yaw_tracking = 1), the paper's
-  law (yaw_tracking = 0, heading from the extraction (64)) on the others.
+  tpv_sym flies the two yaw paths with the yaw extension (yaw_tracking = 1) and the
+  yaw-axis gains (Params.for_vehicle(..., yaw_axis_gains=True)), the paper's law
+  (yaw_tracking = 0, heading from the extraction (64), scalar gains) on the others,
+  always through the adapter's prioritized allocation.  Measured against them on the
+  same paths: "tpv_sym (scalar gains)" (the yaw paths with the paper's scalar c1, c2)
+  and "tpv_sym (RotorPy alloc.)" (circle_fastyaw through RotorPy's cmd_ctbm allocation).
 Every flight starts level and at rest with the rotors at hover speed; no wind, exact
 state feedback, RotorPy's aerodynamics on.  Writes, under --out (default out/):
 rotorpy_flights.csv (one row per flight), rotorpy_flights.md (the table), and
@@ -81,6 +85,17 @@ def vehicles(names):
     return {n: {"crazyflie": cf, "hummingbird": hb}[n] for n in names}
 
 
+def controllers(pname):
+    """The controllers flown on a path: tpv_sym and SE3 everywhere, and the departures measured
+    against the paper's law (scalar gains on the yaw paths, RotorPy's allocation on the fast yaw)."""
+    out = ["tpv_sym"]
+    if "yaw" in pname:
+        out.append("tpv_sym (scalar gains)")
+    if pname == "circle_fastyaw":
+        out.append("tpv_sym (RotorPy alloc.)")
+    return out + ["SE3"]
+
+
 def fly_one(vname, pname, cname, t_final, rate):
     """One flight: (row dict, result)."""
     from rotorpy.controllers.quadrotor_control import SE3Control
@@ -89,10 +104,12 @@ def fly_one(vname, pname, cname, t_final, rate):
     from tpv_sym.integrations.rotorpy import RotorPyController, flight_metrics, fly, vehicle_params
     qp = vehicles([vname])[vname]
     traj, x0 = paths([pname])[pname]                       # a fresh trajectory object per flight
-    if cname == "tpv_sym":
-        params = vehicle_params(qp, rate)
-        p = params.replace(yaw_tracking=1.0) if "yaw" in pname else params
-        ctl = RotorPyController(Controller(p, backend="c", sample_rate=rate), qp)
+    if cname.startswith("tpv_sym"):
+        yaw = "yaw" in pname
+        params = vehicle_params(qp, rate, yaw_axis_gains=yaw and "scalar" not in cname)
+        p = params.replace(yaw_tracking=1.0) if yaw else params
+        alloc = "rotorpy" if "RotorPy" in cname else "prioritized"
+        ctl = RotorPyController(Controller(p, backend="c", sample_rate=rate), qp, allocation=alloc)
     else:
         ctl = SE3Control(qp)
     res = fly(qp, ctl, traj, t_final, rate, x0=x0)
@@ -106,7 +123,7 @@ def fly_all(vehicle_names, path_names, t_final, rate, quiet=False, workers=1):
     from concurrent.futures import ProcessPoolExecutor
 
     from tpv_sym.progress import bar
-    jobs = [(v, p, c) for v in vehicle_names for p in path_names for c in ("tpv_sym", "SE3")]
+    jobs = [(v, p, c) for v in vehicle_names for p in path_names for c in controllers(p)]
     out = [None] * len(jobs)
     with bar(len(jobs), "RotorPy flights", unit="flight", quiet=quiet) as pb:
         if workers <= 1:
@@ -179,7 +196,8 @@ def plot(flights, path):
         ax.set_xlabel("t (s)")
     for ax in axes[:, 0]:
         ax.set_ylabel("‖p − p_d‖ (m)")
-    axes[0, 0].legend()
+    for ax in axes.flat:
+        ax.legend(fontsize=7)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
     plt.close(fig)

@@ -79,12 +79,12 @@ CASADI_SYMBOL_EXPORT int tpv_controller_casadi_real_size(void) { return (int) si
 static const casadi_int casadi_s0[3] = {13, 1, 1};
 static const casadi_int casadi_s1[3] = {9, 1, 1};
 static const casadi_int casadi_s2[3] = {15, 1, 1};
-static const casadi_int casadi_s3[3] = {26, 1, 1};
+static const casadi_int casadi_s3[3] = {28, 1, 1};
 static const casadi_int casadi_s4[3] = {1, 1, 1};
 static const casadi_int casadi_s5[3] = {3, 1, 1};
 static const casadi_int casadi_s6[3] = {4, 1, 1};
 
-/* tpv_controller:(x[13],xc[9],ref[15],par[26])->(thrust,torque[3],xc_dot[9]) */
+/* tpv_controller:(x[13],xc[9],ref[15],par[28])->(thrust,torque[3],xc_dot[9]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
@@ -459,6 +459,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a27=(a27*a40);
   a32=(a32+a27);
   a03=(a03-a32);
+  a32=arg[3]? arg[3][26] : 0;
+  a33=(a33*a32);
   a15=(a15*a19);
   a33=(a33*a15);
   a33=(a03+a33);
@@ -496,6 +498,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a23=(a23+a35);
   a23=(-a23);
   if (res[1]!=0) res[1][1]=a23;
+  a23=arg[3]? arg[3][27] : 0;
+  a11=(a11*a23);
   a11=(a11*a33);
   a37=(a37*a15);
   a11=(a11+a37);
@@ -683,7 +687,7 @@ CASADI_SYMBOL_EXPORT int tpv_controller_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* tpv_controller_signals:(x[13],xc[9],ref[15],par[26])->(F[3],Q_d[4],omega_d[3]) */
+/* tpv_controller_signals:(x[13],xc[9],ref[15],par[28])->(F[3],Q_d[4],omega_d[3]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;

@@ -2,7 +2,8 @@
  * indexed by the paper's symbols, and the Section 5 scenario (Kabiri et al. 2017).
  * um1 is not given in the paper (tpv_sym chooses 1.0, see README); nu_eps = 0 is
  * the paper's discontinuous sign term (45), > 0 a smoothing of it; yaw_tracking = 0
- * is the paper's extraction (64), 1 the yaw extension (see tpv_controller.h).
+ * is the paper's extraction (64), 1 the yaw extension; c1_yaw_ratio = c2_yaw_ratio = 1
+ * are the paper's scalar gains, other values the yaw-axis gain extension (see tpv_controller.h).
  * Regenerate with: tpv-sym codegen --out generated
  */
 #ifndef TPV_PARAMS_H
@@ -34,7 +35,9 @@
 #define TPV_PAR_NU_EPS 23
 #define TPV_PAR_SHORTEST_ROTATION 24
 #define TPV_PAR_YAW_TRACKING 25
-#define TPV_N_PAR 26
+#define TPV_PAR_C1_YAW_RATIO 26
+#define TPV_PAR_C2_YAW_RATIO 27
+#define TPV_N_PAR 28
 #define TPV_NX 13
 #define TPV_NXC 9
 #define TPV_NREF 15
@@ -68,6 +71,8 @@ static const double tpv_par_default[TPV_N_PAR] = {
   0.001, /* nu_eps */
   0.0, /* shortest_rotation */
   0.0, /* yaw_tracking */
+  1.0, /* c1_yaw_ratio */
+  1.0, /* c2_yaw_ratio */
 };
 
 /* Section 5 plant: m, J (diagonal), g. */

@@ -92,12 +92,12 @@ CASADI_SYMBOL_EXPORT int tpv_sampled_casadi_real_size(void) { return (int) sizeo
 static const casadi_int casadi_s0[3] = {13, 1, 1};
 static const casadi_int casadi_s1[3] = {9, 1, 1};
 static const casadi_int casadi_s2[3] = {15, 1, 1};
-static const casadi_int casadi_s3[3] = {26, 1, 1};
+static const casadi_int casadi_s3[3] = {28, 1, 1};
 static const casadi_int casadi_s4[3] = {1, 1, 1};
 static const casadi_int casadi_s5[3] = {3, 1, 1};
 static const casadi_int casadi_s6[3] = {37, 1, 1};
 
-/* tpv_sampled:(x[13],xc[9],ref[15],par[26],Ts)->(thrust,torque[3],xc_next[9],health,telemetry[37]) */
+/* tpv_sampled:(x[13],xc[9],ref[15],par[28],Ts)->(thrust,torque[3],xc_next[9],health,telemetry[37]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
@@ -706,6 +706,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a77=(a77*a88);
   a80=(a80+a77);
   a80=(a19-a80);
+  a77=arg[3]? arg[3][26] : 0;
+  a70=(a70*a77);
   a69=(a25*a69);
   a70=(a70*a69);
   a70=(a80+a70);
@@ -743,7 +745,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a92=casadi_fabs(a74);
   a92=(a92<a09);
   a10=(a10&&a92);
-  a92=(a75*a70);
+  a92=arg[3]? arg[3][27] : 0;
+  a92=(a75*a92);
+  a92=(a92*a70);
   a85=(a85*a69);
   a92=(a92+a85);
   a77=(a70/a77);

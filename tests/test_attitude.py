@@ -71,3 +71,25 @@ def test_shortest_rotation_variant_converges_where_the_paper_law_saturates():
     variant = simulate(Params(shortest_rotation=1), seed=1, t_final=20.0)
     assert paper.status == "failed" and paper.reason_code == "F_saturation"
     assert variant.status == "converged" and variant.t_conv < 15.0
+
+
+def test_yaw_axis_gains_extension_against_numpy():
+    """c1_yaw_ratio, c2_yaw_ratio: C1 = c1 diag(1, 1, r1) in (43), C2 = c2 diag(1, 1, r2) in (44);
+    ratios 1, 1 are the paper's law bit for bit."""
+    rng = np.random.default_rng(3)
+    base = Params(nu_eps=0.0)
+    ext = base.replace(c1_yaw_ratio=1.5, c2_yaw_ratio=2.0)
+    for Q, Qd in zip(random_unit_quaternions(rng, 30), random_unit_quaternions(rng, 30)):
+        w, wd = rng.normal(size=3), rng.normal(size=3)
+        args = (ca.DM(Q), ca.DM(w), ca.DM(Qd), ca.DM(wd), 0.1, 0.2)
+        e0 = attitude_law(*args, PAR.split(ca.DM(base.controller_vector())))
+        e1 = attitude_law(*args, PAR.split(ca.DM(ext.controller_vector())))
+        qt, wt = np.array(e1["Q_tilde"]).ravel()[:3], np.array(e1["omega_tilde"]).ravel()
+        Om = wt + base.c1 * np.array([1, 1, 1.5]) * qt                                   # (43) with C1
+        nu = Om / np.linalg.norm(Om) * (0.1 + 0.2 * np.linalg.norm(wt))                  # (45)
+        G = -base.c2 * np.array([1, 1, 2.0]) * Om - base.kq * qt - nu                    # (44) with C2
+        assert np.allclose(np.array(e1["Omega"]).ravel(), Om, atol=1e-14)
+        assert np.allclose(np.array(e1["Gamma"]).ravel(), G, atol=1e-13)
+        Om0 = wt + base.c1 * qt                                                          # the paper's (43)
+        assert np.array_equal(np.array(e0["Omega"]).ravel(), Om0)                        # bit for bit
+        assert not np.allclose(e0["Gamma"], e1["Gamma"])

@@ -10,7 +10,7 @@ from tpv_sym.simulate import initial_state, simulate
 def test_signatures():
     c = controller_function()
     assert c.name_in() == ["x", "xc", "ref", "par"] and c.name_out() == ["thrust", "torque", "xc_dot"]
-    assert [c.size1_in(i) for i in range(4)] == [13, 9, 15, 26]
+    assert [c.size1_in(i) for i in range(4)] == [13, 9, 15, 28]
     p = plant_function()
     assert p.name_in() == ["x", "thrust", "torque", "dist", "plant_par"] and p.name_out() == ["x_dot"]
     assert c.has_free() is False and p.has_free() is False

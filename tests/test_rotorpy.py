@@ -5,7 +5,8 @@ import pytest
 rotorpy = pytest.importorskip("rotorpy")
 
 from tpv_sym import Controller, ParameterError  # noqa: E402
-from tpv_sym.integrations.rotorpy import RotorPyController, flight_metrics, fly, vehicle_params  # noqa: E402
+from tpv_sym.integrations.rotorpy import (RotorPyController, flight_metrics, fly,  # noqa: E402
+                                          prioritized_allocation, vehicle_params)
 
 
 def test_hummingbird_hover_from_offset():
@@ -23,9 +24,69 @@ def test_hummingbird_hover_from_offset():
 
 def test_rate_mismatch_is_reported():
     from rotorpy.vehicles.hummingbird_params import quad_params as hb
-    ctl = RotorPyController(Controller(vehicle_params(hb, 200.0), sample_rate=200.0))
+    ctl = RotorPyController(Controller(vehicle_params(hb, 200.0), sample_rate=200.0), hb)
     st = {"x": np.zeros(3), "v": np.zeros(3), "q": np.array([0, 0, 0, 1.0]), "w": np.zeros(3)}
     fl = {"x": np.zeros(3), "x_dot": np.zeros(3), "x_ddot": np.zeros(3), "x_dddot": np.zeros(3)}
     ctl.update(0.0, st, fl)
     with pytest.raises(ParameterError, match="sample_rate"):
         ctl.update(0.01, st, fl)
+
+
+def _allocation(quad_params):
+    from rotorpy.controllers.quadrotor_control import SE3Control
+    se3 = SE3Control(quad_params)
+    k = quad_params["k_eta"]
+    return se3.TM_to_f, se3.f_to_TM if hasattr(se3, "f_to_TM") else np.linalg.inv(se3.TM_to_f), \
+        k * quad_params["rotor_speed_min"] ** 2, k * quad_params["rotor_speed_max"] ** 2
+
+
+def test_prioritized_allocation_keeps_thrust_then_tilt_then_yaw():
+    from rotorpy.vehicles.hummingbird_params import quad_params as hb
+    TM_to_f, f_to_TM, lo, hi = _allocation(hb)
+    T = 0.5 * 9.81
+    # feasible: exactly RotorPy's unconstrained solution, nothing reduced
+    f, reduced = prioritized_allocation(TM_to_f, T, np.array([0.01, -0.02, 0.005]), lo, hi)
+    assert not reduced and np.allclose(f_to_TM @ f, [T, 0.01, -0.02, 0.005], atol=1e-12)
+    # a yaw moment 10x what the rotors can give: thrust and tilt kept exactly, yaw scaled down
+    M = np.array([0.05, -0.03, 1.4])
+    f, reduced = prioritized_allocation(TM_to_f, T, M, lo, hi)
+    TM = f_to_TM @ f
+    assert reduced and np.all((f >= lo) & (f <= hi))
+    assert np.allclose(TM[:3], [T, 0.05, -0.03], atol=1e-9) and 0 < TM[3] < 1.4
+    assert np.any(np.isclose(f, lo) | np.isclose(f, hi))        # the largest yaw that fits: a rotor at a limit
+    # RotorPy's cmd_ctbm clips rotor by rotor: thrust and tilt are not kept
+    clipped = np.clip(TM_to_f @ np.r_[T, M], lo, hi)
+    assert not np.allclose((f_to_TM @ clipped)[:3], [T, 0.05, -0.03], atol=1e-3)
+    # an impossible tilt moment: thrust kept, tilt scaled, no yaw left
+    f, reduced = prioritized_allocation(TM_to_f, T, np.array([50.0, 0.0, 0.3]), lo, hi)
+    TM = f_to_TM @ f
+    assert reduced and np.isclose(TM[0], T) and 0 < TM[1] < 50 and abs(TM[3]) < 1e-9
+
+
+def test_fast_yaw_start_flies_with_prioritized_allocation_only():
+    """The Hummingbird on RotorPy's fast-yaw circle (3.1 rad/s demanded at t = 0): with RotorPy's
+    cmd_ctbm allocation the clipped yaw demand tips the thrust and F reaches its box within 0.2 s
+    (README, "Flying it"); with the prioritized allocation the law stays healthy."""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+    import rotorpy_flights as rf
+    from rotorpy.vehicles.hummingbird_params import quad_params as hb
+    rate = 200.0
+    p = vehicle_params(hb, rate, yaw_axis_gains=True).replace(yaw_tracking=1.0)
+    out = {}
+    for alloc in ("rotorpy", "prioritized"):
+        traj, _ = rf.paths(["circle_fastyaw"])["circle_fastyaw"]
+        ctl = RotorPyController(Controller(p, backend="c", sample_rate=rate), hb, allocation=alloc)
+        out[alloc] = flight_metrics(fly(hb, ctl, traj, 1.0, rate), hb, t_transient=0.5)
+    assert out["rotorpy"]["health"].startswith("F_saturation")
+    assert out["prioritized"]["health"] == "ok" and out["prioritized"]["max_F_over_Um"] < 0.9
+    assert out["prioritized"]["max_error_late"] < 0.3
+
+
+def test_bad_allocation_is_one_line():
+    from rotorpy.vehicles.hummingbird_params import quad_params as hb
+    with pytest.raises(ParameterError, match="allocation"):
+        RotorPyController(Controller(vehicle_params(hb, 200.0), sample_rate=200.0), hb, allocation="pid")
+    with pytest.raises(ParameterError, match="needs quad_params"):
+        RotorPyController(Controller(vehicle_params(hb, 200.0), sample_rate=200.0))

@@ -59,3 +59,30 @@ def test_bad_input_names_the_parameter(change, name):
     with pytest.raises(ParameterError) as e:
         Params.for_vehicle(**{**HB, **change})
     assert e.value.parameter == name
+
+
+@pytest.mark.parametrize("v", [HB, CF], ids=["hummingbird", "crazyflie"])
+def test_yaw_axis_gains_give_yaw_the_tilt_bandwidth(v):
+    """yaw_axis_gains: the linearised body-z dynamics 2 J3 e'' + 2 c2_3 e' + (c1_3 c2_3 + kq) e = 0
+    get the tilt axes' characteristic polynomial scaled by J3/J_ref (same omega_att, zeta = 1)."""
+    paper = Params.for_vehicle(**v)
+    p = Params.for_vehicle(**v, yaw_axis_gains=True)
+    assert (paper.c1_yaw_ratio, paper.c2_yaw_ratio) == (1.0, 1.0)       # default: the paper's scalar gains
+    Jr, J3 = max(v["J"][:2]), v["J"][2]
+    w = p.derivation["omega_att"][0]
+    c1_3, c2_3 = p.c1 * p.c1_yaw_ratio, p.c2 * p.c2_yaw_ratio
+    assert 2 * c2_3 / (2 * J3) == pytest.approx(2 * w)                    # 2 zeta omega, zeta = 1
+    assert (c1_3 * c2_3 + p.kq) / (2 * J3) == pytest.approx(w ** 2)       # omega^2
+    assert (p.c1 * p.c2 + p.kq) / (2 * Jr) == pytest.approx(w ** 2)       # the tilt axes, unchanged
+    for name in ("c1", "c2", "kq", "k1", "k3", "Um"):
+        assert getattr(p, name) == getattr(paper, name)
+    # the ratios are in the generated-C parameter vector
+    from tpv_sym.layout import PAR
+    vec = p.controller_vector()
+    assert vec[PAR.index("c2_yaw_ratio")] == pytest.approx(J3 / Jr)
+
+
+@pytest.mark.parametrize("name", ["c1_yaw_ratio", "c2_yaw_ratio"])
+def test_yaw_ratios_must_be_positive(name):
+    with pytest.raises(ParameterError, match=name):
+        Params(**{name: 0.0}).validate()

@@ -23,6 +23,18 @@ taken in the hemisphere eta_tilde >= 0 (Q_tilde -> -Q_tilde when eta_tilde < 0),
 so the law turns by the shorter rotation and Q, -Q give the same torque.  It is
 discontinuous at eta_tilde = 0 (flight code would add hysteresis there).  It
 widens the region of attraction (README, "Batch studies").
+
+Extension, not the paper's law (``c1_yaw_ratio``, ``c2_yaw_ratio``; default 1, 1):
+per-axis gains on the body z (yaw) axis, C1 = c1 diag(1, 1, c1_yaw_ratio) in (43)
+and C2 = c2 diag(1, 1, c2_yaw_ratio) in (44).  Why: with scalar gains the
+linearised error dynamics of each body axis, 2 J_i e'' + 2 c2 e' + (c1 c2 + kq) e = 0,
+have a bandwidth that falls with J_i, and a multirotor's yaw inertia J3 is about
+twice J1, J2, so the yaw axis lags a fast heading reference (README, "Flying it").
+Theorem 1's attitude argument survives with diagonal positive C1, C2 (kq stays a
+scalar, tied to 2 kq (1 - eta_tilde) in (50)): V_R' <= -c2 min(1, r2) ||Omega||^2
+- c1 kq min(1, r1) ||q_tilde||^2 when (48)-(49) hold with c1 replaced by
+||C1|| = c1 max(1, r1) (checked by tpv-sym verify, entry "48-52 (axis gains)").
+Ratios 1, 1 give the paper's law bit for bit (x * 1.0 == x).
 """
 from __future__ import annotations
 
@@ -50,11 +62,13 @@ def attitude_law(Q, omega, Q_d, omega_d, vartheta1_hat, vartheta2_hat, P):
     # shortest_rotation = 0: the paper's law, factor 1; = 1: the hemisphere eta_tilde >= 0
     Q_tilde = (1 - 2 * P["shortest_rotation"] * (quat.scalar(Q_tilde) < 0)) * Q_tilde
     q_tilde = quat.vec(Q_tilde)
-    Omega = omega_tilde + P["c1"] * q_tilde                                          # (43)
+    C1 = P["c1"] * ca.vertcat(1, 1, P["c1_yaw_ratio"])                  # diag of C1 (1, 1 with the paper's law)
+    C2 = P["c2"] * ca.vertcat(1, 1, P["c2_yaw_ratio"])                  # diag of C2
+    Omega = omega_tilde + C1 * q_tilde                                               # (43)
     n_omega_tilde = ca.norm_2(omega_tilde)
     n_Omega = ca.norm_2(Omega)
     nu = unit_direction(Omega, P["nu_eps"]) * (vartheta1_hat + vartheta2_hat * n_omega_tilde)  # (45)
-    Gamma = -P["c2"] * Omega - P["kq"] * q_tilde - nu                                 # (44)
+    Gamma = -C2 * Omega - P["kq"] * q_tilde - nu                                      # (44)
     return {
         "Q_tilde": Q_tilde, "omega_tilde": omega_tilde, "Omega": Omega, "nu": nu, "Gamma": Gamma,
         "vartheta1_hat_dot": P["lambda_vartheta1"] * n_Omega,                         # (46)

@@ -86,6 +86,18 @@ _DOCS = {
  *     Why: the paper leaves the heading uncontrolled; a vehicle with a camera or
  *     a yaw set-point needs it (tpv_sym.extraction).
  *
+ * Yaw-axis gains (par[TPV_PAR_C1_YAW_RATIO], par[TPV_PAR_C2_YAW_RATIO]; an
+ * extension, not the paper's law):
+ *   1, 1 (default): the paper's scalar gains c1 (43) and c2 (44), bit for bit.
+ *   else: Omega = omega_tilde + C1 q_tilde, Gamma = -C2 Omega - kq q_tilde - nu
+ *     with C1 = c1 diag(1, 1, c1_yaw_ratio), C2 = c2 diag(1, 1, c2_yaw_ratio)
+ *     (body axes; ratios > 0).  Why: scalar gains give each body axis a
+ *     bandwidth that falls with its inertia, and a multirotor's yaw inertia is
+ *     about twice its tilt inertia, so the yaw axis lags a fast heading
+ *     reference; tpv_sym.Params.for_vehicle(..., yaw_axis_gains=True) derives
+ *     ratios that give yaw the tilt axes' bandwidth.  Theorem 1's attitude
+ *     argument (50)-(52) holds with ||C1|| in place of c1 in (48)-(49).
+ *
  * Domain in which every output is finite (tested at its edges in
  * tests/test_c_domain.py): a unit quaternion; kappa1 sigma1 >= 1e-150 and
  * kappa2 sigma2 >= 1e-150 (below ~1e-161 (kappa sigma)^2 underflows to 0 and
@@ -245,7 +257,8 @@ def _params_header(preset: str = "section5") -> str:
         " * indexed by the paper's symbols, and the Section 5 scenario (Kabiri et al. 2017).",
         " * um1 is not given in the paper (tpv_sym chooses 1.0, see README); nu_eps = 0 is",
         " * the paper's discontinuous sign term (45), > 0 a smoothing of it; yaw_tracking = 0",
-        " * is the paper's extraction (64), 1 the yaw extension (see tpv_controller.h).",
+        " * is the paper's extraction (64), 1 the yaw extension; c1_yaw_ratio = c2_yaw_ratio = 1",
+        " * are the paper's scalar gains, other values the yaw-axis gain extension (see tpv_controller.h).",
         " * Regenerate with: " + REGENERATE,
         " */",
     ] + ([] if preset == "section5" else [

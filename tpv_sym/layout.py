@@ -77,6 +77,8 @@ CONTROLLER_PARAMS = (
     "proj_B", "proj_eps", "proj_delta", "proj_n", "nu_eps",
     "shortest_rotation",   # 0: the paper's law (default); 1: tpv_sym's variant, see attitude.py
     "yaw_tracking",        # 0: the paper's extraction (64) (default); 1: Q_d with heading psi_d, see extraction.py
+    "c1_yaw_ratio",        # 1: the paper's scalar c1 (default); else c1 on body z times this, see attitude.py
+    "c2_yaw_ratio",        # 1: the paper's scalar c2 (default); else c2 on body z times this, see attitude.py
 )
 PAR = Layout("par", tuple((name, 1) for name in CONTROLLER_PARAMS))
 NPAR = PAR.size

@@ -81,6 +81,10 @@ class Params:
     # 0: the paper's extraction (64), heading implied by the tilt; 1: tpv_sym's yaw
     # extension, Q_d turned by the reference's psi_d about the thrust axis (extraction.py)
     yaw_tracking: float = 0.0
+    # 1, 1: the paper's scalar gains c1, c2 of (43)-(44); else tpv_sym's per-axis extension, the
+    # body z (yaw) entries of C1 = c1 diag(1, 1, c1_yaw_ratio), C2 = c2 diag(1, 1, c2_yaw_ratio) (attitude.py)
+    c1_yaw_ratio: float = 1.0
+    c2_yaw_ratio: float = 1.0
     # initial estimates (Section 5); the paper's mu2_hat(0) = 5 is used by no law
     u0: tuple = (0.0, 0.0, 0.0)                     # F(0) = f(u0); not given in the paper
     kappa1_0: float = 1.0
@@ -215,12 +219,12 @@ class Params:
 
     @classmethod
     def for_vehicle(cls, mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
-                    disturbance_bound=None, g: float = 9.81) -> "Params":
+                    disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False) -> "Params":
         """Parameters derived for a real vehicle (tpv_sym/vehicles.py); ``.derivation`` holds every
         derived value with its reason."""
         from .vehicles import for_vehicle
         return for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant,
-                           disturbance_bound, g)
+                           disturbance_bound, g, yaw_axis_gains)
 
     # ---- validation -------------------------------------------------------
     def validate(self, plant_mass: float | None = None, reference=None, disturbance=None,
@@ -257,6 +261,10 @@ class Params:
         if self.yaw_tracking not in (0, 1):
             raise ParameterError("yaw_tracking", f"must be 0 (the paper's extraction) or 1 (yaw extension), "
                                  f"got {self.yaw_tracking}")
+        for name in ("c1_yaw_ratio", "c2_yaw_ratio"):
+            if getattr(self, name) <= 0:
+                raise ParameterError(name, f"must be > 0 (1 is the paper's scalar gain; the yaw-axis gain must stay "
+                                     f"positive for (52)), got {getattr(self, name)}")
         if self.proj_n < 0 or self.proj_n != int(self.proj_n):
             raise ParameterError("proj_n", f"must be a non-negative integer (Lemma 1, p4), got {self.proj_n}")
         lo = self.theta0 - (self.proj_B + self.proj_eps)

@@ -33,7 +33,11 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   delay Ts/2: 20 samples per radian keep its phase lag under 10 deg at
   omega_att), 1 / tau_m (the rotors follow their command with the time
   constant tau_m), 60 rad/s).  The sign term (45) is smoothed at
-  nu_eps = 0.05 rad/s and its estimates start at 0 and grow slowly
+  nu_eps = NU_EPS = 0.5 rad/s (inside that layer nu acts as a rate gain
+  vartheta_hat / nu_eps, which must stay near c2 for the sampled loop: with 0.05
+  the Hummingbird's moments chattered on RotorPy's fast-yaw circle once the
+  initial transient had driven vartheta1_hat (46), which never decreases, to
+  0.3-0.4 N m) and its estimates start at 0 and grow slowly
   (lambda_vartheta1 = 0.1 J_ref omega_att, lambda_vartheta2 = 0.1 J_ref).
 * Translational (12)-(37): the virtual control F is realised through the
   attitude, so its loops run below omega_att: k3 = omega_att / 2 (s2 -> 0),
@@ -69,6 +73,7 @@ DESIGN_HORIZON = 100.0        # s, over which the adaptive boundary layers may h
 K3_RATIO, K1_RATIO, PHI1_RATIO, PHI2_RATIO = 1 / 2, 1 / 2, 1.0, 1 / 2
 K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
 V_ERR = 1.5                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
+NU_EPS = 0.5                  # rad/s, the layer of the sign term (45) (0.05 chattered: module docstring)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
 
 
@@ -79,11 +84,13 @@ def _positive(name, v):
 
 
 def for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
-                disturbance_bound=None, g: float = 9.81) -> Params:
+                disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False) -> Params:
     """Params for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
-    ``disturbance_bound`` [m/s^2] on the unmodelled acceleration b(t) (default 0.05 g).  Returns
+    ``disturbance_bound`` [m/s^2] on the unmodelled acceleration b(t) (default 0.05 g).
+    ``yaw_axis_gains=True`` turns on tpv_sym's per-axis extension of (43)-(44) (attitude.py) with
+    the yaw gains derived from J3 (module docstring); False keeps the paper's scalar gains.  Returns
     Params with ``.derivation`` = {name: (value, reason)} (module docstring)."""
     m = _positive("mass", mass)
     g = _positive("g", g)
@@ -146,7 +153,16 @@ def for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_c
     put("c2", 2 * w_att * Jr, "2 zeta omega_att J_ref, zeta = 1, J_ref = max(J1, J2)")
     put("c1", w_att / 2, "omega_att / 2: q_tilde decays at omega_att/4 on Omega = 0")
     put("kq", Jr * w_att ** 2, "2 J_ref omega_att^2 - c1 c2 (linearised (44))")
-    put("nu_eps", 0.05, "smoothing of the sign term (45) for a sampled law, 0.05 rad/s")
+    if yaw_axis_gains:
+        # the body z axis with the same omega_att, zeta = 1 as the tilt axes: c2_3 = 2 omega_att J3,
+        # c1_3 c2_3 + kq = 2 J3 omega_att^2 (kq stays scalar), so c1_3 = omega_att (1 - J_ref / (2 J3))
+        put("c2_yaw_ratio", J[2] / Jr, "extension (yaw_axis_gains): c2 on body z = 2 zeta omega_att J3, ratio J3/J_ref")
+        r1 = 2 - Jr / J[2]
+        put("c1_yaw_ratio", max(r1, 0.1), "extension (yaw_axis_gains): c1 on body z = omega_att (1 - J_ref/(2 J3)) "
+            "so that c1_3 c2_3 + kq = 2 J3 omega_att^2, ratio 2 - J_ref/J3" + ("" if r1 >= 0.1 else
+                                                                          " (floored at 0.1: J3 < J_ref/1.9)"))
+    put("nu_eps", NU_EPS, f"smoothing of the sign term (45) for a sampled law, {NU_EPS:g} rad/s: its rate gain "
+        "vartheta_hat/nu_eps stays near c2 as vartheta_hat grows (46)-(47)")
     put("lambda_vartheta1", 0.1 * Jr * w_att, "slow growth of vartheta1_hat (46), scaled by the inertia")
     put("lambda_vartheta2", 0.1 * Jr, "slow growth of vartheta2_hat (47), scaled by the inertia")
     put("vartheta1_hat0", 0.0, "no torque disturbance assumed at the start")

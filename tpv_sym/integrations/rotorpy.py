@@ -21,6 +21,19 @@ law follows them only with the yaw extension on (Params yaw_tracking = 1).
 
 The Controller's sample rate must equal the simulator's rate (each update is one
 sample); ``fly()`` sets both.
+
+Allocation (``allocation=``; not part of the paper, which ends at thrust and torque):
+* ``"prioritized"`` (default): the adapter turns (thrust, moments) into rotor speeds
+  itself and sends ``cmd_motor_speeds``, keeping what matters most when the rotors
+  cannot deliver everything, as flight stacks do (PX4's mixer desaturates yaw
+  first): the collective thrust (clipped to the rotors' range), then the roll and
+  pitch moments (scaled down together until every rotor is within its limits), then
+  the yaw moment (scaled down likewise).  The thrust direction, which the
+  translational loop (9)-(38) relies on, is thus never traded for yaw.
+* ``"rotorpy"``: RotorPy's own ``cmd_ctbm`` allocation, which solves for all four
+  rotor forces and clips each rotor speed, so a large yaw moment also changes the
+  thrust and the tilt moments (the Hummingbird flew away on the fast-yaw path this
+  way: README, "Flying it").
 """
 from __future__ import annotations
 
@@ -46,16 +59,26 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
 class RotorPyController:
     """A tpv_sym Controller behind RotorPy's controller interface (cmd_ctbm)."""
 
-    def __init__(self, controller: Controller, quad_params: dict | None = None, world: str = "nwu"):
+    def __init__(self, controller: Controller, quad_params: dict | None = None, world: str = "nwu",
+                 allocation: str = "prioritized"):
         self.controller = controller
         self.world = world
         frames.world_to_paper(np.zeros(3), world)        # a bad world name fails here, not in flight
+        if allocation not in ALLOCATIONS:
+            raise ParameterError("allocation", f"must be one of {', '.join(ALLOCATIONS)}, got {allocation!r}")
+        if allocation == "prioritized" and quad_params is None:
+            raise ParameterError("allocation", "'prioritized' needs quad_params (rotor geometry and limits)")
+        self.allocation = allocation
+        # what fly() builds the Multirotor with: the adapter's rotor speeds, or RotorPy's allocation
+        self.control_abstraction = "cmd_motor_speeds" if allocation == "prioritized" else "cmd_ctbm"
         self._t_prev = None
         self._TM_to_f = self._k_eta = None
-        if quad_params is not None:     # RotorPy's allocation, only to log cmd_motor_speeds like SE3Control
+        if quad_params is not None:     # RotorPy's allocation matrix, as SE3Control and Multirotor build it
             from rotorpy.controllers.quadrotor_control import SE3Control
             se3 = SE3Control(quad_params)
             self._TM_to_f, self._k_eta = se3.TM_to_f, se3.k_eta
+            self._f_lim = (self._k_eta * quad_params["rotor_speed_min"] ** 2,
+                           self._k_eta * quad_params["rotor_speed_max"] ** 2)
 
     def update(self, t, state, flat_output):
         ctl = self.controller
@@ -70,15 +93,47 @@ class RotorPyController:
         thrust, torque = ctl.step(t, x, ref)
         cmd_thrust, cmd_moment = frames.command_to_flu(thrust, torque)
         tel = ctl._tel
-        speeds = np.zeros(4)
-        if self._TM_to_f is not None:
+        speeds, reduced = np.zeros(4), False
+        if self.allocation == "prioritized":
+            f, reduced = prioritized_allocation(self._TM_to_f, cmd_thrust, cmd_moment, *self._f_lim)
+            speeds = np.sqrt(f / self._k_eta)
+        elif self._TM_to_f is not None:     # logged like SE3Control's; RotorPy allocates cmd_ctbm itself
             f = self._TM_to_f @ np.r_[cmd_thrust, cmd_moment] / self._k_eta
             speeds = np.sign(f) * np.sqrt(np.abs(f))
         return {"cmd_thrust": cmd_thrust, "cmd_moment": cmd_moment, "cmd_motor_speeds": speeds,
+                "tpv_alloc_reduced": reduced,
                 "cmd_q": frames.quat_paper_to_zup(tel[TELEMETRY.slice("Q_d")], self.world),
                 "cmd_w": frames.frd_to_flu(tel[TELEMETRY.slice("omega_d")]),
                 "tpv_health": ctl.health.code,
                 "tpv_F_over_Um": float(np.max(np.abs(tel[TELEMETRY.slice("F")]))) / ctl.params.Um}
+
+
+ALLOCATIONS = ("prioritized", "rotorpy")
+
+
+def prioritized_allocation(TM_to_f, thrust, moment, f_min, f_max):
+    """Rotor forces for (thrust [N], moment[3] [N m], FLU) within [f_min, f_max] each, keeping first the
+    thrust (clipped to n [f_min, f_max]), then the roll/pitch moments, then the yaw moment, each group
+    scaled by the largest factor in [0, 1] that keeps every rotor in range.  TM_to_f: RotorPy's
+    inverse allocation matrix, forces = TM_to_f @ [thrust, Mx, My, Mz].  Returns (forces, reduced),
+    reduced = True when anything was clipped or scaled."""
+    n = TM_to_f.shape[0]
+    T = min(max(float(thrust), n * f_min), n * f_max)
+    f = TM_to_f @ np.array([T, 0.0, 0.0, 0.0])
+    scales = []
+    for part in (np.array([0.0, moment[0], moment[1], 0.0]), np.array([0.0, 0.0, 0.0, moment[2]])):
+        b = TM_to_f @ part
+        alpha = 1.0
+        for fi, bi in zip(f, b):            # largest alpha with f_min <= fi + alpha bi <= f_max
+            if bi > 0:
+                alpha = min(alpha, (f_max - fi) / bi)
+            elif bi < 0:
+                alpha = min(alpha, (f_min - fi) / bi)
+        alpha = max(alpha, 0.0)
+        scales.append(alpha)
+        f = f + alpha * b
+    f = np.clip(f, f_min, f_max)            # rounding only: f is in range by construction
+    return f, bool(T != thrust or min(scales) < 1.0)
 
 
 def hover_rotor_speed(quad_params: dict) -> float:
@@ -104,7 +159,8 @@ def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: flo
     w0 = hover_rotor_speed(quad_params)
     state0 = {"x": p0, "v": np.zeros(3), "q": np.array([0.0, 0.0, 0.0, 1.0]), "w": np.zeros(3),
               "wind": np.zeros(3), "rotor_speeds": np.full(quad_params["num_rotors"], w0)}
-    vehicle = Multirotor(quad_params, initial_state=state0, control_abstraction="cmd_ctbm", aero=aero)
+    abstraction = getattr(controller, "control_abstraction", "cmd_ctbm")   # SE3Control: RotorPy's cmd_ctbm
+    vehicle = Multirotor(quad_params, initial_state=state0, control_abstraction=abstraction, aero=aero)
     mocap = MotionCapture(sampling_rate=sim_rate, mocap_params={
         k: np.zeros(3) if k.endswith("density") else 0.0 for k in (
             "pos_noise_density", "vel_noise_density", "att_noise_density", "rate_noise_density",
@@ -141,6 +197,8 @@ def flight_metrics(result: dict, quad_params: dict, t_transient: float = 5.0, to
     c = result["control"]
     speeds = np.asarray(c["cmd_motor_speeds"])
     sat = np.any((speeds > quad_params["rotor_speed_max"]) | (speeds < quad_params["rotor_speed_min"]), axis=1)
+    if "tpv_alloc_reduced" in c:            # prioritized allocation: commands it had to reduce
+        sat = sat | np.asarray(c["tpv_alloc_reduced"], bool)
     finite = bool(np.all(np.isfinite(result["state"]["x"])))
     out = {
         "exit": getattr(result["exit"], "name", str(result["exit"])),

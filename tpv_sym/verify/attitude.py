@@ -52,6 +52,7 @@ def entries(ck):
                         "(48)-(49) (nu_eps = 0)", VR_dot, -P["c2"] * nOm ** 2 - P["c1"] * P["kq"] * ca.dot(qt, qt),
                         "J_bar = ||J||, d_bar = ||d||/J_bar, evaluated pointwise (the sup of (48)-(49) only "
                         "helps). With V_R = 1/2 Omega^T J Omega (see 50-51).")
+    yield from _axis_gains(ck, VR_dot, Om, qt, wd, wd_dot, nwt)
     t = terms(c)
     dV1, dV2 = v_dots(c, t)
     VT_dot, mu2 = vt_dot(c, t, dV1, dV2)
@@ -83,3 +84,31 @@ def entries(ck):
                 "39). The premises also leave out Assumption 1, which Remark 1's projection bound needs. "
                 "The conclusion itself is observed in simulation (README), not proved here.",
                 witness=e54.witness)
+
+
+def _axis_gains(ck, VR_dot, Om, qt, wd, wd_dot, nwt):
+    """tpv_sym's yaw-axis gain extension (attitude.py): with C1 = c1 diag(1, 1, r1), C2 = c2 diag(1, 1, r2),
+    (52) becomes V_R' <= -c2 min(1, r2) ||Omega||^2 - c1 kq min(1, r1) ||q_tilde||^2 when (48)-(49) hold
+    with ||C1|| = c1 max(1, r1) in place of c1.  Checked for ratios above and below 1."""
+    from ..layout import PAR
+    c = ck.ctx
+    P, J = c.P, c.J
+    syms = ca.vertcat(c.par[PAR.index("c1_yaw_ratio")], c.par[PAR.index("c2_yaw_ratio")])
+    Jbar, nwd = ca.mmax(J), ca.norm_2(wd)
+    for r1, r2 in ((1.5, 2.0), (0.6, 0.7)):
+        C1n = P["c1"] * max(1.0, r1)
+        th1_p = Jbar * (C1n * nwd + nwd ** 2 + ca.norm_2(c.d) / Jbar + ca.norm_2(wd_dot))
+        th2_p = Jbar * (C1n + 2 * nwd + C1n / 2)
+        e = c.e
+        lhs = (VR_dot
+               # (48)-(49) with ||C1||: replace the vartheta terms of VR_dot built with c1
+               + (Jbar * (P["c1"] * nwd + nwd ** 2 + ca.norm_2(c.d) / Jbar + ca.norm_2(wd_dot)) - th1_p)
+               * e["vartheta1_hat_dot"] / P["lambda_vartheta1"]
+               + (Jbar * (P["c1"] + 2 * nwd + P["c1"] / 2) - th2_p) * e["vartheta2_hat_dot"] / P["lambda_vartheta2"])
+        rhs = -P["c2"] * min(1.0, r2) * ca.dot(Om, Om) - P["c1"] * min(1.0, r1) * P["kq"] * ca.dot(qt, qt)
+        sub = [ca.substitute(x, syms, ca.DM([r1, r2])) for x in (lhs, rhs)]
+        yield ck.inequality(f"48-52 (axis gains {r1:g}, {r2:g})",
+                            f"with c1_yaw_ratio = {r1:g}, c2_yaw_ratio = {r2:g}: V_R' <= -c2 min(1, r2) ||Omega||^2 - "
+                            "c1 kq min(1, r1) ||q_tilde||^2 with (48)-(49) using ||C1|| = c1 max(1, r1)", *sub,
+                            "Extension, not in the paper: per-axis gains on body z (attitude.py). Theorem 1's "
+                            "attitude argument carries over with diagonal C1, C2 (kq scalar).")

@@ -85,12 +85,18 @@ def attitude(ck):
     e, P = c.e, c.P
     Om, wt, qt = e["Omega"], e["omega_tilde"], e["Q_tilde"][0:3]
     nOm, nwt = ca.norm_2(Om), ca.norm_2(wt)
-    yield ck.identity("43", "Omega = omega_tilde + c1 q_tilde (43)", Om, wt + P["c1"] * qt)
+    # the paper's scalar gains: the yaw-axis ratios (tpv_sym's extension, attitude.py) at 1, symbolically
+    from ..layout import PAR
+    ratios = ca.vertcat(c.par[PAR.index("c1_yaw_ratio")], c.par[PAR.index("c2_yaw_ratio")])
+
+    def paper(x):
+        return ca.substitute(x, ratios, ca.DM([1, 1]))
+    yield ck.identity("43", "Omega = omega_tilde + c1 q_tilde (43)", paper(Om), wt + P["c1"] * qt)
     yield ck.identity("44-45", "Gamma = -c2 Omega - kq q_tilde - nu (44), nu = Omega/||Omega|| (vartheta1_hat + "
                       "vartheta2_hat ||omega_tilde||) for Omega != 0 (45) (nu_eps = 0)",
-                      ca.vertcat(e["Gamma"], e["nu"]),
-                      ca.vertcat(-P["c2"] * Om - P["kq"] * qt - e["nu"],
-                                 Om / nOm * (c.c["vartheta1_hat"] + c.c["vartheta2_hat"] * nwt)),
+                      paper(ca.vertcat(e["Gamma"], e["nu"])),
+                      paper(ca.vertcat(-P["c2"] * Om - P["kq"] * qt - e["nu"],
+                                       Om / nOm * (c.c["vartheta1_hat"] + c.c["vartheta2_hat"] * nwt))),
                       "At the samples Omega != 0; at Omega = 0 the code sets nu = 0 as (45) does.")
     yield ck.identity("46-47", "vartheta1_hat' = lambda_vartheta1 ||Omega|| (46), vartheta2_hat' = lambda_vartheta2 "
                       "||omega_tilde|| ||Omega|| (47)", ca.vertcat(e["vartheta1_hat_dot"], e["vartheta2_hat_dot"]),
