@@ -100,8 +100,8 @@ def stub_stepper(tmp, ctl):
     src = src.replace(controller._EXT_MARK, (GEN / "tpv_sampled.c").read_text() + STUB)
     src = src.replace("code = tpv_sampled_step(", "code = stub_step(")
     (tmp / "stub.c").write_text(src)
-    subprocess.run([compiler(), *CFLAGS, "-I", sysconfig.get_paths()["include"], "-I", np.get_include(), "-o",
-                    str(tmp / "stub.so"), str(tmp / "stub.c"), "-lm"], check=True)
+    subprocess.run([compiler(), *CFLAGS, *controller.HIDDEN, "-I", sysconfig.get_paths()["include"], "-I",
+                    np.get_include(), "-o", str(tmp / "stub.so"), str(tmp / "stub.c"), "-lm"], check=True)
     mod = controller._load_extension(str(tmp / "stub.so"))
     return mod.Stepper(*(a.copy() for a in (ctl._x, ctl._xc, ctl._ref, ctl._par, ctl._tel)), ctl.Ts,
                        controller._as_vector)

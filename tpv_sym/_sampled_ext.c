@@ -9,7 +9,8 @@
  * Built at first use by tpv_sym/controller.py (_extension): the #include of
  * tpv_sampled.c below is replaced by the generated source (codegen.write_sampled, the
  * bytes of generated/tpv_sampled.c), and the result is compiled into the checksummed
- * cache of tpv_sym/compiled.py against this interpreter's and NumPy's headers.
+ * cache of tpv_sym/compiled.py against this interpreter's and NumPy's headers, with
+ * -fvisibility=hidden (only PyInit__sampled_ext exported: the generated helpers are inlined).
  *
  * Inputs: a 1-D C-contiguous float64 buffer of the right length is copied directly,
  * and so is a list or tuple of Python floats or ints; anything else (a float32 or strided

@@ -133,6 +133,11 @@ def _as_vector(t, value, which, n=None, name=None) -> np.ndarray:
 
 
 # ---- the C library through ctypes (the fallback binding) ----------------------
+# Both bindings' libraries export only their entry points (PyInit__sampled_ext; the generated
+# CASADI_SYMBOL_EXPORT functions, tpv_sampled_step among them): the generated code's helpers
+# (casadi_sq, ...) are then called directly and inlined rather than through the PLT of a
+# -fPIC -shared build, about 190 ns less per step (benchmarks/controller_step.py).
+HIDDEN = ["-fvisibility=hidden"]
 _LIB = None
 
 
@@ -145,7 +150,8 @@ def _c_library():
         with tempfile.TemporaryDirectory() as tmp:
             c_file = codegen.write_sampled(tmp)
             try:
-                dll, _ = load_library(ctypes.CDLL, c_file, "tpv_sampled", CFLAGS + ["-std=c99"])
+                dll, _ = load_library(ctypes.CDLL, c_file, "tpv_sampled",
+                                      CFLAGS + ["-std=c99"] + HIDDEN + ["-DGCC_HASCLASSVISIBILITY"])
             except BuildError as e:
                 raise ParameterError("backend", f"backend='c' is unavailable: {e}; use backend='casadi'") from None
         fn = dll.tpv_sampled_step
@@ -195,7 +201,7 @@ def _extension():
                        f", NumPy {np.__version__} */\n")
                 c_file = Path(tmp, "tpv_sampled_ext.c")
                 c_file.write_text(abi + wrapper.replace(_EXT_MARK, generated))
-                flags = CFLAGS + ["-I", include, "-I", np.get_include()]
+                flags = CFLAGS + HIDDEN + ["-I", include, "-I", np.get_include()]
                 _EXT, _ = load_library(_load_extension, c_file, "tpv_sampled_ext", flags)
         except BuildError as e:
             _EXT = e
