@@ -292,7 +292,7 @@ def _c_stepper(binding: str, arrays, Ts):
             if binding == "extension":
                 raise ParameterError("binding", f"the extension binding is unavailable: {e}") from None
             warn(f"the extension binding of Controller(backend='c') cannot be built ({e}); "
-                 "using ctypes instead (about 2 us more per step)")
+                 "using ctypes instead (about 3 us more per step)")
         else:
             return ext.Stepper(*arrays, Ts, _as_vector), "extension"
     return _CtypesStepper(*arrays, Ts), "ctypes"
