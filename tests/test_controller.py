@@ -73,6 +73,19 @@ def test_c_backend_equals_casadi_over_a_closed_loop(binding):
     assert np.linalg.norm(x[:3] - initial_state(9)[:3]) > 1e-3      # it did fly
 
 
+def test_bindings_agree_bit_for_bit():
+    """The extension and the ctypes library run the same C with the same arithmetic."""
+    p = Params()
+    a, b = make(p, binding="extension"), make(p, binding="ctypes")
+    ref, x = helix(), initial_state(4)
+    for k in range(50):
+        Ta, Ga = a.step(k * a.Ts, x, ref)
+        Tb, Gb = b.step(k * b.Ts, x, ref)
+        assert Ta == Tb and np.array_equal(Ga, Gb) and np.array_equal(a.xc, b.xc)
+        assert np.array_equal(a._tel, b._tel, equal_nan=True)
+        x = _rk4(x, Ta, Ga, p.plant_vector(), a.Ts)
+
+
 @pytest.mark.parametrize("binding", C_BINDINGS)
 def test_step_is_the_law_plus_forward_euler(binding):
     """Independent of sampled.py: the command is controller_function's, xc advances by Ts xc_dot."""

@@ -201,7 +201,9 @@ def _extension():
                        f", NumPy {np.__version__} */\n")
                 c_file = Path(tmp, "tpv_sampled_ext.c")
                 c_file.write_text(abi + wrapper.replace(_EXT_MARK, generated))
-                flags = CFLAGS + HIDDEN + ["-I", include, "-I", np.get_include()]
+                # no -std=c99 (Python.h needs C11 or GNU C), so no fused multiply-adds either: the same
+                # arithmetic as the ctypes library and a -std=c99 flight build (tested bit for bit)
+                flags = CFLAGS + HIDDEN + ["-ffp-contract=off", "-I", include, "-I", np.get_include()]
                 _EXT, _ = load_library(_load_extension, c_file, "tpv_sampled_ext", flags)
         except BuildError as e:
             _EXT = e
