@@ -82,3 +82,24 @@ def test_verify_progress_has_a_total_and_an_eta(monkeypatch, capsys, tmp_path):
     assert err[-1].startswith("verify: 4/4 entry (100%)"), err
     assert cli.main(["verify", "--samples", "3", "--out", "", "--quiet"]) == 0
     assert "verify:" not in capsys.readouterr().err
+
+
+def test_progress_during_the_one_c_call_of_the_native_and_sampled_drivers(monkeypatch, capsys):
+    """The native driver (and the sampled one) integrate the horizon in one C call; a thread
+    reads the row count the driver keeps up to date, so the bar moves during the call (it
+    used to show only the last line)."""
+    from tpv_sym import native
+    from tpv_sym.simulate import simulate
+    if not native.available():
+        import pytest
+        pytest.skip(f"native path not available here: {native.unavailable_reason()}")
+    monkeypatch.setattr(progress, "DELAY", 0.0)
+    monkeypatch.setattr(progress, "INTERVAL", 0.0)
+    monkeypatch.setattr(progress, "POLL", 0.02)
+    for kw in ({"t_final": 100.0}, {"t_final": 300.0, "dt": 0.1, "sample_rate": 1000.0}):
+        r = simulate(progress=True, **kw)
+        lines = capsys.readouterr().err.splitlines()
+        done = [float(line.split(":")[1].split("/")[0]) for line in lines]
+        total = kw["t_final"]
+        assert any(0 < d < total for d in done), (kw, lines)       # lines while the call ran
+        assert done == sorted(done) and abs(done[-1] - r.t[-1]) < 1e-3 * total   # monotone, to the last row

@@ -270,6 +270,39 @@ def test_swallowed_signal_stops_verify_at_the_next_entry():
     assert r.stdout.strip() == "interrupted after 2 130", (r.stdout, r.stderr[-800:])   # ... not the signal
 
 
+# interrupt.guard (the CasADi chunk loop, the sampled Python loop): the first signal raises
+# nothing where it lands (inside CasADi that made a solver failure, or "SystemError:
+# DM.__array__ returned a result with an exception set", exit 70, seen once in the sampled
+# fallback); g.check() raises it at the loop boundary; a second one is not deferred.
+GUARD = textwrap.dedent("""
+    import signal, sys
+    from tpv_sym import interrupt
+    if sys.argv[1] == "cli":
+        interrupt.install()
+    with interrupt.guard() as g:
+        signal.raise_signal(getattr(signal, sys.argv[2]))     # the handler runs here
+        print("deferred", flush=True)
+        try:
+            g.check()
+        except KeyboardInterrupt as e:
+            print("check raised", type(e).__name__, interrupt.exit_code(e), flush=True)
+        signal.raise_signal(signal.SIGINT)                    # a second signal
+        print("went on after the second", flush=True)
+""")
+
+
+@pytest.mark.parametrize("mode,sig,expect,code", [
+    ("cli", "SIGINT", "check raised KeyboardInterrupt 130", 130),
+    ("cli", "SIGTERM", "check raised Terminated 143", 130),
+    ("library", "SIGINT", "check raised KeyboardInterrupt 130", -signal.SIGINT)])
+def test_guard_defers_the_first_signal_to_check(mode, sig, expect, code):
+    r = subprocess.run([sys.executable, "-c", GUARD, mode, sig], capture_output=True, text=True, timeout=60)
+    assert r.stdout.splitlines() == ["deferred", expect], (r.stdout, r.stderr[-800:])
+    # the second signal: under install() an exit at once (130, SIGINT), with Python's default
+    # handler a KeyboardInterrupt where it lands (uncaught here: Python ends by SIGINT)
+    assert r.returncode == code and ("second signal" in r.stderr) == (mode == "cli"), r.stderr[-800:]
+
+
 def test_check_raises_after_a_swallowed_signal():
     """A KeyboardInterrupt raised inside a weakref callback (as SQLAlchemy's run during
     garbage collection) is printed as "Exception ignored" and lost; interrupt.check() at a

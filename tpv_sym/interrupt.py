@@ -191,12 +191,16 @@ def name(code: int) -> str:
 
 
 class guard:
-    """Context manager for code that runs inside CasADi: CasADi catches the
-    KeyboardInterrupt a signal handler raises during a callback (printing
-    "rhs failed: KeyboardInterrupt") and reports a solver failure instead, so the
-    signal would be lost.  Inside ``with guard() as g``, SIGINT/SIGTERM are recorded
-    (and passed on to the handler that was installed), and ``g.check()`` raises
-    KeyboardInterrupt / Terminated if one arrived.  Main thread only (elsewhere a no-op)."""
+    """Context manager for loops that call CasADi: a KeyboardInterrupt raised where the
+    signal lands is not safe there.  Raised inside a CasADi integrator (which polls for
+    signals) it becomes a solver failure ("rhs failed: KeyboardInterrupt"); raised inside
+    CasADi's conversion of a matrix to NumPy it becomes "SystemError: DM.__array__ returned
+    a result with an exception set" (an internal error, exit 70).  Inside
+    ``with guard() as g`` the first SIGINT/SIGTERM therefore raises nothing where it
+    arrives: it is recorded (as install()'s handler would record it), and ``g.check()``
+    raises KeyboardInterrupt / Terminated at the loop boundary.  A second signal is not
+    deferred: under install() it exits at once, with Python's default handler it raises.
+    A handler of someone else is called as it is.  Main thread only (elsewhere a no-op)."""
 
     def __init__(self):
         self.seen: list[int] = []
@@ -212,12 +216,19 @@ class guard:
         return self
 
     def _handler(self, signum, frame):
+        prev = self.prev[signum]
         self.seen.append(signum)
-        self.prev[signum](signum, frame)
+        if len(self.seen) > 1 or prev not in (_handler, signal.default_int_handler):
+            prev(signum, frame)
+        elif prev is _handler:           # record it as install()'s handler does, raise at check()
+            _received.append(signum)
+            if not _stop.value:
+                _stop.value = signum
 
     def check(self) -> None:
         if self.seen:
             raise Terminated() if self.seen[0] == signal.SIGTERM else KeyboardInterrupt()
+        check()
 
     def __exit__(self, *exc):
         for s, prev in self.prev.items():

@@ -25,6 +25,7 @@ or ``TPV_SYM_NATIVE=0`` is set, ``available()`` is False with the reason in
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import re
 import os
@@ -151,13 +152,15 @@ class NativeSimulator:
         self.offsets = offs
         self.build_s = time.perf_counter() - t0
 
-    def run(self, p, z0, n_total, dt, n_chunk, rtol, atol, max_num_steps, step_budget, theta0, Um):
+    def run(self, p, z0, n_total, dt, n_chunk, rtol, atol, max_num_steps, step_budget, theta0, Um,
+            on_rows=None):
         """Integrate n_total output steps; returns (code, Z[n_good, nz], S[n_good, ns], stats, t_sat,
         the KeyboardInterrupt that arrived during the call or None).  A SIGINT/SIGTERM during
         the call sets the flag of interrupt.c_call(), which the driver reads before every
         output step: it stops there with the rows so far, and the signal's exception is
-        raised (and kept as ``interrupted``) as the call returns."""
-        from . import interrupt
+        raised (and kept as ``interrupted``) as the call returns.  ``on_rows(n)``, if given,
+        is called from another thread every 0.5 s with the rows done so far (progress.poll)."""
+        from . import interrupt, progress
         nz = NX + NXC
         p = np.ascontiguousarray(p, dtype=float)
         z0 = np.ascontiguousarray(z0, dtype=float)
@@ -169,7 +172,8 @@ class NativeSimulator:
         def ptr(a):
             return a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
         interrupted = None
-        with interrupt.c_call() as stop:     # set on SIGINT/SIGTERM while the call runs
+        watch = progress.poll(lambda: n_good.value, on_rows) if on_rows else contextlib.nullcontext()
+        with interrupt.c_call() as stop, watch:     # stop: set on SIGINT/SIGTERM while the call runs
             try:
                 code = self.fn(ptr(p), ptr(z0), int(n_total), float(dt), int(n_chunk), float(rtol), float(atol),
                                int(max_num_steps), int(step_budget), NX + XC.index("kappa1"), NX + XC.index("kappa2"),

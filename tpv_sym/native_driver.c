@@ -210,7 +210,8 @@ static void add_stats(void *mem, long *stats) {
  * S       (n_total + 1) x ns: tpv_nat_sig at those times (reference, then the signals).
  * stats   steps, rhs evaluations, Jacobians, error-test failures, Newton failures,
  *         linear-solver setups (summed over the restarts).
- * n_good  the number of good rows of Z and S (1 + the good output steps).
+ * n_good  the number of good rows of Z and S (1 + the good output steps); kept up to date
+ *         during the call (for a progress thread), final when it returns.
  * step_budget  CVODES steps allowed for one output step before checking whether F is
  *         saturating (then the run stops there); up to max_num_steps otherwise.
  * t_sat   for a CVODES failure: how soon F = f(u) would reach its box |F_i| = Um if
@@ -291,6 +292,7 @@ int tpv_native_simulate(const double *p, const double *z0, int n_total, double d
             if (bad) { code = bad; break; }
             memcpy(Z + (size_t)(k + j) * nz, yv, sizeof(double) * (size_t)nz);
             good = k + j + 1;
+            *(volatile int *)n_good = good;       /* read by a progress thread while the call runs */
         }
         add_stats(mem, stats);
         k += n;

@@ -18,14 +18,17 @@ stays one line.  ``total`` may be a float (e.g. simulated seconds).
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
+import threading
 import time
 
 from tqdm import tqdm
 
 DELAY = 2.0       # s: show nothing for tasks shorter than this
 INTERVAL = 10.0   # s: plain-line period when stderr is not a terminal
+POLL = 0.5        # s: how often poll() reads the work done by a long C call
 
 
 def _isatty(stream) -> bool:
@@ -129,3 +132,38 @@ def bar(total, desc, unit="run", quiet=False, *, stream=None, delay=None, interv
         fmt = "{desc}: {percentage:3.0f}%|{bar}| {n:.4g}/{total:.4g} " + unit + " [{elapsed}<{remaining}{postfix}]"
     return tqdm(total=total, desc=desc, unit=unit, file=stream, delay=delay, bar_format=fmt,
                 dynamic_ncols=True, leave=True)
+
+
+@contextlib.contextmanager
+def poll(read, update, interval: float | None = None):
+    """Report the progress of one long C call from another thread: every ``interval``
+    seconds (default POLL), and once more at the end, ``update(read())``, where ``read()`` returns the
+    work done so far (a counter the C code writes, e.g. the native driver's row count).
+    ``update`` must be monotone-safe (it gets the running total, not an increment)."""
+    done = threading.Event()
+    interval = POLL if interval is None else interval
+
+    def run():
+        while not done.wait(interval):
+            update(read())
+    t = threading.Thread(target=run, daemon=True, name="tpv-sym-progress")
+    t.start()
+    try:
+        yield
+    finally:
+        done.set()
+        t.join()
+        update(read())
+
+
+def rows_to_bar(bar, dt: float):
+    """An ``update`` for poll(): the running count of output rows (row 0 = the initial
+    state) shown on ``bar`` as simulated seconds."""
+    shown = [0]
+
+    def update(rows):
+        n = max(int(rows) - 1, 0)
+        if n > shown[0]:
+            bar.update((n - shown[0]) * dt)
+            shown[0] = n
+    return update

@@ -71,7 +71,8 @@ static void rk4(const sd_user *u, double t, double h, double *x, double T, const
  * so far and their signals) and returns 91.
  * Returns 0 (horizon reached), the health code of the first unhealthy sample
  * (TPV_HEALTH_*, tpv_sampled.h), 6 if the plant state became non-finite, or 91;
- * *n_good = rows of Z and S written, *k_fail = the sample index where it stopped. */
+ * *n_good = rows of Z and S written (kept up to date during the call, for a progress
+ * thread), *k_fail = the sample index where it stopped. */
 int tpv_sampled_simulate(const double *p, const double *z0, long n_samples, double Ts, int out_every,
                          int substeps, double *Z, double *S, int *n_good, long *k_fail,
                          const volatile int *stop) {
@@ -112,6 +113,7 @@ int tpv_sampled_simulate(const double *p, const double *z0, long n_samples, doub
             memcpy(Z + (size_t)good * TPV_NZ, x, sizeof x);
             memcpy(Z + (size_t)good * TPV_NZ + NX, xc, sizeof xc);
             ++good;
+            *(volatile int *)n_good = good;       /* read by a progress thread while the call runs */
         }
     }
     for (int i = 0; i < good; ++i) {

@@ -23,6 +23,7 @@ pushing outward (F_saturation, the failure mode of the paper's law), or a non-fi
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import math
 import os
@@ -108,10 +109,11 @@ class SampledLibrary:
             o += n
         self.build_s = time.perf_counter() - t0
 
-    def run(self, p, z0, n_samples, Ts, out_every, substeps):
+    def run(self, p, z0, n_samples, Ts, out_every, substeps, on_rows=None):
         """The driver over n_samples; a SIGINT/SIGTERM during the call stops it at the next
-        sample (interrupt.c_call()) and is returned as ``interrupted`` with the rows so far."""
-        from . import interrupt
+        sample (interrupt.c_call()) and is returned as ``interrupted`` with the rows so far.
+        ``on_rows(n)``: called every 0.5 s from another thread with the rows recorded so far."""
+        from . import interrupt, progress
         n_rows = n_samples // out_every + 1
         Z = np.empty((n_rows, NX + NXC))
         S = np.empty((n_rows, self.ns))
@@ -122,7 +124,8 @@ class SampledLibrary:
         p = np.ascontiguousarray(p, dtype=float)
         z0 = np.ascontiguousarray(z0, dtype=float)
         interrupted = None
-        with interrupt.c_call() as stop:     # set on SIGINT/SIGTERM while the call runs
+        watch = progress.poll(lambda: n_good.value, on_rows) if on_rows else contextlib.nullcontext()
+        with interrupt.c_call() as stop, watch:     # stop: set on SIGINT/SIGTERM while the call runs
             try:
                 code = self.fn(ptr(p), ptr(z0), int(n_samples), float(Ts), int(out_every), int(substeps),
                                Z.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
@@ -195,39 +198,42 @@ def _python_run(params, reference, disturbance, z0, n_samples, Ts, out_every, su
         d = dist_scale * np.asarray(disturbance.evaluate(np.array([t]))).reshape(-1)
         return np.asarray(plant(x, T, G, d, pp)).ravel()
     interrupted = None
-    try:                     # SIGINT/SIGTERM: keep the samples so far, as the compiled driver does
-        for k in range(n_samples):
-            interrupt.check()        # a swallowed signal still stops the loop
-            t = k * Ts
-            ref = np.asarray(reference.evaluate(np.array([t]))).reshape(-1)
-            T, G, xc_next, health, _ = step(x, xc, ref, par, Ts)
-            if int(health):
-                code = int(health)
-                break
-            T, G, xc = float(T), np.asarray(G).ravel(), np.asarray(xc_next).ravel()
-            for i in range(substeps):
-                ti = t + i * h
-                k1 = f(ti, x, T, G)
-                k2 = f(ti + h / 2, x + h / 2 * k1, T, G)
-                k3 = f(ti + h / 2, x + h / 2 * k2, T, G)
-                k4 = f(ti + h, x + h * k3, T, G)
-                x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            x[6:10] /= np.linalg.norm(x[6:10])
-            if not np.all(np.isfinite(x)):
-                code, k = 6, k + 1
-                break
-            if (k + 1) % out_every == 0:
-                rows.append(np.concatenate([x, xc]))
-    except KeyboardInterrupt as e:
-        interrupted = e
+    with interrupt.guard() as g:     # a signal is raised at a sample boundary, never inside a CasADi call
+        try:                     # SIGINT/SIGTERM: keep the samples so far, as the compiled driver does
+            for k in range(n_samples):
+                g.check()
+                t = k * Ts
+                ref = np.asarray(reference.evaluate(np.array([t]))).reshape(-1)
+                T, G, xc_next, health, _ = step(x, xc, ref, par, Ts)
+                if int(health):
+                    code = int(health)
+                    break
+                T, G, xc = float(T), np.asarray(G).ravel(), np.asarray(xc_next).ravel()
+                for i in range(substeps):
+                    ti = t + i * h
+                    k1 = f(ti, x, T, G)
+                    k2 = f(ti + h / 2, x + h / 2 * k1, T, G)
+                    k3 = f(ti + h / 2, x + h / 2 * k2, T, G)
+                    k4 = f(ti + h, x + h * k3, T, G)
+                    x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+                x[6:10] /= np.linalg.norm(x[6:10])
+                if not np.all(np.isfinite(x)):
+                    code, k = 6, k + 1
+                    break
+                if (k + 1) % out_every == 0:
+                    rows.append(np.concatenate([x, xc]))
+        except KeyboardInterrupt as e:
+            interrupted = e
     Z = np.array(rows)
     t_out = Ts * out_every * np.arange(Z.shape[0])
     S = np.array(sig.map(Z.shape[0])(t_out, Z.T, np.tile(p[:, None], (1, Z.shape[0])))).T
     return code, Z, S, k, interrupted
 
 
-def simulate_sampled(params, reference, disturbance, x0, dt, t_final, sample_rate, substeps, dist_scale):
-    """(code, Z, S, stats, k_fail, interrupted, offsets) of one sampled-data run."""
+def simulate_sampled(params, reference, disturbance, x0, dt, t_final, sample_rate, substeps, dist_scale,
+                     on_rows=None):
+    """(code, Z, S, stats, k_fail, interrupted, offsets) of one sampled-data run; ``on_rows``: see
+    SampledLibrary.run (the Python fallback does not report progress)."""
     n_samples, out_every, Ts = check_rate(sample_rate, dt, t_final, substeps)
     z0 = np.concatenate([x0, params.xc0()])
     lib, fresh = library(reference, disturbance)
@@ -235,7 +241,7 @@ def simulate_sampled(params, reference, disturbance, x0, dt, t_final, sample_rat
     stats_extra = {}
     if lib is not None:
         p = np.concatenate([params.controller_vector(), params.plant_vector(), [dist_scale]])
-        code, Z, S, k_fail, interrupted = lib.run(p, z0, n_samples, Ts, out_every, substeps)
+        code, Z, S, k_fail, interrupted = lib.run(p, z0, n_samples, Ts, out_every, substeps, on_rows)
         offsets = lib.offsets
         how = lib.source if fresh else "in-process"
         build_s = lib.build_s if fresh else 0.0

@@ -368,7 +368,9 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
                 across processes); None: whenever a C compiler is available.  Same
                 expressions, same trajectory within the tolerances; False uses CasADi's
                 SX virtual machine.
-    progress    show progress (simulated seconds, ETA) on stderr, per chunk (progress.py).
+    progress    show progress (simulated seconds, ETA) on stderr (progress.py): per chunk, or
+                for the one C call of the native and sampled drivers every 0.5 s from the
+                row count the driver keeps up to date.
     native      drive SUNDIALS CVODES from compiled C over the whole horizon (native.py: the
                 same expressions, chunk restarts, diagnosis and signals in one call, the
                 same result); None: whenever it can be built (gcc and SUNDIALS present,
@@ -413,7 +415,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
             "disable_internal_warnings": True, "show_eval_warnings": False}
     if sample_rate is not None:
         return _simulate_sampled(params, reference, disturbance, x0, seed, t_final, dt, sample_rate, substeps,
-                                 dist_scale, scenario, rtol, atol, chunk, max_num_steps)
+                                 dist_scale, scenario, rtol, atol, chunk, max_num_steps, progress)
     p_fixed = np.concatenate([params.controller_vector(), params.plant_vector(), [dist_scale]])
     insist = native is True
     if native is None:
@@ -444,9 +446,10 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     interrupted = None
     from . import progress as progress_mod
     bar = progress_mod.bar(float(t_final), "simulate", unit="s", quiet=not progress)
-    with interrupt.guard() as sig:      # a signal inside CasADi must not become a "solver failure"
+    with interrupt.guard() as sig:      # a signal raises at a chunk boundary, never inside CasADi
         try:
             while k < n_total:
+                sig.check()
                 n = min(n_chunk, n_total - k)
                 zs, err = _integrate(integ, n, max_num_steps, k * dt, z, p_fixed, stats)
                 sig.check()
@@ -488,11 +491,16 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     Z = np.array(Z)
     t = dt * np.arange(Z.shape[0])
     x, xc = Z[:, :NX], Z[:, NX:]
-    ref = reference.evaluate(t)
-    par = params.controller_vector()
-    sig_fn = signals_function().map(t.size)
-    vals = sig_fn(x.T, xc.T, ref.T, np.tile(par[:, None], (1, t.size)))
-    signals = {name: np.asarray(v).T.reshape(t.size, -1) for name, v in zip(SIGNALS, vals)}
+    with interrupt.guard() as post:     # CasADi evaluations and conversions: a signal waits for them
+        ref = reference.evaluate(t)
+        par = params.controller_vector()
+        sig_fn = signals_function().map(t.size)
+        vals = sig_fn(x.T, xc.T, ref.T, np.tile(par[:, None], (1, t.size)))
+        signals = {name: np.asarray(v).T.reshape(t.size, -1) for name, v in zip(SIGNALS, vals)}
+    try:
+        post.check()
+    except KeyboardInterrupt as e:      # the run is whole: kept, marked interrupted
+        interrupted = interrupted or e
     signals["T"] = signals["T"].reshape(-1)
     signals["theta_hat"] = signals["theta_hat"].reshape(-1)
     stats["integrator"] = "casadi"
@@ -518,14 +526,14 @@ def _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chun
     wall0 = time.perf_counter()
     # One C call for the horizon: a SIGINT/SIGTERM arriving during it stops the driver at the
     # next output step (interrupt.c_call()); the rows so far are kept as an interrupted run.
-    rc, Z, S, stats, t_sat, interrupted = sim.run(p_fixed, np.concatenate([x0, params.xc0()]), n_total, dt,
-                                                  n_chunk, rtol, atol, max_num_steps,
-                                                  _step_budget(max_num_steps, dt), params.theta0, params.Um)
+    # Progress: a thread reads the driver's row count every 0.5 s (progress.poll).
+    from . import progress as progress_mod
+    with progress_mod.bar(float(t_final), "simulate", unit="s", quiet=not progress) as bar:
+        rc, Z, S, stats, t_sat, interrupted = sim.run(
+            p_fixed, np.concatenate([x0, params.xc0()]), n_total, dt, n_chunk, rtol, atol, max_num_steps,
+            _step_budget(max_num_steps, dt), params.theta0, params.Um,
+            on_rows=progress_mod.rows_to_bar(bar, dt) if progress else None)
     stats["wall_s"] = time.perf_counter() - wall0
-    if progress:                 # one C call, no chunk boundaries to report: the last line only
-        from . import progress as progress_mod
-        with progress_mod.bar(float(t_final), "simulate", unit="s") as bar:
-            bar.update((Z.shape[0] - 1) * dt)
     stats["rhs"] = sim.source if fresh else "in-process"
     stats["build_s"] = sim.build_s if fresh else 0.0
     stats["integrator"] = "native"
@@ -549,11 +557,14 @@ def _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chun
 
 
 def _simulate_sampled(params, reference, disturbance, x0, seed, t_final, dt, sample_rate, substeps,
-                      dist_scale, scenario, rtol, atol, chunk, max_num_steps) -> SimulationResult:
+                      dist_scale, scenario, rtol, atol, chunk, max_num_steps, progress=False) -> SimulationResult:
     """The run in sampled-data mode (sampled_sim.py)."""
+    from . import progress as progress_mod
     from .sampled_sim import HEALTH_REASONS, simulate_sampled
-    rc, Z, S, stats, t_fail, interrupted, offsets = simulate_sampled(
-        params, reference, disturbance, x0, dt, t_final, sample_rate, substeps, dist_scale)
+    with progress_mod.bar(float(t_final), "simulate", unit="s", quiet=not progress) as bar:
+        rc, Z, S, stats, t_fail, interrupted, offsets = simulate_sampled(
+            params, reference, disturbance, x0, dt, t_final, sample_rate, substeps, dist_scale,
+            on_rows=progress_mod.rows_to_bar(bar, dt) if progress else None)
     status, code, reason = None, "", ""
     if rc:
         why = _diagnose(Z, params.theta0)     # a recorded state already outside the domain is not kept
