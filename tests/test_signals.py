@@ -303,6 +303,33 @@ def test_guard_defers_the_first_signal_to_check(mode, sig, expect, code):
     assert r.returncode == code and ("second signal" in r.stderr) == (mode == "cli"), r.stderr[-800:]
 
 
+# tune: a SIGINT landing in Optuna's bookkeeping after a trial (its _tell_with_warning) ended
+# in "UnboundLocalError: updated_state", exit 70 (seen in test_tune's Ctrl-C test); the hook
+# sends it there, at the end of the first trial's bookkeeping.
+TUNE_TELL = textwrap.dedent("""
+    import signal, sys
+    import optuna.study._optimize as O
+    real = O._tell_with_warning
+    def tell(*a, **k):
+        signal.raise_signal(signal.SIGINT)
+        return real(*a, **k)
+    O._tell_with_warning = tell
+    from tpv_sym.cli import main
+    sys.exit(main(["tune", "--out", sys.argv[1], "--draws", "1", "--horizon", "0.2", "--prune-after", "0",
+                   "--startup-trials", "5", "--validate-top", "0", "--quiet", "--workers", "1", "--trials", "5"]))
+""")
+
+
+def test_sigint_in_optunas_bookkeeping_ends_tune_with_130(tmp_path):
+    pytest.importorskip("optuna")
+    r = subprocess.run([sys.executable, "-c", TUNE_TELL, str(tmp_path / "t")], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 130 and "internal error" not in r.stderr, r.stderr[-800:]
+    assert json.loads((tmp_path / "t" / "summary.json").read_text())["interrupted"] is True
+    rows = list(csv.DictReader(open(tmp_path / "t" / "trials.csv", newline="")))
+    assert [row["state"] for row in rows] == ["COMPLETE"]       # the trial that was being recorded is kept
+
+
 def test_check_raises_after_a_swallowed_signal():
     """A KeyboardInterrupt raised inside a weakref callback (as SQLAlchemy's run during
     garbage collection) is printed as "Exception ignored" and lost; interrupt.check() at a

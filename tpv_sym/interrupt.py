@@ -105,6 +105,12 @@ def check() -> None:
     them."""
     if _received:
         raise Terminated() if _received[0] == signal.SIGTERM else KeyboardInterrupt()
+    for g in _guards:                  # a signal a guard deferred (also without install())
+        if g.seen:
+            raise Terminated() if g.seen[0] == signal.SIGTERM else KeyboardInterrupt()
+
+
+_guards: list = []                     # the guards in effect, innermost last
 
 
 _lib = {"w": None}
@@ -200,7 +206,10 @@ class guard:
     arrives: it is recorded (as install()'s handler would record it), and ``g.check()``
     raises KeyboardInterrupt / Terminated at the loop boundary.  A second signal is not
     deferred: under install() it exits at once, with Python's default handler it raises.
-    A handler of someone else is called as it is.  Main thread only (elsewhere a no-op)."""
+    A handler of someone else is called as it is.  The module's check() also raises for a
+    signal a guard in effect deferred, so code inside the guard (callbacks of a library that
+    must not be interrupted in the middle, as Optuna's bookkeeping in tune) checks with it.
+    Main thread only (elsewhere a no-op)."""
 
     def __init__(self):
         self.seen: list[int] = []
@@ -213,6 +222,7 @@ class guard:
                 if callable(prev):
                     self.prev[s] = prev
                     signal.signal(s, self._handler)
+            _guards.append(self)
         return self
 
     def _handler(self, signum, frame):
@@ -226,6 +236,7 @@ class guard:
                 _stop.value = signum
 
     def check(self) -> None:
+        """Raise if a signal arrived in this guard (or one check() would raise for)."""
         if self.seen:
             raise Terminated() if self.seen[0] == signal.SIGTERM else KeyboardInterrupt()
         check()
@@ -233,4 +244,6 @@ class guard:
     def __exit__(self, *exc):
         for s, prev in self.prev.items():
             signal.signal(s, prev)
+        if self in _guards:
+            _guards.remove(self)
         return False

@@ -307,8 +307,13 @@ def search(cfg: TuneConfig, executor, progress=True) -> tuple[object, bool]:
 
     interrupted = False
     try:
+        # Optuna's bookkeeping between trials must not be interrupted in the middle (a
+        # KeyboardInterrupt inside its _tell_with_warning ends in "UnboundLocalError:
+        # updated_state", exit 70): the signal waits for interrupt.check() in the objective,
+        # in its waits for the draws (every 0.5 s) or in the callback after the trial.
         if remaining > 0:
-            study.optimize(objective, n_trials=remaining, callbacks=[tick], catch=())
+            with interrupt.guard():
+                study.optimize(objective, n_trials=remaining, callbacks=[tick], catch=())
         interrupt.check()
     except KeyboardInterrupt:
         interrupted = True
