@@ -58,8 +58,24 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   (F_saturation), and without the cap on k1 the Hummingbird did (k1 = 15);
   with the cap at Um/(1 m/s) the Hummingbird's circle start (at rest while
   v_d(0) = 0.94 m/s) reached |F_i| = 0.95 Um, with Um/(1.5 m/s) 0.66 Um.
-* lambda_theta (38): theta_hat may cross its whole interval (2 B) in about
-  2 s under a full-size update (|Upsilon| ~ T ~ m g): lambda_theta = B / (m g).
+* lambda_theta (38): near hover the mass estimate is the law's integral
+  action on s1.  Linearised about theta_hat = theta = 1/m, R = I: with
+  delta = theta_hat - theta, the vertical acceleration error is g delta/theta
+  and delta' = lambda_theta Upsilon = -lambda_theta m g s1_z, so
+  e = g delta/theta obeys e' = -K_I s1_z with K_I = lambda_theta m^2 g^2,
+  while f_d (15) acts on s1 with the linear gain K_P = k2 + um1/(kappa1
+  sigma1) (at s1 = 0, kappa1 = 1).  s1' = -K_P s1 + e has the slow pole
+  K_I/K_P, the rate at which a thrust offset (a mass error, or theta_hat
+  pushed off 1/m by a transient) leaves p_tilde: it is set to k1/5, five times
+  slower than the p_tilde loop on s1 = 0: lambda_theta = K_P k1/(5 m^2 g^2).
+  (The first rule, theta_hat crossing its interval in 2 s, lambda_theta =
+  B/(m g), gave K_I/K_P = 0.03/s on the Hummingbird: its hover offset from the
+  transient decayed over tens of seconds; 2.2 mm RMS after 5 s against 0.03
+  mm now.  Four times k1/5 made the Crazyflie oscillate.)  Capped so that one
+  forward-Euler step at Ts, at most lambda_theta Ts sqrt(3) T_worst, cannot take
+  theta_hat more than halfway from the band's lower edge to 0 (not active on
+  RotorPy's vehicles; 9.7 times the rule sent the Hummingbird's theta_hat to 0
+  within 0.03 s).
 """
 from __future__ import annotations
 
@@ -74,6 +90,7 @@ K3_RATIO, K1_RATIO, PHI1_RATIO, PHI2_RATIO = 1 / 2, 1 / 2, 1.0, 1 / 2
 K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
 V_ERR = 1.5                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
 NU_EPS = 0.5                  # rad/s, the layer of the sign term (45) (0.05 chattered: module docstring)
+THETA_RATE_DIVISOR = 5.0      # the pole of the theta_hat integral action at k1 / 5 (module docstring)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
 
 
@@ -172,10 +189,10 @@ def for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_c
     k1 = min(K1_RATIO * k3, Um / V_ERR)
     put("k1", k1, f"p_tilde -> 0 on s1 = 0 at min({K1_RATIO:.3g} k3, Um/({V_ERR:g} m/s)): slower than s2, and "
         f"-k1 v_tilde of (15) fills the box only at a velocity error of {V_ERR:g} m/s")
-    put("k2", K2_RATIO * Um, f"the saturated term of f_d (15) uses {K2_RATIO:.3g} of the box")
+    k2 = put("k2", K2_RATIO * Um, f"the saturated term of f_d (15) uses {K2_RATIO:.3g} of the box")
     put("kappa1_0", 1.0, "kappa1(0) = 1; sigma1 sets the layer")
     put("kappa2_0", 1.0, "kappa2(0) = 1; sigma2 sets the layer")
-    put("sigma1", um1 / (PHI1_RATIO * w_att),
+    sigma1 = put("sigma1", um1 / (PHI1_RATIO * w_att),
         f"Phi1 (16) gain um1/(kappa1 sigma1) = {PHI1_RATIO:.3g} omega_att inside its layer")
     eps2 = put("epsilon", um1, "um2(0) = epsilon = um1: Phi2 as strong as Phi1")
     put("mu1_hat0", 0.0, "mu1_hat(0) = 0, um2 = mu1_hat + epsilon")
@@ -185,7 +202,17 @@ def for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_c
     put("lambda_mu1", 0.05, "slow growth of mu1_hat (37)")
     put("lambda2", 0.5 / (DESIGN_HORIZON * 2 * eps2),
         f"kappa2 loses at most half in {DESIGN_HORIZON:g} s while um2 <= 2 epsilon")
-    put("lambda_theta", B / (m * g), "theta_hat may cross its interval in about 2 s at |Upsilon| ~ m g (38)")
+    K_P = k2 + um1 / sigma1          # d(-f_d)/ds1 at s1 = 0, kappa1 = 1 (15)-(16)
+    lam = K_P * k1 / (THETA_RATE_DIVISOR * m * m * g * g)
+    # one forward-Euler step of (38) moves theta_hat by at most lambda_theta Ts sqrt(3) T_worst
+    # (|Upsilon| <= T ||tanh s1||); keep that below half the distance from the band's edge to 0
+    T_worst = math.sqrt(2 * Um ** 2 + (g + Um) ** 2) / th_min
+    lam_step = th_min / (2 * math.sqrt(3) * T_worst / fs)
+    put("lambda_theta", min(lam, lam_step),
+        f"integral action of (38) near hover: its pole K_I/K_P = k1/{THETA_RATE_DIVISOR:g} "
+        f"(K_I = lambda_theta m^2 g^2, K_P = k2 + um1/sigma1 = {K_P:.4g})"
+        + ("" if lam <= lam_step else f", capped at {lam_step:.4g} so that one Euler step of (38) cannot "
+           "take theta_hat halfway from its band to 0"))
     stiff = (k3 + eps2 / sigma2) / fs
     if stiff >= 0.5:
         raise ParameterError("sample_rate", f"{fs:g} Hz is too slow for the translational loops: "
