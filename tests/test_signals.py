@@ -239,8 +239,10 @@ def test_second_signal_ends_a_long_c_call_at_once():
 
 
 # verify (which tune runs for every validated preset, among SQLAlchemy's GC callbacks): a
-# SIGINT whose KeyboardInterrupt is lost while the second entry is computed must still stop
-# it when that entry is done (without interrupt.check() all 4 entries of the group ran).
+# SIGINT that arrives in a weakref callback while the second entry is computed (where a
+# KeyboardInterrupt would be printed and lost) stops it when that entry is done: verify.run
+# defers it (interrupt.guard) to interrupt.check() after every entry (without the check all
+# 4 entries of the group ran).
 VERIFY_SWALLOWED = textwrap.dedent("""
     import signal, weakref
     from tpv_sym import interrupt, verify
@@ -266,8 +268,8 @@ VERIFY_SWALLOWED = textwrap.dedent("""
 
 def test_swallowed_signal_stops_verify_at_the_next_entry():
     r = subprocess.run([sys.executable, "-c", VERIFY_SWALLOWED], capture_output=True, text=True, timeout=60)
-    assert "Exception ignored" in r.stderr          # the signal's own exception was lost ...
-    assert r.stdout.strip() == "interrupted after 2 130", (r.stdout, r.stderr[-800:])   # ... not the signal
+    assert r.stdout.strip() == "interrupted after 2 130", (r.stdout, r.stderr[-800:])
+    assert "Exception ignored" not in r.stderr      # deferred: nothing raised in the callback
 
 
 # interrupt.guard (the CasADi chunk loop, the sampled Python loop): the first signal raises
@@ -328,6 +330,36 @@ def test_sigint_in_optunas_bookkeeping_ends_tune_with_130(tmp_path):
     assert json.loads((tmp_path / "t" / "summary.json").read_text())["interrupted"] is True
     rows = list(csv.DictReader(open(tmp_path / "t" / "trials.csv", newline="")))
     assert [row["state"] for row in rows] == ["COMPLETE"]       # the trial that was being recorded is kept
+
+
+# a signal during an interval proof (verify --method interval, up to --budget CPU seconds
+# each) is taken at the next box of the branch and bound, not at the end of the proof.
+VERIFY_PROOF = textwrap.dedent("""
+    import signal
+    from tpv_sym import interrupt, verify
+    from tpv_sym.verify import interval
+    real, calls = interval.Program.interval, []
+    def counted(self, inputs):
+        calls.append(1)
+        if len(calls) == 20:
+            signal.raise_signal(signal.SIGINT)
+        return real(self, inputs)
+    interval.Program.interval = counted
+    verify.GROUPS = (verify.bounds,)
+    interrupt.install()
+    try:
+        verify.run(samples=5, method="interval", budget=60)
+        print("finished", len(calls))
+    except KeyboardInterrupt as e:
+        print("interrupted", len(calls) - 20, interrupt.exit_code(e))
+""")
+
+
+def test_signal_during_an_interval_proof_stops_at_the_next_box():
+    r = subprocess.run([sys.executable, "-c", VERIFY_PROOF], capture_output=True, text=True, timeout=120)
+    words = r.stdout.split()
+    assert words[0] == "interrupted" and words[2] == "130", (r.stdout, r.stderr[-800:])
+    assert int(words[1]) <= 3          # interval evaluations after the signal: those of the box in hand
 
 
 def test_check_raises_after_a_swallowed_signal():

@@ -61,21 +61,25 @@ def run(samples: int = 200, seed: int = 0, params: Params | None = None, progres
     more than most entries, so it is a rough one with ``method="both"``)."""
     from .. import interrupt, progress as progress_mod
 
-    ctx = Context(params)
-    ck = Checker(ctx, Sampler(ctx.params, samples, seed), method=method, budget=budget)
     out = []
-    try:
-        total = count(ctx, method) if progress else None
-        with progress_mod.bar(total, "verify", unit="entry", quiet=not progress) as bar:
-            for e in _iter(ck):
-                e.covers = e.covers or coverage.items_of(e.equation)
-                out.append(e)
-                bar.set_postfix_str(f"({e.equation})")
-                bar.update(1)
-                interrupt.check()   # a signal whose KeyboardInterrupt was swallowed (tune runs this)
-    except KeyboardInterrupt as e:      # SIGINT/SIGTERM: the caller gets the finished entries
-        e.entries = out
-        raise
+    # A KeyboardInterrupt raised inside CasADi (its conversions to NumPy poll for signals)
+    # becomes a SystemError: under the guard a signal waits for interrupt.check(), after
+    # every entry, every box of the interval prover and every 113-bit point.
+    with interrupt.guard():
+        try:
+            ctx = Context(params)
+            ck = Checker(ctx, Sampler(ctx.params, samples, seed), method=method, budget=budget)
+            total = count(ctx, method) if progress else None
+            with progress_mod.bar(total, "verify", unit="entry", quiet=not progress) as bar:
+                for e in _iter(ck):
+                    e.covers = e.covers or coverage.items_of(e.equation)
+                    out.append(e)
+                    bar.set_postfix_str(f"({e.equation})")
+                    bar.update(1)
+                    interrupt.check()
+        except KeyboardInterrupt as e:      # SIGINT/SIGTERM: the caller gets the finished entries
+            e.entries = out
+            raise
     return sorted(out, key=coverage.order_key)
 
 

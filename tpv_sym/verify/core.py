@@ -19,6 +19,7 @@ from dataclasses import asdict, dataclass, field
 import casadi as ca
 import numpy as np
 
+from .. import interrupt
 from ..closed_loop import controller_expressions
 from ..layout import NPAR, NREF, NX, NXC, PAR, REF, X, XC
 from ..params import Params
@@ -231,6 +232,7 @@ class Checker:
         t0 = time.process_time()
         worst, done = 0.0, 0
         for k in order[:MP_POINTS]:
+            interrupt.check()         # verify.run defers a signal to here (interrupt.guard)
             worst = max(worst, interval.mp_residual(self.ctx.inputs, self.sampler.values, lhs, rhs, [k],
                                                     prep=self._unit_q))
             done += 1

@@ -38,6 +38,8 @@ import casadi as ca
 import numpy as np
 from mpmath import iv, mp
 
+from .. import interrupt
+
 MP_PREC = 113          # bits of the high-precision (mp) evaluation of identities
 IV_PREC = 53           # bits of the interval endpoints (mpmath.iv, outward rounding)
 
@@ -355,6 +357,7 @@ def prove(g, variables, box, *, tol=0.0, exclude=(), max_depth=40, budget=20.0, 
     stack = [(-math.inf, 0, box, 0)]
     tick = 0
     while stack:
+        interrupt.check()             # verify.run defers a signal to here (interrupt.guard)
         if time.process_time() - t0 > budget:
             cert.reason = f"time budget {budget:g} s spent after {cert.boxes} boxes (depth {cert.depth})"
             cert.point = dict(zip(names, [list(b) for b in stack[0][2]]))
