@@ -131,6 +131,15 @@ def _lib_watcher(fd: int) -> None:
             _lib_stop.value = signal.SIGINT
 
 
+def _effective(signum):
+    """The handler of ``signum`` that a guard in effect stands in front of (else the installed one)."""
+    h = signal.getsignal(signum)
+    for g in reversed(_guards):
+        if h == g._handler:
+            h = g.prev.get(signum, h)
+    return h
+
+
 @contextlib.contextmanager
 def c_call():
     """The stop flag for one long C call of the main thread (native_driver.c and
@@ -144,11 +153,11 @@ def c_call():
       pipe, whose thread sets the flag on SIGINT, so Ctrl-C stops the call there too;
     - otherwise (another SIGINT handler, not the main thread, a worker process that ignores
       SIGINT): a flag that stays 0, and the call runs to its end."""
-    if _handler in (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)):
+    if _handler in (_effective(signal.SIGINT), _effective(signal.SIGTERM)):
         yield _stop
         return
     if (threading.current_thread() is not threading.main_thread()
-            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+            or _effective(signal.SIGINT) is not signal.default_int_handler):
         yield ctypes.c_int(0)
         return
     if _lib["w"] is None:
