@@ -4,7 +4,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 GEN = ROOT / "generated"
-SOURCES = ["tpv_controller.c", "tpv_plant.c", "tpv_reference.c", "tpv_sampled.c"]
+SOURCES = ["tpv_controller.c", "tpv_plant.c", "tpv_reference.c", "tpv_sampled.c", "tpv_allocation.c"]
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 
 

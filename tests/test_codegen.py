@@ -203,3 +203,11 @@ def test_outputs_finite_over_domain_with_large_errors(lib, nu_eps, yaw):
     f = ca.external("tpv_controller", str(lib)).map(n)
     for out in f(x.T, xc.T, ref.T, par.T):
         assert np.all(np.isfinite(np.array(out)))
+
+
+def test_controller_with_yaw_axis_gains_equals_python(lib):
+    """The yaw-axis gain extension (c1_yaw_ratio, c2_yaw_ratio; attitude.py) in the generated C."""
+    rng = np.random.default_rng(12)
+    x, xc, ref = random_inputs(rng, N_POINTS)
+    par = np.tile(Params(yaw_tracking=1, c1_yaw_ratio=1.5, c2_yaw_ratio=2.0).controller_vector(), (N_POINTS, 1))
+    compare(ca.external("tpv_controller", str(lib)), controller_function(), [x, xc, ref, par], N_POINTS)

@@ -8,6 +8,9 @@ Writes into one directory (``generated/`` in the repository):
     tpv_sampled.c/.h      tpv_sampled_step(x, xc, ref, par, Ts, ...) -> health: the controller
                           at a sample rate with a zero-order hold and the Euler update of xc
                           (tpv_sym/sampled.py), self-contained (needs no other file)
+    tpv_allocation.c/.h   tpv_allocation(TM_to_f, thrust, moment, f_min, f_max) -> (forces,
+                          reduced): the prioritized allocation of tpv_sym/allocation.py
+                          (not part of the paper; for a flight stack without its own mixer)
     tpv_params.h          TPV_PAR_<NAME> indices, TPV_N_PAR, Section 5 defaults
     Makefile              libtpv.a (and libtpv.so with ``make shared``)
 The C is CasADi's code generator output for the same Functions the simulation
@@ -25,6 +28,7 @@ from pathlib import Path
 import casadi as ca
 
 from . import disturbances, reference
+from .allocation import allocation_function
 from .closed_loop import controller_function, plant_function, signals_function
 from .layout import CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, NTELEMETRY, NX, NXC, PLANT_PAR, \
     TELEMETRY, XC
@@ -128,6 +132,29 @@ _DOCS = {
  * renormalise q now and then.
  *
 """,
+    "tpv_allocation": """\
+/* tpv_allocation: prioritized control allocation for a quadrotor (tpv_sym/allocation.py).
+ * NOT part of the paper, whose law ends at the thrust (63) and the torque (44).
+ *
+ *   int tpv_allocation(const double** arg, double** res, long long* iw, double* w, int mem);
+ *   inputs  arg[0] = TM_to_f[16] (4 x 4, column-major: rotor forces = TM_to_f [T, Mx, My, Mz],
+ *                    the inverse of the vehicle's allocation matrix), arg[1] = thrust[1] (N),
+ *           arg[2] = moment[3] (N m, in the body frame of TM_to_f's columns: convert the
+ *                    law's FRD torque first if the matrix is FLU), arg[3] = f_min[1],
+ *           arg[4] = f_max[1] (N, each rotor's force range)
+ *   outputs res[0] = forces[4] (N, each in [f_min, f_max]), res[1] = reduced[1]
+ *           (1 when the thrust was clipped or a moment scaled, else 0)
+ *
+ * Priority when the rotors cannot deliver the whole command: the collective
+ * thrust (clipped to [4 f_min, 4 f_max]), then the roll and pitch moments
+ * (scaled together by the largest factor in [0, 1] that keeps every rotor in
+ * range), then the yaw moment (scaled likewise), as PX4's mixer gives up yaw
+ * first.  Why: a rotor-by-rotor clip of the unconstrained solution changes the
+ * thrust direction the translational loop (9)-(38) relies on; on RotorPy's
+ * Hummingbird with a fast yaw reference that flew the vehicle away (README,
+ * "Flying it").  Finite for finite inputs with f_min <= f_max.
+ *
+""",
     "tpv_reference": """\
 /* tpv_reference: the Section 5 scenario of Kabiri et al. (2017).
  *
@@ -167,6 +194,7 @@ def exported_functions() -> dict[str, list[ca.Function]]:
         "tpv_reference": [_named(reference.helix().function, "tpv_helix"),
                           _named(disturbances.section5().function, "tpv_section5_disturbance")],
         "tpv_sampled": [_named(sampled_step_function(), "tpv_sampled")],
+        "tpv_allocation": [_named(allocation_function(), "tpv_allocation")],
     }
 
 
@@ -300,7 +328,7 @@ _MAKEFILE = """\
 # Regenerate the sources with: {regen}
 CC ?= cc
 CFLAGS ?= -std=c99 -Wall -Wextra -Wpedantic -Werror -O2
-SRC = tpv_controller.c tpv_plant.c tpv_reference.c tpv_sampled.c
+SRC = tpv_controller.c tpv_plant.c tpv_reference.c tpv_sampled.c tpv_allocation.c
 OBJ = $(SRC:.c=.o)
 
 all: libtpv.a

@@ -24,7 +24,7 @@ sample); ``fly()`` sets both.
 
 Allocation (``allocation=``; not part of the paper, which ends at thrust and torque):
 * ``"prioritized"`` (default): the adapter turns (thrust, moments) into rotor speeds
-  itself and sends ``cmd_motor_speeds``, keeping what matters most when the rotors
+  itself with tpv_sym.allocation (also exported as C) and sends ``cmd_motor_speeds``, keeping what matters most when the rotors
   cannot deliver everything, as flight stacks do (PX4's mixer desaturates yaw
   first): the collective thrust (clipped to the rotors' range), then the roll and
   pitch moments (scaled down together until every rotor is within its limits), then
@@ -40,6 +40,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import frames
+from ..allocation import prioritized_allocation  # noqa: F401 (part of this module's API)
 from ..controller import Controller
 from ..layout import HEALTH_CODES, TELEMETRY
 from ..params import ParameterError, Params
@@ -109,31 +110,6 @@ class RotorPyController:
 
 
 ALLOCATIONS = ("prioritized", "rotorpy")
-
-
-def prioritized_allocation(TM_to_f, thrust, moment, f_min, f_max):
-    """Rotor forces for (thrust [N], moment[3] [N m], FLU) within [f_min, f_max] each, keeping first the
-    thrust (clipped to n [f_min, f_max]), then the roll/pitch moments, then the yaw moment, each group
-    scaled by the largest factor in [0, 1] that keeps every rotor in range.  TM_to_f: RotorPy's
-    inverse allocation matrix, forces = TM_to_f @ [thrust, Mx, My, Mz].  Returns (forces, reduced),
-    reduced = True when anything was clipped or scaled."""
-    n = TM_to_f.shape[0]
-    T = min(max(float(thrust), n * f_min), n * f_max)
-    f = TM_to_f @ np.array([T, 0.0, 0.0, 0.0])
-    scales = []
-    for part in (np.array([0.0, moment[0], moment[1], 0.0]), np.array([0.0, 0.0, 0.0, moment[2]])):
-        b = TM_to_f @ part
-        alpha = 1.0
-        for fi, bi in zip(f, b):            # largest alpha with f_min <= fi + alpha bi <= f_max
-            if bi > 0:
-                alpha = min(alpha, (f_max - fi) / bi)
-            elif bi < 0:
-                alpha = min(alpha, (f_min - fi) / bi)
-        alpha = max(alpha, 0.0)
-        scales.append(alpha)
-        f = f + alpha * b
-    f = np.clip(f, f_min, f_max)            # rounding only: f is in range by construction
-    return f, bool(T != thrust or min(scales) < 1.0)
 
 
 def hover_rotor_speed(quad_params: dict) -> float:
