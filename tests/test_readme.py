@@ -14,6 +14,16 @@
 A block that is too expensive or needs what CI lacks is preceded by the line
 ``<!-- readme-test: skip (the reason) -->``: it is reported as skipped with that
 reason (``pytest -rs tests/test_readme.py`` lists them), never silently passed.
+
+Two more markers, each on the line right above its block:
+
+- ``<!-- readme-test: output (...) -->`` above a ```text listing that follows a run
+  block: what that block prints.  Every line of the listing other than ``...`` must
+  be a line of the block's stdout, in the listing's order (``...`` stands for lines
+  left out), so a stale number in a printed output fails the test;
+- ``<!-- readme-test: file NAME (...) -->`` above a run block: the nearest ```c block
+  above it is written as NAME into the block's folder first (a build command for the
+  program printed above runs on that very program).
 """
 from __future__ import annotations
 
@@ -34,6 +44,8 @@ GENERATED = ROOT / "generated"
 RUN = {"python": "python", "c": "c", "sh": "sh", "bash": "sh", "shell": "sh"}
 LISTING = {"text", "toml", "json", "csv", "ini", "markdown"}
 SKIP = re.compile(r"^<!--\s*readme-test:\s*skip\s*\((?P<reason>.*)\)\s*-->\s*$")
+OUTPUT = re.compile(r"^<!--\s*readme-test:\s*output\b.*-->\s*$")
+FILE = re.compile(r"^<!--\s*readme-test:\s*file\s+(?P<name>[\w.-]+)\b.*-->\s*$")
 FENCE = re.compile(r"^```(?P<lang>[^`\s]*)\s*$")
 CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O1"]
 SANITIZE = ["-fsanitize=address,undefined", "-fno-sanitize-recover=undefined", "-fno-omit-frame-pointer"]
@@ -46,6 +58,8 @@ class Block:
     lang: str
     code: str
     skip: str | None      # the reason, if marked
+    output: bool = False  # a listing marked as the output of the run block before it
+    file: str | None = None   # write the nearest c block above under this name first
 
     @property
     def id(self):
@@ -53,23 +67,28 @@ class Block:
 
 
 def parse(text: str) -> tuple[list[Block], list[int]]:
-    """The fenced blocks of a Markdown text, and the lines of skip markers that precede no block."""
+    """The fenced blocks of a Markdown text, and the lines of markers that precede no block."""
     lines = text.splitlines()
     blocks, dangling, i = [], [], 0
-    pending = None          # (line, reason) of a skip marker waiting for its block
+    pending = None          # (line, kind, value) of a marker waiting for its block
     while i < len(lines):
         m = FENCE.match(lines[i])
-        s = SKIP.match(lines[i].strip())
-        if s:
+        marker = next(((kind, r.match(lines[i].strip())) for kind, r in
+                       (("skip", SKIP), ("output", OUTPUT), ("file", FILE)) if r.match(lines[i].strip())), None)
+        if marker:
             if pending:
                 dangling.append(pending[0])
-            pending = (i + 1, s.group("reason").strip())
+            kind, mm = marker
+            pending = (i + 1, kind, mm.group("reason").strip() if kind == "skip" else
+                       mm.group("name") if kind == "file" else True)
         elif m:
             j = i + 1
             while j < len(lines) and lines[j].rstrip() != "```":
                 j += 1
+            kind, value = (pending[1], pending[2]) if pending else (None, None)
             blocks.append(Block(i + 1, m.group("lang").lower(), "\n".join(lines[i + 1:j]) + "\n",
-                                pending[1] if pending else None))
+                                value if kind == "skip" else None, kind == "output",
+                                value if kind == "file" else None))
             pending, i = None, j
         elif lines[i].strip() and pending:
             dangling.append(pending[0])         # a marker must sit right above its block
@@ -89,6 +108,13 @@ def test_markers_and_languages():
     assert bad == [], f"code blocks without a known language ({sorted(RUN) + sorted(LISTING)}): {bad}"
     empty = [b.id for b in BLOCKS if b.skip is not None and not b.skip]
     assert empty == [], f"skip markers without a reason: {empty}"
+    for k, b in enumerate(BLOCKS):
+        if b.output:        # an output listing: a text block right after a run block
+            assert b.lang == "text" and k > 0 and BLOCKS[k - 1].lang in RUN, \
+                f"{b.id}: an output marker belongs above a text listing that follows a run block"
+        if b.file:
+            assert b.lang in RUN and any(a.lang == "c" for a in BLOCKS[:k]), \
+                f"{b.id}: a file marker belongs above a run block with a c block above it"
 
 
 def _env():
@@ -135,6 +161,8 @@ def _run_c(block, tmp):
 
 
 def _run_sh(block, tmp):
+    if block.file:
+        (tmp / block.file).write_text(next(a for a in reversed(BLOCKS[:BLOCKS.index(block)]) if a.lang == "c").code)
     ignore = shutil.ignore_patterns("*.o", "*.a", "*.so", "sil", "*.csv", "__pycache__")
     for d in ("generated", "examples", "benchmarks"):
         if (ROOT / d).is_dir():
@@ -150,7 +178,28 @@ RUNNERS = {"python": _run_python, "c": _run_c, "sh": _run_sh}
 def test_block(block, tmp_path):
     if block.skip is not None:
         pytest.skip(f"{block.id}: {block.skip}")
-    _check(RUNNERS[RUN[block.lang]](block, tmp_path), block)
+    proc = RUNNERS[RUN[block.lang]](block, tmp_path)
+    _check(proc, block)
+    k = BLOCKS.index(block)
+    if k + 1 < len(BLOCKS) and BLOCKS[k + 1].output:
+        missing = unmatched(BLOCKS[k + 1].code, proc.stdout)
+        assert missing is None, (f"{BLOCKS[k + 1].id}, the printed output of {block.id}, is stale: its line "
+                                 f"{missing!r} is not in the output (in that order):\n{proc.stdout[-3000:]}")
+
+
+def unmatched(listing: str, stdout: str) -> str | None:
+    """The first line of an output listing that the stdout does not have (after the previous
+    line's match), or None; ``...`` lines of the listing stand for lines left out."""
+    out = [line.rstrip() for line in stdout.splitlines()]
+    at = 0
+    for want in (line.rstrip() for line in listing.splitlines()):
+        if want.strip() in ("", "..."):
+            continue
+        try:
+            at = out.index(want, at) + 1
+        except ValueError:
+            return want
+    return None
 
 
 def test_parser():
@@ -160,3 +209,16 @@ def test_parser():
     assert [(b.line, b.lang, b.skip) for b in blocks] == [(2, "python", None), (7, "sh", "too slow"),
                                                           (13, "text", None), (16, "", None)]
     assert blocks[0].code == "print(1)\n" and dangling == [10]
+    text = ("```c\nint main(void) { return 0; }\n```\n<!-- readme-test: file main.c (the program above) -->\n"
+            "```sh\ncc main.c\n```\n<!-- readme-test: output (what it prints) -->\n```text\na\n...\nb\n```\n"
+            "<!-- readme-test: output -->\nprose\n```text\nx\n```\n")
+    blocks, dangling = parse(text)
+    assert [(b.lang, b.file, b.output) for b in blocks] == [("c", None, False), ("sh", "main.c", False),
+                                                            ("text", None, True), ("text", None, False)]
+    assert dangling == [14]
+
+
+def test_output_matching():
+    assert unmatched("status: ok\n...\nwrote x\n", "status: ok\nlines\nmore\nwrote x\n") is None
+    assert unmatched("a\nb\n", "b\na\n") == "b"                  # order matters
+    assert unmatched("final 0.5 m\n", "final 0.49 m\n") == "final 0.5 m"   # a stale number

@@ -1,11 +1,16 @@
 """The non-editable install carries the whole package (issue #11 item 6): build the wheel
-from the tracked source tree, offline, and compare its tpv_sym/ files with the tree's."""
+from the tracked source tree, offline, and compare its tpv_sym/ files with the tree's.
+From that install, outside the checkout, the README's "pip install to a RotorPy flight"
+block runs and prints what the README shows (issue #10's "done when")."""
+import os
 import shutil
 import subprocess
 import sys
 import sysconfig
 import zipfile
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -19,7 +24,10 @@ def tracked_package_files():
     return sorted(n for n in names if "__pycache__" not in n and not n.endswith(".pyc"))
 
 
-def test_wheel_contains_every_package_file(tmp_path):
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory):
+    """The wheel built offline from the tracked files, and a folder it is installed into."""
+    tmp_path = tmp_path_factory.mktemp("wheel")
     src = tmp_path / "src"
     for name in tracked_package_files() + ["pyproject.toml", "README.md"]:
         (src / name).parent.mkdir(parents=True, exist_ok=True)
@@ -28,6 +36,14 @@ def test_wheel_contains_every_package_file(tmp_path):
                         "-w", str(tmp_path / "dist"), str(src)], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr[-1500:]
     (whl,) = (tmp_path / "dist").glob("tpv_sym-*.whl")
+    site = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(whl)],
+                   check=True, capture_output=True)
+    return whl, site
+
+
+def test_wheel_contains_every_package_file(wheel, tmp_path):
+    whl, site = wheel
     with zipfile.ZipFile(whl) as z:
         in_wheel = sorted(n for n in z.namelist() if n.startswith("tpv_sym/"))
         entry_points = next(z.read(n).decode() for n in z.namelist() if n.endswith("entry_points.txt"))
@@ -38,9 +54,6 @@ def test_wheel_contains_every_package_file(tmp_path):
     assert "tpv_sym/_sampled_ext.c" in in_wheel          # the extension binding of Controller, built at first use
     assert "tpv-sym = tpv_sym.cli:main" in entry_points
     # and the installed wheel (not the source tree) imports and runs
-    site = tmp_path / "site"
-    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(whl)],
-                   check=True, capture_output=True)
     code = ("import tpv_sym, tpv_sym.verify, tpv_sym.cli; print(tpv_sym.__file__); "
             "print(tpv_sym.Controller(backend='c').binding)")       # the extension from the wheel's source
     p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True,
@@ -50,3 +63,23 @@ def test_wheel_contains_every_package_file(tmp_path):
     assert where.startswith(str(site))
     headers = Path(sysconfig.get_paths()["include"], "Python.h").is_file() and shutil.which("gcc")
     assert binding == ("extension" if headers else "ctypes"), p.stderr[-800:]
+
+
+def test_readme_rotorpy_flight_from_the_wheel(wheel, tmp_path):
+    """The README's few lines from an install to a RotorPy flight, run as printed from the
+    installed wheel in a folder outside the checkout, print the README's listing."""
+    pytest.importorskip("rotorpy", reason="the rotorpy extra is not installed (CI installs it)")
+    from test_readme import BLOCKS, unmatched
+    k, block = next((k, b) for k, b in enumerate(BLOCKS)
+                    if b.lang == "python" and "from tpv_sym.integrations.rotorpy import" in b.code)
+    listing = BLOCKS[k + 1]
+    assert listing.output, f"{block.id} should be followed by its output listing"
+    _, site = wheel
+    env = {**os.environ, "PYTHONPATH": str(site), "MPLBACKEND": "Agg"}
+    code = "import tpv_sym; print(tpv_sym.__file__)\n" + block.code
+    p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, env=env,
+                       timeout=300)
+    assert p.returncode == 0, p.stderr[-1500:]
+    assert p.stdout.splitlines()[0].startswith(str(site)), p.stdout[:300]
+    missing = unmatched(listing.code, p.stdout)
+    assert missing is None, f"{listing.id}: {missing!r} not printed by the installed wheel:\n{p.stdout[-1500:]}"
