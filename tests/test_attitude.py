@@ -92,4 +92,4 @@ def test_yaw_axis_gains_extension_against_numpy():
         assert np.allclose(np.array(e1["Gamma"]).ravel(), G, atol=1e-13)
         Om0 = wt + base.c1 * qt                                                          # the paper's (43)
         assert np.array_equal(np.array(e0["Omega"]).ravel(), Om0)                        # bit for bit
-        assert not np.allclose(e0["Gamma"], e1["Gamma"])
+        assert not np.allclose(np.array(e0["Gamma"]), np.array(e1["Gamma"]))
