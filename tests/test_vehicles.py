@@ -102,3 +102,25 @@ def test_lambda_theta_is_the_integral_action_rule(v):
     assert step <= th_min / 2 * (1 + 1e-12)
     assert K_I / K_P == pytest.approx(p.k1 / 5) or step == pytest.approx(th_min / 2)
     assert p.lambda_theta > p.proj_B / (m * g)           # faster than the first rule (README)
+
+
+@pytest.mark.parametrize("E", [600.0, 3600.0])
+def test_adaptive_layers_last_the_endurance(E):
+    """kappa1' (17) and kappa2' (31) are at most lambda1 um1 sigma1 and lambda2 um2 sigma2 in size,
+    whatever s1, s2 do; for_vehicle's lambdas keep both >= 1/2 for `endurance` seconds."""
+    import casadi as ca
+    from tpv_sym.layout import PAR
+    from tpv_sym.translational import kappa1_dot, kappa2_dot
+    p = Params.for_vehicle(**CF, endurance=E)
+    P = PAR.split(ca.DM(p.controller_vector()))
+    rng = np.random.default_rng(1)
+    worst1 = max(abs(float(kappa1_dot(ca.DM(rng.normal(size=3) * 10 ** rng.uniform(-4, 2)), k, P)))
+                 for k in np.linspace(0.5, 1, 20) for _ in range(20))
+    worst2 = max(abs(float(kappa2_dot(ca.DM(rng.normal(size=3) * 10 ** rng.uniform(-4, 2)), k, p.epsilon, P)))
+                 for k in np.linspace(0.5, 1, 20) for _ in range(20))          # mu1_hat = epsilon: um2 = 2 epsilon
+    assert worst1 <= p.lambda1 * p.um1 * p.sigma1 * (1 + 1e-12)
+    assert worst2 <= p.lambda2 * 2 * p.epsilon * p.sigma2 * (1 + 1e-12)
+    assert p.kappa1_0 - E * p.lambda1 * p.um1 * p.sigma1 == pytest.approx(0.5)
+    assert p.kappa2_0 - E * p.lambda2 * 2 * p.epsilon * p.sigma2 == pytest.approx(0.5)
+    with pytest.raises(ParameterError, match="endurance"):
+        Params.for_vehicle(**CF, endurance=0)

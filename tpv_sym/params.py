@@ -219,12 +219,13 @@ class Params:
 
     @classmethod
     def for_vehicle(cls, mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
-                    disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False) -> "Params":
+                    disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False,
+                    endurance: float = 3600.0) -> "Params":
         """Parameters derived for a real vehicle (tpv_sym/vehicles.py); ``.derivation`` holds every
         derived value with its reason."""
         from .vehicles import for_vehicle
         return for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant,
-                           disturbance_bound, g, yaw_axis_gains)
+                           disturbance_bound, g, yaw_axis_gains, endurance)
 
     # ---- validation -------------------------------------------------------
     def validate(self, plant_mass: float | None = None, reference=None, disturbance=None,

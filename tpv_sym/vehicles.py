@@ -48,9 +48,20 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   sigma1) and um2/(kappa2 sigma2) inside; with kappa(0) = 1 they are set to
   omega_att and omega_att / 2: sigma1 = um1 / omega_att, sigma2 = 2 um2(0) / omega_att,
   um2(0) = epsilon = um1, mu1_hat(0) = 0.  The adaptive layers shrink as kappa
-  decays; lambda1, lambda2 are chosen so that kappa1, kappa2 lose at most half
-  their value in the first DESIGN_HORIZON s (|kappa1'| <= lambda1 um1 by (17)),
-  and lambda_mu1 = 0.05 so mu1_hat grows slowly.  The Euler update of xc is
+  decays.  kappa1, kappa2 only ever decrease, (17), (31), and stay positive
+  only while the integrals of ||tanh s1||, ||s2|| stay bounded (61)-(62),
+  which a sampled vehicle with rotor lag does not give (s1, s2 never settle
+  at exactly 0; on RotorPy's Crazyflie circle kappa1^2 fell linearly, at a
+  rate that would reach 0 after about 100 min): when a kappa reaches 0, Phi
+  is singular and the Controller reports kappa1_zero / kappa2_zero.  So
+  lambda1, lambda2 come from the vehicle's ``endurance`` E (default 1 h):
+  the worst-case rate of (17) is |kappa1'| <= lambda1 um1 sigma1, and
+  lambda1 = 1/(2 E um1 sigma1) keeps kappa1 >= 1/2 for E seconds whatever
+  s1 does; likewise |kappa2'| <= lambda2 um2 sigma2 with lambda2 =
+  1/(2 E (2 epsilon) sigma2), while um2 = mu1_hat + epsilon <= 2 epsilon.
+  (The first rule, kappa halved in 100 s under the looser bound lambda1 um1,
+  gave lifetimes of 47 min for the Crazyflie's kappa1 in the worst case.)
+  lambda_mu1 = 0.05 so mu1_hat grows slowly.  The Euler update of xc is
   stable when (k3 + um2/(kappa2 sigma2)) Ts < 1/2, which is checked.
   These ratios (K3_RATIO, K1_RATIO, K2_RATIO, PHI1_RATIO, PHI2_RATIO, V_ERR,
   MOTOR_LAG_FACTOR) were chosen once on RotorPy's two vehicles (README,
@@ -84,7 +95,7 @@ import math
 from .params import ParameterError, Params
 
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
-DESIGN_HORIZON = 100.0        # s, over which the adaptive boundary layers may halve
+ENDURANCE = 3600.0            # s, the default flight time over which kappa1, kappa2 stay >= 1/2
 # Ratios of the translational loops to omega_att (module docstring)
 K3_RATIO, K1_RATIO, PHI1_RATIO, PHI2_RATIO = 1 / 2, 1 / 2, 1.0, 1 / 2
 K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
@@ -101,11 +112,14 @@ def _positive(name, v):
 
 
 def for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
-                disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False) -> Params:
+                disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False,
+                endurance: float = ENDURANCE) -> Params:
     """Params for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
     ``disturbance_bound`` [m/s^2] on the unmodelled acceleration b(t) (default 0.05 g).
+    ``endurance`` [s] is the flight time over which the adaptive layers kappa1, kappa2 (17), (31),
+    which only decrease, are kept >= 1/2 in the worst case (default 1 h).
     ``yaw_axis_gains=True`` turns on tpv_sym's per-axis extension of (43)-(44) (attitude.py) with
     the yaw gains derived from J3 (module docstring); False keeps the paper's scalar gains.  Returns
     Params with ``.derivation`` = {name: (value, reason)} (module docstring)."""
@@ -125,6 +139,7 @@ def for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_c
     tau = None if motor_time_constant is None else float(motor_time_constant)
     if tau is not None and not (math.isfinite(tau) and tau >= 0):
         raise ParameterError("motor_time_constant", f"must be a finite number >= 0 (s), got {motor_time_constant!r}")
+    E = _positive("endurance", endurance)
     b = 0.05 * g if disturbance_bound is None else float(disturbance_bound)
     if not (math.isfinite(b) and b >= 0):
         raise ParameterError("disturbance_bound", f"must be a finite number >= 0 (m/s^2), got {disturbance_bound!r}")
@@ -198,10 +213,11 @@ def for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_c
     put("mu1_hat0", 0.0, "mu1_hat(0) = 0, um2 = mu1_hat + epsilon")
     sigma2 = put("sigma2", eps2 / (PHI2_RATIO * w_att),
                  f"Phi2 (30) gain um2/(kappa2 sigma2) = {PHI2_RATIO:.3g} omega_att inside its layer")
-    put("lambda1", 0.5 / (DESIGN_HORIZON * um1), f"kappa1 loses at most half in {DESIGN_HORIZON:g} s (|kappa1'| <= lambda1 um1)")
+    put("lambda1", 0.5 / (E * um1 * sigma1),
+        f"kappa1 >= 1/2 for the endurance {E:g} s in the worst case |kappa1'| <= lambda1 um1 sigma1 (17)")
     put("lambda_mu1", 0.05, "slow growth of mu1_hat (37)")
-    put("lambda2", 0.5 / (DESIGN_HORIZON * 2 * eps2),
-        f"kappa2 loses at most half in {DESIGN_HORIZON:g} s while um2 <= 2 epsilon")
+    put("lambda2", 0.5 / (E * 2 * eps2 * sigma2),
+        f"kappa2 >= 1/2 for {E:g} s in the worst case |kappa2'| <= lambda2 um2 sigma2 (31) while um2 <= 2 epsilon")
     K_P = k2 + um1 / sigma1          # d(-f_d)/ds1 at s1 = 0, kappa1 = 1 (15)-(16)
     lam = K_P * k1 / (THETA_RATE_DIVISOR * m * m * g * g)
     # one forward-Euler step of (38) moves theta_hat by at most lambda_theta Ts sqrt(3) T_worst
