@@ -222,3 +222,16 @@ def test_output_matching():
     assert unmatched("status: ok\n...\nwrote x\n", "status: ok\nlines\nmore\nwrote x\n") is None
     assert unmatched("a\nb\n", "b\na\n") == "b"                  # order matters
     assert unmatched("final 0.5 m\n", "final 0.49 m\n") == "final 0.5 m"   # a stale number
+
+
+def test_instruction_counts_quoted_in_readme():
+    """The sizes of the controller that the README quotes are today's (they grew with each
+    extension: 467, 505 with the yaw reference, 509 with the yaw-axis gains)."""
+    from tpv_sym.closed_loop import controller_function
+    from tpv_sym.sampled import sampled_step_function
+    text = " ".join(README.read_text().split())
+    now = re.search(r"The controller is (\d+) CasADi instructions", text)
+    sampled = re.search(r"`tpv_sampled_step`: (\d+) CasADi instructions, the controller's (\d+)", text)
+    assert now and sampled, "the README no longer quotes the instruction counts this test checks"
+    n_ctl, n_sampled = controller_function().n_instructions(), sampled_step_function().n_instructions()
+    assert (int(now.group(1)), int(sampled.group(2)), int(sampled.group(1))) == (n_ctl, n_ctl, n_sampled)
