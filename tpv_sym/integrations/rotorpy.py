@@ -2,9 +2,10 @@
 
 RotorPy calls ``controller.update(t, state, flat_output)`` once per simulator step
 (``Environment(sim_rate=...)``) and holds the returned command over the step; with
-``control_abstraction="cmd_ctbm"`` the vehicle reads ``cmd_thrust`` (collective
-thrust, N, along +body z) and ``cmd_moment`` (body moments, N m, FLU) and turns
-them into rotor speeds through its own allocation (clipped to the rotor limits).
+``control_abstraction="cmd_motor_speeds"`` the vehicle reads ``cmd_motor_speeds``
+(the adapter's prioritized allocation, below), with ``"cmd_ctbm"`` it reads
+``cmd_thrust`` (collective thrust, N, along +body z) and ``cmd_moment`` (body
+moments, N m, FLU) and allocates them itself (each rotor clipped to its limits).
 
 RotorPy's conventions (rotorpy/vehicles/multirotor.py, rotorpy/simulate.py):
 world z up with gravity -9.81 z; ``state = {x, v, q = [i, j, k, w] body to world,
@@ -24,9 +25,9 @@ sample); ``fly()`` sets both.
 
 Allocation (``allocation=``; not part of the paper, which ends at thrust and torque):
 * ``"prioritized"`` (default): the adapter turns (thrust, moments) into rotor speeds
-  itself with tpv_sym.allocation (also exported as C) and sends ``cmd_motor_speeds``, keeping what matters most when the rotors
-  cannot deliver everything, as flight stacks do (PX4's mixer desaturates yaw
-  first): the collective thrust (clipped to the rotors' range), then the roll and
+  itself with tpv_sym.allocation (also exported as C) and sends ``cmd_motor_speeds``,
+  keeping what matters most when the rotors cannot deliver everything, as flight
+  stacks do (PX4's mixer desaturates yaw first): the collective thrust (clipped to the rotors' range), then the roll and
   pitch moments (scaled down together until every rotor is within its limits), then
   the yaw moment (scaled down likewise).  The thrust direction, which the
   translational loop (9)-(38) relies on, is thus never traded for yaw.
@@ -58,7 +59,8 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
 
 
 class RotorPyController:
-    """A tpv_sym Controller behind RotorPy's controller interface (cmd_ctbm)."""
+    """A tpv_sym Controller behind RotorPy's controller interface: rotor speeds from the prioritized
+    allocation (``cmd_motor_speeds``, default) or RotorPy's own ``cmd_ctbm`` allocation."""
 
     def __init__(self, controller: Controller, quad_params: dict | None = None, world: str = "nwu",
                  allocation: str = "prioritized"):
