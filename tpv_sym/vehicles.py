@@ -39,6 +39,9 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   initial transient had driven vartheta1_hat (46), which never decreases, to
   0.3-0.4 N m) and its estimates start at 0 and grow slowly
   (lambda_vartheta1 = 0.1 J_ref omega_att, lambda_vartheta2 = 0.1 J_ref).
+  With ``yaw_axis_gains=True`` (tpv_sym's extension, attitude.py) the body z
+  axis gets the same omega_att and zeta: c2_yaw_ratio = J3/J_ref and
+  c1_yaw_ratio = 2 - J_ref/J3 (so that c1_3 c2_3 + kq = 2 J3 omega_att^2).
 * Translational (12)-(37): the virtual control F is realised through the
   attitude, so its loops run below omega_att: k3 = omega_att / 2 (s2 -> 0),
   k1 = min(k3 / 2, Um / (1.5 m/s)) (p_tilde -> 0 on s1 = 0; the term -k1 v_tilde
@@ -82,7 +85,8 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   (The first rule, theta_hat crossing its interval in 2 s, lambda_theta =
   B/(m g), gave K_I/K_P = 0.03/s on the Hummingbird: its hover offset from the
   transient decayed over tens of seconds; 2.2 mm RMS after 5 s against 0.03
-  mm now.  Four times k1/5 made the Crazyflie oscillate.)  Capped so that one
+  mm now.  About ten times k1/5, K_I/K_P = 3/s, made the Crazyflie's hover
+  oscillate, 63 mm RMS.)  Capped so that one
   forward-Euler step at Ts, at most lambda_theta Ts sqrt(3) T_worst, cannot take
   theta_hat more than halfway from the band's lower edge to 0 (not active on
   RotorPy's vehicles; 9.7 times the rule sent the Hummingbird's theta_hat to 0
