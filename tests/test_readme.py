@@ -235,3 +235,28 @@ def test_instruction_counts_quoted_in_readme():
     assert now and sampled, "the README no longer quotes the instruction counts this test checks"
     n_ctl, n_sampled = controller_function().n_instructions(), sampled_step_function().n_instructions()
     assert (int(now.group(1)), int(sampled.group(2)), int(sampled.group(1))) == (n_ctl, n_ctl, n_sampled)
+
+
+def test_rotorpy_table_row_is_reproduced():
+    """One row of the README's RotorPy table (Crazyflie, hover, tpv_sym: 15 s at 200 Hz, about
+    5-10 s here) flown again by examples/rotorpy_flights.py: the README's numbers are today's
+    (the flight is deterministic; numbers compared to 1e-3 relative, a 4-digit table's rounding)."""
+    pytest.importorskip("rotorpy", reason="the rotorpy extra is not installed (CI installs it)")
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("rotorpy_flights", ROOT / "examples" / "rotorpy_flights.py")
+    flights = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(flights)
+    row, _ = flights.fly_one("crazyflie", "hover", "tpv_sym", 15.0, 200.0)
+    fresh = flights.table_markdown([row], "").splitlines()[-1]
+    printed = [ln for ln in README.read_text().splitlines() if ln.startswith("| crazyflie | hover | tpv_sym |")]
+    assert len(printed) == 1, "the README's RotorPy table has no (or several) Crazyflie hover tpv_sym rows"
+
+    def cells(line):
+        return [c.strip().rstrip(" %") for c in line.strip("|").split("|")]
+
+    for want, got in zip(cells(printed[0]), cells(fresh), strict=True):
+        try:
+            same = abs(float(want) - float(got)) <= 1e-3 * abs(float(want)) + 1e-12
+        except ValueError:
+            same = want == got
+        assert same, f"README's row\n{printed[0]}\nbut examples/rotorpy_flights.py flies\n{fresh}"
