@@ -170,3 +170,16 @@ def test_sigint_keeps_trials_and_resume_continues(tmp_path):
     # a different search on the same folder is refused, not mixed in
     r = subprocess.run(args + ["--draws", "3", "--trials", "1"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "other settings" in r.stderr
+
+
+def test_fast_paper_law_converges_on_held_out_seeds():
+    """The shipped preset fast_paper_law is the paper's law (only gains differ) and converges, fast,
+    from the first held-out Section 5 draws its header reports (seeds 1 000 000 ...)."""
+    from tpv_sym import simulate
+    P = Params.preset("fast_paper_law")
+    assert P.shortest_rotation == 0 and P.yaw_tracking == 0 and P.replace(
+        **{k: getattr(Params(), k) for k in ("c1", "c2", "epsilon", "k1", "k2", "k3", "kq", "sigma1", "sigma2",
+                                             "um1")}) == Params()
+    for seed in range(1_000_000, 1_000_005):
+        r = simulate(P, seed=seed)
+        assert r.status == "converged" and r.t_conv < 15.5, (seed, r.status, r.t_conv)
