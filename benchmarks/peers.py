@@ -83,17 +83,19 @@ def machine() -> dict:
 
 
 def versions() -> dict:
+    """Versions of what this run used; a peer package that is not installed (its methods were left
+    out with --only) is reported as such."""
     import casadi
-    import diffrax
-    import jax
-    import numba
-    import scipy
-    from importlib.metadata import version
+    from importlib.metadata import PackageNotFoundError, version
     from tpv_sym import native
     sund = native._sundials_flags()[2] or "?"
-    return {"casadi": casadi.__version__, "SUNDIALS (native driver)": sund, "numpy": np.__version__,
-            "scipy": scipy.__version__, "numba": numba.__version__, "numbalsoda": version("numbalsoda"),
-            "jax": jax.__version__, "diffrax": diffrax.__version__}
+    out = {"casadi": casadi.__version__, "SUNDIALS (native driver)": sund, "numpy": np.__version__}
+    for pkg in ("scipy", "numba", "numbalsoda", "jax", "diffrax"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
 
 
 class Methods:
@@ -256,17 +258,20 @@ def main():
     args = ap.parse_args()
     P = Params()
     x0 = initial_state(args.seed)
+    names = [n for n in LABELS if args.only is None or n in args.only]
+    jax_used = "diffrax_tsit5" in names or not args.skip_implicit       # import JAX only when a JAX peer runs
     from numba_closed_loop import make
-    from jax_closed_loop import make_rhs
     rhs_nb = make(P)[0]
     w_nb = check_rhs(P, lambda t, z: rhs_nb(t, z), "numba")
-    f_jax = make_rhs(P)
-    w_jax = check_rhs(P, lambda t, z: np.asarray(f_jax(t, z)), "JAX", n=50)
+    w_jax = float("nan")
+    if jax_used:
+        from jax_closed_loop import make_rhs
+        f_jax = make_rhs(P)
+        w_jax = check_rhs(P, lambda t, z: np.asarray(f_jax(t, z)), "JAX", n=50)
     load0 = os.getloadavg()
     M = Methods(P, x0, args.t_final)
     simulate(P, x0=x0, t_final=1.0)                                      # build/load tpv_sym's libraries
     simulate(P, x0=x0, t_final=1.0, native=False)
-    names = [n for n in LABELS if args.only is None or n in args.only]
     if "diffrax_tsit5" in names:
         M._diffrax_solver()
     runs = {n: [] for n in names}
