@@ -95,3 +95,23 @@ def test_ctrl_c_keeps_finished_rows(tmp_path):
     assert 5 <= len(rows) < 400
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["interrupted"] is True and summary["runs"] == len(rows)
+
+
+def test_scaled_disturbance_is_a_runtime_parameter(monkeypatch):
+    """--dist-scale: every run passes its scale as simulate's dist_scale (a parameter of the compiled
+    closed loop), not as a new Disturbance expression, which compiled a library per run (1 run/s)."""
+    import importlib
+    sim = importlib.import_module("tpv_sym.simulate")      # the module (tpv_sym.simulate is also the function)
+    calls = []
+    real = sim.simulate
+
+    def spy(*a, **kw):
+        calls.append(kw)
+        return real(*a, **kw)
+    monkeypatch.setattr(sim, "simulate", spy)
+    study = Study(n=3, seed=5, t_final=0.5, dist_scale_min=0.2, dist_scale_max=1.8)
+    rows = [run_one(study, i) for i in range(3)]
+    assert len(calls) == 3 and all(kw.get("disturbance") is None for kw in calls)
+    scales = [kw["dist_scale"] for kw in calls]
+    assert len(set(scales)) == 3 and all(0.2 <= k <= 1.8 for k in scales)
+    assert [r["dist_scale"] for r in rows] == scales

@@ -126,6 +126,14 @@ def test_exit_codes_in_help(capsys):
         assert f"\n  {code}" in out, code
 
 
+@pytest.mark.parametrize("sub", ["simulate", "codegen", "montecarlo", "verify", "tune"])
+def test_exit_codes_in_every_subcommands_help(capsys, sub):
+    with pytest.raises(SystemExit) as e:
+        cli.main([sub, "--help"])
+    out = capsys.readouterr().out
+    assert e.value.code == 0 and "exit codes:" in out and "\n  130 " in out and "\n  2 " in out
+
+
 def test_readme_exit_code_table_is_the_help_text():
     from pathlib import Path
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()

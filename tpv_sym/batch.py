@@ -104,14 +104,14 @@ def run_spec(study: Study, index: int) -> dict:
 
 def run_one(study: Study, index: int) -> dict:
     """Simulate run ``index`` and return its row (a dict of ROW_FIELDS, + PERTURB_FIELDS)."""
-    from .disturbances import section5
     from .simulate import simulate
     spec = run_spec(study, index)
     params = study.params.replace(m=spec["m"], J=spec["J"]) if study.perturbed else study.params
-    dist = section5().scaled(spec["dist_scale"]) if spec["dist_scale"] != 1.0 else None
     t0 = time.perf_counter()
     try:
-        r = simulate(params, x0=spec["x0"], t_final=study.t_final, disturbance=dist,
+        # the scale is a runtime parameter of the compiled closed loop (p = [par, plant_par, dist_scale]):
+        # a scaled Disturbance expression per run would compile a new library for every run
+        r = simulate(params, x0=spec["x0"], t_final=study.t_final, dist_scale=spec["dist_scale"],
                      sample_rate=study.sample_rate)
     except ParameterError as e:         # e.g. a scaled disturbance breaking Assumption 2
         row = _row(spec, "rejected", e.parameter, None, None, math.nan, math.nan, math.nan, math.nan,
