@@ -52,11 +52,8 @@ def _handler(signum, frame):
 _watch = {"fd": None, "seen": 0}
 
 
-def _watcher(fd: int) -> None:
-    """Count SIGINT/SIGTERM from the wakeup pipe.  Python runs signal handlers only in the
-    main thread between bytecodes, so during a long C call (the native CVODES driver, a
-    ctypes call that releases the GIL) even the second signal would wait for the call to
-    return; this thread sees it at once and ends the process."""
+def _signal_numbers(fd: int):
+    """The signal numbers written to the wakeup pipe ``fd``, as they arrive (until it closes)."""
     while True:
         try:
             data = os.read(fd, 64)
@@ -64,14 +61,22 @@ def _watcher(fd: int) -> None:
             return
         if not data:
             return
-        for signum in data:
-            if signum in (signal.SIGINT, signal.SIGTERM):
-                _watch["seen"] += 1
-                if _watch["seen"] == 1:
-                    _stop.value = signum     # read by a compiled loop the main thread is in
-                if _watch["seen"] > 1:
-                    os.write(2, f"\ntpv-sym: second signal ({signal.Signals(signum).name}), exiting now\n".encode())
-                    os._exit(128 + signum)
+        yield from data
+
+
+def _watcher(fd: int) -> None:
+    """Count SIGINT/SIGTERM from the wakeup pipe.  Python runs signal handlers only in the
+    main thread between bytecodes, so during a long C call (the native CVODES driver, a
+    ctypes call that releases the GIL) even the second signal would wait for the call to
+    return; this thread sees it at once and ends the process."""
+    for signum in _signal_numbers(fd):
+        if signum in (signal.SIGINT, signal.SIGTERM):
+            _watch["seen"] += 1
+            if _watch["seen"] == 1:
+                _stop.value = signum     # read by a compiled loop the main thread is in
+            if _watch["seen"] > 1:
+                os.write(2, f"\ntpv-sym: second signal ({signal.Signals(signum).name}), exiting now\n".encode())
+                os._exit(128 + signum)
 
 
 def install() -> None:
@@ -120,14 +125,8 @@ _lib_stop = ctypes.c_int(0)       # the flag of c_call() in library use (no inst
 def _lib_watcher(fd: int) -> None:
     """Library use: set the flag of the running c_call() when SIGINT arrives (Python's
     default handler will raise KeyboardInterrupt as the call returns)."""
-    while True:
-        try:
-            data = os.read(fd, 64)
-        except OSError:
-            return
-        if not data:
-            return
-        if signal.SIGINT in data:
+    for signum in _signal_numbers(fd):
+        if signum == signal.SIGINT:
             _lib_stop.value = signal.SIGINT
 
 
@@ -192,6 +191,22 @@ def raise_pending(flag: ctypes.c_int, timeout: float = 1.0) -> None:
         check()
         time.sleep(0.002)
     raise Terminated() if flag.value == signal.SIGTERM else KeyboardInterrupt()
+
+
+def run_driver(fn, args, interrupted_code: int):
+    """Call a compiled driver ``fn(*args, &stop)`` whose last argument is the flag of c_call()
+    (native_driver.c, sampled_driver.c).  Returns (code, None), or (0, the KeyboardInterrupt /
+    Terminated) when a signal arrived during the call: the driver then stopped at an output
+    step or sample (its code ``interrupted_code``) with the rows so far, which the caller
+    keeps and hands on with the exception."""
+    with c_call() as stop:
+        try:
+            code = fn(*args, ctypes.byref(stop))
+            if code == interrupted_code:
+                raise_pending(stop)
+        except KeyboardInterrupt as e:       # a signal during the call: raised as it returns
+            return 0, e
+    return code, None
 
 
 def exit_code(exc: BaseException | None = None) -> int:

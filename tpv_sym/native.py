@@ -171,20 +171,15 @@ class NativeSimulator:
 
         def ptr(a):
             return a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
-        interrupted = None
         watch = progress.poll(lambda: n_good.value, on_rows) if on_rows else contextlib.nullcontext()
-        with interrupt.c_call() as stop, watch:     # stop: set on SIGINT/SIGTERM while the call runs
-            try:
-                code = self.fn(ptr(p), ptr(z0), int(n_total), float(dt), int(n_chunk), float(rtol), float(atol),
-                               int(max_num_steps), int(step_budget), NX + XC.index("kappa1"), NX + XC.index("kappa2"),
-                               NX + XC.index("theta_bar_hat"), float(theta0), self.offsets["F"][0],
-                               self.offsets["w"][0], float(Um), ptr(Z), ptr(S),
-                               stats.ctypes.data_as(ctypes.POINTER(ctypes.c_long)), ctypes.byref(n_good),
-                               ctypes.byref(t_sat), ctypes.byref(stop))
-                if code == INTERRUPTED:
-                    interrupt.raise_pending(stop)
-            except KeyboardInterrupt as e:       # a signal during the call: raised as it returns
-                interrupted, code = e, 0
+        with watch:                            # the stop flag of interrupt.c_call() is the last argument
+            code, interrupted = interrupt.run_driver(self.fn, (
+                ptr(p), ptr(z0), int(n_total), float(dt), int(n_chunk), float(rtol), float(atol),
+                int(max_num_steps), int(step_budget), NX + XC.index("kappa1"), NX + XC.index("kappa2"),
+                NX + XC.index("theta_bar_hat"), float(theta0), self.offsets["F"][0],
+                self.offsets["w"][0], float(Um), ptr(Z), ptr(S),
+                stats.ctypes.data_as(ctypes.POINTER(ctypes.c_long)), ctypes.byref(n_good),
+                ctypes.byref(t_sat)), INTERRUPTED)
         if code == SETUP_FAILED:
             raise NativeUnavailable("the native CVODES driver could not set up SUNDIALS")
         g = n_good.value

@@ -123,18 +123,13 @@ class SampledLibrary:
             return np.ascontiguousarray(a, dtype=float).ctypes.data_as(ctypes.POINTER(ctypes.c_double))
         p = np.ascontiguousarray(p, dtype=float)
         z0 = np.ascontiguousarray(z0, dtype=float)
-        interrupted = None
         watch = progress.poll(lambda: n_good.value, on_rows) if on_rows else contextlib.nullcontext()
-        with interrupt.c_call() as stop, watch:     # stop: set on SIGINT/SIGTERM while the call runs
-            try:
-                code = self.fn(ptr(p), ptr(z0), int(n_samples), float(Ts), int(out_every), int(substeps),
-                               Z.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
-                               S.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), ctypes.byref(n_good),
-                               ctypes.byref(k_fail), ctypes.byref(stop))
-                if code == INTERRUPTED:
-                    interrupt.raise_pending(stop)
-            except KeyboardInterrupt as e:       # a signal during the call: raised as it returns
-                interrupted, code = e, 0
+        with watch:                            # the stop flag of interrupt.c_call() is the last argument
+            code, interrupted = interrupt.run_driver(self.fn, (
+                ptr(p), ptr(z0), int(n_samples), float(Ts), int(out_every), int(substeps),
+                Z.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
+                S.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), ctypes.byref(n_good),
+                ctypes.byref(k_fail)), INTERRUPTED)
         if interrupted is not None and n_good.value == 0:
             raise interrupted
         g = n_good.value
