@@ -2,13 +2,13 @@
 
     python examples/rotorpy_flights.py [--out out] [--t-final 15] [--rate 200] [--quiet]
                                        [--vehicles crazyflie,hummingbird]
-                                       [--paths hover,circle,minsnap,circle_yaw]
+                                       [--paths hover,circle,minsnap,circle_yaw,circle_fastyaw] [--workers N]
 
 Needs the rotorpy extra (pip install -e ".[rotorpy]").  For each vehicle, tpv_sym's
 parameters come from Params.for_vehicle (tpv_sym.integrations.rotorpy.vehicle_params:
 nominal mass known within +-20 %, inertia, maximum thrust, rotor time constant,
 the sample rate; nothing tuned per case) and the law runs as tpv_sym.Controller
-(C backend) at the simulator rate through RotorPyController (cmd_ctbm).  SE3Control
+(C backend) at the simulator rate through RotorPyController.  SE3Control
 is RotorPy's own controller with its default gains, same simulator, same rate.
 Paths (RotorPy's trajectory classes):
   hover    HoverTraj at the origin, from the offset (0.5, -0.5, 0.3) m, at rest
