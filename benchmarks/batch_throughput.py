@@ -17,8 +17,8 @@ import os
 import tempfile
 import time
 
-from tpv_sym.batch import Study, close_executor, make_executor, run_study
-from tpv_sym.simulate import simulate
+from tpv_sym.studies.batch import Study, close_executor, make_executor, run_study
+from tpv_sym.sim.run import simulate
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--n", type=int, default=200)

@@ -20,9 +20,9 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from tpv_sym.closed_loop import controller_function
+from tpv_sym.model.closed_loop import controller_function
 from tpv_sym.params import Params
-from tpv_sym.simulate import initial_state
+from tpv_sym.sim.run import initial_state
 
 ROOT = Path(__file__).resolve().parents[1]
 GEN = ROOT / "generated"

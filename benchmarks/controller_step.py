@@ -28,10 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
-from tpv_sym import Controller, Params, controller
-from tpv_sym.compiled import CFLAGS, compiler
-from tpv_sym.reference import helix
-from tpv_sym.simulate import initial_state
+from tpv_sym import Controller, Params
+from tpv_sym.flight import controller
+from tpv_sym.build.compiled import CFLAGS, compiler
+from tpv_sym.model.reference import helix
+from tpv_sym.sim.run import initial_state
 
 ROOT = Path(__file__).resolve().parents[1]
 GEN = ROOT / "generated"
@@ -96,7 +97,7 @@ STUB = """static int stub_step(const double *x, double *xc, const double *ref, c
 def stub_stepper(tmp, ctl):
     """A Stepper of tpv_sym/_sampled_ext.c whose C call is a stub, on copies of ctl's arrays."""
     import sysconfig
-    src = (ROOT / "tpv_sym" / "_sampled_ext.c").read_text()
+    src = (ROOT / "tpv_sym" / "flight" / "_sampled_ext.c").read_text()
     src = src.replace(controller._EXT_MARK, (GEN / "tpv_sampled.c").read_text() + STUB)
     src = src.replace("code = tpv_sampled_step(", "code = stub_step(")
     (tmp / "stub.c").write_text(src)

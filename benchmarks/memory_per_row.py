@@ -14,8 +14,8 @@ import tempfile
 
 CHILD = """
 import os, resource, sys
-from tpv_sym import io
-from tpv_sym.simulate import simulate
+from tpv_sym import files as io
+from tpv_sym.sim.run import simulate
 n = int(sys.argv[1])
 r0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 r = simulate(t_final=1.0, dt=1.0 / n)
@@ -37,7 +37,7 @@ def main(sizes):
 def batch_rows(n=10000):
     import pathlib
     import tracemalloc
-    from tpv_sym import batch
+    from tpv_sym.studies import batch
     spec = batch.run_spec(batch.Study(n=1), 0)
     tracemalloc.start()
     rows = [batch._row({**spec, "index": i}, "failed", "F_saturation", 1.25 + i, None, 0.5 + i, 0.9, 0.8 + i,

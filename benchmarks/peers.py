@@ -42,8 +42,8 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).parent))
 
 from tpv_sym import Params, closed_loop_function, helix, simulate  # noqa: E402
-from tpv_sym.disturbances import section5  # noqa: E402
-from tpv_sym.simulate import initial_state  # noqa: E402
+from tpv_sym.model.disturbances import section5  # noqa: E402
+from tpv_sym.sim.run import initial_state  # noqa: E402
 
 RTOL = ATOL = 1e-8
 DT = 0.01
@@ -87,7 +87,7 @@ def versions() -> dict:
     out with --only) is reported as such."""
     import casadi
     from importlib.metadata import PackageNotFoundError, version
-    from tpv_sym import native
+    from tpv_sym.sim import native
     sund = native._sundials_flags()[2] or "?"
     out = {"casadi": casadi.__version__, "SUNDIALS (native driver)": sund, "numpy": np.__version__}
     for pkg in ("scipy", "numba", "numbalsoda", "jax", "diffrax"):
@@ -193,7 +193,7 @@ sys.path.insert(0, {bench!r})
 import numpy as np, jax, jax.numpy as jnp, diffrax
 from jax_closed_loop import make_rhs
 from tpv_sym import Params
-from tpv_sym.simulate import initial_state
+from tpv_sym.sim.run import initial_state
 P = Params(); f = make_rhs(P)
 z0 = jnp.asarray(np.r_[initial_state({seed}), P.xc0()])
 ts = jnp.asarray({dt} * np.arange(int(round({t_final} / {dt})) + 1))

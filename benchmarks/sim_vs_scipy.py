@@ -29,10 +29,10 @@ sys.path.insert(0, str(Path(__file__).parent))
 from numpy_closed_loop import make_rhs  # noqa: E402
 
 from tpv_sym import Params, closed_loop_function, helix, simulate  # noqa: E402
-from tpv_sym.disturbances import section5  # noqa: E402
-from tpv_sym.simulate import initial_state  # noqa: E402
+from tpv_sym.model.disturbances import section5  # noqa: E402
+from tpv_sym.sim.run import initial_state  # noqa: E402
 
-simulate_module = importlib.import_module("tpv_sym.simulate")
+simulate_module = importlib.import_module("tpv_sym.sim.run")
 
 
 class Timeout(Exception):

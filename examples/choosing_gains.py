@@ -7,7 +7,7 @@ summary.json) of that set on held-out draws; several folders of one set (disjoin
 blocks of the same distribution, e.g. a validation run split over two processes, or one
 stopped early) are merged by seed.  Prints, per set and distribution, the converged
 fraction with its 95 % Wilson interval, t_conv median and q95, peak thrust and peak
-||Gamma|| over the converged runs, and the failures by reason, using tpv_sym.tune's
+||Gamma|| over the converged runs, and the failures by reason, using tpv_sym.studies.tune's
 own metrics.  ``--figure`` writes the region-of-attraction comparison of the first
 distribution's folders (plots.write_roa_comparison).
 """
@@ -20,8 +20,8 @@ import sys
 from pathlib import Path
 
 from tpv_sym import Params
-from tpv_sym.batch import read_runs
-from tpv_sym.tune import metrics, wilson
+from tpv_sym.studies.batch import read_runs
+from tpv_sym.studies.tune import metrics, wilson
 
 
 def load(folders):
@@ -97,7 +97,7 @@ def main(argv=None):
         import csv
         import tempfile
 
-        from tpv_sym.batch import ROW_FIELDS
+        from tpv_sym.studies.batch import ROW_FIELDS
         from tpv_sym.plots import write_roa_comparison
         if args.figure_same_seeds:
             common = set.intersection(*({r["seed"] for r in f[3]} for f in fig))

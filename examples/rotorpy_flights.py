@@ -174,7 +174,7 @@ def plot(flights, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from tpv_sym.io import save_figure
+    from tpv_sym.files import save_figure
     vnames = sorted({r["vehicle"] for r, _ in flights})
     pnames = list(dict.fromkeys(r["path"] for r, _ in flights))
     fig, axes = plt.subplots(len(vnames), len(pnames), figsize=(4.2 * len(pnames), 3.0 * len(vnames)),
@@ -223,7 +223,7 @@ def main(argv=None):
     except ImportError:
         print("rotorpy_flights: needs RotorPy: pip install -e \".[rotorpy]\"", file=sys.stderr)
         return 2
-    from tpv_sym.io import atomic_write, check_output_dir
+    from tpv_sym.files import atomic_write, check_output_dir
     out = check_output_dir(a.out, "out")
     if a.workers < 1:
         print("rotorpy_flights: bad option (--workers must be >= 1)", file=sys.stderr)

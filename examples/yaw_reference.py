@@ -17,11 +17,11 @@ import sys
 import numpy as np
 from tqdm import tqdm
 
-from tpv_sym.extraction import heading
+from tpv_sym.model.extraction import heading
 from tpv_sym.layout import REF, X
 from tpv_sym.params import Params
-from tpv_sym.reference import helix
-from tpv_sym.simulate import simulate
+from tpv_sym.model.reference import helix
+from tpv_sym.sim.run import simulate
 
 
 def _seeds(text):

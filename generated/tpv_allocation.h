@@ -1,4 +1,4 @@
-/* tpv_allocation: prioritized control allocation for a quadrotor (tpv_sym/allocation.py).
+/* tpv_allocation: prioritized control allocation for a quadrotor (tpv_sym/model/allocation.py).
  * NOT part of the paper, whose law ends at the thrust (63) and the torque (44).
  *
  *   int tpv_allocation(const double** arg, double** res, long long* iw, double* w, int mem);

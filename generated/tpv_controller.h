@@ -20,7 +20,7 @@
  *     inertial x axis to the body x axis about +z); omega_d is the exact
  *     Jacobian through F and psi_d (= R(Q_z(psi_d)) omega_d(66) + psi_d_dot zhat).
  *     Why: the paper leaves the heading uncontrolled; a vehicle with a camera or
- *     a yaw set-point needs it (tpv_sym.extraction).
+ *     a yaw set-point needs it (tpv_sym.model.extraction).
  *
  * Yaw-axis gains (par[TPV_PAR_C1_YAW_RATIO], par[TPV_PAR_C2_YAW_RATIO]; an
  * extension, not the paper's law):

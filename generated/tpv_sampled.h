@@ -1,5 +1,5 @@
 /* tpv_sampled: the controller of Kabiri et al. (2017) at a fixed sample rate, with a
- * zero-order hold, as flight code (or a sampled-data simulation) runs it; tpv_sym/sampled.py.
+ * zero-order hold, as flight code (or a sampled-data simulation) runs it; tpv_sym/model/sampled.py.
  *
  *   int tpv_sampled_step(const double x[13], double xc[9], const double ref[15],
  *                        const double par[TPV_N_PAR], double Ts,

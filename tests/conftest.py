@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from tpv_sym.params import Params
-from tpv_sym.simulate import simulate
+from tpv_sym.sim.run import simulate
 
 
 def random_unit_quaternions(rng, n):

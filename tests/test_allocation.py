@@ -1,9 +1,9 @@
-"""The prioritized allocation (tpv_sym/allocation.py) and its generated C (generated/tpv_allocation.c)."""
+"""The prioritized allocation (tpv_sym/model/allocation.py) and its generated C (generated/tpv_allocation.c)."""
 import casadi as ca
 import numpy as np
 import pytest
 
-from tpv_sym.allocation import allocation_function, prioritized_allocation
+from tpv_sym.model.allocation import allocation_function, prioritized_allocation
 
 from c_build import compile_shared
 

@@ -6,10 +6,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-import tpv_sym.assumptions as assumptions
-import tpv_sym.reference as reference_mod
+import tpv_sym.params.assumptions as assumptions
+import tpv_sym.model.reference as reference_mod
 from tpv_sym import Disturbance, ParameterError, Params, Reference, assumption2_bounds, helix
-from tpv_sym.disturbances import section5
+from tpv_sym.model.disturbances import section5
 
 
 def test_docstring_examples_hold():

@@ -2,7 +2,7 @@
 import casadi as ca
 import numpy as np
 
-from tpv_sym.attitude import attitude_law, unit_direction
+from tpv_sym.model.attitude import attitude_law, unit_direction
 from tpv_sym.layout import PAR
 from tpv_sym.params import Params
 

@@ -5,9 +5,10 @@ import os
 import numpy as np
 import pytest
 
-from tpv_sym import batch, cli
+from tpv_sym.studies import batch
+from tpv_sym.cli import app as cli
 from tpv_sym.params import ParameterError, Params
-from tpv_sym.simulate import simulate
+from tpv_sym.sim.run import simulate
 
 
 def run(capsys, *argv):

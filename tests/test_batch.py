@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from tpv_sym import simulate
-from tpv_sym.batch import ROW_FIELDS, Study, close_executor, make_executor, read_runs, run_one, run_study
+from tpv_sym.studies.batch import ROW_FIELDS, Study, close_executor, make_executor, read_runs, run_one, run_study
 from tpv_sym.cli import main
 
 
@@ -101,7 +101,7 @@ def test_scaled_disturbance_is_a_runtime_parameter(monkeypatch):
     """--dist-scale: every run passes its scale as simulate's dist_scale (a parameter of the compiled
     closed loop), not as a new Disturbance expression, which compiled a library per run (1 run/s)."""
     import importlib
-    sim = importlib.import_module("tpv_sym.simulate")      # the module (tpv_sym.simulate is also the function)
+    sim = importlib.import_module("tpv_sym.sim.run")      # the module (tpv_sym.sim.run is also the function)
     calls = []
     real = sim.simulate
 

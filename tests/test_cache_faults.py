@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tpv_sym import compiled
-from tpv_sym.io import sha256_file
+from tpv_sym.build import compiled
+from tpv_sym.files import sha256_file
 
 
 def tiny_dae(k=1.0):

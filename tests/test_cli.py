@@ -6,10 +6,10 @@ import sys
 import numpy as np
 
 from tpv_sym.cli import main
-from tpv_sym.io import read_trajectory
+from tpv_sym.files import read_trajectory
 from tpv_sym.layout import CSV_COLUMNS
 from tpv_sym.params import Params
-from tpv_sym.simulate import simulate
+from tpv_sym.sim.run import simulate
 
 
 def test_simulate_writes_csv_and_params(tmp_path, capsys):

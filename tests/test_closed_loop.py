@@ -1,10 +1,10 @@
 """The named Functions: signatures, and the closed loop = plant o controller."""
 import numpy as np
 
-from tpv_sym import disturbances, reference
-from tpv_sym.closed_loop import closed_loop_function, controller_function, omega_d_dot_function, plant_function
+from tpv_sym.model import disturbances, reference
+from tpv_sym.model.closed_loop import closed_loop_function, controller_function, omega_d_dot_function, plant_function
 from tpv_sym.params import Params
-from tpv_sym.simulate import initial_state, simulate
+from tpv_sym.sim.run import initial_state, simulate
 
 
 def test_signatures():

@@ -8,9 +8,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tpv_sym import disturbances, reference
-from tpv_sym.closed_loop import controller_function, plant_function, signals_function
-from tpv_sym.codegen import REGENERATE, generate
+from tpv_sym.model import disturbances, reference
+from tpv_sym.model.closed_loop import controller_function, plant_function, signals_function
+from tpv_sym.codegen.export import REGENERATE, generate
 from tpv_sym.layout import CONTROLLER_PARAMS, NPAR, NREF
 from tpv_sym.params import Params
 

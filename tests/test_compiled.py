@@ -10,7 +10,7 @@ import importlib
 
 from tpv_sym import Disturbance, Params, simulate
 
-simulate_module = importlib.import_module("tpv_sym.simulate")
+simulate_module = importlib.import_module("tpv_sym.sim.run")
 
 
 def test_fast_path_matches_plain_path():

@@ -9,12 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tpv_sym import Controller, ParameterError, Params, compiled, controller
-from tpv_sym.closed_loop import controller_function, plant_function
-from tpv_sym.codegen import write_sampled
+from tpv_sym import Controller, ParameterError, Params
+from tpv_sym.build import compiled
+from tpv_sym.flight import controller
+from tpv_sym.model.closed_loop import controller_function, plant_function
+from tpv_sym.codegen.export import write_sampled
 from tpv_sym.layout import HEALTH_CODES, NTELEMETRY, XC
-from tpv_sym.reference import helix
-from tpv_sym.simulate import initial_state
+from tpv_sym.model.reference import helix
+from tpv_sym.sim.run import initial_state
 
 from c_build import GEN, STRICT
 

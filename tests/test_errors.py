@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from tpv_sym import disturbances
+from tpv_sym.model import disturbances
 from tpv_sym.params import ParameterError, Params
-from tpv_sym.simulate import initial_state, simulate
+from tpv_sym.sim.run import initial_state, simulate
 
 X0 = initial_state(9)
 

@@ -2,10 +2,10 @@
 import casadi as ca
 import numpy as np
 
-from tpv_sym import quaternion as quat
-from tpv_sym.extraction import Xi, desired_attitude, thrust
+from tpv_sym.model import quaternion as quat
+from tpv_sym.model.extraction import Xi, desired_attitude, thrust
 from tpv_sym.params import Params
-from tpv_sym.simulate import simulate
+from tpv_sym.sim.run import simulate
 
 G, UM = 9.8, 9.5
 

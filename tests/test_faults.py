@@ -11,7 +11,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from tpv_sym import cli, io
+from tpv_sym.cli import app as cli
+from tpv_sym import files as io
 from tpv_sym.params import ParameterError
 
 
@@ -46,7 +47,7 @@ def test_atomic_path_keeps_the_suffix_for_format_sniffing_writers(tmp_path):
 # before the rename of a given file.  The hook is installed by the test, not by tpv_sym.
 KILL_AT = textwrap.dedent("""
     import os, signal, sys
-    import tpv_sym.io as io
+    import tpv_sym.files as io
     real = os.replace
     def replace(src, dst):
         if os.path.basename(str(dst)) == sys.argv[1]:
@@ -154,7 +155,7 @@ def test_closed_stdout_is_not_an_error(tmp_path):
 def test_cache_without_a_home_directory(monkeypatch, tmp_path):
     from pathlib import Path
 
-    from tpv_sym import compiled
+    from tpv_sym.build import compiled
 
     def no_home():
         raise RuntimeError("Could not determine home directory.")
@@ -190,7 +191,7 @@ def test_full_disk_while_writing(tmp_path):
 # in its temporary file, then waits for a line on stdin before finishing.
 WRITER = textwrap.dedent("""
     import sys
-    from tpv_sym import io
+    from tpv_sym import files as io
     with io.atomic_open(sys.argv[1]) as fh:
         for i in range(16):
             fh.write("x" * 65536 + "\\n")

@@ -1,13 +1,13 @@
-"""tpv_sym.frames against scipy's rotations and an independent ENU/FLU rigid-body model."""
+"""tpv_sym.flight.frames against scipy's rotations and an independent ENU/FLU rigid-body model."""
 import casadi as ca
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
-from tpv_sym import frames
-from tpv_sym import quaternion as quat
-from tpv_sym.closed_loop import plant_function
+from tpv_sym.flight import frames
+from tpv_sym.model import quaternion as quat
+from tpv_sym.model.closed_loop import plant_function
 
 from conftest import random_unit_quaternions
 

@@ -8,10 +8,11 @@ import sys
 import numpy as np
 import pytest
 
-from tpv_sym import Params, native, simulate
-from tpv_sym.compiled import cache_dir
+from tpv_sym import Params, simulate
+from tpv_sym.sim import native
+from tpv_sym.build.compiled import cache_dir
 
-simulate_module = importlib.import_module("tpv_sym.simulate")
+simulate_module = importlib.import_module("tpv_sym.sim.run")
 
 
 def _native_or_skip():
@@ -125,8 +126,8 @@ def test_cli_on_the_fallback(tmp_path, capsys, monkeypatch):
 # Python runs the handler): the run is kept, marked interrupted, and the CLI exits 130/143.
 SIM = """
 import os, signal, sys
-from tpv_sym import native
-from tpv_sym.simulate import dist_mod, ref_mod
+from tpv_sym.sim import native
+from tpv_sym.sim.run import dist_mod, ref_mod
 sim, _ = native.simulator(ref_mod.helix(), dist_mod.section5())
 real = sim.fn
 def hooked(*a):

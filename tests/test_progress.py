@@ -69,7 +69,8 @@ def test_verify_progress_has_a_total_and_an_eta(monkeypatch, capsys, tmp_path):
     """`tpv-sym verify` (~2 min with --method both) ticks against the number of entries a
     checking-free pass counts, so its progress says n/total and an ETA; --quiet shows none.
     One group (kinematics, 4 entries) and 3 samples keep it cheap."""
-    from tpv_sym import cli, verify
+    from tpv_sym.cli import app as cli
+    from tpv_sym import verify
     from tpv_sym.verify.core import Context
     monkeypatch.setattr(progress, "DELAY", 0.0)
     monkeypatch.setattr(progress, "INTERVAL", 0.0)
@@ -88,8 +89,8 @@ def test_progress_during_the_one_c_call_of_the_native_and_sampled_drivers(monkey
     """The native driver (and the sampled one) integrate the horizon in one C call; a thread
     reads the row count the driver keeps up to date, so the bar moves during the call (it
     used to show only the last line)."""
-    from tpv_sym import native
-    from tpv_sym.simulate import simulate
+    from tpv_sym.sim import native
+    from tpv_sym.sim.run import simulate
     if not native.available():
         import pytest
         pytest.skip(f"native path not available here: {native.unavailable_reason()}")

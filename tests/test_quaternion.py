@@ -2,8 +2,8 @@
 import casadi as ca
 import numpy as np
 
-from tpv_sym import quaternion as quat
-from tpv_sym.closed_loop import plant_function
+from tpv_sym.model import quaternion as quat
+from tpv_sym.model.closed_loop import plant_function
 from tpv_sym.layout import NDIST, X
 
 from conftest import random_unit_quaternions

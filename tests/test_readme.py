@@ -227,8 +227,8 @@ def test_output_matching():
 def test_instruction_counts_quoted_in_readme():
     """The sizes of the controller that the README quotes are today's (they grew with each
     extension: 467, 505 with the yaw reference, 509 with the yaw-axis gains)."""
-    from tpv_sym.closed_loop import controller_function
-    from tpv_sym.sampled import sampled_step_function
+    from tpv_sym.model.closed_loop import controller_function
+    from tpv_sym.model.sampled import sampled_step_function
     text = " ".join(README.read_text().split())
     now = re.search(r"The controller is (\d+) CasADi instructions", text)
     sampled = re.search(r"`tpv_sampled_step`: (\d+) CasADi instructions, the controller's (\d+)", text)

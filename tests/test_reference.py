@@ -3,7 +3,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tpv_sym.reference import Reference, helix
+from tpv_sym.model.reference import Reference, helix
 
 
 def fd_check(ref, times, h=1e-4):

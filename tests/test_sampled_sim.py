@@ -9,7 +9,7 @@ import pytest
 from tpv_sym import Params, simulate
 from tpv_sym.params import ParameterError
 
-sampled_sim = importlib.import_module("tpv_sym.sampled_sim")
+sampled_sim = importlib.import_module("tpv_sym.sim.sampled")
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +28,7 @@ def test_exact_sign_law_at_1khz_tracks_like_the_continuous_run(exact_law_run, se
     assert d.max() < 2e-2 and d[a.t >= 25].max() < 1e-4
     assert a.settings["sample_rate"] == 1000.0 and a.settings["substeps"] == 1
     # the recorded signals are the law at the recorded states (the command of that sample)
-    sig = importlib.import_module("tpv_sym.closed_loop").signals_function()
+    sig = importlib.import_module("tpv_sym.model.closed_loop").signals_function()
     vals = sig(a.x[1234], a.xc[1234], a.ref[1234], a.params.controller_vector())
     assert np.allclose(np.asarray(vals[1]).ravel(), a.T[1234], rtol=1e-12)
     assert np.allclose(np.linalg.norm(a.x[:, 6:10], axis=1), 1, atol=1e-12)     # renormalised each sample
@@ -86,7 +86,7 @@ def test_cli_sample_rate_and_replay(tmp_path, capsys):
 
 
 def test_montecarlo_in_sampled_mode(tmp_path):
-    from tpv_sym.batch import Study, run_study
+    from tpv_sym.studies.batch import Study, run_study
     from concurrent.futures import ThreadPoolExecutor
     study = Study(n=3, seed=8, t_final=2.0, sample_rate=1000.0).validate()
     with ThreadPoolExecutor(1) as ex:

@@ -14,14 +14,14 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from tpv_sym import batch
-from tpv_sym.simulate import simulate
+from tpv_sym.studies import batch
+from tpv_sym.sim.run import simulate
 
 # simulate, with a signal sent to itself when CVODES is called for the 3rd time (after 2
 # chunks of 0.25 s): the run must stop, write the partial run and exit 130/143.
 SIM = textwrap.dedent("""
     import importlib, os, signal, sys
-    S = importlib.import_module("tpv_sym.simulate")
+    S = importlib.import_module("tpv_sym.sim.run")
     real, calls = S._integrate, []
     def hooked(*a, **k):
         calls.append(1)
@@ -55,7 +55,7 @@ def test_signal_to_simulate_is_not_swallowed(tmp_path, sig, code):
 # 2 workers are busy.
 MC = textwrap.dedent("""
     import os, sys, time
-    import tpv_sym.batch as B
+    import tpv_sym.studies.batch as B
     real = B.run_one
     def run_one(study, index):
         if index == 0:
@@ -390,19 +390,19 @@ def test_check_raises_after_a_swallowed_signal():
 # moment the call starts; the driver itself must notice the flag interrupt.py sets.
 LONG_CALL = textwrap.dedent("""
     import os, sys
-    from tpv_sym.simulate import dist_mod, ref_mod
+    from tpv_sym.sim.run import dist_mod, ref_mod
     out, mode = sys.argv[2], sys.argv[3]
     if mode == "native":
-        from tpv_sym import native
+        from tpv_sym.sim import native
         lib, _ = native.simulator(ref_mod.helix(), dist_mod.section5())
         args = ["--t-final", "10000", "--dt", "0.05"]
     elif mode == "sampled":
-        from tpv_sym import sampled_sim
+        from tpv_sym.sim import sampled as sampled_sim
         lib, _ = sampled_sim.library(ref_mod.helix(), dist_mod.section5())
         # 5000 s (Section 5's law sampled at 1 kHz fails at 5392 s: kappa1 decays to 0)
         args = ["--t-final", "5000", "--dt", "0.5", "--sample-rate", "1000", "--substeps", "4"]
     else:   # the Python loop of the sampled mode without a compiler (TPV_SYM_NATIVE=0): ~1000 samples/s
-        from tpv_sym import sampled_sim as lib
+        from tpv_sym.sim import sampled as lib
         lib.fn = lib._python_run
         args = ["--t-final", "100", "--dt", "0.01", "--sample-rate", "1000"]
     assert lib is not None, "no compiled driver"
@@ -421,7 +421,8 @@ LONG_CALL = textwrap.dedent("""
 @pytest.mark.parametrize("mode,sig,code", [("native", "SIGINT", 130), ("sampled", "SIGTERM", 143),
                                            ("fallback", "SIGINT", 130)])
 def test_first_signal_stops_a_long_driver_call(tmp_path, monkeypatch, mode, sig, code):
-    from tpv_sym import io, native
+    from tpv_sym import files as io
+    from tpv_sym.sim import native
     if mode == "native" and not native.available():
         pytest.skip(f"native path not available here: {native.unavailable_reason()}")
     out = tmp_path / "run"
@@ -503,8 +504,8 @@ def test_killed_parent_takes_its_dask_workers_along(tmp_path):
 # native driver's call stops it too, and simulate raises KeyboardInterrupt with the partial run.
 LIBRARY_CALL = textwrap.dedent("""
     import os, sys, time
-    from tpv_sym import native
-    from tpv_sym.simulate import dist_mod, ref_mod, simulate
+    from tpv_sym.sim import native
+    from tpv_sym.sim.run import dist_mod, ref_mod, simulate
     lib, _ = native.simulator(ref_mod.helix(), dist_mod.section5())
     real = lib.fn
     def marked(*a):
@@ -524,7 +525,7 @@ LIBRARY_CALL = textwrap.dedent("""
 
 
 def test_ctrl_c_stops_a_long_native_call_in_library_use(tmp_path):
-    from tpv_sym import native
+    from tpv_sym.sim import native
     if not native.available():
         pytest.skip(f"native path not available here: {native.unavailable_reason()}")
     marker = tmp_path / "started"

@@ -11,9 +11,9 @@ import subprocess
 
 import numpy as np
 
-from tpv_sym.io import read_trajectory
+from tpv_sym.files import read_trajectory
 from tpv_sym.layout import CSV_COLUMNS
-from tpv_sym.simulate import convergence_time
+from tpv_sym.sim.run import convergence_time
 
 from c_build import GEN, ROOT, SOURCES, STRICT
 

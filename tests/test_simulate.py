@@ -2,7 +2,7 @@
 import numpy as np
 
 from tpv_sym.params import Params
-from tpv_sym.simulate import initial_state, simulate
+from tpv_sym.sim.run import initial_state, simulate
 
 
 def test_section5_default_run_converges(section5_run):

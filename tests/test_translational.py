@@ -2,10 +2,10 @@
 import casadi as ca
 import numpy as np
 
-from tpv_sym import translational as tr
+from tpv_sym.model import translational as tr
 from tpv_sym.layout import PAR
 from tpv_sym.params import Params
-from tpv_sym.projection import proj
+from tpv_sym.model.projection import proj
 
 P = PAR.split(ca.DM(Params().controller_vector()))
 

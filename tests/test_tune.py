@@ -14,7 +14,7 @@ from tpv_sym.cli import main
 from tpv_sym.params import ParameterError
 
 optuna = pytest.importorskip("optuna")
-from tpv_sym.tune import TuneConfig, run, wilson  # noqa: E402
+from tpv_sym.studies.tune import TuneConfig, run, wilson  # noqa: E402
 
 TINY = dict(n_trials=3, draws=2, horizon=1.0, prune_after=0, startup_trials=2, validate_draws=2,
             validate_horizon=1.0, validate_seed=500, theory_samples=20)
@@ -26,7 +26,7 @@ def _trials(path):
 
 
 def test_tiny_search_end_to_end(tmp_path):
-    from tpv_sym.batch import make_executor, close_executor
+    from tpv_sym.studies.batch import make_executor, close_executor
     cfg = TuneConfig(out=str(tmp_path / "t"), law="variant", preset_name="tiny", **TINY)
     ex = make_executor("process", 2)
     try:
@@ -96,7 +96,7 @@ def test_presets_load_in_python():
         P = Params.preset(name).validate()
         if name != "section5":
             assert P != Params()
-            text = (Path(__file__).parents[1] / "tpv_sym" / "presets" / f"{name}.toml").read_text()
+            text = (Path(__file__).parents[1] / "tpv_sym" / "params" / "presets" / f"{name}.toml").read_text()
             assert "# Command: tpv-sym tune" in text and "held-out" in text.lower()
     with pytest.raises(ParameterError, match="unknown preset"):
         Params.preset("no_such_preset")

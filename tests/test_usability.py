@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tpv_sym import ParameterError, Params, progress, replay, simulate
-from tpv_sym.cli import build_parser, main
+from tpv_sym.cli.app import build_parser, main
 
 # x(0) next to the start of the helix: converges at once (||p~|| < 5 cm throughout), first entry negative
 X0_NEAR = [-0.01, 2, 0, 0.6366, 0, 0.1, 0, 0, 0, 1, 0.1, 0.2, 0.03]

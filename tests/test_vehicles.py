@@ -6,7 +6,7 @@ import pytest
 
 from tpv_sym import Controller, ParameterError, Params
 from tpv_sym.layout import NREF
-from tpv_sym.vehicles import MOMENT_RESERVE, print_derivation
+from tpv_sym.params.vehicles import MOMENT_RESERVE, print_derivation
 
 HB = dict(mass=0.5, mass_uncertainty=0.2, J=(3.65e-3, 3.68e-3, 7.03e-3), max_thrust=50.13, sample_rate=200.0,
           motor_time_constant=0.005)
@@ -110,7 +110,7 @@ def test_adaptive_layers_last_the_endurance(E):
     whatever s1, s2 do; for_vehicle's lambdas keep both >= 1/2 for `endurance` seconds."""
     import casadi as ca
     from tpv_sym.layout import PAR
-    from tpv_sym.translational import kappa1_dot, kappa2_dot
+    from tpv_sym.model.translational import kappa1_dot, kappa2_dot
     p = Params.for_vehicle(**CF, endurance=E)
     P = PAR.split(ca.DM(p.controller_vector()))
     rng = np.random.default_rng(1)

@@ -51,7 +51,7 @@ def test_wheel_contains_every_package_file(wheel, tmp_path):
     extra = sorted(set(in_wheel) - set(tracked_package_files()))
     assert missing == [], f"files of tpv_sym/ missing from the wheel (register them in pyproject.toml): {missing}"
     assert extra == [], f"files in the wheel that are not in the source tree: {extra}"
-    assert "tpv_sym/_sampled_ext.c" in in_wheel          # the extension binding of Controller, built at first use
+    assert "tpv_sym/flight/_sampled_ext.c" in in_wheel          # the extension binding of Controller, built at first use
     assert "tpv-sym = tpv_sym.cli:main" in entry_points
     # and the installed wheel (not the source tree) imports and runs
     code = ("import tpv_sym, tpv_sym.verify, tpv_sym.cli; print(tpv_sym.__file__); "

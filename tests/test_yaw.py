@@ -4,15 +4,14 @@ import casadi as ca
 import numpy as np
 import pytest
 
-import tpv_sym.closed_loop as cl
-from tpv_sym import quaternion as quat
-from tpv_sym.extraction import (desired_attitude, desired_attitude_yaw, heading, omega_d, omega_d_yaw,
-                                omega_d_yaw_jacobian)
+import tpv_sym.model.closed_loop as cl
+from tpv_sym.model import quaternion as quat
+from tpv_sym.model.extraction import desired_attitude, desired_attitude_yaw, heading, omega_d, omega_d_yaw, omega_d_yaw_jacobian
 from tpv_sym.layout import NPAR, NREF, NX, NXC, REF
 from tpv_sym.params import ParameterError, Params
-from tpv_sym.disturbances import section5
-from tpv_sym.reference import Reference, helix
-from tpv_sym.simulate import simulate
+from tpv_sym.model.disturbances import section5
+from tpv_sym.model.reference import Reference, helix
+from tpv_sym.sim.run import simulate
 
 from conftest import random_unit_quaternions
 
@@ -161,7 +160,7 @@ def test_closed_loop_tracks_a_yaw_ramp(section5_run):
 
 def test_cli_yaw_rate(tmp_path, capsys):
     from tpv_sym.cli import main
-    from tpv_sym.io import read_trajectory
+    from tpv_sym.files import read_trajectory
     assert main(["simulate", "--yaw-rate", "0.2", "--t-final", "1", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "yaw error |heading - psi_d|" in out
@@ -174,7 +173,7 @@ def test_cli_yaw_rate(tmp_path, capsys):
 def test_frames_yaw_maps_to_psi_d(world):
     """A z-up world's yaw through frames.ref_from_zup: at zero tilt the body x axis of Q_d, taken
     back to that world, points at the world's heading yaw."""
-    from tpv_sym import frames
+    from tpv_sym.flight import frames
     for yaw in (0.0, 0.4, -2.0, 3.0):
         ref = frames.ref_from_zup([1, 2, 3], [0, 0, 0], [0, 0, 0], [0, 0, 0], world, yaw=yaw, yaw_dot=0.3)
         assert ref.size == NREF and ref[REF.index("psi_d_dot")] == -0.3

@@ -93,7 +93,7 @@ CSV_COLUMNS = (
      "Fx", "Fy", "Fz", "T", "Gx", "Gy", "Gz", "qdx", "qdy", "qdz", "qdw", "wdx", "wdy", "wdz"]
 )
 
-# ---- the sampled controller (tpv_sym/sampled.py, generated/tpv_sampled.h) ----
+# ---- the sampled controller (tpv_sym/model/sampled.py, generated/tpv_sampled.h) ----
 # Telemetry vector of one sampled step, evaluated at the sample's (x, xc, ref)
 # before xc is advanced: the virtual control F (9), the demanded f_d (15), the
 # desired attitude Q_d (64) and omega_d (66), the sliding variables s1 (12),

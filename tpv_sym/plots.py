@@ -26,7 +26,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from .io import save_figure  # noqa: E402
+from .files import save_figure  # noqa: E402
 
 FORMATS = ("png", "pdf", "svg")
 DPI = 200
@@ -47,7 +47,7 @@ def preset_name(params) -> str:
             for key in ("preset", "name"):
                 if isinstance(m.get(key), str) and m[key]:
                     return m[key]
-    from .params import Params
+    from .params.core import Params
     try:
         same = params.to_dict() == Params().to_dict()
     except Exception:
@@ -215,7 +215,7 @@ def make_figures(result, only=None) -> dict:
 
 def check_figure_options(fmt, dpi):
     """Raise ParameterError for a figure format or resolution that cannot be written."""
-    from .params import ParameterError
+    from .params.core import ParameterError
     if fmt not in FORMATS:
         raise ParameterError("format", f"must be one of {', '.join(FORMATS)}, got {fmt!r}")
     if isinstance(dpi, bool) or not isinstance(dpi, (int, float)) or not np.isfinite(dpi) or not 10 <= dpi <= 2400:
@@ -248,7 +248,7 @@ REASON_COLORS = {"converged": "tab:green", "F_saturation": "tab:red", "kappa1_ze
 
 
 def study_footer(rows, study=None) -> str:
-    from .params import Params
+    from .params.core import Params
     seeds = sorted(int(r["seed"]) for r in rows)
     span = f"seeds {seeds[0]}–{seeds[-1]}" if seeds else "no runs"
     params = study.params if study is not None else Params()
@@ -265,10 +265,10 @@ def make_study_figures(rows, study=None) -> dict:
     """{"region_of_attraction": Figure, "t_conv_histogram": Figure} of a batch study's rows."""
     import casadi as ca
 
-    from . import quaternion as quat
-    from .extraction import desired_attitude
-    from .params import Params
-    from .reference import helix
+    from .model import quaternion as quat
+    from .model.extraction import desired_attitude
+    from .params.core import Params
+    from .model.reference import helix
 
     r0 = helix().evaluate([0.0])[0]
     pt = np.array([[float(r[k]) for k in ("p0x", "p0y", "p0z")] for r in rows]).reshape(-1, 3) - r0[0:3]
@@ -316,7 +316,7 @@ def make_study_figures(rows, study=None) -> dict:
 def write_study_figures(runs_csv, out_dir, study=None, fmt: str = "png", dpi: float = DPI) -> list[Path]:
     """Region of attraction (||p~(0)|| against ||v~(0)||, and against the initial rotation)
     and the histogram of convergence times of a batch study."""
-    from .batch import read_runs
+    from .studies.batch import read_runs
 
     check_figure_options(fmt, dpi)
     return _save_all(make_study_figures(read_runs(runs_csv), study), out_dir, fmt, dpi)
@@ -327,9 +327,9 @@ def _roa_points(rows, P):
     import casadi as ca
     import numpy as np
 
-    from . import quaternion as quat
-    from .extraction import desired_attitude
-    from .reference import helix
+    from .model import quaternion as quat
+    from .model.extraction import desired_attitude
+    from .model.reference import helix
     r0 = helix().evaluate([0.0])[0]
     pt = np.array([[float(r[k]) for k in ("p0x", "p0y", "p0z")] for r in rows]) - r0[0:3]
     vt = np.array([[float(r[k]) for k in ("v0x", "v0y", "v0z")] for r in rows]) - r0[3:6]
@@ -344,7 +344,7 @@ def _roa_points(rows, P):
 def write_roa_comparison(runs_csvs, titles, params, path) -> Path:
     """Region-of-attraction figures of montecarlo side by side (one column per parameter set,
     the same draws): outcome against (||p~(0)||, ||v~(0)||) and against the initial rotation."""
-    from .batch import read_runs
+    from .studies.batch import read_runs
     fig, axes = plt.subplots(2, len(runs_csvs), figsize=(5.5 * len(runs_csvs), 8.5), squeeze=False)
     for j, (csv_path, title, P) in enumerate(zip(runs_csvs, titles, params)):
         rows = read_runs(csv_path)

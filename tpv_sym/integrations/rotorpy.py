@@ -11,7 +11,7 @@ RotorPy's conventions (rotorpy/vehicles/multirotor.py, rotorpy/simulate.py):
 world z up with gravity -9.81 z; ``state = {x, v, q = [i, j, k, w] body to world,
 w = body rate, rotor_speeds, wind}``; ``flat_output = {x, x_dot, x_ddot, x_dddot,
 x_ddddot, yaw, yaw_dot}`` in the world frame.  ``RotorPyController`` converts them
-to the paper's frame (NED/FRD) with tpv_sym.frames, steps the Controller and
+to the paper's frame (NED/FRD) with tpv_sym.flight.frames, steps the Controller and
 converts the command back.  RotorPy's world is only "z up"; by default it is read
 as NWU (x kept, y and z flipped: a half turn about x, the same map as FLU -> FRD
 for the body), so that RotorPy's yaw 0 (heading along +x) is the paper's
@@ -25,7 +25,7 @@ sample); ``fly()`` sets both.
 
 Allocation (``allocation=``; not part of the paper, which ends at thrust and torque):
 * ``"prioritized"`` (default): the adapter turns (thrust, moments) into rotor speeds
-  itself with tpv_sym.allocation (also exported as C) and sends ``cmd_motor_speeds``,
+  itself with tpv_sym.model.allocation (also exported as C) and sends ``cmd_motor_speeds``,
   keeping what matters most when the rotors cannot deliver everything, as flight
   stacks do (PX4's mixer desaturates yaw first): the collective thrust (clipped to the rotors' range), then the roll and
   pitch moments (scaled down together until every rotor is within its limits), then
@@ -40,11 +40,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import frames
-from ..allocation import prioritized_allocation  # noqa: F401 (part of this module's API)
-from ..controller import Controller
+from ..flight import frames
+from ..model.allocation import prioritized_allocation  # noqa: F401 (part of this module's API)
+from ..flight.controller import Controller
 from ..layout import HEALTH_CODES, TELEMETRY
-from ..params import ParameterError, Params
+from ..params.core import ParameterError, Params
 
 
 def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: float = 0.2, **kw) -> Params:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..params import Params
+from ..params.core import Params
 from . import attitude, bounds, coverage, extraction, kinematics, projection, steps, translational, yaw
 from .core import STATUSES, Checker, Context, Entry, Sampler, fmt_residual
 
@@ -86,7 +86,7 @@ def run(samples: int = 200, seed: int = 0, params: Params | None = None, progres
 def to_json(entries, path=None, meta=None) -> str:
     text = json.dumps({"meta": meta or {}, "entries": [e.to_dict() for e in entries]}, indent=1) + "\n"
     if path:
-        from ..io import atomic_write
+        from ..files import atomic_write
         atomic_write(path, text)
     return text
 

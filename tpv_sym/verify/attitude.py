@@ -1,7 +1,7 @@
 """(41)-(54): attitude error dynamics, V_R, and the whole V."""
 import casadi as ca
 
-from .. import quaternion as quat
+from ..model import quaternion as quat
 from .translational import terms, v_dots, vt_dot
 
 

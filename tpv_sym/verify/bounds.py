@@ -17,13 +17,13 @@ import math
 
 import casadi as ca
 
-from .. import quaternion as quat
-from ..disturbances import section5
-from ..extraction import desired_attitude, thrust
+from ..model import quaternion as quat
+from ..model.disturbances import section5
+from ..model.extraction import desired_attitude, thrust
 from ..layout import PAR
-from ..projection import proj
-from ..reference import helix
-from ..translational import Phi1, Phi2, f_sat, kappa1_dot, kappa2_dot, theta_hat
+from ..model.projection import proj
+from ..model.reference import helix
+from ..model.translational import Phi1, Phi2, f_sat, kappa1_dot, kappa2_dot, theta_hat
 
 ZHAT = ca.DM([0, 0, 1])
 MARGIN = 1e-3          # distance from the face where a claim is tight (see the module docstring)

@@ -1,8 +1,8 @@
 """(63)-(69): extraction, Xi(F), omega_d and Appendix B."""
 import casadi as ca
 
-from .. import quaternion as quat
-from ..extraction import Xi
+from ..model import quaternion as quat
+from ..model.extraction import Xi
 
 ZHAT = ca.DM([0, 0, 1])
 

@@ -1,7 +1,7 @@
 """(1a)-(1b): the plant, quaternion kinematics and the rotation matrix."""
 import casadi as ca
 
-from .. import quaternion as quat
+from ..model import quaternion as quat
 from ..layout import X
 
 ZHAT = ca.DM([0, 0, 1])

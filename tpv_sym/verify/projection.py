@@ -1,8 +1,8 @@
 """Lemma 1: properties p1-p4 of the smooth projection (6)-(8), on the code's Upsilon (38)."""
 import casadi as ca
 
-from .. import quaternion as quat
-from ..projection import proj
+from ..model import quaternion as quat
+from ..model.projection import proj
 
 ZHAT = ca.DM([0, 0, 1])
 

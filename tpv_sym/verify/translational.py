@@ -1,8 +1,8 @@
 """(2)-(40): translational error dynamics, the V1T and V2T steps, and VT."""
 import casadi as ca
 
-from .. import quaternion as quat
-from ..translational import Phi1
+from ..model import quaternion as quat
+from ..model.translational import Phi1
 
 ZHAT = ca.DM([0, 0, 1])
 

@@ -6,8 +6,8 @@ the closed loop with psi_d, psi_d', psi_d'' and psi_d''' free (sampled in [-3, 3
 """
 import casadi as ca
 
-from .. import quaternion as quat
-from ..extraction import desired_attitude, heading, omega_d, omega_d_yaw_jacobian
+from ..model import quaternion as quat
+from ..model.extraction import desired_attitude, heading, omega_d, omega_d_yaw_jacobian
 from ..layout import PAR
 
 ZHAT = ca.DM([0, 0, 1])

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .layout import CONTROLLER_PARAMS, NPAR, NPLANT_PAR, NXC, PLANT_PAR, XC
+from ..layout import CONTROLLER_PARAMS, NPAR, NPLANT_PAR, NXC, PLANT_PAR, XC
 
 
 class ParameterError(ValueError):
@@ -140,7 +140,7 @@ class Params:
     def presets(cls) -> list[str]:
         """Names of the shipped presets (tpv_sym/presets/*.toml); 'section5' is the paper's values."""
         from importlib import resources
-        return sorted(p.name[:-5] for p in resources.files("tpv_sym.presets").iterdir() if p.name.endswith(".toml"))
+        return sorted(p.name[:-5] for p in resources.files("tpv_sym.params.presets").iterdir() if p.name.endswith(".toml"))
 
     @classmethod
     def preset(cls, name: str) -> "Params":
@@ -149,7 +149,7 @@ class Params:
         names = cls.presets()
         if name not in names:
             raise ParameterError("preset", f"unknown preset {name!r} (known: {', '.join(names)})")
-        return cls.load_text(resources.files("tpv_sym.presets").joinpath(f"{name}.toml").read_text(), ".toml",
+        return cls.load_text(resources.files("tpv_sym.params.presets").joinpath(f"{name}.toml").read_text(), ".toml",
                              f"preset {name}")
 
     @classmethod
@@ -236,7 +236,7 @@ class Params:
         must contain the plant's true 1/m (Lemma 1 p2, Remark 1), for ``plant_mass`` when
         given (a vehicle's measured mass) and for ``m``, the mass tpv_sym simulates; and,
         when a ``reference`` or a ``disturbance`` is given (the other defaulting to Section
-        5's), Assumption 2 on [0, max(horizon, 1000 s)] (tpv_sym.assumptions)."""
+        5's), Assumption 2 on [0, max(horizon, 1000 s)] (tpv_sym.params.assumptions)."""
         for f in dataclasses.fields(self):
             val = getattr(self, f.name)
             vals = val if isinstance(val, tuple) else (val,)

@@ -1,7 +1,7 @@
 /* Sampled-data simulation of the tpv_sym closed loop (tpv_sym/sampled_sim.py).
  *
  * The controller is tpv_sampled_step of generated/tpv_sampled.c (the one implementation
- * of "the controller at f Hz with a zero-order hold", tpv_sym/sampled.py; compiled here
+ * of "the controller at f Hz with a zero-order hold", tpv_sym/model/sampled.py; compiled here
  * from the same generated source): at each sample t_k = k Ts it evaluates the law at
  * (x(t_k), xc_k, ref(t_k)), returns the command and advances xc by forward Euler.  The
  * command is held over [t_k, t_k + Ts) while the plant (1a)-(1b) with its disturbances

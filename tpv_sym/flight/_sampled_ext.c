@@ -6,7 +6,7 @@
  * arrays, call tpv_sampled_step, keep the health bookkeeping (code, steps, t, first
  * fault) and return (thrust, a fresh float64 array of the torque).
  *
- * Built at first use by tpv_sym/controller.py (_extension): the #include of
+ * Built at first use by tpv_sym/flight/controller.py (_extension): the #include of
  * tpv_sampled.c below is replaced by the generated source (codegen.write_sampled, the
  * bytes of generated/tpv_sampled.c), and the result is compiled into the checksummed
  * cache of tpv_sym/compiled.py against this interpreter's and NumPy's headers, with
@@ -280,7 +280,7 @@ static PyTypeObject StepperType = {
 };
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_sampled_ext",
-                                    "CPython binding of tpv_sampled_step (tpv_sym/controller.py).", -1,
+                                    "CPython binding of tpv_sampled_step (tpv_sym/flight/controller.py).", -1,
                                     NULL, NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__sampled_ext(void) {

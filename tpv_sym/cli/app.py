@@ -8,7 +8,7 @@ import sys
 import traceback
 from pathlib import Path
 
-from .params import ParameterError, Params
+from ..params.core import ParameterError, Params
 
 VERIFY_SAMPLES = 1000
 # measured: 10^4 samples took 25 s and 94 MB of peak RSS against 3 s and 58 MB for 10^3
@@ -62,15 +62,15 @@ def _yaw_line(result) -> str:
     """|heading(Q) - psi_d| (extraction.heading): final, and max over the second half of the run."""
     import numpy as np
 
-    from .extraction import heading
-    from .layout import REF, X
+    from ..model.extraction import heading
+    from ..layout import REF, X
     e = np.abs(np.angle(np.exp(1j * (heading(result.x[:, X.slice("q")]) - result.ref[:, REF.index("psi_d")]))))
     half = result.t >= result.t[-1] / 2
     return f"yaw error |heading - psi_d|: final {e[-1]:.3g} rad, max over t >= {result.t[-1] / 2:.4g} s {e[half].max():.3g} rad"
 
 
 def _write_run(result, out: Path) -> None:
-    from . import io
+    from .. import files as io
 
     io.write_trajectory(result, out / "trajectory.csv")
     io.write_params(result, out / "params.json", trajectory=out / "trajectory.csv")
@@ -117,14 +117,14 @@ def _add_preset(p):
 
 
 def cmd_simulate(args) -> int:
-    from . import io
-    from .simulate import DEFAULT_SEED, simulate
+    from .. import files as io
+    from ..sim.run import DEFAULT_SEED, simulate
 
     if args.replay:
         _refuse_with(args, "replay", "--replay", "a replay repeats the recorded run exactly",
                      ("seed", "x0", "t_final", "dt", "params", "nu_eps", "dist_scale", "shortest_rotation",
                       "yaw_rate", "sample_rate", "substeps"))
-        from .replay import load, params_file, recorded_trajectory
+        from ..sim.replay import load, params_file, recorded_trajectory
         src = params_file(args.replay)
         if Path(args.out).resolve() == src.parent.resolve():
             raise ParameterError("out", f"{args.out!r} is the folder of the replayed run; write the replay elsewhere")
@@ -148,7 +148,7 @@ def cmd_simulate(args) -> int:
                   dt=0.01 if args.dt is None else args.dt,
                   dist_scale=1.0 if args.dist_scale is None else args.dist_scale)
         if args.yaw_rate is not None:   # the yaw extension: psi_d = rate t on the helix
-            from .reference import helix
+            from ..model.reference import helix
             kw.update(params=params.replace(yaw_tracking=1.0), reference=helix(args.yaw_rate))
         if args.sample_rate is not None:
             kw.update(sample_rate=args.sample_rate, substeps=1 if args.substeps is None else args.substeps)
@@ -172,7 +172,7 @@ def cmd_simulate(args) -> int:
               f"DIFFERS from the recorded one ({recorded.get('rows')} rows, sha256 {recorded.get('sha256', '?')[:12]}"
               f" recorded, {result.t.size} rows, sha256 {new[:12]} now)"))
     if args.plot:
-        from .plots import write_figures
+        from ..plots import write_figures
         paths = write_figures(result, out, **fig_kw)
         print(f"wrote {len(paths)} figures to {out}")
     if result.status == "failed":
@@ -182,7 +182,7 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_codegen(args) -> int:
-    from .codegen import generate
+    from ..codegen.export import generate
 
     paths = generate(args.out, preset=args.preset)
     for p in paths:
@@ -191,9 +191,9 @@ def cmd_codegen(args) -> int:
 
 
 def cmd_verify(args) -> int:
-    from . import verify
+    from .. import verify
 
-    from .io import atomic_write, check_output_file
+    from ..files import atomic_write, check_output_file
 
     if args.samples < 1:
         raise ParameterError("samples", f"must be >= 1, got {args.samples}")
@@ -230,8 +230,8 @@ def cmd_verify(args) -> int:
 
 
 def cmd_montecarlo(args) -> int:
-    from . import interrupt
-    from .batch import Study, cap_workers, close_executor, make_executor, run_study
+    from .. import interrupt
+    from ..studies.batch import Study, cap_workers, close_executor, make_executor, run_study
 
     if args.scheduler and args.executor != "dask":
         raise ParameterError("scheduler", "a Dask scheduler address needs --executor dask")
@@ -247,7 +247,7 @@ def cmd_montecarlo(args) -> int:
                   v0_box=args.v0_box, perturb_mass=args.perturb_mass, perturb_inertia=args.perturb_inertia,
                   dist_scale_min=args.dist_scale[0], dist_scale_max=args.dist_scale[1],
                   sample_rate=args.sample_rate).validate()
-    from .io import check_output_dir
+    from ..files import check_output_dir
     check_output_dir(args.out, "out", files=("runs.csv", "summary.json"))   # before any computation
     workers, note = cap_workers(workers, study.n, args.executor)
     if note:
@@ -268,7 +268,7 @@ def cmd_montecarlo(args) -> int:
         print("t_conv quantiles [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in q.items()))
     print(f"wrote {out / 'runs.csv'} and {out / 'summary.json'}")
     if args.plot:
-        from .plots import write_study_figures
+        from ..plots import write_study_figures
         paths = write_study_figures(out / "runs.csv", out, study, **fig_kw)
         print(f"wrote {', '.join(p.name for p in paths)}")
     if summary["interrupted"]:
@@ -300,7 +300,7 @@ def _figure_options(args) -> dict:
             if getattr(args, o) is not None:
                 raise ParameterError(o, f"--{o} applies to the figures, which only --plot writes")
         return {}
-    from .plots import DPI, check_figure_options
+    from ..plots import DPI, check_figure_options
     kw = {"fmt": args.format or "png", "dpi": DPI if args.dpi is None else args.dpi}
     check_figure_options(**kw)
     return kw
@@ -316,7 +316,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import __version__
+    from .. import __version__
 
     ap = _Parser(prog="tpv-sym", description="Kabiri et al. (2017) TPV tracking controller in CasADi",
                                  epilog=EXIT_CODES_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -402,7 +402,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--preset", default=None,
                    help="check the inequalities with a preset's gains (default: the Section 5 gains)")
     v.set_defaults(func=cmd_verify)
-    from .tune_cli import add_parser as _add_tune
+    from .tune import add_parser as _add_tune
     _add_tune(sub, _add_preset)
     for p in sub.choices.values():                 # every subcommand's --help lists the exit codes too
         p.epilog, p.formatter_class = EXIT_CODES_HELP, argparse.RawDescriptionHelpFormatter
@@ -448,7 +448,7 @@ def _add_debug(ap: argparse.ArgumentParser) -> None:
 def main(argv=None) -> int:
     """Run one subcommand and map every outcome to the documented exit code
     (EXIT_CODES_HELP): no traceback unless --debug."""
-    from . import interrupt
+    from .. import interrupt
 
     ap = build_parser()
     _add_debug(ap)

@@ -7,9 +7,9 @@ Writes into one directory (``generated/`` in the repository):
     tpv_reference.c/.h    tpv_helix(t) -> ref, tpv_section5_disturbance(t) -> dist
     tpv_sampled.c/.h      tpv_sampled_step(x, xc, ref, par, Ts, ...) -> health: the controller
                           at a sample rate with a zero-order hold and the Euler update of xc
-                          (tpv_sym/sampled.py), self-contained (needs no other file)
+                          (tpv_sym/model/sampled.py), self-contained (needs no other file)
     tpv_allocation.c/.h   tpv_allocation(TM_to_f, thrust, moment, f_min, f_max) -> (forces,
-                          reduced): the prioritized allocation of tpv_sym/allocation.py
+                          reduced): the prioritized allocation of tpv_sym/model/allocation.py
                           (not part of the paper; for a flight stack without its own mixer)
     tpv_params.h          TPV_PAR_<NAME> indices, TPV_N_PAR, Section 5 defaults
     Makefile              libtpv.a (and libtpv.so with ``make shared``)
@@ -27,14 +27,13 @@ from pathlib import Path
 
 import casadi as ca
 
-from . import disturbances, reference
-from .allocation import allocation_function
-from .closed_loop import controller_function, plant_function, signals_function
-from .layout import CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, NTELEMETRY, NX, NXC, PLANT_PAR, \
-    TELEMETRY, XC
-from .sampled import SAT_TOL, sampled_step_function
-from .params import Params
-from .simulate import DEFAULT_SEED, initial_state
+from ..model import disturbances, reference
+from ..model.allocation import allocation_function
+from ..model.closed_loop import controller_function, plant_function, signals_function
+from ..layout import CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, NTELEMETRY, NX, NXC, PLANT_PAR, TELEMETRY, XC
+from ..model.sampled import SAT_TOL, sampled_step_function
+from ..params.core import Params
+from ..sim.run import DEFAULT_SEED, initial_state
 
 REGENERATE = "tpv-sym codegen --out generated"
 
@@ -88,7 +87,7 @@ _DOCS = {
  *     inertial x axis to the body x axis about +z); omega_d is the exact
  *     Jacobian through F and psi_d (= R(Q_z(psi_d)) omega_d(66) + psi_d_dot zhat).
  *     Why: the paper leaves the heading uncontrolled; a vehicle with a camera or
- *     a yaw set-point needs it (tpv_sym.extraction).
+ *     a yaw set-point needs it (tpv_sym.model.extraction).
  *
  * Yaw-axis gains (par[TPV_PAR_C1_YAW_RATIO], par[TPV_PAR_C2_YAW_RATIO]; an
  * extension, not the paper's law):
@@ -133,7 +132,7 @@ _DOCS = {
  *
 """,
     "tpv_allocation": """\
-/* tpv_allocation: prioritized control allocation for a quadrotor (tpv_sym/allocation.py).
+/* tpv_allocation: prioritized control allocation for a quadrotor (tpv_sym/model/allocation.py).
  * NOT part of the paper, whose law ends at the thrust (63) and the torque (44).
  *
  *   int tpv_allocation(const double** arg, double** res, long long* iw, double* w, int mem);
@@ -203,7 +202,7 @@ def _sampled_doc() -> str:
     tel = ", ".join(f"{f}[{n}]" if n > 1 else f for f, n in TELEMETRY.fields)
     return f"""\
 /* tpv_sampled: the controller of Kabiri et al. (2017) at a fixed sample rate, with a
- * zero-order hold, as flight code (or a sampled-data simulation) runs it; tpv_sym/sampled.py.
+ * zero-order hold, as flight code (or a sampled-data simulation) runs it; tpv_sym/model/sampled.py.
  *
  *   int tpv_sampled_step(const double x[13], double xc[9], const double ref[15],
  *                        const double par[TPV_N_PAR], double Ts,
@@ -352,7 +351,7 @@ clean:
 
 
 def _write_stem(out: Path, stem: str, funs) -> list[Path]:
-    from .io import atomic_write
+    from ..files import atomic_write
     cg = ca.CodeGenerator(stem + ".c", {"with_header": True, "casadi_real": "double",
                                         "casadi_int": "long long int"})
     for f in funs:
@@ -383,14 +382,14 @@ def write_sampled(out_dir) -> Path:
 
 def _preset_header(preset: str) -> list[str]:
     from importlib import resources
-    text = resources.files("tpv_sym.presets").joinpath(f"{preset}.toml").read_text()
+    text = resources.files("tpv_sym.params.presets").joinpath(f"{preset}.toml").read_text()
     return [ln.replace("*/", "* /") for ln in text.splitlines() if ln.startswith("#")]
 
 
 def generate(out_dir, preset: str = "section5") -> list[Path]:
     """Write the C sources, headers, tpv_params.h and Makefile into out_dir.  ``preset``
     (default the paper's Section 5 values) sets the values of tpv_par_default and xc(0)."""
-    from .io import atomic_write, check_output_dir
+    from ..files import atomic_write, check_output_dir
     Params.preset(preset)                        # unknown name: ParameterError before writing
     out = check_output_dir(out_dir, "out")
     written = []

@@ -1,0 +1,1 @@
+"""Compiling generated C: the compiler, the checksummed cache, loading (L3)."""

@@ -1,0 +1,1 @@
+"""The controller for flight code: ``Controller`` and the frame conversions (L4)."""

@@ -1,0 +1,389 @@
+"""``tpv_sym.Controller``: the control law as a stateful object for sampled use.
+
+    ctl = Controller(Params.for_vehicle(...), backend="c", sample_rate=500.0)
+    ctl.reset()
+    thrust, torque = ctl.step(t, x, ref)      # every 1/sample_rate seconds
+    ctl.health, ctl.telemetry
+
+Scheme (tpv_sym/model/sampled.py, the one implementation, also exported as
+generated/tpv_sampled.c): at each call the law (9)-(47), (63)-(66) is evaluated
+at (x, xc, ref); the returned command is meant to be held by the caller until
+the next call (zero-order hold); the controller state xc advances by one
+forward-Euler step over Ts = 1/sample_rate, xc <- xc + Ts xc_dot.  The sample
+period is fixed: call ``step`` every Ts seconds (t is recorded, not used to
+change Ts).
+
+Frames: the paper's (gravity along +z, thrust along -body z, quaternion
+(qx, qy, qz, qw) mapping body to inertial vectors as R(Q)^T); tpv_sym.flight.frames
+converts from ENU/FLU and NED/FRD.
+
+Health: ``ctl.health`` is a ``Health(ok, code, reason)`` of the last step (codes
+in layout.HEALTH_CODES: kappa1_zero, kappa2_zero, theta_hat_zero, F_saturation,
+non_finite).  When a step is unhealthy it returns the hold command, thrust =
+g/theta0 and torque = -c2 omega, and leaves xc unchanged, so a caller never
+receives NaN; the first fault is kept in ``ctl.first_fault`` until ``reset()``.
+
+Backends: ``"casadi"`` evaluates the CasADi Function (about 100 us a call);
+``"c"`` calls tpv_sampled_step, compiled from the same generated C into the cache
+directory of tpv_sym.build.compiled (needs gcc).  Both give the same outputs to rounding
+(tested to 1e-12).
+
+Bindings of backend "c" (``ctl.binding``): ``"extension"``, a CPython extension
+(tpv_sym/_sampled_ext.c compiled with generated/tpv_sampled.c at first use, against
+this interpreter's and NumPy's headers): ``ctl.step`` is then one C method that copies
+x and ref, calls the C and keeps the health bookkeeping, because through ctypes the
+foreign call alone costs about 1 us (benchmarks/controller_step.py).  ``"ctypes"``,
+the fallback when the extension cannot be built (no Python.h, e.g. Debian's python3
+without python3-dev), with one warning line.  Choose with ``binding="auto"`` (default:
+the extension, else ctypes), ``"extension"`` (an error if unavailable) or ``"ctypes"``;
+``$TPV_SYM_BINDING`` sets the default.  ``binding`` is ignored by backend "casadi"
+(``ctl.binding == "casadi"``).
+"""
+from __future__ import annotations
+
+import ctypes
+import importlib.machinery
+import importlib.util
+import math
+import os
+import sysconfig
+import tempfile
+from collections import namedtuple
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from ..layout import HEALTH_CODES, NREF, NTELEMETRY, NX, NXC, REF, TELEMETRY, XC
+from ..params.core import ParameterError, Params
+
+Health = namedtuple("Health", "ok code reason")
+
+REASONS = {
+    "ok": "healthy",
+    "kappa1_zero": "kappa1 reached 0 (Phi1 (16) singular)",
+    "kappa2_zero": "kappa2 reached 0 (Phi2 (30) singular)",
+    "theta_hat_zero": "theta_hat reached 0 (T (63) singular)",
+    "F_saturation": "F at its box (9) with w pushing outward: u of (10) escapes",
+    "non_finite": "NaN or inf in the inputs or the law's outputs",
+}
+
+DEFAULT_SAMPLE_RATE = 1000.0   # Hz, as examples/embed_c/sil.c
+BINDINGS = ("auto", "extension", "ctypes")
+_HEALTH = tuple(Health(c == 0, c, name) for c, name in enumerate(HEALTH_CODES))
+
+
+def _resolve_params(params) -> Params:
+    if params is None:
+        return Params()
+    if isinstance(params, Params):
+        return params
+    if isinstance(params, str):
+        if params == "section5":
+            return Params()
+        preset = getattr(Params, "preset", None)
+        if preset is None:
+            raise ParameterError("params", f"unknown preset {params!r} (this version knows only 'section5')")
+        return preset(params)
+    raise ParameterError("params", f"must be a Params or a preset name, got {type(params).__name__}")
+
+
+# ---- inputs ------------------------------------------------------------------
+def _ref_from_dict(ref: dict) -> np.ndarray:
+    out = np.zeros(NREF)
+    for f, n in REF.fields:                              # the yaw fields (psi_d, ...) default to 0
+        if f not in ref and not f.startswith("psi_d"):
+            names = ", ".join(g for g, _ in REF.fields)
+            raise ParameterError("ref", f"the dict has no field {f!r} (layout.REF: {names})")
+        out[REF.slice(f)] = _as_vector(None, ref.get(f, 0.0), None, n, f"ref[{f!r}]")
+    return out
+
+
+def _as_vector(t, value, which, n=None, name=None) -> np.ndarray:
+    """``value`` as a C-contiguous float64 vector: x (which 0, 13 numbers, layout.X) or ref
+    (which 1: 15 numbers, layout.REF, a dict of its fields or a tpv_sym.Reference evaluated
+    at t).  Raises ParameterError (one line) for anything else: the wrong length, a 2-D
+    array, non-numbers.  The one converter of both bindings (the extension calls it for
+    whatever is not already a float64 vector or a list of floats)."""
+    if which is not None:
+        n, name = (NX, "x") if which == 0 else (NREF, "ref")
+    if which == 1 and not isinstance(value, np.ndarray):
+        if hasattr(value, "function"):                   # a tpv_sym.Reference
+            value = np.asarray(value.function(t), dtype=float).ravel()
+        elif isinstance(value, dict):
+            return _ref_from_dict(value)
+    what = f"must be {n} numbers" + (" (layout.X)" if name == "x" else " (layout.REF)" if name == "ref" else "")
+    try:
+        a = np.asarray(value)
+        if a.dtype.kind == "O":                          # float() of each: None or a str is an error, not NaN
+            items = a.ravel().tolist()
+            if any(isinstance(v, (str, bytes)) for v in items):
+                raise TypeError("got a string")
+            a = np.array([float(v) for v in items]).reshape(a.shape)
+        if a.dtype.kind not in "biuf":
+            raise TypeError(f"got dtype {a.dtype}")
+        a = np.ascontiguousarray(a, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError) as e:
+        raise ParameterError(name, f"{what}: {' '.join(str(e).split())}") from None      # one line
+    if n == 1 and a.ndim == 0:
+        a = a.reshape(1)
+    if a.shape != (n,):
+        raise ParameterError(name, f"{what} in a 1-D sequence, got shape {a.shape}")
+    return a
+
+
+# ---- the C library through ctypes (the fallback binding) ----------------------
+# Both bindings' libraries export only their entry points (PyInit__sampled_ext; the generated
+# CASADI_SYMBOL_EXPORT functions, tpv_sampled_step among them): the generated code's helpers
+# (casadi_sq, ...) are then called directly and inlined rather than through the PLT of a
+# -fPIC -shared build, about 190 ns less per step (benchmarks/controller_step.py).
+HIDDEN = ["-fvisibility=hidden"]
+_LIB = None
+
+
+def _c_library():
+    """ctypes handle of tpv_sampled_step, compiled once into the cache (compiled.cache_dir)."""
+    global _LIB
+    if _LIB is None:
+        from ..codegen import export as codegen
+        from ..build.compiled import CFLAGS, BuildError, load_library
+        with tempfile.TemporaryDirectory() as tmp:
+            c_file = codegen.write_sampled(tmp)
+            try:
+                dll, _ = load_library(ctypes.CDLL, c_file, "tpv_sampled",
+                                      CFLAGS + ["-std=c99"] + HIDDEN + ["-DGCC_HASCLASSVISIBILITY"])
+            except BuildError as e:
+                raise ParameterError("backend", f"backend='c' is unavailable: {e}; use backend='casadi'") from None
+        fn = dll.tpv_sampled_step
+        p = ctypes.c_void_p
+        fn.argtypes = [p, p, p, p, ctypes.c_double, p, p, p]
+        fn.restype = ctypes.c_int
+        _LIB = (dll, fn)
+    return _LIB[1]
+
+
+# ---- the CPython extension (the default binding) ------------------------------
+_EXT = None             # the module, or the BuildError that prevented it (not retried in this process)
+_EXT_NAME = "tpv_sym._sampled_ext"
+_EXT_MARK = '#include "tpv_sampled.c"\n'
+
+
+def _python_include() -> str:
+    return sysconfig.get_paths()["include"]
+
+
+def _load_extension(path: str):
+    """Import the compiled extension from ``path`` (the module name matches PyInit__sampled_ext)."""
+    loader = importlib.machinery.ExtensionFileLoader(_EXT_NAME, path)
+    spec = importlib.util.spec_from_file_location(_EXT_NAME, path, loader=loader)
+    module = importlib.util.module_from_spec(spec)
+    loader.exec_module(module)
+    return module
+
+
+def _extension():
+    """tpv_sym._sampled_ext, built once into the cache of tpv_sym.build.compiled: the wrapper
+    with generated/tpv_sampled.c pasted in, against this interpreter's Python.h and
+    NumPy's headers.  Raises compiled.BuildError if it cannot be built or loaded."""
+    global _EXT
+    from ..build.compiled import CFLAGS, BuildError, load_library
+    if _EXT is None:
+        try:
+            include = _python_include()
+            if not Path(include, "Python.h").is_file():
+                raise BuildError(f"Python.h is not in {include} (install the Python headers, e.g. python3-dev)")
+            from ..codegen import export as codegen
+            wrapper = resources.files("tpv_sym.flight").joinpath("_sampled_ext.c").read_text()
+            with tempfile.TemporaryDirectory() as tmp:
+                generated = codegen.write_sampled(tmp).read_text()
+                # the ABI in the source, hence in the cache key (compiled.cached_library)
+                abi = (f"/* built for {sysconfig.get_config_var('EXT_SUFFIX')}, Python {sysconfig.get_python_version()}"
+                       f", NumPy {np.__version__} */\n")
+                c_file = Path(tmp, "tpv_sampled_ext.c")
+                c_file.write_text(abi + wrapper.replace(_EXT_MARK, generated))
+                # no -std=c99 (Python.h needs C11 or GNU C), so no fused multiply-adds either: the same
+                # arithmetic as the ctypes library and a -std=c99 flight build (tested bit for bit)
+                flags = CFLAGS + HIDDEN + ["-ffp-contract=off", "-I", include, "-I", np.get_include()]
+                _EXT, _ = load_library(_load_extension, c_file, "tpv_sampled_ext", flags)
+        except BuildError as e:
+            _EXT = e
+    if isinstance(_EXT, BuildError):
+        raise _EXT
+    return _EXT
+
+
+# ---- the step, per binding: same interface as _sampled_ext.Stepper -------------
+class _PyStepper:
+    """Health bookkeeping of the Python bindings (what the extension's Stepper keeps in C)."""
+
+    def reset(self):
+        self.t, self.steps, self.code, self.fault_code, self.fault_t = None, 0, 0, -1, None
+
+    def _book(self, t, code):
+        self.t = t
+        self.steps += 1
+        self.code = code
+        if code and self.fault_code < 0:
+            self.fault_code, self.fault_t = code, t
+
+    def _fill(self, t, x, ref):
+        if type(x) is np.ndarray and x.shape == (NX,) and x.dtype.kind == "f":
+            self._x[:] = x
+        else:
+            self._x[:] = _as_vector(t, x, 0)
+        if type(ref) is np.ndarray and ref.shape == (NREF,) and ref.dtype.kind == "f":
+            self._ref[:] = ref
+        else:
+            self._ref[:] = _as_vector(t, ref, 1)
+
+
+class _CtypesStepper(_PyStepper):
+    def __init__(self, x, xc, ref, par, tel, Ts):
+        self._fn = _c_library()
+        self._x, self._ref = x, ref
+        self._torque = np.zeros(3)
+        self._thrust = ctypes.c_double(0.0)
+        # the call's arguments as ready ctypes objects: no conversion per call (benchmarks/controller_step.py)
+        ptrs = [a.ctypes.data for a in (x, xc, ref, par)]
+        outs = [ctypes.addressof(self._thrust), self._torque.ctypes.data, tel.ctypes.data]
+        self._cargs = (tuple(ctypes.c_void_p(a) for a in ptrs) + (ctypes.c_double(Ts),)
+                       + tuple(ctypes.c_void_p(a) for a in outs))
+        self.reset()
+
+    def step(self, t, x, ref):
+        self._fill(t, x, ref)
+        code = self._fn(*self._cargs)
+        self._book(t, code)
+        return self._thrust.value, self._torque.copy()
+
+
+class _CasadiStepper(_PyStepper):
+    def __init__(self, x, xc, ref, par, tel, Ts):
+        from ..model.sampled import sampled_step_function
+        self._fun = sampled_step_function()
+        self._x, self._xc, self._ref, self._par, self._tel, self._Ts = x, xc, ref, par, tel, Ts
+        self.reset()
+
+    def step(self, t, x, ref):
+        self._fill(t, x, ref)
+        T, G, xcn, h, tel = self._fun(self._x, self._xc, self._ref, self._par, self._Ts)
+        self._xc[:] = np.asarray(xcn).ravel()
+        self._tel[:] = np.asarray(tel).ravel()
+        self._book(t, int(h))
+        return float(T), np.asarray(G, dtype=float).ravel()
+
+
+def _resolve_binding(binding) -> str:
+    name = "binding"
+    if binding is None:
+        binding, name = os.environ.get("TPV_SYM_BINDING") or "auto", "TPV_SYM_BINDING"
+    if binding not in BINDINGS:
+        raise ParameterError(name, f"must be one of {', '.join(BINDINGS)}, got {binding!r}")
+    return binding
+
+
+def _c_stepper(binding: str, arrays, Ts):
+    """(stepper, binding name) of backend "c" (module docstring)."""
+    from ..build.compiled import BuildError, compiler_available, warn
+    if not compiler_available():
+        raise ParameterError("backend", "backend='c' needs a C compiler (gcc, or $CC); use backend='casadi'")
+    if binding != "ctypes":
+        try:
+            ext = _extension()
+        except BuildError as e:
+            if binding == "extension":
+                raise ParameterError("binding", f"the extension binding is unavailable: {e}") from None
+            warn(f"the extension binding of Controller(backend='c') cannot be built ({e}); "
+                 "using ctypes instead (about 3 us more per step)")
+        else:
+            return ext.Stepper(*arrays, Ts, _as_vector), "extension"
+    return _CtypesStepper(*arrays, Ts), "ctypes"
+
+
+class Controller:
+    """The paper's controller sampled at ``sample_rate`` Hz (module docstring)."""
+
+    def __init__(self, params=None, backend: str = "casadi", sample_rate: float = DEFAULT_SAMPLE_RATE,
+                 binding: str | None = None):
+        self.params = _resolve_params(params).validate()
+        if backend not in ("casadi", "c"):
+            raise ParameterError("backend", f"must be 'casadi' or 'c', got {backend!r}")
+        if isinstance(sample_rate, bool) or not isinstance(sample_rate, (int, float)) \
+                or not math.isfinite(sample_rate) or sample_rate <= 0:
+            raise ParameterError("sample_rate", f"must be a finite number of Hz > 0, got {sample_rate!r}")
+        binding = _resolve_binding(binding)
+        self.backend = backend
+        self.sample_rate = float(sample_rate)
+        self.Ts = 1.0 / self.sample_rate
+        self._par = np.ascontiguousarray(self.params.controller_vector(), dtype=float)
+        self._x = np.zeros(NX)
+        self._xc = np.zeros(NXC)
+        self._ref = np.zeros(NREF)
+        self._tel = np.full(NTELEMETRY, np.nan)
+        arrays = (self._x, self._xc, self._ref, self._par, self._tel)
+        if backend == "c":
+            self._stepper, self.binding = _c_stepper(binding, arrays, self.Ts)
+        else:
+            self._stepper, self.binding = _CasadiStepper(*arrays, self.Ts), "casadi"
+        # ctl.step is the binding's step itself (for the extension, one C method): no Python
+        # frame in between (benchmarks/controller_step.py); Controller.step documents it
+        self.step = self._stepper.step
+        self.reset()
+
+    # ---- state --------------------------------------------------------------
+    def reset(self, xc0=None) -> None:
+        """Restart from xc(0) (the params' initial estimates, or ``xc0``, 9 numbers)."""
+        xc0 = self.params.xc0() if xc0 is None else np.asarray(xc0, dtype=float)
+        if xc0.shape != (NXC,) or not np.all(np.isfinite(xc0)):
+            raise ParameterError("xc0", f"must be {NXC} finite numbers (layout.XC), got shape {xc0.shape}")
+        self._xc[:] = xc0
+        self._tel[:] = np.nan
+        self._stepper.reset()
+
+    @property
+    def health(self) -> Health:
+        """Health(ok, code, reason) of the last step (Health(True, 0, 'ok') after reset)."""
+        return _HEALTH[self._stepper.code]
+
+    @property
+    def first_fault(self):
+        """(t, Health) of the first unhealthy step since reset, or None."""
+        s = self._stepper
+        return None if s.fault_code < 0 else (s.fault_t, _HEALTH[s.fault_code])
+
+    @property
+    def t(self):
+        """t of the last step (None after reset)."""
+        return self._stepper.t
+
+    @property
+    def steps(self) -> int:
+        """Steps since reset."""
+        return self._stepper.steps
+
+    @property
+    def xc(self) -> np.ndarray:
+        """The controller state (layout.XC), a copy."""
+        return self._xc.copy()
+
+    @property
+    def telemetry(self) -> dict:
+        """Signals of the last step, at (x, xc) before the update: layout.TELEMETRY (F, f_d, Q_d,
+        omega_d, s1, s2, w, p_tilde, Q_tilde, Omega, theta_hat, thrust_law, torque_law), and the
+        estimates after the update (kappa1, kappa2, mu1_hat, theta_bar_hat, vartheta1_hat,
+        vartheta2_hat, u), t and health."""
+        d = {f: (v.copy() if v.size > 1 else float(v[0])) for f, v in TELEMETRY.split(self._tel).items()}
+        for f, v in XC.split(self._xc).items():
+            d[f] = v.copy() if v.size > 1 else float(v[0])
+        d["t"] = self.t
+        d["health"] = self.health.reason
+        return d
+
+    # ---- the sampled step ---------------------------------------------------
+    def step(self, t, x, ref):
+        """One sample at time t: x (13, paper frame), ref (15 = p_d, v_d, a_d, j_d, psi_d,
+        psi_d', psi_d''; or a dict of those, the psi_d fields optional, or a tpv_sym.Reference
+        evaluated at t).  Returns (thrust [N], torque[3] [N m], a fresh array).  Bad x or ref
+        (wrong length, 2-D, not numbers) raise ParameterError.  (Each instance binds
+        ``step`` to its binding's step in __init__; this method is the same call.)"""
+        return self._stepper.step(t, x, ref)

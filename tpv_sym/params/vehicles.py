@@ -1,0 +1,252 @@
+"""Parameters for a real vehicle: ``Params.for_vehicle(...)``.
+
+The Section 5 values are for a 0.1 kg body with J ~ 0.2 kg m^2 under a
+continuous-time controller; on a 30 g Crazyflie or a 0.5 kg Hummingbird sampled
+at a few hundred Hz they fly away within seconds.  ``for_vehicle`` derives every
+constant of the law from what a user knows about the vehicle, following the
+structure of the paper's law; each value and its reason is in the returned
+``Params.derivation`` (name -> (value, reason)), printable with
+``print_derivation(p)``.
+
+Derivation (symbols as in the paper; the law itself is unchanged):
+* theta = 1/m lies in [1/(m(1+d)), 1/(m(1-d))] for a mass m(1 +- d).  The
+  projection (6)-(8) is centred there: theta0 = the middle, proj_B = the half
+  width (so |theta - theta0| <= B, Lemma 1), proj_eps = 0.1 B (the projection's
+  transition band: theta_hat stays in [theta0 - B - eps, theta0 + B + eps],
+  p1), theta_bar_hat(0) = 1/m - theta0 (start at the nominal mass).
+* Um (9): the thrust (63) is T = ||F - g z|| / theta_hat, largest at a corner
+  of the box |F_i| <= Um with theta_hat at its lower edge, T <= sqrt(2 Um^2 +
+  (g + Um)^2) / (theta0 - B - eps).  Um is the largest value with that bound
+  <= (1 - MOMENT_RESERVE) max_thrust (the rest is left for the body moments),
+  and at most g/2 (Theorem 1 needs Um < g; g/2 keeps the thrust within 55 deg
+  of vertical).
+* um1 (16): Assumption 2 needs um1 > sup||b||; um1 = 2 sup||b|| (b: the
+  disturbance bound, default 0.05 g, a stand-in for drag, motor lag and the
+  mass error not yet learnt), but at most Um/2, so that Um - um1 is left for
+  the reference's acceleration (Assumption 2: um1 + sup||v_d'|| <= Um).
+* Attitude (43)-(47): the linearised error dynamics of (44) about Q_tilde = 1
+  are 2 J e'' + c2 2 e' + (c1 c2 + kq) e = 0 (e = q_tilde), so with J_ref =
+  max(J1, J2) (the axes that tilt the thrust) and a bandwidth omega_att,
+  c2 = 2 zeta omega_att J_ref (zeta = 1), c1 = omega_att / 2 and kq =
+  2 J_ref omega_att^2 - c1 c2 = J_ref omega_att^2: gains scale with the
+  inertia.  omega_att = min(2 pi f_s / 20 (a zero-order hold at f_s adds a
+  delay Ts/2: 20 samples per radian keep its phase lag under 10 deg at
+  omega_att), 1 / tau_m (the rotors follow their command with the time
+  constant tau_m), 60 rad/s).  The sign term (45) is smoothed at
+  nu_eps = NU_EPS = 0.5 rad/s (inside that layer nu acts as a rate gain
+  vartheta_hat / nu_eps, which must stay near c2 for the sampled loop: with 0.05
+  the Hummingbird's moments chattered on RotorPy's fast-yaw circle once the
+  initial transient had driven vartheta1_hat (46), which never decreases, to
+  0.3-0.4 N m) and its estimates start at 0 and grow slowly
+  (lambda_vartheta1 = 0.1 J_ref omega_att, lambda_vartheta2 = 0.1 J_ref).
+  With ``yaw_axis_gains=True`` (tpv_sym's extension, attitude.py) the body z
+  axis gets the same omega_att and zeta: c2_yaw_ratio = J3/J_ref and
+  c1_yaw_ratio = 2 - J_ref/J3 (so that c1_3 c2_3 + kq = 2 J3 omega_att^2).
+* Translational (12)-(37): the virtual control F is realised through the
+  attitude, so its loops run below omega_att: k3 = omega_att / 2 (s2 -> 0),
+  k1 = min(k3 / 2, Um / (1.5 m/s)) (p_tilde -> 0 on s1 = 0; the term -k1 v_tilde
+  of f_d (15) is not saturated, and the cap keeps it inside the box up to a
+  velocity error of 1.5 m/s), k2 = Um / 8 (the saturated part of f_d).  The
+  boundary layers of Phi1 (16) and Phi2 (30) have linear gains um1/(kappa1
+  sigma1) and um2/(kappa2 sigma2) inside; with kappa(0) = 1 they are set to
+  omega_att and omega_att / 2: sigma1 = um1 / omega_att, sigma2 = 2 um2(0) / omega_att,
+  um2(0) = epsilon = um1, mu1_hat(0) = 0.  The adaptive layers shrink as kappa
+  decays.  kappa1, kappa2 only ever decrease, (17), (31), and stay positive
+  only while the integrals of ||tanh s1||, ||s2|| stay bounded (61)-(62),
+  which a sampled vehicle with rotor lag does not give (s1, s2 never settle
+  at exactly 0; on RotorPy's Crazyflie circle kappa1^2 fell linearly, at a
+  rate that would reach 0 after about 100 min): when a kappa reaches 0, Phi
+  is singular and the Controller reports kappa1_zero / kappa2_zero.  So
+  lambda1, lambda2 come from the vehicle's ``endurance`` E (default 1 h):
+  the worst-case rate of (17) is |kappa1'| <= lambda1 um1 sigma1, and
+  lambda1 = 1/(2 E um1 sigma1) keeps kappa1 >= 1/2 for E seconds whatever
+  s1 does; likewise |kappa2'| <= lambda2 um2 sigma2 with lambda2 =
+  1/(2 E (2 epsilon) sigma2), while um2 = mu1_hat + epsilon <= 2 epsilon.
+  (The first rule, kappa halved in 100 s under the looser bound lambda1 um1,
+  gave lifetimes of 47 min for the Crazyflie's kappa1 in the worst case.)
+  lambda_mu1 = 0.05 so mu1_hat grows slowly.  The Euler update of xc is
+  stable when (k3 + um2/(kappa2 sigma2)) Ts < 1/2, which is checked.
+  These ratios (K3_RATIO, K1_RATIO, K2_RATIO, PHI1_RATIO, PHI2_RATIO, V_ERR,
+  MOTOR_LAG_FACTOR) were chosen once on RotorPy's two vehicles (README,
+  "Flying it"): with omega_att <= 2/tau_m the Crazyflie flew away
+  (F_saturation), and without the cap on k1 the Hummingbird did (k1 = 15);
+  with the cap at Um/(1 m/s) the Hummingbird's circle start (at rest while
+  v_d(0) = 0.94 m/s) reached |F_i| = 0.95 Um, with Um/(1.5 m/s) 0.66 Um.
+* lambda_theta (38): near hover the mass estimate is the law's integral
+  action on s1.  Linearised about theta_hat = theta = 1/m, R = I: with
+  delta = theta_hat - theta, the vertical acceleration error is g delta/theta
+  and delta' = lambda_theta Upsilon = -lambda_theta m g s1_z, so
+  e = g delta/theta obeys e' = -K_I s1_z with K_I = lambda_theta m^2 g^2,
+  while f_d (15) acts on s1 with the linear gain K_P = k2 + um1/(kappa1
+  sigma1) (at s1 = 0, kappa1 = 1).  s1' = -K_P s1 + e has the slow pole
+  K_I/K_P, the rate at which a thrust offset (a mass error, or theta_hat
+  pushed off 1/m by a transient) leaves p_tilde: it is set to k1/5, five times
+  slower than the p_tilde loop on s1 = 0: lambda_theta = K_P k1/(5 m^2 g^2).
+  (The first rule, theta_hat crossing its interval in 2 s, lambda_theta =
+  B/(m g), gave K_I/K_P = 0.03/s on the Hummingbird: its hover offset from the
+  transient decayed over tens of seconds; 2.2 mm RMS after 5 s against 0.03
+  mm now.  About ten times k1/5, K_I/K_P = 3/s, made the Crazyflie's hover
+  oscillate, 63 mm RMS.)  Capped so that one
+  forward-Euler step at Ts, at most lambda_theta Ts sqrt(3) T_worst, cannot take
+  theta_hat more than halfway from the band's lower edge to 0 (not active on
+  RotorPy's vehicles; 9.7 times the rule sent the Hummingbird's theta_hat to 0
+  within 0.03 s).
+"""
+from __future__ import annotations
+
+import math
+
+from .core import ParameterError, Params
+
+MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
+ENDURANCE = 3600.0            # s, the default flight time over which kappa1, kappa2 stay >= 1/2
+# Ratios of the translational loops to omega_att (module docstring)
+K3_RATIO, K1_RATIO, PHI1_RATIO, PHI2_RATIO = 1 / 2, 1 / 2, 1.0, 1 / 2
+K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
+V_ERR = 1.5                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
+NU_EPS = 0.5                  # rad/s, the layer of the sign term (45) (0.05 chattered: module docstring)
+THETA_RATE_DIVISOR = 5.0      # the pole of the theta_hat integral action at k1 / 5 (module docstring)
+MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
+
+
+def _positive(name, v):
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+        raise ParameterError(name, f"must be a finite number > 0, got {v!r}")
+    return float(v)
+
+
+def for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
+                disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False,
+                endurance: float = ENDURANCE) -> Params:
+    """Params for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
+    0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
+    controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
+    ``disturbance_bound`` [m/s^2] on the unmodelled acceleration b(t) (default 0.05 g).
+    ``endurance`` [s] is the flight time over which the adaptive layers kappa1, kappa2 (17), (31),
+    which only decrease, are kept >= 1/2 in the worst case (default 1 h).
+    ``yaw_axis_gains=True`` turns on tpv_sym's per-axis extension of (43)-(44) (attitude.py) with
+    the yaw gains derived from J3 (module docstring); False keeps the paper's scalar gains.  Returns
+    Params with ``.derivation`` = {name: (value, reason)} (module docstring)."""
+    m = _positive("mass", mass)
+    g = _positive("g", g)
+    d = mass_uncertainty
+    if isinstance(d, bool) or not isinstance(d, (int, float)) or not math.isfinite(d) or not 0 <= d < 0.5:
+        raise ParameterError("mass_uncertainty", f"must be a fraction in [0, 0.5), got {d!r}")
+    try:
+        J = tuple(_positive("J", float(j)) for j in J)
+    except TypeError:
+        raise ParameterError("J", f"must be 3 numbers (diagonal inertia, kg m^2), got {J!r}") from None
+    if len(J) != 3:
+        raise ParameterError("J", f"must be 3 numbers (diagonal inertia, kg m^2), got {len(J)}")
+    Tmax = _positive("max_thrust", max_thrust)
+    fs = _positive("sample_rate", sample_rate)
+    tau = None if motor_time_constant is None else float(motor_time_constant)
+    if tau is not None and not (math.isfinite(tau) and tau >= 0):
+        raise ParameterError("motor_time_constant", f"must be a finite number >= 0 (s), got {motor_time_constant!r}")
+    E = _positive("endurance", endurance)
+    b = 0.05 * g if disturbance_bound is None else float(disturbance_bound)
+    if not (math.isfinite(b) and b >= 0):
+        raise ParameterError("disturbance_bound", f"must be a finite number >= 0 (m/s^2), got {disturbance_bound!r}")
+    D = {}
+
+    def put(name, value, reason):
+        D[name] = (float(value), reason)
+        return float(value)
+
+    # -- mass estimate and projection (6)-(8), (38)
+    th_lo, th_hi = 1 / (m * (1 + d)), 1 / (m * (1 - d))
+    theta0 = put("theta0", (th_lo + th_hi) / 2, f"centre of 1/m over m in [{m * (1 - d):.4g}, {m * (1 + d):.4g}] kg")
+    B = put("proj_B", max((th_hi - th_lo) / 2, 0.01 * theta0),
+            "half width of that interval (at least 1 % of theta0), so |1/m - theta0| <= B (Lemma 1)")
+    eps = put("proj_eps", 0.1 * B, "transition band of the projection, 0.1 B: theta_hat stays within B + eps (p1)")
+    put("theta_bar_hat0", 1 / m - theta0, "theta_hat(0) = 1/m of the nominal mass")
+    put("proj_delta", 0.1 * g, "smoothing of (8), a tenth of the scale theta T ~ g of theta_hat Upsilon")
+    th_min = theta0 - B - eps
+    # -- saturation Um of F (9): thrust at the worst corner of the box within (1 - reserve) Tmax
+    c = (1 - MOMENT_RESERVE) * Tmax * th_min
+    if c <= g:
+        raise ParameterError("max_thrust", f"{Tmax:.4g} N cannot hold the heaviest mass {m * (1 + d):.4g} kg with "
+                             f"{MOMENT_RESERVE:.0%} left for moments: need max_thrust > "
+                             f"{g / ((1 - MOMENT_RESERVE) * th_min):.4g} N")
+    um_thrust = (-2 * g + math.sqrt(4 * g * g - 12 * (g * g - c * c))) / 6
+    Um = put("Um", min(um_thrust, g / 2),
+             f"largest box with sqrt(2 Um^2 + (g + Um)^2)/theta_hat_min <= {1 - MOMENT_RESERVE:.0%} of max_thrust "
+             f"({um_thrust:.4g}), at most g/2")
+    um1 = 2 * b if b > 0 else 0.1 * Um
+    um1 = put("um1", min(um1, Um / 2), f"2 sup||b|| = {2 * b:.4g} (Assumption 2 needs > {b:.4g}), at most Um/2; "
+              f"leaves Um - um1 for the reference's acceleration")
+    if not um1 > b:
+        raise ParameterError("disturbance_bound", f"sup||b|| = {b:.4g} m/s^2 needs um1 > sup||b|| but um1 <= Um/2 = "
+                             f"{Um / 2:.4g} for this thrust (Assumption 2)")
+    put("max_reference_acceleration", Um - um1, "Assumption 2: sup||v_d'|| <= Um - um1 (not a law parameter)")
+    # -- attitude (43)-(47)
+    Jr = max(J[0], J[1])
+    limits = {"sample rate (2 pi f_s / 20)": 2 * math.pi * fs / 20, "cap": 60.0}
+    if tau:
+        limits[f"motor lag ({MOTOR_LAG_FACTOR:g} / tau_m)"] = MOTOR_LAG_FACTOR / tau
+    why = min(limits, key=limits.get)
+    w_att = put("omega_att", limits[why], f"attitude bandwidth, limited by the {why} (not a law parameter)")
+    put("c2", 2 * w_att * Jr, "2 zeta omega_att J_ref, zeta = 1, J_ref = max(J1, J2)")
+    put("c1", w_att / 2, "omega_att / 2: q_tilde decays at omega_att/4 on Omega = 0")
+    put("kq", Jr * w_att ** 2, "2 J_ref omega_att^2 - c1 c2 (linearised (44))")
+    if yaw_axis_gains:
+        # the body z axis with the same omega_att, zeta = 1 as the tilt axes: c2_3 = 2 omega_att J3,
+        # c1_3 c2_3 + kq = 2 J3 omega_att^2 (kq stays scalar), so c1_3 = omega_att (1 - J_ref / (2 J3))
+        put("c2_yaw_ratio", J[2] / Jr, "extension (yaw_axis_gains): c2 on body z = 2 zeta omega_att J3, ratio J3/J_ref")
+        r1 = 2 - Jr / J[2]
+        put("c1_yaw_ratio", max(r1, 0.1), "extension (yaw_axis_gains): c1 on body z = omega_att (1 - J_ref/(2 J3)) "
+            "so that c1_3 c2_3 + kq = 2 J3 omega_att^2, ratio 2 - J_ref/J3" + ("" if r1 >= 0.1 else
+                                                                          " (floored at 0.1: J3 < J_ref/1.9)"))
+    put("nu_eps", NU_EPS, f"smoothing of the sign term (45) for a sampled law, {NU_EPS:g} rad/s: its rate gain "
+        "vartheta_hat/nu_eps stays near c2 as vartheta_hat grows (46)-(47)")
+    put("lambda_vartheta1", 0.1 * Jr * w_att, "slow growth of vartheta1_hat (46), scaled by the inertia")
+    put("lambda_vartheta2", 0.1 * Jr, "slow growth of vartheta2_hat (47), scaled by the inertia")
+    put("vartheta1_hat0", 0.0, "no torque disturbance assumed at the start")
+    put("vartheta2_hat0", 0.0, "no torque disturbance assumed at the start")
+    # -- translational (12)-(37)
+    k3 = put("k3", K3_RATIO * w_att, f"s2 -> 0 at {K3_RATIO:.3g} omega_att, slower than the attitude")
+    k1 = min(K1_RATIO * k3, Um / V_ERR)
+    put("k1", k1, f"p_tilde -> 0 on s1 = 0 at min({K1_RATIO:.3g} k3, Um/({V_ERR:g} m/s)): slower than s2, and "
+        f"-k1 v_tilde of (15) fills the box only at a velocity error of {V_ERR:g} m/s")
+    k2 = put("k2", K2_RATIO * Um, f"the saturated term of f_d (15) uses {K2_RATIO:.3g} of the box")
+    put("kappa1_0", 1.0, "kappa1(0) = 1; sigma1 sets the layer")
+    put("kappa2_0", 1.0, "kappa2(0) = 1; sigma2 sets the layer")
+    sigma1 = put("sigma1", um1 / (PHI1_RATIO * w_att),
+        f"Phi1 (16) gain um1/(kappa1 sigma1) = {PHI1_RATIO:.3g} omega_att inside its layer")
+    eps2 = put("epsilon", um1, "um2(0) = epsilon = um1: Phi2 as strong as Phi1")
+    put("mu1_hat0", 0.0, "mu1_hat(0) = 0, um2 = mu1_hat + epsilon")
+    sigma2 = put("sigma2", eps2 / (PHI2_RATIO * w_att),
+                 f"Phi2 (30) gain um2/(kappa2 sigma2) = {PHI2_RATIO:.3g} omega_att inside its layer")
+    put("lambda1", 0.5 / (E * um1 * sigma1),
+        f"kappa1 >= 1/2 for the endurance {E:g} s in the worst case |kappa1'| <= lambda1 um1 sigma1 (17)")
+    put("lambda_mu1", 0.05, "slow growth of mu1_hat (37)")
+    put("lambda2", 0.5 / (E * 2 * eps2 * sigma2),
+        f"kappa2 >= 1/2 for {E:g} s in the worst case |kappa2'| <= lambda2 um2 sigma2 (31) while um2 <= 2 epsilon")
+    K_P = k2 + um1 / sigma1          # d(-f_d)/ds1 at s1 = 0, kappa1 = 1 (15)-(16)
+    lam = K_P * k1 / (THETA_RATE_DIVISOR * m * m * g * g)
+    # one forward-Euler step of (38) moves theta_hat by at most lambda_theta Ts sqrt(3) T_worst
+    # (|Upsilon| <= T ||tanh s1||); keep that below half the distance from the band's edge to 0
+    T_worst = math.sqrt(2 * Um ** 2 + (g + Um) ** 2) / th_min
+    lam_step = th_min / (2 * math.sqrt(3) * T_worst / fs)
+    put("lambda_theta", min(lam, lam_step),
+        f"integral action of (38) near hover: its pole K_I/K_P = k1/{THETA_RATE_DIVISOR:g} "
+        f"(K_I = lambda_theta m^2 g^2, K_P = k2 + um1/sigma1 = {K_P:.4g})"
+        + ("" if lam <= lam_step else f", capped at {lam_step:.4g} so that one Euler step of (38) cannot "
+           "take theta_hat halfway from its band to 0"))
+    stiff = (k3 + eps2 / sigma2) / fs
+    if stiff >= 0.5:
+        raise ParameterError("sample_rate", f"{fs:g} Hz is too slow for the translational loops: "
+                             f"(k3 + um2/(kappa2 sigma2)) Ts = {stiff:.3g} >= 0.5 (forward Euler of xc)")
+    law = {k: v for k, (v, _) in D.items() if k not in ("omega_att", "max_reference_acceleration")}
+    p = Params(g=g, m=m, J=J, **law).validate()
+    p.derivation = D
+    return p
+
+
+def print_derivation(p: Params) -> str:
+    """The derivation of Params.for_vehicle as text, one line per value."""
+    D = getattr(p, "derivation", None)
+    if not D:
+        return "(not from Params.for_vehicle)"
+    w = max(map(len, D))
+    return "\n".join(f"{k:<{w}}  {v:<12.6g} {why}" for k, (v, why) in D.items())

@@ -1,0 +1,1 @@
+"""Simulation of the closed loop: ``simulate()`` and its backends, results, replay (L4)."""

@@ -1,0 +1,87 @@
+"""Exact replay of an earlier run from its params.json (issue #12, item 1).
+
+``replay(path)`` reads ``path`` (a run folder holding params.json, or the file itself),
+and calls ``simulate`` with everything the file records: the parameters, x(0) (by its
+seed when it had one, checked against the recorded x(0)), the horizon, the output
+step, the disturbance scale, the CVODES tolerances, chunk length and step limit, and
+the right-hand side used (compiled C or the SX virtual machine).  The same inputs on
+the same machine and CasADi give a bit-identical trajectory (tests/test_replay.py).
+
+Runs with a user-supplied reference or disturbance cannot be replayed from the file
+(a CasADi expression of time is not recorded); they are refused with one line.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..params.core import ParameterError, Params
+
+SETTINGS = ("dt", "rtol", "atol", "chunk", "max_num_steps", "dist_scale")
+
+
+def params_file(path) -> Path:
+    """The params.json of ``path`` (a run folder or the file itself)."""
+    p = Path(path)
+    if p.is_dir():
+        p = p / "params.json"
+    if not p.is_file():
+        raise ParameterError("replay", f"no params.json at {str(path)!r} (give a run folder or its params.json)")
+    return p
+
+
+def load(path) -> dict:
+    """The keyword arguments of ``simulate`` that repeat the run recorded at ``path``."""
+    p = params_file(path)
+    try:
+        doc = json.loads(p.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ParameterError("replay", f"{p}: not a readable params.json ({e})") from None
+    missing = [k for k in ("params", "x0", "t_final", "settings") if k not in (doc if isinstance(doc, dict) else {})]
+    if missing:
+        raise ParameterError("replay", f"{p}: not the params.json of a run (missing {', '.join(missing)})")
+    settings = doc["settings"]
+    if settings.get("scenario", "section5") != "section5":
+        raise ParameterError("replay", f"{p}: the run used a custom reference or disturbance, which params.json "
+                             "does not record; call simulate() with them and these settings")
+    absent = [k for k in SETTINGS if k not in settings]
+    if absent:
+        raise ParameterError("replay", f"{p}: settings lack {', '.join(absent)}")
+    kw = {k: settings[k] for k in SETTINGS}
+    kw["dist_scale"] = float(kw["dist_scale"])
+    kw["max_num_steps"] = int(kw["max_num_steps"])
+    if "compiled" in settings:
+        kw["compiled"] = bool(settings["compiled"])
+    if settings.get("native") is False:          # a CasADi-path run stays on that path
+        kw["native"] = False
+    if settings.get("sample_rate") is not None:  # a sampled-data run (simulate(sample_rate=...))
+        kw["sample_rate"] = float(settings["sample_rate"])
+        kw["substeps"] = int(settings.get("substeps", 1))
+    kw["params"] = Params.from_dict(doc["params"])
+    kw["t_final"] = doc["t_final"]
+    x0 = np.asarray(doc["x0"], dtype=float)
+    seed = doc.get("seed")
+    if seed is not None:
+        from .run import initial_state
+        if not np.array_equal(initial_state(seed), x0):
+            raise ParameterError("replay", f"{p}: x0 is not the draw of seed {seed}")
+        kw["seed"] = seed
+    else:
+        kw["x0"], kw["seed"] = x0, None
+    return kw
+
+
+def replay(path, **overrides):
+    """Repeat the run recorded in ``path`` (a run folder or its params.json) exactly;
+    ``overrides`` (e.g. progress=True) are passed on to ``simulate``."""
+    from .run import simulate
+
+    return simulate(**{**load(path), **overrides})
+
+
+def recorded_trajectory(path) -> dict | None:
+    """The trajectory record (file, rows, sha256) of the params.json at ``path``, if any."""
+    doc = json.loads(params_file(path).read_text())
+    return doc.get("trajectory")
