@@ -8,7 +8,8 @@ from .params.assumptions import assumption2_bounds
 from .model.closed_loop import controller_function, plant_function, closed_loop_function
 from .flight.controller import Controller
 from .model.disturbances import Disturbance
-from .params.core import ParameterError, Params
+from .errors import ParameterError
+from .params.core import Params
 from .model.reference import Reference, helix
 from .sim.replay import replay
 from .sim.run import DEFAULT_SEED, SimulationResult, initial_state, simulate

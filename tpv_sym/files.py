@@ -27,6 +27,7 @@ and SHA-256); a folder without it holds an unfinished run.
 from __future__ import annotations
 
 import contextlib
+import csv
 import hashlib
 import json
 import os
@@ -38,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from .layout import CSV_COLUMNS
-from .params.core import ParameterError
+from .errors import ParameterError
 
 
 def _umask() -> int:
@@ -280,3 +281,9 @@ def write_params(result, path, trajectory=None) -> Path:
                              "sha256": sha256_file(trajectory)}
     atomic_write(path, json.dumps(doc, indent=2) + "\n")
     return path
+
+
+def read_runs(path) -> list[dict]:
+    """The rows of a batch study's runs.csv, as dicts of strings."""
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))

@@ -26,11 +26,9 @@ import signal
 import threading
 import time
 
+from .errors import Terminated
+
 EXIT_SIGINT, EXIT_SIGTERM = 128 + signal.SIGINT, 128 + signal.SIGTERM   # 130, 143
-
-
-class Terminated(KeyboardInterrupt):
-    """Raised by the SIGTERM handler."""
 
 
 _received: list[int] = []

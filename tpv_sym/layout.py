@@ -110,3 +110,17 @@ NTELEMETRY = TELEMETRY.size
 # applies is reported).  0 is healthy; any other code means the law has left the
 # domain of Theorem 1 and the step returned the hold command (sampled.py).
 HEALTH_CODES = ("ok", "kappa1_zero", "kappa2_zero", "theta_hat_zero", "F_saturation", "non_finite")
+
+# The closed loop's runtime parameter vector p, one packing for every backend and the
+# verifier: the controller's par, the true plant's plant_par and the disturbance gain.
+LOOP_PAR = Layout("p", (("par", NPAR), ("plant_par", NPLANT_PAR), ("dist_scale", 1)))
+NLOOP_PAR = LOOP_PAR.size
+
+
+def pack_loop(*, par, plant_par, dist_scale) -> list:
+    """p = [par, plant_par, dist_scale] (LOOP_PAR) as a list of floats, by keyword so that
+    no caller can swap the blocks."""
+    out = [float(v) for v in par] + [float(v) for v in plant_par] + [float(dist_scale)]
+    if len(out) != NLOOP_PAR:
+        raise ValueError(f"p needs {NPAR} + {NPLANT_PAR} + 1 = {NLOOP_PAR} entries, got {len(out)}")
+    return out

@@ -26,7 +26,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from .files import save_figure  # noqa: E402
+from .errors import ParameterError  # noqa: E402
+from .files import read_runs, save_figure  # noqa: E402
 
 FORMATS = ("png", "pdf", "svg")
 DPI = 200
@@ -215,7 +216,6 @@ def make_figures(result, only=None) -> dict:
 
 def check_figure_options(fmt, dpi):
     """Raise ParameterError for a figure format or resolution that cannot be written."""
-    from .params.core import ParameterError
     if fmt not in FORMATS:
         raise ParameterError("format", f"must be one of {', '.join(FORMATS)}, got {fmt!r}")
     if isinstance(dpi, bool) or not isinstance(dpi, (int, float)) or not np.isfinite(dpi) or not 10 <= dpi <= 2400:
@@ -316,7 +316,6 @@ def make_study_figures(rows, study=None) -> dict:
 def write_study_figures(runs_csv, out_dir, study=None, fmt: str = "png", dpi: float = DPI) -> list[Path]:
     """Region of attraction (||p~(0)|| against ||v~(0)||, and against the initial rotation)
     and the histogram of convergence times of a batch study."""
-    from .studies.batch import read_runs
 
     check_figure_options(fmt, dpi)
     return _save_all(make_study_figures(read_runs(runs_csv), study), out_dir, fmt, dpi)
@@ -344,7 +343,6 @@ def _roa_points(rows, P):
 def write_roa_comparison(runs_csvs, titles, params, path) -> Path:
     """Region-of-attraction figures of montecarlo side by side (one column per parameter set,
     the same draws): outcome against (||p~(0)||, ||v~(0)||) and against the initial rotation."""
-    from .studies.batch import read_runs
     fig, axes = plt.subplots(2, len(runs_csvs), figsize=(5.5 * len(runs_csvs), 8.5), squeeze=False)
     for j, (csv_path, title, P) in enumerate(zip(runs_csvs, titles, params)):
         rows = read_runs(csv_path)

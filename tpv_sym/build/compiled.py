@@ -26,6 +26,7 @@ from __future__ import annotations
 import hashlib
 import os
 import platform
+import re
 import shutil
 import subprocess
 import sys
@@ -35,11 +36,9 @@ from pathlib import Path
 
 import casadi as ca
 
+from ..errors import BuildError
+
 CFLAGS = ["-O2", "-fPIC", "-shared"]
-
-
-class BuildError(RuntimeError):
-    """The cache cannot provide a library: no compiler, compiler failure, unwritable cache."""
 
 
 def compiler() -> str:
@@ -193,3 +192,18 @@ def compiled_dae(dae: dict) -> tuple[ca.Function, dict]:
             warn(f"{e}; running the closed loop on the CasADi SX virtual machine instead (slower)")
             return dae, {"source": "sx", "build_s": time.perf_counter() - t0, "fallback": str(e)}
     return ext, {"source": how, "build_s": time.perf_counter() - t0}
+
+
+def inline_headers(sources: list[str], folder: Path) -> str:
+    """The sources as one translation unit, each local ``#include "name.h"`` of folder
+    replaced by the header's text the first time (so the unit, hence its cache key, does
+    not depend on where the temporary folder was)."""
+    seen: set = set()
+
+    def repl(m):
+        name = m.group(1)
+        if name in seen or not (folder / name).is_file():
+            return "" if name in seen else m.group(0)
+        seen.add(name)
+        return (folder / name).read_text()
+    return "\n".join(re.sub(r'^#include "([^"/]+\.h)"[^\n]*$', repl, s, flags=re.M) for s in sources)

@@ -8,7 +8,8 @@ import sys
 import traceback
 from pathlib import Path
 
-from ..params.core import ParameterError, Params
+from ..errors import ParameterError
+from ..params.core import Params
 
 VERIFY_SAMPLES = 1000
 # measured: 10^4 samples took 25 s and 94 MB of peak RSS against 3 s and 58 MB for 10^3

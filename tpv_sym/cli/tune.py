@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from ..params.core import ParameterError
+from ..errors import ParameterError
 
 _D = None
 

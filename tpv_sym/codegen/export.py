@@ -33,7 +33,7 @@ from ..model.closed_loop import controller_function, plant_function, signals_fun
 from ..layout import CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, NTELEMETRY, NX, NXC, PLANT_PAR, TELEMETRY, XC
 from ..model.sampled import SAT_TOL, sampled_step_function
 from ..params.core import Params
-from ..sim.run import DEFAULT_SEED, initial_state
+from ..scenario import DEFAULT_SEED, initial_state
 
 REGENERATE = "tpv-sym codegen --out generated"
 

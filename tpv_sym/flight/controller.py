@@ -55,7 +55,8 @@ from pathlib import Path
 import numpy as np
 
 from ..layout import HEALTH_CODES, NREF, NTELEMETRY, NX, NXC, REF, TELEMETRY, XC
-from ..params.core import ParameterError, Params
+from ..errors import ParameterError
+from ..params.core import Params
 
 Health = namedtuple("Health", "ok code reason")
 

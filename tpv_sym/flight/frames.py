@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..layout import NX, X
 
 M_ENU_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
@@ -98,7 +99,6 @@ def _world(world):
     try:
         return WORLDS[world]
     except KeyError:
-        from ..params.core import ParameterError
         raise ParameterError("world", f"must be one of {sorted(WORLDS)}, got {world!r}") from None
 
 

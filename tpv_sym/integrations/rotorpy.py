@@ -44,7 +44,8 @@ from ..flight import frames
 from ..model.allocation import prioritized_allocation  # noqa: F401 (part of this module's API)
 from ..flight.controller import Controller
 from ..layout import HEALTH_CODES, TELEMETRY
-from ..params.core import ParameterError, Params
+from ..errors import ParameterError
+from ..params.core import Params
 
 
 def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: float = 0.2, **kw) -> Params:

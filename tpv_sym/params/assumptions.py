@@ -26,7 +26,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .core import ParameterError
+from ..errors import ParameterError
+from ..model import disturbances, reference as ref_mod
+
+__all__ = ["Assumption2Bounds", "assumption2_bounds", "check_assumption2", "check_mass_interval", "WINDOW"]
 
 WINDOW = 1000.0         # s: sampled every STEP whatever the horizon
 STEP = 1e-2             # s
@@ -59,7 +62,6 @@ def assumption2_bounds(reference=None, disturbance=None, horizon: float = WINDOW
     >>> [round(v, 4) for v in b.um1_interval(9.5)]         # Assumption 2: um1 in (0.2599, 9.2974]
     [0.2599, 9.2974]
     """
-    from ..model import disturbances, reference as ref_mod
     reference = reference or ref_mod.helix()
     disturbance = disturbance or disturbances.section5()
     if isinstance(horizon, bool) or not isinstance(horizon, (int, float)) or not math.isfinite(horizon) \

@@ -25,15 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..layout import CONTROLLER_PARAMS, NPAR, NPLANT_PAR, NXC, PLANT_PAR, XC
+from . import vehicles
+from .assumptions import check_assumption2, check_mass_interval
 
-
-class ParameterError(ValueError):
-    """A parameter violates a condition of the paper; ``.parameter`` names it."""
-
-    def __init__(self, parameter: str, message: str):
-        self.parameter = parameter
-        super().__init__(f"{parameter}: {message}")
+__all__ = ["Params", "ParameterError", "POSITIVE"]
 
 
 # Gains and constants the paper requires strictly positive (Theorem 1, (6)-(8), (17), (31), (44)-(47)).
@@ -221,11 +218,13 @@ class Params:
     def for_vehicle(cls, mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
                     disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False,
                     endurance: float = 3600.0) -> "Params":
-        """Parameters derived for a real vehicle (tpv_sym/vehicles.py); ``.derivation`` holds every
-        derived value with its reason."""
-        from .vehicles import for_vehicle
-        return for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant,
-                           disturbance_bound, g, yaw_axis_gains, endurance)
+        """Parameters derived for a real vehicle (tpv_sym/params/vehicles.py); ``.derivation`` holds
+        every derived value with its reason."""
+        fields, derivation = vehicles.derive(mass, mass_uncertainty, J, max_thrust, sample_rate,
+                                             motor_time_constant, disturbance_bound, g, yaw_axis_gains, endurance)
+        p = cls(**fields).validate()
+        p.derivation = derivation
+        return p
 
     # ---- validation -------------------------------------------------------
     def validate(self, plant_mass: float | None = None, reference=None, disturbance=None,
@@ -282,7 +281,6 @@ class Params:
         for name in ("mu1_hat0", "vartheta1_hat0", "vartheta2_hat0"):
             if getattr(self, name) < 0:
                 raise ParameterError(name, f"estimates of positive bounds must start >= 0, got {getattr(self, name)}")
-        from .assumptions import check_assumption2, check_mass_interval
         check_mass_interval(self)
         if plant_mass is not None:
             check_mass_interval(self, plant_mass)

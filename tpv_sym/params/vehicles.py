@@ -96,7 +96,9 @@ from __future__ import annotations
 
 import math
 
-from .core import ParameterError, Params
+from ..errors import ParameterError
+
+__all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS"]
 
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
 ENDURANCE = 3600.0            # s, the default flight time over which kappa1, kappa2 stay >= 1/2
@@ -115,10 +117,10 @@ def _positive(name, v):
     return float(v)
 
 
-def for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
-                disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False,
-                endurance: float = ENDURANCE) -> Params:
-    """Params for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
+def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
+             disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False,
+             endurance: float = ENDURANCE) -> tuple[dict, dict]:
+    """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
     ``disturbance_bound`` [m/s^2] on the unmodelled acceleration b(t) (default 0.05 g).
@@ -126,7 +128,7 @@ def for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_c
     which only decrease, are kept >= 1/2 in the worst case (default 1 h).
     ``yaw_axis_gains=True`` turns on tpv_sym's per-axis extension of (43)-(44) (attitude.py) with
     the yaw gains derived from J3 (module docstring); False keeps the paper's scalar gains.  Returns
-    Params with ``.derivation`` = {name: (value, reason)} (module docstring)."""
+    (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
     m = _positive("mass", mass)
     g = _positive("g", g)
     d = mass_uncertainty
@@ -238,12 +240,10 @@ def for_vehicle(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_c
         raise ParameterError("sample_rate", f"{fs:g} Hz is too slow for the translational loops: "
                              f"(k3 + um2/(kappa2 sigma2)) Ts = {stiff:.3g} >= 0.5 (forward Euler of xc)")
     law = {k: v for k, (v, _) in D.items() if k not in ("omega_att", "max_reference_acceleration")}
-    p = Params(g=g, m=m, J=J, **law).validate()
-    p.derivation = D
-    return p
+    return {"g": g, "m": m, "J": J, **law}, D
 
 
-def print_derivation(p: Params) -> str:
+def print_derivation(p) -> str:
     """The derivation of Params.for_vehicle as text, one line per value."""
     D = getattr(p, "derivation", None)
     if not D:

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import re
 import os
 import tempfile
 import time
@@ -36,9 +35,11 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..model.closed_loop import SIGNALS, closed_loop_expressions, signals_function
-from ..build.compiled import BuildError, compiler, compiler_available, load_library
-from ..layout import NPAR, NPLANT_PAR, NREF, NX, NXC, XC
+from ..model.closed_loop import SIGNALS
+from ..model.loop import loop_functions, signal_blocks
+from ..errors import NativeUnavailable
+from ..build.compiled import BuildError, compiler, compiler_available, inline_headers, load_library
+from ..layout import NX, NXC, XC
 
 CFLAGS = ["-O2", "-fPIC", "-shared"]
 LIBS = ["-lsundials_cvodes", "-lsundials_nvecserial", "-lsundials_sunmatrixdense", "-lm"]
@@ -59,29 +60,6 @@ CV_FLAGS = {-1: "CV_TOO_MUCH_WORK", -2: "CV_TOO_MUCH_ACC", -3: "CV_ERR_FAILURE",
 _unavailable: str | None = None      # why the native path cannot be built in this process, once known
 
 
-def _sig_layout() -> tuple[list[tuple[str, int]], int]:
-    """(name, size) of the blocks of tpv_nat_sig's output: the reference, then SIGNALS."""
-    f = signals_function()
-    blocks = [("ref", NREF)] + [(n, f.numel_out(i)) for i, n in enumerate(SIGNALS)]
-    return blocks, sum(n for _, n in blocks)
-
-
-def _functions(reference, disturbance) -> list[ca.Function]:
-    """rhs(t, z, p), its dense state Jacobian and the signals, p = [par, plant_par, dist_scale]."""
-    t = ca.SX.sym("t")
-    z = ca.SX.sym("z", NX + NXC)
-    p = ca.SX.sym("p", NPAR + NPLANT_PAR + 1)
-    par, pp, k = p[:NPAR], p[NPAR:NPAR + NPLANT_PAR], p[-1]
-    x_dot, xc_dot = closed_loop_expressions(t, z[:NX], z[NX:], par, pp, reference, disturbance, k)
-    ode = ca.vertcat(x_dot, xc_dot)
-    ref = reference.function(t)
-    sig = signals_function()(z[:NX], z[NX:], ref, par)
-    opts = {"cse": True}
-    return [ca.Function("tpv_nat_rhs", [t, z, p], [ode], opts),
-            ca.Function("tpv_nat_jac", [t, z, p], [ca.densify(ca.jacobian(ode, z))], opts),
-            ca.Function("tpv_nat_sig", [t, z, p], [ca.vertcat(ref, *[ca.vec(s) for s in sig])], opts)]
-
-
 def _sundials_flags() -> tuple[list[str], list[str], str]:
     """Include and link flags, and the SUNDIALS version string (for the cache key)."""
     root = os.environ.get("SUNDIALS_DIR")
@@ -96,32 +74,13 @@ def _sundials_flags() -> tuple[list[str], list[str], str]:
     return inc, lib, version
 
 
-def inline_headers(sources: list[str], folder: Path) -> str:
-    """The sources as one translation unit, each local ``#include "name.h"`` of folder
-    replaced by the header's text the first time (so the unit, hence its cache key, does
-    not depend on where the temporary folder was)."""
-    seen: set = set()
-
-    def repl(m):
-        name = m.group(1)
-        if name in seen or not (folder / name).is_file():
-            return "" if name in seen else m.group(0)
-        seen.add(name)
-        return (folder / name).read_text()
-    return "\n".join(re.sub(r'^#include "([^"/]+\.h)"[^\n]*$', repl, s, flags=re.M) for s in sources)
-
-
-class NativeUnavailable(RuntimeError):
-    """The native path cannot be built here (no compiler, no SUNDIALS, or switched off)."""
-
-
 class NativeSimulator:
     """The compiled driver for one (reference, disturbance): ``run`` integrates one horizon."""
 
     def __init__(self, reference, disturbance):
         t0 = time.perf_counter()
-        self.blocks, self.ns = _sig_layout()
-        funs = _functions(reference, disturbance)
+        self.blocks, self.ns = signal_blocks()
+        funs = loop_functions(reference, disturbance)
         inc, lib, version = _sundials_flags()
         with tempfile.TemporaryDirectory() as tmp:
             cg = ca.CodeGenerator("tpv_nat_fun.c", {"with_header": True})

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..params.core import ParameterError, Params
+from ..errors import ParameterError
+from ..params.core import Params
 
 SETTINGS = ("dt", "rtol", "atol", "chunk", "max_num_steps", "dist_scale")
 

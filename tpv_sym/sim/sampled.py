@@ -34,9 +34,12 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..build.compiled import BuildError, compiler_available, load_library
+from ..build.compiled import BuildError, compiler_available, inline_headers, load_library
+from ..codegen import export as codegen
+from ..model.loop import loop_functions, signal_blocks
+from ..model.plant import plant_rhs
 from ..layout import NPAR, NPLANT_PAR, NREF, NX, NXC
-from ..params.core import ParameterError
+from ..errors import ParameterError
 
 CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99"]
 DRIVER = Path(__file__).with_name("sampled_driver.c")
@@ -57,8 +60,6 @@ _unavailable: str | None = None
 
 
 def _functions(reference, disturbance):
-    from .native import _functions as native_functions
-    from ..model.plant import plant_rhs
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", NX)
     T = ca.SX.sym("T")
@@ -71,17 +72,15 @@ def _functions(reference, disturbance):
     return [ca.Function("tpv_sd_plant", [x, T, G, dist, pk], [xd], opts),
             ca.Function("tpv_sd_dist", [t, pk], [pk[-1] * disturbance.function(t)], opts),
             ca.Function("tpv_sd_ref", [t], [reference.function(t)], opts),
-            native_functions(reference, disturbance)[2]]
+            loop_functions(reference, disturbance)[2]]
 
 
 class SampledLibrary:
     """The compiled sampled-data driver for one (reference, disturbance)."""
 
     def __init__(self, reference, disturbance):
-        from ..codegen import export as codegen
-        from .native import _sig_layout, inline_headers
         t0 = time.perf_counter()
-        self.blocks, self.ns = _sig_layout()
+        self.blocks, self.ns = signal_blocks()
         with tempfile.TemporaryDirectory() as tmp:
             tmp = Path(tmp)
             codegen.write_sampled(tmp)
@@ -177,11 +176,10 @@ def _python_run(params, reference, disturbance, z0, n_samples, Ts, out_every, su
     """The same scheme on CasADi Functions, without a compiler (slow: for the fallback only)."""
     from .. import interrupt
     from ..model.closed_loop import plant_function
-    from .native import _functions as native_functions
     from ..model.sampled import sampled_step_function
     step = sampled_step_function()
     plant = plant_function()
-    sig = native_functions(reference, disturbance)[2]
+    sig = loop_functions(reference, disturbance)[2]
     par, pp = params.controller_vector(), params.plant_vector()
     p = np.concatenate([par, pp, [dist_scale]])
     x, xc = z0[:NX].copy(), z0[NX:].copy()
@@ -241,11 +239,10 @@ def simulate_sampled(params, reference, disturbance, x0, dt, t_final, sample_rat
         how = lib.source if fresh else "in-process"
         build_s = lib.build_s if fresh else 0.0
     else:
-        from .native import _sig_layout
         code, Z, S, k_fail, interrupted = _python_run(params, reference, disturbance, z0, n_samples, Ts,
                                                       out_every, substeps, dist_scale)
         offsets, o = {}, 0
-        for name, n in _sig_layout()[0]:
+        for name, n in signal_blocks()[0]:
             offsets[name] = (o, n)
             o += n
         how, build_s = "sx", 0.0

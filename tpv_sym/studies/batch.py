@@ -27,8 +27,9 @@ from pathlib import Path
 import numpy as np
 
 from .. import progress as progress_mod
-from ..files import atomic_open
-from ..params.core import ParameterError, Params
+from ..files import atomic_open, read_runs  # noqa: F401  (read_runs: also importable from here)
+from ..errors import ParameterError
+from ..params.core import Params
 
 ROW_FIELDS = ["index", "seed", "p0x", "p0y", "p0z", "v0x", "v0y", "v0z", "q0x", "q0y", "q0z", "q0w",
               "status", "reason", "t_fail", "t_conv", "final_error", "max_F_over_Um", "min_kappa1",
@@ -392,8 +393,3 @@ def _cost_by_status(rows) -> dict:
         out[status] = {"runs": len(w), "total_s": float(sum(w)), "mean_s": float(sum(w) / len(w)),
                        "median_s": float(w[len(w) // 2] if len(w) % 2 else (w[len(w) // 2 - 1] + w[len(w) // 2]) / 2)}
     return out
-
-
-def read_runs(path) -> list[dict]:
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))

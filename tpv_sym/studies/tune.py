@@ -45,7 +45,8 @@ import numpy as np
 
 from .. import interrupt
 from .batch import Study, close_executor, make_executor, run_one, run_study
-from ..params.core import ParameterError, Params
+from ..errors import ParameterError
+from ..params.core import Params
 
 # name -> (low, high, log): the default search space.  Bounds: wide enough to contain the
 # paper's value and an order of magnitude around the parameters that decide saturation
@@ -387,7 +388,7 @@ def validate_one(cfg: TuneConfig, name: str, P: Params, wide: bool, executor, pr
 
 
 def _validated(folder, summary, study) -> dict:
-    from .batch import read_runs
+    from ..files import read_runs
     rows = read_runs(folder / "runs.csv")
     for r in rows:
         for k in ("t_conv", "max_T", "max_Gamma", "max_F_over_Um"):

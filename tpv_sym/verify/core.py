@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from .. import interrupt
+from ..errors import ParameterError
 from ..model.closed_loop import controller_expressions
 from ..layout import NPAR, NREF, NX, NXC, PAR, REF, X, XC
 from ..params.core import Params
@@ -187,7 +188,6 @@ def _interval():
     try:
         from . import interval
     except ImportError as exc:   # pragma: no cover - mpmath is in the test extra
-        from ..params.core import ParameterError
         raise ParameterError("method", f"the interval method and the 113-bit re-evaluation need mpmath "
                              f"(pip install 'tpv_sym[proof]'): {exc}") from None
     return interval
@@ -203,7 +203,6 @@ class Checker:
 
     def __init__(self, ctx: Context, sampler: Sampler, method: str = "sample", budget: float = 30.0):
         if method not in METHODS:
-            from ..params.core import ParameterError
             raise ParameterError("method", f"must be one of {', '.join(METHODS)}, got {method!r}")
         self.ctx, self.sampler, self.method, self.budget = ctx, sampler, method, budget
         self.sample = method in ("sample", "both")

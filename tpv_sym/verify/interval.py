@@ -39,17 +39,10 @@ import numpy as np
 from mpmath import iv, mp
 
 from .. import interrupt
+from ..errors import DomainError, UnsupportedOp
 
 MP_PREC = 113          # bits of the high-precision (mp) evaluation of identities
 IV_PREC = 53           # bits of the interval endpoints (mpmath.iv, outward rounding)
-
-
-class UnsupportedOp(ValueError):
-    """An instruction whose interval rule is not implemented."""
-
-
-class DomainError(ArithmeticError):
-    """An operation's argument leaves its domain on (part of) a box, e.g. sqrt of [-1, 2]."""
 
 
 _OPNAME = {getattr(ca, k): k[3:] for k in dir(ca) if k.startswith("OP_")}
