@@ -4,9 +4,9 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
-from mpmath import iv
 
 from tpv_sym.verify import interval
+from tpv_sym.verify.enclosure import Interval
 from tpv_sym.verify.interval import Program, UnsupportedOp, prove
 
 
@@ -57,7 +57,7 @@ def test_enclosures_contain_the_float_values():
     for _ in range(30):
         lo = rng.uniform(-1, 1, 2)
         hi = lo + rng.uniform(0, 0.5, 2)
-        enc = prog.interval([[iv.mpf([lo[0], hi[0]]), iv.mpf([lo[1], hi[1]])]])[0]
+        enc = prog.interval([[Interval(lo[0], hi[0]), Interval(lo[1], hi[1])]])[0]
         for _ in range(5):
             p = lo + (hi - lo) * rng.uniform(size=2)
             v = np.array(f(p)).ravel()

@@ -339,11 +339,11 @@ VERIFY_PROOF = textwrap.dedent("""
     from tpv_sym import interrupt, verify
     from tpv_sym.verify import interval
     real, calls = interval.Program.interval, []
-    def counted(self, inputs):
+    def counted(self, inputs, **kw):
         calls.append(1)
         if len(calls) == 20:
             signal.raise_signal(signal.SIGINT)
-        return real(self, inputs)
+        return real(self, inputs, **kw)
     interval.Program.interval = counted
     verify.GROUPS = (verify.bounds,)
     interrupt.install()

@@ -155,9 +155,13 @@ def markdown(entries, samples: int, seed: int, method: str = "sample", budget: f
            "113-bit mpmath numbers at the sampled points where the float residual is worst (fallback, stated as "
            "such: evidence at points, not a proof); misprints are confirmed both ways the same way.",
            "- `interval-proof`: an inequality on an explicit box of a few variables, decided by interval arithmetic "
-           "(mpmath.iv, outward rounding) over CasADi's instruction list with branch-and-bound "
-           "(`tpv_sym/verify/interval.py`): `proved on <box>` with the depth reached, the boxes and the worst upper "
-           "bound, or `counterexample at <point>` re-checked in floating point.",
+           "over CasADi's instruction list with branch-and-bound (`tpv_sym/verify/interval.py`): every operation "
+           "computed with python-flint's arb (proven error bounds) and rounded outward to doubles "
+           "(`tpv_sym/verify/enclosure.py`), the mean-value form used only on boxes where no jump (sign, "
+           "comparison, if_else condition) switches; `proved on <box>` with the depth reached, the boxes and the "
+           "worst upper bound, or `counterexample at <point>` re-checked in floating point. A proved box with a "
+           "sampled violation that a 300-bit enclosure at the point does not show to be rounding stops the run "
+           "(a fault of the verifier, never a verdict).",
            "- `sampled-identity`, `sampled-inequality`: floating point at random points of the domain Theorem 1 "
            "assumes (`tpv_sym/verify/core.py`, `Sampler`), differentiated exactly along the closed-loop vector "
            "field (reference, disturbances, m and J free); used where a claim lives on the whole closed-loop state "

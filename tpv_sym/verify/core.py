@@ -184,11 +184,12 @@ def _structurally_zero(expr) -> bool:
 
 
 def _interval():
-    """tpv_sym.verify.interval, which needs mpmath (the `proof` extra)."""
+    """tpv_sym.verify.interval, which needs mpmath and python-flint (the `proof` extra)."""
     try:
         from . import interval
     except ImportError as exc:   # pragma: no cover - mpmath is in the test extra
-        raise ParameterError("method", f"the interval method and the 113-bit re-evaluation need mpmath "
+        raise ParameterError("method", "the interval method and the 113-bit re-evaluation need mpmath and "
+                             f"python-flint "
                              f"(pip install 'tpv_sym[proof]'): {exc}") from None
     return interval
 
@@ -368,6 +369,8 @@ class Checker:
                               max_boxes=max_boxes, max_depth=max_depth)
         cd = cert.to_dict()
         n_s = self.sampler.n if self.sample else 0
+        if cert.status == "proved" and status_s == "violated":
+            note = f"{note} {self._rounding_only(eq, g, x, wit, tol)}"
         if cert.status == "proved":
             return Entry(eq, claim, "interval-proof", "holds", res, n_s, f"{note} {cert.summary()}.".strip(),
                          certificate=cd)
@@ -380,6 +383,23 @@ class Checker:
                          f"{note} Interval method: {cert.summary()}.".strip(), certificate=cd, witness=wit)
         return Entry(eq, claim, "none", "not checkable", res, 0, f"{note} Interval method: {cert.summary()}.".strip(),
                      certificate=cd)
+
+    @staticmethod
+    def _rounding_only(eq, g, x, wit, tol):
+        """A proved box with a sampled float violation: consistent only if the violation is float
+        rounding, i.e. the rigorous enclosure of g at that very point is <= tol.  Anything else
+        is a fault of the verifier (interval.Inconsistent), never silently overridden."""
+        interval = _interval()
+        p = [float(v) for v in wit["point"].values()]
+        enc = interval.Program(ca.Function("g", [x], [g])).ball([p])[0]
+        ub = max(float(v.upper()) if v.is_finite() else float("inf") for v in enc)   # float(): nearest double
+        if any(not (v.is_finite() and v.upper() <= tol) for v in enc):
+            raise interval.Inconsistent(f"({eq}): the interval prover proved the box, but at the sampled point "
+                                        f"{wit['point']} g = {wit['g']:.6g} in floating point, and its rigorous "
+                                        f"enclosure there (300-bit arb) reaches {ub:.6g}, not <= tol {tol:g}: "
+                                        "not rounding")
+        return (f"The sampled float excess g = {wit['g']:.3g} at {wit['point']} is rounding: the rigorous "
+                f"300-bit enclosure there is <= tol {tol:g}.")
 
     def statement(self, eq, claim, status, note, method="argument", witness=None):
         """An entry decided by a stated argument (or not checkable, with the reason)."""

@@ -6,20 +6,25 @@ variables is decided by:
 
 * **Evaluation** of the CasADi Function's instruction list (``f.instruction_id(k)``,
   ``instruction_input``, ``instruction_output``, ``instruction_constant``), one
-  instruction at a time, with mpmath's interval type ``mpmath.iv`` (53-bit
-  endpoints, every elementary operation rounded outward by mpmath, so each
-  enclosure contains the exact real result).  Operations ``mpmath.iv`` lacks
-  (tanh, cosh, sinh) are built from its ``exp`` at the interval's endpoints,
-  using their monotonicity (cosh: minimum 1 inside an interval containing 0);
-  fmax/fmin/sign/comparisons/if_else are exact on endpoints.  An opcode not in
-  ``IV_OPS`` is refused with ``UnsupportedOp`` (never guessed).
-* **Enclosures**: the natural extension, intersected with the mean-value
-  (centered) form ``g(m) + J(X) (X - m)``, ``J`` the exact Jacobian by CasADi AD.
+  instruction at a time, on rigorous intervals (``enclosure.Interval``: double endpoints,
+  every operation computed with python-flint's arb, whose error bounds are proven, and
+  rounded outward, so each enclosure contains the exact real result of the instruction
+  list on every point of the box; see enclosure.py for each function's rule).
+  fmax/fmin/fabs/sign/comparisons/if_else are exact on endpoints.  An opcode not in
+  ``IV_OPS`` is refused with ``UnsupportedOp`` (never guessed).  What is proved is the
+  claim about the real-number function the instruction list denotes (CasADi's float
+  constants taken exactly), not about its floating-point evaluation.
+* **Enclosures**: the natural extension, intersected with the mean-value (centered) form
+  ``g(m) + J(X) (X - m)``, ``J`` the Jacobian by CasADi AD, only on boxes where ``g`` is
+  smooth: every jump op it depends on (sign, comparisons, logical ops, the condition of
+  if_else: ``JUMP_OPS``) is constant on the box.  Across a jump the AD Jacobian is 0 and
+  the centered form would not enclose ``g``; continuous kinks (fabs, fmax, fmin) are
+  fine (their AD derivative's enclosure contains the one-sided derivatives).
 * **Branch and bound**: a box is proved when every component's upper bound is
   <= tol; otherwise its midpoint is tested (a point whose interval lower bound
   exceeds tol is a rigorous counterexample; it is re-checked in floating point
-  with the plain CasADi Function) and the box is bisected along its widest
-  dimension (relative to the initial box), down to ``max_depth`` levels or until
+  with the plain CasADi Function) and the box is bisected where the Jacobian says the
+  enclosure is widest (else along its widest dimension relative to the initial box), down to ``max_depth`` levels or until
   the time budget is spent ("undecided", with the worst bound left).
   Boxes inside an ``exclude`` box are skipped and the certificate lists them.
 
@@ -36,113 +41,50 @@ from dataclasses import asdict, dataclass, field
 
 import casadi as ca
 import numpy as np
-from mpmath import iv, mp
+from mpmath import mp
 
 from .. import interrupt
 from ..errors import DomainError, UnsupportedOp
+from . import enclosure as E
 
 MP_PREC = 113          # bits of the high-precision (mp) evaluation of identities
-IV_PREC = 53           # bits of the interval endpoints (mpmath.iv, outward rounding)
+
+
+class Inconsistent(RuntimeError):
+    """A box proved while a point of it violates the claim: a fault of the verifier, never a verdict."""
 
 
 _OPNAME = {getattr(ca, k): k[3:] for k in dir(ca) if k.startswith("OP_")}
 
 
-# ---- interval rules -------------------------------------------------------------------
+# ---- interval rules (enclosure.py) ---------------------------------------------------------
 def _I(lo, hi=None):
-    return iv.mpf([lo, lo if hi is None else hi])
-
-
-def _mono(fn, up=True):
-    """Extension of a monotone function from point evaluations at the two endpoints."""
-    def rule(x):
-        a, b = fn(x.a), fn(x.b)
-        return iv.mpf([a.a, b.b]) if up else iv.mpf([b.a, a.b])
-    return rule
-
-
-def _tanh_pt(x):
-    e = iv.exp(2 * x)
-    return 1 - 2 / (e + 1)
-
-
-def _cosh(x):
-    a = (iv.exp(x.a) + iv.exp(-x.a)) / 2
-    b = (iv.exp(x.b) + iv.exp(-x.b)) / 2
-    hi = max(a.b, b.b)
-    lo = _I(1).a if (x.a <= 0 <= x.b) else min(a.a, b.a)
-    return iv.mpf([lo, hi])
-
-
-def _sqrt(x):
-    if x.a < 0:
-        raise DomainError("sqrt of an interval reaching below 0")
-    return iv.sqrt(x)
-
-
-def _log(x):
-    if x.a <= 0:
-        raise DomainError("log of an interval reaching 0")
-    return iv.log(x)
-
-
-def _div(x, y):
-    if y.a <= 0 <= y.b:
-        raise DomainError("division by an interval containing 0")
-    return x / y
-
-
-def _pow(x, y):
-    if y.a == y.b and y.a == int(y.a):
-        return x ** int(y.a)
-    if x.a < 0 or (x.a == 0 and not y.a > 0):
-        raise DomainError("pow with a non-integer exponent of an interval reaching below 0")
-    return x ** y          # mpmath.iv power, outward rounded
-
-
-def _fmax(x, y):
-    return iv.mpf([max(x.a, y.a), max(x.b, y.b)])
-
-
-def _fmin(x, y):
-    return iv.mpf([min(x.a, y.a), min(x.b, y.b)])
+    return E.Interval(lo, hi)
 
 
 def _bool(true, false):
     if true:
-        return _I(1)
+        return _I(1.0)
     if false:
-        return _I(0)
-    return _I(0, 1)
+        return _I(0.0)
+    return _I(0.0, 1.0)
 
 
 def _if_else_zero(c, x):
     if c.a == 0 and c.b == 0:
-        return _I(0)
+        return _I(0.0)
     if c.a > 0 or c.b < 0:
         return x
-    return iv.mpf([min(x.a, 0), max(x.b, 0)])
-
-
-def _atan2(y, x):
-    if x.a <= 0 and y.a <= 0 <= y.b:
-        raise DomainError("atan2 on a box touching its branch cut (x <= 0, y = 0)")
-    return iv.atan2(y, x)
-
-
-def _sign(x):
-    lo = -1 if x.a < 0 else (0 if x.a == 0 else 1)
-    hi = 1 if x.b > 0 else (0 if x.b == 0 else -1)
-    return _I(lo, hi)
+    return _I(min(x.a, 0.0), max(x.b, 0.0))
 
 
 IV_OPS = {
     ca.OP_ADD: lambda x, y: x + y, ca.OP_SUB: lambda x, y: x - y, ca.OP_MUL: lambda x, y: x * y,
-    ca.OP_DIV: _div, ca.OP_NEG: lambda x: -x, ca.OP_SQ: lambda x: x ** 2, ca.OP_TWICE: lambda x: 2 * x,
-    ca.OP_INV: lambda x: _div(_I(1), x), ca.OP_SQRT: _sqrt, ca.OP_EXP: iv.exp, ca.OP_LOG: _log,
-    ca.OP_TANH: _mono(_tanh_pt), ca.OP_SINH: _mono(lambda t: (iv.exp(t) - iv.exp(-t)) / 2),
-    ca.OP_COSH: _cosh, ca.OP_SIN: iv.sin, ca.OP_COS: iv.cos, ca.OP_FABS: abs,
-    ca.OP_POW: _pow, ca.OP_CONSTPOW: _pow, ca.OP_FMAX: _fmax, ca.OP_FMIN: _fmin, ca.OP_SIGN: _sign,
+    ca.OP_DIV: lambda x, y: x / y, ca.OP_NEG: lambda x: -x, ca.OP_SQ: lambda x: x ** 2,
+    ca.OP_TWICE: lambda x: x + x, ca.OP_INV: lambda x: _I(1.0) / x, ca.OP_SQRT: E.sqrt, ca.OP_EXP: E.exp,
+    ca.OP_LOG: E.log, ca.OP_TANH: E.tanh, ca.OP_SINH: E.sinh, ca.OP_COSH: E.cosh, ca.OP_SIN: E.sin,
+    ca.OP_COS: E.cos, ca.OP_FABS: abs, ca.OP_POW: E.pow, ca.OP_CONSTPOW: E.pow, ca.OP_FMAX: E.fmax,
+    ca.OP_FMIN: E.fmin, ca.OP_SIGN: E.sign,
     ca.OP_LT: lambda x, y: _bool(x.b < y.a, x.a >= y.b), ca.OP_LE: lambda x, y: _bool(x.b <= y.a, x.a > y.b),
     ca.OP_EQ: lambda x, y: _bool(x.a == x.b == y.a == y.b, x.b < y.a or y.b < x.a),
     ca.OP_NE: lambda x, y: _bool(x.b < y.a or y.b < x.a, x.a == x.b == y.a == y.b),
@@ -152,8 +94,54 @@ IV_OPS = {
     ca.OP_OR: lambda x, y: _bool((x.a > 0 or x.b < 0) or (y.a > 0 or y.b < 0),
                                  (x.a == x.b == 0) and (y.a == y.b == 0)),
     ca.OP_IF_ELSE_ZERO: _if_else_zero, ca.OP_ASSIGN: lambda x: x,
-    ca.OP_ATAN2: lambda y, x: _atan2(y, x),
+    ca.OP_ATAN2: E.atan2,
 }
+
+# Operations with jumps: the AD Jacobian is 0 across them, so the mean-value form is valid on a
+# box only where each of them is decided (constant) on the box (Program.interval, ``smooth``).
+JUMP_OPS = frozenset({ca.OP_SIGN, ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE, ca.OP_NOT, ca.OP_AND, ca.OP_OR,
+                      ca.OP_IF_ELSE_ZERO})
+
+
+def _decided(op, args, out):
+    """Whether a jump op is constant on the box: its condition excludes 0 or is exactly 0."""
+    if op == ca.OP_IF_ELSE_ZERO:
+        c = args[0]
+        return c.a > 0 or c.b < 0 or (c.a == 0 and c.b == 0)
+    return out.a == out.b
+
+
+# ---- ball rules: a point evaluation at high precision (Program.ball) ------------------------------
+def _b_bool(true, false):
+    from flint import arb
+    return arb(1) if true else arb(0) if false else arb(0.5, 0.5)
+
+
+def _b_if_else_zero(c, x):
+    from flint import arb
+    if c > 0 or c < 0:
+        return x
+    if c.is_zero():
+        return arb(0)
+    return arb.union(x, arb(0))
+
+
+def _ball_ops():
+    from flint import arb
+    return {
+        ca.OP_ADD: lambda x, y: x + y, ca.OP_SUB: lambda x, y: x - y, ca.OP_MUL: lambda x, y: x * y,
+        ca.OP_DIV: lambda x, y: x / y, ca.OP_NEG: lambda x: -x, ca.OP_SQ: lambda x: x * x,
+        ca.OP_TWICE: lambda x: 2 * x, ca.OP_INV: lambda x: 1 / x, ca.OP_SQRT: arb.sqrt, ca.OP_EXP: arb.exp,
+        ca.OP_LOG: arb.log, ca.OP_TANH: arb.tanh, ca.OP_SINH: arb.sinh, ca.OP_COSH: arb.cosh, ca.OP_SIN: arb.sin,
+        ca.OP_COS: arb.cos, ca.OP_FABS: abs, ca.OP_POW: lambda x, y: x ** y, ca.OP_CONSTPOW: lambda x, y: x ** y,
+        ca.OP_FMAX: arb.max, ca.OP_FMIN: arb.min, ca.OP_SIGN: arb.sgn,
+        ca.OP_LT: lambda x, y: _b_bool(x < y, x >= y), ca.OP_LE: lambda x, y: _b_bool(x <= y, x > y),
+        ca.OP_EQ: lambda x, y: _b_bool(x == y, x != y), ca.OP_NE: lambda x, y: _b_bool(x != y, x == y),
+        ca.OP_NOT: lambda x: _b_bool(x.is_zero(), x > 0 or x < 0),
+        ca.OP_AND: lambda x, y: _b_bool((x > 0 or x < 0) and (y > 0 or y < 0), x.is_zero() or y.is_zero()),
+        ca.OP_OR: lambda x, y: _b_bool((x > 0 or x < 0) or (y > 0 or y < 0), x.is_zero() and y.is_zero()),
+        ca.OP_IF_ELSE_ZERO: _b_if_else_zero, ca.OP_ASSIGN: lambda x: x, ca.OP_ATAN2: arb.atan2,
+    }
 
 
 def _mp_bool(v):
@@ -196,11 +184,13 @@ class Program:
             else:
                 raise UnsupportedOp(f"{self.name}: opcode {_OPNAME.get(op, op)} has no interval rule; "
                                     "add one to tpv_sym/verify/interval.py (IV_OPS and MP_OPS)")
+        self.feeds_first = self._feeds_first()
 
-    def _run(self, inputs, ops, const):
+    def _run(self, inputs, ops, const, track=False):
         w = [None] * self.sz_w
         out = [[None] * n for n in self.n_out]
-        for op, o, i, c in self.code:
+        smooth = True
+        for k, (op, o, i, c) in enumerate(self.code):
             if op == ca.OP_CONST:
                 w[o] = const(c)
             elif op == ca.OP_INPUT:
@@ -208,17 +198,47 @@ class Program:
             elif op == ca.OP_OUTPUT:
                 out[o[0]][o[1]] = w[i[0]]
             else:
-                w[o] = ops[op](*[w[j] for j in i])
+                args = [w[j] for j in i]
+                w[o] = ops[op](*args)
+                if track and smooth and op in JUMP_OPS and k in self.feeds_first and not _decided(op, args, w[o]):
+                    smooth = False
         zero = const(0.0)
-        return [[zero if v is None else v for v in col] for col in out]
+        res = [[zero if v is None else v for v in col] for col in out]
+        return (res, smooth) if track else res
 
-    def interval(self, inputs):
-        """inputs: one list of iv.mpf per Function input (dense); returns one list per output."""
-        old, iv.prec = iv.prec, IV_PREC
-        try:
-            return self._run(inputs, IV_OPS, lambda c: iv.mpf(c))
-        finally:
-            iv.prec = old
+    def _feeds_first(self):
+        """Indices of the instructions the first output depends on (backward liveness; CasADi
+        reuses work-vector slots, so a slot is live only until the instruction that writes it)."""
+        live, marked = set(), set()
+        for k in range(len(self.code) - 1, -1, -1):
+            op, o, i, _ = self.code[k]
+            if op == ca.OP_OUTPUT:
+                if o[0] == 0:
+                    live.add(i[0])
+            elif op in (ca.OP_CONST, ca.OP_INPUT):
+                live.discard(o if op == ca.OP_CONST else o[0])
+            elif o in live:
+                marked.add(k)
+                live.discard(o)
+                live.update(i)
+        return marked
+
+    def interval(self, inputs, smooth=False, prec=E.PREC):
+        """inputs: one list of enclosure.Interval per Function input (dense); returns one list of
+        Intervals per output (each containing the exact real results, enclosure.py).  With
+        ``smooth``, returns (outputs, s): s is True when every jump op (JUMP_OPS) that the first
+        output depends on is constant on the box, so that output is smooth there."""
+        with E.workprec(prec):
+            return self._run(inputs, IV_OPS, lambda c: E.Interval(c), track=smooth)
+
+    def ball(self, inputs, prec=300):
+        """inputs: float columns, taken exactly; returns arb balls (python-flint) at ``prec`` bits:
+        a rigorous enclosure of the exact value at the point, without rounding to doubles between
+        the instructions (a comparison arb cannot decide gives the ball [0, 1])."""
+        from flint import arb
+        with E.workprec(prec):
+            cols = [[arb(float(v)) for v in col] for col in inputs]
+            return self._run(cols, _ball_ops(), arb)
 
     def mp(self, inputs, prec=MP_PREC, prep=None):
         """inputs: float columns, converted exactly; ``prep`` may then adjust the mp columns
@@ -307,7 +327,7 @@ def prove(g, variables, box, *, tol=0.0, exclude=(), max_depth=40, budget=20.0, 
     cert = Certificate("undecided", dict(zip(names, [list(b) for b in box])), tol, excluded=exclude)
     f_num = ca.Function("g", [x], [g])
     prog_g = Program(ca.Function("g", [x], [g]))
-    prog_gj = Program(ca.Function("gj", [x], [g, ca.densify(ca.jacobian(g, x))]))
+    prog_j = Program(ca.Function("j", [x], [ca.densify(ca.jacobian(g, x))]))
     n, m = x.numel(), g.numel()
     width0 = [max(hi - lo, 1e-300) for lo, hi in box]
 
@@ -364,19 +384,15 @@ def prove(g, variables, box, *, tol=0.0, exclude=(), max_depth=40, budget=20.0, 
         if inside_excluded(b):
             continue
         cert.boxes += 1
-        X = [iv.mpf([lo, hi]) for lo, hi in b]
+        X = [_I(lo, hi) for lo, hi in b]
         score = [(hi - lo) / w0 for (lo, hi), w0 in zip(b, width0)]
         mid = [(lo + hi) / 2 for lo, hi in b]
         try:
-            G, Jx = prog_gj.interval([X])
+            G, smooth = prog_g.interval([X], smooth=True)
+            G = G[0]
         except DomainError:
-            G = Jx = None
-        if G is None:
-            try:
-                G = prog_g.interval([X])[0]
-            except DomainError:
-                G = None
-        ub_j = [float(v.b) for v in G] if G is not None else [math.inf] * m
+            G, smooth = None, False
+        ub_j = [v.b for v in G] if G is not None else [math.inf] * m
         Gm = None
         if max(ub_j) > tol:
             try:
@@ -387,15 +403,18 @@ def prove(g, variables, box, *, tol=0.0, exclude=(), max_depth=40, budget=20.0, 
             fv = np.array(f_num(mid)).ravel()          # rigorous at the point; re-checked in float
             if np.any(fv > tol):
                 return found(mid, float(np.max(fv)))
-        if max(ub_j) > tol and Jx is not None and Gm is not None:
-            try:   # mean-value form g(m) + J(X) (X - m), intersected with the natural one
+        # The mean-value form g(m) + J(X) (X - m), intersected with the natural one, only where g is
+        # smooth on X: every jump op g depends on is constant on X (the AD Jacobian is 0 across a jump).
+        if max(ub_j) > tol and smooth and Gm is not None:
+            try:
+                Jx = prog_j.interval([X])[0]
                 for j in range(m):
                     cen = Gm[j]
                     for i in range(n):
                         cen = cen + Jx[j + i * m] * (X[i] - _I(mid[i]))
-                    ub_j[j] = min(ub_j[j], float(cen.b))
+                    ub_j[j] = min(ub_j[j], cen.b)
                 jmax = int(np.argmax(ub_j))
-                sc = [float(abs(Jx[jmax + i * m]).b) * (b[i][1] - b[i][0]) for i in range(n)]
+                sc = [abs(Jx[jmax + i * m]).b * (b[i][1] - b[i][0]) for i in range(n)]
                 if all(math.isfinite(v) for v in sc) and max(sc) > 0:
                     score = sc
             except DomainError:
@@ -412,6 +431,11 @@ def prove(g, variables, box, *, tol=0.0, exclude=(), max_depth=40, budget=20.0, 
         i = max(range(n), key=lambda k: score[k] if b[k][1] > b[k][0] else -1.0)
         lo, hi = b[i]
         c = (lo + hi) / 2
+        if not lo < c < hi:          # a point (or the doubles run out): nothing left to bisect
+            cert.reason = (f"undecided at a point: upper bound {ub:.3g} > tol and lower bound <= tol "
+                           "(the margin is below the enclosure's rounding)")
+            cert.point = dict(zip(names, [list(bb) for bb in b]))
+            break
         for part in ((c, hi), (lo, c)):
             nb = list(b)
             nb[i] = part
