@@ -185,7 +185,7 @@ def cmd_simulate(args) -> int:
 def cmd_codegen(args) -> int:
     from ..codegen.export import generate
 
-    paths = generate(args.out, preset=args.preset)
+    paths = generate(args.out, preset=args.preset, real=args.real)
     for p in paths:
         print(f"wrote {p}")
     return 0
@@ -357,6 +357,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_simulate)
     c = sub.add_parser("codegen", help="write the C99 controller, plant, reference and parameters")
     c.add_argument("--out", default="generated", help="output directory (default ./generated)")
+    c.add_argument("--real", choices=("double", "float"), default="double",
+                   help="C floating type: double (default) or float, the single-precision build for an "
+                        "FPU without double support such as Cortex-M4F (tpv_sym/codegen/README.md)")
     _add_preset(c)
     c.set_defaults(func=cmd_codegen)
     mc = sub.add_parser("montecarlo", help="batch study over the Section 5 initial-condition distribution")

@@ -32,10 +32,12 @@ from ..model.allocation import allocation_function
 from ..model.closed_loop import controller_function, plant_function, signals_function
 from ..layout import CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, NTELEMETRY, NX, NXC, PLANT_PAR, TELEMETRY, XC
 from ..model.sampled import SAT_TOL, sampled_step_function
-from ..params.core import Params
+from ..params.core import ParameterError, Params
 from ..scenario import DEFAULT_SEED, initial_state
+from . import precision
 
 REGENERATE = "tpv-sym codegen --out generated"
+REGENERATE_FLOAT = "tpv-sym codegen --real float --out generated/float"
 
 _COMMON_DOC = """\
  * Conventions (Kabiri, Atrianfar, Menhaj 2017, Sec. 2.1): SI units; inertial frame
@@ -233,14 +235,44 @@ def _sampled_doc() -> str:
 """
 
 
-def _sampled_header_block() -> str:
+def _sampled_header_block(real: str = "double") -> str:
     lines = ["/* tpv_sampled_step (see the top of this file) */",
              f"#define TPV_NTELEMETRY {NTELEMETRY}"]
     lines += [f"#define TPV_HEALTH_{c.upper()} {i}" for i, c in enumerate(HEALTH_CODES)]
     lines += [f"#define TPV_TEL_{f.upper()} {TELEMETRY.slice(f).start}" for f, _ in TELEMETRY.fields]
-    lines += ["int tpv_sampled_step(const double *x, double *xc, const double *ref, const double *par, double Ts,",
-              "                     double *thrust, double *torque, double *telemetry);", ""]
+    if real == "double":
+        lines += ["int tpv_sampled_step(const double *x, double *xc, const double *ref, const double *par, double Ts,",
+                  "                     double *thrust, double *torque, double *telemetry);", ""]
+    else:
+        lines += ["int tpv_sampled_step(const casadi_real *x, casadi_real *xc, const casadi_real *ref,",
+                  "                     const casadi_real *par, casadi_real Ts,",
+                  "                     casadi_real *thrust, casadi_real *torque, casadi_real *telemetry);", ""]
     return "\n".join(lines)
+
+
+def _sampled_c_float(sz_iw: int, sz_w: int) -> str:
+    """The flat wrapper of the float build: typed casadi_real (the float sources refuse any other
+    casadi_real), work arrays only as large as the generated tpv_sampled_work reports."""
+    f = sampled_step_function()
+    decl = (f"  casadi_int iw[{sz_iw}];\n" if sz_iw else "") + (f"  casadi_real w[{sz_w}];\n" if sz_w else "")
+    work = ("iw" if sz_iw else "0") + ", " + ("w" if sz_w else "0")
+    return f"""
+/* Flat wrapper: one sampled step, xc advanced in place; returns the health code. */
+CASADI_SYMBOL_EXPORT int tpv_sampled_step(const casadi_real *x, casadi_real *xc, const casadi_real *ref,
+                                          const casadi_real *par, casadi_real Ts, casadi_real *thrust,
+                                          casadi_real *torque, casadi_real *telemetry) {{
+  const casadi_real *arg[{f.sz_arg()}];
+  casadi_real *res[{f.sz_res()}];
+{decl}  casadi_real xc_next[{NXC}], health = 5.0f;
+  int i;
+  arg[0] = x; arg[1] = xc; arg[2] = ref; arg[3] = par; arg[4] = &Ts;
+  res[0] = thrust; res[1] = torque; res[2] = xc_next; res[3] = &health; res[4] = telemetry;
+  tpv_sampled(arg, res, {work}, 0);
+  for (i = 0; i < {NXC}; ++i) xc[i] = xc_next[i];
+  return (int)health;
+}}
+
+"""
 
 
 def _sampled_c() -> str:
@@ -350,9 +382,51 @@ clean:
 """.format(regen=REGENERATE)
 
 
-def _write_stem(out: Path, stem: str, funs) -> list[Path]:
+_WORK_SIZE = re.compile(r"if \(sz_(iw|w)\) \*sz_\1 = (\d+);")
+_REAL_DEFAULT = "#ifndef casadi_real\n#define casadi_real float\n#endif\n"
+
+
+def _float_source(stem: str, src: str) -> str:
+    """The float build of one generated source (tpv_sym/codegen/precision.py)."""
+    src = precision.to_float(src)
+    assert _REAL_DEFAULT in src, stem
+    return src.replace(_REAL_DEFAULT, _REAL_DEFAULT + "\n" + precision.real_guard(stem), 1)
+
+
+def _float_doc(doc: str, stem: str) -> str:
+    doc = doc.replace("const double**", "const float**").replace("double**", "float**")
+    doc = re.sub(r"\bdouble\b", "float", doc)
+    head = (" * SINGLE PRECISION build (tpv-sym codegen --real float): casadi_real is float, every\n"
+            " * literal and math function is float, nothing is promoted to double.\n *\n")
+    first_end = doc.index("\n *\n") + len("\n *\n")
+    doc = doc[:first_end] + head + doc[first_end:]
+    if stem == "tpv_controller":
+        start = doc.index(" * Domain in which every output is finite")
+        end = doc.index(" * q and -q are the same attitude")
+        doc = doc[:start] + precision.FLOAT_DOMAIN + precision.FLOAT_NU_EPS_NOTE + doc[end:]
+    elif stem == "tpv_sampled":
+        end = doc.index(" * Needs no other generated file.")
+        doc = doc[:end] + precision.FLOAT_DOMAIN + precision.FLOAT_NU_EPS_NOTE + " *\n" + doc[end:]
+    return doc.replace(REGENERATE, REGENERATE_FLOAT)
+
+
+def _float_params_header(text: str) -> str:
+    """tpv_params.h of the float build: float arrays, float literals."""
+    text = text.replace("static const double ", "static const float ").replace(REGENERATE, REGENERATE_FLOAT)
+    text = re.sub(r"(?m)^  (-?[0-9.]+(?:e[+-]?[0-9]+)?),",
+                  lambda m: "  " + precision.float_literal(float(m.group(1))) + ",", text)
+    return text.replace(" * Regenerate with:", " * SINGLE PRECISION build: use nu_eps > 0 and positions relative to the reference (tpv_sampled.h).\n"
+                        " * Regenerate with:", 1)
+
+
+_MAKEFILE_FLOAT = _MAKEFILE.replace(REGENERATE, REGENERATE_FLOAT).replace(
+    "-Werror -O2", "-Werror -Wdouble-promotion -ffp-contract=off -O2").replace(
+    "# Builds libtpv.a", "# Single-precision build (every source refuses another casadi_real).\n# Builds libtpv.a")
+
+
+def _write_stem(out: Path, stem: str, funs, real: str = "double") -> list[Path]:
     from ..files import atomic_write
-    cg = ca.CodeGenerator(stem + ".c", {"with_header": True, "casadi_real": "double",
+    cg = ca.CodeGenerator(stem + ".c", {"with_header": True, "casadi_real": real,
                                         "casadi_int": "long long int"})
     for f in funs:
         cg.add(f)
@@ -360,14 +434,23 @@ def _write_stem(out: Path, stem: str, funs) -> list[Path]:
         cg.generate(tmp + "/")
         source, header = Path(tmp, f"{stem}.c").read_text(), Path(tmp, f"{stem}.h").read_text()
     src = _silence_unused(source)
+    if real == "float":
+        src = _float_source(stem, src)
     if stem == "tpv_sampled":   # the flat wrapper, inside the extern "C" block of both files
         tail = '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
         assert header.endswith(tail) and src.rstrip("\n").endswith(tail.rstrip("\n"))
-        header = header[:-len(tail)] + _sampled_header_block() + tail
-        src = src[:src.rindex("#ifdef __cplusplus")] + _sampled_c().lstrip("\n") + tail
+        header = header[:-len(tail)] + _sampled_header_block(real) + tail
+        if real == "double":
+            wrapper = _sampled_c()
+        else:
+            sizes = dict(_WORK_SIZE.findall(src))
+            wrapper = _sampled_c_float(int(sizes["iw"]), int(sizes["w"]))
+        src = src[:src.rindex("#ifdef __cplusplus")] + wrapper.lstrip("\n") + tail
     c, h = out / f"{stem}.c", out / f"{stem}.h"
     atomic_write(c, src)
     doc = (_sampled_doc() if stem == "tpv_sampled" else _DOCS[stem]) + _COMMON_DOC + " */\n"
+    if real == "float":
+        doc = _float_doc(doc, stem)
     atomic_write(h, doc + header)
     return [c, h]
 
@@ -386,15 +469,20 @@ def _preset_header(preset: str) -> list[str]:
     return [ln.replace("*/", "* /") for ln in text.splitlines() if ln.startswith("#")]
 
 
-def generate(out_dir, preset: str = "section5") -> list[Path]:
+def generate(out_dir, preset: str = "section5", real: str = "double") -> list[Path]:
     """Write the C sources, headers, tpv_params.h and Makefile into out_dir.  ``preset``
-    (default the paper's Section 5 values) sets the values of tpv_par_default and xc(0)."""
+    (default the paper's Section 5 values) sets the values of tpv_par_default and xc(0);
+    ``real`` is "double" (default) or "float", the single-precision build for an FPU without
+    double support (tpv_sym/codegen/precision.py)."""
     from ..files import atomic_write, check_output_dir
+    if real not in precision.REALS:
+        raise ParameterError("real", f"must be one of {', '.join(precision.REALS)}, got {real!r}")
     Params.preset(preset)                        # unknown name: ParameterError before writing
     out = check_output_dir(out_dir, "out")
     written = []
     for stem, funs in exported_functions().items():
-        written += _write_stem(out, stem, funs)
-    atomic_write(out / "tpv_params.h", _params_header(preset))
-    atomic_write(out / "Makefile", _MAKEFILE)
+        written += _write_stem(out, stem, funs, real)
+    params = _params_header(preset)
+    atomic_write(out / "tpv_params.h", params if real == "double" else _float_params_header(params))
+    atomic_write(out / "Makefile", _MAKEFILE if real == "double" else _MAKEFILE_FLOAT)
     return written + [out / "tpv_params.h", out / "Makefile"]

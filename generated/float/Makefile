@@ -1,0 +1,25 @@
+# Single-precision build (every source refuses another casadi_real).
+# Builds libtpv.a from the generated sources (``make shared`` also builds libtpv.so).
+# Regenerate the sources with: tpv-sym codegen --real float --out generated/float
+CC ?= cc
+CFLAGS ?= -std=c99 -Wall -Wextra -Wpedantic -Werror -Wdouble-promotion -ffp-contract=off -O2
+SRC = tpv_controller.c tpv_plant.c tpv_reference.c tpv_sampled.c tpv_allocation.c
+OBJ = $(SRC:.c=.o)
+
+all: libtpv.a
+
+libtpv.a: $(OBJ)
+	$(AR) rcs $@ $(OBJ)
+
+shared: libtpv.so
+
+libtpv.so: $(SRC)
+	$(CC) $(CFLAGS) -fPIC -shared -o $@ $(SRC) -lm
+
+%.o: %.c
+	$(CC) $(CFLAGS) -c -o $@ $<
+
+clean:
+	rm -f $(OBJ) libtpv.a libtpv.so
+
+.PHONY: all shared clean

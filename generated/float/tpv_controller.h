@@ -1,0 +1,153 @@
+/* tpv_controller: the tracking controller of Kabiri et al. (2017), (9)-(47), (63)-(66).
+ *
+ * SINGLE PRECISION build (tpv-sym codegen --real float): casadi_real is float, every
+ * literal and math function is float, nothing is promoted to double.
+ *
+ *   int tpv_controller(const float** arg, float** res, long long* iw, float* w, int mem);
+ *   inputs  arg[0] = x[13], arg[1] = xc[9], arg[2] = ref[15], arg[3] = par[TPV_N_PAR]
+ *   outputs res[0] = thrust[1] (N, (63)), res[1] = torque[3] (N m, body, (44)),
+ *           res[2] = xc_dot[9] (time derivative of xc: integrate it, e.g.
+ *                    xc += Ts * xc_dot at the sample period Ts)
+ *
+ *   tpv_controller_signals(x, xc, ref, par) -> F[3] (m/s^2, (9)), Q_d[4] (64),
+ *           omega_d[3] (rad/s, (66) by the exact Jacobian of (64)) for telemetry.
+ *
+ * Yaw reference (par[TPV_PAR_YAW_TRACKING]; an extension, not the paper's law):
+ *   0 (default): Q_d is the paper's extraction (64), whose heading is implied by
+ *     the tilt (q_d3 = 0); ref's psi entries are ignored and the outputs are the
+ *     paper's law exactly.
+ *   1: Q_d = Q_d(64) (.) (0, 0, sin(psi_d/2), cos(psi_d/2)), the extraction's
+ *     attitude turned by psi_d about the body thrust axis, so the thrust
+ *     direction and the translational loop are unchanged while the heading
+ *     2 atan2(q_z, eta) of Q_d equals psi_d (at zero tilt: the angle from the
+ *     inertial x axis to the body x axis about +z); omega_d is the exact
+ *     Jacobian through F and psi_d (= R(Q_z(psi_d)) omega_d(66) + psi_d_dot zhat).
+ *     Why: the paper leaves the heading uncontrolled; a vehicle with a camera or
+ *     a yaw set-point needs it (tpv_sym.model.extraction).
+ *
+ * Yaw-axis gains (par[TPV_PAR_C1_YAW_RATIO], par[TPV_PAR_C2_YAW_RATIO]; an
+ * extension, not the paper's law):
+ *   1, 1 (default): the paper's scalar gains c1 (43) and c2 (44), bit for bit.
+ *   else: Omega = omega_tilde + C1 q_tilde, Gamma = -C2 Omega - kq q_tilde - nu
+ *     with C1 = c1 diag(1, 1, c1_yaw_ratio), C2 = c2 diag(1, 1, c2_yaw_ratio)
+ *     (body axes; ratios > 0).  Why: scalar gains give each body axis a
+ *     bandwidth that falls with its inertia, and a multirotor's yaw inertia is
+ *     about twice its tilt inertia, so the yaw axis lags a fast heading
+ *     reference; tpv_sym.Params.for_vehicle(..., yaw_axis_gains=True) derives
+ *     ratios that give yaw the tilt axes' bandwidth.  Theorem 1's attitude
+ *     argument (50)-(52) holds with ||C1|| in place of c1 in (48)-(49).
+ *
+ * Domain in which every output is finite, single precision (tested at its edges in
+ * tests/test_float_c.py): a unit quaternion; kappa1 sigma1 >= 1e-18 and
+ * kappa2 sigma2 >= 1e-18 (below ~1e-23 (kappa sigma)^2 underflows to 0 and
+ * Phi1 (16), Phi2 (30) are 0/0 at s = 0); theta0 + theta_bar_hat > 0; the
+ * parameter conditions of tpv_sym.Params.validate (Um < g, positive gains,
+ * nu_eps >= 0); and |u_i| <= 20 Um with every other entry of x, xc and ref at
+ * most 1e10 in magnitude (squared norms overflow float's 3.4e38 once an error
+ * reaches ~1e19; |u_i| = 40 Um already overflows cosh(u/Um)^2 w of (10) at
+ * entries of 1e3).  Outside it outputs may be inf or NaN (tpv_sampled_step then
+ * returns TPV_HEALTH_NON_FINITE with the hold command).
+ *
+ * Precision: pass positions and velocities relative to the reference, x.p - p_d
+ * and x.v - v_d with ref's p_d = v_d = 0.  The law depends on them only through
+ * p_tilde and v_tilde (9) (the double build gives bit-identical outputs either
+ * way), but a float position of metres carries ~1e-6 m of rounding, and near
+ * convergence the torque's sensitivity to p_tilde through omega_d (66) and the
+ * boundary layers of Phi1 (16) is ~1e5 N m per m: absolute positions along
+ * Section 5 give torques up to 0.4 N m from the double build's, relative ones
+ * 1.6e-3 N m (tpv_sym/codegen/README.md).
+ *
+ * nu_eps: the sign term (45) with nu_eps = 0 (the paper's law) is discontinuous at
+ * Omega = 0, where a rounding-level change of Omega flips nu by 2 vartheta2_hat;
+ * tpv_par_default keeps tpv_sym.Params' nu_eps = 1e-3 (torque error against double
+ * along Section 5, relative inputs: 1.6e-3 N m, 4.1e-3 N m with nu_eps = 0;
+ * tpv_sym/codegen/README.md).  Use nu_eps > 0 with this build.
+ * q and -q are the same attitude but give different torques (the law uses
+ * q_tilde as it is, as in the paper).
+ *
+ * Conventions (Kabiri, Atrianfar, Menhaj 2017, Sec. 2.1): SI units; inertial frame
+ * with gravity along +z; thrust T >= 0 acts along -body z; unit quaternion
+ * q = (qx, qy, qz, qw), vector part first, scalar last; R(Q) maps inertial to body;
+ * omega is the body angular velocity [rad/s].
+ *
+ * Layouts:
+ *   x[13]   = p[3] (m), v[3] (m/s), q[4] = (qx, qy, qz, qw), omega[3] (rad/s, body)
+ *   xc[9]   = u[3] (F = Um tanh(u/Um)), kappa1, kappa2, mu1_hat, theta_bar_hat,
+ *             vartheta1_hat, vartheta2_hat
+ *   ref[15] = p_d[3] (m), v_d[3] (m/s), a_d[3] (m/s^2), j_d[3] (m/s^3),
+ *             psi_d (rad), psi_d_dot (rad/s), psi_d_ddot (rad/s^2): heading reference,
+ *             read only when par[TPV_PAR_YAW_TRACKING] = 1, the yaw extension (not
+ *             the paper's law; documented in tpv_controller.h); 0 for the helix
+ *   par[TPV_N_PAR] = controller parameters, indexed by TPV_PAR_<NAME> (tpv_params.h)
+ *   dist[6] = b[3] (m/s^2, inertial), d[3] (N m, body)
+ *   plant_par[5] = m (kg), J[3] (diagonal inertia, kg m^2), g (m/s^2)
+ *
+ * Calling convention (CasADi): arg[] and res[] are arrays of pointers to the
+ * inputs and outputs above (a NULL output is skipped); iw and w are work arrays
+ * the caller provides, of at least <name>_SZ_IW integers and <name>_SZ_W reals
+ * (also returned by <name>_work).  No heap allocation, no I/O, no global mutable
+ * state: the functions are reentrant.  mem is unused (pass 0).  Return value 0.
+ *
+ * Regenerate with: tpv-sym codegen --real float --out generated/float
+ */
+/* This file was automatically generated by CasADi 3.8.2.
+ *  It consists of: 
+ *   1) content generated by CasADi runtime: not copyrighted
+ *   2) template code copied from CasADi source: permissively licensed (MIT-0)
+ *   3) user code: owned by the user
+ *
+ */
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real float
+#endif
+
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+
+int tpv_controller(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int tpv_controller_checkout(void);
+void tpv_controller_release(int mem);
+void tpv_controller_incref(void);
+void tpv_controller_decref(void);
+casadi_int tpv_controller_n_in(void);
+casadi_int tpv_controller_n_out(void);
+casadi_real tpv_controller_default_in(casadi_int i);
+const char* tpv_controller_name_in(casadi_int i);
+const char* tpv_controller_name_out(casadi_int i);
+const casadi_int* tpv_controller_sparsity_in(casadi_int i);
+const casadi_int* tpv_controller_sparsity_out(casadi_int i);
+int tpv_controller_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int tpv_controller_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define tpv_controller_SZ_ARG 4
+#define tpv_controller_SZ_RES 3
+#define tpv_controller_SZ_IW 0
+#define tpv_controller_SZ_W 0
+int tpv_controller_signals(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int tpv_controller_signals_checkout(void);
+void tpv_controller_signals_release(int mem);
+void tpv_controller_signals_incref(void);
+void tpv_controller_signals_decref(void);
+casadi_int tpv_controller_signals_n_in(void);
+casadi_int tpv_controller_signals_n_out(void);
+casadi_real tpv_controller_signals_default_in(casadi_int i);
+const char* tpv_controller_signals_name_in(casadi_int i);
+const char* tpv_controller_signals_name_out(casadi_int i);
+const casadi_int* tpv_controller_signals_sparsity_in(casadi_int i);
+const casadi_int* tpv_controller_signals_sparsity_out(casadi_int i);
+int tpv_controller_signals_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int tpv_controller_signals_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define tpv_controller_signals_SZ_ARG 4
+#define tpv_controller_signals_SZ_RES 3
+#define tpv_controller_signals_SZ_IW 0
+#define tpv_controller_signals_SZ_W 0
+void tpv_controller_casadi_version(int* major, int* minor, int* patch);
+int tpv_controller_casadi_int_size(void);
+int tpv_controller_casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
