@@ -32,7 +32,8 @@ from ..model.allocation import allocation_function
 from ..model.closed_loop import controller_function, plant_function, signals_function
 from ..layout import CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, NTELEMETRY, NX, NXC, PLANT_PAR, TELEMETRY, XC
 from ..model.sampled import SAT_TOL, sampled_step_function
-from ..params.core import ParameterError, Params
+from ..errors import ParameterError
+from ..params.core import Params
 from ..scenario import DEFAULT_SEED, initial_state
 from . import precision
 
