@@ -161,11 +161,10 @@ class Params:
                 data = tomllib.loads(text)
             except tomllib.TOMLDecodeError as e:
                 raise ParameterError("params", f"{what} is not valid TOML: {e}") from None
+            except RecursionError:
+                raise ParameterError("params", f"{what}: values nested too deeply to read") from None
         else:
-            try:
-                data = json.loads(text)
-            except ValueError as e:
-                raise ParameterError("params", f"{what} is not valid JSON: {e}") from None
+            data = read_json(text, what, "params")
         if not isinstance(data, dict):
             raise ParameterError("params", f"{what} must hold a table/object of name = value overrides, "
                                  f"got a {type(data).__name__}")
@@ -176,6 +175,9 @@ class Params:
     @classmethod
     def from_dict(cls, d: dict, base: "Params | None" = None) -> "Params":
         """Parameters from a dict of overrides: of the Section 5 values, or of ``base``."""
+        if not isinstance(d, dict):
+            raise ParameterError("params", f"must be a dict of name: value overrides, got {type(d).__name__} "
+                                 f"{d!r:.60}")
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(d) - names)
         if unknown:
@@ -315,6 +317,18 @@ class Params:
                                  f"{self.um1} + {sup_a_d:.6g} > Um={self.Um}")
 
 
+def read_json(text: str, what: str, parameter: str = "params"):
+    """json.loads(text), with every way a file can defeat the reader (invalid JSON, nesting
+    deeper than the parser's recursion, an integer of more digits than Python converts) as
+    one ParameterError naming ``parameter`` and ``what``."""
+    try:
+        return json.loads(text)
+    except RecursionError:
+        raise ParameterError(parameter, f"{what}: values nested too deeply to read") from None
+    except ValueError as e:           # JSONDecodeError, and the int digit limit of int()
+        raise ParameterError(parameter, f"{what} is not valid JSON: {e}") from None
+
+
 def _as_real(v):
     """A NumPy scalar as a Python float (other values unchanged)."""
     if isinstance(v, (np.floating, np.integer)) and not isinstance(v, np.bool_):
@@ -326,4 +340,8 @@ def _number(name, v):
     v = _as_real(v)
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ParameterError(name, f"must be a number, got {v!r}")
-    return float(v)
+    try:
+        return float(v)
+    except OverflowError:             # an integer beyond the range of a double (a 400-digit literal)
+        raise ParameterError(name, f"must be a finite number, got an integer of {len(str(abs(v)))} "
+                                   "digits") from None

@@ -38,6 +38,7 @@ import numpy as np
 from ..model.closed_loop import SIGNALS
 from ..model.loop import loop_functions, signal_blocks
 from ..errors import NativeUnavailable
+from ..build.cargs import c_args
 from ..build.compiled import BuildError, compiler, compiler_available, inline_headers, load_library
 from ..layout import NX, NXC, XC
 
@@ -103,7 +104,7 @@ class NativeSimulator:
         D, I, L, P = ctypes.c_double, ctypes.c_int, ctypes.c_long, ctypes.POINTER
         fn.argtypes = [P(D), P(D), I, D, I, D, D, L, L, I, I, I, D, I, I, D, P(D), P(D), P(L), P(I), P(D), P(I)]
         fn.restype = I
-        self.fn = fn
+        self.fn, self.argtypes = fn, fn.argtypes
         offs, o = {}, 0
         for name, n in self.blocks:
             offs[name] = (o, n)
@@ -121,6 +122,8 @@ class NativeSimulator:
         is called from another thread every 0.5 s with the rows done so far (progress.poll)."""
         from .. import interrupt, progress
         nz = NX + NXC
+        if not 1 <= n_chunk <= n_total:        # the driver's chunk loop advances by n_chunk rows
+            raise ValueError(f"n_chunk = {n_chunk} must be in 1..n_total = {n_total}")
         p = np.ascontiguousarray(p, dtype=float)
         z0 = np.ascontiguousarray(z0, dtype=float)
         Z = np.empty((n_total + 1, nz))
@@ -131,14 +134,16 @@ class NativeSimulator:
         def ptr(a):
             return a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
         watch = progress.poll(lambda: n_good.value, on_rows) if on_rows else contextlib.nullcontext()
+        args = c_args(self.argtypes, [      # every value checked against its C type (build/cargs.py)
+            ("p", ptr(p)), ("z0", ptr(z0)), ("n_total", n_total), ("dt", dt), ("n_chunk", n_chunk),
+            ("rtol", rtol), ("atol", atol), ("max_num_steps", max_num_steps), ("step_budget", step_budget),
+            ("i_kappa1", NX + XC.index("kappa1")), ("i_kappa2", NX + XC.index("kappa2")),
+            ("i_theta_bar", NX + XC.index("theta_bar_hat")), ("theta0", theta0), ("i_F", self.offsets["F"][0]),
+            ("i_w", self.offsets["w"][0]), ("Um", Um), ("Z", ptr(Z)), ("S", ptr(S)),
+            ("stats", stats.ctypes.data_as(ctypes.POINTER(ctypes.c_long))), ("n_good", ctypes.byref(n_good)),
+            ("t_sat", ctypes.byref(t_sat))], "the native driver")
         with watch:                            # the stop flag of interrupt.c_call() is the last argument
-            code, interrupted = interrupt.run_driver(self.fn, (
-                ptr(p), ptr(z0), int(n_total), float(dt), int(n_chunk), float(rtol), float(atol),
-                int(max_num_steps), int(step_budget), NX + XC.index("kappa1"), NX + XC.index("kappa2"),
-                NX + XC.index("theta_bar_hat"), float(theta0), self.offsets["F"][0],
-                self.offsets["w"][0], float(Um), ptr(Z), ptr(S),
-                stats.ctypes.data_as(ctypes.POINTER(ctypes.c_long)), ctypes.byref(n_good),
-                ctypes.byref(t_sat)), INTERRUPTED)
+            code, interrupted = interrupt.run_driver(self.fn, args, INTERRUPTED)
         if code == SETUP_FAILED:
             raise NativeUnavailable("the native CVODES driver could not set up SUNDIALS")
         g = n_good.value

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
-from ..params.core import Params
+from ..params.core import Params, read_json
 
 SETTINGS = ("dt", "rtol", "atol", "chunk", "max_num_steps", "dist_scale")
 
@@ -37,40 +37,49 @@ def load(path) -> dict:
     """The keyword arguments of ``simulate`` that repeat the run recorded at ``path``."""
     p = params_file(path)
     try:
-        doc = json.loads(p.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        text = p.read_text()
+    except (OSError, UnicodeDecodeError) as e:
         raise ParameterError("replay", f"{p}: not a readable params.json ({e})") from None
+    doc = read_json(text, f"{p}", "replay")
     missing = [k for k in ("params", "x0", "t_final", "settings") if k not in (doc if isinstance(doc, dict) else {})]
     if missing:
         raise ParameterError("replay", f"{p}: not the params.json of a run (missing {', '.join(missing)})")
     settings = doc["settings"]
+    if not isinstance(settings, dict):
+        raise ParameterError("replay", f"{p}: settings must be an object, got {type(settings).__name__}")
     if settings.get("scenario", "section5") != "section5":
         raise ParameterError("replay", f"{p}: the run used a custom reference or disturbance, which params.json "
                              "does not record; call simulate() with them and these settings")
     absent = [k for k in SETTINGS if k not in settings]
     if absent:
         raise ParameterError("replay", f"{p}: settings lack {', '.join(absent)}")
+    # values pass unconverted: simulate() checks each (a float() or int() here would turn a
+    # mistyped "abc" into an internal error and true/false strings into True)
     kw = {k: settings[k] for k in SETTINGS}
-    kw["dist_scale"] = float(kw["dist_scale"])
-    kw["max_num_steps"] = int(kw["max_num_steps"])
+    for k in ("compiled", "native"):
+        if k in settings and not isinstance(settings[k], bool):
+            raise ParameterError("replay", f"{p}: settings.{k} must be true or false, got {settings[k]!r}")
     if "compiled" in settings:
-        kw["compiled"] = bool(settings["compiled"])
+        kw["compiled"] = settings["compiled"]
     if settings.get("native") is False:          # a CasADi-path run stays on that path
         kw["native"] = False
     if settings.get("sample_rate") is not None:  # a sampled-data run (simulate(sample_rate=...))
-        kw["sample_rate"] = float(settings["sample_rate"])
-        kw["substeps"] = int(settings.get("substeps", 1))
+        kw["sample_rate"] = settings["sample_rate"]
+        kw["substeps"] = settings.get("substeps", 1)
     kw["params"] = Params.from_dict(doc["params"])
     kw["t_final"] = doc["t_final"]
-    x0 = np.asarray(doc["x0"], dtype=float)
     seed = doc.get("seed")
     if seed is not None:
         from .run import initial_state
-        if not np.array_equal(initial_state(seed), x0):
+        try:
+            x0 = np.asarray(doc["x0"], dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError("replay", f"{p}: x0 must be a list of 13 numbers") from None
+        if x0.shape != initial_state(seed).shape or not np.array_equal(initial_state(seed), x0):
             raise ParameterError("replay", f"{p}: x0 is not the draw of seed {seed}")
         kw["seed"] = seed
     else:
-        kw["x0"], kw["seed"] = x0, None
+        kw["x0"], kw["seed"] = doc["x0"], None    # checked by simulate (run.check_state)
     return kw
 
 

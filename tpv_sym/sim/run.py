@@ -352,6 +352,9 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
         raise ParameterError("dist_scale", f"must be a finite number >= 0, got {dist_scale!r}")
     rtol, atol, chunk = _real("rtol", rtol), _real("atol", atol), _real("chunk", chunk)
     n_total = check_horizon(t_final, dt)          # limits first: nothing below runs for a bad horizon
+    if sample_rate is not None:
+        from .sampled import check_rate
+        check_rate(sample_rate, dt, t_final, substeps)
     t_final, dt = float(t_final), float(dt)
     if isinstance(max_num_steps, np.integer):
         max_num_steps = int(max_num_steps)
@@ -368,7 +371,9 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     else:
         x0, seed = check_state(x0), None
 
-    n_chunk = max(1, int(round(chunk / dt)))
+    # output steps per chunk, at most the horizon (chunk / dt can exceed any C int: 1e-300 s steps)
+    per_chunk = chunk / dt
+    n_chunk = n_total if not per_chunk < n_total else max(1, int(round(per_chunk)))
     # lapacklu: dense LU for the 22x22 Newton matrix, ~10% faster here than the default QR
     opts = {"abstol": atol, "reltol": rtol, "linear_solver": "lapacklu",
             "disable_internal_warnings": True, "show_eval_warnings": False}

@@ -34,6 +34,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from ..build.cargs import c_args, int_range
 from ..build.compiled import BuildError, compiler_available, inline_headers, load_library
 from ..codegen import export as codegen
 from ..model.loop import loop_functions, signal_blocks
@@ -101,7 +102,7 @@ class SampledLibrary:
                        ctypes.c_int, P(ctypes.c_double), P(ctypes.c_double), P(ctypes.c_int), P(ctypes.c_long),
                        P(ctypes.c_int)]
         fn.restype = ctypes.c_int
-        self.fn = fn
+        self.fn, self.argtypes = fn, fn.argtypes
         self.offsets, o = {}, 0
         for name, n in self.blocks:
             self.offsets[name] = (o, n)
@@ -123,12 +124,13 @@ class SampledLibrary:
         p = np.ascontiguousarray(p, dtype=float)
         z0 = np.ascontiguousarray(z0, dtype=float)
         watch = progress.poll(lambda: n_good.value, on_rows) if on_rows else contextlib.nullcontext()
+        args = c_args(self.argtypes, [      # every value checked against its C type (build/cargs.py)
+            ("p", ptr(p)), ("z0", ptr(z0)), ("n_samples", n_samples), ("Ts", Ts), ("out_every", out_every),
+            ("substeps", substeps), ("Z", Z.ctypes.data_as(ctypes.POINTER(ctypes.c_double))),
+            ("S", S.ctypes.data_as(ctypes.POINTER(ctypes.c_double))), ("n_good", ctypes.byref(n_good)),
+            ("k_fail", ctypes.byref(k_fail))], "the sampled driver")
         with watch:                            # the stop flag of interrupt.c_call() is the last argument
-            code, interrupted = interrupt.run_driver(self.fn, (
-                ptr(p), ptr(z0), int(n_samples), float(Ts), int(out_every), int(substeps),
-                Z.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
-                S.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), ctypes.byref(n_good),
-                ctypes.byref(k_fail)), INTERRUPTED)
+            code, interrupted = interrupt.run_driver(self.fn, args, INTERRUPTED)
         if interrupted is not None and n_good.value == 0:
             raise interrupted
         g = n_good.value
@@ -169,6 +171,16 @@ def check_rate(sample_rate, dt, t_final, substeps) -> tuple[int, int, float]:
         raise ParameterError("sample_rate", f"the output step dt = {dt} s must be a whole number of samples "
                              f"(dt * sample_rate = {ratio:.6g})")
     n_out = int(round(t_final / dt))
+    # the sampled driver counts samples per output step in a C int and samples in a C long
+    int_max, long_max = int_range(ctypes.c_int)[1], int_range(ctypes.c_long)[1]
+    if out_every > int_max:
+        raise ParameterError("sample_rate", f"dt * sample_rate = {ratio:.6g} samples per output step exceed "
+                             f"{int_max}, the C int of the sampled driver")
+    if substeps > int_max:
+        raise ParameterError("substeps", f"{substeps} exceeds {int_max}, the C int of the sampled driver")
+    if n_out * out_every > long_max:
+        raise ParameterError("sample_rate", f"t_final * sample_rate = {n_out * out_every} samples exceed "
+                             f"{long_max}, the C long of the sampled driver")
     return n_out * out_every, out_every, 1.0 / sample_rate
 
 
