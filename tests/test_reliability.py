@@ -124,3 +124,141 @@ def test_mistyped_replay_settings(capsys, tmp_path, key, value, match):
 def test_from_dict_of_a_non_dict():
     with pytest.raises(ParameterError, match="params: must be a dict"):
         Params.from_dict(5)
+
+
+# ---- 3. special files and other users -------------------------------------------------
+
+@pytest.mark.parametrize("kind", ["devnull", "symlink", "fifo"])
+def test_verify_writes_only_regular_files(capsys, tmp_path, kind):
+    import os
+    target = tmp_path / "report.json"
+    if kind == "devnull":
+        target = "/dev/null"
+    elif kind == "symlink":
+        os.symlink("/dev/stdout", target)
+    else:
+        os.mkfifo(target)
+    before = os.lstat(target)
+    one_line_error(capsys, "verify", "--samples", "2", "--quiet", "--out", str(target),
+                   match="tpv_sym writes only regular files")
+    after = os.lstat(target)
+    assert (after.st_mode, after.st_ino, after.st_rdev) == (before.st_mode, before.st_ino, before.st_rdev)
+
+
+def test_markdown_to_dev_stdout_refused(capsys, tmp_path):
+    one_line_error(capsys, "verify", "--samples", "2", "--quiet", "--out", str(tmp_path / "r.json"),
+                   "--markdown", "/dev/stdout", match="'/dev/stdout' is a symbolic link")
+
+
+def test_fifo_in_a_run_folder_refused(capsys, tmp_path):
+    import os
+    os.mkfifo(tmp_path / "trajectory.csv")
+    one_line_error(capsys, "simulate", "--t-final", "0.1", "--out", str(tmp_path), match="is a FIFO")
+
+
+def test_atomic_write_never_replaces_a_special_file(tmp_path):
+    import os
+    from tpv_sym.files import atomic_write
+    os.symlink(tmp_path / "elsewhere", tmp_path / "link")
+    with pytest.raises(ParameterError, match="is a symbolic link"):
+        atomic_write(tmp_path / "link", "x")
+    assert os.path.islink(tmp_path / "link") and not (tmp_path / "elsewhere").exists()
+
+
+def test_fallback_cache_is_private(tmp_path, monkeypatch):
+    import os
+    from pathlib import Path
+    from tpv_sym.build import compiled
+    monkeypatch.delenv("TPV_SYM_CACHE", raising=False)
+    monkeypatch.setattr(Path, "home", classmethod(lambda cls: (_ for _ in ()).throw(RuntimeError("no home"))))
+    monkeypatch.setattr(compiled.tempfile, "gettempdir", lambda: str(tmp_path))
+    d = compiled.cache_dir()
+    assert d.parent == tmp_path and (os.stat(d).st_mode & 0o777) == 0o700 and os.stat(d).st_uid == os.getuid()
+    os.chmod(d, 0o777)              # a folder others can write (as one planted by another user)
+    with pytest.raises(compiled.BuildError, match="not a private folder"):
+        compiled.cache_dir()
+    os.chmod(d, 0o700)
+    os.rmdir(d)
+    os.symlink(tmp_path, d)         # a link planted under the predictable name
+    with pytest.raises(compiled.BuildError, match="not a private folder"):
+        compiled.cache_dir()
+
+
+# ---- 5. a cached library that loads but lacks its entry point is rebuilt -------------------
+
+def test_cached_library_without_its_entry_point_is_rebuilt(tmp_path, monkeypatch, capsys):
+    import hashlib
+    import subprocess
+    from tpv_sym.build import compiled
+    if not compiled.compiler_available():
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("TPV_SYM_CACHE", str(tmp_path / "cache"))
+    src = tmp_path / "f.c"
+    src.write_text("int tpv_f(void) { return 42; }\n")
+    lib, _ = compiled.cached_library(src, "tpv_entry")
+    other = tmp_path / "other.c"
+    other.write_text("int tpv_g(void) { return 1; }\n")
+    subprocess.run([compiled.compiler(), *compiled.CFLAGS, "-o", str(lib), str(other)], check=True)
+    (lib.parent / (lib.name + ".sha256")).write_text(hashlib.sha256(lib.read_bytes()).hexdigest() + "\n")
+    handle, how = compiled.load_library(ctypes.CDLL, src, "tpv_entry", entry="tpv_f")
+    assert how == "built" and handle.tpv_f() == 42
+    assert "rebuilding it" in capsys.readouterr().err
+
+
+# ---- 4. finished work discarded ----------------------------------------------------------
+
+# the signal arrives in the middle of writing trajectory.csv of a finished run
+DURING_WRITE = """
+import os, signal, sys
+from tpv_sym import files
+real = files.write_trajectory
+def hooked(result, path):
+    os.kill(os.getpid(), getattr(signal, sys.argv[1]))
+    return real(result, path)
+files.write_trajectory = hooked
+from tpv_sym.cli import main
+sys.exit(main(["simulate", "--quiet", "--t-final", "1", "--out", sys.argv[2]]))
+"""
+
+
+@pytest.mark.parametrize("sig,code", [("SIGINT", 130), ("SIGTERM", 143), ("SIGHUP", 129)])
+def test_signal_during_the_write_keeps_the_finished_run(tmp_path, sig, code):
+    import hashlib
+    import subprocess
+    import sys
+    p = subprocess.run([sys.executable, "-c", DURING_WRITE, sig, str(tmp_path)], capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode == code, p.stderr[-800:]
+    assert f"interrupted ({sig})" in p.stderr
+    doc = json.loads((tmp_path / "params.json").read_text())
+    assert doc["status"] != "interrupted" and doc["trajectory"]["rows"] == 101
+    assert doc["trajectory"]["sha256"] == hashlib.sha256((tmp_path / "trajectory.csv").read_bytes()).hexdigest()
+
+
+# SIGHUP (a closed terminal) during the run: handled as SIGTERM, the partial run is written
+DURING_RUN = """
+import os, signal, sys
+from tpv_sym.sim import native
+from tpv_sym.sim.run import dist_mod, ref_mod
+sim, _ = native.simulator(ref_mod.helix(), dist_mod.section5())
+real = sim.fn
+def hooked(*a):
+    rc = real(*a)
+    os.kill(os.getpid(), signal.SIGHUP)
+    return rc
+sim.fn = hooked
+from tpv_sym.cli import main
+sys.exit(main(["simulate", "--quiet", "--t-final", "2", "--out", sys.argv[1]]))
+"""
+
+
+def test_sighup_during_the_run_is_handled_as_sigterm(tmp_path):
+    import subprocess
+    import sys
+    from tpv_sym.sim import native
+    if not native.available():
+        pytest.skip(native.unavailable_reason())
+    p = subprocess.run([sys.executable, "-c", DURING_RUN, str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 129, p.stderr[-800:]
+    doc = json.loads((tmp_path / "params.json").read_text())
+    assert doc["status"] == "interrupted" and "SIGHUP" in doc["reason"]

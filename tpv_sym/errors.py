@@ -34,4 +34,8 @@ class DomainError(ArithmeticError):
 
 
 class Terminated(KeyboardInterrupt):
-    """Raised by the SIGTERM handler."""
+    """Raised by the SIGTERM (and SIGHUP) handler of tpv_sym.interrupt; ``.signum`` is the signal."""
+
+    def __init__(self, signum: int = 15):          # signal.SIGTERM
+        super().__init__()
+        self.signum = int(signum)

@@ -33,6 +33,7 @@ import json
 import os
 import re
 import socket
+import stat
 import tempfile
 from pathlib import Path
 
@@ -103,12 +104,43 @@ def remove_stale_temporaries(folder) -> list[Path]:
     return removed
 
 
+def _kind(mode: int) -> str | None:
+    """What a file of ``mode`` (lstat) is, when it is not a regular file."""
+    for test, name in ((stat.S_ISLNK, "a symbolic link"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+                       (stat.S_ISSOCK, "a socket"), (stat.S_ISDIR, "a directory")):
+        if test(mode):
+            return name
+    return None if stat.S_ISREG(mode) else "not a regular file"
+
+
+def special_file(path) -> str | None:
+    """Why ``path`` must not be replaced by a write (None: absent or a regular file).  An
+    atomic write renames a new regular file over the name: over /dev/null (as root), a
+    symbolic link such as /dev/stdout, or a FIFO whose reader waits, that would replace
+    the device, the link or the pipe, so tpv_sym writes only regular files."""
+    try:
+        mode = os.lstat(path).st_mode
+    except OSError:
+        return None
+    kind = _kind(mode)
+    return None if kind is None else (f"{kind}; tpv_sym writes only regular files (it replaces the file "
+                                      "as a whole), give the path of a regular file")
+
+
+def _refuse_special(path, parameter=None) -> None:
+    why = special_file(path)
+    if why:
+        raise ParameterError(parameter or str(path), (f"{str(path)!r} is " if parameter else "is ") + why)
+
+
 @contextlib.contextmanager
 def atomic_path(path):
     """Yield a temporary path in the folder of ``path`` (same suffix, so writers that
     infer the format from it work); when the block ends without an exception it is
     fsync'ed and renamed to ``path``, otherwise it is removed."""
     path = Path(path)
+    _refuse_special(path)               # never rename over a device, a link or a pipe
     remove_stale_temporaries(path.parent)
     try:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.{_owner_prefix()}",
@@ -122,6 +154,7 @@ def atomic_path(path):
         os.chmod(tmp, _MODE)
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
+        _refuse_special(path)           # again: it may have appeared while the data were written
         os.replace(tmp, path)
     except OSError as e:                 # disk full, file too large, ...: name the final file
         if e.filename in (None, str(tmp)):
@@ -185,6 +218,7 @@ def check_output_dir(path, parameter: str = "out", create: bool = True, files=()
     for name in files:
         if (path / name).is_dir():
             raise ParameterError(parameter, f"{str(path / name)!r} is a directory, so {name} cannot be written")
+        _refuse_special(path / name, parameter)
     if path.exists() and not path.is_dir():
         raise ParameterError(parameter, f"{str(path)!r} exists and is not a directory")
     anc = path
@@ -212,6 +246,7 @@ def check_output_file(path, parameter: str) -> Path:
     path = Path(path)
     if path.is_dir():
         raise ParameterError(parameter, f"{str(path)!r} is a directory, expected a file name")
+    _refuse_special(path, parameter)
     folder = path.parent
     if not folder.exists():
         raise ParameterError(parameter, f"folder {str(folder)!r} of {str(path)!r} does not exist")

@@ -1,10 +1,11 @@
-"""Signals of the command line (issue #11): SIGINT and SIGTERM end a command cleanly.
+"""Signals of the command line (issue #11): SIGINT, SIGTERM and SIGHUP end a command cleanly.
 
 ``install()`` (called by cli.main) makes the first SIGINT raise KeyboardInterrupt
-and the first SIGTERM raise ``Terminated`` (a KeyboardInterrupt, so every
-``except KeyboardInterrupt`` that keeps finished results handles both); the
-command then writes what it has, says it was interrupted, and exits 130 (SIGINT)
-or 143 (SIGTERM).  A second signal ends the process at once (os._exit, exit
+and the first SIGTERM or SIGHUP (a closed terminal, an ssh connection that drops)
+raise ``Terminated`` (a KeyboardInterrupt, so every ``except KeyboardInterrupt``
+that keeps finished results handles all three); the command then writes what it
+has, says it was interrupted, and exits 130 (SIGINT), 143 (SIGTERM) or 129 (SIGHUP).
+A second signal ends the process at once (os._exit, exit
 128 + signal number) without waiting for anything, even inside a long C call (a
 thread watches the signal wakeup pipe); worker processes watch their parent and end
 with it (batch.py).
@@ -31,6 +32,14 @@ from .errors import Terminated
 EXIT_SIGINT, EXIT_SIGTERM = 128 + signal.SIGINT, 128 + signal.SIGTERM   # 130, 143
 
 
+# the signals that end a command cleanly: SIGHUP as SIGTERM (where the platform has it)
+SIGNALS = (signal.SIGINT, signal.SIGTERM) + ((signal.SIGHUP,) if hasattr(signal, "SIGHUP") else ())
+
+
+def _exception(signum: int) -> KeyboardInterrupt:
+    return KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signum)
+
+
 _received: list[int] = []
 _stop = ctypes.c_int(0)     # the first signal's number once it arrives (c_call() under install())
 
@@ -42,9 +51,7 @@ def _handler(signum, frame):
     if len(_received) > 1:
         os.write(2, f"\ntpv-sym: second signal ({signal.Signals(signum).name}), exiting now\n".encode())
         os._exit(128 + signum)
-    if signum == signal.SIGTERM:
-        raise Terminated()
-    raise KeyboardInterrupt()
+    raise _exception(signum)
 
 
 _watch = {"fd": None, "seen": 0}
@@ -68,7 +75,7 @@ def _watcher(fd: int) -> None:
     ctypes call that releases the GIL) even the second signal would wait for the call to
     return; this thread sees it at once and ends the process."""
     for signum in _signal_numbers(fd):
-        if signum in (signal.SIGINT, signal.SIGTERM):
+        if signum in SIGNALS:
             _watch["seen"] += 1
             if _watch["seen"] == 1:
                 _stop.value = signum     # read by a compiled loop the main thread is in
@@ -78,12 +85,12 @@ def _watcher(fd: int) -> None:
 
 
 def install() -> None:
-    """Handle SIGINT and SIGTERM as described above (main thread only)."""
+    """Handle SIGINT, SIGTERM and SIGHUP as described above (main thread only)."""
     _received.clear()
     _watch["seen"] = 0
     _stop.value = 0
-    signal.signal(signal.SIGINT, _handler)
-    signal.signal(signal.SIGTERM, _handler)
+    for s in SIGNALS:
+        signal.signal(s, _handler)
     if _watch["fd"] is None:
         try:
             r, w = os.pipe()
@@ -107,10 +114,10 @@ def check() -> None:
     on.  Loops that keep results call this at their boundaries so the signal still ends
     them."""
     if _received:
-        raise Terminated() if _received[0] == signal.SIGTERM else KeyboardInterrupt()
+        raise _exception(_received[0])
     for g in _guards:                  # a signal a guard deferred (also without install())
         if g.seen:
-            raise Terminated() if g.seen[0] == signal.SIGTERM else KeyboardInterrupt()
+            raise _exception(g.seen[0])
 
 
 _guards: list = []                     # the guards in effect, innermost last
@@ -188,7 +195,17 @@ def raise_pending(flag: ctypes.c_int, timeout: float = 1.0) -> None:
     while time.monotonic() < deadline:
         check()
         time.sleep(0.002)
-    raise Terminated() if flag.value == signal.SIGTERM else KeyboardInterrupt()
+    raise _exception(flag.value)
+
+
+@contextlib.contextmanager
+def finishing():
+    """The write of a finished result: a first SIGINT/SIGTERM/SIGHUP arriving in the block
+    waits for it to end (the files are then whole and consistent) and is raised after it.
+    A second signal still ends the process at once."""
+    with guard() as g:
+        yield
+    g.check()
 
 
 def run_driver(fn, args, interrupted_code: int):
@@ -208,14 +225,18 @@ def run_driver(fn, args, interrupted_code: int):
 
 
 def exit_code(exc: BaseException | None = None) -> int:
-    """130 for SIGINT (or a KeyboardInterrupt raised otherwise), 143 for SIGTERM."""
-    if isinstance(exc, Terminated) or received() == signal.SIGTERM:
-        return EXIT_SIGTERM
-    return EXIT_SIGINT
+    """130 for SIGINT (or a KeyboardInterrupt raised otherwise), 143 for SIGTERM, 129 for SIGHUP."""
+    if isinstance(exc, Terminated):
+        return 128 + exc.signum
+    first = received()
+    return 128 + first if first in SIGNALS else EXIT_SIGINT
 
 
 def name(code: int) -> str:
-    return "SIGTERM" if code == EXIT_SIGTERM else "SIGINT"
+    try:
+        return signal.Signals(code - 128).name
+    except ValueError:
+        return "SIGINT"
 
 
 class guard:
@@ -239,7 +260,7 @@ class guard:
 
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
-            for s in (signal.SIGINT, signal.SIGTERM):
+            for s in SIGNALS:
                 prev = signal.getsignal(s)
                 if callable(prev):
                     self.prev[s] = prev
@@ -260,7 +281,7 @@ class guard:
     def check(self) -> None:
         """Raise if a signal arrived in this guard (or one check() would raise for)."""
         if self.seen:
-            raise Terminated() if self.seen[0] == signal.SIGTERM else KeyboardInterrupt()
+            raise _exception(self.seen[0])
         check()
 
     def __exit__(self, *exc):

@@ -28,6 +28,7 @@ import os
 import platform
 import re
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -66,7 +67,29 @@ def cache_dir() -> Path:
     try:
         return Path.home() / ".cache" / "tpv_sym"
     except (RuntimeError, KeyError):
-        return Path(tempfile.gettempdir()) / f"tpv_sym-cache-{os.getuid()}"
+        return private_dir(Path(tempfile.gettempdir()) / f"tpv_sym-cache-{os.getuid()}")
+
+
+def private_dir(path: Path) -> Path:
+    """``path`` as a folder only this user can use, created with mode 0700 if absent.  A
+    name in a shared temporary folder is predictable: another user may have made it first
+    and planted a library with a matching checksum in it.  So, as pip and matplotlib do
+    with their cache folders, it is used only if it is a directory (not a link) owned by
+    this user with no access for group or others; otherwise BuildError (the callers then
+    run without the compiled code, with one warning line)."""
+    try:
+        os.mkdir(path, 0o700)
+    except FileExistsError:
+        pass
+    except OSError as e:
+        raise BuildError(f"the fallback compile cache {str(path)!r} cannot be created ({e.strerror}); "
+                         "set TPV_SYM_CACHE to a private folder") from None
+    st = os.lstat(path)
+    if not stat.S_ISDIR(st.st_mode) or st.st_uid != os.getuid() or st.st_mode & 0o077:
+        raise BuildError(f"the fallback compile cache {str(path)!r} is not a private folder of this user "
+                         f"(owner uid {st.st_uid}, mode {stat.filemode(st.st_mode)}): not used; set "
+                         "TPV_SYM_CACHE to a private folder")
+    return path
 
 
 def compiler_available() -> bool:
@@ -137,6 +160,8 @@ def _build(c_file: Path, lib: Path, flags: list) -> None:
     except OSError as e:
         raise BuildError(f"the compile cache {str(lib.parent)!r} is not writable ({e.strerror}); "
                          "set TPV_SYM_CACHE to a writable folder") from None
+    except ValueError as e:         # files.ParameterError: a link, device or FIFO at the library's name
+        raise BuildError(f"the compile cache cannot hold {lib.name}: {e}") from None
 
 
 def cached_library(c_file: Path, stem: str, flags=None, rebuild: bool = False) -> tuple[Path, str]:
@@ -160,10 +185,22 @@ def cached_library(c_file: Path, stem: str, flags=None, rebuild: bool = False) -
     return lib, "built"
 
 
-def load_library(loader, c_file: Path, stem: str, flags=None):
+def load_library(loader, c_file: Path, stem: str, flags=None, entry: str | None = None):
     """``loader(path)`` of the verified cached library (cached_library); if loading fails,
-    rebuild once (one warning line) and load again.  Returns (handle, 'cached' | 'built');
-    raises BuildError when no library can be built or loaded."""
+    or the handle lacks the attribute ``entry`` (a library that loads but is not the one
+    built from this source), rebuild once (one warning line) and load again.  Returns
+    (handle, 'cached' | 'built'); raises BuildError when no library can be built or loaded."""
+    if entry is not None:
+        plain = loader
+
+        def loader(path):
+            handle = plain(path)
+            if not hasattr(handle, entry):
+                if hasattr(handle, "_handle"):   # a ctypes CDLL: unmap it, or dlopen of the rebuilt
+                    import _ctypes              # file under the same name returns this handle again
+                    _ctypes.dlclose(handle._handle)
+                raise AttributeError(f"{path} has no entry point {entry}")
+            return handle
     lib, how = cached_library(c_file, stem, flags)
     try:
         return loader(str(lib)), how

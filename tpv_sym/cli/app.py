@@ -118,7 +118,7 @@ def _add_preset(p):
 
 
 def cmd_simulate(args) -> int:
-    from .. import files as io
+    from .. import files as io, interrupt
     from ..sim.run import DEFAULT_SEED, simulate
 
     if args.replay:
@@ -163,9 +163,11 @@ def cmd_simulate(args) -> int:
         result = simulate(**kw, progress=not args.quiet)
     except KeyboardInterrupt as e:                       # SIGINT/SIGTERM: write the partial run, then exit 130/143
         if getattr(e, "result", None) is not None:
-            _write_run(e.result, out)
+            with interrupt.finishing():
+                _write_run(e.result, out)
         raise
-    _write_run(result, out)
+    with interrupt.finishing():                          # a signal now waits for the finished run's files
+        _write_run(result, out)
     if recorded is not None:
         new = io.sha256_file(out / "trajectory.csv")
         same = new == recorded.get("sha256")
@@ -221,12 +223,14 @@ def cmd_verify(args) -> int:
         raise
     print(verify.table(entries))
     meta = {"samples": args.samples, "seed": args.seed, "method": args.method, "budget": args.budget}
-    if args.out:
-        verify.to_json(entries, args.out, meta)
-        print(f"wrote {args.out}")
-    if args.markdown:
-        atomic_write(args.markdown, verify.markdown(entries, args.samples, args.seed, args.method, args.budget))
-        print(f"wrote {args.markdown}")
+    from .. import interrupt
+    with interrupt.finishing():                          # a signal now waits for the finished report
+        if args.out:
+            verify.to_json(entries, args.out, meta)
+            print(f"wrote {args.out}")
+        if args.markdown:
+            atomic_write(args.markdown, verify.markdown(entries, args.samples, args.seed, args.method, args.budget))
+            print(f"wrote {args.markdown}")
     return 0
 
 

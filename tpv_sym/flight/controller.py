@@ -152,7 +152,8 @@ def _c_library():
             c_file = codegen.write_sampled(tmp)
             try:
                 dll, _ = load_library(ctypes.CDLL, c_file, "tpv_sampled",
-                                      CFLAGS + ["-std=c99"] + HIDDEN + ["-DGCC_HASCLASSVISIBILITY"])
+                                      CFLAGS + ["-std=c99"] + HIDDEN + ["-DGCC_HASCLASSVISIBILITY"],
+                                      entry="tpv_sampled_step")
             except BuildError as e:
                 raise ParameterError("backend", f"backend='c' is unavailable: {e}; use backend='casadi'") from None
         fn = dll.tpv_sampled_step
@@ -205,7 +206,7 @@ def _extension():
                 # no -std=c99 (Python.h needs C11 or GNU C), so no fused multiply-adds either: the same
                 # arithmetic as the ctypes library and a -std=c99 flight build (tested bit for bit)
                 flags = CFLAGS + HIDDEN + ["-ffp-contract=off", "-I", include, "-I", np.get_include()]
-                _EXT, _ = load_library(_load_extension, c_file, "tpv_sampled_ext", flags)
+                _EXT, _ = load_library(_load_extension, c_file, "tpv_sampled_ext", flags, entry="Stepper")
         except BuildError as e:
             _EXT = e
     if isinstance(_EXT, BuildError):

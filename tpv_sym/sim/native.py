@@ -95,7 +95,8 @@ class NativeSimulator:
                 [DRIVER.read_text(), Path(tmp, "tpv_nat_fun.c").read_text()], Path(tmp)))
             flags = [*CFLAGS, f"-DTPV_NZ={NX + NXC}", *inc, *lib, "-Wl,--no-as-needed", *LIBS]
             try:
-                self.lib, self.source = load_library(ctypes.CDLL, unit, "tpv_native", flags)
+                self.lib, self.source = load_library(ctypes.CDLL, unit, "tpv_native", flags,
+                                                          entry="tpv_native_simulate")
             except BuildError as e:
                 raise NativeUnavailable(f"building the native CVODES driver failed ({e}); it needs the SUNDIALS "
                                         "headers and libraries (Debian: apt-get install libsundials-dev, or "

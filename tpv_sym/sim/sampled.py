@@ -95,7 +95,8 @@ class SampledLibrary:
             unit.write_text(inline_headers([DRIVER.read_text(), (tmp / "tpv_sampled.c").read_text(),
                                             (tmp / "tpv_sd_fun.c").read_text()], tmp))
             flags = [*CFLAGS, f"-DTPV_NZ={NX + NXC}", f"-DTPV_NPAR={NPAR}", f"-DTPV_NREF={NREF}"]
-            self.lib, self.source = load_library(ctypes.CDLL, unit, "tpv_sampled_sim", flags)
+            self.lib, self.source = load_library(ctypes.CDLL, unit, "tpv_sampled_sim", flags,
+                                                       entry="tpv_sampled_simulate")
         fn = self.lib.tpv_sampled_simulate
         P = ctypes.POINTER
         fn.argtypes = [P(ctypes.c_double), P(ctypes.c_double), ctypes.c_long, ctypes.c_double, ctypes.c_int,

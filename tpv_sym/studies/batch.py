@@ -165,6 +165,8 @@ def _worker_init(parent_pid: int) -> None:
     SIGKILL when the parent dies (PR_SET_PDEATHSIG), which covers a parent killed by
     SIGKILL; a thread that polls the parent's pid covers the other platforms."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(signal, "SIGHUP"):              # a closed terminal: as SIGINT, the parent decides
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if sys.platform.startswith("linux"):
         try:
@@ -345,10 +347,11 @@ def run_study(study: Study, out_dir, executor=None, progress=True) -> dict:
         if own or interrupted:
             close_executor(executor, wait=not interrupted)
     wall = time.perf_counter() - t0
-    _write_runs(out / "runs.csv", rows, fields)
-    summary = summarize(rows, study, wall, bool(interrupted))
-    summary["interrupted_by"] = interrupted
-    atomic_write(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    with interrupt.finishing():        # a signal now waits for runs.csv and summary.json
+        _write_runs(out / "runs.csv", rows, fields)
+        summary = summarize(rows, study, wall, bool(interrupted))
+        summary["interrupted_by"] = interrupted
+        atomic_write(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     return summary
 
 

@@ -547,7 +547,8 @@ def theory_conditions(P: Params, val: dict, samples: int = 1000, seed: int = 0) 
 
 def _finish(summary, cfg, t0) -> dict:
     summary["wall_s"] = time.perf_counter() - t0
-    _atomic_text(Path(cfg.out) / "summary.json", json.dumps(summary, indent=2, default=_json) + "\n")
+    with interrupt.finishing():        # a signal now waits for summary.json
+        _atomic_text(Path(cfg.out) / "summary.json", json.dumps(summary, indent=2, default=_json) + "\n")
     return summary
 
 
