@@ -90,3 +90,63 @@ def test_bad_allocation_is_one_line():
         RotorPyController(Controller(vehicle_params(hb, 200.0), sample_rate=200.0), hb, allocation="pid")
     with pytest.raises(ParameterError, match="needs quad_params"):
         RotorPyController(Controller(vehicle_params(hb, 200.0), sample_rate=200.0))
+
+
+def _circle(f, **kw):
+    from rotorpy.trajectories.circular_traj import ThreeDCircularTraj
+    return ThreeDCircularTraj(center=np.zeros(3), radius=np.array([1.0, 1.0, 0.0]), freq=np.array([f, f, f]), **kw)
+
+
+def test_beyond_the_envelope_warns_and_recovery_keeps_the_crazyflie_on_the_circle():
+    """A 0.3 Hz circle asks for 3.55 m/s^2, 2.8 times the Crazyflie's envelope (1.26): a warning at
+    set-up; without recovery the first saturated step (0.12 s) ends the law for good; with it the
+    saturated law follows the circle (43 mm at most from 5 s to 10 s, SE3 107 mm: README)."""
+    from rotorpy.vehicles.crazyflie_params import quad_params as cf
+    rate = 500.0
+    out = {}
+    for rec, seconds in ((False, 0.6), (True, 5.0)):
+        ctl = RotorPyController(Controller(vehicle_params(cf, rate), backend="c", sample_rate=rate, recovery=rec), cf)
+        with pytest.warns(RuntimeWarning, match="beyond the envelope"):
+            res = fly(cf, ctl, _circle(0.3), seconds, rate)
+        assert res["checks"]["beyond_envelope"] and res["checks"]["max_reference_acceleration"] > 3.5
+        out[rec] = flight_metrics(res, cf, t_transient=seconds - 0.5)
+    assert out[False]["health"].startswith("F_saturation") and not out[False]["law_at_end"]
+    assert out[True]["saturated_fraction"] > 0.1 and out[True]["hold_fraction"] == 0
+    assert out[True]["max_error_late"] < 0.1 and not out[True]["fly_away"]
+
+
+def test_forgotten_yaw_setting_is_one_error_and_yaw_true_sets_both():
+    from rotorpy.vehicles.hummingbird_params import quad_params as hb
+    rate = 200.0
+    ctl = RotorPyController(Controller(vehicle_params(hb, rate), sample_rate=rate), hb)
+    with pytest.raises(ParameterError, match="yaw_tracking"):
+        fly(hb, ctl, _circle(0.15, yaw_bool=True), 0.1, rate)
+    p = vehicle_params(hb, rate, yaw=True)
+    assert p.yaw_tracking == 1 and p.c2_yaw_ratio != 1 and "c2_yaw_ratio" in p.derivation
+    ignoring = RotorPyController(Controller(vehicle_params(hb, rate), sample_rate=rate), hb, ignore_yaw=True)
+    assert fly(hb, ignoring, _circle(0.15, yaw_bool=True), 0.05, rate)["exit"].name == "TIMEOUT"
+
+
+def test_fly_options_wind_noise_heading_rest_and_mismatch():
+    """Take-off from rotors at rest with a 90 deg heading error, a 1 m/s wind and a vehicle 20 %
+    heavier than the controller's: within 5 cm after 3 s; motion-capture noise reaches the law."""
+    from rotorpy.trajectories.hover_traj import HoverTraj
+    from rotorpy.vehicles.hummingbird_params import quad_params as hb
+    from tpv_sym.integrations.rotorpy import perturbed
+    rate = 200.0
+    ctl = RotorPyController(Controller(vehicle_params(hb, rate), backend="c", sample_rate=rate, recovery=True), hb)
+    heavy = perturbed(hb, mass_scale=1.2)
+    assert heavy["mass"] == pytest.approx(1.2 * hb["mass"]) and hb["mass"] != heavy["mass"]
+    res = fly(heavy, ctl, HoverTraj(x0=np.zeros(3)), 4.0, rate, wind=[1.0, 0.0, 0.0], yaw0=np.pi / 2,
+              rotor_start="rest")
+    assert np.all(res["state"]["rotor_speeds"][0] == 0) and np.allclose(res["state"]["wind"][5], [1, 0, 0])
+    m = flight_metrics(res, heavy, t_transient=3.0)
+    assert not m["fly_away"] and m["max_error_late"] < 0.05 and m["law_at_end"]
+    assert np.isfinite(m["command_rate"]) and m["estimates_max"] < 10
+    noisy = [fly(hb, ctl, HoverTraj(x0=np.zeros(3)), 0.1, rate, noise="mocap", seed=s) for s in (1, 1, 2)]
+    thrust = [np.asarray(r["control"]["cmd_thrust"]) for r in noisy]
+    assert np.array_equal(thrust[0], thrust[1]) and not np.array_equal(thrust[0], thrust[2])   # seeded noise
+    with pytest.raises(ParameterError, match="rotor_start"):
+        fly(hb, ctl, HoverTraj(x0=np.zeros(3)), 0.1, rate, rotor_start="spinning")
+    with pytest.raises(ParameterError, match="noise"):
+        fly(hb, ctl, HoverTraj(x0=np.zeros(3)), 0.1, rate, noise="lots")

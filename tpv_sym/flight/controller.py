@@ -22,6 +22,13 @@ in layout.HEALTH_CODES: kappa1_zero, kappa2_zero, theta_hat_zero, F_saturation,
 non_finite).  When a step is unhealthy it returns the hold command, thrust =
 g/theta0 and torque = -c2 omega, and leaves xc unchanged, so a caller never
 receives NaN; the first fault is kept in ``ctl.first_fault`` until ``reset()``.
+With ``recovery=True`` a supervisor (tpv_sym/flight/supervisor.py) runs after every
+step: anti-windup of F (9)-(11) and of the adaptive estimates while F is at its box
+(mode "saturated", the law's own command), re-initialisation of an estimate at a
+singularity and a hold that keeps the vehicle level and slow (mode "hold"), and the
+law again at the first step at which the cause has passed (mode "law");
+``ctl.mode``, ``ctl.mode_steps`` and the telemetry's "mode" report it.  Off by
+default: the paper's law and its health codes alone, as generated/tpv_sampled.c.
 
 Backends: ``"casadi"`` evaluates the CasADi Function (about 100 us a call);
 ``"c"`` calls tpv_sampled_step, compiled from the same generated C into the cache
@@ -57,6 +64,7 @@ import numpy as np
 from ..layout import HEALTH_CODES, NREF, NTELEMETRY, NX, NXC, REF, TELEMETRY, XC
 from ..errors import ParameterError
 from ..params.core import Params
+from .supervisor import Supervisor
 
 Health = namedtuple("Health", "ok code reason")
 
@@ -306,7 +314,7 @@ class Controller:
     """The paper's controller sampled at ``sample_rate`` Hz (module docstring)."""
 
     def __init__(self, params=None, backend: str = "casadi", sample_rate: float = DEFAULT_SAMPLE_RATE,
-                 binding: str | None = None):
+                 binding: str | None = None, recovery: bool = False):
         self.params = _resolve_params(params).validate()
         if backend not in ("casadi", "c"):
             raise ParameterError("backend", f"must be 'casadi' or 'c', got {backend!r}")
@@ -329,7 +337,11 @@ class Controller:
             self._stepper, self.binding = _CasadiStepper(*arrays, self.Ts), "casadi"
         # ctl.step is the binding's step itself (for the extension, one C method): no Python
         # frame in between (benchmarks/controller_step.py); Controller.step documents it
-        self.step = self._stepper.step
+        if not isinstance(recovery, bool):
+            raise ParameterError("recovery", f"must be True or False, got {recovery!r}")
+        self.recovery = recovery
+        self._supervisor = Supervisor(self.params, self.Ts, self._xc, self._tel, self._x) if recovery else None
+        self.step = self._recovering_step if recovery else self._stepper.step
         self.reset()
 
     # ---- state --------------------------------------------------------------
@@ -341,6 +353,21 @@ class Controller:
         self._xc[:] = xc0
         self._tel[:] = np.nan
         self._stepper.reset()
+        if self._supervisor is not None:
+            self._supervisor.reset()
+
+    @property
+    def mode(self) -> str:
+        """Mode of the last step: "law", "saturated" or "hold" (supervisor.py); "law" without recovery
+        unless the last step was unhealthy ("hold")."""
+        if self._supervisor is not None:
+            return self._supervisor.mode
+        return "law" if self._stepper.code == 0 else "hold"
+
+    @property
+    def mode_steps(self) -> dict:
+        """Steps since reset in each mode (recovery=True only; None otherwise)."""
+        return None if self._supervisor is None else dict(self._supervisor.mode_steps)
 
     @property
     def health(self) -> Health:
@@ -379,6 +406,7 @@ class Controller:
             d[f] = v.copy() if v.size > 1 else float(v[0])
         d["t"] = self.t
         d["health"] = self.health.reason
+        d["mode"] = self.mode
         return d
 
     # ---- the sampled step ---------------------------------------------------
@@ -389,3 +417,8 @@ class Controller:
         (wrong length, 2-D, not numbers) raise ParameterError.  (Each instance binds
         ``step`` to its binding's step in __init__; this method is the same call.)"""
         return self._stepper.step(t, x, ref)
+
+    def _recovering_step(self, t, x, ref):
+        xc_before = self._xc.copy()
+        thrust, torque = self._stepper.step(t, x, ref)
+        return self._supervisor.after(self._stepper.code, thrust, torque, xc_before)

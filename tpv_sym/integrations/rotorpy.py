@@ -43,20 +43,34 @@ import numpy as np
 from ..flight import frames
 from ..model.allocation import prioritized_allocation  # noqa: F401 (part of this module's API)
 from ..flight.controller import Controller
+from ..flight.supervisor import MODES
 from ..layout import HEALTH_CODES, TELEMETRY
 from ..errors import ParameterError
 from ..params.core import Params
 
+__all__ = ["vehicle_params", "RotorPyController", "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
+           "reference_acceleration", "envelope", "check_flight", "fly", "flight_metrics", "command_rate",
+           "prioritized_allocation"]
 
-def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: float = 0.2, **kw) -> Params:
+
+def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: float = 0.2, yaw: bool = False,
+                   **kw) -> Params:
     """Params.for_vehicle from a RotorPy ``quad_params`` dict (crazyflie_params, hummingbird_params):
     nominal mass, diagonal inertia, maximum collective thrust = num_rotors k_eta rotor_speed_max^2,
-    motor time constant tau_m."""
+    motor time constant tau_m.  ``yaw=True`` is the yaw recipe in one setting: the law follows the
+    flat output's yaw (yaw_tracking = 1) with the yaw-axis gains (yaw_axis_gains, unless given)."""
+    if yaw:
+        kw.setdefault("yaw_axis_gains", True)
     J = (quad_params["Ixx"], quad_params["Iyy"], quad_params["Izz"])
     max_thrust = quad_params["num_rotors"] * quad_params["k_eta"] * quad_params["rotor_speed_max"] ** 2
     kw.setdefault("g", 9.81)                       # RotorPy's gravity
-    return Params.for_vehicle(quad_params["mass"], mass_uncertainty, J, max_thrust, sample_rate,
-                              motor_time_constant=quad_params.get("tau_m"), **kw)
+    p = Params.for_vehicle(quad_params["mass"], mass_uncertainty, J, max_thrust, sample_rate,
+                           motor_time_constant=quad_params.get("tau_m"), **kw)
+    if yaw:
+        derivation = p.derivation
+        p = p.replace(yaw_tracking=1.0)
+        p.derivation = derivation
+    return p
 
 
 class RotorPyController:
@@ -64,8 +78,9 @@ class RotorPyController:
     allocation (``cmd_motor_speeds``, default) or RotorPy's own ``cmd_ctbm`` allocation."""
 
     def __init__(self, controller: Controller, quad_params: dict | None = None, world: str = "nwu",
-                 allocation: str = "prioritized"):
+                 allocation: str = "prioritized", ignore_yaw: bool = False):
         self.controller = controller
+        self.ignore_yaw = bool(ignore_yaw)
         self.world = world
         frames.world_to_paper(np.zeros(3), world)        # a bad world name fails here, not in flight
         if allocation not in ALLOCATIONS:
@@ -84,12 +99,21 @@ class RotorPyController:
             self._f_lim = (self._k_eta * quad_params["rotor_speed_min"] ** 2,
                            self._k_eta * quad_params["rotor_speed_max"] ** 2)
 
+    def reset(self):
+        """Start a new flight: the Controller from xc(0), the sample-period check from scratch."""
+        self.controller.reset()
+        self._t_prev = None
+
     def update(self, t, state, flat_output):
         ctl = self.controller
         if self._t_prev is not None and abs((t - self._t_prev) - ctl.Ts) > 1e-9 * max(1.0, t):
             raise ParameterError("sample_rate", f"RotorPy called update after {t - self._t_prev:.6g} s but the "
                                  f"Controller samples every {ctl.Ts:.6g} s; use sim_rate = sample_rate")
         self._t_prev = t
+        if not self.ignore_yaw and ctl.params.yaw_tracking == 0 and (flat_output.get("yaw", 0.0) or flat_output.get("yaw_dot", 0.0)):
+            raise ParameterError("yaw_tracking", f"the flat output has yaw {flat_output.get('yaw', 0.0):.3g} rad at "
+                                 f"t = {t:.3g} s but the law ignores it (yaw_tracking = 0): use vehicle_params(..., "
+                                 "yaw=True), or RotorPyController(..., ignore_yaw=True)")
         x = frames.state_from_zup(state["x"], state["v"], state["q"], state["w"], self.world)
         ref = frames.ref_from_zup(flat_output["x"], flat_output["x_dot"], flat_output["x_ddot"],
                                   flat_output["x_dddot"], self.world, flat_output.get("yaw", 0.0),
@@ -109,10 +133,13 @@ class RotorPyController:
                 "cmd_q": frames.quat_paper_to_zup(tel[TELEMETRY.slice("Q_d")], self.world),
                 "cmd_w": frames.frd_to_flu(tel[TELEMETRY.slice("omega_d")]),
                 "tpv_health": ctl.health.code,
-                "tpv_F_over_Um": float(np.max(np.abs(tel[TELEMETRY.slice("F")]))) / ctl.params.Um}
+                "tpv_mode": MODE_CODES[ctl.mode],
+                "tpv_F_over_Um": float(np.max(np.abs(tel[TELEMETRY.slice("F")]))) / ctl.params.Um,
+                "tpv_estimates": ctl._xc[3:].copy()}
 
 
 ALLOCATIONS = ("prioritized", "rotorpy")
+MODE_CODES = {m: i for i, m in enumerate(MODES)}
 
 
 def hover_rotor_speed(quad_params: dict) -> float:
@@ -120,36 +147,134 @@ def hover_rotor_speed(quad_params: dict) -> float:
     return float(np.sqrt(quad_params["mass"] * 9.81 / (quad_params["num_rotors"] * quad_params["k_eta"])))
 
 
-def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: float, x0=None, aero: bool = True):
+ROTOR_START = ("hover", "rest")
+
+
+def perturbed(quad_params: dict, mass_scale: float = 1.0, inertia_scale: float = 1.0,
+              motor_lag_scale: float = 1.0) -> dict:
+    """A copy of ``quad_params`` with the mass, the inertia (Ixx, Iyy, Izz and the products) and the
+    rotor time constant tau_m scaled: the simulated vehicle of a model-mismatch flight (fly the copy,
+    derive the controller from the original)."""
+    q = dict(quad_params)
+    q["mass"] = quad_params["mass"] * mass_scale
+    for k in ("Ixx", "Iyy", "Izz", "Ixy", "Iyz", "Ixz"):
+        if k in q:
+            q[k] = quad_params[k] * inertia_scale
+    if "tau_m" in q:
+        q["tau_m"] = quad_params["tau_m"] * motor_lag_scale
+    return q
+
+
+def reference_acceleration(trajectory, t_final: float, rate: float = 200.0) -> float:
+    """The largest ||x_ddot|| of a RotorPy trajectory on [0, t_final], sampled at ``rate`` Hz."""
+    ts = np.linspace(0.0, t_final, max(2, int(t_final * rate) + 1))
+    return float(max(np.linalg.norm(np.asarray(trajectory.update(t)["x_ddot"], float)) for t in ts))
+
+
+def _reference_yaw(trajectory, t_final: float) -> float:
+    ts = np.linspace(0.0, t_final, 201)
+    return float(max(abs(float(trajectory.update(t).get("yaw", 0.0))) + abs(float(trajectory.update(t).get("yaw_dot", 0.0)))
+                     for t in ts))
+
+
+def envelope(params) -> float:
+    """The largest reference acceleration the law is derived for: Assumption 2's Um - um1
+    (``max_reference_acceleration`` of Params.for_vehicle's derivation)."""
+    D = getattr(params, "derivation", None) or {}
+    return float(D["max_reference_acceleration"][0]) if "max_reference_acceleration" in D else params.Um - params.um1
+
+
+def check_flight(controller, trajectory, t_final: float) -> dict:
+    """Set-up checks of a tpv_sym flight, before it is flown: the reference's largest acceleration
+    against the envelope (a warning: F will saturate, and without ``recovery=True`` the law stops
+    at the first saturated step) and a yaw reference the law would ignore (ParameterError, one
+    line: turn on yaw_tracking, e.g. vehicle_params(..., yaw=True), or pass ignore_yaw=True to
+    RotorPyController).  Returns {"max_reference_acceleration", "envelope", "beyond_envelope"}."""
+    import warnings
+    ctl = controller.controller
+    a_max, env = reference_acceleration(trajectory, t_final), envelope(ctl.params)
+    if _reference_yaw(trajectory, t_final) > 0 and ctl.params.yaw_tracking == 0 and not controller.ignore_yaw:
+        raise ParameterError("yaw_tracking", "the trajectory has a yaw reference but the law holds the heading of "
+                             "the extraction (64) (yaw_tracking = 0): use vehicle_params(..., yaw=True), or "
+                             "RotorPyController(..., ignore_yaw=True) to ignore it")
+    if a_max > env:
+        warnings.warn(f"tpv_sym: the reference accelerates up to {a_max:.3g} m/s^2, beyond the envelope "
+                      f"Um - um1 = {env:.3g} m/s^2 of these parameters (Assumption 2): F will saturate"
+                      + ("" if ctl.recovery else "; without Controller(recovery=True) the law stops at the first "
+                         "saturated step"), RuntimeWarning, stacklevel=3)
+    return {"max_reference_acceleration": a_max, "envelope": env, "beyond_envelope": a_max > env}
+
+
+def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: float, x0=None, aero: bool = True,
+        *, wind=None, noise=None, yaw0: float = 0.0, rotor_start="hover", seed: int | None = None):
     """Fly one RotorPy simulation (rotorpy.simulate.simulate, never terminated early except by its
     safety checks); ``controller`` is a RotorPy controller (RotorPyController, or rotorpy's
-    SE3Control).  x0: the initial position (default: the trajectory's at t = 0); the vehicle starts
-    at rest, level, yaw 0, rotors at hover speed; no wind, exact state feedback.  Returns a dict with
-    RotorPy's time, state, control, flat and exit status."""
+    SE3Control); ``quad_params`` is the simulated vehicle (perturbed() makes a mismatched one:
+    the controller keeps its own parameters).  x0: the initial position (default: the
+    trajectory's at t = 0); the vehicle starts at rest and level with heading ``yaw0`` [rad]
+    (about world z).  ``rotor_start``: "hover" (rotors at hover speed), "rest" (0 rad/s, a
+    take-off) or a speed [rad/s].  ``wind``: None, a 3-vector [m/s] (ConstantWind) or a RotorPy
+    wind object.  ``noise``: None (exact state feedback), "mocap" (RotorPy's default motion-capture
+    noise densities, fed to the controller) or a dict of MotionCapture's mocap_params;
+    ``seed`` seeds NumPy's generator, which RotorPy's noise draws from.  A RotorPyController's
+    flight is checked first (check_flight: a warning beyond the envelope, an error for an ignored
+    yaw reference) and reset.  Returns a dict with RotorPy's time, state, control, flat, exit status and
+    the set-up checks ("checks")."""
     from rotorpy.estimators.nullestimator import NullEstimator
     from rotorpy.sensors.external_mocap import MotionCapture
     from rotorpy.sensors.imu import Imu
     from rotorpy.simulate import simulate
     from rotorpy.vehicles.multirotor import Multirotor
-    from rotorpy.wind.default_winds import NoWind
+    from rotorpy.wind.default_winds import ConstantWind, NoWind
     from rotorpy.world import World
+    from scipy.spatial.transform import Rotation
 
+    checks = {}
+    if isinstance(controller, RotorPyController):
+        checks = check_flight(controller, trajectory, t_final)
+        controller.reset()
     p0 = np.asarray(trajectory.update(0.0)["x"], float) if x0 is None else np.asarray(x0, float)
-    w0 = hover_rotor_speed(quad_params)
-    state0 = {"x": p0, "v": np.zeros(3), "q": np.array([0.0, 0.0, 0.0, 1.0]), "w": np.zeros(3),
+    if isinstance(rotor_start, str):
+        if rotor_start not in ROTOR_START:
+            raise ParameterError("rotor_start", f"must be one of {', '.join(ROTOR_START)} or a speed, got {rotor_start!r}")
+        w0 = hover_rotor_speed(quad_params) if rotor_start == "hover" else 0.0
+    else:
+        w0 = float(rotor_start)
+    q0 = Rotation.from_euler("z", float(yaw0)).as_quat()
+    state0 = {"x": p0, "v": np.zeros(3), "q": q0, "w": np.zeros(3),
               "wind": np.zeros(3), "rotor_speeds": np.full(quad_params["num_rotors"], w0)}
+    if wind is None:
+        wind = NoWind()
+    elif not hasattr(wind, "update"):
+        wind = ConstantWind(*np.asarray(wind, float).reshape(3))
     abstraction = getattr(controller, "control_abstraction", "cmd_ctbm")   # SE3Control: RotorPy's cmd_ctbm
     vehicle = Multirotor(quad_params, initial_state=state0, control_abstraction=abstraction, aero=aero)
-    mocap = MotionCapture(sampling_rate=sim_rate, mocap_params={
-        k: np.zeros(3) if k.endswith("density") else 0.0 for k in (
-            "pos_noise_density", "vel_noise_density", "att_noise_density", "rate_noise_density",
-            "vel_artifact_max", "vel_artifact_prob", "rate_artifact_max", "rate_artifact_prob")},
-        with_artifacts=False)
+    zero = {k: np.zeros(3) if k.endswith("density") else 0.0 for k in (
+        "pos_noise_density", "vel_noise_density", "att_noise_density", "rate_noise_density",
+        "vel_artifact_max", "vel_artifact_prob", "rate_artifact_max", "rate_artifact_prob")}
+    if noise is None:
+        mocap = MotionCapture(sampling_rate=sim_rate, mocap_params=zero, with_artifacts=False)
+    elif noise == "mocap":
+        mocap = MotionCapture(sampling_rate=sim_rate, with_artifacts=False)
+    elif isinstance(noise, dict):
+        mocap = MotionCapture(sampling_rate=sim_rate, mocap_params={**zero, **noise}, with_artifacts=False)
+    else:
+        raise ParameterError("noise", f"must be None, 'mocap' or a dict of mocap_params, got {noise!r}")
+    if seed is not None:
+        np.random.seed(seed)
     world = World.empty((-50, 50, -50, 50, -50, 50))
-    out = simulate(world, state0, vehicle, controller, trajectory, NoWind(), Imu(sampling_rate=sim_rate), mocap,
-                   NullEstimator(), t_final, 1.0 / sim_rate, 0.25, False, terminate=False)
+    out = simulate(world, state0, vehicle, controller, trajectory, wind, Imu(sampling_rate=sim_rate), mocap,
+                   NullEstimator(), t_final, 1.0 / sim_rate, 0.25, noise is not None, terminate=False)
     time, state, control, flat = out[:4]
-    return {"time": time, "state": state, "control": control, "flat": flat, "exit": out[8]}
+    return {"time": time, "state": state, "control": control, "flat": flat, "exit": out[8], "checks": checks}
+
+
+def command_rate(t, speeds) -> float:
+    """Median over samples and rotors of |d speed command / dt| [rad/s^2]: how rough the commands are."""
+    t, speeds = np.asarray(t, float), np.asarray(speeds, float)
+    if len(t) < 2:
+        return float("nan")
+    return float(np.median(np.abs(np.diff(speeds, axis=0)) / np.diff(t)[:, None]))
 
 
 def _stay_within(t, e, tol):
@@ -192,8 +317,17 @@ def flight_metrics(result: dict, quad_params: dict, t_transient: float = 5.0, to
         "rotor_saturation": float(np.mean(sat)),
         "fly_away": (not finite) or float(np.max(e)) > 5.0,
     }
+    out["command_rate"] = command_rate(t, speeds)
     if "tpv_health" in c:
         out["max_F_over_Um"] = float(np.max(c["tpv_F_over_Um"]))
         h = np.asarray(c["tpv_health"]).astype(int)
+        if "tpv_mode" in c:
+            mode = np.asarray(c["tpv_mode"]).astype(int)
+            for i, name in enumerate(MODES[1:], 1):
+                out[f"{name}_fraction"] = float(np.mean(mode == i))
+            out["law_at_end"] = bool(mode[-1] == 0)
+        est = np.asarray(c["tpv_estimates"], float)
+        out["estimates_max"] = float(np.max(np.abs(est))) if np.all(np.isfinite(est)) else float("inf")
+        out["kappa_min"] = float(np.min(est[:, :2]))
         out["health"] = "ok" if not h.any() else f"{HEALTH_CODES[int(h[np.argmax(h > 0)])]} at t = {t[np.argmax(h > 0)]:.2f} s"
     return out

@@ -219,11 +219,13 @@ class Params:
     @classmethod
     def for_vehicle(cls, mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
                     disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False,
-                    endurance: float = 3600.0) -> "Params":
-        """Parameters derived for a real vehicle (tpv_sym/params/vehicles.py); ``.derivation`` holds
-        every derived value with its reason."""
+                    endurance: float = 3600.0, **options) -> "Params":
+        """Parameters derived for a real vehicle (tpv_sym/params/vehicles.py, which documents the
+        further keyword ``options``, e.g. um_cap); ``.derivation`` holds every derived value with
+        its reason."""
         fields, derivation = vehicles.derive(mass, mass_uncertainty, J, max_thrust, sample_rate,
-                                             motor_time_constant, disturbance_bound, g, yaw_axis_gains, endurance)
+                                             motor_time_constant, disturbance_bound, g, yaw_axis_gains, endurance,
+                                             **options)
         p = cls(**fields).validate()
         p.derivation = derivation
         return p

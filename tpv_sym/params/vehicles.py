@@ -18,8 +18,8 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   of the box |F_i| <= Um with theta_hat at its lower edge, T <= sqrt(2 Um^2 +
   (g + Um)^2) / (theta0 - B - eps).  Um is the largest value with that bound
   <= (1 - MOMENT_RESERVE) max_thrust (the rest is left for the body moments),
-  and at most g/2 (Theorem 1 needs Um < g; g/2 keeps the thrust within 55 deg
-  of vertical).
+  and at most um_cap g, by default g/2 (Theorem 1 needs Um < g; g/2 keeps the
+  thrust within 55 deg of vertical).
 * um1 (16): Assumption 2 needs um1 > sup||b||; um1 = 2 sup||b|| (b: the
   disturbance bound, default 0.05 g, a stand-in for drag, motor lag and the
   mass error not yet learnt), but at most Um/2, so that Um - um1 is left for
@@ -108,6 +108,7 @@ K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
 V_ERR = 1.5                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
 NU_EPS = 0.5                  # rad/s, the layer of the sign term (45) (0.05 chattered: module docstring)
 THETA_RATE_DIVISOR = 5.0      # the pole of the theta_hat integral action at k1 / 5 (module docstring)
+UM_CAP = 0.5                  # Um <= UM_CAP g by default (module docstring; the um_cap argument)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
 
 
@@ -119,13 +120,16 @@ def _positive(name, v):
 
 def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
              disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False,
-             endurance: float = ENDURANCE) -> tuple[dict, dict]:
+             endurance: float = ENDURANCE, um_cap: float = UM_CAP) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
     ``disturbance_bound`` [m/s^2] on the unmodelled acceleration b(t) (default 0.05 g).
     ``endurance`` [s] is the flight time over which the adaptive layers kappa1, kappa2 (17), (31),
     which only decrease, are kept >= 1/2 in the worst case (default 1 h).
+    ``um_cap`` caps the box of F (9) at Um <= um_cap g (default 1/2; Theorem 1 needs Um < g, so
+    0 < um_cap < 1): a larger cap widens the envelope Um - um1 of the reference's acceleration
+    where the thrust allows, at the price of larger tilts (up to atan(sqrt(2) um_cap / (1 - um_cap))).
     ``yaw_axis_gains=True`` turns on tpv_sym's per-axis extension of (43)-(44) (attitude.py) with
     the yaw gains derived from J3 (module docstring); False keeps the paper's scalar gains.  Returns
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
@@ -146,6 +150,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     if tau is not None and not (math.isfinite(tau) and tau >= 0):
         raise ParameterError("motor_time_constant", f"must be a finite number >= 0 (s), got {motor_time_constant!r}")
     E = _positive("endurance", endurance)
+    if isinstance(um_cap, bool) or not isinstance(um_cap, (int, float)) or not 0 < um_cap < 1:
+        raise ParameterError("um_cap", f"must be a fraction of g in (0, 1) (Theorem 1 needs Um < g), got {um_cap!r}")
     b = 0.05 * g if disturbance_bound is None else float(disturbance_bound)
     if not (math.isfinite(b) and b >= 0):
         raise ParameterError("disturbance_bound", f"must be a finite number >= 0 (m/s^2), got {disturbance_bound!r}")
@@ -171,9 +177,9 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
                              f"{MOMENT_RESERVE:.0%} left for moments: need max_thrust > "
                              f"{g / ((1 - MOMENT_RESERVE) * th_min):.4g} N")
     um_thrust = (-2 * g + math.sqrt(4 * g * g - 12 * (g * g - c * c))) / 6
-    Um = put("Um", min(um_thrust, g / 2),
+    Um = put("Um", min(um_thrust, um_cap * g),
              f"largest box with sqrt(2 Um^2 + (g + Um)^2)/theta_hat_min <= {1 - MOMENT_RESERVE:.0%} of max_thrust "
-             f"({um_thrust:.4g}), at most g/2")
+             f"({um_thrust:.4g}), at most um_cap g = {um_cap:g} g")
     um1 = 2 * b if b > 0 else 0.1 * Um
     um1 = put("um1", min(um1, Um / 2), f"2 sup||b|| = {2 * b:.4g} (Assumption 2 needs > {b:.4g}), at most Um/2; "
               f"leaves Um - um1 for the reference's acceleration")
