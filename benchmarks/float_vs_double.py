@@ -70,8 +70,63 @@ def main():
             closed_loop(Path(tmp), args.t_final, args.rates)
 
 
+LOOP = Path(__file__).with_name("float_vs_double_loop.c")
+GEN = ROOT / "generated"
+
+
+def _loop(tmp: Path, real: str):
+    ctrl = GEN / ("float" if real == "float" else "") / "tpv_sampled.c"
+    lib = tmp / f"loop_{real}.so"
+    subprocess.run(["gcc", "-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared", "-o", str(lib),
+                    *(["-DTPV_FLOAT"] if real == "float" else []), str(LOOP), str(ctrl),
+                    str(GEN / "tpv_plant.c"), str(GEN / "tpv_reference.c"), "-lm"], check=True)
+    f = ctypes.CDLL(str(lib)).tpv_fvd_run
+    f.restype = ctypes.c_int
+    P = ctypes.POINTER(ctypes.c_double)
+    f.argtypes = [P, P, P, P, ctypes.c_long, ctypes.c_double, ctypes.c_int, P]
+
+    def run(P_, x0, rate, t_final, out_every):
+        n = int(round(rate * t_final))
+        out = np.zeros((n // out_every + 1, 17))
+        c = lambda a: np.ascontiguousarray(a, float).ctypes.data_as(P)
+        args = [np.array(P_.controller_vector()), np.array(P_.plant_vector()), np.array(x0), np.array(P_.xc0())]
+        code = f(*[c(a) for a in args], n, 1.0 / rate, out_every, out.ctypes.data_as(P))
+        return code, out[: n // out_every]
+    return run
+
+
 def closed_loop(tmp: Path, t_final: float, rates):
-    raise SystemExit("closed loop: not built yet")
+    from tpv_sym.model import reference
+    from tpv_sym.scenario import DEFAULT_SEED, initial_state
+    P_, x0 = Params(), initial_state(DEFAULT_SEED)
+    runs = {real: _loop(tmp, real) for real in ("double", "float")}
+    helix = reference.helix().function
+    print(f"# Section 5 (seed {DEFAULT_SEED}), t_final {t_final:g} s, RK4 one step per sample, nu_eps {P_.nu_eps:g}")
+    print("| rate (Hz) | max ||p_f - p_d|| (m) | max ||q_f - q_d|| | max |T_f - T_d| (N) | max |Gamma_f - Gamma_d|, all / t >= 50 s (N m) "
+          "| ||p~|| at t_final, double / float (m) | max ||p~|| over t >= 50 s, double / float (m) | "
+          "double's own max |Gamma_k+1 - Gamma_k| over t >= 50 s (N m) | double loop vs simulate(sample_rate) (m) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for rate in rates:
+        out_every = 1                                       # every sample
+        res = {}
+        for real, run in runs.items():
+            code, out = run(P_, x0, rate, t_final, out_every)
+            assert code == 0, f"{real} at {rate} Hz: health {code}"
+            res[real] = out
+        t = np.arange(res["double"].shape[0]) * out_every / rate
+        pd = np.array(helix.map(t.size)(t[None, :]))[:3].T
+        ptil = {k: np.linalg.norm(v[:, :3] - pd, axis=1) for k, v in res.items()}
+        d, f = res["double"], res["float"]
+        late = t >= min(50.0, t[-1])
+        sim = simulate(P_, sample_rate=rate, t_final=t_final, dt=0.01)    # the package's sampled loop
+        d_sub = d[:: int(round(0.01 * rate))]
+        m = min(sim.x.shape[0], d_sub.shape[0])
+        check = np.abs(sim.x[:m, :3] - d_sub[:m, :3]).max()
+        print(f"| {rate:g} | {np.linalg.norm(f[:, :3] - d[:, :3], axis=1).max():.2g} "
+              f"| {np.linalg.norm(f[:, 6:10] - d[:, 6:10], axis=1).max():.2g} | {np.abs(f[:, 13] - d[:, 13]).max():.2g} "
+              f"| {np.abs(f[:, 14:17] - d[:, 14:17]).max():.2g} / {np.abs(f[late, 14:17] - d[late, 14:17]).max():.2g} | {ptil['double'][-1]:.2g} / {ptil['float'][-1]:.2g} "
+              f"| {ptil['double'][late].max():.2g} / {ptil['float'][late].max():.2g} "
+              f"| {np.abs(np.diff(d[late, 14:17], axis=0)).max():.2g} | {check:.2g} |")
 
 
 if __name__ == "__main__":
