@@ -44,7 +44,7 @@ def test_inequality_checks(checker):
     n = ca.norm_2(c.e["s1"])
     assert checker.inequality("t", "", ca.fabs(c.e["s1"][0]), n).status == "holds"
     bad = checker.inequality("t", "", n, ca.fabs(c.e["s1"][0]))
-    assert bad.status == "violated" and "Fails at" in bad.note
+    assert bad.status == "violated" and bad.witness["lhs_mp"] > bad.witness["rhs_mp"]
 
 
 def test_full_report_small_sample():
@@ -54,7 +54,8 @@ def test_full_report_small_sample():
                "6-8 p1", "6-8 p2", "6-8 p3", "41", "42", "43", "44-45", "46-47", "48-52", "63-64", "66", "67",
                "9 (box)", "18 (box)", "6-8 p3 (box)", "A2 (b)"):
         assert by_eq[eq].status == "holds", (eq, by_eq[eq].residual, by_eq[eq].note)
-    for eq in ("10-11", "11", "22-23", "25", "26", "28", "50-51", "68", "B (s2')", "69"):
+    for eq in ("10-11", "11", "22", "25", "26", "28", "50", "68", "B (s2')", "69", "34 (citation)",
+               "27 (citation)", "Sec 3.1 (f_d after (17))", "50 (V_R' slip)", "55 (divisor)", "p2 (hypothesis)"):
         assert by_eq[eq].status == "misprint", (eq, by_eq[eq].note)
     for eq in ("Thm 1", "33", "39", "53-54"):
         assert by_eq[eq].status == "violated" and by_eq[eq].witness, eq

@@ -189,10 +189,18 @@ def markdown(entries, samples: int, seed: int, method: str = "sample", budget: f
         out += ["", "## Witnesses", "",
                 "The point of each violation (full inputs in VERIFICATION.json). Closed-loop points: the sampler's "
                 "inputs (x, xc, ref, snap, b, d, m, J, par, k in `core.Context.inputs`), with lhs and rhs "
-                "re-evaluated at 113 bits.", ""]
+                "re-evaluated at 113 bits. Where a claim holds at every sample, the witness is a point of a "
+                "one-parameter family beyond the sampled range (`tpv_sym/verify/witness.py`: the sliding surface "
+                "s1 = 0 with kappa1 at the sampler's lower bound and growing ||s2||), with the smallest ||s2|| at "
+                "which the claim fails along it; constants the paper leaves unknown (mu1 of (35)) take the value "
+                "the paper's definition gives on the sampler's domain.", ""]
         for e in wits:
             w = e.witness
-            if "lhs_mp" in w:
+            if "family" in w:
+                head = (f"the point at ||s2|| = {w['s2_norm']:.6g} of {w['family']} (it fails there from ||s2|| = "
+                        f"{w['threshold_s2_norm']:.6g}), component {w['component']}: lhs = {w['lhs_mp']:.10g}, rhs = "
+                        f"{w['rhs_mp']:.10g} at 113 bits (float: {w['lhs']:.10g}, {w['rhs']:.10g})")
+            elif "lhs_mp" in w:
                 head = (f"sample {w['sample']}, component {w['component']}: lhs = {w['lhs_mp']:.10g}, rhs = "
                         f"{w['rhs_mp']:.10g} at 113 bits (float: {w['lhs']:.10g}, {w['rhs']:.10g})")
             elif "g" in w:

@@ -2,7 +2,7 @@
 import casadi as ca
 
 from ..model import quaternion as quat
-from .translational import terms, v_dots, vt_dot
+from .translational import FAMILY, mu1_note, mu1_value, s2_family, terms, v_dots, vt_dot
 
 
 def entries(ck):
@@ -27,19 +27,34 @@ def entries(ck):
     th1, th2 = c.k[2], c.k[3]                      # vartheta1, vartheta2: any constants
     adapt = ((th1 - c.c["vartheta1_hat"]) ** 2 / (2 * P["lambda_vartheta1"])
              + (th2 - c.c["vartheta2_hat"]) ** 2 / (2 * P["lambda_vartheta2"]))
-    VR_printed = ca.dot(Om, J * Om) + 2 * P["kq"] * (1 - et) + adapt
+    eta = c.s["q"][3]                              # the vehicle's own scalar part, as (50) prints it
+    VR_printed = ca.dot(Om, J * Om) + 2 * P["kq"] * (1 - eta) + adapt
     VR = 0.5 * ca.dot(Om, J * Om) + 2 * P["kq"] * (1 - et) + adapt
-    printed = (-ca.dot(Om, ca.cross(-Om - P["c1"] * qt + Rt @ wd, J * (wt + Rt @ wd)))
-               + ca.dot(Om, J * (ca.cross(wt, Rt @ wd) - Rt @ wd_dot)) + ca.dot(Om, e["Gamma"])
-               + P["c1"] / 2 * ca.dot(Om, J * ((quat.skew(qt) + et * ca.DM.eye(3)) @ wt))
-               - P["c1"] * P["kq"] * ca.dot(qt, qt) + ca.dot(Om, c.d)
-               - (th1 - c.c["vartheta1_hat"]) * nOm - (th2 - c.c["vartheta2_hat"]) * nOm * nwt)
-    yield ck.misprint("50-51", "V_R = Omega^T J Omega + 2 kq (1 - eta_tilde) + vartheta_tilde terms, and its "
+
+    def vr_dot_printed(sign):
+        return (-ca.dot(Om, ca.cross(sign * Om - P["c1"] * qt + Rt @ wd, J * (wt + Rt @ wd)))
+                + ca.dot(Om, J * (ca.cross(wt, Rt @ wd) - Rt @ wd_dot)) + ca.dot(Om, e["Gamma"])
+                + P["c1"] / 2 * ca.dot(Om, J * ((quat.skew(qt) + et * ca.DM.eye(3)) @ wt))
+                - P["c1"] * P["kq"] * ca.dot(qt, qt) + ca.dot(Om, c.d)
+                - (th1 - c.c["vartheta1_hat"]) * nOm - (th2 - c.c["vartheta2_hat"]) * nOm * nwt)
+    printed = vr_dot_printed(-1)
+    yield ck.misprint("50", "V_R = Omega^T J Omega + 2 kq (1 - eta) + vartheta_tilde terms (50), and its "
                       "derivative as printed after (50)", None,
                       (c.D(VR_printed), printed), (c.D(VR), printed + P["kq"] * ca.dot(qt, Om)),
-                      "Corrected: V_R = 1/2 Omega^T J Omega + 2 kq (1 - eta_tilde) + ..., whose derivative is "
-                      "the printed expression plus kq q_tilde^T Omega (which the -kq q_tilde of Gamma (44) "
-                      "cancels once substituted).")
+                      "Corrected: V_R = 1/2 Omega^T J Omega + 2 kq (1 - eta_tilde) + ...: the 1/2, and eta_tilde "
+                      "(the attitude error's scalar part) for the printed eta (the vehicle's own). Its derivative is "
+                      "the printed expression plus kq q_tilde^T Omega (which the -kq q_tilde of Gamma (44) cancels "
+                      "once substituted).")
+    e_slip = ck.identity("50 (V_R' with -Omega)", "the printed V_R' after (50), with (-Omega - c1 q_tilde + "
+                         "R(Q_tilde) omega_d)^x, equals the same with (Omega - c1 q_tilde + R(Q_tilde) omega_d)^x = "
+                         "(omega)^x", printed, vr_dot_printed(1),
+                         "omega = omega_tilde + R(Q_tilde) omega_d = Omega - c1 q_tilde + R(Q_tilde) omega_d (43), so "
+                         "the sign of Omega is a slip; it changes nothing, since Omega^T (Omega^x) = 0.")
+    yield e_slip
+    yield ck.statement("50 (V_R' slip)", "the -Omega in the first term of the printed V_R'", "misprint",
+                       "A slip in the tokens only: the derived term is Omega^T (Omega - c1 q_tilde + R(Q_tilde) "
+                       f"omega_d)^x J omega; both signs give the same value (entry '50 (V_R' with -Omega)': "
+                       f"{e_slip.status}).")
     # (48)-(49) pointwise, with J_bar = ||J|| and d_bar = ||d||/J_bar (Assumptions 3-4)
     Jbar = ca.mmax(J)
     nwd = ca.norm_2(wd)
@@ -51,11 +66,12 @@ def entries(ck):
     yield ck.inequality("48-52", "V_R' <= -c2 ||Omega||^2 - c1 kq ||q_tilde||^2 with vartheta1, vartheta2 of "
                         "(48)-(49) (nu_eps = 0)", VR_dot, -P["c2"] * nOm ** 2 - P["c1"] * P["kq"] * ca.dot(qt, qt),
                         "J_bar = ||J||, d_bar = ||d||/J_bar, evaluated pointwise (the sup of (48)-(49) only "
-                        "helps). With V_R = 1/2 Omega^T J Omega (see 50-51).")
+                        "helps). With V_R = 1/2 Omega^T J Omega (see 50).")
     yield from _axis_gains(ck, VR_dot, Om, qt, wd, wd_dot, nwt)
     t = terms(c)
     dV1, dV2 = v_dots(c, t)
-    VT_dot, mu2 = vt_dot(c, t, dV1, dV2)
+    mu = mu1_value(c)
+    VT_dot, mu2 = vt_dot(c, t, dV1, dV2, mu["mu1"])
     d1, d2 = c.k[0], c.k[1]
     rhs54 = (-(P["k2"] - d1) * t["nth"] ** 2 - (P["um1"] - t["nb"]) * t["nth"]
              - (P["k3"] - d2) * ca.dot(e["s2"], e["s2"]) - P["epsilon"] * t["ns2"]
@@ -63,7 +79,10 @@ def entries(ck):
     e54 = ck.inequality("53-54", "V' = V_T' + V_R' <= -(k2 - d1)||tanh s1||^2 - (um1 - ||b||)||tanh s1|| "
                         "- (k3 - d2)||s2||^2 - epsilon ||s2|| - c2 ||Omega||^2 - (c1 kq - mu2)||q_tilde||^2",
                         VT_dot + VR_dot, rhs54,
-                        "Inherits the gap of (39); (54) also drops the -d2 of (39) from the tanh s1 term.")
+                        f"{mu1_note(mu)} vartheta1, vartheta2 of (48)-(49) pointwise (they multiply ||Omega||, 0 on "
+                        "the family below). Inherits the gap of (39); (54) also drops the -d2 of (39) from the tanh s1 "
+                        "term.")
+    e54 = ck.beyond_samples(e54, VT_dot + VR_dot, rhs54, lambda r: s2_family(c, r), FAMILY)
     yield e54
     # Theorem 1's gain conditions for the Section 5 gains: k2 > d1 + d2 and c1 kq > mu2 = 12 g^2/d1
     p = c.params
@@ -79,10 +98,14 @@ def entries(ck):
     yield Entry("Thm 1 (proof)", "Theorem 1's premises (Assumptions 2-4, the gain conditions) give (54) and with it the "
                 "conclusion p -> p_d", "argument", "violated" if e54.status == "violated" else "holds",
                 e54.residual, e54.samples,
-                "The proof rests on (54); the verifier finds (54) violated at the closed-loop point in the witness "
-                "(the entry 53-54's, re-evaluated at 113 bits), through the step (33) (entries 33, 33 (corrected), "
-                "39). The premises also leave out Assumption 1, which Remark 1's projection bound needs. "
-                "The conclusion itself is observed in simulation (README), not proved here.",
+                "The proof rests on (54); the verifier finds (54) violated, with the constant mu1 of (35), at the "
+                "closed-loop point in the witness (the entry 53-54's, re-evaluated at 113 bits"
+                + (f", ||s2|| = {e54.witness['s2_norm']:.4g}; (54) fails along that family from ||s2|| = "
+                   f"{e54.witness['threshold_s2_norm']:.4g}, a value 'any initial conditions' allows"
+                   if e54.witness and "s2_norm" in e54.witness else "")
+                + "), through the step (33) (entries 33, 33 (corrected), 39). The premises also leave out Assumption 1, "
+                "which Remark 1's projection bound needs. The conclusion p -> p_d also contradicts the positivity of "
+                "kappa1 that the proof needs (entry 'Thm 1 (target set)').",
                 witness=e54.witness)
 
 

@@ -8,10 +8,10 @@ interval prover of interval.py (and/or uniform samples of the same box).
 Where the paper's inequality is tight (both sides equal) on a face of the
 domain, e.g. ||tanh s1|| = 0 in (18), no interval enclosure can prove it up to
 that face; the box then starts at a stated margin (1e-3) and the note says so
-(at the face itself both sides are 0).  Claims in s1 or s2 use s = (s, 0, 0): the
-expressions (16)-(17), (30)-(31) depend on s only through the vector tanh(s)
-(or s) and its norm, and the claims only through the norm, so one axis
-covers every direction.
+(at the face itself both sides are 0).  The expressions (16)-(17), (30)-(31) depend
+on s1 (s2) only through the vector tanh(s1) (s2) and its norm, and the claims only
+through the norm: claims in s2 use s2 = (s, 0, 0), claims in s1 use s1 = (s, s, s),
+whose ||tanh s1|| = sqrt(3) tanh(s) reaches the whole range up to sqrt(3).
 """
 import math
 
@@ -75,15 +75,23 @@ def entries(ck):
                    note=f"||s2|| <= {S2_MAX:g}; at ||s2|| = 0 both sides are 0.")
 
     # ---- (15)-(17), (30)-(31), (59)-(60) on the code's Phi1, kappa1', Phi2, kappa2' -------------
-    s1 = ca.vertcat(s, 0, 0)
+    # s1 = (s, s, s): ||tanh s1|| = sqrt(3) tanh(s) covers the whole range (0, sqrt(3)) (on one axis
+    # ||tanh s1|| < 1 only); both claims depend on s1 only through tanh(s1) and its norm
+    s1 = ca.vertcat(s, s, s)
     th = ca.tanh(s1)
     nth = ca.norm_2(th)
+    S1_MAX = 20.0
+    cover = (f"s1 = (s, s, s), s in [{MARGIN:g}, {S1_MAX:g}]: ||tanh s1|| = sqrt(3) tanh(s) runs over "
+             f"[{math.sqrt(3) * math.tanh(MARGIN):.4g}, sqrt(3) tanh({S1_MAX:g}) = sqrt(3) (1 - "
+             f"{2 * math.exp(-2 * S1_MAX):.2g})], "
+             "i.e. up to sqrt(3) (the claim depends on s1 only through tanh(s1) and its norm); at s1 = 0 both "
+             "sides are 0.")
     yield ck.proof("15-17 (box)", "-tanh(s1)^T Phi1 + kappa1 kappa1'/lambda1 <= -um1 ||tanh s1|| with Phi1 (16), "
                    "kappa1' (17)", -ca.dot(th, Phi1(s1, k1, P)) + k1 * kappa1_dot(s1, k1, P) / P["lambda1"],
-                   -um1 * nth, [s, k1], [(MARGIN, 5.0), kap], note="s1 = (s, 0, 0); at s1 = 0 both sides are 0.")
+                   -um1 * nth, [s, k1], [(MARGIN, S1_MAX), kap], note=cover)
     yield ck.proof("59 (box)", "kappa1 kappa1' >= -lambda1 um1 ||tanh s1|| (59) with kappa1' (17)",
-                   -P["lambda1"] * um1 * nth, k1 * kappa1_dot(s1, k1, P), [s, k1], [(MARGIN, 5.0), kap],
-                   note="s1 = (s, 0, 0); at s1 = 0 both sides are 0.")
+                   -P["lambda1"] * um1 * nth, k1 * kappa1_dot(s1, k1, P), [s, k1], [(MARGIN, S1_MAX), kap],
+                   note=cover)
     mu, = _sym("mu1_hat")
     s2 = ca.vertcat(s, 0, 0)
     um2 = mu + P["epsilon"]

@@ -223,8 +223,9 @@ class Checker:
         x[6:10] = [v / n for v in x[6:10]]
         return cols
 
-    def _point(self, k):
-        return {n: np.asarray(v[k]).ravel().tolist() for n, v in zip(self.ctx.input_names, self.sampler.values)}
+    def _point(self, k, values=None):
+        values = self.sampler.values if values is None else values
+        return {n: np.asarray(v[k]).ravel().tolist() for n, v in zip(self.ctx.input_names, values)}
 
     def _mp(self, lhs, rhs, order):
         """Relative residual at the first MP_POINTS points of ``order`` at 113 bits (within the budget)."""
@@ -268,17 +269,19 @@ class Checker:
         k = int(np.unravel_index(np.argmax(r), r.shape)[0])
         return self._witness(k, lhs, rhs, a, b, excess=False)
 
-    def _witness(self, k, lhs, rhs, a, b, excess=True):
-        """The sample k as a witness, with lhs and rhs re-evaluated at 113 bits on the instruction list."""
+    def _witness(self, k, lhs, rhs, a, b, excess=True, values=None):
+        """The sample k (of ``values``, default the sampler's) as a witness, with lhs and rhs re-evaluated
+        at 113 bits on the instruction list."""
         interval = _interval()
+        values = self.sampler.values if values is None else values
         f = ca.Function("w", self.ctx.inputs, [ca.densify(ca.vec(lhs)), ca.densify(ca.vec(rhs))])
-        la, lb = interval.Program(f).mp([np.asarray(v[k]).ravel().tolist() for v in self.sampler.values],
+        la, lb = interval.Program(f).mp([np.asarray(v[k]).ravel().tolist() for v in values],
                                         prep=self._unit_q)
         d = [float(x - y) for x, y in zip(la, lb)]
         j = int(np.argmax(d)) if excess else int(np.argmax(np.abs(d)))
         return {"sample": k, "component": j, "lhs": float(a[k].ravel()[j]), "rhs": float(b[k].ravel()[j]),
                 "lhs_mp": float(la[j]), "rhs_mp": float(lb[j]), "mp_bits": interval.MP_PREC,
-                "point": self._point(k)}
+                "point": self._point(k, values)}
 
     def misprint(self, eq, claim, lhs, printed, corrected, note):
         """The printed form leaves a large residual and the corrected one a rounding-level one.
@@ -326,13 +329,58 @@ class Checker:
         status = "holds" if res <= TOL_INEQUALITY else "violated"
         witness = None
         if status == "violated":
-            frac = float(np.mean(np.any(excess > TOL_INEQUALITY, axis=1)))
-            note = f"{note} Fails at {100 * frac:.1f}% of the samples.".strip()
             k = int(np.argmax(np.nan_to_num(excess, nan=np.inf).max(axis=1)))
             witness = self._witness(k, lhs, rhs, a, b)
             if not witness["lhs_mp"] > witness["rhs_mp"]:
                 status, note = "holds", f"{note} (the float excess vanishes at 113 bits: rounding)"
         return Entry(eq, claim, "sampled-inequality", status, res, self.sampler.n, note, witness=witness)
+
+    def beyond_samples(self, entry, lhs, rhs, family, label, radii=None):
+        """A sampled inequality entry tried along a one-parameter ``family`` of closed-loop points
+        (radius r -> witness.Points, e.g. witness.s2_family): the smallest r at which lhs <= rhs fails
+        (grid, then bisection in floating point) goes into the note.  If the entry holds at the samples,
+        the family's point at twice that r becomes the witness, re-evaluated at 113 bits, and the entry
+        is violated; it stays as it was (with a note) if the family does not violate the claim or the
+        113-bit values do not confirm it."""
+        if entry.status not in ("holds", "violated") or not isinstance(self.sampler, Sampler) or self.sampler.n < 2:
+            return entry
+        radii = np.logspace(-1, 5, 61) if radii is None else np.asarray(radii, float)
+
+        def excess(r):
+            pts = family(np.atleast_1d(r))
+            a, b = pts.evaluate(self.ctx, [lhs, rhs])
+            with np.errstate(invalid="ignore", divide="ignore"):
+                ex = (a - b) / np.maximum(1.0, np.maximum(np.abs(a), np.abs(b)))
+            return np.nan_to_num(ex, nan=np.inf).max(axis=1), pts, a, b
+
+        ex, _, _, _ = excess(radii)
+        bad = np.flatnonzero(ex > TOL_INEQUALITY)
+        if not bad.size:
+            entry.note = (f"{entry.note} Also holds along {label} for ||s2|| up to {radii[-1]:.3g}.").strip()
+            return entry
+        i = int(bad[0])
+        lo, hi = (radii[i - 1] if i else 0.0), radii[i]
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if excess(mid)[0][0] > TOL_INEQUALITY:
+                hi = mid
+            else:
+                lo = mid
+        r_w = 2 * hi
+        if entry.status == "violated":         # the sampled witness stands; the family adds the threshold
+            entry.note = (f"{entry.note} Along {label} it fails for ||s2|| > {hi:.4g} (bisection in floating "
+                          "point).").strip()
+            return entry
+        ex_w, pts, a, b = excess(r_w)
+        w = self._witness(0, lhs, rhs, a, b, values=pts.values)
+        if not w["lhs_mp"] > w["rhs_mp"]:
+            entry.note = f"{entry.note} Along {label} the float excess at ||s2|| = {r_w:.4g} vanishes at 113 bits."
+            return entry
+        w.update({"family": label, "s2_norm": r_w, "threshold_s2_norm": hi})
+        note = (f"{entry.note} Fails along {label} for ||s2|| > {hi:.4g} (bisection in floating point); the witness "
+                f"is its point at ||s2|| = {r_w:.4g} (lhs {w['lhs_mp']:.6g} > rhs {w['rhs_mp']:.6g} at 113 bits).")
+        return Entry(entry.equation, entry.claim, entry.method, "violated", float(ex_w[0]), entry.samples,
+                     note.strip(), certificate=entry.certificate, witness=w)
 
     def proof(self, eq, claim, lhs, rhs, variables, box, *, names=None, tol=0.0, exclude=(), note="",
               max_boxes=20000, max_depth=60):
@@ -361,8 +409,6 @@ class Checker:
                 k = int(np.argmax(np.nan_to_num(ex, nan=np.inf).max(axis=1)))
                 wit = {"point": dict(zip(names, pts[k].tolist())), "g": float(np.max(gv[k])), "tol": tol}
         if not self.interval:
-            if status_s == "violated":
-                note = f"{note} Fails on the box at {100 * np.mean(np.any(ex > TOL_INEQUALITY, axis=1)):.1f}% of the samples."
             return Entry(eq, claim, "sampled-inequality", status_s, res, self.sampler.n if self.sample else 0,
                          note.strip(), witness=wit)
         cert = _interval().prove(g, variables, box, tol=tol, exclude=exclude, names=names, budget=self.budget,

@@ -36,20 +36,27 @@ def terms(c):
 
 
 def mu1_pointwise(c, t):
-    """The left side of (35) at the point, phi1_bar = ||phi1||_F, phi2_bar = ||phi2||."""
+    """The left side of (35) at the point, phi1_bar = ||phi1||_F, phi2_bar = ||phi2|| (a lower bound
+    of the constant mu1; see witness.mu1_constant for the constant itself)."""
     e, P = c.e, c.P
     return (P["k2"] + ca.norm_fro(t["phi1"]) + P["k1"]) * (
         ca.sqrt(3) * P["k2"] + ca.sqrt(3) * (1 + P["um1"]) + t["nb"] + ca.sqrt(3) + ca.norm_2(t["phi2"])
         + 2 * ca.sqrt(12) * P["g"] + ca.fabs(c.theta_tilde) * e["T"])
 
 
-def vt_dot(c, t, dV1, dV2):
-    """V_T' of (36) with mu1 of (35) evaluated pointwise, and mu2 of (40).
+def mu1_value(c):
+    """The constant mu1 of (35) on the sampler's domain (witness.mu1_constant)."""
+    from .witness import mu1_constant
+    return mu1_constant(c.params)
 
-    The pointwise mu1 is a lower bound of the sup the paper takes; since the term
-    -mu1_tilde mu1_hat'/lambda_mu1 decreases in mu1, this is the side favourable to (39)."""
+
+def vt_dot(c, t, dV1, dV2, mu1):
+    """V_T' of (36) for the constant mu1 of (35), and mu2 of (40).
+
+    V_T' contains -(mu1 - mu1_hat) mu1_hat'/lambda_mu1 = -(mu1 - mu1_hat) ||s2||: a larger mu1 only
+    lowers it, so a violation of (39) found with the sup that (35) asks for is one for every
+    admissible constant, while the pointwise left side of (35) (a smaller mu1) would not be."""
     e, P = c.e, c.P
-    mu1 = mu1_pointwise(c, t)
     VT_dot = (dV1 + dV2 + c.D(c.theta_tilde ** 2 / (2 * P["lambda_theta"]))
               - (mu1 - c.c["mu1_hat"]) * e["mu1_hat_dot"] / P["lambda_mu1"])
     return VT_dot, 12 * P["g"] ** 2 / c.k[0]
@@ -127,7 +134,7 @@ def entries(ck):
     V2_printed = ca.dot(s2, s2) + kap2
     V2 = 0.5 * ca.dot(s2, s2) + kap2
     rhs23 = ca.dot(s2, v2_inner) + c.c["kappa2"] * e["kappa2_dot"] / P["lambda2"]
-    yield ck.misprint("22-23", "V2T' = s2^T (w + k2 h(s1) s1' + Phi1' - v_d'' + k1 s1' - k1^2 v_tilde) "
+    yield ck.misprint("22", "V2T' = s2^T (w + k2 h(s1) s1' + Phi1' - v_d'' + k1 s1' - k1^2 v_tilde) "
                       "+ kappa2 kappa2'/lambda2, the derivative of V2T (22)", None,
                       (c.D(V2_printed), rhs23), (c.D(V2), rhs23),
                       "(23) is the derivative of V2T = 1/2 s2^T s2 + kappa2^2/(2 lambda2); (22) prints s2^T s2. "
@@ -183,19 +190,39 @@ def entries(ck):
                       ca.vertcat(-ca.dot(th, t["theta_term"]), c.D(c.theta_tilde ** 2 / (2 * P["lambda_theta"]))),
                       ca.vertcat(c.theta_tilde * Ups,
                                  -c.theta_tilde * e["theta_bar_hat_dot"] / P["lambda_theta"]))
-    VT_dot, mu2 = vt_dot(c, t, dV1, dV2)
+    mu = mu1_value(c)
+    mu1 = mu["mu1"]
+    VT_dot, mu2 = vt_dot(c, t, dV1, dV2, mu1)
     rhs39 = (-(P["k2"] - d1 - d2) * t["nth"] ** 2 - (P["um1"] - t["nb"]) * t["nth"]
              - (P["k3"] - d2) * ca.dot(s2, s2) - P["epsilon"] * t["ns2"] + mu2 * t["nq"] ** 2)
-    yield ck.inequality("39", "V_T' <= -(k2 - d1 - d2)||tanh s1||^2 - (um1 - ||b||)||tanh s1|| - (k3 - d2)||s2||^2 "
+    e39 = ck.inequality("39", "V_T' <= -(k2 - d1 - d2)||tanh s1||^2 - (um1 - ||b||)||tanh s1|| - (k3 - d2)||s2||^2 "
                         "- epsilon ||s2|| + mu2 ||q_tilde||^2, with mu1 of (35) and mu2 of (40)", VT_dot, rhs39,
-                        "mu1 set pointwise by (35) with phi1_bar = ||phi1||_F (>= the 2-norm), phi2_bar = ||phi2||. The step (33) "
-                        "bounds s2^T A s2 by a term linear in ||s2|| (it writes ||tanh(s2)||): but s2^T A s2 is "
-                        "quadratic, with A up to k2 + k1 + um1/(kappa1 sigma1), so it is not dominated by "
-                        "-k3 ||s2||^2 when kappa1 sigma1 is small (see the entry '33 (corrected)'). (21) also "
-                        "leaves +||s2||^2/(4 d2), which (39) writes as +d2 ||s2||^2.")
-    yield ck.inequality("33 (corrected)", "V_T' <= right side of (39) + max(s2^T A s2, 0): (39) with the quadratic "
-                        "term that (33) bounds linearly put back", VT_dot,
+                        f"{mu1_note(mu)} The step (33) bounds s2^T A s2 by a term linear in ||s2|| (it writes "
+                        "||tanh(s2)||), but s2^T A s2 is quadratic, with A = k2 + k1 + um1/(kappa1 sigma1) times I at "
+                        "s1 = 0, so -k3 ||s2||^2 + mu1 ||s2|| does not dominate it once ||s2|| exceeds about "
+                        "mu1/(um1/(kappa1 sigma1)) (see '39 (quadratic term put back)'). (21) also leaves "
+                        "+||s2||^2/(4 d2), which (39) writes as +d2 ||s2||^2.")
+    yield ck.beyond_samples(e39, VT_dot, rhs39, lambda r: s2_family(c, r), FAMILY)
+    yield ck.inequality("39 (quadratic term put back)", "V_T' <= right side of (39) + max(s2^T A s2, 0): (39) "
+                        "with the quadratic term that (33) bounds linearly put back", VT_dot,
                         rhs39 + ca.fmax(ca.dot(s2, A @ s2), 0),
-                        "Holding on every sample while (39) does not locates the gap in the step (33). "
-                        "Closing it needs k3 > lambda_max(A) + ..., with A = k2 h(s1) + phi1 + k1 I, "
-                        "phi1 up to um1/(kappa1 sigma1): a condition Theorem 1 does not state.")
+                        "Holding where (39) does not locates the gap in the step (33). Closing it needs k3 > "
+                        "lambda_max(A) + ..., with A = k2 h(s1) + phi1 + k1 I, phi1 up to um1/(kappa1 sigma1): a "
+                        "condition Theorem 1 does not state.")
+
+
+FAMILY = ("the family s1 = 0, kappa1 = 0.01, q_tilde = 0, Omega = 0, F = 0, b = d = 0, s2 = (r, 0, 0) "
+          "(witness.s2_family; delta1 = 0.01, delta2 = 0.99)")
+
+
+def s2_family(c, radii):
+    from .witness import s2_family as fam
+    return fam(c, radii)
+
+
+def mu1_note(mu):
+    return (f"mu1 = {mu['mu1']:.4g}, the constant (35) gives on the sampler's domain (kappa1 >= {mu['kappa1_min']:g}: "
+            f"phi1_bar = sqrt(3) um1/(kappa1 sigma1) = {mu['phi1_bar']:.6g} (Frobenius norm, >= the 2-norm), "
+            f"phi2_bar = {mu['phi2_bar']:.3g}, ||b|| < um1, |theta_tilde| T <= (2B + eps) T_max, T_max = "
+            f"{mu['T_max']:.4g}; witness.mu1_constant); a larger mu1 only lowers V_T', so a violation with it is "
+            "one for every admissible constant.")

@@ -1,0 +1,100 @@
+"""Witnesses against the paper's constants: the constant mu1 of (35) on the sampler's domain, and a
+one-parameter family of closed-loop points along which ||s2|| grows.
+
+mu1 of (35) is "an unknown constant" bounding a function of phi1_bar = sup ||phi1||,
+phi2_bar = sup ||phi2||, ||b|| and |theta_tilde| T.  ``mu1_constant`` evaluates that bound
+with each term at its sup over the domain the sampler draws from (core.Sampler): kappa1 >=
+KAPPA1_MIN, ||b|| < um1, |theta_tilde| <= 2 B + eps, T <= T_max of (63).  V_T' (36) contains
+-(mu1 - mu1_hat) mu1_hat'/lambda_mu1 = -(mu1 - mu1_hat) ||s2||, so a larger mu1 only lowers V_T':
+a violation of (34), (39) or (54) with this mu1 is one for every admissible smaller constant too,
+and phi1_bar is taken as the Frobenius norm's sup (>= the 2-norm's) for the same reason.
+
+``s2_family`` is the family of closed-loop points on the sliding surface (s1 = 0, kappa1 =
+KAPPA1_MIN, Q = Q_d so q_tilde = 0, omega = omega_d so Omega = 0, F = 0, b = d = 0, the
+Section 5 reference at rest, mass and initial estimates) with s2 = (r, 0, 0): there
+phi1 = um1/(kappa1 sigma1) I, and s2^T A s2 ~ (k2 + k1 + um1/(kappa1 sigma1)) r^2 grows
+faster than any term linear in ||s2||.  ``Checker.beyond_samples`` (core.py) locates the
+smallest r at which a claim fails along it and keeps that point, re-evaluated at 113 bits,
+as the witness.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..layout import NREF, NX, NXC, X, XC
+from .core import Sampler
+
+__all__ = ["KAPPA1_MIN", "mu1_constant", "s2_family", "Points"]
+
+KAPPA1_MIN = 0.01       # the sampler's lower bound of kappa1 (core.Sampler)
+
+
+def mu1_constant(params, kappa1_min: float = KAPPA1_MIN) -> dict:
+    """The left side of (35) with every term at its sup on the sampler's domain.
+
+    phi1_bar: ||phi1||_F <= sqrt(3) um1/(kappa1 sigma1), attained at s1 = 0 ((25) corrected:
+    phi1 = um1 (I - tanh tanh^T/r^2) h(s1)/r, r = sqrt(||tanh s1||^2 + (kappa1 sigma1)^2));
+    phi2_bar: ||phi2|| = um1^2 lambda1 kappa1 sigma1^3 ||tanh s1||^2/r^4 <= um1^2 lambda1 sigma1/(4 kappa1)
+    (max of u/(u + a^2)^2 at u = a^2); ||b|| < um1; |theta_tilde| <= 2 B + eps (|theta_bar| <= B,
+    |theta_bar_hat| <= B + eps, Lemma 1 p1); T = ||F - g zhat||/theta_hat <= sqrt(2 Um^2 + (g + Um)^2)
+    /(theta0 - B - eps) (63)."""
+    P = params
+    phi1_bar = math.sqrt(3) * P.um1 / (kappa1_min * P.sigma1)
+    phi2_bar = P.um1 ** 2 * P.lambda1 * P.sigma1 / (4 * kappa1_min)
+    T_max = math.sqrt(2 * P.Um ** 2 + (P.g + P.Um) ** 2) / (P.theta0 - P.proj_B - P.proj_eps)
+    theta_T = (2 * P.proj_B + P.proj_eps) * T_max
+    s3 = math.sqrt(3)
+    second = (s3 * P.k2 + s3 * (1 + P.um1) + P.um1 + s3 + phi2_bar + 2 * math.sqrt(12) * P.g + theta_T)
+    a_bar = P.k2 + phi1_bar + P.k1
+    return {"mu1": a_bar * second, "a_bar": a_bar, "phi1_bar": phi1_bar, "phi2_bar": phi2_bar, "T_max": T_max,
+            "kappa1_min": kappa1_min}
+
+
+class Points:
+    """Explicit closed-loop points in the sampler's layout (core.Context.inputs), evaluated like a
+    Sampler (``values`` a list of (n, size) arrays)."""
+
+    def __init__(self, values):
+        self.values = [np.asarray(v, float) for v in values]
+        self.n = len(self.values[0])
+
+    evaluate = Sampler.evaluate
+
+
+def s2_family(ctx, radii, k=(0.01, 0.99, 0.0, 0.0, 0.0)):
+    """Points of the family of the module docstring, one per radius r = ||s2||.  ``k`` =
+    (delta1, delta2, vartheta1, vartheta2, mu1) of core.Context.k: delta2 close to its
+    largest value k2 - delta1 that Theorem 1 allows (the most favourable to (39), (54))."""
+    P = ctx.params
+    n = len(radii)
+    r = np.asarray(radii, float)
+    x, ref, xc = np.zeros((n, NX)), np.zeros((n, NREF)), np.zeros((n, NXC))
+    # s2 = F - f_d with F = 0 (u = 0), s1 = 0: f_d = v_d' - k1 v_tilde = k1^2 p_tilde (15), so
+    # p_tilde = -s2/k1^2 and v_tilde = -k1 p_tilde (12).
+    p = np.zeros((n, 3))
+    p[:, 0] = -r / P.k1 ** 2
+    x[:, X.slice("p")] = p
+    x[:, X.slice("v")] = -P.k1 * p
+    x[:, X.slice("q")] = [0, 0, 0, 1]
+    xc[:, XC.slice("kappa1")] = KAPPA1_MIN
+    xc[:, XC.slice("kappa2")] = P.kappa2_0
+    xc[:, XC.slice("mu1_hat")] = P.mu1_hat0
+    xc[:, XC.slice("theta_bar_hat")] = P.theta_bar_hat0
+    xc[:, XC.slice("vartheta1_hat")] = P.vartheta1_hat0
+    xc[:, XC.slice("vartheta2_hat")] = P.vartheta2_hat0
+    values = [x, xc, ref, np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.full((n, 1), P.m),
+              np.tile(np.asarray(P.J, float), (n, 1)), np.tile(P.controller_vector(), (n, 1)),
+              np.tile(np.asarray(k, float), (n, 1)), np.zeros((n, 1))]
+    pts = Points(values)
+    # Q = Q_d (q_tilde = 0), then omega = omega_d (omega_tilde = 0, Omega = 0); omega_d does not
+    # depend on omega, the second pass only confirms it
+    for _ in range(2):
+        qd, wd = pts.evaluate(ctx, [ctx.e["Q_d"], ctx.e["omega_d"]])
+        pts.values[0][:, X.slice("q")] = qd
+        pts.values[0][:, X.slice("omega")] = wd
+    s2, om = pts.evaluate(ctx, [ctx.e["s2"], ctx.e["Omega"]])
+    assert np.allclose(np.linalg.norm(s2, axis=1), r, rtol=1e-9) and np.max(np.abs(om)) < 1e-9 * max(1, r.max()), \
+        "the s2 family left its construction"
+    return pts
