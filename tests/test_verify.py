@@ -57,9 +57,23 @@ def test_full_report_small_sample():
     for eq in ("10-11", "11", "22", "25", "26", "28", "50", "68", "B (s2')", "69", "34 (citation)",
                "27 (citation)", "Sec 3.1 (f_d after (17))", "50 (V_R' slip)", "55 (divisor)", "p2 (hypothesis)"):
         assert by_eq[eq].status == "misprint", (eq, by_eq[eq].note)
-    for eq in ("Thm 1", "33", "39", "53-54"):
+    for eq in ("Thm 1", "33", "39", "53-54", "34"):
         assert by_eq[eq].status == "violated" and by_eq[eq].witness, eq
+    # with the constant mu1 of (35) (about 1.87e6), (34), (39), (54) hold at the samples and fail beyond
+    # them, on the sliding-surface family, from ||s2|| of about 190
+    for eq in ("34", "39", "53-54"):
+        w = by_eq[eq].witness
+        assert w["family"] and 150 < w["threshold_s2_norm"] < 250 and w["lhs_mp"] > w["rhs_mp"], eq
+    assert by_eq["Thm 1 (proof)"].witness == by_eq["53-54"].witness
+    for eq in ("33 (corrected)", "39 (quadratic term put back)", "35 (mu1 on the domain)", "16-17 (kappa1' and Phi1)",
+               "50 (V_R' with -Omega)", "23", "51"):
+        assert by_eq[eq].status == "holds", (eq, by_eq[eq].note)
+    for eq in ("Thm 1 (target set)", "62 (kappa1, kappa2 > 0)"):
+        assert by_eq[eq].status == "violated", eq
     assert by_eq["62"].status == "inconsistent"
+    assert not any("Fails at" in e.note for e in entries)
+    items = {r[0]: r[1] for r in coverage.table(entries)}
+    assert items["(23)"] == items["(51)"] == "holds" and items["(22)"] == items["(50)"] == "misprint"
     for e in entries:
         assert set(e.to_dict()) == {"equation", "claim", "method", "status", "residual", "samples", "note",
                                     "certificate", "witness", "covers"}

@@ -114,6 +114,12 @@ def translational(ck):
                        "A sum of ln cosh(s1i) >= 0 (entry '13 (box)'), 1/2 ||s2||^2 and squares of kappa1, kappa2, "
                        "theta_bar_tilde, mu1_tilde over positive constants; zero only at the origin of (s1, s2) with "
                        "zero kappas and estimation errors.")
+    from .translational import mu1_pointwise
+    yield ck.inequality("35 (mu1 on the domain)", f"the left side of (35) at each point <= mu1 = {mu['mu1']:.6g}, the "
+                        "constant with every term at its sup on the sampler's domain (witness.mu1_constant)",
+                        mu1_pointwise(c, t), mu["mu1"] + 0 * ns2,
+                        f"{mu1_note(mu)} The pointwise side uses ||phi1||_F and ||phi2||; the bound is attained "
+                        "as s1 -> 0 with kappa1 = 0.01.")
     yield ck.statement("35 (mu1 constant)", "mu1 of (35) is a constant", "not checkable",
                        "mu1 bounds a function of phi1_bar = sup ||phi1|| and phi2_bar, which are finite only if kappa1 "
                        "stays away from 0 (phi1 grows like um1/(kappa1 sigma1)); that is (61), derived in Sec. 4 from "

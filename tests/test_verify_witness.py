@@ -1,0 +1,53 @@
+"""Witnesses against the paper's constants (tpv_sym/verify/witness.py, Checker.beyond_samples)."""
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from tpv_sym.params.core import Params
+from tpv_sym.verify import witness
+from tpv_sym.verify.core import Checker, Context, Sampler
+from tpv_sym.verify.translational import mu1_pointwise, terms
+
+
+@pytest.fixture(scope="module")
+def ck():
+    ctx = Context()
+    return Checker(ctx, Sampler(ctx.params, 300, seed=2))
+
+
+def test_mu1_constant_bounds_the_pointwise_side_of_35(ck):
+    mu = witness.mu1_constant(Params())
+    assert 1.85e6 < mu["mu1"] < 1.9e6 and math.isclose(mu["phi1_bar"], math.sqrt(3) * 1e4)
+    c = ck.ctx
+    (pw,) = ck.sampler.evaluate(c, [mu1_pointwise(c, terms(c))])
+    assert np.all(pw <= mu["mu1"])
+    # at s1 = 0, kappa1 = 0.01 the first factor is at its sup; the second lacks only ||b||, theta_tilde T there
+    (pw,) = witness.s2_family(c, [1.0]).evaluate(c, [mu1_pointwise(c, terms(c))])
+    assert 0.6 * mu["mu1"] < pw[0, 0] < mu["mu1"]
+    # a smaller kappa1 bound gives a larger constant
+    assert witness.mu1_constant(Params(), kappa1_min=0.001)["mu1"] > 9 * mu["mu1"]
+
+
+def test_s2_family_is_what_it_says(ck):
+    c = ck.ctx
+    pts = witness.s2_family(c, [0.5, 3.0, 400.0])
+    s1, s2, qt, Om, k1 = pts.evaluate(c, [c.e["s1"], c.e["s2"], c.e["Q_tilde"][0:3], c.e["Omega"], c.c["kappa1"]])
+    assert np.allclose(s1, 0) and np.allclose(qt, 0, atol=1e-12) and np.allclose(Om, 0, atol=1e-9)
+    assert np.allclose(s2, [[0.5, 0, 0], [3, 0, 0], [400, 0, 0]]) and np.all(k1 == witness.KAPPA1_MIN)
+
+
+def test_beyond_samples_finds_the_threshold(ck):
+    c = ck.ctx
+    ns2 = ca.norm_2(c.e["s2"])
+    fam = (lambda r: witness.s2_family(c, r), "the s2 family")
+    # ||s2|| <= 1000 holds at every sample (||s2|| <= ~300 there) and fails along the family from 1000 on
+    e = ck.inequality("t", "", ns2, 1000 + 0 * ns2)
+    assert e.status == "holds"
+    e = ck.beyond_samples(e, ns2, 1000 + 0 * ns2, *fam)
+    assert e.status == "violated" and abs(e.witness["threshold_s2_norm"] - 1000) < 1e-6
+    assert e.witness["lhs_mp"] > e.witness["rhs_mp"] and e.witness["s2_norm"] > 1000
+    # a claim true along the family stays true
+    e = ck.beyond_samples(ck.inequality("t", "", -ns2, 0 * ns2), -ns2, 0 * ns2, *fam)
+    assert e.status == "holds" and "Also holds along the s2 family" in e.note
