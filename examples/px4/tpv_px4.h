@@ -1,0 +1,48 @@
+/* PX4 glue for tpv_sym's single-precision build (generated/float/tpv_sampled.c): the law's state
+ * and reference from PX4's uORB topics, and its thrust T (N) and torque Gamma (N m) as PX4's
+ * normalized vehicle_thrust_setpoint / vehicle_torque_setpoint.
+ *
+ * PX4 is NED/FRD like the paper (Kabiri et al. 2017, Sec. 2.1), so vectors pass unchanged; only
+ * the quaternion order differs: vehicle_attitude.q is (w, x, y, z), "rotation from the FRD body
+ * frame to the NED earth frame" (msg/VehicleAttitude.msg), the paper's Q is (x, y, z, w) of the
+ * same rotation (tpv_sym.flight.frames.state_from_ned).  Read from PX4/PX4-Autopilot:
+ *   msg/VehicleAttitude.msg (commit 36af1d6b2af4): float32[4] q, Hamilton, (w, x, y, z)
+ *   msg/VehicleAngularVelocity.msg (25b242bd1de5): float32[3] xyz, rad/s, FRD body
+ *   msg/VehicleThrustSetpoint.msg (07be7256f6a1): float32[3] xyz, [-1, 1], along body X, Y, Z
+ *   msg/VehicleTorqueSetpoint.msg (2d527337b8a3): float32[3] xyz, about body X, Y, Z (normalized)
+ * vehicle_local_position gives x, y, z (m) and vx, vy, vz (m/s) in NED; trajectory_setpoint
+ * position, velocity, acceleration, jerk (NED) and yaw, yawspeed (rad, about down from north:
+ * the paper's psi_d, read by the law only with yaw_tracking = 1).
+ *
+ * Positions and velocities are passed relative to the setpoint (p - p_d, v - v_d; p_d = v_d = 0 in
+ * ref): the law uses only the differences (9), and the float build keeps their precision that way
+ * (generated/float/tpv_sampled.h). */
+#ifndef TPV_PX4_H
+#define TPV_PX4_H
+
+/* x[13] of the paper from vehicle_local_position, vehicle_attitude, vehicle_angular_velocity
+ * and the trajectory setpoint's position and velocity. */
+void tpv_px4_state(const float pos_ned[3], const float vel_ned[3], const float pos_sp[3], const float vel_sp[3],
+                   const float q_wxyz[4], const float rates_frd[3], float x[13]);
+
+/* ref[15] with p_d = v_d = 0 (relative state), from the trajectory setpoint's acceleration,
+ * jerk (NED), yaw and yawspeed (rad, rad/s). */
+void tpv_px4_reference(const float acc_sp[3], const float jerk_sp[3], float yaw, float yawspeed, float ref[15]);
+
+/* Bits of tpv_px4_setpoints' return value: which component was clipped to its range. */
+#define TPV_PX4_THRUST_CLIPPED 1
+#define TPV_PX4_TORQUE_CLIPPED 2
+
+/* The law's thrust T (N, along -body z) and torque (N m, FRD) as PX4's normalized setpoints:
+ *   thrust_xyz = (0, 0, -T / max_thrust), its z in [-1, 0] (a multicopter thrusts along -z);
+ *   torque_xyz_i = torque_i / max_torque_i in [-1, 1];
+ * max_thrust (N) and max_torque (N m) are what a setpoint of 1 produces on the vehicle through
+ * PX4's control allocation (its effectiveness matrix from the CA_ROTOR* geometry and
+ * coefficients): for a quadrotor in x configuration with rotor thrust range [0, f_max], arm l
+ * and yaw moment k f per rotor, 4 f_max, sqrt(2) l f_max (roll, pitch) and 2 k f_max (yaw).
+ * Returns the TPV_PX4_*_CLIPPED bits; a non-positive
+ * maximum gives a NaN setpoint (PX4 stops the motors of an axis set to NaN) and its bit. */
+int tpv_px4_setpoints(float thrust, const float torque[3], float max_thrust, const float max_torque[3],
+                      float thrust_xyz[3], float torque_xyz[3]);
+
+#endif /* TPV_PX4_H */
