@@ -412,6 +412,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.set_defaults(func=cmd_verify)
     from .tune import add_parser as _add_tune
     _add_tune(sub, _add_preset)
+    from .fmu import add_parser as _add_fmu
+    _add_fmu(sub, _add_preset)
     for p in sub.choices.values():                 # every subcommand's --help lists the exit codes too
         p.epilog, p.formatter_class = EXIT_CODES_HELP, argparse.RawDescriptionHelpFormatter
     return ap

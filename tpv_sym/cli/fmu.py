@@ -1,0 +1,52 @@
+"""``tpv-sym fmu``: write an FMI 2.0 FMU of the sampled controller or of the closed loop."""
+from __future__ import annotations
+
+__all__ = ["add_parser", "run"]
+
+KINDS = ("controller", "closed-loop")
+
+
+def add_parser(sub, add_preset):
+    from ..fmu import DEFAULT_SAMPLE_RATE
+    f = sub.add_parser("fmu", help="write an FMI 2.0 FMU: the sampled controller (co-simulation) or the closed "
+                                   "loop (model exchange), for Simulink, OpenModelica, Dymola")
+    f.add_argument("--kind", choices=KINDS, required=True,
+                   help="controller: co-simulation FMU of the sampled controller (inputs the state and the "
+                        "reference, outputs T, Gx, Gy, Gz, health); closed-loop: model-exchange FMU of plant + "
+                        "controller on the Section 5 helix")
+    f.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU file to write")
+    f.add_argument("--params", default=None, metavar="FILE",
+                   help="TOML or JSON file of parameter overrides (of the preset): the FMU's default parameter values")
+    f.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
+                   help=f"controller: sample rate = 1 / communication step (default {DEFAULT_SAMPLE_RATE:g} Hz)")
+    f.add_argument("--seed", type=int, default=None, metavar="N",
+                   help="closed-loop: x(0) start values from the Section 5 draw of this seed (default 9, as "
+                        "tpv-sym simulate)")
+    add_preset(f)
+    f.set_defaults(func=run)
+    return f
+
+
+def run(args) -> int:
+    from ..fmu import DEFAULT_SAMPLE_RATE, build_closed_loop_fmu, build_controller_fmu
+    from ..params.core import ParameterError
+    from .app import _params
+    params = _params(args)
+    if args.kind == "controller":
+        if args.seed is not None:
+            raise ParameterError("seed", "--seed sets the closed loop's x(0); the controller FMU has no plant state")
+        rate = DEFAULT_SAMPLE_RATE if args.sample_rate is None else args.sample_rate
+        path = build_controller_fmu(args.out, params=params, sample_rate=rate)
+        what = f"FMI 2.0 co-simulation FMU of the sampled controller, Ts = {1.0 / rate:g} s"
+    else:
+        if args.sample_rate is not None:
+            raise ParameterError("sample_rate", "--sample-rate is the controller FMU's; the closed loop is "
+                                 "continuous (model exchange)")
+        x0 = None
+        if args.seed is not None:
+            from ..sim.run import initial_state
+            x0 = initial_state(args.seed)
+        path = build_closed_loop_fmu(args.out, params=params, x0=x0)
+        what = "FMI 2.0 model-exchange FMU of the closed loop"
+    print(f"wrote {path} ({what}, {path.stat().st_size} bytes)")
+    return 0

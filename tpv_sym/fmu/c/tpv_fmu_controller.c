@@ -1,0 +1,87 @@
+/* tpv_fmu_controller.c: the sampled controller as an FMI 2.0 co-simulation model.
+ *
+ * The law is tpv_sampled_step of tpv_sampled.c (tpv_sym/model/sampled.py, the bytes of
+ * generated/tpv_sampled.c), evaluated at the inputs (the plant state x and the reference
+ * ref), the controller state xc (inside the FMU) and the parameters par, Ts:
+ *   outputs  T, Gx, Gy, Gz, health: the command of the sample taken at the current inputs
+ *            (direct feedthrough: recomputed whenever an input has been set), to be held by
+ *            the importer over the next communication step (zero-order hold);
+ *   fmi2DoStep(t, h): advances xc by one forward-Euler step xc <- xc + Ts xc_dot at the
+ *            inputs last set, so one step per sample, h = Ts.
+ * A sample whose health is not 0 (the law left the domain of Theorem 1, or a non-finite
+ * value) outputs the hold command, keeps xc, and ends the step with fmi2Discard.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "tpv_fmu.h"
+#include "tpv_sampled.h"
+
+#define P(name) (s->r[TPV_VR_##name])
+
+const char *tpv_model_check(const tpv_snapshot *s, char *msg, size_t n) {
+    /* the conditions of tpv_sym.Params.validate that link several parameters; each alone
+     * is range-checked by fmi2SetReal */
+    if (!(P(UM) < P(G))) {
+        snprintf(msg, n, "Um = %.17g must be < g = %.17g (Theorem 1 needs F != g zhat, (65))", P(UM), P(G));
+        return msg;
+    }
+    if (!(P(THETA0) > P(PROJ_B) + P(PROJ_EPS))) {
+        snprintf(msg, n, "theta0 = %.17g must be > proj_B + proj_eps = %.17g (Remark 1: theta_hat = theta0 + "
+                 "theta_bar_hat stays > 0)", P(THETA0), P(PROJ_B) + P(PROJ_EPS));
+        return msg;
+    }
+    if (fabs(P(THETA_BAR_HAT0)) > P(PROJ_B)) {
+        snprintf(msg, n, "|theta_bar_hat0| = %.17g must be <= proj_B = %.17g (Lemma 1 starts inside the bound)",
+                 fabs(P(THETA_BAR_HAT0)), P(PROJ_B));
+        return msg;
+    }
+    if (P(SHORTEST_ROTATION) != 0.0 && P(SHORTEST_ROTATION) != 1.0) {
+        snprintf(msg, n, "shortest_rotation = %.17g must be 0 (the paper's law) or 1", P(SHORTEST_ROTATION));
+        return msg;
+    }
+    if (P(YAW_TRACKING) != 0.0 && P(YAW_TRACKING) != 1.0) {
+        snprintf(msg, n, "yaw_tracking = %.17g must be 0 (the paper's extraction) or 1", P(YAW_TRACKING));
+        return msg;
+    }
+    if (P(PROJ_N) != floor(P(PROJ_N))) {
+        snprintf(msg, n, "proj_n = %.17g must be a non-negative integer (Lemma 1, p4)", P(PROJ_N));
+        return msg;
+    }
+    return NULL;
+}
+
+void tpv_model_start(tpv_snapshot *s) {
+    memcpy(s->r + TPV_VR_XC, s->r + TPV_VR_XC0, sizeof(double) * TPV_NXC);
+}
+
+fmi2Status tpv_model_calculate(tpv_snapshot *s, char *msg, size_t n) {
+    double xc[TPV_NXC];
+    (void)msg; (void)n;
+    memcpy(xc, s->r + TPV_VR_XC, sizeof xc);          /* the outputs do not advance xc */
+    s->i[0] = tpv_sampled_step(s->r + TPV_VR_X, xc, s->r + TPV_VR_REF, s->r + TPV_VR_PAR, s->r[TPV_VR_TS],
+                               s->r + TPV_VR_T, s->r + TPV_VR_T + 1, s->r + TPV_VR_TEL);
+    return fmi2OK;
+}
+
+fmi2Status tpv_model_do_step(tpv_snapshot *s, double h, char *msg, size_t n) {
+    const double Ts = s->r[TPV_VR_TS];
+    int health;
+    if (!(fabs(h - Ts) <= 1e-9 * Ts)) {
+        snprintf(msg, n, "communicationStepSize = %.17g s differs from the sample period Ts = %.17g s (one step "
+                 "per sample: set the parameter Ts, or step at Ts)", h, Ts);
+        return fmi2Error;
+    }
+    health = tpv_sampled_step(s->r + TPV_VR_X, s->r + TPV_VR_XC, s->r + TPV_VR_REF, s->r + TPV_VR_PAR, Ts,
+                              s->r + TPV_VR_T, s->r + TPV_VR_T + 1, s->r + TPV_VR_TEL);
+    s->i[0] = health;
+    if (health) {
+        snprintf(msg, n, "health %d (%s) at t = %.17g s: %s; the outputs hold the hold command "
+                 "(T = g/theta0, Gamma = -c2 omega) and xc is kept", health,
+                 health < TPV_N_HEALTH ? tpv_health_names[health] : "?", s->time,
+                 health < TPV_N_HEALTH ? tpv_health_why[health] : "unknown code");
+        return fmi2Discard;
+    }
+    return fmi2OK;
+}

@@ -1,0 +1,272 @@
+"""The variables of each FMU, from tpv_sym.layout: names, units, descriptions, causality.
+
+One list per FMU, from which both modelDescription.xml (xml.py) and the C table
+tpv_reals[] the wrapper checks values against (sources.py) are written, so the two cannot
+disagree.  Names are those of trajectory.csv (layout.CSV_COLUMNS: px, ..., qw, wx, ...,
+ux, ..., thetabar_hat, pdx, ..., T, Gx, ...) and of the parameters of tpv_sym.Params;
+value references are the positions in the list (Reals first, then the Integer health).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ..layout import CONTROLLER_PARAMS, CSV_COLUMNS, HEALTH_CODES, NREF, NX, NXC, TELEMETRY, XC
+
+__all__ = ["Var", "controller_variables", "closed_loop_variables", "UNITS", "c_name"]
+
+INF = math.inf
+
+# Unit -> SI base-unit exponents (kg, m, s, rad) for <UnitDefinitions>.
+UNITS = {
+    "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2}, "m/s3": {"m": 1, "s": -3},
+    "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1}, "rad/s2": {"rad": 1, "s": -2},
+    "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2}, "kg": {"kg": 1},
+    "kg.m2": {"kg": 1, "m": 2}, "1/kg": {"kg": -1}, "s": {"s": 1}, "1/s": {"s": -1},
+    "1/(kg.s)": {"kg": -1, "s": -1},
+}
+
+
+@dataclass
+class Var:
+    name: str
+    causality: str                 # input | output | parameter | local
+    variability: str               # continuous | discrete | fixed
+    description: str
+    unit: str = ""
+    start: float | None = None     # None: calculated by the FMU (no start attribute)
+    lo: float = -INF               # accepted range, checked by fmi2SetReal (FMI min/max)
+    hi: float = INF
+    lo_open: bool = False          # the value must be > lo
+    kind: str = "input"            # the C wrapper's view: input | parameter | state | calculated
+    type: str = "Real"
+    derivative_of: str | None = None
+    initial: str | None = None
+    vr: int = field(default=-1)
+
+    def __post_init__(self):
+        if self.initial is None and self.kind == "calculated":
+            self.initial = "calculated"
+        if self.initial is None and self.kind == "state":
+            self.initial = "exact"
+
+
+def c_name(name: str) -> str:
+    """The C identifier suffix of a variable name (TPV_VR_<c_name>)."""
+    return "".join(ch if ch.isalnum() else "_" for ch in name).upper()
+
+
+_XYZ = {3: "xyz", 4: "xyzw"}
+
+# trajectory.csv's names of the state, controller state and reference entries
+X_NAMES = CSV_COLUMNS[1:1 + NX]
+XC_NAMES = CSV_COLUMNS[1 + NX:1 + NX + NXC]
+REF_NAMES = CSV_COLUMNS[1 + NX + NXC:1 + NX + NXC + NREF]
+
+_X_DOC = {"p": ("m", "position, inertial frame (gravity along +z)"),
+          "v": ("m/s", "velocity, inertial frame"),
+          "q": ("", "unit attitude quaternion (qx, qy, qz, qw), vector part first; R(Q) maps inertial to body"),
+          "omega": ("rad/s", "body angular velocity")}
+_REF_DOC = {"p_d": ("m", "desired position p_d (12)"), "v_d": ("m/s", "desired velocity v_d"),
+            "a_d": ("m/s2", "desired acceleration v_d' (15)"), "j_d": ("m/s3", "desired jerk v_d'' (29)"),
+            "psi_d": ("rad", "desired heading (read only when yaw_tracking = 1, the yaw extension)"),
+            "psi_d_dot": ("rad/s", "desired heading rate (yaw extension)"),
+            "psi_d_ddot": ("rad/s2", "desired heading acceleration (yaw extension)")}
+_XC_DOC = {"u": ("", "pre-saturation virtual control u, F = Um tanh(u/Um) (9)-(10)"),
+           "kappa1": ("", "kappa1 of Phi1 (16)-(17)"), "kappa2": ("", "kappa2 of Phi2 (30)-(31)"),
+           "mu1_hat": ("", "mu1_hat (37)"),
+           "theta_bar_hat": ("1/kg", "theta_bar_hat, the estimate of 1/m - theta0 (38)"),
+           "vartheta1_hat": ("", "vartheta1_hat (46)"), "vartheta2_hat": ("", "vartheta2_hat (47)")}
+
+# Controller parameters: unit, description, (lo, hi, lo_open), after tpv_sym.Params.validate.
+_POS = (0.0, INF, True)
+_PAR_DOC = {
+    "g": ("m/s2", "gravity, along +z", _POS),
+    "Um": ("m/s2", "saturation bound of the virtual control F (9); must be < g", _POS),
+    "um1": ("m/s2", "bound um1 of Assumption 2 (not given in the paper; tpv_sym: 1)", _POS),
+    "k1": ("1/s", "gain k1 of s1 = v_tilde + k1 p_tilde (12)", _POS),
+    "k2": ("m/s2", "gain k2 of f_d (15)", _POS),
+    "k3": ("1/s", "gain k3 of w (29)", _POS),
+    "lambda1": ("", "rate lambda1 of kappa1 (17)", _POS),
+    "lambda2": ("", "rate lambda2 of kappa2 (31)", _POS),
+    "sigma1": ("", "sigma1 of Phi1 (16)", _POS),
+    "sigma2": ("", "sigma2 of Phi2 (30)", _POS),
+    "lambda_theta": ("", "adaptation rate lambda_theta of theta_bar_hat (38)", _POS),
+    "lambda_mu1": ("", "adaptation rate lambda_mu1 of mu1_hat (37)", _POS),
+    "epsilon": ("", "epsilon of um2 = mu1_hat + epsilon (after (36))", _POS),
+    "c1": ("1/s", "attitude gain c1 of Omega (43)", _POS),
+    "c2": ("", "attitude gain c2 of Gamma (44)", _POS),
+    "kq": ("", "attitude gain kq of Gamma (44)", _POS),
+    "lambda_vartheta1": ("", "adaptation rate of vartheta1_hat (46)", _POS),
+    "lambda_vartheta2": ("", "adaptation rate of vartheta2_hat (47)", _POS),
+    "theta0": ("1/kg", "nominal 1/m of the mass estimate (Assumption 1); must be > proj_B + proj_eps", _POS),
+    "proj_B": ("1/kg", "projection bound B of theta_bar_hat (6)-(8)", _POS),
+    "proj_eps": ("1/kg", "projection boundary layer epsilon (6)-(8)", _POS),
+    "proj_delta": ("", "projection delta-bar (8)", _POS),
+    "proj_n": ("", "projection exponent n (8), a non-negative integer", (0.0, INF, False)),
+    "nu_eps": ("rad/s", "smoothing of the sign term (45); 0 is the paper's discontinuous law", (0.0, INF, False)),
+    "shortest_rotation": ("", "0: the paper's attitude law; 1: tpv_sym's shortest-rotation variant (not the "
+                              "paper's)", (0.0, 1.0, False)),
+    "yaw_tracking": ("", "0: the paper's extraction (64); 1: tpv_sym's yaw extension, Q_d turned by psi_d "
+                         "(not the paper's)", (0.0, 1.0, False)),
+    "c1_yaw_ratio": ("", "1: the paper's scalar c1; else c1 on body z times this (extension)", _POS),
+    "c2_yaw_ratio": ("", "1: the paper's scalar c2; else c2 on body z times this (extension)", _POS),
+}
+assert set(_PAR_DOC) == set(CONTROLLER_PARAMS)
+
+# Params fields of xc(0), in the order of layout.XC
+XC0_FIELDS = (("u0", 3, "", "initial u(0)", (-INF, INF, False)),
+              ("kappa1_0", 1, "", "initial kappa1(0)", _POS),
+              ("kappa2_0", 1, "", "initial kappa2(0)", _POS),
+              ("mu1_hat0", 1, "", "initial mu1_hat(0)", (0.0, INF, False)),
+              ("theta_bar_hat0", 1, "1/kg", "initial theta_bar_hat(0); |.| <= proj_B", (-INF, INF, False)),
+              ("vartheta1_hat0", 1, "", "initial vartheta1_hat(0)", (0.0, INF, False)),
+              ("vartheta2_hat0", 1, "", "initial vartheta2_hat(0)", (0.0, INF, False)))
+
+
+def _entries(layout, names, docs):
+    """(name, unit, description) of every entry of a layout, with trajectory.csv's names."""
+    out, k = [], 0
+    for f, n in layout.fields:
+        unit, doc = docs[f]
+        for i in range(n):
+            out.append((names[k], unit, doc if n == 1 else f"{doc}, {'xyzw'[i]} entry" if n == 4 else
+                        f"{doc}, {'xyz'[i]} component"))
+            k += 1
+    return out
+
+
+def _x_entries():
+    from ..layout import X
+    return _entries(X, X_NAMES, _X_DOC)
+
+
+def _ref_entries():
+    from ..layout import REF
+    return _entries(REF, REF_NAMES, _REF_DOC)
+
+
+def _xc_entries():
+    return _entries(XC, XC_NAMES, _XC_DOC)
+
+
+def _parameters(params) -> list[Var]:
+    vals = params.controller_vector()
+    out = []
+    for name, v in zip(CONTROLLER_PARAMS, vals):
+        unit, doc, (lo, hi, op) = _PAR_DOC[name]
+        out.append(Var(name, "parameter", "fixed", doc, unit, float(v), lo, hi, op, kind="parameter"))
+    return out
+
+
+def _xc0_parameters(params) -> list[Var]:
+    out = []
+    for fname, n, unit, doc, (lo, hi, op) in XC0_FIELDS:
+        val = getattr(params, fname)
+        vals = tuple(val) if n > 1 else (val,)
+        for i, v in enumerate(vals):
+            name = f"{fname}{'xyz'[i]}" if n > 1 else fname
+            out.append(Var(name, "parameter", "fixed", doc + (f", {'xyz'[i]} component" if n > 1 else ""), unit,
+                           float(v), lo, hi, op, kind="parameter"))
+    return out
+
+
+def _telemetry_names() -> list[tuple[str, str]]:
+    """(name, description) of the sampled step's telemetry (layout.TELEMETRY); F, Q_d, omega_d
+    under trajectory.csv's names (Fx, qdx, wdx, ...), w as Fdotx, ... (wx is omega's)."""
+    csv = {"F": ("Fx", "Fy", "Fz"), "w": ("Fdotx", "Fdoty", "Fdotz"), "Q_d": ("qdx", "qdy", "qdz", "qdw"), "omega_d": ("wdx", "wdy", "wdz")}
+    docs = {"F": "virtual control F (9)", "f_d": "demanded f_d (15)", "Q_d": "desired attitude Q_d (64)",
+            "omega_d": "desired angular velocity omega_d (66)", "s1": "sliding variable s1 (12)",
+            "s2": "s2 = F - f_d", "w": "F' = w (29)", "p_tilde": "position error p_tilde",
+            "Q_tilde": "attitude error Q_tilde (41)", "Omega": "Omega (43)",
+            "theta_hat": "estimate theta_hat = theta0 + theta_bar_hat of 1/m",
+            "thrust_law": "the law's thrust (63) (differs from T only when health != 0)",
+            "torque_law": "the law's torque (44) (differs from G only when health != 0)"}
+    out = []
+    for f, n in TELEMETRY.fields:
+        names = csv.get(f) or ([f] if n == 1 else [f + c for c in _XYZ[n]])
+        out += [(nm, docs[f] + ("" if n == 1 else f", entry {i + 1} of {n}")) for i, nm in enumerate(names)]
+    return out
+
+
+_TEL_UNITS = {"F": "m/s2", "f_d": "m/s2", "omega_d": "rad/s", "w": "m/s3", "p_tilde": "m", "Omega": "rad/s",
+              "theta_hat": "1/kg", "thrust_law": "N", "torque_law": "N.m"}
+
+
+def _telemetry(causality: str) -> list[Var]:
+    units = [_TEL_UNITS.get(f, "") for f, n in TELEMETRY.fields for _ in range(n)]
+    return [Var(nm, causality, "discrete" if causality == "local" else "continuous", doc, u, kind="calculated")
+            for (nm, doc), u in zip(_telemetry_names(), units)]
+
+
+def _command(variability: str) -> list[Var]:
+    return [Var("T", "output", variability, "thrust (63) along -body z", "N", kind="calculated")] + [
+        Var(f"G{c}", "output", variability, f"torque Gamma (44), body {c} component", "N.m", kind="calculated")
+        for c in "xyz"]
+
+
+def _numbered(vs: list[Var]) -> list[Var]:
+    for k, v in enumerate(vs):
+        v.vr = k
+    names = [v.name for v in vs]
+    assert len(set(names)) == len(names), "duplicate FMU variable names"
+    return vs
+
+
+HEALTH_DOC = ("health of the sample: " + ", ".join(f"{i} {c}" for i, c in enumerate(HEALTH_CODES))
+              + " (not 0: the hold command is output)")
+
+
+def controller_variables(params, Ts: float) -> list[Var]:
+    """The co-simulation controller: inputs x, ref; outputs T, G, health; parameters par,
+    xc(0), Ts; locals xc and the telemetry.  Start values from ``params``."""
+    vs = [Var(n, "input", "continuous", d, u, 0.0, kind="input") for n, u, d in _x_entries()]
+    vs[X_NAMES.index("qw")].start = 1.0
+    vs += [Var(n, "input", "continuous", d, u, 0.0, kind="input") for n, u, d in _ref_entries()]
+    vs += _parameters(params) + _xc0_parameters(params)
+    vs.append(Var("Ts", "parameter", "fixed", "sample period = the communication step size", "s", float(Ts),
+                  0.0, INF, True, kind="parameter"))
+    vs += _command("discrete")
+    vs += [Var(n, "local", "discrete", "controller state: " + d, u, kind="calculated") for n, u, d in _xc_entries()]
+    vs += _telemetry("local")
+    vs.append(Var("health", "output", "discrete", HEALTH_DOC, type="Integer", kind="calculated"))
+    return _numbered(vs)
+
+
+# Closed loop: the plant parameters besides par (g is shared: Params has one g).
+_PLANT_DOC = (("m", "kg", "true mass of the plant (unknown to the controller)"),
+              ("Jx", "kg.m2", "true inertia J, body x (diagonal)"),
+              ("Jy", "kg.m2", "true inertia J, body y (diagonal)"),
+              ("Jz", "kg.m2", "true inertia J, body z (diagonal)"))
+
+
+def closed_loop_variables(params, x0, dist_scale: float = 1.0) -> list[Var]:
+    """The model-exchange closed loop: states x (13) and xc (9) with initial="exact" and start
+    values x0 and params.xc0(); their derivatives; parameters par, m, J, dist_scale; outputs the
+    reference and the signals of trajectory.csv (pdx..., Fx..., T, Gx..., qdx..., wdx...)."""
+    xe, xce = _x_entries(), _xc_entries()
+    xc0 = params.xc0()
+    vs = [Var(n, "local", "continuous", d, u, float(v), kind="state") for (n, u, d), v in zip(xe, x0)]
+    vs += [Var(n, "local", "continuous", "controller state: " + d, u, float(v), kind="state")
+           for (n, u, d), v in zip(xce, xc0)]
+    der_units = {"m": "m/s", "m/s": "m/s2", "rad/s": "rad/s2", "1/kg": "1/(kg.s)", "": "1/s"}
+    states = list(vs)
+    vs += [Var(f"der({s.name})", "local", "continuous", f"time derivative of {s.name}", der_units.get(s.unit, ""),
+               kind="calculated", derivative_of=s.name) for s in states]
+    vs += _parameters(params)
+    pp = params.plant_vector()
+    vs += [Var(n, "parameter", "fixed", d, u, float(v), 0.0, INF, True, kind="parameter")
+           for (n, u, d), v in zip(_PLANT_DOC, pp[:4])]
+    vs.append(Var("dist_scale", "parameter", "fixed", "factor of the Section 5 disturbances b(t), d(t)", "",
+                  float(dist_scale), 0.0, INF, False, kind="parameter"))
+    vs += [Var(n, "output", "continuous", d, u, kind="calculated") for n, u, d in _ref_entries()]
+    vs += [Var(f"F{c}", "output", "continuous", f"virtual control F (9), {c} component", "m/s2", kind="calculated")
+           for c in "xyz"]
+    vs += _command("continuous")
+    vs += [Var(f"qd{c}", "output", "continuous", f"desired attitude Q_d (64), {c} entry", kind="calculated")
+           for c in "xyzw"]
+    vs += [Var(f"wd{c}", "output", "continuous", f"desired angular velocity omega_d (66), {c} component", "rad/s",
+               kind="calculated") for c in "xyz"]
+    assert [v.name for v in vs if v.kind == "state"] + [v.name for v in vs if v.causality == "output"] \
+        == list(CSV_COLUMNS[1:])
+    return _numbered(vs)
