@@ -152,7 +152,7 @@ def test_variables_follow_the_layouts_and_params(fmus):
     assert (by["px"].unit, by["T"].unit, by["Gx"].unit, by["k1"].variability) == ("m", "N", "N.m", "fixed")
     assert all(by[n].causality == "local" for n in XC)
 
-    from tpv_sym.sim.run import initial_state
+    from tpv_sym.scenario import initial_state
     md = read_model_description(str(fmus["closed_loop"]))
     by = {v.name: v for v in md.modelVariables}
     states = [sv.variable.name for sv in md.derivatives]
@@ -172,7 +172,7 @@ def _step_controller(inst, t_final, rate=RATE):
     one sample, |q| renormalised, then fmi2DoStep advances xc."""
     from tpv_sym.model import disturbances
     from tpv_sym.model.closed_loop import plant_function
-    from tpv_sym.sim.run import initial_state
+    from tpv_sym.scenario import initial_state
     plant, pp, dist = plant_function(), Params().plant_vector(), disturbances.section5()
 
     def f(t, x, T, G):
@@ -225,7 +225,7 @@ def test_controller_fmu_matches_the_compiled_sampled_driver(stepped):
 
 
 def test_two_instances_are_independent_and_reset_restarts(fmus):
-    from tpv_sym.sim.run import initial_state
+    from tpv_sym.scenario import initial_state
     a, b = Instance(fmus["controller"], "a").start(), Instance(fmus["controller"], "b").start(k1=2.0)
     try:
         x, ref = initial_state(9), _helix_ref(0.0)
@@ -260,7 +260,7 @@ def _status(call):
 
 
 def test_bad_values_give_fmi2Error_with_a_logger_line(fmus):
-    from tpv_sym.sim.run import initial_state
+    from tpv_sym.scenario import initial_state
     inst = Instance(fmus["controller"]).start()
     log = inst.log
     try:
@@ -312,7 +312,7 @@ def test_a_sample_outside_the_domain_discards_the_step_with_the_hold_command(fmu
     """Finite inputs for which the law overflows (a velocity of 1e200 m/s): health 5, the hold
     command T = g/theta0, xc kept, fmi2Discard, fmi2Terminated true; the instance can be reset."""
     from fmpy.fmi2 import fmi2Terminated
-    from tpv_sym.sim.run import initial_state
+    from tpv_sym.scenario import initial_state
     inst = Instance(fmus["controller"]).start()
     try:
         x = initial_state(9)

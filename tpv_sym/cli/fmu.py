@@ -29,14 +29,18 @@ def add_parser(sub, add_preset):
 
 def run(args) -> int:
     from ..fmu import DEFAULT_SAMPLE_RATE, build_closed_loop_fmu, build_controller_fmu
-    from ..params.core import ParameterError
-    from .app import _params
-    params = _params(args)
+    from ..errors import BuildError, ParameterError
+    from ..params.core import Params
+    base = Params.preset(args.preset)                 # then the overrides of --params, as every subcommand
+    params = Params.load(args.params, base=base) if args.params else base
     if args.kind == "controller":
         if args.seed is not None:
             raise ParameterError("seed", "--seed sets the closed loop's x(0); the controller FMU has no plant state")
         rate = DEFAULT_SAMPLE_RATE if args.sample_rate is None else args.sample_rate
-        path = build_controller_fmu(args.out, params=params, sample_rate=rate)
+        try:
+            path = build_controller_fmu(args.out, params=params, sample_rate=rate)
+        except BuildError as e:                       # no compiler: the environment, one line, exit 2
+            raise ParameterError("CC", str(e)) from None
         what = f"FMI 2.0 co-simulation FMU of the sampled controller, Ts = {1.0 / rate:g} s"
     else:
         if args.sample_rate is not None:
@@ -44,9 +48,12 @@ def run(args) -> int:
                                  "continuous (model exchange)")
         x0 = None
         if args.seed is not None:
-            from ..sim.run import initial_state
+            from ..scenario import initial_state
             x0 = initial_state(args.seed)
-        path = build_closed_loop_fmu(args.out, params=params, x0=x0)
+        try:
+            path = build_closed_loop_fmu(args.out, params=params, x0=x0)
+        except BuildError as e:
+            raise ParameterError("CC", str(e)) from None
         what = "FMI 2.0 model-exchange FMU of the closed loop"
     print(f"wrote {path} ({what}, {path.stat().st_size} bytes)")
     return 0

@@ -28,7 +28,8 @@ from pathlib import Path
 import casadi as ca
 
 from ..layout import HEALTH_CODES, NPAR, NPLANT_PAR, NX, NXC
-from ..params.core import ParameterError, Params
+from ..errors import ParameterError
+from ..params.core import Params
 from .description import model_description
 from .variables import Var, c_name, closed_loop_variables, controller_variables
 
@@ -177,7 +178,7 @@ def closed_loop_sources(params: Params | None = None, x0=None, dist_scale: float
     from ..model import disturbances, reference
     params = _check_params(params)
     if x0 is None:       # the Section 5 draw of `tpv-sym simulate` (as codegen's tpv_x0_default)
-        from ..sim.run import DEFAULT_SEED, initial_state
+        from ..scenario import DEFAULT_SEED, initial_state
         x0 = initial_state(DEFAULT_SEED)
     x0 = np.asarray(x0, dtype=float).reshape(-1)
     if x0.size != NX or not np.all(np.isfinite(x0)):
@@ -194,7 +195,9 @@ def closed_loop_sources(params: Params | None = None, x0=None, dist_scale: float
               "PAR": _first(variables, "g"), "PLANT": _first(variables, "m"),
               "DIST_SCALE": _first(variables, "dist_scale"), "OUT": _first(variables, "pdx")}
     header = _model_header(variables, CLOSED_LOOP_ID, guid, "me", blocks)
-    header = header.replace("#define TPV_N_INT", f"#define TPV_N_STATES {n_states}\n#define TPV_N_INT")
+    from ..scenario import QUAT_TOL              # |q| of a start value, as simulate's check_state
+    header = header.replace("#define TPV_N_INT", f"#define TPV_N_STATES {n_states}\n#define TPV_QUAT_TOL {QUAT_TOL!r}"
+                            "\n#define TPV_N_INT")
     src["tpv_fmu_model.h"] = header
     return src, variables, guid
 
@@ -221,7 +224,8 @@ def _unity(src: dict, order: list[str]) -> str:
 
 def _compile(src: dict, c_files: list[str], identifier: str) -> Path:
     """The shared library from the cache (tpv_sym.build), compiled if needed."""
-    from ..build.compiled import BuildError, cached_library, compiler_available, compiler
+    from ..build.compiled import cached_library, compiler, compiler_available
+    from ..errors import BuildError
     if not compiler_available():
         raise BuildError(f"no C compiler ({compiler()!r}) to build the FMU's binary; set CC")
     with tempfile.TemporaryDirectory() as tmp:

@@ -21,7 +21,6 @@
 
 #define P(name) (s->r[TPV_VR_##name])
 #define NP (TPV_NPAR + 6)
-#define QUAT_TOL 1e-6               /* as tpv_sym.sim.run.check_state */
 
 static void pack(const tpv_snapshot *s, double *p) {
     memcpy(p, s->r + TPV_VR_PAR, sizeof(double) * TPV_NPAR);
@@ -64,7 +63,7 @@ const char *tpv_model_check(const tpv_snapshot *s, char *msg, size_t n) {
                  "(estimates of positive bounds)", P(MU1_HAT), P(VARTHETA1_HAT), P(VARTHETA2_HAT));
         return msg;
     }
-    if (!(fabs(nq - 1.0) <= QUAT_TOL)) {
+    if (!(fabs(nq - 1.0) <= TPV_QUAT_TOL)) {
         snprintf(msg, n, "the quaternion (qx, qy, qz, qw) must be unit, ||q|| = %.17g", nq);
         return msg;
     }
