@@ -404,9 +404,14 @@ def test_closed_loop_start_values_are_settable_and_checked(fmus):
 
 def test_cli_writes_each_fmu_and_refuses_bad_options(tmp_path, capsys):
     from tpv_sym.cli.app import main
-    assert main(["fmu", "--kind", "controller", "--out", str(tmp_path / "c.fmu"), "--sample-rate", "250"]) == 0
+    (tmp_path / "p.toml").write_text("kq = 7.5\n")
+    assert main(["fmu", "--kind", "controller", "--out", str(tmp_path / "c.fmu"), "--sample-rate", "250",
+                 "--preset", "fast_paper_law", "--params", str(tmp_path / "p.toml")]) == 0
     md = read_model_description(str(tmp_path / "c.fmu"))
-    assert md.defaultExperiment.stepSize == "0.004"
+    by = {v.name: float(v.start) for v in md.modelVariables if v.start is not None}
+    preset = Params.preset("fast_paper_law")
+    assert md.defaultExperiment.stepSize == "0.004" and by["Ts"] == 0.004
+    assert (by["k1"], by["c1"], by["kq"]) == (preset.k1, preset.c1, 7.5)
     assert main(["fmu", "--kind", "closed-loop", "--out", str(tmp_path / "cl.fmu"), "--seed", "3"]) == 0
     assert validate_fmu(str(tmp_path / "cl.fmu")) == []
     capsys.readouterr()
