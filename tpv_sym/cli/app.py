@@ -10,6 +10,7 @@ from pathlib import Path
 
 from ..errors import ParameterError
 from ..params.core import Params
+from . import fmu as fmu_command
 
 VERIFY_SAMPLES = 1000
 # measured: 10^4 samples took 25 s and 94 MB of peak RSS against 3 s and 58 MB for 10^3
@@ -412,8 +413,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.set_defaults(func=cmd_verify)
     from .tune import add_parser as _add_tune
     _add_tune(sub, _add_preset)
-    from .fmu import add_parser as _add_fmu
-    _add_fmu(sub, _add_preset)
+    fmu_command.add_parser(sub)
     for p in sub.choices.values():                 # every subcommand's --help lists the exit codes too
         p.epilog, p.formatter_class = EXIT_CODES_HELP, argparse.RawDescriptionHelpFormatter
     return ap

@@ -1,13 +1,17 @@
 """``tpv-sym fmu``: write an FMI 2.0 FMU of the sampled controller or of the closed loop."""
 from __future__ import annotations
 
+from ..errors import BuildError, ParameterError
+from ..fmu import DEFAULT_SAMPLE_RATE, build_closed_loop_fmu, build_controller_fmu
+from ..params.core import Params
+from ..scenario import initial_state
+
 __all__ = ["add_parser", "run"]
 
 KINDS = ("controller", "closed-loop")
 
 
-def add_parser(sub, add_preset):
-    from ..fmu import DEFAULT_SAMPLE_RATE
+def add_parser(sub):
     f = sub.add_parser("fmu", help="write an FMI 2.0 FMU: the sampled controller (co-simulation) or the closed "
                                    "loop (model exchange), for Simulink, OpenModelica, Dymola")
     f.add_argument("--kind", choices=KINDS, required=True,
@@ -22,38 +26,31 @@ def add_parser(sub, add_preset):
     f.add_argument("--seed", type=int, default=None, metavar="N",
                    help="closed-loop: x(0) start values from the Section 5 draw of this seed (default 9, as "
                         "tpv-sym simulate)")
-    add_preset(f)
+    f.add_argument("--preset", default="section5",
+                   help="named parameter set (tpv_sym/presets/*.toml; default section5 = the paper's values)")
     f.set_defaults(func=run)
     return f
 
 
 def run(args) -> int:
-    from ..fmu import DEFAULT_SAMPLE_RATE, build_closed_loop_fmu, build_controller_fmu
-    from ..errors import BuildError, ParameterError
-    from ..params.core import Params
     base = Params.preset(args.preset)                 # then the overrides of --params, as every subcommand
     params = Params.load(args.params, base=base) if args.params else base
-    if args.kind == "controller":
-        if args.seed is not None:
-            raise ParameterError("seed", "--seed sets the closed loop's x(0); the controller FMU has no plant state")
-        rate = DEFAULT_SAMPLE_RATE if args.sample_rate is None else args.sample_rate
-        try:
+    try:
+        if args.kind == "controller":
+            if args.seed is not None:
+                raise ParameterError("seed", "--seed sets the closed loop's x(0); the controller FMU has no plant "
+                                     "state")
+            rate = DEFAULT_SAMPLE_RATE if args.sample_rate is None else args.sample_rate
             path = build_controller_fmu(args.out, params=params, sample_rate=rate)
-        except BuildError as e:                       # no compiler: the environment, one line, exit 2
-            raise ParameterError("CC", str(e)) from None
-        what = f"FMI 2.0 co-simulation FMU of the sampled controller, Ts = {1.0 / rate:g} s"
-    else:
-        if args.sample_rate is not None:
-            raise ParameterError("sample_rate", "--sample-rate is the controller FMU's; the closed loop is "
-                                 "continuous (model exchange)")
-        x0 = None
-        if args.seed is not None:
-            from ..scenario import initial_state
-            x0 = initial_state(args.seed)
-        try:
+            what = f"FMI 2.0 co-simulation FMU of the sampled controller, Ts = {1.0 / rate:g} s"
+        else:
+            if args.sample_rate is not None:
+                raise ParameterError("sample_rate", "--sample-rate is the controller FMU's; the closed loop is "
+                                     "continuous (model exchange)")
+            x0 = None if args.seed is None else initial_state(args.seed)
             path = build_closed_loop_fmu(args.out, params=params, x0=x0)
-        except BuildError as e:
-            raise ParameterError("CC", str(e)) from None
-        what = "FMI 2.0 model-exchange FMU of the closed loop"
+            what = "FMI 2.0 model-exchange FMU of the closed loop"
+    except BuildError as e:                           # no compiler: the environment, one line, exit 2
+        raise ParameterError("CC", str(e)) from None
     print(f"wrote {path} ({what}, {path.stat().st_size} bytes)")
     return 0

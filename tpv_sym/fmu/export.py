@@ -17,19 +17,27 @@ from __future__ import annotations
 
 import hashlib
 import io
+import math
 import platform
 import re
 import tempfile
 import uuid
 import zipfile
-from importlib import resources
+from importlib import metadata, resources
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
+from ..build.compiled import cached_library, compiler, compiler_available, warn
+from ..codegen import export as codegen
+from ..errors import BuildError, ParameterError
+from ..files import atomic_write, check_output_file
 from ..layout import HEALTH_CODES, NPAR, NPLANT_PAR, NX, NXC
-from ..errors import ParameterError
+from ..model import disturbances, reference
+from ..model.closed_loop import closed_loop_expressions, signals_function
 from ..params.core import Params
+from ..scenario import DEFAULT_SEED, QUAT_TOL, initial_state
 from .description import model_description
 from .variables import Var, c_name, closed_loop_variables, controller_variables
 
@@ -114,7 +122,6 @@ def _check_params(params) -> Params:
 
 
 def _sample_rate(sample_rate) -> float:
-    import math
     if isinstance(sample_rate, bool) or not isinstance(sample_rate, (int, float)) or not math.isfinite(sample_rate) \
             or sample_rate <= 0:
         raise ParameterError("sample_rate", f"must be a finite number > 0 (Hz), got {sample_rate!r}")
@@ -123,7 +130,6 @@ def _sample_rate(sample_rate) -> float:
 
 def controller_sources(params: Params | None = None, sample_rate: float = DEFAULT_SAMPLE_RATE):
     """(sources {file name: text}, variables, guid) of the controller FMU."""
-    from ..codegen import export as codegen
     params = _check_params(params)
     Ts = 1.0 / _sample_rate(sample_rate)
     variables = controller_variables(params, Ts)
@@ -144,7 +150,6 @@ def controller_sources(params: Params | None = None, sample_rate: float = DEFAUL
 
 def _closed_loop_functions(reference, disturbance) -> list[ca.Function]:
     """ode(t, z, p) and out(t, z, p), p = [par, plant_par, dist_scale] (the closed-loop packing)."""
-    from ..model.closed_loop import closed_loop_expressions, signals_function
     t = ca.SX.sym("t")
     z = ca.SX.sym("z", NX + NXC)
     p = ca.SX.sym("p", NPAR + NPLANT_PAR + 1)
@@ -160,25 +165,20 @@ def _closed_loop_functions(reference, disturbance) -> list[ca.Function]:
 
 def _casadi_c(funs, stem: str) -> tuple[str, str]:
     """CasADi's C of ``funs``, warning-free as codegen writes generated/ (unused work arguments cast)."""
-    from ..codegen.export import _silence_unused
     cg = ca.CodeGenerator(stem + ".c", {"with_header": True, "casadi_real": "double",
                                         "casadi_int": "long long int"})
     for f in funs:
         cg.add(f)
     with tempfile.TemporaryDirectory() as tmp:
         cg.generate(tmp + "/")
-        return _silence_unused(Path(tmp, stem + ".c").read_text()), Path(tmp, stem + ".h").read_text()
+        return codegen._silence_unused(Path(tmp, stem + ".c").read_text()), Path(tmp, stem + ".h").read_text()
 
 
 def closed_loop_sources(params: Params | None = None, x0=None, dist_scale: float = 1.0):
     """(sources, variables, guid) of the closed-loop FMU: the Section 5 helix and disturbances,
     x(0) = ``x0`` (default: the seed-9 draw of `tpv-sym simulate`), xc(0) = params.xc0()."""
-    import numpy as np
-
-    from ..model import disturbances, reference
     params = _check_params(params)
     if x0 is None:       # the Section 5 draw of `tpv-sym simulate` (as codegen's tpv_x0_default)
-        from ..scenario import DEFAULT_SEED, initial_state
         x0 = initial_state(DEFAULT_SEED)
     x0 = np.asarray(x0, dtype=float).reshape(-1)
     if x0.size != NX or not np.all(np.isfinite(x0)):
@@ -195,7 +195,7 @@ def closed_loop_sources(params: Params | None = None, x0=None, dist_scale: float
               "PAR": _first(variables, "g"), "PLANT": _first(variables, "m"),
               "DIST_SCALE": _first(variables, "dist_scale"), "OUT": _first(variables, "pdx")}
     header = _model_header(variables, CLOSED_LOOP_ID, guid, "me", blocks)
-    from ..scenario import QUAT_TOL              # |q| of a start value, as simulate's check_state
+    # QUAT_TOL: |q| of a start value, as simulate's check_state
     header = header.replace("#define TPV_N_INT", f"#define TPV_N_STATES {n_states}\n#define TPV_QUAT_TOL {QUAT_TOL!r}"
                             "\n#define TPV_N_INT")
     src["tpv_fmu_model.h"] = header
@@ -224,8 +224,6 @@ def _unity(src: dict, order: list[str]) -> str:
 
 def _compile(src: dict, c_files: list[str], identifier: str) -> Path:
     """The shared library from the cache (tpv_sym.build), compiled if needed."""
-    from ..build.compiled import cached_library, compiler, compiler_available
-    from ..errors import BuildError
     if not compiler_available():
         raise BuildError(f"no C compiler ({compiler()!r}) to build the FMU's binary; set CC")
     with tempfile.TemporaryDirectory() as tmp:
@@ -260,7 +258,6 @@ documentation/licenses/.</p>
 
 
 def _write_fmu(path, src: dict, c_files: list[str], xml: str, identifier: str, interface: str) -> Path:
-    from ..files import atomic_write, check_output_file
     path = check_output_file(path, "out")
     lib = _compile(src, c_files, identifier)
     buf = io.BytesIO()
@@ -283,13 +280,14 @@ def _write_fmu(path, src: dict, c_files: list[str], xml: str, identifier: str, i
 
 
 def _version() -> str:
-    from .. import __version__
-    return __version__
+    try:
+        return metadata.version("tpv_sym")
+    except metadata.PackageNotFoundError:
+        return "(not installed)"
 
 
 def _host_check() -> None:
     if platform.system() != "Linux" or platform.machine() not in ("x86_64", "AMD64"):
-        from ..build.compiled import warn
         warn(f"the FMU's binary is built for this host ({platform.system()} {platform.machine()}) but stored "
              "under binaries/linux64/; rebuild it from sources/ for other platforms")
 
@@ -318,7 +316,6 @@ def build_closed_loop_fmu(path, params: Params | None = None, x0=None, dist_scal
     x0 (default the seed-9 draw of `tpv-sym simulate`) and params.xc0(); parameters as
     ``params`` (default Section 5), m, J, dist_scale; outputs the reference and the signals of
     trajectory.csv.  No tolerance is fixed: the importer's integrator chooses."""
-    import math
     if isinstance(dist_scale, bool) or not isinstance(dist_scale, (int, float)) or not math.isfinite(dist_scale) \
             or dist_scale < 0:
         raise ParameterError("dist_scale", f"must be a finite number >= 0, got {dist_scale!r}")

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ..layout import CONTROLLER_PARAMS, CSV_COLUMNS, HEALTH_CODES, NREF, NX, NXC, TELEMETRY, XC
+from ..layout import CONTROLLER_PARAMS, CSV_COLUMNS, HEALTH_CODES, NREF, NX, NXC, REF, TELEMETRY, X, XC
 
 __all__ = ["Var", "controller_variables", "closed_loop_variables", "UNITS", "c_name"]
 
@@ -137,12 +137,10 @@ def _entries(layout, names, docs):
 
 
 def _x_entries():
-    from ..layout import X
     return _entries(X, X_NAMES, _X_DOC)
 
 
 def _ref_entries():
-    from ..layout import REF
     return _entries(REF, REF_NAMES, _REF_DOC)
 
 
