@@ -65,8 +65,10 @@ def entries(ck):
               - (th2_p - c.c["vartheta2_hat"]) * e["vartheta2_hat_dot"] / P["lambda_vartheta2"])
     yield ck.inequality("48-52", "V_R' <= -c2 ||Omega||^2 - c1 kq ||q_tilde||^2 with vartheta1, vartheta2 of "
                         "(48)-(49) (nu_eps = 0)", VR_dot, -P["c2"] * nOm ** 2 - P["c1"] * P["kq"] * ca.dot(qt, qt),
-                        "J_bar = ||J||, d_bar = ||d||/J_bar, evaluated pointwise (the sup of (48)-(49) only "
-                        "helps). With V_R = 1/2 Omega^T J Omega (see 50).")
+                        "J_bar = ||J||, d_bar = ||d||/J_bar, evaluated pointwise: the least constants (48)-(49) "
+                        "admit; a larger vartheta only lowers V_R' (it enters as -(vartheta - vartheta_hat) "
+                        "vartheta_hat'/lambda), so holding here holds for every admissible constant. With V_R = 1/2 "
+                        "Omega^T J Omega (see 50).")
     yield from _axis_gains(ck, VR_dot, Om, qt, wd, wd_dot, nwt)
     t = terms(c)
     dV1, dV2 = v_dots(c, t)

@@ -48,5 +48,6 @@ def entries(ck):
                  / rt2sq**1.5 + e["mu1_hat_dot"] * s2 / ca.sqrt(rt2sq))
     yield ck.misprint("69", "Phi2' = um2 (s2' (||s2||^2 + (kappa2 sigma2)^2) - s2 (s2^T s2' + kappa2 kappa2' sigma2))"
                       " / (||s2||^2 + (kappa2 sigma2)^2)^(3/2)", c.D(e["Phi2"]), printed, corrected,
+                      "Read without the transposes the print puts on the vectors s2' and s2 in the numerator. "
                       "Corrected: sigma2^2 in place of sigma2, plus mu1_hat' s2/sqrt(.) because um2 = mu1_hat + "
                       "epsilon varies (37).")

@@ -232,7 +232,8 @@ def stability(ck):
                        "Integrating (60) needs an upper bound of um2(t) = mu1_hat(t) + epsilon; by (37) and (58) "
                        "mu1_hat(t) <= mu1_hat(0) + lambda_mu1 gamma2, so kappa2(t)^2 >= kappa2(0)^2 - 2 lambda2 "
                        "(mu1_hat(0) + epsilon + lambda_mu1 gamma2) gamma2. The text uses um2 >= epsilon + lambda_mu1 "
-                       "gamma2 (a lower bound, the wrong direction), and its two printed forms disagree with each "
+                       "gamma2 (printed 'm2 >= epsilon + k_mu1 gamma2'; a lower bound, the wrong direction), and its "
+                       "two printed forms disagree with each "
                        "other (epsilon gamma2^2 vs um2 epsilon gamma2^2).")
     yield ck.statement("A3", "||J|| < J_bar for some constant (Assumption 3)", "holds",
                        "J is constant; Section 5's J = diag(0.25, 0.15, 0.3) has ||J|| = 0.3. The verifier leaves J "

@@ -108,14 +108,16 @@ def entries(ck):
                       + c.c["kappa1"] * e["kappa1_dot"] / P["lambda1"])
     yield ck.inequality("18", "||tanh s1||^2/sqrt(||tanh s1||^2 + (kappa1 sigma1)^2) >= "
                         "||tanh s1|| (1 - kappa1 sigma1/sqrt(||tanh s1||^2 + (kappa1 sigma1)^2))",
-                        t["nth"] * (1 - c.c["kappa1"] * P["sigma1"] / t["rt1"]), t["nth"] ** 2 / t["rt1"])
+                        t["nth"] * (1 - c.c["kappa1"] * P["sigma1"] / t["rt1"]), t["nth"] ** 2 / t["rt1"],
+                        "The first square root is printed with kappa for kappa1.")
     yield ck.inequality("15-17", "with Phi1 (16) and kappa1' (17): -tanh(s1)^T Phi1 + kappa1 kappa1'/lambda1 "
                         "<= -um1 ||tanh s1||",
                         -ca.dot(th, e["Phi1"]) + c.c["kappa1"] * e["kappa1_dot"] / P["lambda1"],
                         -P["um1"] * t["nth"])
     yield ck.inequality("19", "||F_tilde|| <= 2 sqrt(2) ||F - g zhat|| ||q_tilde||  (theta_hat T = ||F - g zhat||)",
                         ca.norm_2(t["F_tilde"]), 2 * ca.sqrt(2) * t["nFg"] * t["nq"],
-                        "Holds with room: ||(R(Q_d)^T - R(Q)^T) zhat|| <= 2 ||q_tilde|| already.")
+                        "Holds with room: ||(R(Q_d)^T - R(Q)^T) zhat|| <= 2 ||q_tilde|| already. Printed without "
+                        "the norm on F_tilde.")
     yield ck.inequality("20", "0 < d tanh(x)/dx <= 1 (at x = s1, s2 and u/Um)",
                         ca.vertcat(-ca.diag(_h(e["s1"])), ca.diag(_h(s2)) - 1),
                         ca.vertcat(0 * e["s1"], 0 * s2))
