@@ -199,3 +199,27 @@ def test_float_outputs_finite_in_the_box(builds, corners, nu_eps):
 def test_float_u_bound_matters(builds):
     rng = np.random.default_rng(22)
     assert not finite(builds[0], *box(rng, 400, 1e3, 40, corners=True), Params()).all()
+
+
+def test_cli_real_float_with_a_preset_compiles(tmp_path):
+    import os
+    import sys
+    env = dict(os.environ, PYTHONPATH=str(GEN.parent))
+    out = tmp_path / "robust_float"
+    p = subprocess.run([sys.executable, "-m", "tpv_sym", "codegen", "--real", "float", "--preset", "robust",
+                        "--out", str(out)], capture_output=True, text=True, env=env)
+    assert p.returncode == 0, p.stderr
+    assert "static const float tpv_par_default" in (out / "tpv_params.h").read_text()
+    p = subprocess.run(["make", "-C", str(out)], capture_output=True, text=True)
+    assert p.returncode == 0 and "warning" not in p.stderr, p.stderr
+    p = subprocess.run([sys.executable, "-m", "tpv_sym", "codegen", "--real", "half", "--out", str(tmp_path / "x")],
+                       capture_output=True, text=True, env=env)
+    assert p.returncode == 2 and "--real" in p.stderr and len(p.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists()
+
+
+def test_generate_refuses_another_real_before_writing(tmp_path):
+    from tpv_sym.errors import ParameterError
+    with pytest.raises(ParameterError, match="real"):
+        generate(tmp_path / "y", real="long double")
+    assert not (tmp_path / "y").exists()
