@@ -269,12 +269,13 @@ def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: flo
     return {"time": time, "state": state, "control": control, "flat": flat, "exit": out[8], "checks": checks}
 
 
-def command_rate(t, speeds) -> float:
-    """Median over samples and rotors of |d speed command / dt| [rad/s^2]: how rough the commands are."""
+def command_rate(t, speeds, statistic=np.median) -> float:
+    """Median (or ``statistic``) over samples and rotors of |d speed command / dt| [rad/s^2]: how rough
+    the commands are."""
     t, speeds = np.asarray(t, float), np.asarray(speeds, float)
     if len(t) < 2:
         return float("nan")
-    return float(np.median(np.abs(np.diff(speeds, axis=0)) / np.diff(t)[:, None]))
+    return float(statistic(np.abs(np.diff(speeds, axis=0)) / np.diff(t)[:, None]))
 
 
 def _stay_within(t, e, tol):
@@ -318,6 +319,7 @@ def flight_metrics(result: dict, quad_params: dict, t_transient: float = 5.0, to
         "fly_away": (not finite) or float(np.max(e)) > 5.0,
     }
     out["command_rate"] = command_rate(t, speeds)
+    out["command_rate_mean"] = command_rate(t, speeds, np.mean)
     if "tpv_health" in c:
         out["max_F_over_Um"] = float(np.max(c["tpv_F_over_Um"]))
         h = np.asarray(c["tpv_health"]).astype(int)

@@ -1,0 +1,77 @@
+"""tpv_sym in crazyflow (a second independent simulator: JAX/MuJoCo, first-principles rotors):
+a take-off from rotors at rest.  Skipped without the crazyflow extra (pip install -e
+".[crazyflow]"; not in the default test command: it brings JAX and MuJoCo).  The flights run in
+a process of their own: crazyflow needs SCIPY_ARRAY_API=1 before SciPy's first import, which
+this process has long done.  examples/flight_family.py flies the whole family."""
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("crazyflow") is None,
+                                reason="crazyflow is not installed (the crazyflow extra)")
+ROOT = Path(__file__).resolve().parents[1]
+
+FLIGHTS = r"""
+import json, warnings
+import numpy as np
+warnings.simplefilter("ignore")
+from tpv_sym import Controller, ParameterError
+from tpv_sym.integrations import crazyflow as cfm
+rate = 500.0
+p = cfm.vehicle_params("cf21B_500", rate)
+out = {"envelopes": [cfm.vehicle_params(d, rate).derivation["max_reference_acceleration"][0] for d in cfm.DRONES],
+       "Um": [cfm.vehicle_params(d, rate).Um for d in cfm.DRONES]}
+plain = Controller(p, backend="c", sample_rate=rate)
+res = cfm.fly("cf21B_500", plain, cfm.Hover((0, 0, 1.0)), 1.2, rate)
+h = res["control"]["tpv_health"]
+out["plain_fault"] = plain.first_fault is not None
+out["plain_unhealthy_after_fault"] = bool(np.all(h[np.argmax(h != 0):] != 0))
+ctl = Controller(p, backend="c", sample_rate=rate, recovery=True)
+res = cfm.fly("cf21B_500", ctl, cfm.Hover((0, 0, 1.0)), 6.0, rate)
+m = cfm.metrics(res, "cf21B_500", t_transient=5.0)
+out.update({k: m[k] for k in ("saturated_fraction", "law_at_end", "fly_away", "max_error_late", "estimates_max")})
+out["start_z"] = float(res["state"]["x"][0, 2])
+out["start_rpm"] = float(np.max(res["control"]["cmd_motor_speeds"][0]))
+errors = []
+for call in (lambda: cfm.vehicle_params("hb_x500", rate),
+             lambda: cfm.fly("cf21B_500", Controller(cfm.vehicle_params("cf21B_500", 250.0), sample_rate=250.0),
+                             cfm.Hover(), 0.1, rate)):
+    try:
+        call()
+    except ParameterError as e:
+        errors.append(e.parameter)
+out["errors"] = errors
+print("RESULT " + json.dumps(out))
+"""
+
+
+@pytest.fixture(scope="module")
+def flights():
+    env = {**os.environ, "SCIPY_ARRAY_API": "1", "PYTHONPATH": str(ROOT)}
+    p = subprocess.run([sys.executable, "-c", FLIGHTS], cwd=ROOT, env=env, capture_output=True, text=True,
+                       timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    (line,) = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT ")]
+    return json.loads(line[len("RESULT "):])
+
+
+def test_take_off_from_rest_recovers(flights):
+    """cf21B_500 from the floor, rotors at 0 RPM, to a hover at 1 m: without recovery the first
+    saturated step (the rotors cannot yet lift it) ends the law for good; with it the supervisor
+    flies the saturated law (mode "saturated"), the law comes back and holds within 3 cm from
+    5 s to 6 s (the stock controller: 9 cm, tpv_sym/integrations/README.md)."""
+    f = flights
+    assert f["plain_fault"] and f["plain_unhealthy_after_fault"]
+    assert f["start_z"] == 0 and f["start_rpm"] == 0
+    assert f["saturated_fraction"] > 0 and f["law_at_end"] and not f["fly_away"]
+    assert f["max_error_late"] < 0.03 and f["estimates_max"] < 10
+
+
+def test_vehicle_params_and_bad_input(flights):
+    assert all(0 < e < u for e, u in zip(flights["envelopes"], flights["Um"]))
+    assert flights["errors"] == ["drone", "rate"]

@@ -1,0 +1,238 @@
+"""tpv_sym.Controller in crazyflow (``pip install -e ".[crazyflow]"``; JAX + MuJoCo, runs on the CPU).
+
+crazyflow (utiasDSL) simulates Crazyflie-class drones with its first-principles dynamics
+(quadratic thrust and torque curves in RPM, rotor dynamics with separate spin-up and
+spin-down rates, linear body drag, propeller gyroscopic torques) in float32.  Its
+``force_torque`` control mode takes [collective thrust (N), body torques (N m)] and allocates
+them to the four rotors itself (each rotor clipped to its RPM limits); its stock controller is
+the firmware's Mellinger state controller (``state`` mode) with the drone's stock gains.
+
+Conventions (crazyflow/dynamics/first_principles/dynamics.py): world z up, gravity -9.81 z,
+``quat`` (x, y, z, w) body to world, ``ang_vel`` in the body frame, as RotorPy; the adapter
+converts with tpv_sym.flight.frames (world read as NWU, as tpv_sym.integrations.rotorpy).
+Every flight starts as crazyflow does: on the floor (z = 0, crazyflow keeps z >= -1 mm), level,
+at rest, rotors at 0 RPM, so every flight starts with a take-off; ``p0`` moves the start.
+
+References are objects with ``update(t) -> {x, x_dot, x_ddot, x_dddot, yaw, yaw_dot[, yaw_ddot]}``
+(RotorPy's flat outputs; RotorPy's trajectory classes work, and Hover and Circle below need
+nothing else).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..flight import frames
+from ..flight.controller import Controller
+from ..params.core import ParameterError, Params
+from .rotorpy import MODE_CODES, command_rate, envelope, flight_metrics  # noqa: F401 (metrics shared)
+
+__all__ = ["DRONES", "drone_params", "vehicle_params", "Hover", "Circle", "fly", "metrics"]
+
+# crazyflow 0.4.0 ships five drone files; hb_x500 has no first-principles parameters (only the
+# so_rpy models, which take attitude commands, not force and torque), so it cannot be flown here
+DRONES = ("cf2x_L250", "cf2x_P250", "cf2x_T350", "cf21B_500")
+G = 9.81
+
+
+def _crazyflow():
+    """Import crazyflow, which needs SCIPY_ARRAY_API=1 before SciPy is first imported (it checks)."""
+    import os
+    import sys
+    if os.environ.get("SCIPY_ARRAY_API") != "1":
+        if "scipy" in sys.modules:
+            raise ParameterError("SCIPY_ARRAY_API", "crazyflow needs SCIPY_ARRAY_API=1 before SciPy is first "
+                                 "imported; set it in the environment, or fly crazyflow in a process of its own")
+        os.environ["SCIPY_ARRAY_API"] = "1"
+    import crazyflow
+    return crazyflow
+
+
+def drone_params(drone: str) -> dict:
+    """crazyflow's first-principles parameters of ``drone`` (mass, J, thrust_min/max per motor,
+    rpm2thrust, rotor_dyn_coef, drag_matrix, ...) as NumPy arrays, and the RPM limits."""
+    if drone not in DRONES:
+        raise ParameterError("drone", f"must be one of {', '.join(DRONES)}, got {drone!r}")
+    _crazyflow()
+    from crazyflow.drones import Drone
+    from crazyflow.dynamics import Dynamics, load_params
+    if drone not in DRONES:
+        raise ParameterError("drone", f"must be one of {', '.join(DRONES)}, got {drone!r}")
+    p = {k: np.asarray(v) for k, v in load_params(Dynamics.first_principles, Drone(drone)).items()}
+    k0, k1, k2 = np.ravel(p["rpm2thrust"])[:3]
+    rpm = [(-k1 + math.sqrt(k1 * k1 - 4 * k2 * (k0 - f))) / (2 * k2) for f in (float(p["thrust_min"]), float(p["thrust_max"]))]
+    p["rpm_min"], p["rpm_max"] = rpm
+    return p
+
+
+def motor_time_constant(p: dict) -> float:
+    """The slower of the rotors' spin-up and spin-down time constants at hover [s]: crazyflow's rotor
+    model is w' = a (c - w) + b (c^2 - w^2) (up; c, d down), linearised at the hover speed."""
+    k0, k1, k2 = np.ravel(p["rpm2thrust"])[:3]
+    f = float(p["mass"]) * G / 4
+    w = (-k1 + math.sqrt(k1 * k1 - 4 * k2 * (k0 - f))) / (2 * k2)
+    a, b, c, d = np.ravel(p["rotor_dyn_coef"])[:4]
+    rates = [r for r in (a + 2 * b * w, c + 2 * d * w) if r > 0]
+    return 1.0 / min(rates)
+
+
+UNCERTAINTIES = (0.2, 0.15, 0.1, 0.05)
+
+
+def vehicle_params(drone: str, sample_rate: float, mass_uncertainty: float | None = None, yaw: bool = False,
+                   **kw) -> Params:
+    """Params.for_vehicle from crazyflow's parameters of ``drone``: mass, diagonal inertia, maximum
+    collective thrust 4 thrust_max, the rotor time constant at hover (motor_time_constant).
+    ``yaw=True`` follows the reference's yaw (yaw_tracking = 1) with the yaw-axis gains.
+    ``mass_uncertainty`` None: the largest of UNCERTAINTIES (0.2 first) that the thrust allows (the
+    cf2x_L250 and P250 lift only 1.5 times their weight: 0.2 leaves no box for F after the moment
+    reserve)."""
+    p = drone_params(drone)
+    if yaw:
+        kw.setdefault("yaw_axis_gains", True)
+    kw.setdefault("g", G)
+    J = np.diag(np.asarray(p["J"]).reshape(3, 3))
+    args = (float(p["mass"]), tuple(float(j) for j in J), 4 * float(p["thrust_max"]), sample_rate)
+    for d in (UNCERTAINTIES if mass_uncertainty is None else (mass_uncertainty,)):
+        try:
+            out = Params.for_vehicle(args[0], d, *args[1:], motor_time_constant=motor_time_constant(p), **kw)
+            break
+        except ParameterError as e:
+            if mass_uncertainty is not None or e.parameter not in ("max_thrust", "disturbance_bound") or d == UNCERTAINTIES[-1]:
+                raise
+    if yaw:
+        derivation = out.derivation
+        out = out.replace(yaw_tracking=1.0)
+        out.derivation = derivation
+    return out
+
+
+class Hover:
+    """A constant reference at ``p`` with heading ``yaw``."""
+
+    def __init__(self, p=(0.0, 0.0, 1.0), yaw=0.0):
+        self.p, self.yaw = np.asarray(p, float), float(yaw)
+
+    def update(self, t):
+        z = np.zeros(3)
+        return {"x": self.p.copy(), "x_dot": z, "x_ddot": z, "x_dddot": z, "x_ddddot": z,
+                "yaw": self.yaw, "yaw_dot": 0.0, "yaw_ddot": 0.0}
+
+
+class Circle:
+    """A horizontal circle of ``radius`` [m] at ``freq`` [Hz] around ``center``, started at its
+    point (center + (radius, 0, 0)) with its full speed; ``yaw_rate`` [rad/s] ramps the heading
+    (yaw = yaw_rate t, past +-pi)."""
+
+    def __init__(self, radius=0.5, freq=0.2, center=(0.0, 0.0, 1.0), yaw_rate=0.0):
+        self.r, self.w, self.c, self.yaw_rate = float(radius), 2 * math.pi * float(freq), np.asarray(center, float), \
+            float(yaw_rate)
+
+    def update(self, t):
+        r, w = self.r, self.w
+        c, s = math.cos(w * t), math.sin(w * t)
+        return {"x": self.c + r * np.array([c, s, 0.0]), "x_dot": r * w * np.array([-s, c, 0.0]),
+                "x_ddot": r * w * w * np.array([-c, -s, 0.0]), "x_dddot": r * w ** 3 * np.array([s, -c, 0.0]),
+                "x_ddddot": r * w ** 4 * np.array([c, s, 0.0]),
+                "yaw": self.yaw_rate * t, "yaw_dot": self.yaw_rate, "yaw_ddot": 0.0}
+
+
+def _wind_force(p, q, wind):
+    """The force of crazyflow's linear body drag D on the air's velocity: R D R^T (0 - wind) with
+    the sign that pushes the vehicle downwind (D is negative definite in the body frame)."""
+    from scipy.spatial.transform import Rotation
+    R = Rotation.from_quat(q).as_matrix()
+    return -(R @ np.asarray(p["drag_matrix"]).reshape(3, 3) @ R.T) @ wind
+
+
+def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, *, p0=None, wind=None,
+        noise: float = 0.0, seed: int = 0, mass_scale: float = 1.0):
+    """Fly ``drone`` in crazyflow for ``t_final`` s at ``rate`` Hz (the dynamics and the controller at
+    the same rate).  ``controller``: a tpv_sym Controller (flown through crazyflow's force_torque
+    mode) or "stock" (crazyflow's Mellinger state controller, fed the reference's position,
+    velocity, acceleration and heading).  The drone starts at rest on the floor below the
+    reference's start (or at ``p0``), rotors at 0 RPM.  ``wind`` [m/s, world]: a constant wind
+    through crazyflow's body drag; ``noise``: the standard deviation [m, m/s, rad, rad/s] of
+    Gaussian noise on the state the controller reads (seeded by ``seed``); ``mass_scale``: the
+    simulated drone's mass times this (a model mismatch; the controller keeps its own).  Returns
+    the dict of tpv_sym.integrations.rotorpy.flight_metrics (time, state, control, flat, exit)."""
+    _crazyflow()
+    import jax.numpy as jnp
+    from crazyflow.control import Control
+    from crazyflow.drones import Drone
+    from crazyflow.dynamics import Dynamics
+    from crazyflow.sim import Sim
+    from scipy.spatial.transform import Rotation
+
+    stock = isinstance(controller, str)
+    if stock and controller != "stock":
+        raise ParameterError("controller", f"must be a tpv_sym Controller or 'stock', got {controller!r}")
+    if not stock and abs(controller.sample_rate - rate) > 1e-9 * rate:
+        raise ParameterError("rate", f"the Controller samples at {controller.sample_rate:g} Hz; fly at that rate")
+    pp = drone_params(drone)
+    mode = Control.state if stock else Control.force_torque
+    sim = Sim(drone=Drone(drone), dynamics=Dynamics.first_principles, control=mode, freq=int(rate),
+               attitude_freq=int(rate), force_torque_freq=int(rate))
+    if mass_scale != 1.0:
+        sim.data = sim.data.replace(params=sim.data.params.replace(mass=sim.data.params.mass * mass_scale))
+    f0 = reference.update(0.0)
+    start = np.array([f0["x"][0], f0["x"][1], 0.0]) if p0 is None else np.asarray(p0, float)
+    st = sim.data.states
+    sim.data = sim.data.replace(states=st.replace(pos=jnp.asarray(start, dtype=st.pos.dtype).reshape(st.pos.shape)))
+    rng = np.random.default_rng(seed)
+    wind = None if wind is None else np.asarray(wind, float).reshape(3)
+    n = int(round(t_final * rate)) + 1
+    T = np.arange(n) / rate
+    X, V, Q, W, ROT = (np.zeros((n, k)) for k in (3, 3, 4, 3, 4))
+    FX, FYAW = np.zeros((n, 3)), np.zeros(n)
+    health, modes, F_over, est = np.zeros(n, int), np.zeros(n, int), np.zeros(n), np.zeros((n, 6))
+    if not stock:
+        controller.reset()
+    for k in range(n):
+        t = T[k]
+        s = sim.data.states
+        x, v, q, w = (np.asarray(a, float).reshape(-1) for a in (s.pos, s.vel, s.quat, s.ang_vel))
+        X[k], V[k], Q[k], W[k] = x, v, q, w
+        ROT[k] = np.asarray(sim.data.controls.rotor_vel, float).reshape(-1)
+        f = reference.update(t)
+        FX[k], FYAW[k] = f["x"], f.get("yaw", 0.0)
+        if noise:
+            x, v, w = x + rng.normal(0, noise, 3), v + rng.normal(0, noise, 3), w + rng.normal(0, noise, 3)
+            q = (Rotation.from_rotvec(rng.normal(0, noise, 3)) * Rotation.from_quat(q)).as_quat()
+        if stock:
+            qd = Rotation.from_euler("z", f.get("yaw", 0.0)).as_quat()
+            cmd = np.concatenate([f["x"], f["x_dot"], f["x_ddot"], qd, np.zeros(3)])
+            sim.state_control(cmd.reshape(1, 1, 16))
+        else:
+            xs = frames.state_from_zup(x, v, q, w, "nwu")
+            ref = frames.ref_from_zup(f["x"], f["x_dot"], f["x_ddot"], f["x_dddot"], "nwu", f.get("yaw", 0.0),
+                                      f.get("yaw_dot", 0.0), f.get("yaw_ddot", 0.0))
+            thrust, torque = controller.step(t, xs, ref)
+            c_thrust, c_moment = frames.command_to_flu(thrust, torque)
+            sim.force_torque_control(np.r_[c_thrust, c_moment].reshape(1, 1, 4))
+            tel = controller.telemetry
+            health[k], modes[k] = controller.health.code, MODE_CODES[controller.mode]
+            F_over[k] = float(np.max(np.abs(tel["F"]))) / controller.params.Um
+            est[k] = [tel[n_] for n_ in ("kappa1", "kappa2", "mu1_hat", "theta_bar_hat", "vartheta1_hat",
+                                         "vartheta2_hat")]
+        if wind is not None:
+            s = sim.data.states
+            fw = _wind_force(pp, np.asarray(s.quat, float).reshape(-1), wind)
+            sim.data = sim.data.replace(states=s.replace(force=jnp.asarray(fw, dtype=s.force.dtype).reshape(s.force.shape)))
+        if k < n - 1:
+            sim.step(1)
+    sim.close()
+    control = {"cmd_motor_speeds": ROT}
+    if not stock:
+        control.update({"tpv_health": health, "tpv_mode": modes, "tpv_F_over_Um": F_over, "tpv_estimates": est})
+    return {"time": T, "state": {"x": X, "v": V, "q": Q, "w": W}, "control": control,
+            "flat": {"x": FX, "yaw": FYAW}, "exit": "TIMEOUT"}
+
+
+def metrics(result: dict, drone: str, t_transient: float = 5.0, tol: float = 0.05) -> dict:
+    """tpv_sym.integrations.rotorpy.flight_metrics with crazyflow's RPM limits (the commanded RPM
+    after crazyflow's clipping, so "rotor_saturation" counts samples with a rotor at a limit)."""
+    p = drone_params(drone)
+    lim = {"rotor_speed_min": p["rpm_min"] * (1 + 1e-4), "rotor_speed_max": p["rpm_max"] * (1 - 1e-4)}
+    return flight_metrics(result, lim, t_transient, tol)
