@@ -51,9 +51,9 @@ print("RESULT " + json.dumps(out))
 
 
 @pytest.fixture(scope="module")
-def flights():
+def flights(tmp_path_factory):
     env = {**os.environ, "SCIPY_ARRAY_API": "1", "PYTHONPATH": str(ROOT)}
-    p = subprocess.run([sys.executable, "-c", FLIGHTS], cwd=ROOT, env=env, capture_output=True, text=True,
+    p = subprocess.run([sys.executable, "-c", FLIGHTS], cwd=tmp_path_factory.mktemp("crazyflow"), env=env, capture_output=True, text=True,
                        timeout=600)
     assert p.returncode == 0, p.stderr[-2000:]
     (line,) = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT ")]

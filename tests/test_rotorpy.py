@@ -122,7 +122,8 @@ def test_forgotten_yaw_setting_is_one_error_and_yaw_true_sets_both():
     with pytest.raises(ParameterError, match="yaw_tracking"):
         fly(hb, ctl, _circle(0.15, yaw_bool=True), 0.1, rate)
     p = vehicle_params(hb, rate, yaw=True)
-    assert p.yaw_tracking == 1 and p.c2_yaw_ratio != 1 and "c2_yaw_ratio" in p.derivation
+    assert p.yaw_tracking == 1 and p.shortest_rotation == 1
+    assert p.c2_yaw_ratio != 1 and "c2_yaw_ratio" in p.derivation
     ignoring = RotorPyController(Controller(vehicle_params(hb, rate), sample_rate=rate), hb, ignore_yaw=True)
     assert fly(hb, ignoring, _circle(0.15, yaw_bool=True), 0.05, rate)["exit"].name == "TIMEOUT"
 

@@ -84,7 +84,8 @@ def vehicle_params(drone: str, sample_rate: float, mass_uncertainty: float | Non
                    **kw) -> Params:
     """Params.for_vehicle from crazyflow's parameters of ``drone``: mass, diagonal inertia, maximum
     collective thrust 4 thrust_max, the rotor time constant at hover (motor_time_constant).
-    ``yaw=True`` follows the reference's yaw (yaw_tracking = 1) with the yaw-axis gains.
+    ``yaw=True`` follows the reference's yaw (yaw_tracking = 1) with the yaw-axis gains and the
+    shortest-rotation attitude error (as tpv_sym.integrations.rotorpy.vehicle_params).
     ``mass_uncertainty`` None: the largest of UNCERTAINTIES (0.2 first) that the thrust allows (the
     cf2x_L250 and P250 lift only 1.5 times their weight: 0.2 leaves no box for F after the moment
     reserve)."""
@@ -103,7 +104,7 @@ def vehicle_params(drone: str, sample_rate: float, mass_uncertainty: float | Non
                 raise
     if yaw:
         derivation = out.derivation
-        out = out.replace(yaw_tracking=1.0)
+        out = out.replace(yaw_tracking=1.0, shortest_rotation=1.0)
         out.derivation = derivation
     return out
 

@@ -58,7 +58,10 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
     """Params.for_vehicle from a RotorPy ``quad_params`` dict (crazyflie_params, hummingbird_params):
     nominal mass, diagonal inertia, maximum collective thrust = num_rotors k_eta rotor_speed_max^2,
     motor time constant tau_m.  ``yaw=True`` is the yaw recipe in one setting: the law follows the
-    flat output's yaw (yaw_tracking = 1) with the yaw-axis gains (yaw_axis_gains, unless given)."""
+    flat output's yaw (yaw_tracking = 1) with the yaw-axis gains (yaw_axis_gains, unless given) and
+    the shortest-rotation attitude error (shortest_rotation = 1, attitude.py), without which a
+    heading reference ramping past +-pi turns the long way round (the heading ramp of
+    examples/flight_family.py flew every vehicle away; 4.7-12 mm with it)."""
     if yaw:
         kw.setdefault("yaw_axis_gains", True)
     J = (quad_params["Ixx"], quad_params["Iyy"], quad_params["Izz"])
@@ -68,7 +71,7 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
                            motor_time_constant=quad_params.get("tau_m"), **kw)
     if yaw:
         derivation = p.derivation
-        p = p.replace(yaw_tracking=1.0)
+        p = p.replace(yaw_tracking=1.0, shortest_rotation=1.0)
         p.derivation = derivation
     return p
 
