@@ -101,7 +101,6 @@ def test_output_dir_checks(tmp_path):
 def test_exit_code_internal_error_is_one_line(monkeypatch, capsys):
     def boom(args):
         raise ZeroDivisionError("a bug\nsecond line")
-    monkeypatch.setattr(cli, "cmd_codegen", boom)
     monkeypatch.delenv("TPV_SYM_DEBUG", raising=False)
     real = cli.build_parser
 

@@ -1,19 +1,16 @@
-"""``tpv-sym tune``: the command-line layer of tune.py (options -> TuneConfig -> tune.run)."""
+"""``tpv-sym tune``: the command-line layer of studies/tune.py (options -> TuneConfig -> tune.run)."""
 from __future__ import annotations
 
 import sys
 
+from .. import interrupt
 from ..errors import ParameterError
+from ..studies.batch import close_executor, make_executor
+from ..studies.tune import DEFAULT_BOUNDS, LAWS, TuneConfig, command_line, markdown_table
+from ..studies.tune import run as run_tune
+from .common import add_preset
 
-_D = None
-
-
-def _defaults():
-    global _D
-    if _D is None:
-        from ..studies.tune import TuneConfig
-        _D = TuneConfig()
-    return _D
+__all__ = ["add_parser", "run"]
 
 
 def _bound(text):
@@ -38,9 +35,8 @@ def _fix(text):
         raise ParameterError("fix", f"expected NAME=VALUE, got {text!r}") from None
 
 
-def add_parser(sub, add_preset):
-    from ..studies.tune import DEFAULT_BOUNDS, LAWS
-    d = _defaults()
+def add_parser(sub):
+    d = TuneConfig()
     t = sub.add_parser("tune", help="search the gains for the region of attraction, validate on held-out draws")
     t.add_argument("--out", default=d.out, help=f"output folder, also the resumable study (default ./{d.out})")
     t.add_argument("--trials", type=int, default=d.n_trials, help=f"finished trials of the study (default {d.n_trials})")
@@ -82,14 +78,11 @@ def add_parser(sub, add_preset):
                    help="where the trials' runs go: local processes (default) or Dask, as in montecarlo")
     t.add_argument("--scheduler", default=None, help="Dask scheduler address (default: a LocalCluster)")
     t.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    t.set_defaults(func=cmd_tune)
+    t.set_defaults(func=run)
     return t
 
 
-def cmd_tune(args) -> int:
-    from ..studies.batch import close_executor, make_executor
-    from ..studies.tune import DEFAULT_BOUNDS, TuneConfig, command_line, run
-
+def run(args) -> int:
     bounds = dict(DEFAULT_BOUNDS)
     bounds.update(dict(_bound(b) for b in args.bound))
     fixed = dict(_fix(f) for f in args.fix)
@@ -107,13 +100,12 @@ def cmd_tune(args) -> int:
     argv = sys.argv[sys.argv.index("tune") + 1:] if "tune" in sys.argv else []
     interrupted = True
     try:
-        summary = run(cfg, executor, progress=not args.quiet, command=command_line(argv))
+        summary = run_tune(cfg, executor, progress=not args.quiet, command=command_line(argv))
         interrupted = summary["interrupted"]
     finally:
         close_executor(executor, wait=not interrupted)
     _report(summary, cfg)
     if summary["interrupted"]:
-        from .. import interrupt
         return interrupt.exit_code()
     return 0
 
@@ -138,6 +130,5 @@ def _report(s, cfg):
                                                           for k, v in s.get("targets", {}).items()))
         print(f"wrote {cfg.out}/preset_{cfg.preset_name}.toml")
     if s.get("validation"):
-        from ..studies.tune import markdown_table
         print(markdown_table(s, {s.get("best"): cfg.preset_name}))
     print(f"wrote {cfg.out}/trials.csv and {cfg.out}/summary.json" + (" (interrupted)" if s["interrupted"] else ""))

@@ -1,0 +1,25 @@
+"""``tpv-sym codegen``: write the C99 controller, plant, reference and parameters."""
+from __future__ import annotations
+
+from ..codegen.export import generate
+from .common import add_preset
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub):
+    c = sub.add_parser("codegen", help="write the C99 controller, plant, reference and parameters")
+    c.add_argument("--out", default="generated", help="output directory (default ./generated)")
+    c.add_argument("--real", choices=("double", "float"), default="double",
+                   help="C floating type: double (default) or float, the single-precision build for an "
+                        "FPU without double support such as Cortex-M4F (tpv_sym/codegen/README.md)")
+    add_preset(c)
+    c.set_defaults(func=run)
+    return c
+
+
+def run(args) -> int:
+    paths = generate(args.out, preset=args.preset, real=args.real)
+    for p in paths:
+        print(f"wrote {p}")
+    return 0
