@@ -100,15 +100,14 @@ def test_ctrl_c_keeps_finished_rows(tmp_path):
 def test_scaled_disturbance_is_a_runtime_parameter(monkeypatch):
     """--dist-scale: every run passes its scale as simulate's dist_scale (a parameter of the compiled
     closed loop), not as a new Disturbance expression, which compiled a library per run (1 run/s)."""
-    import importlib
-    sim = importlib.import_module("tpv_sym.sim.run")      # the module (tpv_sym.sim.run is also the function)
+    from tpv_sym.studies import batch
     calls = []
-    real = sim.simulate
+    real = batch.simulate
 
     def spy(*a, **kw):
         calls.append(kw)
         return real(*a, **kw)
-    monkeypatch.setattr(sim, "simulate", spy)
+    monkeypatch.setattr(batch, "simulate", spy)
     study = Study(n=3, seed=5, t_final=0.5, dist_scale_min=0.2, dist_scale_max=1.8)
     rows = [run_one(study, i) for i in range(3)]
     assert len(calls) == 3 and all(kw.get("disturbance") is None for kw in calls)

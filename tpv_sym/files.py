@@ -42,6 +42,10 @@ import numpy as np
 from .layout import CSV_COLUMNS
 from .errors import ParameterError
 
+__all__ = ["remove_stale_temporaries", "atomic_path", "atomic_open", "atomic_write", "check_output_dir",
+           "check_output_file", "save_figure", "begin_run", "sha256_file", "trajectory_table",
+           "write_trajectory", "read_trajectory", "write_params", "read_runs"]
+
 
 def _umask() -> int:
     mask = os.umask(0o022)

@@ -29,6 +29,9 @@ import time
 
 from .errors import Terminated
 
+__all__ = ["Terminated", "EXIT_SIGINT", "EXIT_SIGTERM", "install", "received", "check", "c_call", "raise_pending",
+           "run_driver", "exit_code", "name", "guard"]
+
 EXIT_SIGINT, EXIT_SIGTERM = 128 + signal.SIGINT, 128 + signal.SIGTERM   # 130, 143
 
 

@@ -25,6 +25,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+__all__ = ["Layout", "X", "XC", "REF", "DIST", "PLANT_PAR", "NX", "NXC", "NREF", "NDIST", "NPLANT_PAR",
+           "CONTROLLER_PARAMS", "PAR", "NPAR", "CSV_COLUMNS", "TELEMETRY", "NTELEMETRY", "HEALTH_CODES",
+           "LOOP_PAR", "NLOOP_PAR", "pack_loop"]
+
 
 @dataclass(frozen=True)
 class Layout:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import casadi as ca
 import matplotlib
 import numpy as np
 
@@ -28,6 +29,14 @@ from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from .errors import ParameterError  # noqa: E402
 from .files import read_runs, save_figure  # noqa: E402
+from .model import quaternion as quat  # noqa: E402
+from .model.extraction import desired_attitude  # noqa: E402
+from .model.reference import helix  # noqa: E402
+from .params.core import Params  # noqa: E402
+
+__all__ = ["FORMATS", "DPI", "FIGURES", "preset_name", "failure_time", "footer", "make_figures",
+           "check_figure_options", "write_figures", "REASON_COLORS", "study_footer", "make_study_figures",
+           "write_study_figures", "write_roa_comparison", "write_pareto"]
 
 FORMATS = ("png", "pdf", "svg")
 DPI = 200
@@ -48,7 +57,6 @@ def preset_name(params) -> str:
             for key in ("preset", "name"):
                 if isinstance(m.get(key), str) and m[key]:
                     return m[key]
-    from .params.core import Params
     try:
         same = params.to_dict() == Params().to_dict()
     except Exception:
@@ -248,7 +256,6 @@ REASON_COLORS = {"converged": "tab:green", "F_saturation": "tab:red", "kappa1_ze
 
 
 def study_footer(rows, study=None) -> str:
-    from .params.core import Params
     seeds = sorted(int(r["seed"]) for r in rows)
     span = f"seeds {seeds[0]}–{seeds[-1]}" if seeds else "no runs"
     params = study.params if study is not None else Params()
@@ -263,12 +270,6 @@ def study_footer(rows, study=None) -> str:
 
 def make_study_figures(rows, study=None) -> dict:
     """{"region_of_attraction": Figure, "t_conv_histogram": Figure} of a batch study's rows."""
-    import casadi as ca
-
-    from .model import quaternion as quat
-    from .model.extraction import desired_attitude
-    from .params.core import Params
-    from .model.reference import helix
 
     r0 = helix().evaluate([0.0])[0]
     pt = np.array([[float(r[k]) for k in ("p0x", "p0y", "p0z")] for r in rows]).reshape(-1, 3) - r0[0:3]
@@ -323,12 +324,6 @@ def write_study_figures(runs_csv, out_dir, study=None, fmt: str = "png", dpi: fl
 
 def _roa_points(rows, P):
     """(||p~(0)||, ||v~(0)||, rotation to eta_tilde = +1 [deg], outcome label) of batch rows."""
-    import casadi as ca
-    import numpy as np
-
-    from .model import quaternion as quat
-    from .model.extraction import desired_attitude
-    from .model.reference import helix
     r0 = helix().evaluate([0.0])[0]
     pt = np.array([[float(r[k]) for k in ("p0x", "p0y", "p0z")] for r in rows]) - r0[0:3]
     vt = np.array([[float(r[k]) for k in ("v0x", "v0y", "v0z")] for r in rows]) - r0[3:6]
@@ -369,7 +364,6 @@ def write_roa_comparison(runs_csvs, titles, params, path) -> Path:
 def write_pareto(trial_rows, path, best=None) -> Path:
     """The search's trials: converged fraction against median t_conv, coloured by how close
     F comes to its box (max |F_i|/Um); pruned trials (first draws all failed) as grey crosses at their fraction 0."""
-    import numpy as np
     done = [r for r in trial_rows if r["state"] == "COMPLETE"]
     pruned = [r for r in trial_rows if r["state"] == "PRUNED"]
     fig, ax = plt.subplots(figsize=(7, 4.8))

@@ -26,6 +26,8 @@ import time
 
 from tqdm import tqdm
 
+__all__ = ["DELAY", "INTERVAL", "POLL", "bar", "poll", "rows_to_bar"]
+
 DELAY = 2.0       # s: show nothing for tasks shorter than this
 INTERVAL = 10.0   # s: plain-line period when stderr is not a terminal
 POLL = 0.5        # s: how often poll() reads the work done by a long C call

@@ -38,6 +38,10 @@ from pathlib import Path
 import casadi as ca
 
 from ..errors import BuildError
+from ..files import atomic_path, atomic_write, sha256_file
+
+__all__ = ["BuildError", "CFLAGS", "compiler", "warn", "cache_dir", "compiler_available", "cached_library",
+           "load_library", "compiled_dae", "inline_headers"]
 
 CFLAGS = ["-O2", "-fPIC", "-shared"]
 
@@ -129,7 +133,6 @@ def _checksum_file(lib: Path) -> Path:
 
 def _why_untrusted(lib: Path) -> str | None:
     """Why the cached ``lib`` must not be loaded (None: its checksum matches)."""
-    from ..files import sha256_file
     try:
         recorded = _checksum_file(lib).read_text().split()[0]
     except (OSError, IndexError):
@@ -143,7 +146,6 @@ def _why_untrusted(lib: Path) -> str | None:
 
 def _build(c_file: Path, lib: Path, flags: list) -> None:
     """Compile into a temporary file beside ``lib``, record its checksum, rename it into place."""
-    from ..files import atomic_path, atomic_write, sha256_file
     cc = compiler()
     try:
         lib.parent.mkdir(parents=True, exist_ok=True)

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import re
 import tempfile
+from importlib import resources
 from pathlib import Path
 
 import casadi as ca
@@ -33,9 +34,12 @@ from ..model.closed_loop import controller_function, plant_function, signals_fun
 from ..layout import CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, NTELEMETRY, NX, NXC, PLANT_PAR, TELEMETRY, XC
 from ..model.sampled import SAT_TOL, sampled_step_function
 from ..errors import ParameterError
+from ..files import atomic_write, check_output_dir
 from ..params.core import Params
 from ..scenario import DEFAULT_SEED, initial_state
 from . import precision
+
+__all__ = ["REGENERATE", "REGENERATE_FLOAT", "exported_functions", "write_sampled", "generate"]
 
 REGENERATE = "tpv-sym codegen --out generated"
 REGENERATE_FLOAT = "tpv-sym codegen --real float --out generated/float"
@@ -426,7 +430,6 @@ _MAKEFILE_FLOAT = _MAKEFILE.replace(REGENERATE, REGENERATE_FLOAT).replace(
 
 
 def _write_stem(out: Path, stem: str, funs, real: str = "double") -> list[Path]:
-    from ..files import atomic_write
     cg = ca.CodeGenerator(stem + ".c", {"with_header": True, "casadi_real": real,
                                         "casadi_int": "long long int"})
     for f in funs:
@@ -465,7 +468,6 @@ def write_sampled(out_dir) -> Path:
 
 
 def _preset_header(preset: str) -> list[str]:
-    from importlib import resources
     text = resources.files("tpv_sym.params.presets").joinpath(f"{preset}.toml").read_text()
     return [ln.replace("*/", "* /") for ln in text.splitlines() if ln.startswith("#")]
 
@@ -475,7 +477,6 @@ def generate(out_dir, preset: str = "section5", real: str = "double") -> list[Pa
     (default the paper's Section 5 values) sets the values of tpv_par_default and xc(0);
     ``real`` is "double" (default) or "float", the single-precision build for an FPU without
     double support (tpv_sym/codegen/precision.py)."""
-    from ..files import atomic_write, check_output_dir
     if real not in precision.REALS:
         raise ParameterError("real", f"must be one of {', '.join(precision.REALS)}, got {real!r}")
     Params.preset(preset)                        # unknown name: ParameterError before writing

@@ -1,1 +1,3 @@
 """The controller for flight code: ``Controller`` and the frame conversions (L4)."""
+
+__all__ = []

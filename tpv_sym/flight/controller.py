@@ -61,10 +61,15 @@ from pathlib import Path
 
 import numpy as np
 
+from ..build.compiled import CFLAGS, BuildError, compiler_available, load_library, warn
+from ..codegen import export as codegen
 from ..layout import HEALTH_CODES, NREF, NTELEMETRY, NX, NXC, REF, TELEMETRY, XC
 from ..errors import ParameterError
+from ..model.sampled import sampled_step_function
 from ..params.core import Params
 from .supervisor import Supervisor
+
+__all__ = ["Health", "REASONS", "DEFAULT_SAMPLE_RATE", "BINDINGS", "HIDDEN", "Controller"]
 
 Health = namedtuple("Health", "ok code reason")
 
@@ -154,8 +159,6 @@ def _c_library():
     """ctypes handle of tpv_sampled_step, compiled once into the cache (compiled.cache_dir)."""
     global _LIB
     if _LIB is None:
-        from ..codegen import export as codegen
-        from ..build.compiled import CFLAGS, BuildError, load_library
         with tempfile.TemporaryDirectory() as tmp:
             c_file = codegen.write_sampled(tmp)
             try:
@@ -196,13 +199,11 @@ def _extension():
     with generated/tpv_sampled.c pasted in, against this interpreter's Python.h and
     NumPy's headers.  Raises compiled.BuildError if it cannot be built or loaded."""
     global _EXT
-    from ..build.compiled import CFLAGS, BuildError, load_library
     if _EXT is None:
         try:
             include = _python_include()
             if not Path(include, "Python.h").is_file():
                 raise BuildError(f"Python.h is not in {include} (install the Python headers, e.g. python3-dev)")
-            from ..codegen import export as codegen
             wrapper = resources.files("tpv_sym.flight").joinpath("_sampled_ext.c").read_text()
             with tempfile.TemporaryDirectory() as tmp:
                 generated = codegen.write_sampled(tmp).read_text()
@@ -269,7 +270,6 @@ class _CtypesStepper(_PyStepper):
 
 class _CasadiStepper(_PyStepper):
     def __init__(self, x, xc, ref, par, tel, Ts):
-        from ..model.sampled import sampled_step_function
         self._fun = sampled_step_function()
         self._x, self._xc, self._ref, self._par, self._tel, self._Ts = x, xc, ref, par, tel, Ts
         self.reset()
@@ -294,7 +294,6 @@ def _resolve_binding(binding) -> str:
 
 def _c_stepper(binding: str, arrays, Ts):
     """(stepper, binding name) of backend "c" (module docstring)."""
-    from ..build.compiled import BuildError, compiler_available, warn
     if not compiler_available():
         raise ParameterError("backend", "backend='c' needs a C compiler (gcc, or $CC); use backend='casadi'")
     if binding != "ctypes":

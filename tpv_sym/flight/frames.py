@@ -39,6 +39,13 @@ import numpy as np
 from ..errors import ParameterError
 from ..layout import NX, X
 
+__all__ = ["M_ENU_NED", "N_FLU_FRD", "Q_M", "Q_N", "quat_product", "rotation_inertial_to_body",
+           "wxyz_to_xyzw", "xyzw_to_wxyz", "enu_to_ned", "ned_to_enu", "flu_to_frd", "frd_to_flu", "WORLDS",
+           "world_to_paper", "paper_to_world", "quat_zup_to_paper", "quat_paper_to_zup",
+           "quat_enu_flu_to_ned_frd", "quat_ned_frd_to_enu_flu", "yaw_zup_to_paper", "yaw_enu_to_ned",
+           "yaw_ned_to_enu", "state_from_zup", "state_to_zup", "state_from_enu", "state_to_enu",
+           "state_from_ned", "ref_from_zup", "ref_from_enu", "command_to_flu"]
+
 M_ENU_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 N_FLU_FRD = np.diag([1.0, -1.0, -1.0])
 _S = np.sqrt(0.5)

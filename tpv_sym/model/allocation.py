@@ -29,6 +29,8 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+__all__ = ["N_ROTORS", "allocation_expressions", "allocation_function", "prioritized_allocation"]
+
 N_ROTORS = 4          # the exported Function's size (quadrotors; n_rotors= for others)
 
 

@@ -42,6 +42,8 @@ import casadi as ca
 
 from . import quaternion as quat
 
+__all__ = ["attitude_errors", "unit_direction", "attitude_law"]
+
 
 def attitude_errors(Q, omega, Q_d, omega_d):
     """Q_tilde = Q_d^-1 (.) Q and omega_tilde = omega - R(Q_tilde) omega_d (Sec. 3.2.1)."""

@@ -20,6 +20,9 @@ from ..layout import NDIST, NPAR, NPLANT_PAR, NREF, NX, NXC, PAR, REF, X, XC
 from .plant import plant_rhs
 from .translational import theta_bar_hat_dot, translational_law
 
+__all__ = ["CSE", "controller_expressions", "controller_function", "SIGNALS", "signals_function",
+           "plant_function", "closed_loop_expressions", "closed_loop_function", "omega_d_dot_function"]
+
 # Common-subexpression elimination: tanh(s1), ||F - g zhat|| and the like appear in
 # several laws; CSE evaluates each once (542 -> 459 instructions for the controller).
 CSE = {"cse": True}

@@ -11,6 +11,8 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+__all__ = ["Disturbance", "section5"]
+
 
 def _vec3(e, what):
     if isinstance(e, (list, tuple)):

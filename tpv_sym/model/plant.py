@@ -11,6 +11,8 @@ import casadi as ca
 from . import quaternion as quat
 from ..layout import DIST, PLANT_PAR, X
 
+__all__ = ["ZHAT", "plant_rhs"]
+
 ZHAT = ca.DM([0, 0, 1])
 
 

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import casadi as ca
 
+__all__ = ["proj"]
+
 
 def proj(Upsilon, theta_hat, B, eps, delta, n):
     """(6)-(8) for a vector or scalar estimate ``theta_hat`` and update ``Upsilon``."""

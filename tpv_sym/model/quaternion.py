@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import casadi as ca
 
+__all__ = ["skew", "vec", "scalar", "product", "inverse", "rotation", "kinematics_matrix"]
+
 
 def skew(x):
     """x^x, the matrix with skew(x) @ y = x cross y (Sec. 2.1)."""

@@ -31,6 +31,8 @@ import numpy as np
 
 from ..layout import NREF, REF
 
+__all__ = ["Reference", "helix"]
+
 
 def _time_derivatives(expr, t, n):
     """[expr, d/dt expr, ..., d^n/dt^n expr], exact (forward AD on a scalar t)."""

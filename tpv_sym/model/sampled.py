@@ -39,6 +39,8 @@ import casadi as ca
 from .closed_loop import CSE, controller_expressions
 from ..layout import NPAR, NREF, NX, NXC, PAR, TELEMETRY, X, XC
 
+__all__ = ["SAT_TOL", "sampled_expressions", "sampled_step_function"]
+
 # F_i is "at its box" when |F_i| >= Um (1 - SAT_TOL), i.e. |u_i| >= 7.25 Um.
 SAT_TOL = 1e-6
 

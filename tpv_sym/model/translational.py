@@ -14,6 +14,9 @@ import casadi as ca
 
 from .projection import proj
 
+__all__ = ["ZHAT", "theta_hat", "f_sat", "u_dot", "s1", "Phi1", "kappa1_dot", "f_d", "um2", "Phi2",
+           "kappa2_dot", "w_law", "mu1_hat_dot", "theta_bar_hat_dot", "translational_law"]
+
 ZHAT = ca.DM([0, 0, 1])
 
 

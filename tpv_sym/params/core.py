@@ -21,7 +21,13 @@ import dataclasses
 import json
 import math
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
 
 import numpy as np
 
@@ -136,13 +142,11 @@ class Params:
     @classmethod
     def presets(cls) -> list[str]:
         """Names of the shipped presets (tpv_sym/presets/*.toml); 'section5' is the paper's values."""
-        from importlib import resources
         return sorted(p.name[:-5] for p in resources.files("tpv_sym.params.presets").iterdir() if p.name.endswith(".toml"))
 
     @classmethod
     def preset(cls, name: str) -> "Params":
         """The shipped preset ``name`` (see presets(); each file's header says how it was found)."""
-        from importlib import resources
         names = cls.presets()
         if name not in names:
             raise ParameterError("preset", f"unknown preset {name!r} (known: {', '.join(names)})")
@@ -153,10 +157,6 @@ class Params:
     def load_text(cls, text: str, suffix: str, what: str = "params", base: "Params | None" = None) -> "Params":
         """Parse TOML (``suffix == ".toml"``) or JSON text of overrides; ``what`` names the source in errors."""
         if suffix == ".toml":
-            try:
-                import tomllib
-            except ModuleNotFoundError:  # Python 3.10
-                import tomli as tomllib
             try:
                 data = tomllib.loads(text)
             except tomllib.TOMLDecodeError as e:

@@ -35,12 +35,16 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .. import interrupt, progress
 from ..model.closed_loop import SIGNALS
 from ..model.loop import loop_functions, signal_blocks
 from ..errors import NativeUnavailable
 from ..build.cargs import c_args
 from ..build.compiled import BuildError, compiler, compiler_available, inline_headers, load_library
 from ..layout import NX, NXC, XC
+
+__all__ = ["NativeUnavailable", "CFLAGS", "LIBS", "DRIVER", "DOMAIN_CODES", "SETUP_FAILED", "INTERRUPTED",
+           "CV_FLAGS", "NativeSimulator", "switched_off", "unavailable_reason", "available", "simulator"]
 
 CFLAGS = ["-O2", "-fPIC", "-shared"]
 LIBS = ["-lsundials_cvodes", "-lsundials_nvecserial", "-lsundials_sunmatrixdense", "-lm"]
@@ -121,7 +125,6 @@ class NativeSimulator:
         output step: it stops there with the rows so far, and the signal's exception is
         raised (and kept as ``interrupted``) as the call returns.  ``on_rows(n)``, if given,
         is called from another thread every 0.5 s with the rows done so far (progress.poll)."""
-        from .. import interrupt, progress
         nz = NX + NXC
         if not 1 <= n_chunk <= n_total:        # the driver's chunk loop advances by n_chunk rows
             raise ValueError(f"n_chunk = {n_chunk} must be in 1..n_total = {n_total}")

@@ -19,6 +19,9 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..params.core import Params, read_json
+from .run import initial_state, simulate
+
+__all__ = ["SETTINGS", "params_file", "load", "replay", "recorded_trajectory"]
 
 SETTINGS = ("dt", "rtol", "atol", "chunk", "max_num_steps", "dist_scale")
 
@@ -70,7 +73,6 @@ def load(path) -> dict:
     kw["t_final"] = doc["t_final"]
     seed = doc.get("seed")
     if seed is not None:
-        from .run import initial_state
         try:
             x0 = np.asarray(doc["x0"], dtype=float)
         except (TypeError, ValueError):
@@ -86,7 +88,6 @@ def load(path) -> dict:
 def replay(path, **overrides):
     """Repeat the run recorded in ``path`` (a run folder or its params.json) exactly;
     ``overrides`` (e.g. progress=True) are passed on to ``simulate``."""
-    from .run import simulate
 
     return simulate(**{**load(path), **overrides})
 

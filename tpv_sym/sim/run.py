@@ -18,6 +18,8 @@ import numpy as np
 
 from ..model import disturbances as dist_mod
 from .. import interrupt
+from .. import progress as progress_mod
+from ..build.compiled import compiled_dae, compiler_available
 from ..model import reference as ref_mod
 from ..params.assumptions import check_assumption2
 from ..model.closed_loop import SIGNALS, closed_loop_expressions, signals_function
@@ -26,6 +28,13 @@ from ..errors import ParameterError
 from ..params.core import Params
 from ..scenario import (DEFAULT_SEED, OMEGA0, P0_BOX, QUAT_TOL, V0_BOX, check_state,  # noqa: F401
                         initial_state, random_unit_quaternion)
+from . import native as native_mod
+from .native import CV_FLAGS, DOMAIN_CODES
+from .sampled import HEALTH_REASONS, check_rate, simulate_sampled
+
+__all__ = ["DEFAULT_SEED", "initial_state", "check_state", "random_unit_quaternion", "CONVERGENCE_RADIUS",
+           "MAX_ROWS", "BYTES_PER_ROW", "MAX_NUM_STEPS_LIMIT", "check_horizon", "SimulationResult",
+           "convergence_time", "simulate"]
 
 CONVERGENCE_RADIUS = 0.05  # m: "converged" means ||p_tilde|| stays below 5 cm
 # Limits checked before any computation (issue #11, README "Reliability").  Measured
@@ -199,7 +208,6 @@ class _Integrators:
         self.dt, self.opts, self.cache = dt, opts, {}
         self.oracle, self.build = self.dae, {"source": "sx", "build_s": 0.0}
         if compiled:
-            from ..build.compiled import compiled_dae
             self.oracle, self.build = compiled_dae(self.dae)
 
     def get(self, n, max_num_steps):
@@ -353,7 +361,6 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     rtol, atol, chunk = _real("rtol", rtol), _real("atol", atol), _real("chunk", chunk)
     n_total = check_horizon(t_final, dt)          # limits first: nothing below runs for a bad horizon
     if sample_rate is not None:
-        from .sampled import check_rate
         check_rate(sample_rate, dt, t_final, substeps)
     t_final, dt = float(t_final), float(dt)
     if isinstance(max_num_steps, np.integer):
@@ -385,7 +392,6 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     if native is None:
         native = compiled is not False
     if native:
-        from . import native as native_mod
         try:
             sim, fresh = native_mod.simulator(reference, disturbance)
         except native_mod.NativeUnavailable:
@@ -396,7 +402,6 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
             return _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chunk,
                                     max_num_steps, dist_scale, p_fixed, n_total, n_chunk, scenario, progress)
     if compiled is None:
-        from ..build.compiled import compiler_available
         compiled = compiler_available()
     integ = _integrators(reference, disturbance, dt, opts, bool(compiled))
     step_budget = _step_budget(max_num_steps, dt)
@@ -408,7 +413,6 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     wall0 = time.perf_counter()
     k = 0
     interrupted = None
-    from .. import progress as progress_mod
     bar = progress_mod.bar(float(t_final), "simulate", unit="s", quiet=not progress)
     with interrupt.guard() as sig:      # a signal raises at a chunk boundary, never inside CasADi
         try:
@@ -486,12 +490,10 @@ def _step_budget(max_num_steps, dt) -> int:
 def _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chunk, max_num_steps,
                      dist_scale, p_fixed, n_total, n_chunk, scenario, progress=False) -> SimulationResult:
     """The run on the native CVODES driver (native.py): one compiled call for the horizon."""
-    from .native import CV_FLAGS, DOMAIN_CODES
     wall0 = time.perf_counter()
     # One C call for the horizon: a SIGINT/SIGTERM arriving during it stops the driver at the
     # next output step (interrupt.c_call()); the rows so far are kept as an interrupted run.
     # Progress: a thread reads the driver's row count every 0.5 s (progress.poll).
-    from .. import progress as progress_mod
     with progress_mod.bar(float(t_final), "simulate", unit="s", quiet=not progress) as bar:
         rc, Z, S, stats, t_sat, interrupted = sim.run(
             p_fixed, np.concatenate([x0, params.xc0()]), n_total, dt, n_chunk, rtol, atol, max_num_steps,
@@ -523,8 +525,6 @@ def _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chun
 def _simulate_sampled(params, reference, disturbance, x0, seed, t_final, dt, sample_rate, substeps,
                       dist_scale, scenario, rtol, atol, chunk, max_num_steps, progress=False) -> SimulationResult:
     """The run in sampled-data mode (sampled_sim.py)."""
-    from .. import progress as progress_mod
-    from .sampled import HEALTH_REASONS, simulate_sampled
     with progress_mod.bar(float(t_final), "simulate", unit="s", quiet=not progress) as bar:
         rc, Z, S, stats, t_fail, interrupted, offsets = simulate_sampled(
             params, reference, disturbance, x0, dt, t_final, sample_rate, substeps, dist_scale,

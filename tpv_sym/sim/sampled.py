@@ -34,13 +34,19 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .. import interrupt, progress
 from ..build.cargs import c_args, int_range
 from ..build.compiled import BuildError, compiler_available, inline_headers, load_library
 from ..codegen import export as codegen
 from ..model.loop import loop_functions, signal_blocks
 from ..model.plant import plant_rhs
+from ..model.closed_loop import plant_function
+from ..model.sampled import sampled_step_function
 from ..layout import NPAR, NPLANT_PAR, NREF, NX, NXC
 from ..errors import ParameterError
+
+__all__ = ["CFLAGS", "DRIVER", "HEALTH_REASONS", "INTERRUPTED", "SampledLibrary", "library", "check_rate",
+           "simulate_sampled"]
 
 CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99"]
 DRIVER = Path(__file__).with_name("sampled_driver.c")
@@ -114,7 +120,6 @@ class SampledLibrary:
         """The driver over n_samples; a SIGINT/SIGTERM during the call stops it at the next
         sample (interrupt.c_call()) and is returned as ``interrupted`` with the rows so far.
         ``on_rows(n)``: called every 0.5 s from another thread with the rows recorded so far."""
-        from .. import interrupt, progress
         n_rows = n_samples // out_every + 1
         Z = np.empty((n_rows, NX + NXC))
         S = np.empty((n_rows, self.ns))
@@ -187,9 +192,6 @@ def check_rate(sample_rate, dt, t_final, substeps) -> tuple[int, int, float]:
 
 def _python_run(params, reference, disturbance, z0, n_samples, Ts, out_every, substeps, dist_scale):
     """The same scheme on CasADi Functions, without a compiler (slow: for the fallback only)."""
-    from .. import interrupt
-    from ..model.closed_loop import plant_function
-    from ..model.sampled import sampled_step_function
     step = sampled_step_function()
     plant = plant_function()
     sig = loop_functions(reference, disturbance)[2]

@@ -13,23 +13,32 @@ summary that says interrupted; local workers never outlive the parent (see
 from __future__ import annotations
 
 import csv
+import ctypes
 import json
 import math
 import os
 import signal
+import socket
 import sys
 import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
+from urllib.parse import urlsplit
 
 import numpy as np
 
-from .. import progress as progress_mod
-from ..files import atomic_open, read_runs  # noqa: F401  (read_runs: also importable from here)
+from .. import interrupt, progress as progress_mod
+from ..files import atomic_open, atomic_write, begin_run, check_output_dir, read_runs  # noqa: F401 (read_runs)
 from ..errors import ParameterError
 from ..params.core import Params
+from ..sim.run import check_horizon, initial_state, simulate
+from ..sim.sampled import check_rate
+
+__all__ = ["ROW_FIELDS", "PERTURB_FIELDS", "Study", "run_spec", "run_one", "MAX_RUNS", "CHECKPOINT_S",
+           "DASK_CONNECT_S", "usable_cpus", "cap_workers", "make_executor", "close_executor", "run_study",
+           "summarize"]
 
 ROW_FIELDS = ["index", "seed", "p0x", "p0y", "p0z", "v0x", "v0y", "v0z", "q0x", "q0y", "q0z", "q0w",
               "status", "reason", "t_fail", "t_conv", "final_error", "max_F_over_Um", "min_kappa1",
@@ -68,13 +77,11 @@ class Study:
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError("seed", f"must be a non-negative integer, got {self.seed!r}")
         if self.sample_rate is not None:
-            from ..sim.sampled import check_rate
             check_rate(self.sample_rate, 0.01, self.t_final, 1)      # the output step of every run
         for name in ("t_final", "p0_box", "v0_box"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ParameterError(name, f"must be a finite number > 0, got {v!r}")
-        from ..sim.run import check_horizon
         check_horizon(self.t_final, 0.01)             # each run's rows (dt = 0.01 s), up front
         if not 0 <= self.perturb_mass < 1 or not 0 <= self.perturb_inertia < 1:
             raise ParameterError("perturb_mass", "relative perturbations must be in [0, 1)")
@@ -90,7 +97,6 @@ class Study:
 
 def run_spec(study: Study, index: int) -> dict:
     """The draw of run ``index``: seed, x(0), and the perturbed plant and disturbance scale."""
-    from ..sim.run import initial_state
     seed = study.seed + index
     x0 = initial_state(seed, study.p0_box, study.v0_box)     # tpv-sym simulate --seed <seed> draws the same
     P = study.params
@@ -105,7 +111,6 @@ def run_spec(study: Study, index: int) -> dict:
 
 def run_one(study: Study, index: int) -> dict:
     """Simulate run ``index`` and return its row (a dict of ROW_FIELDS, + PERTURB_FIELDS)."""
-    from ..sim.run import simulate
     spec = run_spec(study, index)
     params = study.params.replace(m=spec["m"], J=spec["J"]) if study.perturbed else study.params
     t0 = time.perf_counter()
@@ -170,7 +175,6 @@ def _worker_init(parent_pid: int) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if sys.platform.startswith("linux"):
         try:
-            import ctypes
             ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG = 1
         except (OSError, AttributeError):
             pass
@@ -201,8 +205,6 @@ def cap_workers(requested: int, n_runs: int, kind: str = "process") -> tuple[int
 
 def _check_scheduler(address: str) -> str:
     """Fail fast on a malformed or unreachable Dask scheduler address (one line, exit 2)."""
-    from urllib.parse import urlsplit
-    import socket
     url = urlsplit(address if "://" in address else "tcp://" + address)
     try:
         host, port = url.hostname, url.port
@@ -298,8 +300,6 @@ def run_study(study: Study, out_dir, executor=None, progress=True) -> dict:
     SIGTERM (KeyboardInterrupt) the workers are terminated at once, the finished rows
     kept, and summary.json says ``interrupted: true`` and by which signal.  Returns the
     summary."""
-    from .. import interrupt
-    from ..files import atomic_write, begin_run, check_output_dir
     study.validate()
     out = check_output_dir(out_dir, "out", files=("runs.csv", "summary.json"))
     begin_run(out, "summary.json")

@@ -32,6 +32,7 @@ summary.json, pareto.png, region_of_attraction_vs_section5.png, validation/<name
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import shlex
@@ -43,10 +44,19 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import interrupt
+from .. import interrupt, verify
+from ..files import atomic_write, read_runs
+from ..model.disturbances import section5
+from ..model.reference import helix
+from ..progress import bar as progress_bar
 from .batch import Study, close_executor, make_executor, run_one, run_study
 from ..errors import ParameterError
 from ..params.core import Params
+
+__all__ = ["DEFAULT_BOUNDS", "LAWS", "WIDE_P0", "WIDE_V0", "TRIAL_FIELDS", "TuneConfig", "wilson", "metrics",
+           "evaluate", "open_study", "finished", "search", "trial_rows", "write_trials", "ranked",
+           "validate_one", "run", "targets", "THEOREM_ENTRIES", "theory_conditions", "write_preset",
+           "command_line", "markdown_table"]
 
 # name -> (low, high, log): the default search space.  Bounds: wide enough to contain the
 # paper's value and an order of magnitude around the parameters that decide saturation
@@ -326,12 +336,7 @@ def search(cfg: TuneConfig, executor, progress=True) -> tuple[object, bool]:
 
 
 def _bar(total, desc, unit, quiet):
-    try:
-        from ..progress import bar                      # the shared progress helper, once on main
-        return bar(total, desc, unit=unit, quiet=quiet)
-    except ImportError:
-        from tqdm import tqdm
-        return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, disable=quiet, dynamic_ncols=True)
+    return progress_bar(total, desc, unit=unit, quiet=quiet)
 
 
 def trial_rows(study) -> list[dict]:
@@ -388,7 +393,6 @@ def validate_one(cfg: TuneConfig, name: str, P: Params, wide: bool, executor, pr
 
 
 def _validated(folder, summary, study) -> dict:
-    from ..files import read_runs
     rows = read_runs(folder / "runs.csv")
     for r in rows:
         for k in ("t_conv", "max_T", "max_Gamma", "max_F_over_Um"):
@@ -518,9 +522,6 @@ def theory_conditions(P: Params, val: dict, samples: int = 1000, seed: int = 0) 
     ||phi1|| up to um1/(kappa1 sigma1) (VERIFICATION.md, '33 (corrected)'), so
     k3 > k2 + k1 + um1/(kappa1 sigma1) for the smallest kappa1 the runs reach (kappa1' <= 0
     (17), so kappa1 only decays; kappa1(0) gives the most favourable bound)."""
-    from .. import verify
-    from ..model.disturbances import section5
-    from ..model.reference import helix
     out = {}
     try:
         P.replace(nu_eps=0.0).validate()
@@ -620,26 +621,13 @@ def _toml_value(v):
 
 # ---- files ----------------------------------------------------------------------------------
 def _atomic_text(path, text) -> Path:
-    try:
-        from ..files import atomic_write                    # the shared helper, once on main
-    except ImportError:
-        atomic_write = None
     path = Path(path)
-    if atomic_write is not None:
-        atomic_write(path, text)
-        return path
-    import os
-    import tempfile
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    atomic_write(path, text)
     return path
 
 
 def _atomic_csv(path, fields, rows) -> Path:
-    import io as _io
-    buf = _io.StringIO()
+    buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=fields, extrasaction="ignore")
     w.writeheader()
     for r in rows:

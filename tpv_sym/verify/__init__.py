@@ -13,9 +13,16 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from .. import interrupt, progress as progress_mod
+from ..files import atomic_write
 from ..params.core import Params
 from . import attitude, bounds, coverage, extraction, kinematics, projection, steps, translational, yaw
 from .core import STATUSES, Checker, Context, Entry, Sampler, fmt_residual
+
+__all__ = ["Path", "interrupt", "progress_mod", "atomic_write", "Params", "attitude", "bounds", "coverage",
+           "extraction", "kinematics", "projection", "steps", "translational", "yaw", "STATUSES", "Checker",
+           "Context", "Entry", "Sampler", "fmt_residual", "GROUPS", "count", "run", "to_json", "load_json",
+           "METHOD_ORDER", "table", "markdown"]
 
 # One module per group of equations, each with entries(ck).  A new group (e.g. an extension's
 # claims) is registered by adding its module here; its entries need not cover a paper item.
@@ -59,7 +66,6 @@ def run(samples: int = 200, seed: int = 0, params: Params | None = None, progres
     entry on stderr (progress.py), against the total that ``count`` finds by a checking-free
     pass, so it shows an ETA (from the mean time per entry so far; interval proofs cost
     more than most entries, so it is a rough one with ``method="both"``)."""
-    from .. import interrupt, progress as progress_mod
 
     out = []
     # A KeyboardInterrupt raised inside CasADi (its conversions to NumPy poll for signals)
@@ -86,7 +92,6 @@ def run(samples: int = 200, seed: int = 0, params: Params | None = None, progres
 def to_json(entries, path=None, meta=None) -> str:
     text = json.dumps({"meta": meta or {}, "entries": [e.to_dict() for e in entries]}, indent=1) + "\n"
     if path:
-        from ..files import atomic_write
         atomic_write(path, text)
     return text
 

@@ -1,8 +1,12 @@
 """(41)-(54): attitude error dynamics, V_R, and the whole V."""
 import casadi as ca
 
+from ..layout import PAR
 from ..model import quaternion as quat
+from .core import Entry
 from .translational import FAMILY, mu1_note, mu1_value, s2_family, terms, v_dots, vt_dot
+
+__all__ = ["entries"]
 
 
 def entries(ck):
@@ -89,7 +93,6 @@ def entries(ck):
     # Theorem 1's gain conditions for the Section 5 gains: k2 > d1 + d2 and c1 kq > mu2 = 12 g^2/d1
     p = c.params
     need_d1 = 12 * p.g ** 2 / (p.c1 * p.kq)
-    from .core import Entry
     yield Entry("Thm 1", "the gains satisfy k2 > d1 + d2 and c1 kq > mu2 = 12 g^2/d1 (40) for some d1, d2 > 0",
                 "argument", "holds" if need_d1 < p.k2 else "violated", need_d1 - p.k2, 0,
                 f"c1 kq > 12 g^2/d1 needs d1 > 12 g^2/(c1 kq) = {need_d1:.4g}, and k2 > d1 + d2 needs "
@@ -115,7 +118,6 @@ def _axis_gains(ck, VR_dot, Om, qt, wd, wd_dot, nwt):
     """tpv_sym's yaw-axis gain extension (attitude.py): with C1 = c1 diag(1, 1, r1), C2 = c2 diag(1, 1, r2),
     (52) becomes V_R' <= -c2 min(1, r2) ||Omega||^2 - c1 kq min(1, r1) ||q_tilde||^2 when (48)-(49) hold
     with ||C1|| = c1 max(1, r1) in place of c1.  Checked for ratios above and below 1."""
-    from ..layout import PAR
     c = ck.ctx
     P, J = c.P, c.J
     syms = ca.vertcat(c.par[PAR.index("c1_yaw_ratio")], c.par[PAR.index("c2_yaw_ratio")])

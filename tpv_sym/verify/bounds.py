@@ -25,6 +25,8 @@ from ..model.projection import proj
 from ..model.reference import helix
 from ..model.translational import Phi1, Phi2, f_sat, kappa1_dot, kappa2_dot, theta_hat
 
+__all__ = ["ZHAT", "MARGIN", "S2_MAX", "MU1_HAT", "UPS_MAX", "entries"]
+
 ZHAT = ca.DM([0, 0, 1])
 MARGIN = 1e-3          # distance from the face where a claim is tight (see the module docstring)
 S2_MAX = 10.0          # ||s2|| box of (30)-(32), (60)

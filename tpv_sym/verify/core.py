@@ -26,6 +26,9 @@ from ..layout import NPAR, NREF, NX, NXC, PAR, REF, X, XC
 from ..params.core import Params
 from ..model.plant import plant_rhs
 
+__all__ = ["TOL_IDENTITY", "TOL_INEQUALITY", "MISPRINT_MIN", "TOL_MP", "MP_POINTS", "METHODS", "STATUSES",
+           "fmt_residual", "Entry", "Context", "Sampler", "Checker"]
+
 TOL_IDENTITY = 1e-9     # relative residual counted as rounding
 TOL_INEQUALITY = 1e-10  # relative slack counted as rounding for an inequality
 MISPRINT_MIN = 1e-4     # a printed form "leaves a residual far from rounding" above this

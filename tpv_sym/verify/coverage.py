@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import re
 
+__all__ = ["ITEMS", "SEVERITY", "EXTENSION_TAGS", "items_of", "table", "order_key"]
+
 _EQ = ["1a", "1b"] + [str(k) for k in range(2, 70)]
 
 

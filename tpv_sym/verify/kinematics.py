@@ -4,6 +4,8 @@ import casadi as ca
 from ..model import quaternion as quat
 from ..layout import X
 
+__all__ = ["ZHAT", "entries"]
+
 ZHAT = ca.DM([0, 0, 1])
 
 

@@ -4,6 +4,8 @@ import casadi as ca
 from ..model import quaternion as quat
 from ..model.projection import proj
 
+__all__ = ["ZHAT", "entries"]
+
 ZHAT = ca.DM([0, 0, 1])
 
 

@@ -4,8 +4,10 @@ against their printed formulas, (33), (34), (36)-(37), (51), (55)-(62), Assumpti
 Remark 1 of Sec. 4 and Theorem 1's proof."""
 import casadi as ca
 
-from ..layout import X
+from ..layout import PAR, X
 from .translational import FAMILY, mu1_note, mu1_value, s2_family, terms, v_dots
+
+__all__ = ["ZHAT", "translational", "attitude", "stability", "entries"]
 
 ZHAT = ca.DM([0, 0, 1])
 
@@ -140,7 +142,6 @@ def attitude(ck):
     Om, wt, qt = e["Omega"], e["omega_tilde"], e["Q_tilde"][0:3]
     nOm, nwt = ca.norm_2(Om), ca.norm_2(wt)
     # the paper's scalar gains: the yaw-axis ratios (tpv_sym's extension, attitude.py) at 1, symbolically
-    from ..layout import PAR
     ratios = ca.vertcat(c.par[PAR.index("c1_yaw_ratio")], c.par[PAR.index("c2_yaw_ratio")])
 
     def paper(x):

@@ -4,6 +4,8 @@ import casadi as ca
 from ..model import quaternion as quat
 from ..model.translational import Phi1
 
+__all__ = ["ZHAT", "terms", "mu1_pointwise", "vt_dot", "v_dots", "entries"]
+
 ZHAT = ca.DM([0, 0, 1])
 
 

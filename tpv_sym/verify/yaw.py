@@ -10,6 +10,8 @@ from ..model import quaternion as quat
 from ..model.extraction import desired_attitude, heading, omega_d, omega_d_yaw_jacobian
 from ..layout import PAR
 
+__all__ = ["ZHAT", "entries"]
+
 ZHAT = ca.DM([0, 0, 1])
 
 
