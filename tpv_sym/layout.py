@@ -25,6 +25,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .failures import HEALTH_CODES as _FAILURE_HEALTH_CODES
+
 __all__ = ["Layout", "X", "XC", "REF", "DIST", "PLANT_PAR", "NX", "NXC", "NREF", "NDIST", "NPLANT_PAR",
            "CONTROLLER_PARAMS", "PAR", "NPAR", "CSV_COLUMNS", "TELEMETRY", "NTELEMETRY", "HEALTH_CODES",
            "LOOP_PAR", "NLOOP_PAR", "pack_loop"]
@@ -113,7 +115,7 @@ NTELEMETRY = TELEMETRY.size
 # Health codes of a sampled step, in the order they are tested (the first that
 # applies is reported).  0 is healthy; any other code means the law has left the
 # domain of Theorem 1 and the step returned the hold command (sampled.py).
-HEALTH_CODES = ("ok", "kappa1_zero", "kappa2_zero", "theta_hat_zero", "F_saturation", "non_finite")
+HEALTH_CODES = _FAILURE_HEALTH_CODES    # failures.py: the first six entries of the one failure table
 
 # The closed loop's runtime parameter vector p, one packing for every backend and the
 # verifier: the controller's par, the true plant's plant_par and the disturbance gain.

@@ -251,7 +251,7 @@ def write_figures(result, out_dir, fmt: str = "png", dpi: float = DPI, only=None
 
 REASON_COLORS = {"converged": "tab:green", "F_saturation": "tab:red", "kappa1_zero": "tab:orange",
                  "kappa2_zero": "tab:olive", "theta_hat_zero": "tab:brown", "step_size": "tab:purple",
-                 "too_much_work": "tab:pink", "nan": "black", "not_converged": "tab:blue",
+                 "too_much_work": "tab:pink", "non_finite": "black", "nan": "black", "not_converged": "tab:blue",
                  "rejected": "tab:gray", "cvodes": "tab:cyan"}
 
 

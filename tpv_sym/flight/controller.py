@@ -65,6 +65,7 @@ from ..build.compiled import CFLAGS, BuildError, compiler_available, load_librar
 from ..codegen import export as codegen
 from ..layout import HEALTH_CODES, NREF, NTELEMETRY, NX, NXC, REF, TELEMETRY, XC
 from ..errors import ParameterError
+from ..failures import failure
 from ..model.sampled import sampled_step_function
 from ..params.core import Params
 from .supervisor import Supervisor
@@ -73,14 +74,7 @@ __all__ = ["Health", "REASONS", "DEFAULT_SAMPLE_RATE", "BINDINGS", "HIDDEN", "Co
 
 Health = namedtuple("Health", "ok code reason")
 
-REASONS = {
-    "ok": "healthy",
-    "kappa1_zero": "kappa1 reached 0 (Phi1 (16) singular)",
-    "kappa2_zero": "kappa2 reached 0 (Phi2 (30) singular)",
-    "theta_hat_zero": "theta_hat reached 0 (T (63) singular)",
-    "F_saturation": "F at its box (9) with w pushing outward: u of (10) escapes",
-    "non_finite": "NaN or inf in the inputs or the law's outputs",
-}
+REASONS = {name: failure(name).message for name in HEALTH_CODES}     # the failure table (failures.py)
 
 DEFAULT_SAMPLE_RATE = 1000.0   # Hz, as examples/embed_c/sil.c
 BINDINGS = ("auto", "extension", "ctypes")

@@ -32,7 +32,7 @@ except ModuleNotFoundError:  # Python 3.10
 import numpy as np
 
 from ..errors import ParameterError
-from ..layout import CONTROLLER_PARAMS, NPAR, NPLANT_PAR, NXC, PLANT_PAR, XC
+from ..layout import CONTROLLER_PARAMS, NPAR, NPLANT_PAR, NXC, PLANT_PAR, XC, pack_loop
 from . import vehicles
 from .assumptions import check_assumption2, check_mass_interval
 
@@ -124,6 +124,12 @@ class Params:
         v[PLANT_PAR.slice("J")] = self.J
         v[PLANT_PAR.slice("g")] = self.g
         return v
+
+    def loop_vector(self, dist_scale: float = 1.0) -> np.ndarray:
+        """p = [par, plant_par, dist_scale] (layout.LOOP_PAR), the runtime parameters of the
+        closed loop that every backend compiles."""
+        return np.array(pack_loop(par=self.controller_vector(), plant_par=self.plant_vector(),
+                                  dist_scale=dist_scale))
 
     def xc0(self) -> np.ndarray:
         """The initial controller state xc(0) (layout.XC)."""

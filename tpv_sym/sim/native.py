@@ -40,6 +40,7 @@ from ..model.closed_loop import SIGNALS
 from ..model.loop import loop_functions, signal_blocks
 from ..errors import NativeUnavailable
 from ..build.cargs import c_args
+from ..failures import c_defines, failure
 from ..build.compiled import BuildError, compiler, compiler_available, inline_headers, load_library
 from ..layout import NX, NXC, XC
 
@@ -51,9 +52,9 @@ LIBS = ["-lsundials_cvodes", "-lsundials_nvecserial", "-lsundials_sunmatrixdense
 DRIVER = Path(__file__).with_name("native_driver.c")
 
 # Return codes of tpv_native_simulate besides the negative CVODES flags (native_driver.c).
-DOMAIN_CODES = {1: "nan", 2: "kappa1_zero", 3: "kappa2_zero", 4: "theta_hat_zero"}
-SETUP_FAILED = 90
-INTERRUPTED = 91        # the driver saw the flag of interrupt.c_call() set and stopped at an output step
+DOMAIN_CODES = {f.code: f.name for f in map(failure, ("non_finite", "kappa1_zero", "kappa2_zero", "theta_hat_zero"))}
+SETUP_FAILED = failure("setup_failed").code
+INTERRUPTED = failure("interrupted").code   # the driver saw the flag of interrupt.c_call() set
 # CVODES return flags (cvodes.h) by value, for the reason text of simulate.py.
 CV_FLAGS = {-1: "CV_TOO_MUCH_WORK", -2: "CV_TOO_MUCH_ACC", -3: "CV_ERR_FAILURE", -4: "CV_CONV_FAILURE",
             -5: "CV_LINIT_FAIL", -6: "CV_LSETUP_FAIL", -7: "CV_LSOLVE_FAIL", -8: "CV_RHSFUNC_FAIL",
@@ -94,6 +95,7 @@ class NativeSimulator:
             cg.generate(tmp + "/")
             # one translation unit: the driver first (absent SUNDIALS headers stop the compiler
             # at once), then the generated functions; compiled and verified by compiled.py's cache
+            Path(tmp, "tpv_failures.h").write_text(c_defines())
             unit = Path(tmp, "tpv_native.c")
             unit.write_text(f"/* SUNDIALS {version} */\n" + inline_headers(
                 [DRIVER.read_text(), Path(tmp, "tpv_nat_fun.c").read_text()], Path(tmp)))

@@ -24,14 +24,10 @@
 #error "tpv_sym needs SUNDIALS built with double precision"
 #endif
 
-/* Return codes besides the (negative) CVODES flags. */
-#define TPV_OK 0
-#define TPV_NONFINITE 1
-#define TPV_KAPPA1_ZERO 2
-#define TPV_KAPPA2_ZERO 3
-#define TPV_THETA_HAT_ZERO 4
-#define TPV_SETUP_FAILED 90
-#define TPV_INTERRUPTED 91        /* *stop became nonzero (SIGINT/SIGTERM, tpv_sym/interrupt.py) */
+/* Return codes besides the (negative) CVODES flags: TPV_FAIL_* of the failure table
+ * (tpv_sym/failures.py, written beside this file as tpv_failures.h when it is compiled).
+ * TPV_FAIL_INTERRUPTED: *stop became nonzero (SIGINT/SIGTERM, tpv_sym/interrupt.py). */
+#include "tpv_failures.h"
 
 typedef struct {
     const double *p;              /* [par, plant_par, dist_scale] */
@@ -165,14 +161,14 @@ static SUNMatrix mat_fixed(SUNMatrix A) {
 
 static SUNMatrix mat_clone(SUNMatrix A) { return mat_fixed(SUNDenseMatrix(NZ, NZ, A->sunctx)); }
 
-/* Domain of Theorem 1 at one output state z (TPV_OK if inside). */
+/* Domain of Theorem 1 at one output state z (TPV_FAIL_OK if inside). */
 static int diagnose(const double *z, int nz, int i_kappa1, int i_kappa2, int i_theta_bar, double theta0) {
     for (int i = 0; i < nz; ++i)
-        if (!isfinite(z[i])) return TPV_NONFINITE;
-    if (z[i_kappa1] <= 0) return TPV_KAPPA1_ZERO;
-    if (z[i_kappa2] <= 0) return TPV_KAPPA2_ZERO;
-    if (theta0 + z[i_theta_bar] <= 0) return TPV_THETA_HAT_ZERO;
-    return TPV_OK;
+        if (!isfinite(z[i])) return TPV_FAIL_NON_FINITE;
+    if (z[i_kappa1] <= 0) return TPV_FAIL_KAPPA1_ZERO;
+    if (z[i_kappa2] <= 0) return TPV_FAIL_KAPPA2_ZERO;
+    if (theta0 + z[i_theta_bar] <= 0) return TPV_FAIL_THETA_HAT_ZERO;
+    return TPV_FAIL_OK;
 }
 
 #if SUNDIALS_VERSION_MAJOR < 7
@@ -218,9 +214,9 @@ static void add_stats(void *mem, long *stats) {
  *         F' = w held on, at the last good state (INFINITY if never): (9)-(10).
  * stop    NULL, or a flag another thread sets on SIGINT/SIGTERM (interrupt.c_call()):
  *         read before every output step; when nonzero the run stops there, keeping the
- *         rows integrated so far (and their signals), and returns TPV_INTERRUPTED.
- * Returns TPV_OK, a TPV_* domain exit (the first bad row is not counted in n_good),
- * TPV_INTERRUPTED, or the negative CVODES flag of the failed call.
+ *         rows integrated so far (and their signals), and returns TPV_FAIL_INTERRUPTED.
+ * Returns TPV_FAIL_OK, a TPV_FAIL_* domain exit (the first bad row is not counted in n_good),
+ * TPV_FAIL_INTERRUPTED, or the negative CVODES flag of the failed call.
  */
 int tpv_native_simulate(const double *p, const double *z0, int n_total, double dt, int n_chunk,
                         double rtol, double atol, long max_num_steps, long step_budget,
@@ -236,7 +232,7 @@ int tpv_native_simulate(const double *p, const double *z0, int n_total, double d
     const int ns = (int)tpv_nat_sig_sparsity_out(0)[0];
     tpv_user ud = {p, malloc(sizeof(casadi_int) * (size_t)(sz_iw + 1)), malloc(sizeof(double) * (size_t)(sz_w + 1))};
     double *scratch = malloc(sizeof(double) * (size_t)ns);
-    int code = TPV_OK, k = 0, good = 1;
+    int code = TPV_FAIL_OK, k = 0, good = 1;
     SUNContext ctx = NULL;
     void *mem = NULL;
     N_Vector y = NULL;
@@ -246,16 +242,16 @@ int tpv_native_simulate(const double *p, const double *z0, int n_total, double d
     *t_sat = INFINITY;
     memcpy(Z, z0, sizeof(double) * (size_t)nz);
 #if SUNDIALS_VERSION_MAJOR >= 7
-    if (SUNContext_Create(SUN_COMM_NULL, &ctx)) { code = TPV_SETUP_FAILED; goto done; }
+    if (SUNContext_Create(SUN_COMM_NULL, &ctx)) { code = TPV_FAIL_SETUP_FAILED; goto done; }
     SUNContext_ClearErrHandlers(ctx);
 #else
-    if (SUNContext_Create(NULL, &ctx)) { code = TPV_SETUP_FAILED; goto done; }
+    if (SUNContext_Create(NULL, &ctx)) { code = TPV_FAIL_SETUP_FAILED; goto done; }
 #endif
     y = N_VNew_Serial(nz, ctx);
     A = mat_fixed(SUNDenseMatrix(nz, nz, ctx));
     LS = lu_new(ctx);
     mem = CVodeCreate(CV_BDF, ctx);
-    if (!ud.iw || !ud.w || !scratch || !y || !A || !LS || !mem) { code = TPV_SETUP_FAILED; goto done; }
+    if (!ud.iw || !ud.w || !scratch || !y || !A || !LS || !mem) { code = TPV_FAIL_SETUP_FAILED; goto done; }
     memcpy(N_VGetArrayPointer(y), z0, sizeof(double) * (size_t)nz);
     if (CVodeInit(mem, rhs, 0.0, y) || CVodeSStolerances(mem, rtol, atol) || CVodeSetUserData(mem, &ud)
         || CVodeSetLinearSolver(mem, LS, A) || CVodeSetJacFn(mem, jac) || CVodeSetMaxNumSteps(mem, step_budget < max_num_steps ? step_budget : max_num_steps)
@@ -263,15 +259,15 @@ int tpv_native_simulate(const double *p, const double *z0, int n_total, double d
         || CVodeSetErrHandlerFn(mem, silent, NULL)
 #endif
         ) {
-        code = TPV_SETUP_FAILED; goto done;
+        code = TPV_FAIL_SETUP_FAILED; goto done;
     }
-    while (k < n_total && code == TPV_OK) {
+    while (k < n_total && code == TPV_FAIL_OK) {
         const int n = n_chunk < n_total - k ? n_chunk : n_total - k;
         if (k > 0) CVodeReInit(mem, k * dt, y);            /* the chunk restart of simulate.py */
         CVodeSetStopTime(mem, (k + n) * dt);
         for (int j = 1; j <= n; ++j) {
             double tret;
-            if (stop && *stop) { code = TPV_INTERRUPTED; break; }
+            if (stop && *stop) { code = TPV_FAIL_INTERRUPTED; break; }
             int flag = CVode(mem, (k + j) * dt, y, &tret, CV_NORMAL);
             if (flag == CV_TOO_MUCH_WORK && step_budget < max_num_steps) {
                 /* step_budget steps for one output step: unless F = f(u) is at its box with

@@ -23,8 +23,9 @@ from ..build.compiled import compiled_dae, compiler_available
 from ..model import reference as ref_mod
 from ..params.assumptions import check_assumption2
 from ..model.closed_loop import SIGNALS, closed_loop_expressions, signals_function
-from ..layout import NPAR, NPLANT_PAR, NX, NXC, X, XC
+from ..layout import LOOP_PAR, NLOOP_PAR, NX, NXC, X, XC
 from ..errors import ParameterError
+from ..failures import by_code, failure, reason_code
 from ..params.core import Params
 from ..scenario import (DEFAULT_SEED, OMEGA0, P0_BOX, QUAT_TOL, V0_BOX, check_state,  # noqa: F401
                         initial_state, random_unit_quaternion)
@@ -99,8 +100,10 @@ class SimulationResult:
             arrays hold everything up to the last good output time), or
             "interrupted" (SIGINT/SIGTERM: never returned; simulate() re-raises the
             KeyboardInterrupt with this partial result as its ``.result``).
-    reason_code: "" or one of "F_saturation", "kappa1_zero", "kappa2_zero",
-            "theta_hat_zero", "step_size", "too_much_work", "nan", "cvodes", "not_converged".
+    reason_code: "" or a name of the failure table (tpv_sym.failures): "F_saturation",
+            "kappa1_zero", "kappa2_zero", "theta_hat_zero", "step_size", "too_much_work",
+            "non_finite" (also equal to its old spelling "nan", for one release), "cvodes",
+            "not_converged", "interrupted".
     """
 
     t: np.ndarray
@@ -200,11 +203,11 @@ class _Integrators:
         tau = ca.SX.sym("tau")
         z = ca.SX.sym("z", NX + NXC)
         t_off = ca.SX.sym("t_off")
-        par = ca.SX.sym("par", NPAR)
-        pp = ca.SX.sym("plant_par", NPLANT_PAR)
-        k = ca.SX.sym("dist_scale")
-        x_dot, xc_dot = closed_loop_expressions(t_off + tau, z[:NX], z[NX:], par, pp, reference, disturbance, k)
-        self.dae = {"t": tau, "x": z, "p": ca.vertcat(t_off, par, pp, k), "ode": ca.vertcat(x_dot, xc_dot)}
+        p = ca.SX.sym("p", NLOOP_PAR)          # layout.LOOP_PAR, after the chunk's time offset
+        blk = LOOP_PAR.split(p)
+        x_dot, xc_dot = closed_loop_expressions(t_off + tau, z[:NX], z[NX:], blk["par"], blk["plant_par"],
+                                                reference, disturbance, blk["dist_scale"])
+        self.dae = {"t": tau, "x": z, "p": ca.vertcat(t_off, p), "ode": ca.vertcat(x_dot, xc_dot)}
         self.dt, self.opts, self.cache = dt, opts, {}
         self.oracle, self.build = self.dae, {"source": "sx", "build_s": 0.0}
         if compiled:
@@ -241,9 +244,9 @@ _CVODES_HINTS = {
                                           "next output time"),
     "CV_CONV_FAILURE": ("step_size", "CVODES Newton iteration failed repeatedly (step size collapsed)"),
     "CV_ERR_FAILURE": ("step_size", "CVODES error test failed repeatedly (step size collapsed)"),
-    "CV_RHSFUNC_FAIL": ("nan", "the closed-loop right-hand side returned non-finite values"),
-    "CV_FIRST_RHSFUNC_ERR": ("nan", "the closed-loop right-hand side returned non-finite values"),
-    "CV_REPTD_RHSFUNC_ERR": ("nan", "the closed-loop right-hand side returned non-finite values"),
+    "CV_RHSFUNC_FAIL": ("non_finite", "the closed-loop right-hand side returned non-finite values"),
+    "CV_FIRST_RHSFUNC_ERR": ("non_finite", "the closed-loop right-hand side returned non-finite values"),
+    "CV_REPTD_RHSFUNC_ERR": ("non_finite", "the closed-loop right-hand side returned non-finite values"),
 }
 
 
@@ -289,11 +292,8 @@ def _failure_reason(flags, message, t_sat, z, dt, params, budget) -> tuple[str, 
     return code, text
 
 
-_DOMAIN_EXITS = (
-    ("kappa1_zero", "kappa1 reached 0 (Phi1 (16) becomes singular as kappa1 -> 0, Sec. 4)"),
-    ("kappa2_zero", "kappa2 reached 0 (Phi2 (30) becomes singular as kappa2 -> 0, Sec. 4)"),
-    ("theta_hat_zero", "theta_hat reached 0 (T = ||F - g zhat||/theta_hat (63) is singular)"),
-)
+# the domain of Theorem 1, in the order _diagnose tests it
+_DOMAIN_EXITS = tuple(failure(n) for n in ("non_finite", "kappa1_zero", "kappa2_zero", "theta_hat_zero"))
 
 
 def _diagnose(zs: np.ndarray, theta0) -> tuple[int, str, str] | None:
@@ -306,9 +306,8 @@ def _diagnose(zs: np.ndarray, theta0) -> tuple[int, str, str] | None:
     if rows.size == 0:
         return None
     i = int(rows[0])
-    kind = int(np.argmax(bad[i]))
-    code, text = ("nan", "non-finite state") if kind == 0 else _DOMAIN_EXITS[kind - 1]
-    return i, code, text
+    f = _DOMAIN_EXITS[int(np.argmax(bad[i]))]
+    return i, f.name, f.message
 
 
 def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x0=None,
@@ -387,7 +386,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     if sample_rate is not None:
         return _simulate_sampled(params, reference, disturbance, x0, seed, t_final, dt, sample_rate, substeps,
                                  dist_scale, scenario, rtol, atol, chunk, max_num_steps, progress)
-    p_fixed = np.concatenate([params.controller_vector(), params.plant_vector(), [dist_scale]])
+    p_fixed = params.loop_vector(dist_scale)
     insist = native is True
     if native is None:
         native = compiled is not False
@@ -505,8 +504,7 @@ def _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chun
     stats["integrator"] = "native"
     status, code, reason = None, "", ""
     if rc in DOMAIN_CODES:          # the first state outside the domain is not kept, as in _diagnose
-        code = DOMAIN_CODES[rc]
-        text = "non-finite state" if code == "nan" else dict(_DOMAIN_EXITS)[code]
+        code, text = DOMAIN_CODES[rc], by_code(rc).message
         status, reason = "failed", f"{text} at t = {Z.shape[0] * dt:.4g} s"
     elif rc < 0:
         flag = CV_FLAGS.get(rc, f"CVODES flag {rc}")
@@ -534,7 +532,7 @@ def _simulate_sampled(params, reference, disturbance, x0, seed, t_final, dt, sam
         why = _diagnose(Z, params.theta0)     # a recorded state already outside the domain is not kept
         if why:
             Z, S = Z[:why[0]], S[:why[0]]
-        code, text = HEALTH_REASONS.get(rc, ("nan", f"sampled controller health {rc}"))
+        code, text = HEALTH_REASONS.get(rc, ("non_finite", f"sampled controller health {rc}"))
         status, reason = "failed", f"{text} at the sample t = {t_fail:.6g} s"
     t = dt * np.arange(Z.shape[0])
     ref = S[:, offsets["ref"][0]:offsets["ref"][0] + offsets["ref"][1]].copy()
@@ -550,17 +548,17 @@ def _simulate_sampled(params, reference, disturbance, x0, seed, t_final, dt, sam
 def _result(t, x, xc, ref, signals, status, code, reason, params, x0, seed, t_final, stats, settings,
             interrupted=None):
     result = SimulationResult(t=t, x=x, xc=xc, ref=ref, signals=signals, status="failed", reason=reason,
-                              reason_code=code, params=params, x0=x0, seed=seed, t_final=float(t_final),
+                              reason_code=reason_code(code), params=params, x0=x0, seed=seed, t_final=float(t_final),
                               stats=stats, settings=settings)
     if interrupted is not None:
         # the caller (cli) can write the partial run from the exception: e.result
-        result.status = result.reason_code = "interrupted"
+        result.status, result.reason_code = "interrupted", reason_code("interrupted")
         result.reason = f"{interrupt.name(interrupt.exit_code(interrupted))} after t = {t[-1]:.4g} s"
         interrupted.result = result
         raise interrupted
     if status != "failed":
         if result.t_conv is None:
-            result.status, result.reason_code, result.reason = "not_converged", "not_converged", (
+            result.status, result.reason_code, result.reason = "not_converged", reason_code("not_converged"), (
                 f"||p_tilde|| does not stay below {CONVERGENCE_RADIUS} m by t = {t[-1]:.4g} s")
         else:
             result.status, result.reason = "converged", ""

@@ -44,24 +44,18 @@ from ..model.closed_loop import plant_function
 from ..model.sampled import sampled_step_function
 from ..layout import NPAR, NPLANT_PAR, NREF, NX, NXC
 from ..errors import ParameterError
+from ..failures import FAILURES, c_defines, failure
 
 __all__ = ["CFLAGS", "DRIVER", "HEALTH_REASONS", "INTERRUPTED", "SampledLibrary", "library", "check_rate",
            "simulate_sampled"]
 
 CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99"]
 DRIVER = Path(__file__).with_name("sampled_driver.c")
-# health codes of tpv_sampled_step (layout.HEALTH_CODES) and the driver's own 6
-HEALTH_REASONS = {
-    1: ("kappa1_zero", "kappa1 reached 0 (Phi1 (16) becomes singular as kappa1 -> 0, Sec. 4)"),
-    2: ("kappa2_zero", "kappa2 reached 0 (Phi2 (30) becomes singular as kappa2 -> 0, Sec. 4)"),
-    3: ("theta_hat_zero", "theta_hat reached 0 (T = ||F - g zhat||/theta_hat (63) is singular)"),
-    4: ("F_saturation", "F reached its saturation bound with F' = w pushing outward, so u of (10) "
-                        "escapes to infinity (sampled controller health F_SATURATION)"),
-    5: ("nan", "non-finite value in the controller's inputs or outputs"),
-    6: ("nan", "the plant state became non-finite"),
-}
+# return codes of the driver (TPV_FAIL_*, failures.py): the health codes of tpv_sampled_step, a
+# non-finite plant state, a failed setup; INTERRUPTED: it saw the flag of interrupt.c_call() set
+INTERRUPTED = failure("interrupted").code
+HEALTH_REASONS = {f.code: (f.name, f.message) for f in FAILURES if 0 < f.code < INTERRUPTED}
 
-INTERRUPTED = 91        # the driver saw the flag of interrupt.c_call() set and stopped before a sample
 _LIBS: dict = {}
 _unavailable: str | None = None
 
@@ -97,6 +91,7 @@ class SampledLibrary:
             cg.generate(str(tmp) + "/")
             # one translation unit: the driver, the sampled controller (codegen.write_sampled:
             # the bytes of generated/tpv_sampled.c) and the run's plant/reference/signals
+            (tmp / "tpv_failures.h").write_text(c_defines())
             unit = tmp / "tpv_sampled_sim.c"
             unit.write_text(inline_headers([DRIVER.read_text(), (tmp / "tpv_sampled.c").read_text(),
                                             (tmp / "tpv_sd_fun.c").read_text()], tmp))
@@ -196,7 +191,7 @@ def _python_run(params, reference, disturbance, z0, n_samples, Ts, out_every, su
     plant = plant_function()
     sig = loop_functions(reference, disturbance)[2]
     par, pp = params.controller_vector(), params.plant_vector()
-    p = np.concatenate([par, pp, [dist_scale]])
+    p = params.loop_vector(dist_scale)
     x, xc = z0[:NX].copy(), z0[NX:].copy()
     rows = [z0.copy()]
     code, k = 0, 0
@@ -226,7 +221,7 @@ def _python_run(params, reference, disturbance, z0, n_samples, Ts, out_every, su
                     x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
                 x[6:10] /= np.linalg.norm(x[6:10])
                 if not np.all(np.isfinite(x)):
-                    code, k = 6, k + 1
+                    code, k = failure("non_finite").code, k + 1
                     break
                 if (k + 1) % out_every == 0:
                     rows.append(np.concatenate([x, xc]))
@@ -248,7 +243,7 @@ def simulate_sampled(params, reference, disturbance, x0, dt, t_final, sample_rat
     wall0 = time.perf_counter()
     stats_extra = {}
     if lib is not None:
-        p = np.concatenate([params.controller_vector(), params.plant_vector(), [dist_scale]])
+        p = params.loop_vector(dist_scale)
         code, Z, S, k_fail, interrupted = lib.run(p, z0, n_samples, Ts, out_every, substeps, on_rows)
         offsets = lib.offsets
         how = lib.source if fresh else "in-process"

@@ -15,6 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "tpv_failures.h"   /* TPV_FAIL_*: the failure table, tpv_sym/failures.py */
 #include "tpv_sampled.h"
 #include "tpv_sd_fun.h"
 
@@ -68,9 +69,10 @@ static void rk4(const sd_user *u, double t, double h, double *x, double T, const
  * Z, S: (n_samples / out_every + 1) rows of the state and of tpv_nat_sig.
  * stop: NULL, or a flag another thread sets on SIGINT/SIGTERM (interrupt.c_call()),
  * read before every sample; when nonzero the run stops there (keeping the rows recorded
- * so far and their signals) and returns 91.
+ * so far and their signals) and returns TPV_FAIL_INTERRUPTED.
  * Returns 0 (horizon reached), the health code of the first unhealthy sample
- * (TPV_HEALTH_*, tpv_sampled.h), 6 if the plant state became non-finite, or 91;
+ * (TPV_HEALTH_*, tpv_sampled.h, = TPV_FAIL_*), TPV_FAIL_NON_FINITE if the plant state became
+ * non-finite, TPV_FAIL_SETUP_FAILED or TPV_FAIL_INTERRUPTED;
  * *n_good = rows of Z and S written (kept up to date during the call, for a progress
  * thread), *k_fail = the sample index where it stopped. */
 int tpv_sampled_simulate(const double *p, const double *z0, long n_samples, double Ts, int out_every,
@@ -91,11 +93,11 @@ int tpv_sampled_simulate(const double *p, const double *z0, long n_samples, doub
     memcpy(x, z0, sizeof x);
     memcpy(xc, z0 + NX, sizeof xc);
     memcpy(Z, z0, sizeof(double) * TPV_NZ);
-    if (!u.iw || !u.w) { code = 7; goto done; }
+    if (!u.iw || !u.w) { code = TPV_FAIL_SETUP_FAILED; goto done; }
     disturbance(&u, 0.0, d);
     for (k = 0; k < n_samples; ++k) {
         const double t = k * Ts;
-        if (stop && *stop) { code = 91; break; }
+        if (stop && *stop) { code = TPV_FAIL_INTERRUPTED; break; }
         {
             const double *arg[1] = {&t};
             double *res[1] = {ref};
@@ -108,7 +110,7 @@ int tpv_sampled_simulate(const double *p, const double *z0, long n_samples, doub
         for (int i = 6; i < 10; ++i) x[i] /= nq;
         int finite = 1;
         for (int i = 0; i < NX; ++i) finite = finite && isfinite(x[i]);
-        if (!finite) { code = 6; ++k; break; }
+        if (!finite) { code = TPV_FAIL_NON_FINITE; ++k; break; }
         if ((k + 1) % out_every == 0) {
             memcpy(Z + (size_t)good * TPV_NZ, x, sizeof x);
             memcpy(Z + (size_t)good * TPV_NZ + NX, xc, sizeof xc);
