@@ -13,13 +13,16 @@ def add_parser(sub):
     c.add_argument("--real", choices=("double", "float"), default="double",
                    help="C floating type: double (default) or float, the single-precision build for an "
                         "FPU without double support such as Cortex-M4F (tpv_sym/codegen/README.md)")
+    c.add_argument("--params", default=None, metavar="FILE",
+                   help="TOML or JSON file of parameter overrides (of --preset) for tpv_params.h, e.g. a tuned "
+                        "set or the params.json of a run")
     add_preset(c)
     c.set_defaults(func=run)
     return c
 
 
 def run(args) -> int:
-    paths = generate(args.out, preset=args.preset, real=args.real)
+    paths = generate(args.out, preset=args.preset, real=args.real, params=args.params)
     for p in paths:
         print(f"wrote {p}")
     return 0

@@ -7,6 +7,7 @@ from .. import interrupt, verify
 from ..errors import ParameterError
 from ..files import atomic_write, check_output_file
 from ..params.core import Params
+from .common import load_overrides
 
 __all__ = ["add_parser", "run", "VERIFY_SAMPLES", "MAX_VERIFY_SAMPLES", "VERIFY_BUDGET"]
 
@@ -31,6 +32,9 @@ def add_parser(sub):
     v.add_argument("--quiet", action="store_true", help="no progress on stderr")
     v.add_argument("--preset", default=None,
                    help="check the inequalities with a preset's gains (default: the Section 5 gains)")
+    v.add_argument("--params", default=None, metavar="FILE",
+                   help="check the inequalities with the gains of a TOML/JSON file of overrides (of --preset, "
+                        "default the Section 5 gains)")
     v.set_defaults(func=run)
     return v
 
@@ -48,7 +52,10 @@ def run(args) -> int:
     for name in ("out", "markdown"):                     # before any computation
         if getattr(args, name):
             check_output_file(getattr(args, name), name)
-    params = Params.preset(args.preset).replace(nu_eps=0.0) if args.preset else None
+    params = None
+    if args.preset or args.params:
+        base = Params.preset(args.preset or "section5")
+        params = (load_overrides(args.params, base) if args.params else base).replace(nu_eps=0.0)
     try:
         entries = verify.run(samples=args.samples, seed=args.seed, progress=not args.quiet, method=args.method,
                              budget=args.budget, params=params)

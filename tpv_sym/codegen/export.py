@@ -312,8 +312,10 @@ def _silence_unused(src: str) -> str:
     return _RELEASE.sub(r"\1  (void)mem;\n", src)
 
 
-def _params_header(preset: str = "section5") -> str:
-    p = Params.preset(preset)
+def _params_header(preset: str = "section5", params: Params | None = None, source: str = "") -> str:
+    """tpv_params.h for the preset, or for ``params`` (from ``source``) when given."""
+    p = Params.preset(preset) if params is None else params
+    custom = params is not None
     vals = p.controller_vector()
     x0 = initial_state(DEFAULT_SEED)
     lines = [
@@ -325,7 +327,11 @@ def _params_header(preset: str = "section5") -> str:
         " * are the paper's scalar gains, other values the yaw-axis gain extension (see tpv_controller.h).",
         " * Regenerate with: " + REGENERATE,
         " */",
-    ] + ([] if preset == "section5" else [
+    ] + ([
+        f"/* PARAMETERS from {source} (`tpv-sym codegen --params FILE` or codegen.generate(params=...)):",
+        " * tpv_par_default, tpv_plant_par_default and tpv_xc0_default hold these values, NOT the",
+        " * paper's Section 5 values (unless the source repeats them). */",
+    ] if custom else [] if preset == "section5" else [
         f"/* PRESET {preset!r} (tpv_sym/presets/{preset}.toml, written by `tpv-sym codegen --preset {preset}`):",
         " * tpv_par_default holds these gains, NOT the paper's Section 5 values; how they were found",
         " * and what they achieved on held-out draws is in the preset file's header:",
@@ -340,7 +346,8 @@ def _params_header(preset: str = "section5") -> str:
               f"#define TPV_NREF {NREF}",
               f"#define TPV_NPLANT_PAR {NPLANT_PAR}", "",
               ("/* Section 5 values of par (nu_eps as in tpv_sym.Params; set it to 0 for the exact law). */"
-               if preset == "section5" else
+               if preset == "section5" and not custom else
+               f"/* Values of par from {source} (nu_eps: 0 is the exact law). */" if custom else
                f"/* Values of par from the preset {preset!r} (nu_eps as in tpv_sym.Params; 0 is the exact law). */"),
               "static const double tpv_par_default[TPV_N_PAR] = {"]
     lines += [f"  {float(v)!r}, /* {n} */" for n, v in zip(CONTROLLER_PARAMS, vals)]
@@ -472,19 +479,38 @@ def _preset_header(preset: str) -> list[str]:
     return [ln.replace("*/", "* /") for ln in text.splitlines() if ln.startswith("#")]
 
 
-def generate(out_dir, preset: str = "section5", real: str = "double") -> list[Path]:
+def _resolve_params(params, preset: str) -> tuple[Params | None, str]:
+    """(Params, where they come from) of generate's ``params``: a Params object or a TOML/JSON
+    file of overrides of the preset; (None, "") for none."""
+    if params is None:
+        return None, ""
+    if isinstance(params, Params):
+        how = "Params.for_vehicle(...)" if getattr(params, "derivation", None) else "a Params object"
+        return params.validate(), how
+    if isinstance(params, (str, Path)):
+        base = Params.preset(preset)
+        return Params.load(params, base=base).validate(), (f"{params}" if preset == "section5"
+                                                            else f"{params} over the preset {preset!r}")
+    raise ParameterError("params", f"must be a Params object or the path of a .toml/.json file, "
+                         f"got {type(params).__name__}")
+
+
+def generate(out_dir, preset: str = "section5", real: str = "double", params=None) -> list[Path]:
     """Write the C sources, headers, tpv_params.h and Makefile into out_dir.  ``preset``
     (default the paper's Section 5 values) sets the values of tpv_par_default and xc(0);
+    ``params`` (a Params object such as a tuned set or ``Params.for_vehicle(...)``, or the path
+    of a TOML/JSON file of overrides of the preset) sets them instead, validated first.
     ``real`` is "double" (default) or "float", the single-precision build for an FPU without
     double support (tpv_sym/codegen/precision.py)."""
     if real not in precision.REALS:
         raise ParameterError("real", f"must be one of {', '.join(precision.REALS)}, got {real!r}")
     Params.preset(preset)                        # unknown name: ParameterError before writing
+    custom, source = _resolve_params(params, preset)
     out = check_output_dir(out_dir, "out")
     written = []
     for stem, funs in exported_functions().items():
         written += _write_stem(out, stem, funs, real)
-    params = _params_header(preset)
-    atomic_write(out / "tpv_params.h", params if real == "double" else _float_params_header(params))
+    header = _params_header(preset, custom, source)
+    atomic_write(out / "tpv_params.h", header if real == "double" else _float_params_header(header))
     atomic_write(out / "Makefile", _MAKEFILE if real == "double" else _MAKEFILE_FLOAT)
     return written + [out / "tpv_params.h", out / "Makefile"]
