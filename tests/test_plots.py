@@ -84,9 +84,8 @@ def test_log_panels_and_projection_bounds(ok):
 def test_preset_name():
     assert preset_name(Params()) == "section5" and preset_name(Params(k1=5.0)) == "custom"
 
-    class Named(Params):
-        preset = "usab"
-    assert preset_name(Named()) == "usab"
+    for name in Params.presets():
+        assert preset_name(Params.preset(name)) == name
 
 
 def _png_size(path):

@@ -124,3 +124,20 @@ def test_adaptive_layers_last_the_endurance(E):
     assert p.kappa2_0 - E * p.lambda2 * 2 * p.epsilon * p.sigma2 == pytest.approx(0.5)
     with pytest.raises(ParameterError, match="endurance"):
         Params.for_vehicle(**CF, endurance=0)
+
+
+def test_derivation_is_a_field_kept_by_replace_and_params_json(tmp_path):
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from tpv_sym import files
+    p = Params.for_vehicle(**CF)
+    assert p.derivation["theta0"][0] == p.theta0 and p.replace(k1=1.0).derivation == p.derivation
+    assert "derivation" not in p.to_dict() and p == p.replace(derivation=None)   # not a parameter
+    run = SimpleNamespace(params=p, x0=np.zeros(13), seed=None, t_final=1.0, settings={}, status="converged",
+                          reason="", t=np.zeros(1))
+    files.write_params(run, tmp_path / "params.json")
+    back = Params.load(tmp_path / "params.json")
+    assert back == p and back.derivation["theta0"][0] == p.theta0
+    assert print_derivation(back) == print_derivation(p)

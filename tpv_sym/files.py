@@ -315,6 +315,8 @@ def write_params(result, path, trajectory=None) -> Path:
     doc = {"params": result.params.to_dict(), "x0": result.x0.tolist(), "seed": result.seed,
            "t_final": result.t_final, "settings": result.settings,
            "status": result.status, "reason": result.reason}
+    if result.params.derivation:
+        doc["derivation"] = result.params.derivation
     if trajectory is not None:
         doc["trajectory"] = {"file": Path(trajectory).name, "rows": int(result.t.size),
                              "sha256": sha256_file(trajectory)}

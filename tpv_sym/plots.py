@@ -45,23 +45,13 @@ FIGURES = ("fig2_path3d", "fig3_tracking_error", "fig4_kappa", "fig5_estimates",
 
 
 def preset_name(params) -> str:
-    """The parameter set's name: its preset metadata when it has any, else "section5" for
-    the paper's values and "custom" for anything else."""
-    for attr in ("preset", "preset_name", "name"):
-        v = getattr(params, attr, None)
-        if isinstance(v, str) and v:
-            return v
-    for attr in ("meta", "metadata"):
-        m = getattr(params, attr, None)
-        if isinstance(m, dict):
-            for key in ("preset", "name"):
-                if isinstance(m.get(key), str) and m[key]:
-                    return m[key]
-    try:
-        same = params.to_dict() == Params().to_dict()
-    except Exception:
-        same = False
-    return "section5" if same else "custom"
+    """The shipped preset (Params.presets()) whose values these are, "section5" for the
+    paper's; "custom" for anything else."""
+    values = params.to_dict()
+    for name in ["section5"] + [n for n in Params.presets() if n != "section5"]:
+        if Params.preset(name).to_dict() == values:
+            return name
+    return "custom"
 
 
 def failure_time(result) -> float | None:

@@ -89,10 +89,7 @@ def _resolve_params(params) -> Params:
     if isinstance(params, str):
         if params == "section5":
             return Params()
-        preset = getattr(Params, "preset", None)
-        if preset is None:
-            raise ParameterError("params", f"unknown preset {params!r} (this version knows only 'section5')")
-        return preset(params)
+        return Params.preset(params)
     raise ParameterError("params", f"must be a Params or a preset name, got {type(params).__name__}")
 
 

@@ -40,12 +40,6 @@ class Disturbance:
         t = ca.SX.sym("t")
         return cls(b(t), d(t), t, name)
 
-    def scaled(self, k: float) -> "Disturbance":
-        """The same disturbance times k (b and d alike)."""
-        t = ca.SX.sym("t")
-        e = k * ca.substitute(self.expr, self.t, t)
-        return Disturbance(e[0:3], e[3:6], t, f"{self.name} x {k:g}")
-
     def evaluate(self, times) -> np.ndarray:
         times = np.atleast_1d(np.asarray(times, dtype=float))
         return np.asarray(self.function.map(times.size)(times.reshape(1, -1))).T

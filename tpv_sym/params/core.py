@@ -96,12 +96,15 @@ class Params:
     theta_bar_hat0: float = -1.0
     vartheta1_hat0: float = 0.1
     vartheta2_hat0: float = 0.1
+    # not a parameter: {name: (value, reason)} of Params.for_vehicle, kept by replace() and
+    # written to params.json beside the parameters (to_dict() holds the parameters only)
+    derivation: dict | None = dataclasses.field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
         # Python API strictness (issue #11): J / u0 as a list, tuple or NumPy array, and NumPy
         # scalars (np.float32, np.int64, ...) are accepted and stored as tuples / floats;
         # anything else is left for validate() to name.
-        for f in dataclasses.fields(self):
+        for f in _fields(self):
             v = getattr(self, f.name)
             if f.name in ("J", "u0"):
                 if isinstance(v, (list, tuple, np.ndarray)) and np.ndim(v) == 1:
@@ -140,7 +143,9 @@ class Params:
         return v
 
     def to_dict(self) -> dict:
-        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()}
+        """The parameters by name (J, u0 as lists); not the derivation."""
+        return {f.name: (list(v) if isinstance(v, tuple) else v)
+                for f in _fields(self) for v in (getattr(self, f.name),)}
 
     def replace(self, **changes) -> "Params":
         return dataclasses.replace(self, **changes)
@@ -174,9 +179,12 @@ class Params:
         if not isinstance(data, dict):
             raise ParameterError("params", f"{what} must hold a table/object of name = value overrides, "
                                  f"got a {type(data).__name__}")
+        derivation = None
         if "params" in data and isinstance(data["params"], dict):
-            data = data["params"]   # accept a params.json written by `tpv-sym simulate`
-        return cls.from_dict(data, base=base)
+            derivation = data.get("derivation")      # a params.json written by `tpv-sym simulate`
+            data = data["params"]
+        p = cls.from_dict(data, base=base)
+        return p.replace(derivation=derivation) if isinstance(derivation, dict) else p
 
     @classmethod
     def from_dict(cls, d: dict, base: "Params | None" = None) -> "Params":
@@ -184,7 +192,7 @@ class Params:
         if not isinstance(d, dict):
             raise ParameterError("params", f"must be a dict of name: value overrides, got {type(d).__name__} "
                                  f"{d!r:.60}")
-        names = {f.name for f in dataclasses.fields(cls)}
+        names = {f.name for f in _fields(cls)}
         unknown = sorted(set(d) - names)
         if unknown:
             raise ParameterError(unknown[0], f"unknown parameter (known: {', '.join(sorted(names))})")
@@ -232,9 +240,7 @@ class Params:
         fields, derivation = vehicles.derive(mass, mass_uncertainty, J, max_thrust, sample_rate,
                                              motor_time_constant, disturbance_bound, g, yaw_axis_gains, endurance,
                                              **options)
-        p = cls(**fields).validate()
-        p.derivation = derivation
-        return p
+        return cls(**fields, derivation=derivation).validate()
 
     # ---- validation -------------------------------------------------------
     def validate(self, plant_mass: float | None = None, reference=None, disturbance=None,
@@ -246,7 +252,7 @@ class Params:
         given (a vehicle's measured mass) and for ``m``, the mass tpv_sym simulates; and,
         when a ``reference`` or a ``disturbance`` is given (the other defaulting to Section
         5's), Assumption 2 on [0, max(horizon, 1000 s)] (tpv_sym.params.assumptions)."""
-        for f in dataclasses.fields(self):
+        for f in _fields(self):
             val = getattr(self, f.name)
             vals = val if isinstance(val, tuple) else (val,)
             if f.name in ("J", "u0") and not isinstance(val, tuple):
@@ -335,6 +341,11 @@ def read_json(text: str, what: str, parameter: str = "params"):
         raise ParameterError(parameter, f"{what}: values nested too deeply to read") from None
     except ValueError as e:           # JSONDecodeError, and the int digit limit of int()
         raise ParameterError(parameter, f"{what} is not valid JSON: {e}") from None
+
+
+def _fields(p) -> list:
+    """The dataclass fields that are parameters (all but ``derivation``)."""
+    return [f for f in dataclasses.fields(p) if f.name != "derivation"]
 
 
 def _as_real(v):

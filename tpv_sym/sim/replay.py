@@ -70,6 +70,8 @@ def load(path) -> dict:
         kw["sample_rate"] = settings["sample_rate"]
         kw["substeps"] = settings.get("substeps", 1)
     kw["params"] = Params.from_dict(doc["params"])
+    if isinstance(doc.get("derivation"), dict):
+        kw["params"] = kw["params"].replace(derivation=doc["derivation"])
     kw["t_final"] = doc["t_final"]
     seed = doc.get("seed")
     if seed is not None:
