@@ -46,7 +46,7 @@ def test_native_matches_casadi_path():
     vals = simulate_module.signals_function()(a.x[100], a.xc[100], a.ref[100], a.params.controller_vector())
     assert np.allclose(np.asarray(vals[0]).ravel(), a.F[100], rtol=1e-12, atol=1e-12)
     assert set(a.summary()) == set(b.summary())
-    assert a.settings == {**b.settings, "native": True}      # the path is recorded, for replay
+    assert a.settings == {**b.settings, "native": True, "integrator": "native"}   # recorded, for replay
 
 
 def test_native_failures_match_casadi_path():

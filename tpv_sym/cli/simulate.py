@@ -13,15 +13,13 @@ from ..model.extraction import heading
 from ..model.reference import helix
 from ..scenario import DEFAULT_SEED
 from ..sim.replay import load as load_replay, params_file, recorded_trajectory
+from ..sim import backends
 from ..sim.run import simulate
 from .common import (PARAMS_HELP, VARIANT_HELP, add_figure_options, add_preset, figure_options, params_of,
                      refuse_with)
 
 __all__ = ["add_parser", "run", "summary_lines"]
 
-_RHS = {"sx": "CasADi SX virtual machine", "built": "compiled now", "cached": "compiled, from the cache",
-        "in-process": "already built in this process"}
-_INTEGRATOR = {"native": "native CVODES driver", "casadi": "CasADi's CVODES interface"}
 
 
 def add_parser(sub):
@@ -64,20 +62,12 @@ def summary_lines(result) -> list[str]:
     s = result.summary()
     tc = s["t_conv"]
     code = f"{s['reason_code']}: " if s["reason_code"] and s["reason_code"] != s["status"] else ""
-    st = result.stats
-    if st.get("integrator") == "sampled":
-        run_line = (f"sampled: controller at {st['sample_rate']:g} Hz (zero-order hold), plant RK4 x{st['substeps']}: "
-                    f"{st['n_samples']} samples, wall {st['wall_s']:.2f} s"
-                    + (f" (Python fallback: {st['fallback']})" if st.get("fallback") else ""))
-    else:
-        run_line = (f"CVODES: {s.get('n_steps', 0)} steps, {s.get('n_rhs', 0)} rhs evaluations, wall "
-                    f"{s.get('wall_s', 0):.2f} s ({_INTEGRATOR.get(st.get('integrator'), '?')}; right-hand side: "
-                    f"{_RHS.get(st.get('rhs'), '?')})")
     return [f"status: {s['status']}" + (f" ({code}{s['reason']})" if s["reason"] else ""),
             "||p~|| < 5 cm from t = " + (f"{tc:.2f} s on" if tc is not None else "never (does not stay below)"),
             f"final ||p~||: {s['final_p_tilde_norm']:.3g} m at t = {s['t_end']:.4g} s",
             f"min kappa1: {s['min_kappa1']:.6g}   min kappa2: {s['min_kappa2']:.6g}",
-            f"final theta_hat: {s['final_theta_hat']:.6g} 1/kg (true 1/m = {1 / result.params.m:.6g})", run_line]
+            f"final theta_hat: {s['final_theta_hat']:.6g} 1/kg (true 1/m = {1 / result.params.m:.6g})",
+            backends.describe(result)]
 
 
 def _yaw_line(result) -> str:

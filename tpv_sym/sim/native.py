@@ -41,6 +41,7 @@ from ..model.loop import loop_functions, signal_blocks
 from ..errors import NativeUnavailable
 from ..build.cargs import c_args
 from ..failures import c_defines, failure
+from .driver import DriverRun
 from ..build.compiled import BuildError, compiler, compiler_available, inline_headers, load_library
 from ..layout import NX, NXC, XC
 
@@ -121,8 +122,8 @@ class NativeSimulator:
 
     def run(self, p, z0, n_total, dt, n_chunk, rtol, atol, max_num_steps, step_budget, theta0, Um,
             on_rows=None):
-        """Integrate n_total output steps; returns (code, Z[n_good, nz], S[n_good, ns], stats, t_sat,
-        the KeyboardInterrupt that arrived during the call or None).  A SIGINT/SIGTERM during
+        """Integrate n_total output steps; returns a DriverRun (code, Z[n_good, nz], S[n_good, ns],
+        stats, the KeyboardInterrupt that arrived during the call or None, t_sat).  A SIGINT/SIGTERM during
         the call sets the flag of interrupt.c_call(), which the driver reads before every
         output step: it stops there with the rows so far, and the signal's exception is
         raised (and kept as ``interrupted``) as the call returns.  ``on_rows(n)``, if given,
@@ -156,7 +157,8 @@ class NativeSimulator:
         if interrupted is not None and g == 0:     # before the C call began: nothing integrated
             raise interrupted
         names = ("n_steps", "n_rhs", "n_jac", "n_err_test_fails", "n_newton_fails", "n_lin_setups")
-        return code, Z[:g], S[:g], {k: int(v) for k, v in zip(names, stats)}, t_sat.value, interrupted
+        return DriverRun(code, Z[:g], S[:g], {k: int(v) for k, v in zip(names, stats)}, interrupted,
+                         t_sat=t_sat.value)
 
     def signals(self, S) -> tuple[np.ndarray, dict]:
         """(ref, {signal: array}) from the rows of S, shaped as simulate.py records them."""

@@ -20,6 +20,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..params.core import Params, read_json
 from .run import initial_state, simulate
+from .settings import Settings
 
 __all__ = ["SETTINGS", "params_file", "load", "replay", "recorded_trajectory"]
 
@@ -56,19 +57,12 @@ def load(path) -> dict:
     absent = [k for k in SETTINGS if k not in settings]
     if absent:
         raise ParameterError("replay", f"{p}: settings lack {', '.join(absent)}")
-    # values pass unconverted: simulate() checks each (a float() or int() here would turn a
-    # mistyped "abc" into an internal error and true/false strings into True)
-    kw = {k: settings[k] for k in SETTINGS}
     for k in ("compiled", "native"):
         if k in settings and not isinstance(settings[k], bool):
             raise ParameterError("replay", f"{p}: settings.{k} must be true or false, got {settings[k]!r}")
-    if "compiled" in settings:
-        kw["compiled"] = settings["compiled"]
-    if settings.get("native") is False:          # a CasADi-path run stays on that path
-        kw["native"] = False
-    if settings.get("sample_rate") is not None:  # a sampled-data run (simulate(sample_rate=...))
-        kw["sample_rate"] = settings["sample_rate"]
-        kw["substeps"] = settings.get("substeps", 1)
+    # values pass unconverted: simulate() checks each (a float() or int() here would turn a
+    # mistyped "abc" into an internal error and true/false strings into True)
+    kw = {"settings": Settings.from_record(settings), "dist_scale": settings["dist_scale"]}
     kw["params"] = Params.from_dict(doc["params"])
     if isinstance(doc.get("derivation"), dict):
         kw["params"] = kw["params"].replace(derivation=doc["derivation"])
@@ -91,7 +85,11 @@ def replay(path, **overrides):
     """Repeat the run recorded in ``path`` (a run folder or its params.json) exactly;
     ``overrides`` (e.g. progress=True) are passed on to ``simulate``."""
 
-    return simulate(**{**load(path), **overrides})
+    kw = load(path)
+    named = {k: overrides.pop(k) for k in list(overrides) if k in Settings.__dataclass_fields__}
+    if named:                                    # e.g. replay(path, dt=0.02): a changed setting
+        kw["settings"] = kw["settings"].replace(**named)
+    return simulate(**{**kw, **overrides})
 
 
 def recorded_trajectory(path) -> dict | None:

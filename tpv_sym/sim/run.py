@@ -24,14 +24,17 @@ from ..model import reference as ref_mod
 from ..params.assumptions import check_assumption2
 from ..model.closed_loop import SIGNALS, closed_loop_expressions, signals_function
 from ..layout import LOOP_PAR, NLOOP_PAR, NX, NXC, X, XC
-from ..errors import ParameterError
+from ..errors import NativeUnavailable, ParameterError
 from ..failures import by_code, failure, reason_code
 from ..params.core import Params
 from ..scenario import (DEFAULT_SEED, OMEGA0, P0_BOX, QUAT_TOL, V0_BOX, check_state,  # noqa: F401
                         initial_state, random_unit_quaternion)
+from . import backends
 from . import native as native_mod
+from .backends import Job, Outcome
 from .native import CV_FLAGS, DOMAIN_CODES
 from .sampled import HEALTH_REASONS, check_rate, simulate_sampled
+from .settings import MAX_NUM_STEPS_LIMIT, Settings, positive  # noqa: F401 (MAX_NUM_STEPS_LIMIT)
 
 __all__ = ["DEFAULT_SEED", "initial_state", "check_state", "random_unit_quaternion", "CONVERGENCE_RADIUS",
            "MAX_ROWS", "BYTES_PER_ROW", "MAX_NUM_STEPS_LIMIT", "check_horizon", "SimulationResult",
@@ -43,16 +46,6 @@ CONVERGENCE_RADIUS = 0.05  # m: "converged" means ||p_tilde|| stays below 5 cm
 # and trajectory.csv takes ~930 bytes per row.
 MAX_ROWS = 2_000_000         # output rows t_final/dt + 1: ~7 GB of memory, ~1.9 GB of CSV
 BYTES_PER_ROW = 4096         # memory estimate per output row (measured ~3.5 KB, rounded up)
-MAX_NUM_STEPS_LIMIT = 10**9
-
-
-def _real(name, val) -> float:
-    """A finite number > 0 (Python or NumPy scalar), as float; else ParameterError naming it."""
-    if isinstance(val, (np.floating, np.integer)) and not isinstance(val, np.bool_):
-        val = float(val)
-    if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
-        raise ParameterError(name, f"must be a finite number > 0, got {val!r}")
-    return float(val)
 
 
 def _available_memory() -> int | None:
@@ -70,7 +63,7 @@ def check_horizon(t_final: float, dt: float) -> int:
     """The number of output steps t_final/dt, after checking that dt divides t_final
     and that the rows fit the limits (MAX_ROWS, and memory: BYTES_PER_ROW per row within
     80% of the available memory).  Raises ParameterError before anything is computed."""
-    t_final, dt = _real("t_final", t_final), _real("dt", dt)
+    t_final, dt = positive("t_final", t_final), positive("dt", dt)
     if dt > t_final:
         raise ParameterError("dt", f"output step {dt} exceeds t_final {t_final}")
     ratio = t_final / dt
@@ -315,7 +308,8 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
              rtol: float = 1e-8, atol: float = 1e-8, chunk: float = 0.25,
              max_num_steps: int = 20000, compiled: bool | None = None,
              dist_scale: float = 1.0, progress: bool = False, native: bool | None = None,
-             sample_rate: float | None = None, substeps: int = 1) -> SimulationResult:
+             sample_rate: float | None = None, substeps: int = 1, integrator: str | None = None,
+             settings: Settings | None = None) -> SimulationResult:
     """Simulate the closed loop (1), (9)-(47), (63)-(64) with CVODES.
 
     params      Params (default: Section 5).  Validated, with Assumption 2 checked
@@ -347,7 +341,18 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
                 sample; dt must be a whole number of samples.  The same result object; the
                 only mode that runs nu_eps = 0.  rtol, atol, chunk, max_num_steps, compiled
                 and native do not apply.
+    integrator  a backend by name (sim.backends.BACKENDS: "casadi", "native", "sampled");
+                None: the choice above.
+    settings    a sim.settings.Settings holding all of dt, rtol, atol, chunk, max_num_steps,
+                compiled, integrator, sample_rate and substeps; when given, those keywords
+                are not read (replay passes the recorded settings this way).
     """
+    if settings is None:
+        if integrator is None and native is not None and sample_rate is None:
+            integrator = "native" if native else "casadi"
+        settings = Settings(integrator=integrator, dt=dt, rtol=rtol, atol=atol, chunk=chunk,
+                            max_num_steps=max_num_steps, compiled=compiled, sample_rate=sample_rate,
+                            substeps=substeps)
     scenario = "section5" if reference is None and disturbance is None else "custom"
     params = (params or Params()).validate()
     reference = reference or ref_mod.helix()
@@ -357,17 +362,13 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     if isinstance(dist_scale, bool) or not isinstance(dist_scale, (int, float)) or not math.isfinite(dist_scale) \
             or dist_scale < 0:
         raise ParameterError("dist_scale", f"must be a finite number >= 0, got {dist_scale!r}")
-    rtol, atol, chunk = _real("rtol", rtol), _real("atol", atol), _real("chunk", chunk)
-    n_total = check_horizon(t_final, dt)          # limits first: nothing below runs for a bad horizon
-    if sample_rate is not None:
-        check_rate(sample_rate, dt, t_final, substeps)
-    t_final, dt = float(t_final), float(dt)
-    if isinstance(max_num_steps, np.integer):
-        max_num_steps = int(max_num_steps)
-    if isinstance(max_num_steps, bool) or not isinstance(max_num_steps, int) \
-            or not 1 <= max_num_steps <= MAX_NUM_STEPS_LIMIT:
-        raise ParameterError("max_num_steps", f"must be an integer in [1, {MAX_NUM_STEPS_LIMIT}], "
-                             f"got {max_num_steps!r}")
+    positive("rtol", settings.rtol), positive("atol", settings.atol), positive("chunk", settings.chunk)
+    n_total = check_horizon(t_final, settings.dt)   # limits first: nothing below runs for a bad horizon
+    if settings.sample_rate is not None:
+        check_rate(settings.sample_rate, settings.dt, t_final, settings.substeps)
+    settings = settings.checked()
+    t_final = float(t_final)
+    name = _choose(settings)
     # Assumption 2 bounds b and v_d' for all t > 0: sampled on a 10 ms grid over [0, 1000 s]
     # and, for a longer horizon, 1e5 evenly spaced samples, so its cost does not grow with the
     # horizon (tpv_sym.params.assumptions).
@@ -376,43 +377,56 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
         x0 = initial_state(seed)
     else:
         x0, seed = check_state(x0), None
+    job = Job(params, reference, disturbance, x0, t_final, n_total, dist_scale, settings, progress,
+              insist=settings.integrator is not None)
+    try:
+        out = backends.get(name).run(job)
+    except NativeUnavailable:
+        if job.insist:
+            raise
+        name, out = "casadi", backends.get("casadi").run(job)
+    t = settings.dt * np.arange(out.Z.shape[0])
+    record = {"dt": settings.dt, "rtol": settings.rtol, "atol": settings.atol, "chunk": settings.chunk,
+              "max_num_steps": settings.max_num_steps, "dist_scale": dist_scale, **out.record,
+              "scenario": scenario, "integrator": name}
+    out.stats["integrator"] = name
+    return _result(t, out.Z[:, :NX], out.Z[:, NX:], out.ref, out.signals, out.status, out.code, out.reason,
+                   params, x0, seed, t_final, out.stats, record, out.interrupted)
 
-    # output steps per chunk, at most the horizon (chunk / dt can exceed any C int: 1e-300 s steps)
-    per_chunk = chunk / dt
-    n_chunk = n_total if not per_chunk < n_total else max(1, int(round(per_chunk)))
+
+def _choose(settings: Settings) -> str:
+    """The backend of these settings (Settings.integrator, or the automatic choice)."""
+    if settings.integrator is not None:
+        name = backends.get(settings.integrator).name
+        if (settings.sample_rate is not None) != (name == "sampled"):
+            raise ParameterError("sample_rate", "the sampled backend needs a sample_rate, and only it takes one"
+                                 f" (integrator {name!r}, sample_rate {settings.sample_rate!r})")
+        return name
+    if settings.sample_rate is not None:
+        return "sampled"
+    return "native" if settings.compiled is not False else "casadi"
+
+
+def _run_casadi(job: Job) -> Outcome:
+    """CasADi's CVODES interface, chunk by chunk (a failed chunk is redone step by step)."""
+    st, params, dt = job.settings, job.params, job.settings.dt
+    max_num_steps, n_total = st.max_num_steps, job.n_total
+    n_chunk = _n_chunk(st.chunk, dt, n_total)
     # lapacklu: dense LU for the 22x22 Newton matrix, ~10% faster here than the default QR
-    opts = {"abstol": atol, "reltol": rtol, "linear_solver": "lapacklu",
+    opts = {"abstol": st.atol, "reltol": st.rtol, "linear_solver": "lapacklu",
             "disable_internal_warnings": True, "show_eval_warnings": False}
-    if sample_rate is not None:
-        return _simulate_sampled(params, reference, disturbance, x0, seed, t_final, dt, sample_rate, substeps,
-                                 dist_scale, scenario, rtol, atol, chunk, max_num_steps, progress)
-    p_fixed = params.loop_vector(dist_scale)
-    insist = native is True
-    if native is None:
-        native = compiled is not False
-    if native:
-        try:
-            sim, fresh = native_mod.simulator(reference, disturbance)
-        except native_mod.NativeUnavailable:
-            if insist:
-                raise
-            sim = None
-        if sim is not None:
-            return _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chunk,
-                                    max_num_steps, dist_scale, p_fixed, n_total, n_chunk, scenario, progress)
-    if compiled is None:
-        compiled = compiler_available()
-    integ = _integrators(reference, disturbance, dt, opts, bool(compiled))
+    compiled = compiler_available() if st.compiled is None else st.compiled
+    integ = _integrators(job.reference, job.disturbance, dt, opts, bool(compiled))
     step_budget = _step_budget(max_num_steps, dt)
-
-    z = np.concatenate([x0, params.xc0()])
+    p_fixed = params.loop_vector(job.dist_scale)
+    z = np.concatenate([job.x0, params.xc0()])
     Z = [z]
     status, code, reason = None, "", ""
     stats = {"n_steps": 0, "n_rhs": 0, "n_jac": 0}
     wall0 = time.perf_counter()
     k = 0
     interrupted = None
-    bar = progress_mod.bar(float(t_final), "simulate", unit="s", quiet=not progress)
+    bar = progress_mod.bar(float(job.t_final), "simulate", unit="s", quiet=not job.progress)
     with interrupt.guard() as sig:      # a signal raises at a chunk boundary, never inside CasADi
         try:
             while k < n_total:
@@ -441,7 +455,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
                     break
                 Z.extend(zs)
                 if err is not None:
-                    code, reason = _cvodes_failure(err, Z[-1], (len(Z) - 1) * dt, dt, reference, params, budget)
+                    code, reason = _cvodes_failure(err, Z[-1], (len(Z) - 1) * dt, dt, job.reference, params, budget)
                     status, reason = "failed", f"{reason}; stopped after t = {(len(Z) - 1) * dt:.4g} s"
                     break
                 z = Z[-1]
@@ -459,7 +473,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     t = dt * np.arange(Z.shape[0])
     x, xc = Z[:, :NX], Z[:, NX:]
     with interrupt.guard() as post:     # CasADi evaluations and conversions: a signal waits for them
-        ref = reference.evaluate(t)
+        ref = job.reference.evaluate(t)
         par = params.controller_vector()
         sig_fn = signals_function().map(t.size)
         vals = sig_fn(x.T, xc.T, ref.T, np.tile(par[:, None], (1, t.size)))
@@ -470,11 +484,14 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
         interrupted = interrupted or e
     signals["T"] = signals["T"].reshape(-1)
     signals["theta_hat"] = signals["theta_hat"].reshape(-1)
-    stats["integrator"] = "casadi"
-    return _result(t, x, xc, ref, signals, status, code, reason, params, x0, seed, t_final, stats,
-                   {"dt": dt, "rtol": rtol, "atol": atol, "chunk": chunk, "max_num_steps": max_num_steps,
-                    "dist_scale": dist_scale, "compiled": bool(compiled), "native": False, "scenario": scenario},
+    return Outcome(Z, ref, signals, status, code, reason, stats, {"compiled": bool(compiled), "native": False},
                    interrupted)
+
+
+def _n_chunk(chunk, dt, n_total) -> int:
+    """Output steps per chunk, at most the horizon (chunk / dt can exceed any C int: 1e-300 s steps)."""
+    per_chunk = chunk / dt
+    return n_total if not per_chunk < n_total else max(1, int(round(per_chunk)))
 
 
 def _step_budget(max_num_steps, dt) -> int:
@@ -486,22 +503,24 @@ def _step_budget(max_num_steps, dt) -> int:
     return int(min(max_num_steps, max(100, 2e5 * dt)))
 
 
-def _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chunk, max_num_steps,
-                     dist_scale, p_fixed, n_total, n_chunk, scenario, progress=False) -> SimulationResult:
-    """The run on the native CVODES driver (native.py): one compiled call for the horizon."""
+def _run_native(job: Job) -> Outcome:
+    """The native CVODES driver (native.py): one compiled call for the horizon."""
+    sim, fresh = native_mod.simulator(job.reference, job.disturbance)
+    st, params, dt = job.settings, job.params, job.settings.dt
     wall0 = time.perf_counter()
     # One C call for the horizon: a SIGINT/SIGTERM arriving during it stops the driver at the
     # next output step (interrupt.c_call()); the rows so far are kept as an interrupted run.
     # Progress: a thread reads the driver's row count every 0.5 s (progress.poll).
-    with progress_mod.bar(float(t_final), "simulate", unit="s", quiet=not progress) as bar:
-        rc, Z, S, stats, t_sat, interrupted = sim.run(
-            p_fixed, np.concatenate([x0, params.xc0()]), n_total, dt, n_chunk, rtol, atol, max_num_steps,
-            _step_budget(max_num_steps, dt), params.theta0, params.Um,
-            on_rows=progress_mod.rows_to_bar(bar, dt) if progress else None)
+    with progress_mod.bar(float(job.t_final), "simulate", unit="s", quiet=not job.progress) as bar:
+        run = sim.run(params.loop_vector(job.dist_scale), np.concatenate([job.x0, params.xc0()]), job.n_total,
+                      dt, _n_chunk(st.chunk, dt, job.n_total), st.rtol, st.atol, st.max_num_steps,
+                      _step_budget(st.max_num_steps, dt), params.theta0, params.Um,
+                      on_rows=progress_mod.rows_to_bar(bar, dt) if job.progress else None)
+    stats = run.stats
     stats["wall_s"] = time.perf_counter() - wall0
     stats["rhs"] = sim.source if fresh else "in-process"
     stats["build_s"] = sim.build_s if fresh else 0.0
-    stats["integrator"] = "native"
+    Z, rc = run.Z, run.code
     status, code, reason = None, "", ""
     if rc in DOMAIN_CODES:          # the first state outside the domain is not kept, as in _diagnose
         code, text = DOMAIN_CODES[rc], by_code(rc).message
@@ -509,40 +528,57 @@ def _simulate_native(sim, fresh, params, x0, seed, t_final, dt, rtol, atol, chun
     elif rc < 0:
         flag = CV_FLAGS.get(rc, f"CVODES flag {rc}")
         # the native driver stops a saturating run after step_budget steps, others after max_num_steps
-        budget = _step_budget(max_num_steps, dt) if t_sat <= 2 * dt else max_num_steps
-        code, reason = _failure_reason([flag], flag, t_sat, Z[-1], dt, params, budget)
+        budget = _step_budget(st.max_num_steps, dt) if run.t_sat <= 2 * dt else st.max_num_steps
+        code, reason = _failure_reason([flag], flag, run.t_sat, Z[-1], dt, params, budget)
         status, reason = "failed", f"{reason}; stopped after t = {(Z.shape[0] - 1) * dt:.4g} s"
-    t = dt * np.arange(Z.shape[0])
-    ref, signals = sim.signals(S)
-    return _result(t, Z[:, :NX], Z[:, NX:], ref, signals, status, code, reason, params, x0, seed, t_final,
-                   stats, {"dt": dt, "rtol": rtol, "atol": atol, "chunk": chunk, "max_num_steps": max_num_steps,
-                           "dist_scale": dist_scale, "compiled": True, "native": True, "scenario": scenario},
-                   interrupted)
+    ref, signals = sim.signals(run.S)
+    return Outcome(Z, ref, signals, status, code, reason, stats, {"compiled": True, "native": True},
+                   run.interrupted)
 
 
-def _simulate_sampled(params, reference, disturbance, x0, seed, t_final, dt, sample_rate, substeps,
-                      dist_scale, scenario, rtol, atol, chunk, max_num_steps, progress=False) -> SimulationResult:
-    """The run in sampled-data mode (sampled_sim.py)."""
-    with progress_mod.bar(float(t_final), "simulate", unit="s", quiet=not progress) as bar:
-        rc, Z, S, stats, t_fail, interrupted, offsets = simulate_sampled(
-            params, reference, disturbance, x0, dt, t_final, sample_rate, substeps, dist_scale,
-            on_rows=progress_mod.rows_to_bar(bar, dt) if progress else None)
+def _run_sampled(job: Job) -> Outcome:
+    """The sampled-data run (sampled.py): the generated C controller with a zero-order hold."""
+    st, params, dt = job.settings, job.params, job.settings.dt
+    with progress_mod.bar(float(job.t_final), "simulate", unit="s", quiet=not job.progress) as bar:
+        run = simulate_sampled(params, job.reference, job.disturbance, job.x0, dt, job.t_final, st.sample_rate,
+                               st.substeps, job.dist_scale,
+                               on_rows=progress_mod.rows_to_bar(bar, dt) if job.progress else None)
+    Z, S, offsets = run.Z, run.S, run.offsets
     status, code, reason = None, "", ""
-    if rc:
+    if run.code:
         why = _diagnose(Z, params.theta0)     # a recorded state already outside the domain is not kept
         if why:
             Z, S = Z[:why[0]], S[:why[0]]
-        code, text = HEALTH_REASONS.get(rc, ("non_finite", f"sampled controller health {rc}"))
-        status, reason = "failed", f"{text} at the sample t = {t_fail:.6g} s"
-    t = dt * np.arange(Z.shape[0])
+        code, text = HEALTH_REASONS.get(run.code, ("non_finite", f"sampled controller health {run.code}"))
+        status, reason = "failed", f"{text} at the sample t = {run.t_fail:.6g} s"
     ref = S[:, offsets["ref"][0]:offsets["ref"][0] + offsets["ref"][1]].copy()
     signals = {name: S[:, o:o + n].copy() for name, (o, n) in offsets.items() if name != "ref"}
     signals["T"] = signals["T"].reshape(-1)
     signals["theta_hat"] = signals["theta_hat"].reshape(-1)
-    return _result(t, Z[:, :NX], Z[:, NX:], ref, signals, status, code, reason, params, x0, seed, t_final, stats,
-                   {"dt": dt, "rtol": rtol, "atol": atol, "chunk": chunk, "max_num_steps": max_num_steps,
-                    "dist_scale": dist_scale, "sample_rate": float(sample_rate), "substeps": int(substeps),
-                    "scenario": scenario}, interrupted)
+    return Outcome(Z, ref, signals, status, code, reason, run.stats,
+                   {"sample_rate": float(st.sample_rate), "substeps": int(st.substeps)}, run.interrupted)
+
+
+_RHS = {"sx": "CasADi SX virtual machine", "built": "compiled now", "cached": "compiled, from the cache",
+        "in-process": "already built in this process"}
+
+
+def _describe_cvodes(what):
+    def describe(st) -> str:
+        return (f"CVODES: {st.get('n_steps', 0)} steps, {st.get('n_rhs', 0)} rhs evaluations, wall "
+                f"{st.get('wall_s', 0):.2f} s ({what}; right-hand side: {_RHS.get(st.get('rhs'), '?')})")
+    return describe
+
+
+def _describe_sampled(st) -> str:
+    return (f"sampled: controller at {st['sample_rate']:g} Hz (zero-order hold), plant RK4 x{st['substeps']}: "
+            f"{st['n_samples']} samples, wall {st['wall_s']:.2f} s"
+            + (f" (Python fallback: {st['fallback']})" if st.get("fallback") else ""))
+
+
+backends.register("casadi", _run_casadi, _describe_cvodes("CasADi's CVODES interface"))
+backends.register("native", _run_native, _describe_cvodes("native CVODES driver"), native_mod.unavailable_reason)
+backends.register("sampled", _run_sampled, _describe_sampled)
 
 
 def _result(t, x, xc, ref, signals, status, code, reason, params, x0, seed, t_final, stats, settings,

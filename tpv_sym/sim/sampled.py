@@ -45,6 +45,7 @@ from ..model.sampled import sampled_step_function
 from ..layout import NPAR, NPLANT_PAR, NREF, NX, NXC
 from ..errors import ParameterError
 from ..failures import FAILURES, c_defines, failure
+from .driver import DriverRun
 
 __all__ = ["CFLAGS", "DRIVER", "HEALTH_REASONS", "INTERRUPTED", "SampledLibrary", "library", "check_rate",
            "simulate_sampled"]
@@ -135,7 +136,7 @@ class SampledLibrary:
         if interrupted is not None and n_good.value == 0:
             raise interrupted
         g = n_good.value
-        return code, Z[:g], S[:g], int(k_fail.value), interrupted
+        return DriverRun(code, Z[:g], S[:g], {"k_fail": int(k_fail.value)}, interrupted)
 
 
 def library(reference, disturbance):
@@ -235,7 +236,7 @@ def _python_run(params, reference, disturbance, z0, n_samples, Ts, out_every, su
 
 def simulate_sampled(params, reference, disturbance, x0, dt, t_final, sample_rate, substeps, dist_scale,
                      on_rows=None):
-    """(code, Z, S, stats, k_fail, interrupted, offsets) of one sampled-data run; ``on_rows``: see
+    """The DriverRun of one sampled-data run (t_fail and offsets set); ``on_rows``: see
     SampledLibrary.run (the Python fallback does not report progress)."""
     n_samples, out_every, Ts = check_rate(sample_rate, dt, t_final, substeps)
     z0 = np.concatenate([x0, params.xc0()])
@@ -244,7 +245,8 @@ def simulate_sampled(params, reference, disturbance, x0, dt, t_final, sample_rat
     stats_extra = {}
     if lib is not None:
         p = params.loop_vector(dist_scale)
-        code, Z, S, k_fail, interrupted = lib.run(p, z0, n_samples, Ts, out_every, substeps, on_rows)
+        run = lib.run(p, z0, n_samples, Ts, out_every, substeps, on_rows)
+        code, Z, S, k_fail, interrupted = run.code, run.Z, run.S, run.stats["k_fail"], run.interrupted
         offsets = lib.offsets
         how = lib.source if fresh else "in-process"
         build_s = lib.build_s if fresh else 0.0
@@ -262,4 +264,4 @@ def simulate_sampled(params, reference, disturbance, x0, dt, t_final, sample_rat
     stats = {"n_samples": n_done, "n_steps": n_done * substeps, "n_rhs": 4 * n_done * substeps, "n_jac": 0,
              "wall_s": wall, "rhs": how, "build_s": build_s, "integrator": "sampled",
              "sample_rate": float(sample_rate), "substeps": int(substeps), **stats_extra}
-    return code, Z, S, stats, k_fail * Ts, interrupted, offsets
+    return DriverRun(code, Z, S, stats, interrupted, t_fail=k_fail * Ts, offsets=offsets)

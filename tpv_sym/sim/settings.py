@@ -1,0 +1,71 @@
+"""One settings object for a run: which backend and how it integrates.  ``simulate()``
+takes it (or builds it from its keywords), the result records it (``result.settings``,
+params.json) and ``replay`` reads it back."""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+
+__all__ = ["Settings", "MAX_NUM_STEPS_LIMIT", "positive"]
+
+MAX_NUM_STEPS_LIMIT = 10**9
+
+
+def positive(name, val) -> float:
+    """A finite number > 0 (Python or NumPy scalar), as float; else ParameterError naming it."""
+    if isinstance(val, (np.floating, np.integer)) and not isinstance(val, np.bool_):
+        val = float(val)
+    if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
+        raise ParameterError(name, f"must be a finite number > 0, got {val!r}")
+    return float(val)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """integrator: a name of sim.backends.BACKENDS ("casadi", "native", "sampled"), or None for
+    the automatic choice (sampled with a sample_rate; else native when it can be built and
+    ``compiled`` is not False; else casadi).  dt: the output step [s]; rtol, atol, chunk [s],
+    max_num_steps, compiled: CVODES (casadi and native); sample_rate [Hz], substeps: the
+    sampled-data backend."""
+
+    integrator: str | None = None
+    dt: float = 0.01
+    rtol: float = 1e-8
+    atol: float = 1e-8
+    chunk: float = 0.25
+    max_num_steps: int = 20000
+    compiled: bool | None = None
+    sample_rate: float | None = None
+    substeps: int = 1
+
+    def checked(self) -> "Settings":
+        """The settings with numbers as floats/ints; ParameterError naming a bad one."""
+        mns = self.max_num_steps
+        if isinstance(mns, np.integer):
+            mns = int(mns)
+        if isinstance(mns, bool) or not isinstance(mns, int) or not 1 <= mns <= MAX_NUM_STEPS_LIMIT:
+            raise ParameterError("max_num_steps", f"must be an integer in [1, {MAX_NUM_STEPS_LIMIT}], got {mns!r}")
+        return dataclasses.replace(self, dt=positive("dt", self.dt), rtol=positive("rtol", self.rtol),
+                                   atol=positive("atol", self.atol), chunk=positive("chunk", self.chunk),
+                                   max_num_steps=mns)
+
+    def replace(self, **changes) -> "Settings":
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def from_record(cls, record: dict) -> "Settings":
+        """The settings of a run's recorded ``settings`` (params.json), old records included
+        (without "integrator": native False keeps the CasADi path, a sample_rate the sampled one).
+        A native run is replayed by the automatic choice, which takes the native driver where it
+        can be built and the same CVODES settings on CasADi's interface elsewhere."""
+        kw = {f.name: record[f.name] for f in dataclasses.fields(cls) if record.get(f.name) is not None}
+        if "integrator" not in kw and record.get("native") is False and record.get("sample_rate") is None:
+            kw["integrator"] = "casadi"
+        if kw.get("integrator") == "native":
+            kw.pop("integrator")
+        return cls(**kw)          # values unconverted: simulate() checks each
