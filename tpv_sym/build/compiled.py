@@ -23,6 +23,7 @@ machine instead, again with one warning line: same expressions, slower.
 """
 from __future__ import annotations
 
+import _ctypes
 import hashlib
 import os
 import platform
@@ -199,8 +200,7 @@ def load_library(loader, c_file: Path, stem: str, flags=None, entry: str | None 
             handle = plain(path)
             if not hasattr(handle, entry):
                 if hasattr(handle, "_handle"):   # a ctypes CDLL: unmap it, or dlopen of the rebuilt
-                    import _ctypes              # file under the same name returns this handle again
-                    _ctypes.dlclose(handle._handle)
+                    _ctypes.dlclose(handle._handle)   # file under the same name returns this handle again
                 raise AttributeError(f"{path} has no entry point {entry}")
             return handle
     lib, how = cached_library(c_file, stem, flags)
