@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1] / "tpv_sym"
 # room -> layer.  A room is a top-level module or subpackage of tpv_sym.  A new module
 # inside a room needs nothing; a new room must be added here (and to ARCHITECTURE.md).
 ROOMS = {
-    "errors": 0, "files": 0, "interrupt": 0, "progress": 0, "layout": 0, "failures": 0,
+    "errors": 0, "checks": 0, "files": 0, "interrupt": 0, "progress": 0, "layout": 0, "failures": 0,
     "model": 1,
     "params": 2, "scenario": 2,
     "build": 3, "codegen": 3, "fmu": 3,

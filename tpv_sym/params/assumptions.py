@@ -23,10 +23,10 @@ than 10 ms).  A sampled sup is a lower estimate of the true one.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from ..errors import ParameterError
+from ..checks import finite
 from ..model import disturbances, reference as ref_mod
 
 __all__ = ["Assumption2Bounds", "assumption2_bounds", "check_assumption2", "check_mass_interval", "WINDOW"]
@@ -64,9 +64,7 @@ def assumption2_bounds(reference=None, disturbance=None, horizon: float = WINDOW
     """
     reference = reference or ref_mod.helix()
     disturbance = disturbance or disturbances.section5()
-    if isinstance(horizon, bool) or not isinstance(horizon, (int, float)) or not math.isfinite(horizon) \
-            or horizon <= 0:
-        raise ParameterError("horizon", f"must be a finite number > 0, got {horizon!r}")
+    finite("horizon", horizon, gt=0)
     t_check = max(float(horizon), WINDOW)
     coarse = max(STEP, t_check / N_COARSE)
     sup_b = dist_scale * max(disturbance.sup_b(WINDOW, STEP), disturbance.sup_b(t_check, coarse))
@@ -89,8 +87,7 @@ def check_mass_interval(params, plant_mass: float | None = None) -> None:
     ``params.m``, the mass tpv_sym simulates."""
     m = params.m if plant_mass is None else plant_mass
     name = "m" if plant_mass is None else "plant_mass"
-    if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m <= 0:
-        raise ParameterError(name, f"must be a finite number > 0, got {m!r}")
+    m = finite(name, m, gt=0)
     lo, hi = params.theta0 - params.proj_B, params.theta0 + params.proj_B
     if not lo <= 1.0 / m <= hi:
         raise ParameterError(

@@ -97,6 +97,7 @@ from __future__ import annotations
 import math
 
 from ..errors import ParameterError
+from ..checks import finite
 
 __all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS"]
 
@@ -113,9 +114,7 @@ MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew t
 
 
 def _positive(name, v):
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-        raise ParameterError(name, f"must be a finite number > 0, got {v!r}")
-    return float(v)
+    return finite(name, v, gt=0)
 
 
 def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
@@ -146,15 +145,11 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
         raise ParameterError("J", f"must be 3 numbers (diagonal inertia, kg m^2), got {len(J)}")
     Tmax = _positive("max_thrust", max_thrust)
     fs = _positive("sample_rate", sample_rate)
-    tau = None if motor_time_constant is None else float(motor_time_constant)
-    if tau is not None and not (math.isfinite(tau) and tau >= 0):
-        raise ParameterError("motor_time_constant", f"must be a finite number >= 0 (s), got {motor_time_constant!r}")
+    tau = None if motor_time_constant is None else finite("motor_time_constant", motor_time_constant, ge=0, unit="s")
     E = _positive("endurance", endurance)
     if isinstance(um_cap, bool) or not isinstance(um_cap, (int, float)) or not 0 < um_cap < 1:
         raise ParameterError("um_cap", f"must be a fraction of g in (0, 1) (Theorem 1 needs Um < g), got {um_cap!r}")
-    b = 0.05 * g if disturbance_bound is None else float(disturbance_bound)
-    if not (math.isfinite(b) and b >= 0):
-        raise ParameterError("disturbance_bound", f"must be a finite number >= 0 (m/s^2), got {disturbance_bound!r}")
+    b = 0.05 * g if disturbance_bound is None else finite("disturbance_bound", disturbance_bound, ge=0, unit="m/s^2")
     D = {}
 
     def put(name, value, reason):

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..model import disturbances as dist_mod
 from .. import interrupt
+from ..checks import finite
 from .. import progress as progress_mod
 from ..build.compiled import compiled_dae, compiler_available
 from ..model import reference as ref_mod
@@ -357,11 +358,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     params = (params or Params()).validate()
     reference = reference or ref_mod.helix()
     disturbance = disturbance or dist_mod.section5()
-    if isinstance(dist_scale, (np.floating, np.integer)):
-        dist_scale = float(dist_scale)
-    if isinstance(dist_scale, bool) or not isinstance(dist_scale, (int, float)) or not math.isfinite(dist_scale) \
-            or dist_scale < 0:
-        raise ParameterError("dist_scale", f"must be a finite number >= 0, got {dist_scale!r}")
+    dist_scale = finite("dist_scale", dist_scale, ge=0)
     positive("rtol", settings.rtol), positive("atol", settings.atol), positive("chunk", settings.chunk)
     n_total = check_horizon(t_final, settings.dt)   # limits first: nothing below runs for a bad horizon
     if settings.sample_rate is not None:

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import math
 import os
 import tempfile
 import time
@@ -37,6 +36,7 @@ import numpy as np
 from .. import interrupt, progress
 from ..build.cargs import c_args, int_range
 from ..build.compiled import BuildError, compiler_available, inline_headers, load_library
+from ..checks import finite
 from ..codegen import export as codegen
 from ..model.loop import loop_functions, signal_blocks
 from ..model.plant import plant_rhs
@@ -162,9 +162,7 @@ def library(reference, disturbance):
 
 def check_rate(sample_rate, dt, t_final, substeps) -> tuple[int, int, float]:
     """(n_samples, out_every, Ts) for a valid sample rate; ParameterError otherwise."""
-    if isinstance(sample_rate, bool) or not isinstance(sample_rate, (int, float)) or not math.isfinite(sample_rate) \
-            or sample_rate <= 0:
-        raise ParameterError("sample_rate", f"must be a finite number > 0 (Hz), got {sample_rate!r}")
+    sample_rate = finite("sample_rate", sample_rate, gt=0, unit="Hz")
     if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
         raise ParameterError("substeps", f"must be an integer >= 1, got {substeps!r}")
     ratio = dt * sample_rate

@@ -4,12 +4,12 @@ params.json) and ``replay`` reads it back."""
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ParameterError
+from ..checks import finite
 
 __all__ = ["Settings", "MAX_NUM_STEPS_LIMIT", "positive"]
 
@@ -18,11 +18,7 @@ MAX_NUM_STEPS_LIMIT = 10**9
 
 def positive(name, val) -> float:
     """A finite number > 0 (Python or NumPy scalar), as float; else ParameterError naming it."""
-    if isinstance(val, (np.floating, np.integer)) and not isinstance(val, np.bool_):
-        val = float(val)
-    if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
-        raise ParameterError(name, f"must be a finite number > 0, got {val!r}")
-    return float(val)
+    return finite(name, val, gt=0)
 
 
 @dataclass(frozen=True)

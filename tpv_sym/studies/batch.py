@@ -30,6 +30,7 @@ from urllib.parse import urlsplit
 import numpy as np
 
 from .. import interrupt, progress as progress_mod
+from ..checks import finite
 from ..files import atomic_open, atomic_write, begin_run, check_output_dir, read_runs  # noqa: F401 (read_runs)
 from ..errors import ParameterError
 from ..params.core import Params
@@ -79,9 +80,7 @@ class Study:
         if self.sample_rate is not None:
             check_rate(self.sample_rate, 0.01, self.t_final, 1)      # the output step of every run
         for name in ("t_final", "p0_box", "v0_box"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ParameterError(name, f"must be a finite number > 0, got {v!r}")
+            finite(name, getattr(self, name), gt=0)
         check_horizon(self.t_final, 0.01)             # each run's rows (dt = 0.01 s), up front
         if not 0 <= self.perturb_mass < 1 or not 0 <= self.perturb_inertia < 1:
             raise ParameterError("perturb_mass", "relative perturbations must be in [0, 1)")

@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import interrupt, verify
+from ..checks import finite
 from ..files import atomic_write, read_runs
 from ..model.disturbances import section5
 from ..model.reference import helix
@@ -124,9 +125,7 @@ class TuneConfig:
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ParameterError(name, f"must be a non-negative integer, got {v!r}")
         for name in ("horizon", "validate_horizon", "p0_box", "v0_box"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ParameterError(name, f"must be a finite number > 0, got {v!r}")
+            finite(name, getattr(self, name), gt=0)
         if self.law not in LAWS:
             raise ParameterError("law", f"must be one of {', '.join(LAWS)}, got {self.law!r}")
         known = set(Params().to_dict())

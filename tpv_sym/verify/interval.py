@@ -47,7 +47,7 @@ from .. import interrupt
 from ..errors import DomainError, UnsupportedOp
 from . import enclosure as E
 
-__all__ = ["UnsupportedOp", "DomainError", "MP_PREC", "IV_PREC", "IV_OPS", "MP_OPS", "Program",
+__all__ = ["UnsupportedOp", "DomainError", "MP_PREC", "IV_OPS", "MP_OPS", "Program",
            "symbolic_zero", "mp_residual", "Certificate", "prove"]
 
 MP_PREC = 113          # bits of the high-precision (mp) evaluation of identities
