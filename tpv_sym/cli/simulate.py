@@ -11,6 +11,8 @@ from ..errors import ParameterError
 from ..layout import REF, X
 from ..model.extraction import heading
 from ..model.reference import helix
+from ..params.core import Params
+from ..params.fields import help_text
 from ..scenario import DEFAULT_SEED
 from ..sim.replay import load as load_replay, params_file, recorded_trajectory
 from ..sim import backends
@@ -36,8 +38,7 @@ def add_parser(sub):
     s.add_argument("--replay", default=None, metavar="RUN",
                    help="repeat an earlier run exactly: its folder or params.json (parameters, x(0), seed, "
                         "horizon, output step, disturbance scale, integrator settings); takes no other run option")
-    s.add_argument("--nu-eps", type=float, default=None, metavar="E",
-                   help="smoothing of nu (45) [rad/s] (default 1e-3); 0 = the paper's law")
+    s.add_argument("--nu-eps", type=float, default=None, metavar="E", help=help_text("nu_eps", Params().nu_eps, "0 = the paper's law"))
     s.add_argument("--dist-scale", type=float, default=None, metavar="K",
                    help="multiply b(t) and d(t) by this factor [-] (default 1)")
     s.add_argument("--shortest-rotation", action="store_true", help=VARIANT_HELP)

@@ -34,16 +34,14 @@ import numpy as np
 from ..errors import ParameterError
 from ..layout import CONTROLLER_PARAMS, NPAR, NPLANT_PAR, NXC, PLANT_PAR, XC, pack_loop
 from . import vehicles
+from .fields import DECLARATIONS, POSITIVE_RULE
 from .assumptions import check_assumption2, check_mass_interval
 
 __all__ = ["Params", "ParameterError", "POSITIVE"]
 
 
 # Gains and constants the paper requires strictly positive (Theorem 1, (6)-(8), (17), (31), (44)-(47)).
-POSITIVE = ("g", "m", "k1", "k2", "k3", "lambda1", "lambda2", "sigma1", "sigma2",
-            "lambda_theta", "lambda_mu1", "epsilon", "c1", "c2", "kq",
-            "lambda_vartheta1", "lambda_vartheta2", "theta0", "proj_B", "proj_eps",
-            "proj_delta", "um1", "Um", "kappa1_0", "kappa2_0")
+POSITIVE = tuple(name for name, d in DECLARATIONS.items() if d.rule is POSITIVE_RULE)
 
 
 @dataclass
@@ -262,27 +260,11 @@ class Params:
             for x in vals:
                 if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
                     raise ParameterError(f.name, f"must be a finite number, got {x!r}")
-        for name in POSITIVE:
-            if getattr(self, name) <= 0:
-                raise ParameterError(name, f"must be > 0, got {getattr(self, name)}")
-        if min(self.J) <= 0:
-            raise ParameterError("J", f"inertia entries must be > 0, got {self.J}")
+        for name, d in DECLARATIONS.items():           # each parameter's own rule (params/fields.py)
+            if not d.rule.ok(getattr(self, name)):
+                raise ParameterError(name, f"{d.rule.text}, got {getattr(self, name)}")
         if self.Um >= self.g:
             raise ParameterError("Um", f"Theorem 1 needs Um < g so that F != g zhat (65); got Um={self.Um} >= g={self.g}")
-        if self.nu_eps < 0:
-            raise ParameterError("nu_eps", f"must be >= 0 (0 is the paper's law), got {self.nu_eps}")
-        if self.shortest_rotation not in (0, 1):
-            raise ParameterError("shortest_rotation", f"must be 0 (the paper's law) or 1 (variant), "
-                                 f"got {self.shortest_rotation}")
-        if self.yaw_tracking not in (0, 1):
-            raise ParameterError("yaw_tracking", f"must be 0 (the paper's extraction) or 1 (yaw extension), "
-                                 f"got {self.yaw_tracking}")
-        for name in ("c1_yaw_ratio", "c2_yaw_ratio"):
-            if getattr(self, name) <= 0:
-                raise ParameterError(name, f"must be > 0 (1 is the paper's scalar gain; the yaw-axis gain must stay "
-                                     f"positive for (52)), got {getattr(self, name)}")
-        if self.proj_n < 0 or self.proj_n != int(self.proj_n):
-            raise ParameterError("proj_n", f"must be a non-negative integer (Lemma 1, p4), got {self.proj_n}")
         lo = self.theta0 - (self.proj_B + self.proj_eps)
         if lo <= 0:
             name = self._changed("theta0", "proj_B", "proj_eps")
@@ -294,9 +276,6 @@ class Params:
         if abs(self.theta_bar_hat0) > self.proj_B:
             raise ParameterError("theta_bar_hat0", f"|theta_bar_hat(0)| = {abs(self.theta_bar_hat0)} must be "
                                  f"<= proj_B = {self.proj_B} (Lemma 1 starts inside the bound)")
-        for name in ("mu1_hat0", "vartheta1_hat0", "vartheta2_hat0"):
-            if getattr(self, name) < 0:
-                raise ParameterError(name, f"estimates of positive bounds must start >= 0, got {getattr(self, name)}")
         check_mass_interval(self)
         if plant_mass is not None:
             check_mass_interval(self, plant_mass)

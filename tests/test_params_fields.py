@@ -1,0 +1,36 @@
+"""One declaration per parameter (tpv_sym/params/fields.py): every field of Params has
+exactly one, validation uses its rule, and the help and docs table read it."""
+import dataclasses
+import re
+
+import pytest
+
+from tpv_sym import Params
+from tpv_sym.errors import ParameterError
+from tpv_sym.params.fields import DECLARATIONS, help_text, markdown_table
+
+
+def test_every_parameter_is_declared_once():
+    names = [f.name for f in dataclasses.fields(Params) if f.name != "derivation"]
+    assert list(DECLARATIONS) == names, "declare each Params field once, in the same order, in params/fields.py"
+    for d in DECLARATIONS.values():
+        assert d.equation and d.doc and d.rule.text, d.name
+
+
+@pytest.mark.parametrize("name,bad", [(n, -1.0) for n, d in DECLARATIONS.items()
+                                      if d.rule.text.startswith("must be > 0")] +
+                         [("nu_eps", -1e-3), ("shortest_rotation", 0.5), ("proj_n", 1.5), ("mu1_hat0", -1.0)])
+def test_validation_applies_each_rule(name, bad):
+    with pytest.raises(ParameterError, match="^" + re.escape(f"{name}: {DECLARATIONS[name].rule.text}, got")):
+        Params(**{name: bad}).validate()
+
+
+def test_the_section5_values_satisfy_every_rule():
+    p = Params()
+    assert all(d.rule.ok(getattr(p, n)) for n, d in DECLARATIONS.items())
+
+
+def test_help_and_table_come_from_the_declarations():
+    assert help_text("nu_eps", 1e-3) == "smoothing of the sign term nu (45) [rad/s] (default 0.001)"
+    table = markdown_table(Params().to_dict())
+    assert table.count("\n") == len(DECLARATIONS) + 2 and "| `k1` | 4.0 | 1/s | (12), (15) |" in table

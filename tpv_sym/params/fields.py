@@ -1,0 +1,107 @@
+"""One declaration per parameter of ``Params``: its unit, the paper's equation that uses
+it, the rule its value must satisfy and what it is.  ``Params.validate`` checks the rules,
+``tpv-sym --help`` and the docs table (``markdown_table()``) read the text; the defaults
+live once, in the dataclass (params/core.py).  A new parameter: a field there and a line
+here (tests/test_params_fields.py fails until both exist)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+__all__ = ["Rule", "Declaration", "DECLARATIONS", "POSITIVE_RULE", "declaration", "help_text", "markdown_table"]
+
+
+@dataclass(frozen=True)
+class Rule:
+    ok: Callable[[object], bool]
+    text: str                 # the ParameterError message before ", got <value>"
+
+
+POSITIVE_RULE = Rule(lambda v: v > 0, "must be > 0")
+_ANY = Rule(lambda v: True, "any finite number")
+_SMOOTHING = Rule(lambda v: v >= 0, "must be >= 0 (0 is the paper's law)")
+_ESTIMATE = Rule(lambda v: v >= 0, "estimates of positive bounds must start >= 0")
+_INTEGER = Rule(lambda v: v >= 0 and v == int(v), "must be a non-negative integer (Lemma 1, p4)")
+_INERTIA = Rule(lambda v: min(v) > 0, "inertia entries must be > 0")
+_RATIO = Rule(lambda v: v > 0, "must be > 0 (1 is the paper's scalar gain; the yaw-axis gain must stay "
+                               "positive for (52))")
+
+
+def _switch(off: str, on: str) -> Rule:
+    return Rule(lambda v: v in (0, 1), f"must be 0 ({off}) or 1 ({on})")
+
+
+@dataclass(frozen=True)
+class Declaration:
+    name: str
+    unit: str                 # SI; "" for a gain or rate whose unit depends on the term it scales
+    equation: str             # where the paper (or tpv_sym's extension) uses it
+    rule: Rule
+    doc: str
+
+
+def _d(name, unit, equation, rule, doc) -> Declaration:
+    return Declaration(name, unit, equation, rule, doc)
+
+
+DECLARATIONS = {d.name: d for d in (
+    _d("g", "m/s^2", "(1a)", POSITIVE_RULE, "gravity"),
+    _d("m", "kg", "(1a)", POSITIVE_RULE, "true mass, unknown to the controller"),
+    _d("J", "kg m^2", "(1b)", _INERTIA, "true diagonal inertia, unknown to the controller"),
+    _d("Um", "m/s^2", "(9)", POSITIVE_RULE, "saturation of F (\"uM\" in Sec. 5); Theorem 1 needs Um < g"),
+    _d("um1", "m/s^2", "(16)", POSITIVE_RULE, "gain of Phi1; not in the paper (Assumption 2: sup||b|| < um1)"),
+    _d("k1", "1/s", "(12), (15)", POSITIVE_RULE, "gain of v_tilde in f_d"),
+    _d("k2", "m/s^2", "(15)", POSITIVE_RULE, "gain of the saturated s1 term of f_d"),
+    _d("k3", "1/s", "(29)", POSITIVE_RULE, "gain of s2 in w = F'"),
+    _d("lambda1", "", "(17)", POSITIVE_RULE, "decay rate of kappa1"),
+    _d("lambda2", "", "(31)", POSITIVE_RULE, "decay rate of kappa2"),
+    _d("sigma1", "", "(16)", POSITIVE_RULE, "boundary layer of Phi1"),
+    _d("sigma2", "", "(30)", POSITIVE_RULE, "boundary layer of Phi2"),
+    _d("lambda_theta", "", "(38)", POSITIVE_RULE, "adaptation gain of theta_bar_hat"),
+    _d("lambda_mu1", "", "(37)", POSITIVE_RULE, "adaptation gain of mu1_hat"),
+    _d("epsilon", "m/s^2", "(30)", POSITIVE_RULE, "um2 = mu1_hat + epsilon"),
+    _d("c1", "", "(43)", POSITIVE_RULE, "gain of q_tilde in Omega"),
+    _d("c2", "", "(44)", POSITIVE_RULE, "gain of Omega in Gamma"),
+    _d("kq", "", "(44)", POSITIVE_RULE, "gain of q_tilde in Gamma"),
+    _d("lambda_vartheta1", "", "(46)", POSITIVE_RULE, "adaptation gain of vartheta1_hat"),
+    _d("lambda_vartheta2", "", "(47)", POSITIVE_RULE, "adaptation gain of vartheta2_hat"),
+    _d("theta0", "1/kg", "(6)-(8), (38)", POSITIVE_RULE, "centre of the projection of theta_hat = 1/m"),
+    _d("proj_B", "1/kg", "(6)-(8)", POSITIVE_RULE, "radius of the projection ball (Lemma 1)"),
+    _d("proj_eps", "1/kg", "(6)-(8)", POSITIVE_RULE, "transition band of the projection"),
+    _d("proj_delta", "", "(8)", POSITIVE_RULE, "delta-bar of the projection"),
+    _d("proj_n", "", "(8)", _INTEGER, "smoothness order of the projection"),
+    _d("nu_eps", "rad/s", "(45)", _SMOOTHING, "smoothing of the sign term nu"),
+    _d("shortest_rotation", "", "(44), attitude.py", _switch("the paper's law", "variant"),
+       "tpv_sym's variant: turn by the shorter rotation"),
+    _d("yaw_tracking", "", "(64), extraction.py", _switch("the paper's extraction", "yaw extension"),
+       "tpv_sym's extension: Q_d turned by the reference's psi_d"),
+    _d("c1_yaw_ratio", "", "(43), attitude.py", _RATIO, "body z entry of C1 = c1 diag(1, 1, ratio); 1 is the paper"),
+    _d("c2_yaw_ratio", "", "(44), attitude.py", _RATIO, "body z entry of C2 = c2 diag(1, 1, ratio); 1 is the paper"),
+    _d("u0", "m/s^2", "(9)-(10)", _ANY, "u(0), F(0) = f(u0); not given in the paper"),
+    _d("kappa1_0", "", "(17)", POSITIVE_RULE, "kappa1(0)"),
+    _d("kappa2_0", "", "(31)", POSITIVE_RULE, "kappa2(0)"),
+    _d("mu1_hat0", "", "(37)", _ESTIMATE, "mu1_hat(0)"),
+    _d("theta_bar_hat0", "1/kg", "(38)", _ANY, "theta_bar_hat(0), |.| <= proj_B (Lemma 1)"),
+    _d("vartheta1_hat0", "", "(46)", _ESTIMATE, "vartheta1_hat(0)"),
+    _d("vartheta2_hat0", "", "(47)", _ESTIMATE, "vartheta2_hat(0)"),
+)}
+
+
+def declaration(name: str) -> Declaration:
+    return DECLARATIONS[name]
+
+
+def help_text(name: str, default, extra: str = "") -> str:
+    """--help of a parameter option: what it is, its unit and equation, its default."""
+    d = DECLARATIONS[name]
+    unit = f" [{d.unit}]" if d.unit else ""
+    return f"{d.doc} {d.equation}{unit} (default {default:g}){'; ' + extra if extra else ''}"
+
+
+def markdown_table(defaults: dict) -> str:
+    """The parameters as a Markdown table (name, default, unit, equation, rule, meaning)."""
+    rows = ["| parameter | default | unit | equation | rule | meaning |", "|---|---|---|---|---|---|"]
+    for name, d in DECLARATIONS.items():
+        rule = d.rule.text.replace("must be ", "").replace("|", "\\|")
+        rows.append(f"| `{name}` | {defaults[name]} | {d.unit or '-'} | {d.equation} | {rule} | {d.doc} |")
+    return "\n".join(rows) + "\n"
