@@ -38,6 +38,8 @@ Allocation (``allocation=``; not part of the paper, which ends at thrust and tor
 """
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from ..flight import frames
@@ -193,7 +195,6 @@ def check_flight(controller, trajectory, t_final: float) -> dict:
     at the first saturated step) and a yaw reference the law would ignore (ParameterError, one
     line: turn on yaw_tracking, e.g. vehicle_params(..., yaw=True), or pass ignore_yaw=True to
     RotorPyController).  Returns {"max_reference_acceleration", "envelope", "beyond_envelope"}."""
-    import warnings
     ctl = controller.controller
     a_max, env = reference_acceleration(trajectory, t_final), envelope(ctl.params)
     if _reference_yaw(trajectory, t_final) > 0 and ctl.params.yaw_tracking == 0 and not controller.ignore_yaw:
