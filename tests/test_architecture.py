@@ -223,3 +223,19 @@ def test_the_test_sees_the_package():
     assert ("tpv_sym.sim.run", "tpv_sym.params.core") in edges
     assert ("tpv_sym.cli.app", "tpv_sym.interrupt") in edges
     assert len(MODULES) > 60 and len(IMPORTS) > 150
+
+
+def test_one_build_path():
+    """Every compiled artefact goes through build.compiled.build (generate -> compile ->
+    checksummed cache -> load): no other room calls the cache or the loader itself."""
+    bad = []
+    for module, path in MODULES.items():
+        if room(module) == "build":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Call):
+                fn = node.func
+                name = fn.attr if isinstance(fn, ast.Attribute) else getattr(fn, "id", "")
+                if name in ("load_library", "cached_library", "compile_c"):
+                    bad.append(f"{path.relative_to(ROOT.parent)}:{node.lineno} calls {name}")
+    assert not bad, "\n".join(bad) + "\nuse tpv_sym.build.compiled.build(stem, write, flags, loader, entry)"

@@ -24,6 +24,7 @@ machine instead, again with one warning line: same expressions, slower.
 from __future__ import annotations
 
 import _ctypes
+import ctypes
 import hashlib
 import os
 import platform
@@ -41,7 +42,7 @@ import casadi as ca
 from ..errors import BuildError
 from ..files import atomic_path, atomic_write, sha256_file
 
-__all__ = ["BuildError", "CFLAGS", "compiler", "warn", "cache_dir", "compiler_available", "cached_library",
+__all__ = ["build", "casadi_source", "BuildError", "CFLAGS", "compiler", "warn", "cache_dir", "compiler_available", "cached_library",
            "load_library", "compiled_dae", "inline_headers"]
 
 CFLAGS = ["-O2", "-fPIC", "-shared"]
@@ -215,21 +216,41 @@ def load_library(loader, c_file: Path, stem: str, flags=None, entry: str | None 
         raise BuildError(f"the rebuilt library {lib} cannot be loaded either ({type(e).__name__})") from None
 
 
+def build(stem: str, write, flags=None, loader=None, entry: str | None = None):
+    """The one build path of every compiled artefact: generate -> compile -> checksummed
+    cache -> load.  ``write(folder)`` writes what it needs into a fresh temporary folder and
+    returns the text of the translation unit (compiled as ``<stem>.c``; the cache key is its
+    text, the compiler, the flags, CasADi and the platform: cached_library); ``loader(path)``
+    opens the library (default ctypes.CDLL), ``entry`` an attribute it must have
+    (load_library).  Returns (handle, 'cached' | 'built'); raises BuildError."""
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        unit = folder / f"{stem}.c"
+        text = write(folder)
+        unit.write_text(text)
+        return load_library(ctypes.CDLL if loader is None else loader, unit, stem, flags, entry)
+
+
+def casadi_source(folder: Path, name: str, functions, header: bool = False) -> str:
+    """CasADi's C for ``functions`` written into folder as <name>.c (and .h); returns the .c text."""
+    cg = ca.CodeGenerator(f"{name}.c", {"with_header": True} if header else {})
+    for f in functions:
+        cg.add(f)
+    cg.generate(str(folder) + "/")
+    return (Path(folder) / f"{name}.c").read_text()
+
+
 def compiled_dae(dae: dict) -> tuple[ca.Function, dict]:
     """The DAE oracle as a compiled external Function, and what it cost: 'source' =
     'cached' or 'built', 'build_s' the time to generate, compile (if needed) and load."""
     t0 = time.perf_counter()
     f, jac = _dae_function(dae)
-    with tempfile.TemporaryDirectory() as tmp:
-        cg = ca.CodeGenerator("tpv_dae.c")
-        cg.add(f)
-        cg.add(jac)
-        cg.generate(tmp + "/")
-        try:
-            ext, how = load_library(lambda path: ca.external("tpv_dae", path), Path(tmp, "tpv_dae.c"), "tpv_dae")
-        except BuildError as e:
-            warn(f"{e}; running the closed loop on the CasADi SX virtual machine instead (slower)")
-            return dae, {"source": "sx", "build_s": time.perf_counter() - t0, "fallback": str(e)}
+    try:
+        ext, how = build("tpv_dae", lambda folder: casadi_source(folder, "tpv_dae", [f, jac]),
+                         loader=lambda path: ca.external("tpv_dae", path))
+    except BuildError as e:
+        warn(f"{e}; running the closed loop on the CasADi SX virtual machine instead (slower)")
+        return dae, {"source": "sx", "build_s": time.perf_counter() - t0, "fallback": str(e)}
     return ext, {"source": how, "build_s": time.perf_counter() - t0}
 
 

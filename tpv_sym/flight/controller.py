@@ -54,14 +54,13 @@ import importlib.util
 import math
 import os
 import sysconfig
-import tempfile
 from collections import namedtuple
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from ..build.compiled import CFLAGS, BuildError, compiler_available, load_library, warn
+from ..build.compiled import CFLAGS, BuildError, build, compiler_available, warn
 from ..codegen import export as codegen
 from ..layout import HEALTH_CODES, NREF, NTELEMETRY, NX, NXC, REF, TELEMETRY, XC
 from ..errors import ParameterError
@@ -150,14 +149,11 @@ def _c_library():
     """ctypes handle of tpv_sampled_step, compiled once into the cache (compiled.cache_dir)."""
     global _LIB
     if _LIB is None:
-        with tempfile.TemporaryDirectory() as tmp:
-            c_file = codegen.write_sampled(tmp)
-            try:
-                dll, _ = load_library(ctypes.CDLL, c_file, "tpv_sampled",
-                                      CFLAGS + ["-std=c99"] + HIDDEN + ["-DGCC_HASCLASSVISIBILITY"],
-                                      entry="tpv_sampled_step")
-            except BuildError as e:
-                raise ParameterError("backend", f"backend='c' is unavailable: {e}; use backend='casadi'") from None
+        try:
+            dll, _ = build("tpv_sampled", lambda folder: codegen.write_sampled(folder).read_text(),
+                           CFLAGS + ["-std=c99"] + HIDDEN + ["-DGCC_HASCLASSVISIBILITY"], entry="tpv_sampled_step")
+        except BuildError as e:
+            raise ParameterError("backend", f"backend='c' is unavailable: {e}; use backend='casadi'") from None
         fn = dll.tpv_sampled_step
         p = ctypes.c_void_p
         fn.argtypes = [p, p, p, p, ctypes.c_double, p, p, p]
@@ -196,17 +192,16 @@ def _extension():
             if not Path(include, "Python.h").is_file():
                 raise BuildError(f"Python.h is not in {include} (install the Python headers, e.g. python3-dev)")
             wrapper = resources.files("tpv_sym.flight").joinpath("_sampled_ext.c").read_text()
-            with tempfile.TemporaryDirectory() as tmp:
-                generated = codegen.write_sampled(tmp).read_text()
-                # the ABI in the source, hence in the cache key (compiled.cached_library)
-                abi = (f"/* built for {sysconfig.get_config_var('EXT_SUFFIX')}, Python {sysconfig.get_python_version()}"
-                       f", NumPy {np.__version__} */\n")
-                c_file = Path(tmp, "tpv_sampled_ext.c")
-                c_file.write_text(abi + wrapper.replace(_EXT_MARK, generated))
-                # no -std=c99 (Python.h needs C11 or GNU C), so no fused multiply-adds either: the same
-                # arithmetic as the ctypes library and a -std=c99 flight build (tested bit for bit)
-                flags = CFLAGS + HIDDEN + ["-ffp-contract=off", "-I", include, "-I", np.get_include()]
-                _EXT, _ = load_library(_load_extension, c_file, "tpv_sampled_ext", flags, entry="Stepper")
+            # the ABI in the source, hence in the cache key (compiled.cached_library)
+            abi = (f"/* built for {sysconfig.get_config_var('EXT_SUFFIX')}, Python {sysconfig.get_python_version()}"
+                   f", NumPy {np.__version__} */\n")
+
+            def write(folder):
+                return abi + wrapper.replace(_EXT_MARK, codegen.write_sampled(folder).read_text())
+            # no -std=c99 (Python.h needs C11 or GNU C), so no fused multiply-adds either: the same
+            # arithmetic as the ctypes library and a -std=c99 flight build (tested bit for bit)
+            flags = CFLAGS + HIDDEN + ["-ffp-contract=off", "-I", include, "-I", np.get_include()]
+            _EXT, _ = build("tpv_sampled_ext", write, flags, loader=_load_extension, entry="Stepper")
         except BuildError as e:
             _EXT = e
     if isinstance(_EXT, BuildError):

@@ -28,11 +28,9 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import os
-import tempfile
 import time
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
 from .. import interrupt, progress
@@ -42,7 +40,7 @@ from ..errors import NativeUnavailable
 from ..build.cargs import c_args
 from ..failures import c_defines, failure
 from .driver import DriverRun
-from ..build.compiled import BuildError, compiler, compiler_available, inline_headers, load_library
+from ..build.compiled import BuildError, build, casadi_source, compiler, compiler_available, inline_headers
 from ..layout import NX, NXC, XC
 
 __all__ = ["NativeUnavailable", "CFLAGS", "LIBS", "DRIVER", "DOMAIN_CODES", "SETUP_FAILED", "INTERRUPTED",
@@ -89,25 +87,20 @@ class NativeSimulator:
         self.blocks, self.ns = signal_blocks()
         funs = loop_functions(reference, disturbance)
         inc, lib, version = _sundials_flags()
-        with tempfile.TemporaryDirectory() as tmp:
-            cg = ca.CodeGenerator("tpv_nat_fun.c", {"with_header": True})
-            for f in funs:
-                cg.add(f)
-            cg.generate(tmp + "/")
+
+        def write(folder):
             # one translation unit: the driver first (absent SUNDIALS headers stop the compiler
             # at once), then the generated functions; compiled and verified by compiled.py's cache
-            Path(tmp, "tpv_failures.h").write_text(c_defines())
-            unit = Path(tmp, "tpv_native.c")
-            unit.write_text(f"/* SUNDIALS {version} */\n" + inline_headers(
-                [DRIVER.read_text(), Path(tmp, "tpv_nat_fun.c").read_text()], Path(tmp)))
-            flags = [*CFLAGS, f"-DTPV_NZ={NX + NXC}", *inc, *lib, "-Wl,--no-as-needed", *LIBS]
-            try:
-                self.lib, self.source = load_library(ctypes.CDLL, unit, "tpv_native", flags,
-                                                          entry="tpv_native_simulate")
-            except BuildError as e:
-                raise NativeUnavailable(f"building the native CVODES driver failed ({e}); it needs the SUNDIALS "
-                                        "headers and libraries (Debian: apt-get install libsundials-dev, or "
-                                        "$SUNDIALS_DIR)") from None
+            fun = casadi_source(folder, "tpv_nat_fun", funs, header=True)
+            (folder / "tpv_failures.h").write_text(c_defines())
+            return f"/* SUNDIALS {version} */\n" + inline_headers([DRIVER.read_text(), fun], folder)
+        flags = [*CFLAGS, f"-DTPV_NZ={NX + NXC}", *inc, *lib, "-Wl,--no-as-needed", *LIBS]
+        try:
+            self.lib, self.source = build("tpv_native", write, flags, entry="tpv_native_simulate")
+        except BuildError as e:
+            raise NativeUnavailable(f"building the native CVODES driver failed ({e}); it needs the SUNDIALS "
+                                    "headers and libraries (Debian: apt-get install libsundials-dev, or "
+                                    "$SUNDIALS_DIR)") from None
         fn = self.lib.tpv_native_simulate
         D, I, L, P = ctypes.c_double, ctypes.c_int, ctypes.c_long, ctypes.POINTER
         fn.argtypes = [P(D), P(D), I, D, I, D, D, L, L, I, I, I, D, I, I, D, P(D), P(D), P(L), P(I), P(D), P(I)]

@@ -26,7 +26,6 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import os
-import tempfile
 import time
 from pathlib import Path
 
@@ -35,7 +34,7 @@ import numpy as np
 
 from .. import interrupt, progress
 from ..build.cargs import c_args, int_range
-from ..build.compiled import BuildError, compiler_available, inline_headers, load_library
+from ..build.compiled import BuildError, build, casadi_source, compiler_available, inline_headers
 from ..checks import finite
 from ..codegen import export as codegen
 from ..model.loop import loop_functions, signal_blocks
@@ -83,22 +82,16 @@ class SampledLibrary:
     def __init__(self, reference, disturbance):
         t0 = time.perf_counter()
         self.blocks, self.ns = signal_blocks()
-        with tempfile.TemporaryDirectory() as tmp:
-            tmp = Path(tmp)
-            codegen.write_sampled(tmp)
-            cg = ca.CodeGenerator("tpv_sd_fun.c", {"with_header": True})
-            for f in _functions(reference, disturbance):
-                cg.add(f)
-            cg.generate(str(tmp) + "/")
+
+        def write(folder):
             # one translation unit: the driver, the sampled controller (codegen.write_sampled:
             # the bytes of generated/tpv_sampled.c) and the run's plant/reference/signals
-            (tmp / "tpv_failures.h").write_text(c_defines())
-            unit = tmp / "tpv_sampled_sim.c"
-            unit.write_text(inline_headers([DRIVER.read_text(), (tmp / "tpv_sampled.c").read_text(),
-                                            (tmp / "tpv_sd_fun.c").read_text()], tmp))
-            flags = [*CFLAGS, f"-DTPV_NZ={NX + NXC}", f"-DTPV_NPAR={NPAR}", f"-DTPV_NREF={NREF}"]
-            self.lib, self.source = load_library(ctypes.CDLL, unit, "tpv_sampled_sim", flags,
-                                                       entry="tpv_sampled_simulate")
+            controller = codegen.write_sampled(folder).read_text()
+            fun = casadi_source(folder, "tpv_sd_fun", _functions(reference, disturbance), header=True)
+            (folder / "tpv_failures.h").write_text(c_defines())
+            return inline_headers([DRIVER.read_text(), controller, fun], folder)
+        flags = [*CFLAGS, f"-DTPV_NZ={NX + NXC}", f"-DTPV_NPAR={NPAR}", f"-DTPV_NREF={NREF}"]
+        self.lib, self.source = build("tpv_sampled_sim", write, flags, entry="tpv_sampled_simulate")
         fn = self.lib.tpv_sampled_simulate
         P = ctypes.POINTER
         fn.argtypes = [P(ctypes.c_double), P(ctypes.c_double), ctypes.c_long, ctypes.c_double, ctypes.c_int,
