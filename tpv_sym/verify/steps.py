@@ -3,9 +3,11 @@ the definitions of Sec. 3 and 3.1, the laws (15)-(17), (30)-(31), (37), (43)-(47
 against their printed formulas, (33), (34), (36)-(37), (51), (55)-(62), Assumptions 1 and 3,
 Remark 1 of Sec. 4 and Theorem 1's proof."""
 import casadi as ca
+import numpy as np
 
 from ..layout import PAR, X
-from .translational import FAMILY, mu1_note, mu1_value, s2_family, terms, v_dots
+from ..model.disturbances import section5
+from .translational import FAMILY, mu1_note, mu1_pointwise, mu1_value, s2_family, terms, v_dots
 
 __all__ = ["ZHAT", "translational", "attitude", "stability", "entries"]
 
@@ -116,7 +118,6 @@ def translational(ck):
                        "A sum of ln cosh(s1i) >= 0 (entry '13 (box)'), 1/2 ||s2||^2 and squares of kappa1, kappa2, "
                        "theta_bar_tilde, mu1_tilde over positive constants; zero only at the origin of (s1, s2) with "
                        "zero kappas and estimation errors.")
-    from .translational import mu1_pointwise
     yield ck.inequality("35 (mu1 on the domain)", f"the left side of (35) at each point <= mu1 = {mu['mu1']:.6g}, the "
                         "constant with every term at its sup on the sampler's domain (witness.mu1_constant)",
                         mu1_pointwise(c, t), mu["mu1"] + 0 * ns2,
@@ -179,8 +180,6 @@ def attitude(ck):
 
 def _mean_b_time(P, kappa1_0, lambda1, sigma1, t_max=2e4, dt=0.1):
     """The time at which lambda1 sigma1 int_0^t ||b(tau)|| dtau reaches kappa1(0), for Section 5's b (1a)."""
-    import numpy as np
-    from ..model.disturbances import section5
     ts = np.arange(0.0, t_max, dt)
     nb = np.linalg.norm(section5().evaluate(ts)[:, 0:3], axis=1)
     area = np.cumsum(nb) * dt

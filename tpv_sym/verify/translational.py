@@ -3,6 +3,7 @@ import casadi as ca
 
 from ..model import quaternion as quat
 from ..model.translational import Phi1
+from . import witness
 
 __all__ = ["ZHAT", "terms", "mu1_pointwise", "vt_dot", "v_dots", "entries"]
 
@@ -48,8 +49,7 @@ def mu1_pointwise(c, t):
 
 def mu1_value(c):
     """The constant mu1 of (35) on the sampler's domain (witness.mu1_constant)."""
-    from .witness import mu1_constant
-    return mu1_constant(c.params)
+    return witness.mu1_constant(c.params)
 
 
 def vt_dot(c, t, dV1, dV2, mu1):
@@ -220,8 +220,7 @@ FAMILY = ("the family s1 = 0, kappa1 = 0.01, q_tilde = 0, Omega = 0, F = 0, b = 
 
 
 def s2_family(c, radii):
-    from .witness import s2_family as fam
-    return fam(c, radii)
+    return witness.s2_family(c, radii)
 
 
 def mu1_note(mu):
