@@ -42,7 +42,7 @@ import casadi as ca
 from ..errors import BuildError
 from ..files import atomic_path, atomic_write, sha256_file
 
-__all__ = ["build", "casadi_source", "BuildError", "CFLAGS", "compiler", "warn", "cache_dir", "compiler_available", "cached_library",
+__all__ = ["build", "build_file", "casadi_source", "BuildError", "CFLAGS", "compiler", "warn", "cache_dir", "compiler_available", "cached_library",
            "load_library", "compiled_dae", "inline_headers"]
 
 CFLAGS = ["-O2", "-fPIC", "-shared"]
@@ -229,6 +229,16 @@ def build(stem: str, write, flags=None, loader=None, entry: str | None = None):
         text = write(folder)
         unit.write_text(text)
         return load_library(ctypes.CDLL if loader is None else loader, unit, stem, flags, entry)
+
+
+def build_file(stem: str, write, flags=None) -> Path:
+    """As build(), for an artefact shipped rather than loaded (an FMU's binary): the verified
+    cached library's path."""
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        unit = folder / f"{stem}.c"
+        unit.write_text(write(folder))
+        return cached_library(unit, stem, flags)[0]
 
 
 def casadi_source(folder: Path, name: str, functions, header: bool = False) -> str:

@@ -29,7 +29,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..build.compiled import cached_library, compiler, compiler_available, warn
+from ..build.compiled import build_file, compiler, compiler_available, warn
 from ..codegen import export as codegen
 from ..errors import BuildError, ParameterError
 from ..files import atomic_write, check_output_file
@@ -226,11 +226,7 @@ def _compile(src: dict, c_files: list[str], identifier: str) -> Path:
     """The shared library from the cache (tpv_sym.build), compiled if needed."""
     if not compiler_available():
         raise BuildError(f"no C compiler ({compiler()!r}) to build the FMU's binary; set CC")
-    with tempfile.TemporaryDirectory() as tmp:
-        unit = Path(tmp, f"{identifier}_fmu.c")
-        unit.write_text(_unity(src, c_files))
-        lib, _ = cached_library(unit, f"{identifier}_fmu", BUILD_FLAGS)
-    return lib
+    return build_file(f"{identifier}_fmu", lambda folder: _unity(src, c_files), BUILD_FLAGS)
 
 
 def _documentation(identifier: str, interface: str, c_files: list[str]) -> str:
