@@ -20,6 +20,8 @@ nothing else).
 from __future__ import annotations
 
 import math
+import os
+import sys
 
 import numpy as np
 
@@ -38,8 +40,6 @@ G = 9.81
 
 def _crazyflow():
     """Import crazyflow, which needs SCIPY_ARRAY_API=1 before SciPy is first imported (it checks)."""
-    import os
-    import sys
     if os.environ.get("SCIPY_ARRAY_API") != "1":
         if "scipy" in sys.modules:
             raise ParameterError("SCIPY_ARRAY_API", "crazyflow needs SCIPY_ARRAY_API=1 before SciPy is first "
