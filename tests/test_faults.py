@@ -136,7 +136,7 @@ def test_exit_codes_in_every_subcommands_help(capsys, sub):
 
 def test_readme_exit_code_table_is_the_help_text():
     from pathlib import Path
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[1] / "tpv_sym" / "cli" / "README.md").read_text()
     block = readme.split("## Reliability", 1)[1].split("```text\n", 1)[1].split("```", 1)[0]
     assert block.strip() in cli.EXIT_CODES_HELP
 

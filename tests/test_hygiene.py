@@ -54,3 +54,21 @@ def test_every_subpackage_is_in_the_wheel():
     found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "tpv_sym").rglob("__init__.py")
              if "__pycache__" not in p.parts}
     assert found - listed == set(), "subpackages missing from [tool.setuptools] packages"
+
+
+def test_citation_and_license_match_the_package():
+    """CITATION.cff cites this version of the package and the paper the README cites; LICENSE
+    is the MIT licence pyproject.toml declares."""
+    import re
+    try:
+        import tomllib
+    except ModuleNotFoundError:            # Python 3.10
+        import tomli as tomllib
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    cff = (ROOT / "CITATION.cff").read_text()
+    assert cff.startswith("cff-version: 1.2.0\n")
+    assert re.search(rf"^version: {re.escape(project['version'])}$", cff, re.M), "CITATION.cff version != pyproject's"
+    assert re.search(rf"^license: {project['license']}$", cff, re.M)
+    doi = re.search(r"doi:(10\.\S+?),? ", (ROOT / "README.md").read_text()).group(1)
+    assert f"doi: {doi}" in cff, "CITATION.cff does not cite the paper the README cites"
+    assert project["license"] == "MIT" and (ROOT / "LICENSE").read_text().startswith("MIT License")

@@ -1,4 +1,9 @@
-"""README.md cannot drift (#12): every code block in it is run as printed.
+"""The READMEs cannot drift: every code block of every README is run as printed.
+
+The READMEs are the top-level README.md, one per room of the package
+(tpv_sym/<room>/README.md), benchmarks/README.md, tests/README.md and any
+examples/<x>/README.md (``readmes()`` finds them).  Commands in all of them are
+written from the repository root.
 
 - ```python blocks are executed, each on its own, in a fresh interpreter;
 - ```c blocks are compiled with -std=c99 -Wall -Wextra -Wpedantic -Werror against
@@ -40,6 +45,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+# the folders whose READMEs are documentation (not the copies in a venv, an out/ folder, ...)
+README_DIRS = ("tpv_sym", "examples", "benchmarks", "tests", "generated")
 GENERATED = ROOT / "generated"
 RUN = {"python": "python", "c": "c", "sh": "sh", "bash": "sh", "shell": "sh"}
 LISTING = {"text", "toml", "json", "csv", "ini", "markdown"}
@@ -60,13 +67,21 @@ class Block:
     skip: str | None      # the reason, if marked
     output: bool = False  # a listing marked as the output of the run block before it
     file: str | None = None   # write the nearest c block above under this name first
+    doc: str = "README.md"    # the README it is in, relative to the repository root
 
     @property
     def id(self):
-        return f"README.md:{self.line}-{self.lang or 'nolang'}"
+        return f"{self.doc}:{self.line}-{self.lang or 'nolang'}"
 
 
-def parse(text: str) -> tuple[list[Block], list[int]]:
+def readmes() -> list[Path]:
+    """Every README of the repository: the top one first, then the rooms', benchmarks/ ..."""
+    found = [p for d in README_DIRS for p in sorted((ROOT / d).rglob("README.md"))
+             if "__pycache__" not in p.parts and not any(part.startswith(".") for part in p.relative_to(ROOT).parts)]
+    return [README, *found]
+
+
+def parse(text: str, doc: str = "README.md") -> tuple[list[Block], list[int]]:
     """The fenced blocks of a Markdown text, and the lines of markers that precede no block."""
     lines = text.splitlines()
     blocks, dangling, i = [], [], 0
@@ -88,7 +103,7 @@ def parse(text: str) -> tuple[list[Block], list[int]]:
             kind, value = (pending[1], pending[2]) if pending else (None, None)
             blocks.append(Block(i + 1, m.group("lang").lower(), "\n".join(lines[i + 1:j]) + "\n",
                                 value if kind == "skip" else None, kind == "output",
-                                value if kind == "file" else None))
+                                value if kind == "file" else None, doc))
             pending, i = None, j
         elif lines[i].strip() and pending:
             dangling.append(pending[0])         # a marker must sit right above its block
@@ -99,22 +114,59 @@ def parse(text: str) -> tuple[list[Block], list[int]]:
     return blocks, dangling
 
 
-BLOCKS, DANGLING = parse(README.read_text())
+DOCS = {str(p.relative_to(ROOT)): parse(p.read_text(), str(p.relative_to(ROOT))) for p in readmes()}
+BLOCKS = [b for blocks, _ in DOCS.values() for b in blocks]      # in file order, each README's together
+DANGLING = [f"{doc}:{line}" for doc, (_, lines) in DOCS.items() for line in lines]
+
+
+def readme_text() -> str:
+    """All READMEs as one text: a number quoted in the docs may live in any room's README."""
+    return "\n".join((ROOT / doc).read_text() for doc in DOCS)
+
+
+def _same_doc_before(block):
+    """The blocks above `block` in its own README."""
+    return [a for a in BLOCKS[:BLOCKS.index(block)] if a.doc == block.doc]
 
 
 def test_markers_and_languages():
-    assert DANGLING == [], f"skip markers not directly above a code block at README.md lines {DANGLING}"
+    assert DANGLING == [], f"skip markers not directly above a code block at {DANGLING}"
     bad = [b.id for b in BLOCKS if b.lang not in RUN and b.lang not in LISTING]
     assert bad == [], f"code blocks without a known language ({sorted(RUN) + sorted(LISTING)}): {bad}"
     empty = [b.id for b in BLOCKS if b.skip is not None and not b.skip]
     assert empty == [], f"skip markers without a reason: {empty}"
-    for k, b in enumerate(BLOCKS):
+    for b in BLOCKS:
+        before = _same_doc_before(b)
         if b.output:        # an output listing: a text block right after a run block
-            assert b.lang == "text" and k > 0 and BLOCKS[k - 1].lang in RUN, \
+            assert b.lang == "text" and before and before[-1].lang in RUN, \
                 f"{b.id}: an output marker belongs above a text listing that follows a run block"
         if b.file:
-            assert b.lang in RUN and any(a.lang == "c" for a in BLOCKS[:k]), \
+            assert b.lang in RUN and any(a.lang == "c" for a in before), \
                 f"{b.id}: a file marker belongs above a run block with a c block above it"
+
+
+ROOMS = ("model", "params", "build", "codegen", "sim", "flight", "verify", "studies", "integrations", "fmu", "cli")
+
+
+def test_every_room_has_a_readme():
+    """The detail lives beside its code: each room of the package, and benchmarks/, has a README,
+    and the top-level README links each of them."""
+    top = README.read_text()
+    for d in [f"tpv_sym/{room}" for room in ROOMS] + ["benchmarks"]:
+        assert (ROOT / d / "README.md").is_file(), f"{d}/README.md is missing"
+        assert f"]({d}/README.md)" in top, f"README.md does not link {d}/README.md"
+
+
+LINK = re.compile(r"\]\((?!https?:|mailto:|#)(?P<target>[^)\s#]+)(?:#[^)]*)?\)")
+
+
+def test_relative_links_resolve():
+    """Every relative link and image of every README points to a file or folder of the checkout
+    (a README moved into a room keeps its figures)."""
+    broken = [f"{doc}: {m.group('target')}" for doc in DOCS
+              for m in LINK.finditer((ROOT / doc).read_text())
+              if not ((ROOT / doc).parent / m.group("target")).exists()]
+    assert broken == [], f"links to nothing: {broken}"
 
 
 def _env():
@@ -162,7 +214,7 @@ def _run_c(block, tmp):
 
 def _run_sh(block, tmp):
     if block.file:
-        (tmp / block.file).write_text(next(a for a in reversed(BLOCKS[:BLOCKS.index(block)]) if a.lang == "c").code)
+        (tmp / block.file).write_text(next(a for a in reversed(_same_doc_before(block)) if a.lang == "c").code)
     ignore = shutil.ignore_patterns("*.o", "*.a", "*.so", "sil", "*.csv", "__pycache__")
     for d in ("generated", "examples", "benchmarks"):
         if (ROOT / d).is_dir():
@@ -181,7 +233,7 @@ def test_block(block, tmp_path):
     proc = RUNNERS[RUN[block.lang]](block, tmp_path)
     _check(proc, block)
     k = BLOCKS.index(block)
-    if k + 1 < len(BLOCKS) and BLOCKS[k + 1].output:
+    if k + 1 < len(BLOCKS) and BLOCKS[k + 1].output and BLOCKS[k + 1].doc == block.doc:
         missing = unmatched(BLOCKS[k + 1].code, proc.stdout)
         assert missing is None, (f"{BLOCKS[k + 1].id}, the printed output of {block.id}, is stale: its line "
                                  f"{missing!r} is not in the output (in that order):\n{proc.stdout[-3000:]}")
@@ -225,16 +277,46 @@ def test_output_matching():
 
 
 def test_instruction_counts_quoted_in_readme():
-    """The sizes of the controller that the README quotes are today's (they grew with each
+    """The sizes of the controller that the READMEs quote are today's (they grew with each
     extension: 467, 505 with the yaw reference, 509 with the yaw-axis gains)."""
     from tpv_sym.model.closed_loop import controller_function
     from tpv_sym.model.sampled import sampled_step_function
-    text = " ".join(README.read_text().split())
+    text = " ".join(readme_text().split())
     now = re.search(r"The controller is (\d+) CasADi instructions", text)
     sampled = re.search(r"`tpv_sampled_step`: (\d+) CasADi instructions, the controller's (\d+)", text)
     assert now and sampled, "the README no longer quotes the instruction counts this test checks"
     n_ctl, n_sampled = controller_function().n_instructions(), sampled_step_function().n_instructions()
     assert (int(now.group(1)), int(sampled.group(2)), int(sampled.group(1))) == (n_ctl, n_ctl, n_sampled)
+
+
+def test_verifier_counts_quoted_in_readmes():
+    """The counts of the committed verification report that the READMEs quote (the top one's
+    first run prints the first and last; verify/README.md lists them) are VERIFICATION.json's."""
+    from tpv_sym import verify
+    _, entries = verify.load_json(ROOT / "VERIFICATION.json")
+    summary = verify.table(entries).splitlines()[-3:]        # N entries: ..., by method: ..., coverage: ...
+    text = readme_text().splitlines()
+    for line in summary:
+        if line.startswith("by method:"):
+            assert line in (ROOT / "tpv_sym" / "verify" / "README.md").read_text(), \
+                f"tpv_sym/verify/README.md does not quote VERIFICATION.json's {line!r}"
+        else:
+            assert line in text, f"no README quotes the committed report's {line!r}"
+
+
+def test_tests_named_in_readmes_exist():
+    """Every `test_x.py::test_y` a README names (the reliability cases of tests/README.md, ...)
+    is a test of that file."""
+    missing, current = [], None
+    for m in re.finditer(r"`(?P<file>test_\w+\.py)?::(?P<name>\w+)[^`]*`|`(?P<only>test_\w+\.py)`", readme_text()):
+        if m.group("only"):
+            current = m.group("only")
+            continue
+        current = m.group("file") or current
+        path = ROOT / "tests" / current
+        if not path.is_file() or f"def {m.group('name')}" not in path.read_text():
+            missing.append(f"{current}::{m.group('name')}")
+    assert missing == [], f"tests named in the READMEs that do not exist: {missing}"
 
 
 def test_rotorpy_table_row_is_reproduced():
@@ -248,7 +330,7 @@ def test_rotorpy_table_row_is_reproduced():
     spec.loader.exec_module(flights)
     row, _ = flights.fly_one("crazyflie", "hover", "tpv_sym", 15.0, 200.0)
     fresh = flights.table_markdown([row], "").splitlines()[-1]
-    printed = [ln for ln in README.read_text().splitlines() if ln.startswith("| crazyflie | hover | tpv_sym |")]
+    printed = [ln for ln in readme_text().splitlines() if ln.startswith("| crazyflie | hover | tpv_sym |")]
     assert len(printed) == 1, "the README's RotorPy table has no (or several) Crazyflie hover tpv_sym rows"
 
     def cells(line):

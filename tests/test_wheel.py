@@ -1,7 +1,7 @@
-"""The non-editable install carries the whole package (issue #11 item 6): build the wheel
+"""The non-editable install carries the whole package: build the wheel
 from the tracked source tree, offline, and compare its tpv_sym/ files with the tree's.
-From that install, outside the checkout, the README's "pip install to a RotorPy flight"
-block runs and prints what the README shows (issue #10's "done when")."""
+From that install, outside the checkout, the RotorPy flight block of
+tpv_sym/integrations/README.md runs and prints what that README shows."""
 import os
 import shutil
 import subprocess
@@ -29,7 +29,7 @@ def wheel(tmp_path_factory):
     """The wheel built offline from the tracked files, and a folder it is installed into."""
     tmp_path = tmp_path_factory.mktemp("wheel")
     src = tmp_path / "src"
-    for name in tracked_package_files() + ["pyproject.toml", "README.md"]:
+    for name in tracked_package_files() + ["pyproject.toml", "README.md", "LICENSE"]:
         (src / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(ROOT / name, src / name)
     p = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
@@ -52,6 +52,9 @@ def test_wheel_contains_every_package_file(wheel, tmp_path):
     assert missing == [], f"files of tpv_sym/ missing from the wheel (register them in pyproject.toml): {missing}"
     assert extra == [], f"files in the wheel that are not in the source tree: {extra}"
     assert "tpv_sym/flight/_sampled_ext.c" in in_wheel          # the extension binding of Controller, built at first use
+    assert "tpv_sym/sim/README.md" in in_wheel                  # each room's documentation beside its code
+    with zipfile.ZipFile(whl) as z:
+        assert any(n.endswith(".dist-info/licenses/LICENSE") for n in z.namelist()), "the wheel lacks LICENSE"
     assert "tpv-sym = tpv_sym.cli:main" in entry_points
     # and the installed wheel (not the source tree) imports and runs
     code = ("import tpv_sym, tpv_sym.verify, tpv_sym.cli; print(tpv_sym.__file__); "
@@ -66,8 +69,8 @@ def test_wheel_contains_every_package_file(wheel, tmp_path):
 
 
 def test_readme_rotorpy_flight_from_the_wheel(wheel, tmp_path):
-    """The README's few lines from an install to a RotorPy flight, run as printed from the
-    installed wheel in a folder outside the checkout, print the README's listing."""
+    """The few lines from an install to a RotorPy flight (tpv_sym/integrations/README.md), run as
+    printed from the installed wheel in a folder outside the checkout, print that README's listing."""
     pytest.importorskip("rotorpy", reason="the rotorpy extra is not installed (CI installs it)")
     from test_readme import BLOCKS, unmatched
     k, block = next((k, b) for k, b in enumerate(BLOCKS)
