@@ -111,7 +111,7 @@ def test_method_option_is_checked(checker):
         Checker(checker.ctx, checker.sampler, method="proof")
 
 
-FAST_PROOFS = ("9 (box)", "20 (box)", "40 (box)", "65 (box)", "6-8 p1 (box +)", "Rem 1 + p2", "A2 (b)")
+FAST_PROOFS = ("9 (box)", "20 (box)", "40 (box)", "65 (box)", "6-8 p1 (box +)", "59 (box)", "Rem 1 + p2", "A2 (b)")
 
 
 class _FastChecker(Checker):
@@ -126,6 +126,8 @@ def test_interval_entries_prove_and_refute():
     for eq in FAST_PROOFS[:-2] + ("A2 (b)",):
         assert got[eq].method == "interval-proof" and got[eq].status == "holds", (eq, got[eq].note)
         assert got[eq].certificate["status"] == "proved" and got[eq].certificate["worst_bound"] <= got[eq].certificate["tol"]
+    # (59) on s1 = (s, s, s), s up to 20: ||tanh s1|| = sqrt(3) tanh(s) over the whole range up to sqrt(3)
+    assert got["59 (box)"].certificate["box"]["s"] == [1e-3, 20.0] and "up to sqrt(3)" in got["59 (box)"].note
     rem = got["Rem 1 + p2"]
     assert rem.status == "inconsistent" and rem.certificate["status"] == "counterexample"
     pt = rem.witness["point"]
