@@ -8,7 +8,7 @@ In one run, interleaved, over the same ring of 1024 random inputs (Section 5 par
   raw ctypes      the same function called from Python through ctypes with ready-made
                   arguments (the fallback binding's call): C + the foreign call
   step(extension) Controller(backend="c").step(t, x, ref) on NumPy arrays with the default
-                  binding, the CPython extension (tpv_sym/_sampled_ext.c)
+                  binding, the CPython extension (tpv_sym/flight/_sampled_ext.c)
   step(ctypes)    the same with binding="ctypes" (the fallback when the extension cannot be built)
   step(casadi)    Controller(backend="casadi").step (for scale; 1/100 of the calls)
 and, to show what bounds it: the benchmark loop alone (the same loop with no call: t and
@@ -95,7 +95,7 @@ STUB = """static int stub_step(const double *x, double *xc, const double *ref, c
 
 
 def stub_stepper(tmp, ctl):
-    """A Stepper of tpv_sym/_sampled_ext.c whose C call is a stub, on copies of ctl's arrays."""
+    """A Stepper of tpv_sym/flight/_sampled_ext.c whose C call is a stub, on copies of ctl's arrays."""
     import sysconfig
     src = (ROOT / "tpv_sym" / "flight" / "_sampled_ext.c").read_text()
     src = src.replace(controller._EXT_MARK, (GEN / "tpv_sampled.c").read_text() + STUB)

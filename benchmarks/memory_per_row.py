@@ -1,5 +1,5 @@
 """Memory and CSV size per output row of `simulate` (the basis of simulate.MAX_ROWS and
-BYTES_PER_ROW, README "Reliability").  Integrates 1 s of Section 5 at dt = 1/n (n rows)
+BYTES_PER_ROW, tpv_sym/cli/README.md, "Reliability").  Integrates 1 s of Section 5 at dt = 1/n (n rows)
 in a fresh process per n and reports the growth of the peak RSS per row.  Then the same
 for a row of `montecarlo` (batch.MAX_RUNS): 10^4 rows held in memory (tracemalloc) and
 written to runs.csv.

@@ -1,4 +1,4 @@
-"""What the smoothing nu_eps of the sign term (45) costs and changes (issue #2, item 5).
+"""What the smoothing nu_eps of the sign term (45) costs and changes.
 
     python benchmarks/nu_eps.py [--t-final 100] [--seed 9] [--reps 3]
 

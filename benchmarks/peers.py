@@ -1,4 +1,4 @@
-"""tpv_sym against the strongest peers, on the same problem, in one interleaved run (#13).
+"""tpv_sym against the strongest peers, on the same problem, in one interleaved run.
 
     pip install -e ".[peers]"
     python benchmarks/peers.py [--reps 5] [--t-final 100] [--seed 9] [--implicit-timeout 120]

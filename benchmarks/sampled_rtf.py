@@ -1,4 +1,4 @@
-"""Real-time factor of the sampled-data mode, simulate(..., sample_rate=f) (#13, item 3).
+"""Real-time factor of the sampled-data mode, simulate(..., sample_rate=f).
 
     python benchmarks/sampled_rtf.py [--reps 7] [--rates 1000 4000] [--t-final 100]
 

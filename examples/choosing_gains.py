@@ -1,4 +1,4 @@
-"""The README table "Choosing gains" from held-out montecarlo folders (issue #9).
+"""The table "Choosing gains" of tpv_sym/studies/README.md from held-out montecarlo folders.
 
     python examples/choosing_gains.py NAME=FOLDER[,FOLDER...] ... [--figure PATH]
 

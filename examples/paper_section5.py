@@ -3,8 +3,8 @@ the paper's statements.
 
     python examples/paper_section5.py [OUT_DIR]      (default: out/paper_section5)
 
-Writes Figs. 2-8 as PNG into OUT_DIR and prints a comparison table.  The README's
-figures are regenerated with ``python examples/paper_section5.py examples/figures``.
+Writes Figs. 2-8 as PNG into OUT_DIR and prints a comparison table.  The figures of
+tpv_sym/sim/README.md are regenerated with ``python examples/paper_section5.py examples/figures``.
 """
 import sys
 from pathlib import Path

@@ -4,7 +4,7 @@
 
 One line per seed: status, reason code, time of failure or of convergence. The
 Monte Carlo study of the batch issue measures the same thing at scale; this script
-is what the README's statements about the default seed rest on.
+is what tpv_sym/sim/README.md's statements about the default seed rest on.
 """
 import sys
 from collections import Counter

@@ -1,4 +1,4 @@
-"""The yaw extension against the paper's law on the same draws (README, "Yaw reference").
+"""The yaw extension against the paper's law on the same draws (tpv_sym/model/README.md, "Yaw reference").
 
     python examples/yaw_reference.py --seeds 0-19 --rate 0.2
 

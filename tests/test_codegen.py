@@ -175,7 +175,7 @@ def test_equilibrium_on_the_helix_is_finite(lib):
 
 def test_minus_q_same_thrust_other_torque(lib):
     """-q is the same attitude: thrust and theta_bar_hat' agree (R(-Q) = R(Q)), the torque does
-    not, because the law uses q_tilde as it is (README); at the equilibrium -q is also at rest."""
+    not, because the law uses q_tilde as it is (tpv_sym/model/README.md, "Conventions"); at the equilibrium -q is also at rest."""
     P = Params(nu_eps=0.0)
     rng = np.random.default_rng(5)
     x, xc, ref = random_inputs(rng, 50)

@@ -66,7 +66,7 @@ def test_prioritized_allocation_keeps_thrust_then_tilt_then_yaw():
 def test_fast_yaw_start_flies_with_prioritized_allocation_only():
     """The Hummingbird on RotorPy's fast-yaw circle (3.1 rad/s demanded at t = 0): with RotorPy's
     cmd_ctbm allocation the clipped yaw demand tips the thrust and F reaches its box within 0.2 s
-    (README, "Flying it"); with the prioritized allocation the law stays healthy."""
+    (tpv_sym/flight/README.md, "Allocation"); with the prioritized allocation the law stays healthy."""
     import sys
     from pathlib import Path
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))

@@ -1,7 +1,7 @@
 """Software in the loop: the generated controller at 1 kHz (ZOH, exact law nu_eps = 0) on the
 generated plant (RK4) tracks the Section 5 path like the CVODES run.
 
-Tolerances, from measurements (README, "Software in the loop"): sampling at Ts = 1 ms with a
+Tolerances, from measurements (tpv_sym/codegen/README.md, "Software in the loop"): sampling at Ts = 1 ms with a
 zero-order hold and an Euler update of xc is a first-order perturbation (with nu_eps matched,
 the SIL-CVODES distance shrinks 4x from 1 kHz to 4 kHz: 2.4 mm -> 0.6 mm); the exact sign
 term against CVODES's nu_eps = 1e-3 adds ~3 mm while the torque chatters (15-25 s).

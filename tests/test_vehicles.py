@@ -101,7 +101,7 @@ def test_lambda_theta_is_the_integral_action_rule(v):
     step = p.lambda_theta * math.sqrt(3) * T_worst / v["sample_rate"]
     assert step <= th_min / 2 * (1 + 1e-12)
     assert K_I / K_P == pytest.approx(p.k1 / 5) or step == pytest.approx(th_min / 2)
-    assert p.lambda_theta > p.proj_B / (m * g)           # faster than the first rule (README)
+    assert p.lambda_theta > p.proj_B / (m * g)           # faster than the first rule (tpv_sym/params/README.md)
 
 
 @pytest.mark.parametrize("E", [600.0, 3600.0])

@@ -185,7 +185,7 @@ def test_frames_yaw_maps_to_psi_d(world):
 
 def test_heading_versus_zyx_yaw():
     """heading (the twist about the thrust axis) and the ZYX-Euler yaw agree at zero tilt and
-    differ by O(tilt^2): at most 0.0020 rad at 5 deg and 0.075 rad at 30 deg of tilt (README)."""
+    differ by O(tilt^2): at most 0.0020 rad at 5 deg and 0.075 rad at 30 deg of tilt (tpv_sym/model/README.md)."""
     from scipy.spatial.transform import Rotation
     F, psi = ca.SX.sym("F", 3), ca.SX.sym("psi")
     f = ca.Function("Qd", [F, psi], [desired_attitude_yaw(F, G, psi)]).map(2000)

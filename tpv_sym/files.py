@@ -1,5 +1,5 @@
 """Files: the one atomic-write helper, output-location checks, and the run files
-trajectory.csv / params.json (issue #2 item 7, issue #11).
+trajectory.csv / params.json.
 
 Every file tpv_sym writes (trajectory, params, summary, runs.csv, figures,
 reports, generated C, the compile cache) goes through ``atomic_write`` /

@@ -1,4 +1,4 @@
-"""Signals of the command line (issue #11): SIGINT, SIGTERM and SIGHUP end a command cleanly.
+"""Signals of the command line : SIGINT, SIGTERM and SIGHUP end a command cleanly.
 
 ``install()`` (called by cli.main) makes the first SIGINT raise KeyboardInterrupt
 and the first SIGTERM or SIGHUP (a closed terminal, an ssh connection that drops)

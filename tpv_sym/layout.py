@@ -89,7 +89,7 @@ CONTROLLER_PARAMS = (
 PAR = Layout("par", tuple((name, 1) for name in CONTROLLER_PARAMS))
 NPAR = PAR.size
 
-# Column names of trajectory.csv, in order (issue #2, item 7).
+# Column names of trajectory.csv, in order.
 CSV_COLUMNS = (
     ["t", "px", "py", "pz", "vx", "vy", "vz", "qx", "qy", "qz", "qw", "wx", "wy", "wz",
      "ux", "uy", "uz", "kappa1", "kappa2", "mu1_hat", "thetabar_hat",

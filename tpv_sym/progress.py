@@ -1,4 +1,4 @@
-"""Progress of long commands (issue #12): one entry point, ``bar()``.
+"""Progress of long commands : one entry point, ``bar()``.
 
 ``bar(total, desc, unit="run", quiet=False)`` returns a context manager with
 ``.update(n)``, ``.set_postfix_str(s)`` and ``.close()``, writing to stderr:

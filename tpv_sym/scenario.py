@@ -12,7 +12,7 @@ from .layout import NX, X
 __all__ = ["DEFAULT_SEED", "OMEGA0", "P0_BOX", "V0_BOX", "QUAT_TOL", "initial_state",
            "random_unit_quaternion", "check_state"]
 
-DEFAULT_SEED = 9          # the first seed from 0 that converges; see README, "The default seed"
+DEFAULT_SEED = 9          # the first seed from 0 that converges; see tpv_sym/sim/README.md
 OMEGA0 = (0.1, 0.2, 0.03)  # rad/s, Section 5
 P0_BOX, V0_BOX = 10.0, 2.0  # p(0) in [-10, 10]^3 m, v(0) in [-2, 2]^3 m/s, Section 5
 QUAT_TOL = 1e-6

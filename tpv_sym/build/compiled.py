@@ -13,7 +13,7 @@ laws) or of the build gives a new key: a stale library is never loaded.  The
 library is written to a temporary name and renamed into place, so concurrent
 processes (batch workers) never see a half-written file.
 
-Trust (issue #11): beside each library ``<name>.so.sha256`` records the SHA-256 of
+Trust: beside each library ``<name>.so.sha256`` records the SHA-256 of
 the binary at build time; it is checked before every load, so a truncated or
 corrupted file is never mapped (which could end the process with SIGBUS/SIGSEGV).
 A mismatch, a missing checksum or a failed load rebuilds the library, with one

@@ -14,7 +14,7 @@ __all__ = ["EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_INTERNAL", "EXIT_SI
            "PARAMS_HELP", "VARIANT_HELP", "Parser", "refuse_with", "load_overrides", "params_of", "add_preset",
            "add_figure_options", "figure_options"]
 
-# Exit codes, shown by ``tpv-sym --help`` and in README "Reliability".
+# Exit codes, shown by ``tpv-sym --help`` and in tpv_sym/cli/README.md ("Reliability").
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 70
 EXIT_SIGPIPE = 141                       # 128 + SIGPIPE: the reader of stdout went away
 EXIT_CODES_HELP = """exit codes:
@@ -73,7 +73,7 @@ def params_of(args) -> Params:
 
 def add_preset(p, default="section5", help=None):
     p.add_argument("--preset", default=default,
-                   help=help or "named parameter set (tpv_sym/presets/*.toml; default section5 = the paper's values)")
+                   help=help or "named parameter set (tpv_sym/params/presets/*.toml; default section5 = the paper's values)")
 
 
 def add_figure_options(p, what: str) -> None:

@@ -27,7 +27,7 @@ def add_parser(sub):
                    help="closed-loop: x(0) start values from the Section 5 draw of this seed (default 9, as "
                         "tpv-sym simulate)")
     f.add_argument("--preset", default="section5",
-                   help="named parameter set (tpv_sym/presets/*.toml; default section5 = the paper's values)")
+                   help="named parameter set (tpv_sym/params/presets/*.toml; default section5 = the paper's values)")
     f.set_defaults(func=run)
     return f
 

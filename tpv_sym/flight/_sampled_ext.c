@@ -1,7 +1,7 @@
 /* tpv_sym._sampled_ext: CPython binding of tpv_sampled_step for Controller(backend="c").
  *
  * Why an extension: through ctypes the foreign call alone costs about 1 us, more than
- * the whole overhead budget of issue #10 (< 1 us per Controller.step beyond the C).  Here
+ * the whole overhead budget (< 1 us per Controller.step beyond the C).  Here
  * one C method does what Controller.step does: copy x and ref into the Controller's
  * arrays, call tpv_sampled_step, keep the health bookkeeping (code, steps, t, first
  * fault) and return (thrust, a fresh float64 array of the torque).
@@ -9,7 +9,7 @@
  * Built at first use by tpv_sym/flight/controller.py (_extension): the #include of
  * tpv_sampled.c below is replaced by the generated source (codegen.write_sampled, the
  * bytes of generated/tpv_sampled.c), and the result is compiled into the checksummed
- * cache of tpv_sym/compiled.py against this interpreter's and NumPy's headers, with
+ * cache of tpv_sym/build/compiled.py against this interpreter's and NumPy's headers, with
  * -fvisibility=hidden (only PyInit__sampled_ext exported: the generated helpers are inlined).
  *
  * Inputs: a 1-D C-contiguous float64 buffer of the right length is copied directly,

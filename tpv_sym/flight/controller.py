@@ -36,7 +36,7 @@ directory of tpv_sym.build.compiled (needs gcc).  Both give the same outputs to 
 (tested to 1e-12).
 
 Bindings of backend "c" (``ctl.binding``): ``"extension"``, a CPython extension
-(tpv_sym/_sampled_ext.c compiled with generated/tpv_sampled.c at first use, against
+(tpv_sym/flight/_sampled_ext.c compiled with generated/tpv_sampled.c at first use, against
 this interpreter's and NumPy's headers): ``ctl.step`` is then one C method that copies
 x and ref, calls the C and keeps the health bookkeeping, because through ctypes the
 foreign call alone costs about 1 us (benchmarks/controller_step.py).  ``"ctypes"``,

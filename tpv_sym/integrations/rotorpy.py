@@ -34,7 +34,7 @@ Allocation (``allocation=``; not part of the paper, which ends at thrust and tor
 * ``"rotorpy"``: RotorPy's own ``cmd_ctbm`` allocation, which solves for all four
   rotor forces and clips each rotor speed, so a large yaw moment also changes the
   thrust and the tilt moments (the Hummingbird flew away on the fast-yaw path this
-  way: README, "Flying it").
+  way: tpv_sym/flight/README.md, "Allocation").
 """
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ the whole command, this allocation keeps, in this order,
 as flight stacks do (PX4's mixer gives up yaw first).  A rotor-by-rotor clip of
 the unconstrained solution (RotorPy's ``cmd_ctbm``) instead changes the thrust
 and the tilt moments whenever a rotor saturates; on RotorPy's Hummingbird with a
-fast yaw reference that flew the vehicle away (README, "Flying it").
+fast yaw reference that flew the vehicle away (tpv_sym/flight/README.md, "Allocation").
 
     prioritized(TM_to_f[n x 4], thrust, moment[3], f_min, f_max) -> forces[n], reduced
 

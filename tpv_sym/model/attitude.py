@@ -22,14 +22,14 @@ Variant, not the paper's law (``shortest_rotation = 1``; default 0): Q_tilde is
 taken in the hemisphere eta_tilde >= 0 (Q_tilde -> -Q_tilde when eta_tilde < 0),
 so the law turns by the shorter rotation and Q, -Q give the same torque.  It is
 discontinuous at eta_tilde = 0 (flight code would add hysteresis there).  It
-widens the region of attraction (README, "Batch studies").
+widens the region of attraction (tpv_sym/studies/README.md).
 
 Extension, not the paper's law (``c1_yaw_ratio``, ``c2_yaw_ratio``; default 1, 1):
 per-axis gains on the body z (yaw) axis, C1 = c1 diag(1, 1, c1_yaw_ratio) in (43)
 and C2 = c2 diag(1, 1, c2_yaw_ratio) in (44).  Why: with scalar gains the
 linearised error dynamics of each body axis, 2 J_i e'' + 2 c2 e' + (c1 c2 + kq) e = 0,
 have a bandwidth that falls with J_i, and a multirotor's yaw inertia J3 is about
-twice J1, J2, so the yaw axis lags a fast heading reference (README, "Flying it").
+twice J1, J2, so the yaw axis lags a fast heading reference (tpv_sym/params/README.md, yaw-axis gains).
 Theorem 1's attitude argument survives with diagonal positive C1, C2 (kq stays a
 scalar, tied to 2 kq (1 - eta_tilde) in (50)): V_R' <= -c2 min(1, r2) ||Omega||^2
 - c1 kq min(1, r1) ||q_tilde||^2 when (48)-(49) hold with c1 replaced by

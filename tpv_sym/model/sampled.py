@@ -21,7 +21,7 @@ Health (layout.HEALTH_CODES; the first that applies is reported):
   3 theta_hat_zero  theta0 + theta_bar_hat <= 0 before or after: T (63) is singular
   4 F_saturation    some |F_i| >= Um (1 - SAT_TOL) with F_i w_i > 0: F is at its
                     box (9) and w pushes it outward, so u of (10) escapes to
-                    infinity (the failure mode of the paper's law, README)
+                    infinity (the failure mode of the paper's law, tpv_sym/sim/README.md)
   5 non_finite      a NaN or inf in x, xc, ref, Ts, or in the law's outputs
 When the step is unhealthy it returns the *hold command* instead of the law's:
 thrust = g / theta0 (the hover thrust of the nominal mass m = 1/theta0) and

@@ -12,7 +12,7 @@ sup||v_d'|| = 2/pi^2 = 0.203 m/s^2, so um1 must lie in (0.27, 9.297].  The
 default um1 = 1 sits well inside: about four times the disturbance bound, so
 Phi1 (16) can cancel b(t) with margin once kappa1 has decayed, while the
 steady-state demand ||f_d|| <= um1 + ||v_d'|| stays far below the saturation
-Um = 9.5 of F (9), leaving F room to correct transients.  See README for the
+Um = 9.5 of F (9), leaving F room to correct transients.  See tpv_sym/params/README.md for the
 measured effect of other values.
 """
 from __future__ import annotations
@@ -99,7 +99,7 @@ class Params:
     derivation: dict | None = dataclasses.field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
-        # Python API strictness (issue #11): J / u0 as a list, tuple or NumPy array, and NumPy
+        # Python API strictness: J / u0 as a list, tuple or NumPy array, and NumPy
         # scalars (np.float32, np.int64, ...) are accepted and stored as tuples / floats;
         # anything else is left for validate() to name.
         for f in _fields(self):
@@ -150,7 +150,7 @@ class Params:
 
     @classmethod
     def presets(cls) -> list[str]:
-        """Names of the shipped presets (tpv_sym/presets/*.toml); 'section5' is the paper's values."""
+        """Names of the shipped presets (tpv_sym/params/presets/*.toml); 'section5' is the paper's values."""
         return sorted(p.name[:-5] for p in resources.files("tpv_sym.params.presets").iterdir() if p.name.endswith(".toml"))
 
     @classmethod

@@ -67,8 +67,7 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   lambda_mu1 = 0.05 so mu1_hat grows slowly.  The Euler update of xc is
   stable when (k3 + um2/(kappa2 sigma2)) Ts < 1/2, which is checked.
   These ratios (K3_RATIO, K1_RATIO, K2_RATIO, PHI1_RATIO, PHI2_RATIO, V_ERR,
-  MOTOR_LAG_FACTOR) were chosen once on RotorPy's two vehicles (README,
-  "Flying it"): with omega_att <= 2/tau_m the Crazyflie flew away
+  MOTOR_LAG_FACTOR) were chosen once on RotorPy's two vehicles (tpv_sym/integrations/README.md): with omega_att <= 2/tau_m the Crazyflie flew away
   (F_saturation), and without the cap on k1 the Hummingbird did (k1 = 15);
   with the cap at Um/(1 m/s) the Hummingbird's circle start (at rest while
   v_d(0) = 0.94 m/s) reached |F_i| = 0.95 Um, with Um/(1.5 m/s) 0.66 Um.

@@ -1,4 +1,4 @@
-"""Native CVODES path: the whole horizon in one compiled call (issue #13).
+"""Native CVODES path: the whole horizon in one compiled call.
 
 CasADi's integrator interface costs about 8 us per CVODES step on the Section 5
 closed loop, against about 1 us for the compiled right-hand side itself.  This

@@ -1,4 +1,4 @@
-/* Native CVODES driver of the tpv_sym closed loop (tpv_sym/native.py).
+/* Native CVODES driver of the tpv_sym closed loop (tpv_sym/sim/native.py).
  *
  * One call integrates the whole horizon: SUNDIALS CVODES (BDF, Newton, dense LU)
  * on the generated closed-loop right-hand side tpv_nat_rhs and its state Jacobian

@@ -1,4 +1,4 @@
-"""Exact replay of an earlier run from its params.json (issue #12, item 1).
+"""Exact replay of an earlier run from its params.json.
 
 ``replay(path)`` reads ``path`` (a run folder holding params.json, or the file itself),
 and calls ``simulate`` with everything the file records: the parameters, x(0) (by its

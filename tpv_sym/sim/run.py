@@ -42,7 +42,7 @@ __all__ = ["DEFAULT_SEED", "initial_state", "check_state", "random_unit_quaterni
            "convergence_time", "simulate"]
 
 CONVERGENCE_RADIUS = 0.05  # m: "converged" means ||p_tilde|| stays below 5 cm
-# Limits checked before any computation (issue #11, README "Reliability").  Measured
+# Limits checked before any computation (tpv_sym/cli/README.md, "Reliability").  Measured
 # (tpv-sym 2026-12, x86-64): a run holds ~3.5 KB of memory per output row at its peak
 # and trajectory.csv takes ~930 bytes per row.
 MAX_ROWS = 2_000_000         # output rows t_final/dt + 1: ~7 GB of memory, ~1.9 GB of CSV

@@ -1,4 +1,4 @@
-"""Sampled-data simulation: ``simulate(..., sample_rate=f)`` (issue #13, item 3).
+"""Sampled-data simulation: ``simulate(..., sample_rate=f)``.
 
 The controller runs at f Hz with a zero-order hold, exactly as flight code runs it: at
 each sample t_k = k/f, ``tpv_sampled_step`` (generated/tpv_sampled.c, the one

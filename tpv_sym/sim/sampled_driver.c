@@ -1,4 +1,4 @@
-/* Sampled-data simulation of the tpv_sym closed loop (tpv_sym/sampled_sim.py).
+/* Sampled-data simulation of the tpv_sym closed loop (tpv_sym/sim/sampled.py).
  *
  * The controller is tpv_sampled_step of generated/tpv_sampled.c (the one implementation
  * of "the controller at f Hz with a zero-order hold", tpv_sym/model/sampled.py; compiled here

@@ -8,7 +8,7 @@ row).  Runs go through any ``concurrent.futures.Executor``: local processes by
 default, or Dask distributed (``pip install tpv_sym[dask]``).  runs.csv is rewritten
 atomically as runs finish; SIGINT/SIGTERM stop cleanly and keep them, with a
 summary that says interrupted; local workers never outlive the parent (see
-``run_study`` and README "Reliability").
+``run_study`` and tpv_sym/cli/README.md, "Reliability").
 """
 from __future__ import annotations
 
@@ -388,7 +388,7 @@ def summarize(rows, study: Study, wall: float, interrupted: bool = False) -> dic
 
 def _cost_by_status(rows) -> dict:
     """Wall time per run by outcome (converged, not_converged, failed, ...): runs, total,
-    mean and median seconds (issue #13: what a batch spends on each kind of run)."""
+    mean and median seconds (what a batch spends on each kind of run)."""
     out = {}
     for status in sorted({r["status"] for r in rows}):
         w = sorted(float(r["wall_s"]) for r in rows if r["status"] == status)

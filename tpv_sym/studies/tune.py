@@ -1,4 +1,4 @@
-"""Gain search for the region of attraction (``tpv-sym tune``, issue #9).
+"""Gain search for the region of attraction (``tpv-sym tune``).
 
 A multi-objective Optuna study over the controller's gains (k1, k2, k3, c1, c2, kq,
 um1, sigma1, sigma2, epsilon by default; any numeric parameter can be added with a
@@ -593,7 +593,7 @@ def write_preset(path, cfg: TuneConfig, P: Params, val: dict, paper: dict, comma
                 f"q95 {v['t_conv_q95']:.2f} s, peak T {v['peak_T_converged']:.3g} N, peak ||Gamma|| "
                 f"{v['peak_Gamma_converged']:.3g} N m, failures {v['failures'] or 'none'}, "
                 f"seeds [{v['seeds'][0]}, {v['seeds'][1]})")
-    head = [f"# Preset '{cfg.preset_name}': found by `tpv-sym tune` (tpv_sym/tune.py), not the paper's values.",
+    head = [f"# Preset '{cfg.preset_name}': found by `tpv-sym tune` (tpv_sym/studies/tune.py), not the paper's values.",
             f"# Command: {command or '(Python API)'}",
             f"# Search: {cfg.n_trials} trials, {cfg.draws} draws per trial (seeds [{cfg.search_seed}, "
             f"{cfg.search_seed + cfg.draws})), horizon {cfg.horizon:g} s, TPE sampler seed {cfg.sampler_seed}, "
@@ -604,7 +604,7 @@ def write_preset(path, cfg: TuneConfig, P: Params, val: dict, paper: dict, comma
             f"# The paper's gains ({cfg.base}) on the same draws:",
             line("Section 5 distribution", paper.get("section5")),
             line("wide distribution", paper.get("wide")),
-            "# shortest_rotation = 1 is tpv_sym's variant of the attitude law (README, 'Batch studies'), "
+            "# shortest_rotation = 1 is tpv_sym's variant of the attitude law (tpv_sym/model/README.md), "
             "not the paper's (44)." if P.shortest_rotation else "# The paper's law exactly (shortest_rotation = 0); "
             "only gains differ.",
             "# Keys not listed keep their Section 5 values."]
@@ -639,7 +639,7 @@ def command_line(argv) -> str:
 
 
 def markdown_table(summary: dict, names: dict | None = None) -> str:
-    """The README table ("Choosing gains") from summary.json's held-out validation."""
+    """The table of tpv_sym/studies/README.md ("Choosing gains") from summary.json's held-out validation."""
     names = names or {}
     head = ("| preset | distribution | converged (95 % CI) | t_conv median | t_conv q95 | peak T | peak ‖Γ‖ "
             "| failures by reason |\n|---|---|---|---|---|---|---|---|")
