@@ -32,7 +32,7 @@ def test_float_build_is_fresh_and_double_default_untouched(tmp_path):
     generate(tmp_path / "f", real="float")
     for name in sorted(p.name for p in (tmp_path / "f").iterdir()):
         assert (GEN_FLOAT / name).read_text() == (tmp_path / "f" / name).read_text(), \
-            f"generated/float/{name} is stale; run: tpv-sym codegen --real float --out generated/float"
+            f"generated/float/{name} is stale; run: tpv-sym codegen --out generated"
     generate(tmp_path / "d", real="double")
     for name in SOURCES + HEADERS:
         assert (tmp_path / "d" / name).read_bytes() == (GEN / name).read_bytes()

@@ -1,6 +1,8 @@
 """``tpv-sym codegen``: write the C99 controller, plant, reference and parameters."""
 from __future__ import annotations
 
+from pathlib import Path
+
 from ..codegen.export import generate
 from .common import add_preset
 
@@ -10,9 +12,10 @@ __all__ = ["add_parser", "run"]
 def add_parser(sub):
     c = sub.add_parser("codegen", help="write the C99 controller, plant, reference and parameters")
     c.add_argument("--out", default="generated", help="output directory (default ./generated)")
-    c.add_argument("--real", choices=("double", "float"), default="double",
-                   help="C floating type: double (default) or float, the single-precision build for an "
-                        "FPU without double support such as Cortex-M4F (tpv_sym/codegen/README.md)")
+    c.add_argument("--real", choices=("both", "double", "float"), default="both",
+                   help="C floating type: double, float (the single-precision build for an FPU without "
+                        "double support such as Cortex-M4F, tpv_sym/codegen/README.md), or both (default): "
+                        "double into OUT and float into OUT/float, the layout of the committed generated/")
     c.add_argument("--params", default=None, metavar="FILE",
                    help="TOML or JSON file of parameter overrides (of --preset) for tpv_params.h, e.g. a tuned "
                         "set or the params.json of a run")
@@ -22,7 +25,11 @@ def add_parser(sub):
 
 
 def run(args) -> int:
-    paths = generate(args.out, preset=args.preset, real=args.real, params=args.params)
+    if args.real == "both":     # one command regenerates the committed generated/ (double, then float/)
+        paths = generate(args.out, preset=args.preset, real="double", params=args.params)
+        paths += generate(Path(args.out) / "float", preset=args.preset, real="float", params=args.params)
+    else:
+        paths = generate(args.out, preset=args.preset, real=args.real, params=args.params)
     for p in paths:
         print(f"wrote {p}")
     return 0
