@@ -113,7 +113,7 @@ def test_failing_compiler_falls_back_to_sx(cache, monkeypatch, capfd, cc):
 
 
 def test_simulate_without_compiler_on_path_runs_on_sx(tmp_path):
-    """PATH without gcc: the closed loop runs on the SX VM, exit 0, no warning needed."""
+    """PATH without gcc: the closed loop runs on the SX VM, exit 0 (one warning line on stderr)."""
     env = {**os.environ, "PATH": str(tmp_path), "TPV_SYM_CACHE": str(tmp_path / "c")}
     env.pop("CC", None)
     p = subprocess.run([sys.executable, "-m", "tpv_sym", "simulate", "--t-final", "0.2", "--out",

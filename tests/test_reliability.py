@@ -262,3 +262,247 @@ def test_sighup_during_the_run_is_handled_as_sigterm(tmp_path):
     assert p.returncode == 129, p.stderr[-800:]
     doc = json.loads((tmp_path / "params.json").read_text())
     assert doc["status"] == "interrupted" and "SIGHUP" in doc["reason"]
+
+
+# ---- 7. Controller ------------------------------------------------------------------------
+
+def _bindings():
+    from tpv_sym.build.compiled import compiler_available
+    out = [("casadi", None)]
+    if compiler_available():
+        out += [("c", "ctypes"), ("c", "extension")]
+    return out
+
+
+@pytest.mark.parametrize("backend,binding", _bindings())
+@pytest.mark.parametrize("q", [(0, 0, 0, 0), (0, 0, 0, 2), (0.5, 0.5, 0.5, 0.4)])
+def test_controller_reports_a_non_unit_quaternion(backend, binding, q):
+    from tpv_sym.flight.controller import Controller
+    from tpv_sym.sim.run import initial_state
+    ctl = Controller(backend=backend, binding=binding)
+    x = initial_state(3)
+    T0, G0 = ctl.step(0.0, x, np.zeros(15))
+    assert ctl.health.ok
+    xc = ctl.xc
+    x[6:10] = q
+    T, G = ctl.step(0.001, x, np.zeros(15))
+    assert not ctl.health.ok and ctl.health.reason == "bad_quaternion"
+    p = ctl.params
+    assert T == pytest.approx(p.g / p.theta0) and np.allclose(G, -p.c2 * x[10:13])     # the hold command
+    assert np.array_equal(ctl.xc, xc)                                                  # xc unchanged
+
+
+def _shared_steps(ctl, xs, ref, n):
+    """Step one Controller from len(xs) threads at once; the commands each thread got."""
+    import threading
+    outs = [[] for _ in xs]
+    barrier = threading.Barrier(len(xs))
+
+    def run(i):
+        barrier.wait()
+        for _ in range(n):
+            T, G = ctl.step(0.0, xs[i], ref)
+            outs[i].append((T, G.copy()))
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(len(xs))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    return outs
+
+
+@pytest.mark.parametrize("backend,binding", _bindings())
+def test_controller_shared_by_two_threads(backend, binding):
+    """Every command a thread gets is the step of its own x from some order of the calls:
+    replayed against a second Controller, taking the calls in an order that matches."""
+    from tpv_sym.flight.controller import Controller
+    from tpv_sym.sim.run import initial_state
+    n = 200 if backend == "casadi" else 3000
+    ctl = Controller(backend=backend, binding=binding)
+    xs = [initial_state(1), initial_state(2)]
+    ref = np.zeros(15)
+    outs = _shared_steps(ctl, xs, ref, n)
+    oracle = Controller(backend=backend, binding=binding)
+    state, done = oracle.xc, [0, 0]
+    while done != [n, n]:
+        for i in (0, 1):
+            if done[i] < n:
+                oracle.reset(xc0=state)
+                T, G = oracle.step(0.0, xs[i], ref)
+                want = outs[i][done[i]]
+                if T == want[0] and np.array_equal(G, want[1]):
+                    state, done[i] = oracle.xc, done[i] + 1
+                    break
+        else:
+            pytest.fail(f"thread commands match no order of the calls after {done} steps")
+
+
+def test_controller_default_backend_is_the_fastest_available(monkeypatch, capsys):
+    from tpv_sym.build import compiled
+    from tpv_sym.flight.controller import Controller
+    if compiled.compiler_available():
+        assert Controller().backend == "c"
+    monkeypatch.setenv("CC", "/nonexistent/cc")
+    ctl = Controller()
+    assert ctl.backend == "casadi"
+    err = capsys.readouterr().err
+    assert "backend 'c' is unavailable" in err and "C compiler" in err
+    with pytest.raises(ParameterError, match="backend"):
+        Controller(backend="c")
+
+
+# ---- 5 and 6. tune: bad input and limits before the work ------------------------------------
+
+TUNE = ["tune", "--quiet", "--draws", "2", "--trials", "1", "--validate-top", "0", "--horizon", "1"]
+
+
+@pytest.mark.parametrize("extra,match", [
+    (["--horizon", "1e9"], "horizon: t_final / dt = 1e+11 output rows exceed"),
+    (["--perturb-mass", "2"], "perturb_mass: relative perturbations must be in [0, 1)"),
+    (["--validate-top", "1", "--validate-horizon", "1e12"], "validate_horizon: t_final / dt"),
+    (["--validate-draws", "0"], "validate_draws: must be a positive integer"),
+])
+def test_tune_limits_checked_before_the_search(capsys, tmp_path, extra, match):
+    pytest.importorskip("optuna")
+    one_line_error(capsys, *TUNE, "--out", str(tmp_path / "t"), *extra, match=match)
+    assert not (tmp_path / "t" / "optuna.db").exists()
+
+
+def test_tune_workers_capped(capsys, tmp_path):
+    pytest.importorskip("optuna")
+    assert cli.main([*TUNE, "--out", str(tmp_path / "t"), "--workers", "40"]) == 0
+    assert "--workers 40 capped at 2" in capsys.readouterr().err
+
+
+def test_tune_corrupt_optuna_db(capsys, tmp_path):
+    pytest.importorskip("optuna")
+    (tmp_path / "t").mkdir()
+    (tmp_path / "t" / "optuna.db").write_bytes(b"not a database, something else entirely" * 10)
+    one_line_error(capsys, *TUNE, "--out", str(tmp_path / "t"), match="is not a readable Optuna study")
+
+
+def test_two_tunes_on_one_out(capsys, tmp_path):
+    pytest.importorskip("optuna")
+    from tpv_sym.studies.tune import _exclusive
+    (tmp_path / "t").mkdir()
+    with _exclusive(tmp_path / "t"):            # as a first tune run holds it
+        one_line_error(capsys, *TUNE, "--out", str(tmp_path / "t"), match="another tpv-sym tune is running")
+    assert not (tmp_path / "t" / "optuna.db").exists()
+
+
+# ---- 5. a signal in the set-up, where CasADi turns its KeyboardInterrupt into another error ------
+
+def test_error_raised_by_a_signal_is_an_interruption(capsys, monkeypatch):
+    from tpv_sym.cli import app
+
+    def setup_interrupted(args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            raise SystemError("<method 'get' of 'dict' objects> returned a result with an exception set")
+    monkeypatch.setattr(app, "cmd_codegen", setup_interrupted)
+    parser = app.build_parser
+    monkeypatch.setattr(app, "build_parser", lambda: _with_func(parser(), "codegen", setup_interrupted))
+    assert app.main(["codegen", "--out", "x"]) == 130
+    assert "tpv-sym: interrupted (SIGINT)" in capsys.readouterr().err
+
+
+def _with_func(ap, command, func):
+    import argparse
+    for a in ap._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            a.choices[command].set_defaults(func=func)
+    return ap
+
+
+# ---- 8. quiet fallbacks ------------------------------------------------------------------------
+
+def test_no_compiler_is_one_warning_line(tmp_path):
+    import os
+    import subprocess
+    import sys
+    env = {**os.environ, "CC": "/nonexistent/cc", "TPV_SYM_CACHE": str(tmp_path / "c")}
+    env.pop("TPV_SYM_NATIVE", None)
+    for extra in ([], ["--sample-rate", "100"]):
+        p = subprocess.run([sys.executable, "-m", "tpv_sym", "simulate", "--quiet", "--t-final", "0.2", "--out",
+                            str(tmp_path / "o"), *extra], capture_output=True, text=True, env=env, timeout=300)
+        assert p.returncode == 0, p.stderr
+        lines = [line for line in p.stderr.splitlines() if line.strip()]
+        assert len(lines) == 1 and lines[0].startswith("tpv_sym: warning: ") and "no C compiler" in lines[0], p.stderr
+
+
+def test_directory_at_the_native_library_is_one_warning_line(tmp_path, monkeypatch):
+    import subprocess
+    import sys
+    from tpv_sym.sim import native
+    if not native.available():
+        pytest.skip(native.unavailable_reason())
+    cache = tmp_path / "c"
+    env = {"TPV_SYM_CACHE": str(cache), "PYTHONDONTWRITEBYTECODE": "1"}
+    import os
+    env = {**os.environ, **env}
+    run = [sys.executable, "-m", "tpv_sym", "simulate", "--quiet", "--t-final", "0.2", "--out", str(tmp_path / "o")]
+    assert subprocess.run(run, capture_output=True, env=env, timeout=300).returncode == 0
+    lib = next(cache.glob("tpv_native_*.so"))
+    lib.unlink()
+    lib.mkdir()
+    p = subprocess.run(run, capture_output=True, text=True, env=env, timeout=300)
+    assert p.returncode == 0, p.stderr
+    lines = [line for line in p.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "native CVODES driver is unavailable" in lines[0] and "is a directory" in lines[0]
+
+
+# ---- 9. leftovers and what a new user met --------------------------------------------------------
+
+def test_study_accepts_numpy_integers():
+    from tpv_sym.studies.batch import Study
+    s = Study(n=np.int64(2), seed=np.int64(3), t_final=1.0).validate()
+    assert s.seed == 3 and type(s.seed) is int and type(s.n) is int
+    with pytest.raises(ParameterError, match="seed"):
+        Study(n=1, seed=True).validate()
+
+
+@pytest.mark.parametrize("argv,typo", [
+    (["simulate", "--n", "3"], "--n"),                   # would have run as --nu-eps 3
+    (["simulate", "--t-fin", "3"], "--t-fin"),
+    (["montecarlo", "--n", "2", "--work", "2"], "--work"),
+    (["verify", "--sam", "2"], "--sam"),
+    (["tune", "--hor", "2"], "--hor"),
+])
+def test_no_abbreviated_options(capsys, tmp_path, argv, typo):
+    with pytest.raises(SystemExit) as e:
+        cli.main([*argv, "--out", str(tmp_path / "o")])
+    assert e.value.code == 2 and f"unrecognized arguments: {typo}" in capsys.readouterr().err
+
+
+def test_presets_listed(capsys):
+    assert cli.main(["presets"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in out] == Params.presets()
+    assert any(line.startswith("section5") and "Section 5" in line for line in out)
+    assert cli.main(["presets", "--show", "robust"]) == 0
+    assert "Preset 'robust'" in capsys.readouterr().out
+    one_line_error(capsys, "presets", "--show", "nope", match="unknown preset 'nope'")
+
+
+def test_frames_inverses():
+    from tpv_sym.flight import frames
+    rng = np.random.default_rng(5)
+    p, v, w = rng.normal(size=(3, 3))
+    q = rng.normal(size=4)
+    q = q / np.linalg.norm(q) * (1 if q[0] >= 0 else -1)
+    for a, b in zip(frames.state_to_ned(frames.state_from_ned(p, v, q, w)), (p, v, q, w)):
+        assert np.allclose(a, b)
+    back = frames.ref_to_enu(frames.ref_from_enu(p, v, w, p, yaw=0.3, yaw_dot=0.1, yaw_ddot=-0.2))
+    for a, b in zip(back, (p, v, w, p, 0.3, 0.1, -0.2)):
+        assert np.allclose(a, b)
+    back = frames.ref_to_zup(frames.ref_from_zup(p, v, w, p, "nwu", yaw=0.3), "nwu")
+    assert np.allclose(back[0], p) and np.isclose(back[4], 0.3)
+    T, G = frames.command_from_flu(*frames.command_to_flu(1.5, w))
+    assert T == 1.5 and np.allclose(G, w)
+
+
+def test_venv_ignored():
+    from pathlib import Path
+    lines = (Path(__file__).resolve().parents[1] / ".gitignore").read_text().splitlines()
+    assert ".venv/" in lines

@@ -86,3 +86,51 @@ def test_readme_rotorpy_flight_from_the_wheel(wheel, tmp_path):
     assert p.stdout.splitlines()[0].startswith(str(site)), p.stdout[:300]
     missing = unmatched(listing.code, p.stdout)
     assert missing is None, f"{listing.id}: {missing!r} not printed by the installed wheel:\n{p.stdout[-1500:]}"
+
+
+# the optional extras' top-level modules, hidden from the plain install's interpreter
+EXTRAS_HIDDEN = ("optuna", "dask", "distributed", "mpmath", "flint", "rotorpy", "scipy", "numba", "numbalsoda",
+                 "jax", "diffrax", "fmpy", "crazyflow")
+HIDE = f"""
+import importlib.abc, sys
+class _Hidden(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in {EXTRAS_HIDDEN!r}:
+            raise ModuleNotFoundError(f"No module named {{name!r}}", name=name)
+sys.meta_path.insert(0, _Hidden())
+"""
+
+
+def test_plain_install_runs_every_subcommand(wheel, tmp_path):
+    """``pip install .`` without extras (the wheel, non-editable, with the extras' modules hidden):
+    every subcommand's default path runs, or says in one line which extra it needs."""
+    _, site = wheel
+    hide = tmp_path / "hide"
+    hide.mkdir()
+    (hide / "sitecustomize.py").write_text(HIDE)
+    env = {**os.environ, "PYTHONPATH": f"{site}{os.pathsep}{hide}", "MPLBACKEND": "Agg"}
+    env.pop("TPV_SYM_NATIVE", None)
+
+    def tpv(*argv, code=0):
+        p = subprocess.run([sys.executable, "-m", "tpv_sym", *argv], cwd=tmp_path, capture_output=True, text=True,
+                           env=env, timeout=600)
+        assert p.returncode == code, f"tpv-sym {' '.join(argv)}: exit {p.returncode}\n{p.stderr[-1500:]}"
+        assert "Traceback" not in p.stderr, p.stderr[-1500:]
+        return p
+    where = subprocess.run([sys.executable, "-c", "import tpv_sym, mpmath"], cwd=tmp_path, capture_output=True,
+                           text=True, env=env)
+    assert "No module named 'mpmath'" in where.stderr            # the extras are hidden indeed
+    tpv("--version")
+    tpv("simulate", "--quiet")
+    assert (tmp_path / "out" / "params.json").is_file()
+    tpv("verify", "--quiet")                                      # the default method: sample
+    assert (tmp_path / "report.json").is_file()
+    tpv("codegen")
+    assert (tmp_path / "generated" / "tpv_sampled.c").is_file()
+    tpv("montecarlo", "--n", "2", "--t-final", "5", "--quiet")
+    assert (tmp_path / "mc" / "summary.json").is_file()
+    tpv("presets")
+    p = tpv("tune", "--quiet", code=2)                            # needs the tune extra: one line naming it
+    assert p.stderr.strip().splitlines() == ["tpv-sym: error: tune: optuna is not installed: pip install 'tpv_sym[tune]'"]
+    p = tpv("verify", "--method", "interval", "--samples", "2", "--quiet", "--out", "", code=2)
+    assert "tpv_sym[proof]" in p.stderr and len(p.stderr.strip().splitlines()) == 1

@@ -105,6 +105,12 @@ def install() -> None:
         threading.Thread(target=_watcher, args=(r,), daemon=True, name="tpv-sym-signals").start()
 
 
+def ignore() -> None:
+    """Ignore SIGINT, SIGTERM and SIGHUP from now on (the command line, as it exits)."""
+    for s in SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
+
+
 def received() -> int | None:
     """The first signal received since install(), or None."""
     return _received[0] if _received else None

@@ -12,7 +12,7 @@ import traceback
 
 from .. import __version__, interrupt
 from ..errors import ParameterError
-from . import codegen, fmu, montecarlo, simulate, tune, verify
+from . import codegen, fmu, montecarlo, presets, simulate, tune, verify
 from .common import (EXIT_BAD_INPUT, EXIT_CODES_HELP, EXIT_FAILED, EXIT_INTERNAL, EXIT_OK,  # noqa: F401
                      EXIT_SIGPIPE, Parser)
 from .verify import MAX_VERIFY_SAMPLES, VERIFY_BUDGET, VERIFY_SAMPLES  # noqa: F401
@@ -22,7 +22,7 @@ __all__ = ["main", "build_parser", "COMMANDS", "EXIT_CODES_HELP", "EXIT_OK", "EX
 
 # The subcommands, in the order of --help.  A new subcommand: a module here with
 # add_parser(sub) and run(args), added to this tuple (tests/test_architecture.py checks).
-COMMANDS = (simulate, codegen, montecarlo, verify, tune, fmu)
+COMMANDS = (simulate, codegen, montecarlo, verify, tune, fmu, presets)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -83,6 +83,25 @@ def main(argv=None) -> int:
     debug = bool(getattr(args, "debug", False)) or os.environ.get("TPV_SYM_DEBUG", "") not in ("", "0")
     interrupt.install()
     try:
+        return _run(args, debug)
+    finally:
+        if argv is None:                  # the process exits with the code now: a late signal must not
+            interrupt.ignore()            # end it as killed after the work is written
+
+
+def _raised_by_a_signal(e: BaseException) -> bool:
+    """Whether a KeyboardInterrupt is among the causes or contexts of ``e``."""
+    seen = set()
+    while e is not None and id(e) not in seen:
+        seen.add(id(e))
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        e = e.__cause__ or e.__context__
+    return False
+
+
+def _run(args, debug: bool) -> int:
+    try:
         return args.func(args)
     except ParameterError as e:
         print(f"tpv-sym: error: {e}", file=sys.stderr)
@@ -104,6 +123,12 @@ def main(argv=None) -> int:
         print(f"tpv-sym: error: {where}{e.strerror or e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except Exception as e:                # a bug: one line, the traceback only with --debug
+        if interrupt.received() is not None or _raised_by_a_signal(e):
+            # the signal's KeyboardInterrupt raised inside a C extension's callback comes out as
+            # another exception ("SystemError: ... returned a result with an exception set")
+            code = interrupt.exit_code()
+            print(f"tpv-sym: interrupted ({interrupt.name(code)})", file=sys.stderr)
+            return code
         if debug:
             traceback.print_exc()
         msg = str(e).strip().splitlines()

@@ -35,7 +35,13 @@ VARIANT_HELP = "tpv_sym's variant of the attitude law (not the paper's): turn by
 
 class Parser(argparse.ArgumentParser):
     """Usage errors in one line (exit 2), like every other bad input: the offending
-    argument and where to look, not the whole usage block."""
+    argument and where to look, not the whole usage block.  No abbreviated options
+    (``simulate --n 3`` would otherwise run as ``--nu-eps 3``); the subcommands' parsers
+    are of this class too."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs["allow_abbrev"] = False
+        super().__init__(*args, **kwargs)
 
     def error(self, message):
         sys.stderr.write(f"{self.prog}: error: {message} (see {self.prog} --help)\n")

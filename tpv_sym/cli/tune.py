@@ -94,9 +94,12 @@ def run(args) -> int:
                      validate_top=args.validate_top, validate_draws=args.validate_draws,
                      validate_seed=args.validate_seed, validate_horizon=args.validate_horizon,
                      wide=not args.no_wide, preset_name=args.preset_name, base=args.preset).validate()
-    if args.workers < 1:
-        raise ParameterError("workers", f"must be >= 1, got {args.workers}")
-    executor = make_executor(args.executor, args.workers, args.scheduler)
+    from ..studies.batch import cap_workers
+    runs = max(cfg.draws, cfg.validate_draws if cfg.validate_top else 0)   # the most runs in flight at once
+    workers, note = cap_workers(args.workers, runs, args.executor)          # capped as montecarlo's
+    if note:
+        print(note, file=sys.stderr)
+    executor = make_executor(args.executor, workers, args.scheduler)
     argv = sys.argv[sys.argv.index("tune") + 1:] if "tune" in sys.argv else []
     interrupted = True
     try:

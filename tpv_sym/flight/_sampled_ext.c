@@ -24,11 +24,16 @@
 #include <structmember.h>
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
+#include <math.h>
 #include <string.h>
 
 #include "tpv_sampled.c"
 
 /* the sizes of x, xc, ref, par and telemetry, read from the generated function's sparsity */
+/* from controller.py's build flags: the quaternion tolerance and the health code beyond the law's */
+#if !defined(TPV_QUAT_TOL) || !defined(TPV_BAD_QUATERNION)
+#error "build with -DTPV_QUAT_TOL=... -DTPV_BAD_QUATERNION=... (tpv_sym/flight/controller.py)"
+#endif
 #define NX ((Py_ssize_t)tpv_sampled_sparsity_in(0)[0])
 #define NXC ((Py_ssize_t)tpv_sampled_sparsity_in(1)[0])
 #define NREF ((Py_ssize_t)tpv_sampled_sparsity_in(2)[0])
@@ -129,9 +134,9 @@ static PyObject *Stepper_step(Stepper *s, PyObject *const *args, Py_ssize_t narg
     static const char *const names[3] = {"t", "x", "ref"};
     PyObject *a[3] = {NULL, NULL, NULL}, *G, *T, *out;
     Py_ssize_t i, j, nkw = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
-    double thrust;
+    double thrust, x[NX], ref[NREF], nq;
     npy_intp three = 3;
-    int code;
+    int code, bad_q;
     if (!s->have_views) {
         PyErr_SetString(PyExc_TypeError, "Stepper is not initialised");
         return NULL;
@@ -155,13 +160,22 @@ static PyObject *Stepper_step(Stepper *s, PyObject *const *args, Py_ssize_t narg
         PyErr_SetString(PyExc_TypeError, "step(t, x, ref) takes 3 arguments");
         return NULL;
     }
-    if (fill(s, a[0], a[1], (double *)s->x.buf, NX, 0) || fill(s, a[0], a[2], (double *)s->ref.buf, NREF, 1))
+    /* x and ref into this call's own arrays: a converter written in Python (a dict, a Reference)
+     * lets another thread run, which must not overwrite them; from here to the bookkeeping the
+     * GIL is held, so each step of a Controller shared by threads is whole */
+    if (fill(s, a[0], a[1], x, NX, 0) || fill(s, a[0], a[2], ref, NREF, 1))
         return NULL;
     G = PyArray_SimpleNew(1, &three, NPY_DOUBLE);      /* the torque: a fresh array each call */
     if (G == NULL) return NULL;
-    code = tpv_sampled_step((const double *)s->x.buf, (double *)s->xc.buf, (const double *)s->ref.buf,
+    nq = sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9]);
+    bad_q = fabs(nq - 1.0) > TPV_QUAT_TOL;            /* a NaN norm is left to the law (non_finite) */
+    if (bad_q) x[6] = x[7] = x[8] = x[9] = NAN;        /* the law's hold command, xc unchanged */
+    memcpy(s->x.buf, x, sizeof x);
+    memcpy(s->ref.buf, ref, sizeof ref);
+    code = tpv_sampled_step(x, (double *)s->xc.buf, ref,
                             (const double *)s->par.buf, s->Ts, &thrust, (double *)PyArray_DATA((PyArrayObject *)G),
                             (double *)s->tel.buf);
+    if (bad_q && code != 0) code = TPV_BAD_QUATERNION;
     T = PyFloat_FromDouble(thrust);
     out = T ? PyTuple_New(2) : NULL;
     if (out == NULL) {

@@ -19,7 +19,9 @@ converts from ENU/FLU and NED/FRD.
 
 Health: ``ctl.health`` is a ``Health(ok, code, reason)`` of the last step (codes
 in layout.HEALTH_CODES: kappa1_zero, kappa2_zero, theta_hat_zero, F_saturation,
-non_finite).  When a step is unhealthy it returns the hold command, thrust =
+non_finite; and bad_quaternion (6), a quaternion of x whose norm differs from 1 by
+more than QUAT_TOL = 1e-3, zero included, which the law's R(Q) would silently
+scale).  When a step is unhealthy it returns the hold command, thrust =
 g/theta0 and torque = -c2 omega, and leaves xc unchanged, so a caller never
 receives NaN; the first fault is kept in ``ctl.first_fault`` until ``reset()``.
 With ``recovery=True`` a supervisor (tpv_sym/flight/supervisor.py) runs after every
@@ -30,10 +32,17 @@ law again at the first step at which the cause has passed (mode "law");
 ``ctl.mode``, ``ctl.mode_steps`` and the telemetry's "mode" report it.  Off by
 default: the paper's law and its health codes alone, as generated/tpv_sampled.c.
 
-Backends: ``"casadi"`` evaluates the CasADi Function (about 100 us a call);
-``"c"`` calls tpv_sampled_step, compiled from the same generated C into the cache
-directory of tpv_sym.build.compiled (needs gcc).  Both give the same outputs to rounding
-(tested to 1e-12).
+Backends: ``"c"`` calls tpv_sampled_step, compiled from the same generated C into the
+cache directory of tpv_sym.build.compiled (needs gcc), about 1 us a step;
+``"casadi"`` evaluates the CasADi Function (about 100 us a call).  Both give the same
+outputs to rounding (tested to 1e-12).  The default (``backend=None``) is "c" when it
+can be built, else "casadi" with one warning line saying why.
+
+Threads: one Controller may be stepped from several threads; each step is whole (the
+extension holds the GIL from its copy of x and ref to its bookkeeping, the other
+bindings take a lock), so every call returns the command for its own x and ref.
+The steps still share one controller state xc, advanced once per call in the order
+the calls take: a controller per vehicle, not per thread, is what the law assumes.
 
 Bindings of backend "c" (``ctl.binding``): ``"extension"``, a CPython extension
 (tpv_sym/flight/_sampled_ext.c compiled with generated/tpv_sampled.c at first use, against
@@ -54,6 +63,7 @@ import importlib.util
 import math
 import os
 import sysconfig
+import threading
 from collections import namedtuple
 from importlib import resources
 from pathlib import Path
@@ -62,6 +72,7 @@ import numpy as np
 
 from ..build.compiled import CFLAGS, BuildError, build, compiler_available, warn
 from ..codegen import export as codegen
+from ..build.cargs import c_value
 from ..layout import HEALTH_CODES, NREF, NTELEMETRY, NX, NXC, REF, TELEMETRY, XC
 from ..errors import ParameterError
 from ..failures import failure
@@ -77,7 +88,11 @@ REASONS = {name: failure(name).message for name in HEALTH_CODES}     # the failu
 
 DEFAULT_SAMPLE_RATE = 1000.0   # Hz, as examples/embed_c/sil.c
 BINDINGS = ("auto", "extension", "ctypes")
-_HEALTH = tuple(Health(c == 0, c, name) for c, name in enumerate(HEALTH_CODES))
+QUAT_TOL = 1e-3                # | ||q|| - 1 | beyond which a step is unhealthy (bad_quaternion)
+REASONS["bad_quaternion"] = f"the quaternion of x is not unit (| ||q|| - 1 | > {QUAT_TOL:g}, or zero)"
+HEALTH_NAMES = HEALTH_CODES + ("bad_quaternion",)      # the law's codes, then the Controller's own
+BAD_QUATERNION = HEALTH_NAMES.index("bad_quaternion")
+_HEALTH = tuple(Health(c == 0, c, name) for c, name in enumerate(HEALTH_NAMES))
 
 
 def _resolve_params(params) -> Params:
@@ -200,7 +215,8 @@ def _extension():
                 return abi + wrapper.replace(_EXT_MARK, codegen.write_sampled(folder).read_text())
             # no -std=c99 (Python.h needs C11 or GNU C), so no fused multiply-adds either: the same
             # arithmetic as the ctypes library and a -std=c99 flight build (tested bit for bit)
-            flags = CFLAGS + HIDDEN + ["-ffp-contract=off", "-I", include, "-I", np.get_include()]
+            flags = CFLAGS + HIDDEN + ["-ffp-contract=off", "-I", include, "-I", np.get_include(),
+                                       f"-DTPV_QUAT_TOL={QUAT_TOL!r}", f"-DTPV_BAD_QUATERNION={BAD_QUATERNION}"]
             _EXT, _ = build("tpv_sampled_ext", write, flags, loader=_load_extension, entry="Stepper")
         except BuildError as e:
             _EXT = e
@@ -210,8 +226,25 @@ def _extension():
 
 
 # ---- the step, per binding: same interface as _sampled_ext.Stepper -------------
+def _bad_quaternion(x) -> bool:
+    """True when the quaternion x[6:10] is not unit within QUAT_TOL (a NaN is non_finite)."""
+    a, b, c, d = x[6:10].tolist()
+    return abs(math.sqrt(a * a + b * b + c * c + d * d) - 1.0) > QUAT_TOL
+
+
 class _PyStepper:
-    """Health bookkeeping of the Python bindings (what the extension's Stepper keeps in C)."""
+    """Health bookkeeping of the Python bindings (what the extension's Stepper keeps in C),
+    and the lock that makes each step whole when threads share the Controller."""
+
+    def step(self, t, x, ref):
+        with self._lock:
+            self._fill(t, x, ref)
+            bad_q = _bad_quaternion(self._x)
+            if bad_q:
+                self._x[6:10] = np.nan                 # the law's hold command, xc unchanged
+            thrust, torque, code = self._call()
+            self._book(t, BAD_QUATERNION if bad_q and code else code)
+            return thrust, torque
 
     def reset(self):
         self.t, self.steps, self.code, self.fault_code, self.fault_t = None, 0, 0, -1, None
@@ -243,30 +276,29 @@ class _CtypesStepper(_PyStepper):
         # the call's arguments as ready ctypes objects: no conversion per call (benchmarks/controller_step.py)
         ptrs = [a.ctypes.data for a in (x, xc, ref, par)]
         outs = [ctypes.addressof(self._thrust), self._torque.ctypes.data, tel.ctypes.data]
-        self._cargs = (tuple(ctypes.c_void_p(a) for a in ptrs) + (ctypes.c_double(Ts),)
+        self._cargs = (tuple(ctypes.c_void_p(a) for a in ptrs)
+                       + (ctypes.c_double(c_value("sample_rate", Ts, ctypes.c_double, "tpv_sampled_step()")),)
                        + tuple(ctypes.c_void_p(a) for a in outs))
+        self._lock = threading.Lock()
         self.reset()
 
-    def step(self, t, x, ref):
-        self._fill(t, x, ref)
+    def _call(self):
         code = self._fn(*self._cargs)
-        self._book(t, code)
-        return self._thrust.value, self._torque.copy()
+        return self._thrust.value, self._torque.copy(), code
 
 
 class _CasadiStepper(_PyStepper):
     def __init__(self, x, xc, ref, par, tel, Ts):
         self._fun = sampled_step_function()
         self._x, self._xc, self._ref, self._par, self._tel, self._Ts = x, xc, ref, par, tel, Ts
+        self._lock = threading.Lock()
         self.reset()
 
-    def step(self, t, x, ref):
-        self._fill(t, x, ref)
+    def _call(self):
         T, G, xcn, h, tel = self._fun(self._x, self._xc, self._ref, self._par, self._Ts)
         self._xc[:] = np.asarray(xcn).ravel()
         self._tel[:] = np.asarray(tel).ravel()
-        self._book(t, int(h))
-        return float(T), np.asarray(G, dtype=float).ravel()
+        return float(T), np.asarray(G, dtype=float).ravel(), int(h)
 
 
 def _resolve_binding(binding) -> str:
@@ -298,16 +330,15 @@ def _c_stepper(binding: str, arrays, Ts):
 class Controller:
     """The paper's controller sampled at ``sample_rate`` Hz (module docstring)."""
 
-    def __init__(self, params=None, backend: str = "casadi", sample_rate: float = DEFAULT_SAMPLE_RATE,
+    def __init__(self, params=None, backend: str | None = None, sample_rate: float = DEFAULT_SAMPLE_RATE,
                  binding: str | None = None, recovery: bool = False):
         self.params = _resolve_params(params).validate()
-        if backend not in ("casadi", "c"):
-            raise ParameterError("backend", f"must be 'casadi' or 'c', got {backend!r}")
+        if backend not in (None, "casadi", "c"):
+            raise ParameterError("backend", f"must be 'c', 'casadi' or None (the fastest available), got {backend!r}")
         if isinstance(sample_rate, bool) or not isinstance(sample_rate, (int, float)) \
                 or not math.isfinite(sample_rate) or sample_rate <= 0:
             raise ParameterError("sample_rate", f"must be a finite number of Hz > 0, got {sample_rate!r}")
         binding = _resolve_binding(binding)
-        self.backend = backend
         self.sample_rate = float(sample_rate)
         self.Ts = 1.0 / self.sample_rate
         self._par = np.ascontiguousarray(self.params.controller_vector(), dtype=float)
@@ -316,10 +347,21 @@ class Controller:
         self._ref = np.zeros(NREF)
         self._tel = np.full(NTELEMETRY, np.nan)
         arrays = (self._x, self._xc, self._ref, self._par, self._tel)
-        if backend == "c":
-            self._stepper, self.binding = _c_stepper(binding, arrays, self.Ts)
-        else:
-            self._stepper, self.binding = _CasadiStepper(*arrays, self.Ts), "casadi"
+        stepper = None
+        if backend in (None, "c"):
+            try:
+                stepper, self.binding = _c_stepper(binding, arrays, self.Ts)
+                backend = "c"
+            except ParameterError as e:
+                if backend == "c" or e.parameter == "binding":
+                    raise
+                from ..build.compiled import warn      # the default: the fastest available, saying why not
+                warn(f"Controller: backend 'c' is unavailable ({str(e).split(': ', 1)[-1]}); using backend="
+                     "'casadi' (about 100 us a step against about 1 us)")
+                backend = "casadi"
+        if stepper is None:
+            stepper, self.binding = _CasadiStepper(*arrays, self.Ts), "casadi"
+        self._stepper, self.backend = stepper, backend
         # ctl.step is the binding's step itself (for the extension, one C method): no Python
         # frame in between (benchmarks/controller_step.py); Controller.step documents it
         if not isinstance(recovery, bool):

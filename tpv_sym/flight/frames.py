@@ -37,7 +37,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ParameterError
-from ..layout import NX, X
+from ..layout import NX, REF, X
 
 __all__ = ["M_ENU_NED", "N_FLU_FRD", "Q_M", "Q_N", "quat_product", "rotation_inertial_to_body",
            "wxyz_to_xyzw", "xyzw_to_wxyz", "enu_to_ned", "ned_to_enu", "flu_to_frd", "frd_to_flu", "WORLDS",
@@ -191,6 +191,13 @@ def state_from_ned(p, v, q_wxyz, omega_frd) -> np.ndarray:
                            np.asarray(omega_frd, float)])
 
 
+def state_to_ned(x):
+    """(p, v, q_wxyz, omega_frd) of a PX4 NED/FRD state from x[13] in the paper's frame (the
+    inverse of state_from_ned; the quaternion w first, sign with qw >= 0)."""
+    s = X.split(np.asarray(x, float))
+    return s["p"].copy(), s["v"].copy(), xyzw_to_wxyz(_positive_scalar(s["q"])), s["omega"].copy()
+
+
 def ref_from_zup(p_d, v_d, a_d, j_d, world="enu", yaw=None, yaw_dot=0.0, yaw_ddot=0.0) -> np.ndarray:
     """ref[15] (p_d, v_d, a_d, j_d, psi_d, psi_d', psi_d'') in the paper's frame from derivatives
     in a z-up world.  ``yaw`` [rad] (with its rates) is the heading in that world, read by the
@@ -207,6 +214,27 @@ def ref_from_zup(p_d, v_d, a_d, j_d, world="enu", yaw=None, yaw_dot=0.0, yaw_ddo
 def ref_from_enu(p_d, v_d, a_d, j_d, yaw=None, yaw_dot=0.0, yaw_ddot=0.0) -> np.ndarray:
     """ref[15] in the paper's frame from ENU derivatives (and optionally the ENU yaw)."""
     return ref_from_zup(p_d, v_d, a_d, j_d, "enu", yaw, yaw_dot, yaw_ddot)
+
+
+def ref_to_zup(ref, world="enu"):
+    """(p_d, v_d, a_d, j_d, yaw, yaw_dot, yaw_ddot) in a z-up world from ref[15] in the paper's
+    frame: the inverse of ref_from_zup (yaw = pi/2 - psi_d for ENU, -psi_d for NWU)."""
+    r = REF.split(np.asarray(ref, float))
+    vecs = [paper_to_world(r[k], world) for k in ("p_d", "v_d", "a_d", "j_d")]
+    psi = float(np.ravel(r["psi_d"])[0])
+    yaw = (np.pi / 2 if world == "enu" else 0.0) - psi
+    return (*vecs, yaw, -float(np.ravel(r["psi_d_dot"])[0]), -float(np.ravel(r["psi_d_ddot"])[0]))
+
+
+def ref_to_enu(ref):
+    """(p_d, v_d, a_d, j_d, yaw, yaw_dot, yaw_ddot) in ENU from ref[15]: the inverse of ref_from_enu."""
+    return ref_to_zup(ref, "enu")
+
+
+def command_from_flu(thrust, torque_flu):
+    """(collective thrust along +z_FLU, moment FLU) -> the paper's command (T along -body z,
+    torque in FRD): the inverse of command_to_flu."""
+    return float(thrust), frd_to_flu(torque_flu)
 
 
 def command_to_flu(thrust, torque_frd):

@@ -44,9 +44,9 @@ import numpy as np
 
 from ..flight import frames
 from ..model.allocation import prioritized_allocation  # noqa: F401 (part of this module's API)
-from ..flight.controller import Controller
+from ..flight.controller import HEALTH_NAMES, Controller
 from ..flight.supervisor import MODES
-from ..layout import HEALTH_CODES, TELEMETRY
+from ..layout import TELEMETRY
 from ..errors import ParameterError
 from ..params.core import Params
 
@@ -335,5 +335,5 @@ def flight_metrics(result: dict, quad_params: dict, t_transient: float = 5.0, to
         est = np.asarray(c["tpv_estimates"], float)
         out["estimates_max"] = float(np.max(np.abs(est))) if np.all(np.isfinite(est)) else float("inf")
         out["kappa_min"] = float(np.min(est[:, :2]))
-        out["health"] = "ok" if not h.any() else f"{HEALTH_CODES[int(h[np.argmax(h > 0)])]} at t = {t[np.argmax(h > 0)]:.2f} s"
+        out["health"] = "ok" if not h.any() else f"{HEALTH_NAMES[int(h[np.argmax(h > 0)])]} at t = {t[np.argmax(h > 0)]:.2f} s"
     return out

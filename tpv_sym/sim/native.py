@@ -98,9 +98,9 @@ class NativeSimulator:
         try:
             self.lib, self.source = build("tpv_native", write, flags, entry="tpv_native_simulate")
         except BuildError as e:
-            raise NativeUnavailable(f"building the native CVODES driver failed ({e}); it needs the SUNDIALS "
-                                    "headers and libraries (Debian: apt-get install libsundials-dev, or "
-                                    "$SUNDIALS_DIR)") from None
+            hint = ("; it needs the SUNDIALS headers and libraries (Debian: apt-get install libsundials-dev, "
+                    "or $SUNDIALS_DIR)") if "C compiler" in str(e) else ""
+            raise NativeUnavailable(f"building the native CVODES driver failed ({e}){hint}") from None
         fn = self.lib.tpv_native_simulate
         D, I, L, P = ctypes.c_double, ctypes.c_int, ctypes.c_long, ctypes.POINTER
         fn.argtypes = [P(D), P(D), I, D, I, D, D, L, L, I, I, I, D, I, I, D, P(D), P(D), P(L), P(I), P(D), P(I)]

@@ -378,9 +378,14 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
               insist=settings.integrator is not None)
     try:
         out = backends.get(name).run(job)
-    except NativeUnavailable:
+    except NativeUnavailable as e:
         if job.insist:
             raise
+        from . import native as native_mod
+        if not native_mod.switched_off():      # the one line the fallback promises (once per reason)
+            from ..build.compiled import warn
+            warn(f"the native CVODES driver is unavailable ({e}); simulating with CasADi's CVODES "
+                 "interface instead (slower)")
         name, out = "casadi", backends.get("casadi").run(job)
     t = settings.dt * np.arange(out.Z.shape[0])
     record = {"dt": settings.dt, "rtol": settings.rtol, "atol": settings.atol, "chunk": settings.chunk,

@@ -135,9 +135,14 @@ class SampledLibrary:
 def library(reference, disturbance):
     """(SampledLibrary, fresh) or (None, False) without a C compiler (then the Python fallback)."""
     global _unavailable
-    if not compiler_available() or os.environ.get("TPV_SYM_NATIVE", "").strip().lower() in ("0", "false", "no", "off"):
+    from ..build.compiled import compiler, warn
+    if os.environ.get("TPV_SYM_NATIVE", "").strip().lower() in ("0", "false", "no", "off"):
         return None, False
+    if not compiler_available():
+        _unavailable = f"no C compiler ({compiler()})"
     if _unavailable:
+        warn(f"the sampled-data driver is unavailable ({_unavailable}); running the same scheme in Python "
+             "instead (slower)")
         return None, False
     key = (reference, disturbance)
     if key in _LIBS:
@@ -146,7 +151,7 @@ def library(reference, disturbance):
         lib = SampledLibrary(reference, disturbance)
     except (BuildError, OSError) as e:
         _unavailable = str(e)
-        return None, False
+        return library(reference, disturbance)      # the warning line, then the Python fallback
     if len(_LIBS) >= 8:
         _LIBS.pop(next(iter(_LIBS)))
     _LIBS[key] = lib

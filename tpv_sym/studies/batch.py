@@ -70,12 +70,16 @@ class Study:
 
     def validate(self) -> "Study":
         self.params.validate()
+        for name in ("n", "seed"):        # NumPy integers (np.int64(3) from an array) are integers too
+            v = getattr(self, name)
+            if isinstance(v, np.integer):
+                object.__setattr__(self, name, int(v))     # a frozen dataclass
         if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 1:
             raise ParameterError("n", f"must be a positive integer, got {self.n!r}")
         if self.n > MAX_RUNS:
             raise ParameterError("n", f"at most {MAX_RUNS} runs per study (their rows are kept in memory), "
                                  f"got {self.n}; split it into studies with different --seed")
-        if not isinstance(self.seed, int) or self.seed < 0:
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError("seed", f"must be a non-negative integer, got {self.seed!r}")
         if self.sample_rate is not None:
             check_rate(self.sample_rate, 0.01, self.t_final, 1)      # the output step of every run

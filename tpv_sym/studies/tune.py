@@ -31,10 +31,12 @@ summary.json, pareto.png, region_of_attraction_vs_section5.png, validation/<name
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
 import math
+import os
 import shlex
 import sys
 import time
@@ -146,7 +148,13 @@ class TuneConfig:
                 if a.start < b.stop and b.start < a.stop:
                     raise ParameterError("validate_seed", f"the {na} seeds [{a.start}, {a.stop}) overlap the {nb} "
                                          f"seeds [{b.start}, {b.stop}): held-out draws must be fresh")
-        self.base_params()
+        base = self.base_params()
+        # the limits of every study the search and the validation will run, before any work:
+        # horizon rows (sim.run.check_horizon), the perturbations within Assumption 1, run counts
+        _checked("horizon", self.search_study(base).validate)
+        if self.validate_top:
+            for wide in ((False, True) if self.wide else (False,)):
+                _checked("validate_horizon", _validation_study(self, base, wide).validate)
         return self
 
     def base_params(self) -> Params:
@@ -168,6 +176,16 @@ class TuneConfig:
         d["bounds"] = {k: list(v) for k, v in self.bounds.items()}
         d["dist_scale"] = list(self.dist_scale)
         return d
+
+
+def _checked(horizon_name: str, check) -> None:
+    """check(), its errors about a run's horizon named as the tune option that sets it."""
+    try:
+        check()
+    except ParameterError as e:
+        if e.parameter not in ("t_final", "dt"):
+            raise
+        raise ParameterError(horizon_name, str(e).split(": ", 1)[-1] + " (output step 0.01 s)") from None
 
 
 def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
@@ -254,15 +272,25 @@ def open_study(cfg: TuneConfig, n_existing_hint: int = 0):
     optuna = _optuna()
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    storage = f"sqlite:///{(out / 'optuna.db').resolve()}"
-    probe = optuna.create_study(study_name="tpv_tune", storage=storage, load_if_exists=True,
-                                directions=["maximize", "minimize", "minimize"])
-    n_old = len(probe.trials)
-    # Reseed by the number of stored trials, so a resumed run does not repeat the random start.
-    sampler = optuna.samplers.TPESampler(seed=cfg.sampler_seed + n_old, n_startup_trials=cfg.startup_trials,
-                                         multivariate=True)
-    study = optuna.load_study(study_name="tpv_tune", storage=storage, sampler=sampler)
-    stored = study.user_attrs.get("config")
+    db = out / "optuna.db"
+    storage = f"sqlite:///{db.resolve()}"
+    try:
+        probe = optuna.create_study(study_name="tpv_tune", storage=storage, load_if_exists=True,
+                                    directions=["maximize", "minimize", "minimize"])
+        n_old = len(probe.trials)
+        # Reseed by the number of stored trials, so a resumed run does not repeat the random start.
+        sampler = optuna.samplers.TPESampler(seed=cfg.sampler_seed + n_old, n_startup_trials=cfg.startup_trials,
+                                             multivariate=True)
+        study = optuna.load_study(study_name="tpv_tune", storage=storage, sampler=sampler)
+        stored = study.user_attrs.get("config")
+    except KeyboardInterrupt:
+        raise
+    except Exception as e:        # SQLAlchemy/sqlite3/Optuna errors: a damaged or foreign file
+        if isinstance(e, ParameterError):
+            raise
+        msg = " ".join(str(e).split())[:160]
+        raise ParameterError("out", f"{str(db)!r} is not a readable Optuna study of tpv-sym ({type(e).__name__}: "
+                             f"{msg}); move it away to start a new study, or use another --out") from None
     key = {k: v for k, v in cfg.to_dict().items() if k in ("draws", "horizon", "search_seed", "law", "bounds",
                                                            "fixed", "p0_box", "v0_box", "base")}
     if stored is None:
@@ -410,9 +438,35 @@ def _validated(folder, summary, study) -> dict:
     return m
 
 
+@contextlib.contextmanager
+def _exclusive(out: Path):
+    """Hold out/.tpv-tune.lock (an flock, released by the kernel however the process ends):
+    a second tune on the same folder would share optuna.db and overwrite the same outputs."""
+    import fcntl
+    path = out / ".tpv-tune.lock"
+    fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise ParameterError("out", f"another tpv-sym tune is running on {str(out)!r} (it holds {path.name}); "
+                                 "wait for it or use another --out") from None
+        yield
+    finally:
+        os.close(fd)
+
+
 def run(cfg: TuneConfig, executor=None, progress=True, command: str | None = None) -> dict:
-    """Search, validate, write the outputs; returns summary.json's content."""
+    """Search, validate, write the outputs; returns summary.json's content.  One run per
+    ``cfg.out`` at a time (a second is refused with ParameterError)."""
+    from ..files import check_output_dir
     cfg.validate()
+    out = check_output_dir(cfg.out, "out")
+    with _exclusive(out):
+        return _run(cfg, executor, progress, command)
+
+
+def _run(cfg: TuneConfig, executor, progress, command) -> dict:
     out = Path(cfg.out)
     own = executor is None
     executor = executor or make_executor("process", 2)

@@ -274,9 +274,18 @@ class Checker:
 
     def _witness(self, k, lhs, rhs, a, b, excess=True, values=None):
         """The sample k (of ``values``, default the sampler's) as a witness, with lhs and rhs re-evaluated
-        at 113 bits on the instruction list."""
-        interval = _interval()
+        at 113 bits on the instruction list (with the sample method and no mpmath, the plain install:
+        the float values only)."""
         values = self.sampler.values if values is None else values
+        try:
+            interval = _interval()
+        except ParameterError:
+            if self.interval:
+                raise
+            d = np.asarray(a[k], float).ravel() - np.asarray(b[k], float).ravel()
+            j = int(np.argmax(d)) if excess else int(np.argmax(np.abs(d)))
+            return {"sample": k, "component": j, "lhs": float(a[k].ravel()[j]), "rhs": float(b[k].ravel()[j]),
+                    "point": self._point(k, values)}
         f = ca.Function("w", self.ctx.inputs, [ca.densify(ca.vec(lhs)), ca.densify(ca.vec(rhs))])
         la, lb = interval.Program(f).mp([np.asarray(v[k]).ravel().tolist() for v in values],
                                         prep=self._unit_q)
@@ -334,7 +343,9 @@ class Checker:
         if status == "violated":
             k = int(np.argmax(np.nan_to_num(excess, nan=np.inf).max(axis=1)))
             witness = self._witness(k, lhs, rhs, a, b)
-            if not witness["lhs_mp"] > witness["rhs_mp"]:
+            if "lhs_mp" not in witness:
+                note = f"{note} (not re-checked at 113 bits: mpmath, the proof extra, is not installed)"
+            elif not witness["lhs_mp"] > witness["rhs_mp"]:
                 status, note = "holds", f"{note} (the float excess vanishes at 113 bits: rounding)"
         return Entry(eq, claim, "sampled-inequality", status, res, self.sampler.n, note, witness=witness)
 
@@ -376,6 +387,10 @@ class Checker:
             return entry
         ex_w, pts, a, b = excess(r_w)
         w = self._witness(0, lhs, rhs, a, b, values=pts.values)
+        if "lhs_mp" not in w:                 # the plain install: no 113-bit confirmation, the entry stands
+            entry.note = (f"{entry.note} Along {label} it fails in floating point for ||s2|| > {hi:.4g}; not "
+                          "confirmed at 113 bits (mpmath, the proof extra, is not installed).").strip()
+            return entry
         if not w["lhs_mp"] > w["rhs_mp"]:
             entry.note = f"{entry.note} Along {label} the float excess at ||s2|| = {r_w:.4g} vanishes at 113 bits."
             return entry
