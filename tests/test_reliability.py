@@ -431,25 +431,31 @@ def test_no_compiler_is_one_warning_line(tmp_path):
         assert len(lines) == 1 and lines[0].startswith("tpv_sym: warning: ") and "no C compiler" in lines[0], p.stderr
 
 
-def test_directory_at_the_native_library_is_one_warning_line(tmp_path, monkeypatch):
+def test_directory_at_the_native_library_is_one_warning_line(tmp_path):
+    import os
     import subprocess
     import sys
+    from tpv_sym.build.compiled import cache_dir
     from tpv_sym.sim import native
     if not native.available():
         pytest.skip(native.unavailable_reason())
     cache = tmp_path / "c"
-    env = {"TPV_SYM_CACHE": str(cache), "PYTHONDONTWRITEBYTECODE": "1"}
-    import os
-    env = {**os.environ, **env}
+    env = {**os.environ, "TPV_SYM_CACHE": str(cache)}
     run = [sys.executable, "-m", "tpv_sym", "simulate", "--quiet", "--t-final", "0.2", "--out", str(tmp_path / "o")]
-    assert subprocess.run(run, capture_output=True, env=env, timeout=300).returncode == 0
-    lib = next(cache.glob("tpv_native_*.so"))
-    lib.unlink()
-    lib.mkdir()
-    p = subprocess.run(run, capture_output=True, text=True, env=env, timeout=300)
+    names = [p.name for p in cache_dir().glob("tpv_native_*.so")]
+    if not names:                       # a fresh machine: build the library once to learn its name
+        assert subprocess.run(run, capture_output=True, env=env, timeout=600).returncode == 0
+        names = [p.name for p in cache.glob("tpv_native_*.so")]
+        for n in names:
+            (cache / n).unlink()
+    cache.mkdir(exist_ok=True)
+    for n in names:                     # a directory where the native library should be
+        (cache / n).mkdir()
+    p = subprocess.run(run, capture_output=True, text=True, env=env, timeout=600)
     assert p.returncode == 0, p.stderr
     lines = [line for line in p.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1 and "native CVODES driver is unavailable" in lines[0] and "is a directory" in lines[0]
+    assert len(lines) == 1 and "native CVODES driver is unavailable" in lines[0] and "is a directory" in lines[0], \
+        p.stderr
 
 
 # ---- 9. leftovers and what a new user met --------------------------------------------------------
@@ -506,3 +512,43 @@ def test_venv_ignored():
     from pathlib import Path
     lines = (Path(__file__).resolve().parents[1] / ".gitignore").read_text().splitlines()
     assert ".venv/" in lines
+
+
+# ---- further cases: a careful user, a batch scheduler, a hostile neighbour -------------------------
+
+def test_parameter_file_that_is_a_fifo(capsys, tmp_path):
+    import os
+    os.mkfifo(tmp_path / "p.toml")           # reading it would block until a writer comes
+    one_line_error(capsys, "simulate", "--params", str(tmp_path / "p.toml"), "--out", str(tmp_path / "o"),
+                   match="is not a regular file")
+
+
+def test_controller_sample_rate_with_an_infinite_period():
+    from tpv_sym.flight.controller import Controller
+    with pytest.raises(ParameterError, match="sample_rate"):
+        Controller(backend="casadi", sample_rate=1e-320)     # 1/sample_rate overflows to inf
+
+
+@pytest.mark.parametrize("name", ["../elsewhere", "a/b", "two\nlines", ".hidden", ""])
+def test_tune_preset_name_checked_before_the_search(capsys, tmp_path, name):
+    pytest.importorskip("optuna")
+    one_line_error(capsys, *TUNE, "--out", str(tmp_path / "t"), "--preset-name", name, match="preset_name")
+
+
+@pytest.mark.parametrize("backend,binding", _bindings())
+def test_controller_with_a_reference_object_equals_the_array(backend, binding):
+    """A tpv_sym.Reference given to step() is evaluated through its compiled copy (benchmarks:
+    about 8 us a step against about 60 us for the CasADi call): the same commands, bit for bit."""
+    from tpv_sym.build.compiled import compiler_available
+    from tpv_sym.flight import controller as ctl_mod
+    from tpv_sym.model.reference import helix
+    from tpv_sym.sim.run import initial_state
+    ref, x = helix(0.3), initial_state(4)
+    a = ctl_mod.Controller(backend=backend, binding=binding)
+    b = ctl_mod.Controller(backend=backend, binding=binding)
+    for k in range(20):
+        t = 0.37 * k
+        Ta, Ga = a.step(t, x, ref)
+        Tb, Gb = b.step(t, x, np.asarray(ref.function(t), dtype=float).ravel())
+        assert Ta == Tb and np.array_equal(Ga, Gb)
+    assert (ctl_mod._REF_EVALUATORS[id(ref)][1] is not None) == compiler_available()

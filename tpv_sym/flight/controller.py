@@ -127,8 +127,10 @@ def _as_vector(t, value, which, n=None, name=None) -> np.ndarray:
     if which is not None:
         n, name = (NX, "x") if which == 0 else (NREF, "ref")
     if which == 1 and not isinstance(value, np.ndarray):
-        if hasattr(value, "function"):                   # a tpv_sym.Reference
-            value = np.asarray(value.function(t), dtype=float).ravel()
+        if hasattr(value, "function"):                   # a tpv_sym.Reference, compiled once
+            value = _reference_values(value, t)
+            if value.shape == (NREF,):
+                return value
         elif isinstance(value, dict):
             return _ref_from_dict(value)
     what = f"must be {n} numbers" + (" (layout.X)" if name == "x" else " (layout.REF)" if name == "ref" else "")
@@ -149,6 +151,66 @@ def _as_vector(t, value, which, n=None, name=None) -> np.ndarray:
     if a.shape != (n,):
         raise ParameterError(name, f"{what} in a 1-D sequence, got shape {a.shape}")
     return a
+
+
+# ---- a tpv_sym.Reference given to step(): its Function compiled once --------------------------
+_REF_EVALUATORS: dict = {}
+
+
+class _CompiledReference:
+    """t -> ref[15] of a tpv_sym.Reference: its CasADi Function generated as C, compiled into
+    the cache of tpv_sym.build.compiled and called through ctypes (about 2 us a call against
+    about 80 us for the CasADi Function's own call, benchmarks/controller_step.py)."""
+
+    def __init__(self, function):
+        import casadi as ca
+        from ..build.compiled import casadi_source
+        t = ca.SX.sym("t")
+        f = ca.Function("tpv_ref_eval", [t], [ca.densify(ca.vec(function(t)))])
+        self._dll, _ = build("tpv_ref_eval", lambda folder: casadi_source(folder, "tpv_ref_eval", [f]),
+                             CFLAGS + ["-std=c99"], entry="tpv_ref_eval")
+        n = ctypes.c_longlong
+        sizes = [n(0) for _ in range(4)]
+        self._dll.tpv_ref_eval_work(*[ctypes.byref(s) for s in sizes])
+        sz_arg, sz_res, sz_iw, sz_w = (max(1, s.value) for s in sizes)
+        self._t = ctypes.c_double(0.0)
+        self._out = np.zeros(f.numel_out(0))
+        self._arg = (ctypes.c_void_p * sz_arg)(ctypes.addressof(self._t))
+        self._res = (ctypes.c_void_p * sz_res)(self._out.ctypes.data)
+        self._iw = (n * sz_iw)()
+        self._w = (ctypes.c_double * sz_w)()
+        self._fn = self._dll.tpv_ref_eval
+        self._fn.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
+        self._fn.restype = ctypes.c_int
+        self._lock = threading.Lock()
+
+    def __call__(self, t):
+        if type(t) is not float:
+            t = c_value("t", t, ctypes.c_double, "the reference")
+        with self._lock:                      # one scratch buffer: threads take turns
+            self._t.value = t
+            self._fn(self._arg, self._res, self._iw, self._w, 0)
+            return self._out.copy()
+
+
+def _reference_values(reference, t) -> np.ndarray:
+    """reference.function(t) as a float vector, through its compiled copy where a compiler is
+    available (built once per Reference and process), else the CasADi call."""
+    ev = _REF_EVALUATORS.get(id(reference))
+    if ev is None or ev[0] is not reference:
+        from ..build.compiled import BuildError, compiler_available
+        fast = None
+        if compiler_available():
+            try:
+                fast = _CompiledReference(reference.function)
+            except (BuildError, OSError, AttributeError):
+                fast = None
+        if len(_REF_EVALUATORS) >= 16:
+            _REF_EVALUATORS.pop(next(iter(_REF_EVALUATORS)))
+        ev = _REF_EVALUATORS[id(reference)] = (reference, fast)
+    if ev[1] is not None:
+        return ev[1](t)
+    return np.asarray(reference.function(t), dtype=float).ravel()
 
 
 # ---- the C library through ctypes (the fallback binding) ----------------------
@@ -336,8 +398,9 @@ class Controller:
         if backend not in (None, "casadi", "c"):
             raise ParameterError("backend", f"must be 'c', 'casadi' or None (the fastest available), got {backend!r}")
         if isinstance(sample_rate, bool) or not isinstance(sample_rate, (int, float)) \
-                or not math.isfinite(sample_rate) or sample_rate <= 0:
-            raise ParameterError("sample_rate", f"must be a finite number of Hz > 0, got {sample_rate!r}")
+                or not math.isfinite(sample_rate) or sample_rate <= 0 or not math.isfinite(1.0 / sample_rate):
+            raise ParameterError("sample_rate", f"must be a finite number of Hz > 0 with a finite period "
+                                 f"1/sample_rate, got {sample_rate!r}")
         binding = _resolve_binding(binding)
         self.sample_rate = float(sample_rate)
         self.Ts = 1.0 / self.sample_rate

@@ -215,6 +215,8 @@ class Params:
         if path.is_dir():
             raise ParameterError("params", f"{path} is a directory, expected a .toml or .json file")
         if not path.is_file():
+            if path.exists():            # a FIFO or a device: reading it could block or never end
+                raise ParameterError("params", f"{path} is not a regular file (a FIFO, a device or a socket)")
             raise ParameterError("params", f"file not found: {path}")
         try:
             raw = path.read_bytes()

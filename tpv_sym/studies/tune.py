@@ -37,6 +37,7 @@ import io
 import json
 import math
 import os
+import re
 import shlex
 import sys
 import time
@@ -128,6 +129,12 @@ class TuneConfig:
                 raise ParameterError(name, f"must be a non-negative integer, got {v!r}")
         for name in ("horizon", "validate_horizon", "p0_box", "v0_box"):
             finite(name, getattr(self, name), gt=0)
+        if not isinstance(self.preset_name, str) or not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}",
+                                                                      self.preset_name):
+            # it names out/preset_<name>.toml, written after the whole search: a '/' or a newline
+            # would fail there (or write elsewhere), so it is checked now
+            raise ParameterError("preset_name", f"must be letters, digits, '_', '.' or '-' (at most 64, not starting "
+                                 f"with '.' or '-'), got {self.preset_name!r}")
         if self.law not in LAWS:
             raise ParameterError("law", f"must be one of {', '.join(LAWS)}, got {self.law!r}")
         known = set(Params().to_dict())
