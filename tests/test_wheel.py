@@ -130,6 +130,8 @@ def test_plain_install_runs_every_subcommand(wheel, tmp_path):
     tpv("montecarlo", "--n", "2", "--t-final", "5", "--quiet")
     assert (tmp_path / "mc" / "summary.json").is_file()
     tpv("presets")
+    tpv("fmu", "--kind", "controller", "--out", "controller.fmu")
+    assert (tmp_path / "controller.fmu").is_file()
     p = tpv("tune", "--quiet", code=2)                            # needs the tune extra: one line naming it
     assert p.stderr.strip().splitlines() == ["tpv-sym: error: tune: optuna is not installed: pip install 'tpv_sym[tune]'"]
     p = tpv("verify", "--method", "interval", "--samples", "2", "--quiet", "--out", "", code=2)

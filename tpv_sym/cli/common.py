@@ -26,6 +26,7 @@ EXIT_CODES_HELP = """exit codes:
   130  interrupted by SIGINT (Ctrl-C): finished results are kept and the
        summary says interrupted; a second signal exits at once
   143  interrupted by SIGTERM (kill, timeout, batch schedulers): as for 130
+  129  interrupted by SIGHUP (a closed terminal, a dropped ssh connection): as for 143
   141  stdout closed by its reader (e.g. piped into head): no message"""
 
 PARAMS_HELP = ("TOML or JSON file of parameter overrides: its keys replace the Section 5 values (a "
@@ -79,7 +80,7 @@ def params_of(args) -> Params:
 
 def add_preset(p, default="section5", help=None):
     p.add_argument("--preset", default=default,
-                   help=help or "named parameter set (tpv_sym/params/presets/*.toml; default section5 = the paper's values)")
+                   help=help or "named parameter set (tpv-sym presets lists them; default section5 = the paper's values)")
 
 
 def add_figure_options(p, what: str) -> None:
