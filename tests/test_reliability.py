@@ -400,7 +400,6 @@ def test_error_raised_by_a_signal_is_an_interruption(capsys, monkeypatch):
             raise KeyboardInterrupt
         except KeyboardInterrupt:
             raise SystemError("<method 'get' of 'dict' objects> returned a result with an exception set")
-    monkeypatch.setattr(app, "cmd_codegen", setup_interrupted)
     parser = app.build_parser
     monkeypatch.setattr(app, "build_parser", lambda: _with_func(parser(), "codegen", setup_interrupted))
     assert app.main(["codegen", "--out", "x"]) == 130

@@ -1,6 +1,11 @@
 """``tpv-sym presets``: the shipped parameter sets, one line each (name and what it is)."""
 from __future__ import annotations
 
+import re
+from importlib import resources
+
+from ..params.core import Params
+
 __all__ = ["add_parser", "run"]
 
 
@@ -14,7 +19,6 @@ def add_parser(sub):
 def _summary(text: str) -> str:
     """One line from a preset file's header comment: what it is, and for a tuned preset its
     law and its first held-out figure (converged fraction, median t_conv)."""
-    import re
     header = " ".join(line.lstrip("#").strip() for line in text.splitlines() if line.startswith("#"))
     law = re.search(r"\blaw (paper|variant|search)\b", header)
     held = re.search(r"Section 5 distribution: converged (\d+/\d+)[^,]*, t_conv median ([0-9.]+ s)", header)
@@ -28,9 +32,6 @@ def _summary(text: str) -> str:
 
 
 def run(args) -> int:
-    from importlib import resources
-
-    from ..params.core import Params
     folder = resources.files("tpv_sym.params.presets")
     if args.show is not None:
         Params.preset(args.show)                   # an unknown name: one line listing the known ones

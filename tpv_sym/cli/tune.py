@@ -5,7 +5,7 @@ import sys
 
 from .. import interrupt
 from ..errors import ParameterError
-from ..studies.batch import close_executor, make_executor
+from ..studies.batch import cap_workers, close_executor, make_executor
 from ..studies.tune import DEFAULT_BOUNDS, LAWS, TuneConfig, command_line, markdown_table
 from ..studies.tune import run as run_tune
 from .common import add_preset
@@ -94,7 +94,6 @@ def run(args) -> int:
                      validate_top=args.validate_top, validate_draws=args.validate_draws,
                      validate_seed=args.validate_seed, validate_horizon=args.validate_horizon,
                      wide=not args.no_wide, preset_name=args.preset_name, base=args.preset).validate()
-    from ..studies.batch import cap_workers
     runs = max(cfg.draws, cfg.validate_draws if cfg.validate_top else 0)   # the most runs in flight at once
     workers, note = cap_workers(args.workers, runs, args.executor)          # capped as montecarlo's
     if note:

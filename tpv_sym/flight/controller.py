@@ -68,9 +68,10 @@ from collections import namedtuple
 from importlib import resources
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
-from ..build.compiled import CFLAGS, BuildError, build, compiler_available, warn
+from ..build.compiled import CFLAGS, BuildError, build, casadi_source, compiler_available, warn
 from ..codegen import export as codegen
 from ..build.cargs import c_value
 from ..layout import HEALTH_CODES, NREF, NTELEMETRY, NX, NXC, REF, TELEMETRY, XC
@@ -163,8 +164,6 @@ class _CompiledReference:
     about 80 us for the CasADi Function's own call, benchmarks/controller_step.py)."""
 
     def __init__(self, function):
-        import casadi as ca
-        from ..build.compiled import casadi_source
         t = ca.SX.sym("t")
         f = ca.Function("tpv_ref_eval", [t], [ca.densify(ca.vec(function(t)))])
         self._dll, _ = build("tpv_ref_eval", lambda folder: casadi_source(folder, "tpv_ref_eval", [f]),
@@ -198,7 +197,6 @@ def _reference_values(reference, t) -> np.ndarray:
     available (built once per Reference and process), else the CasADi call."""
     ev = _REF_EVALUATORS.get(id(reference))
     if ev is None or ev[0] is not reference:
-        from ..build.compiled import BuildError, compiler_available
         fast = None
         if compiler_available():
             try:
@@ -418,7 +416,7 @@ class Controller:
             except ParameterError as e:
                 if backend == "c" or e.parameter == "binding":
                     raise
-                from ..build.compiled import warn      # the default: the fastest available, saying why not
+                # the default: the fastest available, saying why not
                 warn(f"Controller: backend 'c' is unavailable ({str(e).split(': ', 1)[-1]}); using backend="
                      "'casadi' (about 100 us a step against about 1 us)")
                 backend = "casadi"

@@ -20,7 +20,7 @@ from ..model import disturbances as dist_mod
 from .. import interrupt
 from ..checks import finite
 from .. import progress as progress_mod
-from ..build.compiled import compiled_dae, compiler_available
+from ..build.compiled import compiled_dae, compiler_available, warn
 from ..model import reference as ref_mod
 from ..params.assumptions import check_assumption2
 from ..model.closed_loop import SIGNALS, closed_loop_expressions, signals_function
@@ -381,9 +381,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     except NativeUnavailable as e:
         if job.insist:
             raise
-        from . import native as native_mod
         if not native_mod.switched_off():      # the one line the fallback promises (once per reason)
-            from ..build.compiled import warn
             warn(f"the native CVODES driver is unavailable ({e}); simulating with CasADi's CVODES "
                  "interface instead (slower)")
         name, out = "casadi", backends.get("casadi").run(job)

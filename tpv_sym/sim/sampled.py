@@ -34,7 +34,7 @@ import numpy as np
 
 from .. import interrupt, progress
 from ..build.cargs import c_args, int_range
-from ..build.compiled import BuildError, build, casadi_source, compiler_available, inline_headers
+from ..build.compiled import BuildError, build, casadi_source, compiler, compiler_available, inline_headers, warn
 from ..checks import finite
 from ..codegen import export as codegen
 from ..model.loop import loop_functions, signal_blocks
@@ -135,7 +135,6 @@ class SampledLibrary:
 def library(reference, disturbance):
     """(SampledLibrary, fresh) or (None, False) without a C compiler (then the Python fallback)."""
     global _unavailable
-    from ..build.compiled import compiler, warn
     if os.environ.get("TPV_SYM_NATIVE", "").strip().lower() in ("0", "false", "no", "off"):
         return None, False
     if not compiler_available():

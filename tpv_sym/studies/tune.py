@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import fcntl
 import io
 import json
 import math
@@ -49,7 +50,7 @@ import numpy as np
 
 from .. import interrupt, verify
 from ..checks import finite
-from ..files import atomic_write, read_runs
+from ..files import atomic_write, check_output_dir, read_runs
 from ..model.disturbances import section5
 from ..model.reference import helix
 from ..progress import bar as progress_bar
@@ -449,7 +450,6 @@ def _validated(folder, summary, study) -> dict:
 def _exclusive(out: Path):
     """Hold out/.tpv-tune.lock (an flock, released by the kernel however the process ends):
     a second tune on the same folder would share optuna.db and overwrite the same outputs."""
-    import fcntl
     path = out / ".tpv-tune.lock"
     fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
     try:
@@ -466,7 +466,6 @@ def _exclusive(out: Path):
 def run(cfg: TuneConfig, executor=None, progress=True, command: str | None = None) -> dict:
     """Search, validate, write the outputs; returns summary.json's content.  One run per
     ``cfg.out`` at a time (a second is refused with ParameterError)."""
-    from ..files import check_output_dir
     cfg.validate()
     out = check_output_dir(cfg.out, "out")
     with _exclusive(out):
