@@ -90,7 +90,8 @@ REASONS = {name: failure(name).message for name in HEALTH_CODES}     # the failu
 DEFAULT_SAMPLE_RATE = 1000.0   # Hz, as examples/embed_c/sil.c
 BINDINGS = ("auto", "extension", "ctypes")
 QUAT_TOL = 1e-3                # | ||q|| - 1 | beyond which a step is unhealthy (bad_quaternion)
-REASONS["bad_quaternion"] = f"the quaternion of x is not unit (| ||q|| - 1 | > {QUAT_TOL:g}, or zero)"
+# the Controller's own health code (REASONS holds the failure table's, failures.py)
+BAD_QUATERNION_REASON = f"the quaternion of x is not unit (| ||q|| - 1 | > {QUAT_TOL:g}, or zero)"
 HEALTH_NAMES = HEALTH_CODES + ("bad_quaternion",)      # the law's codes, then the Controller's own
 BAD_QUATERNION = HEALTH_NAMES.index("bad_quaternion")
 _HEALTH = tuple(Health(c == 0, c, name) for c, name in enumerate(HEALTH_NAMES))
