@@ -137,11 +137,9 @@ def library(reference, disturbance):
     global _unavailable
     if os.environ.get("TPV_SYM_NATIVE", "").strip().lower() in ("0", "false", "no", "off"):
         return None, False
-    if not compiler_available():
-        _unavailable = f"no C compiler ({compiler()})"
-    if _unavailable:
-        warn(f"the sampled-data driver is unavailable ({_unavailable}); running the same scheme in Python "
-             "instead (slower)")
+    why = _unavailable or (None if compiler_available() else f"no C compiler ({compiler()})")   # not kept:
+    if why:                                                                # $CC may change in the process
+        warn(f"the sampled-data driver is unavailable ({why}); running the same scheme in Python instead (slower)")
         return None, False
     key = (reference, disturbance)
     if key in _LIBS:
