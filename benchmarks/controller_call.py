@@ -36,10 +36,10 @@ DRIVER = r"""
 #include "tpv_params.h"
 #define RING 1024
 static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
-static double X[RING][13], XC[RING][9], REF[RING][15];
+static double X[RING][13], XC[RING][TPV_NXC], REF[RING][15];
 volatile double sink;
 int main(int argc, char **argv) {
-  long n = atol(argv[1]), k; int i, j; double T, G[3], xcd[9], acc = 0, t0, ns, a, b;
+  long n = atol(argv[1]), k; int i, j; double T, G[3], xcd[TPV_NXC], acc = 0, t0, ns, a, b;
   long long iw[1]; double w[1];
   FILE *f = fopen(argv[2], "r");
   for (i = 0; i < RING; ++i) { for (j = 0; j < 13; ++j) if (fscanf(f, "%lf", &X[i][j]) != 1) return 2;

@@ -47,10 +47,10 @@ DRIVER = r"""#define _POSIX_C_SOURCE 199309L
 #include "tpv_params.h"
 #define RING 1024
 static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
-static double X[RING][13], XC[RING][9], REF[RING][15];
+static double X[RING][13], XC[RING][TPV_NXC], REF[RING][15];
 volatile double sink;
 int main(int argc, char **argv) {
-  long n = atol(argv[1]), k; int i, j, h = 0; double T, G[3], xc[9], tel[TPV_NTELEMETRY], acc = 0, t0;
+  long n = atol(argv[1]), k; int i, j, h = 0; double T, G[3], xc[TPV_NXC], tel[TPV_NTELEMETRY], acc = 0, t0;
   FILE *f = fopen(argv[2], "r");
   (void)argc;
   for (i = 0; i < RING; ++i) { for (j = 0; j < 13; ++j) if (fscanf(f, "%lf", &X[i][j]) != 1) return 2;

@@ -16,8 +16,9 @@
  *
  * Layouts:
  *   x[13]   = p[3] (m), v[3] (m/s), q[4] = (qx, qy, qz, qw), omega[3] (rad/s, body)
- *   xc[9]   = u[3] (F = Um tanh(u/Um)), kappa1, kappa2, mu1_hat, theta_bar_hat,
- *             vartheta1_hat, vartheta2_hat
+ *   xc[12]  = u[3] (F = Um tanh(u/Um)), kappa1, kappa2, mu1_hat, theta_bar_hat,
+ *             vartheta1_hat, vartheta2_hat, b_hat[3] (m/s^2; the integral action of the
+ *             variant par[TPV_PAR_LAMBDA_B], 0 with the paper's law)
  *   ref[15] = p_d[3] (m), v_d[3] (m/s), a_d[3] (m/s^2), j_d[3] (m/s^3),
  *             psi_d (rad), psi_d_dot (rad/s), psi_d_ddot (rad/s^2): heading reference,
  *             read only when par[TPV_PAR_YAW_TRACKING] = 1, the yaw extension (not

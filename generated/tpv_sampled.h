@@ -1,7 +1,7 @@
 /* tpv_sampled: the controller of Kabiri et al. (2017) at a fixed sample rate, with a
  * zero-order hold, as flight code (or a sampled-data simulation) runs it; tpv_sym/model/sampled.py.
  *
- *   int tpv_sampled_step(const double x[13], double xc[9], const double ref[15],
+ *   int tpv_sampled_step(const double x[13], double xc[12], const double ref[15],
  *                        const double par[TPV_N_PAR], double Ts,
  *                        double *thrust, double torque[3], double telemetry[TPV_NTELEMETRY]);
  *
@@ -28,7 +28,7 @@
  *
  *   int tpv_sampled(const double** arg, double** res, long long* iw, double* w, int mem):
  *   the same step in CasADi's calling convention, arg = (x, xc, ref, par, Ts),
- *   res = (thrust, torque[3], xc_next[9], health, telemetry[TPV_NTELEMETRY]).
+ *   res = (thrust, torque[3], xc_next[12], health, telemetry[TPV_NTELEMETRY]).
  *
  * Needs no other generated file.  No heap allocation, no I/O, no global mutable state.
  *
@@ -39,8 +39,9 @@
  *
  * Layouts:
  *   x[13]   = p[3] (m), v[3] (m/s), q[4] = (qx, qy, qz, qw), omega[3] (rad/s, body)
- *   xc[9]   = u[3] (F = Um tanh(u/Um)), kappa1, kappa2, mu1_hat, theta_bar_hat,
- *             vartheta1_hat, vartheta2_hat
+ *   xc[12]  = u[3] (F = Um tanh(u/Um)), kappa1, kappa2, mu1_hat, theta_bar_hat,
+ *             vartheta1_hat, vartheta2_hat, b_hat[3] (m/s^2; the integral action of the
+ *             variant par[TPV_PAR_LAMBDA_B], 0 with the paper's law)
  *   ref[15] = p_d[3] (m), v_d[3] (m/s), a_d[3] (m/s^2), j_d[3] (m/s^3),
  *             psi_d (rad), psi_d_dot (rad/s), psi_d_ddot (rad/s^2): heading reference,
  *             read only when par[TPV_PAR_YAW_TRACKING] = 1, the yaw extension (not

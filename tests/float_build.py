@@ -45,7 +45,7 @@ class SampledStep:
         self._f = f
 
     def __call__(self, x, xc, ref, par, Ts):
-        """-> (health, thrust, torque[3], xc_next[9], telemetry[NTELEMETRY]) as float64 arrays."""
+        """-> (health, thrust, torque[3], xc_next[NXC], telemetry[NTELEMETRY]) as float64 arrays."""
         x, xc, ref, par = (np.array(a, self.dtype) for a in (x, xc, ref, par))
         thrust, torque, tel = np.zeros(1, self.dtype), np.zeros(3, self.dtype), np.zeros(NTELEMETRY, self.dtype)
         c = lambda a: a.ctypes.data_as(_P(self.ct))

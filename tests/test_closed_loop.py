@@ -1,6 +1,7 @@
 """The named Functions: signatures, and the closed loop = plant o controller."""
 import numpy as np
 
+from tpv_sym.layout import NPAR, NXC
 from tpv_sym.model import disturbances, reference
 from tpv_sym.model.closed_loop import closed_loop_function, controller_function, omega_d_dot_function, plant_function
 from tpv_sym.params import Params
@@ -10,7 +11,7 @@ from tpv_sym.sim.run import initial_state, simulate
 def test_signatures():
     c = controller_function()
     assert c.name_in() == ["x", "xc", "ref", "par"] and c.name_out() == ["thrust", "torque", "xc_dot"]
-    assert [c.size1_in(i) for i in range(4)] == [13, 9, 15, 28]
+    assert [c.size1_in(i) for i in range(4)] == [13, NXC, 15, NPAR]
     p = plant_function()
     assert p.name_in() == ["x", "thrust", "torque", "dist", "plant_par"] and p.name_out() == ["x_dot"]
     assert c.has_free() is False and p.has_free() is False

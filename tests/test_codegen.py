@@ -76,6 +76,7 @@ def random_inputs(rng, n, large=False):
                rng.uniform(0, 1000 if large else 50, n), rng.uniform(-4.1, 4.1, n),
                rng.uniform(0, 100 if large else 5, (n, 2))]
     ref = rng.uniform(-5, 5, (n, NREF)) * s
+    xc = np.c_[xc, rng.uniform(-2, 2, (n, 3)) * s]        # b_hat (variant lambda_b), drawn last
     return x, xc, ref
 
 
@@ -121,7 +122,7 @@ def c_controller(lib_path, x, xc, ref, par):
     L = ctypes.CDLL(str(lib_path))
     dbl = ctypes.c_double
     bufs_in = [(dbl * len(v))(*v) for v in (x, xc, ref, par)]
-    T, G, xcd = (dbl * 1)(), (dbl * 3)(), (dbl * 9)()
+    T, G, xcd = (dbl * 1)(), (dbl * 3)(), (dbl * len(xc))()
     arg = (ctypes.POINTER(dbl) * 4)(*[ctypes.cast(b, ctypes.POINTER(dbl)) for b in bufs_in])
     res = (ctypes.POINTER(dbl) * 3)(*[ctypes.cast(b, ctypes.POINTER(dbl)) for b in (T, G, xcd)])
     sz = [ctypes.c_longlong() for _ in range(4)]

@@ -186,7 +186,10 @@ def box(rng, n, B, U, corners):
         kap = 10 ** rng.uniform(np.log10(KAPPA_SIGMA_MIN / SIGMA), np.log10(B), (n, 2))
     x = np.c_[mag((n, 6)), random_unit_quaternions(rng, n), mag((n, 3))]
     xc = np.c_[u, kap, np.abs(mag(n)), rng.uniform(-4.1, 4.1, n), np.abs(mag((n, 2)))]
-    return x, xc, mag((n, NREF))
+    ref = mag((n, NREF))
+    # b_hat (variant lambda_b) within its projection ball, as theta_bar_hat within its (6)-(8) p1
+    xc = np.c_[xc, rng.uniform(-1.1, 1.1, (n, 3)) / np.sqrt(3)]
+    return x, xc, ref
 
 
 @pytest.mark.parametrize("corners", [True, False])

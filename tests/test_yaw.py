@@ -22,7 +22,7 @@ ZHAT = np.array([0.0, 0.0, 1.0])
 def _inputs(rng, n):
     x = np.c_[rng.uniform(-10, 10, (n, 6)), random_unit_quaternions(rng, n), rng.uniform(-3, 3, (n, 3))]
     xc = np.c_[rng.uniform(-3 * UM, 3 * UM, (n, 3)), rng.uniform(0.01, 2, (n, 2)), rng.uniform(0, 50, n),
-               rng.uniform(-4.1, 4.1, n), rng.uniform(0, 5, (n, 2))]
+               rng.uniform(-4.1, 4.1, n), rng.uniform(0, 5, (n, 2)), np.zeros((n, 3))]   # b_hat = 0: the paper's
     ref = rng.uniform(-3, 3, (n, NREF))
     return x, xc, ref
 

@@ -14,6 +14,8 @@ Controller state ``xc`` (9), the integrators of the laws:
     mu1_hat                                             (37)
     theta_bar_hat, the estimate of theta_bar = 1/m - theta0   (38)
     vartheta1_hat, vartheta2_hat                        (46)-(47)
+    b_hat (3), the estimate of the constant part of b(t): the integral action of
+        tpv_sym's variant lambda_b (translational.py); 0 with the paper's law
 Reference ``ref`` (15): p_d, v_d, v_d', v_d'' (position, velocity,
 acceleration, jerk of the desired path)                           (12), (29)
     then psi_d, psi_d', psi_d'': the heading reference of the yaw extension
@@ -64,7 +66,7 @@ class Layout:
 
 X = Layout("x", (("p", 3), ("v", 3), ("q", 4), ("omega", 3)))
 XC = Layout("xc", (("u", 3), ("kappa1", 1), ("kappa2", 1), ("mu1_hat", 1),
-                   ("theta_bar_hat", 1), ("vartheta1_hat", 1), ("vartheta2_hat", 1)))
+                   ("theta_bar_hat", 1), ("vartheta1_hat", 1), ("vartheta2_hat", 1), ("b_hat", 3)))
 REF = Layout("ref", (("p_d", 3), ("v_d", 3), ("a_d", 3), ("j_d", 3),
                      ("psi_d", 1), ("psi_d_dot", 1), ("psi_d_ddot", 1)))
 DIST = Layout("dist", (("b", 3), ("d", 3)))
@@ -85,6 +87,11 @@ CONTROLLER_PARAMS = (
     "yaw_tracking",        # 0: the paper's extraction (64) (default); 1: Q_d with heading psi_d, see extraction.py
     "c1_yaw_ratio",        # 1: the paper's scalar c1 (default); else c1 on body z times this, see attitude.py
     "c2_yaw_ratio",        # 1: the paper's scalar c2 (default); else c2 on body z times this, see attitude.py
+    # variants (tpv_sym.params.variants; 0 is the paper's law): leaks of the adaptive laws
+    "kappa1_target", "kappa2_target",     # the targets of the kappa leaks: Params' kappa1(0), kappa2(0)
+    "kappa1_leak", "kappa2_leak",         # (17), (31) leak toward kappa(0): kappa bounded away from 0
+    "mu1_leak", "vartheta1_leak", "vartheta2_leak",   # sigma-modification of (37), (46), (47)
+    "lambda_b", "b_hat_bound",            # integral action: b_hat estimates the constant part of b
 )
 PAR = Layout("par", tuple((name, 1) for name in CONTROLLER_PARAMS))
 NPAR = PAR.size
@@ -93,7 +100,7 @@ NPAR = PAR.size
 CSV_COLUMNS = (
     ["t", "px", "py", "pz", "vx", "vy", "vz", "qx", "qy", "qz", "qw", "wx", "wy", "wz",
      "ux", "uy", "uz", "kappa1", "kappa2", "mu1_hat", "thetabar_hat",
-     "vartheta1_hat", "vartheta2_hat",
+     "vartheta1_hat", "vartheta2_hat", "bx_hat", "by_hat", "bz_hat",
      "pdx", "pdy", "pdz", "vdx", "vdy", "vdz", "adx", "ady", "adz", "jdx", "jdy", "jdz",
      "psid", "psid_dot", "psid_ddot",
      "Fx", "Fy", "Fz", "T", "Gx", "Gy", "Gz", "qdx", "qdy", "qdz", "qdw", "wdx", "wdy", "wdz"]

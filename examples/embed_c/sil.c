@@ -116,7 +116,7 @@ int main(int argc, char **argv) {
   csv = fopen(out_path, "w");
   if (!csv) { fprintf(stderr, "sil: cannot write %s\n", out_path); return 2; }
   fprintf(csv, "t,px,py,pz,vx,vy,vz,qx,qy,qz,qw,wx,wy,wz,ux,uy,uz,kappa1,kappa2,mu1_hat,thetabar_hat,"
-               "vartheta1_hat,vartheta2_hat,pdx,pdy,pdz,vdx,vdy,vdz,adx,ady,adz,jdx,jdy,jdz,psid,psid_dot,psid_ddot,"
+               "vartheta1_hat,vartheta2_hat,bx_hat,by_hat,bz_hat,pdx,pdy,pdz,vdx,vdy,vdz,adx,ady,adz,jdx,jdy,jdz,psid,psid_dot,psid_ddot,"
                "Fx,Fy,Fz,T,Gx,Gy,Gz,qdx,qdy,qdz,qdw,wdx,wdy,wdz\n");
   min_k1 = xc[3];
   min_k2 = xc[4];

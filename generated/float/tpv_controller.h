@@ -4,9 +4,9 @@
  * literal and math function is float, nothing is promoted to double.
  *
  *   int tpv_controller(const float** arg, float** res, long long* iw, float* w, int mem);
- *   inputs  arg[0] = x[13], arg[1] = xc[9], arg[2] = ref[15], arg[3] = par[TPV_N_PAR]
+ *   inputs  arg[0] = x[13], arg[1] = xc[12], arg[2] = ref[15], arg[3] = par[TPV_N_PAR]
  *   outputs res[0] = thrust[1] (N, (63)), res[1] = torque[3] (N m, body, (44)),
- *           res[2] = xc_dot[9] (time derivative of xc: integrate it, e.g.
+ *           res[2] = xc_dot[12] (time derivative of xc: integrate it, e.g.
  *                    xc += Ts * xc_dot at the sample period Ts)
  *
  *   tpv_controller_signals(x, xc, ref, par) -> F[3] (m/s^2, (9)), Q_d[4] (64),
@@ -36,6 +36,29 @@
  *     reference; tpv_sym.Params.for_vehicle(..., yaw_axis_gains=True) derives
  *     ratios that give yaw the tilt axes' bandwidth.  Theorem 1's attitude
  *     argument (50)-(52) holds with ||C1|| in place of c1 in (48)-(49).
+ *
+ * Heading wrap (with par[TPV_PAR_YAW_TRACKING] = 1): the law uses psi_d + 2 pi k,
+ *   k the integer that puts it within pi of the state's twist 2 atan2(qz, qw), so
+ *   Q_d takes the sign of the state quaternion and a heading reference ramping
+ *   past pi is followed the short way round whatever sign the caller reports q
+ *   with (eta >= 0 is common); the torque is the same for q and -q.
+ *
+ * Robustness variants of the adaptive laws (par[TPV_PAR_KAPPA1_LEAK],
+ * TPV_PAR_KAPPA2_LEAK, TPV_PAR_MU1_LEAK, TPV_PAR_VARTHETA1_LEAK,
+ * TPV_PAR_VARTHETA2_LEAK; not the paper's law, 0 = the paper's law exactly):
+ *   kappa1' = (17) + lambda1 um1 kappa1_leak (kappa1_0 - kappa1), likewise kappa2
+ *     with lambda2 um2 in (31): kappa_i >= kappa_i_0 - sigma_i/kappa_i_leak for
+ *     ever (the paper's (17), (31) only decrease and reach 0 in a long flight).
+ *   mu1_hat' = lambda_mu1 (||s2|| - mu1_leak mu1_hat) (37), vartheta_i_hat' =
+ *     lambda_vartheta_i (... - vartheta_i_leak vartheta_i_hat) (46)-(47): the
+ *     estimates stay bounded under measurement noise (sigma-modification).
+ *   Errors then converge to a residual set instead of 0 (tpv_sym.params.variants).
+ *
+ * Integral action (par[TPV_PAR_LAMBDA_B], TPV_PAR_B_HAT_BOUND; not the paper's law,
+ * lambda_b = 0 = the paper's law exactly): xc's b_hat[3] estimates the constant
+ *   part of b(t), f_d (15) - b_hat, b_hat' = lambda_b proj(tanh s1, b_hat) onto
+ *   ||b_hat|| <= b_hat_bound: a constant drag beyond um1 no longer makes the
+ *   vehicle drift; um1 need only exceed the varying part of b(t).
  *
  * Domain in which every output is finite, single precision (tested at its edges in
  * tests/test_float_c.py): a unit quaternion; kappa1 sigma1 >= 1e-18 and
@@ -72,8 +95,9 @@
  *
  * Layouts:
  *   x[13]   = p[3] (m), v[3] (m/s), q[4] = (qx, qy, qz, qw), omega[3] (rad/s, body)
- *   xc[9]   = u[3] (F = Um tanh(u/Um)), kappa1, kappa2, mu1_hat, theta_bar_hat,
- *             vartheta1_hat, vartheta2_hat
+ *   xc[12]  = u[3] (F = Um tanh(u/Um)), kappa1, kappa2, mu1_hat, theta_bar_hat,
+ *             vartheta1_hat, vartheta2_hat, b_hat[3] (m/s^2; the integral action of the
+ *             variant par[TPV_PAR_LAMBDA_B], 0 with the paper's law)
  *   ref[15] = p_d[3] (m), v_d[3] (m/s), a_d[3] (m/s^2), j_d[3] (m/s^3),
  *             psi_d (rad), psi_d_dot (rad/s), psi_d_ddot (rad/s^2): heading reference,
  *             read only when par[TPV_PAR_YAW_TRACKING] = 1, the yaw extension (not

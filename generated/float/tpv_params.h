@@ -38,9 +38,24 @@
 #define TPV_PAR_YAW_TRACKING 25
 #define TPV_PAR_C1_YAW_RATIO 26
 #define TPV_PAR_C2_YAW_RATIO 27
-#define TPV_N_PAR 28
+#define TPV_PAR_KAPPA1_TARGET 28
+#define TPV_PAR_KAPPA2_TARGET 29
+/* kappa1_leak, variant of (17): leak of kappa1 toward kappa1(0): kappa1 >= kappa1_0 - sigma1/kappa1_leak for ever ((17) alone reaches 0 in a long flight); 0 = the paper's law */
+#define TPV_PAR_KAPPA1_LEAK 30
+/* kappa2_leak, variant of (31): leak of kappa2 toward kappa2(0): kappa2 >= kappa2_0 - sigma2/kappa2_leak for ever ((31) alone reaches 0 in a long flight); 0 = the paper's law */
+#define TPV_PAR_KAPPA2_LEAK 31
+/* mu1_leak, variant of (37): sigma-modification of (37): mu1_hat stays bounded under measurement noise; 0 = the paper's law */
+#define TPV_PAR_MU1_LEAK 32
+/* vartheta1_leak, variant of (46): sigma-modification of (46): vartheta1_hat stays bounded under measurement noise; 0 = the paper's law */
+#define TPV_PAR_VARTHETA1_LEAK 33
+/* vartheta2_leak, variant of (47): sigma-modification of (47): vartheta2_hat stays bounded under measurement noise; 0 = the paper's law */
+#define TPV_PAR_VARTHETA2_LEAK 34
+/* lambda_b, variant of (15): integral action: b_hat' = lambda_b proj(tanh s1, b_hat), f_d - b_hat, removes a constant disturbance beyond um1 (radius b_hat_bound); 0 = the paper's law */
+#define TPV_PAR_LAMBDA_B 35
+#define TPV_PAR_B_HAT_BOUND 36
+#define TPV_N_PAR 37
 #define TPV_NX 13
-#define TPV_NXC 9
+#define TPV_NXC 12
 #define TPV_NREF 15
 #define TPV_NPLANT_PAR 5
 
@@ -74,6 +89,15 @@ static const float tpv_par_default[TPV_N_PAR] = {
   0.0f, /* yaw_tracking */
   1.0f, /* c1_yaw_ratio */
   1.0f, /* c2_yaw_ratio */
+  1.0f, /* kappa1_target */
+  2.0f, /* kappa2_target */
+  0.0f, /* kappa1_leak */
+  0.0f, /* kappa2_leak */
+  0.0f, /* mu1_leak */
+  0.0f, /* vartheta1_leak */
+  0.0f, /* vartheta2_leak */
+  0.0f, /* lambda_b */
+  1.0f, /* b_hat_bound */
 };
 
 /* Section 5 plant: m, J (diagonal), g. */
@@ -96,6 +120,9 @@ static const float tpv_xc0_default[TPV_NXC] = {
   -1.0f, /* theta_bar_hat */
   0.1f, /* vartheta1_hat */
   0.1f, /* vartheta2_hat */
+  0.0f, /* b_hat */
+  0.0f, /* b_hat */
+  0.0f, /* b_hat */
 };
 
 /* x(0) of tpv_sym's default Section 5 run (tpv_sym.initial_state(9)). */

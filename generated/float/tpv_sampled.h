@@ -4,7 +4,7 @@
  * SINGLE PRECISION build (tpv-sym codegen --real float): casadi_real is float, every
  * literal and math function is float, nothing is promoted to double.
  *
- *   int tpv_sampled_step(const float x[13], float xc[9], const float ref[15],
+ *   int tpv_sampled_step(const float x[13], float xc[12], const float ref[15],
  *                        const float par[TPV_N_PAR], float Ts,
  *                        float *thrust, float torque[3], float telemetry[TPV_NTELEMETRY]);
  *
@@ -31,7 +31,7 @@
  *
  *   int tpv_sampled(const float** arg, float** res, long long* iw, float* w, int mem):
  *   the same step in CasADi's calling convention, arg = (x, xc, ref, par, Ts),
- *   res = (thrust, torque[3], xc_next[9], health, telemetry[TPV_NTELEMETRY]).
+ *   res = (thrust, torque[3], xc_next[12], health, telemetry[TPV_NTELEMETRY]).
  *
  * Domain in which every output is finite, single precision (tested at its edges in
  * tests/test_float_c.py): a unit quaternion; kappa1 sigma1 >= 1e-18 and
@@ -68,8 +68,9 @@
  *
  * Layouts:
  *   x[13]   = p[3] (m), v[3] (m/s), q[4] = (qx, qy, qz, qw), omega[3] (rad/s, body)
- *   xc[9]   = u[3] (F = Um tanh(u/Um)), kappa1, kappa2, mu1_hat, theta_bar_hat,
- *             vartheta1_hat, vartheta2_hat
+ *   xc[12]  = u[3] (F = Um tanh(u/Um)), kappa1, kappa2, mu1_hat, theta_bar_hat,
+ *             vartheta1_hat, vartheta2_hat, b_hat[3] (m/s^2; the integral action of the
+ *             variant par[TPV_PAR_LAMBDA_B], 0 with the paper's law)
  *   ref[15] = p_d[3] (m), v_d[3] (m/s), a_d[3] (m/s^2), j_d[3] (m/s^3),
  *             psi_d (rad), psi_d_dot (rad/s), psi_d_ddot (rad/s^2): heading reference,
  *             read only when par[TPV_PAR_YAW_TRACKING] = 1, the yaw extension (not

@@ -76,7 +76,8 @@ _XC_DOC = {"u": ("", "pre-saturation virtual control u, F = Um tanh(u/Um) (9)-(1
            "kappa1": ("", "kappa1 of Phi1 (16)-(17)"), "kappa2": ("", "kappa2 of Phi2 (30)-(31)"),
            "mu1_hat": ("", "mu1_hat (37)"),
            "theta_bar_hat": ("1/kg", "theta_bar_hat, the estimate of 1/m - theta0 (38)"),
-           "vartheta1_hat": ("", "vartheta1_hat (46)"), "vartheta2_hat": ("", "vartheta2_hat (47)")}
+           "vartheta1_hat": ("", "vartheta1_hat (46)"), "vartheta2_hat": ("", "vartheta2_hat (47)"),
+           "b_hat": ("m/s2", "b_hat, the integral action of the variant lambda_b (0 with the paper's law)")}
 
 # Controller parameters: unit, description, (lo, hi, lo_open), after tpv_sym.Params.validate.
 _POS = (0.0, INF, True)
@@ -111,6 +112,17 @@ _PAR_DOC = {
                          "(not the paper's)", (0.0, 1.0, False)),
     "c1_yaw_ratio": ("", "1: the paper's scalar c1; else c1 on body z times this (extension)", _POS),
     "c2_yaw_ratio": ("", "1: the paper's scalar c2; else c2 on body z times this (extension)", _POS),
+    # tpv_sym's variants of the adaptive laws (tpv_sym.params.variants; 0 is the paper's law)
+    "kappa1_target": ("", "target of the kappa1 leak (Params: kappa1_0)", _POS),
+    "kappa2_target": ("", "target of the kappa2 leak (Params: kappa2_0)", _POS),
+    "kappa1_leak": ("", "variant: leak of kappa1 toward its target in (17); 0: the paper's law", (0.0, INF, False)),
+    "kappa2_leak": ("", "variant: leak of kappa2 toward its target in (31); 0: the paper's law", (0.0, INF, False)),
+    "mu1_leak": ("", "variant: sigma-modification of (37); 0: the paper's law", (0.0, INF, False)),
+    "vartheta1_leak": ("", "variant: sigma-modification of (46); 0: the paper's law", (0.0, INF, False)),
+    "vartheta2_leak": ("", "variant: sigma-modification of (47); 0: the paper's law", (0.0, INF, False)),
+    "lambda_b": ("", "variant: integral action b_hat' = lambda_b proj(tanh s1, b_hat), f_d - b_hat; 0: the "
+                     "paper's law", (0.0, INF, False)),
+    "b_hat_bound": ("m/s2", "projection radius of b_hat (variant lambda_b)", _POS),
 }
 assert set(_PAR_DOC) == set(CONTROLLER_PARAMS)
 
@@ -121,7 +133,8 @@ XC0_FIELDS = (("u0", 3, "", "initial u(0)", (-INF, INF, False)),
               ("mu1_hat0", 1, "", "initial mu1_hat(0)", (0.0, INF, False)),
               ("theta_bar_hat0", 1, "1/kg", "initial theta_bar_hat(0); |.| <= proj_B", (-INF, INF, False)),
               ("vartheta1_hat0", 1, "", "initial vartheta1_hat(0)", (0.0, INF, False)),
-              ("vartheta2_hat0", 1, "", "initial vartheta2_hat(0)", (0.0, INF, False)))
+              ("vartheta2_hat0", 1, "", "initial vartheta2_hat(0)", (0.0, INF, False)),
+              ("b_hat0", 3, "m/s2", "initial b_hat(0) (variant lambda_b; 0)", (-INF, INF, False)))
 
 
 def _entries(layout, names, docs):

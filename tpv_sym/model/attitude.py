@@ -35,6 +35,13 @@ scalar, tied to 2 kq (1 - eta_tilde) in (50)): V_R' <= -c2 min(1, r2) ||Omega||^
 - c1 kq min(1, r1) ||q_tilde||^2 when (48)-(49) hold with c1 replaced by
 ||C1|| = c1 max(1, r1) (checked by tpv-sym verify, entry "48-52 (axis gains)").
 Ratios 1, 1 give the paper's law bit for bit (x * 1.0 == x).
+
+Variant, not the paper's law (``vartheta1_leak``, ``vartheta2_leak``; default 0):
+sigma-modification of (46)-(47), vartheta_i_hat' = lambda_vartheta_i (... - vartheta_i_leak
+vartheta_i_hat).  With measurement noise ||Omega|| never settles and (46)-(47) grow without
+bound; the leak keeps each estimate below max(its start, sup(...)/leak).  In V_R (50) it adds
+vartheta_i_leak vartheta_tilde_i vartheta_i_hat <= vartheta_i_leak vartheta_i^2/4: V_R' <= -W + c
+(uniform ultimate boundedness; verify, entries "variant").
 """
 from __future__ import annotations
 
@@ -73,6 +80,7 @@ def attitude_law(Q, omega, Q_d, omega_d, vartheta1_hat, vartheta2_hat, P):
     Gamma = -C2 * Omega - P["kq"] * q_tilde - nu                                      # (44)
     return {
         "Q_tilde": Q_tilde, "omega_tilde": omega_tilde, "Omega": Omega, "nu": nu, "Gamma": Gamma,
-        "vartheta1_hat_dot": P["lambda_vartheta1"] * n_Omega,                         # (46)
-        "vartheta2_hat_dot": P["lambda_vartheta2"] * n_omega_tilde * n_Omega,         # (47)
+        # (46)-(47); minus the variant's leaks vartheta*_leak vartheta*_hat (0 with the paper's law)
+        "vartheta1_hat_dot": P["lambda_vartheta1"] * (n_Omega - P["vartheta1_leak"] * vartheta1_hat),
+        "vartheta2_hat_dot": P["lambda_vartheta2"] * (n_omega_tilde * n_Omega - P["vartheta2_leak"] * vartheta2_hat),
     }

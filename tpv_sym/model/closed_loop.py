@@ -35,14 +35,16 @@ def controller_expressions(x, xc, ref, par):
     out = translational_law(s["p"], s["v"], r, c, P)                     # (9)-(37)
     F, w = out["F"], out["w"]
     out["T"] = thrust(F, out["theta_hat"], P["g"])                       # (63)
-    # (64), (66) by the exact Jacobian; with yaw_tracking = 1 turned by psi_d (extraction.py)
-    out["Q_d"], out["omega_d"] = desired(F, w, P["g"], r["psi_d"], r["psi_d_dot"], P["yaw_tracking"])
+    # (64), (66) by the exact Jacobian; with yaw_tracking = 1 turned by psi_d, wrapped against the
+    # state's heading (extraction.py)
+    out["Q_d"], out["omega_d"] = desired(F, w, P["g"], r["psi_d"], r["psi_d_dot"], P["yaw_tracking"], s["q"])
     out["theta_bar_hat_dot"] = theta_bar_hat_dot(                        # (38)
         out["T"], out["s1"], quat.rotation(s["q"]), c["theta_bar_hat"], P)
     out.update(attitude_law(s["q"], s["omega"], out["Q_d"], out["omega_d"],
                             c["vartheta1_hat"], c["vartheta2_hat"], P))  # (41)-(47)
     out["xc_dot"] = ca.vertcat(out["u_dot"], out["kappa1_dot"], out["kappa2_dot"], out["mu1_hat_dot"],
-                               out["theta_bar_hat_dot"], out["vartheta1_hat_dot"], out["vartheta2_hat_dot"])
+                               out["theta_bar_hat_dot"], out["vartheta1_hat_dot"], out["vartheta2_hat_dot"],
+                               out["b_hat_dot"])
     return out
 
 

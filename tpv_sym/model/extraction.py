@@ -35,6 +35,14 @@ is R(Q_z(psi_d)) omega_d^(66) + psi_d' zhat, the closed form the law evaluates
 (cheaper; the tests and the verifier check it against the Jacobian form and
 check (41) along the closed loop with yaw on).  With yaw_tracking = 0 the law selects (64) and (66)
 themselves, so it is the paper's law exactly whatever ref holds for psi_d.
+
+The heading error is wrapped (wrapped_heading_reference): the law uses psi_d + 2 pi k with k
+chosen so that psi_d + 2 pi k lies within pi of the state's twist angle 2 atan2(q_z, eta).
+Q_z(psi + 2 pi) = -Q_z(psi), and the paper's attitude law drives eta_tilde to +1, so without
+the wrap the sign of Q_d relative to the state quaternion was left to psi_d's representative:
+a heading reference ramping past pi, against a state quaternion reported with eta >= 0,
+turned the vehicle the long way round.  With it Q_d follows the sign of Q, the law is the same
+for Q and -Q, and the vehicle turns by the shorter heading change.
 """
 from __future__ import annotations
 
@@ -152,12 +160,50 @@ def omega_d_yaw(F, F_dot, g, psi_d, psi_d_dot):
     return _yaw_closed_form(F, F_dot, g, psi_d, psi_d_dot)[3]
 
 
-def desired(F, F_dot, g, psi_d, psi_d_dot, yaw_tracking):
-    """(Q_d, omega_d): (64), (66) when yaw_tracking = 0, the yaw extension when yaw_tracking = 1.
+def twist_angle(Q):
+    """2 atan2(q_z, eta) in (-2 pi, 2 pi], not wrapped: the twist of Q about its body z axis,
+    which tells Q from -Q (they differ by 2 pi); ``heading`` is this angle wrapped."""
+    return 2 * ca.atan2(Q[2], Q[3])
+
+
+def wrapped_heading_reference(psi_d, Q):
+    """psi_d + 2 pi k with the integer k that puts it within pi of twist_angle(Q) of the state.
+
+    Q_z(psi + 2 pi) = -Q_z(psi): the representative of psi_d modulo 2 pi picks the sign of
+    Q_d = Q_d^(64) (.) Q_z(psi_d).  The paper's attitude law is not invariant to Q_d -> -Q_d
+    (it steers eta_tilde to +1, (50)), so with psi_d taken as given a heading reference
+    that ramps past pi, read against a state quaternion kept with eta >= 0 (as simulators and
+    estimators report it), made the law turn the long way round.  With this representative the
+    heading error psi_d - twist_angle(Q) lies in [-pi, pi), Q_d follows the sign of Q (Q -> -Q
+    gives Q_d -> -Q_d and the same Q_tilde, Gamma) and, where the tilts agree, eta_tilde =
+    cos(heading error / 2) >= 0.  k is piecewise constant: omega_d and (41) are unchanged; Q_d
+    jumps to its other sign only where the heading error crosses pi.  The law applies it as the
+    sign (-1)^k of Q_d (heading_sign), exactly."""
+    return psi_d - 2 * ca.pi * _wrap_turns(psi_d, Q)
+
+
+def _wrap_turns(psi_d, Q):
+    """The integer k of wrapped_heading_reference."""
+    return ca.floor((psi_d - twist_angle(Q)) / (2 * ca.pi) + 0.5)
+
+
+def heading_sign(psi_d, Q):
+    """(-1)^k for the k of wrapped_heading_reference: Q_z(psi_d + 2 pi k) = (-1)^k Q_z(psi_d).  The law
+    multiplies Q_d by it, which is exact (no rounding of 2 pi k enters the attitude)."""
+    k = _wrap_turns(psi_d, Q)
+    return 1 - 2 * (k - 2 * ca.floor(k / 2))
+
+
+def desired(F, F_dot, g, psi_d, psi_d_dot, yaw_tracking, Q=None):
+    """(Q_d, omega_d): (64), (66) when yaw_tracking = 0, the yaw extension when yaw_tracking = 1,
+    with psi_d wrapped against the state attitude ``Q`` (wrapped_heading_reference) when given.
 
     Off, psi_d and psi_d' are replaced by exact zeros (a select, so junk or NaN in ref's psi
     entries does not reach the law), S = 0, C = c = 1, s = 0, and every product and sum with
     them reproduces (64), (66) exactly (equal values; tested with ==)."""
     on = yaw_tracking != 0
-    _, _, Q1, w1 = _yaw_closed_form(F, F_dot, g, ca.if_else(on, psi_d, 0), ca.if_else(on, psi_d_dot, 0))
+    psi, psi_dot = ca.if_else(on, psi_d, 0), ca.if_else(on, psi_d_dot, 0)
+    _, _, Q1, w1 = _yaw_closed_form(F, F_dot, g, psi, psi_dot)
+    if Q is not None:             # off: psi = 0 and the wrap's k = 0 while |twist(Q)| < pi (sign 1)
+        Q1 = ca.if_else(on, heading_sign(psi, Q), 1) * Q1
     return Q1, w1

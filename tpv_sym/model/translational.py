@@ -3,6 +3,31 @@
 Each function is a plain function of CasADi expressions; ``P`` maps the
 parameter names of ``layout.CONTROLLER_PARAMS`` to expressions.
 
+Variants, not the paper's law (Params fields, 0 = the paper's law exactly; params/variants.py):
+* kappa1_leak, kappa2_leak: (17) and (31) only decrease kappa1, kappa2, which reach 0 (Phi1,
+  Phi2 singular) after a long enough flight whenever s1, s2 do not settle exactly (noise,
+  sampling, rotor lag; with Section 5's gains in continuous time kappa1 reaches 0 near
+  5556 s).  The leak toward kappa(0),
+      kappa1' = (17) + lambda1 um1 kappa1_leak (kappa1(0) - kappa1),
+      kappa2' = (31) + lambda2 um2 kappa2_leak (kappa2(0) - kappa2),
+  keeps kappa1 >= kappa1(0) - sigma1/kappa1_leak and kappa2 >= kappa2(0) - sigma2/kappa2_leak
+  for ever (at that floor the rate is >= 0, since (17) >= -lambda1 um1 sigma1), positive when
+  kappa1_leak > sigma1/kappa1(0).  In V1T (13), V2T (22) it adds um1 kappa1_leak kappa1
+  (kappa1(0) - kappa1) <= um1 kappa1_leak kappa1(0)^2/4 (and the like for kappa2): V' <= -W + c,
+  uniform ultimate boundedness instead of convergence to 0 (verify, entries "variant").
+* mu1_leak: sigma-modification of (37), mu1_hat' = lambda_mu1 (||s2|| - mu1_leak mu1_hat):
+  with measurement noise ||s2|| never settles and (37) integrates it without bound; the leak
+  keeps mu1_hat <= max(mu1_hat(0), sup||s2|| / mu1_leak), at the cost mu1_leak mu1^2/4 in V'.
+
+* lambda_b, b_hat_bound: integral action, an adaptive estimate b_hat of the constant part of
+  b(t) (an xc state), subtracted in (15), f_d = ... - b_hat, with
+      b_hat' = lambda_b proj(tanh s1, b_hat)    (the projection (6)-(8), radius b_hat_bound).
+  (21) needs um1 > ||b||: a constant drag beyond um1 + k2 makes the vehicle drift downwind.
+  With b = b_c + b_v (constant and varying parts), V1T + ||b_c - b_hat||^2/(2 lambda_b) has
+  tanh(s1)^T (b - b_hat) - (b_c - b_hat)^T tanh(s1) = tanh(s1)^T b_v: only um1 > ||b_v|| is
+  needed (Lemma 1 p2 keeps the sign with the projection when ||b_c|| <= b_hat_bound); the
+  bounded b_hat' adds bounded terms to s2' (24)-(26), absorbed by mu1 (35) like the others.
+
 Departures from the printed text (the derivation wins; see VERIFICATION.md):
 * (10)-(11): with f(u) = Um tanh(u/Um) (9), df/du = h(u/Um), not h(u); and
   the third entry of (11) is d tanh(u3)/du3 (printed with u2).  We use
@@ -47,15 +72,25 @@ def Phi1(s1_, kappa1, P):
 
 
 def kappa1_dot(s1_, kappa1, P):
-    """kappa1' = -lambda1 um1 ||tanh s1|| sigma1 / sqrt(||tanh s1||^2 + (kappa1 sigma1)^2) (17)."""
+    """kappa1' = -lambda1 um1 ||tanh s1|| sigma1 / sqrt(||tanh s1||^2 + (kappa1 sigma1)^2) (17),
+    plus the variant's leak lambda1 um1 kappa1_leak (kappa1(0) - kappa1) (0 with the paper's law)."""
     th = ca.tanh(s1_)
     nth2 = ca.dot(th, th)
-    return -P["lambda1"] * P["um1"] * ca.sqrt(nth2) * P["sigma1"] / ca.sqrt(nth2 + (kappa1 * P["sigma1"]) ** 2)
+    paper = -P["lambda1"] * P["um1"] * ca.sqrt(nth2) * P["sigma1"] / ca.sqrt(nth2 + (kappa1 * P["sigma1"]) ** 2)
+    return paper + P["lambda1"] * P["um1"] * P["kappa1_leak"] * (P["kappa1_target"] - kappa1)
 
 
-def f_d(s1_, v_tilde, a_d, kappa1, P):
-    """f_d = -k2 tanh(s1) - Phi1 + v_d' - k1 v_tilde (15)."""
-    return -P["k2"] * ca.tanh(s1_) - Phi1(s1_, kappa1, P) + a_d - P["k1"] * v_tilde
+def f_d(s1_, v_tilde, a_d, kappa1, P, b_hat=0):
+    """f_d = -k2 tanh(s1) - Phi1 + v_d' - k1 v_tilde (15), minus the variant's b_hat (0 with the
+    paper's law: lambda_b = 0 keeps b_hat at its start 0)."""
+    return -P["k2"] * ca.tanh(s1_) - Phi1(s1_, kappa1, P) + a_d - P["k1"] * v_tilde - b_hat
+
+
+def b_hat_dot(s1_, b_hat, P):
+    """b_hat' = lambda_b proj(tanh s1, b_hat) (the variant's integral action; projection (6)-(8) onto
+    ||b_hat|| <= b_hat_bound + eps with eps = delta = b_hat_bound/10, n = proj_n)."""
+    B = P["b_hat_bound"]
+    return P["lambda_b"] * proj(ca.tanh(s1_), b_hat, B, B / 10, B / 10, P["proj_n"])
 
 
 def um2(mu1_hat, P):
@@ -69,9 +104,12 @@ def Phi2(s2_, kappa2, mu1_hat, P):
 
 
 def kappa2_dot(s2_, kappa2, mu1_hat, P):
-    """kappa2' = -lambda2 um2 ||s2|| sigma2 / sqrt(||s2||^2 + (kappa2 sigma2)^2) (31)."""
+    """kappa2' = -lambda2 um2 ||s2|| sigma2 / sqrt(||s2||^2 + (kappa2 sigma2)^2) (31),
+    plus the variant's leak lambda2 um2 kappa2_leak (kappa2(0) - kappa2) (0 with the paper's law)."""
     n2 = ca.dot(s2_, s2_)
-    return -P["lambda2"] * um2(mu1_hat, P) * ca.sqrt(n2) * P["sigma2"] / ca.sqrt(n2 + (kappa2 * P["sigma2"]) ** 2)
+    u2 = um2(mu1_hat, P)
+    paper = -P["lambda2"] * u2 * ca.sqrt(n2) * P["sigma2"] / ca.sqrt(n2 + (kappa2 * P["sigma2"]) ** 2)
+    return paper + P["lambda2"] * u2 * P["kappa2_leak"] * (P["kappa2_target"] - kappa2)
 
 
 def w_law(s2_, v_tilde, j_d, kappa2, mu1_hat, P):
@@ -79,9 +117,10 @@ def w_law(s2_, v_tilde, j_d, kappa2, mu1_hat, P):
     return -P["k3"] * s2_ - Phi2(s2_, kappa2, mu1_hat, P) + j_d + P["k1"] ** 2 * v_tilde
 
 
-def mu1_hat_dot(s2_, P):
-    """mu1_hat' = lambda_mu1 ||s2|| (37)."""
-    return P["lambda_mu1"] * ca.norm_2(s2_)
+def mu1_hat_dot(s2_, P, mu1_hat=0):
+    """mu1_hat' = lambda_mu1 ||s2|| (37), minus the variant's leak lambda_mu1 mu1_leak mu1_hat
+    (0 with the paper's law)."""
+    return P["lambda_mu1"] * (ca.norm_2(s2_) - P["mu1_leak"] * mu1_hat)
 
 
 def theta_bar_hat_dot(T, s1_, R, theta_bar_hat, P):
@@ -101,7 +140,7 @@ def translational_law(p, v, ref, xc, P):
     v_tilde = v - ref["v_d"]
     F = f_sat(xc["u"], P)                                               # (9)
     s1_ = s1(p_tilde, v_tilde, P)                                       # (12)
-    fd = f_d(s1_, v_tilde, ref["a_d"], xc["kappa1"], P)                 # (15)
+    fd = f_d(s1_, v_tilde, ref["a_d"], xc["kappa1"], P, xc["b_hat"])    # (15), minus b_hat (variant)
     s2_ = F - fd                                                        # s2 = f(u) - f_d, after (21)
     w = w_law(s2_, v_tilde, ref["j_d"], xc["kappa2"], xc["mu1_hat"], P)  # (29)
     return {
@@ -111,6 +150,7 @@ def translational_law(p, v, ref, xc, P):
         "u_dot": u_dot(xc["u"], w, P),                                  # (10)
         "kappa1_dot": kappa1_dot(s1_, xc["kappa1"], P),                 # (17)
         "kappa2_dot": kappa2_dot(s2_, xc["kappa2"], xc["mu1_hat"], P),  # (31)
-        "mu1_hat_dot": mu1_hat_dot(s2_, P),                             # (37)
+        "mu1_hat_dot": mu1_hat_dot(s2_, P, xc["mu1_hat"]),              # (37)
         "theta_hat": theta_hat(xc["theta_bar_hat"], P),
+        "b_hat_dot": b_hat_dot(s1_, xc["b_hat"], P),                    # variant lambda_b
     }

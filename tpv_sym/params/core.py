@@ -86,6 +86,18 @@ class Params:
     # body z (yaw) entries of C1 = c1 diag(1, 1, c1_yaw_ratio), C2 = c2 diag(1, 1, c2_yaw_ratio) (attitude.py)
     c1_yaw_ratio: float = 1.0
     c2_yaw_ratio: float = 1.0
+    # 0: the paper's adaptive laws; > 0: tpv_sym's robustness variants (params/variants.py):
+    # leaks of kappa1, kappa2 toward kappa(0) in (17), (31) (kappa bounded away from 0 for ever)
+    # and sigma-modification of (37), (46), (47) (estimates bounded under measurement noise)
+    kappa1_leak: float = 0.0
+    kappa2_leak: float = 0.0
+    mu1_leak: float = 0.0
+    vartheta1_leak: float = 0.0
+    vartheta2_leak: float = 0.0
+    # 0: the paper's law; > 0: tpv_sym's integral action, b_hat estimates the constant part of b(t)
+    # and is subtracted in (15), projected onto ||b_hat|| <= b_hat_bound (translational.py)
+    lambda_b: float = 0.0
+    b_hat_bound: float = 1.0
     # initial estimates (Section 5); the paper's mu2_hat(0) = 5 is used by no law
     u0: tuple = (0.0, 0.0, 0.0)                     # F(0) = f(u0); not given in the paper
     kappa1_0: float = 1.0
@@ -110,6 +122,22 @@ class Params:
             else:
                 v = _as_real(v)
             object.__setattr__(self, f.name, v)
+
+    # ---- the par entries that are not fields of their own -------------------
+    @property
+    def kappa1_target(self) -> float:
+        """The target of the kappa1 leak (par kappa1_target, variant kappa1_leak): kappa1(0)."""
+        return self.kappa1_0
+
+    @property
+    def kappa2_target(self) -> float:
+        """The target of the kappa2 leak (par kappa2_target, variant kappa2_leak): kappa2(0)."""
+        return self.kappa2_0
+
+    @property
+    def b_hat0(self) -> tuple:
+        """b_hat(0) of the integral action (variant lambda_b): 0 (the paper's law keeps b_hat at 0)."""
+        return (0.0, 0.0, 0.0)
 
     # ---- conversion -------------------------------------------------------
     def controller_vector(self) -> np.ndarray:

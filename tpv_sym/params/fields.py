@@ -23,6 +23,7 @@ _SMOOTHING = Rule(lambda v: v >= 0, "must be >= 0 (0 is the paper's law)")
 _ESTIMATE = Rule(lambda v: v >= 0, "estimates of positive bounds must start >= 0")
 _INTEGER = Rule(lambda v: v >= 0 and v == int(v), "must be a non-negative integer (Lemma 1, p4)")
 _INERTIA = Rule(lambda v: min(v) > 0, "inertia entries must be > 0")
+_LEAK = Rule(lambda v: v >= 0, "must be >= 0 (0 is the paper's law, > 0 the variant)")
 _RATIO = Rule(lambda v: v > 0, "must be > 0 (1 is the paper's scalar gain; the yaw-axis gain must stay "
                                "positive for (52))")
 
@@ -77,6 +78,18 @@ DECLARATIONS = {d.name: d for d in (
        "tpv_sym's extension: Q_d turned by the reference's psi_d"),
     _d("c1_yaw_ratio", "", "(43), attitude.py", _RATIO, "body z entry of C1 = c1 diag(1, 1, ratio); 1 is the paper"),
     _d("c2_yaw_ratio", "", "(44), attitude.py", _RATIO, "body z entry of C2 = c2 diag(1, 1, ratio); 1 is the paper"),
+    _d("kappa1_leak", "", "(17), params/variants.py", _LEAK,
+       "tpv_sym's variant: leak of kappa1 toward kappa1(0), kappa1 >= kappa1_0 - sigma1/kappa1_leak for ever"),
+    _d("kappa2_leak", "", "(31), params/variants.py", _LEAK,
+       "tpv_sym's variant: leak of kappa2 toward kappa2(0), kappa2 >= kappa2_0 - sigma2/kappa2_leak for ever"),
+    _d("mu1_leak", "", "(37), params/variants.py", _LEAK, "tpv_sym's variant: sigma-modification of mu1_hat"),
+    _d("vartheta1_leak", "", "(46), params/variants.py", _LEAK, "tpv_sym's variant: sigma-modification of "
+       "vartheta1_hat"),
+    _d("vartheta2_leak", "", "(47), params/variants.py", _LEAK, "tpv_sym's variant: sigma-modification of "
+       "vartheta2_hat"),
+    _d("lambda_b", "", "(15), params/variants.py", _LEAK, "tpv_sym's variant: integral action, b_hat' = lambda_b "
+       "proj(tanh s1, b_hat), f_d - b_hat"),
+    _d("b_hat_bound", "m/s^2", "(6)-(8), (15)", POSITIVE_RULE, "radius of the projection of b_hat (variant lambda_b)"),
     _d("u0", "m/s^2", "(9)-(10)", _ANY, "u(0), F(0) = f(u0); not given in the paper"),
     _d("kappa1_0", "", "(17)", POSITIVE_RULE, "kappa1(0)"),
     _d("kappa2_0", "", "(31)", POSITIVE_RULE, "kappa2(0)"),

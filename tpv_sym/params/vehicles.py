@@ -95,6 +95,7 @@ from __future__ import annotations
 
 import math
 
+from . import variants
 from ..errors import ParameterError
 from ..checks import finite
 
@@ -107,6 +108,7 @@ K3_RATIO, K1_RATIO, PHI1_RATIO, PHI2_RATIO = 1 / 2, 1 / 2, 1.0, 1 / 2
 K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
 V_ERR = 1.5                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
 NU_EPS = 0.5                  # rad/s, the layer of the sign term (45) (0.05 chattered: module docstring)
+B_RATE_DIVISOR = 50.0         # the slow pole of the integral action b_hat at k1 / 50 (variant lambda_b)
 THETA_RATE_DIVISOR = 5.0      # the pole of the theta_hat integral action at k1 / 5 (module docstring)
 UM_CAP = 0.5                  # Um <= UM_CAP g by default (module docstring; the um_cap argument)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
@@ -118,7 +120,9 @@ def _positive(name, v):
 
 def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
              disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False,
-             endurance: float = ENDURANCE, um_cap: float = UM_CAP) -> tuple[dict, dict]:
+             endurance: float = ENDURANCE, um_cap: float = UM_CAP,
+             kappa_floor: float | None = variants.KAPPA_FLOOR, leak_time: float | None = None,
+             integral_action: bool = False) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -129,7 +133,18 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     0 < um_cap < 1): a larger cap widens the envelope Um - um1 of the reference's acceleration
     where the thrust allows, at the price of larger tilts (up to atan(sqrt(2) um_cap / (1 - um_cap))).
     ``yaw_axis_gains=True`` turns on tpv_sym's per-axis extension of (43)-(44) (attitude.py) with
-    the yaw gains derived from J3 (module docstring); False keeps the paper's scalar gains.  Returns
+    the yaw gains derived from J3 (module docstring); False keeps the paper's scalar gains.
+    ``kappa_floor`` (default 0.5) turns on tpv_sym's kappa leaks (params/variants.py): kappa1, kappa2
+    leak toward kappa(0) and stay >= kappa_floor kappa(0) for ever (on RotorPy's Crazyflie hover
+    the flight is unchanged to 4 digits); None keeps the paper's (17), (31).  ``leak_time`` [s]
+    (default None, off) turns on the sigma-modification of (37), (46)-(47): mu1_hat,
+    vartheta1_hat, vartheta2_hat forget over leak_time and stay bounded under measurement noise
+    (with 20 s, the noise-free Crazyflie hover's RMS error after the transient went from 1.49 to
+    1.90 mm, which is why it is not the default).  Returns
+    ``integral_action=True`` turns on tpv_sym's integral action (variant lambda_b, translational.py):
+    b_hat removes the constant part of b(t), so a steady drag beyond ``disturbance_bound`` no
+    longer makes the vehicle drift; lambda_b = K_P k1 / B_RATE_DIVISOR (its slow pole near hover a
+    tenth of the mass estimate's), b_hat_bound = Um/2.
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
     m = _positive("mass", mass)
     g = _positive("g", g)
@@ -240,6 +255,24 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
         raise ParameterError("sample_rate", f"{fs:g} Hz is too slow for the translational loops: "
                              f"(k3 + um2/(kappa2 sigma2)) Ts = {stiff:.3g} >= 0.5 (forward Euler of xc)")
     law = {k: v for k, (v, _) in D.items() if k not in ("omega_att", "max_reference_acceleration")}
+    leaks = variants.leak_fields(law, kappa_floor, leak_time)
+    why = {}
+    if kappa_floor is not None:
+        why.update(kappa1_leak=f"variant: kappa1 >= {kappa_floor:g} kappa1(0) for ever, sigma1/((1 - floor) "
+                               "kappa1(0)) (17)",
+                   kappa2_leak=f"variant: kappa2 >= {kappa_floor:g} kappa2(0) for ever, sigma2/((1 - floor) "
+                               "kappa2(0)) (31)")
+    if leak_time is not None:
+        why.update(mu1_leak=f"variant: mu1_hat forgets in {leak_time:g} s, 1/(lambda_mu1 leak_time) (37)",
+                   vartheta1_leak=f"variant: vartheta1_hat forgets in {leak_time:g} s (46)",
+                   vartheta2_leak=f"variant: vartheta2_hat forgets in {leak_time:g} s (47)")
+    for name, reason in why.items():
+        law[name] = put(name, leaks[name], reason)
+    if integral_action:
+        law["lambda_b"] = put("lambda_b", K_P * k1 / B_RATE_DIVISOR,
+                              f"variant (integral action): b_hat' = lambda_b proj(tanh s1, b_hat), pole near hover "
+                              f"K_P k1/{B_RATE_DIVISOR:g} / K_P = k1/{B_RATE_DIVISOR:g}, a tenth of theta_hat's")
+        law["b_hat_bound"] = put("b_hat_bound", Um / 2, "variant (integral action): ||b_hat|| <= Um/2, half the box of F")
     return {"g": g, "m": m, "J": J, **law}, D
 
 

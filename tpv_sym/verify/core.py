@@ -147,7 +147,8 @@ class Sampler:
         p_tilde = x[:, 0:3] - ref[:, 0:3]
         x[near, 3:6] = (ref[:, 3:6] - P.k1 * p_tilde + s1)[near]
         xc = np.c_[box(-3 * P.Um, 3 * P.Um, 3), box(0.01, 2, 2), box(0, 50, 1),
-                   box(-(P.proj_B + P.proj_eps), P.proj_B + P.proj_eps, 1), box(0, 5, 2)]
+                   box(-(P.proj_B + P.proj_eps), P.proj_B + P.proj_eps, 1), box(0, 5, 2),
+                   np.zeros((n, 3))]      # b_hat: 0, as the paper's law keeps it (variant lambda_b, verify/variants.py)
         theta_true = P.theta0 + rng.uniform(-P.proj_B, P.proj_B, n)
         self.values = [x, xc, ref, box(-3, 3, 3), b, box(-0.5, 0.5, 3), (1 / theta_true)[:, None],
                        box(0.05, 1, 3), np.tile(P.controller_vector(), (n, 1)),

@@ -50,7 +50,8 @@ _KEYWORDS = (
 )
 
 
-EXTENSION_TAGS = ("yaw",)   # entries of tpv_sym's extensions (verify/yaw.py): they check no paper item
+EXTENSION_TAGS = ("yaw", "variant")   # entries of tpv_sym's extensions and variants (verify/yaw.py,
+#                                       verify/variants.py): they check no paper item
 
 
 def items_of(label: str) -> list[str]:

@@ -98,12 +98,14 @@ IV_OPS = {
                                  (x.a == x.b == 0) and (y.a == y.b == 0)),
     ca.OP_IF_ELSE_ZERO: _if_else_zero, ca.OP_ASSIGN: lambda x: x,
     ca.OP_ATAN2: E.atan2,
+    # floor is monotone and exact on double endpoints (the heading wrap of the yaw extension)
+    ca.OP_FLOOR: lambda x: _I(*(float(math.floor(v)) if math.isfinite(v) else v for v in (x.a, x.b))),
 }
 
 # Operations with jumps: the AD Jacobian is 0 across them, so the mean-value form is valid on a
 # box only where each of them is decided (constant) on the box (Program.interval, ``smooth``).
 JUMP_OPS = frozenset({ca.OP_SIGN, ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE, ca.OP_NOT, ca.OP_AND, ca.OP_OR,
-                      ca.OP_IF_ELSE_ZERO})
+                      ca.OP_IF_ELSE_ZERO, ca.OP_FLOOR})
 
 
 def _decided(op, args, out):
@@ -144,6 +146,7 @@ def _ball_ops():
         ca.OP_AND: lambda x, y: _b_bool((x > 0 or x < 0) and (y > 0 or y < 0), x.is_zero() or y.is_zero()),
         ca.OP_OR: lambda x, y: _b_bool((x > 0 or x < 0) or (y > 0 or y < 0), x.is_zero() and y.is_zero()),
         ca.OP_IF_ELSE_ZERO: _b_if_else_zero, ca.OP_ASSIGN: lambda x: x, ca.OP_ATAN2: arb.atan2,
+        ca.OP_FLOOR: lambda x: x.floor(),
     }
 
 
@@ -163,7 +166,7 @@ MP_OPS = {
     ca.OP_NOT: lambda x: _mp_bool(x == 0), ca.OP_AND: lambda x, y: _mp_bool(x != 0 and y != 0),
     ca.OP_OR: lambda x, y: _mp_bool(x != 0 or y != 0),
     ca.OP_IF_ELSE_ZERO: lambda c, x: x if c != 0 else mp.mpf(0), ca.OP_ASSIGN: lambda x: x,
-    ca.OP_ATAN2: mp.atan2,
+    ca.OP_ATAN2: mp.atan2, ca.OP_FLOOR: mp.floor,
 }
 
 

@@ -1,0 +1,196 @@
+"""The heading wrap of the yaw extension and the robustness variants of the adaptive laws
+(tpv_sym.params.variants): off by default, on in for_vehicle, and doing what they claim in
+short sampled flights against the paper's law on the same draws."""
+import casadi as ca
+import numpy as np
+import pytest
+
+from tpv_sym.layout import NPAR, NREF, NX, NXC, PAR, XC
+from tpv_sym.model.closed_loop import controller_function
+from tpv_sym.model.disturbances import Disturbance, section5
+from tpv_sym.model.flight_loop import NNOISE, flight_chunk
+from tpv_sym.model.reference import Reference, helix
+from tpv_sym.params import ParameterError, Params
+from tpv_sym.params.variants import VARIANTS, is_paper_law, kappa_floors, robust_adaptation
+from tpv_sym.scenario import initial_state
+
+
+def _points(n, seed=0):
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=(n, NX))
+    x[:, 6:10] /= np.linalg.norm(x[:, 6:10], axis=1, keepdims=True)
+    xc = rng.normal(size=(n, NXC))
+    xc[:, XC.index("kappa1")] = rng.uniform(0.1, 2, n)
+    xc[:, XC.index("kappa2")] = rng.uniform(0.1, 2, n)
+    xc[:, XC.index("mu1_hat")] = rng.uniform(0, 10, n)
+    xc[:, XC.index("vartheta1_hat")] = rng.uniform(0, 2, n)
+    xc[:, XC.index("vartheta2_hat")] = rng.uniform(0, 2, n)
+    ref = rng.normal(size=(n, NREF)) * 3
+    return x, xc, ref
+
+
+def _eval(P, x, xc, ref):
+    f = controller_function()
+    out = f.map(len(x))(x.T, xc.T, ref.T, np.tile(P.controller_vector(), (len(x), 1)).T)
+    return [np.array(o) for o in out]
+
+
+def test_params_default_is_the_paper_law_and_variant_targets_do_not_matter_when_off():
+    P = Params()
+    assert is_paper_law(P) and all(getattr(P, n) == 0 for n in VARIANTS)
+    x, xc, ref = _points(200)
+    a = _eval(P, x, xc, ref)
+    b = _eval(P.replace(kappa1_0=0.3, kappa2_0=7.0), x, xc, ref)   # the leak targets are read only when on
+    for u, v in zip(a, b):
+        assert np.array_equal(u, v)
+
+
+def test_for_vehicle_turns_the_kappa_leaks_on_and_the_leaks_on_request():
+    args = (0.03, 0.1, (1.4e-5, 1.4e-5, 2.2e-5), 0.6, 200, 0.05)
+    default, off = Params.for_vehicle(*args), Params.for_vehicle(*args, kappa_floor=None)
+    on = Params.for_vehicle(*args, leak_time=20.0)
+    assert is_paper_law(off) and not is_paper_law(default)
+    assert default.kappa1_leak > 0 and default.mu1_leak == 0 and on.mu1_leak == pytest.approx(1 / (on.lambda_mu1 * 20))
+    assert kappa_floors(default) == pytest.approx((0.5 * default.kappa1_0, 0.5 * default.kappa2_0))
+    assert "kappa1_leak" in default.derivation and "kappa1_leak" not in off.derivation
+    assert "mu1_leak" in on.derivation and "mu1_leak" not in default.derivation
+    assert {n: getattr(on, n) for n in Params().__dataclass_fields__ if n not in VARIANTS} == \
+        {n: getattr(off, n) for n in Params().__dataclass_fields__ if n not in VARIANTS}
+
+
+@pytest.mark.parametrize("name", sorted(VARIANTS))
+def test_negative_leak_is_rejected(name):
+    with pytest.raises(ParameterError) as e:
+        Params(**{name: -0.1}).validate()
+    assert e.value.parameter == name
+
+
+def test_leak_terms_are_the_documented_ones():
+    P = robust_adaptation(Params())
+    x, xc, ref = _points(100, seed=1)
+    d_on = _eval(P, x, xc, ref)[2]
+    d_off = _eval(Params(), x, xc, ref)[2]
+    k1, k2, mu = (xc[:, XC.index(n)] for n in ("kappa1", "kappa2", "mu1_hat"))
+    um2 = mu + P.epsilon
+    np.testing.assert_allclose(d_on[XC.index("kappa1")] - d_off[XC.index("kappa1")],
+                               P.lambda1 * P.um1 * P.kappa1_leak * (P.kappa1_0 - k1), rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(d_on[XC.index("kappa2")] - d_off[XC.index("kappa2")],
+                               P.lambda2 * um2 * P.kappa2_leak * (P.kappa2_0 - k2), rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(d_on[XC.index("mu1_hat")] - d_off[XC.index("mu1_hat")],
+                               -P.lambda_mu1 * P.mu1_leak * mu, rtol=1e-9, atol=1e-15)
+    for i in (1, 2):
+        n = f"vartheta{i}_hat"
+        np.testing.assert_allclose(d_on[XC.index(n)] - d_off[XC.index(n)],
+                                   -getattr(P, f"lambda_vartheta{i}") * getattr(P, f"vartheta{i}_leak") * xc[:, XC.index(n)],
+                                   rtol=1e-9, atol=1e-15)
+
+
+def test_yaw_law_is_the_same_for_q_and_minus_q():
+    """With the heading wrap, Q_d takes the sign of the state quaternion: the torque and the
+    rates are the same for Q and -Q (the paper's law alone is not: it steers eta_tilde to +1)."""
+    x, xc, ref = _points(300, seed=2)
+    xm = x.copy()
+    xm[:, 6:10] *= -1
+    P = Params(yaw_tracking=1, nu_eps=0.0)
+    a, b = _eval(P, x, xc, ref), _eval(P, xm, xc, ref)
+    for u, v in zip(a, b):
+        np.testing.assert_allclose(u, v, rtol=1e-9, atol=1e-9)
+    paper_a, paper_b = _eval(Params(nu_eps=0.0), x, xc, ref)[1], _eval(Params(nu_eps=0.0), xm, xc, ref)[1]
+    assert np.max(np.abs(paper_a - paper_b)) > 1e-3          # the check can fail: (44) depends on the sign
+
+
+def _fly(P, ref, dist, x0, seconds, rate=100.0, noise=None, seed=0):
+    n = 500
+    F = flight_chunk(ref, dist, n)
+    z = np.r_[x0, P.xc0(), 0.0]
+    rng = np.random.default_rng(seed)
+    zs, hs, es = [], [], []
+    for _ in range(int(round(seconds * rate / n))):
+        w = np.zeros((NNOISE, n)) if noise is None else rng.normal(size=(NNOISE, n)) * noise[:, None]
+        Z, h, e = F(z, w, P.controller_vector(), P.plant_vector(), 1 / rate, 1.0)
+        Z = np.array(Z)
+        z = Z[:, -1]
+        zs.append(Z.T), hs.append(np.array(h).ravel()), es.append(np.array(e).ravel())
+    Z = np.vstack(zs)
+    return Z[:, -1], Z[:, :NX], Z[:, NX:-1], np.concatenate(hs), np.concatenate(es)
+
+
+def _zero():
+    return Disturbance.from_callable(lambda t: ca.vertcat(0 * t, 0, 0), lambda t: ca.vertcat(0 * t, 0, 0))
+
+
+def _level():
+    x0 = np.zeros(NX)
+    x0[9] = 1
+    return x0
+
+
+def test_heading_ramp_past_pi_is_followed_the_short_way():
+    """Hover with psi_d = 0.5 t for 15 s (past pi at 6.3 s and past 2 pi), the state quaternion
+    reported with eta >= 0: the heading error stays at the ramp's lag, and the law's Q_d and
+    psi_d wrapped by the caller give the same flight."""
+    rate = 0.5
+    ramp = Reference.from_callable(lambda t: ca.vertcat(0 * t, 0, 0), psi_d=lambda t: rate * t)
+    wrapped = Reference.from_callable(lambda t: ca.vertcat(0 * t, 0, 0),
+                                      psi_d=lambda t: ca.atan2(ca.sin(rate * t), ca.cos(rate * t)))
+    P = Params(yaw_tracking=1)
+    t, x, _, h, e = _fly(P, ramp, _zero(), _level(), 15.0)
+    assert t[-1] > 4 * np.pi / rate - 15 and np.all(h == 0)
+    assert np.max(np.abs(e[t >= 3])) < 0.02                 # 0.005 rad measured; long way round: pi
+    _, x2, _, _, e2 = _fly(P, wrapped, _zero(), _level(), 15.0)
+    np.testing.assert_allclose(e2, e, atol=1e-4)       # 7e-6: rounding of psi_d + 2 pi k
+
+
+def test_kappa_leak_keeps_kappa_off_zero_where_the_paper_law_reaches_it():
+    """Section 5 at 1 kHz with lambda1, lambda2 times 300: the paper's kappa1 reaches 0 at 3 s (at
+    5392 s with the paper's lambdas, examples/law_variants.py endurance), kappa1_zero; with the
+    kappa leaks kappa stays above its floor kappa(0)/2 for 40 s (it touches 0.5001)."""
+    base = Params(lambda1=30.0, lambda2=3.0)
+    ref, dist = helix(), section5()
+    _, _, xc_p, h_p, _ = _fly(base, ref, dist, initial_state(9), 30.0, rate=1000.0)
+    assert np.any(h_p == 1) or np.any(h_p == 2)              # kappa1_zero / kappa2_zero
+    V = robust_adaptation(base, leak_time=None)              # the kappa leaks only
+    t, _, xc_v, h_v, _ = _fly(V, ref, dist, initial_state(9), 40.0, rate=1000.0)
+    f1, f2 = kappa_floors(V)
+    assert np.all(h_v == 0)
+    assert xc_v[:, XC.index("kappa1")].min() >= f1 and xc_v[:, XC.index("kappa2")].min() >= f2
+
+
+def test_sigma_modification_bounds_the_estimates_under_noise():
+    """The Crazyflie (for_vehicle at 200 Hz) on a 0.5 m circle with Gaussian measurement noise,
+    the same draws for both: the paper's mu1_hat (37) grows at a steady rate, the variant's
+    levels off (to about 0.85 after 120 s, against the paper's 5.1 and growing)."""
+    from tpv_sym.integrations.rotorpy import vehicle_params
+    quad = {"mass": 0.03, "Ixx": 1.43e-5, "Iyy": 1.43e-5, "Izz": 2.89e-5, "num_rotors": 4, "k_eta": 2.3e-08,
+            "rotor_speed_max": 2500, "tau_m": 0.072}   # RotorPy crazyflie_params
+    ref = Reference.from_callable(lambda t: ca.vertcat(0.5 * ca.sin(t), 0.5 * ca.cos(t) - 0.5, 0 * t))
+    noise = np.r_[[0.01] * 3, [0.05] * 3, [0.01] * 3, [0.05] * 3]
+    runs = {}
+    for rob in (False, True):
+        P = vehicle_params(quad, 200.0, leak_time=20.0 if rob else None)
+        t, x, xc, h, _ = _fly(P, ref, _zero(), _level(), 60.0, rate=200.0, noise=noise, seed=5)
+        assert np.all(h == 0)
+        mu = xc[:, XC.index("mu1_hat")]
+        runs[rob] = (mu[t.searchsorted(30.0)], mu[-1], P)
+    (p30, p60, _), (v30, v60, V) = runs[False], runs[True]
+    assert p60 - p30 > 0.5 * p30                              # grows on: about doubles in 30 s
+    assert v60 - v30 < 0.25 * (p60 - p30) and v60 < 0.5 * p60  # levelling off (forgetting time 20 s), well below
+
+
+def test_integral_action_removes_a_constant_drag_beyond_the_bound():
+    """Hover under a constant b = (2, 0, 0) m/s^2, twice um1 (Crazyflie, for_vehicle at 200 Hz): the
+    paper's law drifts downwind (k2 tanh + Phi1 <= k2 + um1 < 2), the integral action holds (b_hat
+    reaches its bound Um/2 = 1.19, Phi1 covers the rest)."""
+    from tpv_sym.integrations.rotorpy import vehicle_params
+    quad = {"mass": 0.03, "Ixx": 1.43e-5, "Iyy": 1.43e-5, "Izz": 2.89e-5, "num_rotors": 4, "k_eta": 2.3e-08,
+            "rotor_speed_max": 2500, "tau_m": 0.072}
+    ref = Reference.from_callable(lambda t: ca.vertcat(0 * t, 0, 0))
+    drag = Disturbance.from_callable(lambda t: ca.vertcat(2 + 0 * t, 0, 0), lambda t: ca.vertcat(0 * t, 0, 0))
+    paper, variant = vehicle_params(quad, 200.0), vehicle_params(quad, 200.0, integral_action=True)
+    assert paper.lambda_b == 0 and variant.lambda_b > 0 and variant.um1 < 1.0
+    _, x_p, _, h_p, _ = _fly(paper, ref, drag, _level(), 15.0, rate=200.0)
+    _, x_v, xc_v, h_v, _ = _fly(variant, ref, drag, _level(), 15.0, rate=200.0)
+    assert np.all(h_p == 0) and np.all(h_v == 0)
+    assert np.linalg.norm(x_p[-1, 0:3]) > 5.0                 # 7.96 m, growing
+    assert np.linalg.norm(x_v[-1, 0:3]) < 0.1                 # 0.052 m
+    assert np.linalg.norm(xc_v[-1, XC.slice("b_hat")]) <= variant.b_hat_bound * 1.1 + 1e-9   # projection (6)-(8) p1

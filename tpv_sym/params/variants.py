@@ -1,0 +1,99 @@
+"""The robustness variants of the adaptive laws: named, switchable departures from the paper.
+
+Each variant is a Params field whose value 0 is the paper's law exactly (the added term is
+multiplied by it); ``Params()`` has them all at 0.  ``Params.for_vehicle`` turns the kappa
+leaks on by default (``kappa_floor=0.5``) and the sigma-modifications on request
+(``leak_time``, seconds); the rules are in ``robust_adaptation``.  The law is in
+model/translational.py and model/attitude.py, the Lyapunov checks in verify/variants.py, the
+measurements against the paper's law on the same draws in examples/law_variants.py (table:
+tpv_sym/model/README.md).
+
+| field | law | why |
+|---|---|---|
+| kappa1_leak | (17) + lambda1 um1 kappa1_leak (kappa1(0) - kappa1) | (17) only decreases kappa1: it reaches 0 (Phi1 (16) singular) in a long flight; the leak keeps kappa1 >= kappa1(0) - sigma1/kappa1_leak for ever |
+| kappa2_leak | (31) + lambda2 um2 kappa2_leak (kappa2(0) - kappa2) | the same for kappa2 and Phi2 (30): kappa2 >= kappa2(0) - sigma2/kappa2_leak |
+| mu1_leak | lambda_mu1 (||s2|| - mu1_leak mu1_hat) (37) | with measurement noise ||s2|| never settles and (37) grows without bound; sigma-modification bounds mu1_hat |
+| vartheta1_leak | lambda_vartheta1 (||Omega|| - vartheta1_leak vartheta1_hat) (46) | the same for vartheta1_hat |
+| vartheta2_leak | lambda_vartheta2 (||omega_tilde|| ||Omega|| - vartheta2_leak vartheta2_hat) (47) | the same for vartheta2_hat |
+| lambda_b (b_hat_bound) | f_d (15) - b_hat, b_hat' = lambda_b proj(tanh s1, b_hat) | (21) needs um1 > sup||b||: a constant drag beyond it makes the vehicle drift; b_hat, an xc state, removes the constant part (integral action), so um1 need only exceed the varying part |
+
+What changes in Theorem 1: each leak adds a bounded term to V' (um1 kappa1_leak kappa1(0)^2/4,
+um2 kappa2_leak kappa2(0)^2/4, mu1_leak mu1^2/4, vartheta_i_leak vartheta_i^2/4), so V' <= -W + c:
+the errors converge to a residual set that shrinks with the leaks (uniform ultimate
+boundedness) instead of to 0; in exchange every estimate and kappa stays in a bounded set
+away from the singularities whatever the noise.  theta_bar_hat is already kept in
+[-(B + eps), B + eps] by the paper's projection (38), (6)-(8).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import ParameterError
+
+__all__ = ["Variant", "VARIANTS", "KAPPA_FLOOR", "LEAK_TIME", "leak_fields", "robust_adaptation", "is_paper_law",
+           "kappa_floors"]
+
+
+@dataclass(frozen=True)
+class Variant:
+    name: str
+    equation: str
+    unit: str
+    doc: str                 # one line: what it does and why (the C header's comment)
+
+
+VARIANTS = {v.name: v for v in (
+    Variant("kappa1_leak", "(17)", "1", "leak of kappa1 toward kappa1(0): kappa1 >= kappa1_0 - sigma1/kappa1_leak "
+            "for ever ((17) alone reaches 0 in a long flight); 0 = the paper's law"),
+    Variant("kappa2_leak", "(31)", "1", "leak of kappa2 toward kappa2(0): kappa2 >= kappa2_0 - sigma2/kappa2_leak "
+            "for ever ((31) alone reaches 0 in a long flight); 0 = the paper's law"),
+    Variant("mu1_leak", "(37)", "1/s per (m/s^3)", "sigma-modification of (37): mu1_hat stays bounded under "
+            "measurement noise; 0 = the paper's law"),
+    Variant("vartheta1_leak", "(46)", "rad/s per N m", "sigma-modification of (46): vartheta1_hat stays bounded "
+            "under measurement noise; 0 = the paper's law"),
+    Variant("lambda_b", "(15)", "1/s", "integral action: b_hat' = lambda_b proj(tanh s1, b_hat), f_d - b_hat, "
+            "removes a constant disturbance beyond um1 (radius b_hat_bound); 0 = the paper's law"),
+    Variant("vartheta2_leak", "(47)", "rad^2/s^2 per N m s", "sigma-modification of (47): vartheta2_hat stays "
+            "bounded under measurement noise; 0 = the paper's law"),
+)}
+
+KAPPA_FLOOR = 0.5     # kappa_i >= KAPPA_FLOOR kappa_i(0) for ever
+LEAK_TIME = 20.0      # s: each leaked estimate forgets with the time constant 1/(lambda leak) = LEAK_TIME
+
+
+def kappa_floors(p) -> tuple[float, float]:
+    """The floors kappa_i(0) - sigma_i/kappa_i_leak the leaks guarantee (-inf when a leak is off)."""
+    def one(k0, sigma, leak):
+        return k0 - sigma / leak if leak > 0 else float("-inf")
+    return one(p.kappa1_0, p.sigma1, p.kappa1_leak), one(p.kappa2_0, p.sigma2, p.kappa2_leak)
+
+
+def leak_fields(f, kappa_floor: float | None = KAPPA_FLOOR, leak_time: float | None = LEAK_TIME) -> dict:
+    """The variant fields for the gains ``f`` (a mapping with sigma1, sigma2, kappa1_0, kappa2_0,
+    lambda_mu1, lambda_vartheta1, lambda_vartheta2): kappa_i_leak = sigma_i / ((1 - kappa_floor)
+    kappa_i(0)), so that kappa_i >= kappa_floor kappa_i(0) for ever, and the sigma-modifications
+    with the forgetting time ``leak_time``: leak = 1/(lambda leak_time) for mu1_hat,
+    vartheta1_hat, vartheta2_hat.  ``kappa_floor=None`` leaves out the kappa leaks,
+    ``leak_time=None`` the others."""
+    kw = {}
+    if kappa_floor is not None:
+        if isinstance(kappa_floor, bool) or not 0 <= kappa_floor < 1:
+            raise ParameterError("kappa_floor", f"must be a fraction in [0, 1), got {kappa_floor!r}")
+        kw.update(kappa1_leak=f["sigma1"] / ((1 - kappa_floor) * f["kappa1_0"]),
+                  kappa2_leak=f["sigma2"] / ((1 - kappa_floor) * f["kappa2_0"]))
+    if leak_time is not None:
+        if isinstance(leak_time, bool) or not leak_time > 0 or leak_time == float("inf"):
+            raise ParameterError("leak_time", f"must be a finite number > 0 (s), got {leak_time!r}")
+        kw.update(mu1_leak=1 / (f["lambda_mu1"] * leak_time), vartheta1_leak=1 / (f["lambda_vartheta1"] * leak_time),
+                  vartheta2_leak=1 / (f["lambda_vartheta2"] * leak_time))
+    return kw
+
+
+def robust_adaptation(p, kappa_floor: float | None = KAPPA_FLOOR, leak_time: float | None = LEAK_TIME):
+    """``p`` (Params) with the variants of leak_fields on."""
+    return p.replace(**leak_fields(vars(p), kappa_floor, leak_time))
+
+
+def is_paper_law(p) -> bool:
+    """True when every variant of this module is off (the paper's adaptive laws)."""
+    return all(getattr(p, name) == 0 for name in VARIANTS)

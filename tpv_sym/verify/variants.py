@@ -1,0 +1,143 @@
+"""tpv_sym's robustness variants of the adaptive laws and the heading wrap (params/variants.py,
+model/extraction.py), checked on the law's own expressions.
+
+The Context's par is symbolic with the leaks at the sampler's value 0 (the paper's law); here
+they are set to the values of params.variants.robust_adaptation for Section 5 (kappa floors
+kappa(0)/2, forgetting time 20 s), and yaw_tracking to 1 for the heading entries.  What each
+leak changes in Theorem 1: V' gains a term bounded by a constant (entries "13, 17", "22, 31",
+"36-37", "50, 46-47"), so where the paper's argument gives V' <= -W the variants give
+V' <= -W + c: ultimate boundedness instead of convergence to 0 (entry "Thm 1 (variant)"); the floors of kappa1, kappa2 hold for every s1,
+s2 (entries "17", "31"; kappa1's also proved on a box of ||tanh s1||).
+"""
+import casadi as ca
+
+from ..layout import PAR, XC
+from ..params.variants import robust_adaptation
+
+__all__ = ["entries"]
+
+
+def entries(ck):
+    c = ck.ctx
+    P, e = c.P, c.e
+    R = robust_adaptation(c.params)
+    names = ("kappa1_leak", "kappa2_leak", "mu1_leak", "vartheta1_leak", "vartheta2_leak")
+    leak_syms = ca.vertcat(*[c.par[PAR.index(n)] for n in names])
+    leak_vals = ca.DM([getattr(R, n) for n in names])
+
+    def on(expr):
+        return ca.substitute(expr, leak_syms, leak_vals)
+
+    def off(expr):
+        return ca.substitute(expr, leak_syms, ca.DM.zeros(len(names)))
+
+    L = dict(zip(names, (float(v) for v in leak_vals.nonzeros())))
+    xc_dot = e["xc_dot"]
+    k1, k2, mu = c.c["kappa1"], c.c["kappa2"], c.c["mu1_hat"]
+    v1, v2 = c.c["vartheta1_hat"], c.c["vartheta2_hat"]
+    dk1 = on(xc_dot[XC.index("kappa1")]) - off(xc_dot[XC.index("kappa1")])
+    dk2 = on(xc_dot[XC.index("kappa2")]) - off(xc_dot[XC.index("kappa2")])
+    k10, k20 = P["kappa1_target"], P["kappa2_target"]
+    um1, um2 = P["um1"], mu + P["epsilon"]
+
+    # ---- kappa leaks: the floor, and the term they add to V1T (13), V2T (22) -------------------
+    floor1 = k10 - P["sigma1"] / L["kappa1_leak"]
+    floor2 = k20 - P["sigma2"] / L["kappa2_leak"]
+    yield ck.inequality("17 (variant kappa1_leak)", "at the floor kappa1 = kappa1(0) - sigma1/kappa1_leak, "
+                        "kappa1' >= 0 whatever s1 (kappa1 never goes below it)",
+                        -ca.substitute(on(xc_dot[XC.index("kappa1")]), k1, floor1), ca.DM(0),
+                        "kappa1' = (17) + lambda1 um1 kappa1_leak (kappa1(0) - kappa1) and (17) >= -lambda1 um1 "
+                        f"sigma1; Section 5 with kappa1_leak = {L['kappa1_leak']:g}: floor kappa1(0)/2.")
+    yield ck.inequality("31 (variant kappa2_leak)", "at the floor kappa2 = kappa2(0) - sigma2/kappa2_leak, "
+                        "kappa2' >= 0 whatever s2 and mu1_hat >= 0",
+                        -ca.substitute(on(xc_dot[XC.index("kappa2")]), k2, floor2), ca.DM(0),
+                        "kappa2' = (31) + lambda2 um2 kappa2_leak (kappa2(0) - kappa2) and (31) >= -lambda2 um2 "
+                        "sigma2 with um2 = mu1_hat + epsilon > 0.  (Not proved on a box as kappa1's is: the "
+                        "margin 1 - ||s2||/sqrt(||s2||^2 + (kappa2 sigma2)^2) is positive but below 1e-4 beyond "
+                        "||s2|| = 1, too thin for the box prover.)")
+    yield ck.identity("13, 17 (variant kappa1_leak)", "the leak adds kappa1 (leak term)/lambda1 = um1 kappa1_leak "
+                      "(kappa1(0)^2/4 - (kappa1 - kappa1(0)/2)^2) <= um1 kappa1_leak kappa1(0)^2/4 to V1T'",
+                      k1 * dk1 / P["lambda1"],
+                      um1 * L["kappa1_leak"] * (k10 ** 2 / 4 - (k1 - k10 / 2) ** 2),
+                      "A constant bound, not a sign: V1T' <= (the paper's (21)) + um1 kappa1_leak kappa1(0)^2/4.")
+    yield ck.identity("22, 31 (variant kappa2_leak)", "the leak adds kappa2 (leak term)/lambda2 = um2 kappa2_leak "
+                      "(kappa2(0)^2/4 - (kappa2 - kappa2(0)/2)^2) <= um2 kappa2_leak kappa2(0)^2/4 to V2T'",
+                      k2 * dk2 / P["lambda2"],
+                      um2 * L["kappa2_leak"] * (k20 ** 2 / 4 - (k2 - k20 / 2) ** 2),
+                      "um2 = mu1_hat + epsilon is bounded when mu1_hat is (its leak, entry 36-37).")
+
+    # ---- the floors on a box of the norms (every s1, s2): proved ---------------------------------
+    n1 = ca.SX.sym("norm_tanh_s1")
+    Pn = {k: float(v) for k, v in PAR.split(ca.DM(R.controller_vector())).items()}
+    f1 = R.kappa1_0 - R.sigma1 / R.kappa1_leak
+    rate1 = Pn["lambda1"] * Pn["um1"] * (-n1 * Pn["sigma1"] / ca.sqrt(n1 ** 2 + (f1 * Pn["sigma1"]) ** 2)
+                                         + Pn["kappa1_leak"] * (Pn["kappa1_target"] - f1))
+    yield ck.proof("17 (variant kappa1_leak, box)", "kappa1' >= 0 at the floor for every ||tanh s1|| in [0, sqrt 3]",
+                   -rate1, 0, [n1], [(0.0, 3 ** 0.5)], tol=1e-15,
+                   note="Section 5 gains with the variant's kappa1_leak; kappa1' as (17) + leak, in ||tanh s1||.")
+
+    # ---- sigma-modification: the term each leak adds to V_T (36), V_R (50) -----------------------
+    mu1, vt1, vt2 = c.k[4], c.k[2], c.k[3]           # the true bounds mu1 (35), vartheta1, vartheta2 (48)-(49)
+    dmu = on(xc_dot[XC.index("mu1_hat")]) - off(xc_dot[XC.index("mu1_hat")])
+    dv1 = on(xc_dot[XC.index("vartheta1_hat")]) - off(xc_dot[XC.index("vartheta1_hat")])
+    dv2 = on(xc_dot[XC.index("vartheta2_hat")]) - off(xc_dot[XC.index("vartheta2_hat")])
+    for eq, est, true, d, lam, leak in (("36-37 (variant mu1_leak)", mu, mu1, dmu, "lambda_mu1", "mu1_leak"),
+                                        ("50, 46 (variant vartheta1_leak)", v1, vt1, dv1, "lambda_vartheta1",
+                                         "vartheta1_leak"),
+                                        ("50, 47 (variant vartheta2_leak)", v2, vt2, dv2, "lambda_vartheta2",
+                                         "vartheta2_leak")):
+        added = -(true - est) * d / P[lam]              # -(1/lambda) tilde * (leak part of hat')
+        yield ck.inequality(eq, f"the leak adds {leak} (true - hat) hat <= {leak} true^2/4 to V'",
+                            added, L[leak] * true ** 2 / 4,
+                            f"V has tilde^2/(2 {lam}); hat' = {lam} (paper's rate - {leak} hat), so V' gains "
+                            f"{leak} (true - hat) hat = {leak} (true^2/4 - (hat - true/2)^2).")
+
+    yield ck.statement("Thm 1 (variant)", "the leaks change the paper's bound on V' ((39), (54)) only by a constant c",
+                       "holds",
+                       "By the entries above: c = um1 kappa1_leak kappa1(0)^2/4 + sup um2 kappa2_leak kappa2(0)^2/4 "
+                       "+ mu1_leak mu1^2/4 + sum vartheta_i_leak vartheta_i^2/4.  Where the paper's argument gives "
+                       "V' <= -W (this report finds (33), (34), (39), (53)-(54) and Theorem 1's gain conditions "
+                       "violated for Section 5's gains: see those entries), the variants give V' <= -W + c: V "
+                       "decreases outside {W <= c}, a residual set that shrinks to the paper's as the leaks go "
+                       "to 0, so the errors are ultimately bounded instead of converging (Barbalat's s1, s2, "
+                       "Omega -> 0 is lost).  Independently of that argument, kappa_i stays in [floor_i, "
+                       "kappa_i(0)] (entries 17, 31) and each leaked estimate below max(its start, "
+                       "sup(rate)/leak), where (17), (31), (37), (46)-(47) alone only decrease or grow.")
+
+    # ---- integral action (lambda_b): b_hat cancels the constant part of b in V1T' ---------------
+    lam_b = c.par[PAR.index("lambda_b")]
+    bh = c.c["b_hat"]
+    bh_s = 2 * c.d                                   # b_hat drawn as 2 d: inside, across and outside the ball
+    th = ca.tanh(e["s1"])
+    rate = ca.substitute(ca.substitute(e["b_hat_dot"], lam_b, ca.DM(1)), bh, bh_s)
+    yield ck.inequality("21, 15 (variant lambda_b)", "with f_d - b_hat and b_hat' = lambda_b proj(tanh s1, b_hat): "
+                        "tanh(s1)^T (b - b_hat) - (b - b_hat)^T b_hat'/lambda_b <= 0 for a constant b, ||b|| <= "
+                        "b_hat_bound", ca.dot(th, c.b - bh_s) - ca.dot(c.b - bh_s, rate), ca.DM(0),
+                        "The law's own b_hat' with b_hat = 2 d in [-1, 1]^3 (across the projection's ball, "
+                        "radius b_hat_bound = 1) and b the sampled ||b|| < um1 = 1: Lemma 1 p2 for the projection "
+                        "(6)-(8).  So V1T + ||b_c - b_hat||^2/(2 lambda_b) sees only the varying part b - b_c, "
+                        "and (21) needs um1 > ||b - b_c|| instead of um1 > ||b||.")
+    yield ck.identity("15 (variant lambda_b)", "f_d of the law is (15) minus b_hat (so lambda_b = 0, b_hat(0) = 0 "
+                      "is the paper's f_d)", e["f_d"] + bh, ca.substitute(e["f_d"], bh, ca.DM.zeros(3)))
+
+    # ---- heading wrap of the yaw extension ------------------------------------------------------
+    yaw = c.par[PAR.index("yaw_tracking")]
+    q = c.x[6:10]
+
+    def yaw_on(expr):
+        return ca.substitute(expr, yaw, ca.DM(1))
+
+    def flipped(expr):
+        return ca.substitute(expr, q, -q)
+
+    outs = ca.vertcat(e["T"], e["Gamma"], e["xc_dot"])
+    yield ck.identity("41, 44 (yaw, heading wrap)", "with yaw_tracking = 1 the law is the same for Q and -Q "
+                      "(Q_d takes the state quaternion's sign)", yaw_on(outs), yaw_on(flipped(outs)),
+                      "psi_d + 2 pi k within pi of 2 atan2(q_z, eta): -Q shifts that angle by 2 pi, k by 1, "
+                      "and Q_z(psi_d + 2 pi k) changes sign with Q; the paper's (44) alone depends on the sign "
+                      "(it steers eta_tilde to +1).")
+    from ..model.extraction import twist_angle, wrapped_heading_reference
+    err = wrapped_heading_reference(c.r["psi_d"], q) - twist_angle(q)
+    yield ck.inequality("64 (yaw, heading wrap)", "the heading error the law uses lies in [-pi, pi]",
+                        ca.fabs(err), ca.DM(ca.pi) * (1 + 1e-12),
+                        "A heading reference ramping past pi is followed the short way round.")
