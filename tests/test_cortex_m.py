@@ -18,6 +18,7 @@ import pytest
 from c_build import GEN, SOURCES, STRICT
 from float_build import (FLOAT_FLAGS, GEN_FLOAT, SampledStep, compile_double_shared, gcc_available,
                          relative_inputs)
+from tpv_sym.layout import NXC
 from tpv_sym.params import Params
 
 ARM_GCC = shutil.which("arm-none-eabi-gcc")
@@ -28,7 +29,7 @@ HERE = Path(__file__).with_name("cortex_m")
 M4 = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-fno-math-errno", "-Os",
       "-ffp-contract=off", "-ffunction-sections", "-fdata-sections"]
 LINK = ["-nostartfiles", "-T", str(HERE / "mps2_an386.ld"), "--specs=nosys.specs", "-Wl,--gc-sections"]
-TEXT_BUDGET_FLOAT = 18 * 1024
+TEXT_BUDGET_FLOAT = 20 * 1024      # 18 kB until the variants of the adaptive laws (19352 B with them)
 STACK_BUDGET = 1024
 ENTRY_POINTS = {"tpv_controller.c": ["tpv_controller", "tpv_controller_signals"], "tpv_plant.c": ["tpv_plant"],
                 "tpv_reference.c": ["tpv_helix", "tpv_section5_disturbance"],
@@ -184,7 +185,7 @@ def test_float_build_on_emulated_cortex_m4_equals_host_bit_for_bit(tmp_path):
                "-semihosting-config", "enable=on,target=native", "-icount", "shift=5", "-kernel", elf], timeout=60)
     rows_mcu, (max_ticks, sum_ticks, calib, stack) = parse(mcu.stderr + mcu.stdout)
     rows_host, _ = parse(run([host]).stdout)
-    assert rows_mcu.shape == (r.t.size, 1 + 1 + 3 + 9)
+    assert rows_mcu.shape == (r.t.size, 1 + 1 + 3 + NXC)
     assert np.array_equal(rows_mcu, rows_host), f"{np.sum(np.any(rows_mcu != rows_host, axis=1))} states differ"
     # against the double build (relative inputs are exact in double), the tolerances of test_float_c.py
     dbl = SampledStep(compile_double_shared(tmp_path), np.float64)
