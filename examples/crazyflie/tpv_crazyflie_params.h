@@ -37,6 +37,15 @@ static const float tpv_cf_par[TPV_N_PAR] = {
   0.0f, /* yaw_tracking */
   1.0f, /* c1_yaw_ratio */
   1.0f, /* c2_yaw_ratio */
+  1.0f, /* kappa1_target */
+  1.0f, /* kappa2_target */
+  0.141264f, /* kappa1_leak */
+  0.282528f, /* kappa2_leak */
+  0.0f, /* mu1_leak */
+  0.0f, /* vartheta1_leak */
+  0.0f, /* vartheta2_leak */
+  0.0f, /* lambda_b */
+  1.0f, /* b_hat_bound */
 };
 
 static const float tpv_cf_xc0[TPV_NXC] = {
@@ -49,6 +58,9 @@ static const float tpv_cf_xc0[TPV_NXC] = {
   -1.3888888888888857f, /* theta_bar_hat */
   0.0f, /* vartheta1_hat */
   0.0f, /* vartheta2_hat */
+  0.0f, /* b_hat */
+  0.0f, /* b_hat */
+  0.0f, /* b_hat */
 };
 
 #endif /* TPV_CRAZYFLIE_PARAMS_H */
