@@ -54,8 +54,8 @@ def test_for_vehicle_turns_the_kappa_leaks_on_and_the_leaks_on_request():
     assert kappa_floors(default) == pytest.approx((0.5 * default.kappa1_0, 0.5 * default.kappa2_0))
     assert "kappa1_leak" in default.derivation and "kappa1_leak" not in off.derivation
     assert "mu1_leak" in on.derivation and "mu1_leak" not in default.derivation
-    assert {n: getattr(on, n) for n in Params().__dataclass_fields__ if n not in VARIANTS} == \
-        {n: getattr(off, n) for n in Params().__dataclass_fields__ if n not in VARIANTS}
+    same = [n for n in Params().__dataclass_fields__ if n not in VARIANTS and n != "derivation"]
+    assert {n: getattr(on, n) for n in same} == {n: getattr(off, n) for n in same}
 
 
 @pytest.mark.parametrize("name", sorted(VARIANTS))
