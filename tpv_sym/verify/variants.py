@@ -12,6 +12,7 @@ s2 (entries "17", "31"; kappa1's also proved on a box of ||tanh s1||).
 import casadi as ca
 
 from ..layout import PAR, XC
+from ..model.extraction import twist_angle, wrapped_heading_reference
 from ..params.variants import robust_adaptation
 
 __all__ = ["entries"]
@@ -136,7 +137,6 @@ def entries(ck):
                       "psi_d + 2 pi k within pi of 2 atan2(q_z, eta): -Q shifts that angle by 2 pi, k by 1, "
                       "and Q_z(psi_d + 2 pi k) changes sign with Q; the paper's (44) alone depends on the sign "
                       "(it steers eta_tilde to +1).")
-    from ..model.extraction import twist_angle, wrapped_heading_reference
     err = wrapped_heading_reference(c.r["psi_d"], q) - twist_angle(q)
     yield ck.inequality("64 (yaw, heading wrap)", "the heading error the law uses lies in [-pi, pi]",
                         ca.fabs(err), ca.DM(ca.pi) * (1 + 1e-12),
