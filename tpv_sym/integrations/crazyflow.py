@@ -102,10 +102,8 @@ def vehicle_params(drone: str, sample_rate: float, mass_uncertainty: float | Non
         except ParameterError as e:
             if mass_uncertainty is not None or e.parameter not in ("max_thrust", "disturbance_bound") or d == UNCERTAINTIES[-1]:
                 raise
-    if yaw:
-        derivation = out.derivation
+    if yaw:                                        # replace() keeps the derivation
         out = out.replace(yaw_tracking=1.0, shortest_rotation=1.0)
-        out.derivation = derivation
     return out
 
 

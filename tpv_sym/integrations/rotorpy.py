@@ -71,10 +71,8 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
     kw.setdefault("g", 9.81)                       # RotorPy's gravity
     p = Params.for_vehicle(quad_params["mass"], mass_uncertainty, J, max_thrust, sample_rate,
                            motor_time_constant=quad_params.get("tau_m"), **kw)
-    if yaw:
-        derivation = p.derivation
+    if yaw:                                        # replace() keeps the derivation
         p = p.replace(yaw_tracking=1.0, shortest_rotation=1.0)
-        p.derivation = derivation
     return p
 
 
