@@ -66,14 +66,17 @@ def test_full_report_small_sample():
         assert w["family"] and 150 < w["threshold_s2_norm"] < 250 and w["lhs_mp"] > w["rhs_mp"], eq
     assert by_eq["Thm 1 (proof)"].witness == by_eq["53-54"].witness
     for eq in ("33 (corrected)", "39 (quadratic term put back)", "35 (mu1 on the domain)", "16-17 (kappa1' and Phi1)",
-               "50 (V_R' with -Omega)", "23", "51"):
+               "50 (V_R' with -Omega)", "23", "51 (corrected)"):
         assert by_eq[eq].status == "holds", (eq, by_eq[eq].note)
+    # printed (51) lacks + kq q_tilde^T Omega: it holds at the samples, fails at the yaw-error points
+    w = by_eq["51"].witness
+    assert by_eq["51"].status == "misprint" and w["at"] and w["lhs_mp"] > w["rhs_mp"]
     for eq in ("Thm 1 (target set)", "62 (kappa1, kappa2 > 0)"):
         assert by_eq[eq].status == "violated", eq
     assert by_eq["62"].status == "inconsistent"
     assert not any("Fails at" in e.note for e in entries)
     items = {r[0]: r[1] for r in coverage.table(entries)}
-    assert items["(23)"] == items["(51)"] == "holds" and items["(22)"] == items["(50)"] == "misprint"
+    assert items["(23)"] == "holds" and items["(22)"] == items["(50)"] == items["(51)"] == "misprint"
     for e in entries:
         assert set(e.to_dict()) == {"equation", "claim", "method", "status", "residual", "samples", "note",
                                     "certificate", "witness", "covers"}

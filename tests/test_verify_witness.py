@@ -51,3 +51,26 @@ def test_beyond_samples_finds_the_threshold(ck):
     # a claim true along the family stays true
     e = ck.beyond_samples(ck.inequality("t", "", -ns2, 0 * ns2), -ns2, 0 * ns2, *fam)
     assert e.status == "holds" and "Also holds along the s2 family" in e.note
+
+
+def test_yaw_error_points_are_what_they_say(ck):
+    c = ck.ctx
+    pts = witness.yaw_error_points(c, [0.5, 2.0])
+    qt, Om, wt, wd = pts.evaluate(c, [c.e["Q_tilde"][0:3], c.e["Omega"], c.e["omega_tilde"], c.e["omega_d"]])
+    assert np.allclose(np.abs(qt[:, 2]), np.sin([0.25, 1.0])) and np.allclose(wt, 0) and np.allclose(wd, 0)
+    assert np.allclose(Om, c.params.c1 * qt)
+
+
+def test_misprint_inequality_needs_the_printed_form_to_fail(ck):
+    c = ck.ctx
+    nwt = ca.norm_2(c.e["omega_tilde"])
+    pts = witness.yaw_error_points(c, [1.0])
+    zero = 0 * nwt
+    ok = ck.inequality("t (corrected)", "", zero, nwt)
+    assert ck.misprint_inequality("t", "", zero, nwt, ok, pts, "the yaw points").status == "holds"
+    # 0 <= ||omega_tilde|| - 1e-3 holds at every sample and fails where omega_tilde = 0
+    e = ck.misprint_inequality("t", "", zero, nwt - 1e-3, ok, pts, "the yaw points")
+    assert e.status == "misprint" and e.witness["at"] == "the yaw points" and e.witness["lhs_mp"] > e.witness["rhs_mp"]
+    bad = ck.inequality("t (corrected)", "", zero, nwt - 10)
+    assert bad.status == "violated"
+    assert ck.misprint_inequality("t", "", zero, nwt - 1e-3, bad, pts, "the yaw points").status == "violated"

@@ -42,7 +42,7 @@ class _Counter(Checker):
     def _placeholder(self, eq, claim="", *args, **kwargs):
         return Entry(eq, claim, "none", "holds", 0.0, 0)
 
-    identity = inequality = misprint = proof = _placeholder
+    identity = inequality = misprint = misprint_inequality = proof = _placeholder
 
     def statement(self, eq, claim, status, note, method="argument", witness=None):
         return Entry(eq, claim, method, status, 0.0, 0)
@@ -197,7 +197,8 @@ def markdown(entries, samples: int, seed: int, method: str = "sample", budget: f
                 "re-evaluated at 113 bits. Where a claim holds at every sample, the witness is a point of a "
                 "one-parameter family beyond the sampled range (`tpv_sym/verify/witness.py`: the sliding surface "
                 "s1 = 0 with kappa1 at the sampler's lower bound and growing ||s2||), with the smallest ||s2|| at "
-                "which the claim fails along it; constants the paper leaves unknown (mu1 of (35)) take the value "
+                "which the claim fails along it, or explicit points the entry names; constants the paper leaves "
+                "unknown (mu1 of (35)) take the value "
                 "the paper's definition gives on the sampler's domain.", ""]
         for e in wits:
             w = e.witness
@@ -205,6 +206,10 @@ def markdown(entries, samples: int, seed: int, method: str = "sample", budget: f
                 head = (f"the point at ||s2|| = {w['s2_norm']:.6g} of {w['family']} (it fails there from ||s2|| = "
                         f"{w['threshold_s2_norm']:.6g}), component {w['component']}: lhs = {w['lhs_mp']:.10g}, rhs = "
                         f"{w['rhs_mp']:.10g} at 113 bits (float: {w['lhs']:.10g}, {w['rhs']:.10g})")
+            elif "at" in w:
+                head = (f"{w['at']}, point {w['sample']}, component {w['component']}: lhs = "
+                        f"{w.get('lhs_mp', w['lhs']):.10g}, rhs = {w.get('rhs_mp', w['rhs']):.10g}"
+                        f"{' at 113 bits' if 'lhs_mp' in w else ''} (float: {w['lhs']:.10g}, {w['rhs']:.10g})")
             elif "lhs_mp" in w:
                 head = (f"sample {w['sample']}, component {w['component']}: lhs = {w['lhs_mp']:.10g}, rhs = "
                         f"{w['rhs_mp']:.10g} at 113 bits (float: {w['lhs']:.10g}, {w['rhs']:.10g})")

@@ -350,6 +350,29 @@ class Checker:
                 status, note = "holds", f"{note} (the float excess vanishes at 113 bits: rounding)"
         return Entry(eq, claim, "sampled-inequality", status, res, self.sampler.n, note, witness=witness)
 
+    def misprint_inequality(self, eq, claim, lhs, printed, corrected, points, label, note=""):
+        """The printed inequality lhs <= printed, against ``corrected``: the Entry of the derivation's
+        form of the same inequality (an entry of its own).  Misprint when the printed form fails, at a
+        sample or at ``points`` (witness.Points where the two right sides differ, ``label`` naming
+        them; re-evaluated at 113 bits), while the corrected entry holds; violated when both fail."""
+        e = self.inequality(eq, claim, lhs, printed, note)
+        if e.status == "holds" and points.n:
+            a, b = points.evaluate(self.ctx, [lhs, printed])
+            excess = np.nan_to_num((a - b) / np.maximum(1.0, np.maximum(np.abs(a), np.abs(b))), nan=np.inf)
+            k = int(np.argmax(excess.max(axis=1)))
+            if excess[k].max() > TOL_INEQUALITY:
+                w = self._witness(k, lhs, printed, a, b, values=points.values)
+                if "lhs_mp" not in w or w["lhs_mp"] > w["rhs_mp"]:
+                    w["at"] = label
+                    e = Entry(eq, claim, e.method, "violated", float(excess[k].max()), e.samples,
+                              f"{e.note} Holds at the samples; fails at {label} (point {k}: lhs "
+                              f"{w.get('lhs_mp', w['lhs']):.6g} > rhs {w.get('rhs_mp', w['rhs']):.6g}"
+                              f"{' at 113 bits' if 'lhs_mp' in w else ''}).".strip(), witness=w)
+        if e.status == "violated" and corrected.status == "holds":
+            e.status = "misprint"
+            e.note = f"{e.note} The derivation's form holds (entry '{corrected.equation}')."
+        return e
+
     def beyond_samples(self, entry, lhs, rhs, family, label, radii=None):
         """A sampled inequality entry tried along a one-parameter ``family`` of closed-loop points
         (radius r -> witness.Points, e.g. witness.s2_family): the smallest r at which lhs <= rhs fails

@@ -7,6 +7,7 @@ import numpy as np
 
 from ..layout import PAR, X
 from ..model.disturbances import section5
+from . import witness
 from .translational import FAMILY, mu1_note, mu1_pointwise, mu1_value, s2_family, terms, v_dots
 
 __all__ = ["ZHAT", "translational", "attitude", "stability", "entries"]
@@ -170,12 +171,20 @@ def attitude(ck):
     rhs51 = (nOm * Jn * ((P["c1"] + nwd) * (nwt + nwd) + nwd * nwt + nwdd + P["c1"] / 2 * nwt) + nOm * ca.norm_2(c.d)
              - P["c1"] * P["kq"] * ca.dot(qt, qt) + ca.dot(Om, e["Gamma"])
              - (th1 - c.c["vartheta1_hat"]) * nOm - (th2 - c.c["vartheta2_hat"]) * nOm * nwt)
-    yield ck.inequality("51", "V_R' <= ||Omega|| ||J|| ((c1 + ||omega_d||)(||omega_tilde|| + ||omega_d||) + ||omega_d|| "
-                        "||omega_tilde|| + ||omega_d'|| + c1/2 ||omega_tilde||) + ||Omega|| J_bar d_bar - c1 kq "
-                        "||q_tilde||^2 + Omega^T Gamma - vartheta1_tilde ||Omega|| - vartheta2_tilde ||Omega|| "
-                        "||omega_tilde|| (51)", c.D(VR), rhs51 + P["kq"] * ca.dot(qt, Om),
-                        "With the corrected V_R (entry 50), whose derivative carries + kq q_tilde^T Omega; "
-                        "||J|| = max J_i and J_bar d_bar = ||d(t)|| (the least values Assumptions 3-4 allow).")
+    claim51 = ("V_R' <= ||Omega|| ||J|| ((c1 + ||omega_d||)(||omega_tilde|| + ||omega_d||) + ||omega_d|| "
+               "||omega_tilde|| + ||omega_d'|| + c1/2 ||omega_tilde||) + ||Omega|| J_bar d_bar - c1 kq ||q_tilde||^2 "
+               "+ Omega^T Gamma - vartheta1_tilde ||Omega|| - vartheta2_tilde ||Omega|| ||omega_tilde||")
+    note51 = ("With the corrected V_R (entry 50); ||J|| = max J_i and J_bar d_bar = ||d(t)|| (the least values "
+              "Assumptions 3-4 allow).")
+    e_der = ck.inequality("51 (corrected)", f"{claim51} + kq q_tilde^T Omega: (51) with the term the derivative "
+                          "of 2 kq (1 - eta_tilde) gives", c.D(VR), rhs51 + P["kq"] * ca.dot(qt, Om), note51)
+    yield ck.misprint_inequality("51", f"{claim51} (51), as printed", c.D(VR), rhs51, e_der,
+                                 witness.yaw_error_points(c, [0.5, 1.0, 2.0]), "the yaw-error points (witness.py)",
+                                 f"{note51} The printed right side lacks + kq q_tilde^T Omega, the term the printed "
+                                 "derivative after (50) also lacks (entry 50); Omega^T Gamma, with Gamma of (44), "
+                                 "cancels it once substituted, so (52) is unaffected. With omega_tilde = omega_d = 0 "
+                                 "and Omega = c1 q_tilde the printed side is short by c1 kq ||q_tilde||^2.")
+    yield e_der
 
 
 def _mean_b_time(P, kappa1_0, lambda1, sigma1, t_max=2e4, dt=0.1):

@@ -16,6 +16,12 @@ phi1 = um1/(kappa1 sigma1) I, and s2^T A s2 ~ (k2 + k1 + um1/(kappa1 sigma1)) r^
 faster than any term linear in ||s2||.  ``Checker.beyond_samples`` (core.py) locates the
 smallest r at which a claim fails along it and keeps that point, re-evaluated at 113 bits,
 as the witness.
+
+``yaw_error_points`` are hover points (the reference at rest, s1 = s2 = 0, F = 0, b = d = 0, the
+true mass equal to the estimate's 1/theta_hat) turned about the thrust axis by an angle a, with
+omega = 0: the thrust direction is that of Q_d, so omega_d = omega_d' = 0, omega_tilde = 0 and
+Omega = c1 q_tilde, q_tilde = (0, 0, sin(a/2)).  There every omega term of (51) vanishes and V_R'
+differs from the printed right side of (51) by exactly kq q_tilde^T Omega = c1 kq ||q_tilde||^2.
 """
 from __future__ import annotations
 
@@ -26,7 +32,7 @@ import numpy as np
 from ..layout import NREF, NX, NXC, X, XC
 from .core import Sampler
 
-__all__ = ["KAPPA1_MIN", "mu1_constant", "s2_family", "Points"]
+__all__ = ["KAPPA1_MIN", "mu1_constant", "s2_family", "yaw_error_points", "Points"]
 
 KAPPA1_MIN = 0.01       # the sampler's lower bound of kappa1 (core.Sampler)
 
@@ -97,4 +103,36 @@ def s2_family(ctx, radii, k=(0.01, 0.99, 0.0, 0.0, 0.0)):
     s2, om = pts.evaluate(ctx, [ctx.e["s2"], ctx.e["Omega"]])
     assert np.allclose(np.linalg.norm(s2, axis=1), r, rtol=1e-9) and np.max(np.abs(om)) < 1e-9 * max(1, r.max()), \
         "the s2 family left its construction"
+    return pts
+
+
+def _rest(ctx, n, k):
+    """n copies of the hover point at rest (all zero, Q = identity, the initial estimates)."""
+    P = ctx.params
+    x, ref, xc = np.zeros((n, NX)), np.zeros((n, NREF)), np.zeros((n, NXC))
+    x[:, X.slice("q")] = [0, 0, 0, 1]
+    xc[:, XC.slice("kappa1")] = P.kappa1_0
+    xc[:, XC.slice("kappa2")] = P.kappa2_0
+    xc[:, XC.slice("mu1_hat")] = P.mu1_hat0
+    xc[:, XC.slice("theta_bar_hat")] = P.theta_bar_hat0
+    xc[:, XC.slice("vartheta1_hat")] = P.vartheta1_hat0
+    xc[:, XC.slice("vartheta2_hat")] = P.vartheta2_hat0
+    m = 1 / (P.theta0 + P.theta_bar_hat0)           # the estimate exact: the hover is an equilibrium
+    return [x, xc, ref, np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.full((n, 1), m),
+            np.tile(np.asarray(P.J, float), (n, 1)), np.tile(P.controller_vector(), (n, 1)),
+            np.tile(np.asarray(k, float), (n, 1)), np.zeros((n, 1))]
+
+
+def yaw_error_points(ctx, angles, k=(0.5, 0.5, 0.0, 0.0, 0.0)):
+    """Points of the yaw-error family of the module docstring, one per angle a (rad)."""
+    a = np.asarray(angles, float)
+    pts = Points(_rest(ctx, len(a), k))
+    (qd,) = pts.evaluate(ctx, [ctx.e["Q_d"]])
+    assert np.allclose(qd, [0, 0, 0, 1], atol=1e-12), "Q_d at hover is not the identity"
+    pts.values[0][:, X.slice("q")] = np.c_[np.zeros((len(a), 2)), np.sin(a / 2), np.cos(a / 2)]
+    qt, Om, wd, wd_dot, wt = pts.evaluate(ctx, [ctx.e["Q_tilde"][0:3], ctx.e["Omega"], ctx.e["omega_d"],
+                                               ctx.D(ctx.e["omega_d"]), ctx.e["omega_tilde"]])
+    assert (np.allclose(np.abs(qt[:, 2]), np.abs(np.sin(a / 2)), atol=1e-12)
+            and np.allclose(qt[:, 0:2], 0, atol=1e-12) and np.max(np.abs(np.c_[wd, wd_dot, wt])) < 1e-12
+            and np.allclose(Om, ctx.params.c1 * qt, atol=1e-12)), "the yaw-error family left its construction"
     return pts
