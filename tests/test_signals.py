@@ -418,6 +418,29 @@ LONG_CALL = textwrap.dedent("""
 """)
 
 
+def _cpu_seconds(pid):
+    """User + system CPU time of process ``pid`` (Linux /proc), None where unreadable."""
+    try:
+        fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _wait_cpu(pid, seconds, deadline):
+    """Until ``pid`` has used ``seconds`` more of CPU (a wall-clock sleep elsewhere): on a loaded
+    machine a wall-clock second may hold a tenth of the work."""
+    start = _cpu_seconds(pid)
+    if start is None:
+        time.sleep(seconds)
+        return
+    while time.monotonic() < deadline:
+        now = _cpu_seconds(pid)
+        if now is None or now - start >= seconds:
+            return
+        time.sleep(0.05)
+
+
 @pytest.mark.parametrize("mode,sig,code", [("native", "SIGINT", 130), ("sampled", "SIGTERM", 143),
                                            ("fallback", "SIGINT", 130)])
 def test_first_signal_stops_a_long_driver_call(tmp_path, monkeypatch, mode, sig, code):
@@ -434,7 +457,7 @@ def test_first_signal_stops_a_long_driver_call(tmp_path, monkeypatch, mode, sig,
     while not (tmp_path / "started").exists():
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()[1][-800:]
         time.sleep(0.05)
-    time.sleep(1.0)
+    _wait_cpu(proc.pid, 1.0, deadline=time.monotonic() + 60)     # ~1 s of the driver's work, whatever the load
     proc.send_signal(getattr(signal, sig))
     try:   # the whole call takes ~40 s native (10^4 s), ~10 s sampled, ~90 s fallback; stopping ~1 s
         _, err = proc.communicate(timeout=20)
