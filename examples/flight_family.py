@@ -1,41 +1,58 @@
-"""The family of flights: tpv_sym against each simulator's own controller, in two simulators.
+"""The family of flights: tpv_sym against each simulator's own controller, in two simulators, on seeds.
 
     nice python examples/flight_family.py [--out out] [--workers 2] [--sims rotorpy,crazyflow]
-                                          [--t-final 10] [--cases hover,circle,...] [--quick]
+        [--cases hover,circle,...] [--vehicles crazyflie,...] [--seeds 1,2] [--t-final 10]
+        [--paper-cases noise,wind,heavy] [--paper-seeds 1] [--timeout 600] [--factor 3] [--resume] [--dry-run] [--quick]
 
 Needs the rotorpy extra and/or the crazyflow extra.  tpv_sym flies every case as a user would:
 parameters from the vehicle file (tpv_sym.integrations.rotorpy.vehicle_params /
 tpv_sym.integrations.crazyflow.vehicle_params: Params.for_vehicle, nothing tuned per case; yaw=True
-on the heading-ramp case: yaw tracking, yaw-axis gains, shortest rotation), Controller(backend="c",
-recovery=True).  The reference controller is
+on the heading-ramp case), Controller(backend="c", recovery=True).  The reference controller is
 RotorPy's SE3Control (default gains) in RotorPy and crazyflow's stock Mellinger state controller
-in crazyflow, in the same simulator on the same case.
+in crazyflow, in the same simulator on the same draws.  On the --paper-cases (default noise, wind,
+heavy; on the first seed) the paper's law flies the same draws too: the same vehicle parameters with every
+robustness variant of tpv_sym.params.variants off, so each variant is measured against the
+paper's law.
 
 Vehicles: every vehicle file the simulators ship: RotorPy's crazyflie, crazyfliebrushless,
 hummingbird, px4_sihsim_quadx (200 Hz); crazyflow's cf2x_L250, cf2x_P250, cf2x_T350, cf21B_500
 (500 Hz, first-principles dynamics, every flight a take-off from the floor with the rotors at
 0 RPM; its fifth file, hb_x500, has no first-principles parameters, so it takes no force/torque
 commands).  Cases:
-  hover      hover at 1 m (RotorPy: from the offset (0.5, -0.5, 0.3) m, rotors at hover speed)
+  hover      hover at a point (RotorPy: the origin; crazyflow: 1 m up) from a drawn offset
   rest       RotorPy only: the hover with the rotors at 0 rad/s at t = 0 (crazyflow: every case)
   circle     a horizontal circle at 0.6 of the vehicle's envelope Um - um1 (radius 1 m RotorPy,
              0.5 m crazyflow)
   beyond     the circle at 1.5 times the envelope (F saturates; the degradation)
-  wind       the hover in a constant 2 m/s wind along x (crazyflow: through its body drag)
+  wind       the hover in a constant 2 m/s wind from a drawn direction (crazyflow: through its
+             body drag)
   noise      the hover with measurement noise (RotorPy's motion-capture noise densities; crazyflow:
-             1 mm, 1 mm/s, 1 mrad, 1 mrad/s standard deviations), seeds 1 and 2
+             1 mm, 1 mm/s, 1 mrad, 1 mrad/s standard deviations) drawn from the seed
   heavy      the circle with the simulated vehicle 20 % heavier than the controller's model
              (RotorPy: and 1.5 times the inertia, rotors twice as slow)
   yaw_ramp   the circle with a heading ramp yaw = 0.5 t rad (past +-pi at 6.3 s)
-Per case: status (ok; crash: a safety exit or on the floor after the take-off; fly-away: an
-error above 5 m or non-finite; unhealthy: tpv_sym's supervisor not in the law's mode at the end),
-the RMS position error after the transient (t >= t_final / 2) of tpv_sym and of the reference
-controller and their ratio, the fractions of samples with a rotor command at a limit, the median
-rotor-command rate (|d command / dt|, rad/s^2 or RPM/s) of both, the ratio of the mean rates
-(the median is 0 for a controller whose command is constant between its own, slower samples), the
-largest adaptive estimate |xc[3:]| (bounded?), and the fractions of samples tpv_sym's supervisor
-spent saturated and holding.  Writes, under --out (default out/): flight_family.csv,
-flight_family.md.  Exit status 0, or 2 for bad options (one line).
+Every case is flown on each seed of --seeds: the seed draws the initial position offset
+(horizontal 0.2-0.5 m in a random direction; RotorPy also -0.3..0.3 m vertically, crazyflow
+starts on the floor), the initial heading (uniform in +-90 degrees), the wind's direction and the
+noise; the draws depend on the seed and the case only, so every controller and every vehicle
+flies the same draws.
+
+Per flight: status (ok; crash: a safety exit, or on the floor after the take-off; fly-away: an
+error above 5 m or non-finite; unhealthy: tpv_sym's supervisor not in the law's mode at the end;
+timeout: the flight ran longer than --timeout s and was stopped; error: it raised), the RMS
+position error after the transient (t >= t_final / 2), the fraction of samples with a rotor
+command at a limit after the transient and the longest such stretch, the mean and median
+rotor-command rates (|d command / dt|, rad/s^2 or RPM/s), the largest adaptive estimate and its
+relative increase over the last quarter of the flight (a bounded estimate has settled there), the fractions of samples tpv_sym's supervisor spent saturated and
+holding.  The summary states, per condition of the flight-grade criterion, whether it is met
+(a "small factor" is --factor).
+
+Writes, under --out (default out/): flight_family.jsonl (one line per flight, rewritten
+atomically after each flight, with the settings on its first line; --resume skips the flights
+it holds), flight_family.csv (one row per paired case and seed), flight_family.md (the table
+per case over the seeds, and the summary).  A flight that raises, hangs or kills its worker is a
+row, never the end of the run.  Exit status 0 (also when flights failed: the table says so),
+2 for bad options (one line), 130 when interrupted (the finished flights are kept: --resume).
 """
 from __future__ import annotations
 
@@ -46,17 +63,31 @@ os.environ.setdefault("SCIPY_ARRAY_API", "1")       # crazyflow needs it before 
 import argparse  # noqa: E402
 import csv  # noqa: E402
 import io  # noqa: E402
+import json  # noqa: E402
 import math  # noqa: E402
 import sys  # noqa: E402
+import time  # noqa: E402
 import warnings  # noqa: E402
+import zlib  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+SIMS = ("rotorpy", "crazyflow")
 ROTORPY_VEHICLES = ("crazyflie", "crazyfliebrushless", "hummingbird", "px4_sihsim_quadx")
 CRAZYFLOW_DRONES = ("cf2x_L250", "cf2x_P250", "cf2x_T350", "cf21B_500")   # hb_x500: crazyflow.DRONES says why
+VEHICLES = {"rotorpy": ROTORPY_VEHICLES, "crazyflow": CRAZYFLOW_DRONES}
 CASES = ("hover", "rest", "circle", "beyond", "wind", "noise", "heavy", "yaw_ramp")
-NOISE_SEEDS = (1, 2)
+CONTROLLERS = ("tpv_sym", "reference", "paper")
+SEEDS = (1, 2)
+PAPER_CASES = ("noise", "wind", "heavy")
 YAW_RATE = 0.5
+WIND_SPEED = 2.0
+FACTOR = 3.0               # a "small factor" of the criterion
+SATURATED_LATE = 0.2       # rotors "persistently saturated": at a limit on more than this fraction after the transient
+SATURATED_RUN = 1.0        # ... or for longer than this [s] at a stretch
+DRIFT = 0.1                # estimates "growing": an |estimate| up by more than this fraction over the last quarter
+FAILED = ("crash", "fly-away", "unhealthy", "timeout", "error")
+KEY = ("sim", "vehicle", "case", "seed", "controller")
 
 
 class RampYaw:
@@ -74,33 +105,103 @@ def _circle_freq(envelope, radius, factor):
     return math.sqrt(factor * envelope / radius) / (2 * math.pi)
 
 
-def jobs(sims, cases):
+def draws(case: str, seed: int) -> dict:
+    """The seeded conditions of a flight: initial offset [m] (horizontal 0.2-0.5 m, vertical
+    -0.3..0.3 m), initial heading [rad] in +-pi/2, wind direction [rad], noise seed.  They depend on
+    (case, seed) only, so every controller and vehicle flies the same draws."""
+    rng = np.random.default_rng([int(seed), zlib.crc32(case.encode())])
+    a, r, dz = rng.uniform(-math.pi, math.pi), rng.uniform(0.2, 0.5), rng.uniform(-0.3, 0.3)
+    return {"offset": [r * math.cos(a), r * math.sin(a), dz], "yaw0": float(rng.uniform(-math.pi / 2, math.pi / 2)),
+            "wind_direction": float(rng.uniform(-math.pi, math.pi)), "noise_seed": int(rng.integers(2 ** 31))}
+
+
+def jobs(sims=SIMS, cases=CASES, seeds=SEEDS, vehicles=None, paper_cases=PAPER_CASES, paper_seeds=None):
+    """Every flight as (sim, vehicle, case, seed, controller): each case on each seed by tpv_sym and
+    by the reference controller, and by the paper's law on ``paper_cases`` (on ``paper_seeds``,
+    default the first seed)."""
+    paper_seeds = seeds[:1] if paper_seeds is None else paper_seeds
     out = []
-    for sim, vehicles in (("rotorpy", ROTORPY_VEHICLES), ("crazyflow", CRAZYFLOW_DRONES)):
+    for sim in SIMS:
         if sim not in sims:
             continue
-        for v in vehicles:
-            for c in cases:
-                if sim == "crazyflow" and c == "rest":
+        for v in VEHICLES[sim]:
+            if vehicles and v not in vehicles:
+                continue
+            for c in CASES:
+                if c not in cases or (sim == "crazyflow" and c == "rest"):
                     continue
-                for seed in (NOISE_SEEDS if c == "noise" else (0,)):
-                    for ctl in ("tpv_sym", "reference"):
-                        out.append((sim, v, c, seed, ctl))
+                for seed in seeds:
+                    for ctl in CONTROLLERS:
+                        if ctl != "paper" or (c in paper_cases and seed in paper_seeds):
+                            out.append((sim, v, c, int(seed), ctl))
     return out
 
 
-def _status(m, sim, result):
-    if m["fly_away"]:
+def flying_order(todo, seeds):
+    """The order the flights are flown in, so that a run cut short misses whole seeds and the
+    paper's law last: seed by seed, the paper's law after all the others; crazyflow (the slower)
+    first within a seed."""
+    return sorted(todo, key=lambda j: (j[4] == "paper", seeds.index(j[3]) if j[3] in seeds else len(seeds),
+                                       j[0] != "crazyflow"))
+
+
+def status(m: dict, crashed_on_floor: bool = False) -> str:
+    """ok, crash, fly-away or unhealthy from a flight's metrics (flight_metrics)."""
+    if m.get("fly_away"):
         return "fly-away"
-    if m["exit"] != "TIMEOUT":
+    if m.get("exit") != "TIMEOUT" or crashed_on_floor:
         return "crash"
-    if sim == "crazyflow":
-        z, t = result["state"]["x"][:, 2], result["time"]
-        if np.any(z[t >= 3.0] < 0.02):
-            return "crash"
     if "law_at_end" in m and not m["law_at_end"]:
         return "unhealthy"
     return "ok"
+
+
+def late_saturation(t, saturated, t_transient: float) -> tuple[float, float]:
+    """(fraction of the samples t >= t_transient with a rotor at a limit, longest such stretch [s])."""
+    t, s = np.asarray(t, float), np.asarray(saturated, bool)
+    late = t >= t_transient
+    if not late.any():
+        return float("nan"), float("nan")
+    t, s = t[late], s[late]
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    longest = run = 0
+    for x in s:
+        run = run + 1 if x else 0
+        longest = max(longest, run)
+    return float(np.mean(s)), longest * dt
+
+
+def estimate_drift(t, estimates) -> float:
+    """The largest relative increase of an |estimate| over the last quarter of the flight: a
+    converging estimate has (nearly) stopped there, one growing without bound has not (inf for a
+    non-finite estimate)."""
+    t, e = np.asarray(t, float), np.abs(np.asarray(estimates, float))
+    if not np.all(np.isfinite(e)):
+        return float("inf")
+    i = min(int(np.searchsorted(t, t[0] + 0.75 * (t[-1] - t[0]))), len(t) - 1)
+    return float(np.max((e[-1] - e[i]) / np.maximum(e[i], 1e-6)))
+
+
+def _extra(res, limits, t_final, m):
+    """Late saturation and estimate drift from a flight's arrays."""
+    t = np.asarray(res["time"], float)
+    c = res["control"]
+    speeds = np.asarray(c["cmd_motor_speeds"], float)
+    sat = np.any((speeds > limits["rotor_speed_max"]) | (speeds < limits["rotor_speed_min"]), axis=1)
+    if "tpv_alloc_reduced" in c:
+        sat = sat | np.asarray(c["tpv_alloc_reduced"], bool)
+    frac, run = late_saturation(t, sat, t_final / 2)
+    out = {"rotor_saturation_late": frac, "saturated_run_s": run}
+    if "tpv_estimates" in c:
+        est = np.asarray(c["tpv_estimates"], float)
+        out["estimates_drift"] = estimate_drift(t, est)
+    return out
+
+
+def _paper_law(params):
+    """The same vehicle parameters with every robustness variant off: the paper's adaptive laws."""
+    from tpv_sym.params.variants import VARIANTS
+    return params.replace(**{name: 0.0 for name in VARIANTS})
 
 
 def fly_rotorpy(vname, case, seed, ctl_name, t_final):
@@ -115,33 +216,40 @@ def fly_rotorpy(vname, case, seed, ctl_name, t_final):
                                               vehicle_params)
     qp = importlib.import_module(f"rotorpy.vehicles.{vname}_params").quad_params
     rate = 200.0
+    d = draws(case, seed)
     yaw = case == "yaw_ramp"
     params = vehicle_params(qp, rate, yaw=yaw)
     env = envelope(params)
-    kw, sim_q = {}, qp
-    if case in ("hover", "wind", "noise"):
-        traj, kw["x0"] = HoverTraj(x0=np.zeros(3)), np.array([0.5, -0.5, 0.3])
-    elif case == "rest":
-        traj, kw["rotor_start"] = HoverTraj(x0=np.zeros(3)), "rest"
+    kw, sim_q = {"yaw0": d["yaw0"]}, qp
+    if case in ("hover", "wind", "noise", "rest"):
+        traj = HoverTraj(x0=np.zeros(3))
+        kw["x0"] = np.asarray(d["offset"])
+        if case == "rest":
+            kw["rotor_start"] = "rest"
+            kw["x0"][2] = 0.0               # a take-off: from the ground plane of the reference
     else:
         f = _circle_freq(env, 1.0, 1.5 if case == "beyond" else 0.6)
         traj = ThreeDCircularTraj(center=np.zeros(3), radius=np.array([1.0, 1.0, 0.0]), freq=np.array([f, f, f]),
                                   **({"yaw_traj": RampYaw()} if yaw else {}))
+        kw["x0"] = np.asarray(traj.update(0.0)["x"], float) + np.asarray(d["offset"])
     if case == "wind":
-        kw["wind"] = [2.0, 0.0, 0.0]
+        a = d["wind_direction"]
+        kw["wind"] = [WIND_SPEED * math.cos(a), WIND_SPEED * math.sin(a), 0.0]
     if case == "noise":
-        kw["noise"], kw["seed"] = "mocap", seed
+        kw["noise"], kw["seed"] = "mocap", d["noise_seed"]
     if case == "heavy":
         sim_q = perturbed(qp, mass_scale=1.2, inertia_scale=1.5, motor_lag_scale=2.0)
-    if ctl_name == "tpv_sym":
-        ctl = RotorPyController(Controller(params, backend="c", sample_rate=rate, recovery=True), qp)
-    else:
+    if ctl_name == "reference":
         ctl = SE3Control(qp)
+    else:
+        p = params if ctl_name == "tpv_sym" else _paper_law(params)
+        ctl = RotorPyController(Controller(p, backend="c", sample_rate=rate, recovery=True), qp)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = fly(sim_q, ctl, traj, t_final, rate, **kw)
     m = flight_metrics(res, sim_q, t_transient=t_final / 2)
-    return m, _status(m, "rotorpy", res), env
+    m.update(_extra(res, sim_q, t_final, m))
+    return m, status(m), env
 
 
 def fly_crazyflow(drone, case, seed, ctl_name, t_final):
@@ -149,70 +257,253 @@ def fly_crazyflow(drone, case, seed, ctl_name, t_final):
     from tpv_sym.integrations import crazyflow as cfm
     from tpv_sym.integrations.rotorpy import envelope
     rate = 500.0
+    d = draws(case, seed)
     yaw = case == "yaw_ramp"
     params = cfm.vehicle_params(drone, rate, yaw=yaw)
     env = envelope(params)
-    kw = {}
+    kw = {"yaw0": d["yaw0"]}
     if case in ("hover", "wind", "noise"):
         ref = cfm.Hover((0.0, 0.0, 1.0))
     else:
         radius = 0.5
         f = _circle_freq(env, radius, 1.5 if case == "beyond" else 0.6)
         ref = cfm.Circle(radius, f, (0.0, 0.0, 1.0), yaw_rate=YAW_RATE if yaw else 0.0)
+    x_start = np.asarray(ref.update(0.0)["x"], float)
+    kw["p0"] = [x_start[0] + d["offset"][0], x_start[1] + d["offset"][1], 0.0]
     if case == "wind":
-        kw["wind"] = [2.0, 0.0, 0.0]
+        a = d["wind_direction"]
+        kw["wind"] = [WIND_SPEED * math.cos(a), WIND_SPEED * math.sin(a), 0.0]
     if case == "noise":
-        kw["noise"], kw["seed"] = 1e-3, seed
+        kw["noise"], kw["seed"] = 1e-3, d["noise_seed"]
     if case == "heavy":
         kw["mass_scale"] = 1.2
-    ctl = Controller(params, backend="c", sample_rate=rate, recovery=True) if ctl_name == "tpv_sym" else "stock"
+    if ctl_name == "reference":
+        ctl = "stock"
+    else:
+        ctl = Controller(params if ctl_name == "tpv_sym" else _paper_law(params), backend="c", sample_rate=rate,
+                         recovery=True)
     res = cfm.fly(drone, ctl, ref, t_final, rate, **kw)
     m = cfm.metrics(res, drone, t_transient=t_final / 2)
-    return m, _status(m, "crazyflow", res), env
+    p = cfm.drone_params(drone)
+    m.update(_extra(res, {"rotor_speed_min": p["rpm_min"] * (1 + 1e-4), "rotor_speed_max": p["rpm_max"] * (1 - 1e-4)},
+                    t_final, m))
+    z, t = res["state"]["x"][:, 2], res["time"]
+    return m, status(m, crashed_on_floor=bool(np.any(z[t >= 3.0] < 0.02))), env
+
+
+METRICS = ("rms_error_late", "max_error_late", "rotor_saturation", "rotor_saturation_late", "saturated_run_s",
+           "command_rate", "command_rate_mean", "estimates_max", "estimates_drift", "saturated_fraction",
+           "hold_fraction", "health")
 
 
 def run_job(job, t_final):
+    """Fly one job; a flight that raises is a row with status 'error: ...'."""
     sim, v, case, seed, ctl = job
     fn = fly_rotorpy if sim == "rotorpy" else fly_crazyflow
+    row = dict(zip(KEY, job))
+    t0 = time.monotonic()
     try:
-        m, status, env = fn(v, case, seed, ctl, t_final)
+        m, st, env = fn(v, case, seed, ctl, t_final)
     except Exception as e:                                  # a flight that cannot run is a row, not a crash
-        return {"sim": sim, "vehicle": v, "case": case, "seed": seed, "controller": ctl,
-                "status": f"error: {type(e).__name__}: {' '.join(str(e).split())[:120]}"}
-    return {"sim": sim, "vehicle": v, "case": case, "seed": seed, "controller": ctl, "status": status,
-            "envelope": env, **{k: m.get(k) for k in ("rms_error_late", "max_error_late", "rotor_saturation",
-                                                      "command_rate", "command_rate_mean", "estimates_max", "saturated_fraction",
-                                                      "hold_fraction", "health")}}
+        row["status"] = f"error: {type(e).__name__}: {' '.join(str(e).split())[:120]}"
+    else:
+        row.update(status=st, envelope=env, **{k: m.get(k) for k in METRICS})
+    row["wall_s"] = time.monotonic() - t0
+    return row
+
+
+# ---------------------------------------------------------------- running: workers, timeouts, the journal
+
+def _worker(conn, t_final, flight):
+    """A worker process: say it is ready, then fly the jobs it is sent until it is sent None."""
+    os.environ.setdefault("SCIPY_ARRAY_API", "1")
+    conn.send("ready")
+    while True:
+        job = conn.recv()
+        if job is None:
+            return
+        conn.send(flight(tuple(job), t_final))
+
+
+def run_jobs(todo, t_final, workers, timeout, on_row, flight=run_job, context="spawn"):
+    """Fly ``todo`` in ``workers`` processes; ``on_row(row)`` is called as each flight ends.  A
+    flight running longer than ``timeout`` s (from when its worker was sent it), or whose process
+    dies, is a row with status 'timeout: ...' / 'error: worker died ...', and its worker is
+    replaced."""
+    import multiprocessing as mp
+    from multiprocessing.connection import wait
+    ctx = mp.get_context(context)
+    queue, slots = list(todo), []
+
+    def start():
+        parent, child = ctx.Pipe()
+        p = ctx.Process(target=_worker, args=(child, t_final, flight), daemon=True)
+        p.start()
+        child.close()
+        return {"proc": p, "conn": parent, "job": None, "t0": 0.0, "ready": False}
+
+    def stop(slot):
+        slot["proc"].kill()
+        slot["proc"].join(5)
+        slot["conn"].close()
+
+    def receive(s):
+        """The worker's message, or None when it died."""
+        try:
+            return s["conn"].recv() if s["conn"].poll() else None
+        except (EOFError, OSError):
+            return None
+
+    try:
+        slots = [start() for _ in range(min(workers, len(queue)))]
+        while True:
+            for s in slots:
+                if s["ready"] and s["job"] is None and queue:
+                    s["job"], s["t0"] = queue.pop(0), time.monotonic()
+                    s["conn"].send(s["job"])
+            live = [s for s in slots if s["job"] is not None or not s["ready"]]
+            if not live:
+                break
+            ready = wait([s["conn"] for s in live] + [s["proc"].sentinel for s in live], timeout=1.0)
+            for i, s in enumerate(slots):
+                if s not in live:
+                    continue
+                row = None
+                if s["conn"] in ready or s["proc"].sentinel in ready:
+                    msg = receive(s)
+                    if msg is None and not s["ready"]:
+                        raise RuntimeError(f"a flight worker could not start (exit code {s['proc'].exitcode})")
+                    if msg == "ready":
+                        s["ready"] = True
+                        continue
+                    if msg is None:
+                        s["proc"].join(5)
+                        msg = dict(zip(KEY, s["job"]), status=f"error: worker died (exit code {s['proc'].exitcode})")
+                    row = msg
+                elif s["job"] is not None and time.monotonic() - s["t0"] > timeout:
+                    row = dict(zip(KEY, s["job"]), status=f"timeout: stopped after {timeout:g} s")
+                if row is None:
+                    continue
+                row.setdefault("wall_s", time.monotonic() - s["t0"])
+                s["job"] = None
+                if row["status"].startswith(("timeout", "error: worker died")):
+                    stop(s)                                  # a hung or dead worker is replaced
+                    slots[i] = start()
+                on_row(row)
+        for s in slots:
+            s["conn"].send(None)
+            s["proc"].join(10)
+    finally:
+        for s in slots:
+            if s["proc"].is_alive():
+                s["proc"].kill()
+
+
+class Journal:
+    """The flights flown so far (flight_family.jsonl): the settings on the first line, then one
+    flight a line; the file is rewritten atomically after each flight, so a killed run leaves
+    every finished flight readable."""
+
+    NAME = "flight_family.jsonl"
+
+    def __init__(self, folder, settings: dict, resume: bool):
+        from pathlib import Path
+
+        from tpv_sym.errors import ParameterError
+        self.path = Path(folder) / self.NAME
+        self.settings, self.rows = dict(settings), {}
+        if resume and self.path.exists():
+            lines = [ln for ln in self.path.read_text().splitlines() if ln.strip()]
+            try:
+                first = json.loads(lines[0]) if lines else {}
+                rows = [json.loads(ln) for ln in lines[1:]]
+            except json.JSONDecodeError as e:
+                raise ParameterError("--resume", f"{str(self.path)!r} is not a flight journal ({e})") from None
+            old = first.get("settings", {})
+            for k in ("t_final",):
+                if k in old and old[k] != settings[k]:
+                    raise ParameterError("--resume", f"{str(self.path)!r} was flown with {k} = {old[k]}, "
+                                         f"not {settings[k]}")
+            for r in rows:
+                self.rows[tuple(r[k] for k in KEY)] = r
+
+    def done(self, job) -> bool:
+        return tuple(job) in self.rows
+
+    def add(self, row) -> None:
+        self.rows[tuple(row[k] for k in KEY)] = row
+        self.write()
+
+    def write(self) -> None:
+        from tpv_sym.files import atomic_write
+        lines = [json.dumps({"settings": self.settings})]
+        lines += [json.dumps(r, default=_json_default, allow_nan=True) for r in self.rows.values()]
+        atomic_write(self.path, "\n".join(lines) + "\n")
+
+
+def _json_default(x):
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return str(x)
+
+
+# ---------------------------------------------------------------- pairing, the table, the summary
+
+def _num(x):
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return float("nan")
+    return x
+
+
+def _ratio(x, y):
+    x, y = _num(x), _num(y)
+    return x / y if math.isfinite(x) and math.isfinite(y) and y > 0 else float("nan")
+
+
+def _short(st):
+    return None if st is None else st.split(":")[0]
 
 
 def pair(rows):
-    """One row per (sim, vehicle, case, seed): tpv_sym next to the reference controller."""
+    """One row per (sim, vehicle, case, seed): tpv_sym next to the reference controller (and the
+    paper's law where it flew)."""
     by = {}
     for r in rows:
         by.setdefault((r["sim"], r["vehicle"], r["case"], r["seed"]), {})[r["controller"]] = r
     out = []
-    for key, d in by.items():
-        a, b = d.get("tpv_sym", {}), d.get("reference", {})
-
-        def ratio(k):
-            x, y = a.get(k), b.get(k)
-            return x / y if x is not None and y and math.isfinite(x) and math.isfinite(y) and y > 0 else float("nan")
+    order = {(s, v, c): i for i, (s, v, c, _, _) in enumerate(jobs(vehicles=None, paper_cases=()))}
+    for key in sorted(by, key=lambda k: (order.get(k[:3], 1e9), k)):
+        d = by[key]
+        a, b, p = d.get("tpv_sym", {}), d.get("reference", {}), d.get("paper", {})
+        ok_a = a.get("status") == "ok"
         out.append({"sim": key[0], "vehicle": key[1], "case": key[2], "seed": key[3],
-                    "tpv_status": a.get("status"), "ref_status": b.get("status"),
-                    "tpv_err_mm": 1e3 * (a.get("rms_error_late") or float("nan")),
-                    "ref_err_mm": 1e3 * (b.get("rms_error_late") or float("nan")),
-                    "err_ratio": ratio("rms_error_late"),
-                    "tpv_rotor_sat": a.get("rotor_saturation"), "ref_rotor_sat": b.get("rotor_saturation"),
-                    "tpv_cmd_rate": a.get("command_rate"), "ref_cmd_rate": b.get("command_rate"),
-                    "cmd_rate_ratio": ratio("command_rate_mean"), "estimates_max": a.get("estimates_max"),
-                    "saturated": a.get("saturated_fraction"), "hold": a.get("hold_fraction"),
-                    "envelope": a.get("envelope")})
+                    "tpv_status": _short(a.get("status")), "ref_status": _short(b.get("status")),
+                    "paper_status": _short(p.get("status")),
+                    "tpv_err_mm": 1e3 * _num(a.get("rms_error_late")),
+                    "ref_err_mm": 1e3 * _num(b.get("rms_error_late")),
+                    "paper_err_mm": 1e3 * _num(p.get("rms_error_late")),
+                    "err_ratio": _ratio(a.get("rms_error_late"), b.get("rms_error_late")) if ok_a else float("nan"),
+                    "vs_paper": _ratio(a.get("rms_error_late"), p.get("rms_error_late")),
+                    "tpv_rotor_sat": _num(a.get("rotor_saturation_late")),
+                    "ref_rotor_sat": _num(b.get("rotor_saturation_late")),
+                    "tpv_sat_run_s": _num(a.get("saturated_run_s")),
+                    "tpv_cmd_rate": _num(a.get("command_rate")), "ref_cmd_rate": _num(b.get("command_rate")),
+                    "cmd_rate_ratio": _ratio(a.get("command_rate_mean"), b.get("command_rate_mean")),
+                    "estimates_max": _num(a.get("estimates_max")), "estimates_drift": _num(a.get("estimates_drift")),
+                    "paper_estimates_max": _num(p.get("estimates_max")),
+                    "saturated": _num(a.get("saturated_fraction")), "hold": _num(a.get("hold_fraction")),
+                    "envelope": _num(a.get("envelope")), "tpv_detail": a.get("status"), "ref_detail": b.get("status")})
     return out
 
 
-COLUMNS = ["sim", "vehicle", "case", "seed", "tpv_status", "ref_status", "tpv_err_mm", "ref_err_mm", "err_ratio",
-           "tpv_rotor_sat", "ref_rotor_sat", "tpv_cmd_rate",
-           "ref_cmd_rate", "cmd_rate_ratio", "estimates_max", "saturated", "hold", "envelope"]
+COLUMNS = ["sim", "vehicle", "case", "seed", "tpv_status", "ref_status", "paper_status", "tpv_err_mm", "ref_err_mm",
+           "paper_err_mm", "err_ratio", "vs_paper", "tpv_rotor_sat", "ref_rotor_sat", "tpv_sat_run_s", "tpv_cmd_rate",
+           "ref_cmd_rate", "cmd_rate_ratio", "estimates_max", "estimates_drift", "paper_estimates_max", "saturated",
+           "hold", "envelope", "tpv_detail", "ref_detail"]
 
 
 def _fmt(v):
@@ -225,74 +516,253 @@ def _fmt(v):
     return str(v)
 
 
-def markdown(rows):
-    head = ["sim", "vehicle", "case", "seed", "tpv_sym", "ref.", "tpv_sym err [mm]", "ref. err [mm]", "ratio",
-            "rotor sat. tpv/ref", "cmd rate tpv/ref (median)", "cmd rate ratio (mean)", "max estimate", "saturated", "hold"]
+def _span(vals):
+    vals = [v for v in vals if isinstance(v, float) and math.isfinite(v)]
+    if not vals:
+        return "-"
+    lo, hi = min(vals), max(vals)
+    return _fmt(lo) if _fmt(lo) == _fmt(hi) else f"{_fmt(lo)}–{_fmt(hi)}"
+
+
+def _worst(vals):
+    vals = [v for v in vals if isinstance(v, float) and math.isfinite(v)]
+    return max(vals) if vals else float("nan")
+
+
+def _statuses(sts):
+    sts = [s or "not flown" for s in sts]
+    if all(s == "ok" for s in sts):
+        return "ok"
+    return ", ".join(f"{s} {sts.count(s)}/{len(sts)}" for s in dict.fromkeys(sts))
+
+
+def by_case(paired):
+    """The paired rows grouped per (sim, vehicle, case), seeds in order."""
+    g = {}
+    for r in paired:
+        g.setdefault((r["sim"], r["vehicle"], r["case"]), []).append(r)
+    return g
+
+
+def markdown(paired):
+    """The table per case over its seeds: statuses, the span of the errors over the seeds, the
+    worst ratios, saturation, estimates, and the paper's law where it flew."""
+    head = ["sim", "vehicle", "case", "seeds", "tpv_sym", "ref.", "tpv_sym err [mm]", "ref. err [mm]", "ratio (worst)",
+            "rotor sat. late tpv/ref (worst)", "cmd rate ratio (worst)", "max estimate", "est. drift (last quarter)",
+            "saturated", "hold", "paper's law: status, err [mm]"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for r in rows:
-        lines.append("| " + " | ".join([r["sim"], r["vehicle"], r["case"], str(r["seed"]), _fmt(r["tpv_status"]),
-                                         _fmt(r["ref_status"]), _fmt(r["tpv_err_mm"]), _fmt(r["ref_err_mm"]),
-                                         _fmt(r["err_ratio"]),
-                                         f"{_fmt(r['tpv_rotor_sat'])} / {_fmt(r['ref_rotor_sat'])}",
-                                         f"{_fmt(r['tpv_cmd_rate'])} / {_fmt(r['ref_cmd_rate'])}",
-                                         _fmt(r["cmd_rate_ratio"]), _fmt(r["estimates_max"]), _fmt(r["saturated"]),
-                                         _fmt(r["hold"])]) + " |")
+    for (sim, v, c), rs in by_case(paired).items():
+        paper = ""
+        ps = [r for r in rs if r["paper_status"]]
+        if ps:
+            paper = f"{_statuses([r['paper_status'] for r in ps])}, {_span([r['paper_err_mm'] for r in ps])}" + (
+                f" (seed {','.join(str(r['seed']) for r in ps)})" if len(ps) < len(rs) else "")
+        lines.append("| " + " | ".join([
+            sim, v, c, ",".join(str(r["seed"]) for r in rs), _statuses([r["tpv_status"] for r in rs]),
+            _statuses([r["ref_status"] for r in rs]), _span([r["tpv_err_mm"] for r in rs]),
+            _span([r["ref_err_mm"] for r in rs]), _fmt(_worst([r["err_ratio"] for r in rs])),
+            f"{_fmt(_worst([r['tpv_rotor_sat'] for r in rs]))} / {_fmt(_worst([r['ref_rotor_sat'] for r in rs]))}",
+            _fmt(_worst([r["cmd_rate_ratio"] for r in rs])), _fmt(_worst([r["estimates_max"] for r in rs])),
+            _fmt(_worst([r["estimates_drift"] for r in rs])), _fmt(_worst([r["saturated"] for r in rs])),
+            _fmt(_worst([r["hold"] for r in rs])), paper]) + " |")
     return "\n".join(lines)
 
 
-def summary(rows):
-    n = len(rows)
-    ok = [r for r in rows if r["tpv_status"] == "ok"]
-    bad = {s: sum(r["tpv_status"] == s for r in rows) for s in ("crash", "fly-away", "unhealthy")}
-    ratios = [r["err_ratio"] for r in rows if math.isfinite(r["err_ratio"])]
+def criteria(paired, factor=FACTOR):
+    """Each condition of the flight-grade criterion: (name, met, what was measured)."""
+    n = len(paired)
+    tpv = [r["tpv_status"] for r in paired]
+    counts = {s: tpv.count(s) for s in FAILED}
+    missing = tpv.count(None)
+    out = [("no crash, fly-away or unhealthy end", n > 0 and not any(counts.values()) and not missing,
+            f"{n} paired flights: tpv_sym ok on {tpv.count('ok')}; "
+            + ", ".join(f"{k} {v}" for k, v in counts.items()) + (f", not flown {missing}" if missing else "")
+            + f" (reference not ok on {sum(r['ref_status'] != 'ok' for r in paired)})")]
+    both = [r for r in paired if r["ref_status"] == "ok"]
+    ratios = [r["err_ratio"] for r in both if math.isfinite(r["err_ratio"])]
+    lost = len(both) - len(ratios)                        # tpv_sym failed where the reference flew
     wins = sum(x <= 1 for x in ratios)
-    cmd = [r["cmd_rate_ratio"] for r in rows if math.isfinite(r["cmd_rate_ratio"])]
-    return (f"{n} paired cases: tpv_sym ok on {len(ok)}, " + ", ".join(f"{k} {v}" for k, v in bad.items())
-            + f"; reference not ok on {sum(r['ref_status'] != 'ok' for r in rows)}; "
-            + f"error after the transient at most the reference's on {wins}/{len(ratios)}"
-            + (f" (median ratio {np.median(ratios):.2g}, worst {max(ratios):.3g})" if ratios else "")
-            + (f"; mean command-rate ratio: median {np.median(cmd):.3g}, worst {max(cmd):.3g}" if cmd else ""))
+    worst = max(ratios) if ratios else float("nan")
+    above = sum(x > factor for x in ratios) + lost
+    small = sum(r["err_ratio"] > factor and r["tpv_err_mm"] < 10 for r in both)
+    most = len(both) > 0 and wins > len(both) / 2
+    out.append((f"error after the transient at most the reference's on most cases, within {factor:g}x on all",
+                most and above == 0,
+                f"at most the reference's on {wins}/{len(both)} (where the reference flew ok); ratio median "
+                f"{_fmt(float(np.median(ratios))) if ratios else '-'}, worst {_fmt(worst)}; above {factor:g}x on "
+                f"{above}" + (f" ({lost} of them tpv_sym not ok)" if lost else "")
+                + f"; of those above {factor:g}x, tpv_sym under 1 cm on {small}"))
+    est = [r["estimates_max"] for r in paired if r["tpv_status"] is not None]
+    gr = [r["estimates_drift"] for r in paired if not math.isnan(r["estimates_drift"])]
+    finite = all(math.isfinite(x) for x in est)
+    growing = sum(x > DRIFT for x in gr)
+    out.append(("estimates stay bounded", bool(est) and finite and growing == 0,
+                f"largest |estimate| {_fmt(max(est) if est and finite else float('inf'))}"
+                f"{'' if finite else ' (non-finite on ' + str(sum(not math.isfinite(x) for x in est)) + ')'}; "
+                f"up by more than {DRIFT:.0%} over the last quarter of the flight on {growing}/{len(gr)}"))
+    sat = [r for r in paired if math.isfinite(r["tpv_rotor_sat"])]
+    pers = [r for r in sat if r["tpv_rotor_sat"] > SATURATED_LATE or r["tpv_sat_run_s"] > SATURATED_RUN]
+    out.append(("rotors not persistently saturated", bool(sat) and not pers,
+                f"rotor at a limit after the transient: median {_fmt(float(np.median([r['tpv_rotor_sat'] for r in sat])) if sat else float('nan'))}, "
+                f"worst {_fmt(max((r['tpv_rotor_sat'] for r in sat), default=float('nan')))}; on more than "
+                f"{SATURATED_LATE:g} of the samples or for more than {SATURATED_RUN:g} s at a stretch on "
+                f"{len(pers)}/{len(sat)} (reference: {sum(r['ref_rotor_sat'] > SATURATED_LATE for r in paired if math.isfinite(r['ref_rotor_sat']))})"))
+    cmd = [r["cmd_rate_ratio"] for r in paired if math.isfinite(r["cmd_rate_ratio"])]
+    out.append((f"command smoothness within {factor:g}x of the reference's", bool(cmd) and max(cmd) <= factor,
+                f"mean rotor-command rate ratio: median {_fmt(float(np.median(cmd))) if cmd else '-'}, worst "
+                f"{_fmt(max(cmd) if cmd else float('nan'))}; above {factor:g}x on {sum(x > factor for x in cmd)}/{len(cmd)}"))
+    vp = [r for r in paired if r["paper_status"] is not None]
+    if vp:
+        ratios = [r["vs_paper"] for r in vp if math.isfinite(r["vs_paper"])]
+        out.append(("(the variants against the paper's law on the same draws)", None,
+                    f"{len(vp)} flights: paper's law not ok on {sum(r['paper_status'] != 'ok' for r in vp)}, "
+                    f"tpv_sym not ok on {sum(r['tpv_status'] != 'ok' for r in vp)}; tpv_sym's error over the paper "
+                    f"law's: median {_fmt(float(np.median(ratios))) if ratios else '-'}, at most 1 on "
+                    f"{sum(x <= 1 for x in ratios)}/{len(ratios)}; largest estimate "
+                    f"{_fmt(_worst([r['paper_estimates_max'] for r in vp]))} (paper) against "
+                    f"{_fmt(_worst([r['estimates_max'] for r in vp]))}"))
+    return out
+
+
+def missing(rows, expected) -> list:
+    """The (sim, vehicle, case) of the expected flights that have no row."""
+    have = {tuple(r[k] for k in KEY) for r in rows}
+    return sorted({j[:3] for j in expected if tuple(j) not in have})
+
+
+def summary(rows, factor=FACTOR, expected=None):
+    """The criteria, one line each; the cases not (yet) flown first."""
+    paired, lines = pair(rows), []
+    gone = missing(rows, expected or ())
+    if gone:
+        lines.append(f"- INCOMPLETE: no row yet for {len(set(expected) - {tuple(r[k] for k in KEY) for r in rows})} "
+                     f"flights, of the cases " + ", ".join("/".join(g) for g in gone))
+    for name, met, text in criteria(paired, factor):
+        mark = "" if met is None else ("met: " if met else "NOT met: ")
+        lines.append(f"- {name}: {mark}{text}")
+    return "\n".join(lines)
+
+
+def write_outputs(folder, rows, factor=FACTOR, expected=None):
+    from tpv_sym.files import atomic_write
+    paired = pair(rows)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, COLUMNS, extrasaction="ignore")
+    w.writeheader()
+    w.writerows({k: _fmt(v) if isinstance(v, float) else v for k, v in r.items()} for r in paired)
+    atomic_write(folder / "flight_family.csv", buf.getvalue())
+    text = markdown(paired) + "\n\n" + summary(rows, factor, expected) + "\n"
+    atomic_write(folder / "flight_family.md", text)
+    return text
+
+
+# ---------------------------------------------------------------- the command line
+
+def _list(text, allowed, option):
+    items = [x.strip() for x in text.split(",") if x.strip()]
+    bad = [x for x in items if x not in allowed]
+    if bad or not items:
+        raise SystemExit(f"flight_family: {option}: {', '.join(bad) or 'empty'} not among {', '.join(allowed)}")
+    return items
+
+
+def parse(argv=None):
+    """The options, checked: a bad one is one line on stderr and exit status 2."""
+    class Parser(argparse.ArgumentParser):
+        def error(self, message):
+            print(f"flight_family: {message}", file=sys.stderr)
+            raise SystemExit(2)
+
+    ap = Parser(description=__doc__.splitlines()[0], allow_abbrev=False)
+    ap.add_argument("--out", default="out")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--sims", default=",".join(SIMS))
+    ap.add_argument("--cases", default=",".join(CASES))
+    ap.add_argument("--vehicles", default="", help="a subset of the vehicle files (default: all)")
+    ap.add_argument("--seeds", default=",".join(map(str, SEEDS)))
+    ap.add_argument("--paper-cases", default=",".join(PAPER_CASES),
+                    help="cases the paper's law (variants off) also flies; 'none' for none")
+    ap.add_argument("--paper-seeds", default=None, help="seeds the paper's law flies (default: the first of --seeds)")
+    ap.add_argument("--t-final", type=float, default=10.0)
+    ap.add_argument("--timeout", type=float, default=None, help="s per flight (default 60 t_final)")
+    ap.add_argument("--factor", type=float, default=FACTOR, help="the 'small factor' of the criterion")
+    ap.add_argument("--resume", action="store_true", help="keep the flights in OUT/flight_family.jsonl, fly the rest")
+    ap.add_argument("--dry-run", action="store_true", help="print the flights that would be flown, fly none")
+    ap.add_argument("--quick", action="store_true", help="one vehicle per simulator, one seed, 4 s flights")
+    a = ap.parse_args(argv)
+    try:
+        a.sims = _list(a.sims, SIMS, "--sims")
+        a.cases = _list(a.cases, CASES, "--cases")
+        a.vehicles = _list(a.vehicles, ROTORPY_VEHICLES + CRAZYFLOW_DRONES, "--vehicles") if a.vehicles else None
+        a.paper_cases = [] if a.paper_cases == "none" else _list(a.paper_cases, CASES, "--paper-cases")
+        try:
+            a.seeds = [int(s) for s in a.seeds.split(",")]
+        except ValueError:
+            raise SystemExit(f"flight_family: --seeds: {a.seeds!r} is not a comma-separated list of integers") from None
+        if len(set(a.seeds)) != len(a.seeds) or any(s < 0 for s in a.seeds):
+            raise SystemExit(f"flight_family: --seeds: {a.seeds} must be distinct integers >= 0")
+        try:
+            a.paper_seeds = a.seeds[:1] if a.paper_seeds is None else [int(s) for s in a.paper_seeds.split(",")]
+        except ValueError:
+            raise SystemExit(f"flight_family: --paper-seeds: {a.paper_seeds!r} is not a comma-separated list of "
+                             "integers") from None
+        if not set(a.paper_seeds) <= set(a.seeds):
+            raise SystemExit(f"flight_family: --paper-seeds: {a.paper_seeds} must be among --seeds {a.seeds}")
+    except SystemExit as e:
+        print(e.code, file=sys.stderr)
+        raise SystemExit(2) from None
+    if a.quick:
+        a.vehicles, a.seeds, a.t_final = ["crazyflie", "cf21B_500"], a.seeds[:1], min(a.t_final, 4.0)
+        a.paper_seeds = a.paper_seeds[:1]
+    for name, ok in (("--workers", a.workers >= 1), ("--t-final", math.isfinite(a.t_final) and a.t_final > 0),
+                     ("--factor", math.isfinite(a.factor) and a.factor >= 1),
+                     ("--timeout", a.timeout is None or (math.isfinite(a.timeout) and a.timeout > 0))):
+        if not ok:
+            print(f"flight_family: {name}: {getattr(a, name[2:].replace('-', '_'))} is out of range", file=sys.stderr)
+            raise SystemExit(2)
+    if a.timeout is None:
+        a.timeout = 60.0 * a.t_final
+    return a
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="out")
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--sims", default="rotorpy,crazyflow")
-    ap.add_argument("--cases", default=",".join(CASES))
-    ap.add_argument("--t-final", type=float, default=10.0)
-    ap.add_argument("--quick", action="store_true", help="one vehicle per simulator, 4 s flights")
-    a = ap.parse_args(argv)
-    sims, cases = a.sims.split(","), a.cases.split(",")
-    bad = [s for s in sims if s not in ("rotorpy", "crazyflow")] + [c for c in cases if c not in CASES]
-    if bad or a.workers < 1 or not a.t_final > 0:
-        print(f"flight_family: bad option: {bad or ('--workers' if a.workers < 1 else '--t-final')}", file=sys.stderr)
-        return 2
-    todo = jobs(sims, cases)
-    if a.quick:
-        todo = [j for j in todo if j[1] in ("crazyflie", "cf21B_500")]
-        a.t_final = min(a.t_final, 4.0)
-    from functools import partial
+    a = parse(argv)
+    todo = flying_order(jobs(a.sims, a.cases, a.seeds, a.vehicles, a.paper_cases, a.paper_seeds), a.seeds)
     from pathlib import Path
 
-    from tpv_sym.files import atomic_write
-    if a.workers > 1:
-        import multiprocessing as mp
-        with mp.get_context("spawn").Pool(a.workers) as pool:
-            rows = pool.map(partial(run_job, t_final=a.t_final), todo, chunksize=1)
-    else:
-        rows = [run_job(j, a.t_final) for j in todo]
-    paired = pair(rows)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, COLUMNS)
-    w.writeheader()
-    w.writerows(paired)
-    atomic_write(out / "flight_family.csv", buf.getvalue())
-    text = markdown(paired) + "\n\n" + summary(paired) + "\n"
-    atomic_write(out / "flight_family.md", text)
-    print(text)
+    from tpv_sym.errors import ParameterError
+    from tpv_sym.files import check_output_dir
+    settings = {"t_final": a.t_final, "seeds": a.seeds, "factor": a.factor}
+    try:
+        out = Path(a.out) if a.dry_run else check_output_dir(a.out, "--out")
+        journal = Journal(out, settings, a.resume)
+    except ParameterError as e:
+        print(f"flight_family: {e}", file=sys.stderr)
+        return 2
+    rest = [j for j in todo if not journal.done(j)]
+    expected = set(todo) | set(journal.rows)
+    if a.dry_run:
+        for j in rest:
+            print(" ".join(map(str, j)))
+        print(f"{len(rest)} flights to fly ({len(todo) - len(rest)} of {len(todo)} already in the journal)")
+        return 0
+    journal.write()
+    t0, n = time.monotonic(), len(rest)
+
+    def on_row(row):
+        journal.add(row)
+        write_outputs(out, list(journal.rows.values()), a.factor, expected)
+        k = n - sum(1 for j in rest if not journal.done(j))
+        print(f"[{k}/{n} {time.monotonic() - t0:.0f} s] {' '.join(map(str, (row[x] for x in KEY)))}: {row['status']}"
+              f" ({row.get('wall_s', 0):.0f} s)", flush=True)
+
+    try:
+        run_jobs(rest, a.t_final, a.workers, a.timeout, on_row)
+    except KeyboardInterrupt:
+        print(f"flight_family: interrupted; {len(journal.rows)} flights kept in {journal.path} (--resume)",
+              file=sys.stderr)
+        return 130
+    print(write_outputs(out, list(journal.rows.values()), a.factor, expected))
     return 0
 
 

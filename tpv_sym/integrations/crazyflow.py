@@ -146,12 +146,12 @@ def _wind_force(p, q, wind):
 
 
 def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, *, p0=None, wind=None,
-        noise: float = 0.0, seed: int = 0, mass_scale: float = 1.0):
+        noise: float = 0.0, seed: int = 0, mass_scale: float = 1.0, yaw0: float = 0.0):
     """Fly ``drone`` in crazyflow for ``t_final`` s at ``rate`` Hz (the dynamics and the controller at
     the same rate).  ``controller``: a tpv_sym Controller (flown through crazyflow's force_torque
     mode) or "stock" (crazyflow's Mellinger state controller, fed the reference's position,
     velocity, acceleration and heading).  The drone starts at rest on the floor below the
-    reference's start (or at ``p0``), rotors at 0 RPM.  ``wind`` [m/s, world]: a constant wind
+    reference's start (or at ``p0``) with heading ``yaw0`` [rad] (about world z), rotors at 0 RPM.  ``wind`` [m/s, world]: a constant wind
     through crazyflow's body drag; ``noise``: the standard deviation [m, m/s, rad, rad/s] of
     Gaussian noise on the state the controller reads (seeded by ``seed``); ``mass_scale``: the
     simulated drone's mass times this (a model mismatch; the controller keeps its own).  Returns
@@ -178,7 +178,9 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     f0 = reference.update(0.0)
     start = np.array([f0["x"][0], f0["x"][1], 0.0]) if p0 is None else np.asarray(p0, float)
     st = sim.data.states
-    sim.data = sim.data.replace(states=st.replace(pos=jnp.asarray(start, dtype=st.pos.dtype).reshape(st.pos.shape)))
+    q0 = Rotation.from_euler("z", float(yaw0)).as_quat()
+    sim.data = sim.data.replace(states=st.replace(pos=jnp.asarray(start, dtype=st.pos.dtype).reshape(st.pos.shape),
+                                                  quat=jnp.asarray(q0, dtype=st.quat.dtype).reshape(st.quat.shape)))
     rng = np.random.default_rng(seed)
     wind = None if wind is None else np.asarray(wind, float).reshape(3)
     n = int(round(t_final * rate)) + 1

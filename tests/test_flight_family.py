@@ -1,0 +1,214 @@
+"""examples/flight_family.py without flying: the flights it would fly, the seeded draws, the status
+of a flight, the journal and --resume, the criteria of the summary, the table, the workers'
+timeouts, and its bad options (one line, exit status 2)."""
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tpv_sym.errors import ParameterError
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "examples"))
+import flight_family as ff  # noqa: E402
+
+
+def test_every_vehicle_case_and_seed_is_flown_by_both_controllers_and_the_paper_law_on_its_subset():
+    todo = ff.jobs()
+    assert len(todo) == len(set(todo))
+    cases = {(s, v, c, seed) for s, v, c, seed, _ in todo}
+    n_cases = (len(ff.ROTORPY_VEHICLES) * len(ff.CASES) + len(ff.CRAZYFLOW_DRONES) * (len(ff.CASES) - 1)) * len(ff.SEEDS)
+    assert len(cases) == n_cases                            # crazyflow has no 'rest': every flight takes off
+    assert not any(s == "crazyflow" and c == "rest" for s, _, c, _ in cases)
+    for key in cases:
+        assert key + ("tpv_sym",) in todo and key + ("reference",) in todo
+    paper = [j for j in todo if j[4] == "paper"]
+    assert paper and all(j[2] in ff.PAPER_CASES and j[3] == ff.SEEDS[0] for j in paper)
+    assert {j[1] for j in paper} == set(ff.ROTORPY_VEHICLES + ff.CRAZYFLOW_DRONES)
+    sub = ff.jobs(["rotorpy"], ["hover", "noise"], [3, 4], ["hummingbird"], ["noise"], [4])
+    assert sub == [("rotorpy", "hummingbird", "hover", 3, "tpv_sym"), ("rotorpy", "hummingbird", "hover", 3, "reference"),
+                   ("rotorpy", "hummingbird", "hover", 4, "tpv_sym"), ("rotorpy", "hummingbird", "hover", 4, "reference"),
+                   ("rotorpy", "hummingbird", "noise", 3, "tpv_sym"), ("rotorpy", "hummingbird", "noise", 3, "reference"),
+                   ("rotorpy", "hummingbird", "noise", 4, "tpv_sym"), ("rotorpy", "hummingbird", "noise", 4, "reference"),
+                   ("rotorpy", "hummingbird", "noise", 4, "paper")]
+    order = ff.flying_order(todo, list(ff.SEEDS))
+    assert sorted(order) == sorted(todo)
+    first_paper = next(i for i, j in enumerate(order) if j[4] == "paper")
+    assert all(j[4] == "paper" for j in order[first_paper:])          # the paper's law last
+    seeds = [j[3] for j in order[:first_paper]]
+    assert seeds == sorted(seeds)                                      # a run cut short misses whole seeds
+
+
+def test_draws_depend_on_case_and_seed_only_and_stay_in_their_ranges():
+    a, b = ff.draws("hover", 1), ff.draws("hover", 1)
+    assert a == b
+    assert ff.draws("hover", 2) != a and ff.draws("wind", 1) != a
+    for case in ff.CASES:
+        for seed in range(20):
+            d = ff.draws(case, seed)
+            r = math.hypot(*d["offset"][:2])
+            assert 0.2 <= r <= 0.5 and abs(d["offset"][2]) <= 0.3
+            assert abs(d["yaw0"]) <= math.pi / 2 and abs(d["wind_direction"]) <= math.pi
+
+
+def test_status_of_a_flight():
+    ok = {"fly_away": False, "exit": "TIMEOUT", "law_at_end": True}
+    assert ff.status(ok) == "ok"
+    assert ff.status({**ok, "fly_away": True}) == "fly-away"
+    assert ff.status({**ok, "exit": "COLLISION"}) == "crash"
+    assert ff.status(ok, crashed_on_floor=True) == "crash"
+    assert ff.status({**ok, "law_at_end": False}) == "unhealthy"
+    assert ff.status({"fly_away": False, "exit": "TIMEOUT"}) == "ok"       # the reference: no supervisor
+
+
+def test_late_saturation_and_estimate_drift():
+    t = np.arange(0, 10, 0.01)
+    sat = (t > 6) & (t < 7.5)
+    frac, run = ff.late_saturation(t, sat, 5.0)
+    assert frac == pytest.approx(0.3, abs=0.01) and run == pytest.approx(1.5, abs=0.02)
+    settled = np.column_stack([1 - np.exp(-t), 2 + 0 * t])
+    growing = np.column_stack([1 + t, 2 + 0 * t])
+    assert ff.estimate_drift(t, settled) < 1e-3
+    assert ff.estimate_drift(t, growing) > ff.DRIFT
+    assert ff.estimate_drift(t, np.column_stack([t, np.full_like(t, np.nan)])) == math.inf
+
+
+def _row(sim="rotorpy", v="crazyflie", case="hover", seed=1, ctl="tpv_sym", status="ok", err=0.01, rate=1.0,
+         sat=0.0, est=2.0, drift=0.0):
+    return {"sim": sim, "vehicle": v, "case": case, "seed": seed, "controller": ctl, "status": status,
+            "rms_error_late": err, "command_rate_mean": rate, "command_rate": rate, "rotor_saturation_late": sat,
+            "saturated_run_s": 0.0, "estimates_max": est, "estimates_drift": drift, "saturated_fraction": 0.0,
+            "hold_fraction": 0.0, "envelope": 1.0}
+
+
+def _family(tpv_err, ref_err, **kw):
+    rows = []
+    for i, (a, b) in enumerate(zip(tpv_err, ref_err)):
+        rows.append(_row(seed=i, err=a, **kw))
+        rows.append(_row(seed=i, ctl="reference", err=b))
+    return rows
+
+
+def test_criteria_are_met_or_not_as_the_numbers_say():
+    met = {name: ok for name, ok, _ in ff.criteria(ff.pair(_family([1, 1, 2], [2, 2, 1])))}
+    assert all(met.values()), met
+    crit = ff.criteria(ff.pair(_family([1, 1, 4], [2, 2, 1])))        # one case 4x the reference
+    assert not crit[1][1] and "worst 4" in crit[1][2]
+    crit = ff.criteria(ff.pair(_family([2, 2, 0.5], [1, 1, 1])))      # better on one case of three: not "most"
+    assert not crit[1][1]
+    rows = _family([1, 1], [2, 2])
+    rows[0]["status"] = "error: worker died (exit code -9)"
+    rows[2].update(sat=0.0, rotor_saturation_late=0.9)
+    crit = ff.criteria(ff.pair(rows))
+    assert not crit[0][1] and "error 1" in crit[0][2]
+    assert not crit[1][1] and "1 of them tpv_sym not ok" in crit[1][2]
+    assert not crit[3][1]
+    rows = _family([1], [1], drift=0.5, rate=5.0)
+    crit = ff.criteria(ff.pair(rows))
+    assert not crit[2][1] and not crit[4][1] and "worst 5" in crit[4][2]
+
+
+def test_table_spans_the_seeds_and_the_summary_names_missing_cases(tmp_path):
+    rows = _family([0.001, 0.002], [0.002, 0.002]) + [_row(seed=0, ctl="paper", err=0.003)]
+    table = ff.markdown(ff.pair(rows))
+    line = [ln for ln in table.splitlines() if "| hover |" in ln]
+    assert len(line) == 1 and "| 0,1 |" in line[0] and "1–2 | 2 |" in line[0] and "| ok, 3 (seed 0) |" in line[0]
+    expected = ff.jobs(["rotorpy"], ["hover", "wind"], [0, 1], ["crazyflie"], [])
+    text = ff.summary(rows, expected=expected)
+    assert "INCOMPLETE" in text and "rotorpy/crazyflie/wind" in text and "hover" not in text.splitlines()[0]
+    assert "INCOMPLETE" not in ff.summary(rows, expected=[j for j in expected if j[2] == "hover"])
+
+
+def test_journal_keeps_finished_flights_and_resume_skips_them(tmp_path):
+    j = ff.Journal(tmp_path, {"t_final": 10.0}, resume=False)
+    j.write()
+    j.add(_row(err=float("nan")))
+    j.add(_row(ctl="reference", status="timeout: stopped after 5 s"))
+    lines = (tmp_path / ff.Journal.NAME).read_text().splitlines()
+    assert json.loads(lines[0]) == {"settings": {"t_final": 10.0}} and len(lines) == 3
+    again = ff.Journal(tmp_path, {"t_final": 10.0}, resume=True)
+    assert again.done(("rotorpy", "crazyflie", "hover", 1, "tpv_sym")) and again.done(
+        ("rotorpy", "crazyflie", "hover", 1, "reference"))
+    assert not again.done(("rotorpy", "crazyflie", "hover", 2, "tpv_sym"))
+    assert math.isnan(again.rows[("rotorpy", "crazyflie", "hover", 1, "tpv_sym")]["rms_error_late"])
+    assert not ff.Journal(tmp_path, {"t_final": 10.0}, resume=False).rows     # without --resume: a fresh start
+    with pytest.raises(ParameterError, match="t_final = 10.0, not 4.0"):
+        ff.Journal(tmp_path, {"t_final": 4.0}, resume=True)
+    (tmp_path / ff.Journal.NAME).write_text("not json\n")
+    with pytest.raises(ParameterError, match="not a flight journal"):
+        ff.Journal(tmp_path, {"t_final": 10.0}, resume=True)
+
+
+def test_dry_run_with_resume_lists_only_the_flights_left(tmp_path, capsys):
+    argv = ["--out", str(tmp_path), "--sims", "rotorpy", "--vehicles", "crazyflie", "--cases", "hover",
+            "--seeds", "1,2", "--paper-cases", "none"]
+    j = ff.Journal(tmp_path, {"t_final": 10.0}, resume=False)
+    j.add(_row(seed=1))
+    j.add(_row(seed=1, ctl="reference"))
+    assert ff.main(argv + ["--dry-run", "--resume"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out == ["rotorpy crazyflie hover 2 tpv_sym", "rotorpy crazyflie hover 2 reference",
+                   "2 flights to fly (2 of 4 already in the journal)"]
+    assert ff.main(argv + ["--dry-run"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == "4 flights to fly (0 of 4 already in the journal)"
+
+
+# flights for run_jobs, in this module so that the spawned workers import them
+def fake_flight(job, t_final):
+    if job[4] == "hang":
+        time.sleep(120)
+    if job[4] == "die":
+        os._exit(3)
+    if job[4] == "raise":
+        return ff.run_job(("nowhere",) + tuple(job[1:]), t_final)      # run_job turns an exception into a row
+    return {**dict(zip(ff.KEY, job)), "status": "ok", "rms_error_late": 0.01}
+
+
+def test_a_hanging_or_dying_flight_is_a_row_and_the_run_goes_on():
+    todo = [("rotorpy", "v", "c", 1, "hang"), ("rotorpy", "v", "c", 1, "die"), ("rotorpy", "v", "c", 1, "ok"),
+            ("rotorpy", "v", "c", 2, "ok"), ("crazyflow", "v", "c", 1, "raise")]
+    rows = []
+    t0 = time.monotonic()
+    ff.run_jobs(todo, 1.0, 2, 2.0, rows.append, flight=fake_flight)
+    assert time.monotonic() - t0 < 60
+    st = {r["controller"] + str(r["seed"]): r["status"] for r in rows}
+    assert len(rows) == 5
+    assert st["hang1"].startswith("timeout") and st["die1"] == "error: worker died (exit code 3)"
+    assert st["ok1"] == st["ok2"] == "ok"
+    assert st["raise1"].startswith("error: ")
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--sims", "gazebo"], "--sims: gazebo not among rotorpy, crazyflow"),
+    (["--cases", "loop"], "--cases: loop not among"),
+    (["--vehicles", "x"], "--vehicles: x not among"),
+    (["--seeds", "1,a"], "--seeds: '1,a' is not"),
+    (["--seeds", "1,1"], "must be distinct"),
+    (["--paper-seeds", "3"], "--paper-seeds: [3] must be among --seeds [1, 2]"),
+    (["--workers", "0"], "--workers: 0 is out of range"),
+    (["--t-final", "nan"], "--t-final: nan is out of range"),
+    (["--timeout", "-1"], "--timeout: -1.0 is out of range"),
+    (["--factor", "0.5"], "--factor: 0.5 is out of range"),
+    (["--frobnicate"], "unrecognized arguments: --frobnicate"),
+])
+def test_bad_options_are_one_line_and_exit_2(args, says, capsys):
+    with pytest.raises(SystemExit) as e:
+        ff.main(["--dry-run", *args])
+    out = capsys.readouterr()
+    assert e.value.code == 2 and out.out == ""
+    assert len(out.err.strip().splitlines()) == 1 and says in out.err, out.err
+
+
+def test_bad_out_is_one_line_from_the_command_line(tmp_path):
+    (tmp_path / "f").write_text("")
+    for args in (["--out", str(tmp_path / "f")], ["--sims", "gazebo"]):
+        r = subprocess.run([sys.executable, str(ROOT / "examples" / "flight_family.py"), *args, "--cases", "hover"],
+                           capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=120)
+        assert r.returncode == 2 and r.stdout == "" and len(r.stderr.strip().splitlines()) == 1, r.stderr
+        assert args[0] in r.stderr
