@@ -42,8 +42,9 @@ error above 5 m or non-finite; unhealthy: tpv_sym's supervisor not in the law's 
 timeout: the flight ran longer than --timeout s and was stopped; error: it raised), the RMS
 position error after the transient (t >= t_final / 2), the fraction of samples with a rotor
 command at a limit after the transient and the longest such stretch, the mean and median
-rotor-command rates (|d command / dt|, rad/s^2 or RPM/s), the largest adaptive estimate and its
-relative increase over the last quarter of the flight (a bounded estimate has settled there), the fractions of samples tpv_sym's supervisor spent saturated and
+rotor-command rates (|d command / dt|, rad/s^2 or RPM/s), the largest adaptive estimate, its
+relative increase over the last quarter of the flight and whether it is still growing there
+(estimate_drift), the fractions of samples tpv_sym's supervisor spent saturated and
 holding.  The summary states, per condition of the flight-grade criterion, whether it is met
 (a "small factor" is --factor).
 
@@ -171,15 +172,20 @@ def late_saturation(t, saturated, t_transient: float) -> tuple[float, float]:
     return float(np.mean(s)), longest * dt
 
 
-def estimate_drift(t, estimates) -> float:
-    """The largest relative increase of an |estimate| over the last quarter of the flight: a
-    converging estimate has (nearly) stopped there, one growing without bound has not (inf for a
-    non-finite estimate)."""
+def estimate_drift(t, estimates) -> tuple[float, bool]:
+    """(the largest increase of an |estimate| over the last quarter of the flight, relative to its
+    value there (at least 0.1), and whether one is still growing: up by more than DRIFT over the
+    last quarter and by at least half its increase over the third quarter (a converging estimate
+    slows down; one growing without bound, as (37) under noise, does not).  (inf, True) for a
+    non-finite estimate."""
     t, e = np.asarray(t, float), np.abs(np.asarray(estimates, float))
     if not np.all(np.isfinite(e)):
-        return float("inf")
-    i = min(int(np.searchsorted(t, t[0] + 0.75 * (t[-1] - t[0]))), len(t) - 1)
-    return float(np.max((e[-1] - e[i]) / np.maximum(e[i], 1e-6)))
+        return float("inf"), True
+    i2, i3 = (min(int(np.searchsorted(t, t[0] + f * (t[-1] - t[0]))), len(t) - 1) for f in (0.5, 0.75))
+    last, third = e[-1] - e[i3], e[i3] - e[i2]
+    rel = last / np.maximum(e[i3], 0.1)
+    growing = (rel > DRIFT) & (last >= 0.5 * third)
+    return float(np.max(rel)), bool(np.any(growing))
 
 
 def _extra(res, limits, t_final, m):
@@ -194,7 +200,7 @@ def _extra(res, limits, t_final, m):
     out = {"rotor_saturation_late": frac, "saturated_run_s": run}
     if "tpv_estimates" in c:
         est = np.asarray(c["tpv_estimates"], float)
-        out["estimates_drift"] = estimate_drift(t, est)
+        out["estimates_drift"], out["estimates_growing"] = estimate_drift(t, est)
     return out
 
 
@@ -292,7 +298,8 @@ def fly_crazyflow(drone, case, seed, ctl_name, t_final):
 
 
 METRICS = ("rms_error_late", "max_error_late", "rotor_saturation", "rotor_saturation_late", "saturated_run_s",
-           "command_rate", "command_rate_mean", "estimates_max", "estimates_drift", "saturated_fraction",
+           "command_rate", "command_rate_mean", "estimates_max", "estimates_drift", "estimates_growing",
+           "saturated_fraction",
            "hold_fraction", "health")
 
 
@@ -494,6 +501,7 @@ def pair(rows):
                     "tpv_cmd_rate": _num(a.get("command_rate")), "ref_cmd_rate": _num(b.get("command_rate")),
                     "cmd_rate_ratio": _ratio(a.get("command_rate_mean"), b.get("command_rate_mean")),
                     "estimates_max": _num(a.get("estimates_max")), "estimates_drift": _num(a.get("estimates_drift")),
+                    "estimates_growing": a.get("estimates_growing"),
                     "paper_estimates_max": _num(p.get("estimates_max")),
                     "saturated": _num(a.get("saturated_fraction")), "hold": _num(a.get("hold_fraction")),
                     "envelope": _num(a.get("envelope")), "tpv_detail": a.get("status"), "ref_detail": b.get("status")})
@@ -502,7 +510,8 @@ def pair(rows):
 
 COLUMNS = ["sim", "vehicle", "case", "seed", "tpv_status", "ref_status", "paper_status", "tpv_err_mm", "ref_err_mm",
            "paper_err_mm", "err_ratio", "vs_paper", "tpv_rotor_sat", "ref_rotor_sat", "tpv_sat_run_s", "tpv_cmd_rate",
-           "ref_cmd_rate", "cmd_rate_ratio", "estimates_max", "estimates_drift", "paper_estimates_max", "saturated",
+           "ref_cmd_rate", "cmd_rate_ratio", "estimates_max", "estimates_drift", "estimates_growing",
+           "paper_estimates_max", "saturated",
            "hold", "envelope", "tpv_detail", "ref_detail"]
 
 
@@ -592,14 +601,15 @@ def criteria(paired, factor=FACTOR):
                 f"{_fmt(float(np.median(ratios))) if ratios else '-'}, worst {_fmt(worst)}; above {factor:g}x on "
                 f"{above}" + (f" ({lost} of them tpv_sym not ok)" if lost else "")
                 + f"; of those above {factor:g}x, tpv_sym under 1 cm on {small}"))
-    est = [r["estimates_max"] for r in paired if r["tpv_status"] is not None]
-    gr = [r["estimates_drift"] for r in paired if not math.isnan(r["estimates_drift"])]
+    est = [r["estimates_max"] for r in paired if not math.isnan(r["estimates_max"])]     # nan: not flown
     finite = all(math.isfinite(x) for x in est)
-    growing = sum(x > DRIFT for x in gr)
-    out.append(("estimates stay bounded", bool(est) and finite and growing == 0,
+    gr = [r for r in paired if r["estimates_growing"] is not None]
+    growing = sum(bool(r["estimates_growing"]) for r in gr)
+    out.append(("estimates stay bounded", (bool(est) and finite and growing == 0) if gr or not finite else None,
                 f"largest |estimate| {_fmt(max(est) if est and finite else float('inf'))}"
                 f"{'' if finite else ' (non-finite on ' + str(sum(not math.isfinite(x) for x in est)) + ')'}; "
-                f"up by more than {DRIFT:.0%} over the last quarter of the flight on {growing}/{len(gr)}"))
+                f"still growing at the end (up by more than {DRIFT:.0%} over the last quarter of the flight, "
+                f"not slowing down) on {growing}/{len(gr)}"))
     sat = [r for r in paired if math.isfinite(r["tpv_rotor_sat"])]
     pers = [r for r in sat if r["tpv_rotor_sat"] > SATURATED_LATE or r["tpv_sat_run_s"] > SATURATED_RUN]
     out.append(("rotors not persistently saturated", bool(sat) and not pers,
@@ -635,8 +645,9 @@ def summary(rows, factor=FACTOR, expected=None):
     paired, lines = pair(rows), []
     gone = missing(rows, expected or ())
     if gone:
-        lines.append(f"- INCOMPLETE: no row yet for {len(set(expected) - {tuple(r[k] for k in KEY) for r in rows})} "
-                     f"flights, of the cases " + ", ".join("/".join(g) for g in gone))
+        n = len(set(map(tuple, expected)) - {tuple(r[k] for k in KEY) for r in rows})
+        lines.append(f"- INCOMPLETE: no row yet for {n} flights, of the cases " + ", ".join("/".join(g) for g in gone[:12])
+                     + (f" and {len(gone) - 12} more" if len(gone) > 12 else ""))
     for name, met, text in criteria(paired, factor):
         mark = "" if met is None else ("met: " if met else "NOT met: ")
         lines.append(f"- {name}: {mark}{text}")

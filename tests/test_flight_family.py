@@ -72,18 +72,21 @@ def test_late_saturation_and_estimate_drift():
     sat = (t > 6) & (t < 7.5)
     frac, run = ff.late_saturation(t, sat, 5.0)
     assert frac == pytest.approx(0.3, abs=0.01) and run == pytest.approx(1.5, abs=0.02)
-    settled = np.column_stack([1 - np.exp(-t), 2 + 0 * t])
+    settled = np.column_stack([1 - np.exp(-t), 2 + 0 * t, 1e-4 * t])     # a tiny estimate's drift: no growth
     growing = np.column_stack([1 + t, 2 + 0 * t])
-    assert ff.estimate_drift(t, settled) < 1e-3
-    assert ff.estimate_drift(t, growing) > ff.DRIFT
-    assert ff.estimate_drift(t, np.column_stack([t, np.full_like(t, np.nan)])) == math.inf
+    drift, grows = ff.estimate_drift(t, settled)
+    assert drift < 0.01 and not grows
+    drift, grows = ff.estimate_drift(t, growing)
+    assert drift > ff.DRIFT and grows
+    assert ff.estimate_drift(t, np.column_stack([t, np.full_like(t, np.nan)])) == (math.inf, True)
 
 
 def _row(sim="rotorpy", v="crazyflie", case="hover", seed=1, ctl="tpv_sym", status="ok", err=0.01, rate=1.0,
-         sat=0.0, est=2.0, drift=0.0):
+         sat=0.0, est=2.0, drift=0.0, growing=False):
     return {"sim": sim, "vehicle": v, "case": case, "seed": seed, "controller": ctl, "status": status,
             "rms_error_late": err, "command_rate_mean": rate, "command_rate": rate, "rotor_saturation_late": sat,
-            "saturated_run_s": 0.0, "estimates_max": est, "estimates_drift": drift, "saturated_fraction": 0.0,
+            "saturated_run_s": 0.0, "estimates_max": est, "estimates_drift": drift, "estimates_growing": growing,
+            "saturated_fraction": 0.0,
             "hold_fraction": 0.0, "envelope": 1.0}
 
 
@@ -109,7 +112,7 @@ def test_criteria_are_met_or_not_as_the_numbers_say():
     assert not crit[0][1] and "error 1" in crit[0][2]
     assert not crit[1][1] and "1 of them tpv_sym not ok" in crit[1][2]
     assert not crit[3][1]
-    rows = _family([1], [1], drift=0.5, rate=5.0)
+    rows = _family([1], [1], drift=0.5, growing=True, rate=5.0)
     crit = ff.criteria(ff.pair(rows))
     assert not crit[2][1] and not crit[4][1] and "worst 5" in crit[4][2]
 
