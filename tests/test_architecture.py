@@ -38,7 +38,8 @@ LEAVES = {room for room, layer in ROOMS.items() if layer == 0}
 # Packages (and tpv_sym modules built on one) that may be imported inside a function, so
 # that tpv_sym works without them or starts without paying for them.
 LAZY = {"optuna", "dask", "distributed", "rotorpy", "mpmath", "flint", "matplotlib", "fmpy", "crazyflow",
-        "scipy", "jax", "diffrax", "tpv_sym.plots", "tpv_sym.verify.interval", "tpv_sym.integrations.rotorpy"}
+        "scipy", "jax", "diffrax", "tpv_sym.plots", "tpv_sym.verify.interval", "tpv_sym.integrations.rotorpy",
+        "tpv_sym.cli.app"}       # the console script's subcommands, imported after its signal handling is in place
 
 
 def _name(path: Path) -> str:

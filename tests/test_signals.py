@@ -34,7 +34,7 @@ SIM = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("sig,code", [("SIGINT", 130), ("SIGTERM", 143)])
+@pytest.mark.parametrize("sig,code", [("SIGINT", 130), ("SIGTERM", 143), ("SIGXCPU", 152)])
 def test_signal_to_simulate_is_not_swallowed(tmp_path, sig, code):
     # the hook is in the CasADi path's chunk loop (the native path is one C call: test_native.py)
     p = subprocess.run([sys.executable, "-c", SIM, sig, str(tmp_path)], capture_output=True, text=True,
@@ -48,6 +48,51 @@ def test_signal_to_simulate_is_not_swallowed(tmp_path, sig, code):
     # what is kept is exactly the uninterrupted run up to there
     ref = simulate(t_final=0.5, native=False)
     assert np.array_equal(data[:, 1:14], ref.x)
+
+
+# the console script (`from tpv_sym.cli import main; sys.exit(main())`) with the first import of
+# CasADi held up until the test has sent SIGINT: a Ctrl-C while the command starts
+DURING_IMPORT = textwrap.dedent("""
+    import importlib.abc, os, sys, time
+    ready, out = sys.argv[1], sys.argv[2]
+    class HoldCasadi(importlib.abc.MetaPathFinder):
+        def find_spec(self, name, path=None, target=None):
+            if name == "casadi":
+                open(ready, "w").close()
+                time.sleep(120)
+            return None
+    sys.meta_path.insert(0, HoldCasadi())
+    sys.argv = ["tpv-sym", "simulate", "--t-final", "1", "--out", out]
+    from tpv_sym.cli import main
+    sys.exit(main())
+""")
+
+
+def test_sigint_while_the_command_imports(tmp_path):
+    ready = tmp_path / "importing"
+    p = subprocess.Popen([sys.executable, "-c", DURING_IMPORT, str(ready), str(tmp_path / "run")],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not ready.exists() and p.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert ready.exists(), p.communicate(timeout=10)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 130 and err.strip() == "tpv-sym: interrupted (SIGINT)", err[-800:]
+    assert not (tmp_path / "run").exists()
+
+
+def test_import_tpv_sym_is_light():
+    code = ("import sys, tpv_sym, tpv_sym.cli; assert 'casadi' not in sys.modules, 'casadi imported'; "
+            "from tpv_sym import Controller, Params, simulate, __version__; import tpv_sym.sim.run as r; "
+            "assert simulate is r.simulate and callable(Controller) and Params().k1 > 0; "
+            "import tpv_sym as t; assert t.sim.run is r and 'Controller' in dir(t)")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr[-800:]
 
 
 # montecarlo with 2 local workers: run 0 is real and short; runs >= 1 announce themselves

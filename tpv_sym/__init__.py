@@ -3,18 +3,45 @@ Dynamics, 2017) as exact CasADi models, simulated with CVODES.
 
 Blocks of the paper's Fig. 1, one module each: reference, translational
 (+ projection), extraction, attitude, plant; composed in closed_loop.
+
+The names below are imported on first use (PEP 562), so that ``import tpv_sym`` is
+light: the command line installs its signal handling before CasADi and the models load
+(``from tpv_sym import Controller, Params, simulate`` works as usual).
 """
-from .params.assumptions import assumption2_bounds
-from .model.closed_loop import controller_function, plant_function, closed_loop_function
-from .flight.controller import Controller
-from .model.disturbances import Disturbance
-from .errors import ParameterError
-from .params.core import Params
-from .model.reference import Reference, helix
-from .sim.replay import replay
-from .sim.run import DEFAULT_SEED, SimulationResult, initial_state, simulate
+from __future__ import annotations
+
+import importlib
+import importlib.util
+
+# public name -> the module that defines it
+_API = {
+    "assumption2_bounds": ".params.assumptions",
+    "controller_function": ".model.closed_loop", "plant_function": ".model.closed_loop",
+    "closed_loop_function": ".model.closed_loop",
+    "Controller": ".flight.controller",
+    "Disturbance": ".model.disturbances",
+    "ParameterError": ".errors",
+    "Params": ".params.core",
+    "Reference": ".model.reference", "helix": ".model.reference",
+    "replay": ".sim.replay",
+    "DEFAULT_SEED": ".sim.run", "SimulationResult": ".sim.run", "initial_state": ".sim.run", "simulate": ".sim.run",
+}
 
 __all__ = ["assumption2_bounds", "Params", "ParameterError", "Reference", "Disturbance", "helix", "simulate",
            "SimulationResult", "initial_state", "DEFAULT_SEED", "controller_function",
            "plant_function", "closed_loop_function", "Controller", "replay"]
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    if name in _API:
+        value = getattr(importlib.import_module(_API[name], __name__), name)
+        globals()[name] = value          # once: later look-ups do not come here
+        return value
+    if not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        return importlib.import_module(f".{name}", __name__)      # tpv_sym.sim etc., as after an eager import
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -34,7 +34,7 @@ class DomainError(ArithmeticError):
 
 
 class Terminated(KeyboardInterrupt):
-    """Raised by the SIGTERM (and SIGHUP) handler of tpv_sym.interrupt; ``.signum`` is the signal."""
+    """Raised by the SIGTERM (and SIGHUP, SIGXCPU) handler of tpv_sym.interrupt; ``.signum`` is the signal."""
 
     def __init__(self, signum: int = 15):          # signal.SIGTERM
         super().__init__()

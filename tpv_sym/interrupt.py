@@ -1,10 +1,12 @@
-"""Signals of the command line : SIGINT, SIGTERM and SIGHUP end a command cleanly.
+"""Signals of the command line: SIGINT, SIGTERM, SIGHUP and SIGXCPU end a command cleanly.
 
-``install()`` (called by cli.main) makes the first SIGINT raise KeyboardInterrupt
-and the first SIGTERM or SIGHUP (a closed terminal, an ssh connection that drops)
-raise ``Terminated`` (a KeyboardInterrupt, so every ``except KeyboardInterrupt``
-that keeps finished results handles all three); the command then writes what it
-has, says it was interrupted, and exits 130 (SIGINT), 143 (SIGTERM) or 129 (SIGHUP).
+``install()`` (called by cli.main before it imports anything heavy) makes the first
+SIGINT raise KeyboardInterrupt and the first SIGTERM, SIGHUP (a closed terminal, an ssh
+connection that drops) or SIGXCPU (the soft CPU-time limit, ``ulimit -t``) raise
+``Terminated`` (a KeyboardInterrupt, so every ``except KeyboardInterrupt`` that keeps
+finished results handles them all); the command then writes what it has, says it was
+interrupted (``report``), and exits 130 (SIGINT), 143 (SIGTERM), 129 (SIGHUP) or 152
+(SIGXCPU).
 A second signal ends the process at once (os._exit, exit
 128 + signal number) without waiting for anything, even inside a long C call (a
 thread watches the signal wakeup pipe); worker processes watch their parent and end
@@ -24,19 +26,21 @@ import contextlib
 import ctypes
 import os
 import signal
+import sys
 import threading
 import time
 
 from .errors import Terminated
 
 __all__ = ["Terminated", "EXIT_SIGINT", "EXIT_SIGTERM", "install", "received", "check", "c_call", "raise_pending",
-           "run_driver", "exit_code", "name", "guard"]
+           "run_driver", "exit_code", "name", "report", "guard"]
 
 EXIT_SIGINT, EXIT_SIGTERM = 128 + signal.SIGINT, 128 + signal.SIGTERM   # 130, 143
 
 
-# the signals that end a command cleanly: SIGHUP as SIGTERM (where the platform has it)
-SIGNALS = (signal.SIGINT, signal.SIGTERM) + ((signal.SIGHUP,) if hasattr(signal, "SIGHUP") else ())
+# the signals that end a command cleanly: SIGHUP and SIGXCPU as SIGTERM (where the platform has them)
+SIGNALS = (signal.SIGINT, signal.SIGTERM) + tuple(getattr(signal, s) for s in ("SIGHUP", "SIGXCPU")
+                                                  if hasattr(signal, s))
 
 
 def _exception(signum: int) -> KeyboardInterrupt:
@@ -234,7 +238,8 @@ def run_driver(fn, args, interrupted_code: int):
 
 
 def exit_code(exc: BaseException | None = None) -> int:
-    """130 for SIGINT (or a KeyboardInterrupt raised otherwise), 143 for SIGTERM, 129 for SIGHUP."""
+    """130 for SIGINT (or a KeyboardInterrupt raised otherwise), 143 for SIGTERM, 129 for SIGHUP,
+    152 for SIGXCPU."""
     if isinstance(exc, Terminated):
         return 128 + exc.signum
     first = received()
@@ -246,6 +251,13 @@ def name(code: int) -> str:
         return signal.Signals(code - 128).name
     except ValueError:
         return "SIGINT"
+
+
+def report(exc: BaseException | None = None) -> int:
+    """The command line's one line for an interruption, on stderr; returns its exit code."""
+    code = exit_code(exc)
+    print(f"tpv-sym: interrupted ({name(code)})", file=sys.stderr)
+    return code
 
 
 class guard:

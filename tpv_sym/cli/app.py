@@ -77,12 +77,15 @@ def _add_debug(ap: argparse.ArgumentParser) -> None:
 def main(argv=None) -> int:
     """Run one subcommand and map every outcome to the documented exit code
     (EXIT_CODES_HELP): no traceback unless --debug."""
-    ap = build_parser()
-    _add_debug(ap)
-    args = ap.parse_args(_join_negative_values(ap, sys.argv[1:] if argv is None else list(argv)))
-    debug = bool(getattr(args, "debug", False)) or os.environ.get("TPV_SYM_DEBUG", "") not in ("", "0")
     interrupt.install()
     try:
+        try:
+            ap = build_parser()
+            _add_debug(ap)
+            args = ap.parse_args(_join_negative_values(ap, sys.argv[1:] if argv is None else list(argv)))
+        except KeyboardInterrupt as e:
+            return interrupt.report(e)
+        debug = bool(getattr(args, "debug", False)) or os.environ.get("TPV_SYM_DEBUG", "") not in ("", "0")
         return _run(args, debug)
     finally:
         if argv is None:                  # the process exits with the code now: a late signal must not
@@ -113,9 +116,7 @@ def _run(args, debug: bool) -> int:
             pass
         return EXIT_SIGPIPE
     except KeyboardInterrupt as e:
-        code = interrupt.exit_code(e)
-        print(f"tpv-sym: interrupted ({interrupt.name(code)})", file=sys.stderr)
-        return code
+        return interrupt.report(e)
     except OSError as e:                  # a file or folder that cannot be read or written
         if debug:
             traceback.print_exc()
@@ -126,9 +127,7 @@ def _run(args, debug: bool) -> int:
         if interrupt.received() is not None or _raised_by_a_signal(e):
             # the signal's KeyboardInterrupt raised inside a C extension's callback comes out as
             # another exception ("SystemError: ... returned a result with an exception set")
-            code = interrupt.exit_code()
-            print(f"tpv-sym: interrupted ({interrupt.name(code)})", file=sys.stderr)
-            return code
+            return interrupt.report()
         if debug:
             traceback.print_exc()
         msg = str(e).strip().splitlines()

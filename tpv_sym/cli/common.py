@@ -27,6 +27,7 @@ EXIT_CODES_HELP = """exit codes:
        summary says interrupted; a second signal exits at once
   143  interrupted by SIGTERM (kill, timeout, batch schedulers): as for 130
   129  interrupted by SIGHUP (a closed terminal, a dropped ssh connection): as for 143
+  152  interrupted by SIGXCPU (the soft CPU-time limit, ulimit -t): as for 143
   141  stdout closed by its reader (e.g. piped into head): no message"""
 
 PARAMS_HELP = ("TOML or JSON file of parameter overrides: its keys replace the Section 5 values (a "

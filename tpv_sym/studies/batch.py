@@ -176,6 +176,8 @@ def _worker_init(parent_pid: int) -> None:
     if hasattr(signal, "SIGHUP"):              # a closed terminal: as SIGINT, the parent decides
         signal.signal(signal.SIGHUP, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if hasattr(signal, "SIGXCPU"):             # the worker's own CPU-time limit ends the worker, as SIGTERM
+        signal.signal(signal.SIGXCPU, signal.SIG_DFL)
     if sys.platform.startswith("linux"):
         try:
             ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG = 1
