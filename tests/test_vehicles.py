@@ -82,6 +82,23 @@ def test_yaw_axis_gains_give_yaw_the_tilt_bandwidth(v):
     assert vec[PAR.index("c2_yaw_ratio")] == pytest.approx(J3 / Jr)
 
 
+def _law(p):
+    return {k: v for k, v in p.to_dict().items() if k != "derivation"}
+
+
+@pytest.mark.parametrize("v", [HB, CF], ids=["hummingbird", "crazyflie"])
+def test_yaw_recipe_is_one_setting(v):
+    """yaw=True: yaw_tracking = shortest_rotation = 1 with the yaw-axis gains, each in the derivation;
+    yaw_axis_gains=False still switches the gains off."""
+    y = Params.for_vehicle(**v, yaw=True)
+    by_hand = Params.for_vehicle(**v, yaw_axis_gains=True).replace(yaw_tracking=1.0, shortest_rotation=1.0)
+    assert _law(y) == _law(by_hand) and _law(y) != _law(Params.for_vehicle(**v))
+    assert y.derivation["yaw_tracking"][0] == y.derivation["shortest_rotation"][0] == 1.0
+    plain = Params.for_vehicle(**v, yaw=True, yaw_axis_gains=False)
+    assert (plain.yaw_tracking, plain.c1_yaw_ratio, plain.c2_yaw_ratio) == (1.0, 1.0, 1.0)
+    assert Params.for_vehicle(**v).yaw_tracking == 0.0 and "yaw_tracking" not in Params.for_vehicle(**v).derivation
+
+
 @pytest.mark.parametrize("name", ["c1_yaw_ratio", "c2_yaw_ratio"])
 def test_yaw_ratios_must_be_positive(name):
     with pytest.raises(ParameterError, match=name):

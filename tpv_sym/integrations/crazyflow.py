@@ -84,26 +84,23 @@ def vehicle_params(drone: str, sample_rate: float, mass_uncertainty: float | Non
                    **kw) -> Params:
     """Params.for_vehicle from crazyflow's parameters of ``drone``: mass, diagonal inertia, maximum
     collective thrust 4 thrust_max, the rotor time constant at hover (motor_time_constant).
-    ``yaw=True`` follows the reference's yaw (yaw_tracking = 1) with the yaw-axis gains and the
-    shortest-rotation attitude error (as tpv_sym.integrations.rotorpy.vehicle_params).
+    ``yaw=True`` is for_vehicle's yaw recipe (params/vehicles.py): the reference's yaw, the yaw-axis
+    gains and the shortest-rotation attitude error.
     ``mass_uncertainty`` None: the largest of UNCERTAINTIES (0.2 first) that the thrust allows (the
     cf2x_L250 and P250 lift only 1.5 times their weight: 0.2 leaves no box for F after the moment
     reserve)."""
     p = drone_params(drone)
-    if yaw:
-        kw.setdefault("yaw_axis_gains", True)
     kw.setdefault("g", G)
     J = np.diag(np.asarray(p["J"]).reshape(3, 3))
     args = (float(p["mass"]), tuple(float(j) for j in J), 4 * float(p["thrust_max"]), sample_rate)
     for d in (UNCERTAINTIES if mass_uncertainty is None else (mass_uncertainty,)):
         try:
-            out = Params.for_vehicle(args[0], d, *args[1:], motor_time_constant=motor_time_constant(p), **kw)
+            out = Params.for_vehicle(args[0], d, *args[1:], motor_time_constant=motor_time_constant(p), yaw=yaw,
+                                     **kw)
             break
         except ParameterError as e:
             if mass_uncertainty is not None or e.parameter not in ("max_thrust", "disturbance_bound") or d == UNCERTAINTIES[-1]:
                 raise
-    if yaw:                                        # replace() keeps the derivation
-        out = out.replace(yaw_tracking=1.0, shortest_rotation=1.0)
     return out
 
 

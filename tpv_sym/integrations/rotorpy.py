@@ -59,20 +59,15 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
                    **kw) -> Params:
     """Params.for_vehicle from a RotorPy ``quad_params`` dict (crazyflie_params, hummingbird_params):
     nominal mass, diagonal inertia, maximum collective thrust = num_rotors k_eta rotor_speed_max^2,
-    motor time constant tau_m.  ``yaw=True`` is the yaw recipe in one setting: the law follows the
-    flat output's yaw (yaw_tracking = 1) with the yaw-axis gains (yaw_axis_gains, unless given) and
-    the shortest-rotation attitude error (shortest_rotation = 1, attitude.py), without which a
-    heading reference ramping past +-pi turns the long way round (the heading ramp of
-    examples/flight_family.py flew every vehicle away; 4.7-12 mm with it)."""
-    if yaw:
-        kw.setdefault("yaw_axis_gains", True)
+    motor time constant tau_m.  ``yaw=True`` is for_vehicle's yaw recipe (params/vehicles.py): the
+    law follows the flat output's yaw with the yaw-axis gains and the shortest-rotation attitude
+    error (without it the heading ramp of examples/flight_family.py flew every vehicle away;
+    4.7-12 mm with it)."""
     J = (quad_params["Ixx"], quad_params["Iyy"], quad_params["Izz"])
     max_thrust = quad_params["num_rotors"] * quad_params["k_eta"] * quad_params["rotor_speed_max"] ** 2
     kw.setdefault("g", 9.81)                       # RotorPy's gravity
     p = Params.for_vehicle(quad_params["mass"], mass_uncertainty, J, max_thrust, sample_rate,
-                           motor_time_constant=quad_params.get("tau_m"), **kw)
-    if yaw:                                        # replace() keeps the derivation
-        p = p.replace(yaw_tracking=1.0, shortest_rotation=1.0)
+                           motor_time_constant=quad_params.get("tau_m"), yaw=yaw, **kw)
     return p
 
 

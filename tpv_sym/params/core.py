@@ -260,7 +260,7 @@ class Params:
 
     @classmethod
     def for_vehicle(cls, mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
-                    disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False,
+                    disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool | None = None,
                     endurance: float = 3600.0, **options) -> "Params":
         """Parameters derived for a real vehicle (tpv_sym/params/vehicles.py, which documents the
         further keyword ``options``, e.g. um_cap); ``.derivation`` holds every derived value with

@@ -119,10 +119,10 @@ def _positive(name, v):
 
 
 def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
-             disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool = False,
+             disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool | None = None,
              endurance: float = ENDURANCE, um_cap: float = UM_CAP,
              kappa_floor: float | None = variants.KAPPA_FLOOR, leak_time: float | None = None,
-             integral_action: bool = False) -> tuple[dict, dict]:
+             integral_action: bool = False, yaw: bool = False) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -133,7 +133,11 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     0 < um_cap < 1): a larger cap widens the envelope Um - um1 of the reference's acceleration
     where the thrust allows, at the price of larger tilts (up to atan(sqrt(2) um_cap / (1 - um_cap))).
     ``yaw_axis_gains=True`` turns on tpv_sym's per-axis extension of (43)-(44) (attitude.py) with
-    the yaw gains derived from J3 (module docstring); False keeps the paper's scalar gains.
+    the yaw gains derived from J3 (module docstring); False keeps the paper's scalar gains (None:
+    as ``yaw``).  ``yaw=True`` is the yaw recipe in one setting: the law follows the reference's
+    yaw (yaw_tracking = 1, extraction.py) with the yaw-axis gains (unless ``yaw_axis_gains`` says
+    otherwise) and the shortest-rotation attitude error (shortest_rotation = 1, attitude.py),
+    without which a heading reference ramping past +-pi turns the long way round.
     ``kappa_floor`` (default 0.5) turns on tpv_sym's kappa leaks (params/variants.py): kappa1, kappa2
     leak toward kappa(0) and stay >= kappa_floor kappa(0) for ever (on RotorPy's Crazyflie hover
     the flight is unchanged to 4 digits); None keeps the paper's (17), (31).  ``leak_time`` [s]
@@ -164,6 +168,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     if isinstance(um_cap, bool) or not isinstance(um_cap, (int, float)) or not 0 < um_cap < 1:
         raise ParameterError("um_cap", f"must be a fraction of g in (0, 1) (Theorem 1 needs Um < g), got {um_cap!r}")
     b = 0.05 * g if disturbance_bound is None else finite("disturbance_bound", disturbance_bound, ge=0, unit="m/s^2")
+    yaw_axis_gains = bool(yaw) if yaw_axis_gains is None else yaw_axis_gains
     D = {}
 
     def put(name, value, reason):
@@ -214,6 +219,10 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
         put("c1_yaw_ratio", max(r1, 0.1), "extension (yaw_axis_gains): c1 on body z = omega_att (1 - J_ref/(2 J3)) "
             "so that c1_3 c2_3 + kq = 2 J3 omega_att^2, ratio 2 - J_ref/J3" + ("" if r1 >= 0.1 else
                                                                           " (floored at 0.1: J3 < J_ref/1.9)"))
+    if yaw:
+        put("yaw_tracking", 1.0, "the yaw recipe (yaw=True): the law follows the reference's yaw (64)")
+        put("shortest_rotation", 1.0, "the yaw recipe (yaw=True): the attitude error of (44) by the shorter "
+            "rotation, so a heading that ramps past +-pi does not turn the long way round")
     put("nu_eps", NU_EPS, f"smoothing of the sign term (45) for a sampled law, {NU_EPS:g} rad/s: its rate gain "
         "vartheta_hat/nu_eps stays near c2 as vartheta_hat grows (46)-(47)")
     put("lambda_vartheta1", 0.1 * Jr * w_att, "slow growth of vartheta1_hat (46), scaled by the inertia")
