@@ -39,7 +39,17 @@ def test_drivers_take_their_codes_from_the_table():
 
 
 def test_controller_reasons_are_the_tables_messages():
-    assert controller.REASONS == {n: failures.failure(n).message for n in HEALTH_CODES}
+    assert controller.REASONS == {n: failures.failure(n).message for n in failures.CONTROLLER_HEALTH}
+
+
+def test_controller_health_codes_are_the_tables():
+    """The law's codes 0-5 and the Controller's bad_quaternion 6, all from the table (codes stable)."""
+    assert failures.CONTROLLER_HEALTH == HEALTH_CODES + ("bad_quaternion",) == controller.HEALTH_NAMES
+    bad = failures.failure("bad_quaternion")
+    assert bad.health == controller.BAD_QUATERNION == 6 and bad.code not in range(10) and bad.code < 90
+    assert [failures.failure(n).health for n in HEALTH_CODES] == [failures.failure(n).code for n in HEALTH_CODES]
+    assert f"#define TPV_FAIL_BAD_QUATERNION {bad.code}\n" in failures.c_defines()
+    assert f"{failures.QUAT_TOL:g}" in bad.message
 
 
 def test_old_spelling_nan_is_an_alias_for_one_release():

@@ -17,11 +17,11 @@ Frames: the paper's (gravity along +z, thrust along -body z, quaternion
 (qx, qy, qz, qw) mapping body to inertial vectors as R(Q)^T); tpv_sym.flight.frames
 converts from ENU/FLU and NED/FRD.
 
-Health: ``ctl.health`` is a ``Health(ok, code, reason)`` of the last step (codes
-in layout.HEALTH_CODES: kappa1_zero, kappa2_zero, theta_hat_zero, F_saturation,
-non_finite; and bad_quaternion (6), a quaternion of x whose norm differs from 1 by
-more than QUAT_TOL = 1e-3, zero included, which the law's R(Q) would silently
-scale).  When a step is unhealthy it returns the hold command, thrust =
+Health: ``ctl.health`` is a ``Health(ok, code, reason)`` of the last step (codes of
+the failure table, failures.CONTROLLER_HEALTH: the law's kappa1_zero, kappa2_zero,
+theta_hat_zero, F_saturation, non_finite, and bad_quaternion (6), a quaternion of x
+whose norm differs from 1 by more than QUAT_TOL = 1e-3, zero included, which the law's
+R(Q) would silently scale).  When a step is unhealthy it returns the hold command, thrust =
 g/theta0 and torque = -c2 omega, and leaves xc unchanged, so a caller never
 receives NaN; the first fault is kept in ``ctl.first_fault`` until ``reset()``.
 With ``recovery=True`` a supervisor (tpv_sym/flight/supervisor.py) runs after every
@@ -74,9 +74,9 @@ import numpy as np
 from ..build.compiled import CFLAGS, BuildError, build, casadi_source, compiler_available, warn
 from ..codegen import export as codegen
 from ..build.cargs import c_value
-from ..layout import HEALTH_CODES, NREF, NTELEMETRY, NX, NXC, REF, TELEMETRY, XC
+from ..layout import NREF, NTELEMETRY, NX, NXC, REF, TELEMETRY, XC
 from ..errors import ParameterError
-from ..failures import failure
+from ..failures import CONTROLLER_HEALTH, QUAT_TOL, failure
 from ..model.sampled import sampled_step_function
 from ..params.core import Params
 from .supervisor import Supervisor
@@ -85,15 +85,12 @@ __all__ = ["Health", "REASONS", "DEFAULT_SAMPLE_RATE", "BINDINGS", "HIDDEN", "Co
 
 Health = namedtuple("Health", "ok code reason")
 
-REASONS = {name: failure(name).message for name in HEALTH_CODES}     # the failure table (failures.py)
+REASONS = {name: failure(name).message for name in CONTROLLER_HEALTH}     # the failure table (failures.py)
 
 DEFAULT_SAMPLE_RATE = 1000.0   # Hz, as examples/embed_c/sil.c
 BINDINGS = ("auto", "extension", "ctypes")
-QUAT_TOL = 1e-3                # | ||q|| - 1 | beyond which a step is unhealthy (bad_quaternion)
-# the Controller's own health code (REASONS holds the failure table's, failures.py)
-BAD_QUATERNION_REASON = f"the quaternion of x is not unit (| ||q|| - 1 | > {QUAT_TOL:g}, or zero)"
-HEALTH_NAMES = HEALTH_CODES + ("bad_quaternion",)      # the law's codes, then the Controller's own
-BAD_QUATERNION = HEALTH_NAMES.index("bad_quaternion")
+HEALTH_NAMES = CONTROLLER_HEALTH      # failures.py: the law's health codes, then the Controller's own
+BAD_QUATERNION = failure("bad_quaternion").health
 _HEALTH = tuple(Health(c == 0, c, name) for c, name in enumerate(HEALTH_NAMES))
 
 
