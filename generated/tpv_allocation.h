@@ -16,8 +16,9 @@
  * range), then the yaw moment (scaled likewise), as PX4's mixer gives up yaw
  * first.  Why: a rotor-by-rotor clip of the unconstrained solution changes the
  * thrust direction the translational loop (9)-(38) relies on; on RotorPy's
- * Hummingbird with a fast yaw reference that flew the vehicle away (README,
- * "Flying it").  Finite for finite inputs with f_min <= f_max.
+ * Hummingbird with a fast yaw reference that flew the vehicle away
+ * (tpv_sym/flight/README.md, "Allocation").  Finite for finite inputs with
+ * f_min <= f_max.
  *
  * Conventions (Kabiri, Atrianfar, Menhaj 2017, Sec. 2.1): SI units; inertial frame
  * with gravity along +z; thrust T >= 0 acts along -body z; unit quaternion

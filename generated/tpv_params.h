@@ -1,9 +1,10 @@
 /* tpv_params.h: the controller parameter vector par[TPV_N_PAR] of tpv_controller,
  * indexed by the paper's symbols, and the Section 5 scenario (Kabiri et al. 2017).
- * um1 is not given in the paper (tpv_sym chooses 1.0, see README); nu_eps = 0 is
- * the paper's discontinuous sign term (45), > 0 a smoothing of it; yaw_tracking = 0
- * is the paper's extraction (64), 1 the yaw extension; c1_yaw_ratio = c2_yaw_ratio = 1
- * are the paper's scalar gains, other values the yaw-axis gain extension (see tpv_controller.h).
+ * um1 is not given in the paper (tpv_sym chooses 1.0: tpv_sym/params/README.md,
+ * "Section 5 defaults"). nu_eps = 0 is the paper's discontinuous sign term (45),
+ * > 0 a smoothing of it; yaw_tracking = 0 is the paper's extraction (64), 1 the yaw
+ * extension; c1_yaw_ratio = c2_yaw_ratio = 1 are the paper's scalar gains, other values
+ * the yaw-axis gain extension (see tpv_controller.h).
  * Regenerate with: tpv-sym codegen --out generated
  */
 #ifndef TPV_PARAMS_H

@@ -32,6 +32,7 @@ Two more markers, each on the line right above its block:
 """
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -342,3 +343,23 @@ def test_rotorpy_table_row_is_reproduced():
         except ValueError:
             same = want == got
         assert same, f"README's row\n{printed[0]}\nbut examples/rotorpy_flights.py flies\n{fresh}"
+
+
+def test_generated_text_names_its_documents():
+    """What generated/ and the verifier's notes cite is a document by its path (and a section by a
+    heading of it), never a bare "README"."""
+    texts = {p: p.read_text() for p in sorted((ROOT / "generated").rglob("*")) if p.suffix in (".c", ".h")}
+    texts[ROOT / "VERIFICATION.json"] = " ".join(e["note"] for e in json.loads(
+        (ROOT / "VERIFICATION.json").read_text())["entries"])
+    bad = []
+    for where, text in texts.items():
+        text = re.sub(r"\s*\n\s*\*\s*", " ", text)             # C comments: one line
+        for m in re.finditer(r"([\w./-]*README[\w.]*)(?:, [\"']([^\"']+)[\"'])?", text):
+            path, section = m.group(1), m.group(2)
+            doc = ROOT / path
+            if "/" not in path or not path.endswith("README.md") or not doc.is_file():
+                bad.append(f"{where.name}: {m.group(0)!r} names no document")
+            elif section and not any(line.startswith("#") and section in line or f"**{section}" in line
+                                     for line in doc.read_text().splitlines()):
+                bad.append(f"{where.name}: {m.group(0)!r}: no heading {section!r} in {path}")
+    assert not bad, "\n".join(bad)

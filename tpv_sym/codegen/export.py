@@ -40,7 +40,7 @@ from ..scenario import DEFAULT_SEED, initial_state
 from . import precision
 from ..params.variants import VARIANTS
 
-__all__ = ["REGENERATE", "REGENERATE_FLOAT", "exported_functions", "write_sampled", "generate"]
+__all__ = ["REGENERATE", "REGENERATE_FLOAT", "exported_functions", "casadi_c", "write_sampled", "generate"]
 
 REGENERATE = "tpv-sym codegen --out generated"
 REGENERATE_FLOAT = "tpv-sym codegen --real float --out generated/float"
@@ -182,8 +182,9 @@ _DOCS = {
  * range), then the yaw moment (scaled likewise), as PX4's mixer gives up yaw
  * first.  Why: a rotor-by-rotor clip of the unconstrained solution changes the
  * thrust direction the translational loop (9)-(38) relies on; on RotorPy's
- * Hummingbird with a fast yaw reference that flew the vehicle away (README,
- * "Flying it").  Finite for finite inputs with f_min <= f_max.
+ * Hummingbird with a fast yaw reference that flew the vehicle away
+ * (tpv_sym/flight/README.md, "Allocation").  Finite for finite inputs with
+ * f_min <= f_max.
  *
 """,
     "tpv_reference": """\
@@ -337,6 +338,19 @@ def _silence_unused(src: str) -> str:
     return _RELEASE.sub(r"\1  (void)mem;\n", src)
 
 
+def casadi_c(stem: str, funs, real: str = "double") -> tuple[str, str]:
+    """(source, header) of CasADi's C for ``funs`` in ``stem``.c/.h, warning-free under -Wall -Wextra
+    (the work arguments a function does not use are cast to void): what generated/ holds before
+    the float rewrite and the wrappers, and the FMU's sources."""
+    cg = ca.CodeGenerator(stem + ".c", {"with_header": True, "casadi_real": real,
+                                        "casadi_int": "long long int"})
+    for f in funs:
+        cg.add(f)
+    with tempfile.TemporaryDirectory() as tmp:     # CasADi writes here; the caller writes the files
+        cg.generate(tmp + "/")
+        return _silence_unused(Path(tmp, f"{stem}.c").read_text()), Path(tmp, f"{stem}.h").read_text()
+
+
 def _params_header(preset: str = "section5", params: Params | None = None, source: str = "") -> str:
     """tpv_params.h for the preset, or for ``params`` (from ``source``) when given."""
     p = Params.preset(preset) if params is None else params
@@ -346,10 +360,11 @@ def _params_header(preset: str = "section5", params: Params | None = None, sourc
     lines = [
         "/* tpv_params.h: the controller parameter vector par[TPV_N_PAR] of tpv_controller,",
         " * indexed by the paper's symbols, and the Section 5 scenario (Kabiri et al. 2017).",
-        " * um1 is not given in the paper (tpv_sym chooses 1.0, see README); nu_eps = 0 is",
-        " * the paper's discontinuous sign term (45), > 0 a smoothing of it; yaw_tracking = 0",
-        " * is the paper's extraction (64), 1 the yaw extension; c1_yaw_ratio = c2_yaw_ratio = 1",
-        " * are the paper's scalar gains, other values the yaw-axis gain extension (see tpv_controller.h).",
+        " * um1 is not given in the paper (tpv_sym chooses 1.0: tpv_sym/params/README.md,",
+        " * \"Section 5 defaults\"). nu_eps = 0 is the paper's discontinuous sign term (45),",
+        " * > 0 a smoothing of it; yaw_tracking = 0 is the paper's extraction (64), 1 the yaw",
+        " * extension; c1_yaw_ratio = c2_yaw_ratio = 1 are the paper's scalar gains, other values",
+        " * the yaw-axis gain extension (see tpv_controller.h).",
         " * Regenerate with: " + REGENERATE,
         " */",
     ] + ([
@@ -465,14 +480,7 @@ _MAKEFILE_FLOAT = _MAKEFILE.replace(REGENERATE, REGENERATE_FLOAT).replace(
 
 
 def _write_stem(out: Path, stem: str, funs, real: str = "double") -> list[Path]:
-    cg = ca.CodeGenerator(stem + ".c", {"with_header": True, "casadi_real": real,
-                                        "casadi_int": "long long int"})
-    for f in funs:
-        cg.add(f)
-    with tempfile.TemporaryDirectory() as tmp:     # CasADi writes here; each file then lands atomically
-        cg.generate(tmp + "/")
-        source, header = Path(tmp, f"{stem}.c").read_text(), Path(tmp, f"{stem}.h").read_text()
-    src = _silence_unused(source)
+    src, header = casadi_c(stem, funs, real)       # each file then lands atomically
     if real == "float":
         src = _float_source(stem, src)
     if stem == "tpv_sampled":   # the flat wrapper, inside the extern "C" block of both files

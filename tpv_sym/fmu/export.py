@@ -163,17 +163,6 @@ def _closed_loop_functions(reference, disturbance) -> list[ca.Function]:
             ca.Function("tpv_cl_out", [t, z, p], [ca.densify(out)], opts)]
 
 
-def _casadi_c(funs, stem: str) -> tuple[str, str]:
-    """CasADi's C of ``funs``, warning-free as codegen writes generated/ (unused work arguments cast)."""
-    cg = ca.CodeGenerator(stem + ".c", {"with_header": True, "casadi_real": "double",
-                                        "casadi_int": "long long int"})
-    for f in funs:
-        cg.add(f)
-    with tempfile.TemporaryDirectory() as tmp:
-        cg.generate(tmp + "/")
-        return codegen._silence_unused(Path(tmp, stem + ".c").read_text()), Path(tmp, stem + ".h").read_text()
-
-
 def closed_loop_sources(params: Params | None = None, x0=None, dist_scale: float = 1.0):
     """(sources, variables, guid) of the closed-loop FMU: the Section 5 helix and disturbances,
     x(0) = ``x0`` (default: the seed-9 draw of `tpv-sym simulate`), xc(0) = params.xc0()."""
@@ -184,7 +173,7 @@ def closed_loop_sources(params: Params | None = None, x0=None, dist_scale: float
     if x0.size != NX or not np.all(np.isfinite(x0)):
         raise ParameterError("x0", f"must be {NX} finite numbers (p, v, q, omega), got {x0.size}")
     variables = closed_loop_variables(params, x0, dist_scale)
-    rhs_c, rhs_h = _casadi_c(_closed_loop_functions(reference.helix(), disturbances.section5()), "tpv_cl_fun")
+    rhs_c, rhs_h = codegen.casadi_c("tpv_cl_fun", _closed_loop_functions(reference.helix(), disturbances.section5()))
     src = {"tpv_fmi2.c": _static("tpv_fmi2.c"), "tpv_fmu_closed_loop.c": _static("tpv_fmu_closed_loop.c"),
            "tpv_cl_fun.c": rhs_c, "tpv_cl_fun.h": rhs_h, "tpv_fmu.h": _static("tpv_fmu.h"),
            **{h: _static(h) for h in _HEADERS}}

@@ -230,7 +230,8 @@ def entries(ck):
     t_d = dist.t
     yield ck.proof("A2 (b)", f"sup ||b(t)|| < um1 = {um1:g} (Assumption 2), Section 5's b(t), 0 <= t <= 1e6",
                    ca.norm_2(dist.expr[0:3]), um1, [t_d], [(0.0, 1e6)], names=["t"], tol=-1e-9,
-                   note="um1 is not in the paper; the package's default (params.py).")
+                   note="um1 is not in the paper; the package's default (tpv_sym/params/README.md, "
+                        "'Section 5 defaults', u_m1).")
     t_r = ref.t
     yield ck.proof("A2 (v_d')", "sup ||v_d'(t)|| + um1 < Um < g (Assumption 2), Section 5's helix, 0 <= t <= 1e6",
                    ca.vertcat(ca.norm_2(ref.expr[6:9]) + um1 - Um, Um - g), ca.DM.zeros(2), [t_r], [(0.0, 1e6)],

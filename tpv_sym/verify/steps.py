@@ -213,7 +213,7 @@ def stability(ck):
                        "kappa1 -> 0: the sentence after (62), 'kappa1 and kappa2 are always greater than zero', "
                        "contradicts the theorem's conclusion. The package's own simulator shows it with the paper's "
                        "law and gains, no sampling and no rotor lag: `tpv-sym simulate --seed 9 --t-final 6000 --dt 1` "
-                       "stops with kappa1_zero (README).")
+                       "stops with kappa1_zero (tpv_sym/verify/README.md, 'Violated, inconsistent, or needing conditions').")
     yield ck.statement("62 (kappa1, kappa2 > 0)", "'Therefore, kappa1 and kappa2 are always greater than zero' (after "
                        "(62))", "violated",
                        "(61)-(62) bound kappa1, kappa2 below by square roots that are real only if kappa1(0)^2 > "
@@ -254,8 +254,8 @@ def stability(ck):
                        "a counterexample with |theta_bar| > B), with it p2 is proved ('6-8 p2 (box +/-)').")
     yield ck.statement("Rem 1 (Sec. 4)", "theta_hat converges to a neighbourhood of theta; exact estimation is not "
                        "needed", "not checkable",
-                       "A statement about trajectories, not about the expressions; the simulations (README) show "
-                       "theta_hat inside its projection bound.")
+                       "A statement about trajectories, not about the expressions; the simulations "
+                       "(tpv_sym/sim/README.md, 'Section 5 reproduced') show theta_hat inside its projection bound.")
 
 
 def entries(ck):
