@@ -193,3 +193,18 @@ def test_output_file_name_taken_by_a_directory(tmp_path, capsys, command, name):
     extra = ["--n", "1"] if command == "montecarlo" else []
     one_line_error(capsys, command, *extra, "--out", str(tmp_path), match=f"{name} cannot be written")
     assert sorted(f.name for f in tmp_path.iterdir()) == [name]
+
+
+@pytest.mark.parametrize("where", ["tpv_params.h", "tpv_controller.c", "float/tpv_params.h", "float/Makefile"])
+def test_codegen_checks_every_destination_before_writing(tmp_path, capsys, where):
+    """A FIFO among the files `codegen --out` (double and float/) would write: one line, exit 2, and
+    no file written (before: the files ahead of it were written, then the error)."""
+    out = tmp_path / "gen"
+    (out / "float").mkdir(parents=True)
+    os.mkfifo(out / where)
+    one_line_error(capsys, "codegen", "--out", str(out), match=f"{where}' is a FIFO")
+    assert sorted(str(p.relative_to(out)) for p in out.rglob("*")) == sorted(["float", where])
+    (out / where).unlink()
+    (out / where).mkdir()            # a directory where a file goes
+    one_line_error(capsys, "codegen", "--out", str(out), match="is a directory")
+    assert sorted(str(p.relative_to(out)) for p in out.rglob("*")) == sorted(["float", where])

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..codegen.export import generate
+from ..codegen.export import check_destinations, generate
 from .common import add_preset
 
 __all__ = ["add_parser", "run"]
@@ -26,6 +26,7 @@ def add_parser(sub):
 
 def run(args) -> int:
     if args.real == "both":     # one command regenerates the committed generated/ (double, then float/)
+        check_destinations(args.out, Path(args.out) / "float")    # both folders before any file is written
         paths = generate(args.out, preset=args.preset, real="double", params=args.params)
         paths += generate(Path(args.out) / "float", preset=args.preset, real="float", params=args.params)
     else:

@@ -40,7 +40,8 @@ from ..scenario import DEFAULT_SEED, initial_state
 from . import precision
 from ..params.variants import VARIANTS
 
-__all__ = ["REGENERATE", "REGENERATE_FLOAT", "exported_functions", "casadi_c", "write_sampled", "generate"]
+__all__ = ["REGENERATE", "REGENERATE_FLOAT", "STEMS", "output_names", "check_destinations", "exported_functions",
+           "casadi_c", "write_sampled", "generate"]
 
 REGENERATE = "tpv-sym codegen --out generated"
 REGENERATE_FLOAT = "tpv-sym codegen --real float --out generated/float"
@@ -217,8 +218,24 @@ def _named(fun: ca.Function, name: str, outputs=None) -> ca.Function:
                        {"cse": True})
 
 
+STEMS = ("tpv_controller", "tpv_plant", "tpv_reference", "tpv_sampled", "tpv_allocation")
+
+
+def output_names() -> list[str]:
+    """The files ``generate`` writes into its folder."""
+    return [f"{stem}{ext}" for stem in STEMS for ext in (".c", ".h")] + ["tpv_params.h", "Makefile"]
+
+
+def check_destinations(*folders) -> None:
+    """Refuse (ParameterError naming --out), before any file is written, a destination of
+    ``generate`` in any of ``folders`` that is a directory or not a regular file (a FIFO, a
+    device, a symbolic link): nothing is left half-written.  Creates the folders."""
+    for folder in folders:
+        check_output_dir(folder, "out", files=output_names())
+
+
 def exported_functions() -> dict[str, list[ca.Function]]:
-    """file stem -> the Functions generated into it."""
+    """file stem (STEMS) -> the Functions generated into it."""
     signals = _named(signals_function(), "tpv_controller_signals", ["F", "Q_d", "omega_d"])
     return {
         "tpv_controller": [_named(controller_function(), "tpv_controller"), signals],
@@ -542,9 +559,12 @@ def generate(out_dir, preset: str = "section5", real: str = "double", params=Non
         raise ParameterError("real", f"must be one of {', '.join(precision.REALS)}, got {real!r}")
     Params.preset(preset)                        # unknown name: ParameterError before writing
     custom, source = _resolve_params(params, preset)
-    out = check_output_dir(out_dir, "out")
+    check_destinations(out_dir)
+    out = Path(out_dir)
     written = []
-    for stem, funs in exported_functions().items():
+    funs_of = exported_functions()
+    assert tuple(funs_of) == STEMS, "STEMS lists the files exported_functions() fills"
+    for stem, funs in funs_of.items():
         written += _write_stem(out, stem, funs, real)
     header = _params_header(preset, custom, source)
     atomic_write(out / "tpv_params.h", header if real == "double" else _float_params_header(header))
