@@ -20,6 +20,21 @@ TINY = dict(n_trials=3, draws=2, horizon=1.0, prune_after=0, startup_trials=2, v
             validate_horizon=1.0, validate_seed=500, theory_samples=20)
 
 
+def _complete_trials(db: Path) -> int:
+    """COMPLETE trials in an Optuna SQLite study, read without writing (0 while it has no table yet)."""
+    import sqlite3
+    if not db.exists():
+        return 0
+    try:
+        con = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=1.0)
+        try:
+            return con.execute("SELECT COUNT(*) FROM trials WHERE state = 'COMPLETE'").fetchone()[0]
+        finally:
+            con.close()
+    except sqlite3.Error:         # not created yet, or locked for longer than the timeout
+        return 0
+
+
 def _trials(path):
     with open(path, newline="") as fh:
         return list(csv.DictReader(fh))
@@ -139,17 +154,16 @@ def test_sigint_keeps_trials_and_resume_continues(tmp_path):
     args = [sys.executable, "-m", "tpv_sym", "tune", "--out", str(out), "--draws", "2", "--horizon", "0.3",
             "--prune-after", "0", "--startup-trials", "50", "--validate-top", "0", "--quiet", "--workers", "1"]
     proc = subprocess.Popen(args + ["--trials", "200"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    db = f"sqlite:///{out / 'optuna.db'}"
-    deadline = time.time() + 240
+    # Wait for 2 finished trials (a few seconds each, even at load 10) by reading the study's
+    # database read-only: opening it with optuna.load_study while the tuner creates it could create
+    # the schema itself, racing the tuner (which then failed, and no trial ever finished).
+    deadline = time.monotonic() + 600
     n = 0
-    while time.time() < deadline and n < 2:
-        time.sleep(0.5)
-        if (out / "optuna.db").exists():
-            try:
-                n = sum(t.state.name == "COMPLETE" for t in optuna.load_study(study_name="tpv_tune", storage=db).trials)
-            except Exception:
-                n = 0
-    assert n >= 2, "no trial finished"
+    while n < 2:
+        assert proc.poll() is None, f"tune ended before 2 trials finished: {proc.communicate()[1][-800:]}"
+        assert time.monotonic() < deadline, "no 2 trials finished within 600 s"
+        time.sleep(0.2)
+        n = _complete_trials(out / "optuna.db")
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
