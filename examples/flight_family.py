@@ -2,7 +2,8 @@
 
     nice python examples/flight_family.py [--out out] [--workers 2] [--sims rotorpy,crazyflow]
         [--cases hover,circle,...] [--vehicles crazyflie,...] [--seeds 1,2] [--t-final 10]
-        [--paper-cases noise,wind,heavy] [--paper-seeds 1] [--timeout 600] [--factor 3] [--resume] [--dry-run] [--quick]
+        [--paper-cases noise,wind,heavy] [--paper-seeds 1] [--controllers tpv_sym,reference,paper]
+        [--beyond-factor 1.5] [--time-scaling auto|on|off] [--timeout 600] [--factor 3] [--resume] [--dry-run] [--quick]
 
 Needs the rotorpy extra and/or the crazyflow extra.  tpv_sym flies every case as a user would:
 parameters from the vehicle file (tpv_sym.integrations.rotorpy.vehicle_params /
@@ -23,7 +24,12 @@ commands).  Cases:
   rest       RotorPy only: the hover with the rotors at 0 rad/s at t = 0 (crazyflow: every case)
   circle     a horizontal circle at 0.6 of the vehicle's envelope Um - um1 (radius 1 m RotorPy,
              0.5 m crazyflow)
-  beyond     the circle at 1.5 times the envelope (F saturates; the degradation)
+  beyond     the circle at 1.5 times the envelope (--beyond-factor): beyond what the law is derived
+             for; tpv_sym flies it through fly()'s default time scaling where the integration has
+             one ("auto": the reference re-timed where it leaves the envelope, --time-scaling
+             on|off forces it), so it follows the path behind the schedule, and its error on
+             this case is the distance to the path (path_error_late, for the reference
+             controller too; the schedule error and tpv_sym's lag are in the CSV)
   wind       the hover in a constant 2 m/s wind from a drawn direction (crazyflow: through its
              body drag)
   noise      the hover with measurement noise (RotorPy's motion-capture noise densities; crazyflow:
@@ -210,7 +216,10 @@ def _paper_law(params):
     return params.replace(**{name: 0.0 for name in VARIANTS})
 
 
-def fly_rotorpy(vname, case, seed, ctl_name, t_final):
+TIME_SCALING = {"auto": None, "on": True, "off": False}     # None: fly()'s default
+
+
+def fly_rotorpy(vname, case, seed, ctl_name, t_final, beyond=1.5, time_scaling="auto"):
     import importlib
 
     from rotorpy.controllers.quadrotor_control import SE3Control
@@ -234,7 +243,7 @@ def fly_rotorpy(vname, case, seed, ctl_name, t_final):
             kw["rotor_start"] = "rest"
             kw["x0"][2] = 0.0               # a take-off: from the ground plane of the reference
     else:
-        f = _circle_freq(env, 1.0, 1.5 if case == "beyond" else 0.6)
+        f = _circle_freq(env, 1.0, beyond if case == "beyond" else 0.6)
         traj = ThreeDCircularTraj(center=np.zeros(3), radius=np.array([1.0, 1.0, 0.0]), freq=np.array([f, f, f]),
                                   **({"yaw_traj": RampYaw()} if yaw else {}))
         kw["x0"] = np.asarray(traj.update(0.0)["x"], float) + np.asarray(d["offset"])
@@ -250,6 +259,8 @@ def fly_rotorpy(vname, case, seed, ctl_name, t_final):
     else:
         p = params if ctl_name == "tpv_sym" else _paper_law(params)
         ctl = RotorPyController(Controller(p, backend="c", sample_rate=rate, recovery=True), qp)
+        if TIME_SCALING[time_scaling] is not None:
+            kw["time_scaling"] = TIME_SCALING[time_scaling]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = fly(sim_q, ctl, traj, t_final, rate, **kw)
@@ -258,7 +269,7 @@ def fly_rotorpy(vname, case, seed, ctl_name, t_final):
     return m, status(m), env
 
 
-def fly_crazyflow(drone, case, seed, ctl_name, t_final):
+def fly_crazyflow(drone, case, seed, ctl_name, t_final, beyond=1.5, time_scaling="auto"):
     from tpv_sym import Controller
     from tpv_sym.integrations import crazyflow as cfm
     from tpv_sym.integrations.rotorpy import envelope
@@ -272,7 +283,7 @@ def fly_crazyflow(drone, case, seed, ctl_name, t_final):
         ref = cfm.Hover((0.0, 0.0, 1.0))
     else:
         radius = 0.5
-        f = _circle_freq(env, radius, 1.5 if case == "beyond" else 0.6)
+        f = _circle_freq(env, radius, beyond if case == "beyond" else 0.6)
         ref = cfm.Circle(radius, f, (0.0, 0.0, 1.0), yaw_rate=YAW_RATE if yaw else 0.0)
     x_start = np.asarray(ref.update(0.0)["x"], float)
     kw["p0"] = [x_start[0] + d["offset"][0], x_start[1] + d["offset"][1], 0.0]
@@ -288,6 +299,8 @@ def fly_crazyflow(drone, case, seed, ctl_name, t_final):
     else:
         ctl = Controller(params if ctl_name == "tpv_sym" else _paper_law(params), backend="c", sample_rate=rate,
                          recovery=True)
+        if TIME_SCALING[time_scaling] is not None:
+            kw["time_scaling"] = TIME_SCALING[time_scaling]
     res = cfm.fly(drone, ctl, ref, t_final, rate, **kw)
     m = cfm.metrics(res, drone, t_transient=t_final / 2)
     p = cfm.drone_params(drone)
@@ -300,17 +313,19 @@ def fly_crazyflow(drone, case, seed, ctl_name, t_final):
 METRICS = ("rms_error_late", "max_error_late", "rotor_saturation", "rotor_saturation_late", "saturated_run_s",
            "command_rate", "command_rate_mean", "estimates_max", "estimates_drift", "estimates_growing",
            "saturated_fraction",
-           "hold_fraction", "health")
+           "hold_fraction", "health", "path_error_late", "lag_end")
 
 
-def run_job(job, t_final):
+def run_job(job, t_final, beyond=1.5, time_scaling="auto"):
     """Fly one job; a flight that raises is a row with status 'error: ...'."""
     sim, v, case, seed, ctl = job
     fn = fly_rotorpy if sim == "rotorpy" else fly_crazyflow
     row = dict(zip(KEY, job))
     t0 = time.monotonic()
     try:
-        m, st, env = fn(v, case, seed, ctl, t_final)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            m, st, env = fn(v, case, seed, ctl, t_final, beyond, time_scaling)
     except Exception as e:                                  # a flight that cannot run is a row, not a crash
         row["status"] = f"error: {type(e).__name__}: {' '.join(str(e).split())[:120]}"
     else:
@@ -321,7 +336,7 @@ def run_job(job, t_final):
 
 # ---------------------------------------------------------------- running: workers, timeouts, the journal
 
-def _worker(conn, t_final, flight):
+def _worker(conn, t_final, flight, options):
     """A worker process: say it is ready, then fly the jobs it is sent until it is sent None."""
     os.environ.setdefault("SCIPY_ARRAY_API", "1")
     conn.send("ready")
@@ -329,14 +344,14 @@ def _worker(conn, t_final, flight):
         job = conn.recv()
         if job is None:
             return
-        conn.send(flight(tuple(job), t_final))
+        conn.send(flight(tuple(job), t_final, **options))
 
 
-def run_jobs(todo, t_final, workers, timeout, on_row, flight=run_job, context="spawn"):
+def run_jobs(todo, t_final, workers, timeout, on_row, flight=run_job, context="spawn", options=None):
     """Fly ``todo`` in ``workers`` processes; ``on_row(row)`` is called as each flight ends.  A
     flight running longer than ``timeout`` s (from when its worker was sent it), or whose process
     dies, is a row with status 'timeout: ...' / 'error: worker died ...', and its worker is
-    replaced."""
+    replaced.  ``options``: keyword arguments of ``flight`` besides the job and t_final."""
     import multiprocessing as mp
     from multiprocessing.connection import wait
     ctx = mp.get_context(context)
@@ -344,7 +359,7 @@ def run_jobs(todo, t_final, workers, timeout, on_row, flight=run_job, context="s
 
     def start():
         parent, child = ctx.Pipe()
-        p = ctx.Process(target=_worker, args=(child, t_final, flight), daemon=True)
+        p = ctx.Process(target=_worker, args=(child, t_final, flight, options or {}), daemon=True)
         p.start()
         child.close()
         return {"proc": p, "conn": parent, "job": None, "t0": 0.0, "ready": False}
@@ -427,8 +442,8 @@ class Journal:
             except json.JSONDecodeError as e:
                 raise ParameterError("--resume", f"{str(self.path)!r} is not a flight journal ({e})") from None
             old = first.get("settings", {})
-            for k in ("t_final",):
-                if k in old and old[k] != settings[k]:
+            for k in ("t_final", "beyond_factor", "time_scaling"):
+                if k in old and k in settings and old[k] != settings[k]:
                     raise ParameterError("--resume", f"{str(self.path)!r} was flown with {k} = {old[k]}, "
                                          f"not {settings[k]}")
             for r in rows:
@@ -487,14 +502,21 @@ def pair(rows):
         d = by[key]
         a, b, p = d.get("tpv_sym", {}), d.get("reference", {}), d.get("paper", {})
         ok_a = a.get("status") == "ok"
+        # beyond the envelope the path is the measure (time scaling trades the schedule for it)
+        err = "path_error_late" if key[2] == "beyond" and a.get("path_error_late") is not None \
+            and b.get("path_error_late") is not None else "rms_error_late"
         out.append({"sim": key[0], "vehicle": key[1], "case": key[2], "seed": key[3],
                     "tpv_status": _short(a.get("status")), "ref_status": _short(b.get("status")),
                     "paper_status": _short(p.get("status")),
-                    "tpv_err_mm": 1e3 * _num(a.get("rms_error_late")),
-                    "ref_err_mm": 1e3 * _num(b.get("rms_error_late")),
-                    "paper_err_mm": 1e3 * _num(p.get("rms_error_late")),
-                    "err_ratio": _ratio(a.get("rms_error_late"), b.get("rms_error_late")) if ok_a else float("nan"),
-                    "vs_paper": _ratio(a.get("rms_error_late"), p.get("rms_error_late")),
+                    "error": "path" if err == "path_error_late" else "time",
+                    "tpv_err_mm": 1e3 * _num(a.get(err)), "ref_err_mm": 1e3 * _num(b.get(err)),
+                    "paper_err_mm": 1e3 * _num(p.get(err)),
+                    "err_ratio": _ratio(a.get(err), b.get(err)) if ok_a else float("nan"),
+                    "vs_paper": _ratio(a.get(err), p.get(err)),
+                    "tpv_time_err_mm": 1e3 * _num(a.get("rms_error_late")),
+                    "ref_time_err_mm": 1e3 * _num(b.get("rms_error_late")),
+                    "tpv_path_mm": 1e3 * _num(a.get("path_error_late")),
+                    "ref_path_mm": 1e3 * _num(b.get("path_error_late")), "lag_s": _num(a.get("lag_end")),
                     "tpv_rotor_sat": _num(a.get("rotor_saturation_late")),
                     "ref_rotor_sat": _num(b.get("rotor_saturation_late")),
                     "tpv_sat_run_s": _num(a.get("saturated_run_s")),
@@ -508,8 +530,9 @@ def pair(rows):
     return out
 
 
-COLUMNS = ["sim", "vehicle", "case", "seed", "tpv_status", "ref_status", "paper_status", "tpv_err_mm", "ref_err_mm",
-           "paper_err_mm", "err_ratio", "vs_paper", "tpv_rotor_sat", "ref_rotor_sat", "tpv_sat_run_s", "tpv_cmd_rate",
+COLUMNS = ["sim", "vehicle", "case", "seed", "tpv_status", "ref_status", "paper_status", "error", "tpv_err_mm",
+           "ref_err_mm", "paper_err_mm", "err_ratio", "tpv_time_err_mm", "ref_time_err_mm", "tpv_path_mm", "ref_path_mm",
+           "lag_s", "vs_paper", "tpv_rotor_sat", "ref_rotor_sat", "tpv_sat_run_s", "tpv_cmd_rate",
            "ref_cmd_rate", "cmd_rate_ratio", "estimates_max", "estimates_drift", "estimates_growing",
            "paper_estimates_max", "saturated",
            "hold", "envelope", "tpv_detail", "ref_detail"]
@@ -566,6 +589,8 @@ def markdown(paired):
         if ps:
             paper = f"{_statuses([r['paper_status'] for r in ps])}, {_span([r['paper_err_mm'] for r in ps])}" + (
                 f" (seed {','.join(str(r['seed']) for r in ps)})" if len(ps) < len(rs) else "")
+        if any(r["error"] == "path" for r in rs):
+            c = f"{c} (path error; lag {_span([r['lag_s'] for r in rs])} s)"
         lines.append("| " + " | ".join([
             sim, v, c, ",".join(str(r["seed"]) for r in rs), _statuses([r["tpv_status"] for r in rs]),
             _statuses([r["ref_status"] for r in rs]), _span([r["tpv_err_mm"] for r in rs]),
@@ -694,6 +719,11 @@ def parse(argv=None):
     ap.add_argument("--paper-cases", default=",".join(PAPER_CASES),
                     help="cases the paper's law (variants off) also flies; 'none' for none")
     ap.add_argument("--paper-seeds", default=None, help="seeds the paper's law flies (default: the first of --seeds)")
+    ap.add_argument("--controllers", default=",".join(CONTROLLERS),
+                    help="which controllers fly (e.g. tpv_sym alone after a change of the law, with --resume)")
+    ap.add_argument("--beyond-factor", type=float, default=1.5, help="the beyond case's circle, times the envelope")
+    ap.add_argument("--time-scaling", default="auto", choices=sorted(TIME_SCALING),
+                    help="tpv_sym's time scaling: auto (fly()'s default), on, off")
     ap.add_argument("--t-final", type=float, default=10.0)
     ap.add_argument("--timeout", type=float, default=None, help="s per flight (default 60 t_final)")
     ap.add_argument("--factor", type=float, default=FACTOR, help="the 'small factor' of the criterion")
@@ -706,6 +736,7 @@ def parse(argv=None):
         a.cases = _list(a.cases, CASES, "--cases")
         a.vehicles = _list(a.vehicles, ROTORPY_VEHICLES + CRAZYFLOW_DRONES, "--vehicles") if a.vehicles else None
         a.paper_cases = [] if a.paper_cases == "none" else _list(a.paper_cases, CASES, "--paper-cases")
+        a.controllers = _list(a.controllers, CONTROLLERS, "--controllers")
         try:
             a.seeds = [int(s) for s in a.seeds.split(",")]
         except ValueError:
@@ -727,6 +758,7 @@ def parse(argv=None):
         a.paper_seeds = a.paper_seeds[:1]
     for name, ok in (("--workers", a.workers >= 1), ("--t-final", math.isfinite(a.t_final) and a.t_final > 0),
                      ("--factor", math.isfinite(a.factor) and a.factor >= 1),
+                     ("--beyond-factor", math.isfinite(a.beyond_factor) and a.beyond_factor > 0),
                      ("--timeout", a.timeout is None or (math.isfinite(a.timeout) and a.timeout > 0))):
         if not ok:
             print(f"flight_family: {name}: {getattr(a, name[2:].replace('-', '_'))} is out of range", file=sys.stderr)
@@ -738,12 +770,13 @@ def parse(argv=None):
 
 def main(argv=None) -> int:
     a = parse(argv)
-    todo = flying_order(jobs(a.sims, a.cases, a.seeds, a.vehicles, a.paper_cases, a.paper_seeds), a.seeds)
+    todo = flying_order([j for j in jobs(a.sims, a.cases, a.seeds, a.vehicles, a.paper_cases, a.paper_seeds)
+                         if j[4] in a.controllers], a.seeds)
     from pathlib import Path
 
     from tpv_sym.errors import ParameterError
     from tpv_sym.files import check_output_dir
-    settings = {"t_final": a.t_final, "seeds": a.seeds, "factor": a.factor}
+    settings = {"t_final": a.t_final, "beyond_factor": a.beyond_factor, "time_scaling": a.time_scaling}
     try:
         out = Path(a.out) if a.dry_run else check_output_dir(a.out, "--out")
         journal = Journal(out, settings, a.resume)
@@ -768,7 +801,8 @@ def main(argv=None) -> int:
               f" ({row.get('wall_s', 0):.0f} s)", flush=True)
 
     try:
-        run_jobs(rest, a.t_final, a.workers, a.timeout, on_row)
+        run_jobs(rest, a.t_final, a.workers, a.timeout, on_row,
+                 options={"beyond": a.beyond_factor, "time_scaling": a.time_scaling})
     except KeyboardInterrupt:
         print(f"flight_family: interrupted; {len(journal.rows)} flights kept in {journal.path} (--resume)",
               file=sys.stderr)

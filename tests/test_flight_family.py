@@ -128,6 +128,16 @@ def test_table_spans_the_seeds_and_the_summary_names_missing_cases(tmp_path):
     assert "INCOMPLETE" not in ff.summary(rows, expected=[j for j in expected if j[2] == "hover"])
 
 
+def test_beyond_the_envelope_is_judged_by_the_path_error_where_both_have_it():
+    rows = [_row(case="beyond", err=0.5), _row(case="beyond", ctl="reference", err=0.1)]
+    assert ff.pair(rows)[0]["error"] == "time" and ff.pair(rows)[0]["err_ratio"] == pytest.approx(5)
+    rows[0].update(path_error_late=0.004, lag_end=2.5)
+    rows[1].update(path_error_late=0.04, lag_end=None)
+    p = ff.pair(rows)[0]
+    assert p["error"] == "path" and p["err_ratio"] == pytest.approx(0.1) and p["tpv_time_err_mm"] == 500
+    assert "| beyond (path error; lag 2.5 s) |" in ff.markdown([p])
+
+
 def test_journal_keeps_finished_flights_and_resume_skips_them(tmp_path):
     j = ff.Journal(tmp_path, {"t_final": 10.0}, resume=False)
     j.write()
@@ -160,10 +170,13 @@ def test_dry_run_with_resume_lists_only_the_flights_left(tmp_path, capsys):
                    "2 flights to fly (2 of 4 already in the journal)"]
     assert ff.main(argv + ["--dry-run"]) == 0
     assert capsys.readouterr().out.splitlines()[-1] == "4 flights to fly (0 of 4 already in the journal)"
+    assert ff.main(argv + ["--dry-run", "--resume", "--controllers", "tpv_sym"]) == 0
+    assert capsys.readouterr().out.splitlines() == ["rotorpy crazyflie hover 2 tpv_sym",
+                                                    "1 flights to fly (1 of 2 already in the journal)"]
 
 
 # flights for run_jobs, in this module so that the spawned workers import them
-def fake_flight(job, t_final):
+def fake_flight(job, t_final, **options):
     if job[4] == "hang":
         time.sleep(120)
     if job[4] == "die":
@@ -198,6 +211,9 @@ def test_a_hanging_or_dying_flight_is_a_row_and_the_run_goes_on():
     (["--t-final", "nan"], "--t-final: nan is out of range"),
     (["--timeout", "-1"], "--timeout: -1.0 is out of range"),
     (["--factor", "0.5"], "--factor: 0.5 is out of range"),
+    (["--beyond-factor", "0"], "--beyond-factor: 0.0 is out of range"),
+    (["--time-scaling", "maybe"], "--time-scaling: invalid choice: 'maybe'"),
+    (["--controllers", "pid"], "--controllers: pid not among tpv_sym, reference, paper"),
     (["--frobnicate"], "unrecognized arguments: --frobnicate"),
 ])
 def test_bad_options_are_one_line_and_exit_2(args, says, capsys):

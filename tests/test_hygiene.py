@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 WRITTEN = ["generated/libtpv.a", "generated/libtpv.so", "generated/tpv_controller.o",
            "examples/embed_c/sil", "examples/embed_c/sil_trajectory.csv", "sil.csv",
            "out/trajectory.csv", "out/paper_section5/fig3_tracking_error.png", "mc/runs.csv",
-           "report.json"]
+           "report.json", "MUJOCO_LOG.TXT"]
 
 
 def _git(*args):
