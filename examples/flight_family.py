@@ -178,15 +178,23 @@ def late_saturation(t, saturated, t_transient: float) -> tuple[float, float]:
     return float(np.mean(s)), longest * dt
 
 
+# the estimates whose laws can grow without bound: kappa1, kappa2 (17), (31), mu1_hat (37),
+# vartheta1_hat, vartheta2_hat (46), (47); theta_bar_hat (38) and b_hat are projected onto
+# bounded sets by their laws (columns 3 and 6-8 of the telemetry's estimates: xc[3:])
+UNPROJECTED = (0, 1, 2, 4, 5)
+
+
 def estimate_drift(t, estimates) -> tuple[float, bool]:
     """(the largest increase of an |estimate| over the last quarter of the flight, relative to its
     value there (at least 0.1), and whether one is still growing: up by more than DRIFT over the
     last quarter and by at least half its increase over the third quarter (a converging estimate
-    slows down; one growing without bound, as (37) under noise, does not).  (inf, True) for a
-    non-finite estimate."""
+    slows down; one growing without bound, as (37) under noise, does not).  Over the columns
+    UNPROJECTED (the others are bounded by their projections).  (inf, True) for a non-finite
+    estimate."""
     t, e = np.asarray(t, float), np.abs(np.asarray(estimates, float))
     if not np.all(np.isfinite(e)):
         return float("inf"), True
+    e = e[:, [i for i in UNPROJECTED if i < e.shape[1]]]
     i2, i3 = (min(int(np.searchsorted(t, t[0] + f * (t[-1] - t[0]))), len(t) - 1) for f in (0.5, 0.75))
     last, third = e[-1] - e[i3], e[i3] - e[i2]
     rel = last / np.maximum(e[i3], 0.1)

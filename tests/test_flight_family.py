@@ -74,6 +74,8 @@ def test_late_saturation_and_estimate_drift():
     assert frac == pytest.approx(0.3, abs=0.01) and run == pytest.approx(1.5, abs=0.02)
     settled = np.column_stack([1 - np.exp(-t), 2 + 0 * t, 1e-4 * t])     # a tiny estimate's drift: no growth
     growing = np.column_stack([1 + t, 2 + 0 * t])
+    projected = np.column_stack([1 + 0 * t, 1 + 0 * t, 1 + 0 * t, np.sin(t)])  # theta_bar_hat (38) is projected
+    assert ff.estimate_drift(t, projected) == (0.0, False)
     drift, grows = ff.estimate_drift(t, settled)
     assert drift < 0.01 and not grows
     drift, grows = ff.estimate_drift(t, growing)
