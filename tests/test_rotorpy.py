@@ -151,3 +151,39 @@ def test_fly_options_wind_noise_heading_rest_and_mismatch():
         fly(hb, ctl, HoverTraj(x0=np.zeros(3)), 0.1, rate, rotor_start="spinning")
     with pytest.raises(ParameterError, match="noise"):
         fly(hb, ctl, HoverTraj(x0=np.zeros(3)), 0.1, rate, noise="lots")
+
+
+def test_rotor_lag_compensation_makes_a_first_order_rotor_follow_faster():
+    """First-order rotors (tau_m, zero-order hold at Ts, exact): with the compensation a step of
+    the wanted speed is followed with tau_f, x_k = w (1 - exp(-k Ts/tau_f)); a command clipped at
+    the rotor limit updates the model with the clipped value, so nothing winds up."""
+    from tpv_sym.integrations.rotorpy import LEAD_GAIN, RotorLagCompensation, _lag_compensation
+    tau_m, tau_f, Ts = 0.072, 0.018, 0.005
+    a = np.exp(-Ts / tau_m)
+
+    def follow(comp, w, n):
+        rotor, out = np.full(4, 1000.0), []
+        comp.reset(rotor)
+        for _ in range(n):
+            rotor = a * rotor + (1 - a) * comp(w)
+            out.append(rotor.copy())
+        return np.array(out)
+    k = np.arange(1, 41)
+    x = follow(RotorLagCompensation(tau_m, tau_f, Ts), np.full(4, 1100.0), 40)
+    assert np.allclose(x[:, 0], 1000 + 100 * (1 - np.exp(-k * Ts / tau_f)), rtol=0, atol=1e-9)
+    plain = 1000 + 100 * (1 - a ** k)                       # without it: tau_m
+    assert x[8, 0] - 1000 > 80 > plain[8] - 1000            # 90 % of the step after 9 samples, against 46 %
+    clipped = RotorLagCompensation(tau_m, tau_f, Ts, 0.0, 1050.0)
+    xc = follow(clipped, np.full(4, 1040.0), 200)
+    assert np.all(xc <= 1050.0 + 1e-9) and abs(xc[-1, 0] - 1040.0) < 1e-6 and abs(clipped.x[0] - 1040.0) < 1e-6
+    from rotorpy.vehicles.crazyflie_params import quad_params as cf
+    from rotorpy.vehicles.hummingbird_params import quad_params as hb
+    auto = _lag_compensation("auto", cf, 1 / 200.0)
+    assert auto.tau_f == pytest.approx(cf["tau_m"] / LEAD_GAIN)
+    assert _lag_compensation("auto", hb, 1 / 200.0) is None          # tau_m = 5 ms <= 2 Ts: nothing to gain
+    assert _lag_compensation(None, cf, 1 / 200.0) is None and _lag_compensation(0.0, cf, 1 / 200.0) is None
+    with pytest.raises(ParameterError, match="lag_compensation"):
+        _lag_compensation("fast", cf, 1 / 200.0)
+    with pytest.raises(ParameterError, match="lag_compensation"):
+        RotorPyController(Controller(vehicle_params(cf, 200.0), sample_rate=200.0), cf, allocation="rotorpy",
+                          lag_compensation=0.01)

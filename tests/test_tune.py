@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tpv_sym import Params
@@ -197,3 +198,49 @@ def test_fast_paper_law_converges_on_held_out_seeds():
     for seed in range(1_000_000, 1_000_005):
         r = simulate(P, seed=seed)
         assert r.status == "converged" and r.t_conv < 15.5, (seed, r.status, r.t_conv)
+
+
+def test_command_rates_measure_the_commands():
+    import numpy as np
+    from tpv_sym.studies.batch import command_rates
+    t = np.linspace(0.0, 1.0, 101)
+    r = command_rates(t, 2.0 * t, np.c_[np.zeros_like(t), 3.0 * t, 4.0 * t])
+    assert r["T_rate"] == pytest.approx(2.0) and r["Gamma_rate"] == pytest.approx(5.0)
+    assert all(np.isnan(v) for v in command_rates(t[:1], t[:1], np.zeros((1, 3))).values())
+
+
+def test_stiffer_attitude_gains_give_rougher_commands():
+    # the smoothness tune reports is a property of the gains: the same draw with the attitude
+    # gains c2, kq four times the paper's moves Gamma faster
+    from tpv_sym.studies.batch import Study, run_one
+    P = Params()
+    rows = [run_one(Study(n=1, seed=3, t_final=2.0, params=p), 0) for p in (P, P.replace(c2=4 * P.c2, kq=4 * P.kq))]
+    assert all(np.isfinite(r["Gamma_rate"]) and r["Gamma_rate"] > 0 for r in rows)
+    assert rows[1]["Gamma_rate"] > 1.5 * rows[0]["Gamma_rate"]
+
+
+def test_smoothness_constraint_marks_and_ranks_trials(tmp_path):
+    from types import SimpleNamespace
+
+    from optuna.trial import TrialState
+
+    from tpv_sym.studies.batch import close_executor, make_executor
+    from tpv_sym.studies.tune import feasible, ranked
+    assert feasible({"command_rate": 2.0}, None) and feasible({"command_rate": 2.0}, 2.0)
+    assert not feasible({"command_rate": 2.1}, 2.0) and not feasible({"command_rate": float("nan")}, 2.0)
+    trials = [SimpleNamespace(number=0, state=TrialState.COMPLETE, values=(1.0, 1.0, 0.5), user_attrs={"feasible": False}),
+              SimpleNamespace(number=1, state=TrialState.COMPLETE, values=(0.5, 1.0, 0.5), user_attrs={"feasible": True})]
+    assert [t.number for t in ranked(SimpleNamespace(trials=trials))] == [1, 0]   # feasible first, though less converged
+    with pytest.raises(ParameterError, match="max_command_rate"):
+        TuneConfig(max_command_rate=-1.0).validate()
+    ex = make_executor("process", 2)
+    try:
+        cfg = TuneConfig(out=str(tmp_path / "t"), max_command_rate=1e-9, **{**TINY, "n_trials": 2}, validate_top=0)
+        s = run(cfg, ex, progress=False)
+    finally:
+        close_executor(ex)
+    rows = _trials(Path(cfg.out) / "trials.csv")
+    assert all(float(r["command_rate"]) > 1e-9 and r["feasible"] == "False" for r in rows)
+    assert s["search"]["feasible_trials"] == 0 and s["search"]["max_command_rate"] == 1e-9
+    with pytest.raises(ParameterError, match="other settings"):      # a resumed study keeps its constraint
+        run(TuneConfig(out=cfg.out, max_command_rate=1.0, **{**TINY, "n_trials": 2}, validate_top=0), progress=False)

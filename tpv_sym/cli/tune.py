@@ -63,6 +63,10 @@ def add_parser(sub):
     t.add_argument("--perturb-inertia", type=float, default=0.0, help="as in montecarlo (default 0)")
     t.add_argument("--dist-scale", type=float, nargs=2, default=(1.0, 1.0), metavar=("MIN", "MAX"),
                    help="search with b and d scaled by U[MIN, MAX], as in montecarlo (default 1 1)")
+    t.add_argument("--max-command-rate", type=float, default=None, metavar="N_M_PER_S",
+                   help="smoothness constraint: a trial whose median (over its draws) mean ||dGamma/dt|| exceeds "
+                        "this is infeasible, ranked after every feasible trial (default: none; the rate is "
+                        "reported either way)")
     t.add_argument("--validate-top", type=int, default=d.validate_top,
                    help=f"best trials validated on held-out draws (default {d.validate_top}; 0 none)")
     t.add_argument("--validate-draws", type=int, default=d.validate_draws,
@@ -93,7 +97,8 @@ def run(args) -> int:
                      perturb_inertia=args.perturb_inertia, dist_scale=tuple(args.dist_scale),
                      validate_top=args.validate_top, validate_draws=args.validate_draws,
                      validate_seed=args.validate_seed, validate_horizon=args.validate_horizon,
-                     wide=not args.no_wide, preset_name=args.preset_name, base=args.preset).validate()
+                     wide=not args.no_wide, preset_name=args.preset_name, base=args.preset,
+                     max_command_rate=args.max_command_rate).validate()
     runs = max(cfg.draws, cfg.validate_draws if cfg.validate_top else 0)   # the most runs in flight at once
     workers, note = cap_workers(args.workers, runs, args.executor)          # capped as montecarlo's
     if note:
@@ -116,6 +121,9 @@ def _report(s, cfg):
     se = s["search"]
     print(f"search: {se.get('trials', 0)} trials {se.get('by_state', {})}, draws seeds "
           f"{se.get('seeds')}, simulation time {se.get('wall_s', 0):.0f} s")
+    if se.get("max_command_rate") is not None:
+        print(f"smoothness constraint: command rate <= {se['max_command_rate']:g} N m/s, met by "
+              f"{se.get('feasible_trials', 0)} complete trials")
     for name, v in s.get("validation", {}).items():
         for dist in ("section5", "wide"):
             r = v.get(dist)
@@ -126,6 +134,7 @@ def _report(s, cfg):
                       f"({100 * r['converged_fraction']:.1f} %, 95 % CI {100 * lo:.1f}-{100 * hi:.1f}), "
                       f"t_conv median {r['t_conv_q50']:.2f} s q95 {r['t_conv_q95']:.2f} s, peak T "
                       f"{r['peak_T_converged']:.3g} N, peak |Gamma| {r['peak_Gamma_converged']:.3g} N m, "
+                      f"command rate |dGamma/dt| {r.get('command_rate', float('nan')):.3g} N m/s, "
                       f"failures {r['failures'] or 'none'}{flag}")
     if s.get("best"):
         print(f"best: {s['best']}; targets: " + ", ".join(f"{k} {'met' if v['met'] else 'NOT met'}"

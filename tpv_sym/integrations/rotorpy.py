@@ -35,6 +35,17 @@ Allocation (``allocation=``; not part of the paper, which ends at thrust and tor
   rotor forces and clips each rotor speed, so a large yaw moment also changes the
   thrust and the tilt moments (the Hummingbird flew away on the fast-yaw path this
   way: tpv_sym/flight/README.md, "Allocation").
+
+Rotor-lag compensation (``lag_compensation=``, prioritized allocation only; not part of the
+paper): RotorPy's rotors follow their speed command with the time constant tau_m
+(omega' = (omega_cmd - omega)/tau_m), 72 ms on the Crazyflie, which the attitude loop sees as a
+lag at its bandwidth.  ``RotorLagCompensation`` sends instead of the allocated speed w the
+command that makes a model of the rotors follow w with the shorter time constant tau_f: the
+lead-lag (1 + tau_m s)/(1 + tau_f s), discretised exactly for the zero-order hold at Ts, its
+model updated with the clipped command (so a command at a rotor limit does not wind it up).
+``"auto"`` (default) takes tau_f = max(tau_m / LEAD_GAIN, 2 Ts): the lead multiplies a step (and
+measurement noise) by at most tau_m / tau_f = LEAD_GAIN = 4, and is off where tau_m <= 2 Ts
+(RotorPy's Hummingbird); a number is tau_f in seconds; None or 0 sends w unchanged.
 """
 from __future__ import annotations
 
@@ -47,10 +58,11 @@ from ..model.allocation import prioritized_allocation  # noqa: F401 (part of thi
 from ..flight.controller import HEALTH_NAMES, Controller
 from ..flight.supervisor import MODES
 from ..layout import TELEMETRY
+from ..checks import finite
 from ..errors import ParameterError
 from ..params.core import Params
 
-__all__ = ["vehicle_params", "RotorPyController", "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
+__all__ = ["vehicle_params", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
            "reference_acceleration", "envelope", "check_flight", "fly", "flight_metrics", "command_rate",
            "prioritized_allocation"]
 
@@ -71,12 +83,63 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
     return p
 
 
+LEAD_GAIN = 4.0        # the largest tau_m / tau_f of the "auto" rotor-lag compensation
+
+
+class RotorLagCompensation:
+    """Rotor speed commands that make first-order rotors (time constant ``tau_m``, sampled with a
+    zero-order hold every ``Ts``) follow the wanted speeds w with the time constant ``tau_f``.
+
+    The model rotor speed x (the rotors' speed if the model is right) moves, over one sample,
+    x+ = a x + (1 - a) c under the command c (a = exp(-Ts/tau_m)); the command is the one that
+    gives x+ = f x + (1 - f) w (f = exp(-Ts/tau_f)), clipped to [w_min, w_max], and x is updated
+    with the clipped command.  In continuous time the lead-lag (1 + tau_m s)/(1 + tau_f s)."""
+
+    def __init__(self, tau_m: float, tau_f: float, Ts: float, w_min: float = 0.0, w_max: float = np.inf):
+        if not (tau_f > 0 and tau_m > 0 and Ts > 0):
+            raise ParameterError("lag_compensation", f"needs tau_m, tau_f, Ts > 0, got {tau_m!r}, {tau_f!r}, {Ts!r}")
+        self.tau_m, self.tau_f, self.Ts = float(tau_m), float(tau_f), float(Ts)
+        self._a, self._f = np.exp(-Ts / tau_m), np.exp(-Ts / tau_f)
+        self.w_min, self.w_max = w_min, w_max
+        self.x = None
+
+    def reset(self, rotor_speeds=None):
+        """Start from the rotors' speeds (None: from the first wanted speeds)."""
+        self.x = None if rotor_speeds is None else np.asarray(rotor_speeds, float).copy()
+
+    def __call__(self, w) -> np.ndarray:
+        w = np.asarray(w, float)
+        if self.x is None:
+            self.x = w.copy()
+        target = self._f * self.x + (1 - self._f) * w
+        c = np.clip((target - self._a * self.x) / (1 - self._a), self.w_min, self.w_max)
+        self.x = self._a * self.x + (1 - self._a) * c
+        return c
+
+
+def _lag_compensation(option, quad_params, Ts):
+    """The RotorLagCompensation of ``RotorPyController(lag_compensation=option)``, or None (off)."""
+    if option is None or quad_params is None:
+        return None
+    tau_m = float(quad_params.get("tau_m") or 0.0)
+    if isinstance(option, str):
+        if option != "auto":
+            raise ParameterError("lag_compensation", f"must be 'auto', None or a time constant tau_f [s], got {option!r}")
+        tau_f = max(tau_m / LEAD_GAIN, 2 * Ts)
+    else:
+        tau_f = finite("lag_compensation", option, ge=0, unit="s")
+    if tau_m <= 0 or tau_f == 0 or tau_f >= tau_m:       # nothing to compensate
+        return None
+    return RotorLagCompensation(tau_m, tau_f, Ts, quad_params["rotor_speed_min"], quad_params["rotor_speed_max"])
+
+
 class RotorPyController:
     """A tpv_sym Controller behind RotorPy's controller interface: rotor speeds from the prioritized
-    allocation (``cmd_motor_speeds``, default) or RotorPy's own ``cmd_ctbm`` allocation."""
+    allocation (``cmd_motor_speeds``, default) or RotorPy's own ``cmd_ctbm`` allocation, with the
+    rotor-lag compensation ``lag_compensation`` (module docstring; "auto", a tau_f [s], or None)."""
 
     def __init__(self, controller: Controller, quad_params: dict | None = None, world: str = "nwu",
-                 allocation: str = "prioritized", ignore_yaw: bool = False):
+                 allocation: str = "prioritized", ignore_yaw: bool = False, lag_compensation="auto"):
         self.controller = controller
         self.ignore_yaw = bool(ignore_yaw)
         self.world = world
@@ -96,11 +159,17 @@ class RotorPyController:
             self._TM_to_f, self._k_eta = se3.TM_to_f, se3.k_eta
             self._f_lim = (self._k_eta * quad_params["rotor_speed_min"] ** 2,
                            self._k_eta * quad_params["rotor_speed_max"] ** 2)
+        self.lag_compensation = (_lag_compensation(lag_compensation, quad_params, controller.Ts)
+                                 if allocation == "prioritized" else None)
+        if allocation != "prioritized" and lag_compensation not in (None, "auto", 0, 0.0):
+            raise ParameterError("lag_compensation", "acts on rotor speeds: needs allocation='prioritized'")
 
     def reset(self):
         """Start a new flight: the Controller from xc(0), the sample-period check from scratch."""
         self.controller.reset()
         self._t_prev = None
+        if self.lag_compensation is not None:
+            self.lag_compensation.reset()
 
     def update(self, t, state, flat_output):
         ctl = self.controller
@@ -123,6 +192,10 @@ class RotorPyController:
         if self.allocation == "prioritized":
             f, reduced = prioritized_allocation(self._TM_to_f, cmd_thrust, cmd_moment, *self._f_lim)
             speeds = np.sqrt(f / self._k_eta)
+            if self.lag_compensation is not None:
+                if self.lag_compensation.x is None and "rotor_speeds" in state:
+                    self.lag_compensation.reset(state["rotor_speeds"])
+                speeds = self.lag_compensation(speeds)
         elif self._TM_to_f is not None:     # logged like SE3Control's; RotorPy allocates cmd_ctbm itself
             f = self._TM_to_f @ np.r_[cmd_thrust, cmd_moment] / self._k_eta
             speeds = np.sign(f) * np.sqrt(np.abs(f))

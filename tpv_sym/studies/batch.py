@@ -37,13 +37,13 @@ from ..params.core import Params
 from ..sim.run import check_horizon, initial_state, simulate
 from ..sim.sampled import check_rate
 
-__all__ = ["ROW_FIELDS", "PERTURB_FIELDS", "Study", "run_spec", "run_one", "MAX_RUNS", "CHECKPOINT_S",
+__all__ = ["ROW_FIELDS", "PERTURB_FIELDS", "Study", "run_spec", "run_one", "command_rates", "MAX_RUNS", "CHECKPOINT_S",
            "DASK_CONNECT_S", "usable_cpus", "cap_workers", "make_executor", "close_executor", "run_study",
            "summarize"]
 
 ROW_FIELDS = ["index", "seed", "p0x", "p0y", "p0z", "v0x", "v0y", "v0z", "q0x", "q0y", "q0z", "q0w",
               "status", "reason", "t_fail", "t_conv", "final_error", "max_F_over_Um", "min_kappa1",
-              "min_kappa2", "wall_s", "max_T", "max_Gamma"]
+              "min_kappa2", "wall_s", "max_T", "max_Gamma", "T_rate", "Gamma_rate"]
 PERTURB_FIELDS = ["m", "Jx", "Jy", "Jz", "dist_scale"]
 
 
@@ -125,7 +125,7 @@ def run_one(study: Study, index: int) -> dict:
     except ParameterError as e:         # e.g. a scaled disturbance breaking Assumption 2
         row = _row(spec, "rejected", e.parameter, None, None, math.nan, math.nan, math.nan, math.nan,
                    time.perf_counter() - t0)
-        row.update({"max_T": math.nan, "max_Gamma": math.nan})
+        row.update({"max_T": math.nan, "max_Gamma": math.nan, "T_rate": math.nan, "Gamma_rate": math.nan})
         return row
     F = r.signals["F"]
     row = _row(spec, r.status, r.reason_code if r.status != "converged" else "",
@@ -135,10 +135,26 @@ def run_one(study: Study, index: int) -> dict:
     # control effort: peak thrust T (63) and peak ||Gamma|| (44) over the run
     row.update({"max_T": float(np.max(r.signals["T"])),
                 "max_Gamma": float(np.max(np.linalg.norm(r.signals["Gamma"], axis=1)))})
+    # smoothness: mean rates of the commands over the run, |dT/dt| [N/s] and ||dGamma/dt|| [N m/s]
+    row.update(command_rates(r.t, r.signals["T"], r.signals["Gamma"]))
     if study.perturbed:
         row.update({"m": spec["m"], "Jx": spec["J"][0], "Jy": spec["J"][1], "Jz": spec["J"][2],
                     "dist_scale": spec["dist_scale"]})
     return row
+
+
+def command_rates(t, T, Gamma) -> dict:
+    """{"T_rate": mean |dT/dt| [N/s], "Gamma_rate": mean ||dGamma/dt|| [N m/s]} over the output
+    samples ``t`` of the thrust T (63) and the body moment Gamma (44): how rough the commands are
+    (NaN for fewer than two samples)."""
+    t = np.asarray(t, float)
+    if t.size < 2:
+        return {"T_rate": math.nan, "Gamma_rate": math.nan}
+    dt = np.diff(t)
+    dT = np.diff(np.asarray(T, float).reshape(t.size, -1), axis=0)
+    dG = np.diff(np.asarray(Gamma, float).reshape(t.size, -1), axis=0)
+    return {"T_rate": float(np.mean(np.linalg.norm(dT, axis=1) / dt)),
+            "Gamma_rate": float(np.mean(np.linalg.norm(dG, axis=1) / dt))}
 
 
 def _row(spec, status, reason, t_fail, t_conv, final_error, max_F, k1, k2, wall):

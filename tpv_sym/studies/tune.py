@@ -12,7 +12,13 @@ bound).  Every trial simulates the same ``draws`` initial conditions (seeds
      the failure mode F_saturation (minimised),
 
 and records peak thrust T (63), peak ||Gamma|| (44), t_conv q95 and the failures by
-reason.  A trial whose first ``prune_after`` draws
+reason, and the smoothness of the commands: per run the mean rates |dT/dt| [N/s] and
+||dGamma/dt|| [N m/s] over the output samples (batch.command_rates), per trial their medians
+over the draws (``T_rate_q50``, ``Gamma_rate_q50``; ``command_rate`` = Gamma_rate_q50, the
+body moment, where the limit cycles of an attitude loop show).  ``max_command_rate`` [N m/s]
+(``--max-command-rate``) makes it a constraint: a trial whose command_rate exceeds it is
+infeasible (Optuna's constraints_func, so TPE learns it), ranked after every feasible trial and
+never validated while a feasible one exists.  A trial whose first ``prune_after`` draws
 all fail is hopeless and is pruned (state PRUNED, the rest of its draws cancelled).
 
 The study lives in ``out/optuna.db`` (SQLite): Ctrl-C keeps every finished trial and
@@ -60,7 +66,7 @@ from ..params.core import Params
 
 __all__ = ["DEFAULT_BOUNDS", "LAWS", "WIDE_P0", "WIDE_V0", "TRIAL_FIELDS", "TuneConfig", "wilson", "metrics",
            "evaluate", "open_study", "finished", "search", "trial_rows", "write_trials", "ranked",
-           "validate_one", "run", "targets", "THEOREM_ENTRIES", "theory_conditions", "write_preset",
+           "validate_one", "run", "targets", "feasible", "THEOREM_ENTRIES", "theory_conditions", "write_preset",
            "command_line", "markdown_table"]
 
 # name -> (low, high, log): the default search space.  Bounds: wide enough to contain the
@@ -76,7 +82,8 @@ DEFAULT_BOUNDS = {
 LAWS = ("paper", "variant", "search")   # shortest_rotation 0, 1, or a categorical choice
 WIDE_P0, WIDE_V0 = 20.0, 4.0
 TRIAL_FIELDS = ["number", "state", "pruned", "n_draws", "converged", "converged_fraction", "t_conv_q50",
-                "t_conv_q95", "peak_T", "peak_Gamma_q50", "peak_Gamma", "max_F_over_Um", "failures", "wall_s"]
+                "t_conv_q95", "peak_T", "peak_Gamma_q50", "peak_Gamma", "max_F_over_Um", "T_rate_q50",
+                "Gamma_rate_q50", "command_rate", "feasible", "failures", "wall_s"]
 
 
 @dataclass
@@ -107,6 +114,7 @@ class TuneConfig:
     preset_name: str = "tuned"
     base: str = "section5"           # preset the search starts from (and the baseline it is measured against)
     theory_samples: int = 1000       # verifier samples per preset for Theorem 1's conditions (item 4)
+    max_command_rate: float | None = None   # N m/s: constraint on a trial's median mean ||dGamma/dt|| (None: off)
 
     # ---- derived ---------------------------------------------------------------
     def search_seeds(self) -> range:
@@ -130,6 +138,8 @@ class TuneConfig:
                 raise ParameterError(name, f"must be a non-negative integer, got {v!r}")
         for name in ("horizon", "validate_horizon", "p0_box", "v0_box"):
             finite(name, getattr(self, name), gt=0)
+        if self.max_command_rate is not None:
+            finite("max_command_rate", self.max_command_rate, gt=0, unit="N m/s")
         if not isinstance(self.preset_name, str) or not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}",
                                                                       self.preset_name):
             # it names out/preset_<name>.toml, written after the whole search: a '/' or a newline
@@ -227,7 +237,31 @@ def metrics(rows, horizon: float) -> dict:
             "t_conv_q95": float(np.quantile(tc, 0.95)) if tc.size else float(horizon),
             "peak_T": _finite("max_T", np.max), "peak_Gamma": _finite("max_Gamma", np.max),
             "peak_Gamma_q50": _finite("max_Gamma", np.median),
-            "max_F_over_Um": _finite("max_F_over_Um", np.max), "failures": fails}
+            "max_F_over_Um": _finite("max_F_over_Um", np.max),
+            "T_rate_q50": _finite("T_rate", np.median), "Gamma_rate_q50": _finite("Gamma_rate", np.median),
+            "command_rate": _finite("Gamma_rate", np.median), "failures": fails}
+
+
+def feasible(m: dict, max_command_rate: float | None) -> bool:
+    """Whether a trial's metrics meet the smoothness constraint (always, without one; a trial
+    without a finite command_rate, every draw rejected, only when unconstrained)."""
+    if max_command_rate is None:
+        return True
+    r = m.get("command_rate", math.nan)
+    return bool(math.isfinite(r) and r <= max_command_rate)
+
+
+def _constraints_kw(optuna, cfg) -> dict:
+    """TPESampler's keyword for the smoothness constraint: none with Optuna >= 5, whose trials
+    carry their constraint (Trial.set_constraint), or without a constraint; else constraints_func."""
+    if cfg.max_command_rate is None or hasattr(optuna.trial.Trial, "set_constraint"):
+        return {}
+    return {"constraints_func": _constraint}
+
+
+def _constraint(trial) -> tuple:
+    """Optuna's constraints_func: <= 0 is feasible (command_rate - max_command_rate)."""
+    return (float(trial.user_attrs.get("constraint", 0.0)),)
 
 
 def evaluate(study: Study, executor, prune_after: int = 0) -> tuple[dict, bool]:
@@ -288,7 +322,8 @@ def open_study(cfg: TuneConfig, n_existing_hint: int = 0):
         n_old = len(probe.trials)
         # Reseed by the number of stored trials, so a resumed run does not repeat the random start.
         sampler = optuna.samplers.TPESampler(seed=cfg.sampler_seed + n_old, n_startup_trials=cfg.startup_trials,
-                                             multivariate=True)
+                                             multivariate=True,
+                                             **_constraints_kw(optuna, cfg))
         study = optuna.load_study(study_name="tpv_tune", storage=storage, sampler=sampler)
         stored = study.user_attrs.get("config")
     except KeyboardInterrupt:
@@ -301,6 +336,8 @@ def open_study(cfg: TuneConfig, n_existing_hint: int = 0):
                              f"{msg}); move it away to start a new study, or use another --out") from None
     key = {k: v for k, v in cfg.to_dict().items() if k in ("draws", "horizon", "search_seed", "law", "bounds",
                                                            "fixed", "p0_box", "v0_box", "base")}
+    if cfg.max_command_rate is not None:        # (absent: a study stored before the constraint existed)
+        key["max_command_rate"] = cfg.max_command_rate
     if stored is None:
         study.set_user_attr("config", key)
         # trial 0: the base preset's own gains (Section 5 by default), the reference point of the front
@@ -337,6 +374,13 @@ def search(cfg: TuneConfig, executor, progress=True) -> tuple[object, bool]:
         t0 = time.perf_counter()
         m, pruned = evaluate(cfg.search_study(P), executor, cfg.prune_after)
         m["wall_s"] = time.perf_counter() - t0
+        m["feasible"] = feasible(m, cfg.max_command_rate)
+        if cfg.max_command_rate is not None:
+            r = m["command_rate"]
+            c = float(r - cfg.max_command_rate) if math.isfinite(r) else 1.0
+            trial.set_user_attr("constraint", c)
+            if hasattr(trial, "set_constraint"):            # Optuna >= 5 (older ones: constraints_func)
+                trial.set_constraint("command_rate", c)
         for k, v in m.items():
             trial.set_user_attr(k, v)
         trial.set_user_attr("pruned", pruned)
@@ -395,11 +439,13 @@ def write_trials(study, cfg: TuneConfig, path) -> Path:
 
 
 def ranked(study) -> list:
-    """Finished, unpruned trials, best first: most converged, then the largest margin of F
-    to its box (the failure mode), then the fastest median t_conv."""
+    """Finished, unpruned trials, best first: feasible (the smoothness constraint) before
+    infeasible, then most converged, then the largest margin of F to its box (the failure
+    mode), then the fastest median t_conv."""
     from optuna.trial import TrialState
     done = [t for t in study.trials if t.state == TrialState.COMPLETE]
-    return sorted(done, key=lambda t: (-t.values[0], t.values[2], t.values[1], t.number))
+    return sorted(done, key=lambda t: (not t.user_attrs.get("feasible", True), -t.values[0], t.values[2],
+                                       t.values[1], t.number))
 
 
 # ---- held-out validation ----------------------------------------------------------------
@@ -430,7 +476,7 @@ def validate_one(cfg: TuneConfig, name: str, P: Params, wide: bool, executor, pr
 def _validated(folder, summary, study) -> dict:
     rows = read_runs(folder / "runs.csv")
     for r in rows:
-        for k in ("t_conv", "max_T", "max_Gamma", "max_F_over_Um"):
+        for k in ("t_conv", "max_T", "max_Gamma", "max_F_over_Um", "T_rate", "Gamma_rate"):
             r[k] = float(r[k]) if r.get(k) not in ("", None) else (None if k == "t_conv" else math.nan)
     m = metrics(rows, study.t_final)
     conv = [r for r in rows if r["status"] == "converged"]
@@ -548,7 +594,10 @@ def _search_summary(study, cfg) -> dict:
     return {"trials": len(study.trials), "by_state": states, "seeds": [cfg.search_seeds().start,
                                                                        cfg.search_seeds().stop],
             "best": [{"trial": t.number, "values": list(t.values), "converged": t.user_attrs["converged"],
-                      "n_draws": t.user_attrs["n_draws"]} for t in r[:5]],
+                      "n_draws": t.user_attrs["n_draws"], "command_rate": t.user_attrs.get("command_rate"),
+                      "feasible": t.user_attrs.get("feasible", True)} for t in r[:5]],
+            "max_command_rate": cfg.max_command_rate,
+            "feasible_trials": sum(bool(t.user_attrs.get("feasible", True)) for t in r),
             "pareto": [t.number for t in study.best_trials if t.state == TrialState.COMPLETE],
             "wall_s": float(sum(t.user_attrs.get("wall_s", 0.0) for t in study.trials))}
 
@@ -651,13 +700,16 @@ def write_preset(path, cfg: TuneConfig, P: Params, val: dict, paper: dict, comma
         return (f"#   {tag}: converged {v['converged']}/{v['n_draws']} = {100 * v['converged_fraction']:.1f} % "
                 f"(95 % Wilson CI {100 * lo:.1f}-{100 * hi:.1f} %), t_conv median {v['t_conv_q50']:.2f} s, "
                 f"q95 {v['t_conv_q95']:.2f} s, peak T {v['peak_T_converged']:.3g} N, peak ||Gamma|| "
-                f"{v['peak_Gamma_converged']:.3g} N m, failures {v['failures'] or 'none'}, "
+                f"{v['peak_Gamma_converged']:.3g} N m, command rate {v.get('command_rate', math.nan):.3g} N m/s, "
+                f"failures {v['failures'] or 'none'}, "
                 f"seeds [{v['seeds'][0]}, {v['seeds'][1]})")
     head = [f"# Preset '{cfg.preset_name}': found by `tpv-sym tune` (tpv_sym/studies/tune.py), not the paper's values.",
             f"# Command: {command or '(Python API)'}",
             f"# Search: {cfg.n_trials} trials, {cfg.draws} draws per trial (seeds [{cfg.search_seed}, "
             f"{cfg.search_seed + cfg.draws})), horizon {cfg.horizon:g} s, TPE sampler seed {cfg.sampler_seed}, "
-            f"law {cfg.law}; chosen: {trial_name}.",
+            f"law {cfg.law}" + ("" if cfg.max_command_rate is None else
+                                f", command rate (median mean ||dGamma/dt||) <= {cfg.max_command_rate:g} N m/s")
+            + f"; chosen: {trial_name}.",
             f"# Held-out validation ({cfg.validate_horizon:g} s; seeds never seen by the search):",
             line("Section 5 distribution", val.get("section5")),
             line("wide distribution p(0) in [-20,20]^3, v(0) in [-4,4]^3", val.get("wide")),
