@@ -108,7 +108,7 @@ def test_yaw_ratios_must_be_positive(name):
 @pytest.mark.parametrize("v", [HB, CF, {**HB, "sample_rate": 50.0}], ids=["hummingbird", "crazyflie", "hb-50Hz"])
 def test_lambda_theta_is_the_integral_action_rule(v):
     """(38) linearised about hover is integral action on s1 with K_I = lambda_theta m^2 g^2 against
-    f_d's linear gain K_P = k2 + um1/sigma1: its pole K_I/K_P is k1/5, unless one Euler step could
+    f_d's linear gain K_P = k2 + um1/sigma1: its pole K_I/K_P is k1/2, unless one Euler step could
     take theta_hat more than halfway from its band to 0."""
     p = Params.for_vehicle(**v)
     m, g = v["mass"], p.g
@@ -117,7 +117,7 @@ def test_lambda_theta_is_the_integral_action_rule(v):
     T_worst = math.sqrt(2 * p.Um ** 2 + (g + p.Um) ** 2) / th_min
     step = p.lambda_theta * math.sqrt(3) * T_worst / v["sample_rate"]
     assert step <= th_min / 2 * (1 + 1e-12)
-    assert K_I / K_P == pytest.approx(p.k1 / 5) or step == pytest.approx(th_min / 2)
+    assert K_I / K_P == pytest.approx(p.k1 / 2) or step == pytest.approx(th_min / 2)
     assert p.lambda_theta > p.proj_B / (m * g)           # faster than the first rule (tpv_sym/params/README.md)
 
 

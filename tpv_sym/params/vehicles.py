@@ -83,9 +83,13 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   slower than the p_tilde loop on s1 = 0: lambda_theta = K_P k1/(5 m^2 g^2).
   (The first rule, theta_hat crossing its interval in 2 s, lambda_theta =
   B/(m g), gave K_I/K_P = 0.03/s on the Hummingbird: its hover offset from the
-  transient decayed over tens of seconds; 2.2 mm RMS after 5 s against 0.03
-  mm now.  About ten times k1/5, K_I/K_P = 3/s, made the Crazyflie's hover
-  oscillate, 63 mm RMS.)  Capped so that one
+  transient decayed over tens of seconds, 2.2 mm RMS after 5 s.  With k1/5 the
+  offset still decayed at 0.3/s on the Crazyflie (k1 = 1.5/s): 3.0 mm RMS from
+  5 to 10 s of RotorPy's hover with the adapter's rotor-lag compensation, 0.34 mm
+  with k1/2; Hummingbird 0.039 -> 0.0023 mm, PX4 SIH 0.45 -> 0.13 mm
+  (examples/flight_family.py --cases hover).  Without the rotor-lag
+  compensation, 2 k1 (K_I/K_P = 3/s) made the Crazyflie's hover oscillate, 63 mm
+  RMS.)  Capped so that one
   forward-Euler step at Ts, at most lambda_theta Ts sqrt(3) T_worst, cannot take
   theta_hat more than halfway from the band's lower edge to 0 (not active on
   RotorPy's vehicles; 9.7 times the rule sent the Hummingbird's theta_hat to 0
@@ -108,8 +112,8 @@ K3_RATIO, K1_RATIO, PHI1_RATIO, PHI2_RATIO = 1 / 2, 1 / 2, 1.0, 1 / 2
 K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
 V_ERR = 1.5                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
 NU_EPS = 0.5                  # rad/s, the layer of the sign term (45) (0.05 chattered: module docstring)
-B_RATE_DIVISOR = 50.0         # the slow pole of the integral action b_hat at k1 / 50 (variant lambda_b)
-THETA_RATE_DIVISOR = 5.0      # the pole of the theta_hat integral action at k1 / 5 (module docstring)
+B_RATE_DIVISOR = 50.0         # the slow pole of the integral action b_hat at k1 / 50 (variant lambda_b), 25 times theta_hat's
+THETA_RATE_DIVISOR = 2.0      # the pole of the theta_hat integral action at k1 / 2 (module docstring)
 UM_CAP = 0.5                  # Um <= UM_CAP g by default (module docstring; the um_cap argument)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
 
@@ -147,8 +151,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     1.90 mm, which is why it is not the default).  Returns
     ``integral_action=True`` turns on tpv_sym's integral action (variant lambda_b, translational.py):
     b_hat removes the constant part of b(t), so a steady drag beyond ``disturbance_bound`` no
-    longer makes the vehicle drift; lambda_b = K_P k1 / B_RATE_DIVISOR (its slow pole near hover a
-    tenth of the mass estimate's), b_hat_bound = Um/2.
+    longer makes the vehicle drift; lambda_b = K_P k1 / B_RATE_DIVISOR (its slow pole near hover k1/50,
+    slower than the mass estimate's k1/2), b_hat_bound = Um/2.
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
     m = _positive("mass", mass)
     g = _positive("g", g)
@@ -280,7 +284,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     if integral_action:
         law["lambda_b"] = put("lambda_b", K_P * k1 / B_RATE_DIVISOR,
                               f"variant (integral action): b_hat' = lambda_b proj(tanh s1, b_hat), pole near hover "
-                              f"K_P k1/{B_RATE_DIVISOR:g} / K_P = k1/{B_RATE_DIVISOR:g}, a tenth of theta_hat's")
+                              f"K_P k1/{B_RATE_DIVISOR:g} / K_P = k1/{B_RATE_DIVISOR:g}, slower than theta_hat's k1/{THETA_RATE_DIVISOR:g}")
         law["b_hat_bound"] = put("b_hat_bound", Um / 2, "variant (integral action): ||b_hat|| <= Um/2, half the box of F")
     return {"g": g, "m": m, "J": J, **law}, D
 
