@@ -20,7 +20,8 @@ Paths (RotorPy's trajectory classes):
   tpv_sym flies the two yaw paths with the yaw extension (yaw_tracking = 1) and the
   yaw-axis gains (Params.for_vehicle(..., yaw_axis_gains=True)), the paper's law
   (yaw_tracking = 0, heading from the extraction (64), scalar gains) on the others,
-  always through the adapter's prioritized allocation.  Measured against them on the
+  always through the adapter's prioritized allocation with its rotor-lag compensation
+  (lag_compensation="auto", tpv_sym/integrations/rotorpy.py).  Measured against them on the
   same paths: "tpv_sym (scalar gains)" (the yaw paths with the paper's scalar c1, c2)
   and "tpv_sym (RotorPy alloc.)" (circle_fastyaw through RotorPy's cmd_ctbm allocation).
 Every flight starts level and at rest with the rotors at hover speed; no wind, exact
@@ -106,9 +107,12 @@ def fly_one(vname, pname, cname, t_final, rate):
     traj, x0 = paths([pname])[pname]                       # a fresh trajectory object per flight
     if cname.startswith("tpv_sym"):
         yaw = "yaw" in pname
-        params = vehicle_params(qp, rate, yaw_axis_gains=yaw and "scalar" not in cname)
-        p = params.replace(yaw_tracking=1.0) if yaw else params
         alloc = "rotorpy" if "RotorPy" in cname else "prioritized"
+        # RotorPy's allocation takes thrust and moments: no rotor-lag compensation, and the
+        # derivation is told so
+        params = vehicle_params(qp, rate, yaw_axis_gains=yaw and "scalar" not in cname,
+                                lag_compensation="auto" if alloc == "prioritized" else None)
+        p = params.replace(yaw_tracking=1.0) if yaw else params
         ctl = RotorPyController(Controller(p, backend="c", sample_rate=rate), qp, allocation=alloc)
     else:
         ctl = SE3Control(qp)

@@ -105,19 +105,24 @@ def test_yaw_ratios_must_be_positive(name):
         Params(**{name: 0.0}).validate()
 
 
-@pytest.mark.parametrize("v", [HB, CF, {**HB, "sample_rate": 50.0}], ids=["hummingbird", "crazyflie", "hb-50Hz"])
+@pytest.mark.parametrize("v", [HB, CF, {**CF, "compensated_lag": 0.018}, {**HB, "sample_rate": 50.0}],
+                         ids=["hummingbird", "crazyflie", "crazyflie-compensated", "hb-50Hz"])
 def test_lambda_theta_is_the_integral_action_rule(v):
     """(38) linearised about hover is integral action on s1 with K_I = lambda_theta m^2 g^2 against
-    f_d's linear gain K_P = k2 + um1/sigma1: its pole K_I/K_P is k1/2, unless one Euler step could
-    take theta_hat more than halfway from its band to 0."""
+    f_d's linear gain K_P = k2 + um1/sigma1: its pole K_I/K_P is k1/2, or k1/5 where the rotors lag
+    at the attitude bandwidth (omega_att tau > 1/2, tau the lag the law sees), unless one Euler
+    step could take theta_hat more than halfway from its band to 0."""
     p = Params.for_vehicle(**v)
+    tau = v.get("compensated_lag", v["motor_time_constant"])
+    div = 2 if p.derivation["omega_att"][0] * tau <= 0.5 else 5
+    assert (div == 5) == (v is CF)              # only the uncompensated Crazyflie's rotors lag
     m, g = v["mass"], p.g
     K_I, K_P = p.lambda_theta * m * m * g * g, p.k2 + p.um1 / p.sigma1
     th_min = p.theta0 - p.proj_B - p.proj_eps
     T_worst = math.sqrt(2 * p.Um ** 2 + (g + p.Um) ** 2) / th_min
     step = p.lambda_theta * math.sqrt(3) * T_worst / v["sample_rate"]
     assert step <= th_min / 2 * (1 + 1e-12)
-    assert K_I / K_P == pytest.approx(p.k1 / 2) or step == pytest.approx(th_min / 2)
+    assert K_I / K_P == pytest.approx(p.k1 / div) or step == pytest.approx(th_min / 2)
     assert p.lambda_theta > p.proj_B / (m * g)           # faster than the first rule (tpv_sym/params/README.md)
 
 
@@ -158,3 +163,15 @@ def test_derivation_is_a_field_kept_by_replace_and_params_json(tmp_path):
     back = Params.load(tmp_path / "params.json")
     assert back == p and back.derivation["theta0"][0] == p.theta0
     assert print_derivation(back) == print_derivation(p)
+
+
+def test_compensated_lag_changes_only_the_integral_action():
+    """A rotor-lag compensation outside the law (compensated_lag) leaves the bandwidth rule on
+    tau_m and every other gain as they were; lambda_theta's pole moves from k1/5 to k1/2."""
+    a, b = Params.for_vehicle(**CF), Params.for_vehicle(**CF, compensated_lag=0.018)
+    da, db = a.to_dict(), b.to_dict()
+    assert [k for k in da if da[k] != db[k]] == ["lambda_theta"]
+    assert b.lambda_theta / a.lambda_theta == pytest.approx(5 / 2)
+    assert a.derivation["omega_att"] == b.derivation["omega_att"]
+    with pytest.raises(ParameterError, match="compensated_lag"):
+        Params.for_vehicle(**CF, compensated_lag=-1.0)

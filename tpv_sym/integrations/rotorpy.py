@@ -62,19 +62,24 @@ from ..checks import finite
 from ..errors import ParameterError
 from ..params.core import Params
 
-__all__ = ["vehicle_params", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
+__all__ = ["vehicle_params", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag", "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
            "reference_acceleration", "envelope", "check_flight", "fly", "flight_metrics", "command_rate",
            "prioritized_allocation"]
 
 
 def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: float = 0.2, yaw: bool = False,
-                   **kw) -> Params:
+                   lag_compensation="auto", **kw) -> Params:
     """Params.for_vehicle from a RotorPy ``quad_params`` dict (crazyflie_params, hummingbird_params):
     nominal mass, diagonal inertia, maximum collective thrust = num_rotors k_eta rotor_speed_max^2,
     motor time constant tau_m.  ``yaw=True`` is for_vehicle's yaw recipe (params/vehicles.py): the
     law follows the flat output's yaw with the yaw-axis gains and the shortest-rotation attitude
     error (without it the heading ramp of examples/flight_family.py flew every vehicle away;
-    4.7-12 mm with it)."""
+    4.7-12 mm with it).  ``lag_compensation`` is the RotorPyController's that will fly them
+    (default "auto", as the adapter's): with it on, the derivation is told the rotors'
+    compensated time constant (compensated_lag, params/vehicles.py)."""
+    tau_f = compensated_lag(lag_compensation, quad_params, 1.0 / finite("sample_rate", sample_rate, gt=0))
+    if tau_f is not None:
+        kw.setdefault("compensated_lag", tau_f)
     J = (quad_params["Ixx"], quad_params["Iyy"], quad_params["Izz"])
     max_thrust = quad_params["num_rotors"] * quad_params["k_eta"] * quad_params["rotor_speed_max"] ** 2
     kw.setdefault("g", 9.81)                       # RotorPy's gravity
@@ -117,8 +122,9 @@ class RotorLagCompensation:
         return c
 
 
-def _lag_compensation(option, quad_params, Ts):
-    """The RotorLagCompensation of ``RotorPyController(lag_compensation=option)``, or None (off)."""
+def compensated_lag(option, quad_params, Ts) -> float | None:
+    """The time constant tau_f [s] the rotors follow with under ``RotorPyController(lag_compensation=
+    option)`` at the sample period ``Ts``, or None where the compensation is off."""
     if option is None or quad_params is None:
         return None
     tau_m = float(quad_params.get("tau_m") or 0.0)
@@ -130,7 +136,16 @@ def _lag_compensation(option, quad_params, Ts):
         tau_f = finite("lag_compensation", option, ge=0, unit="s")
     if tau_m <= 0 or tau_f == 0 or tau_f >= tau_m:       # nothing to compensate
         return None
-    return RotorLagCompensation(tau_m, tau_f, Ts, quad_params["rotor_speed_min"], quad_params["rotor_speed_max"])
+    return tau_f
+
+
+def _lag_compensation(option, quad_params, Ts):
+    """The RotorLagCompensation of ``RotorPyController(lag_compensation=option)``, or None (off)."""
+    tau_f = compensated_lag(option, quad_params, Ts)
+    if tau_f is None:
+        return None
+    return RotorLagCompensation(quad_params["tau_m"], tau_f, Ts, quad_params["rotor_speed_min"],
+                                quad_params["rotor_speed_max"])
 
 
 class RotorPyController:

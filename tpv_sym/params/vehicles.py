@@ -79,8 +79,12 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   while f_d (15) acts on s1 with the linear gain K_P = k2 + um1/(kappa1
   sigma1) (at s1 = 0, kappa1 = 1).  s1' = -K_P s1 + e has the slow pole
   K_I/K_P, the rate at which a thrust offset (a mass error, or theta_hat
-  pushed off 1/m by a transient) leaves p_tilde: it is set to k1/5, five times
-  slower than the p_tilde loop on s1 = 0: lambda_theta = K_P k1/(5 m^2 g^2).
+  pushed off 1/m by a transient) leaves p_tilde: it is set to k1/2, half the
+  rate of the p_tilde loop on s1 = 0: lambda_theta = K_P k1/(2 m^2 g^2), where
+  the rotors follow the law without a lag at its bandwidth (omega_att tau <=
+  LAGGING = 1/2, tau the lag the law sees: tau_m, or ``compensated_lag`` after
+  an adapter's rotor-lag compensation), and k1/5 where they lag (omega_att tau
+  > 1/2: omega_att = 1/tau_m gives 1).
   (The first rule, theta_hat crossing its interval in 2 s, lambda_theta =
   B/(m g), gave K_I/K_P = 0.03/s on the Hummingbird: its hover offset from the
   transient decayed over tens of seconds, 2.2 mm RMS after 5 s.  With k1/5 the
@@ -88,8 +92,9 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   5 to 10 s of RotorPy's hover with the adapter's rotor-lag compensation, 0.34 mm
   with k1/2; Hummingbird 0.039 -> 0.0023 mm, PX4 SIH 0.45 -> 0.13 mm
   (examples/flight_family.py --cases hover).  Without the rotor-lag
-  compensation, 2 k1 (K_I/K_P = 3/s) made the Crazyflie's hover oscillate, 63 mm
-  RMS.)  Capped so that one
+  compensation k1/2 made it worse, 7.2 mm on the Crazyflie and 3.6 mm on the PX4
+  SIH against 3.7 and 2.2 with k1/5; and 2 k1 (K_I/K_P = 3/s) made the
+  Crazyflie's hover oscillate, 63 mm RMS.)  Capped so that one
   forward-Euler step at Ts, at most lambda_theta Ts sqrt(3) T_worst, cannot take
   theta_hat more than halfway from the band's lower edge to 0 (not active on
   RotorPy's vehicles; 9.7 times the rule sent the Hummingbird's theta_hat to 0
@@ -113,7 +118,9 @@ K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
 V_ERR = 1.5                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
 NU_EPS = 0.5                  # rad/s, the layer of the sign term (45) (0.05 chattered: module docstring)
 B_RATE_DIVISOR = 50.0         # the slow pole of the integral action b_hat at k1 / 50 (variant lambda_b), 25 times theta_hat's
-THETA_RATE_DIVISOR = 2.0      # the pole of the theta_hat integral action at k1 / 2 (module docstring)
+THETA_RATE_DIVISOR = 2.0      # the pole of the theta_hat integral action at k1 / 2 (module docstring) ...
+THETA_RATE_DIVISOR_LAGGING = 5.0   # ... or k1 / 5 where the rotors lag at the attitude bandwidth
+LAGGING = 0.5                 # omega_att tau > LAGGING: the rotors lag at the bandwidth (omega_att = 1/tau_m gives 1)
 UM_CAP = 0.5                  # Um <= UM_CAP g by default (module docstring; the um_cap argument)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
 
@@ -126,7 +133,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool | None = None,
              endurance: float = ENDURANCE, um_cap: float = UM_CAP,
              kappa_floor: float | None = variants.KAPPA_FLOOR, leak_time: float | None = None,
-             integral_action: bool = False, yaw: bool = False) -> tuple[dict, dict]:
+             integral_action: bool = False, yaw: bool = False,
+             compensated_lag: float | None = None) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -153,6 +161,10 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     b_hat removes the constant part of b(t), so a steady drag beyond ``disturbance_bound`` no
     longer makes the vehicle drift; lambda_b = K_P k1 / B_RATE_DIVISOR (its slow pole near hover k1/50,
     slower than the mass estimate's k1/2), b_hat_bound = Um/2.
+    ``compensated_lag`` [s]: the time constant with which the rotors follow the law's command
+    after a rotor-lag compensation outside the law (the RotorPy adapter's lag_compensation);
+    the attitude bandwidth keeps tau_m's rule, the pole of theta_hat's integral action takes the
+    lag the law sees (module docstring).  Returns
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
     m = _positive("mass", mass)
     g = _positive("g", g)
@@ -168,6 +180,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     Tmax = _positive("max_thrust", max_thrust)
     fs = _positive("sample_rate", sample_rate)
     tau = None if motor_time_constant is None else finite("motor_time_constant", motor_time_constant, ge=0, unit="s")
+    tau_seen = tau if compensated_lag is None else finite("compensated_lag", compensated_lag, ge=0, unit="s")
     E = _positive("endurance", endurance)
     if isinstance(um_cap, bool) or not isinstance(um_cap, (int, float)) or not 0 < um_cap < 1:
         raise ParameterError("um_cap", f"must be a fraction of g in (0, 1) (Theorem 1 needs Um < g), got {um_cap!r}")
@@ -253,14 +266,18 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     put("lambda2", 0.5 / (E * 2 * eps2 * sigma2),
         f"kappa2 >= 1/2 for {E:g} s in the worst case |kappa2'| <= lambda2 um2 sigma2 (31) while um2 <= 2 epsilon")
     K_P = k2 + um1 / sigma1          # d(-f_d)/ds1 at s1 = 0, kappa1 = 1 (15)-(16)
-    lam = K_P * k1 / (THETA_RATE_DIVISOR * m * m * g * g)
+    lag = w_att * (tau_seen or 0.0)           # the rotors' phase lag at omega_att is atan(lag)
+    div = THETA_RATE_DIVISOR if lag <= LAGGING else THETA_RATE_DIVISOR_LAGGING
+    lam = K_P * k1 / (div * m * m * g * g)
     # one forward-Euler step of (38) moves theta_hat by at most lambda_theta Ts sqrt(3) T_worst
     # (|Upsilon| <= T ||tanh s1||); keep that below half the distance from the band's edge to 0
     T_worst = math.sqrt(2 * Um ** 2 + (g + Um) ** 2) / th_min
     lam_step = th_min / (2 * math.sqrt(3) * T_worst / fs)
     put("lambda_theta", min(lam, lam_step),
-        f"integral action of (38) near hover: its pole K_I/K_P = k1/{THETA_RATE_DIVISOR:g} "
-        f"(K_I = lambda_theta m^2 g^2, K_P = k2 + um1/sigma1 = {K_P:.4g})"
+        f"integral action of (38) near hover: its pole K_I/K_P = k1/{div:g} "
+        + (f"(omega_att tau = {lag:.3g} <= {LAGGING:g}) " if div == THETA_RATE_DIVISOR else
+           f"(the rotors lag at the bandwidth: omega_att tau = {lag:.3g} > {LAGGING:g}) ")
+        + f"(K_I = lambda_theta m^2 g^2, K_P = k2 + um1/sigma1 = {K_P:.4g})"
         + ("" if lam <= lam_step else f", capped at {lam_step:.4g} so that one Euler step of (38) cannot "
            "take theta_hat halfway from its band to 0"))
     stiff = (k3 + eps2 / sigma2) / fs
@@ -284,7 +301,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     if integral_action:
         law["lambda_b"] = put("lambda_b", K_P * k1 / B_RATE_DIVISOR,
                               f"variant (integral action): b_hat' = lambda_b proj(tanh s1, b_hat), pole near hover "
-                              f"K_P k1/{B_RATE_DIVISOR:g} / K_P = k1/{B_RATE_DIVISOR:g}, slower than theta_hat's k1/{THETA_RATE_DIVISOR:g}")
+                              f"K_P k1/{B_RATE_DIVISOR:g} / K_P = k1/{B_RATE_DIVISOR:g}, slower than theta_hat's k1/{div:g}")
         law["b_hat_bound"] = put("b_hat_bound", Um / 2, "variant (integral action): ||b_hat|| <= Um/2, half the box of F")
     return {"g": g, "m": m, "J": J, **law}, D
 
