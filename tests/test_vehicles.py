@@ -110,11 +110,11 @@ def test_yaw_ratios_must_be_positive(name):
 def test_lambda_theta_is_the_integral_action_rule(v):
     """(38) linearised about hover is integral action on s1 with K_I = lambda_theta m^2 g^2 against
     f_d's linear gain K_P = k2 + um1/sigma1: its pole K_I/K_P is k1/2, or k1/5 where the rotors lag
-    at the attitude bandwidth (omega_att tau > 1/2, tau the lag the law sees), unless one Euler
+    at the attitude bandwidth (omega_att tau > 3/4, tau the lag the law sees), unless one Euler
     step could take theta_hat more than halfway from its band to 0."""
     p = Params.for_vehicle(**v)
     tau = v.get("compensated_lag", v["motor_time_constant"])
-    div = 2 if p.derivation["omega_att"][0] * tau <= 0.5 else 5
+    div = 2 if p.derivation["omega_att"][0] * tau <= 0.75 else 5
     assert (div == 5) == (v is CF)              # only the uncompensated Crazyflie's rotors lag
     m, g = v["mass"], p.g
     K_I, K_P = p.lambda_theta * m * m * g * g, p.k2 + p.um1 / p.sigma1

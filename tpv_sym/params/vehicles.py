@@ -82,9 +82,9 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   pushed off 1/m by a transient) leaves p_tilde: it is set to k1/2, half the
   rate of the p_tilde loop on s1 = 0: lambda_theta = K_P k1/(2 m^2 g^2), where
   the rotors follow the law without a lag at its bandwidth (omega_att tau <=
-  LAGGING = 1/2, tau the lag the law sees: tau_m, or ``compensated_lag`` after
+  LAGGING = 3/4, tau the lag the law sees: tau_m, or ``compensated_lag`` after
   an adapter's rotor-lag compensation), and k1/5 where they lag (omega_att tau
-  > 1/2: omega_att = 1/tau_m gives 1).
+  > 3/4: omega_att = 1/tau_m gives 1).
   (The first rule, theta_hat crossing its interval in 2 s, lambda_theta =
   B/(m g), gave K_I/K_P = 0.03/s on the Hummingbird: its hover offset from the
   transient decayed over tens of seconds, 2.2 mm RMS after 5 s.  With k1/5 the
@@ -120,7 +120,7 @@ NU_EPS = 0.5                  # rad/s, the layer of the sign term (45) (0.05 cha
 B_RATE_DIVISOR = 50.0         # the slow pole of the integral action b_hat at k1 / 50 (variant lambda_b), 25 times theta_hat's
 THETA_RATE_DIVISOR = 2.0      # the pole of the theta_hat integral action at k1 / 2 (module docstring) ...
 THETA_RATE_DIVISOR_LAGGING = 5.0   # ... or k1 / 5 where the rotors lag at the attitude bandwidth
-LAGGING = 0.5                 # omega_att tau > LAGGING: the rotors lag at the bandwidth (omega_att = 1/tau_m gives 1)
+LAGGING = 0.75                # omega_att tau > LAGGING: the rotors lag at the bandwidth (omega_att = 1/tau_m gives 1)
 UM_CAP = 0.5                  # Um <= UM_CAP g by default (module docstring; the um_cap argument)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
 
