@@ -44,8 +44,11 @@ command that makes a model of the rotors follow w with the shorter time constant
 lead-lag (1 + tau_m s)/(1 + tau_f s), discretised exactly for the zero-order hold at Ts, its
 model updated with the clipped command (so a command at a rotor limit does not wind it up).
 ``"auto"`` (default) takes tau_f = max(tau_m / LEAD_GAIN, 2 Ts): the lead multiplies a step (and
-measurement noise) by at most tau_m / tau_f = LEAD_GAIN = 4, and is off where tau_m <= 2 Ts
-(RotorPy's Hummingbird); a number is tau_f in seconds; None or 0 sends w unchanged.
+measurement noise) by at most tau_m / tau_f = LEAD_GAIN = 2, and is off where tau_m <= 2 Ts
+(RotorPy's Hummingbird); a number is tau_f in seconds; None or 0 sends w unchanged.  (With
+LEAD_GAIN = 4 the noise-free flights were as precise, but RotorPy's motion-capture noise reached
+the rotor commands four times over: the PX4 SIH vehicle's hover error with noise went from 8.1
+to 16 mm; with 2, 7.0 mm: tpv_sym/integrations/README.md.)
 """
 from __future__ import annotations
 
@@ -62,7 +65,8 @@ from ..checks import finite
 from ..errors import ParameterError
 from ..params.core import Params
 
-__all__ = ["vehicle_params", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag", "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
+__all__ = ["vehicle_params", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag",
+           "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
            "reference_acceleration", "envelope", "check_flight", "fly", "flight_metrics", "command_rate",
            "prioritized_allocation"]
 
@@ -88,7 +92,7 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
     return p
 
 
-LEAD_GAIN = 4.0        # the largest tau_m / tau_f of the "auto" rotor-lag compensation
+LEAD_GAIN = 2.0        # the largest tau_m / tau_f of the "auto" rotor-lag compensation (module docstring)
 
 
 class RotorLagCompensation:
