@@ -187,3 +187,23 @@ def test_rotor_lag_compensation_makes_a_first_order_rotor_follow_faster():
     with pytest.raises(ParameterError, match="lag_compensation"):
         RotorPyController(Controller(vehicle_params(cf, 200.0), sample_rate=200.0), cf, allocation="rotorpy",
                           lag_compensation=0.01)
+
+
+def test_lag_compensation_settles_the_crazyflie_hover():
+    """RotorPy's Crazyflie (tau_m = 72 ms at omega_att = 1/tau_m) hovering from the offset: without
+    the compensation its rotor commands keep oscillating (the README's 2.4 Hz); with it (and the
+    derivation told so) they settle, and the position with them."""
+    from rotorpy.trajectories.hover_traj import HoverTraj
+    from rotorpy.vehicles.crazyflie_params import quad_params as cf
+    rate, out = 200.0, {}
+    for lag in (None, "auto"):
+        ctl = RotorPyController(Controller(vehicle_params(cf, rate, lag_compensation=lag), backend="c",
+                                           sample_rate=rate), cf, lag_compensation=lag)
+        assert (ctl.lag_compensation is None) == (lag is None)
+        res = fly(cf, ctl, HoverTraj(x0=np.zeros(3)), 6.0, rate, x0=[0.5, -0.5, 0.3])
+        late = res["time"] >= 4.0
+        cmd = np.asarray(res["control"]["cmd_motor_speeds"])[late]
+        e = np.linalg.norm(res["state"]["x"][late], axis=1)
+        out[lag] = (np.mean(np.abs(np.diff(cmd, axis=0))) * rate, np.sqrt(np.mean(e ** 2)))
+    assert out["auto"][0] < out[None][0] / 3            # command rate from t = 4 s
+    assert out["auto"][1] < out[None][1]                # and the error
