@@ -196,7 +196,8 @@ class RotorPyController:
             raise ParameterError("sample_rate", f"RotorPy called update after {t - self._t_prev:.6g} s but the "
                                  f"Controller samples every {ctl.Ts:.6g} s; use sim_rate = sample_rate")
         self._t_prev = t
-        if not self.ignore_yaw and ctl.params.yaw_tracking == 0 and (flat_output.get("yaw", 0.0) or flat_output.get("yaw_dot", 0.0)):
+        if not self.ignore_yaw and ctl.params.yaw_tracking == 0 and (abs(flat_output.get("yaw", 0.0)) > YAW_TOL
+                                                                      or abs(flat_output.get("yaw_dot", 0.0)) > YAW_TOL):
             raise ParameterError("yaw_tracking", f"the flat output has yaw {flat_output.get('yaw', 0.0):.3g} rad at "
                                  f"t = {t:.3g} s but the law ignores it (yaw_tracking = 0): use vehicle_params(..., "
                                  "yaw=True), or RotorPyController(..., ignore_yaw=True)")
@@ -229,6 +230,7 @@ class RotorPyController:
 
 
 ALLOCATIONS = ("prioritized", "rotorpy")
+YAW_TOL = 1e-9      # rad, rad/s: a smaller yaw reference is rounding (RotorPy's MinSnap gives 1.6e-12), not a heading
 MODE_CODES = {m: i for i, m in enumerate(MODES)}
 
 
@@ -282,7 +284,7 @@ def check_flight(controller, trajectory, t_final: float) -> dict:
     RotorPyController).  Returns {"max_reference_acceleration", "envelope", "beyond_envelope"}."""
     ctl = controller.controller
     a_max, env = reference_acceleration(trajectory, t_final), envelope(ctl.params)
-    if _reference_yaw(trajectory, t_final) > 0 and ctl.params.yaw_tracking == 0 and not controller.ignore_yaw:
+    if _reference_yaw(trajectory, t_final) > YAW_TOL and ctl.params.yaw_tracking == 0 and not controller.ignore_yaw:
         raise ParameterError("yaw_tracking", "the trajectory has a yaw reference but the law holds the heading of "
                              "the extraction (64) (yaw_tracking = 0): use vehicle_params(..., yaw=True), or "
                              "RotorPyController(..., ignore_yaw=True) to ignore it")
