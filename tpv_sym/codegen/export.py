@@ -11,6 +11,10 @@ Writes into one directory (``generated/`` in the repository):
     tpv_allocation.c/.h   tpv_allocation(TM_to_f, thrust, moment, f_min, f_max) -> (forces,
                           reduced): the prioritized allocation of tpv_sym/model/allocation.py
                           (not part of the paper; for a flight stack without its own mixer)
+    tpv_supervisor.c/.h   tpv_supervisor_step(...) -> mode: the recovery supervisor after a sampled
+                          step (tpv_sym/model/supervisor.py; not part of the paper), and
+                          tpv_supervised_step = tpv_sampled_step + tpv_supervisor_step (needs
+                          tpv_sampled.c; -DTPV_SUPERVISOR_ALONE builds the file without it)
     tpv_params.h          TPV_PAR_<NAME> indices, TPV_N_PAR, Section 5 defaults
     Makefile              libtpv.a (and libtpv.so with ``make shared``)
 The C is CasADi's code generator output for the same Functions the simulation
@@ -33,6 +37,7 @@ from ..model.allocation import allocation_function
 from ..model.closed_loop import controller_function, plant_function, signals_function
 from ..layout import CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, NTELEMETRY, NX, NXC, PLANT_PAR, TELEMETRY, XC
 from ..model.sampled import SAT_TOL, sampled_step_function
+from ..model.supervisor import HOLD_TILT, MODES, SAT_MARGIN, U_LIMIT, supervisor_function
 from ..errors import ParameterError
 from ..files import atomic_write, check_output_dir
 from ..params.core import Params
@@ -41,7 +46,7 @@ from . import precision
 from ..params.variants import VARIANTS
 
 __all__ = ["REGENERATE", "REGENERATE_FLOAT", "STEMS", "output_names", "check_destinations", "exported_functions",
-           "casadi_c", "write_sampled", "generate"]
+           "casadi_c", "write_sampled", "write_supervisor", "generate"]
 
 REGENERATE = "tpv-sym codegen --out generated"
 REGENERATE_FLOAT = "tpv-sym codegen --real float --out generated/float"
@@ -218,7 +223,7 @@ def _named(fun: ca.Function, name: str, outputs=None) -> ca.Function:
                        {"cse": True})
 
 
-STEMS = ("tpv_controller", "tpv_plant", "tpv_reference", "tpv_sampled", "tpv_allocation")
+STEMS = ("tpv_controller", "tpv_plant", "tpv_reference", "tpv_sampled", "tpv_allocation", "tpv_supervisor")
 
 
 def output_names() -> list[str]:
@@ -244,6 +249,7 @@ def exported_functions() -> dict[str, list[ca.Function]]:
                           _named(disturbances.section5().function, "tpv_section5_disturbance")],
         "tpv_sampled": [_named(sampled_step_function(), "tpv_sampled")],
         "tpv_allocation": [_named(allocation_function(), "tpv_allocation")],
+        "tpv_supervisor": [_named(supervisor_function(), "tpv_supervisor")],
     }
 
 
@@ -345,6 +351,127 @@ CASADI_SYMBOL_EXPORT int tpv_sampled_step(const double *x, double *xc, const dou
 """
 
 
+def _supervisor_doc() -> str:
+    modes = "\n".join(f" *   {i} TPV_MODE_{m.upper()}" for i, m in enumerate(MODES))
+    return f"""\
+/* tpv_supervisor: the recovery supervisor around tpv_sampled_step (tpv_sym/model/supervisor.py).
+ * NOT part of the paper's law, which ends at thrust (63) and torque (44) inside the domain
+ * of Theorem 1: it decides what is flown when a step leaves that domain and brings the law
+ * back at the first step at which the cause has passed (no latching).  The same Function is
+ * what tpv_sym.Controller(recovery=True) evaluates, with every backend.
+ *
+ *   int tpv_supervised_step(const double x[13], double xc[12], const double ref[15],
+ *                           const double par[TPV_N_PAR], const double xc0[12], double Ts,
+ *                           double *thrust, double torque[3], double telemetry[TPV_NTELEMETRY],
+ *                           int *mode);
+ *   One supervised sample: tpv_sampled_step (tpv_sampled.h: same x, xc, ref, par, Ts, units and
+ *   frames), then tpv_supervisor_step; returns tpv_sampled_step's health code, writes the
+ *   command to fly (*thrust in N along -body z, torque[3] in N m, body) and the mode (mode and
+ *   telemetry may be NULL), advances xc in place.  xc0: the initial estimates (tpv_xc0_default,
+ *   or those xc was reset to): the values a re-initialised estimate takes.  Needs tpv_sampled.c;
+ *   defined unless TPV_SUPERVISOR_ALONE is.
+ *
+ *   int tpv_supervisor_step(const double x[13], const double xc_before[12], double xc[12],
+ *                           int health, const double telemetry[TPV_NTELEMETRY],
+ *                           const double par[TPV_N_PAR], const double xc0[12], double Ts,
+ *                           double *thrust, double torque[3]);
+ *   The supervisor alone, after a tpv_sampled_step of your own: x, xc_before (xc before that
+ *   step), its health code and telemetry; xc (after the step) is advanced in place; writes the
+ *   command; returns the mode.  Self-contained.
+ *
+ * Modes (returned; the mode of a step depends on that step alone):
+{modes}
+ *   LAW: health 0 and F inside the anti-windup limit: the law's command and xc update, with
+ *     u_i clamped to [-u_lim, u_lim], u_lim = Um atanh(1 - {SAT_MARGIN:g}) = {U_LIMIT:.6f} Um.
+ *   SATURATED: some |F_i| >= (1 - {SAT_MARGIN:g}) Um with F_i w_i > 0 (F (9) at the limit, w (29)
+ *     pushing outward), or health F_SATURATION: the law's own command (TPV_TEL_THRUST_LAW,
+ *     TPV_TEL_TORQUE_LAW: bounded, F is) is flown; u (10)-(11) is clamped to [-u_lim, u_lim]
+ *     (after one Euler step of u' = cosh^2(u/Um) w from the clamp on an F_SATURATION step, whose
+ *     xc tpv_sampled_step froze), so |F_i| <= (1 - {SAT_MARGIN:g}) Um and F leaves the edge as soon
+ *     as w turns; kappa1, kappa2, mu1_hat, theta_bar_hat keep their values of xc_before (their
+ *     updates would integrate the error the saturation causes, not the model error).
+ *   HOLD: any other non-zero health (or a non-finite law command): the estimate at a singularity
+ *     is re-initialised from xc0 (KAPPA1_ZERO: kappa1, KAPPA2_ZERO: kappa2, THETA_HAT_ZERO:
+ *     theta_bar_hat), every non-finite entry of xc too, and the hold command is flown: it asks
+ *     for the acceleration a = -k_v v (k_v = min(k1, (kq + c1 c2)/(5 c2))), horizontal part at
+ *     most {HOLD_TILT:g} g, vertical part in [-Um, Um], so the thrust direction g zhat - a is within
+ *     atan({HOLD_TILT:g} g/(g - Um)) of vertical; thrust = its part along body z over theta_hat
+ *     (theta0 + theta_bar_hat, or theta0 if that is not positive and finite), finite and >= 0;
+ *     torque = kp (zhat x d) - c2 omega, kp = (kq + c1 c2)/2, d the wanted thrust axis in the
+ *     body frame (the linearised (44)).  Non-finite v counts as 0; a non-finite quaternion
+ *     gives thrust g/theta_hat, torque -c2 omega (0 for a non-finite omega).
+ *   Every output is finite for every input (tests/test_supervisor_c.py; claims checked by
+ *   `tpv-sym verify`, entries "supervisor").
+ *
+ *   int tpv_supervisor(const double** arg, double** res, long long* iw, double* w, int mem):
+ *   the supervisor in CasADi's calling convention, arg = (x, xc_before, xc, health, telemetry,
+ *   par, xc0, Ts), res = (thrust, torque[3], xc_next[12], mode).
+ *
+ * No heap allocation, no I/O, no global mutable state.
+ *
+"""
+
+
+def _supervisor_header_block(real: str = "double") -> str:
+    r = "double" if real == "double" else "casadi_real"
+    lines = ["/* tpv_supervisor_step, tpv_supervised_step (see the top of this file) */"]
+    lines += [f"#define TPV_MODE_{m.upper()} {i}" for i, m in enumerate(MODES)]
+    lines += [f"#define TPV_SAT_MARGIN {SAT_MARGIN!r}", f"#define TPV_HOLD_TILT {HOLD_TILT!r}",
+              f"int tpv_supervisor_step(const {r} *x, const {r} *xc_before, {r} *xc, int health,",
+              f"                        const {r} *telemetry, const {r} *par, const {r} *xc0, {r} Ts,",
+              f"                        {r} *thrust, {r} *torque);",
+              "#ifndef TPV_SUPERVISOR_ALONE",
+              f"int tpv_supervised_step(const {r} *x, {r} *xc, const {r} *ref, const {r} *par, const {r} *xc0,",
+              f"                        {r} Ts, {r} *thrust, {r} *torque, {r} *telemetry, int *mode);",
+              "#endif", ""]
+    return "\n".join(lines)
+
+
+def _supervisor_c(real: str, sz_iw: int, sz_w: int) -> str:
+    """The flat wrappers of tpv_supervisor.c (double or float build)."""
+    f = supervisor_function()
+    r = "double" if real == "double" else "casadi_real"
+    two = "2.0" if real == "double" else "2.0f"
+    decl = (f"  casadi_int iw[{sz_iw}];\n" if sz_iw else "") + (f"  casadi_real w[{sz_w}];\n" if sz_w else "")
+    work = ("iw" if sz_iw else "0") + ", " + ("w" if sz_w else "0")
+    return f"""
+/* Flat wrapper: the supervisor after one sampled step, xc advanced in place; returns the mode. */
+CASADI_SYMBOL_EXPORT int tpv_supervisor_step(const {r} *x, const {r} *xc_before, {r} *xc, int health,
+                                             const {r} *telemetry, const {r} *par, const {r} *xc0, {r} Ts,
+                                             {r} *thrust, {r} *torque) {{
+  const casadi_real *arg[{f.sz_arg()}];
+  casadi_real *res[{f.sz_res()}];
+{decl}  casadi_real xc_next[{NXC}], code = (casadi_real)health, mode = {two};
+  int i;
+  arg[0] = x; arg[1] = xc_before; arg[2] = xc; arg[3] = &code; arg[4] = telemetry; arg[5] = par;
+  arg[6] = xc0; arg[7] = &Ts;
+  res[0] = thrust; res[1] = torque; res[2] = xc_next; res[3] = &mode;
+  tpv_supervisor(arg, res, {work}, 0);
+  for (i = 0; i < {NXC}; ++i) xc[i] = xc_next[i];
+  return (int)mode;
+}}
+
+#ifndef TPV_SUPERVISOR_ALONE
+#include "tpv_sampled.h"
+
+/* Flat wrapper: tpv_sampled_step, then tpv_supervisor_step; returns the health code. */
+CASADI_SYMBOL_EXPORT int tpv_supervised_step(const {r} *x, {r} *xc, const {r} *ref, const {r} *par,
+                                             const {r} *xc0, {r} Ts, {r} *thrust, {r} *torque,
+                                             {r} *telemetry, int *mode) {{
+  casadi_real xc_before[{NXC}], own[{NTELEMETRY}];
+  casadi_real *tel = telemetry ? telemetry : own;
+  int i, health, m;
+  for (i = 0; i < {NXC}; ++i) xc_before[i] = xc[i];
+  health = tpv_sampled_step(x, xc, ref, par, Ts, thrust, torque, tel);
+  m = tpv_supervisor_step(x, xc_before, xc, health, tel, par, xc0, Ts, thrust, torque);
+  if (mode) *mode = m;
+  return health;
+}}
+#endif
+
+"""
+
+
 _WORKER = re.compile(r"(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, "
                      r"casadi_int\* iw, casadi_real\* w, int mem\) \{\n)")
 _RELEASE = re.compile(r"(void \w+_release\(int mem\) \{\n)")
@@ -431,7 +558,7 @@ _MAKEFILE = """\
 # Regenerate the sources with: {regen}
 CC ?= cc
 CFLAGS ?= -std=c99 -Wall -Wextra -Wpedantic -Werror -O2
-SRC = tpv_controller.c tpv_plant.c tpv_reference.c tpv_sampled.c tpv_allocation.c
+SRC = tpv_controller.c tpv_plant.c tpv_reference.c tpv_sampled.c tpv_allocation.c tpv_supervisor.c
 OBJ = $(SRC:.c=.o)
 
 all: libtpv.a
@@ -510,9 +637,17 @@ def _write_stem(out: Path, stem: str, funs, real: str = "double") -> list[Path]:
             sizes = dict(_WORK_SIZE.findall(src))
             wrapper = _sampled_c_float(int(sizes["iw"]), int(sizes["w"]))
         src = src[:src.rindex("#ifdef __cplusplus")] + wrapper.lstrip("\n") + tail
+    elif stem == "tpv_supervisor":
+        tail = '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
+        assert header.endswith(tail) and src.rstrip("\n").endswith(tail.rstrip("\n"))
+        header = header[:-len(tail)] + _supervisor_header_block(real) + tail
+        sizes = dict(_WORK_SIZE.findall(src))
+        wrapper = _supervisor_c(real, int(sizes["iw"]), int(sizes["w"]))
+        src = src[:src.rindex("#ifdef __cplusplus")] + wrapper.lstrip("\n") + tail
     c, h = out / f"{stem}.c", out / f"{stem}.h"
     atomic_write(c, src)
-    doc = (_sampled_doc() if stem == "tpv_sampled" else _DOCS[stem]) + _COMMON_DOC + " */\n"
+    doc = {"tpv_sampled": _sampled_doc, "tpv_supervisor": _supervisor_doc}.get(stem, lambda: _DOCS[stem])()
+    doc += _COMMON_DOC + " */\n"
     if real == "float":
         doc = _float_doc(doc, stem)
     atomic_write(h, doc + header)
@@ -525,6 +660,15 @@ def write_sampled(out_dir) -> Path:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     return _write_stem(out, "tpv_sampled", exported_functions()["tpv_sampled"])[0]
+
+
+def write_supervisor(out_dir) -> Path:
+    """Write only tpv_supervisor.c/.h into out_dir (the same bytes as in generated/); returns
+    the path of the .c file (compile it with -DTPV_SUPERVISOR_ALONE unless tpv_sampled.h is
+    beside it and tpv_sampled.c is linked)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    return _write_stem(out, "tpv_supervisor", exported_functions()["tpv_supervisor"])[0]
 
 
 def _preset_header(preset: str) -> list[str]:

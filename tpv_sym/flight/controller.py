@@ -426,7 +426,8 @@ class Controller:
         if not isinstance(recovery, bool):
             raise ParameterError("recovery", f"must be True or False, got {recovery!r}")
         self.recovery = recovery
-        self._supervisor = Supervisor(self.params, self.Ts, self._xc, self._tel, self._x) if recovery else None
+        self._supervisor = (Supervisor(self.params, self.Ts, self._xc, self._tel, self._x, backend) if recovery
+                            else None)
         self.step = self._recovering_step if recovery else self._stepper.step
         self.reset()
 
@@ -505,6 +506,6 @@ class Controller:
         return self._stepper.step(t, x, ref)
 
     def _recovering_step(self, t, x, ref):
-        xc_before = self._xc.copy()
-        thrust, torque = self._stepper.step(t, x, ref)
-        return self._supervisor.after(self._stepper.code, thrust, torque, xc_before)
+        self._supervisor.before()
+        self._stepper.step(t, x, ref)
+        return self._supervisor.after(self._stepper.code)

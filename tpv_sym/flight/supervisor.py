@@ -1,5 +1,10 @@
 """Recovery around the sampled law: ``Controller(..., recovery=True)``.
 
+The supervisor itself is one CasADi Function, tpv_sym/model/supervisor.py, exported as
+generated/tpv_supervisor.c: this module evaluates it after every step, as that Function
+(backend "casadi") or as its generated C (backend "c", through ctypes), and keeps the
+bookkeeping of the modes.  What it does:
+
 The sampled step (tpv_sym/model/sampled.py) reports a health code and, when a
 step is unhealthy, returns a hold command and freezes xc; on its own the law
 then never comes back.  With ``recovery=True`` the Controller runs this
@@ -41,122 +46,88 @@ which its cause has passed.  ``ctl.health`` stays the sampled step's own code an
 """
 from __future__ import annotations
 
-import math
+import ctypes
 
 import numpy as np
 
-from ..layout import HEALTH_CODES, TELEMETRY, X, XC
+from ..build.compiled import CFLAGS, BuildError, build
+from ..codegen import export as codegen
+from ..errors import ParameterError
+from ..layout import NXC
+from ..model.supervisor import HOLD_TILT, MODES, SAT_MARGIN, hold_command_function, supervisor_function
 
 __all__ = ["MODES", "SAT_MARGIN", "HOLD_TILT", "Supervisor", "hold_command"]
 
-MODES = ("law", "saturated", "hold")
-SAT_MARGIN = 1e-3          # anti-windup limit of F: (1 - SAT_MARGIN) Um; cosh^2(u/Um) ~ 500 there
-HOLD_TILT = 0.2            # the hold's horizontal acceleration, at most HOLD_TILT g (11 deg of tilt)
-
-_U = XC.slice("u")
-_FROZEN = [XC.index(n) for n in ("kappa1", "kappa2", "mu1_hat", "theta_bar_hat")]
-_REINIT = {HEALTH_CODES.index("kappa1_zero"): [XC.index("kappa1")],
-           HEALTH_CODES.index("kappa2_zero"): [XC.index("kappa2")],
-           HEALTH_CODES.index("theta_hat_zero"): [XC.index("theta_bar_hat")]}
-_SAT, _NONFINITE = HEALTH_CODES.index("F_saturation"), HEALTH_CODES.index("non_finite")
-_F, _W = TELEMETRY.slice("F"), TELEMETRY.slice("w")
-_THRUST, _TORQUE = TELEMETRY.index("thrust_law"), TELEMETRY.slice("torque_law")
-_P, _V, _Q, _OMEGA = X.slice("p"), X.slice("v"), X.slice("q"), X.slice("omega")
+_LIB = None
 
 
-def _rotation(q):
-    """R(Q), inertial -> body (quaternion.py), in NumPy."""
-    v, eta = q[:3], q[3]
-    s = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-    return (eta * eta - v @ v) * np.eye(3) + 2 * np.outer(v, v) - 2 * eta * s
+def _c_supervisor():
+    """ctypes handle of the generated tpv_supervisor_step, compiled once into the cache."""
+    global _LIB
+    if _LIB is None:
+        try:
+            dll, _ = build("tpv_supervisor", lambda folder: codegen.write_supervisor(folder).read_text(),
+                           CFLAGS + ["-std=c99", "-fvisibility=hidden", "-DGCC_HASCLASSVISIBILITY",
+                                     "-DTPV_SUPERVISOR_ALONE"], entry="tpv_supervisor_step")
+        except BuildError as e:
+            raise ParameterError("backend", f"backend='c' is unavailable: {e}; use backend='casadi'") from None
+        fn = dll.tpv_supervisor_step
+        p = ctypes.c_void_p
+        fn.argtypes = [p, p, p, ctypes.c_int, p, p, p, ctypes.c_double, p, p]
+        fn.restype = ctypes.c_int
+        _LIB = (dll, fn)
+    return _LIB[1]
 
 
 def hold_command(x, params, theta_hat=None):
-    """(thrust, torque) that keep the vehicle level and slow, from the state alone (paper frame:
-    gravity along +z, thrust along -body z).  It asks for the acceleration a = -k_v v,
-    k_v = min(k1, omega_h / 5) (the law's position-loop rate, at most a fifth of the hold's attitude
-    bandwidth omega_h = 2 kp / c2, kp = (kq + c1 c2)/2, which is omega_att for Params.for_vehicle), its horizontal part at most HOLD_TILT g and its vertical part within
-    the box Um, hence a thrust direction within 11 deg of vertical; the thrust is 1/theta_hat
-    (g zhat - a) projected on the body axis (theta_hat: the current estimate of 1/m if it is
-    positive and finite, else theta0); the torque turns the body z axis to that direction with
-    the law's own attitude gains, kq and c1 c2 on the angle and c2 on the rate (the linearised
-    (44)), and damps the yaw rate with c2.  Non-finite entries of x give thrust g/theta0 and
-    zero torque where they enter."""
-    P = params
-    x = np.asarray(x, float)
-    th = theta_hat if theta_hat is not None and math.isfinite(theta_hat) and theta_hat > 0 else P.theta0
-    v, q, omega = x[_V], x[_Q], x[_OMEGA]
-    if not np.all(np.isfinite(v)):
-        v = np.zeros(3)
-    kp = (P.kq + P.c1 * P.c2) / 2.0                        # the angle gain of the linearised (44)
-    a = -min(P.k1, 2.0 * kp / P.c2 / 5.0) * v               # 2 kp / c2: the attitude bandwidth (J-free)
-    h = math.hypot(a[0], a[1])
-    if h > HOLD_TILT * P.g:
-        a[:2] *= HOLD_TILT * P.g / h
-    a[2] = min(max(a[2], -P.Um), P.Um)
-    f = np.array([0.0, 0.0, P.g]) - a                       # -T/m R^T zhat = a - g zhat
-    if not (np.all(np.isfinite(q)) and np.linalg.norm(q) > 0.5):
-        return P.g / th, (-P.c2 * omega if np.all(np.isfinite(omega)) else np.zeros(3))
-    R = _rotation(q / np.linalg.norm(q))
-    z_body = R.T @ np.array([0.0, 0.0, 1.0])                # body z in the inertial frame (points down-ish)
-    cos_tilt = max(float(z_body @ f) / float(np.linalg.norm(f)), 0.5)
-    thrust = float(np.linalg.norm(f)) * cos_tilt / th        # the part along body z; >= 0
-    d_body = R @ (f / np.linalg.norm(f))                   # the wanted body z, seen from the body
-    e = np.cross([0.0, 0.0, 1.0], d_body)                  # axis * sin(angle) turning body z onto it
-    omega = omega if np.all(np.isfinite(omega)) else np.zeros(3)
-    torque = kp * e - P.c2 * omega
-    return thrust, torque
+    """(thrust, torque[3]) of the hold (tpv_sym.model.supervisor.hold_expressions) at the state x for
+    the estimate theta_hat of 1/m (theta0 when None, not finite or not positive)."""
+    th = np.nan if theta_hat is None else float(theta_hat)
+    T, G = hold_command_function()(np.asarray(x, float), params.controller_vector(), th)
+    return float(T), np.asarray(G, float).ravel()
 
 
 class Supervisor:
-    """The recovery modes of a Controller (module docstring); ``after`` post-processes one step."""
+    """The recovery modes of a Controller (module docstring): ``before()`` ahead of each sampled step,
+    ``after(code)`` behind it returns the (thrust, torque) to fly and updates xc in place."""
 
-    def __init__(self, params, Ts, xc, tel, x):
+    def __init__(self, params, Ts, xc, tel, x, backend="casadi"):
         self.params, self.Ts = params, Ts
         self._xc, self._tel, self._x = xc, tel, x
-        self._xc0 = params.xc0()
-        self._u_lim = params.Um * math.atanh(1.0 - SAT_MARGIN)
-        self._F_lim = params.Um * (1.0 - SAT_MARGIN)
+        self._par = np.ascontiguousarray(params.controller_vector(), dtype=float)
+        self._xc0 = np.ascontiguousarray(params.xc0(), dtype=float)
+        self._before = np.zeros(NXC)
+        self._thrust, self._torque = ctypes.c_double(0.0), np.zeros(3)
+        if backend == "c":
+            fn = _c_supervisor()
+            v = ctypes.c_void_p
+            head = (v(x.ctypes.data), v(self._before.ctypes.data), v(xc.ctypes.data))
+            tail = (v(tel.ctypes.data), v(self._par.ctypes.data), v(self._xc0.ctypes.data), ctypes.c_double(Ts),
+                    v(ctypes.addressof(self._thrust)), v(self._torque.ctypes.data))
+            self._evaluate = lambda code: fn(*head, code, *tail)
+        else:
+            fun = supervisor_function()
+
+            def evaluate(code):
+                T, G, xcn, mode = fun(x, self._before, xc, code, tel, self._par, self._xc0, Ts)
+                xc[:] = np.asarray(xcn).ravel()
+                self._thrust.value = float(T)
+                self._torque[:] = np.asarray(G).ravel()
+                return int(mode)
+            self._evaluate = evaluate
         self.reset()
 
     def reset(self):
         self.mode = "law"
         self.mode_steps = dict.fromkeys(MODES, 0)
 
-    def _set(self, mode):
+    def before(self):
+        """Keep xc before the sampled step (the values the saturated mode freezes)."""
+        self._before[:] = self._xc
+
+    def after(self, code):
+        """(thrust, torque) to fly after the sampled step returned health ``code``; xc updated."""
+        mode = MODES[self._evaluate(int(code))]
         self.mode = mode
         self.mode_steps[mode] += 1
-
-    def after(self, code, thrust, torque, xc_before):
-        """(thrust, torque) to fly after the sampled step returned health ``code`` and the command."""
-        xc, tel = self._xc, self._tel
-        if code == 0 or code == _SAT:
-            if code == _SAT:      # xc was frozen: integrate u alone, u' = cosh^2(u/Um) w (10)-(11)
-                u, w = xc[_U], tel[_W]
-                with np.errstate(over="ignore", invalid="ignore"):
-                    du = self.Ts * np.cosh(np.clip(u, -self._u_lim, self._u_lim) / self.params.Um) ** 2 * w
-                xc[_U] = np.clip(u, -self._u_lim, self._u_lim) + du
-                thrust, torque = float(tel[_THRUST]), tel[_TORQUE].copy()
-            u, F, w = xc[_U], tel[_F], tel[_W]
-            outward = (np.abs(F) >= self._F_lim) & (F * w > 0)
-            beyond = np.abs(u) > self._u_lim
-            if beyond.any():
-                xc[_U] = np.clip(u, -self._u_lim, self._u_lim)
-            if outward.any() or code == _SAT:
-                xc[_FROZEN] = xc_before[_FROZEN]
-                if math.isfinite(thrust) and np.all(np.isfinite(torque)):
-                    self._set("saturated")
-                    return thrust, torque
-                code = _NONFINITE
-            else:
-                self._set("law")
-                return thrust, torque
-        if code in _REINIT:
-            for i in _REINIT[code]:
-                xc[i] = self._xc0[i]
-        bad = ~np.isfinite(xc)
-        if bad.any():
-            xc[bad] = self._xc0[bad]
-        self._set("hold")
-        th = self.params.theta0 + xc[XC.index("theta_bar_hat")]
-        return hold_command(self._x, self.params, th)
+        return self._thrust.value, self._torque.copy()

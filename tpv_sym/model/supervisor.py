@@ -1,0 +1,173 @@
+"""The recovery supervisor around the sampled step, as one CasADi Function.
+
+Not part of the paper's law (which ends at thrust and torque inside the domain of
+Theorem 1): it decides what is flown when the law leaves that domain and brings the
+law back when the cause has passed.  ``tpv_sym.Controller(recovery=True)`` evaluates it
+after every sampled step (tpv_sym/flight/supervisor.py), and ``tpv-sym codegen`` exports
+it as generated/tpv_supervisor.c (``tpv_supervisor_step``, and ``tpv_supervised_step``
+= tpv_sampled_step followed by it).
+
+    supervisor(x[13], xc_before[12], xc[12], health, telemetry[NTELEMETRY], par[NPAR],
+               xc0[12], Ts) -> thrust, torque[3], xc_next[12], mode
+
+x, xc_before, health and telemetry are the sampled step's input, its xc before the step,
+its health code and telemetry; xc its xc after the step; xc0 the initial estimates
+(re-initialisation values).  Modes (MODES; the mode of a step is decided by that step
+alone, no latching, so the law is flown again at the first step at which the cause has
+passed):
+
+0 ``law``        healthy: the law's command and its Euler update of xc, unchanged.
+1 ``saturated``  F = f(u) (9) has reached the anti-windup limit |F_i| >= (1 - SAT_MARGIN) Um
+                 with w_i (29) pushing it outward (or the step reported F_saturation).  The
+                 law's own command is flown (F is bounded, so thrust (63) and torque
+                 (41)-(47) are) and the integrators wind up no further:
+                 * u_i (10)-(11) is clamped at Um atanh(1 - SAT_MARGIN), so F_i comes back as
+                   soon as w_i turns (u' = cosh^2(u/Um) w grows with |u|: one Euler step
+                   from deep in the tanh would throw F to the opposite edge); on an
+                   F_saturation step (xc frozen by the sampled step) u alone is integrated,
+                   from the clamp;
+                 * kappa1, kappa2 (17), (31), mu1_hat (37), theta_bar_hat (38) keep their
+                   values from before the step: their updates integrate the ||s1||, ||s2||
+                   and thrust error that the saturation causes, not the model error.
+2 ``hold``       the step was unhealthy for a cause the law cannot fly through: an estimate at
+                 a singularity (kappa1_zero, kappa2_zero, theta_hat_zero: that estimate is
+                 re-initialised to xc0) or non-finite numbers (every non-finite entry of xc
+                 is re-initialised; the law resumes when the inputs are finite again), or
+                 any other non-zero code (the Controller's bad_quaternion).  The hold command
+                 (hold_expressions) is flown.
+"""
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import casadi as ca
+
+from . import quaternion as quat
+from ..layout import HEALTH_CODES, NPAR, NTELEMETRY, NX, NXC, PAR, TELEMETRY, X, XC
+
+__all__ = ["MODES", "SAT_MARGIN", "HOLD_TILT", "U_LIMIT", "hold_expressions", "hold_command_function",
+           "supervisor_expressions", "supervisor_function"]
+
+MODES = ("law", "saturated", "hold")
+SAT_MARGIN = 1e-3          # anti-windup limit of F: (1 - SAT_MARGIN) Um; cosh^2(u/Um) ~ 500 there
+HOLD_TILT = 0.2            # the hold's horizontal acceleration, at most HOLD_TILT g (11 deg of tilt)
+U_LIMIT = math.atanh(1.0 - SAT_MARGIN)     # the clamp of u_i, in units of Um
+
+_U = XC.slice("u")
+_FROZEN = [XC.index(n) for n in ("kappa1", "kappa2", "mu1_hat", "theta_bar_hat")]
+_REINIT = {HEALTH_CODES.index("kappa1_zero"): XC.index("kappa1"),
+           HEALTH_CODES.index("kappa2_zero"): XC.index("kappa2"),
+           HEALTH_CODES.index("theta_hat_zero"): XC.index("theta_bar_hat")}
+_SAT = HEALTH_CODES.index("F_saturation")
+_ZHAT = ca.DM([0.0, 0.0, 1.0])
+
+
+def _all_finite(v):
+    ok = 1
+    for i in range(v.numel()):
+        ok = ca.logic_and(ok, ca.fabs(v[i]) < ca.inf)
+    return ok
+
+
+def _clip(v, lim):
+    """v clamped to [-lim, lim] entrywise (NaN stays NaN)."""
+    return ca.if_else(v > lim, lim, ca.if_else(v < -lim, -lim, v))
+
+
+def hold_expressions(x, par, theta_hat):
+    """(thrust, torque) that keep the vehicle level and slow, from the state alone (paper frame:
+    gravity along +z, thrust along -body z).  The hold asks for the acceleration a = -k_v v,
+    k_v = min(k1, omega_h / 5) (the law's position-loop rate, at most a fifth of the hold's
+    attitude bandwidth omega_h = 2 kp / c2, kp = (kq + c1 c2)/2), its horizontal part at most
+    HOLD_TILT g and its vertical part within [-Um, Um], hence a thrust direction f = g zhat - a
+    within atan(HOLD_TILT g / (g - Um)) of vertical; thrust = the part of f along the body z
+    axis over theta_hat (theta_hat: the estimate of 1/m if positive and finite, else theta0),
+    >= 0; the torque turns the body z axis towards f with the law's attitude gains (kp on the
+    angle, c2 on the rate: the linearised (44)) and damps the rate with c2.  Non-finite v is
+    taken as 0; a non-finite quaternion (or |q| <= 0.5) gives thrust g/theta_hat and torque
+    -c2 omega (0 for a non-finite omega)."""
+    P = PAR.split(par)
+    g, Um, c2 = P["g"], P["Um"], P["c2"]
+    s = X.split(x)
+    th = ca.if_else(ca.logic_and(theta_hat > 0, ca.fabs(theta_hat) < ca.inf), theta_hat, P["theta0"])
+    v = ca.if_else(_all_finite(s["v"]), s["v"], ca.DM.zeros(3))
+    omega = ca.if_else(_all_finite(s["omega"]), s["omega"], ca.DM.zeros(3))
+    kp = (P["kq"] + P["c1"] * c2) / 2.0                     # the angle gain of the linearised (44)
+    kv = ca.fmin(P["k1"], 2.0 * kp / c2 / 5.0)              # 2 kp / c2: the attitude bandwidth (J-free)
+    a = -kv * v
+    h = ca.sqrt(a[0] ** 2 + a[1] ** 2)
+    scale = ca.if_else(h > HOLD_TILT * g, HOLD_TILT * g / h, 1.0)
+    f = ca.vertcat(-(a[0] * scale), -(a[1] * scale), g - _clip(a[2], Um))   # -T/m R^T zhat = a - g zhat
+    nf = ca.norm_2(f)
+    q = s["q"]
+    nq = ca.norm_2(q)
+    q_ok = ca.logic_and(_all_finite(q), nq > 0.5)
+    R = quat.rotation(ca.if_else(q_ok, q / nq, ca.DM([0.0, 0.0, 0.0, 1.0])))
+    z_body = R.T @ _ZHAT                                    # body z in the inertial frame
+    cos_tilt = ca.fmax(ca.dot(z_body, f) / nf, 0.5)
+    d_body = R @ (f / nf)                                   # the wanted body z, seen from the body
+    e = ca.vertcat(-d_body[1], d_body[0], 0.0)              # zhat x d_body: axis * sin(angle)
+    thrust = ca.if_else(q_ok, nf * cos_tilt / th, g / th)
+    torque = ca.if_else(q_ok, kp * e - c2 * omega, -c2 * omega)
+    return thrust, torque
+
+
+def supervisor_expressions(x, xc_before, xc, health, tel, par, xc0, Ts):
+    """thrust, torque, xc_next, mode of one supervised step (module docstring)."""
+    P = PAR.split(par)
+    Um = P["Um"]
+    u_lim, F_lim = Um * U_LIMIT, Um * (1.0 - SAT_MARGIN)
+    t = TELEMETRY.split(tel)
+    F, w = t["F"], t["w"]
+    is_sat = health == _SAT
+    lawful = ca.logic_or(health == 0, is_sat)
+    # F_saturation: the sampled step froze xc; integrate u alone from the clamp, u' = cosh^2(u/Um) w (10)-(11)
+    uc = _clip(xc[_U], u_lim)
+    u = ca.if_else(is_sat, uc + Ts * ca.cosh(uc / Um) ** 2 * w, xc[_U])
+    u = _clip(u, u_lim)                                      # anti-windup clamp
+    outward = 0
+    for i in range(3):
+        outward = ca.logic_or(outward, ca.logic_and(ca.fabs(F[i]) >= F_lim, F[i] * w[i] > 0))
+    saturated = ca.logic_or(outward, is_sat)
+    cmd_ok = _all_finite(ca.vertcat(t["thrust_law"], t["torque_law"]))
+    xc_law = ca.vertcat(u, xc[3:])
+    frozen = [xc_before[i] if i in _FROZEN else xc_law[i] for i in range(3, NXC)]
+    xc_sat = ca.vertcat(u, *frozen)
+    mode = ca.if_else(lawful, ca.if_else(saturated, ca.if_else(cmd_ok, 1, 2), 0), 2)
+    # hold: the estimate at its singularity and every non-finite entry back to xc0
+    base = ca.if_else(lawful, xc_sat, xc)
+    held = []
+    for i in range(NXC):
+        v = base[i]
+        for code, j in _REINIT.items():
+            if j == i:
+                v = ca.if_else(health == code, xc0[i], v)
+        held.append(ca.if_else(ca.fabs(v) < ca.inf, v, xc0[i]))
+    xc_hold = ca.vertcat(*held)
+    hold_thrust, hold_torque = hold_expressions(x, par, P["theta0"] + xc_hold[XC.index("theta_bar_hat")])
+    xc_next = ca.if_else(mode == 0, xc_law, ca.if_else(mode == 1, xc_sat, xc_hold))
+    thrust = ca.if_else(mode == 2, hold_thrust, t["thrust_law"])
+    torque = ca.if_else(mode == 2, hold_torque, t["torque_law"])
+    return thrust, torque, xc_next, mode
+
+
+@lru_cache(maxsize=None)
+def supervisor_function() -> ca.Function:
+    """supervisor(x, xc_before, xc, health, telemetry, par, xc0, Ts) -> (thrust, torque, xc_next, mode)."""
+    x, xb, xc = ca.SX.sym("x", NX), ca.SX.sym("xc_before", NXC), ca.SX.sym("xc", NXC)
+    health, tel = ca.SX.sym("health"), ca.SX.sym("telemetry", NTELEMETRY)
+    par, xc0, Ts = ca.SX.sym("par", NPAR), ca.SX.sym("xc0", NXC), ca.SX.sym("Ts")
+    outs = supervisor_expressions(x, xb, xc, health, tel, par, xc0, Ts)
+    return ca.Function("supervisor", [x, xb, xc, health, tel, par, xc0, Ts], [ca.densify(o) for o in outs],
+                       ["x", "xc_before", "xc", "health", "telemetry", "par", "xc0", "Ts"],
+                       ["thrust", "torque", "xc_next", "mode"], {"cse": True})
+
+
+@lru_cache(maxsize=None)
+def hold_command_function() -> ca.Function:
+    """hold_command(x, par, theta_hat) -> (thrust, torque): hold_expressions."""
+    x, par, th = ca.SX.sym("x", NX), ca.SX.sym("par", NPAR), ca.SX.sym("theta_hat")
+    T, G = hold_expressions(x, par, th)
+    return ca.Function("hold_command", [x, par, th], [ca.densify(T), ca.densify(G)],
+                       ["x", "par", "theta_hat"], ["thrust", "torque"], {"cse": True})
