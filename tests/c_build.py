@@ -4,7 +4,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 GEN = ROOT / "generated"
-SOURCES = ["tpv_controller.c", "tpv_plant.c", "tpv_reference.c", "tpv_sampled.c", "tpv_allocation.c"]
+SOURCES = ["tpv_controller.c", "tpv_plant.c", "tpv_reference.c", "tpv_sampled.c", "tpv_allocation.c",
+           "tpv_supervisor.c"]
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 
 

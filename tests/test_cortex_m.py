@@ -30,10 +30,12 @@ M4 = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-f
       "-ffp-contract=off", "-ffunction-sections", "-fdata-sections"]
 LINK = ["-nostartfiles", "-T", str(HERE / "mps2_an386.ld"), "--specs=nosys.specs", "-Wl,--gc-sections"]
 TEXT_BUDGET_FLOAT = 20 * 1024      # 18 kB until the variants of the adaptive laws (19352 B with them)
+TEXT_BUDGET_SUPERVISED = 26 * 1024  # tpv_supervised_step: the sampled step, the supervisor, their libm (25344 B)
 STACK_BUDGET = 1024
 ENTRY_POINTS = {"tpv_controller.c": ["tpv_controller", "tpv_controller_signals"], "tpv_plant.c": ["tpv_plant"],
                 "tpv_reference.c": ["tpv_helix", "tpv_section5_disturbance"],
-                "tpv_sampled.c": ["tpv_sampled", "tpv_sampled_step"], "tpv_allocation.c": ["tpv_allocation"]}
+                "tpv_sampled.c": ["tpv_sampled", "tpv_sampled_step"], "tpv_allocation.c": ["tpv_allocation"],
+                "tpv_supervisor.c": ["tpv_supervisor", "tpv_supervisor_step", "tpv_supervised_step"]}
 TS = 0.002
 STUB = """#include "tpv_sampled.h"
 #include "tpv_params.h"
@@ -45,6 +47,19 @@ int main(void) {
   i = tpv_sampled_step(tpv_x0_default, xc, tpv_x0_default, tpv_par_default, 0.002f, &thrust, torque, 0);
   sink = thrust + torque[0];
   return i;
+}
+"""
+STUB_SUPERVISED = """#include "tpv_supervisor.h"
+#include "tpv_params.h"
+volatile casadi_real sink;
+int main(void) {
+  casadi_real xc[TPV_NXC], thrust, torque[3];
+  int i, mode;
+  for (i = 0; i < TPV_NXC; ++i) xc[i] = tpv_xc0_default[i];
+  i = tpv_supervised_step(tpv_x0_default, xc, tpv_x0_default, tpv_par_default, tpv_xc0_default, 0.002f,
+                          &thrust, torque, 0, &mode);
+  sink = thrust + torque[0];
+  return i + mode;
 }
 """
 
@@ -77,10 +92,11 @@ def symbols(path):
     return run(["arm-none-eabi-nm", path]).stdout
 
 
-def worst_stack(ci: Path, entry: str) -> int:
-    """The deepest chain of own stack frames from entry in a -fcallgraph-info=su file (calls into
-    libm, which has no frame size here, count 0; the emulated run measures them)."""
-    text = ci.read_text()
+def worst_stack(ci, entry: str) -> int:
+    """The deepest chain of own stack frames from entry in -fcallgraph-info=su files (one path or
+    several, whose graphs are joined; calls into libm, which has no frame size here, count 0; the
+    emulated run measures them)."""
+    text = "\n".join(Path(c).read_text() for c in ([ci] if isinstance(ci, Path) else ci))
     frame = {m[0]: int(m[1]) for m in re.findall(r'node: \{ title: "(\w+)" label: "[^"]*?\\n(\d+) bytes', text)}
     calls = {}
     for src, dst in re.findall(r'edge: \{ sourcename: "(\w+)" targetname: "(\w+)"', text):
@@ -113,14 +129,18 @@ def test_sizes_and_worst_stack_per_entry_point(objects):
     for real in ("double", "float"):
         for src, (obj, ci) in objects[real].items():
             t, d, b = size(obj)
+            # tpv_supervised_step calls tpv_sampled_step of tpv_sampled.c: both call graphs
+            graphs = [ci, objects[real]["tpv_sampled.c"][1]] if src == "tpv_supervisor.c" else ci
             for entry in ENTRY_POINTS[src]:
-                rows.append((real, src, t, d, b, entry, worst_stack(ci, entry)))
+                rows.append((real, src, t, d, b, entry, worst_stack(graphs, entry)))
     print("\nCortex-M4F (" + " ".join(M4) + ")\n| build | source | text | data | bss | entry point | stack (B) |")
     for r in rows:
         print("| " + " | ".join(map(str, r)) + " |")
     stack = {(r[0], r[5]): r[6] for r in rows}
     assert stack[("float", "tpv_sampled_step")] <= STACK_BUDGET
     assert stack[("float", "tpv_sampled_step")] < stack[("double", "tpv_sampled_step")]
+    assert stack[("float", "tpv_supervised_step")] <= STACK_BUDGET
+    assert stack[("float", "tpv_supervised_step")] > stack[("float", "tpv_sampled_step")]     # the join sees it
     for real, src, *_ in rows:
         undefined = re.findall(r" U (__aeabi_d\w+)", symbols(objects[real][src][0]))
         if real == "float":
@@ -133,7 +153,8 @@ def image(tmp: Path, gen: Path, name: str, main_src: str, extra=()) -> Path:
     (tmp / f"{name}.c").write_text(main_src)
     elf = tmp / f"{name}.elf"
     run([ARM_GCC, *M4, "-std=c99", "-I", gen, *extra, HERE / "startup.c", tmp / f"{name}.c",
-         *([gen / "tpv_sampled.c"] if "tpv_sampled" in main_src else []), *LINK, "-o", elf, "-lm"])
+         *([gen / "tpv_sampled.c"] if "tpv_s" in main_src else []),
+         *([gen / "tpv_supervisor.c"] if "tpv_supervis" in main_src else []), *LINK, "-o", elf, "-lm"])
     return elf
 
 
@@ -148,6 +169,12 @@ def test_float_image_has_no_double_routine_and_meets_the_text_budget(tmp_path):
     assert "__aeabi_ddiv" in symbols(dbl)
     assert tf - tb <= TEXT_BUDGET_FLOAT, f"float controller text {tf - tb} B over the budget {TEXT_BUDGET_FLOAT}"
     assert tf < td
+    sup = image(tmp_path, GEN_FLOAT, "supervised", STUB_SUPERVISED)
+    ts = size(sup)[0]
+    print(f"supervised (tpv_supervised_step, float): text {ts}, controller + supervisor + libm {ts - tb} B, "
+          f"supervisor {ts - tf} B")
+    assert re.findall(r"__aeabi_d\w+", symbols(sup)) == []
+    assert tf < ts and ts - tb <= TEXT_BUDGET_SUPERVISED, f"supervised text {ts - tb} B over {TEXT_BUDGET_SUPERVISED}"
 
 
 # ---- the float build on the emulated Cortex-M4 ------------------------------------------------------

@@ -32,9 +32,9 @@
  *   2 TPV_MODE_HOLD
  *   LAW: health 0 and F inside the anti-windup limit: the law's command and xc update, with
  *     u_i clamped to [-u_lim, u_lim], u_lim = Um atanh(1 - 0.001) = 3.800201 Um.
- *   SATURATED: some |F_i| >= (1 - 0.001) Um with F_i w_i > 0 (F (9) at the limit, w (29)
- *     pushing outward), or health F_SATURATION: the law's own command (TPV_TEL_THRUST_LAW,
- *     TPV_TEL_TORQUE_LAW: bounded, F is) is flown; u (10)-(11) is clamped to [-u_lim, u_lim]
+ *   SATURATED: some |F_i| >= (1 - 0.001) Um (1 - 1e-06) with F_i w_i > 0 (F (9) at
+ *     the limit, to rounding, w (29) pushing outward), or health F_SATURATION: the law's own
+ *     command (TPV_TEL_THRUST_LAW, TPV_TEL_TORQUE_LAW: bounded, F is) is flown; u (10)-(11) is clamped to [-u_lim, u_lim]
  *     (after one Euler step of u' = cosh^2(u/Um) w from the clamp on an F_SATURATION step, whose
  *     xc tpv_sampled_step froze), so |F_i| <= (1 - 0.001) Um and F leaves the edge as soon
  *     as w turns; kappa1, kappa2, mu1_hat, theta_bar_hat keep their values of xc_before (their
@@ -42,15 +42,19 @@
  *   HOLD: any other non-zero health (or a non-finite law command): the estimate at a singularity
  *     is re-initialised from xc0 (KAPPA1_ZERO: kappa1, KAPPA2_ZERO: kappa2, THETA_HAT_ZERO:
  *     theta_bar_hat), every non-finite entry of xc too, and the hold command is flown: it asks
- *     for the acceleration a = -k_v v (k_v = min(k1, (kq + c1 c2)/(5 c2))), horizontal part at
- *     most 0.2 g, vertical part in [-Um, Um], so the thrust direction g zhat - a is within
- *     atan(0.2 g/(g - Um)) of vertical; thrust = its part along body z over theta_hat
- *     (theta0 + theta_bar_hat, or theta0 if that is not positive and finite), finite and >= 0;
+ *     for the acceleration a = -k_v v (k_v = min(k1, (kq + c1 c2)/(5 c2)); v clamped to
+ *     +-1e+06 m/s, 0 if not finite), horizontal part at most 0.2 g, vertical part in
+ *     [-Um, Um], so the thrust direction g zhat - a is within atan(0.2 g/(g - Um)) of
+ *     vertical; thrust = its part along body z over theta_hat (theta0 + theta_bar_hat, or theta0
+ *     if that is below 0.01 theta0 or not finite), finite and >= 0;
  *     torque = kp (zhat x d) - c2 omega, kp = (kq + c1 c2)/2, d the wanted thrust axis in the
  *     body frame (the linearised (44)).  Non-finite v counts as 0; a non-finite quaternion
  *     gives thrust g/theta_hat, torque -c2 omega (0 for a non-finite omega).
- *   Every output is finite for every input (tests/test_supervisor_c.py; claims checked by
- *   `tpv-sym verify`, entries "supervisor").
+ *   The command is finite for every x, xc_before, xc, health and telemetry (NaN and inf
+ *   included) when par satisfies tpv_sym.Params.validate, xc0 is finite and |omega_i| < 1e300
+ *   (tests/test_supervisor_c.py; the bounds are checked by `tpv-sym verify`, entries
+ *   "supervisor ...").  xc after a SATURATED step keeps any non-finite entry of xc (an
+ *   F_SATURATION step reports that code first); the next step's HOLD re-initialises it.
  *
  *   int tpv_supervisor(const float** arg, float** res, long long* iw, float* w, int mem):
  *   the supervisor in CasADi's calling convention, arg = (x, xc_before, xc, health, telemetry,

@@ -18,7 +18,7 @@ passed):
 
 0 ``law``        healthy: the law's command and its Euler update of xc, unchanged.
 1 ``saturated``  F = f(u) (9) has reached the anti-windup limit |F_i| >= (1 - SAT_MARGIN) Um
-                 with w_i (29) pushing it outward (or the step reported F_saturation).  The
+                 (to LIMIT_TOL: the clamp puts F there to rounding) with w_i (29) pushing it outward (or the step reported F_saturation).  The
                  law's own command is flown (F is bounded, so thrust (63) and torque
                  (41)-(47) are) and the integrators wind up no further:
                  * u_i (10)-(11) is clamped at Um atanh(1 - SAT_MARGIN), so F_i comes back as
@@ -29,7 +29,7 @@ passed):
                  * kappa1, kappa2 (17), (31), mu1_hat (37), theta_bar_hat (38) keep their
                    values from before the step: their updates integrate the ||s1||, ||s2||
                    and thrust error that the saturation causes, not the model error.
-2 ``hold``       the step was unhealthy for a cause the law cannot fly through: an estimate at
+2 ``hold``       the step was unhealthy (or the law's command not finite) for a cause the law cannot fly through: an estimate at
                  a singularity (kappa1_zero, kappa2_zero, theta_hat_zero: that estimate is
                  re-initialised to xc0) or non-finite numbers (every non-finite entry of xc
                  is re-initialised; the law resumes when the inputs are finite again), or
@@ -46,13 +46,20 @@ import casadi as ca
 from . import quaternion as quat
 from ..layout import HEALTH_CODES, NPAR, NTELEMETRY, NX, NXC, PAR, TELEMETRY, X, XC
 
-__all__ = ["MODES", "SAT_MARGIN", "HOLD_TILT", "U_LIMIT", "hold_expressions", "hold_command_function",
+__all__ = ["MODES", "SAT_MARGIN", "HOLD_TILT", "U_LIMIT", "LIMIT_TOL", "V_MAX", "THETA_MIN",
+           "hold_direction", "hold_expressions", "hold_command_function",
            "supervisor_expressions", "supervisor_function"]
 
 MODES = ("law", "saturated", "hold")
 SAT_MARGIN = 1e-3          # anti-windup limit of F: (1 - SAT_MARGIN) Um; cosh^2(u/Um) ~ 500 there
 HOLD_TILT = 0.2            # the hold's horizontal acceleration, at most HOLD_TILT g (11 deg of tilt)
 U_LIMIT = math.atanh(1.0 - SAT_MARGIN)     # the clamp of u_i, in units of Um
+# F at the clamp equals (1 - SAT_MARGIN) Um only to rounding (tanh(atanh(.))), which may fall either
+# side of the limit; the test "F at the limit" allows LIMIT_TOL (relative) so that it finds F there
+# in the float build as in the double one
+LIMIT_TOL = 1e-6
+V_MAX = 1e6                # m/s: the hold clamps each velocity entry here (its arithmetic stays finite)
+THETA_MIN = 1e-2           # the hold uses theta_hat only if >= THETA_MIN theta0 (a mass at most 100 m0)
 
 _U = XC.slice("u")
 _FROZEN = [XC.index(n) for n in ("kappa1", "kappa2", "mu1_hat", "theta_bar_hat")]
@@ -70,9 +77,31 @@ def _all_finite(v):
     return ok
 
 
-def _clip(v, lim):
-    """v clamped to [-lim, lim] entrywise (NaN stays NaN)."""
-    return ca.if_else(v > lim, lim, ca.if_else(v < -lim, -lim, v))
+def _clamp(v, lim):
+    """v clamped to [-lim, lim] entrywise (C fmin/fmax: for v not NaN)."""
+    return ca.fmin(ca.fmax(v, -lim), lim)
+
+
+def _hold_gains(P):
+    kp = (P["kq"] + P["c1"] * P["c2"]) / 2.0               # the angle gain of the linearised (44)
+    kv = ca.fmin(P["k1"], 2.0 * kp / P["c2"] / 5.0)        # 2 kp / c2: the attitude bandwidth (J-free)
+    return kp, kv
+
+
+def hold_direction(x, par):
+    """f = g zhat - a, the direction (and size, per unit mass) of the thrust the hold asks for:
+    a = -k_v v with its horizontal part at most HOLD_TILT g and its vertical part in [-Um, Um], so
+    |f_horizontal| <= HOLD_TILT g and f_3 >= g - Um > 0 (hold_expressions).  v is taken as 0 if
+    not finite and clamped to +-V_MAX (the hold's arithmetic stays finite)."""
+    P = PAR.split(par)
+    g, Um = P["g"], P["Um"]
+    v = X.split(x)["v"]
+    v = ca.if_else(_all_finite(v), _clamp(v, V_MAX), ca.DM.zeros(3))
+    _, kv = _hold_gains(P)
+    a = -kv * v
+    h = ca.sqrt(a[0] ** 2 + a[1] ** 2)
+    scale = ca.if_else(h > HOLD_TILT * g, HOLD_TILT * g / h, 1.0)
+    return ca.vertcat(-(a[0] * scale), -(a[1] * scale), g - _clamp(a[2], Um))   # -T/m R^T zhat = a - g zhat
 
 
 def hold_expressions(x, par, theta_hat):
@@ -81,29 +110,25 @@ def hold_expressions(x, par, theta_hat):
     k_v = min(k1, omega_h / 5) (the law's position-loop rate, at most a fifth of the hold's
     attitude bandwidth omega_h = 2 kp / c2, kp = (kq + c1 c2)/2), its horizontal part at most
     HOLD_TILT g and its vertical part within [-Um, Um], hence a thrust direction f = g zhat - a
-    within atan(HOLD_TILT g / (g - Um)) of vertical; thrust = the part of f along the body z
-    axis over theta_hat (theta_hat: the estimate of 1/m if positive and finite, else theta0),
-    >= 0; the torque turns the body z axis towards f with the law's attitude gains (kp on the
-    angle, c2 on the rate: the linearised (44)) and damps the rate with c2.  Non-finite v is
-    taken as 0; a non-finite quaternion (or |q| <= 0.5) gives thrust g/theta_hat and torque
+    (hold_direction) within atan(HOLD_TILT g / (g - Um)) of vertical; thrust = the part of f
+    along the body z axis over theta_hat (theta_hat: the estimate of 1/m if finite and at least
+    THETA_MIN theta0, else theta0), >= 0; the torque turns the body z axis towards f with the
+    law's attitude gains (kp on the angle, c2 on the rate: the linearised (44)) and damps the
+    rate with c2.  A non-finite quaternion (or |q| <= 0.5) gives thrust g/theta_hat and torque
     -c2 omega (0 for a non-finite omega)."""
     P = PAR.split(par)
-    g, Um, c2 = P["g"], P["Um"], P["c2"]
+    g, c2 = P["g"], P["c2"]
     s = X.split(x)
-    th = ca.if_else(ca.logic_and(theta_hat > 0, ca.fabs(theta_hat) < ca.inf), theta_hat, P["theta0"])
-    v = ca.if_else(_all_finite(s["v"]), s["v"], ca.DM.zeros(3))
+    th_ok = ca.logic_and(theta_hat >= THETA_MIN * P["theta0"], ca.fabs(theta_hat) < ca.inf)
+    th = ca.if_else(th_ok, theta_hat, P["theta0"])
     omega = ca.if_else(_all_finite(s["omega"]), s["omega"], ca.DM.zeros(3))
-    kp = (P["kq"] + P["c1"] * c2) / 2.0                     # the angle gain of the linearised (44)
-    kv = ca.fmin(P["k1"], 2.0 * kp / c2 / 5.0)              # 2 kp / c2: the attitude bandwidth (J-free)
-    a = -kv * v
-    h = ca.sqrt(a[0] ** 2 + a[1] ** 2)
-    scale = ca.if_else(h > HOLD_TILT * g, HOLD_TILT * g / h, 1.0)
-    f = ca.vertcat(-(a[0] * scale), -(a[1] * scale), g - _clip(a[2], Um))   # -T/m R^T zhat = a - g zhat
+    kp, _ = _hold_gains(P)
+    f = hold_direction(x, par)
     nf = ca.norm_2(f)
     q = s["q"]
     nq = ca.norm_2(q)
     q_ok = ca.logic_and(_all_finite(q), nq > 0.5)
-    R = quat.rotation(ca.if_else(q_ok, q / nq, ca.DM([0.0, 0.0, 0.0, 1.0])))
+    R = quat.rotation(q / nq)                               # used only where q_ok
     z_body = R.T @ _ZHAT                                    # body z in the inertial frame
     cos_tilt = ca.fmax(ca.dot(z_body, f) / nf, 0.5)
     d_body = R @ (f / nf)                                   # the wanted body z, seen from the body
@@ -117,38 +142,44 @@ def supervisor_expressions(x, xc_before, xc, health, tel, par, xc0, Ts):
     """thrust, torque, xc_next, mode of one supervised step (module docstring)."""
     P = PAR.split(par)
     Um = P["Um"]
-    u_lim, F_lim = Um * U_LIMIT, Um * (1.0 - SAT_MARGIN)
+    u_lim, F_lim = Um * U_LIMIT, Um * ((1.0 - SAT_MARGIN) * (1.0 - LIMIT_TOL))
     t = TELEMETRY.split(tel)
     F, w = t["F"], t["w"]
     is_sat = health == _SAT
     lawful = ca.logic_or(health == 0, is_sat)
-    # F_saturation: the sampled step froze xc; integrate u alone from the clamp, u' = cosh^2(u/Um) w (10)-(11)
-    uc = _clip(xc[_U], u_lim)
-    u = ca.if_else(is_sat, uc + Ts * ca.cosh(uc / Um) ** 2 * w, xc[_U])
-    u = _clip(u, u_lim)                                      # anti-windup clamp
+    # u of a lawful step is never NaN (a NaN u makes F NaN, hence health non_finite), so the clamp
+    # may be fmin/fmax.  F_saturation: the sampled step froze xc; integrate u alone from the clamp,
+    # u' = cosh^2(u/Um) w (10)-(11), and clamp again
+    uc = _clamp(xc[_U], u_lim)
+    u = ca.if_else(is_sat, _clamp(uc + Ts * ca.cosh(uc / Um) ** 2 * w, u_lim), uc)
     outward = 0
     for i in range(3):
         outward = ca.logic_or(outward, ca.logic_and(ca.fabs(F[i]) >= F_lim, F[i] * w[i] > 0))
     saturated = ca.logic_or(outward, is_sat)
     cmd_ok = _all_finite(ca.vertcat(t["thrust_law"], t["torque_law"]))
-    xc_law = ca.vertcat(u, xc[3:])
-    frozen = [xc_before[i] if i in _FROZEN else xc_law[i] for i in range(3, NXC)]
-    xc_sat = ca.vertcat(u, *frozen)
-    mode = ca.if_else(lawful, ca.if_else(saturated, ca.if_else(cmd_ok, 1, 2), 0), 2)
-    # hold: the estimate at its singularity and every non-finite entry back to xc0
-    base = ca.if_else(lawful, xc_sat, xc)
-    held = []
+    mode = ca.if_else(ca.logic_and(lawful, cmd_ok), ca.if_else(saturated, 1, 0), 2)
+    hold = mode == 2
+    freeze = ca.logic_and(lawful, saturated)      # saturated, or held after a saturated step
+
+    def finite_or_xc0(v, i):
+        return ca.if_else(ca.fabs(v) < ca.inf, v, xc0[i])
+
+    nxt = []
     for i in range(NXC):
-        v = base[i]
-        for code, j in _REINIT.items():
-            if j == i:
-                v = ca.if_else(health == code, xc0[i], v)
-        held.append(ca.if_else(ca.fabs(v) < ca.inf, v, xc0[i]))
-    xc_hold = ca.vertcat(*held)
-    hold_thrust, hold_torque = hold_expressions(x, par, P["theta0"] + xc_hold[XC.index("theta_bar_hat")])
-    xc_next = ca.if_else(mode == 0, xc_law, ca.if_else(mode == 1, xc_sat, xc_hold))
-    thrust = ca.if_else(mode == 2, hold_thrust, t["thrust_law"])
-    torque = ca.if_else(mode == 2, hold_torque, t["torque_law"])
+        if i < 3:                                  # u: clamped on a lawful step
+            v = ca.if_else(lawful, u[i], xc[i])
+        elif i in _FROZEN:                         # frozen while saturated; re-initialised at its singularity
+            v = ca.if_else(freeze, xc_before[i], xc[i])
+            for code, j in _REINIT.items():
+                if j == i:
+                    v = ca.if_else(ca.logic_and(hold, health == code), xc0[i], v)
+        else:
+            v = xc[i]
+        nxt.append(ca.if_else(hold, finite_or_xc0(v, i), v))
+    xc_next = ca.vertcat(*nxt)
+    hold_thrust, hold_torque = hold_expressions(x, par, P["theta0"] + xc_next[XC.index("theta_bar_hat")])
+    thrust = ca.if_else(hold, hold_thrust, t["thrust_law"])
+    torque = ca.if_else(hold, hold_torque, t["torque_law"])
     return thrust, torque, xc_next, mode
 
 
