@@ -40,8 +40,8 @@
  *     is re-initialised from xc0 (KAPPA1_ZERO: kappa1, KAPPA2_ZERO: kappa2, THETA_HAT_ZERO:
  *     theta_bar_hat), every non-finite entry of xc too, and the hold command is flown: it asks
  *     for the acceleration a = -k_v v (k_v = min(k1, (kq + c1 c2)/(5 c2)); v clamped to
- *     +-1e+06 m/s, 0 if not finite), horizontal part at most 0.2 g, vertical part in
- *     [-Um, Um], so the thrust direction g zhat - a is within atan(0.2 g/(g - Um)) of
+ *     +-1e+06 m/s, 0 if not finite), vertical part in [-Um, Um], horizontal part at most
+ *     0.2 (g - a_3), so the thrust direction g zhat - a is within atan(0.2) of
  *     vertical; thrust = its part along body z over theta_hat (theta0 + theta_bar_hat, or theta0
  *     if that is below 0.01 theta0 or not finite), finite and >= 0;
  *     torque = kp (zhat x d) - c2 omega, kp = (kq + c1 c2)/2, d the wanted thrust axis in the

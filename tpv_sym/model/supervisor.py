@@ -52,7 +52,7 @@ __all__ = ["MODES", "SAT_MARGIN", "HOLD_TILT", "U_LIMIT", "LIMIT_TOL", "V_MAX", 
 
 MODES = ("law", "saturated", "hold")
 SAT_MARGIN = 1e-3          # anti-windup limit of F: (1 - SAT_MARGIN) Um; cosh^2(u/Um) ~ 500 there
-HOLD_TILT = 0.2            # the hold's horizontal acceleration, at most HOLD_TILT g (11 deg of tilt)
+HOLD_TILT = 0.2            # the hold's thrust direction: horizontal at most HOLD_TILT vertical (11.3 deg)
 U_LIMIT = math.atanh(1.0 - SAT_MARGIN)     # the clamp of u_i, in units of Um
 # F at the clamp equals (1 - SAT_MARGIN) Um only to rounding (tanh(atanh(.))), which may fall either
 # side of the limit; the test "F at the limit" allows LIMIT_TOL (relative) so that it finds F there
@@ -90,8 +90,9 @@ def _hold_gains(P):
 
 def hold_direction(x, par):
     """f = g zhat - a, the direction (and size, per unit mass) of the thrust the hold asks for:
-    a = -k_v v with its horizontal part at most HOLD_TILT g and its vertical part in [-Um, Um], so
-    |f_horizontal| <= HOLD_TILT g and f_3 >= g - Um > 0 (hold_expressions).  v is taken as 0 if
+    a = -k_v v with its vertical part clamped to [-Um, Um], so f_3 = g - a_3 >= g - Um > 0, and its
+    horizontal part scaled down to at most HOLD_TILT f_3, so the tilt of f is at most
+    atan(HOLD_TILT) (hold_expressions).  v is taken as 0 if
     not finite and clamped to +-V_MAX (the hold's arithmetic stays finite)."""
     P = PAR.split(par)
     g, Um = P["g"], P["Um"]
@@ -99,18 +100,19 @@ def hold_direction(x, par):
     v = ca.if_else(_all_finite(v), _clamp(v, V_MAX), ca.DM.zeros(3))
     _, kv = _hold_gains(P)
     a = -kv * v
-    h = ca.sqrt(a[0] ** 2 + a[1] ** 2)
-    scale = ca.if_else(h > HOLD_TILT * g, HOLD_TILT * g / h, 1.0)
-    return ca.vertcat(-(a[0] * scale), -(a[1] * scale), g - _clamp(a[2], Um))   # -T/m R^T zhat = a - g zhat
+    f3 = g - _clamp(a[2], Um)                               # >= g - Um > 0
+    h, h_max = ca.sqrt(a[0] ** 2 + a[1] ** 2), HOLD_TILT * f3
+    scale = h_max / ca.fmax(h, h_max)                       # min(1, h_max/h); exactly 1 when h <= h_max
+    return ca.vertcat(-(a[0] * scale), -(a[1] * scale), f3)   # -T/m R^T zhat = a - g zhat
 
 
 def hold_expressions(x, par, theta_hat):
     """(thrust, torque) that keep the vehicle level and slow, from the state alone (paper frame:
     gravity along +z, thrust along -body z).  The hold asks for the acceleration a = -k_v v,
     k_v = min(k1, omega_h / 5) (the law's position-loop rate, at most a fifth of the hold's
-    attitude bandwidth omega_h = 2 kp / c2, kp = (kq + c1 c2)/2), its horizontal part at most
-    HOLD_TILT g and its vertical part within [-Um, Um], hence a thrust direction f = g zhat - a
-    (hold_direction) within atan(HOLD_TILT g / (g - Um)) of vertical; thrust = the part of f
+    attitude bandwidth omega_h = 2 kp / c2, kp = (kq + c1 c2)/2), its vertical part within
+    [-Um, Um] and its horizontal part at most HOLD_TILT (g - a_3), hence a thrust direction
+    f = g zhat - a (hold_direction) within atan(HOLD_TILT) = 11.3 deg of vertical; thrust = the part of f
     along the body z axis over theta_hat (theta_hat: the estimate of 1/m if finite and at least
     THETA_MIN theta0, else theta0), >= 0; the torque turns the body z axis towards f with the
     law's attitude gains (kp on the angle, c2 on the rate: the linearised (44)) and damps the

@@ -50,8 +50,8 @@ _KEYWORDS = (
 )
 
 
-EXTENSION_TAGS = ("yaw", "variant")   # entries of tpv_sym's extensions and variants (verify/yaw.py,
-#                                       verify/variants.py): they check no paper item
+EXTENSION_TAGS = ("yaw", "variant", "supervisor")   # entries of tpv_sym's extensions, variants and
+#                     recovery supervisor (verify/yaw.py, variants.py, supervisor.py): they check no paper item
 
 
 def items_of(label: str) -> list[str]:
