@@ -12,8 +12,8 @@
  *   frames), then tpv_supervisor_step; returns tpv_sampled_step's health code, writes the
  *   command to fly (*thrust in N along -body z, torque[3] in N m, body) and the mode (mode and
  *   telemetry may be NULL), advances xc in place.  xc0: the initial estimates (tpv_xc0_default,
- *   or those xc was reset to): the values a re-initialised estimate takes.  Needs tpv_sampled.c;
- *   defined unless TPV_SUPERVISOR_ALONE is.
+ *   or those xc was reset to): the values a re-initialised estimate takes.  Needs tpv_sampled.c
+ *   (and includes tpv_sampled.h); defined unless TPV_SUPERVISOR_ALONE is.
  *
  *   int tpv_supervisor_step(const double x[13], const double xc_before[12], double xc[12],
  *                           int health, const double telemetry[TPV_NTELEMETRY],
@@ -135,6 +135,7 @@ int tpv_supervisor_step(const double *x, const double *xc_before, double *xc, in
                         const double *telemetry, const double *par, const double *xc0, double Ts,
                         double *thrust, double *torque);
 #ifndef TPV_SUPERVISOR_ALONE
+#include "tpv_sampled.h"  /* TPV_HEALTH_*, TPV_TEL_*, tpv_sampled_step */
 int tpv_supervised_step(const double *x, double *xc, const double *ref, const double *par, const double *xc0,
                         double Ts, double *thrust, double *torque, double *telemetry, int *mode);
 #endif

@@ -85,7 +85,7 @@ void h_control(const float *in, int position_mode, unsigned tick, float *out) {
 """)
     lib = d / "libcf.so"
     run(["gcc", *CF_FLAGS, "-fPIC", "-shared", *CF_INC, d / "harness.c", CF / "tpv_oot_controller.c",
-         GEN_FLOAT / "tpv_sampled.c", "-o", lib, "-lm"])
+         GEN_FLOAT / "tpv_sampled.c", GEN_FLOAT / "tpv_supervisor.c", "-o", lib, "-lm"])
     return ctypes.CDLL(str(lib))
 
 
@@ -150,13 +150,34 @@ def test_crazyflie_controller_feeds_the_float_build_and_holds(cf_lib, tmp_path):
     assert np.array_equal(out2, out0)
 
 
+def test_crazyflie_controller_holds_through_a_non_finite_state_and_resumes(cf_lib):
+    """A NaN position: the supervisor's hold (mode 2, finite thrust near hover, torque finite), the
+    law again (mode 0, health OK) at the next sample with a finite state."""
+    cf_lib.controllerOutOfTreeInit()
+    q = np.r_[0.02, -0.03, 0.1, 1.0] / np.linalg.norm([0.02, 0.03, 0.1, 1])
+    inp = np.float32(np.r_[0.01, 0.02, 0.5, 0, 0, 0, q, 0, 0, 0, 0, 0, 0.5, np.zeros(12), 0, 0])
+    out = f32(5)
+    cf_lib.h_control(fptr(inp), 1, 0, fptr(out))
+    assert cf_lib.tpv_cf_health() == 0 and cf_lib.tpv_cf_mode() == 0
+    bad = inp.copy()
+    bad[0] = np.nan
+    cf_lib.h_control(fptr(bad), 1, 2, fptr(out))
+    assert cf_lib.tpv_cf_health() == 5 and cf_lib.tpv_cf_mode() == 2
+    assert np.all(np.isfinite(out)) and 0.2 < out[0] < 0.4             # about the 30 g vehicle's weight
+    cf_lib.h_control(fptr(inp), 1, 4, fptr(out))
+    assert cf_lib.tpv_cf_health() == 0 and cf_lib.tpv_cf_mode() == 0 and np.all(np.isfinite(out))
+
+
 @pytest.mark.skipif(ARM_GCC is None, reason="arm-none-eabi-gcc not installed")
 def test_crazyflie_controller_compiles_for_cortex_m4(tmp_path):
     obj = tmp_path / "oot.o"
     run([ARM_GCC, *M4, *CF_FLAGS, *CF_INC, "-c", CF / "tpv_oot_controller.c", "-o", obj])
     run([ARM_GCC, *M4, *CF_FLAGS, "-c", GEN_FLOAT / "tpv_sampled.c", "-o", tmp_path / "s.o"])
-    nm = subprocess.run(["arm-none-eabi-nm", obj, tmp_path / "s.o"], capture_output=True, text=True).stdout
+    run([ARM_GCC, *M4, *CF_FLAGS, "-c", GEN_FLOAT / "tpv_supervisor.c", "-o", tmp_path / "v.o"])
+    nm = subprocess.run(["arm-none-eabi-nm", obj, tmp_path / "s.o", tmp_path / "v.o"], capture_output=True,
+                        text=True).stdout
     assert " T controllerOutOfTree\n" in nm and " T controllerOutOfTreeInit\n" in nm and "__aeabi_d" not in nm
+    assert " U tpv_supervised_step\n" in nm and " T tpv_supervised_step\n" in nm
 
 
 @pytest.fixture(scope="module")
@@ -200,8 +221,52 @@ def test_px4_setpoints_normalized_and_clipped(px4_lib):
     assert bits == 3 and np.isnan(th[2]) and np.isnan(tq[1]) and not np.isnan(tq[0])
 
 
+def test_px4_step_is_the_pieces_with_the_supervisor(tmp_path):
+    """tpv_px4_step equals tpv_px4_state, tpv_px4_reference, tpv_supervised_step and
+    tpv_px4_setpoints called one by one (bit for bit, one library), through a start at 4 m/s over
+    the setpoint (F at its limit: mode saturated), a NaN position (hold) and back to the law."""
+    from tpv_sym.params import Params
+    lib = tmp_path / "libpx4step.so"
+    run(["gcc", *PX4_FLAGS, "-fPIC", "-shared", "-I", GEN_FLOAT, PX4 / "tpv_px4.c", PX4 / "tpv_px4_step.c",
+         GEN_FLOAT / "tpv_sampled.c", GEN_FLOAT / "tpv_supervisor.c", "-o", lib, "-lm"])
+    px4 = ctypes.CDLL(str(lib))
+    P = Params.for_vehicle(0.5, 0.2, (3.65e-3, 3.68e-3, 7.03e-3), 2.5 * 0.5 * 9.81, 500.0)
+    par, xc0 = np.float32(P.controller_vector()), np.float32(P.xc0())
+    xc_a, xc_b = xc0.copy(), xc0.copy()
+    mx_T, mx_G = np.float32(2.5 * 0.5 * 9.81), np.float32([0.3, 0.3, 0.05])
+    I = ctypes.c_int
+    px4.tpv_px4_step.argtypes = [F] * 8 + [ctypes.c_float] * 2 + [F] * 3 + [ctypes.c_float, ctypes.c_float] + [F] * 3 \
+        + [ctypes.POINTER(I)]
+    px4.tpv_px4_reference.argtypes = [F, F, ctypes.c_float, ctypes.c_float, F]
+    px4.tpv_supervised_step.argtypes = [F] * 5 + [ctypes.c_float] + [F] * 3 + [ctypes.POINTER(I)]
+    px4.tpv_px4_setpoints.argtypes = [ctypes.c_float, F, ctypes.c_float, F, F, F]
+    zero, q = f32(3), np.float32([1, 0, 0, 0])
+    modes = []
+    for k in range(200):
+        pos, vel = np.float32([0.1, -0.1, 0.0]), np.float32([4.0 if k < 50 else 0.0, 0.0, 0.0])
+        if k == 120:
+            pos[0] = np.nan
+        th_a, tq_a, mode_a = f32(3), f32(3), I(-1)
+        h_a = px4.tpv_px4_step(fptr(pos), fptr(vel), fptr(q), fptr(zero), fptr(zero), fptr(zero), fptr(zero),
+                               fptr(zero), 0.0, 0.0, fptr(xc_a), fptr(par), fptr(xc0), np.float32(1 / 500), mx_T,
+                               fptr(mx_G), fptr(th_a), fptr(tq_a), ctypes.byref(mode_a))
+        x, ref, T, G, th_b, tq_b, mode_b = f32(13), f32(15), ctypes.c_float(0), f32(3), f32(3), f32(3), I(-1)
+        px4.tpv_px4_state(fptr(pos), fptr(vel), fptr(zero), fptr(zero), fptr(q), fptr(zero), fptr(x))
+        px4.tpv_px4_reference(fptr(zero), fptr(zero), 0.0, 0.0, fptr(ref))
+        h_b = px4.tpv_supervised_step(fptr(x), fptr(xc_b), fptr(ref), fptr(par), fptr(xc0), np.float32(1 / 500),
+                                      ctypes.byref(T), fptr(G), None, ctypes.byref(mode_b))
+        px4.tpv_px4_setpoints(T, fptr(G), mx_T, fptr(mx_G), fptr(th_b), fptr(tq_b))
+        assert (h_a, mode_a.value) == (h_b, mode_b.value), k
+        assert np.array_equal(th_a, th_b) and np.array_equal(tq_a, tq_b) and np.array_equal(xc_a, xc_b), k
+        assert np.all(np.isfinite(th_a)) and np.all(np.isfinite(tq_a)), k
+        modes.append(mode_a.value)
+    assert 1 in modes[:50] and modes[120] == 2 and modes[121] == 0
+
+
 @pytest.mark.skipif(ARM_GCC is None, reason="arm-none-eabi-gcc not installed")
 def test_px4_helper_compiles_for_cortex_m4(tmp_path):
     run([ARM_GCC, *M4, *PX4_FLAGS, "-c", PX4 / "tpv_px4.c", "-o", tmp_path / "px4.o"])
-    nm = subprocess.run(["arm-none-eabi-nm", tmp_path / "px4.o"], capture_output=True, text=True).stdout
-    assert "__aeabi_d" not in nm and " T tpv_px4_setpoints\n" in nm
+    run([ARM_GCC, *M4, *PX4_FLAGS, "-I", GEN_FLOAT, "-c", PX4 / "tpv_px4_step.c", "-o", tmp_path / "step.o"])
+    nm = subprocess.run(["arm-none-eabi-nm", tmp_path / "px4.o", tmp_path / "step.o"], capture_output=True,
+                        text=True).stdout
+    assert "__aeabi_d" not in nm and " T tpv_px4_setpoints\n" in nm and " T tpv_px4_step\n" in nm

@@ -1,5 +1,6 @@
 /* Crazyflie out-of-tree controller: the tracking controller of Kabiri, Atrianfar and Menhaj
- * (2017), tpv_sym's single-precision build (generated/float/tpv_sampled.c), as the firmware's
+ * (2017), tpv_sym's single-precision build (generated/float/tpv_sampled.c) with its recovery
+ * supervisor (generated/float/tpv_supervisor.c, tpv_supervised_step), as the firmware's
  * controllerOutOfTree (src/modules/interface/controller/controller.h, CONFIG_CONTROLLER_OOT).
  *
  * Output: controlModeForceTorque, thrustSi (N) and torque (N m, body FLU), mixed by the
@@ -8,20 +9,23 @@
  * hold, as tpv_sampled_step assumes); its integrators xc advance by one Euler step per sample.
  * It tracks position setpoints (setpoint->mode.x, .y, .z all modeAbs, with velocity,
  * acceleration and jerk); otherwise it commands zero thrust and torque and resets xc, as the
- * firmware's controllers do when the commander disables z.  A health code other than
- * TPV_HEALTH_OK (tpv_sampled.h) makes tpv_sampled_step return its hold command (hover thrust,
- * rate damping) and leave xc unchanged; tpv_cf_health() exposes it for a LOG variable. */
+ * firmware's controllers do when the commander disables z.  Every sample goes through the
+ * supervisor (tpv_supervisor.h): with F at its limit the law's command is flown with u clamped
+ * and the estimates frozen (TPV_MODE_SATURATED); an unhealthy sample (TPV_HEALTH_* other than
+ * OK: an estimate at a singularity, non-finite numbers) gets the level, slow hold command with
+ * the estimate re-initialised (TPV_MODE_HOLD), and the law resumes at the first healthy sample.
+ * tpv_cf_health() and tpv_cf_mode() expose the last health code and mode for LOG variables. */
 #include <stdbool.h>
 
 #include "controller.h"
 #include "stabilizer_types.h"
 #include "tpv_cf_frames.h"
 #include "tpv_crazyflie_params.h"
-#include "tpv_sampled.h"
+#include "tpv_supervisor.h"
 
 static float xc[TPV_NXC];
 static float thrust_hold, torque_hold[3];       /* N, N m (FLU): the command held between samples */
-static int health;
+static int health, mode;
 
 static void reset(void) {
   int i;
@@ -29,9 +33,12 @@ static void reset(void) {
   thrust_hold = 0.0f;
   torque_hold[0] = torque_hold[1] = torque_hold[2] = 0.0f;
   health = TPV_HEALTH_OK;
+  mode = TPV_MODE_LAW;
 }
 
 int tpv_cf_health(void) { return health; }
+
+int tpv_cf_mode(void) { return mode; }
 
 void controllerOutOfTreeInit(void) { reset(); }
 
@@ -55,8 +62,8 @@ void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const s
     float x[TPV_NX], ref[TPV_NREF], torque_frd[3];
     tpv_cf_state(p, v, p_d, v_d, q, gyro, x);
     tpv_cf_reference(a_d, j_d, setpoint->attitude.yaw, setpoint->attitudeRate.yaw, ref);
-    health = tpv_sampled_step(x, xc, ref, tpv_cf_par, 1.0f / (float)TPV_CF_SAMPLE_RATE, &thrust_hold,
-                              torque_frd, 0);
+    health = tpv_supervised_step(x, xc, ref, tpv_cf_par, tpv_cf_xc0, 1.0f / (float)TPV_CF_SAMPLE_RATE,
+                                 &thrust_hold, torque_frd, 0, &mode);
     tpv_cf_torque_to_flu(torque_frd, torque_hold);
   }
   control->thrustSi = thrust_hold;

@@ -45,4 +45,17 @@ void tpv_px4_reference(const float acc_sp[3], const float jerk_sp[3], float yaw,
 int tpv_px4_setpoints(float thrust, const float torque[3], float max_thrust, const float max_torque[3],
                       float thrust_xyz[3], float torque_xyz[3]);
 
+/* One sample of the law with its recovery supervisor (tpv_px4_step.c; needs generated/float/
+ * tpv_sampled.c and tpv_supervisor.c): tpv_px4_state, tpv_px4_reference, tpv_supervised_step
+ * (generated/float/tpv_supervisor.h: xc advanced in place, xc0 the values a re-initialised estimate
+ * takes, par[TPV_N_PAR], dt the sample period the gains were derived for) and tpv_px4_setpoints.
+ * Returns the health code (TPV_HEALTH_*); *mode (may be NULL) gets TPV_MODE_LAW, _SATURATED (F at
+ * its limit: the law's command, u clamped, estimates frozen) or _HOLD (unhealthy sample: a level,
+ * slow hold, the estimate at its singularity re-initialised); the law resumes by itself. */
+int tpv_px4_step(const float pos_ned[3], const float vel_ned[3], const float q_wxyz[4], const float rates_frd[3],
+                 const float pos_sp[3], const float vel_sp[3], const float acc_sp[3], const float jerk_sp[3],
+                 float yaw, float yawspeed, float xc[12], const float *par, const float xc0[12], float dt,
+                 float max_thrust, const float max_torque[3], float thrust_xyz[3], float torque_xyz[3],
+                 int *mode);
+
 #endif /* TPV_PX4_H */

@@ -15,8 +15,8 @@
  *   frames), then tpv_supervisor_step; returns tpv_sampled_step's health code, writes the
  *   command to fly (*thrust in N along -body z, torque[3] in N m, body) and the mode (mode and
  *   telemetry may be NULL), advances xc in place.  xc0: the initial estimates (tpv_xc0_default,
- *   or those xc was reset to): the values a re-initialised estimate takes.  Needs tpv_sampled.c;
- *   defined unless TPV_SUPERVISOR_ALONE is.
+ *   or those xc was reset to): the values a re-initialised estimate takes.  Needs tpv_sampled.c
+ *   (and includes tpv_sampled.h); defined unless TPV_SUPERVISOR_ALONE is.
  *
  *   int tpv_supervisor_step(const float x[13], const float xc_before[12], float xc[12],
  *                           int health, const float telemetry[TPV_NTELEMETRY],
@@ -138,6 +138,7 @@ int tpv_supervisor_step(const casadi_real *x, const casadi_real *xc_before, casa
                         const casadi_real *telemetry, const casadi_real *par, const casadi_real *xc0, casadi_real Ts,
                         casadi_real *thrust, casadi_real *torque);
 #ifndef TPV_SUPERVISOR_ALONE
+#include "tpv_sampled.h"  /* TPV_HEALTH_*, TPV_TEL_*, tpv_sampled_step */
 int tpv_supervised_step(const casadi_real *x, casadi_real *xc, const casadi_real *ref, const casadi_real *par, const casadi_real *xc0,
                         casadi_real Ts, casadi_real *thrust, casadi_real *torque, casadi_real *telemetry, int *mode);
 #endif

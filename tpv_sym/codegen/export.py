@@ -369,8 +369,8 @@ def _supervisor_doc() -> str:
  *   frames), then tpv_supervisor_step; returns tpv_sampled_step's health code, writes the
  *   command to fly (*thrust in N along -body z, torque[3] in N m, body) and the mode (mode and
  *   telemetry may be NULL), advances xc in place.  xc0: the initial estimates (tpv_xc0_default,
- *   or those xc was reset to): the values a re-initialised estimate takes.  Needs tpv_sampled.c;
- *   defined unless TPV_SUPERVISOR_ALONE is.
+ *   or those xc was reset to): the values a re-initialised estimate takes.  Needs tpv_sampled.c
+ *   (and includes tpv_sampled.h); defined unless TPV_SUPERVISOR_ALONE is.
  *
  *   int tpv_supervisor_step(const double x[13], const double xc_before[12], double xc[12],
  *                           int health, const double telemetry[TPV_NTELEMETRY],
@@ -426,6 +426,7 @@ def _supervisor_header_block(real: str = "double") -> str:
               f"                        const {r} *telemetry, const {r} *par, const {r} *xc0, {r} Ts,",
               f"                        {r} *thrust, {r} *torque);",
               "#ifndef TPV_SUPERVISOR_ALONE",
+              '#include "tpv_sampled.h"  /* TPV_HEALTH_*, TPV_TEL_*, tpv_sampled_step */',
               f"int tpv_supervised_step(const {r} *x, {r} *xc, const {r} *ref, const {r} *par, const {r} *xc0,",
               f"                        {r} Ts, {r} *thrust, {r} *torque, {r} *telemetry, int *mode);",
               "#endif", ""]
