@@ -24,7 +24,8 @@ whose norm differs from 1 by more than QUAT_TOL = 1e-3, zero included, which the
 R(Q) would silently scale).  When a step is unhealthy it returns the hold command, thrust =
 g/theta0 and torque = -c2 omega, and leaves xc unchanged, so a caller never
 receives NaN; the first fault is kept in ``ctl.first_fault`` until ``reset()``.
-With ``recovery=True`` a supervisor (tpv_sym/flight/supervisor.py) runs after every
+With ``recovery=True`` a supervisor (tpv_sym/model/supervisor.py, the same Function as
+generated/tpv_supervisor.c; tpv_sym/flight/supervisor.py runs it) runs after every
 step: anti-windup of F (9)-(11) and of the adaptive estimates while F is at its box
 (mode "saturated", the law's own command), re-initialisation of an estimate at a
 singularity and a hold that keeps the vehicle level and slow (mode "hold"), and the

@@ -1,48 +1,18 @@
 """Recovery around the sampled law: ``Controller(..., recovery=True)``.
 
-The supervisor itself is one CasADi Function, tpv_sym/model/supervisor.py, exported as
-generated/tpv_supervisor.c: this module evaluates it after every step, as that Function
-(backend "casadi") or as its generated C (backend "c", through ctypes), and keeps the
-bookkeeping of the modes.  What it does:
-
-The sampled step (tpv_sym/model/sampled.py) reports a health code and, when a
-step is unhealthy, returns a hold command and freezes xc; on its own the law
-then never comes back.  With ``recovery=True`` the Controller runs this
-supervisor after every step.  It is not part of the paper's law (which ends at
-thrust and torque inside the domain of Theorem 1); it decides what is flown when
-the law leaves that domain, and brings the law back when the cause has passed.
-
-Modes (``ctl.mode``; ``ctl.mode_steps`` counts the steps in each since reset):
-
-``law``        healthy: the law's command and its Euler update of xc, unchanged.
-``saturated``  F = f(u) (9) has reached the anti-windup limit |F_i| >= (1 - SAT_MARGIN) Um
-               with w_i (29) pushing it outward.  The law's own command is flown
-               (F is bounded, so thrust (63) and torque (41)-(47) are), and the
-               integrators wind up no further (conditional integration):
-               * u_i (10)-(11) is clamped at Um atanh(1 - SAT_MARGIN), so F_i
-                 comes back as soon as w_i turns (without the clamp, u' = cosh^2(u/Um) w
-                 grows with |u| and one Euler step from deep in the tanh would throw F
-                 to the opposite edge);
-               * kappa1, kappa2 (17), (31), mu1_hat (37) and theta_bar_hat (38)
-                 keep their values from before the step: their updates integrate
-                 ||s1||, ||s2|| and the thrust error that the saturation causes, not
-                 the model error they estimate.
-               The health code of such a step is "ok" (F stays below the sampled step's
-               saturation test); the mode says that the envelope was left.
-``hold``       the step was unhealthy for a cause the law cannot fly through: an
-               estimate at a singularity (kappa1_zero, kappa2_zero, theta_hat_zero:
-               that estimate is re-initialised to its xc(0) value, so the next step
-               runs the law again) or non-finite numbers (non_finite: any non-finite
-               entry of xc is re-initialised; the law resumes when the inputs are
-               finite again).  The hold command is flown (hold_command below).  An
-               F_saturation code (possible only from an xc set beyond the limit)
-               is handled as ``saturated``: u is brought back to the limit and the
-               law integrates u from there.
-
-Transitions: every step starts from the law; its health and F, w decide the mode
-of that step alone (no latching), so the law is flown again at the first step at
-which its cause has passed.  ``ctl.health`` stays the sampled step's own code and
-``ctl.first_fault`` the first unhealthy one.
+The sampled step (tpv_sym/model/sampled.py) reports a health code and, when a step is
+unhealthy, returns a hold command and freezes xc; on its own the law then never comes back.
+With ``recovery=True`` the Controller runs the recovery supervisor after every step: one
+CasADi Function, tpv_sym/model/supervisor.py (its docstring defines the modes law, saturated,
+hold, the anti-windup of u (9)-(11), the frozen and re-initialised estimates and the hold
+command), exported as generated/tpv_supervisor.c.  This module evaluates it as that Function
+(backend "casadi") or as its generated C, ``tpv_supervisor_step`` through ctypes (backend "c"),
+and keeps the bookkeeping: ``ctl.mode`` and ``ctl.mode_steps`` (steps in each mode since
+reset).  Every step starts from the law and its health, F and w decide the mode of that step
+alone (no latching), so the law is flown again at the first step at which its cause has
+passed.  ``ctl.health`` stays the sampled step's own code and ``ctl.first_fault`` the first
+unhealthy one.  Not part of the paper's law (which ends at thrust and torque inside the domain
+of Theorem 1).
 """
 from __future__ import annotations
 
