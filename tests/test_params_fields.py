@@ -34,3 +34,21 @@ def test_help_and_table_come_from_the_declarations():
     assert help_text("nu_eps", 1e-3) == "smoothing of the sign term nu (45) [rad/s] (default 0.001)"
     table = markdown_table(Params().to_dict())
     assert table.count("\n") == len(DECLARATIONS) + 2 and "| `k1` | 4.0 | 1/s | (12), (15) |" in table
+
+
+def test_c_parameter_indices_carry_their_declarations():
+    """Each TPV_PAR_<NAME> of generated/tpv_params.h (double and float) sits below its field's
+    declaration (params/fields.py): one source for the unit, the equation, the meaning and the rule."""
+    from pathlib import Path
+    from tpv_sym.layout import CONTROLLER_PARAMS
+    from tpv_sym.params.fields import DECLARATIONS
+    root = Path(__file__).resolve().parents[1] / "generated"
+    for header in (root / "tpv_params.h", root / "float" / "tpv_params.h"):
+        lines = header.read_text().splitlines()
+        for i, name in enumerate(CONTROLLER_PARAMS):
+            k = lines.index(f"#define TPV_PAR_{name.upper()} {i}")
+            comment = lines[k - 1]
+            assert comment.startswith(f"/* {name}") and comment.endswith("*/"), (header, comment)
+            d = DECLARATIONS.get(name)
+            if d is not None:
+                assert d.doc in comment and d.equation in comment and d.rule.text in comment, comment

@@ -1,58 +1,88 @@
 /* tpv_params.h: the controller parameter vector par[TPV_N_PAR] of tpv_controller,
- * indexed by the paper's symbols, and the Section 5 scenario (Kabiri et al. 2017).
- * um1 is not given in the paper (tpv_sym chooses 1.0: tpv_sym/params/README.md,
- * "Section 5 defaults"). nu_eps = 0 is the paper's discontinuous sign term (45),
- * > 0 a smoothing of it; yaw_tracking = 0 is the paper's extraction (64), 1 the yaw
- * extension; c1_yaw_ratio = c2_yaw_ratio = 1 are the paper's scalar gains, other values
- * the yaw-axis gain extension (see tpv_controller.h).
+ * indexed by the paper's symbols, each index with its field's declaration (unit,
+ * equation, meaning, rule: tpv_sym/params/fields.py), and the Section 5 scenario
+ * (Kabiri et al. 2017). um1 is not given in the paper (tpv_sym chooses 1.0:
+ * tpv_sym/params/README.md, "Section 5 defaults"); the extensions and variants are
+ * described in tpv_controller.h.
  * SINGLE PRECISION build: use nu_eps > 0 and positions relative to the reference (tpv_sampled.h).
  * Regenerate with: tpv-sym codegen --real float --out generated/float
  */
 #ifndef TPV_PARAMS_H
 #define TPV_PARAMS_H
 
+/* g [m/s^2], (1a): gravity; must be > 0 */
 #define TPV_PAR_G 0
+/* Um [m/s^2], (9): saturation of F ("uM" in Sec. 5); Theorem 1 needs Um < g; must be > 0 */
 #define TPV_PAR_UM 1
+/* um1 [m/s^2], (16): gain of Phi1; not in the paper (Assumption 2: sup||b|| < um1); must be > 0 */
 #define TPV_PAR_UM1 2
+/* k1 [1/s], (12), (15): gain of v_tilde in f_d; must be > 0 */
 #define TPV_PAR_K1 3
+/* k2 [m/s^2], (15): gain of the saturated s1 term of f_d; must be > 0 */
 #define TPV_PAR_K2 4
+/* k3 [1/s], (29): gain of s2 in w = F'; must be > 0 */
 #define TPV_PAR_K3 5
+/* lambda1, (17): decay rate of kappa1; must be > 0 */
 #define TPV_PAR_LAMBDA1 6
+/* lambda2, (31): decay rate of kappa2; must be > 0 */
 #define TPV_PAR_LAMBDA2 7
+/* sigma1, (16): boundary layer of Phi1; must be > 0 */
 #define TPV_PAR_SIGMA1 8
+/* sigma2, (30): boundary layer of Phi2; must be > 0 */
 #define TPV_PAR_SIGMA2 9
+/* lambda_theta, (38): adaptation gain of theta_bar_hat; must be > 0 */
 #define TPV_PAR_LAMBDA_THETA 10
+/* lambda_mu1, (37): adaptation gain of mu1_hat; must be > 0 */
 #define TPV_PAR_LAMBDA_MU1 11
+/* epsilon [m/s^2], (30): um2 = mu1_hat + epsilon; must be > 0 */
 #define TPV_PAR_EPSILON 12
+/* c1, (43): gain of q_tilde in Omega; must be > 0 */
 #define TPV_PAR_C1 13
+/* c2, (44): gain of Omega in Gamma; must be > 0 */
 #define TPV_PAR_C2 14
+/* kq, (44): gain of q_tilde in Gamma; must be > 0 */
 #define TPV_PAR_KQ 15
+/* lambda_vartheta1, (46): adaptation gain of vartheta1_hat; must be > 0 */
 #define TPV_PAR_LAMBDA_VARTHETA1 16
+/* lambda_vartheta2, (47): adaptation gain of vartheta2_hat; must be > 0 */
 #define TPV_PAR_LAMBDA_VARTHETA2 17
+/* theta0 [1/kg], (6)-(8), (38): centre of the projection of theta_hat = 1/m; must be > 0 */
 #define TPV_PAR_THETA0 18
+/* proj_B [1/kg], (6)-(8): radius of the projection ball (Lemma 1); must be > 0 */
 #define TPV_PAR_PROJ_B 19
+/* proj_eps [1/kg], (6)-(8): transition band of the projection; must be > 0 */
 #define TPV_PAR_PROJ_EPS 20
+/* proj_delta, (8): delta-bar of the projection; must be > 0 */
 #define TPV_PAR_PROJ_DELTA 21
+/* proj_n, (8): smoothness order of the projection; must be a non-negative integer (Lemma 1, p4) */
 #define TPV_PAR_PROJ_N 22
+/* nu_eps [rad/s], (45): smoothing of the sign term nu; must be >= 0 (0 is the paper's law) */
 #define TPV_PAR_NU_EPS 23
+/* shortest_rotation, (44), attitude.py: tpv_sym's variant: turn by the shorter rotation; must be 0 (the paper's law) or 1 (variant) */
 #define TPV_PAR_SHORTEST_ROTATION 24
+/* yaw_tracking, (64), extraction.py: tpv_sym's extension: Q_d turned by the reference's psi_d; must be 0 (the paper's extraction) or 1 (yaw extension) */
 #define TPV_PAR_YAW_TRACKING 25
+/* c1_yaw_ratio, (43), attitude.py: body z entry of C1 = c1 diag(1, 1, ratio); 1 is the paper; must be > 0 (1 is the paper's scalar gain; the yaw-axis gain must stay positive for (52)) */
 #define TPV_PAR_C1_YAW_RATIO 26
+/* c2_yaw_ratio, (44), attitude.py: body z entry of C2 = c2 diag(1, 1, ratio); 1 is the paper; must be > 0 (1 is the paper's scalar gain; the yaw-axis gain must stay positive for (52)) */
 #define TPV_PAR_C2_YAW_RATIO 27
+/* kappa1_target: the target of the kappa1 leak (par kappa1_target, variant kappa1_leak): kappa1(0). */
 #define TPV_PAR_KAPPA1_TARGET 28
+/* kappa2_target: the target of the kappa2 leak (par kappa2_target, variant kappa2_leak): kappa2(0). */
 #define TPV_PAR_KAPPA2_TARGET 29
-/* kappa1_leak, variant of (17): leak of kappa1 toward kappa1(0): kappa1 >= kappa1_0 - sigma1/kappa1_leak for ever ((17) alone reaches 0 in a long flight); 0 = the paper's law */
+/* kappa1_leak, (17), params/variants.py: tpv_sym's variant: leak of kappa1 toward kappa1(0), kappa1 >= kappa1_0 - sigma1/kappa1_leak for ever; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_KAPPA1_LEAK 30
-/* kappa2_leak, variant of (31): leak of kappa2 toward kappa2(0): kappa2 >= kappa2_0 - sigma2/kappa2_leak for ever ((31) alone reaches 0 in a long flight); 0 = the paper's law */
+/* kappa2_leak, (31), params/variants.py: tpv_sym's variant: leak of kappa2 toward kappa2(0), kappa2 >= kappa2_0 - sigma2/kappa2_leak for ever; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_KAPPA2_LEAK 31
-/* mu1_leak, variant of (37): sigma-modification of (37): mu1_hat stays bounded under measurement noise; 0 = the paper's law */
+/* mu1_leak, (37), params/variants.py: tpv_sym's variant: sigma-modification of mu1_hat; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_MU1_LEAK 32
-/* vartheta1_leak, variant of (46): sigma-modification of (46): vartheta1_hat stays bounded under measurement noise; 0 = the paper's law */
+/* vartheta1_leak, (46), params/variants.py: tpv_sym's variant: sigma-modification of vartheta1_hat; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_VARTHETA1_LEAK 33
-/* vartheta2_leak, variant of (47): sigma-modification of (47): vartheta2_hat stays bounded under measurement noise; 0 = the paper's law */
+/* vartheta2_leak, (47), params/variants.py: tpv_sym's variant: sigma-modification of vartheta2_hat; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_VARTHETA2_LEAK 34
-/* lambda_b, variant of (15): integral action: b_hat' = lambda_b proj(tanh s1, b_hat), f_d - b_hat, removes a constant disturbance beyond um1 (radius b_hat_bound); 0 = the paper's law */
+/* lambda_b, (15), params/variants.py: tpv_sym's variant: integral action, b_hat' = lambda_b proj(tanh s1, b_hat), f_d - b_hat; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_LAMBDA_B 35
+/* b_hat_bound [m/s^2], (6)-(8), (15): radius of the projection of b_hat (variant lambda_b); must be > 0 */
 #define TPV_PAR_B_HAT_BOUND 36
 #define TPV_N_PAR 37
 #define TPV_NX 13

@@ -44,7 +44,7 @@ from ..files import atomic_write, check_output_dir
 from ..params.core import Params
 from ..scenario import DEFAULT_SEED, initial_state
 from . import precision
-from ..params.variants import VARIANTS
+from ..params.fields import DECLARATIONS
 
 __all__ = ["REGENERATE", "REGENERATE_FLOAT", "STEMS", "output_names", "check_destinations", "exported_functions",
            "casadi_c", "write_sampled", "write_supervisor", "generate"]
@@ -501,6 +501,18 @@ def casadi_c(stem: str, funs, real: str = "double") -> tuple[str, str]:
         return _silence_unused(Path(tmp, f"{stem}.c").read_text()), Path(tmp, f"{stem}.h").read_text()
 
 
+def _par_comment(name: str) -> str:
+    """The comment above TPV_PAR_<NAME>: the field's declaration (params/fields.py: unit, equation,
+    what it is, its rule); a par entry that is no field (the kappa leaks' targets) is described
+    by its Params property."""
+    d = DECLARATIONS.get(name)
+    if d is None:
+        doc = " ".join(getattr(Params, name).__doc__.split())
+        return f"{name}: {doc[0].lower()}{doc[1:]}"
+    unit = f" [{d.unit}]" if d.unit else ""
+    return f"{name}{unit}, {d.equation}: {d.doc}; {d.rule.text}".replace("*/", "* /")
+
+
 def _params_header(preset: str = "section5", params: Params | None = None, source: str = "") -> str:
     """tpv_params.h for the preset, or for ``params`` (from ``source``) when given."""
     p = Params.preset(preset) if params is None else params
@@ -509,12 +521,11 @@ def _params_header(preset: str = "section5", params: Params | None = None, sourc
     x0 = initial_state(DEFAULT_SEED)
     lines = [
         "/* tpv_params.h: the controller parameter vector par[TPV_N_PAR] of tpv_controller,",
-        " * indexed by the paper's symbols, and the Section 5 scenario (Kabiri et al. 2017).",
-        " * um1 is not given in the paper (tpv_sym chooses 1.0: tpv_sym/params/README.md,",
-        " * \"Section 5 defaults\"). nu_eps = 0 is the paper's discontinuous sign term (45),",
-        " * > 0 a smoothing of it; yaw_tracking = 0 is the paper's extraction (64), 1 the yaw",
-        " * extension; c1_yaw_ratio = c2_yaw_ratio = 1 are the paper's scalar gains, other values",
-        " * the yaw-axis gain extension (see tpv_controller.h).",
+        " * indexed by the paper's symbols, each index with its field's declaration (unit,",
+        " * equation, meaning, rule: tpv_sym/params/fields.py), and the Section 5 scenario",
+        " * (Kabiri et al. 2017). um1 is not given in the paper (tpv_sym chooses 1.0:",
+        " * tpv_sym/params/README.md, \"Section 5 defaults\"); the extensions and variants are",
+        " * described in tpv_controller.h.",
         " * Regenerate with: " + REGENERATE,
         " */",
     ] + ([
@@ -531,9 +542,7 @@ def _params_header(preset: str = "section5", params: Params | None = None, sourc
         "",
     ]
     for i, name in enumerate(CONTROLLER_PARAMS):
-        v = VARIANTS.get(name)
-        if v:       # a variant of the paper's law: what it does and why, above its index
-            lines.append(f"/* {name}, variant of {v.equation}: {v.doc} */")
+        lines.append(f"/* {_par_comment(name)} */")
         lines.append(f"#define TPV_PAR_{name.upper()} {i}")
     lines += [f"#define TPV_N_PAR {NPAR}", f"#define TPV_NX {NX}", f"#define TPV_NXC {NXC}",
               f"#define TPV_NREF {NREF}",

@@ -39,7 +39,7 @@ class Variant:
     name: str
     equation: str
     unit: str
-    doc: str                 # one line: what it does and why (the C header's comment)
+    doc: str                 # one line: what it does and why
 
 
 VARIANTS = {v.name: v for v in (
