@@ -264,6 +264,22 @@ def test_sighup_during_the_run_is_handled_as_sigterm(tmp_path):
     assert doc["status"] == "interrupted" and "SIGHUP" in doc["reason"]
 
 
+def test_nohup_keeps_sighup_ignored(tmp_path):
+    """Started with SIGHUP ignored (nohup), a SIGHUP during the run changes nothing: the run ends
+    normally (before: the handler replaced the ignored disposition, exit 129, run cut short)."""
+    import signal as sig
+    import subprocess
+    import sys
+    from tpv_sym.sim import native
+    if not native.available():
+        pytest.skip(native.unavailable_reason())
+    p = subprocess.run([sys.executable, "-c", DURING_RUN, str(tmp_path)], capture_output=True, text=True,
+                       timeout=120, preexec_fn=lambda: sig.signal(sig.SIGHUP, sig.SIG_IGN))
+    assert p.returncode == 0, p.stderr[-800:]
+    doc = json.loads((tmp_path / "params.json").read_text())
+    assert doc["status"] != "interrupted" and doc["trajectory"]["rows"] == 201
+
+
 # ---- 7. Controller ------------------------------------------------------------------------
 
 def _bindings():

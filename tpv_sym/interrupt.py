@@ -32,7 +32,7 @@ import time
 
 from .errors import Terminated
 
-__all__ = ["Terminated", "EXIT_SIGINT", "EXIT_SIGTERM", "install", "received", "check", "c_call", "raise_pending",
+__all__ = ["Terminated", "EXIT_SIGINT", "EXIT_SIGTERM", "INHERITED_IGNORED", "install", "received", "check", "c_call", "raise_pending",
            "run_driver", "exit_code", "name", "report", "guard"]
 
 EXIT_SIGINT, EXIT_SIGTERM = 128 + signal.SIGINT, 128 + signal.SIGTERM   # 130, 143
@@ -41,6 +41,11 @@ EXIT_SIGINT, EXIT_SIGTERM = 128 + signal.SIGINT, 128 + signal.SIGTERM   # 130, 1
 # the signals that end a command cleanly: SIGHUP and SIGXCPU as SIGTERM (where the platform has them)
 SIGNALS = (signal.SIGINT, signal.SIGTERM) + tuple(getattr(signal, s) for s in ("SIGHUP", "SIGXCPU")
                                                   if hasattr(signal, s))
+
+
+# the signals the process was started with ignored (nohup ignores SIGHUP, a shell's background job
+# SIGINT): install() leaves them ignored, as Python itself leaves an ignored SIGINT
+INHERITED_IGNORED = frozenset(s for s in SIGNALS if signal.getsignal(s) == signal.SIG_IGN)
 
 
 def _exception(signum: int) -> KeyboardInterrupt:
@@ -92,12 +97,15 @@ def _watcher(fd: int) -> None:
 
 
 def install() -> None:
-    """Handle SIGINT, SIGTERM and SIGHUP as described above (main thread only)."""
+    """Handle SIGINT, SIGTERM, SIGHUP and SIGXCPU as described above (main thread only), except a
+    signal the process was started with ignored (INHERITED_IGNORED: `nohup tpv-sym ...` keeps
+    running when the terminal closes)."""
     _received.clear()
     _watch["seen"] = 0
     _stop.value = 0
     for s in SIGNALS:
-        signal.signal(s, _handler)
+        if s not in INHERITED_IGNORED:
+            signal.signal(s, _handler)
     if _watch["fd"] is None:
         try:
             r, w = os.pipe()
