@@ -45,7 +45,7 @@ FAILURES = (
     Failure("cvodes", 8, "CVODES failed"),
     Failure("not_converged", 9, "||p_tilde|| does not stay below 5 cm by the end of the run"),
     Failure("setup_failed", 90, "the compiled driver could not set up (memory, SUNDIALS)"),
-    Failure("interrupted", 91, "stopped by SIGINT or SIGTERM"),
+    Failure("interrupted", 91, "stopped by a signal (SIGINT, SIGTERM, SIGHUP or SIGXCPU)"),
     Failure("bad_quaternion", 10, f"the quaternion of x is not unit (| ||q|| - 1 | > {QUAT_TOL:g}, or zero), which "
                                   "the law's R(Q) would silently scale", health=6),
 )
