@@ -43,9 +43,11 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM) + tuple(getattr(signal, s) for s in ("
                                                   if hasattr(signal, s))
 
 
-# the signals the process was started with ignored (nohup ignores SIGHUP, a shell's background job
-# SIGINT): install() leaves them ignored, as Python itself leaves an ignored SIGINT
-INHERITED_IGNORED = frozenset(s for s in SIGNALS if signal.getsignal(s) == signal.SIG_IGN)
+# SIGHUP when the process was started with it ignored (nohup): install() leaves it ignored.  An
+# ignored SIGINT (a job a script starts in the background inherits one) is handled all the same,
+# so that the interruption a caller sends (a test, a supervisor's kill -INT) still ends the command.
+INHERITED_IGNORED = frozenset(s for s in SIGNALS
+                              if s == getattr(signal, "SIGHUP", None) and signal.getsignal(s) == signal.SIG_IGN)
 
 
 def _exception(signum: int) -> KeyboardInterrupt:
@@ -98,7 +100,7 @@ def _watcher(fd: int) -> None:
 
 def install() -> None:
     """Handle SIGINT, SIGTERM, SIGHUP and SIGXCPU as described above (main thread only), except a
-    signal the process was started with ignored (INHERITED_IGNORED: `nohup tpv-sym ...` keeps
+    SIGHUP the process was started with ignored (INHERITED_IGNORED: `nohup tpv-sym ...` keeps
     running when the terminal closes)."""
     _received.clear()
     _watch["seen"] = 0
