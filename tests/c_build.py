@@ -5,7 +5,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 GEN = ROOT / "generated"
 SOURCES = ["tpv_controller.c", "tpv_plant.c", "tpv_reference.c", "tpv_sampled.c", "tpv_allocation.c",
-           "tpv_supervisor.c"]
+           "tpv_supervisor.c", "tpv_time_scaling.c"]
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 
 

@@ -35,7 +35,8 @@ STACK_BUDGET = 1024
 ENTRY_POINTS = {"tpv_controller.c": ["tpv_controller", "tpv_controller_signals"], "tpv_plant.c": ["tpv_plant"],
                 "tpv_reference.c": ["tpv_helix", "tpv_section5_disturbance"],
                 "tpv_sampled.c": ["tpv_sampled", "tpv_sampled_step"], "tpv_allocation.c": ["tpv_allocation"],
-                "tpv_supervisor.c": ["tpv_supervisor", "tpv_supervisor_step", "tpv_supervised_step"]}
+                "tpv_supervisor.c": ["tpv_supervisor", "tpv_supervisor_step", "tpv_supervised_step"],
+                "tpv_time_scaling.c": ["tpv_time_scaling", "tpv_time_scaling_step"]}
 TS = 0.002
 STUB = """#include "tpv_sampled.h"
 #include "tpv_params.h"

@@ -1,4 +1,6 @@
 """One short flight in RotorPy (an independent simulator), with parameters from Params.for_vehicle."""
+import math
+
 import numpy as np
 import pytest
 
@@ -107,7 +109,7 @@ def test_beyond_the_envelope_warns_and_recovery_keeps_the_crazyflie_on_the_circl
     for rec, seconds in ((False, 0.6), (True, 5.0)):
         ctl = RotorPyController(Controller(vehicle_params(cf, rate), backend="c", sample_rate=rate, recovery=rec), cf)
         with pytest.warns(RuntimeWarning, match="beyond the envelope"):
-            res = fly(cf, ctl, _circle(0.3), seconds, rate)
+            res = fly(cf, ctl, _circle(0.3), seconds, rate, time_scaling=False)   # on the circle's schedule
         assert res["checks"]["beyond_envelope"] and res["checks"]["max_reference_acceleration"] > 3.5
         out[rec] = flight_metrics(res, cf, t_transient=seconds - 0.5)
     assert out[False]["health"].startswith("F_saturation") and not out[False]["law_at_end"]
@@ -207,3 +209,33 @@ def test_lag_compensation_settles_the_crazyflie_hover():
         out[lag] = (np.mean(np.abs(np.diff(cmd, axis=0))) * rate, np.sqrt(np.mean(e ** 2)))
     assert out["auto"][0] < out[None][0] / 3            # command rate from t = 4 s
     assert out["auto"][1] < out[None][1]                # and the error
+
+
+def test_time_scaling_auto_keeps_the_hummingbird_on_a_circle_at_twice_its_envelope():
+    """A circle at twice the envelope: fly(time_scaling="auto") turns the time scaling on (the
+    pre-flight check finds it beyond), the reference is re-timed (a lag, flat_tau), and the vehicle
+    stays near the path (README: 3.5 mm RMS from the path over 5-10 s; it flew away without)."""
+    import math
+    from rotorpy.vehicles.hummingbird_params import quad_params as hb
+    from tpv_sym.flight.envelope import envelope
+    rate = 200.0
+    p = vehicle_params(hb, rate)
+    f = math.sqrt(2.0 * envelope(p)) / (2 * math.pi)
+    ctl = RotorPyController(Controller(p, backend="c", sample_rate=rate, recovery=True), hb)
+    with pytest.warns(RuntimeWarning, match="flown time-scaled"):
+        res = fly(hb, ctl, _circle(f), 4.0, rate, time_scaling="auto")
+    m = flight_metrics(res, hb, t_transient=2.0)
+    assert ctl.controller.time_scaling is not None and res["checks"]["acceleration_ratio"] > 1.9
+    assert "flat_tau" in res and 0.2 < m["lag_end"] < 4.0 * 0.8
+    assert not m["fly_away"] and m["path_error_late"] < 0.05 and m["scaled_error_late"] < 0.1
+    assert m["rms_error_late"] > m["path_error_late"]                 # behind the schedule, on the path
+    inside = RotorPyController(Controller(p, backend="c", sample_rate=rate), hb)
+    fly(hb, inside, _circle(0.15), 0.05, rate, time_scaling="auto")
+    assert inside.controller.time_scaling is None
+
+
+def test_path_distance_is_the_distance_to_the_polyline():
+    from tpv_sym.integrations.rotorpy import path_distance
+    path = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0]])
+    pts = np.array([[0.5, 0.2, 0], [1.3, 0.5, 0], [2, 2, 0], [0.5, 0, 1]])
+    assert np.allclose(path_distance(pts, path), [0.2, 0.3, math.sqrt(2), 1.0])

@@ -31,7 +31,8 @@ from .failures import HEALTH_CODES as _FAILURE_HEALTH_CODES
 
 __all__ = ["Layout", "X", "XC", "REF", "DIST", "PLANT_PAR", "NX", "NXC", "NREF", "NDIST", "NPLANT_PAR",
            "CONTROLLER_PARAMS", "PAR", "NPAR", "CSV_COLUMNS", "TELEMETRY", "NTELEMETRY", "HEALTH_CODES",
-           "LOOP_PAR", "NLOOP_PAR", "pack_loop"]
+           "LOOP_PAR", "NLOOP_PAR", "pack_loop", "TIME_SCALING", "NTIME_SCALING", "TIME_SCALING_PAR",
+           "NTIME_SCALING_PAR"]
 
 
 @dataclass(frozen=True)
@@ -118,6 +119,16 @@ TELEMETRY = Layout("telemetry", (("F", 3), ("f_d", 3), ("Q_d", 4), ("omega_d", 3
                                  ("w", 3), ("p_tilde", 3), ("Q_tilde", 4), ("Omega", 3), ("theta_hat", 1),
                                  ("thrust_law", 1), ("torque_law", 3)))
 NTELEMETRY = TELEMETRY.size
+
+# ---- reference time scaling (tpv_sym/model/time_scaling.py, generated/tpv_time_scaling.h) ----
+# Not part of the paper's law: the reference is evaluated at tau(t), tau' = s in [s_min, 1].
+# State: the lag t - tau [s] (so that tau = t exactly while s = 1), s = tau' and s_dot = tau''.  Parameters: a_max, the acceleration the scaled
+# reference may demand (a fraction of the envelope Um - um1 of Assumption 2); s_min; F_on, the
+# fraction of Um at which |F_i| begins to slow the reference; omega_s [rad/s], the bandwidth
+# of the critically damped filter that moves s toward its target.
+TIME_SCALING = Layout("time_scaling", (("lag", 1), ("s", 1), ("s_dot", 1)))
+TIME_SCALING_PAR = Layout("time_scaling_par", (("a_max", 1), ("s_min", 1), ("F_on", 1), ("omega_s", 1)))
+NTIME_SCALING, NTIME_SCALING_PAR = TIME_SCALING.size, TIME_SCALING_PAR.size
 
 # Health codes of a sampled step, in the order they are tested (the first that
 # applies is reported).  0 is healthy; any other code means the law has left the

@@ -3,7 +3,7 @@
 # Regenerate the sources with: tpv-sym codegen --real float --out generated/float
 CC ?= cc
 CFLAGS ?= -std=c99 -Wall -Wextra -Wpedantic -Werror -Wdouble-promotion -ffp-contract=off -O2
-SRC = tpv_controller.c tpv_plant.c tpv_reference.c tpv_sampled.c tpv_allocation.c tpv_supervisor.c
+SRC = tpv_controller.c tpv_plant.c tpv_reference.c tpv_sampled.c tpv_allocation.c tpv_supervisor.c tpv_time_scaling.c
 OBJ = $(SRC:.c=.o)
 
 all: libtpv.a

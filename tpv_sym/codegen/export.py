@@ -15,6 +15,9 @@ Writes into one directory (``generated/`` in the repository):
                           step (tpv_sym/model/supervisor.py; not part of the paper), and
                           tpv_supervised_step = tpv_sampled_step + tpv_supervisor_step (needs
                           tpv_sampled.c; -DTPV_SUPERVISOR_ALONE builds the file without it)
+    tpv_time_scaling.c/.h tpv_time_scaling_step(ref_tau, ts, F_ratio, ts_par, Ts, ref, s_target): the
+                          reference time scaling of tpv_sym/model/time_scaling.py (not part of the
+                          paper; the reference flown slower where it leaves the envelope)
     tpv_params.h          TPV_PAR_<NAME> indices, TPV_N_PAR, Section 5 defaults
     Makefile              libtpv.a (and libtpv.so with ``make shared``)
 The C is CasADi's code generator output for the same Functions the simulation
@@ -35,10 +38,12 @@ import casadi as ca
 from ..model import disturbances, reference
 from ..model.allocation import allocation_function
 from ..model.closed_loop import controller_function, plant_function, signals_function
-from ..layout import CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, NTELEMETRY, NX, NXC, PLANT_PAR, TELEMETRY, XC
+from ..layout import (CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, NTELEMETRY, NTIME_SCALING,
+                      NTIME_SCALING_PAR, NX, NXC, PLANT_PAR, TELEMETRY, TIME_SCALING, TIME_SCALING_PAR, XC)
 from ..model.sampled import SAT_TOL, sampled_step_function
 from ..model.supervisor import (HOLD_TILT, LIMIT_TOL, MODES, SAT_MARGIN, THETA_MIN, U_LIMIT, V_MAX,
                                 supervisor_function)
+from ..model.time_scaling import ACC_SHARE, time_scaling_function
 from ..errors import ParameterError
 from ..files import atomic_write, check_output_dir
 from ..params.core import Params
@@ -194,6 +199,36 @@ _DOCS = {
  * f_min <= f_max.
  *
 """,
+    "tpv_time_scaling": f"""\
+/* tpv_time_scaling: reference time scaling (tpv_sym/model/time_scaling.py).
+ * NOT part of the paper's law, which takes the reference's schedule as given.
+ *
+ *   int tpv_time_scaling_step(const double ref_tau[15], double ts[3], double F_ratio,
+ *                             const double ts_par[4], double Ts, double ref[15], double *s_target);
+ *
+ * One call per sample t, before tpv_sampled_step: the caller evaluates its reference at
+ * tau = t - ts[TPV_TS_LAG] into ref_tau (p_d, v_d, a_d, j_d, psi_d, psi_d', psi_d'' as
+ * functions of tau, the layout of ref); the call writes into ref the reference for the law,
+ * the same path re-timed, tau' = s, by the chain rule
+ *   v = v_tau s, a = a_tau s^2 + v_tau s', j = j_tau s^3 + 3 a_tau s s' + v_tau s'',
+ *   psi' = psi'_tau s, psi'' = psi''_tau s^2 + psi'_tau s',
+ * and advances ts = (lag = t - tau, s, s') in place by one step of Ts.  F_ratio is
+ * max_i |F_i| / Um of the last step (telemetry of tpv_sampled_step; 0 at the first).
+ * ts_par = (a_max, s_min, F_on, omega_s): s follows the target
+ *   clip(min(sqrt({ACC_SHARE:g} a_max / ||a_tau||), 1 - (1 - s_min) clip((F_ratio - F_on)/(1 - F_on), 0, 1)), s_min, 1)
+ * through a critically damped filter of bandwidth omega_s [rad/s], with
+ * |s'| <= {1 - ACC_SHARE:g} a_max / ||v_tau||, so that ||a_tau s^2 + v_tau s'|| <= a_max once s is at its target.
+ * Start with ts = (0, 1, 0).  With s = 1 (F below F_on Um, ||a_tau|| <= {ACC_SHARE:g} a_max) ref
+ * equals ref_tau exactly.  Why: beyond the envelope Um - um1 (Assumption 2) F saturates
+ * and the law falls behind; along the re-timed reference it keeps the path and arrives late.
+ * tpv_sym.flight.time_scaling.TimeScaling.for_params: a_max = Um - um1, s_min = 0.2,
+ * F_on = 0.8, omega_s = k1.  *s_target may be NULL.  Returns 0.  Needs no other generated file.
+ *
+ *   int tpv_time_scaling(const double** arg, double** res, long long* iw, double* w, int mem):
+ *   the same step in CasADi's calling convention, arg = (ref_tau, ts, F_ratio, ts_par, Ts),
+ *   res = (ref[15], ts_next[3], s_target).
+ *
+""",
     "tpv_reference": """\
 /* tpv_reference: the Section 5 scenario of Kabiri et al. (2017).
  *
@@ -224,7 +259,8 @@ def _named(fun: ca.Function, name: str, outputs=None) -> ca.Function:
                        {"cse": True})
 
 
-STEMS = ("tpv_controller", "tpv_plant", "tpv_reference", "tpv_sampled", "tpv_allocation", "tpv_supervisor")
+STEMS = ("tpv_controller", "tpv_plant", "tpv_reference", "tpv_sampled", "tpv_allocation", "tpv_supervisor",
+         "tpv_time_scaling")
 
 
 def output_names() -> list[str]:
@@ -251,6 +287,7 @@ def exported_functions() -> dict[str, list[ca.Function]]:
         "tpv_sampled": [_named(sampled_step_function(), "tpv_sampled")],
         "tpv_allocation": [_named(allocation_function(), "tpv_allocation")],
         "tpv_supervisor": [_named(supervisor_function(), "tpv_supervisor")],
+        "tpv_time_scaling": [_named(time_scaling_function(), "tpv_time_scaling")],
     }
 
 
@@ -478,6 +515,40 @@ CASADI_SYMBOL_EXPORT int tpv_supervised_step(const {r} *x, {r} *xc, const {r} *r
 """
 
 
+def _time_scaling_header_block(real: str = "double") -> str:
+    r = "double" if real == "double" else "casadi_real"
+    lines = ["/* tpv_time_scaling_step (see the top of this file) */",
+             f"#define TPV_NTS {NTIME_SCALING}", f"#define TPV_NTS_PAR {NTIME_SCALING_PAR}"]
+    lines += [f"#define TPV_TS_{f.upper()} {TIME_SCALING.index(f)}" for f, _ in TIME_SCALING.fields]
+    lines += [f"#define TPV_TS_PAR_{f.upper()} {TIME_SCALING_PAR.index(f)}" for f, _ in TIME_SCALING_PAR.fields]
+    lines += [f"int tpv_time_scaling_step(const {r} *ref_tau, {r} *ts, {r} F_ratio, const {r} *ts_par, {r} Ts,",
+              f"                          {r} *ref, {r} *s_target);", ""]
+    return "\n".join(lines)
+
+
+def _time_scaling_c(real: str, sz_iw: int, sz_w: int) -> str:
+    f = time_scaling_function()
+    r = "double" if real == "double" else "casadi_real"
+    decl = (f"  casadi_int iw[{sz_iw}];\n" if sz_iw else "") + (f"  casadi_real w[{sz_w}];\n" if sz_w else "")
+    work = ("iw" if sz_iw else "0") + ", " + ("w" if sz_w else "0")
+    return f"""
+/* Flat wrapper: one step of the time scaling, ts advanced in place; returns 0. */
+CASADI_SYMBOL_EXPORT int tpv_time_scaling_step(const {r} *ref_tau, {r} *ts, {r} F_ratio, const {r} *ts_par,
+                                               {r} Ts, {r} *ref, {r} *s_target) {{
+  const casadi_real *arg[{f.sz_arg()}];
+  casadi_real *res[{f.sz_res()}];
+{decl}  casadi_real ts_next[{NTIME_SCALING}];
+  int i;
+  arg[0] = ref_tau; arg[1] = ts; arg[2] = &F_ratio; arg[3] = ts_par; arg[4] = &Ts;
+  res[0] = ref; res[1] = ts_next; res[2] = s_target;
+  tpv_time_scaling(arg, res, {work}, 0);
+  for (i = 0; i < {NTIME_SCALING}; ++i) ts[i] = ts_next[i];
+  return 0;
+}}
+
+"""
+
+
 _WORKER = re.compile(r"(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, "
                      r"casadi_int\* iw, casadi_real\* w, int mem\) \{\n)")
 _RELEASE = re.compile(r"(void \w+_release\(int mem\) \{\n)")
@@ -573,7 +644,7 @@ _MAKEFILE = """\
 # Regenerate the sources with: {regen}
 CC ?= cc
 CFLAGS ?= -std=c99 -Wall -Wextra -Wpedantic -Werror -O2
-SRC = tpv_controller.c tpv_plant.c tpv_reference.c tpv_sampled.c tpv_allocation.c tpv_supervisor.c
+SRC = tpv_controller.c tpv_plant.c tpv_reference.c tpv_sampled.c tpv_allocation.c tpv_supervisor.c tpv_time_scaling.c
 OBJ = $(SRC:.c=.o)
 
 all: libtpv.a
@@ -658,6 +729,13 @@ def _write_stem(out: Path, stem: str, funs, real: str = "double") -> list[Path]:
         header = header[:-len(tail)] + _supervisor_header_block(real) + tail
         sizes = dict(_WORK_SIZE.findall(src))
         wrapper = _supervisor_c(real, int(sizes["iw"]), int(sizes["w"]))
+        src = src[:src.rindex("#ifdef __cplusplus")] + wrapper.lstrip("\n") + tail
+    elif stem == "tpv_time_scaling":
+        tail = '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
+        assert header.endswith(tail) and src.rstrip("\n").endswith(tail.rstrip("\n"))
+        header = header[:-len(tail)] + _time_scaling_header_block(real) + tail
+        sizes = dict(_WORK_SIZE.findall(src))
+        wrapper = _time_scaling_c(real, int(sizes.get("iw", 0)), int(sizes.get("w", 0)))
         src = src[:src.rindex("#ifdef __cplusplus")] + wrapper.lstrip("\n") + tail
     c, h = out / f"{stem}.c", out / f"{stem}.h"
     atomic_write(c, src)

@@ -80,7 +80,9 @@ from ..errors import ParameterError
 from ..failures import CONTROLLER_HEALTH, QUAT_TOL, failure
 from ..model.sampled import sampled_step_function
 from ..params.core import Params
+from .envelope import check_reference, envelope
 from .supervisor import Supervisor
+from .time_scaling import TimeScaler, TimeScaling
 
 __all__ = ["Health", "REASONS", "DEFAULT_SAMPLE_RATE", "BINDINGS", "HIDDEN", "Controller"]
 
@@ -92,6 +94,7 @@ DEFAULT_SAMPLE_RATE = 1000.0   # Hz, as examples/embed_c/sil.c
 BINDINGS = ("auto", "extension", "ctypes")
 HEALTH_NAMES = CONTROLLER_HEALTH      # failures.py: the law's health codes, then the Controller's own
 BAD_QUATERNION = failure("bad_quaternion").health
+_A_D, _F = REF.slice("a_d"), TELEMETRY.slice("F")
 _HEALTH = tuple(Health(c == 0, c, name) for c, name in enumerate(HEALTH_NAMES))
 
 
@@ -390,7 +393,7 @@ class Controller:
     """The paper's controller sampled at ``sample_rate`` Hz (module docstring)."""
 
     def __init__(self, params=None, backend: str | None = None, sample_rate: float = DEFAULT_SAMPLE_RATE,
-                 binding: str | None = None, recovery: bool = False):
+                 binding: str | None = None, recovery: bool = False, time_scaling=False):
         self.params = _resolve_params(params).validate()
         if backend not in (None, "casadi", "c"):
             raise ParameterError("backend", f"must be 'c', 'casadi' or None (the fastest available), got {backend!r}")
@@ -429,8 +432,11 @@ class Controller:
         self.recovery = recovery
         self._supervisor = (Supervisor(self.params, self.Ts, self._xc, self._tel, self._x, backend) if recovery
                             else None)
-        self.step = self._recovering_step if recovery else self._stepper.step
-        self.reset()
+        self._law_step = self._recovering_step if recovery else self._stepper.step
+        self.step = self._law_step
+        self._scaler, self.reference_check = None, None
+        self._envelope = envelope(self.params)
+        self.set_time_scaling(time_scaling)
 
     # ---- state --------------------------------------------------------------
     def reset(self, xc0=None) -> None:
@@ -443,6 +449,37 @@ class Controller:
         self._stepper.reset()
         if self._supervisor is not None:
             self._supervisor.reset()
+        if self._scaler is not None:
+            self._scaler.reset()
+        self._ts_tel = (math.nan, 1.0, 1.0, 0.0)
+
+    # ---- the reference: the envelope check and the time scaling ----------------
+    def set_time_scaling(self, time_scaling) -> None:
+        """Turn the reference time scaling (flight/time_scaling.py) on (True: TimeScaling.for_params,
+        or a TimeScaling) or off (False, the default), and reset.  With it on, ``step`` takes the
+        reference as a function of time (a tpv_sym.Reference or a callable tau -> ref[15]), evaluates
+        it at tau and hands the law the time-scaled reference."""
+        if time_scaling is True:
+            time_scaling = TimeScaling.for_params(self.params)
+        if time_scaling is False or time_scaling is None:
+            self._scaler, self.step = None, self._law_step
+        elif isinstance(time_scaling, TimeScaling):
+            self._scaler, self.step = TimeScaler(time_scaling.validate(), self.Ts), self._time_scaled_step
+        else:
+            raise ParameterError("time_scaling", f"must be True, False or a TimeScaling, got {time_scaling!r}")
+        self.reset()
+
+    @property
+    def time_scaling(self):
+        """The TimeScaling settings in use, or None (off)."""
+        return None if self._scaler is None else self._scaler.settings
+
+    def check_reference(self, reference, t_final: float, name: str = "the reference", warn: bool = True) -> dict:
+        """The pre-flight check of tpv_sym.flight.envelope.check_reference against these parameters (one
+        warning line beyond the envelope); kept in ``ctl.reference_check`` and the telemetry."""
+        self.reference_check = check_reference(self.params, reference, t_final, name=name,
+                                               time_scaling=self._scaler is not None, warn=warn, stacklevel=3)
+        return self.reference_check
 
     @property
     def mode(self) -> str:
@@ -495,6 +532,11 @@ class Controller:
         d["t"] = self.t
         d["health"] = self.health.reason
         d["mode"] = self.mode
+        d["envelope_ratio"] = float(np.linalg.norm(self._ref[_A_D])) / self._envelope
+        d["reference_check"] = self.reference_check
+        if self._scaler is not None:
+            tau, s, s_target, lag = self._ts_tel
+            d.update(tau=tau, s=s, s_target=s_target, lag=lag)
         return d
 
     # ---- the sampled step ---------------------------------------------------
@@ -505,6 +547,21 @@ class Controller:
         (wrong length, 2-D, not numbers) raise ParameterError.  (Each instance binds
         ``step`` to its binding's step in __init__; this method is the same call.)"""
         return self._stepper.step(t, x, ref)
+
+    def _time_scaled_step(self, t, x, reference):
+        sc = self._scaler
+        tau, s = t - sc.lag, sc.s
+        if isinstance(reference, (np.ndarray, list, tuple, dict)) or not (hasattr(reference, "function")
+                                                                          or callable(reference)):
+            raise ParameterError("ref", "Controller(time_scaling=...) needs the reference as a function of time "
+                                 "(a tpv_sym.Reference or a callable tau -> ref[15]), got "
+                                 f"{type(reference).__name__}")
+        ref_tau = _as_vector(tau, reference if hasattr(reference, "function") else reference(tau), 1)
+        F = self._tel[_F]
+        F_ratio = float(np.max(np.abs(F))) / self.params.Um if np.all(np.isfinite(F)) else 0.0
+        ref = sc.step(ref_tau, F_ratio)
+        self._ts_tel = (tau, s, sc.s_target, t - tau)
+        return self._law_step(t, x, ref)
 
     def _recovering_step(self, t, x, ref):
         self._supervisor.before()

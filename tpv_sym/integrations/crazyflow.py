@@ -28,7 +28,7 @@ import numpy as np
 from ..flight import frames
 from ..flight.controller import Controller
 from ..params.core import ParameterError, Params
-from .rotorpy import MODE_CODES, command_rate, envelope, flight_metrics  # noqa: F401 (metrics shared)
+from .rotorpy import MODE_CODES, _set_time_scaling, command_rate, envelope, flight_metrics  # noqa: F401 (metrics shared)
 
 __all__ = ["DRONES", "drone_params", "vehicle_params", "Hover", "Circle", "fly", "metrics"]
 
@@ -143,7 +143,7 @@ def _wind_force(p, q, wind):
 
 
 def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, *, p0=None, wind=None,
-        noise: float = 0.0, seed: int = 0, mass_scale: float = 1.0, yaw0: float = 0.0):
+        noise: float = 0.0, seed: int = 0, mass_scale: float = 1.0, yaw0: float = 0.0, time_scaling="auto"):
     """Fly ``drone`` in crazyflow for ``t_final`` s at ``rate`` Hz (the dynamics and the controller at
     the same rate).  ``controller``: a tpv_sym Controller (flown through crazyflow's force_torque
     mode) or "stock" (crazyflow's Mellinger state controller, fed the reference's position,
@@ -151,8 +151,13 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     reference's start (or at ``p0``) with heading ``yaw0`` [rad] (about world z), rotors at 0 RPM.  ``wind`` [m/s, world]: a constant wind
     through crazyflow's body drag; ``noise``: the standard deviation [m, m/s, rad, rad/s] of
     Gaussian noise on the state the controller reads (seeded by ``seed``); ``mass_scale``: the
-    simulated drone's mass times this (a model mismatch; the controller keeps its own).  Returns
-    the dict of tpv_sym.integrations.rotorpy.flight_metrics (time, state, control, flat, exit)."""
+    simulated drone's mass times this (a model mismatch; the controller keeps its own).  A tpv_sym
+    Controller's reference is checked first (Controller.check_reference: one warning line beyond
+    the envelope); ``time_scaling`` as in tpv_sym.integrations.rotorpy.fly ("auto", the default: the
+    reference time scaling turned on when the reference leaves the envelope; True, False, a
+    TimeScaling; None: the Controller's setting).
+    Returns the dict of tpv_sym.integrations.rotorpy.flight_metrics (time, state, control, flat,
+    exit, checks, and flat_tau when time-scaled)."""
     _crazyflow()
     import jax.numpy as jnp
     from crazyflow.control import Control
@@ -185,8 +190,17 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     X, V, Q, W, ROT = (np.zeros((n, k)) for k in (3, 3, 4, 3, 4))
     FX, FYAW = np.zeros((n, 3)), np.zeros(n)
     health, modes, F_over, est = np.zeros(n, int), np.zeros(n, int), np.zeros(n), np.zeros((n, 6))
+    checks = {}
     if not stock:
+        _set_time_scaling(controller, reference, t_final, time_scaling)
+        checks = controller.check_reference(reference, t_final, name=f"the reference {type(reference).__name__}")
         controller.reset()
+    LAG = np.zeros(n)
+
+    def ref_at(tau):
+        g = reference.update(tau)
+        return frames.ref_from_zup(g["x"], g["x_dot"], g["x_ddot"], g["x_dddot"], "nwu", g.get("yaw", 0.0),
+                                   g.get("yaw_dot", 0.0), g.get("yaw_ddot", 0.0))
     for k in range(n):
         t = T[k]
         s = sim.data.states
@@ -204,12 +218,12 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
             sim.state_control(cmd.reshape(1, 1, 16))
         else:
             xs = frames.state_from_zup(x, v, q, w, "nwu")
-            ref = frames.ref_from_zup(f["x"], f["x_dot"], f["x_ddot"], f["x_dddot"], "nwu", f.get("yaw", 0.0),
-                                      f.get("yaw_dot", 0.0), f.get("yaw_ddot", 0.0))
-            thrust, torque = controller.step(t, xs, ref)
+            scaled = controller.time_scaling is not None
+            thrust, torque = controller.step(t, xs, ref_at if scaled else ref_at(t))
             c_thrust, c_moment = frames.command_to_flu(thrust, torque)
             sim.force_torque_control(np.r_[c_thrust, c_moment].reshape(1, 1, 4))
             tel = controller.telemetry
+            LAG[k] = tel["lag"] if scaled else 0.0
             health[k], modes[k] = controller.health.code, MODE_CODES[controller.mode]
             F_over[k] = float(np.max(np.abs(tel["F"]))) / controller.params.Um
             est[k] = [tel[n_] for n_ in ("kappa1", "kappa2", "mu1_hat", "theta_bar_hat", "vartheta1_hat",
@@ -223,9 +237,13 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     sim.close()
     control = {"cmd_motor_speeds": ROT}
     if not stock:
-        control.update({"tpv_health": health, "tpv_mode": modes, "tpv_F_over_Um": F_over, "tpv_estimates": est})
-    return {"time": T, "state": {"x": X, "v": V, "q": Q, "w": W}, "control": control,
-            "flat": {"x": FX, "yaw": FYAW}, "exit": "TIMEOUT"}
+        control.update({"tpv_health": health, "tpv_mode": modes, "tpv_F_over_Um": F_over, "tpv_estimates": est,
+                        "tpv_lag": LAG})
+    res = {"time": T, "state": {"x": X, "v": V, "q": Q, "w": W}, "control": control,
+           "flat": {"x": FX, "yaw": FYAW}, "exit": "TIMEOUT", "checks": checks}
+    if np.any(LAG != 0):
+        res["flat_tau"] = {"x": np.array([np.asarray(reference.update(float(s))["x"], float) for s in T - LAG])}
+    return res
 
 
 def metrics(result: dict, drone: str, t_transient: float = 5.0, tol: float = 0.05) -> dict:

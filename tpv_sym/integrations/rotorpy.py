@@ -59,6 +59,7 @@ import numpy as np
 from ..flight import frames
 from ..model.allocation import prioritized_allocation  # noqa: F401 (part of this module's API)
 from ..flight.controller import HEALTH_NAMES, Controller
+from ..flight.envelope import check_reference, envelope
 from ..flight.supervisor import MODES
 from ..layout import TELEMETRY
 from ..checks import finite
@@ -68,7 +69,7 @@ from ..params.core import Params
 __all__ = ["vehicle_params", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag",
            "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
            "reference_acceleration", "envelope", "check_flight", "fly", "flight_metrics", "command_rate",
-           "prioritized_allocation"]
+           "prioritized_allocation", "path_distance", "TIME_SCALING_MODES"]
 
 
 def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: float = 0.2, yaw: bool = False,
@@ -158,8 +159,10 @@ class RotorPyController:
     rotor-lag compensation ``lag_compensation`` (module docstring; "auto", a tau_f [s], or None)."""
 
     def __init__(self, controller: Controller, quad_params: dict | None = None, world: str = "nwu",
-                 allocation: str = "prioritized", ignore_yaw: bool = False, lag_compensation="auto"):
+                 allocation: str = "prioritized", ignore_yaw: bool = False, lag_compensation="auto",
+                 trajectory=None):
         self.controller = controller
+        self.trajectory = trajectory        # needed with Controller(time_scaling=...); fly() sets it
         self.ignore_yaw = bool(ignore_yaw)
         self.world = world
         frames.world_to_paper(np.zeros(3), world)        # a bad world name fails here, not in flight
@@ -202,9 +205,13 @@ class RotorPyController:
                                  f"t = {t:.3g} s but the law ignores it (yaw_tracking = 0): use vehicle_params(..., "
                                  "yaw=True), or RotorPyController(..., ignore_yaw=True)")
         x = frames.state_from_zup(state["x"], state["v"], state["q"], state["w"], self.world)
-        ref = frames.ref_from_zup(flat_output["x"], flat_output["x_dot"], flat_output["x_ddot"],
-                                  flat_output["x_dddot"], self.world, flat_output.get("yaw", 0.0),
-                                  flat_output.get("yaw_dot", 0.0), flat_output.get("yaw_ddot", 0.0))
+        if ctl.time_scaling is not None:       # the law takes the trajectory at tau (flight/time_scaling.py)
+            if self.trajectory is None:
+                raise ParameterError("trajectory", "Controller(time_scaling=...) needs the trajectory: "
+                                     "RotorPyController(..., trajectory=traj), or fly()")
+            ref = self._ref_at
+        else:
+            ref = self._ref_from_flat(flat_output)
         thrust, torque = ctl.step(t, x, ref)
         cmd_thrust, cmd_moment = frames.command_to_flu(thrust, torque)
         tel = ctl._tel
@@ -226,7 +233,16 @@ class RotorPyController:
                 "tpv_health": ctl.health.code,
                 "tpv_mode": MODE_CODES[ctl.mode],
                 "tpv_F_over_Um": float(np.max(np.abs(tel[TELEMETRY.slice("F")]))) / ctl.params.Um,
-                "tpv_estimates": ctl._xc[3:].copy()}
+                "tpv_estimates": ctl._xc[3:].copy(),
+                "tpv_lag": ctl._ts_tel[3] if ctl.time_scaling is not None else 0.0,
+                "tpv_s": ctl._ts_tel[1] if ctl.time_scaling is not None else 1.0}
+
+    def _ref_from_flat(self, f):
+        return frames.ref_from_zup(f["x"], f["x_dot"], f["x_ddot"], f["x_dddot"], self.world, f.get("yaw", 0.0),
+                                   f.get("yaw_dot", 0.0), f.get("yaw_ddot", 0.0))
+
+    def _ref_at(self, tau):
+        return self._ref_from_flat(self.trajectory.update(tau))
 
 
 ALLOCATIONS = ("prioritized", "rotorpy")
@@ -269,35 +285,50 @@ def _reference_yaw(trajectory, t_final: float) -> float:
                      for t in ts))
 
 
-def envelope(params) -> float:
-    """The largest reference acceleration the law is derived for: Assumption 2's Um - um1
-    (``max_reference_acceleration`` of Params.for_vehicle's derivation)."""
-    D = getattr(params, "derivation", None) or {}
-    return float(D["max_reference_acceleration"][0]) if "max_reference_acceleration" in D else params.Um - params.um1
-
-
 def check_flight(controller, trajectory, t_final: float) -> dict:
     """Set-up checks of a tpv_sym flight, before it is flown: the reference's largest acceleration
-    against the envelope (a warning: F will saturate, and without ``recovery=True`` the law stops
-    at the first saturated step) and a yaw reference the law would ignore (ParameterError, one
-    line: turn on yaw_tracking, e.g. vehicle_params(..., yaw=True), or pass ignore_yaw=True to
-    RotorPyController).  Returns {"max_reference_acceleration", "envelope", "beyond_envelope"}."""
+    against the envelope (tpv_sym.flight.envelope.check_reference through the Controller, which
+    keeps the result in ``reference_check`` and its telemetry: one warning line beyond the
+    envelope saying how far and what to do) and a yaw reference the law would ignore
+    (ParameterError, one line: turn on yaw_tracking, e.g. vehicle_params(..., yaw=True), or pass
+    ignore_yaw=True to RotorPyController).  Returns the check's dict with, besides,
+    "max_reference_acceleration" (= "max_acceleration")."""
     ctl = controller.controller
-    a_max, env = reference_acceleration(trajectory, t_final), envelope(ctl.params)
     if _reference_yaw(trajectory, t_final) > YAW_TOL and ctl.params.yaw_tracking == 0 and not controller.ignore_yaw:
         raise ParameterError("yaw_tracking", "the trajectory has a yaw reference but the law holds the heading of "
                              "the extraction (64) (yaw_tracking = 0): use vehicle_params(..., yaw=True), or "
                              "RotorPyController(..., ignore_yaw=True) to ignore it")
-    if a_max > env:
-        warnings.warn(f"tpv_sym: the reference accelerates up to {a_max:.3g} m/s^2, beyond the envelope "
-                      f"Um - um1 = {env:.3g} m/s^2 of these parameters (Assumption 2): F will saturate"
-                      + ("" if ctl.recovery else "; without Controller(recovery=True) the law stops at the first "
-                         "saturated step"), RuntimeWarning, stacklevel=3)
-    return {"max_reference_acceleration": a_max, "envelope": env, "beyond_envelope": a_max > env}
+    out = dict(ctl.check_reference(trajectory, t_final, name=f"the trajectory {type(trajectory).__name__}", warn=False))
+    if out["message"]:
+        warnings.warn(out["message"] + ("" if ctl.recovery or not out["beyond_envelope"] else
+                                        "; without Controller(recovery=True) the law stops at the first saturated step"),
+                      RuntimeWarning, stacklevel=3)
+    out["max_reference_acceleration"] = out["max_acceleration"]
+    return out
+
+
+TIME_SCALING_MODES = ("auto", True, False, None)
+
+
+def _set_time_scaling(controller, trajectory, t_final, time_scaling) -> None:
+    """fly()'s ``time_scaling`` (a Controller): None leaves it as it is; True/False/a TimeScaling sets it;
+    "auto" turns it on (TimeScaling.for_params) when the reference leaves the envelope (the pre-flight
+    check) and the Controller has none, else leaves it as it is."""
+    if time_scaling not in TIME_SCALING_MODES and not hasattr(time_scaling, "a_max"):
+        raise ParameterError("time_scaling", f"must be 'auto', True, False, None or a TimeScaling, got {time_scaling!r}")
+    if time_scaling is None:
+        return
+    if isinstance(time_scaling, str):
+        if controller.time_scaling is not None or \
+                not check_reference(controller.params, trajectory, t_final, warn=False)["beyond_envelope"]:
+            return
+        time_scaling = True
+    controller.set_time_scaling(time_scaling)
 
 
 def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: float, x0=None, aero: bool = True,
-        *, wind=None, noise=None, yaw0: float = 0.0, rotor_start="hover", seed: int | None = None):
+        *, wind=None, noise=None, yaw0: float = 0.0, rotor_start="hover", seed: int | None = None,
+        time_scaling="auto"):
     """Fly one RotorPy simulation (rotorpy.simulate.simulate, never terminated early except by its
     safety checks); ``controller`` is a RotorPy controller (RotorPyController, or rotorpy's
     SE3Control); ``quad_params`` is the simulated vehicle (perturbed() makes a mismatched one:
@@ -309,8 +340,13 @@ def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: flo
     noise densities, fed to the controller) or a dict of MotionCapture's mocap_params;
     ``seed`` seeds NumPy's generator, which RotorPy's noise draws from.  A RotorPyController's
     flight is checked first (check_flight: a warning beyond the envelope, an error for an ignored
-    yaw reference) and reset.  Returns a dict with RotorPy's time, state, control, flat, exit status and
-    the set-up checks ("checks")."""
+    yaw reference) and reset.  ``time_scaling`` (a RotorPyController only): "auto" (default) turns
+    the Controller's reference time scaling on when the reference leaves the envelope (the vehicle
+    keeps the path and arrives late instead of falling behind it or flying away: README, "Beyond
+    the envelope"), and leaves it as it is otherwise, so a reference inside the envelope is flown
+    as before; True / False / a TimeScaling set it; None leaves it (tpv_sym/flight/time_scaling.py).  Returns a dict with
+    RotorPy's time, state, control, flat (the trajectory at t), exit status, the set-up checks
+    ("checks") and, time-scaled, "flat_tau" (the trajectory's x at tau = t - lag)."""
     from rotorpy.estimators.nullestimator import NullEstimator
     from rotorpy.sensors.external_mocap import MotionCapture
     from rotorpy.sensors.imu import Imu
@@ -322,6 +358,8 @@ def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: flo
 
     checks = {}
     if isinstance(controller, RotorPyController):
+        _set_time_scaling(controller.controller, trajectory, t_final, time_scaling)
+        controller.trajectory = trajectory
         checks = check_flight(controller, trajectory, t_final)
         controller.reset()
     p0 = np.asarray(trajectory.update(0.0)["x"], float) if x0 is None else np.asarray(x0, float)
@@ -357,7 +395,11 @@ def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: flo
     out = simulate(world, state0, vehicle, controller, trajectory, wind, Imu(sampling_rate=sim_rate), mocap,
                    NullEstimator(), t_final, 1.0 / sim_rate, 0.25, noise is not None, terminate=False)
     time, state, control, flat = out[:4]
-    return {"time": time, "state": state, "control": control, "flat": flat, "exit": out[8], "checks": checks}
+    res = {"time": time, "state": state, "control": control, "flat": flat, "exit": out[8], "checks": checks}
+    if "tpv_lag" in control and np.any(np.asarray(control["tpv_lag"]) != 0):
+        tau = np.asarray(time, float) - np.asarray(control["tpv_lag"], float)
+        res["flat_tau"] = {"x": np.array([np.asarray(trajectory.update(float(s))["x"], float) for s in tau])}
+    return res
 
 
 def command_rate(t, speeds, statistic=np.median) -> float:
@@ -367,6 +409,22 @@ def command_rate(t, speeds, statistic=np.median) -> float:
     if len(t) < 2:
         return float("nan")
     return float(statistic(np.abs(np.diff(speeds, axis=0)) / np.diff(t)[:, None]))
+
+
+def path_distance(points, path, chunk: int = 256) -> np.ndarray:
+    """Distance [m] of each of ``points`` (n x 3) to the polyline through ``path`` (m x 3, in order):
+    the error from the geometric path, whatever the schedule along it."""
+    P, A = np.asarray(points, float), np.asarray(path, float)
+    if len(A) == 1:
+        return np.linalg.norm(P - A[0], axis=1)
+    a, d = A[:-1], np.diff(A, axis=0)
+    dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
+    out = np.empty(len(P))
+    for k in range(0, len(P), chunk):
+        p = P[k:k + chunk, None, :]
+        u = np.clip(np.einsum("nmj,mj->nm", p - a[None], d) / dd, 0.0, 1.0)
+        out[k:k + chunk] = np.min(np.linalg.norm(p - (a[None] + u[..., None] * d[None]), axis=2), axis=1)
+    return out
 
 
 def _stay_within(t, e, tol):
@@ -409,6 +467,18 @@ def flight_metrics(result: dict, quad_params: dict, t_transient: float = 5.0, to
         "rotor_saturation": float(np.mean(sat)),
         "fly_away": (not finite) or float(np.max(e)) > 5.0,
     }
+    # the error from the geometric path (the trajectory's points over the flight), and with time
+    # scaling the error from the re-timed reference p(tau) and the lag t - tau
+    path = path_distance(result["state"]["x"], result["flat"]["x"]) if finite else np.full(len(t), np.inf)
+    out["path_error_late"] = float(np.sqrt(np.mean(path[late] ** 2))) if late.any() else float("nan")
+    out["path_error_max_late"] = float(np.max(path[late])) if late.any() else float("nan")
+    if "flat_tau" in result:
+        e_tau = np.linalg.norm(result["state"]["x"] - result["flat_tau"]["x"], axis=1)
+        out["scaled_error_late"] = float(np.sqrt(np.mean(e_tau[late] ** 2))) if late.any() else float("nan")
+    else:
+        out["scaled_error_late"] = out["rms_error_late"]
+    lag = np.asarray(c.get("tpv_lag", np.zeros(len(t))), float)
+    out["lag_end"], out["lag_max"] = float(lag[-1]), float(np.max(lag))
     out["command_rate"] = command_rate(t, speeds)
     out["command_rate_mean"] = command_rate(t, speeds, np.mean)
     if "tpv_health" in c:
