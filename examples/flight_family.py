@@ -32,8 +32,9 @@ commands).  Cases:
              controller too; the schedule error and tpv_sym's lag are in the CSV)
   wind       the hover in a constant 2 m/s wind from a drawn direction (crazyflow: through its
              body drag)
-  noise      the hover with measurement noise (RotorPy's motion-capture noise densities; crazyflow:
-             1 mm, 1 mm/s, 1 mrad, 1 mrad/s standard deviations) drawn from the seed
+  noise      the hover with measurement noise (RotorPy's motion-capture noise densities, which
+             tpv_sym is told: vehicle_params(..., noise="mocap"), the noise-aware derivation;
+             crazyflow: 1 mm, 1 mm/s, 1 mrad, 1 mrad/s standard deviations) drawn from the seed
   heavy      the circle with the simulated vehicle 20 % heavier than the controller's model
              (RotorPy: and 1.5 times the inertia, rotors twice as slow)
   yaw_ramp   the circle with a heading ramp yaw = 0.5 t rad (past +-pi at 6.3 s)
@@ -241,7 +242,8 @@ def fly_rotorpy(vname, case, seed, ctl_name, t_final, beyond=1.5, time_scaling="
     rate = 200.0
     d = draws(case, seed)
     yaw = case == "yaw_ramp"
-    params = vehicle_params(qp, rate, yaw=yaw)
+    # the noise case tells the derivation the sensor's noise, as a user of a mocap system would
+    params = vehicle_params(qp, rate, yaw=yaw, noise="mocap" if case == "noise" else None)
     env = envelope(params)
     kw, sim_q = {"yaw0": d["yaw0"]}, qp
     if case in ("hover", "wind", "noise", "rest"):

@@ -2,7 +2,7 @@
 
     python examples/law_variants.py heading  [--rate 0.5] [--t-final 30]
     python examples/law_variants.py endurance [--hours 3] [--seeds 0-2]
-    python examples/law_variants.py noise    [--vehicle crazyflie|section5] [--t-final 120] [--seeds 9]
+    python examples/law_variants.py noise    [--vehicle crazyflie|hummingbird|section5] [--t-final 120] [--seeds 9]
     python examples/law_variants.py drag     [--t-final 30] [--section5-drag 3] [--crazyflie-drag 1,2]
 
 Every flight is the sampled controller at 100 Hz (zero-order hold, tpv_sym.model.sampled)
@@ -18,9 +18,12 @@ endurance  Section 5 (helix, b(t), d(t)) for hours: the paper's law against the 
            reaches 0 (health kappa1_zero / kappa2_zero).
 noise      additive measurement noise (position 1 cm, velocity 5 cm/s, attitude 0.01 rad, body
            rate 0.05 rad/s, Gaussian, fresh per sample, the same draws for both laws) on
-           RotorPy's Crazyflie parameters (200 Hz, 0.5 m circle) or Section 5 (1 kHz): the
-           paper's adaptive laws against the sigma-modification (forgetting time 20 s);
-           mu1_hat, vartheta1_hat, vartheta2_hat, RMS position error over the second half.
+           RotorPy's Crazyflie or Hummingbird parameters (200 Hz, 0.5 m circle) or Section 5
+           (1 kHz): the paper's adaptive laws against the sigma-modification (forgetting time
+           20 s), the projections of the estimates (for_vehicle's default) and the noise-aware
+           derivation (for_vehicle(noise=..., max_moment=...): bandwidths and dead-zones);
+           mu1_hat, vartheta1_hat, vartheta2_hat, RMS position error and the spread of the
+           body rate over the second half.
 drag       hover at the origin under a constant b = (drag, 0, 0) m/s^2 beyond um1 (Section 5 at
            1 kHz, and RotorPy's Crazyflie parameters through Params.for_vehicle at 200 Hz): the
            paper's law against the integral action (variant lambda_b); position error.
@@ -154,25 +157,32 @@ def _ref_positions(ref, times):
 
 
 def noise(args):
-    if args.vehicle == "crazyflie":
-        from rotorpy.vehicles.crazyflie_params import quad_params
-        from tpv_sym.integrations.rotorpy import vehicle_params
+    if args.vehicle in ("crazyflie", "hummingbird"):
+        import importlib
+
+        from tpv_sym.integrations.rotorpy import max_moment, vehicle_params
+        quad = importlib.import_module(f"rotorpy.vehicles.{args.vehicle}_params").quad_params
         ref = Reference.from_callable(lambda t: ca.vertcat(0.5 * ca.sin(t), 0.5 * ca.cos(t) - 0.5, 0 * t), "circle")
         dist, rate = _zero(), 200.0
-        laws = (("paper", vehicle_params(quad_params, rate)),
-                ("sigma-modification", vehicle_params(quad_params, rate, leak_time=LEAK_TIME)))
+        sig = dict(zip(("position", "velocity", "attitude", "rate"), NOISE_STD[[0, 3, 6, 9]]))
+        off = dict(estimate_bounds=False)
+        laws = (("paper's adaptive laws", vehicle_params(quad, rate, **off)),
+                ("sigma-modification (20 s)", vehicle_params(quad, rate, leak_time=LEAK_TIME, **off)),
+                ("projections (default)", vehicle_params(quad, rate)),
+                ("noise-aware (noise=...)", vehicle_params(quad, rate, noise=sig, max_moment=max_moment(quad))))
         x0s = {seed: _hover_x0() for seed in args.seeds}
-        what = "RotorPy's Crazyflie parameters (Params.for_vehicle), 0.5 m circle at 1 rad/s, no disturbance"
+        what = (f"RotorPy's {args.vehicle} parameters (Params.for_vehicle), 0.5 m circle at 1 rad/s, no "
+                "disturbance")
     else:
         ref, dist, rate = helix(), section5(), 1000.0
         laws = (("paper", Params()), ("sigma-modification", robust_adaptation(Params(), kappa_floor=None)))
         x0s = {seed: initial_state(seed) for seed in args.seeds}
         what = "Section 5 (helix, b(t), d(t), x(0) of the seed)"
     print(f"{what}, {rate:g} Hz, {args.t_final:g} s, with measurement noise (std: p 0.01 m, v 0.05 m/s, attitude "
-          f"0.01 rad, omega 0.05 rad/s, Gaussian, fresh per sample, the same draws for both laws)\n")
+          f"0.01 rad, omega 0.05 rad/s, Gaussian, fresh per sample, the same draws for every law)\n")
     print("| seed | law | health | mu1_hat at t/2 | mu1_hat end | vartheta1_hat end | vartheta2_hat end | "
-          "RMS ||p~||, 2nd half [m] |")
-    print("|---|---|---|---|---|---|---|---|")
+          "RMS ||p~||, 2nd half [m] | std of omega, 2nd half [rad/s] |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for seed in args.seeds:
         for name, P in laws:
             r = fly(P, ref, dist, x0s[seed], args.t_final, NOISE_STD, seed=1000 + seed, rate=rate, keep_every=10)
@@ -181,9 +191,10 @@ def noise(args):
             half = r["t"] >= args.t_final / 2
             mu = xc[:, XC.index("mu1_hat")]
             err = np.linalg.norm(r["x"][:, 0:3] - _ref_positions(ref, r["t"]), axis=1)
+            W = r["x"][half, 10:13]
             print(f"| {seed} | {name} | {'ok' if not tf else f'{code} at {tf:.1f} s'} | {mu[half][0]:.4g} | "
                   f"{mu[-1]:.4g} | {xc[-1, XC.index('vartheta1_hat')]:.4g} | {xc[-1, XC.index('vartheta2_hat')]:.4g} | "
-                  f"{np.sqrt(np.mean(err[half] ** 2)):.3g} |")
+                  f"{np.sqrt(np.mean(err[half] ** 2)):.3g} | {np.linalg.norm(W.std(axis=0)):.3g} |")
 
 
 def drag(args):
@@ -228,7 +239,7 @@ def main(argv=None) -> int:
     e.add_argument("--rate", type=float, default=1000.0, help="sample rate [Hz] (default 1000: Section 5's gains "
                    "with nu_eps = 1e-3 blow up at 100 Hz, vartheta2_hat (47) growing without bound)")
     n = sub.add_parser("noise")
-    n.add_argument("--vehicle", choices=("crazyflie", "section5"), default="crazyflie")
+    n.add_argument("--vehicle", choices=("crazyflie", "hummingbird", "section5"), default="crazyflie")
     n.add_argument("--t-final", type=float, default=120.0)
     n.add_argument("--seeds", type=_seeds, default=_seeds("9"))
     d = sub.add_parser("drag")

@@ -47,8 +47,8 @@ def test_params_default_is_the_paper_law_and_variant_targets_do_not_matter_when_
 
 def test_for_vehicle_turns_the_kappa_leaks_on_and_the_leaks_on_request():
     args = (0.03, 0.1, (1.4e-5, 1.4e-5, 2.2e-5), 0.6, 200, 0.05)
-    default, off = Params.for_vehicle(*args), Params.for_vehicle(*args, kappa_floor=None)
-    on = Params.for_vehicle(*args, leak_time=20.0)
+    default, off = Params.for_vehicle(*args), Params.for_vehicle(*args, kappa_floor=None, estimate_bounds=False)
+    on = Params.for_vehicle(*args, leak_time=20.0, estimate_bounds=False)
     assert is_paper_law(off) and not is_paper_law(default)
     assert default.kappa1_leak > 0 and default.mu1_leak == 0 and on.mu1_leak == pytest.approx(1 / (on.lambda_mu1 * 20))
     assert kappa_floors(default) == pytest.approx((0.5 * default.kappa1_0, 0.5 * default.kappa2_0))
@@ -167,7 +167,7 @@ def test_sigma_modification_bounds_the_estimates_under_noise():
     noise = np.r_[[0.01] * 3, [0.05] * 3, [0.01] * 3, [0.05] * 3]
     runs = {}
     for rob in (False, True):
-        P = vehicle_params(quad, 200.0, leak_time=20.0 if rob else None)
+        P = vehicle_params(quad, 200.0, leak_time=20.0 if rob else None, estimate_bounds=False)
         t, x, xc, h, _ = _fly(P, ref, _zero(), _level(), 60.0, rate=200.0, noise=noise, seed=5)
         assert np.all(h == 0)
         mu = xc[:, XC.index("mu1_hat")]
@@ -194,3 +194,91 @@ def test_integral_action_removes_a_constant_drag_beyond_the_bound():
     assert np.linalg.norm(x_p[-1, 0:3]) > 5.0                 # 7.96 m, growing
     assert np.linalg.norm(x_v[-1, 0:3]) < 0.1                 # 0.052 m
     assert np.linalg.norm(xc_v[-1, XC.slice("b_hat")]) <= variant.b_hat_bound * 1.1 + 1e-9   # projection (6)-(8) p1
+
+
+# ---- projections of mu1_hat, vartheta_i_hat and dead-zones (params/variants.py) ---------------------
+
+BOUNDED = ("mu1_hat_bound", "vartheta1_hat_bound", "vartheta2_hat_bound", "s2_dead_zone", "Omega_dead_zone")
+
+
+def _law_without_bounded_variants(monkeypatch):
+    """controller_expressions as if the projections and dead-zones were not in the code."""
+    import tpv_sym.model.attitude as att
+    import tpv_sym.model.translational as tr
+    for mod in (att, tr):
+        monkeypatch.setattr(mod, "dead_zone", lambda x, r: 1)
+        monkeypatch.setattr(mod, "proj_bounded", lambda ups, est, bound, n: ups)
+    from tpv_sym.model.closed_loop import controller_expressions
+    x, xc, ref, par = ca.SX.sym("x", NX), ca.SX.sym("xc", NXC), ca.SX.sym("ref", NREF), ca.SX.sym("par", NPAR)
+    e = controller_expressions(x, xc, ref, par)
+    return ca.Function("plain", [x, xc, ref, par], [e["T"], e["Gamma"], e["xc_dot"]])
+
+
+def test_bounds_and_dead_zones_at_zero_are_the_paper_law_bit_for_bit(monkeypatch):
+    """With every bound and dead-zone 0 the law's outputs equal, bit for bit, those of the law
+    built without the variants' code (so a sampled flight, xc included, is identical)."""
+    x, xc, ref = _points(300, seed=4)
+    for P in (Params(), robust_adaptation(Params())):      # the paper's law, and the leaks on
+        assert all(getattr(P, n) == 0 for n in BOUNDED)
+        a = _eval(P, x, xc, ref)
+        plain = _law_without_bounded_variants(monkeypatch)
+        b = [np.array(o) for o in plain.map(len(x))(x.T, xc.T, ref.T, np.tile(P.controller_vector(), (len(x), 1)).T)]
+        for u, v in zip(a, b):
+            assert np.array_equal(u, v)
+        monkeypatch.undo()
+    on = _eval(Params(mu1_hat_bound=1.0, s2_dead_zone=0.5), x, xc, ref)[2]     # the check can fail
+    assert not np.array_equal(on, _eval(Params(), x, xc, ref)[2])
+
+
+def test_for_vehicle_bounds_the_estimates_by_default():
+    args = (0.03, 0.1, (1.4e-5, 1.4e-5, 2.2e-5), 0.6, 200, 0.05)
+    p, off = Params.for_vehicle(*args), Params.for_vehicle(*args, estimate_bounds=False)
+    assert p.mu1_hat_bound == p.epsilon and p.vartheta1_hat_bound == pytest.approx(p.c2 * p.nu_eps)
+    assert p.vartheta2_hat_bound == p.c2 and off.mu1_hat_bound == 0 and p.s2_dead_zone == 0
+    assert "mu1_hat_bound" in p.derivation and "mu1_hat_bound" not in off.derivation
+    with pytest.raises(ParameterError) as e:
+        p.replace(mu1_hat0=2 * p.mu1_hat_bound).validate()
+    assert e.value.parameter == "mu1_hat0"
+
+
+def test_projections_and_dead_zones_bound_the_estimates_under_noise():
+    """The Crazyflie's circle with strong Gaussian noise for 30 s, the same draws: the paper's
+    estimates grow past the bounds; projected, each stays in [0, bound]; with the dead-zones as
+    well they grow less still."""
+    from tpv_sym.integrations.rotorpy import vehicle_params
+    quad = {"mass": 0.03, "Ixx": 1.43e-5, "Iyy": 1.43e-5, "Izz": 2.89e-5, "num_rotors": 4, "k_eta": 2.3e-08,
+            "rotor_speed_max": 2500, "tau_m": 0.072}
+    ref = Reference.from_callable(lambda t: ca.vertcat(0.5 * ca.sin(t), 0.5 * ca.cos(t) - 0.5, 0 * t))
+    noise = np.r_[[0.01] * 3, [0.05] * 3, [0.01] * 3, [0.05] * 3]
+    paper = vehicle_params(quad, 200.0, estimate_bounds=False)
+    bounds = vehicle_params(quad, 200.0).replace(mu1_hat_bound=0.3, vartheta1_hat_bound=1e-4,
+                                                 vartheta2_hat_bound=5e-6)
+    zoned = bounds.replace(s2_dead_zone=1.0, Omega_dead_zone=0.5)
+    est = ("mu1_hat", "vartheta1_hat", "vartheta2_hat")
+    top = {}
+    for name, P in (("paper", paper), ("bounds", bounds), ("zoned", zoned)):
+        t, x, xc, h, _ = _fly(P, ref, _zero(), _level(), 30.0, rate=200.0, noise=noise, seed=7)
+        assert np.all(h == 0)
+        top[name] = {n: xc[:, XC.index(n)].max() for n in est}
+        assert min(xc[:, XC.index(n)].min() for n in est) >= 0
+    for n in est:
+        b = getattr(bounds, n + "_bound")
+        assert top["paper"][n] > b                 # the check can fail: the paper's law exceeds the bound
+        assert top["bounds"][n] <= b * (1 + 1e-9) and top["zoned"][n] <= top["bounds"][n]
+    assert top["zoned"]["mu1_hat"] < 0.5 * top["bounds"]["mu1_hat"]
+
+
+def test_verifier_entries_of_the_projections_and_dead_zones_hold_and_a_wrong_law_fails():
+    from tpv_sym.verify.core import Checker, Context, Sampler
+    from tpv_sym.verify.variants import bounded_estimates
+    ctx = Context()
+    ck = Checker(ctx, Sampler(ctx.params, 150, 0), method="sample")
+    good = list(bounded_estimates(ck))
+    assert len(good) >= 19 and all(e.status == "holds" for e in good)
+    par = ctx.par
+    wrong = ca.substitute(ctx.e["xc_dot"], ca.vertcat(par[PAR.index("mu1_hat_bound")], par[PAR.index("Omega_dead_zone")]),
+                          ca.vertcat(0, 10 * par[PAR.index("Omega_dead_zone")]))   # no projection; zone 10x wider
+    bad = {e.equation: e.status for e in bounded_estimates(ck, law=wrong)}
+    assert bad["37, 6-8 (variant mu1_hat_bound, p1)"] == "violated"
+    assert bad["46 (variant Omega_dead_zone)"] == "violated" and bad["47 (variant Omega_dead_zone)"] == "violated"
+    assert bad["46, 6-8 (variant vartheta1_hat_bound, p1)"] == "holds"

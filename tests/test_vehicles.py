@@ -175,3 +175,64 @@ def test_compensated_lag_changes_only_the_integral_action():
     assert a.derivation["omega_att"] == b.derivation["omega_att"]
     with pytest.raises(ParameterError, match="compensated_lag"):
         Params.for_vehicle(**CF, compensated_lag=-1.0)
+
+
+HB_QUAD = {"mass": 0.5, "Ixx": 3.65e-3, "Iyy": 3.68e-3, "Izz": 7.03e-3, "num_rotors": 4, "k_eta": 5.57e-06,
+           "rotor_speed_min": 0, "rotor_speed_max": 1500, "tau_m": 0.005,
+           "rotor_pos": {f"r{i}": np.array([sx * 0.12020815, sy * 0.12020815, 0.0])
+                         for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, -1), (-1, 1)), 1)}}   # RotorPy's
+
+
+def test_noise_aware_bandwidths_meet_the_torque_budget_and_change_nothing_without_noise():
+    from tpv_sym.integrations.rotorpy import max_moment, mocap_noise, vehicle_params
+    from tpv_sym.params import noise as nm
+    M = max_moment(HB_QUAD)
+    assert M == pytest.approx(0.5 * 9.81 / 4 * 4 * 0.12020815)        # each rotor down to 0 and up by as much
+    sig = mocap_noise(200.0)
+    assert sig == pytest.approx({"position": 5e-3, "velocity": 5e-2, "attitude": 5e-3, "rate": 5e-3})
+    plain, noisy = vehicle_params(HB_QUAD, 200.0), vehicle_params(HB_QUAD, 200.0, noise="mocap")
+    D = noisy.derivation
+    w_att, w_t = D["omega_att"][0], D["omega_translational"][0]
+    J = max(HB_QUAD["Ixx"], HB_QUAD["Iyy"])
+    budget = nm.NOISE_TORQUE_FRACTION * M / 2
+    assert nm.attitude_torque(sig, J, w_att) == pytest.approx(budget, rel=1e-6)           # the cap is active
+    assert nm.translational_torque(sig, J, w_att, w_t, noisy.k1) <= budget * (1 + 1e-6)
+    assert w_t < w_att < plain.derivation["omega_att"][0] and noisy.s2_dead_zone > 0 and plain.s2_dead_zone == 0
+    assert noisy.k3 == pytest.approx(w_t / 2) and noisy.sigma1 == pytest.approx(noisy.um1 / w_t)
+    same = Params.for_vehicle(0.5, 0.2, (3.65e-3, 3.68e-3, 7.03e-3), 50.1, 200.0, 0.005, noise=None)
+    assert same == Params.for_vehicle(0.5, 0.2, (3.65e-3, 3.68e-3, 7.03e-3), 50.1, 200.0, 0.005)
+
+
+@pytest.mark.parametrize("kw, name", [({"noise": {"velocity": 0.1}}, "max_moment"),
+                                      ({"noise": {"speed": 0.1}, "max_moment": 1.0}, "noise"),
+                                      ({"noise": {"velocity": -1}, "max_moment": 1.0}, "noise['velocity']"),
+                                      ({"noise": 0.1, "max_moment": 1.0}, "noise"),
+                                      ({"noise": {"velocity": 0.1}, "max_moment": 0}, "max_moment")])
+def test_noise_option_bad_input_names_the_argument(kw, name):
+    with pytest.raises(ParameterError) as e:
+        Params.for_vehicle(0.5, 0.2, (3.65e-3, 3.68e-3, 7.03e-3), 50.1, 200.0, 0.005, **kw)
+    assert e.value.parameter == name
+
+
+def test_noise_aware_derivation_passes_less_noise_to_the_torque():
+    """The Controller at an exact hover fed RotorPy's mocap noise only (the same draws): the torque's
+    spread with the noise-aware derivation stays near its budget, a tenth of max_moment (0.041 N m
+    measured against 0.059), while the default derivation's is above max_moment itself (1.3 N m:
+    the rotors saturate)."""
+    from tpv_sym import Controller
+    from tpv_sym.integrations.rotorpy import max_moment, mocap_noise, vehicle_params
+    sig, M = mocap_noise(200.0), max_moment(HB_QUAD)
+    out = {}
+    for name, P in (("default", vehicle_params(HB_QUAD, 200.0)), ("noise", vehicle_params(HB_QUAD, 200.0, noise="mocap"))):
+        ctl = Controller(P, backend="casadi", sample_rate=200.0)
+        rng = np.random.default_rng(3)
+        G = []
+        for k in range(600):
+            e = rng.normal(size=12)
+            x = np.zeros(13)
+            x[0:3], x[3:6], x[10:13] = sig["position"] * e[0:3], sig["velocity"] * e[3:6], sig["rate"] * e[9:12]
+            x[6:9] = sig["attitude"] * e[6:9] / 2
+            x[9] = np.sqrt(1 - x[6:9] @ x[6:9])
+            G.append(ctl.step(k / 200.0, x, np.zeros(15))[1])
+        out[name] = np.array(G)[100:, :2].std(axis=0).max()
+    assert out["default"] > M and out["noise"] < 1.5 * 0.1 * M

@@ -138,6 +138,12 @@ _DOCS = {
  *     lambda_vartheta_i (... - vartheta_i_leak vartheta_i_hat) (46)-(47): the
  *     estimates stay bounded under measurement noise (sigma-modification).
  *   Errors then converge to a residual set instead of 0 (tpv_sym.params.variants).
+ *   mu1_hat_bound, vartheta1_hat_bound, vartheta2_hat_bound > 0: the rates of
+ *     (37), (46), (47) through the projection (6)-(8) onto [0, bound] (smooth,
+ *     Lemma 1): each estimate stays in [0, bound] whatever the noise.
+ *   s2_dead_zone, Omega_dead_zone > 0: the rates of (37) and (46)-(47) times the
+ *     smooth dead-zone u^2/(u^2 + r^2), u = max(||s2|| - r, 0) (||Omega|| for
+ *     (46)-(47)): no adaptation while the error is at the noise level r.
  *
  * Integral action (par[TPV_PAR_LAMBDA_B], TPV_PAR_B_HAT_BOUND; not the paper's law,
  * lambda_b = 0 = the paper's law exactly): xc's b_hat[3] estimates the constant

@@ -23,7 +23,7 @@ UNITS = {
     "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1}, "rad/s2": {"rad": 1, "s": -2},
     "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2}, "kg": {"kg": 1},
     "kg.m2": {"kg": 1, "m": 2}, "1/kg": {"kg": -1}, "s": {"s": 1}, "1/s": {"s": -1},
-    "1/(kg.s)": {"kg": -1, "s": -1},
+    "1/(kg.s)": {"kg": -1, "s": -1}, "N.m.s": {"kg": 1, "m": 2, "s": -1},
 }
 
 
@@ -123,6 +123,15 @@ _PAR_DOC = {
     "lambda_b": ("", "variant: integral action b_hat' = lambda_b proj(tanh s1, b_hat), f_d - b_hat; 0: the "
                      "paper's law", (0.0, INF, False)),
     "b_hat_bound": ("m/s2", "projection radius of b_hat (variant lambda_b)", _POS),
+    "mu1_hat_bound": ("m/s3", "variant: projection of mu1_hat onto [0, bound] (6)-(8); 0: the paper's law",
+                      (0.0, INF, False)),
+    "vartheta1_hat_bound": ("N.m", "variant: projection of vartheta1_hat onto [0, bound]; 0: the paper's law",
+                            (0.0, INF, False)),
+    "vartheta2_hat_bound": ("N.m.s", "variant: projection of vartheta2_hat onto [0, bound]; 0: the paper's law",
+                            (0.0, INF, False)),
+    "s2_dead_zone": ("m/s2", "variant: dead-zone of (37) on ||s2||; 0: the paper's law", (0.0, INF, False)),
+    "Omega_dead_zone": ("rad/s", "variant: dead-zone of (46)-(47) on ||Omega||; 0: the paper's law",
+                        (0.0, INF, False)),
 }
 assert set(_PAR_DOC) == set(CONTROLLER_PARAMS)
 

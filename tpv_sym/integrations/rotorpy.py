@@ -66,14 +66,39 @@ from ..checks import finite
 from ..errors import ParameterError
 from ..params.core import Params
 
-__all__ = ["vehicle_params", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag",
+__all__ = ["vehicle_params", "mocap_noise", "max_moment", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag",
            "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
            "reference_acceleration", "envelope", "check_flight", "fly", "flight_metrics", "command_rate",
            "prioritized_allocation", "path_distance", "TIME_SCALING_MODES"]
 
 
+def mocap_noise(sample_rate: float, mocap_params: dict | None = None) -> dict:
+    """The standard deviations per sample at ``sample_rate`` of RotorPy's MotionCapture noise (its
+    densities times sqrt(sample_rate/2), as MotionCapture draws them; default: its default
+    densities), as Params.for_vehicle's ``noise`` dict."""
+    d = {**MOCAP_DENSITIES, **(mocap_params or {})}
+    scale = float(np.sqrt(sample_rate / 2))
+    return {k: float(np.max(np.abs(d[f"{key}_noise_density"]))) * scale
+            for k, key in (("position", "pos"), ("velocity", "vel"), ("attitude", "att"), ("rate", "rate"))}
+
+
+MOCAP_DENSITIES = {"pos_noise_density": 0.0005, "vel_noise_density": 0.005, "att_noise_density": 0.0005,
+                   "rate_noise_density": 0.0005}        # RotorPy 3.0's MotionCapture defaults
+
+
+def max_moment(quad_params: dict, g: float = 9.81) -> float:
+    """The largest roll/pitch moment [N m] the rotors add about hover without changing the thrust:
+    each rotor's force moved by min(f_hover - f_min, f_max - f_hover) with the sign of its arm."""
+    n = quad_params["num_rotors"]
+    f_hover = quad_params["mass"] * g / n
+    k = quad_params["k_eta"]
+    df = min(f_hover - k * quad_params["rotor_speed_min"] ** 2, k * quad_params["rotor_speed_max"] ** 2 - f_hover)
+    r = np.array([quad_params["rotor_pos"][key] for key in quad_params["rotor_pos"]], float)
+    return float(max(df, 0.0) * min(np.abs(r[:, 0]).sum(), np.abs(r[:, 1]).sum()))
+
+
 def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: float = 0.2, yaw: bool = False,
-                   lag_compensation="auto", **kw) -> Params:
+                   lag_compensation="auto", noise=None, **kw) -> Params:
     """Params.for_vehicle from a RotorPy ``quad_params`` dict (crazyflie_params, hummingbird_params):
     nominal mass, diagonal inertia, maximum collective thrust = num_rotors k_eta rotor_speed_max^2,
     motor time constant tau_m.  ``yaw=True`` is for_vehicle's yaw recipe (params/vehicles.py): the
@@ -81,10 +106,21 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
     error (without it the heading ramp of examples/flight_family.py flew every vehicle away;
     4.7-12 mm with it).  ``lag_compensation`` is the RotorPyController's that will fly them
     (default "auto", as the adapter's): with it on, the derivation is told the rotors'
-    compensated time constant (compensated_lag, params/vehicles.py)."""
+    compensated time constant (compensated_lag, params/vehicles.py).  ``noise``: None (exact
+    measurements), "mocap" (RotorPy's default motion-capture noise, mocap_noise) or a dict of
+    MotionCapture's densities, or Params.for_vehicle's dict of standard deviations (keys position,
+    velocity, attitude, rate): for_vehicle's noise-aware bandwidths, with max_moment from the
+    rotors (tpv_sym/params/noise.py)."""
     tau_f = compensated_lag(lag_compensation, quad_params, 1.0 / finite("sample_rate", sample_rate, gt=0))
     if tau_f is not None:
         kw.setdefault("compensated_lag", tau_f)
+    if noise is not None:
+        if isinstance(noise, str) and noise == "mocap":
+            noise = mocap_noise(sample_rate)
+        elif isinstance(noise, dict) and any(k.endswith("_noise_density") for k in noise):
+            noise = mocap_noise(sample_rate, noise)
+        kw["noise"] = noise
+        kw.setdefault("max_moment", max_moment(quad_params, kw.get("g", 9.81)))
     J = (quad_params["Ixx"], quad_params["Iyy"], quad_params["Izz"])
     max_thrust = quad_params["num_rotors"] * quad_params["k_eta"] * quad_params["rotor_speed_max"] ** 2
     kw.setdefault("g", 9.81)                       # RotorPy's gravity

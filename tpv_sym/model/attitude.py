@@ -42,12 +42,21 @@ vartheta_i_hat).  With measurement noise ||Omega|| never settles and (46)-(47) g
 bound; the leak keeps each estimate below max(its start, sup(...)/leak).  In V_R (50) it adds
 vartheta_i_leak vartheta_tilde_i vartheta_i_hat <= vartheta_i_leak vartheta_i^2/4: V_R' <= -W + c
 (uniform ultimate boundedness; verify, entries "variant").
+
+Variants, not the paper's law (``vartheta1_hat_bound``, ``vartheta2_hat_bound``,
+``Omega_dead_zone``; default 0): the projection (6)-(8) of each estimate onto [0, bound]
+(projection.proj_bounded: bounded whatever the noise; Lemma 1 p2 keeps the sign of the
+cancellation in V_R' while vartheta_i <= bound/1.1), and the smooth dead-zone
+D(||Omega||, Omega_dead_zone) on the rates of (46)-(47): no adaptation while ||Omega|| is at
+the noise level; V_R' gains (vartheta_i - vartheta_i_hat)(1 - D) ||Omega|| (x ||omega_tilde||
+for vartheta2) <= |vartheta_tilde_i| 1.21 r (x ||omega_tilde||), bounded once the estimates are.
 """
 from __future__ import annotations
 
 import casadi as ca
 
 from . import quaternion as quat
+from .projection import dead_zone, proj_bounded
 
 __all__ = ["attitude_errors", "unit_direction", "attitude_law"]
 
@@ -78,9 +87,13 @@ def attitude_law(Q, omega, Q_d, omega_d, vartheta1_hat, vartheta2_hat, P):
     n_Omega = ca.norm_2(Omega)
     nu = unit_direction(Omega, P["nu_eps"]) * (vartheta1_hat + vartheta2_hat * n_omega_tilde)  # (45)
     Gamma = -C2 * Omega - P["kq"] * q_tilde - nu                                      # (44)
+    dz = dead_zone(n_Omega, P["Omega_dead_zone"])          # 1 with the paper's law
     return {
         "Q_tilde": Q_tilde, "omega_tilde": omega_tilde, "Omega": Omega, "nu": nu, "Gamma": Gamma,
-        # (46)-(47); minus the variant's leaks vartheta*_leak vartheta*_hat (0 with the paper's law)
-        "vartheta1_hat_dot": P["lambda_vartheta1"] * (n_Omega - P["vartheta1_leak"] * vartheta1_hat),
-        "vartheta2_hat_dot": P["lambda_vartheta2"] * (n_omega_tilde * n_Omega - P["vartheta2_leak"] * vartheta2_hat),
+        # (46)-(47); with the variants' dead-zone on ||Omega||, leaks and projections (0: the paper's law)
+        "vartheta1_hat_dot": P["lambda_vartheta1"] * proj_bounded(
+            dz * n_Omega - P["vartheta1_leak"] * vartheta1_hat, vartheta1_hat, P["vartheta1_hat_bound"], P["proj_n"]),
+        "vartheta2_hat_dot": P["lambda_vartheta2"] * proj_bounded(
+            dz * n_omega_tilde * n_Omega - P["vartheta2_leak"] * vartheta2_hat, vartheta2_hat,
+            P["vartheta2_hat_bound"], P["proj_n"]),
     }

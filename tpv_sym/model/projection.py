@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-__all__ = ["proj"]
+__all__ = ["proj", "proj_bounded", "dead_zone", "DEAD_ZONE_BOUND"]
 
 
 def proj(Upsilon, theta_hat, B, eps, delta, n):
@@ -23,3 +23,30 @@ def proj(Upsilon, theta_hat, B, eps, delta, n):
     varpi1 = ca.fmax(tt - B**2, 0) ** (n + 1)                      # (7)
     varpi2 = ty + ca.sqrt(ty**2 + delta**2)                        # (8)
     return Upsilon - varpi1 * varpi2 / (2 * (eps**2 + 2 * eps * B) ** (n + 1) * B**2) * theta_hat  # (6)
+
+
+def proj_bounded(Upsilon, estimate, bound, n):
+    """The projection (6)-(8) of a scalar estimate of a nonnegative bound onto [0, ``bound``]
+    (tpv_sym's variant, params/variants.py): B = bound/1.1, eps = B/10, delta = B/10, so that
+    B + eps = bound (p1); Upsilon itself with bound = 0 (the paper's law, no projection).
+
+    The laws it is used on, (37), (46)-(47), have Upsilon >= 0 at estimate = 0 (their rates are
+    norms, the leaks vanish there), so an estimate starting in [0, bound] stays there; Lemma 1
+    p2, theta_tilde proj >= theta_tilde Upsilon, holds for a true bound in [0, B]; p4: C^n."""
+    on = bound > 0
+    B = ca.if_else(on, bound, 1) / 1.1
+    return ca.if_else(on, proj(Upsilon, estimate, B, B / 10, B / 10, n), Upsilon)
+
+
+DEAD_ZONE_BOUND = (1 + 2 ** 0.5) / 2      # sup over x >= 0 of (1 - dead_zone(x, r)) x / r
+
+
+def dead_zone(x, r):
+    """The smooth dead-zone factor of tpv_sym's variant (params/variants.py): for a norm x >= 0,
+    D = u^2 / (u^2 + r^2), u = max(x - r, 0): 0 on x <= r (adaptation off inside the noise ball),
+    C^1 across x = r, -> 1 as x grows; (1 - D) x <= DEAD_ZONE_BOUND r.  r = 0: exactly 1 (the
+    paper's law)."""
+    on = r > 0
+    u = ca.fmax(x - r, 0)
+    rs = ca.if_else(on, r, 1)
+    return ca.if_else(on, u ** 2 / (u ** 2 + rs ** 2), 1)

@@ -18,6 +18,11 @@ Variants, not the paper's law (Params fields, 0 = the paper's law exactly; param
 * mu1_leak: sigma-modification of (37), mu1_hat' = lambda_mu1 (||s2|| - mu1_leak mu1_hat):
   with measurement noise ||s2|| never settles and (37) integrates it without bound; the leak
   keeps mu1_hat <= max(mu1_hat(0), sup||s2|| / mu1_leak), at the cost mu1_leak mu1^2/4 in V'.
+* mu1_hat_bound: projection (6)-(8) of mu1_hat onto [0, mu1_hat_bound] (projection.proj_bounded):
+  bounded whatever the noise, and the sign of V' kept (Lemma 1 p2) while mu1 <= mu1_hat_bound/1.1.
+* s2_dead_zone: (37) with ||s2|| times the smooth dead-zone D(||s2||, r) (projection.dead_zone):
+  no adaptation while ||s2|| <= r (the noise level); V' gains (mu1 - mu1_hat)(1 - D)||s2|| <=
+  |mu1 - mu1_hat| 1.21 r, a bounded term once mu1_hat is (ultimate boundedness).
 
 * lambda_b, b_hat_bound: integral action, an adaptive estimate b_hat of the constant part of
   b(t) (an xc state), subtracted in (15), f_d = ... - b_hat, with
@@ -37,7 +42,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .projection import proj
+from .projection import dead_zone, proj, proj_bounded
 
 __all__ = ["ZHAT", "theta_hat", "f_sat", "u_dot", "s1", "Phi1", "kappa1_dot", "f_d", "um2", "Phi2",
            "kappa2_dot", "w_law", "mu1_hat_dot", "theta_bar_hat_dot", "translational_law"]
@@ -118,9 +123,12 @@ def w_law(s2_, v_tilde, j_d, kappa2, mu1_hat, P):
 
 
 def mu1_hat_dot(s2_, P, mu1_hat=0):
-    """mu1_hat' = lambda_mu1 ||s2|| (37), minus the variant's leak lambda_mu1 mu1_leak mu1_hat
-    (0 with the paper's law)."""
-    return P["lambda_mu1"] * (ca.norm_2(s2_) - P["mu1_leak"] * mu1_hat)
+    """mu1_hat' = lambda_mu1 ||s2|| (37), minus the variant's leak lambda_mu1 mu1_leak mu1_hat, with
+    the variants' dead-zone D(||s2||, s2_dead_zone) on ||s2|| and projection onto [0,
+    mu1_hat_bound] (projection.py; each exactly the paper's law at 0)."""
+    n2 = ca.norm_2(s2_)
+    Upsilon = dead_zone(n2, P["s2_dead_zone"]) * n2 - P["mu1_leak"] * mu1_hat
+    return P["lambda_mu1"] * proj_bounded(Upsilon, mu1_hat, P["mu1_hat_bound"], P["proj_n"])
 
 
 def theta_bar_hat_dot(T, s1_, R, theta_bar_hat, P):

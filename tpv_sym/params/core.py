@@ -98,6 +98,13 @@ class Params:
     # and is subtracted in (15), projected onto ||b_hat|| <= b_hat_bound (translational.py)
     lambda_b: float = 0.0
     b_hat_bound: float = 1.0
+    # 0: the paper's law; > 0: tpv_sym's projection of the estimate onto [0, bound] (projection.py)
+    mu1_hat_bound: float = 0.0
+    vartheta1_hat_bound: float = 0.0
+    vartheta2_hat_bound: float = 0.0
+    # 0: the paper's law; > 0: tpv_sym's smooth dead-zone of the adaptation at this noise level
+    s2_dead_zone: float = 0.0
+    Omega_dead_zone: float = 0.0
     # initial estimates (Section 5); the paper's mu2_hat(0) = 5 is used by no law
     u0: tuple = (0.0, 0.0, 0.0)                     # F(0) = f(u0); not given in the paper
     kappa1_0: float = 1.0
@@ -306,6 +313,11 @@ class Params:
         if abs(self.theta_bar_hat0) > self.proj_B:
             raise ParameterError("theta_bar_hat0", f"|theta_bar_hat(0)| = {abs(self.theta_bar_hat0)} must be "
                                  f"<= proj_B = {self.proj_B} (Lemma 1 starts inside the bound)")
+        for est, bound in (("mu1_hat0", "mu1_hat_bound"), ("vartheta1_hat0", "vartheta1_hat_bound"),
+                           ("vartheta2_hat0", "vartheta2_hat_bound")):
+            if getattr(self, bound) > 0 and getattr(self, est) > getattr(self, bound):
+                raise ParameterError(est, f"{est} = {getattr(self, est)} must be <= {bound} = {getattr(self, bound)} "
+                                     "(the projection keeps the estimate in [0, bound] from a start inside)")
         check_mass_interval(self)
         if plant_mass is not None:
             check_mass_interval(self, plant_mass)

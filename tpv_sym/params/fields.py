@@ -90,6 +90,16 @@ DECLARATIONS = {d.name: d for d in (
     _d("lambda_b", "", "(15), params/variants.py", _LEAK, "tpv_sym's variant: integral action, b_hat' = lambda_b "
        "proj(tanh s1, b_hat), f_d - b_hat"),
     _d("b_hat_bound", "m/s^2", "(6)-(8), (15)", POSITIVE_RULE, "radius of the projection of b_hat (variant lambda_b)"),
+    _d("mu1_hat_bound", "m/s^3", "(37), (6)-(8), params/variants.py", _LEAK, "tpv_sym's variant: projection of "
+       "mu1_hat onto [0, mu1_hat_bound]"),
+    _d("vartheta1_hat_bound", "N m", "(46), (6)-(8), params/variants.py", _LEAK, "tpv_sym's variant: projection "
+       "of vartheta1_hat onto [0, vartheta1_hat_bound]"),
+    _d("vartheta2_hat_bound", "N m s", "(47), (6)-(8), params/variants.py", _LEAK, "tpv_sym's variant: "
+       "projection of vartheta2_hat onto [0, vartheta2_hat_bound]"),
+    _d("s2_dead_zone", "m/s^2", "(37), params/variants.py", _LEAK, "tpv_sym's variant: no adaptation of "
+       "mu1_hat while ||s2|| <= s2_dead_zone (smooth dead-zone)"),
+    _d("Omega_dead_zone", "rad/s", "(46)-(47), params/variants.py", _LEAK, "tpv_sym's variant: no adaptation of "
+       "vartheta1_hat, vartheta2_hat while ||Omega|| <= Omega_dead_zone (smooth dead-zone)"),
     _d("u0", "m/s^2", "(9)-(10)", _ANY, "u(0), F(0) = f(u0); not given in the paper"),
     _d("kappa1_0", "", "(17)", POSITIVE_RULE, "kappa1(0)"),
     _d("kappa2_0", "", "(31)", POSITIVE_RULE, "kappa2(0)"),

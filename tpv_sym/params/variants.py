@@ -15,6 +15,10 @@ tpv_sym/model/README.md).
 | mu1_leak | lambda_mu1 (||s2|| - mu1_leak mu1_hat) (37) | with measurement noise ||s2|| never settles and (37) grows without bound; sigma-modification bounds mu1_hat |
 | vartheta1_leak | lambda_vartheta1 (||Omega|| - vartheta1_leak vartheta1_hat) (46) | the same for vartheta1_hat |
 | vartheta2_leak | lambda_vartheta2 (||omega_tilde|| ||Omega|| - vartheta2_leak vartheta2_hat) (47) | the same for vartheta2_hat |
+| mu1_hat_bound | lambda_mu1 proj(Upsilon, mu1_hat) onto [0, bound] (6)-(8) | bounded whatever the noise; Lemma 1 p2 keeps V's cancellation while mu1 <= bound/1.1 |
+| vartheta1_hat_bound, vartheta2_hat_bound | the same for (46), (47) | the same for vartheta1_hat, vartheta2_hat |
+| s2_dead_zone | (37) with ||s2|| times D(||s2||, r) = u^2/(u^2 + r^2), u = max(||s2|| - r, 0) | no adaptation while ||s2|| is at the noise level r |
+| Omega_dead_zone | (46)-(47) with ||Omega|| times D(||Omega||, r) | the same for vartheta1_hat, vartheta2_hat |
 | lambda_b (b_hat_bound) | f_d (15) - b_hat, b_hat' = lambda_b proj(tanh s1, b_hat) | (21) needs um1 > sup||b||: a constant drag beyond it makes the vehicle drift; b_hat, an xc state, removes the constant part (integral action), so um1 need only exceed the varying part |
 
 What changes in Theorem 1: each leak adds a bounded term to V' (um1 kappa1_leak kappa1(0)^2/4,
@@ -22,7 +26,17 @@ um2 kappa2_leak kappa2(0)^2/4, mu1_leak mu1^2/4, vartheta_i_leak vartheta_i^2/4)
 the errors converge to a residual set that shrinks with the leaks (uniform ultimate
 boundedness) instead of to 0; in exchange every estimate and kappa stays in a bounded set
 away from the singularities whatever the noise.  theta_bar_hat is already kept in
-[-(B + eps), B + eps] by the paper's projection (38), (6)-(8).
+[-(B + eps), B + eps] by the paper's projection (38), (6)-(8).  The projections of mu1_hat,
+vartheta_i_hat keep the sign of V' (Lemma 1 p2) while the true bound is <= bound/1.1; each
+dead-zone adds (true - hat)(1 - D) x <= |true - hat| DEAD_ZONE_BOUND r to V' (x the norm it
+watches), bounded once the estimate is: ultimate boundedness in a set that grows with r.
+
+for_vehicle's rules (estimate_bounds, on by default; noise for the dead-zones): mu1_hat_bound =
+epsilon (um2 = mu1_hat + epsilon <= 2 epsilon, which the lambda2 endurance rule assumes and
+which keeps Phi2's gain within twice its design), vartheta1_hat_bound = c2 nu_eps (the sign
+term's gain inside its layer, vartheta1_hat/nu_eps, at most c2), vartheta2_hat_bound = c2
+(vartheta2_hat ||omega_tilde|| at most the rate term c2 ||omega_tilde||); the dead-zones at
+DEAD_ZONE_SIGMAS times the predicted noise of ||s2||, ||Omega|| (params/noise.py).
 """
 from __future__ import annotations
 
@@ -31,7 +45,7 @@ from dataclasses import dataclass
 from ..errors import ParameterError
 
 __all__ = ["Variant", "VARIANTS", "KAPPA_FLOOR", "LEAK_TIME", "leak_fields", "robust_adaptation", "is_paper_law",
-           "kappa_floors"]
+           "kappa_floors", "bound_fields"]
 
 
 @dataclass(frozen=True)
@@ -55,6 +69,16 @@ VARIANTS = {v.name: v for v in (
             "removes a constant disturbance beyond um1 (radius b_hat_bound); 0 = the paper's law"),
     Variant("vartheta2_leak", "(47)", "rad^2/s^2 per N m s", "sigma-modification of (47): vartheta2_hat stays "
             "bounded under measurement noise; 0 = the paper's law"),
+    Variant("mu1_hat_bound", "(37)", "m/s^3", "projection (6)-(8) of mu1_hat onto [0, mu1_hat_bound] (smooth, "
+            "Lemma 1); 0 = the paper's law"),
+    Variant("vartheta1_hat_bound", "(46)", "N m", "projection (6)-(8) of vartheta1_hat onto [0, "
+            "vartheta1_hat_bound] (smooth, Lemma 1); 0 = the paper's law"),
+    Variant("vartheta2_hat_bound", "(47)", "N m s", "projection (6)-(8) of vartheta2_hat onto [0, "
+            "vartheta2_hat_bound] (smooth, Lemma 1); 0 = the paper's law"),
+    Variant("s2_dead_zone", "(37)", "m/s^2", "smooth dead-zone of (37): no adaptation of mu1_hat while ||s2|| "
+            "<= s2_dead_zone (the noise level); 0 = the paper's law"),
+    Variant("Omega_dead_zone", "(46)-(47)", "rad/s", "smooth dead-zone of (46)-(47): no adaptation of "
+            "vartheta1_hat, vartheta2_hat while ||Omega|| <= Omega_dead_zone; 0 = the paper's law"),
 )}
 
 KAPPA_FLOOR = 0.5     # kappa_i >= KAPPA_FLOOR kappa_i(0) for ever
@@ -87,6 +111,13 @@ def leak_fields(f, kappa_floor: float | None = KAPPA_FLOOR, leak_time: float | N
         kw.update(mu1_leak=1 / (f["lambda_mu1"] * leak_time), vartheta1_leak=1 / (f["lambda_vartheta1"] * leak_time),
                   vartheta2_leak=1 / (f["lambda_vartheta2"] * leak_time))
     return kw
+
+
+def bound_fields(f) -> dict:
+    """The projection bounds of mu1_hat, vartheta1_hat, vartheta2_hat for the gains ``f`` (a mapping
+    with epsilon, c2, nu_eps): epsilon, c2 nu_eps, c2 (module docstring)."""
+    return {"mu1_hat_bound": f["epsilon"], "vartheta1_hat_bound": f["c2"] * f["nu_eps"],
+            "vartheta2_hat_bound": f["c2"]}
 
 
 def robust_adaptation(p, kappa_floor: float | None = KAPPA_FLOOR, leak_time: float | None = LEAK_TIME):

@@ -99,12 +99,20 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   theta_hat more than halfway from the band's lower edge to 0 (not active on
   RotorPy's vehicles; 9.7 times the rule sent the Hummingbird's theta_hat to 0
   within 0.03 s).
+* Measurement noise (``noise``, ``max_moment``; default none): omega_att is capped where the
+  attitude noise passes a tenth of max_moment to the torque, and the translational loops above
+  (k3, sigma1, sigma2, hence k1, K_P, lambda_theta) run at a translational bandwidth
+  omega_translational <= omega_att chosen likewise for the noise of s1 through Phi1, the s2 loop
+  and omega_d (66); the dead-zones of (37), (46)-(47) go to the predicted noise level
+  (params/noise.py, the rule and its reason).  Without noise the derivation is unchanged.
+* Estimate bounds (``estimate_bounds``, default on): the projections of mu1_hat, vartheta1_hat,
+  vartheta2_hat onto [0, epsilon], [0, c2 nu_eps], [0, c2] (params/variants.py).
 """
 from __future__ import annotations
 
 import math
 
-from . import variants
+from . import noise as noise_model, variants
 from ..errors import ParameterError
 from ..checks import finite
 
@@ -134,7 +142,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              endurance: float = ENDURANCE, um_cap: float = UM_CAP,
              kappa_floor: float | None = variants.KAPPA_FLOOR, leak_time: float | None = None,
              integral_action: bool = False, yaw: bool = False,
-             compensated_lag: float | None = None) -> tuple[dict, dict]:
+             compensated_lag: float | None = None, noise: dict | None = None,
+             max_moment: float | None = None, estimate_bounds: bool = True) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -164,7 +173,15 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     ``compensated_lag`` [s]: the time constant with which the rotors follow the law's command
     after a rotor-lag compensation outside the law (the RotorPy adapter's lag_compensation);
     the attitude bandwidth keeps tau_m's rule, the pole of theta_hat's integral action takes the
-    lag the law sees (module docstring).  Returns
+    lag the law sees (module docstring).
+    ``noise`` (default None: exact measurements) is the measurement noise the controller sees, a
+    dict of standard deviations per axis and sample at ``sample_rate``: "position" [m], "velocity"
+    [m/s], "attitude" [rad], "rate" [rad/s] (missing keys 0), with ``max_moment`` [N m], the
+    largest roll/pitch moment the rotors add about hover: the bandwidths are then chosen so that
+    the noise passed to the torque stays a small fraction of it (noise.py, rule and reason),
+    and the dead-zones of the adaptations are set at the noise level.  ``estimate_bounds``
+    (default True) turns on tpv_sym's projections of mu1_hat, vartheta1_hat, vartheta2_hat onto
+    bounded sets (params/variants.py: epsilon, c2 nu_eps, c2); False keeps (37), (46)-(47).  Returns
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
     m = _positive("mass", mass)
     g = _positive("g", g)
@@ -219,10 +236,13 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
                              f"{Um / 2:.4g} for this thrust (Assumption 2)")
     put("max_reference_acceleration", Um - um1, "Assumption 2: sup||v_d'|| <= Um - um1 (not a law parameter)")
     # -- attitude (43)-(47)
-    Jr = max(J[0], J[1])
     limits = {"sample rate (2 pi f_s / 20)": 2 * math.pi * fs / 20, "cap": 60.0}
     if tau:
         limits[f"motor lag ({MOTOR_LAG_FACTOR:g} / tau_m)"] = MOTOR_LAG_FACTOR / tau
+    sig = noise_model.check(noise, max_moment)
+    Jr = max(J[0], J[1])
+    if sig is not None:
+        limits["attitude noise"] = noise_model.attitude_bandwidth(sig, Jr, max_moment)
     why = min(limits, key=limits.get)
     w_att = put("omega_att", limits[why], f"attitude bandwidth, limited by the {why} (not a law parameter)")
     put("c2", 2 * w_att * Jr, "2 zeta omega_att J_ref, zeta = 1, J_ref = max(J1, J2)")
@@ -246,20 +266,31 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     put("lambda_vartheta2", 0.1 * Jr, "slow growth of vartheta2_hat (47), scaled by the inertia")
     put("vartheta1_hat0", 0.0, "no torque disturbance assumed at the start")
     put("vartheta2_hat0", 0.0, "no torque disturbance assumed at the start")
-    # -- translational (12)-(37)
-    k3 = put("k3", K3_RATIO * w_att, f"s2 -> 0 at {K3_RATIO:.3g} omega_att, slower than the attitude")
-    k1 = min(K1_RATIO * k3, Um / V_ERR)
-    put("k1", k1, f"p_tilde -> 0 on s1 = 0 at min({K1_RATIO:.3g} k3, Um/({V_ERR:g} m/s)): slower than s2, and "
-        f"-k1 v_tilde of (15) fills the box only at a velocity error of {V_ERR:g} m/s")
+    # -- translational (12)-(37): at the bandwidth w_tr (omega_att, or lower under noise)
+    w_tr = w_att
+    if sig is not None:
+        w_tr = put("omega_translational", noise_model.translational_bandwidth(sig, Jr, max_moment, w_att),
+                   "translational bandwidth under the measurement noise: the noise of s1 through Phi1, the s2 "
+                   "loop and omega_d (66) to the torque <= a fraction of max_moment (noise.py; not a law "
+                   "parameter)")
+    k3 = put("k3", K3_RATIO * w_tr, f"s2 -> 0 at {K3_RATIO:.3g} omega_att, slower than the attitude"
+             + ("" if sig is None else " (omega_translational under noise)"))
+    k1_ratio = K1_RATIO if sig is None else noise_model.K1_RATIO
+    k1 = min(k1_ratio * k3, Um / V_ERR)
+    put("k1", k1, f"p_tilde -> 0 on s1 = 0 at min({k1_ratio:.3g} k3, Um/({V_ERR:g} m/s)): slower than s2, and "
+        f"-k1 v_tilde of (15) fills the box only at a velocity error of {V_ERR:g} m/s"
+        + ("" if sig is None else " (the ratio under noise: noise.py)"))
     k2 = put("k2", K2_RATIO * Um, f"the saturated term of f_d (15) uses {K2_RATIO:.3g} of the box")
     put("kappa1_0", 1.0, "kappa1(0) = 1; sigma1 sets the layer")
     put("kappa2_0", 1.0, "kappa2(0) = 1; sigma2 sets the layer")
-    sigma1 = put("sigma1", um1 / (PHI1_RATIO * w_att),
-        f"Phi1 (16) gain um1/(kappa1 sigma1) = {PHI1_RATIO:.3g} omega_att inside its layer")
+    sigma1 = put("sigma1", um1 / (PHI1_RATIO * w_tr),
+        f"Phi1 (16) gain um1/(kappa1 sigma1) = {PHI1_RATIO:.3g} omega_att inside its layer"
+        + ("" if sig is None else " (omega_translational under noise)"))
     eps2 = put("epsilon", um1, "um2(0) = epsilon = um1: Phi2 as strong as Phi1")
     put("mu1_hat0", 0.0, "mu1_hat(0) = 0, um2 = mu1_hat + epsilon")
-    sigma2 = put("sigma2", eps2 / (PHI2_RATIO * w_att),
-                 f"Phi2 (30) gain um2/(kappa2 sigma2) = {PHI2_RATIO:.3g} omega_att inside its layer")
+    sigma2 = put("sigma2", eps2 / (PHI2_RATIO * w_tr),
+                 f"Phi2 (30) gain um2/(kappa2 sigma2) = {PHI2_RATIO:.3g} omega_att inside its layer"
+                 + ("" if sig is None else " (omega_translational under noise)"))
     put("lambda1", 0.5 / (E * um1 * sigma1),
         f"kappa1 >= 1/2 for the endurance {E:g} s in the worst case |kappa1'| <= lambda1 um1 sigma1 (17)")
     put("lambda_mu1", 0.05, "slow growth of mu1_hat (37)")
@@ -284,7 +315,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     if stiff >= 0.5:
         raise ParameterError("sample_rate", f"{fs:g} Hz is too slow for the translational loops: "
                              f"(k3 + um2/(kappa2 sigma2)) Ts = {stiff:.3g} >= 0.5 (forward Euler of xc)")
-    law = {k: v for k, (v, _) in D.items() if k not in ("omega_att", "max_reference_acceleration")}
+    law = {k: v for k, (v, _) in D.items() if k not in ("omega_att", "omega_translational", "max_reference_acceleration")}
     leaks = variants.leak_fields(law, kappa_floor, leak_time)
     why = {}
     if kappa_floor is not None:
@@ -298,6 +329,16 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
                    vartheta2_leak=f"variant: vartheta2_hat forgets in {leak_time:g} s (47)")
     for name, reason in why.items():
         law[name] = put(name, leaks[name], reason)
+    if estimate_bounds:
+        for name, value in variants.bound_fields(law).items():
+            law[name] = put(name, value, {
+                "mu1_hat_bound": "variant: mu1_hat in [0, epsilon], so um2 <= 2 epsilon as the lambda2 rule assumes (37)",
+                "vartheta1_hat_bound": "variant: vartheta1_hat in [0, c2 nu_eps]: the sign term's gain in its layer "
+                                       "<= c2 (46)",
+                "vartheta2_hat_bound": "variant: vartheta2_hat in [0, c2]: its term <= c2 ||omega_tilde|| (47)"}[name])
+    if sig is not None:
+        for name, (value, reason) in noise_model.dead_zones(sig, law, w_tr).items():
+            law[name] = put(name, value, reason)
     if integral_action:
         law["lambda_b"] = put("lambda_b", K_P * k1 / B_RATE_DIVISOR,
                               f"variant (integral action): b_hat' = lambda_b proj(tanh s1, b_hat), pole near hover "

@@ -13,6 +13,7 @@ import casadi as ca
 
 from ..layout import PAR, XC
 from ..model.extraction import twist_angle, wrapped_heading_reference
+from ..model.projection import DEAD_ZONE_BOUND, dead_zone
 from ..params.variants import robust_adaptation
 
 __all__ = ["entries"]
@@ -105,6 +106,8 @@ def entries(ck):
                        "kappa_i(0)] (entries 17, 31) and each leaked estimate below max(its start, "
                        "sup(rate)/leak), where (17), (31), (37), (46)-(47) alone only decrease or grow.")
 
+    yield from bounded_estimates(ck)
+
     # ---- integral action (lambda_b): b_hat cancels the constant part of b in V1T' ---------------
     lam_b = c.par[PAR.index("lambda_b")]
     bh = c.c["b_hat"]
@@ -141,3 +144,92 @@ def entries(ck):
     yield ck.inequality("64 (yaw, heading wrap)", "the heading error the law uses lies in [-pi, pi]",
                         ca.fabs(err), ca.DM(ca.pi) * (1 + 1e-12),
                         "A heading reference ramping past pi is followed the short way round.")
+
+
+DEAD_ZONE_PROVED = 1.21        # > DEAD_ZONE_BOUND = (1 + sqrt 2)/2 = 1.2071: the box proof needs a margin
+BOUNDS = {"mu1_hat": 1.0, "vartheta1_hat": 0.5, "vartheta2_hat": 0.3}   # the projections' bounds checked here
+
+
+def bounded_estimates(ck, law=None):
+    """The projections of mu1_hat, vartheta1_hat, vartheta2_hat onto [0, bound] and the dead-zones of
+    (37), (46)-(47) (params/variants.py), on the law's own rates ``law`` (default: xc_dot of the
+    context; a test passes a wrong law to see the entries fail).  Each estimate is drawn uniformly
+    in [0, bound] (from the sampled d), its true bound in [0, bound/1.1] (Lemma 1 p2's domain)."""
+    c = ck.ctx
+    P = c.P
+    xc_dot = c.e["xc_dot"] if law is None else law
+    sym = {n: c.par[PAR.index(n)] for n in ("mu1_hat_bound", "vartheta1_hat_bound", "vartheta2_hat_bound",
+                                           "s2_dead_zone", "Omega_dead_zone", "mu1_leak", "vartheta1_leak",
+                                           "vartheta2_leak")}
+    leaks = {n: getattr(robust_adaptation(c.params), n) for n in ("mu1_leak", "vartheta1_leak", "vartheta2_leak")}
+
+    def with_(expr, **vals):
+        names = list(vals)
+        return ca.substitute(expr, ca.vertcat(*[sym[n] for n in names]), ca.vertcat(*[vals[n] for n in names]))
+
+    s2n = ca.norm_2(c.e["s2"])
+    On = ca.norm_2(c.e["Omega"])
+    otn = ca.norm_2(c.e["omega_tilde"])
+    rows = (("37", "mu1_hat", "mu1_hat_bound", "lambda_mu1", "mu1_leak", "s2_dead_zone", s2n, 1, c.k[4]),
+            ("46", "vartheta1_hat", "vartheta1_hat_bound", "lambda_vartheta1", "vartheta1_leak", "Omega_dead_zone",
+             On, 1, c.k[2]),
+            ("47", "vartheta2_hat", "vartheta2_hat_bound", "lambda_vartheta2", "vartheta2_leak", "Omega_dead_zone",
+             On, otn, c.k[3]))
+    for i, (eq, est, bname, lam, leak, dz, x, factor, true) in enumerate(rows):
+        hat = c.c[est]
+        rate = xc_dot[XC.index(est)]
+        bound = BOUNDS[est]
+        B = bound / 1.1
+        hat_s = bound * (c.d[i] + 0.5)                   # uniform in [0, bound]
+        true_s = B * (c.d[(i + 1) % 3] + 0.5)            # uniform in [0, B]
+        # every variant of the rate on: leak, dead-zone at a third of the noise norm's sample, projection
+        on = {bname: bound, leak: leaks[leak], dz: x / 3}
+        yield ck.inequality(f"{eq}, 6-8 (variant {bname}, p1)", f"at {est} = {bname} the rate is <= 0, with the "
+                            "leak and the dead-zone on as well: the estimate never exceeds its bound",
+                            ca.substitute(with_(rate, **on), hat, ca.DM(bound)), ca.DM(0),
+                            f"The law's own rate at the edge B + eps = {bname} (B = {bname}/1.1, eps = B/10) of the "
+                            "projection (6)-(8): at the edge varpi1 = (eps^2 + 2 eps B)^(n+1), so hat proj <= hat "
+                            "Upsilon (1 - hat^2/B^2) <= 0 (Lemma 1 p1).")
+        yield ck.inequality(f"{eq}, 6-8 (variant {bname}, lower edge)", f"at {est} = 0 the rate is >= 0: the "
+                            "estimate stays >= 0",
+                            -ca.substitute(with_(rate, **on), hat, ca.DM(0)), ca.DM(0),
+                            "The paper's rate is a norm, the leak and the projection vanish at 0 (varpi1 = 0 "
+                            "inside the ball).")
+        noproj = with_(rate, **{**on, bname: 0})
+        yield ck.inequality(f"{eq}, 6-8 (variant {bname}, p2)", f"(true - {est}) (projected rate - rate) >= 0: the "
+                            "projection keeps the cancellation of V's cross term (Lemma 1 p2)",
+                            ca.substitute(-(true_s - hat) * (with_(rate, **on) - noproj) / P[lam], hat, hat_s),
+                            ca.DM(0),
+                            f"{est} uniform in [0, {bname}] and its true bound in [0, {bname}/1.1]: where the "
+                            "projection acts (hat > B >= true) it subtracts a nonnegative multiple of hat.")
+        # dead-zone: r drawn from 0 to twice the sampled norm, so that points lie inside and outside the ball
+        r_s = 2 * (c.d[i] + 0.5) * x
+        paper = with_(rate, **{bname: 0, leak: 0, dz: 0})
+        zoned = with_(rate, **{bname: 0, leak: 0, dz: r_s})
+        yield ck.inequality(f"{eq} (variant {dz})", f"the dead-zone adds (true - {est}) (1 - D) x <= |true - {est}| "
+                            f"{DEAD_ZONE_PROVED} r{' ||omega_tilde||' if est == 'vartheta2_hat' else ''} to V' "
+                            "(x the norm it watches)",
+                            (paper - zoned) / P[lam], DEAD_ZONE_PROVED * r_s * factor,
+                            f"V has (true - {est})^2/(2 {lam}); the paper's rate cancels the cross term, the zoned "
+                            "rate leaves (true - hat) (1 - D) x, bounded by the sup of (1 - D(x, r)) x = "
+                            f"{DEAD_ZONE_BOUND:.5g} r (the box proof below).  With the estimate bounded (the "
+                            "projection) V' <= -W + c: ultimate boundedness.")
+        yield ck.inequality(f"{eq} (variant {dz}, sign)", "the zoned rate lies between 0 and the paper's "
+                            "(0 <= D <= 1: the dead-zone only slows the adaptation)",
+                            ca.fabs(zoned - paper / 2), paper / 2 * (1 + 1e-12),
+                            "D = u^2/(u^2 + r^2) in [0, 1]; the paper's rate is >= 0.")
+        inside = with_(rate, **{bname: 0, leak: 0, dz: 1e9})
+        yield ck.identity(f"{eq} (variant {dz}, off inside)", f"with the norm inside the ball the rate of {est} is 0",
+                          inside, ca.DM(0), "r = 1e9 above every sampled norm: u = 0, D = 0 exactly.", mp=False)
+    t = ca.SX.sym("t")
+    yield ck.proof("37, 46-47 (variant dead-zones, box)", f"(1 - D(t, 1)) t <= {DEAD_ZONE_PROVED} for t in [0, 50] "
+                   "(t = x/r; D(x, r) = D(x/r, 1))", (1 - dead_zone(t, ca.DM(1))) * t, DEAD_ZONE_PROVED, [t],
+                   [(0.0, 50.0)], note="The law's dead_zone itself.  Beyond t = 50, (1 - D) t = t/((t - 1)^2 + 1) "
+                   "< 1/40.  The sup is (1 + sqrt 2)/2, at t = sqrt 2.")
+    yield ck.statement("Thm 1 (variant projections, dead-zones)", "the projections keep V's sign; the dead-zones "
+                       "change the bound on V' by a constant", "holds",
+                       "By the entries above: each projected estimate stays in [0, bound] (p1, lower edge) and the "
+                       "cross term of V_T (36), V_R (50) keeps its sign (p2) while the true bound is <= bound/1.1, so "
+                       "the paper's argument is unchanged there; each dead-zone adds at most |true - hat| 1.21 r "
+                       "(x ||omega_tilde|| for vartheta2) to V', bounded when the estimate is (projection or "
+                       "leak): V' <= -W + c, ultimate boundedness in a set that shrinks to the paper's as r -> 0.")

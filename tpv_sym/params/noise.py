@@ -1,0 +1,111 @@
+"""Noise-aware bandwidths of ``Params.for_vehicle(..., noise=..., max_moment=...)``.
+
+With measurement noise the law passes the noise to the torque through two paths (linearised
+about hover, per tilt axis, J = J_ref; derived below, checked in flight in
+tpv_sym/params/README.md):
+
+* attitude: Gamma (44) = -c2 Omega - kq q_tilde with Omega = omega_tilde + c1 q_tilde and the
+  for_vehicle gains c2 = 2 J w, c1 c2 + kq = 2 J w^2 (w = omega_att): an attitude error
+  sigma_q [rad] (q_tilde ~ sigma_q/2) and a rate error sigma_w give a torque of about
+  J w^2 sigma_q + 2 J w sigma_w;
+* translational: a velocity error sigma_v and a position error sigma_p move s1 (12) by
+  sigma_s1 = sigma_v + k1 sigma_p, f_d (15) by (K_P + k1) sigma_v + K_P k1 sigma_p with the linear
+  gain K_P ~ um1/(kappa1 sigma1) = w_t of Phi1 (16) at the translational bandwidth w_t (k1 = w_t/4);
+  the s2 loop (29)-(30), of gain k3 + um2/(kappa2 sigma2) = w_t, makes F' = w follow it, and
+  omega_d (66) = Xi(F) F' ~ F'/g enters Omega: a torque of about 2 J w w_t sigma_fd / g.
+
+Each path gets half of the budget NOISE_TORQUE_FRACTION max_moment (the standard deviation of the
+noise torque a tenth of what the rotors can add about hover: a 3-sigma excursion stays inside
+the rotors' range).  omega_att is capped where the attitude path meets its half; the
+translational loops (k3, sigma1, sigma2, hence k1, K_P, lambda_theta) are derived from the
+largest w_t <= omega_att whose path meets the other half.  At the low w_t this gives, the
+position loop runs at k1 = w_t/2 (K1_RATIO k3; w_t/4 without noise) and the mass estimate's pole
+at k1/2 (THETA_RATE_DIVISOR; k1/5 without): with w_t/4 and k1/5 the transient from a 0.87 m
+offset had not decayed after 5 s (the Hummingbird's hover under RotorPy's mocap noise: 21 mm RMS
+over 5-10 s, 20 mm of it a sag in z; 7.2 mm with these ratios, SE3 6.8 mm).
+
+Dead-zones (variants s2_dead_zone, Omega_dead_zone): the adaptations (37), (46)-(47) integrate
+norms, which noise keeps positive; their dead-zones are set at DEAD_ZONE_SIGMAS sqrt(3) times the
+predicted per-axis noise of s2 (that of f_d, sigma_fd above) and of Omega (sigma_w + c1 sigma_q/2
++ the noise of omega_d, w_t sigma_fd / g).
+"""
+from __future__ import annotations
+
+import math
+
+from ..checks import finite
+from ..errors import ParameterError
+
+__all__ = ["NOISE_KEYS", "NOISE_TORQUE_FRACTION", "DEAD_ZONE_SIGMAS", "dead_zones", "check", "attitude_bandwidth", "translational_bandwidth",
+           "attitude_torque", "translational_torque"]
+
+NOISE_KEYS = ("position", "velocity", "attitude", "rate")
+NOISE_TORQUE_FRACTION = 0.1      # std of the noise torque / max_moment (module docstring)
+K1_RATIO = 1.0                   # k1 = K1_RATIO k3 = w_t/2 under noise (vehicles.py: 1/2 without)
+THETA_RATE_DIVISOR = 2.0         # the mass estimate's pole at k1/2 under noise (vehicles.py: k1/5 without)
+G = 9.81
+DEAD_ZONE_SIGMAS = 2.0           # dead-zone radius / (sqrt(3) std per axis): P(||e|| > r) ~ 0.6 % for Gaussian e
+
+
+def check(noise, max_moment):
+    """The noise dict with every key (missing 0), or None; one ParameterError for bad input."""
+    if noise is None:
+        return None
+    if not isinstance(noise, dict):
+        raise ParameterError("noise", f"must be a dict of standard deviations {', '.join(NOISE_KEYS)}, got {noise!r}")
+    bad = sorted(set(noise) - set(NOISE_KEYS))
+    if bad:
+        raise ParameterError("noise", f"unknown key {bad[0]!r} (known: {', '.join(NOISE_KEYS)})")
+    sig = {k: finite(f"noise[{k!r}]", noise.get(k, 0.0), ge=0) for k in NOISE_KEYS}
+    if max_moment is None:
+        raise ParameterError("max_moment", "is needed with noise: the largest roll/pitch moment the rotors add "
+                             "about hover [N m] (rotorpy.vehicle_params derives it from the rotor geometry)")
+    finite("max_moment", max_moment, gt=0, unit="N m")
+    return sig
+
+
+def attitude_torque(sig, J, w):
+    return J * w * w * sig["attitude"] + 2 * J * w * sig["rate"]
+
+
+def translational_torque(sig, J, w_att, w_t, k1=None):
+    k1 = K1_RATIO * w_t / 2 if k1 is None else k1
+    s_fd = (w_t + k1) * sig["velocity"] + w_t * k1 * sig["position"]
+    return 2 * J * w_att * w_t * s_fd / G
+
+
+def _largest(f, budget, hi):
+    """The largest w in (0, hi] with f(w) <= budget (f increasing), by bisection."""
+    if f(hi) <= budget:
+        return hi
+    lo = 0.0
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if f(mid) <= budget else (lo, mid)
+    return lo
+
+
+def attitude_bandwidth(sig, J, max_moment):
+    """The largest omega_att whose attitude path stays within half the budget (inf without that noise)."""
+    if sig["attitude"] == 0 and sig["rate"] == 0:
+        return math.inf
+    budget = NOISE_TORQUE_FRACTION * max_moment / 2
+    return _largest(lambda w: attitude_torque(sig, J, w), budget, 1e4)
+
+
+def translational_bandwidth(sig, J, max_moment, w_att):
+    """The largest w_t <= w_att whose translational path stays within half the budget."""
+    budget = NOISE_TORQUE_FRACTION * max_moment / 2
+    return _largest(lambda w: translational_torque(sig, J, w_att, w), budget, w_att)
+
+
+def dead_zones(sig, f, w_t):
+    """{name: (value, reason)} of the dead-zones for the noise ``sig`` and the law's gains ``f``."""
+    k1 = f["k1"]
+    s_fd = (w_t + k1) * sig["velocity"] + w_t * k1 * sig["position"]
+    s_Om = sig["rate"] + f["c1"] * sig["attitude"] / 2 + w_t * s_fd / G
+    n = DEAD_ZONE_SIGMAS * math.sqrt(3)
+    return {"s2_dead_zone": (n * s_fd, f"variant: no adaptation of mu1_hat (37) while ||s2|| <= {n:.3g} x its "
+                                       f"predicted noise {s_fd:.3g} per axis (noise.py)"),
+            "Omega_dead_zone": (n * s_Om, f"variant: no adaptation of vartheta1_hat, vartheta2_hat (46)-(47) while "
+                                          f"||Omega|| <= {n:.3g} x its predicted noise {s_Om:.3g} per axis")}
