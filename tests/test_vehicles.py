@@ -216,11 +216,12 @@ def test_noise_option_bad_input_names_the_argument(kw, name):
 
 def test_noise_aware_derivation_passes_less_noise_to_the_torque():
     """The Controller at an exact hover fed RotorPy's mocap noise only (the same draws): the torque's
-    spread with the noise-aware derivation stays near its budget, a tenth of max_moment (0.041 N m
-    measured against 0.059), while the default derivation's is above max_moment itself (1.3 N m:
-    the rotors saturate)."""
+    spread with the noise-aware derivation stays within its budget, NOISE_TORQUE_FRACTION of
+    max_moment, while the default derivation's is above max_moment itself (1.3 N m: the rotors
+    saturate)."""
     from tpv_sym import Controller
     from tpv_sym.integrations.rotorpy import max_moment, mocap_noise, vehicle_params
+    from tpv_sym.params import noise as nm
     sig, M = mocap_noise(200.0), max_moment(HB_QUAD)
     out = {}
     for name, P in (("default", vehicle_params(HB_QUAD, 200.0)), ("noise", vehicle_params(HB_QUAD, 200.0, noise="mocap"))):
@@ -235,4 +236,4 @@ def test_noise_aware_derivation_passes_less_noise_to_the_torque():
             x[9] = np.sqrt(1 - x[6:9] @ x[6:9])
             G.append(ctl.step(k / 200.0, x, np.zeros(15))[1])
         out[name] = np.array(G)[100:, :2].std(axis=0).max()
-    assert out["default"] > M and out["noise"] < 1.5 * 0.1 * M
+    assert out["default"] > M and out["noise"] < nm.NOISE_TORQUE_FRACTION * M

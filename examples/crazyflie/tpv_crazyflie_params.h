@@ -46,6 +46,11 @@ static const float tpv_cf_par[TPV_N_PAR] = {
   0.0f, /* vartheta2_leak */
   0.0f, /* lambda_b */
   1.0f, /* b_hat_bound */
+  0.9810000000000001f, /* mu1_hat_bound */
+  0.00019861111111111113f, /* vartheta1_hat_bound */
+  0.00039722222222222226f, /* vartheta2_hat_bound */
+  0.0f, /* s2_dead_zone */
+  0.0f, /* Omega_dead_zone */
 };
 
 static const float tpv_cf_xc0[TPV_NXC] = {

@@ -15,14 +15,18 @@ tpv_sym/params/README.md):
   omega_d (66) = Xi(F) F' ~ F'/g enters Omega: a torque of about 2 J w w_t sigma_fd / g.
 
 Each path gets half of the budget NOISE_TORQUE_FRACTION max_moment (the standard deviation of the
-noise torque a tenth of what the rotors can add about hover: a 3-sigma excursion stays inside
-the rotors' range).  omega_att is capped where the attitude path meets its half; the
-translational loops (k3, sigma1, sigma2, hence k1, K_P, lambda_theta) are derived from the
-largest w_t <= omega_att whose path meets the other half.  At the low w_t this gives, the
-position loop runs at k1 = w_t/2 (K1_RATIO k3; w_t/4 without noise) and the mass estimate's pole
-at k1/2 (THETA_RATE_DIVISOR; k1/5 without): with w_t/4 and k1/5 the transient from a 0.87 m
-offset had not decayed after 5 s (the Hummingbird's hover under RotorPy's mocap noise: 21 mm RMS
-over 5-10 s, 20 mm of it a sag in z; 7.2 mm with these ratios, SE3 6.8 mm).
+noise torque 0.15 of what the rotors can add about hover).  omega_att is capped where the
+attitude path meets its half; the translational loops (k3, sigma1, sigma2, hence k1, K_P,
+lambda_theta) are derived from the largest w_t <= omega_att whose path meets the other half, and
+the position loop runs at k1 = 3 w_t/8 (K1_RATIO k3; w_t/4 without noise), so that the slower
+loops still take the transient in a few seconds.  Measured on RotorPy's vehicles under its mocap
+noise (hover from a 0.87 m offset, RMS error over 5-10 s, seed 1; tpv_sym/params/README.md):
+the fraction 0.1 with k1 = w_t/4 left the Hummingbird's rotors unsaturated but at 21 mm (20 mm a
+sag in z, the mass estimate (38) pushed by the transient and decaying at k1/5); k1 = w_t/2 made
+the PX4 SIH vehicle's hover oscillate (42 mm noise-free), the mass pole at k1/2 or k1/2.5 made
+the Crazyflies' z oscillate (up to 146 mm), both motors 10 times slower than the Hummingbird's;
+0.15 against 0.1 kept every vehicle's rotors within 3 % of samples at a limit and lowered the
+error on three of four.
 
 Dead-zones (variants s2_dead_zone, Omega_dead_zone): the adaptations (37), (46)-(47) integrate
 norms, which noise keeps positive; their dead-zones are set at DEAD_ZONE_SIGMAS sqrt(3) times the
@@ -40,9 +44,9 @@ __all__ = ["NOISE_KEYS", "NOISE_TORQUE_FRACTION", "DEAD_ZONE_SIGMAS", "dead_zone
            "attitude_torque", "translational_torque"]
 
 NOISE_KEYS = ("position", "velocity", "attitude", "rate")
-NOISE_TORQUE_FRACTION = 0.1      # std of the noise torque / max_moment (module docstring)
-K1_RATIO = 1.0                   # k1 = K1_RATIO k3 = w_t/2 under noise (vehicles.py: 1/2 without)
-THETA_RATE_DIVISOR = 2.0         # the mass estimate's pole at k1/2 under noise (vehicles.py: k1/5 without)
+NOISE_TORQUE_FRACTION = 0.15     # std of the noise torque / max_moment (module docstring)
+K1_RATIO = 0.75                  # k1 = K1_RATIO k3 = 3 w_t/8 under noise (vehicles.py: 1/2 without)
+THETA_RATE_DIVISOR = 5.0         # the mass estimate's pole at k1/5, as without noise (vehicles.py)
 G = 9.81
 DEAD_ZONE_SIGMAS = 2.0           # dead-zone radius / (sqrt(3) std per axis): P(||e|| > r) ~ 0.6 % for Gaussian e
 

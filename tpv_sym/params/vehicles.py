@@ -100,7 +100,7 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   RotorPy's vehicles; 9.7 times the rule sent the Hummingbird's theta_hat to 0
   within 0.03 s).
 * Measurement noise (``noise``, ``max_moment``; default none): omega_att is capped where the
-  attitude noise passes a tenth of max_moment to the torque, and the translational loops above
+  attitude noise passes 0.15 of max_moment to the torque, and the translational loops above
   (k3, sigma1, sigma2, hence k1, K_P, lambda_theta) run at a translational bandwidth
   omega_translational <= omega_att chosen likewise for the noise of s1 through Phi1, the s2 loop
   and omega_d (66); the dead-zones of (37), (46)-(47) go to the predicted noise level
