@@ -46,7 +46,6 @@ __all__ = ["NOISE_KEYS", "NOISE_TORQUE_FRACTION", "DEAD_ZONE_SIGMAS", "dead_zone
 NOISE_KEYS = ("position", "velocity", "attitude", "rate")
 NOISE_TORQUE_FRACTION = 0.15     # std of the noise torque / max_moment (module docstring)
 K1_RATIO = 0.75                  # k1 = K1_RATIO k3 = 3 w_t/8 under noise (vehicles.py: 1/2 without)
-THETA_RATE_DIVISOR = 5.0         # the mass estimate's pole at k1/5, as without noise (vehicles.py)
 G = 9.81
 DEAD_ZONE_SIGMAS = 2.0           # dead-zone radius / (sqrt(3) std per axis): P(||e|| > r) ~ 0.6 % for Gaussian e
 
