@@ -298,7 +298,9 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
         f"kappa2 >= 1/2 for {E:g} s in the worst case |kappa2'| <= lambda2 um2 sigma2 (31) while um2 <= 2 epsilon")
     K_P = k2 + um1 / sigma1          # d(-f_d)/ds1 at s1 = 0, kappa1 = 1 (15)-(16)
     lag = w_att * (tau_seen or 0.0)           # the rotors' phase lag at omega_att is atan(lag)
-    div = THETA_RATE_DIVISOR if lag <= LAGGING else THETA_RATE_DIVISOR_LAGGING
+    # under measurement noise (K_P lowered to omega_translational) k1/2 made the PX4 SIH vehicle's and the
+    # brushless Crazyflie's z oscillate (59, 30 mm RMS on RotorPy's mocap noise; k1/5: 12, 4.8 mm): params/noise.py
+    div = THETA_RATE_DIVISOR if lag <= LAGGING and sig is None else THETA_RATE_DIVISOR_LAGGING
     lam = K_P * k1 / (div * m * m * g * g)
     # one forward-Euler step of (38) moves theta_hat by at most lambda_theta Ts sqrt(3) T_worst
     # (|Upsilon| <= T ||tanh s1||); keep that below half the distance from the band's edge to 0
@@ -307,6 +309,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     put("lambda_theta", min(lam, lam_step),
         f"integral action of (38) near hover: its pole K_I/K_P = k1/{div:g} "
         + (f"(omega_att tau = {lag:.3g} <= {LAGGING:g}) " if div == THETA_RATE_DIVISOR else
+           "(under measurement noise) " if sig is not None else
            f"(the rotors lag at the bandwidth: omega_att tau = {lag:.3g} > {LAGGING:g}) ")
         + f"(K_I = lambda_theta m^2 g^2, K_P = k2 + um1/sigma1 = {K_P:.4g})"
         + ("" if lam <= lam_step else f", capped at {lam_step:.4g} so that one Euler step of (38) cannot "
