@@ -83,15 +83,15 @@
 #define TPV_PAR_LAMBDA_B 35
 /* b_hat_bound [m/s^2], (6)-(8), (15): radius of the projection of b_hat (variant lambda_b); must be > 0 */
 #define TPV_PAR_B_HAT_BOUND 36
-/* mu1_hat_bound, variant of (37): projection (6)-(8) of mu1_hat onto [0, mu1_hat_bound] (smooth, Lemma 1); 0 = the paper's law */
+/* mu1_hat_bound [m/s^3], (37), (6)-(8), params/variants.py: tpv_sym's variant: projection of mu1_hat onto [0, mu1_hat_bound]; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_MU1_HAT_BOUND 37
-/* vartheta1_hat_bound, variant of (46): projection (6)-(8) of vartheta1_hat onto [0, vartheta1_hat_bound] (smooth, Lemma 1); 0 = the paper's law */
+/* vartheta1_hat_bound [N m], (46), (6)-(8), params/variants.py: tpv_sym's variant: projection of vartheta1_hat onto [0, vartheta1_hat_bound]; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_VARTHETA1_HAT_BOUND 38
-/* vartheta2_hat_bound, variant of (47): projection (6)-(8) of vartheta2_hat onto [0, vartheta2_hat_bound] (smooth, Lemma 1); 0 = the paper's law */
+/* vartheta2_hat_bound [N m s], (47), (6)-(8), params/variants.py: tpv_sym's variant: projection of vartheta2_hat onto [0, vartheta2_hat_bound]; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_VARTHETA2_HAT_BOUND 39
-/* s2_dead_zone, variant of (37): smooth dead-zone of (37): no adaptation of mu1_hat while ||s2|| <= s2_dead_zone (the noise level); 0 = the paper's law */
+/* s2_dead_zone [m/s^2], (37), params/variants.py: tpv_sym's variant: no adaptation of mu1_hat while ||s2|| <= s2_dead_zone (smooth dead-zone); must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_S2_DEAD_ZONE 40
-/* Omega_dead_zone, variant of (46)-(47): smooth dead-zone of (46)-(47): no adaptation of vartheta1_hat, vartheta2_hat while ||Omega|| <= Omega_dead_zone; 0 = the paper's law */
+/* Omega_dead_zone [rad/s], (46)-(47), params/variants.py: tpv_sym's variant: no adaptation of vartheta1_hat, vartheta2_hat while ||Omega|| <= Omega_dead_zone (smooth dead-zone); must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_OMEGA_DEAD_ZONE 41
 #define TPV_N_PAR 42
 #define TPV_NX 13

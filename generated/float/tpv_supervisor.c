@@ -41,6 +41,7 @@ typedef char tpv_supervisor_casadi_real_is_float[(sizeof(casadi_real) == sizeof(
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
+#define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -104,9 +105,10 @@ static const casadi_int casadi_s0[3] = {13, 1, 1};
 static const casadi_int casadi_s1[3] = {12, 1, 1};
 static const casadi_int casadi_s2[3] = {1, 1, 1};
 static const casadi_int casadi_s3[3] = {37, 1, 1};
-static const casadi_int casadi_s4[3] = {3, 1, 1};
+static const casadi_int casadi_s4[3] = {42, 1, 1};
+static const casadi_int casadi_s5[3] = {3, 1, 1};
 
-/* tpv_supervisor:(x[13],xc_before[12],xc[12],health,telemetry[37],par[37],xc0[12],Ts)->(thrust,torque[3],xc_next[12],mode) */
+/* tpv_supervisor:(x[13],xc_before[12],xc[12],health,telemetry[37],par[42],xc0[12],Ts)->(thrust,torque[3],xc_next[12],mode) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
@@ -697,7 +699,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* tpv_supervisor_sparsity_in(casadi_int i) 
     case 2: return casadi_s1;
     case 3: return casadi_s2;
     case 4: return casadi_s3;
-    case 5: return casadi_s3;
+    case 5: return casadi_s4;
     case 6: return casadi_s1;
     case 7: return casadi_s2;
     default: return 0;
@@ -707,7 +709,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* tpv_supervisor_sparsity_in(casadi_int i) 
 CASADI_SYMBOL_EXPORT const casadi_int* tpv_supervisor_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
-    case 1: return casadi_s4;
+    case 1: return casadi_s5;
     case 2: return casadi_s1;
     case 3: return casadi_s2;
     default: return 0;
