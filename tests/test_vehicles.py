@@ -237,3 +237,78 @@ def test_noise_aware_derivation_passes_less_noise_to_the_torque():
             G.append(ctl.step(k / 200.0, x, np.zeros(15))[1])
         out[name] = np.array(G)[100:, :2].std(axis=0).max()
     assert out["default"] > M and out["noise"] < nm.NOISE_TORQUE_FRACTION * M
+
+
+# a Crazyflie-class vehicle that lifts 1.49 times its weight (crazyflow's cf2x_L250)
+LOW = dict(mass=0.0328, mass_uncertainty=0.2, J=(1.7e-5, 1.7e-5, 2.9e-5), max_thrust=1.4918 * 0.0328 * 9.81,
+           sample_rate=500.0, motor_time_constant=0.136)
+
+
+def test_heavy_reserve_covers_a_heavier_vehicle_where_the_thrust_allows():
+    """The default rule keeps the moment reserve at theta_hat's lower edge: a 1.49 T/W vehicle has no
+    20 % reserve at 1.2 m (it lifts 1.24 times that), so mass_uncertainty=0.2 is refused.  With
+    heavy_reserve=0.05 the reserve is kept at the nominal mass and 5 % is left at the edge: the
+    interval holds 1/(1.2 m), and the box's worst corner fits both thrust conditions."""
+    with pytest.raises(ParameterError) as e:
+        Params.for_vehicle(**LOW)
+    assert e.value.parameter == "max_thrust" and "heavy_reserve" in str(e.value)
+    p = Params.for_vehicle(**LOW, heavy_reserve=0.05)
+    m, Tmax = LOW["mass"], LOW["max_thrust"]
+    assert abs(1 / (1.2 * m) - p.theta0) <= p.proj_B * (1 + 1e-12)
+    th_min = p.theta0 - p.proj_B - p.proj_eps
+    corner = math.sqrt(2 * p.Um ** 2 + (p.g + p.Um) ** 2)
+    assert corner * m <= (1 - MOMENT_RESERVE) * Tmax * (1 + 1e-9)
+    assert corner / th_min <= 0.95 * Tmax * (1 + 1e-9)
+    assert max(corner * m / ((1 - MOMENT_RESERVE) * Tmax), corner / th_min / (0.95 * Tmax)) == pytest.approx(1.0)
+    assert p.Um > Params.for_vehicle(**{**LOW, "mass_uncertainty": 0.05}).Um    # a larger box than the 5 % rule's
+    with pytest.raises(ParameterError) as e:     # 1.15 T/W: 20 % heavier cannot even hover
+        Params.for_vehicle(**{**LOW, "max_thrust": 1.15 * m * 9.81}, heavy_reserve=0.0)
+    assert e.value.parameter == "max_thrust"
+    with pytest.raises(ParameterError) as e:
+        Params.for_vehicle(**LOW, heavy_reserve=0.5)
+    assert e.value.parameter == "heavy_reserve"
+
+
+def _hover_heavier(p, mass_scale, seconds):
+    """Hover at the origin with the simulated vehicle mass_scale times heavier than p.m (tpv_sym's
+    sampled law and plant, 500 Hz); (x, xc, health)."""
+    import casadi as ca
+    from tpv_sym.model.disturbances import Disturbance
+    from tpv_sym.model.flight_loop import NNOISE, flight_chunk
+    from tpv_sym.model.reference import Reference
+    from tpv_sym.layout import NX
+    n, rate = 500, LOW["sample_rate"]
+    F = flight_chunk(Reference.from_callable(lambda t: ca.vertcat(0 * t, 0, 0)),
+                     Disturbance.from_callable(lambda t: ca.vertcat(0 * t, 0, 0), lambda t: ca.vertcat(0 * t, 0, 0)), n)
+    x0 = np.zeros(NX)
+    x0[9] = 1
+    z = np.r_[x0, p.xc0(), 0.0]
+    plant = np.r_[mass_scale * p.m, p.J, p.g]
+    zs, hs = [], []
+    for _ in range(int(seconds * rate / n)):
+        Z, h, _ = F(z, np.zeros((NNOISE, n)), p.controller_vector(), plant, 1 / rate, 1.0)
+        Z = np.array(Z)
+        z = Z[:, -1]
+        zs.append(Z.T), hs.append(np.array(h).ravel())
+    Z = np.vstack(zs)
+    return Z[:, :NX], Z[:, NX:-1], np.concatenate(hs)
+
+
+def test_heavier_vehicle_hovers_with_the_heavy_reserve_rule_and_sags_with_a_narrow_interval():
+    """The 1.49 T/W vehicle 20 % heavier than told: with the 5 % interval its theta_hat stops at the
+    interval's edge (an apparent mass 1.07 m) and the vertical push it lacks is beyond the box of
+    F (Um (1.07/1.2) + g (1 - 1.07/1.2) > Um), so it sinks; with mass_uncertainty=0.2 and
+    heavy_reserve=0.05 the estimate reaches 1/(1.2 m) (within 0.5 % at 4 s) and the vehicle,
+    after a 0.77 m sag, holds its hover (2 mm at 8 s)."""
+    from tpv_sym.layout import XC
+    narrow = Params.for_vehicle(**{**LOW, "mass_uncertainty": 0.05})
+    wide = Params.for_vehicle(**LOW, heavy_reserve=0.05)
+    x_n, xc_n, h_n = _hover_heavier(narrow, 1.2, 8.0)
+    x_w, xc_w, h_w = _hover_heavier(wide, 1.2, 8.0)
+    th_n = narrow.theta0 + xc_n[:, XC.index("theta_bar_hat")]
+    assert th_n.min() >= narrow.theta0 - narrow.proj_B - narrow.proj_eps - 1e-9 > 1 / (1.2 * LOW["mass"])
+    assert np.any(h_n != 0) and x_n[-1, 2] > 5.0                # F_saturation, sinking (z down; 47 m)
+    assert np.all(h_w == 0) and np.linalg.norm(x_w[-1, 0:3]) < 0.01
+    th_w = wide.theta0 + xc_w[-1, XC.index("theta_bar_hat")]
+    assert 1 / th_w == pytest.approx(1.2 * LOW["mass"], rel=0.01)
+

@@ -20,6 +20,16 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   <= (1 - MOMENT_RESERVE) max_thrust (the rest is left for the body moments),
   and at most um_cap g, by default g/2 (Theorem 1 needs Um < g; g/2 keeps the
   thrust within 55 deg of vertical).
+  Low thrust-to-weight vehicles (``heavy_reserve=r``, default None = the rule
+  above): a vehicle lifting 1.5 times its weight lifts 1.25 times it when 20 %
+  heavier, which leaves no 20 % reserve at theta_hat's lower edge, so the rule
+  above refuses mass_uncertainty = 0.2, and with 0.05 the estimate cannot reach
+  a 20 % heavier vehicle's 1/m (its thrust falls 12 % short of the weight; on
+  crazyflow's cf2x_L250 it never left the floor).  With ``heavy_reserve`` the
+  reserve MOMENT_RESERVE is kept at the nominal mass (theta = 1/m) and only r at
+  the lower edge: Um is the largest box whose worst corner fits both, so the
+  interval covers the heavier vehicle where the thrust allows it (a vehicle that
+  cannot hover the heaviest mass with r left is still refused: max_thrust).
 * um1 (16): Assumption 2 needs um1 > sup||b||; um1 = 2 sup||b|| (b: the
   disturbance bound, default 0.05 g, a stand-in for drag, motor lag and the
   mass error not yet learnt), but at most Um/2, so that Um - um1 is left for
@@ -143,7 +153,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              kappa_floor: float | None = variants.KAPPA_FLOOR, leak_time: float | None = None,
              integral_action: bool = False, yaw: bool = False,
              compensated_lag: float | None = None, noise: dict | None = None,
-             max_moment: float | None = None, estimate_bounds: bool = True) -> tuple[dict, dict]:
+             max_moment: float | None = None, estimate_bounds: bool = True,
+             heavy_reserve: float | None = None) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -181,7 +192,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     the noise passed to the torque stays a small fraction of it (noise.py, rule and reason),
     and the dead-zones of the adaptations are set at the noise level.  ``estimate_bounds``
     (default True) turns on tpv_sym's projections of mu1_hat, vartheta1_hat, vartheta2_hat onto
-    bounded sets (params/variants.py: epsilon, c2 nu_eps, c2); False keeps (37), (46)-(47).  Returns
+    bounded sets (params/variants.py: epsilon, c2 nu_eps, c2); False keeps (37), (46)-(47).  ``heavy_reserve`` (a fraction <= MOMENT_RESERVE, default None = off): the low thrust-to-weight
+    rule of Um (module docstring).  Returns
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
     m = _positive("mass", mass)
     g = _positive("g", g)
@@ -219,14 +231,26 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     put("proj_delta", 0.1 * g, "smoothing of (8), a tenth of the scale theta T ~ g of theta_hat Upsilon")
     th_min = theta0 - B - eps
     # -- saturation Um of F (9): thrust at the worst corner of the box within (1 - reserve) Tmax
-    c = (1 - MOMENT_RESERVE) * Tmax * th_min
-    if c <= g:
-        raise ParameterError("max_thrust", f"{Tmax:.4g} N cannot hold the heaviest mass {m * (1 + d):.4g} kg with "
-                             f"{MOMENT_RESERVE:.0%} left for moments: need max_thrust > "
-                             f"{g / ((1 - MOMENT_RESERVE) * th_min):.4g} N")
-    um_thrust = (-2 * g + math.sqrt(4 * g * g - 12 * (g * g - c * c))) / 6
+    if heavy_reserve is None:       # the reserve at theta_hat's lower edge (the heaviest mass it can reach)
+        edges = {"theta_hat_min": (th_min, MOMENT_RESERVE)}
+    else:                           # low thrust-to-weight rule: the reserve at the nominal mass, less at the edge
+        if isinstance(heavy_reserve, bool) or not isinstance(heavy_reserve, (int, float)) or \
+                not 0 <= heavy_reserve <= MOMENT_RESERVE:
+            raise ParameterError("heavy_reserve", f"must be a fraction in [0, {MOMENT_RESERVE:g}] (the thrust kept "
+                                 f"for moments at the heaviest mass), got {heavy_reserve!r}")
+        edges = {"the nominal mass": (1 / m, MOMENT_RESERVE), "theta_hat_min": (th_min, heavy_reserve)}
+    um_thrust = math.inf
+    for where, (th, r) in edges.items():
+        c = (1 - r) * Tmax * th
+        if c <= g:
+            raise ParameterError("max_thrust", f"{Tmax:.4g} N cannot hold the mass {1 / th:.4g} kg ({where}) with "
+                                 f"{r:.0%} left for moments: need max_thrust > {g / ((1 - r) * th):.4g} N"
+                                 + (" (heavy_reserve lowers the reserve at the heaviest mass)"
+                                    if heavy_reserve is None else ""))
+        um_thrust = min(um_thrust, (-2 * g + math.sqrt(4 * g * g - 12 * (g * g - c * c))) / 6)
+    how = " and ".join(f"{1 - r:.0%} of max_thrust at {where}" for where, (th, r) in edges.items())
     Um = put("Um", min(um_thrust, um_cap * g),
-             f"largest box with sqrt(2 Um^2 + (g + Um)^2)/theta_hat_min <= {1 - MOMENT_RESERVE:.0%} of max_thrust "
+             f"largest box with the thrust sqrt(2 Um^2 + (g + Um)^2)/theta within {how} "
              f"({um_thrust:.4g}), at most um_cap g = {um_cap:g} g")
     um1 = 2 * b if b > 0 else 0.1 * Um
     um1 = put("um1", min(um1, Um / 2), f"2 sup||b|| = {2 * b:.4g} (Assumption 2 needs > {b:.4g}), at most Um/2; "
