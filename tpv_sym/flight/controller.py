@@ -80,6 +80,7 @@ from ..errors import ParameterError
 from ..failures import CONTROLLER_HEALTH, QUAT_TOL, failure
 from ..model.sampled import sampled_step_function
 from ..params.core import Params
+from .c_entry import HIDDEN, c_entry
 from .envelope import check_reference, envelope
 from .supervisor import Supervisor
 from .time_scaling import TimeScaler, TimeScaling
@@ -214,29 +215,10 @@ def _reference_values(reference, t) -> np.ndarray:
 
 
 # ---- the C library through ctypes (the fallback binding) ----------------------
-# Both bindings' libraries export only their entry points (PyInit__sampled_ext; the generated
-# CASADI_SYMBOL_EXPORT functions, tpv_sampled_step among them): the generated code's helpers
-# (casadi_sq, ...) are then called directly and inlined rather than through the PLT of a
-# -fPIC -shared build, about 190 ns less per step (benchmarks/controller_step.py).
-HIDDEN = ["-fvisibility=hidden"]
-_LIB = None
-
-
 def _c_library():
     """ctypes handle of tpv_sampled_step, compiled once into the cache (compiled.cache_dir)."""
-    global _LIB
-    if _LIB is None:
-        try:
-            dll, _ = build("tpv_sampled", lambda folder: codegen.write_sampled(folder).read_text(),
-                           CFLAGS + ["-std=c99"] + HIDDEN + ["-DGCC_HASCLASSVISIBILITY"], entry="tpv_sampled_step")
-        except BuildError as e:
-            raise ParameterError("backend", f"backend='c' is unavailable: {e}; use backend='casadi'") from None
-        fn = dll.tpv_sampled_step
-        p = ctypes.c_void_p
-        fn.argtypes = [p, p, p, p, ctypes.c_double, p, p, p]
-        fn.restype = ctypes.c_int
-        _LIB = (dll, fn)
-    return _LIB[1]
+    p = ctypes.c_void_p
+    return c_entry("tpv_sampled", codegen.write_sampled, "tpv_sampled_step", [p, p, p, p, ctypes.c_double, p, p, p])
 
 
 # ---- the CPython extension (the default binding) ------------------------------

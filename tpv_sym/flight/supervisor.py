@@ -20,33 +20,18 @@ import ctypes
 
 import numpy as np
 
-from ..build.compiled import CFLAGS, BuildError, build
 from ..codegen import export as codegen
-from ..errors import ParameterError
 from ..layout import NXC
+from .c_entry import c_entry
 from ..model.supervisor import HOLD_TILT, MODES, SAT_MARGIN, hold_command_function, supervisor_function
 
 __all__ = ["MODES", "SAT_MARGIN", "HOLD_TILT", "Supervisor", "hold_command"]
 
-_LIB = None
-
-
 def _c_supervisor():
     """ctypes handle of the generated tpv_supervisor_step, compiled once into the cache."""
-    global _LIB
-    if _LIB is None:
-        try:
-            dll, _ = build("tpv_supervisor", lambda folder: codegen.write_supervisor(folder).read_text(),
-                           CFLAGS + ["-std=c99", "-fvisibility=hidden", "-DGCC_HASCLASSVISIBILITY",
-                                     "-DTPV_SUPERVISOR_ALONE"], entry="tpv_supervisor_step")
-        except BuildError as e:
-            raise ParameterError("backend", f"backend='c' is unavailable: {e}; use backend='casadi'") from None
-        fn = dll.tpv_supervisor_step
-        p = ctypes.c_void_p
-        fn.argtypes = [p, p, p, ctypes.c_int, p, p, p, ctypes.c_double, p, p]
-        fn.restype = ctypes.c_int
-        _LIB = (dll, fn)
-    return _LIB[1]
+    p = ctypes.c_void_p
+    return c_entry("tpv_supervisor", codegen.write_supervisor, "tpv_supervisor_step",
+                   [p, p, p, ctypes.c_int, p, p, p, ctypes.c_double, p, p], defines=["-DTPV_SUPERVISOR_ALONE"])
 
 
 def hold_command(x, params, theta_hat=None):
