@@ -593,7 +593,7 @@ def markdown(paired):
             "rotor sat. late tpv/ref (worst)", "cmd rate ratio (worst)", "max estimate", "est. drift (last quarter)",
             "saturated", "hold", "paper's law: status, err [mm]"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for (sim, v, c), rs in by_case(paired).items():
+    for (sim, v, c), rs in by_case([r for r in paired if r["tpv_status"] is not None]).items():
         paper = ""
         ps = [r for r in rs if r["paper_status"]]
         if ps:
@@ -613,7 +613,9 @@ def markdown(paired):
 
 
 def criteria(paired, factor=FACTOR):
-    """Each condition of the flight-grade criterion: (name, met, what was measured)."""
+    """Each condition of the flight-grade criterion: (name, met, what was measured), over the cases
+    tpv_sym has flown (the others are the summary's INCOMPLETE line)."""
+    paired = [r for r in paired if r["tpv_status"] is not None]
     n = len(paired)
     tpv = [r["tpv_status"] for r in paired]
     counts = {s: tpv.count(s) for s in FAILED}
