@@ -560,6 +560,12 @@ _WORKER = re.compile(r"(static int casadi_f\d+\(const casadi_real\*\* arg, casad
 _RELEASE = re.compile(r"(void \w+_release\(int mem\) \{\n)")
 
 
+# Generated files that get a documented header block and a flat wrapper appended: stem -> (header
+# block of real, wrapper C of (real, iw size, w size)).
+_APPENDED = {"tpv_supervisor": (_supervisor_header_block, _supervisor_c),
+             "tpv_time_scaling": (_time_scaling_header_block, _time_scaling_c)}
+
+
 def _silence_unused(src: str) -> str:
     src = _WORKER.sub(r"\1  (void)iw; (void)w; (void)mem;\n", src)
     return _RELEASE.sub(r"\1  (void)mem;\n", src)
@@ -729,19 +735,13 @@ def _write_stem(out: Path, stem: str, funs, real: str = "double") -> list[Path]:
             sizes = dict(_WORK_SIZE.findall(src))
             wrapper = _sampled_c_float(int(sizes["iw"]), int(sizes["w"]))
         src = src[:src.rindex("#ifdef __cplusplus")] + wrapper.lstrip("\n") + tail
-    elif stem == "tpv_supervisor":
+    elif stem in _APPENDED:
+        header_block, wrapper_c = _APPENDED[stem]
         tail = '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
         assert header.endswith(tail) and src.rstrip("\n").endswith(tail.rstrip("\n"))
-        header = header[:-len(tail)] + _supervisor_header_block(real) + tail
+        header = header[:-len(tail)] + header_block(real) + tail
         sizes = dict(_WORK_SIZE.findall(src))
-        wrapper = _supervisor_c(real, int(sizes["iw"]), int(sizes["w"]))
-        src = src[:src.rindex("#ifdef __cplusplus")] + wrapper.lstrip("\n") + tail
-    elif stem == "tpv_time_scaling":
-        tail = '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
-        assert header.endswith(tail) and src.rstrip("\n").endswith(tail.rstrip("\n"))
-        header = header[:-len(tail)] + _time_scaling_header_block(real) + tail
-        sizes = dict(_WORK_SIZE.findall(src))
-        wrapper = _time_scaling_c(real, int(sizes.get("iw", 0)), int(sizes.get("w", 0)))
+        wrapper = wrapper_c(real, int(sizes.get("iw", 0)), int(sizes.get("w", 0)))
         src = src[:src.rindex("#ifdef __cplusplus")] + wrapper.lstrip("\n") + tail
     c, h = out / f"{stem}.c", out / f"{stem}.h"
     atomic_write(c, src)
