@@ -52,3 +52,17 @@ def test_c_parameter_indices_carry_their_declarations():
             d = DECLARATIONS.get(name)
             if d is not None:
                 assert d.doc in comment and d.equation in comment and d.rule.text in comment, comment
+
+
+def test_the_variants_and_the_fmu_variables_read_the_declarations():
+    """The variants (params/variants.py) and the FMUs' parameter variables (fmu/variables.py)
+    are derived from the one declaration of each field: their text, units and ranges cannot drift."""
+    from tpv_sym.fmu.variables import XC0_FIELDS, _PAR_DOC, fmi_unit
+    from tpv_sym.params.variants import VARIANTS
+    assert VARIANTS and all(VARIANTS[n] is DECLARATIONS[n] for n in VARIANTS)
+    assert all(getattr(Params(), n) == 0 and d.rule.ok(0) for n, d in VARIANTS.items())
+    for name, (unit, doc, rng) in list(_PAR_DOC.items()) + [(f[0], f[2:]) for f in XC0_FIELDS]:
+        d = DECLARATIONS.get(name)
+        if d is not None:
+            assert (unit, rng) == (fmi_unit(d.unit), (d.rule.lo, d.rule.hi, d.rule.lo_open)) and d.doc in doc, name
+    assert (fmi_unit("m/s^2"), fmi_unit("N m s"), fmi_unit("rad/s per N m")) == ("m/s2", "N.m.s", "")

@@ -34,9 +34,9 @@
 #define TPV_PAR_LAMBDA_THETA 10
 /* lambda_mu1, (37): adaptation gain of mu1_hat; must be > 0 */
 #define TPV_PAR_LAMBDA_MU1 11
-/* epsilon [m/s^2], (30): um2 = mu1_hat + epsilon; must be > 0 */
+/* epsilon [m/s^3], (30): um2 = mu1_hat + epsilon; must be > 0 */
 #define TPV_PAR_EPSILON 12
-/* c1, (43): gain of q_tilde in Omega; must be > 0 */
+/* c1 [1/s], (43): gain of q_tilde in Omega; must be > 0 */
 #define TPV_PAR_C1 13
 /* c2, (44): gain of Omega in Gamma; must be > 0 */
 #define TPV_PAR_C2 14
@@ -70,29 +70,29 @@
 #define TPV_PAR_KAPPA1_TARGET 28
 /* kappa2_target: the target of the kappa2 leak (par kappa2_target, variant kappa2_leak): kappa2(0). */
 #define TPV_PAR_KAPPA2_TARGET 29
-/* kappa1_leak, (17), params/variants.py: tpv_sym's variant: leak of kappa1 toward kappa1(0), kappa1 >= kappa1_0 - sigma1/kappa1_leak for ever; must be >= 0 (0 is the paper's law, > 0 the variant) */
+/* kappa1_leak, (17), params/variants.py: tpv_sym's variant: leak of kappa1 toward kappa1(0): kappa1 >= kappa1_0 - sigma1/kappa1_leak for ever ((17) alone reaches 0 in a long flight); must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_KAPPA1_LEAK 30
-/* kappa2_leak, (31), params/variants.py: tpv_sym's variant: leak of kappa2 toward kappa2(0), kappa2 >= kappa2_0 - sigma2/kappa2_leak for ever; must be >= 0 (0 is the paper's law, > 0 the variant) */
+/* kappa2_leak, (31), params/variants.py: tpv_sym's variant: leak of kappa2 toward kappa2(0): kappa2 >= kappa2_0 - sigma2/kappa2_leak for ever ((31) alone reaches 0 in a long flight); must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_KAPPA2_LEAK 31
-/* mu1_leak, (37), params/variants.py: tpv_sym's variant: sigma-modification of mu1_hat; must be >= 0 (0 is the paper's law, > 0 the variant) */
+/* mu1_leak [1/s per (m/s^3)], (37), params/variants.py: tpv_sym's variant: sigma-modification of (37): mu1_hat stays bounded under measurement noise; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_MU1_LEAK 32
-/* vartheta1_leak, (46), params/variants.py: tpv_sym's variant: sigma-modification of vartheta1_hat; must be >= 0 (0 is the paper's law, > 0 the variant) */
+/* vartheta1_leak [rad/s per N m], (46), params/variants.py: tpv_sym's variant: sigma-modification of (46): vartheta1_hat stays bounded under measurement noise; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_VARTHETA1_LEAK 33
-/* vartheta2_leak, (47), params/variants.py: tpv_sym's variant: sigma-modification of vartheta2_hat; must be >= 0 (0 is the paper's law, > 0 the variant) */
+/* vartheta2_leak [rad^2/s^2 per N m s], (47), params/variants.py: tpv_sym's variant: sigma-modification of (47): vartheta2_hat stays bounded under measurement noise; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_VARTHETA2_LEAK 34
-/* lambda_b, (15), params/variants.py: tpv_sym's variant: integral action, b_hat' = lambda_b proj(tanh s1, b_hat), f_d - b_hat; must be >= 0 (0 is the paper's law, > 0 the variant) */
+/* lambda_b [1/s], (15), params/variants.py: tpv_sym's variant: integral action: b_hat' = lambda_b proj(tanh s1, b_hat), f_d - b_hat, removes a constant disturbance beyond um1 (radius b_hat_bound); must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_LAMBDA_B 35
 /* b_hat_bound [m/s^2], (6)-(8), (15): radius of the projection of b_hat (variant lambda_b); must be > 0 */
 #define TPV_PAR_B_HAT_BOUND 36
-/* mu1_hat_bound [m/s^3], (37), (6)-(8), params/variants.py: tpv_sym's variant: projection of mu1_hat onto [0, mu1_hat_bound]; must be >= 0 (0 is the paper's law, > 0 the variant) */
+/* mu1_hat_bound [m/s^3], (37), (6)-(8), params/variants.py: tpv_sym's variant: projection (6)-(8) of mu1_hat onto [0, mu1_hat_bound] (smooth, Lemma 1); must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_MU1_HAT_BOUND 37
-/* vartheta1_hat_bound [N m], (46), (6)-(8), params/variants.py: tpv_sym's variant: projection of vartheta1_hat onto [0, vartheta1_hat_bound]; must be >= 0 (0 is the paper's law, > 0 the variant) */
+/* vartheta1_hat_bound [N m], (46), (6)-(8), params/variants.py: tpv_sym's variant: projection (6)-(8) of vartheta1_hat onto [0, vartheta1_hat_bound] (smooth, Lemma 1); must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_VARTHETA1_HAT_BOUND 38
-/* vartheta2_hat_bound [N m s], (47), (6)-(8), params/variants.py: tpv_sym's variant: projection of vartheta2_hat onto [0, vartheta2_hat_bound]; must be >= 0 (0 is the paper's law, > 0 the variant) */
+/* vartheta2_hat_bound [N m s], (47), (6)-(8), params/variants.py: tpv_sym's variant: projection (6)-(8) of vartheta2_hat onto [0, vartheta2_hat_bound] (smooth, Lemma 1); must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_VARTHETA2_HAT_BOUND 39
-/* s2_dead_zone [m/s^2], (37), params/variants.py: tpv_sym's variant: no adaptation of mu1_hat while ||s2|| <= s2_dead_zone (smooth dead-zone); must be >= 0 (0 is the paper's law, > 0 the variant) */
+/* s2_dead_zone [m/s^2], (37), params/variants.py: tpv_sym's variant: smooth dead-zone of (37): no adaptation of mu1_hat while ||s2|| <= s2_dead_zone (the noise level); must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_S2_DEAD_ZONE 40
-/* Omega_dead_zone [rad/s], (46)-(47), params/variants.py: tpv_sym's variant: no adaptation of vartheta1_hat, vartheta2_hat while ||Omega|| <= Omega_dead_zone (smooth dead-zone); must be >= 0 (0 is the paper's law, > 0 the variant) */
+/* Omega_dead_zone [rad/s], (46)-(47), params/variants.py: tpv_sym's variant: smooth dead-zone of (46)-(47): no adaptation of vartheta1_hat, vartheta2_hat while ||Omega|| <= Omega_dead_zone; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_OMEGA_DEAD_ZONE 41
 #define TPV_N_PAR 42
 #define TPV_NX 13

@@ -12,8 +12,9 @@ import math
 from dataclasses import dataclass, field
 
 from ..layout import CONTROLLER_PARAMS, CSV_COLUMNS, HEALTH_CODES, NREF, NX, NXC, REF, TELEMETRY, X, XC
+from ..params.fields import DECLARATIONS
 
-__all__ = ["Var", "controller_variables", "closed_loop_variables", "UNITS", "c_name"]
+__all__ = ["Var", "controller_variables", "closed_loop_variables", "UNITS", "c_name", "fmi_unit"]
 
 INF = math.inf
 
@@ -79,71 +80,34 @@ _XC_DOC = {"u": ("", "pre-saturation virtual control u, F = Um tanh(u/Um) (9)-(1
            "vartheta1_hat": ("", "vartheta1_hat (46)"), "vartheta2_hat": ("", "vartheta2_hat (47)"),
            "b_hat": ("m/s2", "b_hat, the integral action of the variant lambda_b (0 with the paper's law)")}
 
-# Controller parameters: unit, description, (lo, hi, lo_open), after tpv_sym.Params.validate.
+
+def fmi_unit(unit: str) -> str:
+    """A declaration's SI unit (params/fields.py: "m/s^2", "N m s") in FMI's notation ("m/s2",
+    "N.m.s"); "" for a unit <UnitDefinitions> does not define (a gain per another quantity)."""
+    u = unit.replace("^", "").replace(" ", ".")
+    return u if u in UNITS else ""
+
+
+def _declared(name: str) -> tuple[str, str, tuple[float, float, bool]]:
+    """(FMI unit, description, (lo, hi, lo_open)) of a Params field, from its one declaration."""
+    d = DECLARATIONS[name]
+    return fmi_unit(d.unit), f"{d.doc} {d.equation}", (d.rule.lo, d.rule.hi, d.rule.lo_open)
+
+
+# Controller parameters: unit, description, (lo, hi, lo_open).  The Params fields come from
+# their declarations; the kappa leaks' targets are par entries Params fills from kappa1_0, kappa2_0.
 _POS = (0.0, INF, True)
 _PAR_DOC = {
-    "g": ("m/s2", "gravity, along +z", _POS),
-    "Um": ("m/s2", "saturation bound of the virtual control F (9); must be < g", _POS),
-    "um1": ("m/s2", "bound um1 of Assumption 2 (not given in the paper; tpv_sym: 1)", _POS),
-    "k1": ("1/s", "gain k1 of s1 = v_tilde + k1 p_tilde (12)", _POS),
-    "k2": ("m/s2", "gain k2 of f_d (15)", _POS),
-    "k3": ("1/s", "gain k3 of w (29)", _POS),
-    "lambda1": ("", "rate lambda1 of kappa1 (17)", _POS),
-    "lambda2": ("", "rate lambda2 of kappa2 (31)", _POS),
-    "sigma1": ("", "sigma1 of Phi1 (16)", _POS),
-    "sigma2": ("", "sigma2 of Phi2 (30)", _POS),
-    "lambda_theta": ("", "adaptation rate lambda_theta of theta_bar_hat (38)", _POS),
-    "lambda_mu1": ("", "adaptation rate lambda_mu1 of mu1_hat (37)", _POS),
-    "epsilon": ("", "epsilon of um2 = mu1_hat + epsilon (after (36))", _POS),
-    "c1": ("1/s", "attitude gain c1 of Omega (43)", _POS),
-    "c2": ("", "attitude gain c2 of Gamma (44)", _POS),
-    "kq": ("", "attitude gain kq of Gamma (44)", _POS),
-    "lambda_vartheta1": ("", "adaptation rate of vartheta1_hat (46)", _POS),
-    "lambda_vartheta2": ("", "adaptation rate of vartheta2_hat (47)", _POS),
-    "theta0": ("1/kg", "nominal 1/m of the mass estimate (Assumption 1); must be > proj_B + proj_eps", _POS),
-    "proj_B": ("1/kg", "projection bound B of theta_bar_hat (6)-(8)", _POS),
-    "proj_eps": ("1/kg", "projection boundary layer epsilon (6)-(8)", _POS),
-    "proj_delta": ("", "projection delta-bar (8)", _POS),
-    "proj_n": ("", "projection exponent n (8), a non-negative integer", (0.0, INF, False)),
-    "nu_eps": ("rad/s", "smoothing of the sign term (45); 0 is the paper's discontinuous law", (0.0, INF, False)),
-    "shortest_rotation": ("", "0: the paper's attitude law; 1: tpv_sym's shortest-rotation variant (not the "
-                              "paper's)", (0.0, 1.0, False)),
-    "yaw_tracking": ("", "0: the paper's extraction (64); 1: tpv_sym's yaw extension, Q_d turned by psi_d "
-                         "(not the paper's)", (0.0, 1.0, False)),
-    "c1_yaw_ratio": ("", "1: the paper's scalar c1; else c1 on body z times this (extension)", _POS),
-    "c2_yaw_ratio": ("", "1: the paper's scalar c2; else c2 on body z times this (extension)", _POS),
-    # tpv_sym's variants of the adaptive laws (tpv_sym.params.variants; 0 is the paper's law)
     "kappa1_target": ("", "target of the kappa1 leak (Params: kappa1_0)", _POS),
     "kappa2_target": ("", "target of the kappa2 leak (Params: kappa2_0)", _POS),
-    "kappa1_leak": ("", "variant: leak of kappa1 toward its target in (17); 0: the paper's law", (0.0, INF, False)),
-    "kappa2_leak": ("", "variant: leak of kappa2 toward its target in (31); 0: the paper's law", (0.0, INF, False)),
-    "mu1_leak": ("", "variant: sigma-modification of (37); 0: the paper's law", (0.0, INF, False)),
-    "vartheta1_leak": ("", "variant: sigma-modification of (46); 0: the paper's law", (0.0, INF, False)),
-    "vartheta2_leak": ("", "variant: sigma-modification of (47); 0: the paper's law", (0.0, INF, False)),
-    "lambda_b": ("", "variant: integral action b_hat' = lambda_b proj(tanh s1, b_hat), f_d - b_hat; 0: the "
-                     "paper's law", (0.0, INF, False)),
-    "b_hat_bound": ("m/s2", "projection radius of b_hat (variant lambda_b)", _POS),
-    "mu1_hat_bound": ("m/s3", "variant: projection of mu1_hat onto [0, bound] (6)-(8); 0: the paper's law",
-                      (0.0, INF, False)),
-    "vartheta1_hat_bound": ("N.m", "variant: projection of vartheta1_hat onto [0, bound]; 0: the paper's law",
-                            (0.0, INF, False)),
-    "vartheta2_hat_bound": ("N.m.s", "variant: projection of vartheta2_hat onto [0, bound]; 0: the paper's law",
-                            (0.0, INF, False)),
-    "s2_dead_zone": ("m/s2", "variant: dead-zone of (37) on ||s2||; 0: the paper's law", (0.0, INF, False)),
-    "Omega_dead_zone": ("rad/s", "variant: dead-zone of (46)-(47) on ||Omega||; 0: the paper's law",
-                        (0.0, INF, False)),
 }
+_PAR_DOC.update({name: _declared(name) for name in CONTROLLER_PARAMS if name not in _PAR_DOC})
 assert set(_PAR_DOC) == set(CONTROLLER_PARAMS)
 
-# Params fields of xc(0), in the order of layout.XC
-XC0_FIELDS = (("u0", 3, "", "initial u(0)", (-INF, INF, False)),
-              ("kappa1_0", 1, "", "initial kappa1(0)", _POS),
-              ("kappa2_0", 1, "", "initial kappa2(0)", _POS),
-              ("mu1_hat0", 1, "", "initial mu1_hat(0)", (0.0, INF, False)),
-              ("theta_bar_hat0", 1, "1/kg", "initial theta_bar_hat(0); |.| <= proj_B", (-INF, INF, False)),
-              ("vartheta1_hat0", 1, "", "initial vartheta1_hat(0)", (0.0, INF, False)),
-              ("vartheta2_hat0", 1, "", "initial vartheta2_hat(0)", (0.0, INF, False)),
-              ("b_hat0", 3, "m/s2", "initial b_hat(0) (variant lambda_b; 0)", (-INF, INF, False)))
+# Params fields of xc(0), in the order of layout.XC (b_hat(0) is not a Params field: 0)
+XC0_FIELDS = tuple((name, n, *_declared(name)) for name, n in (
+    ("u0", 3), ("kappa1_0", 1), ("kappa2_0", 1), ("mu1_hat0", 1), ("theta_bar_hat0", 1), ("vartheta1_hat0", 1),
+    ("vartheta2_hat0", 1))) + (("b_hat0", 3, "m/s2", "initial b_hat(0) (variant lambda_b; 0)", (-INF, INF, False)),)
 
 
 def _entries(layout, names, docs):

@@ -5,6 +5,7 @@ live once, in the dataclass (params/core.py).  A new parameter: a field there an
 here (tests/test_params_fields.py fails until both exist)."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -15,21 +16,24 @@ __all__ = ["Rule", "Declaration", "DECLARATIONS", "POSITIVE_RULE", "declaration"
 class Rule:
     ok: Callable[[object], bool]
     text: str                 # the ParameterError message before ", got <value>"
+    lo: float = -math.inf     # the accepted range (of each entry), as the FMUs' min/max declare it
+    hi: float = math.inf
+    lo_open: bool = False     # the value must be > lo
 
 
-POSITIVE_RULE = Rule(lambda v: v > 0, "must be > 0")
+POSITIVE_RULE = Rule(lambda v: v > 0, "must be > 0", 0.0, lo_open=True)
 _ANY = Rule(lambda v: True, "any finite number")
-_SMOOTHING = Rule(lambda v: v >= 0, "must be >= 0 (0 is the paper's law)")
-_ESTIMATE = Rule(lambda v: v >= 0, "estimates of positive bounds must start >= 0")
-_INTEGER = Rule(lambda v: v >= 0 and v == int(v), "must be a non-negative integer (Lemma 1, p4)")
-_INERTIA = Rule(lambda v: min(v) > 0, "inertia entries must be > 0")
-_LEAK = Rule(lambda v: v >= 0, "must be >= 0 (0 is the paper's law, > 0 the variant)")
+_SMOOTHING = Rule(lambda v: v >= 0, "must be >= 0 (0 is the paper's law)", 0.0)
+_ESTIMATE = Rule(lambda v: v >= 0, "estimates of positive bounds must start >= 0", 0.0)
+_INTEGER = Rule(lambda v: v >= 0 and v == int(v), "must be a non-negative integer (Lemma 1, p4)", 0.0)
+_INERTIA = Rule(lambda v: min(v) > 0, "inertia entries must be > 0", 0.0, lo_open=True)
+_LEAK = Rule(lambda v: v >= 0, "must be >= 0 (0 is the paper's law, > 0 the variant)", 0.0)
 _RATIO = Rule(lambda v: v > 0, "must be > 0 (1 is the paper's scalar gain; the yaw-axis gain must stay "
-                               "positive for (52))")
+                               "positive for (52))", 0.0, lo_open=True)
 
 
 def _switch(off: str, on: str) -> Rule:
-    return Rule(lambda v: v in (0, 1), f"must be 0 ({off}) or 1 ({on})")
+    return Rule(lambda v: v in (0, 1), f"must be 0 ({off}) or 1 ({on})", 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -39,10 +43,16 @@ class Declaration:
     equation: str             # where the paper (or tpv_sym's extension) uses it
     rule: Rule
     doc: str
+    variant: bool = False     # a robustness variant of the adaptive laws (params/variants.py): 0 = the paper's law
 
 
 def _d(name, unit, equation, rule, doc) -> Declaration:
     return Declaration(name, unit, equation, rule, doc)
+
+
+def _v(name, unit, equation, doc) -> Declaration:
+    """A robustness variant of the adaptive laws: 0 is the paper's law exactly."""
+    return Declaration(name, unit, equation + ", params/variants.py", _LEAK, "tpv_sym's variant: " + doc, True)
 
 
 DECLARATIONS = {d.name: d for d in (
@@ -60,8 +70,8 @@ DECLARATIONS = {d.name: d for d in (
     _d("sigma2", "", "(30)", POSITIVE_RULE, "boundary layer of Phi2"),
     _d("lambda_theta", "", "(38)", POSITIVE_RULE, "adaptation gain of theta_bar_hat"),
     _d("lambda_mu1", "", "(37)", POSITIVE_RULE, "adaptation gain of mu1_hat"),
-    _d("epsilon", "m/s^2", "(30)", POSITIVE_RULE, "um2 = mu1_hat + epsilon"),
-    _d("c1", "", "(43)", POSITIVE_RULE, "gain of q_tilde in Omega"),
+    _d("epsilon", "m/s^3", "(30)", POSITIVE_RULE, "um2 = mu1_hat + epsilon"),
+    _d("c1", "1/s", "(43)", POSITIVE_RULE, "gain of q_tilde in Omega"),
     _d("c2", "", "(44)", POSITIVE_RULE, "gain of Omega in Gamma"),
     _d("kq", "", "(44)", POSITIVE_RULE, "gain of q_tilde in Gamma"),
     _d("lambda_vartheta1", "", "(46)", POSITIVE_RULE, "adaptation gain of vartheta1_hat"),
@@ -78,35 +88,36 @@ DECLARATIONS = {d.name: d for d in (
        "tpv_sym's extension: Q_d turned by the reference's psi_d"),
     _d("c1_yaw_ratio", "", "(43), attitude.py", _RATIO, "body z entry of C1 = c1 diag(1, 1, ratio); 1 is the paper"),
     _d("c2_yaw_ratio", "", "(44), attitude.py", _RATIO, "body z entry of C2 = c2 diag(1, 1, ratio); 1 is the paper"),
-    _d("kappa1_leak", "", "(17), params/variants.py", _LEAK,
-       "tpv_sym's variant: leak of kappa1 toward kappa1(0), kappa1 >= kappa1_0 - sigma1/kappa1_leak for ever"),
-    _d("kappa2_leak", "", "(31), params/variants.py", _LEAK,
-       "tpv_sym's variant: leak of kappa2 toward kappa2(0), kappa2 >= kappa2_0 - sigma2/kappa2_leak for ever"),
-    _d("mu1_leak", "", "(37), params/variants.py", _LEAK, "tpv_sym's variant: sigma-modification of mu1_hat"),
-    _d("vartheta1_leak", "", "(46), params/variants.py", _LEAK, "tpv_sym's variant: sigma-modification of "
-       "vartheta1_hat"),
-    _d("vartheta2_leak", "", "(47), params/variants.py", _LEAK, "tpv_sym's variant: sigma-modification of "
-       "vartheta2_hat"),
-    _d("lambda_b", "", "(15), params/variants.py", _LEAK, "tpv_sym's variant: integral action, b_hat' = lambda_b "
-       "proj(tanh s1, b_hat), f_d - b_hat"),
+    _v("kappa1_leak", "", "(17)", "leak of kappa1 toward kappa1(0): kappa1 >= kappa1_0 - sigma1/kappa1_leak for "
+       "ever ((17) alone reaches 0 in a long flight)"),
+    _v("kappa2_leak", "", "(31)", "leak of kappa2 toward kappa2(0): kappa2 >= kappa2_0 - sigma2/kappa2_leak for "
+       "ever ((31) alone reaches 0 in a long flight)"),
+    _v("mu1_leak", "1/s per (m/s^3)", "(37)", "sigma-modification of (37): mu1_hat stays bounded under "
+       "measurement noise"),
+    _v("vartheta1_leak", "rad/s per N m", "(46)", "sigma-modification of (46): vartheta1_hat stays bounded under "
+       "measurement noise"),
+    _v("vartheta2_leak", "rad^2/s^2 per N m s", "(47)", "sigma-modification of (47): vartheta2_hat stays bounded "
+       "under measurement noise"),
+    _v("lambda_b", "1/s", "(15)", "integral action: b_hat' = lambda_b proj(tanh s1, b_hat), f_d - b_hat, removes a "
+       "constant disturbance beyond um1 (radius b_hat_bound)"),
     _d("b_hat_bound", "m/s^2", "(6)-(8), (15)", POSITIVE_RULE, "radius of the projection of b_hat (variant lambda_b)"),
-    _d("mu1_hat_bound", "m/s^3", "(37), (6)-(8), params/variants.py", _LEAK, "tpv_sym's variant: projection of "
-       "mu1_hat onto [0, mu1_hat_bound]"),
-    _d("vartheta1_hat_bound", "N m", "(46), (6)-(8), params/variants.py", _LEAK, "tpv_sym's variant: projection "
-       "of vartheta1_hat onto [0, vartheta1_hat_bound]"),
-    _d("vartheta2_hat_bound", "N m s", "(47), (6)-(8), params/variants.py", _LEAK, "tpv_sym's variant: "
-       "projection of vartheta2_hat onto [0, vartheta2_hat_bound]"),
-    _d("s2_dead_zone", "m/s^2", "(37), params/variants.py", _LEAK, "tpv_sym's variant: no adaptation of "
-       "mu1_hat while ||s2|| <= s2_dead_zone (smooth dead-zone)"),
-    _d("Omega_dead_zone", "rad/s", "(46)-(47), params/variants.py", _LEAK, "tpv_sym's variant: no adaptation of "
-       "vartheta1_hat, vartheta2_hat while ||Omega|| <= Omega_dead_zone (smooth dead-zone)"),
+    _v("mu1_hat_bound", "m/s^3", "(37), (6)-(8)", "projection (6)-(8) of mu1_hat onto [0, mu1_hat_bound] (smooth, "
+       "Lemma 1)"),
+    _v("vartheta1_hat_bound", "N m", "(46), (6)-(8)", "projection (6)-(8) of vartheta1_hat onto [0, "
+       "vartheta1_hat_bound] (smooth, Lemma 1)"),
+    _v("vartheta2_hat_bound", "N m s", "(47), (6)-(8)", "projection (6)-(8) of vartheta2_hat onto [0, "
+       "vartheta2_hat_bound] (smooth, Lemma 1)"),
+    _v("s2_dead_zone", "m/s^2", "(37)", "smooth dead-zone of (37): no adaptation of mu1_hat while ||s2|| <= "
+       "s2_dead_zone (the noise level)"),
+    _v("Omega_dead_zone", "rad/s", "(46)-(47)", "smooth dead-zone of (46)-(47): no adaptation of vartheta1_hat, "
+       "vartheta2_hat while ||Omega|| <= Omega_dead_zone"),
     _d("u0", "m/s^2", "(9)-(10)", _ANY, "u(0), F(0) = f(u0); not given in the paper"),
     _d("kappa1_0", "", "(17)", POSITIVE_RULE, "kappa1(0)"),
     _d("kappa2_0", "", "(31)", POSITIVE_RULE, "kappa2(0)"),
-    _d("mu1_hat0", "", "(37)", _ESTIMATE, "mu1_hat(0)"),
+    _d("mu1_hat0", "m/s^3", "(37)", _ESTIMATE, "mu1_hat(0)"),
     _d("theta_bar_hat0", "1/kg", "(38)", _ANY, "theta_bar_hat(0), |.| <= proj_B (Lemma 1)"),
-    _d("vartheta1_hat0", "", "(46)", _ESTIMATE, "vartheta1_hat(0)"),
-    _d("vartheta2_hat0", "", "(47)", _ESTIMATE, "vartheta2_hat(0)"),
+    _d("vartheta1_hat0", "N m", "(46)", _ESTIMATE, "vartheta1_hat(0)"),
+    _d("vartheta2_hat0", "N m s", "(47)", _ESTIMATE, "vartheta2_hat(0)"),
 )}
 
 

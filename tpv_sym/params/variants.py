@@ -40,46 +40,16 @@ DEAD_ZONE_SIGMAS times the predicted noise of ||s2||, ||Omega|| (params/noise.py
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from ..errors import ParameterError
+from .fields import DECLARATIONS
 
-__all__ = ["Variant", "VARIANTS", "KAPPA_FLOOR", "LEAK_TIME", "leak_fields", "robust_adaptation", "is_paper_law",
+__all__ = ["VARIANTS", "KAPPA_FLOOR", "LEAK_TIME", "leak_fields", "robust_adaptation", "is_paper_law",
            "kappa_floors", "bound_fields"]
 
 
-@dataclass(frozen=True)
-class Variant:
-    name: str
-    equation: str
-    unit: str
-    doc: str                 # one line: what it does and why
-
-
-VARIANTS = {v.name: v for v in (
-    Variant("kappa1_leak", "(17)", "1", "leak of kappa1 toward kappa1(0): kappa1 >= kappa1_0 - sigma1/kappa1_leak "
-            "for ever ((17) alone reaches 0 in a long flight); 0 = the paper's law"),
-    Variant("kappa2_leak", "(31)", "1", "leak of kappa2 toward kappa2(0): kappa2 >= kappa2_0 - sigma2/kappa2_leak "
-            "for ever ((31) alone reaches 0 in a long flight); 0 = the paper's law"),
-    Variant("mu1_leak", "(37)", "1/s per (m/s^3)", "sigma-modification of (37): mu1_hat stays bounded under "
-            "measurement noise; 0 = the paper's law"),
-    Variant("vartheta1_leak", "(46)", "rad/s per N m", "sigma-modification of (46): vartheta1_hat stays bounded "
-            "under measurement noise; 0 = the paper's law"),
-    Variant("lambda_b", "(15)", "1/s", "integral action: b_hat' = lambda_b proj(tanh s1, b_hat), f_d - b_hat, "
-            "removes a constant disturbance beyond um1 (radius b_hat_bound); 0 = the paper's law"),
-    Variant("vartheta2_leak", "(47)", "rad^2/s^2 per N m s", "sigma-modification of (47): vartheta2_hat stays "
-            "bounded under measurement noise; 0 = the paper's law"),
-    Variant("mu1_hat_bound", "(37)", "m/s^3", "projection (6)-(8) of mu1_hat onto [0, mu1_hat_bound] (smooth, "
-            "Lemma 1); 0 = the paper's law"),
-    Variant("vartheta1_hat_bound", "(46)", "N m", "projection (6)-(8) of vartheta1_hat onto [0, "
-            "vartheta1_hat_bound] (smooth, Lemma 1); 0 = the paper's law"),
-    Variant("vartheta2_hat_bound", "(47)", "N m s", "projection (6)-(8) of vartheta2_hat onto [0, "
-            "vartheta2_hat_bound] (smooth, Lemma 1); 0 = the paper's law"),
-    Variant("s2_dead_zone", "(37)", "m/s^2", "smooth dead-zone of (37): no adaptation of mu1_hat while ||s2|| "
-            "<= s2_dead_zone (the noise level); 0 = the paper's law"),
-    Variant("Omega_dead_zone", "(46)-(47)", "rad/s", "smooth dead-zone of (46)-(47): no adaptation of "
-            "vartheta1_hat, vartheta2_hat while ||Omega|| <= Omega_dead_zone; 0 = the paper's law"),
-)}
+# The variants' names, units, equations and meanings are declared once, with every other
+# field, in params/fields.py (Declaration.variant).
+VARIANTS = {name: d for name, d in DECLARATIONS.items() if d.variant}
 
 KAPPA_FLOOR = 0.5     # kappa_i >= KAPPA_FLOOR kappa_i(0) for ever
 LEAK_TIME = 20.0      # s: each leaked estimate forgets with the time constant 1/(lambda leak) = LEAK_TIME
