@@ -39,11 +39,11 @@ def one_line_error(capsys, *argv, match):
     ("p.toml", b"wrong = 1\n", "wrong: unknown parameter"),
     ("p.yaml", b"k1: 4\n", "expected a .toml or .json file"),
 ])
-@pytest.mark.parametrize("command", ["simulate", "montecarlo"])
+@pytest.mark.parametrize("command", ["simulate", "montecarlo", "tune", "codegen", "verify"])
 def test_malformed_parameter_files(tmp_path, capsys, name, content, match, command):
     f = tmp_path / name
     f.write_bytes(content)
-    extra = ["--n", "1"] if command == "montecarlo" else []
+    extra = {"montecarlo": ["--n", "1"], "verify": ["--quiet"]}.get(command, [])
     one_line_error(capsys, command, *extra, "--params", str(f), "--out", str(tmp_path / "o"), match=match)
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
 

@@ -97,6 +97,45 @@ def test_bad_options_name_the_parameter(tmp_path, capsys):
     assert "preset" in capsys.readouterr().err
 
 
+def test_params_file_is_the_start_and_the_baseline(tmp_path):
+    """--params FILE (as codegen's and verify's): its values over --preset are trial 0 of the
+    search and the baseline the validation measures the best trial against."""
+    from tpv_sym.studies.batch import close_executor, make_executor
+    cfg = TuneConfig(out=str(tmp_path / "t"), overrides={"k1": 2.5, "kq": 7.0}, overrides_from="gains.toml",
+                     preset_name="g", **{**TINY, "n_trials": 1}, validate_top=1)
+    assert cfg.validate().start_params() == Params(k1=2.5, kq=7.0) and cfg.baseline_name() == "section5+gains"
+    ex = make_executor("process", 2)
+    try:
+        s = run(cfg, ex, progress=False)
+    finally:
+        close_executor(ex)
+    rows = _trials(Path(cfg.out) / "trials.csv")
+    assert (float(rows[0]["k1"]), float(rows[0]["kq"])) == (2.5, 7.0)
+    assert set(s["validation"]) == {"section5+gains", "trial0"} and s["best"] == "trial0"
+    preset = (Path(cfg.out) / "preset_g.toml").read_text()
+    assert "# The baseline (section5+gains) on the same draws:" in preset
+    assert Params.load(Path(cfg.out) / "preset_g.toml") == Params(k1=2.5, kq=7.0)
+
+
+def test_params_file_on_the_cli(tmp_path, capsys):
+    f = tmp_path / "gains.toml"
+    f.write_text("k1 = 2.5\n")
+    tiny = ["--trials", "1", "--draws", "1", "--horizon", "0.5", "--prune-after", "0", "--startup-trials", "1",
+            "--validate-top", "0", "--workers", "1", "--quiet"]
+    assert main(["tune", "--out", str(tmp_path / "t"), "--params", str(f), *tiny]) == 0
+    summary = json.loads((tmp_path / "t" / "summary.json").read_text())
+    assert summary["config"]["overrides"] == {"k1": 2.5} and summary["config"]["overrides_from"] == str(f)
+    assert float(_trials(tmp_path / "t" / "trials.csv")[0]["k1"]) == 2.5
+    f.write_text("k1 = 3.0\n")                 # another start: the stored study is not resumed with it
+    capsys.readouterr()
+    assert main(["tune", "--out", str(tmp_path / "t"), "--params", str(f), *tiny]) == 2
+    assert "other settings (overrides)" in capsys.readouterr().err
+    f.write_text("k1 = -1\n")
+    assert main(["tune", "--out", str(tmp_path / "u"), "--params", str(f), *tiny]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("tpv-sym: error: k1: must be > 0") and not (tmp_path / "u").exists()
+
+
 def test_wilson_interval():
     lo, hi = wilson(990, 1000)
     assert 0.981 < lo < 0.99 < hi < 0.996

@@ -4,7 +4,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..codegen.export import check_destinations, generate
-from .common import add_preset
+from ..params.core import Params
+from .common import add_preset, load_overrides
 
 __all__ = ["add_parser", "run"]
 
@@ -25,6 +26,8 @@ def add_parser(sub):
 
 
 def run(args) -> int:
+    if args.params:             # read and checked as verify's and tune's, before any folder is made
+        load_overrides(args.params, Params.preset(args.preset)).validate()
     if args.real == "both":     # one command regenerates the committed generated/ (double, then float/)
         check_destinations(args.out, Path(args.out) / "float")    # both folders before any file is written
         paths = generate(args.out, preset=args.preset, real="double", params=args.params)

@@ -5,10 +5,11 @@ import sys
 
 from .. import interrupt
 from ..errors import ParameterError
+from ..params.core import Params
 from ..studies.batch import cap_workers, close_executor, make_executor
 from ..studies.tune import DEFAULT_BOUNDS, LAWS, TuneConfig, command_line, markdown_table
 from ..studies.tune import run as run_tune
-from .common import add_preset
+from .common import add_preset, load_overrides
 
 __all__ = ["add_parser", "run"]
 
@@ -77,6 +78,9 @@ def add_parser(sub):
     t.add_argument("--no-wide", action="store_true", help="skip the wide-distribution validation")
     t.add_argument("--preset-name", default=d.preset_name, help="name of the preset file written (default tuned)")
     add_preset(t)
+    t.add_argument("--params", default=None, metavar="FILE",
+                   help="TOML or JSON file of parameter overrides (of --preset): the search starts from them "
+                        "(trial 0) and the validation measures the best trial against them")
     t.add_argument("--workers", type=int, default=2, help="parallel workers (default 2)")
     t.add_argument("--executor", choices=["process", "dask"], default="process",
                    help="where the trials' runs go: local processes (default) or Dask, as in montecarlo")
@@ -90,6 +94,11 @@ def run(args) -> int:
     bounds = dict(DEFAULT_BOUNDS)
     bounds.update(dict(_bound(b) for b in args.bound))
     fixed = dict(_fix(f) for f in args.fix)
+    overrides = {}
+    if args.params:                     # read and checked as codegen's and verify's, before any work
+        base = Params.preset(args.preset)
+        start = load_overrides(args.params, base).to_dict()
+        overrides = {k: v for k, v in start.items() if v != base.to_dict()[k]}
     cfg = TuneConfig(out=args.out, n_trials=args.trials, draws=args.draws, horizon=args.horizon,
                      prune_after=args.prune_after, search_seed=args.search_seed, sampler_seed=args.sampler_seed,
                      startup_trials=args.startup_trials, law=args.law, bounds=bounds, fixed=fixed,
@@ -98,6 +107,7 @@ def run(args) -> int:
                      validate_top=args.validate_top, validate_draws=args.validate_draws,
                      validate_seed=args.validate_seed, validate_horizon=args.validate_horizon,
                      wide=not args.no_wide, preset_name=args.preset_name, base=args.preset,
+                     overrides=overrides, overrides_from=args.params or "",
                      max_command_rate=args.max_command_rate).validate()
     runs = max(cfg.draws, cfg.validate_draws if cfg.validate_top else 0)   # the most runs in flight at once
     workers, note = cap_workers(args.workers, runs, args.executor)          # capped as montecarlo's

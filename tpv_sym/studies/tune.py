@@ -25,14 +25,15 @@ The study lives in ``out/optuna.db`` (SQLite): Ctrl-C keeps every finished trial
 rerunning the same command resumes the study until ``n_trials`` trials are finished.
 
 Held-out validation: the best ``validate_top`` trials (most converged, then fastest)
-and the paper's gains (the preset ``section5``) are re-run with ``batch.run_study``
+and the baseline (the preset ``base``, the paper's ``section5`` by default, with the
+overrides of ``--params FILE``, which are trial 0 of the search too) are re-run with ``batch.run_study``
 on ``validate_draws`` fresh draws of the Section 5 distribution over the full
 horizon (seeds ``validate_seed`` ..., disjoint from the search seeds, checked), and
 the best validated one also on as many fresh draws of the wide distribution
 (p(0) in [-20, 20]^3, v(0) in [-4, 4]^3; seeds after those).  Only these figures are
 reported; a set whose validated fraction lies below the 95 % Wilson interval of its
 search fraction is flagged ``overfitted``.  Outputs (all under ``out``): trials.csv,
-summary.json, pareto.png, region_of_attraction_vs_section5.png, validation/<name>/
+summary.json, pareto.png, region_of_attraction_section5.png and _wide.png, validation/<name>/
 (the runs.csv and summary.json of montecarlo) and preset_<name>.toml.
 """
 from __future__ import annotations
@@ -113,6 +114,8 @@ class TuneConfig:
     wide: bool = True                # also validate the best on the wide distribution
     preset_name: str = "tuned"
     base: str = "section5"           # preset the search starts from (and the baseline it is measured against)
+    overrides: dict = field(default_factory=dict)   # values over the base preset (--params FILE): the start too
+    overrides_from: str = ""         # the file the overrides came from (for the reports)
     theory_samples: int = 1000       # verifier samples per preset for Theorem 1's conditions (item 4)
     max_command_rate: float | None = None   # N m/s: constraint on a trial's median mean ||dGamma/dt|| (None: off)
 
@@ -140,6 +143,8 @@ class TuneConfig:
             finite(name, getattr(self, name), gt=0)
         if self.max_command_rate is not None:
             finite("max_command_rate", self.max_command_rate, gt=0, unit="N m/s")
+        if not isinstance(self.overrides, dict):
+            raise ParameterError("params", f"overrides must be a dict of name: value, got {type(self.overrides).__name__}")
         if not isinstance(self.preset_name, str) or not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}",
                                                                       self.preset_name):
             # it names out/preset_<name>.toml, written after the whole search: a '/' or a newline
@@ -175,8 +180,19 @@ class TuneConfig:
                 _checked("validate_horizon", _validation_study(self, base, wide).validate)
         return self
 
+    def start_params(self) -> Params:
+        """The base preset with the overrides: trial 0 of the search and the baseline of the validation."""
+        return Params.from_dict(self.overrides, base=Params.preset(self.base)).validate()
+
+    def baseline_name(self) -> str:
+        """The baseline's name in the validation and the reports: the preset, and the overrides' file."""
+        if not self.overrides:
+            return self.base
+        return f"{self.base}+{Path(self.overrides_from).stem or 'overrides'}"
+
     def base_params(self) -> Params:
-        P = Params.preset(self.base)
+        """start_params with the fixed values and the law of the search."""
+        P = self.start_params()
         if self.fixed:
             P = Params.from_dict(self.fixed, base=P)
         if self.law != "search":
@@ -336,6 +352,8 @@ def open_study(cfg: TuneConfig, n_existing_hint: int = 0):
                              f"{msg}); move it away to start a new study, or use another --out") from None
     key = {k: v for k, v in cfg.to_dict().items() if k in ("draws", "horizon", "search_seed", "law", "bounds",
                                                            "fixed", "p0_box", "v0_box", "base")}
+    if cfg.overrides:                           # (absent: a study stored before --params existed)
+        key["overrides"] = cfg.overrides
     if cfg.max_command_rate is not None:        # (absent: a study stored before the constraint existed)
         key["max_command_rate"] = cfg.max_command_rate
     if stored is None:
@@ -534,7 +552,7 @@ def _run(cfg: TuneConfig, executor, progress, command) -> dict:
         if cfg.validate_top == 0:                    # search only: nothing validated, nothing reported
             return _finish(summary, cfg, t0)
         best = ranked(study)[:cfg.validate_top]
-        base_name = cfg.base
+        base_name = cfg.baseline_name()
         cands = [(f"trial{t.number}", cfg.base_params().replace(**_trial_changes(t, cfg)), t) for t in best]
         val = summary["validation"]
         try:
@@ -553,10 +571,10 @@ def _run(cfg: TuneConfig, executor, progress, command) -> dict:
                 # paper's gains on the same draws
                 if cfg.wide:
                     val[chosen[0]]["wide"] = validate_one(cfg, chosen[0], chosen[1], True, executor, progress)
-                val[base_name]["section5"] = validate_one(cfg, base_name, Params.preset(base_name), False,
+                val[base_name]["section5"] = validate_one(cfg, base_name, cfg.start_params(), False,
                                                           executor, progress)
                 if cfg.wide:
-                    val[base_name]["wide"] = validate_one(cfg, base_name, Params.preset(base_name), True,
+                    val[base_name]["wide"] = validate_one(cfg, base_name, cfg.start_params(), True,
                                                           executor, progress)
                 summary["targets"] = targets(val[chosen[0]], val[base_name])
                 write_preset(out / f"preset_{cfg.preset_name}.toml", cfg, chosen[1], val[chosen[0]],
@@ -566,7 +584,7 @@ def _run(cfg: TuneConfig, executor, progress, command) -> dict:
         if any(v.get(k, {}).get("interrupted") for v in val.values() for k in ("section5", "wide")):
             summary["interrupted"] = True
         val = summary["validation"] = {k: v for k, v in val.items() if v.get("section5")}
-        summary["theory"] = {name: theory_conditions(Params.preset(base_name) if name == base_name else
+        summary["theory"] = {name: theory_conditions(cfg.start_params() if name == base_name else
                                                      cfg.base_params().replace(**val[name]["params"]),
                                                      val[name], cfg.theory_samples) for name in val}
         if not summary["interrupted"]:
@@ -676,13 +694,13 @@ def _plots(study, cfg, summary):
     best = summary.get("best")
     if best:
         for dist in ("section5", "wide"):
-            a = summary["validation"][cfg.base].get(dist)
+            a = summary["validation"][cfg.baseline_name()].get(dist)
             b = summary["validation"][best].get(dist)
             if a and b:
                 paths.append(write_roa_comparison(
                     [Path(a["folder"]) / "runs.csv", Path(b["folder"]) / "runs.csv"],
-                    [f"{cfg.base} (the paper's gains)", f"{best} ({cfg.preset_name})"],
-                    [Params.preset(cfg.base), cfg.base_params().replace(**summary["validation"][best]["params"])],
+                    [f"{cfg.baseline_name()} (the baseline)", f"{best} ({cfg.preset_name})"],
+                    [cfg.start_params(), cfg.base_params().replace(**summary["validation"][best]["params"])],
                     out / f"region_of_attraction_{dist}.png"))
     summary["figures"] = [str(p) for p in paths]
 
@@ -690,8 +708,8 @@ def _plots(study, cfg, summary):
 # ---- presets ------------------------------------------------------------------------------
 def write_preset(path, cfg: TuneConfig, P: Params, val: dict, paper: dict, command, trial_name) -> Path:
     """A preset TOML whose header says how it was found and what it achieved on held-out draws."""
-    base = Params.preset(cfg.base)
-    changes = {k: v for k, v in P.to_dict().items() if v != base.to_dict()[k]}
+    s5_values = Params().to_dict()            # the file lists every value that is not Section 5's
+    changes = {k: v for k, v in P.to_dict().items() if v != s5_values[k]}
 
     def line(tag, v):
         if not v:
@@ -713,7 +731,7 @@ def write_preset(path, cfg: TuneConfig, P: Params, val: dict, paper: dict, comma
             f"# Held-out validation ({cfg.validate_horizon:g} s; seeds never seen by the search):",
             line("Section 5 distribution", val.get("section5")),
             line("wide distribution p(0) in [-20,20]^3, v(0) in [-4,4]^3", val.get("wide")),
-            f"# The paper's gains ({cfg.base}) on the same draws:",
+            f"# The baseline ({cfg.baseline_name()}) on the same draws:",
             line("Section 5 distribution", paper.get("section5")),
             line("wide distribution", paper.get("wide")),
             "# shortest_rotation = 1 is tpv_sym's variant of the attitude law (tpv_sym/model/README.md), "
