@@ -11,6 +11,8 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from .timegrid import evaluate, sup_norm
+
 __all__ = ["Disturbance", "section5"]
 
 
@@ -41,16 +43,12 @@ class Disturbance:
         return cls(b(t), d(t), t, name)
 
     def evaluate(self, times) -> np.ndarray:
-        times = np.atleast_1d(np.asarray(times, dtype=float))
-        return np.asarray(self.function.map(times.size)(times.reshape(1, -1))).T
+        """dist = [b, d] at each time, shape (len(times), 6)."""
+        return evaluate(self.function, times)
 
     def sup_b(self, t_final, dt=1e-2) -> float:
         """max ||b(t)|| on a grid of [0, t_final] (Assumption 2 check)."""
-        key = ("sup_b", float(t_final), float(dt))
-        if key not in self._sup:        # memoized: batch runs check the same horizon every time
-            times = np.linspace(0.0, t_final, max(int(np.ceil(t_final / dt)) + 1, 2))
-            self._sup[key] = float(np.max(np.linalg.norm(self.evaluate(times)[:, 0:3], axis=1)))
-        return self._sup[key]
+        return sup_norm(self._sup, self.function, slice(0, 3), t_final, dt)
 
 
 @lru_cache(maxsize=None)

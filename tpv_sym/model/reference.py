@@ -30,6 +30,7 @@ import casadi as ca
 import numpy as np
 
 from ..layout import NREF, REF
+from .timegrid import evaluate, sup_norm
 
 __all__ = ["Reference", "helix"]
 
@@ -98,16 +99,11 @@ class Reference:
 
     def evaluate(self, times) -> np.ndarray:
         """ref at each time, shape (len(times), 15)."""
-        times = np.atleast_1d(np.asarray(times, dtype=float))
-        return np.asarray(self.function.map(times.size)(times.reshape(1, -1))).T
+        return evaluate(self.function, times)
 
     def sup_acceleration(self, t_final, dt=1e-2) -> float:
         """max ||v_d'(t)|| on a grid of [0, t_final] (Assumption 2 check)."""
-        key = ("sup_acceleration", float(t_final), float(dt))
-        if key not in self._sup:        # memoized: batch runs check the same horizon every time
-            times = np.linspace(0.0, t_final, max(int(np.ceil(t_final / dt)) + 1, 2))
-            self._sup[key] = float(np.max(np.linalg.norm(self.evaluate(times)[:, REF.slice("a_d")], axis=1)))
-        return self._sup[key]
+        return sup_norm(self._sup, self.function, REF.slice("a_d"), t_final, dt)
 
 
 @lru_cache(maxsize=None)

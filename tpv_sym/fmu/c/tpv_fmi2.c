@@ -103,6 +103,40 @@ static fmi2Status calculate(tpv_instance *c) {
     return st;
 }
 
+/* ---------------------------------------------------------------- the controller's parameters */
+
+#define P(name) (s->r[TPV_VR_##name])
+
+/* The conditions of tpv_sym.Params.validate on the controller parameters both FMUs have that
+ * link several of them or that a range cannot state (each alone is range-checked by
+ * fmi2SetReal); a model's tpv_model_check calls it first. */
+const char *tpv_par_check(const tpv_snapshot *s, char *msg, size_t n) {
+    if (!(P(UM) < P(G))) {
+        snprintf(msg, n, "Um = %.17g must be < g = %.17g (Theorem 1 needs F != g zhat, (65))", P(UM), P(G));
+        return msg;
+    }
+    if (!(P(THETA0) > P(PROJ_B) + P(PROJ_EPS))) {
+        snprintf(msg, n, "theta0 = %.17g must be > proj_B + proj_eps = %.17g (Remark 1: theta_hat = theta0 + "
+                 "theta_bar_hat stays > 0)", P(THETA0), P(PROJ_B) + P(PROJ_EPS));
+        return msg;
+    }
+    if (P(SHORTEST_ROTATION) != 0.0 && P(SHORTEST_ROTATION) != 1.0) {
+        snprintf(msg, n, "shortest_rotation = %.17g must be 0 (the paper's law) or 1", P(SHORTEST_ROTATION));
+        return msg;
+    }
+    if (P(YAW_TRACKING) != 0.0 && P(YAW_TRACKING) != 1.0) {
+        snprintf(msg, n, "yaw_tracking = %.17g must be 0 (the paper's extraction) or 1", P(YAW_TRACKING));
+        return msg;
+    }
+    if (P(PROJ_N) != floor(P(PROJ_N))) {
+        snprintf(msg, n, "proj_n = %.17g must be a non-negative integer (Lemma 1, p4)", P(PROJ_N));
+        return msg;
+    }
+    return NULL;
+}
+
+#undef P
+
 /* ---------------------------------------------------------------- common functions */
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }

@@ -33,16 +33,8 @@ static void pack(const tpv_snapshot *s, double *p) {
 }
 
 const char *tpv_model_check(const tpv_snapshot *s, char *msg, size_t n) {
+    if (tpv_par_check(s, msg, n)) return msg;
     const double nq = sqrt(P(QX) * P(QX) + P(QY) * P(QY) + P(QZ) * P(QZ) + P(QW) * P(QW));
-    if (!(P(UM) < P(G))) {
-        snprintf(msg, n, "Um = %.17g must be < g = %.17g (Theorem 1 needs F != g zhat, (65))", P(UM), P(G));
-        return msg;
-    }
-    if (!(P(THETA0) > P(PROJ_B) + P(PROJ_EPS))) {
-        snprintf(msg, n, "theta0 = %.17g must be > proj_B + proj_eps = %.17g (Remark 1: theta_hat = theta0 + "
-                 "theta_bar_hat stays > 0)", P(THETA0), P(PROJ_B) + P(PROJ_EPS));
-        return msg;
-    }
     if (!(P(THETA0) - P(PROJ_B) <= 1.0 / P(M) && 1.0 / P(M) <= P(THETA0) + P(PROJ_B))) {
         snprintf(msg, n, "the projection interval theta0 +- proj_B = [%.17g, %.17g] 1/kg must contain the plant's "
                  "1/m = %.17g 1/kg (Lemma 1 p2, Remark 1)", P(THETA0) - P(PROJ_B), P(THETA0) + P(PROJ_B), 1.0 / P(M));
@@ -65,18 +57,6 @@ const char *tpv_model_check(const tpv_snapshot *s, char *msg, size_t n) {
     }
     if (!(fabs(nq - 1.0) <= TPV_QUAT_TOL)) {
         snprintf(msg, n, "the quaternion (qx, qy, qz, qw) must be unit, ||q|| = %.17g", nq);
-        return msg;
-    }
-    if (P(SHORTEST_ROTATION) != 0.0 && P(SHORTEST_ROTATION) != 1.0) {
-        snprintf(msg, n, "shortest_rotation = %.17g must be 0 (the paper's law) or 1", P(SHORTEST_ROTATION));
-        return msg;
-    }
-    if (P(YAW_TRACKING) != 0.0 && P(YAW_TRACKING) != 1.0) {
-        snprintf(msg, n, "yaw_tracking = %.17g must be 0 (the paper's extraction) or 1", P(YAW_TRACKING));
-        return msg;
-    }
-    if (P(PROJ_N) != floor(P(PROJ_N))) {
-        snprintf(msg, n, "proj_n = %.17g must be a non-negative integer (Lemma 1, p4)", P(PROJ_N));
         return msg;
     }
     return NULL;

@@ -23,30 +23,10 @@
 const char *tpv_model_check(const tpv_snapshot *s, char *msg, size_t n) {
     /* the conditions of tpv_sym.Params.validate that link several parameters; each alone
      * is range-checked by fmi2SetReal */
-    if (!(P(UM) < P(G))) {
-        snprintf(msg, n, "Um = %.17g must be < g = %.17g (Theorem 1 needs F != g zhat, (65))", P(UM), P(G));
-        return msg;
-    }
-    if (!(P(THETA0) > P(PROJ_B) + P(PROJ_EPS))) {
-        snprintf(msg, n, "theta0 = %.17g must be > proj_B + proj_eps = %.17g (Remark 1: theta_hat = theta0 + "
-                 "theta_bar_hat stays > 0)", P(THETA0), P(PROJ_B) + P(PROJ_EPS));
-        return msg;
-    }
+    if (tpv_par_check(s, msg, n)) return msg;
     if (fabs(P(THETA_BAR_HAT0)) > P(PROJ_B)) {
         snprintf(msg, n, "|theta_bar_hat0| = %.17g must be <= proj_B = %.17g (Lemma 1 starts inside the bound)",
                  fabs(P(THETA_BAR_HAT0)), P(PROJ_B));
-        return msg;
-    }
-    if (P(SHORTEST_ROTATION) != 0.0 && P(SHORTEST_ROTATION) != 1.0) {
-        snprintf(msg, n, "shortest_rotation = %.17g must be 0 (the paper's law) or 1", P(SHORTEST_ROTATION));
-        return msg;
-    }
-    if (P(YAW_TRACKING) != 0.0 && P(YAW_TRACKING) != 1.0) {
-        snprintf(msg, n, "yaw_tracking = %.17g must be 0 (the paper's extraction) or 1", P(YAW_TRACKING));
-        return msg;
-    }
-    if (P(PROJ_N) != floor(P(PROJ_N))) {
-        snprintf(msg, n, "proj_n = %.17g must be a non-negative integer (Lemma 1, p4)", P(PROJ_N));
         return msg;
     }
     return NULL;
