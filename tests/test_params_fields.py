@@ -66,3 +66,11 @@ def test_the_variants_and_the_fmu_variables_read_the_declarations():
         if d is not None:
             assert (unit, rng) == (fmi_unit(d.unit), (d.rule.lo, d.rule.hi, d.rule.lo_open)) and d.doc in doc, name
     assert (fmi_unit("m/s^2"), fmi_unit("N m s"), fmi_unit("rad/s per N m")) == ("m/s2", "N.m.s", "")
+
+
+def test_the_readme_table_is_todays():
+    """The parameter table of tpv_sym/params/README.md is markdown_table's: regenerate it with
+    markdown_table(Params().to_dict()) after changing a declaration or a default."""
+    from pathlib import Path
+    readme = (Path(__file__).resolve().parents[1] / "tpv_sym" / "params" / "README.md").read_text()
+    assert markdown_table(Params().to_dict()) in readme

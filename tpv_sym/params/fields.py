@@ -136,6 +136,6 @@ def markdown_table(defaults: dict) -> str:
     """The parameters as a Markdown table (name, default, unit, equation, rule, meaning)."""
     rows = ["| parameter | default | unit | equation | rule | meaning |", "|---|---|---|---|---|---|"]
     for name, d in DECLARATIONS.items():
-        rule = d.rule.text.replace("must be ", "").replace("|", "\\|")
-        rows.append(f"| `{name}` | {defaults[name]} | {d.unit or '-'} | {d.equation} | {rule} | {d.doc} |")
+        rule, doc = (text.replace("|", "\\|") for text in (d.rule.text.replace("must be ", ""), d.doc))
+        rows.append(f"| `{name}` | {defaults[name]} | {d.unit or '-'} | {d.equation} | {rule} | {doc} |")
     return "\n".join(rows) + "\n"
