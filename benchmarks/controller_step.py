@@ -17,7 +17,7 @@ and step(extension, C stubbed): the same extension compiled here with tpv_sample
 replaced by a stub that writes a constant command (the binding's own cost + the loop).
 step(extension) - step(extension, C stubbed) - C is then what the C step costs more when
 called between interpreter work than in a tight C loop (colder caches).  Medians over
---reps; "beyond the C step" = row - C.  Issue #10's target: step beyond the C < 1000 ns.
+--reps; "beyond the C step" = row - C.  The target: step beyond the C < 1000 ns.
 """
 import argparse
 import statistics

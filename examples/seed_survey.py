@@ -3,7 +3,7 @@
     python examples/seed_survey.py [N=20] [t_final=100] [um1 ...]
 
 One line per seed: status, reason code, time of failure or of convergence. The
-Monte Carlo study of the batch issue measures the same thing at scale; this script
+Monte Carlo study (`tpv-sym montecarlo`, tpv_sym/studies/README.md) measures the same thing at scale; this script
 is what tpv_sym/sim/README.md's statements about the default seed rest on.
 """
 import sys

@@ -1,4 +1,4 @@
-"""Bad input that used to end in a traceback (issue #11): one line naming the parameter
+"""Bad input files and paths: one line naming the parameter
 or path, exit 2, and nothing computed before the check."""
 import os
 

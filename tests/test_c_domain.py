@@ -1,5 +1,5 @@
 """The finite-output domain stated in generated/tpv_controller.h, tested at its edges
-(issue #11): inside (kappa sigma down to 1e-150, the two magnitude boxes, at their
+(the documented domain): inside (kappa sigma down to 1e-150, the two magnitude boxes, at their
 corners) every output of the compiled C is finite; just outside the documented edges
 (kappa sigma = 1e-163 at the exact equilibrium, a velocity of 1e155) it is not, so the
 statement is not wider than the truth."""

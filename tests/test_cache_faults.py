@@ -1,4 +1,4 @@
-"""The compile cache under faults (issue #11): it verifies what it loads, rebuilds a
+"""The compile cache under faults: it verifies what it loads, rebuilds a
 corrupted or truncated library with one warning line, and falls back to the SX virtual
 machine with one warning line when it cannot build or write.  A tiny ODE stands in for
 the closed loop, so each build takes a fraction of a second; the last test runs the real

@@ -1,4 +1,4 @@
-"""Every bad input of issue #2 item 9 gets one clear ParameterError naming the parameter."""
+"""Every bad input gets one clear ParameterError naming the parameter."""
 import math
 
 import numpy as np
@@ -26,7 +26,7 @@ def test_Um_not_below_g():
 def test_um1_outside_assumption2():
     raises("um1", r"um1 > sup\|\|b\(t\)\|\| = 0.2", params=Params(um1=0.2))
     raises("um1", r"um1 \+ sup\|\|v_d'\(t\)\|\| <= Um", params=Params(um1=9.4))
-    # the input that broke the condition is named (#12): the disturbance scale, or Um
+    # the input that broke the condition is named: the disturbance scale, or Um
     raises("dist_scale", r"b\(t\) times 5 has sup\|\|b\(t\)\|\| = 1.299.* >= um1 = 1", dist_scale=5.0)
     raises("Um", r"um1 \+ sup\|\|v_d'\(t\)\|\| <= Um", params=Params(Um=1.1))
     # with a larger disturbance the same um1 = 1 is no longer admissible
@@ -53,7 +53,7 @@ def test_kappa0_not_positive(name):
 
 def test_projection_lets_theta_hat_reach_zero():
     raises("proj_B", r"theta_hat .* reach .* <= 0", params=Params(proj_B=9.95))
-    raises("theta0", r"need theta0 > proj_B \+ proj_eps", params=Params(theta0=4.0))   # the one changed (#12)
+    raises("theta0", r"need theta0 > proj_B \+ proj_eps", params=Params(theta0=4.0))   # the one changed
     raises("proj_eps", r"theta_hat", params=Params(proj_eps=6.5))
     raises("theta_bar_hat0", r"<= proj_B", params=Params(theta_bar_hat0=-4.5))
 

@@ -1,5 +1,5 @@
 """The checkout stays clean: no build product is tracked, and what make and the examples
-write is ignored (#12)."""
+write is ignored."""
 import shutil
 import subprocess
 from pathlib import Path

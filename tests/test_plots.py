@@ -1,4 +1,4 @@
-"""Figures (#12): the paper's symbols, labels and units on every axis, log panels for
+"""Figures: the paper's symbols, labels and units on every axis, log panels for
 the errors, projection bounds, seed/preset/status footer, failure time, integer
 histogram counts, formats and resolution."""
 import struct

@@ -1,4 +1,4 @@
-"""tpv_sym.progress: a tqdm bar on a terminal, plain lines elsewhere, nothing when quiet (#12)."""
+"""tpv_sym.progress: a tqdm bar on a terminal, plain lines elsewhere, nothing when quiet."""
 import io
 
 from tpv_sym import progress
@@ -87,8 +87,8 @@ def test_verify_progress_has_a_total_and_an_eta(monkeypatch, capsys, tmp_path):
 
 def test_progress_during_the_one_c_call_of_the_native_and_sampled_drivers(monkeypatch, capsys):
     """The native driver (and the sampled one) integrate the horizon in one C call; a thread
-    reads the row count the driver keeps up to date, so the bar moves during the call (it
-    used to show only the last line)."""
+    reads the row count the driver keeps up to date, so the bar moves during the call (not
+    only its last line at the end)."""
     from tpv_sym.sim import native
     from tpv_sym.sim.run import simulate
     if not native.available():

@@ -363,3 +363,10 @@ def test_generated_text_names_its_documents():
                                      for line in doc.read_text().splitlines()):
                 bad.append(f"{where.name}: {m.group(0)!r}: no heading {section!r} in {path}")
     assert not bad, "\n".join(bad)
+
+
+def test_parameter_vector_quoted_in_model_readme():
+    """The layout table of tpv_sym/model/README.md lists the controller's par as layout.py has it."""
+    from tpv_sym.layout import CONTROLLER_PARAMS
+    text = (ROOT / "tpv_sym" / "model" / "README.md").read_text()
+    assert f"| controller `par` ({len(CONTROLLER_PARAMS)}) | `{', '.join(CONTROLLER_PARAMS)}` " in text

@@ -1,4 +1,4 @@
-"""Signals (issue #11): SIGINT/SIGTERM to simulate and montecarlo, a killed parent,
+"""Signals: SIGINT/SIGTERM to simulate and montecarlo, a killed parent,
 a second signal.  Each case runs in a subprocess and the signal arrives at a point the
 test controls (a hook installed by the test script, not by tpv_sym)."""
 import csv

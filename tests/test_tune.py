@@ -1,4 +1,4 @@
-"""tpv-sym tune (issue #9): the search plumbing, held-out seeds, presets, Ctrl-C and resume."""
+"""tpv-sym tune: the search plumbing, held-out seeds, presets, Ctrl-C and resume."""
 import csv
 import json
 import signal

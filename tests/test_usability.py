@@ -1,4 +1,4 @@
-"""Issue #12: exact replay, CLI conventions, progress of simulate/verify, concise repr."""
+"""Exact replay, CLI conventions, progress of simulate/verify, concise repr."""
 import argparse
 import json
 

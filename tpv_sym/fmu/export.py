@@ -297,7 +297,7 @@ def build_controller_fmu(path, params: Params | None = None, sample_rate: float 
 
 def build_closed_loop_fmu(path, params: Params | None = None, x0=None, dist_scale: float = 1.0) -> Path:
     """Write the FMI 2.0 model-exchange FMU of plant + controller (the Section 5 helix and
-    disturbances) to ``path``: 22 continuous states (x, xc) with initial="exact", start values
+    disturbances) to ``path``: NX + NXC continuous states (x, xc) with initial="exact", start values
     x0 (default the seed-9 draw of `tpv-sym simulate`) and params.xc0(); parameters as
     ``params`` (default Section 5), m, J, dist_scale; outputs the reference and the signals of
     trajectory.csv.  No tolerance is fixed: the importer's integrator chooses."""

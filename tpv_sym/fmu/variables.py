@@ -225,7 +225,7 @@ _PLANT_DOC = (("m", "kg", "true mass of the plant (unknown to the controller)"),
 
 
 def closed_loop_variables(params, x0, dist_scale: float = 1.0) -> list[Var]:
-    """The model-exchange closed loop: states x (13) and xc (9) with initial="exact" and start
+    """The model-exchange closed loop: states x (13) and xc (12) with initial="exact" and start
     values x0 and params.xc0(); their derivatives; parameters par, m, J, dist_scale; outputs the
     reference and the signals of trajectory.csv (pdx..., Fx..., T, Gx..., qdx..., wdx...)."""
     xe, xce = _x_entries(), _xc_entries()

@@ -69,7 +69,8 @@ def attitude_errors(Q, omega, Q_d, omega_d):
 
 
 def unit_direction(Omega, nu_eps):
-    """Omega/||Omega|| (nu_eps = 0, with 0 at Omega = 0) or Omega/sqrt(||Omega||^2 + nu_eps^2)."""
+    """The direction of the sign term nu (45): Omega/||Omega|| (nu_eps = 0, with 0 at Omega = 0) or,
+    smoothed, Omega/sqrt(||Omega||^2 + nu_eps^2)."""
     r = ca.sqrt(ca.dot(Omega, Omega) + nu_eps**2)
     return Omega / ca.if_else(r > 0, r, 1)
 

@@ -29,7 +29,7 @@ CSE = {"cse": True}
 
 
 def controller_expressions(x, xc, ref, par):
-    """Every signal of the controller as a dict of expressions of (x, xc, ref, par)."""
+    """Every signal of the controller, (9)-(47) and (63)-(66), as a dict of expressions of (x, xc, ref, par)."""
     P = PAR.split(par)
     s, c, r = X.split(x), XC.split(xc), REF.split(ref)
     out = translational_law(s["p"], s["v"], r, c, P)                     # (9)-(37)
@@ -54,7 +54,8 @@ def _symbols():
 
 @lru_cache(maxsize=None)
 def controller_function() -> ca.Function:
-    """controller(x[13], xc[9], ref[15], par[NPAR]) -> (thrust, torque[3], xc_dot[9])."""
+    """controller(x[13], xc[NXC], ref[15], par[NPAR]) -> (thrust, torque[3], xc_dot[NXC]): the law of
+    Fig. 1, translational (9)-(38), extraction (63)-(66), attitude (41)-(47)."""
     x, xc, ref, par = _symbols()
     e = controller_expressions(x, xc, ref, par)
     return ca.Function("controller", [x, xc, ref, par], [e["T"], e["Gamma"], e["xc_dot"]],
@@ -96,7 +97,8 @@ def closed_loop_expressions(t, x, xc, par, plant_par, reference, disturbance, di
 
 
 def closed_loop_function(reference, disturbance) -> ca.Function:
-    """closed_loop(t, z[22], par, plant_par) -> z_dot[22], z = [x, xc]."""
+    """closed_loop(t, z[NX + NXC], par, plant_par) -> z_dot, z = [x, xc]: the plant (1a)-(1b) under
+    the controller, with the reference and disturbance as functions of t."""
     t = ca.SX.sym("t")
     z = ca.SX.sym("z", NX + NXC)
     par = ca.SX.sym("par", NPAR)

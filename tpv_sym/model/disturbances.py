@@ -26,7 +26,7 @@ def _vec3(e, what):
 
 
 class Disturbance:
-    """b(t) [m/s^2] and d(t) [N m] as ``function(t) -> dist[6] = [b, d]``."""
+    """b(t) [m/s^2] of (1a) and d(t) [N m] of (1b) as ``function(t) -> dist[6] = [b, d]``."""
 
     def __init__(self, b, d, t, name="disturbance"):
         if not isinstance(t, ca.SX) or not t.is_symbolic() or t.numel() != 1:

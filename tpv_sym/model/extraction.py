@@ -95,7 +95,8 @@ def omega_d(F, F_dot, g):
 # ---- yaw reference (extension, see the module docstring) --------------------
 
 def yaw_rotation(psi):
-    """Q_z(psi) = (0, 0, sin(psi/2), cos(psi/2)): rotation by psi about body z."""
+    """Q_z(psi) = (0, 0, sin(psi/2), cos(psi/2)): rotation by psi about body z (the yaw extension
+    turns Q_d of (64) by it)."""
     return ca.vertcat(0, 0, ca.sin(psi / 2), ca.cos(psi / 2))
 
 
@@ -131,7 +132,7 @@ _XI_YAW = _build_xi_yaw()
 
 
 def omega_d_yaw_jacobian(F, F_dot, g, psi_d, psi_d_dot):
-    """omega_d = 2 E(Q_d)^T (dQ_d/dF F' + dQ_d/dpsi psi_d') for Q_d = desired_attitude_yaw: the exact
+    """omega_d (66) = 2 E(Q_d)^T (dQ_d/dF F' + dQ_d/dpsi psi_d') for Q_d = desired_attitude_yaw: the exact
     Jacobian, the definition the law's closed form (omega_d_yaw) is checked against."""
     Xi_F, Xi_psi = _XI_YAW(F, g, psi_d)
     return Xi_F @ F_dot + Xi_psi * psi_d_dot
@@ -156,7 +157,7 @@ def _yaw_closed_form(F, F_dot, g, psi_d, psi_d_dot):
 
 
 def omega_d_yaw(F, F_dot, g, psi_d, psi_d_dot):
-    """omega_d of the yaw extension (closed form, equal to the exact Jacobian)."""
+    """omega_d (66) of the yaw extension (closed form, equal to the exact Jacobian)."""
     return _yaw_closed_form(F, F_dot, g, psi_d, psi_d_dot)[3]
 
 

@@ -1,7 +1,7 @@
 """A sampled flight as one CasADi Function: the sampled step (sampled.py) against the plant (1).
 
-flight_chunk(n) -> Function(x0[13], xc0[9], t0, noise[12 x n], par, plant_par, Ts, qw_positive)
-    -> (x[13 x n], xc[9 x n], health[1 x n], heading_error[1 x n])
+flight_chunk(n) -> Function(x0[13], xc0[NXC], t0, noise[12 x n], par, plant_par, Ts, qw_positive)
+    -> (x[13 x n], xc[NXC x n], health[1 x n], heading_error[1 x n])
 
 Each of the n steps: the controller reads the measured state (x plus ``noise``: position,
 velocity and body rate additively, the attitude turned by the small rotation noise[6:9];

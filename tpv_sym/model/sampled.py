@@ -2,7 +2,7 @@
 
 This is the one implementation of "the controller at f Hz": a CasADi Function
 
-    sampled_step(x[13], xc[9], ref[15], par[NPAR], Ts)
+    sampled_step(x[13], xc[NXC], ref[15], par[NPAR], Ts)
         -> thrust, torque[3], xc_next[9], health, telemetry[NTELEMETRY]
 
 that ``tpv_sym.Controller`` evaluates (CasADi backend), that ``tpv-sym codegen``

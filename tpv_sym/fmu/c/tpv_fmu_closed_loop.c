@@ -1,7 +1,7 @@
 /* tpv_fmu_closed_loop.c: plant (1) and controller (9)-(47), (63)-(66) as an FMI 2.0
  * model-exchange model.
  *
- * States z = [x (13), xc (9)] under trajectory.csv's names; their derivatives and the
+ * States z = [x (13), xc (12)] under trajectory.csv's names; their derivatives and the
  * outputs (the reference and the signals F, T, Gamma, Q_d, omega_d) are tpv_cl_ode and
  * tpv_cl_out of tpv_cl_fun.c, CasADi's C of the closed loop tpv_sym integrates, with the
  * Section 5 helix and disturbances as functions of time and the parameter packing
