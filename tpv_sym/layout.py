@@ -8,7 +8,7 @@ Plant state ``x`` (13), inertial frame with gravity along +z (paper, Sec. 2.1):
     p (3) position [m], v (3) velocity [m/s],
     q = (qx, qy, qz, qw) unit quaternion, vector part first, scalar last,
     omega (3) body angular velocity [rad/s].
-Controller state ``xc`` (9), the integrators of the laws:
+Controller state ``xc`` (12), the integrators of the laws:
     u (3) pre-saturation virtual control, F = f(u)        (9)-(10)
     kappa1, kappa2                                      (17), (31)
     mu1_hat                                             (37)
