@@ -1,8 +1,11 @@
 """One declaration per parameter of ``Params``: its unit, the paper's equation that uses
-it, the rule its value must satisfy and what it is.  ``Params.validate`` checks the rules,
-``tpv-sym --help`` and the docs table (``markdown_table()``) read the text; the defaults
-live once, in the dataclass (params/core.py).  A new parameter: a field there and a line
-here (tests/test_params_fields.py fails until both exist)."""
+it, the rule its value must satisfy (with the range it admits) and what it is.
+``Params.validate`` checks the rules; ``tpv-sym --help`` (``help_text``), the table of
+tpv_sym/params/README.md (``markdown_table``), the comments of generated/tpv_params.h and
+the FMUs' parameter variables (fmu/variables.py) read the rest, and ``variants.VARIANTS``
+is the declarations marked ``variant``.  The defaults live once, in the dataclass
+(params/core.py).  A new parameter: a field there and a line here (tests/test_params_fields.py
+fails until both exist)."""
 from __future__ import annotations
 
 import math
