@@ -370,3 +370,20 @@ def test_parameter_vector_quoted_in_model_readme():
     from tpv_sym.layout import CONTROLLER_PARAMS
     text = (ROOT / "tpv_sym" / "model" / "README.md").read_text()
     assert f"| controller `par` ({len(CONTROLLER_PARAMS)}) | `{', '.join(CONTROLLER_PARAMS)}` " in text
+
+
+def test_every_module_is_named_in_its_rooms_readme():
+    """A room's README says what each of its modules is for: every .py, .c and .h file of the
+    room (but __init__.py, the vendored FMI headers and the presets) is named in it."""
+    missing = []
+    for room in ROOMS:
+        folder = ROOT / "tpv_sym" / room
+        text = (folder / "README.md").read_text()
+        for f in sorted(folder.rglob("*")):
+            rel = f.relative_to(folder)
+            if (f.suffix not in (".py", ".c", ".h") or f.name == "__init__.py" or "__pycache__" in rel.parts
+                    or rel.parts[:2] == ("c", "fmi2")):
+                continue
+            if f"`{rel}`" not in text and f"`{f.name}`" not in text:
+                missing.append(f"tpv_sym/{room}/{rel}")
+    assert missing == [], f"modules their room's README does not name: {missing}"
