@@ -158,3 +158,49 @@ def test_command_is_finite_for_junk_inputs(tmp_path):
                 assert thrust.value >= 0
             elif health in (0, 4):
                 assert np.all(np.abs(xn[:3]) <= p.Um * np.arctanh(1 - SAT_MARGIN)), xn[:3]
+
+
+@pytest.mark.parametrize("build", ["double", "float"])
+def test_bad_quaternion_is_the_supervisors_own_check(tmp_path, build):
+    """A quaternion of x that is not unit (scaled by 0.9 or 1.1, zero, inf) makes tpv_supervised_step
+    return bad_quaternion (6) in mode hold with xc kept and the hold command flown without the attitude,
+    as Controller(recovery=True) (casadi and c) does; within QUAT_TOL (|q| = 1.0005) it is the law's
+    step.  The double build equals the Controller to 1e-12, the float build to float rounding; the law
+    resumes at the first unit quaternion."""
+    from tpv_sym.failures import QUAT_TOL
+    dtype = np.float64 if build == "double" else np.float32
+    step, _, ct = _library(tmp_path, GEN if build == "double" else GEN_FLOAT,
+                           STRICT if build == "double" else FLOAT_FLAGS, dtype)
+    rtol = 1e-12 if build == "double" else 1e-5
+    p = _vehicle()
+    ctls = [Controller(p, backend=b, sample_rate=500.0, recovery=True) for b in ("casadi", "c")]
+    par, xc0 = p.controller_vector().astype(dtype), p.xc0().astype(dtype)
+    xc = xc0.copy()
+    thrust, torque, tel, mode = ct(0), np.zeros(3, dtype), np.zeros(NTELEMETRY, dtype), ctypes.c_int(-1)
+    c = lambda a: a.ctypes.data_as(_P(ct))
+    ref = np.zeros(15)
+    ref[0] = 0.3
+    theta_hat = p.theta0 + p.xc0()[XC.index("theta_bar_hat")]
+    scales = [1.0] * 5 + [0.9, 1.1, 0.0, np.inf, 1.0 + QUAT_TOL / 2] + [1.0] * 3
+    for k, scale in enumerate(scales):
+        x = np.zeros(13)
+        x[9], x[3], x[10:13] = 1.0, 0.5, (0.1, -0.2, 0.3)
+        x[6:10] = np.array([0.1, 0.0, 0.0, 1.0]) / np.hypot(0.1, 1.0) * scale if np.isfinite(scale) \
+            else (np.inf, 0.0, 0.0, 1.0)                                  # |q| = inf, no NaN entry
+        xc_before = xc.copy()
+        outs = [ctl.step(k / 500.0, x, ref) for ctl in ctls]
+        with np.errstate(invalid="ignore"):
+            xin = x.astype(dtype)
+        health = step(c(xin), c(xc), c(ref.astype(dtype)), c(par), c(xc0), dtype(1 / 500.0),
+                      ctypes.byref(thrust), c(torque), c(tel), ctypes.byref(mode))
+        bad = abs(scale - 1.0) > QUAT_TOL
+        assert (health == 6) == bad and (MODES[mode.value] == "hold") == bad, (k, scale, health, mode.value)
+        if bad:
+            assert np.array_equal(xc, xc_before), k                      # the step's update discarded
+            assert abs(thrust.value - p.g / theta_hat) <= rtol * thrust.value
+            assert np.allclose(torque, -p.c2 * x[10:13], rtol=rtol, atol=0), k
+        for ctl, (T, G) in zip(ctls, outs):
+            assert ctl.health.code == health and ctl.mode == MODES[mode.value], (k, ctl.backend)
+            assert abs(T - thrust.value) <= rtol * abs(T) and np.allclose(G, torque, rtol=rtol, atol=1e-6 * rtol), k
+            assert np.allclose(ctl.xc, xc, rtol=rtol, atol=1e-3 * rtol), k
+    assert MODES[mode.value] == "law" and health == 0

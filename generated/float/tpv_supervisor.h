@@ -12,7 +12,9 @@
  *                           float *thrust, float torque[3], float telemetry[TPV_NTELEMETRY],
  *                           int *mode);
  *   One supervised sample: tpv_sampled_step (tpv_sampled.h: same x, xc, ref, par, Ts, units and
- *   frames), then tpv_supervisor_step; returns tpv_sampled_step's health code, writes the
+ *   frames), then tpv_supervisor_step; returns tpv_sampled_step's health code, or
+ *   TPV_HEALTH_BAD_QUATERNION (6) when the quaternion of x is not unit
+ *   (| |q| - 1 | > TPV_SUPERVISOR_QUAT_TOL = 0.001, zero and inf included), writes the
  *   command to fly (*thrust in N along -body z, torque[3] in N m, body) and the mode (mode and
  *   telemetry may be NULL), advances xc in place.  xc0: the initial estimates (tpv_xc0_default,
  *   or those xc was reset to): the values a re-initialised estimate takes.  Needs tpv_sampled.c
@@ -39,7 +41,10 @@
  *     xc tpv_sampled_step froze), so |F_i| <= (1 - 0.001) Um and F leaves the edge as soon
  *     as w turns; kappa1, kappa2, mu1_hat, theta_bar_hat keep their values of xc_before (their
  *     updates would integrate the error the saturation causes, not the model error).
- *   HOLD: any other non-zero health (or a non-finite law command): the estimate at a singularity
+ *   HOLD: a quaternion of x that is not unit (as above; the law's R(Q) would silently scale it:
+ *     xc_before is kept, whatever the sampled step wrote, and the hold flies without the attitude,
+ *     as for a non-finite quaternion), any other non-zero health or a non-finite law command:
+ *     the estimate at a singularity
  *     is re-initialised from xc0 (KAPPA1_ZERO: kappa1, KAPPA2_ZERO: kappa2, THETA_HAT_ZERO:
  *     theta_bar_hat), every non-finite entry of xc too, and the hold command is flown: it asks
  *     for the acceleration a = -k_v v (k_v = min(k1, (kq + c1 c2)/(5 c2)); v clamped to
@@ -58,7 +63,7 @@
  *
  *   int tpv_supervisor(const float** arg, float** res, long long* iw, float* w, int mem):
  *   the supervisor in CasADi's calling convention, arg = (x, xc_before, xc, health, telemetry,
- *   par, xc0, Ts), res = (thrust, torque[3], xc_next[12], mode).
+ *   par, xc0, Ts), res = (thrust, torque[3], xc_next[12], mode, health_out: the supervised health).
  *
  * No heap allocation, no I/O, no global mutable state.
  *
@@ -122,7 +127,7 @@ const casadi_int* tpv_supervisor_sparsity_out(casadi_int i);
 int tpv_supervisor_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tpv_supervisor_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define tpv_supervisor_SZ_ARG 8
-#define tpv_supervisor_SZ_RES 4
+#define tpv_supervisor_SZ_RES 5
 #define tpv_supervisor_SZ_IW 0
 #define tpv_supervisor_SZ_W 0
 void tpv_supervisor_casadi_version(int* major, int* minor, int* patch);
@@ -134,6 +139,8 @@ int tpv_supervisor_casadi_real_size(void);
 #define TPV_MODE_HOLD 2
 #define TPV_SAT_MARGIN 0.001
 #define TPV_HOLD_TILT 0.2
+#define TPV_HEALTH_BAD_QUATERNION 6
+#define TPV_SUPERVISOR_QUAT_TOL 0.001
 int tpv_supervisor_step(const casadi_real *x, const casadi_real *xc_before, casadi_real *xc, int health,
                         const casadi_real *telemetry, const casadi_real *par, const casadi_real *xc0, casadi_real Ts,
                         casadi_real *thrust, casadi_real *torque);

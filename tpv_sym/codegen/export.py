@@ -41,8 +41,8 @@ from ..model.closed_loop import controller_function, plant_function, signals_fun
 from ..layout import (CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, NTELEMETRY, NTIME_SCALING,
                       NTIME_SCALING_PAR, NX, NXC, PLANT_PAR, TELEMETRY, TIME_SCALING, TIME_SCALING_PAR, XC)
 from ..model.sampled import SAT_TOL, sampled_step_function
-from ..model.supervisor import (HOLD_TILT, LIMIT_TOL, MODES, SAT_MARGIN, THETA_MIN, U_LIMIT, V_MAX,
-                                supervisor_function)
+from ..model.supervisor import (BAD_QUATERNION, HOLD_TILT, LIMIT_TOL, MODES, QUAT_TOL, SAT_MARGIN, THETA_MIN,
+                                U_LIMIT, V_MAX, supervisor_function)
 from ..model.time_scaling import ACC_SHARE, time_scaling_function
 from ..errors import ParameterError
 from ..files import atomic_write, check_output_dir
@@ -409,7 +409,9 @@ def _supervisor_doc() -> str:
  *                           double *thrust, double torque[3], double telemetry[TPV_NTELEMETRY],
  *                           int *mode);
  *   One supervised sample: tpv_sampled_step (tpv_sampled.h: same x, xc, ref, par, Ts, units and
- *   frames), then tpv_supervisor_step; returns tpv_sampled_step's health code, writes the
+ *   frames), then tpv_supervisor_step; returns tpv_sampled_step's health code, or
+ *   TPV_HEALTH_BAD_QUATERNION ({BAD_QUATERNION}) when the quaternion of x is not unit
+ *   (| |q| - 1 | > TPV_SUPERVISOR_QUAT_TOL = {QUAT_TOL:g}, zero and inf included), writes the
  *   command to fly (*thrust in N along -body z, torque[3] in N m, body) and the mode (mode and
  *   telemetry may be NULL), advances xc in place.  xc0: the initial estimates (tpv_xc0_default,
  *   or those xc was reset to): the values a re-initialised estimate takes.  Needs tpv_sampled.c
@@ -434,7 +436,10 @@ def _supervisor_doc() -> str:
  *     xc tpv_sampled_step froze), so |F_i| <= (1 - {SAT_MARGIN:g}) Um and F leaves the edge as soon
  *     as w turns; kappa1, kappa2, mu1_hat, theta_bar_hat keep their values of xc_before (their
  *     updates would integrate the error the saturation causes, not the model error).
- *   HOLD: any other non-zero health (or a non-finite law command): the estimate at a singularity
+ *   HOLD: a quaternion of x that is not unit (as above; the law's R(Q) would silently scale it:
+ *     xc_before is kept, whatever the sampled step wrote, and the hold flies without the attitude,
+ *     as for a non-finite quaternion), any other non-zero health or a non-finite law command:
+ *     the estimate at a singularity
  *     is re-initialised from xc0 (KAPPA1_ZERO: kappa1, KAPPA2_ZERO: kappa2, THETA_HAT_ZERO:
  *     theta_bar_hat), every non-finite entry of xc too, and the hold command is flown: it asks
  *     for the acceleration a = -k_v v (k_v = min(k1, (kq + c1 c2)/(5 c2)); v clamped to
@@ -453,7 +458,7 @@ def _supervisor_doc() -> str:
  *
  *   int tpv_supervisor(const double** arg, double** res, long long* iw, double* w, int mem):
  *   the supervisor in CasADi's calling convention, arg = (x, xc_before, xc, health, telemetry,
- *   par, xc0, Ts), res = (thrust, torque[3], xc_next[12], mode).
+ *   par, xc0, Ts), res = (thrust, torque[3], xc_next[12], mode, health_out: the supervised health).
  *
  * No heap allocation, no I/O, no global mutable state.
  *
@@ -465,6 +470,8 @@ def _supervisor_header_block(real: str = "double") -> str:
     lines = ["/* tpv_supervisor_step, tpv_supervised_step (see the top of this file) */"]
     lines += [f"#define TPV_MODE_{m.upper()} {i}" for i, m in enumerate(MODES)]
     lines += [f"#define TPV_SAT_MARGIN {SAT_MARGIN!r}", f"#define TPV_HOLD_TILT {HOLD_TILT!r}",
+              f"#define TPV_HEALTH_BAD_QUATERNION {BAD_QUATERNION}",
+              f"#define TPV_SUPERVISOR_QUAT_TOL {QUAT_TOL!r}",
               f"int tpv_supervisor_step(const {r} *x, const {r} *xc_before, {r} *xc, int health,",
               f"                        const {r} *telemetry, const {r} *par, const {r} *xc0, {r} Ts,",
               f"                        {r} *thrust, {r} *torque);",
@@ -484,26 +491,36 @@ def _supervisor_c(real: str, sz_iw: int, sz_w: int) -> str:
     decl = (f"  casadi_int iw[{sz_iw}];\n" if sz_iw else "") + (f"  casadi_real w[{sz_w}];\n" if sz_w else "")
     work = ("iw" if sz_iw else "0") + ", " + ("w" if sz_w else "0")
     return f"""
+/* The supervisor after one sampled step, xc advanced in place; returns the mode and writes the
+   supervised health (the step's code, or TPV_HEALTH_BAD_QUATERNION) to *health_out. */
+static int tpv_supervisor_run(const {r} *x, const {r} *xc_before, {r} *xc, int health,
+                              const {r} *telemetry, const {r} *par, const {r} *xc0, {r} Ts,
+                              {r} *thrust, {r} *torque, int *health_out) {{
+  const casadi_real *arg[{f.sz_arg()}];
+  casadi_real *res[{f.sz_res()}];
+{decl}  casadi_real xc_next[{NXC}], code = (casadi_real)health, mode = {two}, code_out = code;
+  int i;
+  arg[0] = x; arg[1] = xc_before; arg[2] = xc; arg[3] = &code; arg[4] = telemetry; arg[5] = par;
+  arg[6] = xc0; arg[7] = &Ts;
+  res[0] = thrust; res[1] = torque; res[2] = xc_next; res[3] = &mode; res[4] = &code_out;
+  tpv_supervisor(arg, res, {work}, 0);
+  for (i = 0; i < {NXC}; ++i) xc[i] = xc_next[i];
+  *health_out = (int)code_out;
+  return (int)mode;
+}}
+
 /* Flat wrapper: the supervisor after one sampled step, xc advanced in place; returns the mode. */
 CASADI_SYMBOL_EXPORT int tpv_supervisor_step(const {r} *x, const {r} *xc_before, {r} *xc, int health,
                                              const {r} *telemetry, const {r} *par, const {r} *xc0, {r} Ts,
                                              {r} *thrust, {r} *torque) {{
-  const casadi_real *arg[{f.sz_arg()}];
-  casadi_real *res[{f.sz_res()}];
-{decl}  casadi_real xc_next[{NXC}], code = (casadi_real)health, mode = {two};
-  int i;
-  arg[0] = x; arg[1] = xc_before; arg[2] = xc; arg[3] = &code; arg[4] = telemetry; arg[5] = par;
-  arg[6] = xc0; arg[7] = &Ts;
-  res[0] = thrust; res[1] = torque; res[2] = xc_next; res[3] = &mode;
-  tpv_supervisor(arg, res, {work}, 0);
-  for (i = 0; i < {NXC}; ++i) xc[i] = xc_next[i];
-  return (int)mode;
+  int supervised;
+  return tpv_supervisor_run(x, xc_before, xc, health, telemetry, par, xc0, Ts, thrust, torque, &supervised);
 }}
 
 #ifndef TPV_SUPERVISOR_ALONE
 #include "tpv_sampled.h"
 
-/* Flat wrapper: tpv_sampled_step, then tpv_supervisor_step; returns the health code. */
+/* Flat wrapper: tpv_sampled_step, then the supervisor; returns the supervised health code. */
 CASADI_SYMBOL_EXPORT int tpv_supervised_step(const {r} *x, {r} *xc, const {r} *ref, const {r} *par,
                                              const {r} *xc0, {r} Ts, {r} *thrust, {r} *torque,
                                              {r} *telemetry, int *mode) {{
@@ -512,7 +529,7 @@ CASADI_SYMBOL_EXPORT int tpv_supervised_step(const {r} *x, {r} *xc, const {r} *r
   int i, health, m;
   for (i = 0; i < {NXC}; ++i) xc_before[i] = xc[i];
   health = tpv_sampled_step(x, xc, ref, par, Ts, thrust, torque, tel);
-  m = tpv_supervisor_step(x, xc_before, xc, health, tel, par, xc0, Ts, thrust, torque);
+  m = tpv_supervisor_run(x, xc_before, xc, health, tel, par, xc0, Ts, thrust, torque, &health);
   if (mode) *mode = m;
   return health;
 }}

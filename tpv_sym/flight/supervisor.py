@@ -64,7 +64,7 @@ class Supervisor:
             fun = supervisor_function()
 
             def evaluate(code):
-                T, G, xcn, mode = fun(x, self._before, xc, code, tel, self._par, self._xc0, Ts)
+                T, G, xcn, mode, _ = fun(x, self._before, xc, code, tel, self._par, self._xc0, Ts)
                 xc[:] = np.asarray(xcn).ravel()
                 self._thrust.value = float(T)
                 self._torque[:] = np.asarray(G).ravel()

@@ -33,8 +33,15 @@ passed):
                  a singularity (kappa1_zero, kappa2_zero, theta_hat_zero: that estimate is
                  re-initialised to xc0) or non-finite numbers (every non-finite entry of xc
                  is re-initialised; the law resumes when the inputs are finite again), or
-                 any other non-zero code (the Controller's bad_quaternion).  The hold command
-                 (hold_expressions) is flown.
+                 any other non-zero code.  The hold command (hold_expressions) is flown.
+
+A quaternion of x that is not unit (| ||q|| - 1 | > QUAT_TOL of tpv_sym/failures.py, zero and
+inf included; a NaN one is the sampled step's non_finite) is the supervisor's own check,
+bad_quaternion (health 6), shared by Controller(recovery=True) and the C tpv_supervised_step:
+the law's R(Q) would silently scale such a q, so the step's update of xc is discarded
+(xc_before is kept), the mode is hold and the hold flies without the attitude (thrust
+g/theta_hat, torque -c2 omega), as for a non-finite quaternion.  The Function's output
+``health_out`` is the sampled step's code, or bad_quaternion.
 """
 from __future__ import annotations
 
@@ -44,10 +51,12 @@ from functools import lru_cache
 import casadi as ca
 
 from . import quaternion as quat
+from ..failures import QUAT_TOL, failure
 from ..layout import HEALTH_CODES, NPAR, NTELEMETRY, NX, NXC, PAR, TELEMETRY, X, XC
 
-__all__ = ["MODES", "SAT_MARGIN", "HOLD_TILT", "U_LIMIT", "LIMIT_TOL", "V_MAX", "THETA_MIN",
-           "hold_direction", "hold_expressions", "hold_command_function",
+__all__ = ["MODES", "SAT_MARGIN", "HOLD_TILT", "U_LIMIT", "LIMIT_TOL", "V_MAX", "THETA_MIN", "QUAT_TOL",
+           "BAD_QUATERNION", "bad_quaternion", "supervised_health", "hold_direction", "hold_expressions",
+           "hold_command_function",
            "supervisor_expressions", "supervisor_function"]
 
 MODES = ("law", "saturated", "hold")
@@ -67,6 +76,7 @@ _REINIT = {HEALTH_CODES.index("kappa1_zero"): XC.index("kappa1"),
            HEALTH_CODES.index("kappa2_zero"): XC.index("kappa2"),
            HEALTH_CODES.index("theta_hat_zero"): XC.index("theta_bar_hat")}
 _SAT = HEALTH_CODES.index("F_saturation")
+BAD_QUATERNION = failure("bad_quaternion").health        # 6: the supervisor's own health code
 _ZHAT = ca.DM([0.0, 0.0, 1.0])
 
 
@@ -75,6 +85,22 @@ def _all_finite(v):
     for i in range(v.numel()):
         ok = ca.logic_and(ok, ca.fabs(v[i]) < ca.inf)
     return ok
+
+
+def _unit_error(x):
+    return ca.fabs(ca.norm_2(X.split(x)["q"]) - 1.0)
+
+
+def bad_quaternion(x):
+    """1 where the quaternion of x is not unit: | ||q|| - 1 | > QUAT_TOL (zero and inf included; a NaN
+    compares false: the sampled step reports it as non_finite)."""
+    return _unit_error(x) > QUAT_TOL
+
+
+def supervised_health(x, health):
+    """The health of a supervised step: bad_quaternion where x's quaternion is not unit, else the
+    sampled step's code."""
+    return ca.if_else(bad_quaternion(x), BAD_QUATERNION, health)
 
 
 def _clamp(v, lim):
@@ -106,7 +132,7 @@ def hold_direction(x, par):
     return ca.vertcat(-(a[0] * scale), -(a[1] * scale), f3)   # -T/m R^T zhat = a - g zhat
 
 
-def hold_expressions(x, par, theta_hat):
+def hold_expressions(x, par, theta_hat, q_usable=None):
     """(thrust, torque) that keep the vehicle level and slow, from the state alone (paper frame:
     gravity along +z, thrust along -body z).  The hold asks for the acceleration a = -k_v v,
     k_v = min(k1, omega_h / 5) (the law's position-loop rate, at most a fifth of the hold's
@@ -117,7 +143,8 @@ def hold_expressions(x, par, theta_hat):
     THETA_MIN theta0, else theta0), >= 0; the torque turns the body z axis towards f with the
     law's attitude gains (kp on the angle, c2 on the rate: the linearised (44)) and damps the
     rate with c2.  A non-finite quaternion (or |q| <= 0.5) gives thrust g/theta_hat and torque
-    -c2 omega (0 for a non-finite omega)."""
+    -c2 omega (0 for a non-finite omega).  q_usable, if given, replaces that test of q (the supervisor
+    passes | ||q|| - 1 | <= QUAT_TOL: the attitude is used only for a unit quaternion)."""
     P = PAR.split(par)
     g, c2 = P["g"], P["c2"]
     s = X.split(x)
@@ -129,7 +156,7 @@ def hold_expressions(x, par, theta_hat):
     nf = ca.norm_2(f)
     q = s["q"]
     nq = ca.norm_2(q)
-    q_ok = ca.logic_and(_all_finite(q), nq > 0.5)
+    q_ok = ca.logic_and(_all_finite(q), nq > 0.5) if q_usable is None else q_usable
     R = quat.rotation(q / nq)                               # used only where q_ok
     z_body = R.T @ _ZHAT                                    # body z in the inertial frame
     cos_tilt = ca.fmax(ca.dot(z_body, f) / nf, 0.5)
@@ -142,6 +169,7 @@ def hold_expressions(x, par, theta_hat):
 
 def supervisor_expressions(x, xc_before, xc, health, tel, par, xc0, Ts):
     """thrust, torque, xc_next, mode of one supervised step (module docstring)."""
+    health = supervised_health(x, health)          # bad_quaternion: not lawful, so xc_before is kept
     P = PAR.split(par)
     Um = P["Um"]
     u_lim, F_lim = Um * U_LIMIT, Um * ((1.0 - SAT_MARGIN) * (1.0 - LIMIT_TOL))
@@ -161,25 +189,28 @@ def supervisor_expressions(x, xc_before, xc, health, tel, par, xc0, Ts):
     cmd_ok = _all_finite(ca.vertcat(t["thrust_law"], t["torque_law"]))
     mode = ca.if_else(ca.logic_and(lawful, cmd_ok), ca.if_else(saturated, 1, 0), 2)
     hold = mode == 2
-    freeze = ca.logic_and(lawful, saturated)      # saturated, or held after a saturated step
+    flows = ca.logic_and(lawful, ca.logic_not(saturated))     # the estimates' updates are kept
 
     def finite_or_xc0(v, i):
         return ca.if_else(ca.fabs(v) < ca.inf, v, xc0[i])
 
+    # a step that is not lawful keeps xc_before: the sampled step froze xc, and the update of a
+    # bad_quaternion step is discarded
     nxt = []
     for i in range(NXC):
         if i < 3:                                  # u: clamped on a lawful step
-            v = ca.if_else(lawful, u[i], xc[i])
+            v = ca.if_else(lawful, u[i], xc_before[i])
         elif i in _FROZEN:                         # frozen while saturated; re-initialised at its singularity
-            v = ca.if_else(freeze, xc_before[i], xc[i])
+            v = ca.if_else(flows, xc[i], xc_before[i])
             for code, j in _REINIT.items():
                 if j == i:
                     v = ca.if_else(ca.logic_and(hold, health == code), xc0[i], v)
         else:
-            v = xc[i]
+            v = ca.if_else(lawful, xc[i], xc_before[i])
         nxt.append(ca.if_else(hold, finite_or_xc0(v, i), v))
     xc_next = ca.vertcat(*nxt)
-    hold_thrust, hold_torque = hold_expressions(x, par, P["theta0"] + xc_next[XC.index("theta_bar_hat")])
+    hold_thrust, hold_torque = hold_expressions(x, par, P["theta0"] + xc_next[XC.index("theta_bar_hat")],
+                                                q_usable=_unit_error(x) <= QUAT_TOL)
     thrust = ca.if_else(hold, hold_thrust, t["thrust_law"])
     torque = ca.if_else(hold, hold_torque, t["torque_law"])
     return thrust, torque, xc_next, mode
@@ -187,14 +218,15 @@ def supervisor_expressions(x, xc_before, xc, health, tel, par, xc0, Ts):
 
 @lru_cache(maxsize=None)
 def supervisor_function() -> ca.Function:
-    """supervisor(x, xc_before, xc, health, telemetry, par, xc0, Ts) -> (thrust, torque, xc_next, mode)."""
+    """supervisor(x, xc_before, xc, health, telemetry, par, xc0, Ts) -> (thrust, torque, xc_next, mode,
+    health_out): health_out is supervised_health (the step's code, or bad_quaternion)."""
     x, xb, xc = ca.SX.sym("x", NX), ca.SX.sym("xc_before", NXC), ca.SX.sym("xc", NXC)
     health, tel = ca.SX.sym("health"), ca.SX.sym("telemetry", NTELEMETRY)
     par, xc0, Ts = ca.SX.sym("par", NPAR), ca.SX.sym("xc0", NXC), ca.SX.sym("Ts")
-    outs = supervisor_expressions(x, xb, xc, health, tel, par, xc0, Ts)
+    outs = (*supervisor_expressions(x, xb, xc, health, tel, par, xc0, Ts), supervised_health(x, health))
     return ca.Function("supervisor", [x, xb, xc, health, tel, par, xc0, Ts], [ca.densify(o) for o in outs],
                        ["x", "xc_before", "xc", "health", "telemetry", "par", "xc0", "Ts"],
-                       ["thrust", "torque", "xc_next", "mode"], {"cse": True})
+                       ["thrust", "torque", "xc_next", "mode", "health_out"], {"cse": True})
 
 
 @lru_cache(maxsize=None)
