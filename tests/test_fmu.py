@@ -46,6 +46,8 @@ def fmus(tmp_path_factory):
     from tpv_sym.fmu import build_closed_loop_fmu, build_controller_fmu
     d = tmp_path_factory.mktemp("fmu")
     return {"controller": build_controller_fmu(d / "controller.fmu", sample_rate=RATE),
+            "controller_recovery": build_controller_fmu(d / "controller_recovery.fmu", sample_rate=RATE,
+                                                        recovery=True),
             "closed_loop": build_closed_loop_fmu(d / "closed_loop.fmu")}
 
 
@@ -106,7 +108,7 @@ def _helix_ref(t):
 
 # ---------------------------------------------------------------- both FMUs
 
-@pytest.mark.parametrize("kind", ["controller", "closed_loop"])
+@pytest.mark.parametrize("kind", ["controller", "controller_recovery", "closed_loop"])
 def test_fmpy_validates_the_fmu(fmus, kind):
     assert validate_fmu(str(fmus[kind])) == []
 
@@ -136,7 +138,7 @@ def test_sources_inside_rebuild_the_binary_warning_free(fmus, kind, tmp_path):
 
 def test_controller_sources_are_the_generated_c(fmus):
     with zipfile.ZipFile(fmus["controller"]) as zf:
-        for name in ("tpv_sampled.c", "tpv_sampled.h"):
+        for name in ("tpv_sampled.c", "tpv_sampled.h", "tpv_supervisor.c", "tpv_supervisor.h"):
             assert zf.read(f"sources/{name}").decode() == (ROOT / "generated" / name).read_text()
 
 
@@ -145,7 +147,9 @@ def test_variables_follow_the_layouts_and_params(fmus):
     md = read_model_description(str(fmus["controller"]))
     by = {v.name: v for v in md.modelVariables}
     assert [v.name for v in md.modelVariables if v.causality == "input"] == X + REF
-    assert [v.name for v in md.modelVariables if v.causality == "output"] == ["T", "Gx", "Gy", "Gz", "health"]
+    assert [v.name for v in md.modelVariables if v.causality == "output"] == ["T", "Gx", "Gy", "Gz", "health",
+                                                                              "mode"]
+    assert float(by["recovery"].start) == 0.0 and by["recovery"].variability == "fixed"
     assert [float(by[n].start) for n in CONTROLLER_PARAMS] == list(p.controller_vector())
     assert float(by["Ts"].start) == 1 / RATE and md.defaultExperiment.stepSize == str(1 / RATE)
     assert md.coSimulation.canHandleVariableCommunicationStepSize is False
@@ -419,5 +423,76 @@ def test_cli_writes_each_fmu_and_refuses_bad_options(tmp_path, capsys):
     assert "out: folder" in capsys.readouterr().err
     assert main(["fmu", "--kind", "controller", "--out", str(tmp_path / "x.fmu"), "--seed", "3"]) == 2
     assert main(["fmu", "--kind", "closed-loop", "--out", str(tmp_path / "x.fmu"), "--sample-rate", "50"]) == 2
+    assert main(["fmu", "--kind", "closed-loop", "--out", str(tmp_path / "x.fmu"), "--recovery"]) == 2
+    assert main(["fmu", "--kind", "controller", "--out", str(tmp_path / "r.fmu"), "--recovery"]) == 0
+    md = read_model_description(str(tmp_path / "r.fmu"))
+    assert [float(v.start) for v in md.modelVariables if v.name == "recovery"] == [1.0]
     assert main(["fmu", "--kind", "controller", "--out", str(tmp_path / "x.fmu"), "--sample-rate", "0"]) == 2
     assert "sample_rate: must be a finite number > 0" in capsys.readouterr().err
+
+
+def test_recovery_fmu_flies_the_supervised_step_as_the_controller(fmus):
+    """The controller FMU with recovery = 1 (tpv_supervised_step), stepped by FMPy in closed loop with
+    the plant, against Controller(recovery=True) fed the same x: the same health and mode at every
+    sample and the same command to 1e-12, through a saturated start (6 m/s), a quaternion input that
+    is not unit (|q| = 0.9: health 6, hold) and a velocity of 1e200 m/s (non_finite, hold) - each
+    step fmi2OK, where recovery = 0 discards - and the law again afterwards (mode 0 at the end)."""
+    from tpv_sym import Controller
+    from tpv_sym.model.closed_loop import plant_function
+    from tpv_sym.model.supervisor import MODES
+    p = Params()
+    ctl = Controller(p, backend="c", sample_rate=RATE, recovery=True)
+    inst = Instance(fmus["controller_recovery"]).start()
+    plant, pp, h = plant_function(), p.plant_vector(), 1 / RATE
+    x = np.zeros(13)
+    x[9], x[3] = 1.0, 6.0
+    ref = np.zeros(15)
+    seen = set()
+    try:
+        assert float(inst.get("recovery")[0]) == 1.0
+        for k in range(400):
+            xin = x.copy()
+            if 150 <= k < 153:
+                xin[6:10] *= 0.9
+            if 200 <= k < 203:
+                xin[3] = 1e200
+            T, G = ctl.step(k * h, xin, ref)
+            inst.set_inputs(xin, ref)
+            Tf, Gx, Gy, Gz = inst.get("T", "Gx", "Gy", "Gz")
+            health, mode = inst.fmu.getInteger([inst.vr["health"], inst.vr["mode"]])
+            assert (health, MODES[mode]) == (ctl.health.code, ctl.mode), k
+            assert abs(Tf - T) <= 1e-12 * abs(T) and np.allclose([Gx, Gy, Gz], G, rtol=1e-12, atol=1e-15), k
+            if 150 <= k < 153:
+                assert (health, MODES[mode]) == (6, "hold"), k
+            inst.fmu.doStep(k * h, h)                    # raises on a status above fmi2Warning
+            assert np.allclose(inst.get(*XC), ctl.xc, rtol=1e-12, atol=1e-15), k
+            seen.add(ctl.mode)
+            for _ in range(4):
+                x = x + h / 4 * np.asarray(plant(x, T, G, np.zeros(6), pp)).ravel()
+                x[6:10] /= np.linalg.norm(x[6:10])
+        assert seen == set(MODES) and ctl.mode == "law"
+    finally:
+        inst.close()
+
+
+def test_recovery_parameter_is_checked(fmus):
+    inst = Instance(fmus["controller"])
+    try:
+        inst.fmu.setupExperiment(startTime=0.0)
+        inst.fmu.enterInitializationMode()
+        inst.set(recovery=0.5)
+        assert _status(inst.fmu.exitInitializationMode) == 3
+        assert "recovery = 0.5 must be 0 (the paper's sampled law) or 1" in inst.log.last()
+        inst.fmu.reset()
+        inst.fmu.setupExperiment(startTime=0.0)
+        inst.fmu.enterInitializationMode()
+        assert _status(lambda: inst.set(recovery=2.0)) == 3
+        inst.fmu.reset()
+        inst.start(recovery=1.0)                         # the plain FMU switched to the supervisor
+        x = np.zeros(13)
+        x[9], x[3] = 1.0, 1e200
+        inst.set_inputs(x, np.zeros(15))
+        inst.fmu.doStep(0.0, 1 / RATE)                   # fmi2OK: the supervisor's hold, not a discard
+        assert inst.fmu.getInteger([inst.vr["health"], inst.vr["mode"]]) == [5, 2]
+    finally:
+        inst.close()

@@ -23,6 +23,9 @@ def add_parser(sub):
                    help="TOML or JSON file of parameter overrides (of the preset): the FMU's default parameter values")
     f.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
                    help=f"controller: sample rate = 1 / communication step (default {DEFAULT_SAMPLE_RATE:g} Hz)")
+    f.add_argument("--recovery", action="store_true",
+                   help="controller: the FMU's parameter recovery starts at 1, the recovery supervisor after each "
+                        "sample (tpv_supervised_step, as Controller(recovery=True); not the paper's law); default 0")
     f.add_argument("--seed", type=int, default=None, metavar="N",
                    help="closed-loop: x(0) start values from the Section 5 draw of this seed (default 9, as "
                         "tpv-sym simulate)")
@@ -41,9 +44,13 @@ def run(args) -> int:
                 raise ParameterError("seed", "--seed sets the closed loop's x(0); the controller FMU has no plant "
                                      "state")
             rate = DEFAULT_SAMPLE_RATE if args.sample_rate is None else args.sample_rate
-            path = build_controller_fmu(args.out, params=params, sample_rate=rate)
-            what = f"FMI 2.0 co-simulation FMU of the sampled controller, Ts = {1.0 / rate:g} s"
+            path = build_controller_fmu(args.out, params=params, sample_rate=rate, recovery=args.recovery)
+            what = (f"FMI 2.0 co-simulation FMU of the sampled controller, Ts = {1.0 / rate:g} s"
+                    + (", recovery = 1" if args.recovery else ""))
         else:
+            if args.recovery:
+                raise ParameterError("recovery", "--recovery is the controller FMU's; the closed loop flies the "
+                                     "paper's law")
             if args.sample_rate is not None:
                 raise ParameterError("sample_rate", "--sample-rate is the controller FMU's; the closed loop is "
                                      "continuous (model exchange)")

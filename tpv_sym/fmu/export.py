@@ -33,7 +33,8 @@ from ..build.compiled import build_file, compiler, compiler_available, warn
 from ..codegen import export as codegen
 from ..errors import BuildError, ParameterError
 from ..files import atomic_write, check_output_file
-from ..layout import HEALTH_CODES, NPAR, NPLANT_PAR, NX, NXC
+from ..failures import CONTROLLER_HEALTH
+from ..layout import NPAR, NPLANT_PAR, NX, NXC
 from ..model import disturbances, reference
 from ..model.closed_loop import closed_loop_expressions, signals_function
 from ..params.core import Params
@@ -55,7 +56,8 @@ _HEALTH_WHY = ("healthy",
                "kappa2 <= 0 before or after the step, Phi2 (30) singular",
                "theta0 + theta_bar_hat <= 0 before or after the step, T (63) singular",
                "F at its saturation box (9) with F' = w pushing outward, so u of (10) escapes",
-               "a NaN or inf in the inputs, xc, Ts or the law's outputs")
+               "a NaN or inf in the inputs, xc, Ts or the law's outputs",
+               "the quaternion input is not unit (the recovery supervisor's check)")
 
 
 def _static(name: str) -> str:
@@ -91,9 +93,9 @@ def _model_header(variables: list[Var], identifier: str, guid: str, interface: s
              f"#define TPV_NX {NX}", f"#define TPV_NXC {NXC}", f"#define TPV_NPAR {NPAR}"]
     lines += [f"#define TPV_VR_{k} {v}" for k, v in blocks.items()]
     lines += [f"#define TPV_VR_{c_name(v.name)} {v.vr}" for v in variables if "(" not in v.name]
-    lines += ["", f"#define TPV_N_HEALTH {len(HEALTH_CODES)}",
+    lines += ["", f"#define TPV_N_HEALTH {len(CONTROLLER_HEALTH)}",
               "static const char *const tpv_health_names[TPV_N_HEALTH] = {"
-              + ", ".join(_c_string(h) for h in HEALTH_CODES) + "};",
+              + ", ".join(_c_string(h) for h in CONTROLLER_HEALTH) + "};",
               "static const char *const tpv_health_why[TPV_N_HEALTH] = {",
               *[f"    {_c_string(w)}," for w in _HEALTH_WHY], "};", "",
               "static const tpv_real_var tpv_reals[TPV_N_REAL] = {"]
@@ -128,21 +130,33 @@ def _sample_rate(sample_rate) -> float:
     return float(sample_rate)
 
 
-def controller_sources(params: Params | None = None, sample_rate: float = DEFAULT_SAMPLE_RATE):
+def _recovery(recovery) -> bool:
+    if not isinstance(recovery, bool):
+        raise ParameterError("recovery", f"must be True or False, got {recovery!r}")
+    return recovery
+
+
+CONTROLLER_C = ["tpv_fmi2.c", "tpv_fmu_controller.c", "tpv_sampled.c", "tpv_supervisor.c"]
+
+
+def controller_sources(params: Params | None = None, sample_rate: float = DEFAULT_SAMPLE_RATE,
+                       recovery: bool = False):
     """(sources {file name: text}, variables, guid) of the controller FMU."""
     params = _check_params(params)
     Ts = 1.0 / _sample_rate(sample_rate)
-    variables = controller_variables(params, Ts)
+    variables = controller_variables(params, Ts, _recovery(recovery))
     with tempfile.TemporaryDirectory() as tmp:
         codegen.write_sampled(tmp)                     # the bytes of generated/tpv_sampled.c/.h
-        sampled_c, sampled_h = (Path(tmp, f).read_text() for f in ("tpv_sampled.c", "tpv_sampled.h"))
+        codegen.write_supervisor(tmp)                  # and of generated/tpv_supervisor.c/.h
+        gen = {f: Path(tmp, f).read_text() for f in ("tpv_sampled.c", "tpv_sampled.h", "tpv_supervisor.c",
+                                                     "tpv_supervisor.h")}
     src = {"tpv_fmi2.c": _static("tpv_fmi2.c"), "tpv_fmu_controller.c": _static("tpv_fmu_controller.c"),
-           "tpv_sampled.c": sampled_c, "tpv_sampled.h": sampled_h, "tpv_fmu.h": _static("tpv_fmu.h"),
-           **{h: _static(h) for h in _HEADERS}}
+           **gen, "tpv_fmu.h": _static("tpv_fmu.h"), **{h: _static(h) for h in _HEADERS}}
     guid = _guid(CONTROLLER_ID, *(f"{k}\n{v}" for k, v in sorted(src.items())),
                  *(f"{v.name} {v.start}" for v in variables))
     blocks = {"X": _first(variables, "px"), "REF": _first(variables, "pdx"), "PAR": _first(variables, "g"),
               "XC0": _first(variables, "u0x"), "TS": _first(variables, "Ts"), "T": _first(variables, "T"),
+              "RECOVERY": _first(variables, "recovery"),
               "XC": _first(variables, "ux"), "TEL": _first(variables, "Fx")}
     src["tpv_fmu_model.h"] = _model_header(variables, CONTROLLER_ID, guid, "cs", blocks)
     return src, variables, guid
@@ -208,7 +222,8 @@ def _unity(src: dict, order: list[str]) -> str:
             seen.add(name)
             return inline(src[name])
         return _INCLUDE.sub(repl, text)
-    return "\n".join(inline(src[name]) for name in order)
+    # each CasADi file defines its own CASADI_PREFIX (tpv_sampled_, tpv_supervisor_): one at a time
+    return "\n#undef CASADI_PREFIX\n".join(inline(src[name]) for name in order)
 
 
 def _compile(src: dict, c_files: list[str], identifier: str) -> Path:
@@ -277,20 +292,24 @@ def _host_check() -> None:
              "under binaries/linux64/; rebuild it from sources/ for other platforms")
 
 
-def build_controller_fmu(path, params: Params | None = None, sample_rate: float = DEFAULT_SAMPLE_RATE) -> Path:
+def build_controller_fmu(path, params: Params | None = None, sample_rate: float = DEFAULT_SAMPLE_RATE,
+                         recovery: bool = False) -> Path:
     """Write the FMI 2.0 co-simulation FMU of the sampled controller to ``path``.
 
     Inputs: the plant state x (px..wz) and the reference (pdx..psid_ddot); outputs: the thrust
-    T, the torque Gx, Gy, Gz and the health code of the sample; parameters: every controller
-    parameter of ``params`` (default the paper's Section 5 values), xc(0), and the sample
-    period Ts = 1/sample_rate, which is the FMU's fixed communication step.  Returns the path."""
+    T, the torque Gx, Gy, Gz, the health code and the mode of the sample; parameters: every
+    controller parameter of ``params`` (default the paper's Section 5 values), xc(0), the sample
+    period Ts = 1/sample_rate, which is the FMU's fixed communication step, and ``recovery``
+    (its start value: False, the paper's sampled law; True, the recovery supervisor after each
+    sample, tpv_supervised_step, as Controller(recovery=True)).  Returns the path."""
     _host_check()
-    src, variables, guid = controller_sources(params, sample_rate)
-    c_files = ["tpv_fmi2.c", "tpv_fmu_controller.c", "tpv_sampled.c"]
+    src, variables, guid = controller_sources(params, sample_rate, recovery)
+    c_files = list(CONTROLLER_C)
     Ts = 1.0 / float(sample_rate)
     xml = model_description(variables, identifier=CONTROLLER_ID, guid=guid, kind="cs", version=_version(),
                             description="the sampled tracking controller of Kabiri et al. (2017) "
-                                        "(tpv_sampled_step), one sample per communication step",
+                                        "(tpv_sampled_step, or tpv_supervised_step with recovery = 1), one "
+                                        "sample per communication step",
                             sources=c_files, step=Ts)
     return _write_fmu(path, src, c_files, xml, CONTROLLER_ID, "cs")
 

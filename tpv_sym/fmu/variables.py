@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from ..failures import CONTROLLER_HEALTH
 from ..layout import CONTROLLER_PARAMS, CSV_COLUMNS, HEALTH_CODES, NREF, NX, NXC, REF, TELEMETRY, X, XC
 from ..params.fields import DECLARATIONS
 
@@ -198,22 +199,31 @@ def _numbered(vs: list[Var]) -> list[Var]:
 
 
 HEALTH_DOC = ("health of the sample: " + ", ".join(f"{i} {c}" for i, c in enumerate(HEALTH_CODES))
-              + " (not 0: the hold command is output)")
+              + f" (not 0: the hold command is output); with recovery = 1 also {len(HEALTH_CODES)} "
+              + f"{CONTROLLER_HEALTH[len(HEALTH_CODES)]} (a quaternion input that is not unit)")
+MODE_DOC = ("mode of the sample: 0 law, 1 saturated, 2 hold (the recovery supervisor, with recovery = 1; "
+            "with recovery = 0: 0, or 2 when health is not 0)")
+RECOVERY_DOC = ("0: the paper's sampled law alone (tpv_sampled_step; an unhealthy sample ends the step with "
+                "fmi2Discard); 1: the recovery supervisor after each sample (tpv_supervised_step, not the paper's: "
+                "anti-windup, re-initialised estimates, a level hold; the law again when the cause has passed)")
 
 
-def controller_variables(params, Ts: float) -> list[Var]:
-    """The co-simulation controller: inputs x, ref; outputs T, G, health; parameters par,
-    xc(0), Ts; locals xc and the telemetry.  Start values from ``params``."""
+def controller_variables(params, Ts: float, recovery: bool = False) -> list[Var]:
+    """The co-simulation controller: inputs x, ref; outputs T, G, health, mode; parameters par,
+    xc(0), Ts, recovery; locals xc and the telemetry.  Start values from ``params``."""
     vs = [Var(n, "input", "continuous", d, u, 0.0, kind="input") for n, u, d in _x_entries()]
     vs[X_NAMES.index("qw")].start = 1.0
     vs += [Var(n, "input", "continuous", d, u, 0.0, kind="input") for n, u, d in _ref_entries()]
     vs += _parameters(params) + _xc0_parameters(params)
     vs.append(Var("Ts", "parameter", "fixed", "sample period = the communication step size", "s", float(Ts),
                   0.0, INF, True, kind="parameter"))
+    vs.append(Var("recovery", "parameter", "fixed", RECOVERY_DOC, "", float(bool(recovery)), 0.0, 1.0, False,
+                  kind="parameter"))
     vs += _command("discrete")
     vs += [Var(n, "local", "discrete", "controller state: " + d, u, kind="calculated") for n, u, d in _xc_entries()]
     vs += _telemetry("local")
     vs.append(Var("health", "output", "discrete", HEALTH_DOC, type="Integer", kind="calculated"))
+    vs.append(Var("mode", "output", "discrete", MODE_DOC, type="Integer", kind="calculated"))
     return _numbered(vs)
 
 

@@ -8,8 +8,14 @@
  *            the importer over the next communication step (zero-order hold);
  *   fmi2DoStep(t, h): advances xc by one forward-Euler step xc <- xc + Ts xc_dot at the
  *            inputs last set, so one step per sample, h = Ts.
- * A sample whose health is not 0 (the law left the domain of Theorem 1, or a non-finite
- * value) outputs the hold command, keeps xc, and ends the step with fmi2Discard.
+ * The parameter recovery selects the step:
+ *   0 (the paper's law): tpv_sampled_step.  A sample whose health is not 0 (the law left the
+ *     domain of Theorem 1, or a non-finite value) outputs the hold command, keeps xc, and ends
+ *     the step with fmi2Discard; mode is 0 (law) or 2 (hold).
+ *   1: tpv_supervised_step of tpv_supervisor.c (tpv_sym/model/supervisor.py, the same Function as
+ *     tpv_sym.Controller(recovery=True)): the supervisor flies every sample (modes law,
+ *     saturated, hold), so the step ends fmi2OK; health and mode report what happened (health 6:
+ *     a quaternion input that is not unit).
  */
 #include <math.h>
 #include <stdio.h>
@@ -17,6 +23,7 @@
 
 #include "tpv_fmu.h"
 #include "tpv_sampled.h"
+#include "tpv_supervisor.h"
 
 #define P(name) (s->r[TPV_VR_##name])
 
@@ -29,6 +36,11 @@ const char *tpv_model_check(const tpv_snapshot *s, char *msg, size_t n) {
                  fabs(P(THETA_BAR_HAT0)), P(PROJ_B));
         return msg;
     }
+    if (P(RECOVERY) != 0.0 && P(RECOVERY) != 1.0) {
+        snprintf(msg, n, "recovery = %.17g must be 0 (the paper's sampled law) or 1 (the recovery supervisor)",
+                 P(RECOVERY));
+        return msg;
+    }
     return NULL;
 }
 
@@ -36,12 +48,28 @@ void tpv_model_start(tpv_snapshot *s) {
     memcpy(s->r + TPV_VR_XC, s->r + TPV_VR_XC0, sizeof(double) * TPV_NXC);
 }
 
+/* One sample at the inputs: the outputs T, G, telemetry, health and mode; xc advanced in place. */
+static int sample(tpv_snapshot *s, double *xc) {
+    int health, mode;
+    if (P(RECOVERY) != 0.0) {
+        health = tpv_supervised_step(s->r + TPV_VR_X, xc, s->r + TPV_VR_REF, s->r + TPV_VR_PAR, s->r + TPV_VR_XC0,
+                                     s->r[TPV_VR_TS], s->r + TPV_VR_T, s->r + TPV_VR_T + 1, s->r + TPV_VR_TEL,
+                                     &mode);
+    } else {
+        health = tpv_sampled_step(s->r + TPV_VR_X, xc, s->r + TPV_VR_REF, s->r + TPV_VR_PAR, s->r[TPV_VR_TS],
+                                  s->r + TPV_VR_T, s->r + TPV_VR_T + 1, s->r + TPV_VR_TEL);
+        mode = health ? TPV_MODE_HOLD : TPV_MODE_LAW;
+    }
+    s->i[0] = health;
+    s->i[1] = mode;
+    return health;
+}
+
 fmi2Status tpv_model_calculate(tpv_snapshot *s, char *msg, size_t n) {
     double xc[TPV_NXC];
     (void)msg; (void)n;
     memcpy(xc, s->r + TPV_VR_XC, sizeof xc);          /* the outputs do not advance xc */
-    s->i[0] = tpv_sampled_step(s->r + TPV_VR_X, xc, s->r + TPV_VR_REF, s->r + TPV_VR_PAR, s->r[TPV_VR_TS],
-                               s->r + TPV_VR_T, s->r + TPV_VR_T + 1, s->r + TPV_VR_TEL);
+    sample(s, xc);
     return fmi2OK;
 }
 
@@ -53,10 +81,8 @@ fmi2Status tpv_model_do_step(tpv_snapshot *s, double h, char *msg, size_t n) {
                  "per sample: set the parameter Ts, or step at Ts)", h, Ts);
         return fmi2Error;
     }
-    health = tpv_sampled_step(s->r + TPV_VR_X, s->r + TPV_VR_XC, s->r + TPV_VR_REF, s->r + TPV_VR_PAR, Ts,
-                              s->r + TPV_VR_T, s->r + TPV_VR_T + 1, s->r + TPV_VR_TEL);
-    s->i[0] = health;
-    if (health) {
+    health = sample(s, s->r + TPV_VR_XC);
+    if (health && P(RECOVERY) == 0.0) {
         snprintf(msg, n, "health %d (%s) at t = %.17g s: %s; the outputs hold the hold command "
                  "(T = g/theta0, Gamma = -c2 omega) and xc is kept", health,
                  health < TPV_N_HEALTH ? tpv_health_names[health] : "?", s->time,
