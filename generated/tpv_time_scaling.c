@@ -54,7 +54,18 @@ extern "C" {
   #endif
 #endif
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+casadi_real casadi_fabs(casadi_real x) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>0 ? x : -x;
+#else
+  return fabs(x);
+#endif
+}
+
+#ifndef casadi_inf
+  #define casadi_inf INFINITY
+#endif
 
 casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
@@ -74,14 +85,7 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>0 ? x : -x;
-#else
-  return fabs(x);
-#endif
-}
+casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 /* Configuration this file was compiled with */
 CASADI_SYMBOL_EXPORT void tpv_time_scaling_casadi_version(int* major, int* minor, int* patch) {
@@ -97,174 +101,279 @@ static const casadi_int casadi_s1[3] = {3, 1, 1};
 static const casadi_int casadi_s2[3] = {1, 1, 1};
 static const casadi_int casadi_s3[3] = {4, 1, 1};
 
-/* tpv_time_scaling:(ref_tau[15],ts[3],F_ratio,ts_par[4],Ts)->(ref[15],ts_next[3],s_target) */
+/* tpv_time_scaling:(ref_tau[15],ts[3],F_ratio,ts_par[4],Ts)->(ref[15],ts_next[3],s_target,ok) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
-  casadi_real a24, a25, a26;
-  a00=arg[0]? arg[0][0] : 0;
-  if (res[0]!=0) res[0][0]=a00;
-  a00=arg[0]? arg[0][1] : 0;
-  if (res[0]!=0) res[0][1]=a00;
-  a00=arg[0]? arg[0][2] : 0;
-  if (res[0]!=0) res[0][2]=a00;
-  a00=arg[0]? arg[0][3] : 0;
-  a01=arg[1]? arg[1][1] : 0;
-  a02=(a00*a01);
-  if (res[0]!=0) res[0][3]=a02;
-  a02=arg[0]? arg[0][4] : 0;
-  a03=(a02*a01);
-  if (res[0]!=0) res[0][4]=a03;
-  a03=arg[0]? arg[0][5] : 0;
-  a04=(a03*a01);
-  if (res[0]!=0) res[0][5]=a04;
-  a04=arg[0]? arg[0][6] : 0;
-  a05=casadi_sq(a01);
-  a06=(a04*a05);
-  a07=arg[1]? arg[1][2] : 0;
-  a08=(a00*a07);
-  a06=(a06+a08);
-  if (res[0]!=0) res[0][6]=a06;
-  a06=arg[0]? arg[0][7] : 0;
-  a08=(a06*a05);
-  a09=(a02*a07);
-  a08=(a08+a09);
-  if (res[0]!=0) res[0][7]=a08;
-  a08=arg[0]? arg[0][8] : 0;
-  a09=(a08*a05);
-  a10=(a03*a07);
-  a09=(a09+a10);
-  if (res[0]!=0) res[0][8]=a09;
-  a09=arg[0]? arg[0][9] : 0;
-  a10=(a01*a05);
-  a09=(a09*a10);
-  a11=3.;
-  a12=(a11*a04);
-  a12=(a12*a01);
-  a12=(a12*a07);
-  a09=(a09+a12);
-  a12=1.;
-  a13=8.0000000000000004e-01;
-  a14=arg[3]? arg[3][0] : 0;
-  a13=(a13*a14);
-  a04=casadi_sq(a04);
-  a15=casadi_sq(a06);
-  a04=(a04+a15);
-  a15=casadi_sq(a08);
-  a04=(a04+a15);
-  a04=sqrt(a04);
-  a15=1.0000000000000001e-09;
-  a04=casadi_fmax(a04,a15);
-  a13=(a13/a04);
-  a13=sqrt(a13);
-  a13=casadi_fmin(a12,a13);
-  a04=arg[3]? arg[3][1] : 0;
-  a16=(a12-a04);
-  a17=arg[2]? arg[2][0] : 0;
-  a18=arg[3]? arg[3][2] : 0;
-  a17=(a17-a18);
-  a18=(a12-a18);
-  a17=(a17/a18);
-  a18=0.;
-  a17=casadi_fmax(a17,a18);
-  a17=casadi_fmin(a17,a12);
-  a16=(a16*a17);
-  a16=(a12-a16);
-  a13=casadi_fmin(a13,a16);
-  a13=casadi_fmax(a13,a04);
-  a13=casadi_fmin(a13,a12);
-  a16=(a12<=a13);
-  a17=arg[4]? arg[4][0] : 0;
-  a19=(a17*a07);
-  a19=(a01+a19);
-  a20=casadi_fmax(a19,a04);
-  a20=casadi_fmin(a20,a12);
-  a21=(a12-a20);
-  a22=9.9999999999999995e-07;
-  a21=(a21<=a22);
-  a16=(a16&&a21);
-  a21=(a12<=a19);
-  a23=arg[3]? arg[3][3] : 0;
-  a24=casadi_sq(a23);
-  a25=(a13-a01);
-  a24=(a24*a25);
-  a25=(2.*a23);
-  a25=(a25*a07);
-  a24=(a24-a25);
-  a24=(a17*a24);
-  a24=(a07+a24);
-  a25=1.9999999999999996e-01;
-  a25=(a25*a14);
-  a14=casadi_sq(a00);
-  a26=casadi_sq(a02);
-  a14=(a14+a26);
-  a26=casadi_sq(a03);
-  a14=(a14+a26);
-  a14=sqrt(a14);
-  a14=casadi_fmax(a14,a15);
-  a25=(a25/a14);
-  a14=(-a25);
-  a24=casadi_fmax(a24,a14);
-  a24=casadi_fmin(a24,a25);
-  a25=(a18<a24);
-  a21=(a21&&a25);
-  a19=(a19<=a04);
-  a18=(a24<a18);
-  a19=(a19&&a18);
-  a21=(a21||a19);
-  a21=(!a21);
-  a21=(a21?a24:0);
-  a24=casadi_fabs(a21);
-  a22=(a22*a23);
-  a24=(a24<=a22);
-  a16=(a16&&a24);
-  a24=(!a16);
-  a21=(a24?a21:0);
-  a22=(a21-a07);
-  a22=(a22/a17);
-  a00=(a00*a22);
-  a09=(a09+a00);
-  if (res[0]!=0) res[0][9]=a09;
-  a09=arg[0]? arg[0][10] : 0;
-  a09=(a09*a10);
-  a06=(a11*a06);
-  a06=(a06*a01);
-  a06=(a06*a07);
-  a09=(a09+a06);
-  a02=(a02*a22);
-  a09=(a09+a02);
-  if (res[0]!=0) res[0][10]=a09;
-  a09=arg[0]? arg[0][11] : 0;
-  a09=(a09*a10);
-  a11=(a11*a08);
-  a11=(a11*a01);
-  a11=(a11*a07);
-  a09=(a09+a11);
-  a03=(a03*a22);
-  a09=(a09+a03);
-  if (res[0]!=0) res[0][11]=a09;
-  a09=arg[0]? arg[0][12] : 0;
-  if (res[0]!=0) res[0][12]=a09;
-  a09=arg[0]? arg[0][13] : 0;
-  a03=(a09*a01);
-  if (res[0]!=0) res[0][13]=a03;
-  a03=arg[0]? arg[0][14] : 0;
-  a03=(a03*a05);
-  a09=(a09*a07);
-  a03=(a03+a09);
-  if (res[0]!=0) res[0][14]=a03;
-  a03=arg[1]? arg[1][0] : 0;
-  a01=(a12-a01);
-  a17=(a17*a01);
-  a03=(a03+a17);
-  if (res[1]!=0) res[1][0]=a03;
-  a16=(a16?a12:0);
-  a24=(a24?a20:0);
-  a16=(a16+a24);
-  if (res[1]!=0) res[1][1]=a16;
-  if (res[1]!=0) res[1][2]=a21;
-  if (res[2]!=0) res[2][0]=a13;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33;
+  a00=0.;
+  a01=arg[3]? arg[3][0] : 0;
+  a02=(a00<a01);
+  a03=arg[3]? arg[3][1] : 0;
+  a04=(a00<a03);
+  a02=(a02&&a04);
+  a04=1.;
+  a05=(a03<=a04);
+  a02=(a02&&a05);
+  a05=arg[3]? arg[3][2] : 0;
+  a06=(a00<=a05);
+  a02=(a02&&a06);
+  a06=(a05<a04);
+  a02=(a02&&a06);
+  a06=arg[3]? arg[3][3] : 0;
+  a07=(a00<a06);
+  a02=(a02&&a07);
+  a07=arg[4]? arg[4][0] : 0;
+  a08=(a00<a07);
+  a02=(a02&&a08);
+  a08=casadi_fabs(a01);
+  a09=casadi_inf;
+  a08=(a08<a09);
+  a02=(a02&&a08);
+  a08=casadi_fabs(a06);
+  a08=(a08<a09);
+  a02=(a02&&a08);
+  a08=casadi_fabs(a07);
+  a08=(a08<a09);
+  a02=(a02&&a08);
+  a08=arg[0]? arg[0][0] : 0;
+  a10=(a02?a08:0);
+  a11=(!a02);
+  a08=(a11?a08:0);
+  a10=(a10+a08);
+  if (res[0]!=0) res[0][0]=a10;
+  a10=arg[0]? arg[0][1] : 0;
+  a08=(a02?a10:0);
+  a10=(a11?a10:0);
+  a08=(a08+a10);
+  if (res[0]!=0) res[0][1]=a08;
+  a08=arg[0]? arg[0][2] : 0;
+  a10=(a02?a08:0);
+  a08=(a11?a08:0);
+  a10=(a10+a08);
+  if (res[0]!=0) res[0][2]=a10;
+  a10=arg[0]? arg[0][3] : 0;
+  a08=arg[1]? arg[1][1] : 0;
+  a12=casadi_fabs(a08);
+  a12=(a12<a09);
+  a13=casadi_fmax(a08,a03);
+  a13=casadi_fmin(a13,a04);
+  a13=(a12?a13:0);
+  a12=(!a12);
+  a12=(a12?a04:0);
+  a13=(a13+a12);
+  a12=(a10*a13);
+  a12=(a02?a12:0);
+  a14=(a11?a10:0);
+  a12=(a12+a14);
+  if (res[0]!=0) res[0][3]=a12;
+  a12=arg[0]? arg[0][4] : 0;
+  a14=(a12*a13);
+  a14=(a02?a14:0);
+  a15=(a11?a12:0);
+  a14=(a14+a15);
+  if (res[0]!=0) res[0][4]=a14;
+  a14=arg[0]? arg[0][5] : 0;
+  a15=(a14*a13);
+  a15=(a02?a15:0);
+  a16=(a11?a14:0);
+  a15=(a15+a16);
+  if (res[0]!=0) res[0][5]=a15;
+  a15=arg[0]? arg[0][6] : 0;
+  a16=casadi_sq(a13);
+  a17=(a15*a16);
+  a18=arg[1]? arg[1][2] : 0;
+  a19=casadi_fabs(a18);
+  a19=(a19<a09);
+  a20=(a10*a18);
+  a20=(a19?a20:0);
+  a17=(a17+a20);
+  a17=(a02?a17:0);
+  a20=(a11?a15:0);
+  a17=(a17+a20);
+  if (res[0]!=0) res[0][6]=a17;
+  a17=arg[0]? arg[0][7] : 0;
+  a20=(a17*a16);
+  a21=(a12*a18);
+  a21=(a19?a21:0);
+  a20=(a20+a21);
+  a20=(a02?a20:0);
+  a21=(a11?a17:0);
+  a20=(a20+a21);
+  if (res[0]!=0) res[0][7]=a20;
+  a20=arg[0]? arg[0][8] : 0;
+  a21=(a20*a16);
+  a22=(a14*a18);
+  a22=(a19?a22:0);
+  a21=(a21+a22);
+  a21=(a02?a21:0);
+  a22=(a11?a20:0);
+  a21=(a21+a22);
+  if (res[0]!=0) res[0][8]=a21;
+  a21=arg[0]? arg[0][9] : 0;
+  a22=(a13*a16);
+  a23=(a21*a22);
+  a24=3.;
+  a25=(a24*a15);
+  a25=(a25*a13);
+  a25=(a25*a18);
+  a25=(a19?a25:0);
+  a23=(a23+a25);
+  a25=8.0000000000000004e-01;
+  a25=(a25*a01);
+  a15=casadi_sq(a15);
+  a26=casadi_sq(a17);
+  a15=(a15+a26);
+  a26=casadi_sq(a20);
+  a15=(a15+a26);
+  a15=sqrt(a15);
+  a26=1.0000000000000001e-09;
+  a15=casadi_fmax(a15,a26);
+  a25=(a25/a15);
+  a25=sqrt(a25);
+  a25=casadi_fmin(a04,a25);
+  a15=(a04-a03);
+  a27=arg[2]? arg[2][0] : 0;
+  a27=(a27-a05);
+  a05=(a04-a05);
+  a27=(a27/a05);
+  a27=casadi_fmax(a27,a00);
+  a27=casadi_fmin(a27,a04);
+  a15=(a15*a27);
+  a15=(a04-a15);
+  a25=casadi_fmin(a25,a15);
+  a25=casadi_fmax(a25,a03);
+  a25=casadi_fmin(a25,a04);
+  a15=(a04<=a25);
+  a27=(a07*a18);
+  a27=(a19?a27:0);
+  a27=(a13+a27);
+  a05=casadi_fmax(a27,a03);
+  a05=casadi_fmin(a05,a04);
+  a28=(a04-a05);
+  a29=9.9999999999999995e-07;
+  a28=(a28<=a29);
+  a15=(a15&&a28);
+  a28=(a04<=a27);
+  a30=(a19?a18:0);
+  a31=casadi_sq(a06);
+  a32=(a25-a13);
+  a31=(a31*a32);
+  a32=(2.*a06);
+  a32=(a32*a18);
+  a32=(a19?a32:0);
+  a31=(a31-a32);
+  a31=(a07*a31);
+  a31=(a30+a31);
+  a32=1.9999999999999996e-01;
+  a32=(a32*a01);
+  a01=casadi_sq(a10);
+  a33=casadi_sq(a12);
+  a01=(a01+a33);
+  a33=casadi_sq(a14);
+  a01=(a01+a33);
+  a01=sqrt(a01);
+  a01=casadi_fmax(a01,a26);
+  a32=(a32/a01);
+  a01=(-a32);
+  a31=casadi_fmax(a31,a01);
+  a31=casadi_fmin(a31,a32);
+  a32=(a00<a31);
+  a28=(a28&&a32);
+  a27=(a27<=a03);
+  a00=(a31<a00);
+  a27=(a27&&a00);
+  a28=(a28||a27);
+  a28=(!a28);
+  a28=(a28?a31:0);
+  a31=casadi_fabs(a28);
+  a29=(a29*a06);
+  a31=(a31<=a29);
+  a15=(a15&&a31);
+  a31=(!a15);
+  a28=(a31?a28:0);
+  a30=(a28-a30);
+  a30=(a30/a07);
+  a10=(a10*a30);
+  a23=(a23+a10);
+  a23=(a02?a23:0);
+  a21=(a11?a21:0);
+  a23=(a23+a21);
+  if (res[0]!=0) res[0][9]=a23;
+  a23=arg[0]? arg[0][10] : 0;
+  a21=(a23*a22);
+  a17=(a24*a17);
+  a17=(a17*a13);
+  a17=(a17*a18);
+  a17=(a19?a17:0);
+  a21=(a21+a17);
+  a12=(a12*a30);
+  a21=(a21+a12);
+  a21=(a02?a21:0);
+  a23=(a11?a23:0);
+  a21=(a21+a23);
+  if (res[0]!=0) res[0][10]=a21;
+  a21=arg[0]? arg[0][11] : 0;
+  a22=(a21*a22);
+  a24=(a24*a20);
+  a24=(a24*a13);
+  a24=(a24*a18);
+  a24=(a19?a24:0);
+  a22=(a22+a24);
+  a14=(a14*a30);
+  a22=(a22+a14);
+  a22=(a02?a22:0);
+  a21=(a11?a21:0);
+  a22=(a22+a21);
+  if (res[0]!=0) res[0][11]=a22;
+  a22=arg[0]? arg[0][12] : 0;
+  a21=(a02?a22:0);
+  a22=(a11?a22:0);
+  a21=(a21+a22);
+  if (res[0]!=0) res[0][12]=a21;
+  a21=arg[0]? arg[0][13] : 0;
+  a22=(a21*a13);
+  a22=(a02?a22:0);
+  a14=(a11?a21:0);
+  a22=(a22+a14);
+  if (res[0]!=0) res[0][13]=a22;
+  a22=arg[0]? arg[0][14] : 0;
+  a16=(a22*a16);
+  a21=(a21*a18);
+  a19=(a19?a21:0);
+  a16=(a16+a19);
+  a16=(a02?a16:0);
+  a22=(a11?a22:0);
+  a16=(a16+a22);
+  if (res[0]!=0) res[0][14]=a16;
+  a16=arg[1]? arg[1][0] : 0;
+  a22=casadi_fabs(a16);
+  a22=(a22<a09);
+  a22=(a22?a16:0);
+  a13=(a04-a13);
+  a07=(a07*a13);
+  a22=(a22+a07);
+  a22=(a02?a22:0);
+  a16=(a11?a16:0);
+  a22=(a22+a16);
+  if (res[1]!=0) res[1][0]=a22;
+  a15=(a15?a04:0);
+  a31=(a31?a05:0);
+  a15=(a15+a31);
+  a15=(a02?a15:0);
+  a08=(a11?a08:0);
+  a15=(a15+a08);
+  if (res[1]!=0) res[1][1]=a15;
+  a28=(a02?a28:0);
+  a18=(a11?a18:0);
+  a28=(a28+a18);
+  if (res[1]!=0) res[1][2]=a28;
+  a25=(a02?a25:0);
+  a11=(a11?a04:0);
+  a25=(a25+a11);
+  if (res[2]!=0) res[2][0]=a25;
+  if (res[3]!=0) res[3][0]=a02;
   return 0;
 }
 
@@ -288,7 +397,7 @@ CASADI_SYMBOL_EXPORT void tpv_time_scaling_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int tpv_time_scaling_n_in(void) { return 5;}
 
-CASADI_SYMBOL_EXPORT casadi_int tpv_time_scaling_n_out(void) { return 3;}
+CASADI_SYMBOL_EXPORT casadi_int tpv_time_scaling_n_out(void) { return 4;}
 
 CASADI_SYMBOL_EXPORT casadi_real tpv_time_scaling_default_in(casadi_int i) {
   switch (i) {
@@ -312,6 +421,7 @@ CASADI_SYMBOL_EXPORT const char* tpv_time_scaling_name_out(casadi_int i) {
     case 0: return "ref";
     case 1: return "ts_next";
     case 2: return "s_target";
+    case 3: return "ok";
     default: return 0;
   }
 }
@@ -332,13 +442,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* tpv_time_scaling_sparsity_out(casadi_int 
     case 0: return casadi_s0;
     case 1: return casadi_s1;
     case 2: return casadi_s2;
+    case 3: return casadi_s2;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT int tpv_time_scaling_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 5;
-  if (sz_res) *sz_res = 3;
+  if (sz_res) *sz_res = 4;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -346,25 +457,26 @@ CASADI_SYMBOL_EXPORT int tpv_time_scaling_work(casadi_int *sz_arg, casadi_int* s
 
 CASADI_SYMBOL_EXPORT int tpv_time_scaling_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
 
-/* Flat wrapper: one step of the time scaling, ts advanced in place; returns 0. */
+/* Flat wrapper: one step of the time scaling, ts advanced in place; returns 0, or 1 for settings
+   outside TimeScaling.validate's domain (ref = ref_tau, ts kept). */
 CASADI_SYMBOL_EXPORT int tpv_time_scaling_step(const double *ref_tau, double *ts, double F_ratio, const double *ts_par,
                                                double Ts, double *ref, double *s_target) {
   const casadi_real *arg[5];
-  casadi_real *res[3];
-  casadi_real ts_next[3];
+  casadi_real *res[4];
+  casadi_real ts_next[3], ok = 0;
   int i;
   arg[0] = ref_tau; arg[1] = ts; arg[2] = &F_ratio; arg[3] = ts_par; arg[4] = &Ts;
-  res[0] = ref; res[1] = ts_next; res[2] = s_target;
+  res[0] = ref; res[1] = ts_next; res[2] = s_target; res[3] = &ok;
   tpv_time_scaling(arg, res, 0, 0, 0);
   for (i = 0; i < 3; ++i) ts[i] = ts_next[i];
-  return 0;
+  return ok != 0 ? 0 : 1;
 }
 
 #ifdef __cplusplus

@@ -30,7 +30,7 @@ def circle(radius=1.0, w=2.0, yaw_rate=0.0):
 def test_inside_the_envelope_the_reference_is_handed_on_bit_for_bit():
     f = time_scaling_function()
     ref_tau = np.asarray(helix().function(3.0)).ravel()
-    ref, ts_next, s_target = f(ref_tau, [0.0, 1.0, 0.0], 0.5, [8.5, 0.2, 0.8, 4.0], 1e-3)
+    ref, ts_next, s_target, _ = f(ref_tau, [0.0, 1.0, 0.0], 0.5, [8.5, 0.2, 0.8, 4.0], 1e-3)
     assert np.array_equal(np.asarray(ref).ravel(), ref_tau)
     assert np.array_equal(np.asarray(ts_next).ravel(), [0.0, 1.0, 0.0]) and float(s_target) == 1.0
 
@@ -99,7 +99,7 @@ def test_generated_c_equals_casadi(tmp_path):
         ref_tau = rng.normal(size=REF.size) * rng.choice([0.1, 1, 10])
         ts = np.array([abs(rng.normal()), rng.uniform(0.2, 1), rng.normal() * 0.1])
         F_ratio, par, Ts = rng.uniform(0, 1.2), np.array([rng.uniform(0.5, 5), 0.2, 0.8, rng.uniform(0.5, 5)]), 2e-3
-        ref, ts_next, s_target = (np.asarray(v).ravel() for v in f(ref_tau, ts, F_ratio, par, Ts))
+        ref, ts_next, s_target, _ = (np.asarray(v).ravel() for v in f(ref_tau, ts, F_ratio, par, Ts))
         c_ref, c_ts, c_st = np.zeros(REF.size), ts.copy(), ctypes.c_double(0)
         assert fn(ref_tau.ctypes.data_as(D), c_ts.ctypes.data_as(D), ctypes.c_double(F_ratio),
                   par.ctypes.data_as(D), ctypes.c_double(Ts), c_ref.ctypes.data_as(D), ctypes.byref(c_st)) == 0

@@ -23,11 +23,14 @@
  * equals ref_tau exactly.  Why: beyond the envelope Um - um1 (Assumption 2) F saturates
  * and the law falls behind; along the re-timed reference it keeps the path and arrives late.
  * tpv_sym.flight.time_scaling.TimeScaling.for_params: a_max = Um - um1, s_min = 0.2,
- * F_on = 0.8, omega_s = k1.  *s_target may be NULL.  Returns 0.  Needs no other generated file.
+ * F_on = 0.8, omega_s = k1.  *s_target may be NULL.  Returns 0, or 1 when ts_par or Ts is outside
+ * TimeScaling.validate's domain (a_max > 0, s_min in (0, 1], F_on in [0, 1), omega_s > 0, Ts > 0,
+ * finite): then ref = ref_tau unchanged, ts is kept and *s_target = 1.  An entry of ts that is not
+ * finite restarts from (0, 1, 0), and s is taken within [s_min, 1].  Needs no other generated file.
  *
  *   int tpv_time_scaling(const float** arg, float** res, long long* iw, float* w, int mem):
  *   the same step in CasADi's calling convention, arg = (ref_tau, ts, F_ratio, ts_par, Ts),
- *   res = (ref[15], ts_next[3], s_target).
+ *   res = (ref[15], ts_next[3], s_target, ok).
  *
  * Conventions (Kabiri, Atrianfar, Menhaj 2017, Sec. 2.1): SI units; inertial frame
  * with gravity along +z; thrust T >= 0 acts along -body z; unit quaternion
@@ -89,7 +92,7 @@ const casadi_int* tpv_time_scaling_sparsity_out(casadi_int i);
 int tpv_time_scaling_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tpv_time_scaling_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define tpv_time_scaling_SZ_ARG 5
-#define tpv_time_scaling_SZ_RES 3
+#define tpv_time_scaling_SZ_RES 4
 #define tpv_time_scaling_SZ_IW 0
 #define tpv_time_scaling_SZ_W 0
 void tpv_time_scaling_casadi_version(int* major, int* minor, int* patch);

@@ -228,11 +228,14 @@ _DOCS = {
  * equals ref_tau exactly.  Why: beyond the envelope Um - um1 (Assumption 2) F saturates
  * and the law falls behind; along the re-timed reference it keeps the path and arrives late.
  * tpv_sym.flight.time_scaling.TimeScaling.for_params: a_max = Um - um1, s_min = 0.2,
- * F_on = 0.8, omega_s = k1.  *s_target may be NULL.  Returns 0.  Needs no other generated file.
+ * F_on = 0.8, omega_s = k1.  *s_target may be NULL.  Returns 0, or 1 when ts_par or Ts is outside
+ * TimeScaling.validate's domain (a_max > 0, s_min in (0, 1], F_on in [0, 1), omega_s > 0, Ts > 0,
+ * finite): then ref = ref_tau unchanged, ts is kept and *s_target = 1.  An entry of ts that is not
+ * finite restarts from (0, 1, 0), and s is taken within [s_min, 1].  Needs no other generated file.
  *
  *   int tpv_time_scaling(const double** arg, double** res, long long* iw, double* w, int mem):
  *   the same step in CasADi's calling convention, arg = (ref_tau, ts, F_ratio, ts_par, Ts),
- *   res = (ref[15], ts_next[3], s_target).
+ *   res = (ref[15], ts_next[3], s_target, ok).
  *
 """,
     "tpv_reference": """\
@@ -555,18 +558,19 @@ def _time_scaling_c(real: str, sz_iw: int, sz_w: int) -> str:
     decl = (f"  casadi_int iw[{sz_iw}];\n" if sz_iw else "") + (f"  casadi_real w[{sz_w}];\n" if sz_w else "")
     work = ("iw" if sz_iw else "0") + ", " + ("w" if sz_w else "0")
     return f"""
-/* Flat wrapper: one step of the time scaling, ts advanced in place; returns 0. */
+/* Flat wrapper: one step of the time scaling, ts advanced in place; returns 0, or 1 for settings
+   outside TimeScaling.validate's domain (ref = ref_tau, ts kept). */
 CASADI_SYMBOL_EXPORT int tpv_time_scaling_step(const {r} *ref_tau, {r} *ts, {r} F_ratio, const {r} *ts_par,
                                                {r} Ts, {r} *ref, {r} *s_target) {{
   const casadi_real *arg[{f.sz_arg()}];
   casadi_real *res[{f.sz_res()}];
-{decl}  casadi_real ts_next[{NTIME_SCALING}];
+{decl}  casadi_real ts_next[{NTIME_SCALING}], ok = 0;
   int i;
   arg[0] = ref_tau; arg[1] = ts; arg[2] = &F_ratio; arg[3] = ts_par; arg[4] = &Ts;
-  res[0] = ref; res[1] = ts_next; res[2] = s_target;
+  res[0] = ref; res[1] = ts_next; res[2] = s_target; res[3] = &ok;
   tpv_time_scaling(arg, res, {work}, 0);
   for (i = 0; i < {NTIME_SCALING}; ++i) ts[i] = ts_next[i];
-  return 0;
+  return ok != 0 ? 0 : 1;
 }}
 
 """

@@ -28,9 +28,10 @@ import numpy as np
 from ..errors import ParameterError
 from ..layout import REF
 
-__all__ = ["envelope", "jerk_scale", "reference_samples", "check_reference", "CHECK_RATE"]
+__all__ = ["envelope", "jerk_scale", "reference_samples", "check_reference", "CHECK_RATE", "MAX_SAMPLES"]
 
 CHECK_RATE = 200.0      # Hz, the sampling of the reference by check_reference
+MAX_SAMPLES = 10 ** 7   # samples check_reference takes at most (t_final x rate)
 
 
 def envelope(params) -> float:
@@ -52,12 +53,20 @@ def reference_samples(reference, ts) -> tuple[np.ndarray, np.ndarray]:
         out = np.asarray(reference.function.map(len(ts))(np.asarray(ts, float).reshape(1, -1)), float).T
         return out[:, a], out[:, j]
     if hasattr(reference, "update"):                   # RotorPy's flat outputs
-        rows = [reference.update(float(t)) for t in ts]
-        return (np.array([np.asarray(r["x_ddot"], float).reshape(3) for r in rows]),
-                np.array([np.asarray(r.get("x_dddot", np.zeros(3)), float).reshape(3) for r in rows]))
+        try:
+            rows = [reference.update(float(t)) for t in ts]
+            return (np.array([np.asarray(r["x_ddot"], float).reshape(3) for r in rows]),
+                    np.array([np.asarray(r.get("x_dddot", np.zeros(3)), float).reshape(3) for r in rows]))
+        except (KeyError, TypeError, ValueError, AttributeError) as e:
+            raise ParameterError("reference", "update(t) must return RotorPy's flat outputs, a dict with x_ddot "
+                                 f"(3 numbers) and optionally x_dddot: {type(e).__name__} {e}") from None
     if callable(reference):
-        out = np.array([np.asarray(reference(float(t)), float).reshape(-1) for t in ts])
-        if out.shape[1:] != (REF.size,):
+        try:
+            out = np.array([np.asarray(reference(float(t)), float).reshape(-1) for t in ts])
+        except (TypeError, ValueError) as e:
+            raise ParameterError("reference", f"a callable reference must return {REF.size} numbers (layout.REF): "
+                                 f"{' '.join(str(e).split())}") from None
+        if out.ndim != 2 or out.shape[1:] != (REF.size,):
             raise ParameterError("reference", f"a callable reference must return {REF.size} numbers (layout.REF), "
                                  f"got {out.shape[1:]}")
         return out[:, a], out[:, j]
@@ -93,12 +102,25 @@ def check_reference(params, reference, t_final: float, *, name: str = "the refer
     acceleration fits the envelope (a(tau) s^2), 1 inside it.  When the reference is beyond
     the envelope (or its jerk beyond jerk_scale) and ``warn``, one RuntimeWarning line says
     which reference, how much over, and what to do; ``time_scaling=True`` says it will be
-    flown time-scaled instead."""
+    flown time-scaled instead.  A reference that is not finite at a sample (NaN or inf in its
+    acceleration or jerk), a bad ``rate`` or more than MAX_SAMPLES samples raise ParameterError."""
     if isinstance(t_final, bool) or not isinstance(t_final, (int, float)) or not math.isfinite(t_final) or t_final < 0:
         raise ParameterError("t_final", f"must be a finite number of seconds >= 0, got {t_final!r}")
-    ts = np.linspace(0.0, float(t_final), max(2, int(t_final * rate) + 1))
+    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not math.isfinite(rate) or rate <= 0:
+        raise ParameterError("rate", f"must be a finite number of Hz > 0, got {rate!r}")
+    n = int(t_final * rate) + 1
+    if n > MAX_SAMPLES:
+        raise ParameterError("t_final", f"t_final x rate = {t_final:g} s x {rate:g} Hz asks for {n:.3g} samples, "
+                             f"more than {MAX_SAMPLES:.0e}: check a shorter horizon or at a lower rate")
+    ts = np.linspace(0.0, float(t_final), max(2, n))
     acc, jerk = reference_samples(reference, ts)
-    na, nj = np.linalg.norm(acc, axis=1), np.linalg.norm(jerk, axis=1)
+    bad = ~(np.all(np.isfinite(acc), axis=1) & np.all(np.isfinite(jerk), axis=1))
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise ParameterError("reference", f"{name} is not finite at t = {ts[k]:.6g} s (its acceleration or jerk "
+                             f"holds NaN or inf; {int(bad.sum())} of {len(ts)} samples)")
+    with np.errstate(over="ignore"):
+        na, nj = np.linalg.norm(acc, axis=1), np.linalg.norm(jerk, axis=1)
     i = int(np.argmax(na))
     env, js = envelope(params), jerk_scale(params)
     a_max, j_max = float(na[i]), float(np.max(nj))
@@ -113,9 +135,9 @@ def check_reference(params, reference, t_final: float, *, name: str = "the refer
                f"Um - um1 = {env:.3g} m/s^2 of these parameters by {a_max / env:.2f} times (Assumption 2): F will "
                "saturate and the error grow; ")
         if time_scaling:
-            msg += f"it is flown time-scaled (tau' down to about {out['time_scale']:.2f}, the path kept, the schedule not)"
+            msg += f"it is flown time-scaled (tau' down to about {out['time_scale']:.3g}, the path kept, the schedule not)"
         else:
-            msg += (f"fly it about {1 / out['time_scale']:.2f} times slower, e.g. Controller(time_scaling=True)"
+            msg += (f"fly it about {math.sqrt(a_max / env):.3g} times slower, e.g. Controller(time_scaling=True)"
                     + _um_cap_hint(params, a_max))
         out["message"] = msg
     elif jerky:

@@ -91,7 +91,7 @@ class TimeScaler:
 
     def step(self, ref_tau: np.ndarray, F_ratio: float) -> np.ndarray:
         """The reference for the law at this sample (from ref_tau, the reference at t - self.lag); advances the state."""
-        ref, nxt, s_target = self._fun(ref_tau, self.state, F_ratio if math.isfinite(F_ratio) else 0.0, self._par,
+        ref, nxt, s_target, _ = self._fun(ref_tau, self.state, F_ratio if math.isfinite(F_ratio) else 0.0, self._par,
                                        self.Ts)
         self.state[:] = np.asarray(nxt).ravel()
         self.s_target = float(s_target)

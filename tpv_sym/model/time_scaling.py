@@ -13,7 +13,7 @@ p_d(tau(t)) with tau' = s in [s_min, 1], and every derivative by the chain rule,
 (v_tau, a_tau, j_tau: the reference's own derivatives at tau), so the law tracks a
 reference that is exactly a re-timing of the given one (the law reads no snap).
 
-    time_scaling(ref_tau[15], ts[3], F_ratio, ts_par[4], Ts) -> ref[15], ts_next[3], s_target
+    time_scaling(ref_tau[15], ts[3], F_ratio, ts_par[4], Ts) -> ref[15], ts_next[3], s_target, ok
 
 ref_tau: the reference evaluated at tau = t - ts[0] (layout.REF); ts = (lag, s, s'),
 layout.TIME_SCALING, the lag t - tau kept instead of tau so that tau = t exactly while s = 1; F_ratio = max_i |F_i| / Um of the last step (0 if unknown);
@@ -46,7 +46,7 @@ import casadi as ca
 
 from ..layout import NREF, NTIME_SCALING, NTIME_SCALING_PAR, REF, TIME_SCALING, TIME_SCALING_PAR
 
-__all__ = ["ACC_SHARE", "SNAP", "time_scaling_expressions", "time_scaling_function"]
+__all__ = ["ACC_SHARE", "SNAP", "settings_ok", "time_scaling_expressions", "time_scaling_function"]
 
 ACC_SHARE = 0.8        # of a_max for a_tau s^2; the rest, 1 - ACC_SHARE, for v_tau s'
 SNAP = 1e-6           # s within SNAP of 1, and |s'| within SNAP omega_s, is set back to 1 exactly
@@ -57,12 +57,33 @@ def _clip(x, lo, hi):
     return ca.fmin(ca.fmax(x, lo), hi)
 
 
+def _finite(x):
+    return ca.fabs(x) < ca.inf
+
+
+def settings_ok(ts_par, Ts):
+    """1 where ts_par and Ts are inside TimeScaling.validate's domain: a_max > 0, s_min in (0, 1],
+    F_on in [0, 1), omega_s > 0, Ts > 0, all finite."""
+    P = TIME_SCALING_PAR.split(ts_par)
+    conds = [P["a_max"] > 0, P["s_min"] > 0, P["s_min"] <= 1, P["F_on"] >= 0, P["F_on"] < 1, P["omega_s"] > 0,
+             Ts > 0] + [_finite(v) for v in (P["a_max"], P["omega_s"], Ts)]
+    ok = conds[0]
+    for c in conds[1:]:
+        ok = ca.logic_and(ok, c)
+    return ok
+
+
 def time_scaling_expressions(ref_tau, ts, F_ratio, ts_par, Ts):
-    """ref, ts_next, s_target of one step of the time scaling (module docstring)."""
+    """ref, ts_next, s_target of one step of the time scaling (module docstring).  A state entry that
+    is not finite restarts from the start (lag 0, s 1, s' 0) and s is taken within [s_min, 1], so a
+    corrupted or uninitialised ts cannot stay NaN (lag) or scale by more than 1; with settings outside
+    settings_ok the reference is handed on unchanged and ts kept (the C entry returns 1)."""
     R, S, P = REF.split(ref_tau), TIME_SCALING.split(ts), TIME_SCALING_PAR.split(ts_par)
     v, a, j = R["v_d"], R["a_d"], R["j_d"]
-    lag, s, sd = S["lag"], S["s"], S["s_dot"]
     a_max, s_min, F_on, w = P["a_max"], P["s_min"], P["F_on"], P["omega_s"]
+    lag = ca.if_else(_finite(S["lag"]), S["lag"], 0)
+    s = ca.if_else(_finite(S["s"]), _clip(S["s"], s_min, 1), 1)
+    sd = ca.if_else(_finite(S["s_dot"]), S["s_dot"], 0)
     na, nv = ca.norm_2(a), ca.norm_2(v)
     s_acc = ca.fmin(1, ca.sqrt(ACC_SHARE * a_max / ca.fmax(na, _TINY)))
     s_F = 1 - (1 - s_min) * _clip((F_ratio - F_on) / (1 - F_on), 0, 1)
@@ -81,7 +102,9 @@ def time_scaling_expressions(ref_tau, ts, F_ratio, ts_par, Ts):
     sdd_taken = (sd_next - sd) / Ts
     ref = ca.vertcat(R["p_d"], v * s, a * s ** 2 + v * sd, j * s ** 3 + 3 * a * s * sd + v * sdd_taken,
                      R["psi_d"], R["psi_d_dot"] * s, R["psi_d_ddot"] * s ** 2 + R["psi_d_dot"] * sd)
-    return ref, ca.vertcat(lag + Ts * (1 - s), s_next, sd_next), s_target
+    ok = settings_ok(ts_par, Ts)
+    ts_next = ca.vertcat(lag + Ts * (1 - s), s_next, sd_next)
+    return ca.if_else(ok, ref, ref_tau), ca.if_else(ok, ts_next, ts), ca.if_else(ok, s_target, 1)
 
 
 @lru_cache(maxsize=None)
@@ -91,5 +114,6 @@ def time_scaling_function() -> ca.Function:
     F_ratio, ts_par, Ts = ca.SX.sym("F_ratio"), ca.SX.sym("ts_par", NTIME_SCALING_PAR), ca.SX.sym("Ts")
     ref, ts_next, s_target = time_scaling_expressions(ref_tau, ts, F_ratio, ts_par, Ts)
     return ca.Function("time_scaling", [ref_tau, ts, F_ratio, ts_par, Ts],
-                       [ca.densify(ref), ca.densify(ts_next), s_target],
-                       ["ref_tau", "ts", "F_ratio", "ts_par", "Ts"], ["ref", "ts_next", "s_target"], {"cse": True})
+                       [ca.densify(ref), ca.densify(ts_next), s_target, settings_ok(ts_par, Ts)],
+                       ["ref_tau", "ts", "F_ratio", "ts_par", "Ts"], ["ref", "ts_next", "s_target", "ok"],
+                       {"cse": True})

@@ -42,13 +42,14 @@ import math
 from ..checks import finite
 from ..errors import ParameterError
 
-__all__ = ["NOISE_KEYS", "NOISE_TORQUE_FRACTION", "DEAD_ZONE_SIGMAS", "dead_zones", "check", "attitude_bandwidth", "translational_bandwidth",
+__all__ = ["NOISE_KEYS", "NOISE_TORQUE_FRACTION", "W_MIN", "DEAD_ZONE_SIGMAS", "dead_zones", "check", "attitude_bandwidth", "translational_bandwidth",
            "attitude_torque", "translational_torque"]
 
 NOISE_KEYS = ("position", "velocity", "attitude", "rate")
 NOISE_TORQUE_FRACTION = 0.15     # std of the noise torque / max_moment (module docstring)
 K1_RATIO = 0.75                  # k1 = K1_RATIO k3 = 3 w_t/8 under noise (vehicles.py: 1/2 without)
 G = 9.81
+W_MIN = 0.01                     # rad/s: a bandwidth below it (a time constant over 100 s) is refused
 DEAD_ZONE_SIGMAS = 2.0           # dead-zone radius / (sqrt(3) std per axis): P(||e|| > r) ~ 0.6 % for Gaussian e
 
 
@@ -58,7 +59,7 @@ def check(noise, max_moment):
         return None
     if not isinstance(noise, dict):
         raise ParameterError("noise", f"must be a dict of standard deviations {', '.join(NOISE_KEYS)}, got {noise!r}")
-    bad = sorted(set(noise) - set(NOISE_KEYS))
+    bad = sorted(set(noise) - set(NOISE_KEYS), key=repr)      # keys of any type: one line, not a TypeError
     if bad:
         raise ParameterError("noise", f"unknown key {bad[0]!r} (known: {', '.join(NOISE_KEYS)})")
     sig = {k: finite(f"noise[{k!r}]", noise.get(k, 0.0), ge=0) for k in NOISE_KEYS}
@@ -90,18 +91,33 @@ def _largest(f, budget, hi):
     return lo
 
 
+def _at_least(w, what, sig, max_moment):
+    """w, or one ParameterError when the noise leaves no usable bandwidth (w < W_MIN)."""
+    if not w >= W_MIN:
+        given = ", ".join(f"{k} {v:g}" for k, v in sig.items() if v)
+        raise ParameterError("noise", f"({given}) leaves no {what} of at least {W_MIN:g} rad/s whose noise torque "
+                             f"stays within {NOISE_TORQUE_FRACTION / 2:g} max_moment = "
+                             f"{NOISE_TORQUE_FRACTION / 2 * max_moment:.3g} N m: standard deviations in m, m/s, "
+                             "rad, rad/s, and max_moment in N m?")
+    return w
+
+
 def attitude_bandwidth(sig, J, max_moment):
-    """The largest omega_att whose attitude path stays within half the budget (inf without that noise)."""
+    """The largest omega_att whose attitude path stays within half the budget (inf without that noise);
+    ParameterError below W_MIN."""
     if sig["attitude"] == 0 and sig["rate"] == 0:
         return math.inf
     budget = NOISE_TORQUE_FRACTION * max_moment / 2
-    return _largest(lambda w: attitude_torque(sig, J, w), budget, 1e4)
+    return _at_least(_largest(lambda w: attitude_torque(sig, J, w), budget, 1e4), "attitude bandwidth", sig,
+                     max_moment)
 
 
 def translational_bandwidth(sig, J, max_moment, w_att):
-    """The largest w_t <= w_att whose translational path stays within half the budget."""
+    """The largest w_t <= w_att whose translational path stays within half the budget; ParameterError
+    below W_MIN."""
     budget = NOISE_TORQUE_FRACTION * max_moment / 2
-    return _largest(lambda w: translational_torque(sig, J, w_att, w), budget, w_att)
+    return _at_least(_largest(lambda w: translational_torque(sig, J, w_att, w), budget, w_att),
+                     "translational bandwidth", sig, max_moment)
 
 
 def dead_zones(sig, f, w_t):

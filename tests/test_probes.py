@@ -1,0 +1,131 @@
+"""Fault probes of the newest surfaces, as a user would hit them (tests/README.md, "Reliability cases"):
+bad noise for Params.for_vehicle, bad references for the pre-flight check, the reference time
+scaling (Function and generated C) with bad settings, a corrupted state and non-finite references."""
+import ctypes
+import math
+
+import numpy as np
+import pytest
+
+from tpv_sym import ParameterError, Params
+from tpv_sym.flight.envelope import check_reference
+from tpv_sym.flight.time_scaling import TimeScaling
+from tpv_sym.layout import REF
+from tpv_sym.model.time_scaling import time_scaling_function
+
+from c_build import compile_shared
+from float_build import gcc_available
+
+VEHICLE = dict(mass=0.5, mass_uncertainty=0.2, J=(3.65e-3, 3.68e-3, 7.03e-3), max_thrust=2.5 * 0.5 * 9.81,
+               sample_rate=500.0)
+
+
+# ---- Params.for_vehicle(noise=...) -----------------------------------------------------------
+@pytest.mark.parametrize("noise, max_moment, match", [
+    ({1: 0.1, "x": 0.2}, 0.01, r"noise: unknown key 'x'"),                  # keys of mixed types: not a TypeError
+    ({"attitude": -1.0}, 0.01, r"noise\['attitude'\]: must be a finite number >= 0"),
+    ({"rate": math.nan}, 0.01, r"noise\['rate'\]: must be a finite number >= 0"),
+    ({"position": 1e300}, 0.01, r"noise: \(position 1e\+300\) leaves no translational bandwidth of at least 0.01"),
+    ({"velocity": 1e9}, 0.01, r"leaves no translational bandwidth"),
+    ({"attitude": 1e6}, 0.01, r"leaves no attitude bandwidth"),
+    ({"attitude": 0.01}, 1e-300, r"leaves no attitude bandwidth"),          # was a ZeroDivisionError
+    ({"attitude": 0.01}, None, r"max_moment: is needed with noise"),
+])
+def test_bad_noise_is_one_line(noise, max_moment, match):
+    with pytest.raises(ParameterError, match=match) as e:
+        Params.for_vehicle(**VEHICLE, noise=noise, max_moment=max_moment)
+    assert "\n" not in str(e.value)
+
+
+def test_mocap_sized_noise_still_derives():
+    p = Params.for_vehicle(**VEHICLE, noise={"position": 5e-4, "velocity": 5e-3, "attitude": 5e-3, "rate": 5e-2},
+                           max_moment=0.02)
+    assert p.k1 > 0 and p.derivation["omega_translational"][0] >= 0.01
+
+
+# ---- check_reference -------------------------------------------------------------------------
+def _const(v):
+    return lambda t: np.full(REF.size, v)
+
+
+@pytest.mark.parametrize("reference, kw, match", [
+    (_const(math.nan), {}, r"reference: the reference is not finite at t = 0 s"),     # passed silently before
+    (lambda t: np.full(REF.size, math.nan) if t == 0.5 else np.zeros(REF.size), {}, r"not finite at t = 0.5 s"),
+    (_const(math.inf), {}, r"not finite"),                                                # ZeroDivisionError before
+    (lambda t: ["a"] * REF.size, {}, r"a callable reference must return 15 numbers"),    # ValueError before
+    (type("R", (), {"update": lambda self, t: {}})(), {}, r"update\(t\) must return RotorPy's flat outputs"),
+    (_const(0.0), {"rate": math.nan}, r"rate: must be a finite number of Hz > 0"),       # ValueError before
+    (_const(0.0), {"rate": -1.0}, r"rate: must be a finite number of Hz > 0"),           # 2 samples before
+    (_const(0.0), {"t_final": 1e9}, r"t_final: .* samples, more than 1e\+07"),
+])
+def test_bad_references_are_one_line(reference, kw, match):
+    kw = {"t_final": 1.0, **kw}
+    with pytest.raises(ParameterError, match=match) as e:
+        check_reference(Params(), reference, kw.pop("t_final"), warn=False, **kw)
+    assert "\n" not in str(e.value)
+
+
+def test_a_huge_reference_warns_without_dividing_by_zero():
+    out = check_reference(Params(), _const(1e150), 1.0, warn=False)
+    assert out["beyond_envelope"] and "times slower" in out["message"]
+
+
+# ---- the time scaling: the Function and tpv_time_scaling_step -----------------------------------
+def _ts(ref_tau, ts, F_ratio, par, Ts=1e-3):
+    ref, nxt, s_target, ok = time_scaling_function()(ref_tau, ts, F_ratio, par, Ts)
+    return np.asarray(ref).ravel(), np.asarray(nxt).ravel(), float(s_target), int(ok)
+
+
+_REF = np.r_[np.zeros(3), np.ones(3), 20.0 * np.ones(3), np.zeros(6)]     # beyond the envelope
+_PAR = TimeScaling.for_params(Params()).vector()
+
+
+@pytest.mark.parametrize("par, Ts", [([0.0, 0.2, 0.8, 1.0], 1e-3), ([-1.0, 0.2, 0.8, 1.0], 1e-3),
+                                     ([math.nan, 0.2, 0.8, 1.0], 1e-3), ([8.5, 0.0, 0.8, 1.0], 1e-3),
+                                     ([8.5, 0.2, 1.0, 1.0], 1e-3), ([8.5, 0.2, 0.8, 0.0], 1e-3),
+                                     ([8.5, 0.2, 0.8, math.inf], 1e-3), (list(_PAR), 0.0), (list(_PAR), math.nan)])
+def test_time_scaling_with_bad_settings_hands_the_reference_on(par, Ts):
+    """Settings outside TimeScaling.validate's domain (a_max = 0 froze s at 1, a negative a_max slowed
+    to a meaningless target): ok = 0, ref = ref_tau, ts kept, s_target = 1."""
+    ts = np.array([0.3, 0.7, 0.01])
+    ref, nxt, s_target, ok = _ts(_REF, ts, 0.9, np.array(par), Ts)
+    assert ok == 0 and np.array_equal(ref, _REF) and np.array_equal(nxt, ts) and s_target == 1.0
+
+
+@pytest.mark.parametrize("ts", [[math.nan, 1.0, 0.0], [0.0, math.nan, 0.0], [0.0, 0.5, math.nan],
+                                [math.inf, 1.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 0.0]])
+def test_time_scaling_recovers_from_a_corrupted_state(ts):
+    """A non-finite entry of ts restarts it from (0, 1, 0) (a NaN lag stayed NaN for ever: tau = t - lag,
+    so the reference was never finite again), and s outside [s_min, 1] is taken within it."""
+    ref, nxt, _, ok = _ts(_REF, np.array(ts), 0.0, _PAR)
+    assert ok == 1 and np.all(np.isfinite(nxt)) and np.all(np.isfinite(ref))
+    assert _PAR[1] <= nxt[1] <= 1.0 and np.linalg.norm(ref[3:6]) <= np.linalg.norm(_REF[3:6]) + 1e-12
+
+
+@pytest.mark.parametrize("entry", ["v_d", "a_d", "j_d"])
+def test_time_scaling_state_stays_finite_on_a_non_finite_reference(entry):
+    """NaN or inf in the reference: the law receives it (and reports non_finite) but the time scaling's
+    state stays finite, so it goes on when the reference is finite again."""
+    for bad in (math.nan, math.inf):
+        r = _REF.copy()
+        r[REF.slice(entry)] = bad
+        ts = np.array([0.0, 1.0, 0.0])
+        for _ in range(50):
+            _, ts, _, _ = _ts(r, ts, 0.0, _PAR)
+        assert np.all(np.isfinite(ts)) and _PAR[1] <= ts[1] <= 1.0
+
+
+@pytest.mark.skipif(not gcc_available(), reason="gcc not installed")
+def test_generated_time_scaling_step_returns_1_for_bad_settings(tmp_path):
+    fn = ctypes.CDLL(str(compile_shared(tmp_path))).tpv_time_scaling_step
+    fn.restype = ctypes.c_int
+    D = ctypes.POINTER(ctypes.c_double)
+    for par, code in ((_PAR, 0), (np.array([0.0, 0.2, 0.8, 1.0]), 1), (np.array([8.5, 0.2, 0.8, -1.0]), 1)):
+        ts, ref, st = np.array([math.nan, 0.5, 0.0]), np.zeros(REF.size), ctypes.c_double(0)
+        rc = fn(_REF.ctypes.data_as(D), ts.ctypes.data_as(D), ctypes.c_double(0.0), par.ctypes.data_as(D),
+                ctypes.c_double(1e-3), ref.ctypes.data_as(D), ctypes.byref(st))
+        assert rc == code
+        want = _ts(_REF, np.array([math.nan, 0.5, 0.0]), 0.0, par)
+        assert np.allclose(ref, want[0], rtol=1e-12) and np.array_equal(np.isnan(ts), np.isnan(want[1]))
+        if code == 0:
+            assert np.all(np.isfinite(ts))
