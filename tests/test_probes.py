@@ -129,3 +129,30 @@ def test_generated_time_scaling_step_returns_1_for_bad_settings(tmp_path):
         assert np.allclose(ref, want[0], rtol=1e-12) and np.array_equal(np.isnan(ts), np.isnan(want[1]))
         if code == 0:
             assert np.all(np.isfinite(ts))
+
+
+# ---- tpv-sym codegen --params / verify --params with an unphysical file ---------------------------
+@pytest.mark.parametrize("text, name", [("k1 = 1e300\n", "k1"), ("sigma1 = 1e-310\n", "sigma1")])
+def test_codegen_refuses_values_the_float_build_cannot_hold(tmp_path, capsys, text, name):
+    """k1 = 1e300 was written into generated/float/tpv_params.h as 1e300f (inf), sigma1 = 1e-310 as a
+    float 0 (Phi1 (16) singular); now exit 2, one line, before any file is written; --real double
+    still writes them (representable in double)."""
+    from tpv_sym.cli.app import main
+    f = tmp_path / "p.toml"
+    f.write_text(text)
+    assert main(["codegen", "--params", str(f), "--out", str(tmp_path / "gen")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"tpv-sym: error: {name}: ") and "not representable in the float build" in err
+    assert "\n" not in err and not (tmp_path / "gen").exists()
+    assert main(["codegen", "--params", str(f), "--out", str(tmp_path / "gen"), "--real", "float"]) == 2
+    assert main(["codegen", "--params", str(f), "--out", str(tmp_path / "dbl"), "--real", "double"]) == 0
+
+
+def test_verify_refuses_a_parameter_file_outside_the_laws_domain(tmp_path, capsys):
+    """verify --params with k1 = -1 checked the claims with that gain and exited 0; now exit 2 in one line."""
+    from tpv_sym.cli.app import main
+    f = tmp_path / "p.toml"
+    f.write_text("k1 = -1\n")
+    assert main(["verify", "--params", str(f), "--samples", "5", "--out", "", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "tpv-sym: error: k1: must be > 0, got -1.0"

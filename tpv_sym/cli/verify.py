@@ -55,7 +55,8 @@ def run(args) -> int:
     params = None
     if args.preset or args.params:
         base = Params.preset(args.preset or "section5")
-        params = (load_overrides(args.params, base) if args.params else base).replace(nu_eps=0.0)
+        # validated: a gain outside the law's domain (k1 = -1) would be "verified" against claims that assume it
+        params = (load_overrides(args.params, base) if args.params else base).replace(nu_eps=0.0).validate()
     try:
         entries = verify.run(samples=args.samples, seed=args.seed, progress=not args.quiet, method=args.method,
                              budget=args.budget, params=params)

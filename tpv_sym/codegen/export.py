@@ -39,7 +39,7 @@ from ..model import disturbances, reference
 from ..model.allocation import allocation_function
 from ..model.closed_loop import controller_function, plant_function, signals_function
 from ..layout import (CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, NTELEMETRY, NTIME_SCALING,
-                      NTIME_SCALING_PAR, NX, NXC, PLANT_PAR, TELEMETRY, TIME_SCALING, TIME_SCALING_PAR, XC)
+                      NTIME_SCALING_PAR, NX, NXC, PAR, PLANT_PAR, TELEMETRY, TIME_SCALING, TIME_SCALING_PAR, XC)
 from ..model.sampled import SAT_TOL, sampled_step_function
 from ..model.supervisor import (BAD_QUATERNION, HOLD_TILT, LIMIT_TOL, MODES, QUAT_TOL, SAT_MARGIN, THETA_MIN,
                                 U_LIMIT, V_MAX, supervisor_function)
@@ -52,7 +52,7 @@ from . import precision
 from ..params.fields import DECLARATIONS
 
 __all__ = ["REGENERATE", "REGENERATE_FLOAT", "STEMS", "output_names", "check_destinations", "exported_functions",
-           "casadi_c", "write_sampled", "write_supervisor", "generate"]
+           "casadi_c", "write_sampled", "write_supervisor", "generate", "check_float_values", "resolved_params"]
 
 REGENERATE = "tpv-sym codegen --out generated"
 REGENERATE_FLOAT = "tpv-sym codegen --real float --out generated/float"
@@ -812,6 +812,31 @@ def _resolve_params(params, preset: str) -> tuple[Params | None, str]:
                          f"got {type(params).__name__}")
 
 
+FLT_MAX, FLT_MIN = 3.4028234663852886e38, 1.1754943508222875e-38     # <float.h>
+
+
+def _entries(layout, values):
+    names = [f"{f}[{i}]" if n > 1 else f for f, n in layout.fields for i in range(n)]
+    return zip(names, values)
+
+
+def check_float_values(params: Params) -> None:
+    """ParameterError naming the first controller parameter, plant parameter or initial estimate the
+    float build's tpv_params.h cannot hold: not 0 and outside FLT_MIN <= |v| <= FLT_MAX (it would be
+    written as inf, or flushed to a subnormal or 0, e.g. a boundary layer sigma1 = 1e-310)."""
+    for name, v in [*_entries(PAR, params.controller_vector()), *_entries(PLANT_PAR, params.plant_vector()),
+                    *_entries(XC, params.xc0())]:
+        if v != 0 and not FLT_MIN <= abs(float(v)) <= FLT_MAX:
+            raise ParameterError(name, f"{float(v):g} is not representable in the float build (0 or "
+                                 f"{FLT_MIN:.4g} <= |v| <= {FLT_MAX:.4g}); write --real double only, or change it")
+
+
+def resolved_params(params, preset: str = "section5") -> Params:
+    """The Params generate writes into tpv_params.h (params, else the preset), validated."""
+    custom, _ = _resolve_params(params, preset)
+    return custom if custom is not None else Params.preset(preset)
+
+
 def generate(out_dir, preset: str = "section5", real: str = "double", params=None) -> list[Path]:
     """Write the C sources, headers, tpv_params.h and Makefile into out_dir.  ``preset``
     (default the paper's Section 5 values) sets the values of tpv_par_default and xc(0);
@@ -823,6 +848,8 @@ def generate(out_dir, preset: str = "section5", real: str = "double", params=Non
         raise ParameterError("real", f"must be one of {', '.join(precision.REALS)}, got {real!r}")
     Params.preset(preset)                        # unknown name: ParameterError before writing
     custom, source = _resolve_params(params, preset)
+    if real == "float":
+        check_float_values(custom if custom is not None else Params.preset(preset))
     check_destinations(out_dir)
     out = Path(out_dir)
     written = []
