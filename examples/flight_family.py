@@ -60,7 +60,8 @@ atomically after each flight, with the settings on its first line; --resume skip
 it holds), flight_family.csv (one row per paired case and seed), flight_family.md (the table
 per case over the seeds, and the summary).  A flight that raises, hangs or kills its worker is a
 row, never the end of the run.  Exit status 0 (also when flights failed: the table says so),
-2 for bad options (one line), 130 when interrupted (the finished flights are kept: --resume).
+2 for bad options (one line), 130 when interrupted by SIGINT, 143 by SIGTERM, 129 by SIGHUP (the
+finished flights are kept: --resume; the workers end with the run, also when it is SIGKILLed).
 """
 from __future__ import annotations
 
@@ -96,6 +97,7 @@ SATURATED_RUN = 1.0        # ... or for longer than this [s] at a stretch
 DRIFT = 0.1                # estimates "growing": an |estimate| up by more than this fraction over the last quarter
 FAILED = ("crash", "fly-away", "unhealthy", "timeout", "error")
 KEY = ("sim", "vehicle", "case", "seed", "controller")
+MAX_T_FINAL = 3600.0       # s: --t-final at most an hour of flight (the family flies 10 s)
 
 
 class RampYaw:
@@ -346,9 +348,14 @@ def run_job(job, t_final, beyond=1.5, time_scaling="auto"):
 
 # ---------------------------------------------------------------- running: workers, timeouts, the journal
 
-def _worker(conn, t_final, flight, options):
-    """A worker process: say it is ready, then fly the jobs it is sent until it is sent None."""
+def _worker(conn, t_final, flight, options, parent_pid=None):
+    """A worker process: say it is ready, then fly the jobs it is sent until it is sent None.  It never
+    outlives the run (tpv_sym.studies.batch.worker_init: SIGINT left to the parent, SIGKILL when the
+    parent dies, also by SIGKILL), so a killed run leaves no flight going on behind it."""
     os.environ.setdefault("SCIPY_ARRAY_API", "1")
+    if parent_pid is not None:
+        from tpv_sym.studies.batch import worker_init
+        worker_init(parent_pid)
     conn.send("ready")
     while True:
         job = conn.recv()
@@ -369,7 +376,7 @@ def run_jobs(todo, t_final, workers, timeout, on_row, flight=run_job, context="s
 
     def start():
         parent, child = ctx.Pipe()
-        p = ctx.Process(target=_worker, args=(child, t_final, flight, options or {}), daemon=True)
+        p = ctx.Process(target=_worker, args=(child, t_final, flight, options or {}, os.getpid()), daemon=True)
         p.start()
         child.close()
         return {"proc": p, "conn": parent, "job": None, "t0": 0.0, "ready": False}
@@ -768,7 +775,7 @@ def parse(argv=None):
     if a.quick:
         a.vehicles, a.seeds, a.t_final = ["crazyflie", "cf21B_500"], a.seeds[:1], min(a.t_final, 4.0)
         a.paper_seeds = a.paper_seeds[:1]
-    for name, ok in (("--workers", a.workers >= 1), ("--t-final", math.isfinite(a.t_final) and a.t_final > 0),
+    for name, ok in (("--workers", a.workers >= 1), ("--t-final", math.isfinite(a.t_final) and 0 < a.t_final <= MAX_T_FINAL),
                      ("--factor", math.isfinite(a.factor) and a.factor >= 1),
                      ("--beyond-factor", math.isfinite(a.beyond_factor) and a.beyond_factor > 0),
                      ("--timeout", a.timeout is None or (math.isfinite(a.timeout) and a.timeout > 0))):
@@ -782,6 +789,8 @@ def parse(argv=None):
 
 def main(argv=None) -> int:
     a = parse(argv)
+    from tpv_sym import interrupt
+    interrupt.install()              # SIGTERM, SIGHUP as SIGINT: the flights flown are kept; a second signal exits
     todo = flying_order([j for j in jobs(a.sims, a.cases, a.seeds, a.vehicles, a.paper_cases, a.paper_seeds)
                          if j[4] in a.controllers], a.seeds)
     from pathlib import Path
@@ -804,6 +813,10 @@ def main(argv=None) -> int:
         return 0
     journal.write()
     t0, n = time.monotonic(), len(rest)
+    from tpv_sym.studies.batch import cap_workers
+    workers, note = cap_workers(a.workers, max(1, n))         # at most one per flight and per usable CPU
+    if note:
+        print(f"flight_family: {note}", file=sys.stderr)
 
     def on_row(row):
         journal.add(row)
@@ -813,12 +826,13 @@ def main(argv=None) -> int:
               f" ({row.get('wall_s', 0):.0f} s)", flush=True)
 
     try:
-        run_jobs(rest, a.t_final, a.workers, a.timeout, on_row,
+        run_jobs(rest, a.t_final, workers, a.timeout, on_row, flight=run_job,
                  options={"beyond": a.beyond_factor, "time_scaling": a.time_scaling})
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:                  # SIGINT, or SIGTERM/SIGHUP as tpv_sym.interrupt's Terminated
+        journal.write()                             # the file holds what memory holds (a signal mid-write)
         print(f"flight_family: interrupted; {len(journal.rows)} flights kept in {journal.path} (--resume)",
               file=sys.stderr)
-        return 130
+        return 128 + getattr(e, "signum", 2)
     print(write_outputs(out, list(journal.rows.values()), a.factor, expected))
     return 0
 

@@ -233,3 +233,81 @@ def test_bad_out_is_one_line_from_the_command_line(tmp_path):
                            capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=120)
         assert r.returncode == 2 and r.stdout == "" and len(r.stderr.strip().splitlines()) == 1, r.stderr
         assert args[0] in r.stderr
+
+
+_DRIVER = '''
+import os, sys, time
+sys.path.insert(0, {examples!r})
+import flight_family as ff
+
+
+def fake(job, t_final, beyond=1.5, time_scaling="auto"):
+    open(os.path.join({pids!r}, str(os.getpid())), "w").close()
+    time.sleep(0.25)
+    return {{**dict(zip(ff.KEY, job)), "status": "ok", "rms_error_late": 0.01 * job[3], "wall_s": 0.25}}
+
+
+if __name__ == "__main__":
+    ff.run_job = fake
+    sys.exit(ff.main(sys.argv[1:]))
+'''
+_ARGS = ["--sims", "rotorpy", "--vehicles", "crazyflie,hummingbird", "--cases", "hover,circle,wind", "--seeds", "1,2,3",
+         "--paper-cases", "none", "--controllers", "tpv_sym,reference", "--workers", "2"]
+
+
+def _journal(path):
+    lines = path.read_text().splitlines()
+    assert "settings" in json.loads(lines[0])
+    rows = [json.loads(ln) for ln in lines[1:]]
+    keys = [tuple(r[k] for k in ff.KEY) for r in rows]
+    assert len(keys) == len(set(keys)), "a flight twice in the journal"
+    return dict(zip(keys, rows))
+
+
+def _alive(pid):
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            return "\nState:\tZ" not in f.read()
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc and PR_SET_PDEATHSIG")
+@pytest.mark.parametrize("sig, code", [(15, 143), (9, -9)])
+def test_killed_mid_run_then_resumed_keeps_every_flight_once(tmp_path, sig, code):
+    """SIGTERM or SIGKILL to a run of 36 (fake, 0.25 s) flights on 2 workers once some are journaled:
+    SIGTERM exits 143 with one line; after either, no worker is left flying (before: SIGTERM killed the
+    parent alone, and its spawned workers flew on), the journal parses with each flight once, and
+    --resume flies exactly the rest, keeping the journaled rows unchanged."""
+    pids = tmp_path / "pids"
+    pids.mkdir()
+    driver = tmp_path / "driver.py"
+    driver.write_text(_DRIVER.format(examples=str(ROOT / "examples"), pids=str(pids)))
+    out = tmp_path / "out"
+    cmd = [sys.executable, str(driver), *_ARGS, "--out", str(out)]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    journal = out / ff.Journal.NAME
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 120:
+        if journal.exists() and len(journal.read_text().splitlines()) >= 1 + 4:
+            break
+        time.sleep(0.05)
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == code, err
+    if sig == 15:
+        assert err.strip().splitlines()[-1].startswith("flight_family: interrupted; ") and "--resume" in err
+    time.sleep(2.0)
+    assert not [pid for pid in os.listdir(pids) if _alive(int(pid))], "a worker outlived the run"
+    before = _journal(journal)
+    assert 4 <= len(before) < 36
+    r = subprocess.run(cmd + ["--resume"], env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    after = _journal(journal)
+    todo = {j for j in ff.jobs(["rotorpy"], ["hover", "circle", "wind"], [1, 2, 3], ["crazyflie", "hummingbird"], [],
+                               [1]) if j[4] in ("tpv_sym", "reference")}
+    assert set(after) == todo and len(todo) == 36
+    assert all(after[k] == v for k, v in before.items())
+    flown = [ln for ln in r.stdout.splitlines() if ln.startswith("[") and "/" in ln.split()[0]]
+    assert len(flown) == 36 - len(before)                  # one progress line per flight flown on resume

@@ -39,7 +39,7 @@ from ..sim.sampled import check_rate
 
 __all__ = ["ROW_FIELDS", "PERTURB_FIELDS", "Study", "run_spec", "run_one", "command_rates", "MAX_RUNS", "CHECKPOINT_S",
            "DASK_CONNECT_S", "usable_cpus", "cap_workers", "make_executor", "close_executor", "run_study",
-           "summarize"]
+           "summarize", "worker_init"]
 
 ROW_FIELDS = ["index", "seed", "p0x", "p0y", "p0z", "v0x", "v0y", "v0z", "q0x", "q0y", "q0z", "q0w",
               "status", "reason", "t_fail", "t_conv", "final_error", "max_F_over_Um", "min_kappa1",
@@ -181,7 +181,7 @@ def _watch_parent(parent_pid: int) -> None:
         time.sleep(0.5)
 
 
-def _worker_init(parent_pid: int) -> None:
+def worker_init(parent_pid: int) -> None:
     """Initializer of local worker processes: never outlive the parent.
 
     SIGINT is ignored (Ctrl-C reaches the whole process group; the parent decides and
@@ -244,7 +244,7 @@ def _check_scheduler(address: str) -> str:
 def make_executor(kind: str = "process", workers: int = 2, address: str | None = None):
     """A concurrent.futures.Executor: local processes, or Dask (LocalCluster or a scheduler)."""
     if kind == "process":
-        return ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(os.getpid(),))
+        return ProcessPoolExecutor(max_workers=workers, initializer=worker_init, initargs=(os.getpid(),))
     if kind == "dask":
         try:
             from dask.distributed import Client, LocalCluster
