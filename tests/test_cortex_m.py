@@ -30,7 +30,7 @@ M4 = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-f
       "-ffp-contract=off", "-ffunction-sections", "-fdata-sections"]
 LINK = ["-nostartfiles", "-T", str(HERE / "mps2_an386.ld"), "--specs=nosys.specs", "-Wl,--gc-sections"]
 TEXT_BUDGET_FLOAT = 20 * 1024      # 18 kB until the variants of the adaptive laws (19352 B with them)
-TEXT_BUDGET_SUPERVISED = 26 * 1024  # tpv_supervised_step: the sampled step, the supervisor, their libm (25288 B)
+TEXT_BUDGET_SUPERVISED = 26 * 1024  # tpv_supervised_step: the sampled step, the supervisor, their libm (26356 B, 2026-12-17)
 STACK_BUDGET = 1024
 ENTRY_POINTS = {"tpv_controller.c": ["tpv_controller", "tpv_controller_signals"], "tpv_plant.c": ["tpv_plant"],
                 "tpv_reference.c": ["tpv_helix", "tpv_section5_disturbance"],
@@ -98,9 +98,12 @@ def worst_stack(ci, entry: str) -> int:
     several, whose graphs are joined; calls into libm, which has no frame size here, count 0; the
     emulated run measures them)."""
     text = "\n".join(Path(c).read_text() for c in ([ci] if isinstance(ci, Path) else ci))
-    frame = {m[0]: int(m[1]) for m in re.findall(r'node: \{ title: "(\w+)" label: "[^"]*?\\n(\d+) bytes', text)}
+    # a static function's node is titled "path:name" (its edges name it so): matched whole, so the
+    # chain through it counts (a bare \w+ skipped tpv_supervisor_run, static in tpv_supervisor.c)
+    name = r'([\w./:+-]+)'
+    frame = {m[0]: int(m[1]) for m in re.findall(r'node: \{ title: "' + name + r'" label: "[^"]*?\\n(\d+) bytes', text)}
     calls = {}
-    for src, dst in re.findall(r'edge: \{ sourcename: "(\w+)" targetname: "(\w+)"', text):
+    for src, dst in re.findall(r'edge: \{ sourcename: "' + name + r'" targetname: "' + name + '"', text):
         calls.setdefault(src, set()).add(dst)
 
     def depth(f, seen=()):

@@ -211,6 +211,7 @@ def test_a_hanging_or_dying_flight_is_a_row_and_the_run_goes_on():
     (["--paper-seeds", "3"], "--paper-seeds: [3] must be among --seeds [1, 2]"),
     (["--workers", "0"], "--workers: 0 is out of range"),
     (["--t-final", "nan"], "--t-final: nan is out of range"),
+    (["--t-final", "1e308"], "--t-final: 1e+308 is out of range"),
     (["--timeout", "-1"], "--timeout: -1.0 is out of range"),
     (["--factor", "0.5"], "--factor: 0.5 is out of range"),
     (["--beyond-factor", "0"], "--beyond-factor: 0.0 is out of range"),

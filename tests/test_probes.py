@@ -156,3 +156,57 @@ def test_verify_refuses_a_parameter_file_outside_the_laws_domain(tmp_path, capsy
     assert main(["verify", "--params", str(f), "--samples", "5", "--out", "", "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
     assert err == "tpv-sym: error: k1: must be > 0, got -1.0"
+
+
+# ---- tpv-sym tune --max-command-rate --------------------------------------------------------------
+@pytest.mark.parametrize("value, says", [("nan", "max_command_rate: must be a finite number > 0 (N m/s), got nan"),
+                                         ("inf", "got inf"), ("1e400", "got inf"), ("-1", "got -1.0"),
+                                         ("0", "got 0.0"), ("abc", "invalid float value: 'abc'")])
+def test_tune_max_command_rate_bad_values_are_one_line(tmp_path, capsys, value, says):
+    pytest.importorskip("optuna")
+    from tpv_sym.cli.app import main
+    try:
+        rc = main(["tune", "--max-command-rate", value, "--trials", "1", "--out", str(tmp_path / "t")])
+    except SystemExit as e:                               # argparse's own refusal of a non-number
+        rc = e.code
+    assert rc == 2
+    err = capsys.readouterr().err.strip()
+    assert says in err and "\n" not in err and not (tmp_path / "t").exists()
+
+
+# ---- the supervisor in closed loop: faults for 10 steps, then the law again --------------------------
+@pytest.mark.skipif(not gcc_available(), reason="gcc not installed")
+@pytest.mark.parametrize("fault", ["nan_x", "inf_v", "huge_v", "bad_q", "nan_ref", "inf_ref", "huge_ref", "huge_omega"])
+def test_recovery_through_ten_faulty_steps(fault):
+    """Controller(recovery=True, backend='c') hovering, 10 faulty samples at 0.4 s: the command is finite
+    at every step and the law flies again from the first good sample (mode law from then on, the
+    vehicle back within 1 cm).  A rate measurement of 1e300 rad/s gives a finite hold torque -c2 omega
+    that nothing bounds further: the simulated plant it is fed to diverges (a rotor mixer clips it)."""
+    from tpv_sym import Controller
+    from tpv_sym.model.closed_loop import plant_function
+    p = Params.for_vehicle(**VEHICLE)
+    ctl = Controller(p, backend="c", sample_rate=500.0, recovery=True)
+    f, pp, h = plant_function(), p.plant_vector(), 1 / 500.0
+    x = np.zeros(13)
+    x[9] = 1.0
+    modes = []
+    for k in range(1000):
+        xin, ref = x.copy(), np.zeros(REF.size)
+        if 200 <= k < 210:
+            {"nan_x": lambda: xin.__setitem__(0, math.nan), "inf_v": lambda: xin.__setitem__(4, math.inf),
+             "huge_v": lambda: xin.__setitem__(3, 1e300), "bad_q": lambda: xin.__setitem__(slice(6, 10), xin[6:10] / 2),
+             "nan_ref": lambda: ref.__setitem__(0, math.nan), "inf_ref": lambda: ref.__setitem__(6, math.inf),
+             "huge_ref": lambda: ref.__setitem__(0, 1e300),
+             "huge_omega": lambda: xin.__setitem__(10, 1e300)}[fault]()
+        T, G = ctl.step(k * h, xin, ref)
+        assert math.isfinite(T) and np.all(np.isfinite(G)) and T >= 0, (k, fault)
+        modes.append(ctl.mode)
+        for _ in range(4):
+            x = x + h / 4 * np.asarray(f(x, T, G, np.zeros(6), pp)).ravel()
+            x[6:10] /= np.linalg.norm(x[6:10])
+        if fault == "huge_omega" and k == 209:
+            assert abs(G[0]) > 1e290                      # finite, proportional to the measured rate
+            return
+    if fault != "huge_ref":                               # 1e300 m of position error: the law's own bounded command
+        assert set(modes[200:210]) == {"hold"}
+    assert set(modes[210:]) == {"law"} and np.linalg.norm(x[:3]) < 0.01 and np.all(np.isfinite(ctl.xc))

@@ -81,9 +81,11 @@ def time_scaling_expressions(ref_tau, ts, F_ratio, ts_par, Ts):
     R, S, P = REF.split(ref_tau), TIME_SCALING.split(ts), TIME_SCALING_PAR.split(ts_par)
     v, a, j = R["v_d"], R["a_d"], R["j_d"]
     a_max, s_min, F_on, w = P["a_max"], P["s_min"], P["F_on"], P["omega_s"]
+    ok = settings_ok(ts_par, Ts)
     lag = ca.if_else(_finite(S["lag"]), S["lag"], 0)
-    s = ca.if_else(_finite(S["s"]), _clip(S["s"], s_min, 1), 1)
-    sd = ca.if_else(_finite(S["s_dot"]), S["s_dot"], 0)
+    # with bad settings s = 1, s' = 0, s'' = 0: the chain rule below hands ref_tau on unchanged
+    s = ca.if_else(ca.logic_and(ok, _finite(S["s"])), _clip(S["s"], s_min, 1), 1)
+    sd = ca.if_else(ca.logic_and(ok, _finite(S["s_dot"])), S["s_dot"], 0)
     na, nv = ca.norm_2(a), ca.norm_2(v)
     s_acc = ca.fmin(1, ca.sqrt(ACC_SHARE * a_max / ca.fmax(na, _TINY)))
     s_F = 1 - (1 - s_min) * _clip((F_ratio - F_on) / (1 - F_on), 0, 1)
@@ -99,12 +101,11 @@ def time_scaling_expressions(ref_tau, ts, F_ratio, ts_par, Ts):
     # so that the reference is handed on unchanged again once the cause has passed
     home = ca.logic_and(ca.logic_and(s_target >= 1, 1 - s_next <= SNAP), ca.fabs(sd_next) <= SNAP * w)
     s_next, sd_next = ca.if_else(home, 1, s_next), ca.if_else(home, 0, sd_next)
-    sdd_taken = (sd_next - sd) / Ts
+    sdd_taken = ca.if_else(ok, (sd_next - sd) / Ts, 0)
     ref = ca.vertcat(R["p_d"], v * s, a * s ** 2 + v * sd, j * s ** 3 + 3 * a * s * sd + v * sdd_taken,
                      R["psi_d"], R["psi_d_dot"] * s, R["psi_d_ddot"] * s ** 2 + R["psi_d_dot"] * sd)
-    ok = settings_ok(ts_par, Ts)
     ts_next = ca.vertcat(lag + Ts * (1 - s), s_next, sd_next)
-    return ca.if_else(ok, ref, ref_tau), ca.if_else(ok, ts_next, ts), ca.if_else(ok, s_target, 1)
+    return ref, ca.if_else(ok, ts_next, ts), ca.if_else(ok, s_target, 1)
 
 
 @lru_cache(maxsize=None)
