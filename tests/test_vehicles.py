@@ -203,6 +203,25 @@ def test_noise_aware_bandwidths_meet_the_torque_budget_and_change_nothing_withou
     assert same == Params.for_vehicle(0.5, 0.2, (3.65e-3, 3.68e-3, 7.03e-3), 50.1, 200.0, 0.005)
 
 
+def test_mass_estimate_pole_under_noise_follows_the_rotor_lag():
+    """Under noise lambda_theta's pole K_I/K_P is k1/2 where the rotors keep up with the attitude
+    bandwidth (omega_att tau <= NOISE_LAGGING: the Hummingbird, tau_m = 5 ms), k1/5 where they do
+    not (the same vehicle with rotors ten times slower, as the Crazyflies' and the PX4 vehicle's)."""
+    from tpv_sym.integrations.rotorpy import vehicle_params
+    from tpv_sym.params.vehicles import NOISE_LAGGING
+
+    def pole(qp):
+        p = vehicle_params(qp, 200.0, noise="mocap", lag_compensation=None)
+        m, g = qp["mass"], p.g
+        lag = p.derivation["omega_att"][0] * qp["tau_m"]
+        return p.lambda_theta * m * m * g * g / (p.k2 + p.um1 / p.sigma1) / p.k1, lag
+
+    fast, lag_fast = pole(HB_QUAD)
+    slow, lag_slow = pole({**HB_QUAD, "tau_m": 0.05})
+    assert lag_fast <= NOISE_LAGGING < lag_slow
+    assert fast == pytest.approx(1 / 2) and slow == pytest.approx(1 / 5)
+
+
 @pytest.mark.parametrize("kw, name", [({"noise": {"velocity": 0.1}}, "max_moment"),
                                       ({"noise": {"speed": 0.1}, "max_moment": 1.0}, "noise"),
                                       ({"noise": {"velocity": -1}, "max_moment": 1.0}, "noise['velocity']"),

@@ -26,9 +26,11 @@ sag in z, the mass estimate (38) pushed by the transient and decaying at k1/5); 
 the PX4 SIH vehicle's hover oscillate (42 mm noise-free), the mass pole at k1/2 or k1/2.5 made
 the Crazyflies' z oscillate (up to 146 mm), both motors 10 times slower than the Hummingbird's;
 0.15 against 0.1 kept every vehicle's rotors within 3 % of samples at a limit and lowered the
-error on three of four.  The mass estimate's pole stays at k1/5 under noise (for_vehicle's k1/2
-where the rotors keep up made the PX4 vehicle's and the brushless Crazyflie's z oscillate under
-the mocap noise: 59 and 30 mm RMS, against 12 and 4.8 mm with k1/5).
+error on three of four.  The mass estimate's pole is k1/5 under noise unless the rotors keep up
+with the attitude bandwidth (omega_att tau <= 3/8, vehicles.py NOISE_LAGGING; then k1/2): k1/2 made
+the PX4 vehicle's and the brushless Crazyflie's z oscillate under the mocap noise (59 and 30 mm
+RMS, against 12 and 4.8 mm with k1/5; omega_att tau = 0.5), and brought the Hummingbird's
+(omega_att tau = 0.24) z back from the transient sooner (13.2 -> 10.1 mm, seed 1).
 
 Dead-zones (variants s2_dead_zone, Omega_dead_zone): the adaptations (37), (46)-(47) integrate
 norms, which noise keeps positive; their dead-zones are set at DEAD_ZONE_SIGMAS sqrt(3) times the

@@ -114,7 +114,13 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   (k3, sigma1, sigma2, hence k1, K_P, lambda_theta) run at a translational bandwidth
   omega_translational <= omega_att chosen likewise for the noise of s1 through Phi1, the s2 loop
   and omega_d (66); the dead-zones of (37), (46)-(47) go to the predicted noise level
-  (params/noise.py, the rule and its reason).  Without noise the derivation is unchanged.
+  (params/noise.py, the rule and its reason).  The pole of lambda_theta is k1/2 under noise only
+  where the rotors keep up with the attitude bandwidth, omega_att tau <= NOISE_LAGGING = 3/8 (half
+  of LAGGING), k1/5 elsewhere: with k1/2 the PX4 SIH vehicle's and the brushless Crazyflie's z
+  oscillated under RotorPy's mocap noise (59, 30 mm RMS; omega_att tau = 0.5 after the rotor-lag
+  compensation), while the Hummingbird (omega_att tau = 0.24) came back from the transient's push
+  on theta_hat sooner: 13.2 -> 10.1 mm (seed 1) and 9.0 -> 7.1 mm (seed 2) RMS over 5-10 s, SE3
+  6.6 and 6.9 mm.  Without noise the derivation is unchanged.
 * Estimate bounds (``estimate_bounds``, default on): the projections of mu1_hat, vartheta1_hat,
   vartheta2_hat onto [0, epsilon], [0, c2 nu_eps], [0, c2] (params/variants.py).
 """
@@ -139,6 +145,7 @@ B_RATE_DIVISOR = 50.0         # the slow pole of the integral action b_hat at k1
 THETA_RATE_DIVISOR = 2.0      # the pole of the theta_hat integral action at k1 / 2 (module docstring) ...
 THETA_RATE_DIVISOR_LAGGING = 5.0   # ... or k1 / 5 where the rotors lag at the attitude bandwidth
 LAGGING = 0.75                # omega_att tau > LAGGING: the rotors lag at the bandwidth (omega_att = 1/tau_m gives 1)
+NOISE_LAGGING = 0.375         # under measurement noise: k1/2 only where omega_att tau <= NOISE_LAGGING (module docstring)
 UM_CAP = 0.5                  # Um <= UM_CAP g by default (module docstring; the um_cap argument)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
 
@@ -324,7 +331,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     lag = w_att * (tau_seen or 0.0)           # the rotors' phase lag at omega_att is atan(lag)
     # under measurement noise (K_P lowered to omega_translational) k1/2 made the PX4 SIH vehicle's and the
     # brushless Crazyflie's z oscillate (59, 30 mm RMS on RotorPy's mocap noise; k1/5: 12, 4.8 mm): params/noise.py
-    div = THETA_RATE_DIVISOR if lag <= LAGGING and sig is None else THETA_RATE_DIVISOR_LAGGING
+    # under noise k1/2 only where the rotors keep up with the bandwidth (omega_att tau <= NOISE_LAGGING)
+    div = THETA_RATE_DIVISOR if lag <= (LAGGING if sig is None else NOISE_LAGGING) else THETA_RATE_DIVISOR_LAGGING
     lam = K_P * k1 / (div * m * m * g * g)
     # one forward-Euler step of (38) moves theta_hat by at most lambda_theta Ts sqrt(3) T_worst
     # (|Upsilon| <= T ||tanh s1||); keep that below half the distance from the band's edge to 0
@@ -332,8 +340,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     lam_step = th_min / (2 * math.sqrt(3) * T_worst / fs)
     put("lambda_theta", min(lam, lam_step),
         f"integral action of (38) near hover: its pole K_I/K_P = k1/{div:g} "
-        + (f"(omega_att tau = {lag:.3g} <= {LAGGING:g}) " if div == THETA_RATE_DIVISOR else
-           "(under measurement noise) " if sig is not None else
+        + (f"(omega_att tau = {lag:.3g} <= {LAGGING if sig is None else NOISE_LAGGING:g}) " if div == THETA_RATE_DIVISOR else
+           f"(under measurement noise, omega_att tau = {lag:.3g} > {NOISE_LAGGING:g}) " if sig is not None else
            f"(the rotors lag at the bandwidth: omega_att tau = {lag:.3g} > {LAGGING:g}) ")
         + f"(K_I = lambda_theta m^2 g^2, K_P = k2 + um1/sigma1 = {K_P:.4g})"
         + ("" if lam <= lam_step else f", capped at {lam_step:.4g} so that one Euler step of (38) cannot "
