@@ -210,7 +210,8 @@ def _extra(res, limits, t_final, m):
     t = np.asarray(res["time"], float)
     c = res["control"]
     speeds = np.asarray(c["cmd_motor_speeds"], float)
-    sat = np.any((speeds > limits["rotor_speed_max"]) | (speeds < limits["rotor_speed_min"]), axis=1)
+    w_lo, w_hi = limits["rotor_speed_min"], limits["rotor_speed_max"]     # at a limit counts (flight_metrics)
+    sat = np.any((speeds >= w_hi - 1e-9 * abs(w_hi)) | (speeds <= w_lo + 1e-9 * abs(w_hi)), axis=1)
     if "tpv_alloc_reduced" in c:
         sat = sat | np.asarray(c["tpv_alloc_reduced"], bool)
     frac, run = late_saturation(t, sat, t_final / 2)

@@ -475,7 +475,7 @@ def flight_metrics(result: dict, quad_params: dict, t_transient: float = 5.0, to
     """Position error ||x - x_d|| (final, RMS overall and for t >= t_transient), the time from which it
     stays below ``tol``, the yaw error (RMS and max of the wrapped difference between the vehicle's
     ZYX yaw and the flat output's, for t >= t_transient), the fraction of samples with a commanded
-    rotor speed outside [rotor_speed_min, rotor_speed_max] (RotorPy clips those), the largest
+    rotor speed at or outside [rotor_speed_min, rotor_speed_max] (RotorPy clips those beyond), the largest
     |F_i|/Um and the worst health code (tpv_sym only), and RotorPy's exit status."""
     from scipy.spatial.transform import Rotation
 
@@ -486,7 +486,10 @@ def flight_metrics(result: dict, quad_params: dict, t_transient: float = 5.0, to
     dyaw = np.abs(np.angle(np.exp(1j * (yaw - np.asarray(result["flat"]["yaw"], float)))))
     c = result["control"]
     speeds = np.asarray(c["cmd_motor_speeds"])
-    sat = np.any((speeds > quad_params["rotor_speed_max"]) | (speeds < quad_params["rotor_speed_min"]), axis=1)
+    # at a limit counts too: tpv_sym's commands are clipped to the limits before RotorPy sees them
+    # (the allocation, the rotor-lag compensation), SE3's are clipped by RotorPy
+    w_lo, w_hi = quad_params["rotor_speed_min"], quad_params["rotor_speed_max"]
+    sat = np.any((speeds >= w_hi - 1e-9 * abs(w_hi)) | (speeds <= w_lo + 1e-9 * abs(w_hi)), axis=1)
     if "tpv_alloc_reduced" in c:            # prioritized allocation: commands it had to reduce
         sat = sat | np.asarray(c["tpv_alloc_reduced"], bool)
     finite = bool(np.all(np.isfinite(result["state"]["x"])))
