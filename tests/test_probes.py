@@ -11,6 +11,7 @@ from tpv_sym import ParameterError, Params
 from tpv_sym.flight.envelope import check_reference
 from tpv_sym.flight.time_scaling import TimeScaling
 from tpv_sym.layout import REF
+from tpv_sym.model.supervisor import OMEGA_MAX
 from tpv_sym.model.time_scaling import time_scaling_function
 
 from c_build import compile_shared
@@ -180,8 +181,9 @@ def test_tune_max_command_rate_bad_values_are_one_line(tmp_path, capsys, value, 
 def test_recovery_through_ten_faulty_steps(fault):
     """Controller(recovery=True, backend='c') hovering, 10 faulty samples at 0.4 s: the command is finite
     at every step and the law flies again from the first good sample (mode law from then on, the
-    vehicle back within 1 cm).  A rate measurement of 1e300 rad/s gives a finite hold torque -c2 omega
-    that nothing bounds further: the simulated plant it is fed to diverges (a rotor mixer clips it)."""
+    vehicle back within 1 cm).  A rate measurement of 1e300 rad/s: the hold damps it clamped at
+    OMEGA_MAX (before: a torque of 1e297 N m); still far beyond any rotor, so the simulated plant,
+    which has no actuator limit, diverges after it (a mixer must clip the command)."""
     from tpv_sym import Controller
     from tpv_sym.model.closed_loop import plant_function
     p = Params.for_vehicle(**VEHICLE)
@@ -204,9 +206,10 @@ def test_recovery_through_ten_faulty_steps(fault):
         for _ in range(4):
             x = x + h / 4 * np.asarray(f(x, T, G, np.zeros(6), pp)).ravel()
             x[6:10] /= np.linalg.norm(x[6:10])
-        if fault == "huge_omega" and k == 209:
-            assert abs(G[0]) > 1e290                      # finite, proportional to the measured rate
-            return
+        if 200 <= k < 210 and fault == "huge_omega":     # the hold damps the rate clamped at OMEGA_MAX
+            assert abs(G[0]) <= (p.kq + p.c1 * p.c2) / 2 + p.c2 * OMEGA_MAX
+            if k == 209:       # hundreds of N m all the same: this plant has no actuator limit and diverges
+                return
     if fault != "huge_ref":                               # 1e300 m of position error: the law's own bounded command
         assert set(modes[200:210]) == {"hold"}
     assert set(modes[210:]) == {"law"} and np.linalg.norm(x[:3]) < 0.01 and np.all(np.isfinite(ctl.xc))

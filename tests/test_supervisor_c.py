@@ -12,7 +12,7 @@ from float_build import FLOAT_FLAGS, GEN_FLOAT, gcc_available
 from tpv_sym import Controller, Params
 from tpv_sym.layout import NTELEMETRY, TELEMETRY, XC
 from tpv_sym.model.closed_loop import plant_function
-from tpv_sym.model.supervisor import MODES, SAT_MARGIN
+from tpv_sym.model.supervisor import MODES, OMEGA_MAX, SAT_MARGIN
 
 pytestmark = [pytest.mark.skipif(not gcc_available(), reason="gcc not installed"),
               pytest.mark.filterwarnings("ignore::RuntimeWarning")]
@@ -131,14 +131,16 @@ def test_float_supervisor_follows_the_double_one(tmp_path):
 
 
 def test_command_is_finite_for_junk_inputs(tmp_path):
-    """tpv_supervisor_step (double) on random inputs with NaN, inf and huge entries sprinkled in and
-    every health code: the command is finite and the hold's thrust >= 0; a saturated or law step
+    """tpv_supervisor_step (double) on random inputs with NaN, inf and huge entries sprinkled in (omega
+    too) and every health code: the command is finite, the hold's thrust >= 0 and its torque at most
+    kp + c2 OMEGA_MAX per axis; a saturated or law step
     leaves |u_i| <= Um atanh(1 - SAT_MARGIN)."""
     _, alone, ct = _library(tmp_path, GEN, STRICT, np.float64)
     rng = np.random.default_rng(4)
     c = lambda a: a.ctypes.data_as(_P(ct))
     for p in (Params(), _vehicle()):
         par, xc0 = p.controller_vector(), p.xc0()
+        t_max = (p.kq + p.c1 * p.c2) / 2 + p.c2 * OMEGA_MAX          # kp |e| + c2 OMEGA_MAX, |e_i| <= 1
         thrust, torque = ct(0), np.zeros(3)
         for _ in range(3000):
             def junk(n, scale):
@@ -149,13 +151,12 @@ def test_command_is_finite_for_junk_inputs(tmp_path):
                 v[(pick >= 0.1) & (pick < 0.12)] = 1e200
                 return v
             x, xb, xc, tel = junk(13, 1.0), junk(12, 1.0), junk(12, 1.0), junk(NTELEMETRY, 1.0)
-            x[10:13] = np.where(np.isfinite(x[10:13]), np.clip(x[10:13], -1e6, 1e6), x[10:13])
             health = int(rng.integers(0, 7))
             xn = xc.copy()
             mode = alone(c(x), c(xb), c(xn), health, c(tel), c(par), c(xc0), 1e-3, ctypes.byref(thrust), c(torque))
             assert np.isfinite(thrust.value) and np.all(np.isfinite(torque)), (health, x, tel)
-            if MODES[mode] == "hold":
-                assert thrust.value >= 0
+            if MODES[mode] == "hold":                  # omega unbounded (1e200 included): the torque is not
+                assert thrust.value >= 0 and np.all(np.abs(torque) <= t_max * (1 + 1e-12)), torque
             elif health in (0, 4):
                 assert np.all(np.abs(xn[:3]) <= p.Um * np.arctanh(1 - SAT_MARGIN)), xn[:3]
 

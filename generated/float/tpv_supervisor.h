@@ -53,11 +53,12 @@
  *     vertical; thrust = its part along body z over theta_hat (theta0 + theta_bar_hat, or theta0
  *     if that is below 0.01 theta0 or not finite), finite and >= 0;
  *     torque = kp (zhat x d) - c2 omega, kp = (kq + c1 c2)/2, d the wanted thrust axis in the
- *     body frame (the linearised (44)).  Non-finite v counts as 0; a non-finite quaternion
- *     gives thrust g/theta_hat, torque -c2 omega (0 for a non-finite omega).
+ *     body frame (the linearised (44)), omega clamped to +-1000 rad/s.  Non-finite v counts
+ *     as 0; a non-finite quaternion gives thrust g/theta_hat, torque -c2 omega (0 for a non-finite
+ *     omega).
  *   The command is finite for every x, xc_before, xc, health and telemetry (NaN and inf
- *   included) when par satisfies tpv_sym.Params.validate, xc0 is finite and |omega_i| < 1e300
- *   (tests/test_supervisor_c.py; the bounds are checked by `tpv-sym verify`, entries
+ *   included) when par satisfies tpv_sym.Params.validate and xc0 is finite, the hold's torque
+ *   at most kp + c2 1000 per axis (tests/test_supervisor_c.py; the bounds are checked by `tpv-sym verify`, entries
  *   "supervisor ...").  xc after a SATURATED step keeps any non-finite entry of xc (an
  *   F_SATURATION step reports that code first); the next step's HOLD re-initialises it.
  *

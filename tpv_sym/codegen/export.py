@@ -42,7 +42,7 @@ from ..layout import (CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, N
                       NTIME_SCALING_PAR, NX, NXC, PAR, PLANT_PAR, TELEMETRY, TIME_SCALING, TIME_SCALING_PAR, XC)
 from ..model.sampled import SAT_TOL, sampled_step_function
 from ..model.supervisor import (BAD_QUATERNION, HOLD_TILT, LIMIT_TOL, MODES, QUAT_TOL, SAT_MARGIN, THETA_MIN,
-                                U_LIMIT, V_MAX, supervisor_function)
+                                U_LIMIT, V_MAX, OMEGA_MAX, supervisor_function)
 from ..model.time_scaling import ACC_SHARE, time_scaling_function
 from ..errors import ParameterError
 from ..files import atomic_write, check_output_dir
@@ -451,11 +451,12 @@ def _supervisor_doc() -> str:
  *     vertical; thrust = its part along body z over theta_hat (theta0 + theta_bar_hat, or theta0
  *     if that is below {THETA_MIN:g} theta0 or not finite), finite and >= 0;
  *     torque = kp (zhat x d) - c2 omega, kp = (kq + c1 c2)/2, d the wanted thrust axis in the
- *     body frame (the linearised (44)).  Non-finite v counts as 0; a non-finite quaternion
- *     gives thrust g/theta_hat, torque -c2 omega (0 for a non-finite omega).
+ *     body frame (the linearised (44)), omega clamped to +-{OMEGA_MAX:g} rad/s.  Non-finite v counts
+ *     as 0; a non-finite quaternion gives thrust g/theta_hat, torque -c2 omega (0 for a non-finite
+ *     omega).
  *   The command is finite for every x, xc_before, xc, health and telemetry (NaN and inf
- *   included) when par satisfies tpv_sym.Params.validate, xc0 is finite and |omega_i| < 1e300
- *   (tests/test_supervisor_c.py; the bounds are checked by `tpv-sym verify`, entries
+ *   included) when par satisfies tpv_sym.Params.validate and xc0 is finite, the hold's torque
+ *   at most kp + c2 {OMEGA_MAX:g} per axis (tests/test_supervisor_c.py; the bounds are checked by `tpv-sym verify`, entries
  *   "supervisor ...").  xc after a SATURATED step keeps any non-finite entry of xc (an
  *   F_SATURATION step reports that code first); the next step's HOLD re-initialises it.
  *

@@ -54,7 +54,7 @@ from . import quaternion as quat
 from ..failures import QUAT_TOL, failure
 from ..layout import HEALTH_CODES, NPAR, NTELEMETRY, NX, NXC, PAR, TELEMETRY, X, XC
 
-__all__ = ["MODES", "SAT_MARGIN", "HOLD_TILT", "U_LIMIT", "LIMIT_TOL", "V_MAX", "THETA_MIN", "QUAT_TOL",
+__all__ = ["MODES", "SAT_MARGIN", "HOLD_TILT", "U_LIMIT", "LIMIT_TOL", "V_MAX", "OMEGA_MAX", "THETA_MIN", "QUAT_TOL",
            "BAD_QUATERNION", "bad_quaternion", "supervised_health", "hold_direction", "hold_expressions",
            "hold_command_function",
            "supervisor_expressions", "supervisor_function"]
@@ -68,6 +68,8 @@ U_LIMIT = math.atanh(1.0 - SAT_MARGIN)     # the clamp of u_i, in units of Um
 # in the float build as in the double one
 LIMIT_TOL = 1e-6
 V_MAX = 1e6                # m/s: the hold clamps each velocity entry here (its arithmetic stays finite)
+OMEGA_MAX = 1e3            # rad/s: the hold damps each body rate clamped here (a rate sensor fault of 1e300
+                           # rad/s asked for a torque of 1e297 N m; no vehicle turns at 160 rev/s)
 THETA_MIN = 1e-2           # the hold uses theta_hat only if >= THETA_MIN theta0 (a mass at most 100 m0)
 
 _U = XC.slice("u")
@@ -142,15 +144,16 @@ def hold_expressions(x, par, theta_hat, q_usable=None):
     along the body z axis over theta_hat (theta_hat: the estimate of 1/m if finite and at least
     THETA_MIN theta0, else theta0), >= 0; the torque turns the body z axis towards f with the
     law's attitude gains (kp on the angle, c2 on the rate: the linearised (44)) and damps the
-    rate with c2.  A non-finite quaternion (or |q| <= 0.5) gives thrust g/theta_hat and torque
-    -c2 omega (0 for a non-finite omega).  q_usable, if given, replaces that test of q (the supervisor
+    rate with c2 (omega clamped to +-OMEGA_MAX, so the torque stays below kp + c2 OMEGA_MAX per axis).
+    A non-finite quaternion (or |q| <= 0.5) gives thrust g/theta_hat and torque -c2 omega (0 for a
+    non-finite omega).  q_usable, if given, replaces that test of q (the supervisor
     passes | ||q|| - 1 | <= QUAT_TOL: the attitude is used only for a unit quaternion)."""
     P = PAR.split(par)
     g, c2 = P["g"], P["c2"]
     s = X.split(x)
     th_ok = ca.logic_and(theta_hat >= THETA_MIN * P["theta0"], ca.fabs(theta_hat) < ca.inf)
     th = ca.if_else(th_ok, theta_hat, P["theta0"])
-    omega = ca.if_else(_all_finite(s["omega"]), s["omega"], ca.DM.zeros(3))
+    omega = ca.if_else(_all_finite(s["omega"]), _clamp(s["omega"], OMEGA_MAX), ca.DM.zeros(3))
     kp, _ = _hold_gains(P)
     f = hold_direction(x, par)
     nf = ca.norm_2(f)
