@@ -208,8 +208,8 @@ def drag(args):
     from tpv_sym.integrations.rotorpy import vehicle_params
     cases = [("Section 5", 1000.0, d, Params(), Params(lambda_b=SECTION5_LAMBDA_B, b_hat_bound=4.0))
              for d in args.section5_drag]
-    cases += [("Crazyflie", 200.0, d, vehicle_params(quad_params, 200.0), vehicle_params(quad_params, 200.0,
-                                                                                          integral_action=True))
+    cases += [("Crazyflie", 200.0, d, vehicle_params(quad_params, 200.0, integral_action=False),
+               vehicle_params(quad_params, 200.0))
               for d in args.crazyflie_drag]
     for vehicle, rate, b, paper, variant in cases:
         dist = Disturbance.from_callable(lambda t: ca.vertcat(b + 0 * t, 0, 0), lambda t: ca.vertcat(0 * t, 0, 0),

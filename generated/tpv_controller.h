@@ -59,9 +59,12 @@
  *
  * Integral action (par[TPV_PAR_LAMBDA_B], TPV_PAR_B_HAT_BOUND; not the paper's law,
  * lambda_b = 0 = the paper's law exactly): xc's b_hat[3] estimates the constant
- *   part of b(t), f_d (15) - b_hat, b_hat' = lambda_b proj(tanh s1, b_hat) onto
- *   ||b_hat|| <= b_hat_bound: a constant drag beyond um1 no longer makes the
- *   vehicle drift; um1 need only exceed the varying part of b(t).
+ *   horizontal part of b(t), f_d (15) - b_hat, b_hat' = lambda_b proj(H tanh s1,
+ *   b_hat), H = diag(1, 1, 0), onto ||b_hat|| <= b_hat_bound: a constant drag
+ *   beyond um1 no longer makes the vehicle drift; um1 need only exceed the
+ *   varying part of b(t) (the vertical is the mass estimate's (38)).
+ *   Params.for_vehicle turns it on (lambda_b = K_P k1/5, b_hat_bound = 0.8 Um);
+ *   tpv_supervisor_step freezes b_hat while F saturates (anti-windup).
  *
  * Domain in which every output is finite (tested at its edges in
  * tests/test_c_domain.py): a unit quaternion; kappa1 sigma1 >= 1e-150 and

@@ -47,9 +47,10 @@ def test_params_default_is_the_paper_law_and_variant_targets_do_not_matter_when_
 
 def test_for_vehicle_turns_the_kappa_leaks_on_and_the_leaks_on_request():
     args = (0.03, 0.1, (1.4e-5, 1.4e-5, 2.2e-5), 0.6, 200, 0.05)
-    default, off = Params.for_vehicle(*args), Params.for_vehicle(*args, kappa_floor=None, estimate_bounds=False)
-    on = Params.for_vehicle(*args, leak_time=20.0, estimate_bounds=False)
-    assert is_paper_law(off) and not is_paper_law(default)
+    default, off = Params.for_vehicle(*args), Params.for_vehicle(*args, kappa_floor=None, estimate_bounds=False,
+                                                                 integral_action=False)
+    on = Params.for_vehicle(*args, leak_time=20.0, estimate_bounds=False, integral_action=False)
+    assert is_paper_law(off) and not is_paper_law(default) and default.lambda_b > 0
     assert default.kappa1_leak > 0 and default.mu1_leak == 0 and on.mu1_leak == pytest.approx(1 / (on.lambda_mu1 * 20))
     assert kappa_floors(default) == pytest.approx((0.5 * default.kappa1_0, 0.5 * default.kappa2_0))
     assert "kappa1_leak" in default.derivation and "kappa1_leak" not in off.derivation
@@ -177,23 +178,61 @@ def test_sigma_modification_bounds_the_estimates_under_noise():
     assert v60 - v30 < 0.25 * (p60 - p30) and v60 < 0.5 * p60  # levelling off (forgetting time 20 s), well below
 
 
-def test_integral_action_removes_a_constant_drag_beyond_the_bound():
-    """Hover under a constant b = (2, 0, 0) m/s^2, twice um1 (Crazyflie, for_vehicle at 200 Hz): the
-    paper's law drifts downwind (k2 tanh + Phi1 <= k2 + um1 < 2), the integral action holds (b_hat
-    reaches its bound Um/2 = 1.19, Phi1 covers the rest)."""
+def _crazyflie_hover(push, seconds=15.0, **kw):
+    """Hover at the origin under the constant push b = ``push`` [m/s^2] with the Crazyflie's
+    vehicle_params at 200 Hz (``kw``: for_vehicle options); (params, x, xc, health)."""
     from tpv_sym.integrations.rotorpy import vehicle_params
     quad = {"mass": 0.03, "Ixx": 1.43e-5, "Iyy": 1.43e-5, "Izz": 2.89e-5, "num_rotors": 4, "k_eta": 2.3e-08,
             "rotor_speed_max": 2500, "tau_m": 0.072}
     ref = Reference.from_callable(lambda t: ca.vertcat(0 * t, 0, 0))
-    drag = Disturbance.from_callable(lambda t: ca.vertcat(2 + 0 * t, 0, 0), lambda t: ca.vertcat(0 * t, 0, 0))
-    paper, variant = vehicle_params(quad, 200.0), vehicle_params(quad, 200.0, integral_action=True)
+    drag = Disturbance.from_callable(lambda t: ca.vertcat(push[0] + 0 * t, push[1], push[2]),
+                                     lambda t: ca.vertcat(0 * t, 0, 0))
+    P = vehicle_params(quad, 200.0, **kw)
+    _, x, xc, h, _ = _fly(P, ref, drag, _level(), seconds, rate=200.0)
+    return P, x, xc, h
+
+
+def test_integral_action_removes_a_constant_drag_beyond_the_bound():
+    """Hover under a constant b = (1.5, 0, 0) m/s^2, 1.5 um1 (Crazyflie, for_vehicle at 200 Hz): the
+    paper's law drifts downwind (k2 tanh + Phi1 <= k2 + um1 < 1.5), the vehicle path's default
+    integral action holds (b_hat cancels the push: it is inside b_hat_bound = 0.8 Um)."""
+    paper, x_p, _, h_p = _crazyflie_hover((1.5, 0.0, 0.0), integral_action=False)
+    variant, x_v, xc_v, h_v = _crazyflie_hover((1.5, 0.0, 0.0))
     assert paper.lambda_b == 0 and variant.lambda_b > 0 and variant.um1 < 1.0
-    _, x_p, _, h_p, _ = _fly(paper, ref, drag, _level(), 15.0, rate=200.0)
-    _, x_v, xc_v, h_v, _ = _fly(variant, ref, drag, _level(), 15.0, rate=200.0)
+    assert variant.b_hat_bound > 1.5 > variant.um1 + variant.k2
     assert np.all(h_p == 0) and np.all(h_v == 0)
-    assert np.linalg.norm(x_p[-1, 0:3]) > 5.0                 # 7.96 m, growing
-    assert np.linalg.norm(x_v[-1, 0:3]) < 0.1                 # 0.052 m
-    assert np.linalg.norm(xc_v[-1, XC.slice("b_hat")]) <= variant.b_hat_bound * 1.1 + 1e-9   # projection (6)-(8) p1
+    assert np.linalg.norm(x_p[-1, 0:3]) > 1.0                 # drifting
+    assert np.linalg.norm(x_v[-1, 0:3]) < 0.01
+    b_hat = xc_v[:, XC.slice("b_hat")]
+    assert np.max(np.linalg.norm(b_hat, axis=1)) <= variant.b_hat_bound * 1.1 + 1e-9   # projection (6)-(8) p1
+    assert b_hat[-1, 0] == pytest.approx(1.5, abs=0.02)       # the whole push, once p_tilde has settled
+
+
+def test_integral_action_is_horizontal_and_the_mass_estimate_takes_the_vertical():
+    """A push (1, -0.8, 0.6) m/s^2 (z down): b_hat takes the horizontal part (as the thrust sees it,
+    scaled by theta_hat/theta), b_hat_z stays 0, and the vertical part is the mass estimate's (38):
+    at hover theta T = g + b_z with T = g/theta_hat, so theta_hat settles at 1/(m (g + b_z)/g), an
+    apparent mass 6 % heavier (inside its interval)."""
+    P, x, xc, h = _crazyflie_hover((1.0, -0.8, 0.6))
+    assert np.all(h == 0) and np.linalg.norm(x[-1, 0:3]) < 0.01
+    b_hat = xc[:, XC.slice("b_hat")]
+    assert np.all(b_hat[:, 2] == 0)
+    np.testing.assert_allclose(b_hat[-1, :2] * (P.g + 0.6) / P.g, [1.0, -0.8], atol=0.01)   # F scaled by theta/theta_hat
+    theta_hat = P.theta0 + xc[-1, XC.index("theta_bar_hat")]
+    assert theta_hat * P.m * (P.g + 0.6) == pytest.approx(P.g, rel=2e-3)
+
+
+def test_verifier_entry_of_the_integral_action_holds_and_wrong_claims_are_refused():
+    """The horizontal integral action's Lyapunov entry holds on the law's own b_hat'; it is refused
+    for a b_hat' of the wrong sign, and for a vertical constant push, which the horizontal b_hat
+    does not cancel (that part is left to um1 and the mass estimate (38))."""
+    from tpv_sym.verify.core import Checker, Context, Sampler
+    from tpv_sym.verify.variants import integral_action
+    ctx = Context()
+    ck = Checker(ctx, Sampler(ctx.params, 150, 0), method="sample")
+    assert integral_action(ck).status == "holds"
+    assert integral_action(ck, law=-ctx.e["b_hat_dot"]).status == "violated"
+    assert integral_action(ck, claim_b=ctx.b).status == "violated"       # b with a vertical part
 
 
 # ---- projections of mu1_hat, vartheta_i_hat and dead-zones (params/variants.py) ---------------------

@@ -331,3 +331,19 @@ def test_heavier_vehicle_hovers_with_the_heavy_reserve_rule_and_sags_with_a_narr
     th_w = wide.theta0 + xc_w[-1, XC.index("theta_bar_hat")]
     assert 1 / th_w == pytest.approx(1.2 * LOW["mass"], rel=0.01)
 
+
+
+@pytest.mark.parametrize("v", [HB, CF], ids=["hummingbird", "crazyflie"])
+def test_integral_action_rule(v):
+    """for_vehicle's integral action (variant lambda_b, on by default): near hover b_hat' = lambda_b
+    tanh(s1) against f_d's linear gain K_P, so its pole is lambda_b/K_P = k1/B_RATE_DIVISOR; it
+    cancels pushes up to B_HAT_RATIO Um, and b_hat's ball (with the projection's band) stays
+    inside the box of F.  Params() keeps the paper's law (lambda_b = 0)."""
+    from tpv_sym.params.vehicles import B_HAT_RATIO, B_RATE_DIVISOR
+    p = Params.for_vehicle(**v)
+    K_P = p.k2 + p.um1 / p.sigma1
+    assert p.lambda_b / K_P == pytest.approx(p.k1 / B_RATE_DIVISOR)
+    assert p.b_hat_bound == pytest.approx(B_HAT_RATIO * p.Um) and 1.1 * p.b_hat_bound < p.Um
+    off = Params.for_vehicle(**v, integral_action=False)
+    assert off.lambda_b == 0 and "lambda_b" not in off.derivation and "lambda_b" in p.derivation
+    assert Params().lambda_b == 0

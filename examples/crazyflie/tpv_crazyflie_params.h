@@ -44,8 +44,8 @@ static const float tpv_cf_par[TPV_N_PAR] = {
   0.0f, /* mu1_leak */
   0.0f, /* vartheta1_leak */
   0.0f, /* vartheta2_leak */
-  0.0f, /* lambda_b */
-  1.0f, /* b_hat_bound */
+  4.23016457798134f, /* lambda_b */
+  1.7913313332992673f, /* b_hat_bound */
   0.9810000000000001f, /* mu1_hat_bound */
   0.00019861111111111113f, /* vartheta1_hat_bound */
   0.00039722222222222226f, /* vartheta2_hat_bound */

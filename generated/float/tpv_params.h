@@ -80,7 +80,7 @@
 #define TPV_PAR_VARTHETA1_LEAK 33
 /* vartheta2_leak [rad^2/s^2 per N m s], (47), params/variants.py: tpv_sym's variant: sigma-modification of (47): vartheta2_hat stays bounded under measurement noise; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_VARTHETA2_LEAK 34
-/* lambda_b [1/s], (15), params/variants.py: tpv_sym's variant: integral action: b_hat' = lambda_b proj(tanh s1, b_hat), f_d - b_hat, removes a constant disturbance beyond um1 (radius b_hat_bound); must be >= 0 (0 is the paper's law, > 0 the variant) */
+/* lambda_b [1/s], (15), params/variants.py: tpv_sym's variant: horizontal integral action: b_hat' = lambda_b proj(H tanh s1, b_hat), H = diag(1, 1, 0), f_d - b_hat, removes a constant horizontal disturbance beyond um1 (radius b_hat_bound; the vertical is the mass estimate's (38)); frozen while F saturates; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_LAMBDA_B 35
 /* b_hat_bound [m/s^2], (6)-(8), (15): radius of the projection of b_hat (variant lambda_b); must be > 0 */
 #define TPV_PAR_B_HAT_BOUND 36

@@ -39,8 +39,9 @@
  *     command (TPV_TEL_THRUST_LAW, TPV_TEL_TORQUE_LAW: bounded, F is) is flown; u (10)-(11) is clamped to [-u_lim, u_lim]
  *     (after one Euler step of u' = cosh^2(u/Um) w from the clamp on an F_SATURATION step, whose
  *     xc tpv_sampled_step froze), so |F_i| <= (1 - 0.001) Um and F leaves the edge as soon
- *     as w turns; kappa1, kappa2, mu1_hat, theta_bar_hat keep their values of xc_before (their
- *     updates would integrate the error the saturation causes, not the model error).
+ *     as w turns; kappa1, kappa2, mu1_hat, theta_bar_hat and b_hat (the integral action, variant
+ *     lambda_b) keep their values of xc_before (their updates would integrate the error the
+ *     saturation causes, not the model error).
  *   HOLD: a quaternion of x that is not unit (as above; the law's R(Q) would silently scale it:
  *     xc_before is kept, whatever the sampled step wrote, and the hold flies without the attitude,
  *     as for a non-finite quaternion), any other non-zero health or a non-finite law command:

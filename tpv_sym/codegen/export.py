@@ -147,9 +147,12 @@ _DOCS = {
  *
  * Integral action (par[TPV_PAR_LAMBDA_B], TPV_PAR_B_HAT_BOUND; not the paper's law,
  * lambda_b = 0 = the paper's law exactly): xc's b_hat[3] estimates the constant
- *   part of b(t), f_d (15) - b_hat, b_hat' = lambda_b proj(tanh s1, b_hat) onto
- *   ||b_hat|| <= b_hat_bound: a constant drag beyond um1 no longer makes the
- *   vehicle drift; um1 need only exceed the varying part of b(t).
+ *   horizontal part of b(t), f_d (15) - b_hat, b_hat' = lambda_b proj(H tanh s1,
+ *   b_hat), H = diag(1, 1, 0), onto ||b_hat|| <= b_hat_bound: a constant drag
+ *   beyond um1 no longer makes the vehicle drift; um1 need only exceed the
+ *   varying part of b(t) (the vertical is the mass estimate's (38)).
+ *   Params.for_vehicle turns it on (lambda_b = K_P k1/5, b_hat_bound = 0.8 Um);
+ *   tpv_supervisor_step freezes b_hat while F saturates (anti-windup).
  *
  * Domain in which every output is finite (tested at its edges in
  * tests/test_c_domain.py): a unit quaternion; kappa1 sigma1 >= 1e-150 and
@@ -437,8 +440,9 @@ def _supervisor_doc() -> str:
  *     command (TPV_TEL_THRUST_LAW, TPV_TEL_TORQUE_LAW: bounded, F is) is flown; u (10)-(11) is clamped to [-u_lim, u_lim]
  *     (after one Euler step of u' = cosh^2(u/Um) w from the clamp on an F_SATURATION step, whose
  *     xc tpv_sampled_step froze), so |F_i| <= (1 - {SAT_MARGIN:g}) Um and F leaves the edge as soon
- *     as w turns; kappa1, kappa2, mu1_hat, theta_bar_hat keep their values of xc_before (their
- *     updates would integrate the error the saturation causes, not the model error).
+ *     as w turns; kappa1, kappa2, mu1_hat, theta_bar_hat and b_hat (the integral action, variant
+ *     lambda_b) keep their values of xc_before (their updates would integrate the error the
+ *     saturation causes, not the model error).
  *   HOLD: a quaternion of x that is not unit (as above; the law's R(Q) would silently scale it:
  *     xc_before is kept, whatever the sampled step wrote, and the hold flies without the attitude,
  *     as for a non-finite quaternion), any other non-zero health or a non-finite law command:

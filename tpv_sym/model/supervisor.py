@@ -26,7 +26,8 @@ passed):
                    from deep in the tanh would throw F to the opposite edge); on an
                    F_saturation step (xc frozen by the sampled step) u alone is integrated,
                    from the clamp;
-                 * kappa1, kappa2 (17), (31), mu1_hat (37), theta_bar_hat (38) keep their
+                 * kappa1, kappa2 (17), (31), mu1_hat (37), theta_bar_hat (38) and the
+                   integral action's b_hat (variant lambda_b, translational.py) keep their
                    values from before the step: their updates integrate the ||s1||, ||s2||
                    and thrust error that the saturation causes, not the model error.
 2 ``hold``       the step was unhealthy (or the law's command not finite) for a cause the law cannot fly through: an estimate at
@@ -73,7 +74,10 @@ OMEGA_MAX = 1e3            # rad/s: the hold damps each body rate clamped here (
 THETA_MIN = 1e-2           # the hold uses theta_hat only if >= THETA_MIN theta0 (a mass at most 100 m0)
 
 _U = XC.slice("u")
-_FROZEN = [XC.index(n) for n in ("kappa1", "kappa2", "mu1_hat", "theta_bar_hat")]
+# frozen while saturated: the paper's estimates and kappas, and the integral action's b_hat (variant
+# lambda_b: an integrator of tanh s1 that would wind up on the error the saturation causes)
+_FROZEN = [XC.index(n) for n in ("kappa1", "kappa2", "mu1_hat", "theta_bar_hat")] + list(
+    range(XC.slice("b_hat").start, XC.slice("b_hat").stop))
 _REINIT = {HEALTH_CODES.index("kappa1_zero"): XC.index("kappa1"),
            HEALTH_CODES.index("kappa2_zero"): XC.index("kappa2"),
            HEALTH_CODES.index("theta_hat_zero"): XC.index("theta_bar_hat")}
@@ -211,6 +215,17 @@ def supervisor_expressions(x, xc_before, xc, health, tel, par, xc0, Ts):
         else:
             v = ca.if_else(lawful, xc[i], xc_before[i])
         nxt.append(ca.if_else(hold, finite_or_xc0(v, i), v))
+    # the projected estimates kept in the sets their projections (6)-(8) keep them in, in continuous
+    # time (Lemma 1 p1): one forward-Euler step of a large rate can leave the set, where the
+    # projection's correction is stiff, so that the next steps oscillate across it (theta_hat to 0)
+    # (a non-finite entry is left as it is: the next step's hold re-initialises it)
+    i_th, bh = XC.index("theta_bar_hat"), XC.slice("b_hat")
+    th = nxt[i_th]
+    nxt[i_th] = ca.if_else(ca.fabs(th) < ca.inf, _clamp(th, P["proj_B"] + P["proj_eps"]), th)
+    b = ca.vertcat(*nxt[bh.start:bh.stop])
+    r = 1.1 * P["b_hat_bound"]                     # b_hat_bound + its projection's eps (translational.b_hat_dot)
+    b = ca.if_else(_all_finite(b), b * (r / ca.fmax(ca.norm_2(b), r)), b)   # exactly b when inside
+    nxt[bh.start:bh.stop] = [b[i] for i in range(3)]
     xc_next = ca.vertcat(*nxt)
     hold_thrust, hold_torque = hold_expressions(x, par, P["theta0"] + xc_next[XC.index("theta_bar_hat")],
                                                 q_usable=_unit_error(x) <= QUAT_TOL)

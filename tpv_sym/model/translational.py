@@ -24,14 +24,20 @@ Variants, not the paper's law (Params fields, 0 = the paper's law exactly; param
   no adaptation while ||s2|| <= r (the noise level); V' gains (mu1 - mu1_hat)(1 - D)||s2|| <=
   |mu1 - mu1_hat| 1.21 r, a bounded term once mu1_hat is (ultimate boundedness).
 
-* lambda_b, b_hat_bound: integral action, an adaptive estimate b_hat of the constant part of
-  b(t) (an xc state), subtracted in (15), f_d = ... - b_hat, with
-      b_hat' = lambda_b proj(tanh s1, b_hat)    (the projection (6)-(8), radius b_hat_bound).
-  (21) needs um1 > ||b||: a constant drag beyond um1 + k2 makes the vehicle drift downwind.
-  With b = b_c + b_v (constant and varying parts), V1T + ||b_c - b_hat||^2/(2 lambda_b) has
-  tanh(s1)^T (b - b_hat) - (b_c - b_hat)^T tanh(s1) = tanh(s1)^T b_v: only um1 > ||b_v|| is
-  needed (Lemma 1 p2 keeps the sign with the projection when ||b_c|| <= b_hat_bound); the
-  bounded b_hat' adds bounded terms to s2' (24)-(26), absorbed by mu1 (35) like the others.
+* lambda_b, b_hat_bound: integral action, an adaptive estimate b_hat of the constant horizontal
+  part of b(t) (an xc state, b_hat_z = 0), subtracted in (15), f_d = ... - b_hat, with
+      b_hat' = lambda_b proj(H tanh s1, b_hat),  H = diag(1, 1, 0)
+  (the projection (6)-(8), radius b_hat_bound).  (21) needs um1 > ||b||: a constant drag beyond
+  um1 + k2 makes the vehicle drift downwind.  With b = b_c + b_v (b_c constant and horizontal),
+  V1T + ||b_c - b_hat||^2/(2 lambda_b) has tanh(s1)^T (b - b_hat) - (b_c - b_hat)^T H tanh(s1) =
+  tanh(s1)^T b_v: only um1 > ||b_v|| is needed (Lemma 1 p2 keeps the sign with the projection
+  when ||b_c|| <= b_hat_bound); the bounded b_hat' adds bounded terms to s2' (24)-(26), absorbed
+  by mu1 (35) like the others.  Only the horizontal axes: along the vertical the mass estimate
+  (38) already integrates s1 (near hover theta_bar_hat' ~ -lambda_theta m g s1_z), and a second
+  integrator on s1_z is redundant (only the sum of the two is determined; with b_hat on all three
+  axes RotorPy's Crazyflie hover oscillated vertically, 9.7 mm RMS against 3.7 mm without the
+  variant); a constant vertical push is the mass estimate's, within its interval (6)-(8).  The
+  recovery supervisor (model/supervisor.py) freezes b_hat while F is saturated, as theta_bar_hat.
 
 Departures from the printed text (the derivation wins; see VERIFICATION.md):
 * (10)-(11): with f(u) = Um tanh(u/Um) (9), df/du = h(u/Um), not h(u); and
@@ -44,10 +50,11 @@ import casadi as ca
 
 from .projection import dead_zone, proj, proj_bounded
 
-__all__ = ["ZHAT", "theta_hat", "f_sat", "u_dot", "s1", "Phi1", "kappa1_dot", "f_d", "um2", "Phi2",
+__all__ = ["ZHAT", "HORIZONTAL", "theta_hat", "f_sat", "u_dot", "s1", "Phi1", "kappa1_dot", "f_d", "um2", "Phi2",
            "kappa2_dot", "w_law", "mu1_hat_dot", "theta_bar_hat_dot", "translational_law"]
 
 ZHAT = ca.DM([0, 0, 1])
+HORIZONTAL = ca.DM([1, 1, 0])      # H of the integral action (variant lambda_b): b_hat acts horizontally
 
 
 def theta_hat(theta_bar_hat, P):
@@ -92,10 +99,12 @@ def f_d(s1_, v_tilde, a_d, kappa1, P, b_hat=0):
 
 
 def b_hat_dot(s1_, b_hat, P):
-    """b_hat' = lambda_b proj(tanh s1, b_hat) (the variant's integral action; projection (6)-(8) onto
-    ||b_hat|| <= b_hat_bound + eps with eps = delta = b_hat_bound/10, n = proj_n)."""
+    """b_hat' = lambda_b proj(H tanh s1, b_hat), H = diag(1, 1, 0) (the variant's integral action on
+    the horizontal axes; projection (6)-(8) onto ||b_hat|| <= b_hat_bound + eps with eps = delta =
+    b_hat_bound/10, n = proj_n; b_hat_z stays at its start 0: the projection's correction is along
+    b_hat)."""
     B = P["b_hat_bound"]
-    return P["lambda_b"] * proj(ca.tanh(s1_), b_hat, B, B / 10, B / 10, P["proj_n"])
+    return P["lambda_b"] * proj(HORIZONTAL * ca.tanh(s1_), b_hat, B, B / 10, B / 10, P["proj_n"])
 
 
 def um2(mu1_hat, P):

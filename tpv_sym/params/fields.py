@@ -101,8 +101,9 @@ DECLARATIONS = {d.name: d for d in (
        "measurement noise"),
     _v("vartheta2_leak", "rad^2/s^2 per N m s", "(47)", "sigma-modification of (47): vartheta2_hat stays bounded "
        "under measurement noise"),
-    _v("lambda_b", "1/s", "(15)", "integral action: b_hat' = lambda_b proj(tanh s1, b_hat), f_d - b_hat, removes a "
-       "constant disturbance beyond um1 (radius b_hat_bound)"),
+    _v("lambda_b", "1/s", "(15)", "horizontal integral action: b_hat' = lambda_b proj(H tanh s1, b_hat), H = "
+       "diag(1, 1, 0), f_d - b_hat, removes a constant horizontal disturbance beyond um1 (radius b_hat_bound; the "
+       "vertical is the mass estimate's (38)); frozen while F saturates"),
     _d("b_hat_bound", "m/s^2", "(6)-(8), (15)", POSITIVE_RULE, "radius of the projection of b_hat (variant lambda_b)"),
     _v("mu1_hat_bound", "m/s^3", "(37), (6)-(8)", "projection (6)-(8) of mu1_hat onto [0, mu1_hat_bound] (smooth, "
        "Lemma 1)"),

@@ -2,7 +2,8 @@
 
 Each variant is a Params field whose value 0 is the paper's law exactly (the added term is
 multiplied by it); ``Params()`` has them all at 0.  ``Params.for_vehicle`` turns the kappa
-leaks on by default (``kappa_floor=0.5``) and the sigma-modifications on request
+leaks, the estimate bounds and the integral action on by default (``kappa_floor=0.5``,
+``estimate_bounds``, ``integral_action``) and the sigma-modifications on request
 (``leak_time``, seconds); the rules are in ``robust_adaptation``.  The law is in
 model/translational.py and model/attitude.py, the Lyapunov checks in verify/variants.py, the
 measurements against the paper's law on the same draws in examples/law_variants.py (table:
@@ -19,7 +20,7 @@ tpv_sym/model/README.md).
 | vartheta1_hat_bound, vartheta2_hat_bound | the same for (46), (47) | the same for vartheta1_hat, vartheta2_hat |
 | s2_dead_zone | (37) with ||s2|| times D(||s2||, r) = u^2/(u^2 + r^2), u = max(||s2|| - r, 0) | no adaptation while ||s2|| is at the noise level r |
 | Omega_dead_zone | (46)-(47) with ||Omega|| times D(||Omega||, r) | the same for vartheta1_hat, vartheta2_hat |
-| lambda_b (b_hat_bound) | f_d (15) - b_hat, b_hat' = lambda_b proj(tanh s1, b_hat) | (21) needs um1 > sup||b||: a constant drag beyond it makes the vehicle drift; b_hat, an xc state, removes the constant part (integral action), so um1 need only exceed the varying part |
+| lambda_b (b_hat_bound) | f_d (15) - b_hat, b_hat' = lambda_b proj(H tanh s1, b_hat), H = diag(1, 1, 0) | (21) needs um1 > sup||b||: a constant drag beyond it makes the vehicle drift; b_hat, an xc state, removes the constant horizontal part (integral action), so um1 need only exceed the varying part; horizontal only, since the mass estimate (38) already integrates s1 vertically |
 
 What changes in Theorem 1: each leak adds a bounded term to V' (um1 kappa1_leak kappa1(0)^2/4,
 um2 kappa2_leak kappa2(0)^2/4, mu1_leak mu1^2/4, vartheta_i_leak vartheta_i^2/4), so V' <= -W + c:

@@ -132,7 +132,7 @@ from . import noise as noise_model, variants
 from ..errors import ParameterError
 from ..checks import finite
 
-__all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS"]
+__all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS", "B_RATE_DIVISOR", "B_HAT_RATIO"]
 
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
 ENDURANCE = 3600.0            # s, the default flight time over which kappa1, kappa2 stay >= 1/2
@@ -141,7 +141,8 @@ K3_RATIO, K1_RATIO, PHI1_RATIO, PHI2_RATIO = 1 / 2, 1 / 2, 1.0, 1 / 2
 K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
 V_ERR = 1.5                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
 NU_EPS = 0.5                  # rad/s, the layer of the sign term (45) (0.05 chattered: module docstring)
-B_RATE_DIVISOR = 50.0         # the slow pole of the integral action b_hat at k1 / 50 (variant lambda_b), 25 times theta_hat's
+B_RATE_DIVISOR = 5.0          # the slow pole of the integral action b_hat at k1 / 5 (variant lambda_b)
+B_HAT_RATIO = 0.8             # b_hat_bound = B_HAT_RATIO Um: the largest constant push b_hat may cancel
 THETA_RATE_DIVISOR = 2.0      # the pole of the theta_hat integral action at k1 / 2 (module docstring) ...
 THETA_RATE_DIVISOR_LAGGING = 5.0   # ... or k1 / 5 where the rotors lag at the attitude bandwidth
 LAGGING = 0.75                # omega_att tau > LAGGING: the rotors lag at the bandwidth (omega_att = 1/tau_m gives 1)
@@ -158,7 +159,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool | None = None,
              endurance: float = ENDURANCE, um_cap: float = UM_CAP,
              kappa_floor: float | None = variants.KAPPA_FLOOR, leak_time: float | None = None,
-             integral_action: bool = False, yaw: bool = False,
+             integral_action: bool = True, yaw: bool = False,
              compensated_lag: float | None = None, noise: dict | None = None,
              max_moment: float | None = None, estimate_bounds: bool = True,
              heavy_reserve: float | None = None) -> tuple[dict, dict]:
@@ -184,10 +185,14 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     vartheta1_hat, vartheta2_hat forget over leak_time and stay bounded under measurement noise
     (with 20 s, the noise-free Crazyflie hover's RMS error after the transient went from 1.49 to
     1.90 mm, which is why it is not the default).  Returns
-    ``integral_action=True`` turns on tpv_sym's integral action (variant lambda_b, translational.py):
-    b_hat removes the constant part of b(t), so a steady drag beyond ``disturbance_bound`` no
-    longer makes the vehicle drift; lambda_b = K_P k1 / B_RATE_DIVISOR (its slow pole near hover k1/50,
-    slower than the mass estimate's k1/2), b_hat_bound = Um/2.
+    ``integral_action=True`` (the default) turns on tpv_sym's integral action (variant lambda_b,
+    translational.py): b_hat removes the constant horizontal part of b(t), so a steady drag beyond
+    ``disturbance_bound`` no longer makes the vehicle drift (measured in
+    tpv_sym/integrations/README.md); lambda_b = K_P k1 / B_RATE_DIVISOR: near hover
+    b_hat' = lambda_b tanh(s1) against f_d's linear gain K_P, the slow pole lambda_b/K_P = k1/5;
+    b_hat_bound = B_HAT_RATIO Um, the largest constant push it cancels (crazyflow's 2 m/s wind
+    is up to 0.68 Um on the cf2x_L250); the supervisor freezes b_hat while F saturates.  False
+    keeps the paper's (15).
     ``compensated_lag`` [s]: the time constant with which the rotors follow the law's command
     after a rotor-lag compensation outside the law (the RotorPy adapter's lag_compensation);
     the attitude bandwidth keeps tau_m's rule, the pole of theta_hat's integral action takes the
@@ -376,9 +381,11 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
             law[name] = put(name, value, reason)
     if integral_action:
         law["lambda_b"] = put("lambda_b", K_P * k1 / B_RATE_DIVISOR,
-                              f"variant (integral action): b_hat' = lambda_b proj(tanh s1, b_hat), pole near hover "
-                              f"K_P k1/{B_RATE_DIVISOR:g} / K_P = k1/{B_RATE_DIVISOR:g}, slower than theta_hat's k1/{div:g}")
-        law["b_hat_bound"] = put("b_hat_bound", Um / 2, "variant (integral action): ||b_hat|| <= Um/2, half the box of F")
+                              f"variant (integral action): b_hat' = lambda_b proj(H tanh s1, b_hat), pole near hover "
+                              f"lambda_b/K_P = k1/{B_RATE_DIVISOR:g} (K_P = {K_P:.4g}; theta_hat's k1/{div:g})")
+        law["b_hat_bound"] = put("b_hat_bound", B_HAT_RATIO * Um,
+                                 f"variant (integral action): ||b_hat|| <= {B_HAT_RATIO:g} Um (+ the projection's "
+                                 f"band {B_HAT_RATIO / 10:g} Um): a constant push up to that is cancelled")
     return {"g": g, "m": m, "J": J, **law}, D
 
 

@@ -16,7 +16,7 @@ from ..model.extraction import twist_angle, wrapped_heading_reference
 from ..model.projection import DEAD_ZONE_BOUND, dead_zone
 from ..params.variants import robust_adaptation
 
-__all__ = ["entries"]
+__all__ = ["entries", "integral_action", "bounded_estimates"]
 
 
 def entries(ck):
@@ -108,19 +108,8 @@ def entries(ck):
 
     yield from bounded_estimates(ck)
 
-    # ---- integral action (lambda_b): b_hat cancels the constant part of b in V1T' ---------------
-    lam_b = c.par[PAR.index("lambda_b")]
-    bh = c.c["b_hat"]
-    bh_s = 2 * c.d                                   # b_hat drawn as 2 d: inside, across and outside the ball
-    th = ca.tanh(e["s1"])
-    rate = ca.substitute(ca.substitute(e["b_hat_dot"], lam_b, ca.DM(1)), bh, bh_s)
-    yield ck.inequality("21, 15 (variant lambda_b)", "with f_d - b_hat and b_hat' = lambda_b proj(tanh s1, b_hat): "
-                        "tanh(s1)^T (b - b_hat) - (b - b_hat)^T b_hat'/lambda_b <= 0 for a constant b, ||b|| <= "
-                        "b_hat_bound", ca.dot(th, c.b - bh_s) - ca.dot(c.b - bh_s, rate), ca.DM(0),
-                        "The law's own b_hat' with b_hat = 2 d in [-1, 1]^3 (across the projection's ball, "
-                        "radius b_hat_bound = 1) and b the sampled ||b|| < um1 = 1: Lemma 1 p2 for the projection "
-                        "(6)-(8).  So V1T + ||b_c - b_hat||^2/(2 lambda_b) sees only the varying part b - b_c, "
-                        "and (21) needs um1 > ||b - b_c|| instead of um1 > ||b||.")
+    # ---- integral action (lambda_b): b_hat cancels the constant horizontal part of b in V1T' -----
+    yield integral_action(ck)
     yield ck.identity("15 (variant lambda_b)", "f_d of the law is (15) minus b_hat (so lambda_b = 0, b_hat(0) = 0 "
                       "is the paper's f_d)", e["f_d"] + bh, ca.substitute(e["f_d"], bh, ca.DM.zeros(3)))
 
@@ -144,6 +133,33 @@ def entries(ck):
     yield ck.inequality("64 (yaw, heading wrap)", "the heading error the law uses lies in [-pi, pi]",
                         ca.fabs(err), ca.DM(ca.pi) * (1 + 1e-12),
                         "A heading reference ramping past pi is followed the short way round.")
+
+
+def integral_action(ck, law=None, claim_b=None):
+    """The Lyapunov entry of the horizontal integral action (variant lambda_b): with f_d - b_hat and
+    b_hat' = lambda_b proj(H tanh s1, b_hat), tanh(s1)^T (b - b_hat) - (b - b_hat)^T b_hat'/lambda_b
+    <= 0 for a constant horizontal b.  ``law`` replaces the law's b_hat' and ``claim_b`` the
+    disturbance the claim is made for (a test hands wrong ones, which must be refused)."""
+    c, e = ck.ctx, ck.ctx.e
+    lam_b = c.par[PAR.index("lambda_b")]
+    bh = c.c["b_hat"]
+    H = ca.DM([1, 1, 0])
+    bh_s = 2 * H * c.d                               # b_hat drawn as 2 d, horizontal: inside, across and outside the ball
+    b_c = H * c.b if claim_b is None else claim_b    # the constant part b_hat estimates: horizontal
+    th = ca.tanh(e["s1"])
+    rate = ca.substitute(ca.substitute(e["b_hat_dot"] if law is None else law, lam_b, ca.DM(1)), bh, bh_s)
+    return ck.inequality("21, 15 (variant lambda_b)", "with f_d - b_hat and b_hat' = lambda_b proj(H tanh s1, "
+                         "b_hat), H = diag(1, 1, 0): tanh(s1)^T (b - b_hat) - (b - b_hat)^T b_hat'/lambda_b <= 0 "
+                         "for a constant horizontal b, ||b|| <= b_hat_bound",
+                         ca.dot(th, b_c - bh_s) - ca.dot(b_c - bh_s, rate), ca.DM(0),
+                         "The law's own b_hat' with b_hat = 2 H d in [-1, 1]^2 x {0} (across the projection's "
+                         "ball, radius b_hat_bound = 1) and b the sampled H b, ||b|| < um1 = 1: Lemma 1 p2 for "
+                         "the projection (6)-(8).  So V1T + ||b_c - b_hat||^2/(2 lambda_b) sees only the varying "
+                         "part b - b_c, and (21) needs um1 > ||b - b_c|| instead of um1 > ||b||.  A vertical "
+                         "constant part stays with um1 and the mass estimate (38), which integrates s1_z "
+                         "already (b_hat_z' = 0 at b_hat_z = 0: the projection's correction is along b_hat); "
+                         "the recovery supervisor freezes b_hat while F saturates, which keeps b_hat in its "
+                         "ball and V1T's extra term constant over those steps.")
 
 
 DEAD_ZONE_PROVED = 1.21        # > DEAD_ZONE_BOUND = (1 + sqrt 2)/2 = 1.2071: the box proof needs a margin
