@@ -75,7 +75,10 @@ def test_fast_yaw_start_flies_with_prioritized_allocation_only():
     import rotorpy_flights as rf
     from rotorpy.vehicles.hummingbird_params import quad_params as hb
     rate = 200.0
-    p = vehicle_params(hb, rate, yaw_axis_gains=True).replace(yaw_tracking=1.0)
+    # the allocation alone: without the integral action (on by default, whose start takes the plain
+    # law's F to its box here at 0.09 s: b_hat integrates the start's error; with recovery=True the
+    # supervisor flies that, below)
+    p = vehicle_params(hb, rate, yaw_axis_gains=True, integral_action=False).replace(yaw_tracking=1.0)
     out = {}
     for alloc in ("rotorpy", "prioritized"):
         traj, _ = rf.paths(["circle_fastyaw"])["circle_fastyaw"]
@@ -84,6 +87,11 @@ def test_fast_yaw_start_flies_with_prioritized_allocation_only():
     assert out["rotorpy"]["health"].startswith("F_saturation")
     assert out["prioritized"]["health"] == "ok" and out["prioritized"]["max_F_over_Um"] < 0.9
     assert out["prioritized"]["max_error_late"] < 0.3
+    traj, _ = rf.paths(["circle_fastyaw"])["circle_fastyaw"]
+    p = vehicle_params(hb, rate, yaw_axis_gains=True).replace(yaw_tracking=1.0)
+    m = flight_metrics(fly(hb, RotorPyController(Controller(p, backend="c", sample_rate=rate, recovery=True), hb),
+                           traj, 1.0, rate), hb, t_transient=0.5)
+    assert m["law_at_end"] and not m["fly_away"] and m["max_error_late"] < 0.3
 
 
 def test_bad_allocation_is_one_line():
@@ -102,19 +110,27 @@ def _circle(f, **kw):
 def test_beyond_the_envelope_warns_and_recovery_keeps_the_crazyflie_on_the_circle():
     """A 0.3 Hz circle asks for 3.55 m/s^2, 2.8 times the Crazyflie's envelope (1.26): a warning at
     set-up; without recovery the first saturated step (0.12 s) ends the law for good; with it the
-    saturated law follows the circle (43 mm at most from 5 s to 10 s, SE3 107 mm: README)."""
+    saturated law follows the circle (43 mm at most from 5 s to 10 s, SE3 107 mm: README).  On that
+    infeasible schedule the integral action (on by default) integrates the persistent lag for a
+    push: 439 mm at most in the last 0.5 s of 5 s against 56 mm without it (bounded, no hold);
+    fly()'s default time scaling re-times the circle and the path error is 9 mm."""
     from rotorpy.vehicles.crazyflie_params import quad_params as cf
     rate = 500.0
     out = {}
-    for rec, seconds in ((False, 0.6), (True, 5.0)):
-        ctl = RotorPyController(Controller(vehicle_params(cf, rate), backend="c", sample_rate=rate, recovery=rec), cf)
+    for rec, seconds, ia, ts in ((False, 0.6, False, False), (True, 5.0, False, False), ("ia", 5.0, True, False),
+                                 ("timed", 5.0, True, None)):
+        ctl = RotorPyController(Controller(vehicle_params(cf, rate, integral_action=ia), backend="c", sample_rate=rate,
+                                           recovery=bool(rec)), cf)
         with pytest.warns(RuntimeWarning, match="beyond the envelope"):
-            res = fly(cf, ctl, _circle(0.3), seconds, rate, time_scaling=False)   # on the circle's schedule
+            # on the circle's schedule, or re-timed (fly()'s default)
+            res = fly(cf, ctl, _circle(0.3), seconds, rate, **({} if ts is None else {"time_scaling": ts}))
         assert res["checks"]["beyond_envelope"] and res["checks"]["max_reference_acceleration"] > 3.5
         out[rec] = flight_metrics(res, cf, t_transient=seconds - 0.5)
     assert out[False]["health"].startswith("F_saturation") and not out[False]["law_at_end"]
     assert out[True]["saturated_fraction"] > 0.1 and out[True]["hold_fraction"] == 0
     assert out[True]["max_error_late"] < 0.1 and not out[True]["fly_away"]
+    assert out["ia"]["hold_fraction"] == 0 and out["ia"]["max_error_late"] < 0.6 and not out["ia"]["fly_away"]
+    assert out["timed"]["hold_fraction"] == 0 and out["timed"]["path_error_late"] < 0.03
 
 
 def test_forgotten_yaw_setting_is_one_error_and_yaw_true_sets_both():
