@@ -110,6 +110,7 @@ def entries(ck):
 
     # ---- integral action (lambda_b): b_hat cancels the constant horizontal part of b in V1T' -----
     yield integral_action(ck)
+    bh = c.c["b_hat"]
     yield ck.identity("15 (variant lambda_b)", "f_d of the law is (15) minus b_hat (so lambda_b = 0, b_hat(0) = 0 "
                       "is the paper's f_d)", e["f_d"] + bh, ca.substitute(e["f_d"], bh, ca.DM.zeros(3)))
 
