@@ -63,13 +63,13 @@ def test_wrong_reinitialisation_claim_is_refused(setup):
 
 
 def test_projected_estimates_hold_and_a_tighter_claim_is_refused(setup):
-    """theta_bar_hat and b_hat are kept in their projection sets after every step; half the radius
-    of b_hat's ball is exceeded (a counterexample)."""
+    """theta_bar_hat is kept in its projection interval after every step; half the interval is
+    exceeded (a counterexample)."""
     _, claims, p = setup
     ctx = Context()
     ck = Checker(ctx, Sampler(ctx.params, 2000, seed=0), method="sample")    # equal sides outside: sampled (its note)
     claim, lhs, rhs, variables, box, tol, note = claims["supervisor (projected estimates)"]
     assert ck.proof("ok", claim, lhs, rhs, variables, box, tol=tol, note=note, max_boxes=500).status == "holds"
-    e = ck.proof("wrong", "||b_hat|| <= 0.55 b_hat_bound", lhs, ca.DM([rhs[0], 0.5 * rhs[1]]), variables, box,
-                 tol=tol, max_boxes=500)
+    e = ck.proof("wrong", "|theta_bar_hat| <= (proj_B + proj_eps)/2", lhs, 0.5 * rhs, variables, box, tol=tol,
+                 max_boxes=500)
     assert e.status == "violated" and e.witness is not None

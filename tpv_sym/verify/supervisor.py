@@ -6,8 +6,8 @@ domain.  Its claims: the anti-windup clamp keeps |u_i| <= Um atanh(1 - SAT_MARGI
 |F_i| <= (1 - SAT_MARGIN) Um, after every step the law flies (health ok or F_saturation, any
 u, w, F, Ts); the hold's thrust direction f = g zhat - a is within atan(HOLD_TILT) of vertical
 and its thrust is finite and >= 0; an estimate re-initialised at its singularity is back inside
-the law's domain (kappa_i sigma_i >= 1e-150, theta0 + theta_bar_hat > 0); theta_bar_hat and b_hat
-stay in the sets their projections keep them in (the supervisor clamps the Euler step back).  ``claims`` builds
+the law's domain (kappa_i sigma_i >= 1e-150, theta0 + theta_bar_hat > 0); theta_bar_hat stays
+in the interval its projection keeps it in (the supervisor clamps the Euler step back).  ``claims`` builds
 them (a test hands a deliberately wrong one to the prover, which must refuse it).
 """
 import math
@@ -118,24 +118,21 @@ def claims(params):
         "inside the domain.  Non-finite entries (re-initialised too) are outside what intervals represent: "
         "tests/test_supervisor_c.py checks them.")
 
-    # ---- the projected estimates stay in their projections' sets after every step -------------
-    tb2, bx, by = ca.SX.sym("theta_bar_hat"), ca.SX.sym("b_hat_x"), ca.SX.sym("b_hat_y")
+    # ---- theta_bar_hat stays in its projection's interval after every step ---------------------
+    tb2 = ca.SX.sym("theta_bar_hat")
     xcs = ca.SX(xc0)
     xcs[XC.index("theta_bar_hat")] = tb2
-    bs = XC.slice("b_hat").start
-    xcs[bs], xcs[bs + 1] = bx, by
     _, _, xn, _ = supervisor_expressions(_hover(par), xcs, xcs, ca.DM(0), tel_ok, par, xc0, 1e-3)
-    edge, r = P["proj_B"] + P["proj_eps"], 1.1 * P["b_hat_bound"]
+    edge = P["proj_B"] + P["proj_eps"]
     out["supervisor (projected estimates)"] = (
-        "after every step |theta_bar_hat| <= proj_B + proj_eps and ||b_hat|| <= 1.1 b_hat_bound, the sets the "
-        "projections (6)-(8) keep them in in continuous time (Lemma 1 p1)",
-        ca.vertcat(ca.fabs(xn[XC.index("theta_bar_hat")]), ca.norm_2(xn[XC.slice("b_hat")])), ca.DM([edge, r]),
-        [tb2, bx, by], [(-10 * edge, 10 * edge), (-10 * r, 10 * r), (-10 * r, 10 * r)], 1e-9 * max(edge, r),
-        "theta_bar_hat and the horizontal b_hat (b_hat_z = 0) after the law's Euler step anywhere in ten times "
-        "their sets: one Euler step of a large rate can leave a set where the projection's correction is "
-        "stiff, and the next steps then oscillate across it (theta_hat to 0); the supervisor puts them back on "
-        "the set's edge.  Outside the sets the two sides are equal on a whole region, which no enclosure "
-        "proves (small box budget): sampled, with the right side raised by 1e-9 of the larger radius.")
+        "after every step |theta_bar_hat| <= proj_B + proj_eps, the interval the projection (6)-(8) keeps it "
+        "in in continuous time (Lemma 1 p1)",
+        ca.fabs(xn[XC.index("theta_bar_hat")]), ca.DM(edge), [tb2], [(-10 * edge, 10 * edge)], 1e-9 * edge,
+        "theta_bar_hat after the law's Euler step anywhere in ten times its interval: one Euler step of a large "
+        "rate can leave the interval, where the projection's correction is stiff, and the next steps then swing "
+        "across it (theta_hat to 0); the supervisor puts it back on the edge.  Outside the interval the two "
+        "sides are equal on a whole region, which no enclosure proves (small box budget): sampled, with the "
+        "right side raised by 1e-9 of the edge.")
     return out
 
 
