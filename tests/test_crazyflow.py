@@ -26,6 +26,11 @@ rate = 500.0
 p = cfm.vehicle_params("cf21B_500", rate)
 out = {"envelopes": [cfm.vehicle_params(d, rate).derivation["max_reference_acceleration"][0] for d in cfm.DRONES],
        "Um": [cfm.vehicle_params(d, rate).Um for d in cfm.DRONES]}
+ps = [cfm.vehicle_params(d, rate) for d in cfm.DRONES]
+pp = [cfm.drone_params(d) for d in cfm.DRONES]
+out["thrust_to_weight"] = [4 * float(q["thrust_max"]) / (float(q["mass"]) * 9.81) for q in pp]
+out["theta_hat_min_times_m"] = [(v.theta0 - v.proj_B - v.proj_eps) * v.m for v in ps]
+out["heavy_reserve"] = ["the nominal mass" in v.derivation["Um"][1] for v in ps]
 plain = Controller(p, backend="c", sample_rate=rate)
 res = cfm.fly("cf21B_500", plain, cfm.Hover((0, 0, 1.0)), 1.2, rate)
 h = res["control"]["tpv_health"]
@@ -70,6 +75,15 @@ def test_take_off_from_rest_recovers(flights):
     assert f["start_z"] == 0 and f["start_rpm"] == 0
     assert f["saturated_fraction"] > 0 and f["law_at_end"] and not f["fly_away"]
     assert f["max_error_late"] < 0.03 and f["estimates_max"] < 10
+
+
+def test_low_thrust_to_weight_rule(flights):
+    """The drones that lift less than 1.71 times their weight (cf2x_L250, P250) keep +-20 % with the
+    heavy reserve, the others the plain reserve rule; on every drone theta_hat can reach the 1/m of
+    a 20 % heavier drone (at +-5 % the L250 20 % heavy never left the floor)."""
+    f = flights
+    assert f["heavy_reserve"] == [tw < 1.71 for tw in f["thrust_to_weight"]] == [True, True, False, False]
+    assert all(t <= 1 / 1.2 for t in f["theta_hat_min_times_m"])
 
 
 def test_vehicle_params_and_bad_input(flights):

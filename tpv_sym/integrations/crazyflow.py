@@ -30,7 +30,7 @@ from ..flight.controller import Controller
 from ..params.core import ParameterError, Params
 from .rotorpy import MODE_CODES, _set_time_scaling, command_rate, envelope, flight_metrics  # noqa: F401 (metrics shared)
 
-__all__ = ["DRONES", "drone_params", "vehicle_params", "Hover", "Circle", "fly", "metrics"]
+__all__ = ["DRONES", "HEAVY_RESERVE", "drone_params", "vehicle_params", "Hover", "Circle", "fly", "metrics"]
 
 # crazyflow 0.4.0 ships five drone files; hb_x500 has no first-principles parameters (only the
 # so_rpy models, which take attitude commands, not force and torque), so it cannot be flown here
@@ -78,6 +78,7 @@ def motor_time_constant(p: dict) -> float:
 
 
 UNCERTAINTIES = (0.2, 0.15, 0.1, 0.05)
+HEAVY_RESERVE = 0.05    # the moment reserve left at the heaviest mass on a low thrust-to-weight drone
 
 
 def vehicle_params(drone: str, sample_rate: float, mass_uncertainty: float | None = None, yaw: bool = False,
@@ -86,22 +87,31 @@ def vehicle_params(drone: str, sample_rate: float, mass_uncertainty: float | Non
     collective thrust 4 thrust_max, the rotor time constant at hover (motor_time_constant).
     ``yaw=True`` is for_vehicle's yaw recipe (params/vehicles.py): the reference's yaw, the yaw-axis
     gains and the shortest-rotation attitude error.
-    ``mass_uncertainty`` None: the largest of UNCERTAINTIES (0.2 first) that the thrust allows (the
-    cf2x_L250 and P250 lift only 1.5 times their weight: 0.2 leaves no box for F after the moment
-    reserve)."""
+    ``mass_uncertainty`` None: +-20 % (UNCERTAINTIES[0]).  The low thrust-to-weight rule: where
+    for_vehicle's reserve rule refuses +-20 % (the thrust cannot hold 1/theta_hat's heaviest mass
+    with MOMENT_RESERVE left and a box Um > 2 sup||b||: thrust-to-weight below 1.71 with the
+    default disturbance bound; the cf2x_L250 and P250 lift 1.49 and 1.54 times their weight),
+    +-20 % is kept with ``heavy_reserve=HEAVY_RESERVE`` (the 20 % reserve at the nominal mass, 5 %
+    at the heaviest) rather than a narrower interval, which stops theta_hat short of a heavier
+    drone's 1/m (at +-5 % the cf2x_L250 20 % heavy never left the floor).  Only where that is
+    refused too are the narrower UNCERTAINTIES tried.  An explicit ``mass_uncertainty`` or
+    ``heavy_reserve`` is used as given."""
     p = drone_params(drone)
     kw.setdefault("g", G)
     J = np.diag(np.asarray(p["J"]).reshape(3, 3))
     args = (float(p["mass"]), tuple(float(j) for j in J), 4 * float(p["thrust_max"]), sample_rate)
-    for d in (UNCERTAINTIES if mass_uncertainty is None else (mass_uncertainty,)):
+    tries = [(mass_uncertainty, {})] if mass_uncertainty is not None else \
+        [(UNCERTAINTIES[0], {}), (UNCERTAINTIES[0], {"heavy_reserve": HEAVY_RESERVE})] + \
+        [(d, {}) for d in UNCERTAINTIES[1:]]
+    if "heavy_reserve" in kw:
+        tries = [(d, {}) for d, _ in tries if not _]
+    for i, (d, extra) in enumerate(tries):
         try:
-            out = Params.for_vehicle(args[0], d, *args[1:], motor_time_constant=motor_time_constant(p), yaw=yaw,
-                                     **kw)
-            break
+            return Params.for_vehicle(args[0], d, *args[1:], motor_time_constant=motor_time_constant(p), yaw=yaw,
+                                      **extra, **kw)
         except ParameterError as e:
-            if mass_uncertainty is not None or e.parameter not in ("max_thrust", "disturbance_bound") or d == UNCERTAINTIES[-1]:
+            if i == len(tries) - 1 or e.parameter not in ("max_thrust", "disturbance_bound"):
                 raise
-    return out
 
 
 class Hover:
