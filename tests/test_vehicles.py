@@ -6,7 +6,7 @@ import pytest
 
 from tpv_sym import Controller, ParameterError, Params
 from tpv_sym.layout import NREF
-from tpv_sym.params.vehicles import MOMENT_RESERVE, print_derivation
+from tpv_sym.params.vehicles import LAG_UNCERTAINTY, MOMENT_RESERVE, print_derivation
 
 HB = dict(mass=0.5, mass_uncertainty=0.2, J=(3.65e-3, 3.68e-3, 7.03e-3), max_thrust=50.13, sample_rate=200.0,
           motor_time_constant=0.005)
@@ -38,7 +38,12 @@ def test_attitude_gains_scale_with_inertia():
     b = Params.for_vehicle(**{**HB, "J": tuple(2 * j for j in HB["J"])})
     assert b.c2 == pytest.approx(2 * a.c2) and b.kq == pytest.approx(2 * a.kq) and b.c1 == a.c1
     slow = Params.for_vehicle(**{**HB, "motor_time_constant": 0.1})   # a slower motor slows every loop
-    assert slow.derivation["omega_att"][0] == pytest.approx(10.0) and slow.k3 < a.k3
+    assert slow.derivation["omega_att"][0] == pytest.approx(10.0 / LAG_UNCERTAINTY) and slow.k3 < a.k3
+    plain = Params.for_vehicle(**{**HB, "motor_time_constant": 0.1}, lag_uncertainty=1)   # no margin: 1/tau_m
+    assert plain.derivation["omega_att"][0] == pytest.approx(10.0) and plain.k3 > slow.k3
+    for bad in (0.5, float("nan"), True):
+        with pytest.raises(ParameterError, match="lag_uncertainty"):
+            Params.for_vehicle(**HB, lag_uncertainty=bad)
 
 
 def test_hover_thrust_is_the_weight_and_healthy():
@@ -115,7 +120,8 @@ def test_lambda_theta_is_the_integral_action_rule(v):
     p = Params.for_vehicle(**v)
     tau = v.get("compensated_lag", v["motor_time_constant"])
     div = 2 if p.derivation["omega_att"][0] * tau <= 0.75 else 5
-    assert (div == 5) == (v is CF)              # only the uncompensated Crazyflie's rotors lag
+    assert div == 2                             # with the lag margin the told rotors keep up (omega_att tau = 2/3)
+    assert Params.for_vehicle(**v, lag_uncertainty=1).derivation["lambda_theta"][1].count("k1/5") == (v is CF)
     m, g = v["mass"], p.g
     K_I, K_P = p.lambda_theta * m * m * g * g, p.k2 + p.um1 / p.sigma1
     th_min = p.theta0 - p.proj_B - p.proj_eps
@@ -168,7 +174,8 @@ def test_derivation_is_a_field_kept_by_replace_and_params_json(tmp_path):
 def test_compensated_lag_changes_only_the_integral_action():
     """A rotor-lag compensation outside the law (compensated_lag) leaves the bandwidth rule on
     tau_m and every other gain as they were; lambda_theta's pole moves from k1/5 to k1/2."""
-    a, b = Params.for_vehicle(**CF), Params.for_vehicle(**CF, compensated_lag=0.018)
+    a = Params.for_vehicle(**CF, lag_uncertainty=1)        # omega_att = 1/tau_m: the rotors lag at it
+    b = Params.for_vehicle(**CF, compensated_lag=0.018, lag_uncertainty=1)
     da, db = a.to_dict(), b.to_dict()
     assert [k for k in da if da[k] != db[k]] == ["lambda_theta"]
     assert b.lambda_theta / a.lambda_theta == pytest.approx(5 / 2)

@@ -41,8 +41,16 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   2 J_ref omega_att^2 - c1 c2 = J_ref omega_att^2: gains scale with the
   inertia.  omega_att = min(2 pi f_s / 20 (a zero-order hold at f_s adds a
   delay Ts/2: 20 samples per radian keep its phase lag under 10 deg at
-  omega_att), 1 / tau_m (the rotors follow their command with the time
-  constant tau_m), 60 rad/s).  The sign term (45) is smoothed at
+  omega_att), 1 / (L tau_m) (the rotors follow their command with the time
+  constant tau_m, which may be up to L = ``lag_uncertainty`` times slower than
+  told), 60 rad/s).  L (default LAG_UNCERTAINTY = 1.5): with L = 1, omega_att tau_m
+  = 1 leaves no margin: RotorPy's PX4 SIH vehicle with rotors twice as slow as
+  told (and 1.2 times the mass, 1.5 times the inertia) flew away on both seeds of
+  examples/flight_family.py's heavy case, as it did at L = 1.25; at L = 1.5
+  (omega_att times the true lag 1.33) it flew at 31 and 26 mm, at L = 2 at 18
+  and 26 mm with no rotor at a limit.  L = 2 cost the nominal rows more: RotorPy's
+  Crazyflie circle 8.8 -> 16.8 mm (SE3 14.3) against 12.9 at L = 1.5, so 1.5 is
+  the default (tpv_sym/integrations/README.md has the rows).  The sign term (45) is smoothed at
   nu_eps = NU_EPS = 0.5 rad/s (inside that layer nu acts as a rate gain
   vartheta_hat / nu_eps, which must stay near c2 for the sampled loop: with 0.05
   the Hummingbird's moments chattered on RotorPy's fast-yaw circle once the
@@ -94,7 +102,8 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   the rotors follow the law without a lag at its bandwidth (omega_att tau <=
   LAGGING = 3/4, tau the lag the law sees: tau_m, or ``compensated_lag`` after
   an adapter's rotor-lag compensation), and k1/5 where they lag (omega_att tau
-  > 3/4: omega_att = 1/tau_m gives 1).
+  > 3/4: omega_att = 1/tau_m gives 1; with the default lag_uncertainty L = 1.5,
+  omega_att tau_m = 2/3: the told rotors keep up, the margin is for slower ones).
   (The first rule, theta_hat crossing its interval in 2 s, lambda_theta =
   B/(m g), gave K_I/K_P = 0.03/s on the Hummingbird: its hover offset from the
   transient decayed over tens of seconds, 2.2 mm RMS after 5 s.  With k1/5 the
@@ -132,7 +141,8 @@ from . import noise as noise_model, variants
 from ..errors import ParameterError
 from ..checks import finite
 
-__all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS", "B_RATE_DIVISOR", "B_HAT_RATIO"]
+__all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS", "B_RATE_DIVISOR", "B_HAT_RATIO",
+           "LAG_UNCERTAINTY"]
 
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
 ENDURANCE = 3600.0            # s, the default flight time over which kappa1, kappa2 stay >= 1/2
@@ -149,6 +159,7 @@ LAGGING = 0.75                # omega_att tau > LAGGING: the rotors lag at the b
 NOISE_LAGGING = 0.375         # under measurement noise: k1/2 only where omega_att tau <= NOISE_LAGGING (module docstring)
 UM_CAP = 0.5                  # Um <= UM_CAP g by default (module docstring; the um_cap argument)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
+LAG_UNCERTAINTY = 1.5        # ... / (LAG_UNCERTAINTY tau_m): margin for rotors slower than told (module docstring)
 
 
 def _positive(name, v):
@@ -162,7 +173,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              integral_action: bool = True, yaw: bool = False,
              compensated_lag: float | None = None, noise: dict | None = None,
              max_moment: float | None = None, estimate_bounds: bool = True,
-             heavy_reserve: float | None = None) -> tuple[dict, dict]:
+             heavy_reserve: float | None = None,
+             lag_uncertainty: float | None = None) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -205,7 +217,10 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     and the dead-zones of the adaptations are set at the noise level.  ``estimate_bounds``
     (default True) turns on tpv_sym's projections of mu1_hat, vartheta1_hat, vartheta2_hat onto
     bounded sets (params/variants.py: epsilon, c2 nu_eps, c2); False keeps (37), (46)-(47).  ``heavy_reserve`` (a fraction <= MOMENT_RESERVE, default None = off): the low thrust-to-weight
-    rule of Um (module docstring).  Returns
+    rule of Um (module docstring).
+    ``lag_uncertainty`` L >= 1 (default None: LAG_UNCERTAINTY = 1.5): the rotors may be up to L
+    times slower than ``motor_time_constant``; the attitude bandwidth is capped at 1/(L tau_m)
+    (module docstring; 1 is the rule without a margin).  Returns
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
     m = _positive("mass", mass)
     g = _positive("g", g)
@@ -273,8 +288,9 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     put("max_reference_acceleration", Um - um1, "Assumption 2: sup||v_d'|| <= Um - um1 (not a law parameter)")
     # -- attitude (43)-(47)
     limits = {"sample rate (2 pi f_s / 20)": 2 * math.pi * fs / 20, "cap": 60.0}
-    if tau:
-        limits[f"motor lag ({MOTOR_LAG_FACTOR:g} / tau_m)"] = MOTOR_LAG_FACTOR / tau
+    lag_u = LAG_UNCERTAINTY if lag_uncertainty is None else finite("lag_uncertainty", lag_uncertainty, ge=1)
+    if tau:       # the rotors may be up to lag_u times slower than tau_m says (module docstring)
+        limits[f"motor lag ({MOTOR_LAG_FACTOR:g} / ({lag_u:g} tau_m), lag_uncertainty)"] = MOTOR_LAG_FACTOR / (lag_u * tau)
     sig = noise_model.check(noise, max_moment)
     Jr = max(J[0], J[1])
     if sig is not None:
@@ -333,7 +349,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     put("lambda2", 0.5 / (E * 2 * eps2 * sigma2),
         f"kappa2 >= 1/2 for {E:g} s in the worst case |kappa2'| <= lambda2 um2 sigma2 (31) while um2 <= 2 epsilon")
     K_P = k2 + um1 / sigma1          # d(-f_d)/ds1 at s1 = 0, kappa1 = 1 (15)-(16)
-    lag = w_att * (tau_seen or 0.0)           # the rotors' phase lag at omega_att is atan(lag)
+    lag = w_att * (tau_seen or 0.0)           # the told rotors' phase lag at omega_att is atan(lag)
     # under measurement noise (K_P lowered to omega_translational) k1/2 made the PX4 SIH vehicle's and the
     # brushless Crazyflie's z oscillate (59, 30 mm RMS on RotorPy's mocap noise; k1/5: 12, 4.8 mm): params/noise.py
     # under noise k1/2 only where the rotors keep up with the bandwidth (omega_att tau <= NOISE_LAGGING)
