@@ -112,7 +112,8 @@ def test_beyond_the_envelope_warns_and_recovery_keeps_the_crazyflie_on_the_circl
     set-up; without recovery the first saturated step (0.12 s) ends the law for good; with it the
     saturated law follows the circle (43 mm at most from 5 s to 10 s, SE3 107 mm: README).  On that
     infeasible schedule the integral action (on by default) integrates the persistent lag for a
-    push: 439 mm at most in the last 0.5 s of 5 s against 56 mm without it (bounded, no hold);
+    push: 745 mm at most in the last 0.5 s of 5 s with for_vehicle's lag margin (439 mm without
+    the margin; 56 mm without the integral action) (bounded, no hold);
     fly()'s default time scaling re-times the circle and the path error is 9 mm."""
     from rotorpy.vehicles.crazyflie_params import quad_params as cf
     rate = 500.0
@@ -129,7 +130,7 @@ def test_beyond_the_envelope_warns_and_recovery_keeps_the_crazyflie_on_the_circl
     assert out[False]["health"].startswith("F_saturation") and not out[False]["law_at_end"]
     assert out[True]["saturated_fraction"] > 0.1 and out[True]["hold_fraction"] == 0
     assert out[True]["max_error_late"] < 0.1 and not out[True]["fly_away"]
-    assert out["ia"]["hold_fraction"] == 0 and out["ia"]["max_error_late"] < 0.6 and not out["ia"]["fly_away"]
+    assert out["ia"]["hold_fraction"] == 0 and out["ia"]["max_error_late"] < 1.0 and not out["ia"]["fly_away"]
     assert out["timed"]["hold_fraction"] == 0 and out["timed"]["path_error_late"] < 0.03
 
 
