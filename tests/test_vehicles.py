@@ -229,6 +229,25 @@ def test_mass_estimate_pole_under_noise_follows_the_rotor_lag():
     assert fast == pytest.approx(1 / 2) and slow == pytest.approx(1 / 5)
 
 
+def test_noise_turns_off_the_integral_action_and_the_lag_margin_unless_asked():
+    """Under noise= the defaults are NOISE_DEFAULTS (no integral action, lag_uncertainty 1); without
+    noise the integral action is on and omega_att is capped at 1/(LAG_UNCERTAINTY tau_m); either is
+    still available under noise when asked for."""
+    from tpv_sym.integrations.rotorpy import vehicle_params
+    from tpv_sym.params.vehicles import NOISE_DEFAULTS
+
+    qp = {**HB_QUAD, "tau_m": 0.05}                     # rotors slow enough for the lag cap to bind
+    quiet = vehicle_params(qp, 200.0, lag_compensation=None)
+    noisy = vehicle_params(qp, 200.0, noise="mocap", lag_compensation=None)
+    asked = vehicle_params(qp, 200.0, noise="mocap", lag_compensation=None, integral_action=True,
+                           lag_uncertainty=LAG_UNCERTAINTY)
+    assert NOISE_DEFAULTS == {"integral_action": False, "lag_uncertainty": 1.0}
+    assert quiet.lambda_b > 0 and noisy.lambda_b == 0 and asked.lambda_b > 0
+    assert quiet.derivation["omega_att"][0] * qp["tau_m"] <= 1 / LAG_UNCERTAINTY + 1e-12
+    w_noisy, w_asked = noisy.derivation["omega_att"][0], asked.derivation["omega_att"][0]
+    assert w_noisy == pytest.approx(1 / qp["tau_m"]) and w_asked == pytest.approx(1 / (LAG_UNCERTAINTY * qp["tau_m"]))
+
+
 @pytest.mark.parametrize("kw, name", [({"noise": {"velocity": 0.1}}, "max_moment"),
                                       ({"noise": {"speed": 0.1}, "max_moment": 1.0}, "noise"),
                                       ({"noise": {"velocity": -1}, "max_moment": 1.0}, "noise['velocity']"),

@@ -142,7 +142,7 @@ from ..errors import ParameterError
 from ..checks import finite
 
 __all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS", "B_RATE_DIVISOR", "B_HAT_RATIO",
-           "LAG_UNCERTAINTY"]
+           "LAG_UNCERTAINTY", "NOISE_DEFAULTS"]
 
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
 ENDURANCE = 3600.0            # s, the default flight time over which kappa1, kappa2 stay >= 1/2
@@ -160,6 +160,9 @@ NOISE_LAGGING = 0.375         # under measurement noise: k1/2 only where omega_a
 UM_CAP = 0.5                  # Um <= UM_CAP g by default (module docstring; the um_cap argument)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
 LAG_UNCERTAINTY = 1.5        # ... / (LAG_UNCERTAINTY tau_m): margin for rotors slower than told (module docstring)
+# under measurement noise the defaults of integral_action and lag_uncertainty (derive's docstring: both
+# made RotorPy's mocap-noise hovers worse, by 87x and 16x)
+NOISE_DEFAULTS = {"integral_action": False, "lag_uncertainty": 1.0}
 
 
 def _positive(name, v):
@@ -170,7 +173,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              disturbance_bound=None, g: float = 9.81, yaw_axis_gains: bool | None = None,
              endurance: float = ENDURANCE, um_cap: float = UM_CAP,
              kappa_floor: float | None = variants.KAPPA_FLOOR, leak_time: float | None = None,
-             integral_action: bool = True, yaw: bool = False,
+             integral_action: bool | None = None, yaw: bool = False,
              compensated_lag: float | None = None, noise: dict | None = None,
              max_moment: float | None = None, estimate_bounds: bool = True,
              heavy_reserve: float | None = None,
@@ -197,7 +200,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     vartheta1_hat, vartheta2_hat forget over leak_time and stay bounded under measurement noise
     (with 20 s, the noise-free Crazyflie hover's RMS error after the transient went from 1.49 to
     1.90 mm, which is why it is not the default).  Returns
-    ``integral_action=True`` (the default) turns on tpv_sym's integral action (variant lambda_b,
+    ``integral_action`` (default None: True without ``noise``, False with it) turns on tpv_sym's integral action (variant lambda_b,
     translational.py): b_hat removes the constant horizontal part of b(t), so a steady drag beyond
     ``disturbance_bound`` no longer makes the vehicle drift (measured in
     tpv_sym/integrations/README.md); lambda_b = K_P k1 / B_RATE_DIVISOR: near hover
@@ -218,9 +221,13 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     (default True) turns on tpv_sym's projections of mu1_hat, vartheta1_hat, vartheta2_hat onto
     bounded sets (params/variants.py: epsilon, c2 nu_eps, c2); False keeps (37), (46)-(47).  ``heavy_reserve`` (a fraction <= MOMENT_RESERVE, default None = off): the low thrust-to-weight
     rule of Um (module docstring).
-    ``lag_uncertainty`` L >= 1 (default None: LAG_UNCERTAINTY = 1.5): the rotors may be up to L
-    times slower than ``motor_time_constant``; the attitude bandwidth is capped at 1/(L tau_m)
-    (module docstring; 1 is the rule without a margin).  Returns
+    ``lag_uncertainty`` L >= 1 (default None: LAG_UNCERTAINTY = 1.5 without ``noise``, 1 with it):
+    the rotors may be up to L times slower than ``motor_time_constant``; the attitude bandwidth is
+    capped at 1/(L tau_m) (module docstring; 1 is the rule without a margin).
+    Under ``noise`` neither the integral action nor the lag margin is on by default: with RotorPy's
+    mocap noise (seed 1 of examples/flight_family.py, RMS for t >= 5 s) the integral action took the
+    brushless Crazyflie's hover from 4.5 to 391 mm and the margin the PX4 SIH vehicle's from 32 to
+    512 mm (NOISE_DEFAULTS; either can still be asked for).  Returns
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
     m = _positive("mass", mass)
     g = _positive("g", g)
@@ -288,7 +295,11 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     put("max_reference_acceleration", Um - um1, "Assumption 2: sup||v_d'|| <= Um - um1 (not a law parameter)")
     # -- attitude (43)-(47)
     limits = {"sample rate (2 pi f_s / 20)": 2 * math.pi * fs / 20, "cap": 60.0}
-    lag_u = LAG_UNCERTAINTY if lag_uncertainty is None else finite("lag_uncertainty", lag_uncertainty, ge=1)
+    noisy = noise is not None
+    if integral_action is None:
+        integral_action = NOISE_DEFAULTS["integral_action"] if noisy else True
+    lag_u = ((NOISE_DEFAULTS["lag_uncertainty"] if noisy else LAG_UNCERTAINTY) if lag_uncertainty is None
+             else finite("lag_uncertainty", lag_uncertainty, ge=1))
     if tau:       # the rotors may be up to lag_u times slower than tau_m says (module docstring)
         limits[f"motor lag ({MOTOR_LAG_FACTOR:g} / ({lag_u:g} tau_m), lag_uncertainty)"] = MOTOR_LAG_FACTOR / (lag_u * tau)
     sig = noise_model.check(noise, max_moment)
