@@ -43,7 +43,7 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   delay Ts/2: 20 samples per radian keep its phase lag under 10 deg at
   omega_att), 1 / (L tau_m) (the rotors follow their command with the time
   constant tau_m, which may be up to L = ``lag_uncertainty`` times slower than
-  told), 60 rad/s).  L (default LAG_UNCERTAINTY = 1.5): with L = 1, omega_att tau_m
+  told), 60 rad/s).  L (default LAG_UNCERTAINTY = 1.5; 1 under ``noise``, NOISE_DEFAULTS): with L = 1, omega_att tau_m
   = 1 leaves no margin: RotorPy's PX4 SIH vehicle with rotors twice as slow as
   told (and 1.2 times the mass, 1.5 times the inertia) flew away on both seeds of
   examples/flight_family.py's heavy case, as it did at L = 1.25; at L = 1.5
