@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from .. import interrupt
+from ..checks import finite
 from ..errors import ParameterError
 from ..model.closed_loop import controller_expressions
 from ..layout import NPAR, NREF, NX, NXC, PAR, REF, X, XC
@@ -68,7 +69,9 @@ class Context:
     """Symbols of the closed loop and the derivative D along it."""
 
     def __init__(self, params: Params | None = None):
-        self.params = params or Params(nu_eps=0.0)      # the paper's law exactly
+        # the paper's law exactly; a degenerate set (a zero, negative or NaN gain) is refused here, as
+        # the CLI refuses it, instead of giving non-finite samples every check would have to read
+        self.params = (params or Params(nu_eps=0.0)).validate()
         self.x = ca.SX.sym("x", NX)
         self.xc = ca.SX.sym("xc", NXC)
         self.ref = ca.SX.sym("ref", NREF)
@@ -179,6 +182,24 @@ def _rel_global(a, b):
     return r if np.isfinite(r) else float("inf")
 
 
+def _exceeds(w) -> bool:
+    """Whether a witness's excess lhs > rhs stands: without a 113-bit value (the plain install) the
+    float one stands; at 113 bits it is dismissed as rounding only where both sides are finite and
+    lhs <= rhs (a NaN side is no evidence that the claim holds)."""
+    if "lhs_mp" not in w:
+        return True
+    a, b = w["lhs_mp"], w["rhs_mp"]
+    return not (np.isfinite(a) and np.isfinite(b) and a <= b)
+
+
+def _excess(a, b):
+    """Per sample (row), the worst relative excess of a over b; inf where a value is not finite."""
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        ex = (a - b) / np.maximum(1.0, np.maximum(np.abs(a), np.abs(b)))
+    ex = np.where(np.isfinite(a) & np.isfinite(b), ex, np.inf)
+    return np.nan_to_num(ex, nan=np.inf).reshape(len(a), -1).max(axis=1) if a.size else np.zeros(len(a))
+
+
 def _structurally_zero(expr) -> bool:
     """CasADi decides expr == 0 (simplify, then is_zero); False means "not decided"."""
     try:
@@ -273,10 +294,10 @@ class Checker:
         k = int(np.unravel_index(np.argmax(r), r.shape)[0])
         return self._witness(k, lhs, rhs, a, b, excess=False)
 
-    def _witness(self, k, lhs, rhs, a, b, excess=True, values=None):
+    def _witness(self, k, lhs, rhs, a, b, excess=True, values=None, prog=None):
         """The sample k (of ``values``, default the sampler's) as a witness, with lhs and rhs re-evaluated
         at 113 bits on the instruction list (with the sample method and no mpmath, the plain install:
-        the float values only)."""
+        the float values only); ``prog``: that instruction list, built once per claim."""
         values = self.sampler.values if values is None else values
         try:
             interval = _interval()
@@ -287,14 +308,41 @@ class Checker:
             j = int(np.argmax(d)) if excess else int(np.argmax(np.abs(d)))
             return {"sample": k, "component": j, "lhs": float(a[k].ravel()[j]), "rhs": float(b[k].ravel()[j]),
                     "point": self._point(k, values)}
-        f = ca.Function("w", self.ctx.inputs, [ca.densify(ca.vec(lhs)), ca.densify(ca.vec(rhs))])
-        la, lb = interval.Program(f).mp([np.asarray(v[k]).ravel().tolist() for v in values],
-                                        prep=self._unit_q)
+        if prog is None:
+            prog = interval.Program(ca.Function("w", self.ctx.inputs, [ca.densify(ca.vec(lhs)),
+                                                                        ca.densify(ca.vec(rhs))]))
+        la, lb = prog.mp([np.asarray(v[k]).ravel().tolist() for v in values], prep=self._unit_q)
         d = [float(x - y) for x, y in zip(la, lb)]
         j = int(np.argmax(d)) if excess else int(np.argmax(np.abs(d)))
         return {"sample": k, "component": j, "lhs": float(a[k].ravel()[j]), "rhs": float(b[k].ravel()[j]),
                 "lhs_mp": float(la[j]), "rhs_mp": float(lb[j]), "mp_bits": interval.MP_PREC,
                 "point": self._point(k, values)}
+
+    def _confirm(self, lhs, rhs, a, b, values=None):
+        """The first sample (worst float excess first) whose excess lhs > rhs stands at 113 bits
+        (``_exceeds``), as (witness, None); or (None, reason) when every float excess vanishes at 113 bits
+        (rounding).  Dismissing a violation needs every violating sample: the worst float one may be
+        rounding while another is real.  When the budget runs out first, the last witness stands."""
+        ex = _excess(a, b)
+        bad = np.flatnonzero(ex > TOL_INEQUALITY)
+        order = bad[np.argsort(-ex[bad], kind="stable")]
+        prog, t0, w = None, time.process_time(), None
+        try:
+            interval = _interval()
+            prog = interval.Program(ca.Function("w", self.ctx.inputs, [ca.densify(ca.vec(lhs)),
+                                                                        ca.densify(ca.vec(rhs))]))
+        except ParameterError:
+            if self.interval:
+                raise
+        for done, k in enumerate(order):
+            w = self._witness(int(k), lhs, rhs, a, b, values=values, prog=prog)
+            if _exceeds(w):
+                return w, None
+            if time.process_time() - t0 > self.budget:
+                w["unconfirmed"] = f"{done + 1} of {len(order)} float excesses re-checked within the budget, none confirmed"
+                return w, None
+            interrupt.check()
+        return None, f"the float excess at {len(order)} sample{'s' if len(order) != 1 else ''} vanishes at 113 bits: rounding"
 
     def misprint(self, eq, claim, lhs, printed, corrected, note):
         """The printed form leaves a large residual and the corrected one a rounding-level one.
@@ -307,19 +355,25 @@ class Checker:
         lc, rc = corrected if isinstance(corrected, tuple) else (lhs, corrected)
         a, b = self.sampler.evaluate(self.ctx, [lp, rp])
         r_printed = _rel_global(a, b)
-        r_corr, _, _ = self._residual(lc, rc)
+        # "holds" needs the printed form right at every sample (pointwise, as identity asks), not only
+        # relative to the largest value over all samples
+        r_pp = float(np.max(_rel(a, b))) if a.size else 0.0
+        r_corr, ac, bc = self._residual(lc, rc)
         cert = None
         method = "sampled-identity"
         if self.interval:
-            order = list(range(self.sampler.n))
-            cc, cp = self._mp(lc, rc, order), self._mp(lp, rp, order)
+            def worst_first(u, v):
+                r = _rel(u, v).reshape(len(u), -1).max(axis=1) if u.size else np.zeros(0)
+                return list(np.argsort(-r, kind="stable"))
+            cc, cp = self._mp(lc, rc, worst_first(ac, bc)), self._mp(lp, rp, worst_first(a, b))
             cert = {"mp_bits": interval.MP_PREC, "points": cc["points"], "mp_residual_corrected": cc["mp_residual"],
-                    "mp_residual_printed": cp["mp_residual"]}
+                    "points_printed": cp["points"], "mp_residual_printed": cp["mp_residual"]}
             r_corr = r_corr if cc["mp_residual"] <= TOL_MP else max(r_corr, 1.0)
+            r_pp = r_pp if cp["mp_residual"] <= TOL_MP else max(r_pp, 1.0)
             method = "mp-identity"
         if r_corr <= TOL_IDENTITY and r_printed >= MISPRINT_MIN:
             status = "misprint"
-        elif r_printed <= TOL_IDENTITY:
+        elif r_pp <= TOL_IDENTITY:
             status = "holds"
         else:
             status = "violated"
@@ -335,19 +389,18 @@ class Checker:
         """lhs <= rhs at every sample; residual = worst relative excess max((lhs - rhs)/scale).
         A violation keeps its worst sample as the witness, re-evaluated at 113 bits."""
         a, b = self.sampler.evaluate(self.ctx, [lhs, rhs])
-        excess = (a - b) / np.maximum(1.0, np.maximum(np.abs(a), np.abs(b)))
-        res = float(np.max(excess)) if excess.size else 0.0
-        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
-            res = float("inf")
+        ex = _excess(a, b)
+        res = float(np.max(ex)) if ex.size else 0.0
         status = "holds" if res <= TOL_INEQUALITY else "violated"
         witness = None
         if status == "violated":
-            k = int(np.argmax(np.nan_to_num(excess, nan=np.inf).max(axis=1)))
-            witness = self._witness(k, lhs, rhs, a, b)
-            if "lhs_mp" not in witness:
+            witness, rounding = self._confirm(lhs, rhs, a, b)
+            if witness is None:
+                status, note = "holds", f"{note} ({rounding})"
+            elif "lhs_mp" not in witness:
                 note = f"{note} (not re-checked at 113 bits: mpmath, the proof extra, is not installed)"
-            elif not witness["lhs_mp"] > witness["rhs_mp"]:
-                status, note = "holds", f"{note} (the float excess vanishes at 113 bits: rounding)"
+            elif "unconfirmed" in witness:
+                note = f"{note} (violated in floating point; {witness['unconfirmed']})"
         return Entry(eq, claim, "sampled-inequality", status, res, self.sampler.n, note, witness=witness)
 
     def misprint_inequality(self, eq, claim, lhs, printed, corrected, points, label, note=""):
@@ -358,16 +411,14 @@ class Checker:
         e = self.inequality(eq, claim, lhs, printed, note)
         if e.status == "holds" and points.n:
             a, b = points.evaluate(self.ctx, [lhs, printed])
-            excess = np.nan_to_num((a - b) / np.maximum(1.0, np.maximum(np.abs(a), np.abs(b))), nan=np.inf)
-            k = int(np.argmax(excess.max(axis=1)))
-            if excess[k].max() > TOL_INEQUALITY:
-                w = self._witness(k, lhs, printed, a, b, values=points.values)
-                if "lhs_mp" not in w or w["lhs_mp"] > w["rhs_mp"]:
-                    w["at"] = label
-                    e = Entry(eq, claim, e.method, "violated", float(excess[k].max()), e.samples,
-                              f"{e.note} Holds at the samples; fails at {label} (point {k}: lhs "
-                              f"{w.get('lhs_mp', w['lhs']):.6g} > rhs {w.get('rhs_mp', w['rhs']):.6g}"
-                              f"{' at 113 bits' if 'lhs_mp' in w else ''}).".strip(), witness=w)
+            w, _ = self._confirm(lhs, printed, a, b, values=points.values)
+            if w is not None:
+                k = w["sample"]
+                w["at"] = label
+                e = Entry(eq, claim, e.method, "violated", float(_excess(a, b)[k]), e.samples,
+                          f"{e.note} Holds at the samples; fails at {label} (point {k}: lhs "
+                          f"{w.get('lhs_mp', w['lhs']):.6g} > rhs {w.get('rhs_mp', w['rhs']):.6g}"
+                          f"{' at 113 bits' if 'lhs_mp' in w else ''}).".strip(), witness=w)
         if e.status == "violated" and corrected.status == "holds":
             e.status = "misprint"
             e.note = f"{e.note} The derivation's form holds (entry '{corrected.equation}')."
@@ -415,7 +466,7 @@ class Checker:
             entry.note = (f"{entry.note} Along {label} it fails in floating point for ||s2|| > {hi:.4g}; not "
                           "confirmed at 113 bits (mpmath, the proof extra, is not installed).").strip()
             return entry
-        if not w["lhs_mp"] > w["rhs_mp"]:
+        if not _exceeds(w):
             entry.note = f"{entry.note} Along {label} the float excess at ||s2|| = {r_w:.4g} vanishes at 113 bits."
             return entry
         w.update({"family": label, "s2_norm": r_w, "threshold_s2_norm": hi})
@@ -428,7 +479,15 @@ class Checker:
               max_boxes=20000, max_depth=60):
         """lhs <= rhs + tol for all the ``variables`` (scalar SX symbols of the claim itself, not of the
         closed loop) in ``box``, outside the ``exclude`` boxes: the interval prover (interval.prove)
-        and/or uniform samples of the box."""
+        and/or uniform samples of the box.  A claim that cannot be decided as stated is refused
+        (ParameterError): a tolerance that is not finite (NaN makes every comparison false, inf proves
+        anything), a box that is not one finite interval lo <= hi per variable."""
+        tol = finite(f"({eq}) tol", tol)
+        if len(box) != len(variables):
+            raise ParameterError(f"({eq}) box", f"has {len(box)} intervals for {len(variables)} variables")
+        for lo_, hi_ in box:
+            if not (finite(f"({eq}) box", lo_) <= finite(f"({eq}) box", hi_)):
+                raise ParameterError(f"({eq}) box", f"interval [{lo_:g}, {hi_:g}] has lo > hi")
         g = ca.densify(ca.vec(ca.SX(lhs - rhs)))
         x = ca.vertcat(*variables)
         names = names or [str(v) for v in variables]
@@ -440,6 +499,9 @@ class Checker:
             keep = ~np.array([any(all(e[i][0] < p[i] < e[i][1] for i in range(len(box))) for e in exclude)
                               for p in pts], bool) if exclude else np.ones(len(pts), bool)
             pts = pts[keep]
+        if self.sample and not len(pts):
+            status_s = "not checkable"          # every sample excluded: no evidence either way
+        elif self.sample:
             f = ca.Function("g", [x], [g, ca.densify(ca.vec(ca.SX(lhs))), ca.densify(ca.vec(ca.SX(rhs)))])
             gv, lv, rv = (np.array(o).reshape(-1, len(pts)).T for o in f.map(len(pts))(pts.T))
             ex = (gv - tol) / np.maximum(1.0, np.maximum(np.abs(lv), np.abs(rv)))
@@ -451,6 +513,8 @@ class Checker:
                 k = int(np.argmax(np.nan_to_num(ex, nan=np.inf).max(axis=1)))
                 wit = {"point": dict(zip(names, pts[k].tolist())), "g": float(np.max(gv[k])), "tol": tol}
         if not self.interval:
+            if status_s == "not checkable":
+                return Entry(eq, claim, "none", status_s, 0.0, 0, f"{note} Every sample of the box is excluded.".strip())
             return Entry(eq, claim, "sampled-inequality", status_s, res, self.sampler.n if self.sample else 0,
                          note.strip(), witness=wit)
         cert = _interval().prove(g, variables, box, tol=tol, exclude=exclude, names=names, budget=self.budget,
@@ -466,7 +530,7 @@ class Checker:
             wit = {"point": cert.point, "g": cert.value, "tol": tol, "rechecked": "float64 and interval"}
             return Entry(eq, claim, "interval-proof", "violated", max(res, cert.value), n_s,
                          f"{note} {cert.summary()}.".strip(), certificate=cd, witness=wit)
-        if self.sample:   # undecided: the sampled verdict stands, labelled as such
+        if self.sample and status_s != "not checkable":   # undecided: the sampled verdict stands, labelled as such
             return Entry(eq, claim, "sampled-inequality", status_s, res, n_s,
                          f"{note} Interval method: {cert.summary()}.".strip(), certificate=cd, witness=wit)
         return Entry(eq, claim, "none", "not checkable", res, 0, f"{note} Interval method: {cert.summary()}.".strip(),

@@ -272,7 +272,8 @@ def symbolic_zero(expr) -> bool:
 
 def mp_residual(inputs, values, lhs, rhs, points, prec=MP_PREC, prep=None):
     """max |lhs - rhs| / max(1, |lhs|, |rhs|) at the given sample points, evaluated on the
-    instruction list with ``prec``-bit mpmath numbers (the inputs are the exact floats)."""
+    instruction list with ``prec``-bit mpmath numbers (the inputs are the exact floats); inf
+    where a side is not finite (a NaN would otherwise drop out of the max)."""
     f = ca.Function("mp_identity", inputs, [ca.densify(ca.vec(lhs)), ca.densify(ca.vec(rhs))])
     prog = Program(f)
     worst = mp.mpf(0)
@@ -281,6 +282,8 @@ def mp_residual(inputs, values, lhs, rhs, points, prec=MP_PREC, prep=None):
             cols = [np.asarray(v[k]).ravel().tolist() for v in values]
             a, b = prog.mp(cols, prec, prep)
             for x, y in zip(a, b):
+                if not (mp.isfinite(x) and mp.isfinite(y)):
+                    return math.inf          # undefined at the point: never a rounding-level residual
                 r = abs(x - y) / max(mp.mpf(1), abs(x), abs(y))
                 worst = max(worst, r)
     return float(worst)
@@ -448,6 +451,9 @@ def prove(g, variables, box, *, tol=0.0, exclude=(), max_depth=40, budget=20.0, 
             tick += 1
             heapq.heappush(stack, (-ub, tick, nb, depth + 1))
     else:
-        cert.status = "proved"
+        if cert.boxes:
+            cert.status = "proved"
+        else:                        # every box excluded: nothing was shown
+            cert.reason = "the exclude boxes cover the whole box: nothing left to prove"
     cert.seconds = time.process_time() - t0
     return cert

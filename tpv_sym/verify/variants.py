@@ -11,12 +11,12 @@ s2 (entries "17", "31"; kappa1's also proved on a box of ||tanh s1||).
 """
 import casadi as ca
 
-from ..layout import PAR, XC
+from ..layout import PAR, REF, X, XC
 from ..model.extraction import twist_angle, wrapped_heading_reference
 from ..model.projection import DEAD_ZONE_BOUND, dead_zone
 from ..params.variants import robust_adaptation
 
-__all__ = ["entries", "integral_action", "bounded_estimates"]
+__all__ = ["entries", "kappa1_floor_box", "integral_action", "bounded_estimates"]
 
 
 def entries(ck):
@@ -68,15 +68,8 @@ def entries(ck):
                       um2 * L["kappa2_leak"] * (k20 ** 2 / 4 - (k2 - k20 / 2) ** 2),
                       "um2 = mu1_hat + epsilon is bounded when mu1_hat is (its leak, entry 36-37).")
 
-    # ---- the floors on a box of the norms (every s1, s2): proved ---------------------------------
-    n1 = ca.SX.sym("norm_tanh_s1")
-    Pn = {k: float(v) for k, v in PAR.split(ca.DM(R.controller_vector())).items()}
-    f1 = R.kappa1_0 - R.sigma1 / R.kappa1_leak
-    rate1 = Pn["lambda1"] * Pn["um1"] * (-n1 * Pn["sigma1"] / ca.sqrt(n1 ** 2 + (f1 * Pn["sigma1"]) ** 2)
-                                         + Pn["kappa1_leak"] * (Pn["kappa1_target"] - f1))
-    yield ck.proof("17 (variant kappa1_leak, box)", "kappa1' >= 0 at the floor for every ||tanh s1|| in [0, sqrt 3]",
-                   -rate1, 0, [n1], [(0.0, 3 ** 0.5)], tol=1e-15,
-                   note="Section 5 gains with the variant's kappa1_leak; kappa1' as (17) + leak, in ||tanh s1||.")
+    # ---- the floor of kappa1 on a box of s1 (every s1): proved on the law's own kappa1' ----------
+    yield kappa1_floor_box(ck)
 
     # ---- sigma-modification: the term each leak adds to V_T (36), V_R (50) -----------------------
     mu1, vt1, vt2 = c.k[4], c.k[2], c.k[3]           # the true bounds mu1 (35), vartheta1, vartheta2 (48)-(49)
@@ -134,6 +127,31 @@ def entries(ck):
     yield ck.inequality("64 (yaw, heading wrap)", "the heading error the law uses lies in [-pi, pi]",
                         ca.fabs(err), ca.DM(ca.pi) * (1 + 1e-12),
                         "A heading reference ramping past pi is followed the short way round.")
+
+
+def kappa1_floor_box(ck, law=None):
+    """kappa1' >= 0 at the floor kappa1(0) - sigma1/kappa1_leak for every s1, proved on a box on the
+    law's own kappa1' (``law``: the context's xc_dot, or a test's mutated one), with the variant's
+    parameters: s1 = (s, s, s) (p = p_d, v = v_d + s1), s in [0, 20], whose ||tanh s1|| = sqrt(3) tanh(s)
+    runs over [0, sqrt 3) (kappa1' depends on s1 only through ||tanh s1||, bounds.py).  A law whose
+    kappa1' depends on anything else is not what the claim is about: not checkable."""
+    c = ck.ctx
+    R = robust_adaptation(c.params)
+    rate = (c.e["xc_dot"] if law is None else law)[XC.index("kappa1")]
+    s = ca.SX.sym("s")
+    x, ref = X.split(c.x), REF.split(c.ref)
+    syms = ca.vertcat(c.par, c.xc[XC.index("kappa1")], x["p"], x["v"], ref["p_d"], ref["v_d"])
+    vals = ca.vertcat(ca.DM(R.controller_vector()), R.kappa1_0 - R.sigma1 / R.kappa1_leak, ca.DM.zeros(3),
+                      ca.vertcat(s, s, s), ca.DM.zeros(6))
+    rate = ca.substitute(rate, syms, vals)
+    eq, claim = ("17 (variant kappa1_leak, box)", "kappa1' >= 0 at the floor for every ||tanh s1|| in [0, sqrt 3)")
+    others = [str(v) for v in ca.symvar(rate) if not ca.is_equal(v, s)]
+    if others:
+        return ck.statement(eq, claim, "not checkable", f"kappa1' depends on {', '.join(others)} besides s1: the "
+                            "box in ||tanh s1|| does not cover it.")
+    return ck.proof(eq, claim, -rate, 0, [s], [(0.0, 20.0)], tol=1e-15,
+                    note="The law's own kappa1' (17) + leak, at the floor, with the variant's parameters (Section 5 "
+                    "gains), on s1 = (s, s, s), s in [0, 20]: ||tanh s1|| = sqrt(3) tanh(s) up to sqrt(3) (1 - 8.5e-18).")
 
 
 def integral_action(ck, law=None, claim_b=None):

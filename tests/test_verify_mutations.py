@@ -1,0 +1,151 @@
+"""The verifier against an adversary: wrong claims and mutated laws that it must never certify.
+
+Each case is a false claim (or a claim about a law that no longer has the property) built to slip
+through one of the checks: a NaN at 113 bits, a real excess hidden behind a worse rounding-only
+one, a residual small only relative to the largest sample, a tolerance or box that decides
+nothing, a box proof made on a copy of the law instead of the law, a degenerate parameter set.
+The table of these mutations is in tpv_sym/verify/README.md."""
+import casadi as ca
+import numpy as np
+import pytest
+
+from tpv_sym.errors import ParameterError
+from tpv_sym.layout import PAR, XC
+from tpv_sym.params.core import Params
+from tpv_sym.verify import witness
+from tpv_sym.verify.core import Checker, Context, Sampler
+from tpv_sym.verify.interval import mp_residual
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    return Context()
+
+
+@pytest.fixture(scope="module")
+def both(ctx):
+    return Checker(ctx, Sampler(ctx.params, 60, seed=1), method="both", budget=20)
+
+
+def _nan_at_113_bits(c):
+    """NaN in floating point and at 113 bits at every sample: b_hat is 0 there, and 0 log 0 is NaN."""
+    bh = c.c["b_hat"][0]
+    return bh * ca.log(bh)
+
+
+def test_a_nan_at_113_bits_is_no_evidence(ctx, both):
+    junk, zero = _nan_at_113_bits(ctx), 0 * ctx.x[0]
+    e = both.identity("t", "1 == 2", 1 + junk, 2 + zero)
+    assert e.method == "mp-identity" and e.status == "violated"
+    e = both.inequality("t", "1 <= 0", 1 + junk, zero)
+    assert e.status == "violated" and e.witness is not None
+    assert mp_residual(ctx.inputs, both.sampler.values, 1 + junk, 1 + zero, [0]) == float("inf")
+
+
+def test_a_real_excess_behind_a_rounding_only_one_is_found(ctx, both):
+    """The worst float excess is rounding (an exact 0 computed with O(1) error); a real excess of
+    1e-6 elsewhere must still be found, and without it the claim holds."""
+    p0 = ctx.x[0]
+    noise = (p0 * 1e8 + 1) ** 2 - p0 ** 2 * 1e16 - 2e8 * p0 - 1
+    real = 1e-6 * ca.fmax(ctx.x[1] - 5, 0)
+    e = both.inequality("t", "noise + real <= 0", noise + real, 0 * p0)
+    assert e.status == "violated" and e.witness["lhs_mp"] > e.witness["rhs_mp"]
+    e = both.inequality("t", "noise <= 0", noise, 0 * p0)
+    assert e.status == "holds" and "vanishes at 113 bits" in e.note
+
+
+def test_a_printed_form_holds_only_pointwise(ctx, both):
+    """A printed form off by 1e-3 in a component of size 1, while another component reaches 1e7:
+    small relative to the largest value over all samples, not at each sample."""
+    v = ctx.e["v_tilde"]
+    lhs = ca.vertcat(1e6 * v[0], v[1])
+    e = both.misprint("t", "", lhs, ca.vertcat(1e6 * v[0], v[1] + 1e-3), lhs, "")
+    assert e.status == "violated"
+    assert both.misprint("t", "", lhs, lhs, lhs, "").status == "holds"
+
+
+@pytest.mark.parametrize("tol", [float("nan"), float("inf")])
+def test_a_tolerance_that_decides_nothing_is_refused(both, tol):
+    x = ca.SX.sym("x")
+    with pytest.raises(ParameterError, match="tol"):
+        both.proof("t", "x <= 0", x, 0, [x], [(0, 1)], tol=tol)
+
+
+@pytest.mark.parametrize("box", [[(1.0, 0.0)], [(0.0, float("nan"))], [(0.0, 1.0), (0.0, 1.0)]])
+def test_a_box_that_is_not_one_interval_per_variable_is_refused(both, box):
+    x = ca.SX.sym("x")
+    with pytest.raises(ParameterError, match="box"):
+        both.proof("t", "x <= 0", x, 0, [x], box)
+
+
+@pytest.mark.parametrize("method", ["interval", "both", "sample"])
+def test_a_box_excluded_whole_proves_nothing(ctx, method):
+    x = ca.SX.sym("x")
+    ck = Checker(ctx, Sampler(ctx.params, 30, seed=1), method=method, budget=5)
+    e = ck.proof("t", "x <= 0", x, 0, [x], [(0, 1)], exclude=[[(-1, 2)]])
+    assert e.status == "not checkable"
+
+
+def _with_law(ctx, component, sym, value):
+    """The context's xc_dot with one parameter replaced in one component (a mutated law)."""
+    xd = ctx.e["xc_dot"]
+    return ca.vertcat(*[ca.substitute(xd[i], sym, value) if i == XC.index(component) else xd[i]
+                        for i in range(xd.numel())])
+
+
+def test_the_kappa1_floor_box_is_proved_on_the_law_itself(ctx, both):
+    """The box entry reads the law's kappa1': with the leak's sign flipped or the leak halved the
+    floor no longer holds, and the entry says so (a box proof of a copy would still hold)."""
+    from tpv_sym.verify.variants import kappa1_floor_box
+    assert kappa1_floor_box(both).status == "holds"
+    leak = ctx.par[PAR.index("kappa1_leak")]
+    for wrong in (-leak, 0.5 * leak):
+        e = kappa1_floor_box(both, law=_with_law(ctx, "kappa1", leak, wrong))
+        assert e.method == "interval-proof" and e.status == "violated", e.note
+    e = kappa1_floor_box(both, law=_with_law(ctx, "kappa1", leak, leak * (1 + ctx.x[10])))     # depends on omega
+    assert e.status == "not checkable"
+
+
+def test_a_printed_inequality_undefined_at_the_explicit_points_fails_there(ctx, both):
+    """NaN at the explicit points (b = 0 there, b^2 log b^2), finite at the samples: the points count."""
+    pts = witness.yaw_error_points(ctx, np.linspace(0.1, 3, 5))
+    b2 = ctx.b[0] ** 2
+    zero = 0 * ctx.x[0]
+    corrected = both.inequality("c", "0 <= 1", zero, zero + 1)
+    e = both.misprint_inequality("t", "", 1e-3 * b2 * ca.log(b2), zero + 1, corrected, pts, "the yaw-error points")
+    assert e.status == "misprint" and e.witness["at"] == "the yaw-error points"
+
+
+@pytest.mark.parametrize("bad", [{"k1": float("nan")}, {"sigma1": 0.0}, {"lambda1": -1.0}])
+def test_a_degenerate_parameter_set_is_refused(bad):
+    with pytest.raises(ParameterError, match=next(iter(bad))):
+        Context(Params(nu_eps=0.0, **bad))
+
+
+def test_mutated_leaks_fail_their_sampled_entries(ctx):
+    from tpv_sym.verify import variants
+    ck = Checker(ctx, Sampler(ctx.params, 150, seed=0), method="sample")
+    par = lambda n: ctx.par[PAR.index(n)]      # noqa: E731
+    cases = (("mu1_hat", par("mu1_leak"), 2 * par("mu1_leak"), "36-37 (variant mu1_leak)"),
+             ("kappa2", par("kappa2_leak"), -par("kappa2_leak"), "31 (variant kappa2_leak)"),
+             ("kappa1", par("kappa1_leak"), -par("kappa1_leak"), "17 (variant kappa1_leak)"),
+             ("kappa1", par("kappa1_leak"), 0.5 * par("kappa1_leak"), "13, 17 (variant kappa1_leak)"))
+    original = ctx.e["xc_dot"]
+    for component, sym, wrong, eq in cases:
+        ctx.e["xc_dot"] = _with_law(ctx, component, sym, wrong)
+        try:
+            got = next(e for e in variants.entries(ck) if e.equation == eq)
+        finally:
+            ctx.e["xc_dot"] = original
+        assert got.status == "violated", eq
+    assert all(e.status == "holds" for e in variants.entries(ck) if e.equation in [c[3] for c in cases])
+
+
+def test_a_supervisor_law_wider_than_its_claim_fails(ctx, monkeypatch):
+    import tpv_sym.model.supervisor as law
+    from tpv_sym.verify import supervisor
+    monkeypatch.setattr(law, "U_LIMIT", 1.01 * law.U_LIMIT)      # the law's clamp; the claim keeps its own
+    claim, lhs, rhs, variables, box, tol, _ = supervisor.claims(ctx.params)["supervisor (anti-windup, u of 10-11)"]
+    ck = Checker(ctx, Sampler(ctx.params, 30, seed=0), method="interval", budget=20)
+    e = ck.proof("t", claim, lhs, rhs, variables, box, tol=tol)
+    assert e.status == "violated" and e.certificate["status"] == "counterexample"
