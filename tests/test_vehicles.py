@@ -211,16 +211,17 @@ def test_noise_aware_bandwidths_meet_the_torque_budget_and_change_nothing_withou
 
 
 def test_mass_estimate_pole_under_noise_follows_the_rotor_lag():
-    """Under noise lambda_theta's pole K_I/K_P is k1/2 where the rotors keep up with the attitude
-    bandwidth (omega_att tau <= NOISE_LAGGING: the Hummingbird, tau_m = 5 ms), k1/5 where they do
-    not (the same vehicle with rotors ten times slower, as the Crazyflies' and the PX4 vehicle's)."""
+    """Under noise lambda_theta's pole K_I/K_P is k1/2 where the slowest rotors the lag margin allows
+    keep up with the attitude bandwidth (L omega_att tau <= NOISE_LAGGING: the Hummingbird, tau_m =
+    5 ms), k1/5 where they do not (the same vehicle with rotors ten times slower, as the Crazyflies'
+    and the PX4 vehicle's)."""
     from tpv_sym.integrations.rotorpy import vehicle_params
     from tpv_sym.params.vehicles import NOISE_LAGGING
 
     def pole(qp):
         p = vehicle_params(qp, 200.0, noise="mocap", lag_compensation=None)
         m, g = qp["mass"], p.g
-        lag = p.derivation["omega_att"][0] * qp["tau_m"]
+        lag = LAG_UNCERTAINTY * p.derivation["omega_att"][0] * qp["tau_m"]
         return p.lambda_theta * m * m * g * g / (p.k2 + p.um1 / p.sigma1) / p.k1, lag
 
     fast, lag_fast = pole(HB_QUAD)
@@ -229,23 +230,44 @@ def test_mass_estimate_pole_under_noise_follows_the_rotor_lag():
     assert fast == pytest.approx(1 / 2) and slow == pytest.approx(1 / 5)
 
 
-def test_noise_turns_off_the_integral_action_and_the_lag_margin_unless_asked():
-    """Under noise= the defaults are NOISE_DEFAULTS (no integral action, lag_uncertainty 1); without
-    noise the integral action is on and omega_att is capped at 1/(LAG_UNCERTAINTY tau_m); either is
-    still available under noise when asked for."""
+def test_noise_pole_rule_judges_the_lag_margins_slowest_rotors():
+    """With the lag margin L and a rotor-lag compensation that halves the lag the law sees
+    (omega_att tau_f = 1/(2 L) = 1/3 <= NOISE_LAGGING, as RotorPy's PX4 SIH vehicle), the told rotors
+    keep up but rotors L times slower do not: the pole is k1/5 (pole_lag_margin=True, the default),
+    k1/2 when judged at the told lag (pole_lag_margin=False); without noise the rule is unchanged."""
+    from tpv_sym.integrations.rotorpy import vehicle_params
+    from tpv_sym.params.vehicles import NOISE_LAGGING
+
+    qp = {**HB_QUAD, "tau_m": 0.05}
+    def ratio(**kw):
+        p = vehicle_params(qp, 200.0, lag_compensation=0.025, **kw)
+        m, g = qp["mass"], p.g
+        return p.lambda_theta * m * m * g * g / (p.k2 + p.um1 / p.sigma1) / p.k1, p
+
+    margin, p = ratio(noise="mocap")
+    told, _ = ratio(noise="mocap", pole_lag_margin=False)
+    lag = p.derivation["omega_att"][0] * 0.025
+    assert lag <= NOISE_LAGGING < LAG_UNCERTAINTY * lag
+    assert margin == pytest.approx(1 / 5) and told == pytest.approx(1 / 2)
+    assert ratio()[1] == ratio(pole_lag_margin=False)[1]
+
+
+def test_noise_turns_off_the_integral_action_unless_asked():
+    """Under noise= the defaults are NOISE_DEFAULTS (no integral action; the lag margin stays on, its
+    pole rule judging the slowest rotors); without noise the integral action is on; omega_att is
+    capped at 1/(LAG_UNCERTAINTY tau_m) either way, and lag_uncertainty=1 removes the margin."""
     from tpv_sym.integrations.rotorpy import vehicle_params
     from tpv_sym.params.vehicles import NOISE_DEFAULTS
 
     qp = {**HB_QUAD, "tau_m": 0.05}                     # rotors slow enough for the lag cap to bind
     quiet = vehicle_params(qp, 200.0, lag_compensation=None)
     noisy = vehicle_params(qp, 200.0, noise="mocap", lag_compensation=None)
-    asked = vehicle_params(qp, 200.0, noise="mocap", lag_compensation=None, integral_action=True,
-                           lag_uncertainty=LAG_UNCERTAINTY)
-    assert NOISE_DEFAULTS == {"integral_action": False, "lag_uncertainty": 1.0}
+    asked = vehicle_params(qp, 200.0, noise="mocap", lag_compensation=None, integral_action=True, lag_uncertainty=1)
+    assert NOISE_DEFAULTS == {"integral_action": False}
     assert quiet.lambda_b > 0 and noisy.lambda_b == 0 and asked.lambda_b > 0
     assert quiet.derivation["omega_att"][0] * qp["tau_m"] <= 1 / LAG_UNCERTAINTY + 1e-12
     w_noisy, w_asked = noisy.derivation["omega_att"][0], asked.derivation["omega_att"][0]
-    assert w_noisy == pytest.approx(1 / qp["tau_m"]) and w_asked == pytest.approx(1 / (LAG_UNCERTAINTY * qp["tau_m"]))
+    assert w_noisy == pytest.approx(1 / (LAG_UNCERTAINTY * qp["tau_m"])) and w_asked == pytest.approx(1 / qp["tau_m"])
 
 
 @pytest.mark.parametrize("kw, name", [({"noise": {"velocity": 0.1}}, "max_moment"),

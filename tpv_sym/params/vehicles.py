@@ -162,7 +162,7 @@ MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew t
 LAG_UNCERTAINTY = 1.5        # ... / (LAG_UNCERTAINTY tau_m): margin for rotors slower than told (module docstring)
 # under measurement noise the defaults of integral_action and lag_uncertainty (derive's docstring: both
 # made RotorPy's mocap-noise hovers worse, by 87x and 16x)
-NOISE_DEFAULTS = {"integral_action": False, "lag_uncertainty": 1.0}
+NOISE_DEFAULTS = {"integral_action": False}
 
 
 def _positive(name, v):
@@ -177,7 +177,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              compensated_lag: float | None = None, noise: dict | None = None,
              max_moment: float | None = None, estimate_bounds: bool = True,
              heavy_reserve: float | None = None,
-             lag_uncertainty: float | None = None) -> tuple[dict, dict]:
+             lag_uncertainty: float | None = None, pole_lag_margin: bool = True) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -298,8 +298,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     noisy = noise is not None
     if integral_action is None:
         integral_action = NOISE_DEFAULTS["integral_action"] if noisy else True
-    lag_u = ((NOISE_DEFAULTS["lag_uncertainty"] if noisy else LAG_UNCERTAINTY) if lag_uncertainty is None
-             else finite("lag_uncertainty", lag_uncertainty, ge=1))
+    lag_u = (NOISE_DEFAULTS.get("lag_uncertainty", LAG_UNCERTAINTY) if noisy else LAG_UNCERTAINTY) \
+        if lag_uncertainty is None else finite("lag_uncertainty", lag_uncertainty, ge=1)
     if tau:       # the rotors may be up to lag_u times slower than tau_m says (module docstring)
         limits[f"motor lag ({MOTOR_LAG_FACTOR:g} / ({lag_u:g} tau_m), lag_uncertainty)"] = MOTOR_LAG_FACTOR / (lag_u * tau)
     sig = noise_model.check(noise, max_moment)
@@ -361,10 +361,13 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
         f"kappa2 >= 1/2 for {E:g} s in the worst case |kappa2'| <= lambda2 um2 sigma2 (31) while um2 <= 2 epsilon")
     K_P = k2 + um1 / sigma1          # d(-f_d)/ds1 at s1 = 0, kappa1 = 1 (15)-(16)
     lag = w_att * (tau_seen or 0.0)           # the told rotors' phase lag at omega_att is atan(lag)
+    # under noise the pole rule judges the slowest rotors the margin allows, L times that lag (module
+    # docstring, pole_lag_margin: judged at the told lag, L = 1.5 put the PX4 SIH vehicle at k1/2, 526 mm)
+    lag_pole = lag * (lag_u if sig is not None and pole_lag_margin else 1.0)
     # under measurement noise (K_P lowered to omega_translational) k1/2 made the PX4 SIH vehicle's and the
     # brushless Crazyflie's z oscillate (59, 30 mm RMS on RotorPy's mocap noise; k1/5: 12, 4.8 mm): params/noise.py
     # under noise k1/2 only where the rotors keep up with the bandwidth (omega_att tau <= NOISE_LAGGING)
-    div = THETA_RATE_DIVISOR if lag <= (LAGGING if sig is None else NOISE_LAGGING) else THETA_RATE_DIVISOR_LAGGING
+    div = THETA_RATE_DIVISOR if lag_pole <= (LAGGING if sig is None else NOISE_LAGGING) else THETA_RATE_DIVISOR_LAGGING
     lam = K_P * k1 / (div * m * m * g * g)
     # one forward-Euler step of (38) moves theta_hat by at most lambda_theta Ts sqrt(3) T_worst
     # (|Upsilon| <= T ||tanh s1||); keep that below half the distance from the band's edge to 0
@@ -372,8 +375,10 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     lam_step = th_min / (2 * math.sqrt(3) * T_worst / fs)
     put("lambda_theta", min(lam, lam_step),
         f"integral action of (38) near hover: its pole K_I/K_P = k1/{div:g} "
-        + (f"(omega_att tau = {lag:.3g} <= {LAGGING if sig is None else NOISE_LAGGING:g}) " if div == THETA_RATE_DIVISOR else
-           f"(under measurement noise, omega_att tau = {lag:.3g} > {NOISE_LAGGING:g}) " if sig is not None else
+        + (f"(omega_att tau{' L' if lag_pole != lag else ''} = {lag_pole:.3g} <= "
+           f"{LAGGING if sig is None else NOISE_LAGGING:g}) " if div == THETA_RATE_DIVISOR else
+           f"(under measurement noise, omega_att tau{' L' if lag_pole != lag else ''} = {lag_pole:.3g} > "
+           f"{NOISE_LAGGING:g}) " if sig is not None else
            f"(the rotors lag at the bandwidth: omega_att tau = {lag:.3g} > {LAGGING:g}) ")
         + f"(K_I = lambda_theta m^2 g^2, K_P = k2 + um1/sigma1 = {K_P:.4g})"
         + ("" if lam <= lam_step else f", capped at {lam_step:.4g} so that one Euler step of (38) cannot "
