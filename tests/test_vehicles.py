@@ -185,7 +185,7 @@ def test_compensated_lag_changes_only_the_integral_action():
 
 
 HB_QUAD = {"mass": 0.5, "Ixx": 3.65e-3, "Iyy": 3.68e-3, "Izz": 7.03e-3, "num_rotors": 4, "k_eta": 5.57e-06,
-           "rotor_speed_min": 0, "rotor_speed_max": 1500, "tau_m": 0.005,
+           "k_m": 1.36e-07, "rotor_speed_min": 0, "rotor_speed_max": 1500, "tau_m": 0.005,
            "rotor_pos": {f"r{i}": np.array([sx * 0.12020815, sy * 0.12020815, 0.0])
                          for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, -1), (-1, 1)), 1)}}   # RotorPy's
 
@@ -250,6 +250,36 @@ def test_noise_pole_rule_judges_the_lag_margins_slowest_rotors():
     assert lag <= NOISE_LAGGING < LAG_UNCERTAINTY * lag
     assert margin == pytest.approx(1 / 5) and told == pytest.approx(1 / 2)
     assert ratio()[1] == ratio(pole_lag_margin=False)[1]
+
+
+def test_yaw_rule_under_noise_keeps_the_yaw_noise_torque_within_its_budget():
+    """Under noise with max_yaw_moment (RotorPy: n k_m/k_eta df), the scalar gains' yaw noise torque
+    J_ref omega_att^2 sigma_q + 2 J_ref omega_att sigma_w exceeds half the budget
+    NOISE_TORQUE_FRACTION max_yaw_moment on the Hummingbird (its drag torque is 1/5 of its tilt
+    moment): the yaw-axis gains then run at omega_yaw, zeta = 1, with c1_3 c2_3 + kq = 2 J3 omega_yaw^2,
+    at the slowest the scalar kq allows (c1_3 = YAW_C1_FLOOR c1) where the budget cannot be met.
+    max_yaw_moment=None keeps the scalar gains; without noise nothing changes."""
+    from tpv_sym.integrations.rotorpy import max_yaw_moment, mocap_noise, vehicle_params
+    from tpv_sym.params import noise as nm
+
+    sig, M3 = mocap_noise(200.0), max_yaw_moment(HB_QUAD)
+    f_hover = HB_QUAD["mass"] * 9.81 / 4
+    assert M3 == pytest.approx(4 * HB_QUAD["k_m"] / HB_QUAD["k_eta"] * f_hover)
+    p = vehicle_params(HB_QUAD, 200.0, noise="mocap")
+    off = vehicle_params(HB_QUAD, 200.0, noise="mocap", max_yaw_moment=None)
+    w, Jr, J3 = p.derivation["omega_att"][0], 3.68e-3, 7.03e-3
+    w3 = p.derivation["omega_yaw"][0]
+    assert nm.attitude_torque(sig, Jr, w) > nm.NOISE_TORQUE_FRACTION * M3 / 2
+    c1_3, c2_3 = p.c1 * p.c1_yaw_ratio, p.c2 * p.c2_yaw_ratio
+    assert c2_3 == pytest.approx(2 * J3 * w3) and c1_3 * c2_3 + p.kq == pytest.approx(2 * J3 * w3 ** 2)
+    assert w3 < w and c1_3 == pytest.approx(nm.YAW_C1_FLOOR * p.c1)          # floored: the budget is not met
+    assert off.c1_yaw_ratio == 1 and off.c2_yaw_ratio == 1 and "omega_yaw" not in off.derivation
+    assert nm.attitude_torque(sig, J3, w3) < nm.attitude_torque(sig, Jr, w)
+    roomy = vehicle_params(HB_QUAD, 200.0, noise="mocap", max_yaw_moment=100 * M3)     # budget met: unchanged
+    assert roomy.c1_yaw_ratio == 1 and roomy.c2_yaw_ratio == 1
+    assert vehicle_params(HB_QUAD, 200.0) == vehicle_params({k: v for k, v in HB_QUAD.items() if k != "k_m"}, 200.0)
+    with pytest.raises(ParameterError, match="max_yaw_moment"):
+        vehicle_params(HB_QUAD, 200.0, noise="mocap", max_yaw_moment=0)
 
 
 def test_noise_turns_off_the_integral_action_unless_asked():

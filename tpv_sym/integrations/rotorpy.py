@@ -66,7 +66,7 @@ from ..checks import finite
 from ..errors import ParameterError
 from ..params.core import Params
 
-__all__ = ["vehicle_params", "mocap_noise", "max_moment", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag",
+__all__ = ["vehicle_params", "mocap_noise", "max_moment", "max_yaw_moment", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag",
            "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
            "reference_acceleration", "envelope", "check_flight", "fly", "flight_metrics", "command_rate",
            "prioritized_allocation", "path_distance", "TIME_SCALING_MODES"]
@@ -97,6 +97,17 @@ def max_moment(quad_params: dict, g: float = 9.81) -> float:
     return float(max(df, 0.0) * min(np.abs(r[:, 0]).sum(), np.abs(r[:, 1]).sum()))
 
 
+def max_yaw_moment(quad_params: dict, g: float = 9.81) -> float:
+    """The largest yaw moment [N m] the rotors add about hover without changing the thrust: each
+    rotor's force moved by min(f_hover - f_min, f_max - f_hover) with the sign of its direction, its
+    drag torque k_m/k_eta times its force."""
+    n = quad_params["num_rotors"]
+    f_hover = quad_params["mass"] * g / n
+    k = quad_params["k_eta"]
+    df = min(f_hover - k * quad_params["rotor_speed_min"] ** 2, k * quad_params["rotor_speed_max"] ** 2 - f_hover)
+    return float(max(df, 0.0) * n * quad_params["k_m"] / k)
+
+
 def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: float = 0.2, yaw: bool = False,
                    lag_compensation="auto", noise=None, **kw) -> Params:
     """Params.for_vehicle from a RotorPy ``quad_params`` dict (crazyflie_params, hummingbird_params):
@@ -109,8 +120,9 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
     compensated time constant (compensated_lag, params/vehicles.py).  ``noise``: None (exact
     measurements), "mocap" (RotorPy's default motion-capture noise, mocap_noise) or a dict of
     MotionCapture's densities, or Params.for_vehicle's dict of standard deviations (keys position,
-    velocity, attitude, rate): for_vehicle's noise-aware bandwidths, with max_moment from the
-    rotors (tpv_sym/params/noise.py)."""
+    velocity, attitude, rate): for_vehicle's noise-aware bandwidths, with max_moment and
+    max_yaw_moment from the rotors (tpv_sym/params/noise.py; max_yaw_moment=None turns the yaw
+    rule off)."""
     tau_f = compensated_lag(lag_compensation, quad_params, 1.0 / finite("sample_rate", sample_rate, gt=0))
     if tau_f is not None:
         kw.setdefault("compensated_lag", tau_f)
@@ -121,6 +133,8 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
             noise = mocap_noise(sample_rate, noise)
         kw["noise"] = noise
         kw.setdefault("max_moment", max_moment(quad_params, kw.get("g", 9.81)))
+        if quad_params.get("k_m"):                  # the yaw rule under noise (params/noise.py)
+            kw.setdefault("max_yaw_moment", max_yaw_moment(quad_params, kw.get("g", 9.81)))
     J = (quad_params["Ixx"], quad_params["Iyy"], quad_params["Izz"])
     max_thrust = quad_params["num_rotors"] * quad_params["k_eta"] * quad_params["rotor_speed_max"] ** 2
     kw.setdefault("g", 9.81)                       # RotorPy's gravity

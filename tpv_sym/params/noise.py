@@ -32,6 +32,15 @@ the PX4 vehicle's and the brushless Crazyflie's z oscillate under the mocap nois
 RMS, against 12 and 4.8 mm with k1/5; omega_att tau = 0.5), and brought the Hummingbird's
 (omega_att tau = 0.24) z back from the transient sooner (13.2 -> 10.1 mm, seed 1).
 
+Yaw (``max_yaw_moment``, vehicles.py): the yaw moment is the rotors' drag torque, a fifth of the
+tilt moment on RotorPy's vehicles, and the scalar gains pass J_ref w^2 sigma_q + 2 J_ref w sigma_w
+to body z as to the tilt axes.  Where that exceeds half the budget NOISE_TORQUE_FRACTION
+max_yaw_moment, body z runs at the largest yaw bandwidth w3 within it (yaw_bandwidth: c2_3 =
+2 J3 w3, c1_3 c2_3 + kq = 2 J3 w3^2), but no slower than the scalar kq = J_ref w^2 allows (c1_3 =
+YAW_C1_FLOOR c1).  On the Hummingbird the yaw noise (0.07 N m) moved each rotor's force by twice
+what the tilt noise did (0.69 against 0.32 N, the hover force 1.23 N) and put a rotor at its lower
+limit on 15 % of the samples; with the rule none, and its hover error 10.1 -> 5.1 mm (seed 1).
+
 Dead-zones (variants s2_dead_zone, Omega_dead_zone): the adaptations (37), (46)-(47) integrate
 norms, which noise keeps positive; their dead-zones are set at DEAD_ZONE_SIGMAS sqrt(3) times the
 predicted per-axis noise of s2 (that of f_d, sigma_fd above) and of Omega (sigma_w + c1 sigma_q/2
@@ -44,14 +53,15 @@ import math
 from ..checks import finite
 from ..errors import ParameterError
 
-__all__ = ["NOISE_KEYS", "NOISE_TORQUE_FRACTION", "W_MIN", "DEAD_ZONE_SIGMAS", "dead_zones", "check", "attitude_bandwidth", "translational_bandwidth",
-           "attitude_torque", "translational_torque"]
+__all__ = ["NOISE_KEYS", "NOISE_TORQUE_FRACTION", "W_MIN", "DEAD_ZONE_SIGMAS", "YAW_C1_FLOOR", "dead_zones", "check",
+           "attitude_bandwidth", "translational_bandwidth", "yaw_bandwidth", "attitude_torque", "translational_torque"]
 
 NOISE_KEYS = ("position", "velocity", "attitude", "rate")
 NOISE_TORQUE_FRACTION = 0.15     # std of the noise torque / max_moment (module docstring)
 K1_RATIO = 0.75                  # k1 = K1_RATIO k3 = 3 w_t/8 under noise (vehicles.py: 1/2 without)
 G = 9.81
 W_MIN = 0.01                     # rad/s: a bandwidth below it (a time constant over 100 s) is refused
+YAW_C1_FLOOR = 0.1               # the slowest yaw gains keep c1 on body z >= YAW_C1_FLOOR c1 (vehicles.py's floor)
 DEAD_ZONE_SIGMAS = 2.0           # dead-zone radius / (sqrt(3) std per axis): P(||e|| > r) ~ 0.6 % for Gaussian e
 
 
@@ -120,6 +130,20 @@ def translational_bandwidth(sig, J, max_moment, w_att):
     budget = NOISE_TORQUE_FRACTION * max_moment / 2
     return _at_least(_largest(lambda w: translational_torque(sig, J, w_att, w), budget, w_att),
                      "translational bandwidth", sig, max_moment)
+
+
+def yaw_bandwidth(sig, J3, max_yaw_moment, kq, c1):
+    """The yaw bandwidth w3 of the yaw-axis gains under noise: the largest w3 whose yaw noise torque
+    J3 w3^2 sigma_q + 2 J3 w3 sigma_w (c2_3 = 2 J3 w3, c1_3 c2_3 + kq = 2 J3 w3^2) stays within half
+    the budget NOISE_TORQUE_FRACTION max_yaw_moment, but at least the slowest the scalar kq allows,
+    c1_3 = YAW_C1_FLOOR c1: w3^2 - YAW_C1_FLOOR c1 w3 - kq/(2 J3) = 0.  Returns (w3, floored)."""
+    a = YAW_C1_FLOOR * c1
+    lo = (a + math.sqrt(a * a + 2 * kq / J3)) / 2
+    budget = NOISE_TORQUE_FRACTION * max_yaw_moment / 2
+    f = lambda w: attitude_torque(sig, J3, w)
+    if f(lo) >= budget:
+        return lo, True
+    return max(lo, _largest(f, budget, 1e4)), False
 
 
 def dead_zones(sig, f, w_t):

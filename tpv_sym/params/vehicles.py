@@ -43,7 +43,7 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   delay Ts/2: 20 samples per radian keep its phase lag under 10 deg at
   omega_att), 1 / (L tau_m) (the rotors follow their command with the time
   constant tau_m, which may be up to L = ``lag_uncertainty`` times slower than
-  told), 60 rad/s).  L (default LAG_UNCERTAINTY = 1.5; 1 under ``noise``, NOISE_DEFAULTS): with L = 1, omega_att tau_m
+  told), 60 rad/s).  L (default LAG_UNCERTAINTY = 1.5, with or without ``noise``): with L = 1, omega_att tau_m
   = 1 leaves no margin: RotorPy's PX4 SIH vehicle with rotors twice as slow as
   told (and 1.2 times the mass, 1.5 times the inertia) flew away on both seeds of
   examples/flight_family.py's heavy case, as it did at L = 1.25; at L = 1.5
@@ -124,12 +124,26 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   omega_translational <= omega_att chosen likewise for the noise of s1 through Phi1, the s2 loop
   and omega_d (66); the dead-zones of (37), (46)-(47) go to the predicted noise level
   (params/noise.py, the rule and its reason).  The pole of lambda_theta is k1/2 under noise only
-  where the rotors keep up with the attitude bandwidth, omega_att tau <= NOISE_LAGGING = 3/8 (half
-  of LAGGING), k1/5 elsewhere: with k1/2 the PX4 SIH vehicle's and the brushless Crazyflie's z
-  oscillated under RotorPy's mocap noise (59, 30 mm RMS; omega_att tau = 0.5 after the rotor-lag
-  compensation), while the Hummingbird (omega_att tau = 0.24) came back from the transient's push
-  on theta_hat sooner: 13.2 -> 10.1 mm (seed 1) and 9.0 -> 7.1 mm (seed 2) RMS over 5-10 s, SE3
-  6.6 and 6.9 mm.  Without noise the derivation is unchanged.
+  where the slowest rotors the lag margin allows keep up with the attitude bandwidth,
+  L omega_att tau <= NOISE_LAGGING = 3/8 (half of LAGGING), k1/5 elsewhere: with k1/2 the PX4 SIH
+  vehicle's and the brushless Crazyflie's z oscillated under RotorPy's mocap noise (59, 30 mm RMS;
+  omega_att tau = 0.5 after the rotor-lag compensation), while the Hummingbird (L omega_att tau =
+  0.36) came back from the transient's push on theta_hat sooner: 13.2 -> 10.1 mm (seed 1) and
+  9.0 -> 7.1 mm (seed 2) RMS over 5-10 s, SE3 6.6 and 6.9 mm.  Judged at the told lag
+  (``pole_lag_margin=False``), the margin's lower omega_att put the PX4 SIH vehicle (omega_att tau_f
+  = 1/(2 L) = 1/3) at k1/2, and its z into a limit cycle (theta_bar_hat swinging across its whole
+  interval, 526 mm RMS, SE3 19; 27 mm judged at L tau), which is why L = 1 was once the default
+  under noise.  The yaw axis (``max_yaw_moment``, the largest yaw moment the rotors add about
+  hover): a quadrotor's yaw moment is its rotors' drag torque, about a fifth of its tilt moment on
+  RotorPy's vehicles, and the scalar gains (43)-(44) pass as much attitude noise to body z as to
+  the tilt axes; on the Hummingbird that noise (0.07 N m, 0.56 of max_yaw_moment) moved each
+  rotor's force by twice what the tilt noise did and put a rotor at its lower limit on 15 % of the
+  samples.  Where the scalar gains' yaw noise torque exceeds half the budget NOISE_TORQUE_FRACTION
+  max_yaw_moment, body z gets the yaw-axis gains (c2_yaw_ratio, c1_yaw_ratio) of a yaw bandwidth
+  omega_yaw, zeta = 1, chosen like omega_att (noise.py yaw_bandwidth), at least the slowest the
+  scalar kq allows (c1 on body z at 0.1 c1): on the family's noise draws the Hummingbird went
+  10.1/7.1 -> 5.1/4.8 mm, the PX4 SIH vehicle 27/11 -> 9.6/6.9 mm (SE3 6.6/6.9 and 19/19), no
+  rotor at a limit.  Without noise the derivation is unchanged.
 * Estimate bounds (``estimate_bounds``, default on): the projections of mu1_hat, vartheta1_hat,
   vartheta2_hat onto [0, epsilon], [0, c2 nu_eps], [0, c2] (params/variants.py).
 """
@@ -160,8 +174,8 @@ NOISE_LAGGING = 0.375         # under measurement noise: k1/2 only where omega_a
 UM_CAP = 0.5                  # Um <= UM_CAP g by default (module docstring; the um_cap argument)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
 LAG_UNCERTAINTY = 1.5        # ... / (LAG_UNCERTAINTY tau_m): margin for rotors slower than told (module docstring)
-# under measurement noise the defaults of integral_action and lag_uncertainty (derive's docstring: both
-# made RotorPy's mocap-noise hovers worse, by 87x and 16x)
+# under measurement noise the default of integral_action (derive's docstring: it made the brushless
+# Crazyflie's RotorPy mocap-noise hover 87x worse)
 NOISE_DEFAULTS = {"integral_action": False}
 
 
@@ -175,7 +189,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              kappa_floor: float | None = variants.KAPPA_FLOOR, leak_time: float | None = None,
              integral_action: bool | None = None, yaw: bool = False,
              compensated_lag: float | None = None, noise: dict | None = None,
-             max_moment: float | None = None, estimate_bounds: bool = True,
+             max_moment: float | None = None, max_yaw_moment: float | None = None, estimate_bounds: bool = True,
              heavy_reserve: float | None = None,
              lag_uncertainty: float | None = None, pole_lag_margin: bool = True) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
@@ -221,13 +235,16 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     (default True) turns on tpv_sym's projections of mu1_hat, vartheta1_hat, vartheta2_hat onto
     bounded sets (params/variants.py: epsilon, c2 nu_eps, c2); False keeps (37), (46)-(47).  ``heavy_reserve`` (a fraction <= MOMENT_RESERVE, default None = off): the low thrust-to-weight
     rule of Um (module docstring).
-    ``lag_uncertainty`` L >= 1 (default None: LAG_UNCERTAINTY = 1.5 without ``noise``, 1 with it):
-    the rotors may be up to L times slower than ``motor_time_constant``; the attitude bandwidth is
-    capped at 1/(L tau_m) (module docstring; 1 is the rule without a margin).
-    Under ``noise`` neither the integral action nor the lag margin is on by default: with RotorPy's
-    mocap noise (seed 1 of examples/flight_family.py, RMS for t >= 5 s) the integral action took the
-    brushless Crazyflie's hover from 4.5 to 391 mm and the margin the PX4 SIH vehicle's from 32 to
-    512 mm (NOISE_DEFAULTS; either can still be asked for).  Returns
+    ``lag_uncertainty`` L >= 1 (default None: LAG_UNCERTAINTY = 1.5): the rotors may be up to L
+    times slower than ``motor_time_constant``; the attitude bandwidth is capped at 1/(L tau_m)
+    (module docstring; 1 is the rule without a margin).  ``pole_lag_margin`` (default True): under
+    ``noise`` theta_hat's pole rule judges the lag at L tau (the slowest rotors the margin allows);
+    False judges it at the told tau (module docstring: the PX4 SIH vehicle's 526 mm).
+    ``max_yaw_moment`` [N m] (with ``noise``; default None: off): the largest yaw moment the rotors
+    add about hover, for the yaw rule under noise (module docstring, noise.py).
+    Under ``noise`` the integral action is off by default: with RotorPy's mocap noise (seed 1 of
+    examples/flight_family.py, RMS for t >= 5 s) it took the brushless Crazyflie's hover from 4.5 to
+    391 mm (NOISE_DEFAULTS; it can still be asked for).  Returns
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
     m = _positive("mass", mass)
     g = _positive("g", g)
@@ -311,7 +328,27 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     put("c2", 2 * w_att * Jr, "2 zeta omega_att J_ref, zeta = 1, J_ref = max(J1, J2)")
     put("c1", w_att / 2, "omega_att / 2: q_tilde decays at omega_att/4 on Omega = 0")
     put("kq", Jr * w_att ** 2, "2 J_ref omega_att^2 - c1 c2 (linearised (44))")
-    if yaw_axis_gains:
+    yaw_noise = None
+    if sig is not None and max_yaw_moment is not None:
+        M3 = finite("max_yaw_moment", max_yaw_moment, gt=0, unit="N m")
+        # the scalar gains pass J_ref omega_att^2 sigma_q + 2 J_ref omega_att sigma_w to body z (noise.py); where
+        # that exceeds the yaw budget, the yaw-axis gains at the yaw bandwidth the budget allows
+        if yaw_axis_gains or noise_model.attitude_torque(sig, Jr, w_att) > noise_model.NOISE_TORQUE_FRACTION * M3 / 2:
+            yaw_noise = noise_model.yaw_bandwidth(sig, J[2], M3, Jr * w_att ** 2, w_att / 2)
+            if yaw_noise[0] >= w_att and not yaw_axis_gains:
+                yaw_noise = None
+    if yaw_noise is not None:
+        w3, floored = yaw_noise
+        w3 = min(w3, w_att) if yaw_axis_gains else w3
+        put("omega_yaw", w3, "yaw bandwidth under the measurement noise: the yaw noise torque <= a fraction of "
+            "max_yaw_moment" + (" (not met: the slowest the scalar kq allows)" if floored else "")
+            + " (noise.py; not a law parameter)")
+        c2_3 = 2 * J[2] * w3
+        put("c2_yaw_ratio", c2_3 / (2 * w_att * Jr), "yaw rule under noise: c2 on body z = 2 zeta omega_yaw J3 "
+            "(zeta = 1), ratio to c2")
+        put("c1_yaw_ratio", max((2 * J[2] * w3 ** 2 - Jr * w_att ** 2) / c2_3, noise_model.YAW_C1_FLOOR * w_att / 2)
+            / (w_att / 2), "yaw rule under noise: c1 on body z so that c1_3 c2_3 + kq = 2 J3 omega_yaw^2, ratio to c1")
+    elif yaw_axis_gains:
         # the body z axis with the same omega_att, zeta = 1 as the tilt axes: c2_3 = 2 omega_att J3,
         # c1_3 c2_3 + kq = 2 J3 omega_att^2 (kq stays scalar), so c1_3 = omega_att (1 - J_ref / (2 J3))
         put("c2_yaw_ratio", J[2] / Jr, "extension (yaw_axis_gains): c2 on body z = 2 zeta omega_att J3, ratio J3/J_ref")
@@ -387,7 +424,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     if stiff >= 0.5:
         raise ParameterError("sample_rate", f"{fs:g} Hz is too slow for the translational loops: "
                              f"(k3 + um2/(kappa2 sigma2)) Ts = {stiff:.3g} >= 0.5 (forward Euler of xc)")
-    law = {k: v for k, (v, _) in D.items() if k not in ("omega_att", "omega_translational", "max_reference_acceleration")}
+    law = {k: v for k, (v, _) in D.items() if k not in ("omega_att", "omega_translational", "omega_yaw",
+                                                        "max_reference_acceleration")}
     leaks = variants.leak_fields(law, kappa_floor, leak_time)
     why = {}
     if kappa_floor is not None:
