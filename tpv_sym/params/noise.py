@@ -32,8 +32,8 @@ the PX4 vehicle's and the brushless Crazyflie's z oscillate under the mocap nois
 RMS, against 12 and 4.8 mm with k1/5; omega_att tau = 0.5), and brought the Hummingbird's
 (omega_att tau = 0.24) z back from the transient sooner (13.2 -> 10.1 mm, seed 1).
 
-Yaw (``max_yaw_moment``, vehicles.py): the yaw moment is the rotors' drag torque, a fifth of the
-tilt moment on RotorPy's vehicles, and the scalar gains pass J_ref w^2 sigma_q + 2 J_ref w sigma_w
+Yaw (``max_yaw_moment``, vehicles.py): the yaw moment is the rotors' drag torque, 0.20 of the
+tilt moment on RotorPy's Hummingbird, 0.12 on its PX4 SIH vehicle (0.6-1.1 on the Crazyflies), and the scalar gains pass J_ref w^2 sigma_q + 2 J_ref w sigma_w
 to body z as to the tilt axes.  Where that exceeds half the budget NOISE_TORQUE_FRACTION
 max_yaw_moment, body z runs at the largest yaw bandwidth w3 within it (yaw_bandwidth: c2_3 =
 2 J3 w3, c1_3 c2_3 + kq = 2 J3 w3^2), but no slower than the scalar kq = J_ref w^2 allows (c1_3 =

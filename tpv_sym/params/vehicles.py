@@ -134,8 +134,8 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   = 1/(2 L) = 1/3) at k1/2, and its z into a limit cycle (theta_bar_hat swinging across its whole
   interval, 526 mm RMS, SE3 19; 27 mm judged at L tau), which is why L = 1 was once the default
   under noise.  The yaw axis (``max_yaw_moment``, the largest yaw moment the rotors add about
-  hover): a quadrotor's yaw moment is its rotors' drag torque, about a fifth of its tilt moment on
-  RotorPy's vehicles, and the scalar gains (43)-(44) pass as much attitude noise to body z as to
+  hover): a quadrotor's yaw moment is its rotors' drag torque, 0.20 of its tilt moment on
+  RotorPy's Hummingbird, 0.12 on its PX4 SIH vehicle (0.6-1.1 on the Crazyflies), and the scalar gains (43)-(44) pass as much attitude noise to body z as to
   the tilt axes; on the Hummingbird that noise (0.07 N m, 0.56 of max_yaw_moment) moved each
   rotor's force by twice what the tilt noise did and put a rotor at its lower limit on 15 % of the
   samples.  Where the scalar gains' yaw noise torque exceeds half the budget NOISE_TORQUE_FRACTION
