@@ -79,12 +79,12 @@ CASADI_SYMBOL_EXPORT int tpv_controller_casadi_real_size(void) { return (int) si
 static const casadi_int casadi_s0[3] = {13, 1, 1};
 static const casadi_int casadi_s1[3] = {12, 1, 1};
 static const casadi_int casadi_s2[3] = {15, 1, 1};
-static const casadi_int casadi_s3[3] = {42, 1, 1};
+static const casadi_int casadi_s3[3] = {43, 1, 1};
 static const casadi_int casadi_s4[3] = {1, 1, 1};
 static const casadi_int casadi_s5[3] = {3, 1, 1};
 static const casadi_int casadi_s6[3] = {4, 1, 1};
 
-/* tpv_controller:(x[13],xc[12],ref[15],par[42])->(thrust,torque[3],xc_dot[12]) */
+/* tpv_controller:(x[13],xc[12],ref[15],par[43])->(thrust,torque[3],xc_dot[12]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
@@ -902,7 +902,7 @@ CASADI_SYMBOL_EXPORT int tpv_controller_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* tpv_controller_signals:(x[13],xc[12],ref[15],par[42])->(F[3],Q_d[4],omega_d[3]) */
+/* tpv_controller_signals:(x[13],xc[12],ref[15],par[43])->(F[3],Q_d[4],omega_d[3]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;

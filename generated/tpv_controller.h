@@ -56,6 +56,9 @@
  *   s2_dead_zone, Omega_dead_zone > 0: the rates of (37) and (46)-(47) times the
  *     smooth dead-zone u^2/(u^2 + r^2), u = max(||s2|| - r, 0) (||Omega|| for
  *     (46)-(47)): no adaptation while the error is at the noise level r.
+ *   theta_clip = 1 (tpv_sampled.c only): the forward-Euler step of theta_bar_hat
+ *     (38) clipped to [-(proj_B + proj_eps), proj_B + proj_eps], where Lemma 1 p1
+ *     keeps it in continuous time (a large step overshoots the band of (6)-(8)).
  *
  * Integral action (par[TPV_PAR_LAMBDA_B], TPV_PAR_B_HAT_BOUND; not the paper's law,
  * lambda_b = 0 = the paper's law exactly): xc's b_hat[3] estimates the constant

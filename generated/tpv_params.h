@@ -93,7 +93,9 @@
 #define TPV_PAR_S2_DEAD_ZONE 40
 /* Omega_dead_zone [rad/s], (46)-(47), params/variants.py: tpv_sym's variant: smooth dead-zone of (46)-(47): no adaptation of vartheta1_hat, vartheta2_hat while ||Omega|| <= Omega_dead_zone; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_OMEGA_DEAD_ZONE 41
-#define TPV_N_PAR 42
+/* theta_clip, (38), (6)-(8), params/variants.py: tpv_sym's variant: 1, the sampled step of theta_bar_hat clipped to [-(B + eps), B + eps], where Lemma 1 p1 keeps it in continuous time (model/sampled.py); must be 0 (the paper's law) or 1 (variant) */
+#define TPV_PAR_THETA_CLIP 42
+#define TPV_N_PAR 43
 #define TPV_NX 13
 #define TPV_NXC 12
 #define TPV_NREF 15
@@ -143,6 +145,7 @@ static const double tpv_par_default[TPV_N_PAR] = {
   0.0, /* vartheta2_hat_bound */
   0.0, /* s2_dead_zone */
   0.0, /* Omega_dead_zone */
+  0.0, /* theta_clip */
 };
 
 /* Section 5 plant: m, J (diagonal), g. */

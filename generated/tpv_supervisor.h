@@ -39,8 +39,8 @@
  *     as w turns; kappa1, kappa2, mu1_hat, theta_bar_hat and b_hat (the integral action, variant
  *     lambda_b) keep their values of xc_before (their updates would integrate the error the
  *     saturation causes, not the model error).
- *   After every step theta_bar_hat is put back on the edge of [-(proj_B + proj_eps), proj_B +
- *     proj_eps] if the Euler step left it (the interval of the projection (6)-(8), Lemma 1 p1).
+ *   theta_bar_hat is not clamped here: tpv_sampled_step keeps it in [-(proj_B + proj_eps),
+ *     proj_B + proj_eps] with par[TPV_PAR_THETA_CLIP] = 1 (the variant theta_clip).
  *   HOLD: a quaternion of x that is not unit (as above; the law's R(Q) would silently scale it:
  *     xc_before is kept, whatever the sampled step wrote, and the hold flies without the attitude,
  *     as for a non-finite quaternion), any other non-zero health or a non-finite law command:

@@ -48,7 +48,7 @@ def test_params_default_is_the_paper_law_and_variant_targets_do_not_matter_when_
 def test_for_vehicle_turns_the_kappa_leaks_on_and_the_leaks_on_request():
     args = (0.03, 0.1, (1.4e-5, 1.4e-5, 2.2e-5), 0.6, 200, 0.05)
     default, off = Params.for_vehicle(*args), Params.for_vehicle(*args, kappa_floor=None, estimate_bounds=False,
-                                                                 integral_action=False)
+                                                                 integral_action=False, theta_clip=False)
     on = Params.for_vehicle(*args, leak_time=20.0, estimate_bounds=False, integral_action=False)
     assert is_paper_law(off) and not is_paper_law(default) and default.lambda_b > 0
     assert default.kappa1_leak > 0 and default.mu1_leak == 0 and on.mu1_leak == pytest.approx(1 / (on.lambda_mu1 * 20))
@@ -321,3 +321,87 @@ def test_verifier_entries_of_the_projections_and_dead_zones_hold_and_a_wrong_law
     assert bad["37, 6-8 (variant mu1_hat_bound, p1)"] == "violated"
     assert bad["46 (variant Omega_dead_zone)"] == "violated" and bad["47 (variant Omega_dead_zone)"] == "violated"
     assert bad["46, 6-8 (variant vartheta1_hat_bound, p1)"] == "holds"
+
+
+def test_theta_clip_keeps_the_sampled_step_in_the_band_and_is_the_paper_step_inside():
+    """A forward-Euler step of (38) at 200 Hz from theta_bar_hat in the projection's band, with the
+    Hummingbird's derived gains, leaves [-(B + eps), B + eps] under the paper's step; with the
+    variant theta_clip (on in for_vehicle) it never does, and where the paper's step stays inside
+    the two are equal bit for bit."""
+    from tpv_sym.model.sampled import sampled_step_function
+    p = Params.for_vehicle(0.5, 0.2, (0.00365, 0.00368, 0.00703), 50.1, 200.0, motor_time_constant=0.005)
+    assert p.theta_clip == 1 and Params().theta_clip == 0 and "theta_clip" in p.derivation
+    assert Params.for_vehicle(0.5, 0.2, (0.00365, 0.00368, 0.00703), 50.1, 200.0, theta_clip=False).theta_clip == 0
+    n = 400
+    x, xc, ref = _points(n, seed=7)
+    x[:, 3:6] *= 3                                      # velocity errors: large s1, Upsilon (38)
+    edge = p.proj_B + p.proj_eps
+    rng = np.random.default_rng(7)
+    xc[:, XC.index("theta_bar_hat")] = rng.choice([-1, 1], n) * rng.uniform(p.proj_B, edge, n)
+    xc[:, XC.index("kappa1")] = xc[:, XC.index("kappa2")] = 1.0
+    i = XC.index("theta_bar_hat")
+    f = sampled_step_function().map(n)
+    out = {}
+    for clip in (1.0, 0.0):
+        par = np.tile(p.replace(theta_clip=clip).controller_vector(), (n, 1)).T
+        _, _, xc_next, health, _ = f(x.T, xc.T, ref.T, par, 0.005)
+        out[clip] = (np.array(xc_next)[i], np.array(health).ravel())
+    (clipped, h1), (paper, h0) = out[1.0], out[0.0]
+    ok = (h1 == 0) & (h0 == 0)
+    assert np.sum(ok & (np.abs(paper) > edge)) > 10          # the paper's step leaves the band
+    assert np.all(np.abs(clipped[h1 == 0]) <= edge)
+    inside = ok & (np.abs(paper) <= edge)
+    assert inside.sum() > 10 and np.array_equal(clipped[inside], paper[inside])
+
+
+# The Hummingbird 20 % heavy take-off (examples/flight_family.py, rotorpy hummingbird heavy, seed 2, 200 Hz,
+# theta_clip = 0): the sampled step at t = 0.02 s that first left [-(B + eps), B + eps] (B + eps = 0.4583),
+# theta_bar_hat -0.379 -> -0.467; its inputs as the Controller saw them (paper frame)
+_OVERSHOOT = dict(
+    vehicle=((0.5, 0.2, (0.00365, 0.00368, 0.00703), 50.13, 200.0), {"motor_time_constant": 0.005}),
+    x=[0.6203630074565385, -0.2614710097937451, 0.24673161483951933, -0.00010503538638635665, -0.0003864268465405956,
+       0.02338347754309114, -0.003986871519630876, -0.001255074425960523, -0.5500752983208582, 0.8351046017241733,
+       -0.6819087798779052, -0.8147492246180896, 0.01369292083543049],
+    xc=[-0.45604137616236007, -2.7861744840598472, -0.4679105623046223, 0.9999972224696793, 0.9999986081764214,
+        0.005094630420060951, -0.37931353854043337, 0.009533759438959398, 0.0020180662662907787, -0.6664584226705491,
+        0.4873030393931869, 0.0],
+    ref=[0.9995291569535023, -0.030683291867413566, 0.0, -0.047080609415536434, -1.53368295818173, 0.0,
+         -2.353291447131326, 0.07224074237263851, 0.0, 0.11084658680793899, 3.610903156743065, 0.0, 0.0, 0.0, 0.0])
+
+
+def test_bare_sampled_step_keeps_theta_in_its_interval_on_the_overshoot_case(tmp_path):
+    """The bare sampled step, without the recovery supervisor (the CasADi Function and the compiled
+    generated/tpv_sampled.c, tpv_sampled_step), on the step of the Hummingbird's heavy take-off that
+    left theta_bar_hat's projection interval: with theta_clip = 1 (for_vehicle's default) it ends on
+    the edge -(B + eps), with theta_clip = 0 (the paper's Euler step of (38)) beyond it; the two
+    builds agree."""
+    import ctypes
+    import subprocess
+
+    from c_build import GEN, STRICT
+    from tpv_sym.model.sampled import sampled_step_function
+    args, kw = _OVERSHOOT["vehicle"]
+    p = Params.for_vehicle(*args, **kw)
+    assert p.theta_clip == 1
+    edge, i = p.proj_B + p.proj_eps, XC.index("theta_bar_hat")
+    x, xc, ref = (np.array(_OVERSHOOT[k], float) for k in ("x", "xc", "ref"))
+    assert abs(xc[i]) < p.proj_B                                  # starts inside the interval
+    lib = tmp_path / "libsampled.so"
+    subprocess.run(["gcc", *STRICT, "-O2", "-fPIC", "-shared", "-o", str(lib), str(GEN / "tpv_sampled.c"), "-lm"],
+                   check=True, capture_output=True, text=True)
+    c_step = ctypes.CDLL(str(lib)).tpv_sampled_step
+    D = ctypes.POINTER(ctypes.c_double)
+    c_step.argtypes = [D, D, D, D, ctypes.c_double, D, D, D]
+    Ts = 1 / 200.0
+    after = {}
+    for clip in (1.0, 0.0):
+        par = np.ascontiguousarray(p.replace(theta_clip=clip).controller_vector(), float)
+        _, _, xc_py, health, _ = sampled_step_function()(x, xc, ref, par, Ts)
+        xc_c, T, G = xc.copy(), ctypes.c_double(), np.zeros(3)
+        code = c_step(*(a.ctypes.data_as(D) for a in (x, xc_c, ref, par)), Ts, ctypes.byref(T),
+                      G.ctypes.data_as(D), None)
+        assert int(health) == 0 and code == 0
+        assert xc_c[i] == pytest.approx(float(xc_py[i]), rel=1e-12)
+        after[clip] = xc_c[i]
+    assert after[1.0] == pytest.approx(-edge, rel=1e-12)          # clipped onto the edge
+    assert after[0.0] < -edge - 0.1 * p.proj_eps                  # the paper's step leaves the interval

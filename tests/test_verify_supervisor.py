@@ -60,16 +60,3 @@ def test_wrong_reinitialisation_claim_is_refused(setup):
     e = ck.proof("wrong", "kappa1 >= 2 kappa1(0)", wrong, rhs, variables, box, tol=tol)
     assert e.status == "violated"
     assert np.isfinite(e.witness["g"])
-
-
-def test_projected_estimates_hold_and_a_tighter_claim_is_refused(setup):
-    """theta_bar_hat is kept in its projection interval after every step; half the interval is
-    exceeded (a counterexample)."""
-    _, claims, p = setup
-    ctx = Context()
-    ck = Checker(ctx, Sampler(ctx.params, 2000, seed=0), method="sample")    # equal sides outside: sampled (its note)
-    claim, lhs, rhs, variables, box, tol, note = claims["supervisor (projected estimates)"]
-    assert ck.proof("ok", claim, lhs, rhs, variables, box, tol=tol, note=note, max_boxes=500).status == "holds"
-    e = ck.proof("wrong", "|theta_bar_hat| <= (proj_B + proj_eps)/2", lhs, 0.5 * rhs, variables, box, tol=tol,
-                 max_boxes=500)
-    assert e.status == "violated" and e.witness is not None

@@ -51,6 +51,7 @@ static const float tpv_cf_par[TPV_N_PAR] = {
   0.0002648148148148149f, /* vartheta2_hat_bound */
   0.0f, /* s2_dead_zone */
   0.0f, /* Omega_dead_zone */
+  1.0f, /* theta_clip */
 };
 
 static const float tpv_cf_xc0[TPV_NXC] = {

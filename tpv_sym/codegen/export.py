@@ -144,6 +144,9 @@ _DOCS = {
  *   s2_dead_zone, Omega_dead_zone > 0: the rates of (37) and (46)-(47) times the
  *     smooth dead-zone u^2/(u^2 + r^2), u = max(||s2|| - r, 0) (||Omega|| for
  *     (46)-(47)): no adaptation while the error is at the noise level r.
+ *   theta_clip = 1 (tpv_sampled.c only): the forward-Euler step of theta_bar_hat
+ *     (38) clipped to [-(proj_B + proj_eps), proj_B + proj_eps], where Lemma 1 p1
+ *     keeps it in continuous time (a large step overshoots the band of (6)-(8)).
  *
  * Integral action (par[TPV_PAR_LAMBDA_B], TPV_PAR_B_HAT_BOUND; not the paper's law,
  * lambda_b = 0 = the paper's law exactly): xc's b_hat[3] estimates the constant
@@ -443,8 +446,8 @@ def _supervisor_doc() -> str:
  *     as w turns; kappa1, kappa2, mu1_hat, theta_bar_hat and b_hat (the integral action, variant
  *     lambda_b) keep their values of xc_before (their updates would integrate the error the
  *     saturation causes, not the model error).
- *   After every step theta_bar_hat is put back on the edge of [-(proj_B + proj_eps), proj_B +
- *     proj_eps] if the Euler step left it (the interval of the projection (6)-(8), Lemma 1 p1).
+ *   theta_bar_hat is not clamped here: tpv_sampled_step keeps it in [-(proj_B + proj_eps),
+ *     proj_B + proj_eps] with par[TPV_PAR_THETA_CLIP] = 1 (the variant theta_clip).
  *   HOLD: a quaternion of x that is not unit (as above; the law's R(Q) would silently scale it:
  *     xc_before is kept, whatever the sampled step wrote, and the hold flies without the attitude,
  *     as for a non-finite quaternion), any other non-zero health or a non-finite law command:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-__all__ = ["proj", "proj_bounded", "dead_zone", "DEAD_ZONE_BOUND"]
+__all__ = ["proj", "proj_bounded", "dead_zone", "DEAD_ZONE_BOUND", "clip_to_band"]
 
 
 def proj(Upsilon, theta_hat, B, eps, delta, n):
@@ -50,3 +50,19 @@ def dead_zone(x, r):
     u = ca.fmax(x - r, 0)
     rs = ca.if_else(on, r, 1)
     return ca.if_else(on, u ** 2 / (u ** 2 + rs ** 2), 1)
+
+
+def clip_to_band(theta_hat, B, eps, on):
+    """tpv_sym's sampled projection (variant theta_clip, model/sampled.py): ``theta_hat`` clipped to
+    [-(B + eps), B + eps] where ``on`` > 0, else unchanged (the paper's law).
+
+    In continuous time (6)-(8) keeps theta_hat in that interval (Lemma 1 p1) and the clip never
+    acts.  A forward-Euler step of theta_hat' = lambda proj(Upsilon, theta_hat) can leave it: in the
+    band B < |theta_hat| < B + eps the correction of (6) has the slope about 27.5 |Upsilon| / B
+    (eps = B/10), so a step with lambda Ts |Upsilon| beyond about eps overshoots the band, where
+    varpi1 (7) grows as (theta_hat^2 - B^2)^(n+1) and the next step throws theta_hat across 0.
+    The clip is the Euclidean projection onto the interval: for a true value |theta| <= B
+    (Remark 1) it never increases |theta - theta_hat|, so the step keeps the sign of the
+    theta_tilde^2 / (2 lambda) term of V (verify/projection.py)."""
+    edge = B + eps
+    return ca.if_else(on > 0, ca.fmin(ca.fmax(theta_hat, -edge), edge), theta_hat)

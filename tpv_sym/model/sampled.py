@@ -13,7 +13,10 @@ Scheme (as in examples/embed_c/sil.c): at the sample time t_k the law
 (9)-(47), (63)-(66) is evaluated at (x(t_k), xc_k, ref(t_k)); the command
 (thrust, torque) is held constant over [t_k, t_k + Ts) by the caller (zero-order
 hold); the controller's own integrators advance by one forward-Euler step,
-xc_{k+1} = xc_k + Ts xc_dot_k.
+xc_{k+1} = xc_k + Ts xc_dot_k; with the variant theta_clip = 1 (0 = the paper's law)
+theta_bar_hat_{k+1} is clipped to [-(B + eps), B + eps], the interval in which Lemma 1 p1
+keeps it in continuous time (projection.clip_to_band: a large Euler step of (38) overshoots
+the projection's band and the next one throws theta_hat across 0).
 
 Health (layout.HEALTH_CODES; the first that applies is reported):
   1 kappa1_zero     kappa1 <= 0 before or after the step: Phi1 (16) is singular
@@ -37,6 +40,7 @@ from functools import lru_cache
 import casadi as ca
 
 from .closed_loop import CSE, controller_expressions
+from .projection import clip_to_band
 from ..layout import NPAR, NREF, NX, NXC, PAR, TELEMETRY, X, XC
 
 __all__ = ["SAT_TOL", "sampled_expressions", "sampled_step_function"]
@@ -60,6 +64,9 @@ def sampled_expressions(x, xc, ref, par, Ts):
     e = controller_expressions(x, xc, ref, par)
     c = XC.split(xc)
     xc_euler = xc + Ts * e["xc_dot"]                                   # forward Euler over Ts
+    i = XC.index("theta_bar_hat")                                      # variant theta_clip (projection.py)
+    xc_euler = ca.vertcat(xc_euler[:i], clip_to_band(xc_euler[i], P["proj_B"], P["proj_eps"], P["theta_clip"]),
+                          xc_euler[i + 1:])
     n = XC.split(xc_euler)
 
     def theta_hat_bad(v):

@@ -44,10 +44,10 @@ the law's R(Q) would silently scale such a q, so the step's update of xc is disc
 g/theta_hat, torque -c2 omega), as for a non-finite quaternion.  The Function's output
 ``health_out`` is the sampled step's code, or bad_quaternion.
 
-After every step theta_bar_hat is put back on the edge of [-(proj_B + proj_eps), proj_B + proj_eps]
-if the Euler step left it (the interval the projection (6)-(8) keeps it in, Lemma 1 p1: one step
-of a large rate can leave it, where the projection's correction is stiff, and the next steps
-would swing across it until theta_hat reaches 0).
+theta_bar_hat is not clamped here: the sampled step keeps it in its projection interval
+[-(proj_B + proj_eps), proj_B + proj_eps] with the variant theta_clip (model/projection.py,
+on in Params.for_vehicle), and the supervisor only chooses between that step's xc, xc_before
+and xc0, each inside the interval.
 """
 from __future__ import annotations
 
@@ -220,14 +220,6 @@ def supervisor_expressions(x, xc_before, xc, health, tel, par, xc0, Ts):
         else:
             v = ca.if_else(lawful, xc[i], xc_before[i])
         nxt.append(ca.if_else(hold, finite_or_xc0(v, i), v))
-    # theta_bar_hat kept in the interval its projection (6)-(8) keeps it in, in continuous time
-    # (Lemma 1 p1): one forward-Euler step of a large rate can leave it, where the projection's
-    # correction is stiff, so that the next steps swing across it (theta_hat to 0); a non-finite
-    # value is left as it is (the next step's hold re-initialises it)
-    i_th = XC.index("theta_bar_hat")
-    th = nxt[i_th]
-    edge = P["proj_B"] + P["proj_eps"]
-    nxt[i_th] = ca.if_else(ca.fabs(th) > edge, ca.sign(th) * edge, th)     # false for NaN
     xc_next = ca.vertcat(*nxt)
     hold_thrust, hold_torque = hold_expressions(x, par, P["theta0"] + xc_next[XC.index("theta_bar_hat")],
                                                 q_usable=_unit_error(x) <= QUAT_TOL)

@@ -105,6 +105,9 @@ class Params:
     # 0: the paper's law; > 0: tpv_sym's smooth dead-zone of the adaptation at this noise level
     s2_dead_zone: float = 0.0
     Omega_dead_zone: float = 0.0
+    # 0: the paper's law; 1: tpv_sym's sampled projection, the Euler step of (38) clipped to the
+    # interval [-(B + eps), B + eps] that Lemma 1 p1 keeps in continuous time (model/sampled.py)
+    theta_clip: float = 0.0
     # initial estimates (Section 5); the paper's mu2_hat(0) = 5 is used by no law
     u0: tuple = (0.0, 0.0, 0.0)                     # F(0) = f(u0); not given in the paper
     kappa1_0: float = 1.0

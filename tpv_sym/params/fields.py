@@ -115,6 +115,9 @@ DECLARATIONS = {d.name: d for d in (
        "s2_dead_zone (the noise level)"),
     _v("Omega_dead_zone", "rad/s", "(46)-(47)", "smooth dead-zone of (46)-(47): no adaptation of vartheta1_hat, "
        "vartheta2_hat while ||Omega|| <= Omega_dead_zone"),
+    Declaration("theta_clip", "", "(38), (6)-(8), params/variants.py", _switch("the paper's law", "variant"),
+                "tpv_sym's variant: 1, the sampled step of theta_bar_hat clipped to [-(B + eps), B + eps], where "
+                "Lemma 1 p1 keeps it in continuous time (model/sampled.py)", True),
     _d("u0", "m/s^2", "(9)-(10)", _ANY, "u(0), F(0) = f(u0); not given in the paper"),
     _d("kappa1_0", "", "(17)", POSITIVE_RULE, "kappa1(0)"),
     _d("kappa2_0", "", "(31)", POSITIVE_RULE, "kappa2(0)"),

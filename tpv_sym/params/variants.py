@@ -20,6 +20,7 @@ tpv_sym/model/README.md).
 | vartheta1_hat_bound, vartheta2_hat_bound | the same for (46), (47) | the same for vartheta1_hat, vartheta2_hat |
 | s2_dead_zone | (37) with ||s2|| times D(||s2||, r) = u^2/(u^2 + r^2), u = max(||s2|| - r, 0) | no adaptation while ||s2|| is at the noise level r |
 | Omega_dead_zone | (46)-(47) with ||Omega|| times D(||Omega||, r) | the same for vartheta1_hat, vartheta2_hat |
+| theta_clip | the sampled step of (38) clipped to [-(B + eps), B + eps] (model/sampled.py) | (6)-(8) keep theta_hat there in continuous time (Lemma 1 p1), but a forward-Euler step with a large lambda_theta Ts Upsilon overshoots the projection's band, where (7) grows as (theta_hat^2 - B^2)^(n+1) and the next step throws theta_hat across 0 (the Hummingbird 20 % heavy); the clip is the projection onto the interval, so it never moves theta_hat away from a true theta in [-B, B] |
 | lambda_b (b_hat_bound) | f_d (15) - b_hat, b_hat' = lambda_b proj(H tanh s1, b_hat), H = diag(1, 1, 0) | (21) needs um1 > sup||b||: a constant drag beyond it makes the vehicle drift; b_hat, an xc state, removes the constant horizontal part (integral action), so um1 need only exceed the varying part; horizontal only, since the mass estimate (38) already integrates s1 vertically |
 
 What changes in Theorem 1: each leak adds a bounded term to V' (um1 kappa1_leak kappa1(0)^2/4,
@@ -27,7 +28,9 @@ um2 kappa2_leak kappa2(0)^2/4, mu1_leak mu1^2/4, vartheta_i_leak vartheta_i^2/4)
 the errors converge to a residual set that shrinks with the leaks (uniform ultimate
 boundedness) instead of to 0; in exchange every estimate and kappa stays in a bounded set
 away from the singularities whatever the noise.  theta_bar_hat is already kept in
-[-(B + eps), B + eps] by the paper's projection (38), (6)-(8).  The projections of mu1_hat,
+[-(B + eps), B + eps] by the paper's projection (38), (6)-(8) in continuous time; theta_clip
+keeps it there in the sampled step as well (the clip is non-expansive toward a true theta_bar
+in [-B, B], so it never increases theta_tilde^2 / (2 lambda_theta) in V).  The projections of mu1_hat,
 vartheta_i_hat keep the sign of V' (Lemma 1 p2) while the true bound is <= bound/1.1; each
 dead-zone adds (true - hat)(1 - D) x <= |true - hat| DEAD_ZONE_BOUND r to V' (x the norm it
 watches), bounded once the estimate is: ultimate boundedness in a set that grows with r.

@@ -144,6 +144,9 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   scalar kq allows (c1 on body z at 0.1 c1): on the family's noise draws the Hummingbird went
   10.1/7.1 -> 5.1/4.8 mm, the PX4 SIH vehicle 27/11 -> 9.6/6.9 mm (SE3 6.6/6.9 and 19/19), no
   rotor at a limit.  Without noise the derivation is unchanged.
+* Sampled projection of theta_hat (``theta_clip``, default on): the Euler step of (38) is clipped
+  to [-(B + eps), B + eps], where p1 of Lemma 1 keeps theta_bar_hat in continuous time (a
+  saturated transient's step overshot the projection's band, params/variants.py).
 * Estimate bounds (``estimate_bounds``, default on): the projections of mu1_hat, vartheta1_hat,
   vartheta2_hat onto [0, epsilon], [0, c2 nu_eps], [0, c2] (params/variants.py).
 """
@@ -191,7 +194,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              compensated_lag: float | None = None, noise: dict | None = None,
              max_moment: float | None = None, max_yaw_moment: float | None = None, estimate_bounds: bool = True,
              heavy_reserve: float | None = None,
-             lag_uncertainty: float | None = None, pole_lag_margin: bool = True) -> tuple[dict, dict]:
+             lag_uncertainty: float | None = None, pole_lag_margin: bool = True,
+             theta_clip: bool = True) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -244,7 +248,9 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     add about hover, for the yaw rule under noise (module docstring, noise.py).
     Under ``noise`` the integral action is off by default: with RotorPy's mocap noise (seed 1 of
     examples/flight_family.py, RMS for t >= 5 s) it took the brushless Crazyflie's hover from 4.5 to
-    391 mm (NOISE_DEFAULTS; it can still be asked for).  Returns
+    391 mm (NOISE_DEFAULTS; it can still be asked for).
+    ``theta_clip`` (default True) turns on tpv_sym's sampled projection of theta_bar_hat
+    (params/variants.py; False keeps the paper's Euler step of (38)).  Returns
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
     m = _positive("mass", mass)
     g = _positive("g", g)
@@ -446,6 +452,10 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
                 "vartheta1_hat_bound": "variant: vartheta1_hat in [0, c2 nu_eps]: the sign term's gain in its layer "
                                        "<= c2 (46)",
                 "vartheta2_hat_bound": "variant: vartheta2_hat in [0, c2]: its term <= c2 ||omega_tilde|| (47)"}[name])
+    if theta_clip:
+        law["theta_clip"] = put("theta_clip", 1.0, "variant: the sampled step of (38) clipped to [-(B + eps), B + eps] "
+                                "(Lemma 1 p1 in sampled time): a saturated transient's Euler step overshot the band of "
+                                "(6)-(8) and threw theta_hat to 0 (the Hummingbird 20 % heavy)")
     if sig is not None:
         for name, (value, reason) in noise_model.dead_zones(sig, law, w_tr).items():
             law[name] = put(name, value, reason)

@@ -2,7 +2,7 @@
 import casadi as ca
 
 from ..model import quaternion as quat
-from ..model.projection import proj
+from ..model.projection import clip_to_band, proj
 
 __all__ = ["ZHAT", "entries"]
 
@@ -48,3 +48,20 @@ def entries(ck):
                       "point (a continuity check, not an identity: no 113-bit evaluation). The derivative of "
                       "max(t^2 - B^2, 0)^(n+1) is (n+1) max(.)^n 2t, continuous for n >= 1. (7) is printed with the "
                       "exponent 2 = n + 1 for n = 1; the code uses n + 1.")
+
+    # ---- tpv_sym's sampled projection (variant theta_clip, model/sampled.py) --------------------
+    # a step theta_bar_hat + Ts theta_bar_hat' anywhere in +-3 (B + eps) (from the sampled d), the
+    # true theta_bar = 1/m - theta0 in [-B, B] (Remark 1)
+    step = 3 * (B + eps) * 2 * c.d[0]
+    clipped = clip_to_band(step, B, eps, 1)
+    yield ck.inequality("6-8 p1, 38 (variant theta_clip)", "the clipped Euler step lies in [-(B + eps), B + eps] "
+                        "(p1 in sampled time: theta_hat >= theta0 - B - eps > 0)", ca.fabs(clipped), B + eps + 0 * th,
+                        "A forward-Euler step of (38) can leave the interval p1 keeps in continuous time; the "
+                        "clip puts it back.")
+    yield ck.inequality("38 (variant theta_clip, V)", "(theta_bar - clip(step))^2 <= (theta_bar - step)^2 for "
+                        "|theta_bar| <= B: the clip never increases theta_tilde^2 / (2 lambda_theta) in V",
+                        (theta_bar - clipped) ** 2, (theta_bar - step) ** 2,
+                        "The clip is the Euclidean projection onto a convex set that holds theta_bar, so it is "
+                        "non-expansive toward it: the sampled step's V is at most the unclipped one's.")
+    yield ck.identity("38 (variant theta_clip, off)", "with theta_clip = 0 the step is the paper's, bit for bit",
+                      clip_to_band(step, B, eps, 0), step, mp=False)

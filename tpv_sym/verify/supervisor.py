@@ -118,26 +118,10 @@ def claims(params):
         "inside the domain.  Non-finite entries (re-initialised too) are outside what intervals represent: "
         "tests/test_supervisor_c.py checks them.")
 
-    # ---- theta_bar_hat stays in its projection's interval after every step ---------------------
-    tb2 = ca.SX.sym("theta_bar_hat")
-    xcs = ca.SX(xc0)
-    xcs[XC.index("theta_bar_hat")] = tb2
-    _, _, xn, _ = supervisor_expressions(_hover(par), xcs, xcs, ca.DM(0), tel_ok, par, xc0, 1e-3)
-    edge = P["proj_B"] + P["proj_eps"]
-    out["supervisor (projected estimates)"] = (
-        "after every step |theta_bar_hat| <= proj_B + proj_eps, the interval the projection (6)-(8) keeps it "
-        "in in continuous time (Lemma 1 p1)",
-        ca.fabs(xn[XC.index("theta_bar_hat")]), ca.DM(edge), [tb2], [(-10 * edge, 10 * edge)], 1e-9 * edge,
-        "theta_bar_hat after the law's Euler step anywhere in ten times its interval: one Euler step of a large "
-        "rate can leave the interval, where the projection's correction is stiff, and the next steps then swing "
-        "across it (theta_hat to 0); the supervisor puts it back on the edge.  Outside the interval the two "
-        "sides are equal on a whole region, which no enclosure proves (small box budget): sampled, with the "
-        "right side raised by 1e-9 of the edge.")
     return out
 
 
-_MAX_BOXES = {"supervisor (hold tilt)": 500, "supervisor (hold thrust, bound)": 500,
-              "supervisor (projected estimates)": 500}   # see their notes
+_MAX_BOXES = {"supervisor (hold tilt)": 500, "supervisor (hold thrust, bound)": 500}   # see their notes
 
 
 def entries(ck):
