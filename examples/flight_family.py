@@ -51,9 +51,13 @@ position error after the transient (t >= t_final / 2), the fraction of samples w
 command at a limit after the transient and the longest such stretch, the mean and median
 rotor-command rates (|d command / dt|, rad/s^2 or RPM/s), the largest adaptive estimate, its
 relative increase over the last quarter of the flight and whether it is still growing there
-(estimate_drift), the fractions of samples tpv_sym's supervisor spent saturated and
+(estimate_drift), which estimate that is and, where a variant projects it onto [0, bound]
+(mu1_hat_bound, vartheta1_hat_bound, vartheta2_hat_bound), its value at the end over that bound
+(rising_estimate), the fractions of samples tpv_sym's supervisor spent saturated and
 holding.  The summary states, per condition of the flight-grade criterion, whether it is met
-(a "small factor" is --factor).
+(a "small factor" is --factor); "estimates stay bounded" counts the flights with an estimate
+still growing towards its projection bound (bounded by construction: it cannot pass the bound)
+and those with one growing without a bound separately, and is met only without the latter.
 
 Writes, under --out (default out/): flight_family.jsonl (one line per flight, rewritten
 atomically after each flight, with the settings on its first line; --resume skips the flights
@@ -185,6 +189,20 @@ def late_saturation(t, saturated, t_transient: float) -> tuple[float, float]:
 # vartheta1_hat, vartheta2_hat (46), (47); theta_bar_hat (38) and b_hat are projected onto
 # bounded sets by their laws (columns 3 and 6-8 of the telemetry's estimates: xc[3:])
 UNPROJECTED = (0, 1, 2, 4, 5)
+ESTIMATES = ("kappa1", "kappa2", "mu1_hat", "theta_bar_hat", "vartheta1_hat", "vartheta2_hat")
+# the variants' projections onto [0, bound] of (37), (46), (47) (params/variants.py; 0 = off, the paper's law)
+BOUNDS = {"mu1_hat": "mu1_hat_bound", "vartheta1_hat": "vartheta1_hat_bound", "vartheta2_hat": "vartheta2_hat_bound"}
+
+
+def _drift(t, e):
+    """Per column of UNPROJECTED: the rise over the last quarter relative to the value there (at
+    least 0.1), whether it is still growing, and the column's index."""
+    cols = [i for i in UNPROJECTED if i < e.shape[1]]
+    e = e[:, cols]
+    i2, i3 = (min(int(np.searchsorted(t, t[0] + f * (t[-1] - t[0]))), len(t) - 1) for f in (0.5, 0.75))
+    last, third = e[-1] - e[i3], e[i3] - e[i2]
+    rel = last / np.maximum(e[i3], 0.1)
+    return rel, (rel > DRIFT) & (last >= 0.5 * third), cols
 
 
 def estimate_drift(t, estimates) -> tuple[float, bool]:
@@ -197,16 +215,29 @@ def estimate_drift(t, estimates) -> tuple[float, bool]:
     t, e = np.asarray(t, float), np.abs(np.asarray(estimates, float))
     if not np.all(np.isfinite(e)):
         return float("inf"), True
-    e = e[:, [i for i in UNPROJECTED if i < e.shape[1]]]
-    i2, i3 = (min(int(np.searchsorted(t, t[0] + f * (t[-1] - t[0]))), len(t) - 1) for f in (0.5, 0.75))
-    last, third = e[-1] - e[i3], e[i3] - e[i2]
-    rel = last / np.maximum(e[i3], 0.1)
-    growing = (rel > DRIFT) & (last >= 0.5 * third)
+    rel, growing, _ = _drift(t, e)
     return float(np.max(rel)), bool(np.any(growing))
 
 
-def _extra(res, limits, t_final, m):
-    """Late saturation and estimate drift from a flight's arrays."""
+def rising_estimate(t, estimates, params=None) -> tuple[str | None, float | None]:
+    """(the name of the estimate that rises most among those still growing (estimate_drift), and
+    its |value| at the end over its projection bound where ``params`` projects it onto [0, bound]
+    (BOUNDS; None: no bound, it can grow without one)); (None, None) when none is growing."""
+    t, e = np.asarray(t, float), np.abs(np.asarray(estimates, float))
+    if not np.all(np.isfinite(e)):
+        return "non-finite", None
+    rel, growing, cols = _drift(t, e)
+    if not np.any(growing):
+        return None, None
+    j = int(np.argmax(np.where(growing, rel, -np.inf)))
+    name = ESTIMATES[cols[j]]
+    bound = float(getattr(params, BOUNDS[name], 0.0)) if params is not None and name in BOUNDS else 0.0
+    return name, (float(e[-1, cols[j]]) / bound if bound > 0 else None)
+
+
+def _extra(res, limits, t_final, m, params=None):
+    """Late saturation and estimate drift from a flight's arrays (``params``: the Controller's, for
+    the estimates' projection bounds)."""
     t = np.asarray(res["time"], float)
     c = res["control"]
     speeds = np.asarray(c["cmd_motor_speeds"], float)
@@ -219,6 +250,7 @@ def _extra(res, limits, t_final, m):
     if "tpv_estimates" in c:
         est = np.asarray(c["tpv_estimates"], float)
         out["estimates_drift"], out["estimates_growing"] = estimate_drift(t, est)
+        out["estimate_rising"], out["estimate_bound_fraction"] = rising_estimate(t, est, params)
     return out
 
 
@@ -267,6 +299,7 @@ def fly_rotorpy(vname, case, seed, ctl_name, t_final, beyond=1.5, time_scaling="
         kw["noise"], kw["seed"] = "mocap", d["noise_seed"]
     if case == "heavy":
         sim_q = perturbed(qp, mass_scale=1.2, inertia_scale=1.5, motor_lag_scale=2.0)
+    p = None
     if ctl_name == "reference":
         ctl = SE3Control(qp)
     else:
@@ -278,7 +311,7 @@ def fly_rotorpy(vname, case, seed, ctl_name, t_final, beyond=1.5, time_scaling="
         warnings.simplefilter("ignore")
         res = fly(sim_q, ctl, traj, t_final, rate, **kw)
     m = flight_metrics(res, sim_q, t_transient=t_final / 2)
-    m.update(_extra(res, sim_q, t_final, m))
+    m.update(_extra(res, sim_q, t_final, m, p))
     return m, status(m), env
 
 
@@ -307,25 +340,26 @@ def fly_crazyflow(drone, case, seed, ctl_name, t_final, beyond=1.5, time_scaling
         kw["noise"], kw["seed"] = 1e-3, d["noise_seed"]
     if case == "heavy":
         kw["mass_scale"] = 1.2
+    p = None
     if ctl_name == "reference":
         ctl = "stock"
     else:
-        ctl = Controller(params if ctl_name == "tpv_sym" else _paper_law(params), backend="c", sample_rate=rate,
-                         recovery=True)
+        p = params if ctl_name == "tpv_sym" else _paper_law(params)
+        ctl = Controller(p, backend="c", sample_rate=rate, recovery=True)
         if TIME_SCALING[time_scaling] is not None:
             kw["time_scaling"] = TIME_SCALING[time_scaling]
     res = cfm.fly(drone, ctl, ref, t_final, rate, **kw)
     m = cfm.metrics(res, drone, t_transient=t_final / 2)
     p = cfm.drone_params(drone)
     m.update(_extra(res, {"rotor_speed_min": p["rpm_min"] * (1 + 1e-4), "rotor_speed_max": p["rpm_max"] * (1 - 1e-4)},
-                    t_final, m))
+                    t_final, m, p))
     z, t = res["state"]["x"][:, 2], res["time"]
     return m, status(m, crashed_on_floor=bool(np.any(z[t >= 3.0] < 0.02))), env
 
 
 METRICS = ("rms_error_late", "max_error_late", "rotor_saturation", "rotor_saturation_late", "saturated_run_s",
            "command_rate", "command_rate_mean", "estimates_max", "estimates_drift", "estimates_growing",
-           "saturated_fraction",
+           "estimate_rising", "estimate_bound_fraction", "saturated_fraction",
            "hold_fraction", "health", "path_error_late", "lag_end")
 
 
@@ -541,7 +575,8 @@ def pair(rows):
                     "tpv_cmd_rate": _num(a.get("command_rate")), "ref_cmd_rate": _num(b.get("command_rate")),
                     "cmd_rate_ratio": _ratio(a.get("command_rate_mean"), b.get("command_rate_mean")),
                     "estimates_max": _num(a.get("estimates_max")), "estimates_drift": _num(a.get("estimates_drift")),
-                    "estimates_growing": a.get("estimates_growing"),
+                    "estimates_growing": a.get("estimates_growing"), "estimate_rising": a.get("estimate_rising"),
+                    "estimate_bound_fraction": _num(a.get("estimate_bound_fraction")),
                     "paper_estimates_max": _num(p.get("estimates_max")),
                     "saturated": _num(a.get("saturated_fraction")), "hold": _num(a.get("hold_fraction")),
                     "envelope": _num(a.get("envelope")), "tpv_detail": a.get("status"), "ref_detail": b.get("status")})
@@ -552,7 +587,7 @@ COLUMNS = ["sim", "vehicle", "case", "seed", "tpv_status", "ref_status", "paper_
            "ref_err_mm", "paper_err_mm", "err_ratio", "tpv_time_err_mm", "ref_time_err_mm", "tpv_path_mm", "ref_path_mm",
            "lag_s", "vs_paper", "tpv_rotor_sat", "ref_rotor_sat", "tpv_sat_run_s", "tpv_cmd_rate",
            "ref_cmd_rate", "cmd_rate_ratio", "estimates_max", "estimates_drift", "estimates_growing",
-           "paper_estimates_max", "saturated",
+           "estimate_rising", "estimate_bound_fraction", "paper_estimates_max", "saturated",
            "hold", "envelope", "tpv_detail", "ref_detail"]
 
 
@@ -615,9 +650,33 @@ def markdown(paired):
             _span([r["ref_err_mm"] for r in rs]), _fmt(_worst([r["err_ratio"] for r in rs])),
             f"{_fmt(_worst([r['tpv_rotor_sat'] for r in rs]))} / {_fmt(_worst([r['ref_rotor_sat'] for r in rs]))}",
             _fmt(_worst([r["cmd_rate_ratio"] for r in rs])), _fmt(_worst([r["estimates_max"] for r in rs])),
-            _fmt(_worst([r["estimates_drift"] for r in rs])), _fmt(_worst([r["saturated"] for r in rs])),
+            _drift_cell(rs), _fmt(_worst([r["saturated"] for r in rs])),
             _fmt(_worst([r["hold"] for r in rs])), paper]) + " |")
     return "\n".join(lines)
+
+
+def _toward_bound(r) -> bool:
+    """A growing estimate that its projection bounds (rising_estimate found its bound)."""
+    f = r.get("estimate_bound_fraction")
+    return r.get("estimate_rising") in BOUNDS and isinstance(f, float) and math.isfinite(f)
+
+
+def _count(names) -> dict:
+    out = {}
+    for n in names:
+        out[n] = out.get(n, 0) + 1
+    return out
+
+
+def _drift_cell(rs):
+    """The worst drift, and which estimate rises (and how near its bound it ends) where one grows."""
+    cell = _fmt(_worst([r["estimates_drift"] for r in rs]))
+    up = [r for r in rs if r.get("estimates_growing")]
+    if up:
+        names = sorted({r.get("estimate_rising") or "?" for r in up})
+        fr = [r["estimate_bound_fraction"] for r in up if _toward_bound(r)]
+        cell += f" ({', '.join(names)}" + (f" at {_fmt(max(fr))} of its bound" if fr else "") + ")"
+    return cell
 
 
 def criteria(paired, factor=FACTOR):
@@ -649,12 +708,22 @@ def criteria(paired, factor=FACTOR):
     est = [r["estimates_max"] for r in paired if not math.isnan(r["estimates_max"])]     # nan: not flown
     finite = all(math.isfinite(x) for x in est)
     gr = [r for r in paired if r["estimates_growing"] is not None]
-    growing = sum(bool(r["estimates_growing"]) for r in gr)
-    out.append(("estimates stay bounded", (bool(est) and finite and growing == 0) if gr or not finite else None,
+    growing = [r for r in gr if r["estimates_growing"]]
+    toward = [r for r in growing if _toward_bound(r)]
+    unbounded = len(growing) - len(toward)
+    out.append(("estimates stay bounded (one rising towards its projection bound counts as bounded: it cannot pass it)",
+                (bool(est) and finite and unbounded == 0) if gr or not finite else None,
                 f"largest |estimate| {_fmt(max(est) if est and finite else float('inf'))}"
                 f"{'' if finite else ' (non-finite on ' + str(sum(not math.isfinite(x) for x in est)) + ')'}; "
                 f"still growing at the end (up by more than {DRIFT:.0%} over the last quarter of the flight, "
-                f"not slowing down) on {growing}/{len(gr)}"))
+                f"not slowing down) on {len(growing)}/{len(gr)}: towards its projection bound on {len(toward)}"
+                + (" (" + ", ".join(f"{k} {v}" for k, v in _count(r["estimate_rising"] for r in toward).items())
+                   + f"; at the end at {_span([r['estimate_bound_fraction'] for r in toward])} of the bound)"
+                   if toward else "")
+                + f", without a bound on {unbounded}"
+                + (" (" + ", ".join(f"{k} {v}" for k, v in _count(r.get("estimate_rising") or "not recorded"
+                                                                  for r in growing if not _toward_bound(r)).items())
+                   + ")" if unbounded else "")))
     sat = [r for r in paired if math.isfinite(r["tpv_rotor_sat"])]
     pers = [r for r in sat if r["tpv_rotor_sat"] > SATURATED_LATE or r["tpv_sat_run_s"] > SATURATED_RUN]
     out.append(("rotors not persistently saturated", bool(sat) and not pers,

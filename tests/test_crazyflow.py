@@ -35,13 +35,44 @@ plain = Controller(p, backend="c", sample_rate=rate)
 res = cfm.fly("cf21B_500", plain, cfm.Hover((0, 0, 1.0)), 1.2, rate)
 h = res["control"]["tpv_health"]
 out["plain_fault"] = plain.first_fault is not None
-out["plain_unhealthy_after_fault"] = bool(np.all(h[np.argmax(h != 0):] != 0))
+out["plain_unhealthy_after_fault"] = float(np.mean(h[np.argmax(h != 0):] != 0)) if np.any(h != 0) else 0.0
 ctl = Controller(p, backend="c", sample_rate=rate, recovery=True)
 res = cfm.fly("cf21B_500", ctl, cfm.Hover((0, 0, 1.0)), 6.0, rate)
 m = cfm.metrics(res, "cf21B_500", t_transient=5.0)
 out.update({k: m[k] for k in ("saturated_fraction", "law_at_end", "fly_away", "max_error_late", "estimates_max")})
 out["start_z"] = float(res["state"]["x"][0, 2])
 out["start_rpm"] = float(np.max(res["control"]["cmd_motor_speeds"][0]))
+# the rotor-lag compensation: its allocation is crazyflow's, its rotor model crazyflow's rotors
+from crazyflow.control import Control
+from crazyflow.control.mellinger.control import force_torque2rotor_vel
+from crazyflow.drones import Drone
+from crazyflow.dynamics import Dynamics
+from crazyflow.sim import Sim
+import jax.numpy as jnp
+d = "cf2x_L250"
+q = cfm.drone_params(d)
+sim = Sim(drone=Drone(d), dynamics=Dynamics.first_principles, control=Control.force_torque, freq=500,
+          attitude_freq=500, force_torque_freq=500)
+ft = {k: np.asarray(v) for k, v in sim.data.controls.force_torque.params.items()}
+tau_f = cfm.compensated_lag("auto", q, 1 / rate)
+lead = cfm.RotorLagCompensation(q, ft, tau_f, 1 / rate)
+T, tq = 0.3, np.array([1e-4, -2e-4, 5e-5])
+out["alloc_err"] = float(np.max(np.abs(np.asarray(force_torque2rotor_vel(jnp.array([T]), jnp.array(tq), **ft)).ravel()
+                                       - lead.rpm(np.clip(lead.A @ np.r_[T, tq], lead.f_lo, lead.f_hi)))))
+hover = float(q["mass"]) * 9.81
+rpm, model = [], []
+for k in range(150):
+    sim.force_torque_control(np.r_[lead(hover, np.zeros(3) if k < 100 else tq)].reshape(1, 1, 4))
+    sim.step(1)
+    rpm.append(np.asarray(sim.data.states.rotor_vel, float).ravel())
+    model.append(lead.x.copy())
+sim.close()
+rpm, w_h = np.array(rpm), float(lead.rpm(hover / 4))
+out["model_err"] = float(np.max(np.abs(rpm - np.array(model))) / w_h)
+out["t_half"] = float(np.argmax(rpm[:, 0] > w_h / 2) / rate)
+out["tau"] = [cfm.motor_time_constant(q), tau_f]
+out["derivations"] = [{k: cfm.vehicle_params(d, rate, lag_compensation=c).derivation[k] for k in ("omega_att", "lambda_theta")}
+                      for c in (None, "auto")]
 errors = []
 for call in (lambda: cfm.vehicle_params("hb_x500", rate),
              lambda: cfm.fly("cf21B_500", Controller(cfm.vehicle_params("cf21B_500", 250.0), sample_rate=250.0),
@@ -67,11 +98,12 @@ def flights(tmp_path_factory):
 
 def test_take_off_from_rest_recovers(flights):
     """cf21B_500 from the floor, rotors at 0 RPM, to a hover at 1 m: without recovery the first
-    saturated step (the rotors cannot yet lift it) ends the law for good; with it the supervisor
+    saturated step (the rotors cannot yet lift it) leaves it unhealthy on nearly every later step
+    (the law runs only on a step whose check passes with xc frozen); with it the supervisor
     flies the saturated law (mode "saturated"), the law comes back and holds within 3 cm from
     5 s to 6 s (the stock controller: 9 cm, tpv_sym/integrations/README.md)."""
     f = flights
-    assert f["plain_fault"] and f["plain_unhealthy_after_fault"]
+    assert f["plain_fault"] and f["plain_unhealthy_after_fault"] > 0.9
     assert f["start_z"] == 0 and f["start_rpm"] == 0
     assert f["saturated_fraction"] > 0 and f["law_at_end"] and not f["fly_away"]
     assert f["max_error_late"] < 0.03 and f["estimates_max"] < 10
@@ -89,3 +121,18 @@ def test_low_thrust_to_weight_rule(flights):
 def test_vehicle_params_and_bad_input(flights):
     assert all(0 < e < u for e, u in zip(flights["envelopes"], flights["Um"]))
     assert flights["errors"] == ["drone", "rate"]
+
+
+def test_rotor_lag_compensation(flights):
+    """The compensation inverts crazyflow's own allocation, its model of the rotors follows
+    crazyflow's rotors (to float32 rounding), a take-off from 0 RPM reaches half the hover speed
+    in less than the uncompensated first-order's tau_m ln 2 (the lead, clipped at the RPM limit),
+    and vehicle_params tells for_vehicle the compensated lag tau_f = tau_m / 2 (the attitude
+    bandwidth keeps tau_m's rule; theta_hat's pole rule sees omega_att tau_f)."""
+    f = flights
+    tau_m, tau_f = f["tau"]
+    assert f["alloc_err"] < 1e-3 and f["model_err"] < 1e-4
+    assert tau_f == pytest.approx(tau_m / 2) and f["t_half"] < 0.693 * tau_m
+    plain, lead = f["derivations"]
+    assert plain["omega_att"][0] == lead["omega_att"][0]
+    assert "omega_att tau = 0.667" in plain["lambda_theta"][1] and "omega_att tau = 0.333" in lead["lambda_theta"][1]

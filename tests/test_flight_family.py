@@ -83,6 +83,26 @@ def test_late_saturation_and_estimate_drift():
     assert ff.estimate_drift(t, np.column_stack([t, np.full_like(t, np.nan)])) == (math.inf, True)
 
 
+def test_the_rising_estimate_is_named_with_its_projection_bound():
+    from tpv_sym import Params
+    t = np.arange(0, 10, 0.01)
+    est = np.column_stack([1 + 0 * t, 1 + 0 * t, 0.02 * t, 1 + 0 * t, 0 * t, 0 * t])   # mu1_hat (37) rising
+    bounded = Params().replace(mu1_hat_bound=0.8)
+    assert ff.rising_estimate(t, est, bounded) == ("mu1_hat", pytest.approx(0.02 * t[-1] / 0.8))
+    assert ff.rising_estimate(t, est, Params()) == ("mu1_hat", None)        # the paper's (37): no bound
+    assert ff.rising_estimate(t, np.column_stack([1 + t, 1 + 0 * t]), bounded) == ("kappa1", None)
+    assert ff.rising_estimate(t, 1 + 0 * est) == (None, None)
+    rows = _family([1], [1], drift=0.2, growing=True)
+    rows[0].update(estimate_rising="mu1_hat", estimate_bound_fraction=0.25)
+    crit = ff.criteria(ff.pair(rows))[2]
+    assert crit[1] and "towards its projection bound on 1 (mu1_hat 1; at the end at 0.25 of the bound)" in crit[2] \
+        and "without a bound on 0" in crit[2]
+    rows[0].update(estimate_bound_fraction=None)                            # no bound: not met
+    crit = ff.criteria(ff.pair(rows))[2]
+    assert not crit[1] and "without a bound on 1 (mu1_hat 1)" in crit[2]
+    assert "(mu1_hat)" in ff.markdown(ff.pair(rows))
+
+
 def _row(sim="rotorpy", v="crazyflie", case="hover", seed=1, ctl="tpv_sym", status="ok", err=0.01, rate=1.0,
          sat=0.0, est=2.0, drift=0.0, growing=False):
     return {"sim": sim, "vehicle": v, "case": case, "seed": seed, "controller": ctl, "status": status,

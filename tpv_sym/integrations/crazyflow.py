@@ -10,6 +10,18 @@ the firmware's Mellinger state controller (``state`` mode) with the drone's stoc
 Conventions (crazyflow/dynamics/first_principles/dynamics.py): world z up, gravity -9.81 z,
 ``quat`` (x, y, z, w) body to world, ``ang_vel`` in the body frame, as RotorPy; the adapter
 converts with tpv_sym.flight.frames (world read as NWU, as tpv_sym.integrations.rotorpy).
+Rotor-lag compensation (``lag_compensation=``, default "auto"; not part of the paper's law):
+crazyflow's rotors follow their speed command slowly (motor_time_constant: 0.136 s on the
+cf2x_L250, 0.112 s on the P250), a lag the law does not model: the thrust direction and size
+the law commands arrive late, so ||s2|| = ||F - f_d|| (after (21)) does not settle and mu1_hat
+(37) keeps integrating it.  RotorLagCompensation sends, instead of the wanted thrust and
+torques, the ones whose rotor speeds make crazyflow's own rotor model (spin-up and spin-down,
+its ``rotor_dyn_coef``) reach the wanted speeds with the time constant tau_f = max(tau_m /
+LEAD_GAIN, 2 Ts), the lead of tpv_sym.integrations.rotorpy's RotorLagCompensation;
+vehicle_params tells for_vehicle that tau_f (``compensated_lag``: the attitude bandwidth keeps
+tau_m's rule, so the rotors are now twice as fast as the bandwidth assumes; theta_hat's pole
+rule sees tau_f).  The compensation runs on a model of the rotors (it reads no rotor speed),
+so a drone whose rotors differ from the file sees the difference as a lag again.
 Every flight starts as crazyflow does: on the floor (z = 0, crazyflow keeps z >= -1 mm), level,
 at rest, rotors at 0 RPM, so every flight starts with a take-off; ``p0`` moves the start.
 
@@ -28,9 +40,11 @@ import numpy as np
 from ..flight import frames
 from ..flight.controller import Controller
 from ..params.core import ParameterError, Params
-from .rotorpy import MODE_CODES, _set_time_scaling, command_rate, envelope, flight_metrics  # noqa: F401 (metrics shared)
+from .rotorpy import LEAD_GAIN, MODE_CODES, _set_time_scaling, command_rate, envelope, flight_metrics  # noqa: F401
+from .rotorpy import compensated_lag as _compensated_lag
 
-__all__ = ["DRONES", "HEAVY_RESERVE", "drone_params", "vehicle_params", "Hover", "Circle", "fly", "metrics"]
+__all__ = ["DRONES", "HEAVY_RESERVE", "drone_params", "vehicle_params", "compensated_lag", "RotorLagCompensation",
+           "Hover", "Circle", "fly", "metrics"]
 
 # crazyflow 0.4.0 ships five drone files; hb_x500 has no first-principles parameters (only the
 # so_rpy models, which take attitude commands, not force and torque), so it cannot be flown here
@@ -81,8 +95,74 @@ UNCERTAINTIES = (0.2, 0.15, 0.1, 0.05)
 HEAVY_RESERVE = 0.05    # the moment reserve left at the heaviest mass on a low thrust-to-weight drone
 
 
+def compensated_lag(option, drone_p: dict, Ts: float) -> float | None:
+    """The time constant tau_f [s] the rotors follow with under ``fly(..., lag_compensation=option)``
+    ("auto": max(tau_m / LEAD_GAIN, 2 Ts), a number: that tau_f, None: off -> None), as
+    tpv_sym.integrations.rotorpy.compensated_lag with tau_m = motor_time_constant(drone_p)."""
+    return _compensated_lag(option, {"tau_m": motor_time_constant(drone_p)}, Ts)
+
+
+class RotorLagCompensation:
+    """Thrust and torques for crazyflow's force_torque mode whose rotor speeds make crazyflow's
+    rotors follow the wanted speeds with the time constant ``tau_f`` (module docstring).
+
+    The wanted (thrust, torques) give crazyflow's motor forces (its allocation: its
+    ``mixing_matrix``, ``L``, ``thrust2torque``, clipped to [thrust_min, thrust_max]) and the
+    wanted rotor speeds w (its ``rpm2thrust``).  A model of the rotors' speeds x (crazyflow's
+    rotor model w' = a1 (c - w) + a2 (c^2 - w^2) on spin-up, d1, d2 on spin-down, one Euler step
+    per sample Ts) gives the command c that moves x to x + (1 - exp(-Ts/tau_f)) (w - x) in one
+    sample, clipped to the RPM limits; x moves with the clipped c, and c goes back to the thrust
+    and torques that crazyflow's allocation turns into c (its allocation is invertible)."""
+
+    def __init__(self, drone_p: dict, ft: dict, tau_f: float, Ts: float):
+        if not (tau_f > 0 and Ts > 0):
+            raise ParameterError("lag_compensation", f"needs tau_f, Ts > 0, got {tau_f!r}, {Ts!r}")
+        self.k = np.ravel(np.asarray(ft["rpm2thrust"], float))[:3]
+        self.coef = np.ravel(np.asarray(drone_p["rotor_dyn_coef"], float))[:4]
+        M = np.asarray(ft["mixing_matrix"], float).reshape(3, 4)
+        scale = np.array([1 / float(ft["L"]), 1 / float(ft["L"]), 1 / float(ft["thrust2torque"])])
+        self.A = np.column_stack([np.full(4, 0.25), (scale[:, None] * M).T / 4])   # motor forces = A [T, torque]
+        self.A_inv = np.linalg.inv(self.A)
+        self.f_lo, self.f_hi = float(np.ravel(ft["thrust_min"])[0]), float(np.ravel(ft["thrust_max"])[0])
+        self.w_lo, self.w_hi = self.rpm(self.f_lo), self.rpm(self.f_hi)
+        self.tau_f, self.Ts, self._f = float(tau_f), float(Ts), math.exp(-Ts / tau_f)
+        self.x = np.zeros(4)
+
+    def reset(self, rotor_speeds=None):
+        """Start from the rotors' speeds [RPM] (None: at rest, as crazyflow starts)."""
+        self.x = np.zeros(4) if rotor_speeds is None else np.asarray(rotor_speeds, float).reshape(4).copy()
+
+    def rpm(self, f):
+        k0, k1, k2 = self.k
+        return (-k1 + np.sqrt(k1 * k1 - 4 * k2 * (k0 - np.asarray(f, float)))) / (2 * k2)
+
+    def _rate(self, c, x):
+        up = c > x
+        a1, a2 = np.where(up, self.coef[0], self.coef[2]), np.where(up, self.coef[1], self.coef[3])
+        return a1 * (c - x) + a2 * (c * c - x * x)
+
+    def __call__(self, thrust: float, torque) -> tuple[float, np.ndarray]:
+        x = self.x
+        if thrust == 0.0:                  # crazyflow's idle command (all rotors off): passed as it is
+            self.x = np.maximum(x + self.Ts * self._rate(np.zeros(4), x), 0.0)
+            return thrust, np.asarray(torque, float)
+        w = self.rpm(np.clip(self.A @ np.r_[thrust, np.asarray(torque, float)], self.f_lo, self.f_hi))
+        rate = (1 - self._f) * (w - x) / self.Ts
+        up = rate > 0
+        a1, a2 = np.where(up, self.coef[0], self.coef[2]), np.where(up, self.coef[1], self.coef[3])
+        rhs = a1 * x + a2 * x * x + rate   # a2 c^2 + a1 c = rhs
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = np.where(a2 > 0, (-a1 + np.sqrt(np.maximum(a1 * a1 + 4 * a2 * rhs, 0.0))) / (2 * np.where(a2 > 0, a2, 1)),
+                         rhs / np.where(a1 > 0, a1, 1))
+        c = np.clip(c, self.w_lo, self.w_hi)
+        self.x = x + self.Ts * self._rate(c, x)
+        k0, k1, k2 = self.k
+        out = self.A_inv @ (k0 + k1 * c + k2 * c * c)
+        return float(out[0]), out[1:]
+
+
 def vehicle_params(drone: str, sample_rate: float, mass_uncertainty: float | None = None, yaw: bool = False,
-                   **kw) -> Params:
+                   lag_compensation="auto", **kw) -> Params:
     """Params.for_vehicle from crazyflow's parameters of ``drone``: mass, diagonal inertia, maximum
     collective thrust 4 thrust_max, the rotor time constant at hover (motor_time_constant).
     ``yaw=True`` is for_vehicle's yaw recipe (params/vehicles.py): the reference's yaw, the yaw-axis
@@ -95,9 +175,14 @@ def vehicle_params(drone: str, sample_rate: float, mass_uncertainty: float | Non
     at the heaviest) rather than a narrower interval, which stops theta_hat short of a heavier
     drone's 1/m (at +-5 % the cf2x_L250 20 % heavy never left the floor).  Only where that is
     refused too are the narrower UNCERTAINTIES tried.  An explicit ``mass_uncertainty`` or
-    ``heavy_reserve`` is used as given."""
+    ``heavy_reserve`` is used as given.  ``lag_compensation`` is fly()'s that will fly them
+    (default "auto", as fly's): with it on, for_vehicle is told the compensated time constant
+    (compensated_lag)."""
     p = drone_params(drone)
     kw.setdefault("g", G)
+    tau_f = compensated_lag(lag_compensation, p, 1.0 / sample_rate)
+    if tau_f is not None:
+        kw.setdefault("compensated_lag", tau_f)
     J = np.diag(np.asarray(p["J"]).reshape(3, 3))
     args = (float(p["mass"]), tuple(float(j) for j in J), 4 * float(p["thrust_max"]), sample_rate)
     tries = [(mass_uncertainty, {})] if mass_uncertainty is not None else \
@@ -153,7 +238,8 @@ def _wind_force(p, q, wind):
 
 
 def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, *, p0=None, wind=None,
-        noise: float = 0.0, seed: int = 0, mass_scale: float = 1.0, yaw0: float = 0.0, time_scaling="auto"):
+        noise: float = 0.0, seed: int = 0, mass_scale: float = 1.0, yaw0: float = 0.0, time_scaling="auto",
+        lag_compensation="auto"):
     """Fly ``drone`` in crazyflow for ``t_final`` s at ``rate`` Hz (the dynamics and the controller at
     the same rate).  ``controller``: a tpv_sym Controller (flown through crazyflow's force_torque
     mode) or "stock" (crazyflow's Mellinger state controller, fed the reference's position,
@@ -165,7 +251,9 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     Controller's reference is checked first (Controller.check_reference: one warning line beyond
     the envelope); ``time_scaling`` as in tpv_sym.integrations.rotorpy.fly ("auto", the default: the
     reference time scaling turned on when the reference leaves the envelope; True, False, a
-    TimeScaling; None: the Controller's setting).
+    TimeScaling; None: the Controller's setting).  ``lag_compensation``: the rotor-lag
+    compensation of a tpv_sym Controller's commands (module docstring; "auto", a tau_f [s], or
+    None; derive the Controller's Params with the same, vehicle_params(..., lag_compensation=)).
     Returns the dict of tpv_sym.integrations.rotorpy.flight_metrics (time, state, control, flat,
     exit, checks, and flat_tau when time-scaled)."""
     _crazyflow()
@@ -185,6 +273,9 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     mode = Control.state if stock else Control.force_torque
     sim = Sim(drone=Drone(drone), dynamics=Dynamics.first_principles, control=mode, freq=int(rate),
                attitude_freq=int(rate), force_torque_freq=int(rate))
+    tau_f = None if stock else compensated_lag(lag_compensation, pp, 1.0 / rate)
+    lead = None if tau_f is None else RotorLagCompensation(
+        pp, {k: np.asarray(v) for k, v in sim.data.controls.force_torque.params.items()}, tau_f, 1.0 / rate)
     if mass_scale != 1.0:
         sim.data = sim.data.replace(params=sim.data.params.replace(mass=sim.data.params.mass * mass_scale))
     f0 = reference.update(0.0)
@@ -231,6 +322,8 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
             scaled = controller.time_scaling is not None
             thrust, torque = controller.step(t, xs, ref_at if scaled else ref_at(t))
             c_thrust, c_moment = frames.command_to_flu(thrust, torque)
+            if lead is not None:
+                c_thrust, c_moment = lead(float(c_thrust), c_moment)
             sim.force_torque_control(np.r_[c_thrust, c_moment].reshape(1, 1, 4))
             tel = controller.telemetry
             LAG[k] = tel["lag"] if scaled else 0.0
