@@ -127,12 +127,13 @@ def test_rotor_lag_compensation(flights):
     """The compensation inverts crazyflow's own allocation, its model of the rotors follows
     crazyflow's rotors (to float32 rounding), a take-off from 0 RPM reaches half the hover speed
     in less than the uncompensated first-order's tau_m ln 2 (the lead, clipped at the RPM limit),
-    and vehicle_params tells for_vehicle the compensated lag tau_f = tau_m / 2 (the attitude
-    bandwidth keeps tau_m's rule; theta_hat's pole rule sees omega_att tau_f)."""
+    and vehicle_params tells for_vehicle the compensated lag tau_f = tau_m / 2 with the
+    compensated-lag rule's margin (lag_uncertainty 1: omega_att = 1/tau_m, 1.5 times the
+    uncompensated 1/(1.5 tau_m); theta_hat's pole rule sees omega_att tau_f = 1/2)."""
     f = flights
     tau_m, tau_f = f["tau"]
     assert f["alloc_err"] < 1e-3 and f["model_err"] < 1e-4
     assert tau_f == pytest.approx(tau_m / 2) and f["t_half"] < 0.693 * tau_m
     plain, lead = f["derivations"]
-    assert plain["omega_att"][0] == lead["omega_att"][0]
-    assert "omega_att tau = 0.667" in plain["lambda_theta"][1] and "omega_att tau = 0.333" in lead["lambda_theta"][1]
+    assert plain["omega_att"][0] == pytest.approx(1 / (1.5 * tau_m)) and lead["omega_att"][0] == pytest.approx(1 / tau_m)
+    assert "omega_att tau = 0.667" in plain["lambda_theta"][1] and "omega_att tau = 0.5 " in lead["lambda_theta"][1]

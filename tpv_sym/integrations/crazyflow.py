@@ -18,9 +18,9 @@ the law commands arrive late, so ||s2|| = ||F - f_d|| (after (21)) does not sett
 torques, the ones whose rotor speeds make crazyflow's own rotor model (spin-up and spin-down,
 its ``rotor_dyn_coef``) reach the wanted speeds with the time constant tau_f = max(tau_m /
 LEAD_GAIN, 2 Ts), the lead of tpv_sym.integrations.rotorpy's RotorLagCompensation;
-vehicle_params tells for_vehicle that tau_f (``compensated_lag``: the attitude bandwidth keeps
-tau_m's rule, so the rotors are now twice as fast as the bandwidth assumes; theta_hat's pole
-rule sees tau_f).  The compensation runs on a model of the rotors (it reads no rotor speed),
+vehicle_params tells for_vehicle that tau_f (``compensated_lag``: theta_hat's pole rule sees
+tau_f; the attitude bandwidth keeps tau_m's rule) and takes the lag margin from the
+compensation (COMPENSATED_LAG_UNCERTAINTY, vehicle_params).  The compensation runs on a model of the rotors (it reads no rotor speed),
 so a drone whose rotors differ from the file sees the difference as a lag again.
 Every flight starts as crazyflow does: on the floor (z = 0, crazyflow keeps z >= -1 mm), level,
 at rest, rotors at 0 RPM, so every flight starts with a take-off; ``p0`` moves the start.
@@ -43,7 +43,7 @@ from ..params.core import ParameterError, Params
 from .rotorpy import LEAD_GAIN, MODE_CODES, _set_time_scaling, command_rate, envelope, flight_metrics  # noqa: F401
 from .rotorpy import compensated_lag as _compensated_lag
 
-__all__ = ["DRONES", "HEAVY_RESERVE", "drone_params", "vehicle_params", "compensated_lag", "RotorLagCompensation",
+__all__ = ["DRONES", "HEAVY_RESERVE", "COMPENSATED_LAG_UNCERTAINTY", "drone_params", "vehicle_params", "compensated_lag", "RotorLagCompensation",
            "Hover", "Circle", "fly", "metrics"]
 
 # crazyflow 0.4.0 ships five drone files; hb_x500 has no first-principles parameters (only the
@@ -93,6 +93,7 @@ def motor_time_constant(p: dict) -> float:
 
 UNCERTAINTIES = (0.2, 0.15, 0.1, 0.05)
 HEAVY_RESERVE = 0.05    # the moment reserve left at the heaviest mass on a low thrust-to-weight drone
+COMPENSATED_LAG_UNCERTAINTY = 1.0   # for_vehicle's lag_uncertainty where the rotor lag is compensated (vehicle_params)
 
 
 def compensated_lag(option, drone_p: dict, Ts: float) -> float | None:
@@ -177,12 +178,18 @@ def vehicle_params(drone: str, sample_rate: float, mass_uncertainty: float | Non
     refused too are the narrower UNCERTAINTIES tried.  An explicit ``mass_uncertainty`` or
     ``heavy_reserve`` is used as given.  ``lag_compensation`` is fly()'s that will fly them
     (default "auto", as fly's): with it on, for_vehicle is told the compensated time constant
-    (compensated_lag)."""
+    (compensated_lag), and the rotor-lag margin is the compensation's (the compensated-lag
+    rule): for_vehicle's lag_uncertainty L (default 1.5) caps omega_att at 1/(L tau_m) for
+    rotors up to L times slower than told; the compensation makes crazyflow's rotors follow at
+    tau_f = tau_m / LEAD_GAIN, so at omega_att = 1/tau_m (L = COMPENSATED_LAG_UNCERTAINTY = 1)
+    they may still be LEAD_GAIN = 2 times slower than the compensation makes them before the
+    bandwidth reaches 1/lag.  An explicit ``lag_uncertainty`` is used as given."""
     p = drone_params(drone)
     kw.setdefault("g", G)
     tau_f = compensated_lag(lag_compensation, p, 1.0 / sample_rate)
     if tau_f is not None:
         kw.setdefault("compensated_lag", tau_f)
+        kw.setdefault("lag_uncertainty", COMPENSATED_LAG_UNCERTAINTY)
     J = np.diag(np.asarray(p["J"]).reshape(3, 3))
     args = (float(p["mass"]), tuple(float(j) for j in J), 4 * float(p["thrust_max"]), sample_rate)
     tries = [(mass_uncertainty, {})] if mass_uncertainty is not None else \
