@@ -25,7 +25,7 @@ Disturbance ``dist`` (6): b (3) [m/s^2], d (3) [N m]               (1a)-(1b)
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field as _field
 
 from .failures import HEALTH_CODES as _FAILURE_HEALTH_CODES
 
@@ -37,10 +37,12 @@ __all__ = ["Layout", "X", "XC", "REF", "DIST", "PLANT_PAR", "NX", "NXC", "NREF",
 
 @dataclass(frozen=True)
 class Layout:
-    """Named slices of one flat vector."""
+    """Named slices of one flat vector; ``docs``: field -> (SI unit as in params/fields.py, "" for
+    none; description), read by the FMU's variable list (fmu/variables.py)."""
 
     name: str
     fields: tuple[tuple[str, int], ...]
+    docs: dict = _field(default_factory=dict, compare=False, repr=False)
 
     @property
     def size(self) -> int:
@@ -60,16 +62,37 @@ class Layout:
             raise KeyError(f"{self.name}.{field} is a vector; use slice()")
         return s.start
 
+    def doc(self, field: str) -> tuple[str, str]:
+        """(unit, description) of a field."""
+        if field not in self.docs:
+            raise KeyError(f"{self.name}.{field} has no description; add it to its Layout in tpv_sym/layout.py")
+        return self.docs[field]
+
     def split(self, vec):
         """Dict of the fields of ``vec`` (CasADi or NumPy), last axis."""
         return {f: vec[self.slice(f)] for f, _ in self.fields}
 
 
-X = Layout("x", (("p", 3), ("v", 3), ("q", 4), ("omega", 3)))
+X = Layout("x", (("p", 3), ("v", 3), ("q", 4), ("omega", 3)), {
+    "p": ("m", "position, inertial frame (gravity along +z)"),
+    "v": ("m/s", "velocity, inertial frame"),
+    "q": ("", "unit attitude quaternion (qx, qy, qz, qw), vector part first; R(Q) maps inertial to body"),
+    "omega": ("rad/s", "body angular velocity")})
 XC = Layout("xc", (("u", 3), ("kappa1", 1), ("kappa2", 1), ("mu1_hat", 1),
-                   ("theta_bar_hat", 1), ("vartheta1_hat", 1), ("vartheta2_hat", 1), ("b_hat", 3)))
+                   ("theta_bar_hat", 1), ("vartheta1_hat", 1), ("vartheta2_hat", 1), ("b_hat", 3)), {
+    "u": ("", "pre-saturation virtual control u, F = Um tanh(u/Um) (9)-(10)"),
+    "kappa1": ("", "kappa1 of Phi1 (16)-(17)"), "kappa2": ("", "kappa2 of Phi2 (30)-(31)"),
+    "mu1_hat": ("", "mu1_hat (37)"),
+    "theta_bar_hat": ("1/kg", "theta_bar_hat, the estimate of 1/m - theta0 (38)"),
+    "vartheta1_hat": ("", "vartheta1_hat (46)"), "vartheta2_hat": ("", "vartheta2_hat (47)"),
+    "b_hat": ("m/s^2", "b_hat, the integral action of the variant lambda_b (0 with the paper's law)")})
 REF = Layout("ref", (("p_d", 3), ("v_d", 3), ("a_d", 3), ("j_d", 3),
-                     ("psi_d", 1), ("psi_d_dot", 1), ("psi_d_ddot", 1)))
+                     ("psi_d", 1), ("psi_d_dot", 1), ("psi_d_ddot", 1)), {
+    "p_d": ("m", "desired position p_d (12)"), "v_d": ("m/s", "desired velocity v_d"),
+    "a_d": ("m/s^2", "desired acceleration v_d' (15)"), "j_d": ("m/s^3", "desired jerk v_d'' (29)"),
+    "psi_d": ("rad", "desired heading (read only when yaw_tracking = 1, the yaw extension)"),
+    "psi_d_dot": ("rad/s", "desired heading rate (yaw extension)"),
+    "psi_d_ddot": ("rad/s^2", "desired heading acceleration (yaw extension)")})
 DIST = Layout("dist", (("b", 3), ("d", 3)))
 # Plant parameters: the true (to the controller unknown) mass and inertia,
 # and gravity, which the plant needs as much as the controller does.
@@ -120,7 +143,14 @@ CSV_COLUMNS = (
 # unhealthy and the hold command is returned instead).
 TELEMETRY = Layout("telemetry", (("F", 3), ("f_d", 3), ("Q_d", 4), ("omega_d", 3), ("s1", 3), ("s2", 3),
                                  ("w", 3), ("p_tilde", 3), ("Q_tilde", 4), ("Omega", 3), ("theta_hat", 1),
-                                 ("thrust_law", 1), ("torque_law", 3)))
+                                 ("thrust_law", 1), ("torque_law", 3)), {
+    "F": ("m/s^2", "virtual control F (9)"), "f_d": ("m/s^2", "demanded f_d (15)"),
+    "Q_d": ("", "desired attitude Q_d (64)"), "omega_d": ("rad/s", "desired angular velocity omega_d (66)"),
+    "s1": ("", "sliding variable s1 (12)"), "s2": ("", "s2 = F - f_d"), "w": ("m/s^3", "F' = w (29)"),
+    "p_tilde": ("m", "position error p_tilde"), "Q_tilde": ("", "attitude error Q_tilde (41)"),
+    "Omega": ("rad/s", "Omega (43)"), "theta_hat": ("1/kg", "estimate theta_hat = theta0 + theta_bar_hat of 1/m"),
+    "thrust_law": ("N", "the law's thrust (63) (differs from T only when health != 0)"),
+    "torque_law": ("N m", "the law's torque (44) (differs from G only when health != 0)")})
 NTELEMETRY = TELEMETRY.size
 
 # ---- reference time scaling (tpv_sym/model/time_scaling.py, generated/tpv_time_scaling.h) ----

@@ -65,23 +65,6 @@ X_NAMES = CSV_COLUMNS[1:1 + NX]
 XC_NAMES = CSV_COLUMNS[1 + NX:1 + NX + NXC]
 REF_NAMES = CSV_COLUMNS[1 + NX + NXC:1 + NX + NXC + NREF]
 
-_X_DOC = {"p": ("m", "position, inertial frame (gravity along +z)"),
-          "v": ("m/s", "velocity, inertial frame"),
-          "q": ("", "unit attitude quaternion (qx, qy, qz, qw), vector part first; R(Q) maps inertial to body"),
-          "omega": ("rad/s", "body angular velocity")}
-_REF_DOC = {"p_d": ("m", "desired position p_d (12)"), "v_d": ("m/s", "desired velocity v_d"),
-            "a_d": ("m/s2", "desired acceleration v_d' (15)"), "j_d": ("m/s3", "desired jerk v_d'' (29)"),
-            "psi_d": ("rad", "desired heading (read only when yaw_tracking = 1, the yaw extension)"),
-            "psi_d_dot": ("rad/s", "desired heading rate (yaw extension)"),
-            "psi_d_ddot": ("rad/s2", "desired heading acceleration (yaw extension)")}
-_XC_DOC = {"u": ("", "pre-saturation virtual control u, F = Um tanh(u/Um) (9)-(10)"),
-           "kappa1": ("", "kappa1 of Phi1 (16)-(17)"), "kappa2": ("", "kappa2 of Phi2 (30)-(31)"),
-           "mu1_hat": ("", "mu1_hat (37)"),
-           "theta_bar_hat": ("1/kg", "theta_bar_hat, the estimate of 1/m - theta0 (38)"),
-           "vartheta1_hat": ("", "vartheta1_hat (46)"), "vartheta2_hat": ("", "vartheta2_hat (47)"),
-           "b_hat": ("m/s2", "b_hat, the integral action of the variant lambda_b (0 with the paper's law)")}
-
-
 def fmi_unit(unit: str) -> str:
     """A declaration's SI unit (params/fields.py: "m/s^2", "N m s") in FMI's notation ("m/s2",
     "N.m.s"); "" for a unit <UnitDefinitions> does not define (a gain per another quantity)."""
@@ -111,11 +94,13 @@ XC0_FIELDS = tuple((name, n, *_declared(name)) for name, n in (
     ("vartheta2_hat0", 1))) + (("b_hat0", 3, "m/s2", "initial b_hat(0) (variant lambda_b; 0)", (-INF, INF, False)),)
 
 
-def _entries(layout, names, docs):
-    """(name, unit, description) of every entry of a layout, with trajectory.csv's names."""
+def _entries(layout, names):
+    """(name, FMI unit, description) of every entry of a layout (layout.py's descriptions), with
+    trajectory.csv's names."""
     out, k = [], 0
     for f, n in layout.fields:
-        unit, doc = docs[f]
+        unit, doc = layout.doc(f)
+        unit = fmi_unit(unit)
         for i in range(n):
             out.append((names[k], unit, doc if n == 1 else f"{doc}, {'xyzw'[i]} entry" if n == 4 else
                         f"{doc}, {'xyz'[i]} component"))
@@ -124,15 +109,15 @@ def _entries(layout, names, docs):
 
 
 def _x_entries():
-    return _entries(X, X_NAMES, _X_DOC)
+    return _entries(X, X_NAMES)
 
 
 def _ref_entries():
-    return _entries(REF, REF_NAMES, _REF_DOC)
+    return _entries(REF, REF_NAMES)
 
 
 def _xc_entries():
-    return _entries(XC, XC_NAMES, _XC_DOC)
+    return _entries(XC, XC_NAMES)
 
 
 def _parameters(params) -> list[Var]:
@@ -156,32 +141,23 @@ def _xc0_parameters(params) -> list[Var]:
     return out
 
 
-def _telemetry_names() -> list[tuple[str, str]]:
-    """(name, description) of the sampled step's telemetry (layout.TELEMETRY); F, Q_d, omega_d
-    under trajectory.csv's names (Fx, qdx, wdx, ...), w as Fdotx, ... (wx is omega's)."""
-    csv = {"F": ("Fx", "Fy", "Fz"), "w": ("Fdotx", "Fdoty", "Fdotz"), "Q_d": ("qdx", "qdy", "qdz", "qdw"), "omega_d": ("wdx", "wdy", "wdz")}
-    docs = {"F": "virtual control F (9)", "f_d": "demanded f_d (15)", "Q_d": "desired attitude Q_d (64)",
-            "omega_d": "desired angular velocity omega_d (66)", "s1": "sliding variable s1 (12)",
-            "s2": "s2 = F - f_d", "w": "F' = w (29)", "p_tilde": "position error p_tilde",
-            "Q_tilde": "attitude error Q_tilde (41)", "Omega": "Omega (43)",
-            "theta_hat": "estimate theta_hat = theta0 + theta_bar_hat of 1/m",
-            "thrust_law": "the law's thrust (63) (differs from T only when health != 0)",
-            "torque_law": "the law's torque (44) (differs from G only when health != 0)"}
+def _telemetry_entries() -> list[tuple[str, str, str]]:
+    """(name, FMI unit, description) of the sampled step's telemetry (layout.TELEMETRY and its
+    descriptions); F, Q_d, omega_d under trajectory.csv's names (Fx, qdx, wdx, ...), w as Fdotx, ...
+    (wx is omega's)."""
+    csv = {"F": ("Fx", "Fy", "Fz"), "w": ("Fdotx", "Fdoty", "Fdotz"), "Q_d": ("qdx", "qdy", "qdz", "qdw"),
+           "omega_d": ("wdx", "wdy", "wdz")}
     out = []
     for f, n in TELEMETRY.fields:
+        unit, doc = TELEMETRY.doc(f)
         names = csv.get(f) or ([f] if n == 1 else [f + c for c in _XYZ[n]])
-        out += [(nm, docs[f] + ("" if n == 1 else f", entry {i + 1} of {n}")) for i, nm in enumerate(names)]
+        out += [(nm, fmi_unit(unit), doc + ("" if n == 1 else f", entry {i + 1} of {n}")) for i, nm in enumerate(names)]
     return out
 
 
-_TEL_UNITS = {"F": "m/s2", "f_d": "m/s2", "omega_d": "rad/s", "w": "m/s3", "p_tilde": "m", "Omega": "rad/s",
-              "theta_hat": "1/kg", "thrust_law": "N", "torque_law": "N.m"}
-
-
 def _telemetry(causality: str) -> list[Var]:
-    units = [_TEL_UNITS.get(f, "") for f, n in TELEMETRY.fields for _ in range(n)]
     return [Var(nm, causality, "discrete" if causality == "local" else "continuous", doc, u, kind="calculated")
-            for (nm, doc), u in zip(_telemetry_names(), units)]
+            for nm, u, doc in _telemetry_entries()]
 
 
 def _command(variability: str) -> list[Var]:
