@@ -24,10 +24,10 @@ from ..layout import PAR
 from ..model.projection import proj
 from ..model.reference import helix
 from ..model.translational import Phi1, Phi2, f_sat, kappa1_dot, kappa2_dot, theta_hat
+from ..model.plant import ZHAT
 
-__all__ = ["ZHAT", "MARGIN", "S2_MAX", "MU1_HAT", "UPS_MAX", "entries"]
+__all__ = ["MARGIN", "S2_MAX", "MU1_HAT", "UPS_MAX", "entries"]
 
-ZHAT = ca.DM([0, 0, 1])
 MARGIN = 1e-3          # distance from the face where a claim is tight (see the module docstring)
 S2_MAX = 10.0          # ||s2|| box of (30)-(32), (60)
 MU1_HAT = 5.0          # mu1_hat(0) of Sec. 5: (30)-(31), (60) are linear in um2 = mu1_hat + epsilon > 0

@@ -3,10 +3,9 @@ import casadi as ca
 
 from ..model import quaternion as quat
 from ..model.extraction import Xi
+from ..model.plant import ZHAT
 
-__all__ = ["ZHAT", "entries"]
-
-ZHAT = ca.DM([0, 0, 1])
+__all__ = ["entries"]
 
 
 def entries(ck):

@@ -7,12 +7,11 @@ import numpy as np
 
 from ..layout import PAR, X
 from ..model.disturbances import section5
+from ..model.plant import ZHAT
 from . import witness
 from .translational import FAMILY, mu1_note, mu1_pointwise, mu1_value, s2_family, terms, v_dots
 
-__all__ = ["ZHAT", "translational", "attitude", "stability", "entries"]
-
-ZHAT = ca.DM([0, 0, 1])
+__all__ = ["translational", "attitude", "stability", "entries"]
 
 
 def translational(ck):

@@ -9,10 +9,9 @@ import casadi as ca
 from ..model import quaternion as quat
 from ..model.extraction import desired_attitude, heading, omega_d, omega_d_yaw_jacobian
 from ..layout import PAR
+from ..model.plant import ZHAT
 
-__all__ = ["ZHAT", "entries"]
-
-ZHAT = ca.DM([0, 0, 1])
+__all__ = ["entries"]
 
 
 def entries(ck):
