@@ -149,3 +149,19 @@ def test_a_supervisor_law_wider_than_its_claim_fails(ctx, monkeypatch):
     ck = Checker(ctx, Sampler(ctx.params, 30, seed=0), method="interval", budget=20)
     e = ck.proof("t", claim, lhs, rhs, variables, box, tol=tol)
     assert e.status == "violated" and e.certificate["status"] == "counterexample"
+
+
+def test_a_claim_with_no_component_or_mismatched_sides_is_refused(ctx, both):
+    """An empty slice holds vacuously (symbolically, and at no sample); a vector side against a
+    shorter one was compared at 113 bits entry by entry, the first entries only."""
+    v = ctx.e["v_tilde"]
+    x = ca.SX.sym("x")
+    for check in (lambda: both.identity("t", "", v[3:3], 2 * v[3:3]), lambda: both.inequality("t", "", v[3:3], -1),
+                  lambda: both.misprint("t", "", v[3:3], v[3:3], v[3:3], ""),
+                  lambda: both.inequality("t", "", v, v[0:2]),
+                  lambda: both.proof("t", "", ca.SX(0, 1), 0, [x], [(0, 1)])):
+        with pytest.raises(ParameterError, match="one length"):
+            check()
+    e = both.identity("t", "v_tilde = v_tilde_x (all three)", v, v[0])
+    assert e.status == "violated"
+    assert both.identity("t", "", v - v[0], v - v[0]).status == "holds"

@@ -200,6 +200,23 @@ def _excess(a, b):
     return np.nan_to_num(ex, nan=np.inf).reshape(len(a), -1).max(axis=1) if a.size else np.zeros(len(a))
 
 
+def _pair(eq, lhs, rhs):
+    """lhs and rhs of a claim as dense columns of one length: a scalar side is repeated to the other's
+    length; a claim with no component, or sides of different lengths, is refused (ParameterError).
+    Without this the 113-bit evaluation, which pairs the sides entry by entry, would compare only the
+    first entries of a vector lhs against a scalar rhs."""
+    lhs, rhs = ca.densify(ca.vec(ca.SX(lhs))), ca.densify(ca.vec(ca.SX(rhs)))
+    n, m = lhs.numel(), rhs.numel()
+    if n == 1 and m > 1:
+        lhs = ca.repmat(lhs, m, 1)
+    elif m == 1 and n > 1:
+        rhs = ca.repmat(rhs, n, 1)
+    elif n != m or n == 0:
+        raise ParameterError(f"({eq})", f"a claim needs sides of one length (or a scalar side), at least 1: got {n} "
+                             f"and {m} components")
+    return lhs, rhs
+
+
 def _structurally_zero(expr) -> bool:
     """CasADi decides expr == 0 (simplify, then is_zero); False means "not decided"."""
     try:
@@ -270,6 +287,7 @@ class Checker:
     def identity(self, eq, claim, lhs, rhs, note="", mp=True):
         """lhs == rhs at every sample; with the interval method also symbolically (CasADi's
         simplify to zero) or, where that does not decide, at 113-bit precision."""
+        lhs, rhs = _pair(eq, lhs, rhs)
         res, a, b = self._residual(lhs, rhs)
         if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
             res = float("inf")
@@ -351,8 +369,8 @@ class Checker:
         (lhs, rhs) pairs where the correction is on the left (e.g. a Lyapunov function).
         With the interval method both ways are also evaluated at 113 bits."""
         interval = _interval() if self.interval else None
-        lp, rp = printed if isinstance(printed, tuple) else (lhs, printed)
-        lc, rc = corrected if isinstance(corrected, tuple) else (lhs, corrected)
+        lp, rp = _pair(eq, *(printed if isinstance(printed, tuple) else (lhs, printed)))
+        lc, rc = _pair(eq, *(corrected if isinstance(corrected, tuple) else (lhs, corrected)))
         a, b = self.sampler.evaluate(self.ctx, [lp, rp])
         r_printed = _rel_global(a, b)
         # "holds" needs the printed form right at every sample (pointwise, as identity asks), not only
@@ -388,6 +406,7 @@ class Checker:
     def inequality(self, eq, claim, lhs, rhs, note=""):
         """lhs <= rhs at every sample; residual = worst relative excess max((lhs - rhs)/scale).
         A violation keeps its worst sample as the witness, re-evaluated at 113 bits."""
+        lhs, rhs = _pair(eq, lhs, rhs)
         a, b = self.sampler.evaluate(self.ctx, [lhs, rhs])
         ex = _excess(a, b)
         res = float(np.max(ex)) if ex.size else 0.0
@@ -408,6 +427,7 @@ class Checker:
         form of the same inequality (an entry of its own).  Misprint when the printed form fails, at a
         sample or at ``points`` (witness.Points where the two right sides differ, ``label`` naming
         them; re-evaluated at 113 bits), while the corrected entry holds; violated when both fail."""
+        lhs, printed = _pair(eq, lhs, printed)
         e = self.inequality(eq, claim, lhs, printed, note)
         if e.status == "holds" and points.n:
             a, b = points.evaluate(self.ctx, [lhs, printed])
@@ -433,6 +453,7 @@ class Checker:
         113-bit values do not confirm it."""
         if entry.status not in ("holds", "violated") or not isinstance(self.sampler, Sampler) or self.sampler.n < 2:
             return entry
+        lhs, rhs = _pair(entry.equation, lhs, rhs)
         radii = np.logspace(-1, 5, 61) if radii is None else np.asarray(radii, float)
 
         def excess(r):
@@ -488,7 +509,8 @@ class Checker:
         for lo_, hi_ in box:
             if not (finite(f"({eq}) box", lo_) <= finite(f"({eq}) box", hi_)):
                 raise ParameterError(f"({eq}) box", f"interval [{lo_:g}, {hi_:g}] has lo > hi")
-        g = ca.densify(ca.vec(ca.SX(lhs - rhs)))
+        lhs, rhs = _pair(eq, lhs, rhs)
+        g = lhs - rhs
         x = ca.vertcat(*variables)
         names = names or [str(v) for v in variables]
         res, wit, status_s = 0.0, None, "holds"
