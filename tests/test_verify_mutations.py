@@ -165,3 +165,9 @@ def test_a_claim_with_no_component_or_mismatched_sides_is_refused(ctx, both):
     e = both.identity("t", "v_tilde = v_tilde_x (all three)", v, v[0])
     assert e.status == "violated"
     assert both.identity("t", "", v - v[0], v - v[0]).status == "holds"
+
+
+@pytest.mark.parametrize("n", [0, -3, 2.5])
+def test_no_sample_is_no_evidence(ctx, n):
+    with pytest.raises(ParameterError, match="samples"):
+        Sampler(ctx.params, n)

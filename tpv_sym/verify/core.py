@@ -127,6 +127,8 @@ class Sampler:
     """
 
     def __init__(self, params: Params, n: int, seed: int = 0):
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ParameterError("samples", f"must be a whole number >= 1 (no sample is no evidence), got {n!r}")
         rng = np.random.default_rng(seed)
         P = params
         self.n = n
