@@ -171,3 +171,24 @@ def test_a_claim_with_no_component_or_mismatched_sides_is_refused(ctx, both):
 def test_no_sample_is_no_evidence(ctx, n):
     with pytest.raises(ParameterError, match="samples"):
         Sampler(ctx.params, n)
+
+
+def test_a_conclusion_does_not_outlive_its_premises(ctx):
+    """'Thm 1 (variant ...)' rest on the leak, projection and dead-zone entries: with a mutated law
+    that breaks one of them they are no longer 'holds'."""
+    from tpv_sym.verify import variants
+    ck = Checker(ctx, Sampler(ctx.params, 150, seed=0), method="sample")
+    good = {e.equation: e.status for e in variants.entries(ck)}
+    assert good["Thm 1 (variant)"] == good["Thm 1 (variant projections, dead-zones)"] == "holds"
+    leak = ctx.par[PAR.index("mu1_leak")]
+    original = ctx.e["xc_dot"]
+    ctx.e["xc_dot"] = _with_law(ctx, "mu1_hat", leak, 2 * leak)
+    try:
+        bad = {e.equation: e for e in variants.entries(ck)}
+    finally:
+        ctx.e["xc_dot"] = original
+    assert bad["Thm 1 (variant)"].status == "not checkable" and "36-37" in bad["Thm 1 (variant)"].note
+    par = ctx.par
+    wrong = ca.substitute(ctx.e["xc_dot"], par[PAR.index("mu1_hat_bound")], 0)          # no projection
+    concl = [e for e in variants.bounded_estimates(ck, law=wrong) if e.equation.startswith("Thm 1")]
+    assert [e.status for e in concl] == ["not checkable"]

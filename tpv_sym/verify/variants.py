@@ -19,8 +19,29 @@ from ..params.variants import robust_adaptation
 __all__ = ["entries", "kappa1_floor_box", "integral_action", "bounded_estimates"]
 
 
+def _premises():
+    """(list, keep): keep(entry) records an entry a conclusion below rests on and returns it."""
+    kept = []
+
+    def keep(entry):
+        kept.append(entry)
+        return entry
+    return kept, keep
+
+
+def _conclusion(ck, eq, claim, premises, note):
+    """A statement decided by the argument ``note`` on the entries ``premises``: it holds only while
+    every one of them does (a mutated law that breaks one leaves the conclusion unsupported)."""
+    failing = [e.equation for e in premises if e.status != "holds"]
+    if failing:
+        return ck.statement(eq, claim, "not checkable", f"The argument rests on entries that do not hold here: "
+                            f"{'; '.join(failing)}.  {note}")
+    return ck.statement(eq, claim, "holds", note)
+
+
 def entries(ck):
     c = ck.ctx
+    premises, keep = _premises()
     P, e = c.P, c.e
     R = robust_adaptation(c.params)
     names = ("kappa1_leak", "kappa2_leak", "mu1_leak", "vartheta1_leak", "vartheta2_leak")
@@ -45,31 +66,31 @@ def entries(ck):
     # ---- kappa leaks: the floor, and the term they add to V1T (13), V2T (22) -------------------
     floor1 = k10 - P["sigma1"] / L["kappa1_leak"]
     floor2 = k20 - P["sigma2"] / L["kappa2_leak"]
-    yield ck.inequality("17 (variant kappa1_leak)", "at the floor kappa1 = kappa1(0) - sigma1/kappa1_leak, "
+    yield keep(ck.inequality("17 (variant kappa1_leak)", "at the floor kappa1 = kappa1(0) - sigma1/kappa1_leak, "
                         "kappa1' >= 0 whatever s1 (kappa1 never goes below it)",
                         -ca.substitute(on(xc_dot[XC.index("kappa1")]), k1, floor1), ca.DM(0),
                         "kappa1' = (17) + lambda1 um1 kappa1_leak (kappa1(0) - kappa1) and (17) >= -lambda1 um1 "
-                        f"sigma1; Section 5 with kappa1_leak = {L['kappa1_leak']:g}: floor kappa1(0)/2.")
-    yield ck.inequality("31 (variant kappa2_leak)", "at the floor kappa2 = kappa2(0) - sigma2/kappa2_leak, "
+                        f"sigma1; Section 5 with kappa1_leak = {L['kappa1_leak']:g}: floor kappa1(0)/2."))
+    yield keep(ck.inequality("31 (variant kappa2_leak)", "at the floor kappa2 = kappa2(0) - sigma2/kappa2_leak, "
                         "kappa2' >= 0 whatever s2 and mu1_hat >= 0",
                         -ca.substitute(on(xc_dot[XC.index("kappa2")]), k2, floor2), ca.DM(0),
                         "kappa2' = (31) + lambda2 um2 kappa2_leak (kappa2(0) - kappa2) and (31) >= -lambda2 um2 "
                         "sigma2 with um2 = mu1_hat + epsilon > 0.  (Not proved on a box as kappa1's is: the "
                         "margin 1 - ||s2||/sqrt(||s2||^2 + (kappa2 sigma2)^2) is positive but below 1e-4 beyond "
-                        "||s2|| = 1, too thin for the box prover.)")
-    yield ck.identity("13, 17 (variant kappa1_leak)", "the leak adds kappa1 (leak term)/lambda1 = um1 kappa1_leak "
+                        "||s2|| = 1, too thin for the box prover.)"))
+    yield keep(ck.identity("13, 17 (variant kappa1_leak)", "the leak adds kappa1 (leak term)/lambda1 = um1 kappa1_leak "
                       "(kappa1(0)^2/4 - (kappa1 - kappa1(0)/2)^2) <= um1 kappa1_leak kappa1(0)^2/4 to V1T'",
                       k1 * dk1 / P["lambda1"],
                       um1 * L["kappa1_leak"] * (k10 ** 2 / 4 - (k1 - k10 / 2) ** 2),
-                      "A constant bound, not a sign: V1T' <= (the paper's (21)) + um1 kappa1_leak kappa1(0)^2/4.")
-    yield ck.identity("22, 31 (variant kappa2_leak)", "the leak adds kappa2 (leak term)/lambda2 = um2 kappa2_leak "
+                      "A constant bound, not a sign: V1T' <= (the paper's (21)) + um1 kappa1_leak kappa1(0)^2/4."))
+    yield keep(ck.identity("22, 31 (variant kappa2_leak)", "the leak adds kappa2 (leak term)/lambda2 = um2 kappa2_leak "
                       "(kappa2(0)^2/4 - (kappa2 - kappa2(0)/2)^2) <= um2 kappa2_leak kappa2(0)^2/4 to V2T'",
                       k2 * dk2 / P["lambda2"],
                       um2 * L["kappa2_leak"] * (k20 ** 2 / 4 - (k2 - k20 / 2) ** 2),
-                      "um2 = mu1_hat + epsilon is bounded when mu1_hat is (its leak, entry 36-37).")
+                      "um2 = mu1_hat + epsilon is bounded when mu1_hat is (its leak, entry 36-37)."))
 
     # ---- the floor of kappa1 on a box of s1 (every s1): proved on the law's own kappa1' ----------
-    yield kappa1_floor_box(ck)
+    yield keep(kappa1_floor_box(ck))
 
     # ---- sigma-modification: the term each leak adds to V_T (36), V_R (50) -----------------------
     mu1, vt1, vt2 = c.k[4], c.k[2], c.k[3]           # the true bounds mu1 (35), vartheta1, vartheta2 (48)-(49)
@@ -82,22 +103,22 @@ def entries(ck):
                                         ("50, 47 (variant vartheta2_leak)", v2, vt2, dv2, "lambda_vartheta2",
                                          "vartheta2_leak")):
         added = -(true - est) * d / P[lam]              # -(1/lambda) tilde * (leak part of hat')
-        yield ck.inequality(eq, f"the leak adds {leak} (true - hat) hat <= {leak} true^2/4 to V'",
+        yield keep(ck.inequality(eq, f"the leak adds {leak} (true - hat) hat <= {leak} true^2/4 to V'",
                             added, L[leak] * true ** 2 / 4,
                             f"V has tilde^2/(2 {lam}); hat' = {lam} (paper's rate - {leak} hat), so V' gains "
-                            f"{leak} (true - hat) hat = {leak} (true^2/4 - (hat - true/2)^2).")
+                            f"{leak} (true - hat) hat = {leak} (true^2/4 - (hat - true/2)^2)."))
 
-    yield ck.statement("Thm 1 (variant)", "the leaks change the paper's bound on V' ((39), (54)) only by a constant c",
-                       "holds",
-                       "By the entries above: c = um1 kappa1_leak kappa1(0)^2/4 + sup um2 kappa2_leak kappa2(0)^2/4 "
-                       "+ mu1_leak mu1^2/4 + sum vartheta_i_leak vartheta_i^2/4.  Where the paper's argument gives "
-                       "V' <= -W (this report finds (33), (34), (39), (53)-(54) and Theorem 1's gain conditions "
-                       "violated for Section 5's gains: see those entries), the variants give V' <= -W + c: V "
-                       "decreases outside {W <= c}, a residual set that shrinks to the paper's as the leaks go "
-                       "to 0, so the errors are ultimately bounded instead of converging (Barbalat's s1, s2, "
-                       "Omega -> 0 is lost).  Independently of that argument, kappa_i stays in [floor_i, "
-                       "kappa_i(0)] (entries 17, 31) and each leaked estimate below max(its start, "
-                       "sup(rate)/leak), where (17), (31), (37), (46)-(47) alone only decrease or grow.")
+    yield _conclusion(ck, "Thm 1 (variant)", "the leaks change the paper's bound on V' ((39), (54)) only by a "
+                      "constant c", premises,
+                      "By the entries above: c = um1 kappa1_leak kappa1(0)^2/4 + sup um2 kappa2_leak kappa2(0)^2/4 "
+                      "+ mu1_leak mu1^2/4 + sum vartheta_i_leak vartheta_i^2/4.  Where the paper's argument gives "
+                      "V' <= -W (this report finds (33), (34), (39), (53)-(54) and Theorem 1's gain conditions "
+                      "violated for Section 5's gains: see those entries), the variants give V' <= -W + c: V "
+                      "decreases outside {W <= c}, a residual set that shrinks to the paper's as the leaks go "
+                      "to 0, so the errors are ultimately bounded instead of converging (Barbalat's s1, s2, "
+                      "Omega -> 0 is lost).  Independently of that argument, kappa_i stays in [floor_i, "
+                      "kappa_i(0)] (entries 17, 31) and each leaked estimate below max(its start, "
+                      "sup(rate)/leak), where (17), (31), (37), (46)-(47) alone only decrease or grow.")
 
     yield from bounded_estimates(ck)
 
@@ -192,6 +213,7 @@ def bounded_estimates(ck, law=None):
     in [0, bound] (from the sampled d), its true bound in [0, bound/1.1] (Lemma 1 p2's domain)."""
     c = ck.ctx
     P = c.P
+    premises, keep = _premises()
     xc_dot = c.e["xc_dot"] if law is None else law
     sym = {n: c.par[PAR.index(n)] for n in ("mu1_hat_bound", "vartheta1_hat_bound", "vartheta2_hat_bound",
                                            "s2_dead_zone", "Omega_dead_zone", "mu1_leak", "vartheta1_leak",
@@ -219,52 +241,52 @@ def bounded_estimates(ck, law=None):
         true_s = B * (c.d[(i + 1) % 3] + 0.5)            # uniform in [0, B]
         # every variant of the rate on: leak, dead-zone at a third of the noise norm's sample, projection
         on = {bname: bound, leak: leaks[leak], dz: x / 3}
-        yield ck.inequality(f"{eq}, 6-8 (variant {bname}, p1)", f"at {est} = {bname} the rate is <= 0, with the "
+        yield keep(ck.inequality(f"{eq}, 6-8 (variant {bname}, p1)", f"at {est} = {bname} the rate is <= 0, with the "
                             "leak and the dead-zone on as well: the estimate never exceeds its bound",
                             ca.substitute(with_(rate, **on), hat, ca.DM(bound)), ca.DM(0),
                             f"The law's own rate at the edge B + eps = {bname} (B = {bname}/1.1, eps = B/10) of the "
                             "projection (6)-(8): at the edge varpi1 = (eps^2 + 2 eps B)^(n+1), so hat proj <= hat "
-                            "Upsilon (1 - hat^2/B^2) <= 0 (Lemma 1 p1).")
-        yield ck.inequality(f"{eq}, 6-8 (variant {bname}, lower edge)", f"at {est} = 0 the rate is >= 0: the "
+                            "Upsilon (1 - hat^2/B^2) <= 0 (Lemma 1 p1)."))
+        yield keep(ck.inequality(f"{eq}, 6-8 (variant {bname}, lower edge)", f"at {est} = 0 the rate is >= 0: the "
                             "estimate stays >= 0",
                             -ca.substitute(with_(rate, **on), hat, ca.DM(0)), ca.DM(0),
                             "The paper's rate is a norm, the leak and the projection vanish at 0 (varpi1 = 0 "
-                            "inside the ball).")
+                            "inside the ball)."))
         noproj = with_(rate, **{**on, bname: 0})
-        yield ck.inequality(f"{eq}, 6-8 (variant {bname}, p2)", f"(true - {est}) (projected rate - rate) >= 0: the "
+        yield keep(ck.inequality(f"{eq}, 6-8 (variant {bname}, p2)", f"(true - {est}) (projected rate - rate) >= 0: the "
                             "projection keeps the cancellation of V's cross term (Lemma 1 p2)",
                             ca.substitute(-(true_s - hat) * (with_(rate, **on) - noproj) / P[lam], hat, hat_s),
                             ca.DM(0),
                             f"{est} uniform in [0, {bname}] and its true bound in [0, {bname}/1.1]: where the "
-                            "projection acts (hat > B >= true) it subtracts a nonnegative multiple of hat.")
+                            "projection acts (hat > B >= true) it subtracts a nonnegative multiple of hat."))
         # dead-zone: r drawn from 0 to twice the sampled norm, so that points lie inside and outside the ball
         r_s = 2 * (c.d[i] + 0.5) * x
         paper = with_(rate, **{bname: 0, leak: 0, dz: 0})
         zoned = with_(rate, **{bname: 0, leak: 0, dz: r_s})
-        yield ck.inequality(f"{eq} (variant {dz})", f"the dead-zone adds (true - {est}) (1 - D) x <= |true - {est}| "
+        yield keep(ck.inequality(f"{eq} (variant {dz})", f"the dead-zone adds (true - {est}) (1 - D) x <= |true - {est}| "
                             f"{DEAD_ZONE_PROVED} r{' ||omega_tilde||' if est == 'vartheta2_hat' else ''} to V' "
                             "(x the norm it watches)",
                             (paper - zoned) / P[lam], DEAD_ZONE_PROVED * r_s * factor,
                             f"V has (true - {est})^2/(2 {lam}); the paper's rate cancels the cross term, the zoned "
                             "rate leaves (true - hat) (1 - D) x, bounded by the sup of (1 - D(x, r)) x = "
                             f"{DEAD_ZONE_BOUND:.5g} r (the box proof below).  With the estimate bounded (the "
-                            "projection) V' <= -W + c: ultimate boundedness.")
-        yield ck.inequality(f"{eq} (variant {dz}, sign)", "the zoned rate lies between 0 and the paper's "
+                            "projection) V' <= -W + c: ultimate boundedness."))
+        yield keep(ck.inequality(f"{eq} (variant {dz}, sign)", "the zoned rate lies between 0 and the paper's "
                             "(0 <= D <= 1: the dead-zone only slows the adaptation)",
                             ca.fabs(zoned - paper / 2), paper / 2 * (1 + 1e-12),
-                            "D = u^2/(u^2 + r^2) in [0, 1]; the paper's rate is >= 0.")
+                            "D = u^2/(u^2 + r^2) in [0, 1]; the paper's rate is >= 0."))
         inside = with_(rate, **{bname: 0, leak: 0, dz: 1e9})
-        yield ck.identity(f"{eq} (variant {dz}, off inside)", f"with the norm inside the ball the rate of {est} is 0",
-                          inside, ca.DM(0), "r = 1e9 above every sampled norm: u = 0, D = 0 exactly.", mp=False)
+        yield keep(ck.identity(f"{eq} (variant {dz}, off inside)", f"with the norm inside the ball the rate of {est} is 0",
+                          inside, ca.DM(0), "r = 1e9 above every sampled norm: u = 0, D = 0 exactly.", mp=False))
     t = ca.SX.sym("t")
-    yield ck.proof("37, 46-47 (variant dead-zones, box)", f"(1 - D(t, 1)) t <= {DEAD_ZONE_PROVED} for t in [0, 50] "
+    yield keep(ck.proof("37, 46-47 (variant dead-zones, box)", f"(1 - D(t, 1)) t <= {DEAD_ZONE_PROVED} for t in [0, 50] "
                    "(t = x/r; D(x, r) = D(x/r, 1))", (1 - dead_zone(t, ca.DM(1))) * t, DEAD_ZONE_PROVED, [t],
                    [(0.0, 50.0)], note="The law's dead_zone itself.  Beyond t = 50, (1 - D) t = t/((t - 1)^2 + 1) "
-                   "< 1/40.  The sup is (1 + sqrt 2)/2, at t = sqrt 2.")
-    yield ck.statement("Thm 1 (variant projections, dead-zones)", "the projections keep V's sign; the dead-zones "
-                       "change the bound on V' by a constant", "holds",
-                       "By the entries above: each projected estimate stays in [0, bound] (p1, lower edge) and the "
-                       "cross term of V_T (36), V_R (50) keeps its sign (p2) while the true bound is <= bound/1.1, so "
-                       "the paper's argument is unchanged there; each dead-zone adds at most |true - hat| 1.21 r "
-                       "(x ||omega_tilde|| for vartheta2) to V', bounded when the estimate is (projection or "
-                       "leak): V' <= -W + c, ultimate boundedness in a set that shrinks to the paper's as r -> 0.")
+                   "< 1/40.  The sup is (1 + sqrt 2)/2, at t = sqrt 2."))
+    yield _conclusion(ck, "Thm 1 (variant projections, dead-zones)", "the projections keep V's sign; the dead-zones "
+                      "change the bound on V' by a constant", premises,
+                      "By the entries above: each projected estimate stays in [0, bound] (p1, lower edge) and the "
+                      "cross term of V_T (36), V_R (50) keeps its sign (p2) while the true bound is <= bound/1.1, so "
+                      "the paper's argument is unchanged there; each dead-zone adds at most |true - hat| 1.21 r "
+                      "(x ||omega_tilde|| for vartheta2) to V', bounded when the estimate is (projection or "
+                      "leak): V' <= -W + c, ultimate boundedness in a set that shrinks to the paper's as r -> 0.")
