@@ -5,9 +5,9 @@ multiplied by it); ``Params()`` has them all at 0.  ``Params.for_vehicle`` turns
 leaks, the estimate bounds and the integral action on by default (``kappa_floor=0.5``,
 ``estimate_bounds``, ``integral_action``) and the sigma-modifications on request
 (``leak_time``, seconds); the rules are in ``robust_adaptation``, ``leak_fields`` and
-``bound_fields``.  The law is in model/translational.py and model/attitude.py, the Lyapunov
-checks in verify/variants.py, the measurements against the paper's law on the same draws in
-examples/law_variants.py.
+``bound_fields``.  The law is in model/translational.py, model/attitude.py and model/sampled.py
+(theta_clip), the Lyapunov checks in verify/variants.py, the measurements against the paper's
+law on the same draws in examples/law_variants.py.
 
 The table of the variants (field, law, why, for_vehicle's rule) and what each changes in
 Theorem 1 are in tpv_sym/params/README.md, section "Variants of the adaptive laws"; each
