@@ -192,3 +192,43 @@ def test_a_conclusion_does_not_outlive_its_premises(ctx):
     wrong = ca.substitute(ctx.e["xc_dot"], par[PAR.index("mu1_hat_bound")], 0)          # no projection
     concl = [e for e in variants.bounded_estimates(ck, law=wrong) if e.equation.startswith("Thm 1")]
     assert [e.status for e in concl] == ["not checkable"]
+
+
+def _mutated_loop(name, factor):
+    """A Context whose closed loop flies the law with par ``name`` scaled by ``factor`` (the claims keep
+    the parameter as it is): a mutated law."""
+    c = Context()
+    s = c.par[PAR.index(name)]
+    for k, v in list(c.e.items()):
+        if isinstance(v, ca.SX):
+            c.e[k] = ca.substitute(v, s, factor * s)
+    c.xc_dot = c.e["xc_dot"]
+    c.x_dot = ca.substitute(c.x_dot, s, factor * s)
+    c._z_dot = ca.vertcat(c.x_dot, c.xc_dot, c.ref_dot)
+    return c
+
+
+def test_the_attitude_bound_is_tried_beyond_the_samples():
+    """kq of the torque (44) with its sign flipped: V_R' gains 2 kq q_tilde^T Omega, which the samples'
+    slack (omega_d terms) hides at 1000 samples; at the yaw-error points (omega_d = 0, Omega = c1 q_tilde)
+    it fails.  The law itself holds there."""
+    from tpv_sym.verify import attitude
+    for c, want in ((Context(), "holds"), (_mutated_loop("kq", -1.0), "violated")):
+        ck = Checker(c, Sampler(c.params, 200, seed=0), method="both", budget=20)
+        got = {e.equation: e for e in attitude.entries(ck) if e.equation.startswith("48-52")}
+        assert len(got) == 3 and all(e.status == want for e in got.values()), {k: e.status for k, e in got.items()}
+    assert got["48-52"].witness["at"].startswith("the yaw-error points")
+
+
+def test_the_hold_thrust_bound_covers_the_switch(ctx, monkeypatch):
+    """The bound is attained at theta_hat = THETA_MIN theta0: a law that uses theta_hat down to 0.9 of
+    that exceeds it, and the entry must see it (its box once started at twice the switch)."""
+    import tpv_sym.model.supervisor as law
+    from tpv_sym.verify import supervisor
+    key = "supervisor (hold thrust, bound)"
+    ck = Checker(ctx, Sampler(ctx.params, 1000, seed=0), method="both", budget=20)
+    claim, lhs, rhs, variables, box, tol, _ = supervisor.claims(ctx.params)[key]
+    assert ck.proof(key, claim, lhs, rhs, variables, box, tol=tol, max_boxes=500).status == "holds"
+    monkeypatch.setattr(law, "THETA_MIN", 0.9 * law.THETA_MIN)
+    claim, lhs, rhs, variables, box, tol, _ = supervisor.claims(ctx.params)[key]
+    assert ck.proof(key, claim, lhs, rhs, variables, box, tol=tol, max_boxes=500).status == "violated"

@@ -3,6 +3,7 @@ import casadi as ca
 
 from ..layout import PAR
 from ..model import quaternion as quat
+from . import witness
 from .core import Entry
 from .translational import FAMILY, mu1_note, mu1_value, s2_family, terms, v_dots, vt_dot
 
@@ -72,7 +73,8 @@ def entries(ck):
                         "J_bar = ||J||, d_bar = ||d||/J_bar, evaluated pointwise: the least constants (48)-(49) "
                         "admit; a larger vartheta only lowers V_R' (it enters as -(vartheta - vartheta_hat) "
                         "vartheta_hat'/lambda), so holding here holds for every admissible constant. With V_R = 1/2 "
-                        "Omega^T J Omega (see 50).")
+                        "Omega^T J Omega (see 50).", points=witness.yaw_error_points(c, [0.5, 1.0, 2.0]),
+                        label="the yaw-error points (witness.py)")
     yield from _axis_gains(ck, VR_dot, Om, qt, wd, wd_dot, nwt)
     t = terms(c)
     dV1, dV2 = v_dots(c, t)
@@ -138,4 +140,5 @@ def _axis_gains(ck, VR_dot, Om, qt, wd, wd_dot, nwt):
                             f"with c1_yaw_ratio = {r1:g}, c2_yaw_ratio = {r2:g}: V_R' <= -c2 min(1, r2) ||Omega||^2 - "
                             "c1 kq min(1, r1) ||q_tilde||^2 with (48)-(49) using ||C1|| = c1 max(1, r1)", *sub,
                             "Extension, not in the paper: per-axis gains on body z (attitude.py). Theorem 1's "
-                            "attitude argument carries over with diagonal C1, C2 (kq scalar).")
+                            "attitude argument carries over with diagonal C1, C2 (kq scalar).",
+                            points=witness.yaw_error_points(c, [0.5, 1.0, 2.0]), label="the yaw-error points (witness.py)")

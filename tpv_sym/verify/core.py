@@ -405,9 +405,11 @@ class Checker:
         return Entry(eq, claim, method, status, r_corr if status == "misprint" else r_printed,
                      self.sampler.n, note.strip(), certificate=cert)
 
-    def inequality(self, eq, claim, lhs, rhs, note=""):
+    def inequality(self, eq, claim, lhs, rhs, note="", points=None, label=""):
         """lhs <= rhs at every sample; residual = worst relative excess max((lhs - rhs)/scale).
-        A violation keeps its worst sample as the witness, re-evaluated at 113 bits."""
+        A violation keeps its worst sample as the witness, re-evaluated at 113 bits.  ``points``
+        (witness.Points, named ``label``): explicit points beyond the samples where the claim is tried
+        too; an excess there that stands at 113 bits makes the entry violated, with that witness."""
         lhs, rhs = _pair(eq, lhs, rhs)
         a, b = self.sampler.evaluate(self.ctx, [lhs, rhs])
         ex = _excess(a, b)
@@ -422,6 +424,18 @@ class Checker:
                 note = f"{note} (not re-checked at 113 bits: mpmath, the proof extra, is not installed)"
             elif "unconfirmed" in witness:
                 note = f"{note} (violated in floating point; {witness['unconfirmed']})"
+        if status == "holds" and points is not None and points.n:
+            a, b = points.evaluate(self.ctx, [lhs, rhs])
+            w, _ = self._confirm(lhs, rhs, a, b, values=points.values)
+            if w is None:
+                note = f"{note} Also holds at {label}.".strip()
+            else:
+                k = w["sample"]
+                w["at"] = label
+                return Entry(eq, claim, "sampled-inequality", "violated", float(_excess(a, b)[k]), self.sampler.n,
+                             f"{note} Holds at the samples; fails at {label} (point {k}: lhs "
+                             f"{w.get('lhs_mp', w['lhs']):.6g} > rhs {w.get('rhs_mp', w['rhs']):.6g}"
+                             f"{' at 113 bits' if 'lhs_mp' in w else ''}).".strip(), witness=w)
         return Entry(eq, claim, "sampled-inequality", status, res, self.sampler.n, note, witness=witness)
 
     def misprint_inequality(self, eq, claim, lhs, printed, corrected, points, label, note=""):
@@ -429,18 +443,7 @@ class Checker:
         form of the same inequality (an entry of its own).  Misprint when the printed form fails, at a
         sample or at ``points`` (witness.Points where the two right sides differ, ``label`` naming
         them; re-evaluated at 113 bits), while the corrected entry holds; violated when both fail."""
-        lhs, printed = _pair(eq, lhs, printed)
-        e = self.inequality(eq, claim, lhs, printed, note)
-        if e.status == "holds" and points.n:
-            a, b = points.evaluate(self.ctx, [lhs, printed])
-            w, _ = self._confirm(lhs, printed, a, b, values=points.values)
-            if w is not None:
-                k = w["sample"]
-                w["at"] = label
-                e = Entry(eq, claim, e.method, "violated", float(_excess(a, b)[k]), e.samples,
-                          f"{e.note} Holds at the samples; fails at {label} (point {k}: lhs "
-                          f"{w.get('lhs_mp', w['lhs']):.6g} > rhs {w.get('rhs_mp', w['rhs']):.6g}"
-                          f"{' at 113 bits' if 'lhs_mp' in w else ''}).".strip(), witness=w)
+        e = self.inequality(eq, claim, lhs, printed, note, points=points, label=label)
         if e.status == "violated" and corrected.status == "holds":
             e.status = "misprint"
             e.note = f"{e.note} The derivation's form holds (entry '{corrected.equation}')."

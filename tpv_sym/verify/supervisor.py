@@ -90,10 +90,16 @@ def claims(params):
     out["supervisor (hold thrust >= 0)"] = ("the hold's thrust is >= 0", -thrust, ca.DM(0.0), variables, box, 0.0,
                                             common)
     t_max = math.hypot(HOLD_TILT, 1.0) * (g + Um) / (THETA_MIN * theta0)
+    # the bound is attained at theta_hat = THETA_MIN theta0, the switch itself: theta_hat = theta0 10^l with l
+    # uniform from log10(THETA_MIN/2) to 1, so that the samples cover both sides of the switch closely
+    lt = ca.SX.sym("log10_theta_hat_over_theta0")
     out["supervisor (hold thrust, bound)"] = (
         f"the hold's thrust is at most sqrt(1 + HOLD_TILT^2) (g + Um)/(THETA_MIN theta0) = {t_max:.4g} N (finite)",
-        thrust, ca.DM(t_max), variables, box, 1e-9 * t_max,
-        common + "  Attained where theta_hat = THETA_MIN theta0 and the body axis is along f; the enclosure of "
+        ca.substitute(thrust, th, theta0 * 10 ** lt), ca.DM(t_max), variables[:-1] + [lt],
+        box[:-1] + [(math.log10(THETA_MIN / 2), 1.0)], 1e-9 * t_max,
+        "v in [-100, 100]^3 m/s, q in [-0.6, 0.6]^3 x [0.6, 1] (not normalised: the hold divides by |q|), "
+        "theta_hat = theta0 10^l, l in [log10(THETA_MIN/2), 1]: across the switch at THETA_MIN theta0 (below it "
+        "the hold uses theta0), where the bound is attained with the body axis along f.  The enclosure of "
         "the cosine over a q box exceeds 1, so the prover (small box budget) leaves it to the samples; the "
         "C is checked finite on junk inputs (tests/test_supervisor_c.py).")
 
