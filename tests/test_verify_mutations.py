@@ -232,3 +232,14 @@ def test_the_hold_thrust_bound_covers_the_switch(ctx, monkeypatch):
     monkeypatch.setattr(law, "THETA_MIN", 0.9 * law.THETA_MIN)
     claim, lhs, rhs, variables, box, tol, _ = supervisor.claims(ctx.params)[key]
     assert ck.proof(key, claim, lhs, rhs, variables, box, tol=tol, max_boxes=500).status == "violated"
+
+
+def test_the_theta_rate_is_checked_against_the_printed_38():
+    """Entry '38' compared D(theta_tilde^2/(2 lambda_theta)) with the law's own rate: a chain rule that
+    holds for any law.  With lambda_theta doubled (or its sign flipped) in the law it must fail."""
+    from tpv_sym.verify import translational
+    for c, want in ((Context(), "holds"), (_mutated_loop("lambda_theta", 2.0), "violated"),
+                    (_mutated_loop("lambda_theta", -1.0), "violated")):
+        ck = Checker(c, Sampler(c.params, 60, seed=0), method="both", budget=20)
+        e = next(e for e in translational.entries(ck) if e.equation == "38")
+        assert e.status == want, (want, e.note)

@@ -2,6 +2,7 @@
 import casadi as ca
 
 from ..model import quaternion as quat
+from ..model.projection import proj
 from ..model.translational import Phi1
 from . import witness
 
@@ -193,7 +194,10 @@ def entries(ck):
                       "and (1/(2 lambda_theta)) theta_tilde^2 has derivative -theta_tilde proj(Upsilon, theta_bar_hat)",
                       ca.vertcat(-ca.dot(th, t["theta_term"]), c.D(c.theta_tilde ** 2 / (2 * P["lambda_theta"]))),
                       ca.vertcat(c.theta_tilde * Ups,
-                                 -c.theta_tilde * e["theta_bar_hat_dot"] / P["lambda_theta"]))
+                                 -c.theta_tilde * proj(Ups, c.c["theta_bar_hat"], P["proj_B"], P["proj_eps"],
+                                                       P["proj_delta"], P["proj_n"])),
+                      "The second component on the law's own rate (the derivative along the closed loop) against "
+                      "the printed (38), so that it checks the law, not only the chain rule.")
     mu = mu1_value(c)
     mu1 = mu["mu1"]
     VT_dot, mu2 = vt_dot(c, t, dV1, dV2, mu1)
