@@ -195,17 +195,7 @@ def test_a_conclusion_does_not_outlive_its_premises(ctx):
 
 
 def _mutated_loop(name, factor):
-    """A Context whose closed loop flies the law with par ``name`` scaled by ``factor`` (the claims keep
-    the parameter as it is): a mutated law."""
-    c = Context()
-    s = c.par[PAR.index(name)]
-    for k, v in list(c.e.items()):
-        if isinstance(v, ca.SX):
-            c.e[k] = ca.substitute(v, s, factor * s)
-    c.xc_dot = c.e["xc_dot"]
-    c.x_dot = ca.substitute(c.x_dot, s, factor * s)
-    c._z_dot = ca.vertcat(c.x_dot, c.xc_dot, c.ref_dot)
-    return c
+    return Context().mutate_law(name, factor)
 
 
 def test_the_attitude_bound_is_tried_beyond_the_samples():
@@ -243,3 +233,13 @@ def test_the_theta_rate_is_checked_against_the_printed_38():
         ck = Checker(c, Sampler(c.params, 60, seed=0), method="both", budget=20)
         e = next(e for e in translational.entries(ck) if e.equation == "38")
         assert e.status == want, (want, e.note)
+
+
+def test_a_claim_undefined_along_the_witness_family_fails_there(ctx, both):
+    """beyond_samples: finite at the samples, NaN along the s2 family (b = 0 there, b^2 log b^2)."""
+    b2 = ctx.b[0] ** 2
+    lhs, rhs = 1e-3 * b2 * ca.log(b2), 0 * ctx.x[0] + 1
+    e = both.inequality("t", "", lhs, rhs)
+    assert e.status == "holds"
+    e = both.beyond_samples(e, lhs, rhs, lambda r: witness.s2_family(ctx, r), "the s2 family")
+    assert e.status == "violated" and e.witness["family"] == "the s2 family"

@@ -110,6 +110,21 @@ class Context:
         """Exact time derivative of expr along the closed loop."""
         return ca.jtimes(expr, self._z, self._z_dot)
 
+    def mutate_law(self, name: str, factor: float) -> "Context":
+        """This context with the law (every controller expression, hence the closed loop) flying the
+        controller parameter ``name`` scaled by ``factor``, while the claims keep the parameter as it
+        is: a mutated law, which the verifier must refuse (tests/test_verify_mutations.py,
+        examples/verify_mutations.py).  Returns self."""
+        s = self.par[PAR.index(name)]
+        for k, v in list(self.e.items()):
+            if isinstance(v, ca.SX):
+                self.e[k] = ca.substitute(v, s, factor * s)
+        self.xc_dot = self.e["xc_dot"]
+        self.x_dot = ca.substitute(self.x_dot, s, factor * s)
+        self._z_dot = ca.vertcat(self.x_dot, self.xc_dot, self.ref_dot)
+        self.theta_tilde = self.theta - self.e["theta_hat"]
+        return self
+
 
 class Sampler:
     """Random points of the domain Theorem 1 assumes (Section 5 gains, nu_eps = 0).
