@@ -350,8 +350,8 @@ def fly_crazyflow(drone, case, seed, ctl_name, t_final, beyond=1.5, time_scaling
             kw["time_scaling"] = TIME_SCALING[time_scaling]
     res = cfm.fly(drone, ctl, ref, t_final, rate, **kw)
     m = cfm.metrics(res, drone, t_transient=t_final / 2)
-    p = cfm.drone_params(drone)
-    m.update(_extra(res, {"rotor_speed_min": p["rpm_min"] * (1 + 1e-4), "rotor_speed_max": p["rpm_max"] * (1 - 1e-4)},
+    dp = cfm.drone_params(drone)       # the RPM limits; p stays the Controller's Params (its estimates' bounds)
+    m.update(_extra(res, {"rotor_speed_min": dp["rpm_min"] * (1 + 1e-4), "rotor_speed_max": dp["rpm_max"] * (1 - 1e-4)},
                     t_final, m, p))
     z, t = res["state"]["x"][:, 2], res["time"]
     return m, status(m, crashed_on_floor=bool(np.any(z[t >= 3.0] < 0.02))), env
@@ -493,12 +493,18 @@ class Journal:
                 rows = [json.loads(ln) for ln in lines[1:]]
             except json.JSONDecodeError as e:
                 raise ParameterError("--resume", f"{str(self.path)!r} is not a flight journal ({e})") from None
+            if not isinstance(first, dict):
+                raise ParameterError("--resume", f"{str(self.path)!r} is not a flight journal (its first line is "
+                                     "not the settings)")
             old = first.get("settings", {})
             for k in ("t_final", "beyond_factor", "time_scaling"):
                 if k in old and k in settings and old[k] != settings[k]:
                     raise ParameterError("--resume", f"{str(self.path)!r} was flown with {k} = {old[k]}, "
                                          f"not {settings[k]}")
-            for r in rows:
+            for i, r in enumerate(rows, 2):     # a line that is not a flight: one line, not a traceback
+                if not isinstance(r, dict) or not all(isinstance(r.get(k), (str, int, float)) for k in KEY):
+                    raise ParameterError("--resume", f"{str(self.path)!r} line {i} is not a flight (a JSON object "
+                                         f"with {', '.join(KEY)}): {json.dumps(r)[:80]}")
                 self.rows[tuple(r[k] for k in KEY)] = r
 
     def done(self, job) -> bool:

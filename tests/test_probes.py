@@ -1,8 +1,14 @@
 """Fault probes of the newest surfaces, as a user would hit them (tests/README.md, "Reliability cases"):
 bad noise for Params.for_vehicle, bad references for the pre-flight check, the reference time
-scaling (Function and generated C) with bad settings, a corrupted state and non-finite references."""
+scaling (Function and generated C) with bad settings, a corrupted state and non-finite references;
+Params.for_vehicle's switches, max_yaw_moment and an attitude bandwidth that underflows; RotorPy
+quad_params dicts with missing or bad keys; crazyflow's sample rate; examples/flight_family.py's
+journal and its crazyflow rows' estimate bound."""
 import ctypes
+import json
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -213,3 +219,71 @@ def test_recovery_through_ten_faulty_steps(fault):
     if fault != "huge_ref":                               # 1e300 m of position error: the law's own bounded command
         assert set(modes[200:210]) == {"hold"}
     assert set(modes[210:]) == {"law"} and np.linalg.norm(x[:3]) < 0.01 and np.all(np.isfinite(ctl.xc))
+
+
+# ---- examples/flight_family.py: the journal of --resume and the crazyflow rows' estimate bound --------
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+import flight_family as ff  # noqa: E402
+
+_SETTINGS = {"t_final": 10.0, "beyond_factor": 1.5, "time_scaling": "auto"}
+
+
+@pytest.mark.parametrize("line", ["[1, 2]", "null", '"x"', '{"sim": "rotorpy"}',
+                                  '{"sim": "rotorpy", "vehicle": "crazyflie", "case": "hover", "seed": [1], '
+                                  '"controller": "tpv_sym"}'])
+def test_a_journal_line_that_is_not_a_flight_is_one_line(tmp_path, line):
+    """--resume on a journal with a line that is not a flight: a TypeError or KeyError traceback before;
+    now ParameterError naming the line (the CLI: exit 2, one line)."""
+    row = {"sim": "rotorpy", "vehicle": "crazyflie", "case": "hover", "seed": 1, "controller": "tpv_sym"}
+    (tmp_path / ff.Journal.NAME).write_text("\n".join([json.dumps({"settings": _SETTINGS}), json.dumps(row), line]))
+    with pytest.raises(ParameterError, match=r"--resume: .* line 3 is not a flight") as e:
+        ff.Journal(tmp_path, _SETTINGS, resume=True)
+    assert "\n" not in str(e.value)
+    (tmp_path / ff.Journal.NAME).write_text("[]\n")
+    with pytest.raises(ParameterError, match=r"is not a flight journal"):
+        ff.Journal(tmp_path, _SETTINGS, resume=True)
+
+
+def test_a_journal_of_the_previous_version_resumes_and_summarises(tmp_path):
+    """Rows written before estimate_rising / estimate_bound_fraction existed: kept by --resume; the
+    table marks the rising estimate unknown ('?') and the criterion counts it as not recorded."""
+    rows = [{"sim": "rotorpy", "vehicle": "crazyflie", "case": "hover", "seed": 1, "controller": c, "status": "ok",
+             "rms_error_late": 0.01, "command_rate_mean": 1.0, "command_rate": 1.0, "rotor_saturation_late": 0.0,
+             "saturated_run_s": 0.0, "estimates_max": 2.0, "estimates_drift": 0.3, "estimates_growing": True,
+             "saturated_fraction": 0.0, "hold_fraction": 0.0, "envelope": 1.0} for c in ("tpv_sym", "reference")]
+    (tmp_path / ff.Journal.NAME).write_text("\n".join(json.dumps(r) for r in [{"settings": _SETTINGS}, *rows]))
+    j = ff.Journal(tmp_path, _SETTINGS, resume=True)
+    assert len(j.rows) == 2
+    paired = ff.pair(list(j.rows.values()))
+    assert "0.3 (?)" in ff.markdown(paired)
+    crit = {name.split(" (")[0]: (ok, text) for name, ok, text in ff.criteria(paired)}
+    assert crit["estimates stay bounded"][0] is False and "(not recorded 1)" in crit["estimates stay bounded"][1]
+
+
+def test_crazyflow_rows_judge_the_rising_estimate_against_the_controllers_bound(monkeypatch):
+    """fly_crazyflow handed _extra crazyflow's drone parameters instead of the Controller's Params, so
+    a mu1_hat rising towards its projection bound was recorded as rising without a bound
+    (estimate_bound_fraction None) on every crazyflow row; now the fraction of its bound."""
+    from tpv_sym.integrations import crazyflow as cfm
+    import tpv_sym
+    P = Params.for_vehicle(**VEHICLE)
+    assert P.mu1_hat_bound > 0
+    t = np.arange(0, 10, 0.01)
+    est = np.column_stack([1 + 0 * t, 2 + 0 * t, 0.5 * P.mu1_hat_bound * t / t[-1], 0 * t, 0 * t, 0 * t])
+
+    class FakeController:
+        def __init__(self, params, **kw):
+            self.params = params
+
+    def fake_fly(drone, ctl, ref, t_final, rate, **kw):
+        return {"time": t, "control": {"cmd_motor_speeds": np.full((len(t), 4), 2e4), "tpv_estimates": est},
+                "state": {"x": np.ones((len(t), 3))}}
+
+    monkeypatch.setattr(cfm, "vehicle_params", lambda drone, rate, yaw=False: P)
+    monkeypatch.setattr(cfm, "fly", fake_fly)
+    monkeypatch.setattr(cfm, "metrics", lambda res, drone, t_transient: {"exit": "TIMEOUT"})
+    monkeypatch.setattr(cfm, "drone_params", lambda drone: {"rpm_min": 1e3, "rpm_max": 3e4})
+    monkeypatch.setattr(tpv_sym, "Controller", FakeController)
+    m, status, _ = ff.fly_crazyflow("cf2x_L250", "hover", 1, "tpv_sym", 10.0)
+    assert status == "ok" and m["estimate_rising"] == "mu1_hat"
+    assert m["estimate_bound_fraction"] == pytest.approx(0.5)
