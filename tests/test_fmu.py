@@ -475,6 +475,28 @@ def test_recovery_fmu_flies_the_supervised_step_as_the_controller(fmus):
         inst.close()
 
 
+@pytest.mark.parametrize("kind", ["controller", "closed_loop"])
+def test_theta_clip_between_0_and_1_is_refused(fmus, kind):
+    """theta_clip = 0.5 is inside the declared range [0, 1] that fmi2SetReal checks, and the sampled
+    step tests theta_clip > 0, so it flew the variant silently; now exitInitializationMode returns
+    fmi2Error with a logger line, as Params.validate refuses it (0 and 1 still initialise)."""
+    inst = Instance(fmus[kind], cls=FMU2Slave if kind == "controller" else FMU2Model)
+    try:
+        inst.fmu.setupExperiment(startTime=0.0)
+        inst.fmu.enterInitializationMode()
+        inst.set(theta_clip=0.5)
+        assert _status(inst.fmu.exitInitializationMode) == 3
+        assert "theta_clip = 0.5 must be 0 (the paper's law) or 1" in inst.log.last()
+        for ok in (0.0, 1.0):
+            inst.fmu.reset()
+            inst.fmu.setupExperiment(startTime=0.0)
+            inst.fmu.enterInitializationMode()
+            inst.set(theta_clip=ok)
+            inst.fmu.exitInitializationMode()
+    finally:
+        inst.close()
+
+
 def test_recovery_parameter_is_checked(fmus):
     inst = Instance(fmus["controller"])
     try:

@@ -7,6 +7,7 @@ journal and its crazyflow rows' estimate bound."""
 import ctypes
 import json
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -48,6 +49,94 @@ def test_mocap_sized_noise_still_derives():
     p = Params.for_vehicle(**VEHICLE, noise={"position": 5e-4, "velocity": 5e-3, "attitude": 5e-3, "rate": 5e-2},
                            max_moment=0.02)
     assert p.k1 > 0 and p.derivation["omega_translational"][0] >= 0.01
+
+
+# ---- Params.for_vehicle's switches, max_yaw_moment, an underflowing attitude bandwidth --------------
+_NOISE = {"position": 5e-4, "velocity": 5e-3, "attitude": 5e-3, "rate": 5e-2}
+
+
+@pytest.mark.parametrize("name, value", [(n, v) for n in ("theta_clip", "pole_lag_margin", "estimate_bounds", "yaw",
+                                                       "yaw_axis_gains") for v in ("no", math.nan, None, 2, 0.5)
+                                          if (n, v) != ("yaw_axis_gains", None)])     # None: its default
+def test_for_vehicle_switches_are_true_or_false(name, value):
+    """theta_clip="no" or NaN turned the variant on (truthy), None turned it off, silently; now one line."""
+    kw = {"noise": _NOISE, "max_moment": 0.02} if name == "pole_lag_margin" else {}
+    with pytest.raises(ParameterError, match=rf"^{name}: must be True or False, got ") as e:
+        Params.for_vehicle(**VEHICLE, motor_time_constant=0.02, **kw, **{name: value})
+    assert "\n" not in str(e.value)
+
+
+def test_for_vehicle_switches_take_bools_and_0_or_1():
+    on, off = (Params.for_vehicle(**VEHICLE, theta_clip=v) for v in (np.True_, 0))
+    assert on.theta_clip == 1.0 and off.theta_clip == 0.0
+
+
+@pytest.mark.parametrize("kw, name", [({"max_yaw_moment": 0.01}, "max_yaw_moment"),
+                                      ({"max_yaw_moment": "x"}, "max_yaw_moment"),
+                                      ({"max_yaw_moment": math.nan}, "max_yaw_moment"),
+                                      ({"max_moment": 0.02}, "max_moment")])
+def test_noise_rule_inputs_without_noise_are_refused(kw, name):
+    """max_yaw_moment (or max_moment) without noise= was ignored, whatever its value ('x', NaN)."""
+    with pytest.raises(ParameterError, match=rf"^{name}: is used only with noise="):
+        Params.for_vehicle(**VEHICLE, **kw)
+
+
+@pytest.mark.parametrize("kw, name", [({"motor_time_constant": 1e300}, "motor_time_constant"),
+                                      ({"motor_time_constant": 0.02, "lag_uncertainty": 1e300}, "lag_uncertainty")])
+def test_an_attitude_bandwidth_whose_gains_underflow_names_its_input(kw, name):
+    """tau_m = 1e300 s or lag_uncertainty = 1e300 said "kq: must be > 0, got 0.0", a parameter the user
+    never gave; now the input that set omega_att."""
+    with pytest.raises(ParameterError, match=rf"^{name}: leaves an attitude bandwidth of .* is 0 in double"):
+        Params.for_vehicle(**VEHICLE, **kw)
+
+
+# ---- RotorPy quad_params dicts -------------------------------------------------------------------
+_QUAD = {"mass": 0.5, "Ixx": 3.65e-3, "Iyy": 3.68e-3, "Izz": 7.03e-3, "num_rotors": 4, "k_eta": 5.57e-06,
+         "k_m": 1.36e-07, "rotor_speed_min": 0.0, "rotor_speed_max": 1500.0, "tau_m": 0.005,
+         "rotor_pos": {f"r{i}": np.array([0.17 * math.cos(a), 0.17 * math.sin(a), 0.0])
+                       for i, a in enumerate(np.arange(4) * math.pi / 2 + math.pi / 4)}}
+_GONE = object()
+
+
+_BAD_QUADS = [({"k_m": _GONE}, "k_m"), ({"k_eta": _GONE}, "k_eta"), ({"num_rotors": 0}, "num_rotors"),
+              ({"num_rotors": 4.5}, "num_rotors"), ({"k_eta": 0.0}, "k_eta"), ({"k_m": -1e-8}, "k_m"),
+              ({"k_m": "x"}, "k_m"), ({"rotor_speed_min": 2000.0}, "rotor_speed_min"), ({"mass": math.nan}, "mass"),
+              ({"rotor_pos": {"r0": [0, 0]}}, "rotor_pos"), ({"tau_m": "x"}, "tau_m")]
+
+
+@pytest.mark.parametrize("change, key, call", [
+    (c, k, call) for c, k in _BAD_QUADS for call in ("max_moment", "max_yaw_moment", "vehicle_params")
+    if not (call == "max_moment" and k == "k_m") and not (call == "max_yaw_moment" and k == "rotor_pos")
+    and not (call == "vehicle_params" and c == {"k_m": _GONE})])      # keys the call does not read / needs
+def test_bad_rotorpy_quad_params_are_one_line(change, key, call):
+    """A quad_params dict without k_m or k_eta, with zero rotors or a string k_m: KeyError,
+    ZeroDivisionError, TypeError or a negative / NaN max_yaw_moment before; now one line naming the key.
+    (vehicle_params without k_m stays valid: the yaw rule is off, tests/test_vehicles.py.)"""
+    from tpv_sym.integrations import rotorpy as R
+    name = f"quad_params[{key!r}]"
+    q = {k: v for k, v in _QUAD.items() if change.get(k, v) is not _GONE}
+    q.update({k: v for k, v in change.items() if v is not _GONE})
+    f = {"max_moment": R.max_moment, "max_yaw_moment": R.max_yaw_moment,
+         "vehicle_params": lambda q: R.vehicle_params(q, 200.0, noise="mocap")}[call]
+    with pytest.raises(ParameterError, match=rf"^{re.escape(name)}: ") as e:
+        f(q)
+    assert "\n" not in str(e.value)
+
+
+def test_quad_params_that_is_not_a_dict_is_one_line():
+    from tpv_sym.integrations.rotorpy import vehicle_params
+    with pytest.raises(ParameterError, match=r"^quad_params: must be a RotorPy vehicle dict"):
+        vehicle_params([1, 2], 200.0)
+
+
+# ---- crazyflow's sample rate -------------------------------------------------------------------
+@pytest.mark.parametrize("rate", [0, "500"])
+def test_crazyflow_vehicle_params_bad_sample_rate_is_one_line(rate):
+    """sample_rate = 0 was a ZeroDivisionError (1 / sample_rate before for_vehicle's check), "500" a
+    TypeError; now checked first, before crazyflow (JAX) is imported."""
+    from tpv_sym.integrations import crazyflow as cfm
+    with pytest.raises(ParameterError, match=r"^sample_rate: must be a finite number > 0 \(Hz\)"):
+        cfm.vehicle_params("cf2x_L250", rate)
 
 
 # ---- check_reference -------------------------------------------------------------------------

@@ -37,6 +37,7 @@ import sys
 
 import numpy as np
 
+from ..checks import finite
 from ..flight import frames
 from ..flight.controller import Controller
 from ..params.core import ParameterError, Params
@@ -184,6 +185,7 @@ def vehicle_params(drone: str, sample_rate: float, mass_uncertainty: float | Non
     tau_f = tau_m / LEAD_GAIN, so at omega_att = 1/tau_m (L = COMPENSATED_LAG_UNCERTAINTY = 1)
     they may still be LEAD_GAIN = 2 times slower than the compensation makes them before the
     bandwidth reaches 1/lag.  An explicit ``lag_uncertainty`` is used as given."""
+    sample_rate = finite("sample_rate", sample_rate, gt=0, unit="Hz")     # before 1/sample_rate (0: ZeroDivisionError)
     p = drone_params(drone)
     kw.setdefault("g", G)
     tau_f = compensated_lag(lag_compensation, p, 1.0 / sample_rate)
@@ -271,6 +273,7 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     from crazyflow.sim import Sim
     from scipy.spatial.transform import Rotation
 
+    rate = finite("rate", rate, gt=0, unit="Hz")
     stock = isinstance(controller, str)
     if stock and controller != "stock":
         raise ParameterError("controller", f"must be a tpv_sym Controller or 'stock', got {controller!r}")

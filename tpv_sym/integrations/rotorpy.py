@@ -66,7 +66,7 @@ from ..checks import finite
 from ..errors import ParameterError
 from ..params.core import Params
 
-__all__ = ["vehicle_params", "mocap_noise", "max_moment", "max_yaw_moment", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag",
+__all__ = ["vehicle_params", "check_quad_params", "mocap_noise", "max_moment", "max_yaw_moment", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag",
            "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
            "reference_acceleration", "envelope", "check_flight", "fly", "flight_metrics", "command_rate",
            "prioritized_allocation", "path_distance", "TIME_SCALING_MODES"]
@@ -86,9 +86,54 @@ MOCAP_DENSITIES = {"pos_noise_density": 0.0005, "vel_noise_density": 0.005, "att
                    "rate_noise_density": 0.0005}        # RotorPy 3.0's MotionCapture defaults
 
 
+def check_quad_params(quad_params, rotor_pos: bool = False, k_m: bool = False, inertia: bool = False) -> dict:
+    """``quad_params`` if it is a RotorPy vehicle dict this module can read, else one ParameterError
+    naming the key (a missing key was a KeyError, zero rotors a ZeroDivisionError): mass, k_eta,
+    rotor_speed_max (and with ``inertia`` Ixx, Iyy, Izz) > 0, rotor_speed_min in [0, rotor_speed_max)
+    (needed with ``rotor_pos`` or ``k_m``),
+    num_rotors a positive integer, tau_m (optional) >= 0, k_m (optional; needed with ``k_m``) >= 0,
+    and with ``rotor_pos`` a dict of num_rotors finite 3-vectors."""
+    if not isinstance(quad_params, dict):
+        raise ParameterError("quad_params", f"must be a RotorPy vehicle dict (e.g. hummingbird_params.quad_params), "
+                             f"got {type(quad_params).__name__}")
+
+    def key(k, required=True):
+        if k not in quad_params or quad_params[k] is None:
+            if required:
+                raise ParameterError(f"quad_params[{k!r}]", "missing (a RotorPy vehicle dict has it)")
+            return None
+        return quad_params[k]
+
+    for k in ("mass", "k_eta", "rotor_speed_max") + (("Ixx", "Iyy", "Izz") if inertia else ()):
+        finite(f"quad_params[{k!r}]", key(k), gt=0)
+    lo = key("rotor_speed_min", rotor_pos or k_m)        # read by max_moment, max_yaw_moment
+    lo = None if lo is None else finite("quad_params['rotor_speed_min']", lo, ge=0, unit="rad/s")
+    if lo is not None and not lo < quad_params["rotor_speed_max"]:
+        raise ParameterError("quad_params['rotor_speed_min']", f"must be < rotor_speed_max = "
+                             f"{quad_params['rotor_speed_max']!r}, got {lo!r}")
+    n = key("num_rotors")
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ParameterError("quad_params['num_rotors']", f"must be a positive integer, got {n!r}")
+    if key("tau_m", False) is not None:
+        finite("quad_params['tau_m']", quad_params["tau_m"], ge=0, unit="s")
+    if key("k_m", k_m) is not None:
+        finite("quad_params['k_m']", quad_params["k_m"], ge=0)
+    if rotor_pos:
+        r = key("rotor_pos")
+        try:
+            arms = np.array([r[name] for name in r], float) if isinstance(r, dict) else None
+        except (TypeError, ValueError):
+            arms = None
+        if arms is None or arms.shape != (n, 3) or not np.all(np.isfinite(arms)):
+            raise ParameterError("quad_params['rotor_pos']", f"must be a dict of num_rotors = {n} finite 3-vectors "
+                                 f"(rotor positions, m), got {r!r}"[:200])
+    return quad_params
+
+
 def max_moment(quad_params: dict, g: float = 9.81) -> float:
     """The largest roll/pitch moment [N m] the rotors add about hover without changing the thrust:
     each rotor's force moved by min(f_hover - f_min, f_max - f_hover) with the sign of its arm."""
+    check_quad_params(quad_params, rotor_pos=True)
     n = quad_params["num_rotors"]
     f_hover = quad_params["mass"] * g / n
     k = quad_params["k_eta"]
@@ -101,6 +146,7 @@ def max_yaw_moment(quad_params: dict, g: float = 9.81) -> float:
     """The largest yaw moment [N m] the rotors add about hover without changing the thrust: each
     rotor's force moved by min(f_hover - f_min, f_max - f_hover) with the sign of its direction, its
     drag torque k_m/k_eta times its force."""
+    check_quad_params(quad_params, k_m=True)
     n = quad_params["num_rotors"]
     f_hover = quad_params["mass"] * g / n
     k = quad_params["k_eta"]
@@ -123,6 +169,7 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
     velocity, attitude, rate): for_vehicle's noise-aware bandwidths, with max_moment and
     max_yaw_moment from the rotors (tpv_sym/params/noise.py; max_yaw_moment=None turns the yaw
     rule off)."""
+    check_quad_params(quad_params, inertia=True)
     tau_f = compensated_lag(lag_compensation, quad_params, 1.0 / finite("sample_rate", sample_rate, gt=0))
     if tau_f is not None:
         kw.setdefault("compensated_lag", tau_f)
@@ -302,6 +349,7 @@ MODE_CODES = {m: i for i, m in enumerate(MODES)}
 
 def hover_rotor_speed(quad_params: dict) -> float:
     """Rotor speed [rad/s] at which the rotors carry the nominal weight (RotorPy's g = 9.81)."""
+    check_quad_params(quad_params)
     return float(np.sqrt(quad_params["mass"] * 9.81 / (quad_params["num_rotors"] * quad_params["k_eta"])))
 
 

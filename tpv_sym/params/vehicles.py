@@ -154,6 +154,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from . import noise as noise_model, variants
 from ..errors import ParameterError
 from ..checks import finite
@@ -184,6 +186,18 @@ NOISE_DEFAULTS = {"integral_action": False}
 
 def _positive(name, v):
     return finite(name, v, gt=0)
+
+
+def _switch(name, v) -> bool:
+    """An on/off option: True or False (NumPy's too, or 0 / 1); anything else one ParameterError (a
+    string or NaN was truthy, so theta_clip="no" turned the variant on)."""
+    if isinstance(v, (bool, np.bool_)) or (isinstance(v, (int, np.integer)) and v in (0, 1)):
+        return bool(v)
+    raise ParameterError(name, f"must be True or False, got {v!r}")
+
+
+# the limit of omega_att -> the input that set it (an attitude bandwidth whose gains underflow names it)
+_BANDWIDTH_INPUT = {"sample rate": "sample_rate", "motor lag": "motor_time_constant", "attitude noise": "noise"}
 
 
 def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_constant=None,
@@ -250,7 +264,10 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     examples/flight_family.py, RMS for t >= 5 s) it took the brushless Crazyflie's hover from 4.5 to
     391 mm (NOISE_DEFAULTS; it can still be asked for).
     ``theta_clip`` (default True) turns on tpv_sym's sampled projection of theta_bar_hat
-    (params/variants.py; False keeps the paper's Euler step of (38)).  Returns
+    (params/variants.py; False keeps the paper's Euler step of (38)).  The switches (yaw,
+    yaw_axis_gains, estimate_bounds, pole_lag_margin, theta_clip) take True or False (or 0 / 1);
+    ``max_moment`` and ``max_yaw_moment`` only with ``noise`` (without it they would be ignored):
+    anything else is a ParameterError.  Returns
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
     m = _positive("mass", mass)
     g = _positive("g", g)
@@ -268,6 +285,15 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     tau = None if motor_time_constant is None else finite("motor_time_constant", motor_time_constant, ge=0, unit="s")
     tau_seen = tau if compensated_lag is None else finite("compensated_lag", compensated_lag, ge=0, unit="s")
     E = _positive("endurance", endurance)
+    yaw, estimate_bounds = _switch("yaw", yaw), _switch("estimate_bounds", estimate_bounds)
+    pole_lag_margin, theta_clip = _switch("pole_lag_margin", pole_lag_margin), _switch("theta_clip", theta_clip)
+    if yaw_axis_gains is not None:
+        yaw_axis_gains = _switch("yaw_axis_gains", yaw_axis_gains)
+    if noise is None:             # the noise-aware rules' inputs would be ignored without noise
+        for name, v in (("max_moment", max_moment), ("max_yaw_moment", max_yaw_moment)):
+            if v is not None:
+                raise ParameterError(name, f"is used only with noise= (the noise-aware rules, params/noise.py); "
+                                     f"without noise it would be ignored, got {v!r}")
     if isinstance(um_cap, bool) or not isinstance(um_cap, (int, float)) or not 0 < um_cap < 1:
         raise ParameterError("um_cap", f"must be a fraction of g in (0, 1) (Theorem 1 needs Um < g), got {um_cap!r}")
     b = 0.05 * g if disturbance_bound is None else finite("disturbance_bound", disturbance_bound, ge=0, unit="m/s^2")
@@ -331,6 +357,12 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
         limits["attitude noise"] = noise_model.attitude_bandwidth(sig, Jr, max_moment)
     why = min(limits, key=limits.get)
     w_att = put("omega_att", limits[why], f"attitude bandwidth, limited by the {why} (not a law parameter)")
+    if not Jr * w_att ** 2 > 0:   # kq (44) underflows: name the input, not kq
+        name = next((v for k, v in _BANDWIDTH_INPUT.items() if why.startswith(k)), "sample_rate")
+        if name == "motor_time_constant" and lag_uncertainty is not None and lag_u > LAG_UNCERTAINTY:
+            name = "lag_uncertainty"
+        raise ParameterError(name, f"leaves an attitude bandwidth of {w_att:.3g} rad/s (limited by the {why}), "
+                             f"whose gain kq = J_ref omega_att^2 (44) is 0 in double precision")
     put("c2", 2 * w_att * Jr, "2 zeta omega_att J_ref, zeta = 1, J_ref = max(J1, J2)")
     put("c1", w_att / 2, "omega_att / 2: q_tilde decays at omega_att/4 on Omega = 0")
     put("kq", Jr * w_att ** 2, "2 J_ref omega_att^2 - c1 c2 (linearised (44))")

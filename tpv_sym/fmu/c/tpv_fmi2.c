@@ -128,6 +128,11 @@ const char *tpv_par_check(const tpv_snapshot *s, char *msg, size_t n) {
         snprintf(msg, n, "yaw_tracking = %.17g must be 0 (the paper's extraction) or 1", P(YAW_TRACKING));
         return msg;
     }
+    if (P(THETA_CLIP) != 0.0 && P(THETA_CLIP) != 1.0) {      /* the step tests > 0: 0.5 would fly the variant */
+        snprintf(msg, n, "theta_clip = %.17g must be 0 (the paper's law) or 1 (the sampled projection of (38))",
+                 P(THETA_CLIP));
+        return msg;
+    }
     if (P(PROJ_N) != floor(P(PROJ_N))) {
         snprintf(msg, n, "proj_n = %.17g must be a non-negative integer (Lemma 1, p4)", P(PROJ_N));
         return msg;
