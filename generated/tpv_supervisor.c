@@ -102,10 +102,10 @@ static const casadi_int casadi_s0[3] = {13, 1, 1};
 static const casadi_int casadi_s1[3] = {12, 1, 1};
 static const casadi_int casadi_s2[3] = {1, 1, 1};
 static const casadi_int casadi_s3[3] = {37, 1, 1};
-static const casadi_int casadi_s4[3] = {43, 1, 1};
+static const casadi_int casadi_s4[3] = {44, 1, 1};
 static const casadi_int casadi_s5[3] = {3, 1, 1};
 
-/* tpv_supervisor:(x[13],xc_before[12],xc[12],health,telemetry[37],par[43],xc0[12],Ts)->(thrust,torque[3],xc_next[12],mode,health_out) */
+/* tpv_supervisor:(x[13],xc_before[12],xc[12],health,telemetry[37],par[44],xc0[12],Ts)->(thrust,torque[3],xc_next[12],mode,health_out) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;

@@ -233,6 +233,35 @@ def test_verifier_entry_of_the_integral_action_holds_and_wrong_claims_are_refuse
     assert integral_action(ck).status == "holds"
     assert integral_action(ck, law=-ctx.e["b_hat_dot"]).status == "violated"
     assert integral_action(ck, claim_b=ctx.b).status == "violated"       # b with a vertical part
+    from tpv_sym.verify.variants import GATE, gate_range
+    assert integral_action(ck, gate=GATE).status == "holds" and gate_range(ck).status == "holds"
+    assert integral_action(ck, law=-ctx.e["b_hat_dot"], gate=GATE).status == "violated"
+
+
+def test_integral_action_gate_scales_the_rate_by_rho():
+    """b_hat_gate = 0 is the ungated b_hat'; r > 0 multiplies it by rho = r/sqrt(r^2 + 2 sum log cosh
+    s1_i), which is 1 at s1 = 0, in (0, 1], and small where ||s1|| is far outside r (a start's
+    transient), also for s1 far beyond cosh's overflow."""
+    from tpv_sym.layout import REF, X
+    P0 = Params(lambda_b=2.0, b_hat_bound=1.0)
+    P1 = P0.replace(b_hat_gate=0.1)
+    x, xc, ref = _points(200, seed=3)
+    for a, sl in ((x, X.slice("v")), (ref, REF.slice("v_d")), (x, X.slice("p")), (ref, REF.slice("p_d"))):
+        a[:, sl] *= 0.05                        # ||s1|| from inside the gate's radius to far outside
+    xc[:, XC.slice("b_hat")] = 0.0
+    d0 = _eval(P0, x, xc, ref)[2]
+    d1 = _eval(P1, x, xc, ref)[2]
+    s1 = (x[:, X.slice("v")] - ref[:, REF.slice("v_d")] + P0.k1 * (x[:, X.slice("p")] - ref[:, REF.slice("p_d")])).T
+    rho = 0.1 / np.sqrt(0.01 + 2 * np.sum(np.log(np.cosh(s1)), axis=0))
+    b = XC.slice("b_hat")
+    np.testing.assert_allclose(d1[b], rho * d0[b], rtol=1e-9, atol=1e-15)
+    assert np.all((rho > 0) & (rho <= 1)) and np.any(rho < 0.2)
+    from tpv_sym.model.translational import b_hat_gate
+    P = {"b_hat_gate": ca.DM(0.1)}
+    assert float(b_hat_gate(ca.DM([0, 0, 0]), P)) == 1.0
+    big = float(b_hat_gate(ca.DM([1e4, -1e4, 0]), P))
+    assert 0 < big < 1e-3 and np.isfinite(big)
+    assert float(b_hat_gate(ca.DM([5, 0, 0]), {"b_hat_gate": ca.DM(0.0)})) == 1.0
 
 
 # ---- projections of mu1_hat, vartheta_i_hat and dead-zones (params/variants.py) ---------------------

@@ -63,13 +63,16 @@
  *     (38) clipped to [-(proj_B + proj_eps), proj_B + proj_eps], where Lemma 1 p1
  *     keeps it in continuous time (a large step overshoots the band of (6)-(8)).
  *
- * Integral action (par[TPV_PAR_LAMBDA_B], TPV_PAR_B_HAT_BOUND; not the paper's law,
- * lambda_b = 0 = the paper's law exactly): xc's b_hat[3] estimates the constant
- *   horizontal part of b(t), f_d (15) - b_hat, b_hat' = lambda_b proj(H tanh s1,
- *   b_hat), H = diag(1, 1, 0), onto ||b_hat|| <= b_hat_bound: a constant drag
- *   beyond um1 no longer makes the vehicle drift; um1 need only exceed the
- *   varying part of b(t) (the vertical is the mass estimate's (38)).
- *   Params.for_vehicle turns it on (lambda_b = K_P k1/5, b_hat_bound = 0.8 Um);
+ * Integral action (par[TPV_PAR_LAMBDA_B], TPV_PAR_B_HAT_BOUND, TPV_PAR_B_HAT_GATE; not
+ * the paper's law, lambda_b = 0 = the paper's law exactly): xc's b_hat[3] estimates the
+ *   constant horizontal part of b(t), f_d (15) - b_hat, b_hat' = lambda_b rho
+ *   proj(H tanh s1, b_hat), H = diag(1, 1, 0), onto ||b_hat|| <= b_hat_bound: a
+ *   constant drag beyond um1 no longer makes the vehicle drift; um1 need only exceed
+ *   the varying part of b(t) (the vertical is the mass estimate's (38)).  The gate
+ *   rho = r/sqrt(r^2 + 2 sum log cosh s1_i), r = b_hat_gate (rho = 1 at r = 0), slows
+ *   b_hat while s1 is far outside Phi1's layer (a start's transient).
+ *   Params.for_vehicle turns it on (lambda_b = K_P k1/5, k1/10 under noise,
+ *   b_hat_bound = 0.8 Um; the gate with integral_gate=True, r = sigma1);
  *   tpv_supervisor_step freezes b_hat while F saturates (anti-windup).
  *
  * Domain in which every output is finite, single precision (tested at its edges in

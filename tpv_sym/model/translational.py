@@ -38,6 +38,12 @@ Variants, not the paper's law (Params fields, 0 = the paper's law exactly; param
   axes RotorPy's Crazyflie hover oscillated vertically, 9.7 mm RMS against 3.7 mm without the
   variant); a constant vertical push is the mass estimate's, within its interval (6)-(8).  The
   recovery supervisor (model/supervisor.py) freezes b_hat while F is saturated, as theta_bar_hat.
+* b_hat_gate: the gate r of the integral action, b_hat' = lambda_b rho proj(H tanh s1, b_hat) with
+  rho = r/sqrt(r^2 + 2 V1T), V1T = sum log cosh s1_i (13) (rho = 1 at r = 0): a start from an
+  offset winds b_hat up while ||s1|| is far outside Phi1's layer, and its tail decays at the slow
+  pole.  With Gamma(V1T) = r^2 (sqrt(1 + 2 V1T/r^2) - 1), Gamma' = rho in (0, 1],
+  Gamma(V1T) + ||b_c - b_hat||^2/(2 lambda_b) has the cross term cancelled as above and every
+  other term of V1T' scaled by rho (verify, entries "variant lambda_b, b_hat_gate").
 
 Departures from the printed text (the derivation wins; see VERIFICATION.md):
 * (10)-(11): with f(u) = Um tanh(u/Um) (9), df/du = h(u/Um), not h(u); and
@@ -51,7 +57,8 @@ import casadi as ca
 from .projection import dead_zone, proj, proj_bounded
 
 __all__ = ["ZHAT", "HORIZONTAL", "theta_hat", "f_sat", "u_dot", "s1", "Phi1", "kappa1_dot", "f_d", "um2", "Phi2",
-           "kappa2_dot", "w_law", "mu1_hat_dot", "theta_bar_hat_dot", "translational_law"]
+           "kappa2_dot", "w_law", "mu1_hat_dot", "theta_bar_hat_dot", "log_cosh", "V1T", "b_hat_gate", "b_hat_dot",
+           "translational_law"]
 
 ZHAT = ca.DM([0, 0, 1])
 HORIZONTAL = ca.DM([1, 1, 0])      # H of the integral action (variant lambda_b): b_hat acts horizontally
@@ -98,13 +105,32 @@ def f_d(s1_, v_tilde, a_d, kappa1, P, b_hat=0):
     return -P["k2"] * ca.tanh(s1_) - Phi1(s1_, kappa1, P) + a_d - P["k1"] * v_tilde - b_hat
 
 
+def log_cosh(x):
+    """log cosh x entrywise, as |x| + log(1 + exp(-2|x|)) - log 2 (cosh overflows beyond |x| ~ 710)."""
+    a = ca.fabs(x)
+    return a + ca.log(1 + ca.exp(-2 * a)) - ca.log(2.0)
+
+
+def V1T(s1_):
+    """V1T's s1 part, sum log cosh s1_i (13)."""
+    return ca.sum1(log_cosh(s1_))
+
+
+def b_hat_gate(s1_, P):
+    """rho = r/sqrt(r^2 + 2 V1T) in (0, 1], r = b_hat_gate (1 where r = 0, the ungated law): the gate of
+    the integral action (variant), ~ r/sqrt(r^2 + ||s1||^2) near s1 = 0."""
+    r = P["b_hat_gate"]
+    return ca.if_else(r > 0, r / ca.sqrt(r * r + 2 * V1T(s1_)), 1.0)
+
+
 def b_hat_dot(s1_, b_hat, P):
-    """b_hat' = lambda_b proj(H tanh s1, b_hat), H = diag(1, 1, 0) (the variant's integral action on
+    """b_hat' = lambda_b rho proj(H tanh s1, b_hat), H = diag(1, 1, 0) (the variant's integral action on
     the horizontal axes; projection (6)-(8) onto ||b_hat|| <= b_hat_bound + eps with eps = delta =
     b_hat_bound/10, n = proj_n; b_hat_z stays at its start 0: the projection's correction is along
-    b_hat)."""
+    b_hat), rho the gate b_hat_gate(s1) (1 when b_hat_gate = 0)."""
     B = P["b_hat_bound"]
-    return P["lambda_b"] * proj(HORIZONTAL * ca.tanh(s1_), b_hat, B, B / 10, B / 10, P["proj_n"])
+    return P["lambda_b"] * b_hat_gate(s1_, P) * proj(HORIZONTAL * ca.tanh(s1_), b_hat, B, B / 10, B / 10,
+                                                     P["proj_n"])
 
 
 def um2(mu1_hat, P):

@@ -98,6 +98,9 @@ class Params:
     # and is subtracted in (15), projected onto ||b_hat|| <= b_hat_bound (translational.py)
     lambda_b: float = 0.0
     b_hat_bound: float = 1.0
+    # 0: b_hat' ungated; > 0: tpv_sym's gate r of the integral action, b_hat' scaled by
+    # r/sqrt(r^2 + 2 V1T) (translational.py)
+    b_hat_gate: float = 0.0
     # 0: the paper's law; > 0: tpv_sym's projection of the estimate onto [0, bound] (projection.py)
     mu1_hat_bound: float = 0.0
     vartheta1_hat_bound: float = 0.0

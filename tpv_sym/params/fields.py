@@ -105,6 +105,9 @@ DECLARATIONS = {d.name: d for d in (
        "diag(1, 1, 0), f_d - b_hat, removes a constant horizontal disturbance beyond um1 (radius b_hat_bound; the "
        "vertical is the mass estimate's (38)); frozen while F saturates"),
     _d("b_hat_bound", "m/s^2", "(6)-(8), (15)", POSITIVE_RULE, "radius of the projection of b_hat (variant lambda_b)"),
+    _v("b_hat_gate", "m/s", "(13), (15)", "gate r of the integral action (variant lambda_b): b_hat' times "
+       "r/sqrt(r^2 + 2 V1T), V1T = sum log cosh s1_i (13): the full rate while ||s1|| is inside Phi1's layer, "
+       "less during a start's transient, which would wind b_hat up"),
     _v("mu1_hat_bound", "m/s^3", "(37), (6)-(8)", "projection (6)-(8) of mu1_hat onto [0, mu1_hat_bound] (smooth, "
        "Lemma 1)"),
     _v("vartheta1_hat_bound", "N m", "(46), (6)-(8)", "projection (6)-(8) of vartheta1_hat onto [0, "

@@ -170,7 +170,8 @@ K3_RATIO, K1_RATIO, PHI1_RATIO, PHI2_RATIO = 1 / 2, 1 / 2, 1.0, 1 / 2
 K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
 V_ERR = 1.5                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
 NU_EPS = 0.5                  # rad/s, the layer of the sign term (45) (0.05 chattered: module docstring)
-B_RATE_DIVISOR = 5.0          # the slow pole of the integral action b_hat at k1 / 5 (variant lambda_b)
+B_RATE_DIVISOR = 5.0          # the slow pole of the integral action b_hat at k1 / 5 (variant lambda_b) ...
+B_RATE_DIVISOR_NOISE = 10.0   # ... and at k1 / 10 under measurement noise (derive's docstring)
 B_HAT_RATIO = 0.8             # b_hat_bound = B_HAT_RATIO Um: the largest constant push b_hat may cancel
 THETA_RATE_DIVISOR = 2.0      # the pole of the theta_hat integral action at k1 / 2 (module docstring) ...
 THETA_RATE_DIVISOR_LAGGING = 5.0   # ... or k1 / 5 where the rotors lag at the attitude bandwidth
@@ -179,9 +180,9 @@ NOISE_LAGGING = 0.375         # under measurement noise: k1/2 only where omega_a
 UM_CAP = 0.5                  # Um <= UM_CAP g by default (module docstring; the um_cap argument)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
 LAG_UNCERTAINTY = 1.5        # ... / (LAG_UNCERTAINTY tau_m): margin for rotors slower than told (module docstring)
-# under measurement noise the default of integral_action (derive's docstring: it made the brushless
-# Crazyflie's RotorPy mocap-noise hover 87x worse)
-NOISE_DEFAULTS = {"integral_action": False}
+# under measurement noise no default differs from the noise-free one (derive's docstring: the integral
+# action flies there with its pole at k1/10, the lag margin with theta_hat's pole rule at L tau)
+NOISE_DEFAULTS = {}
 
 
 def _positive(name, v):
@@ -209,7 +210,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              max_moment: float | None = None, max_yaw_moment: float | None = None, estimate_bounds: bool = True,
              heavy_reserve: float | None = None,
              lag_uncertainty: float | None = None, pole_lag_margin: bool = True,
-             theta_clip: bool = True) -> tuple[dict, dict]:
+             theta_clip: bool = True, integral_gate: bool = False) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -232,14 +233,23 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     vartheta1_hat, vartheta2_hat forget over leak_time and stay bounded under measurement noise
     (with 20 s, the noise-free Crazyflie hover's RMS error after the transient went from 1.49 to
     1.90 mm, which is why it is not the default).  Returns
-    ``integral_action`` (default None: True without ``noise``, False with it) turns on tpv_sym's integral action (variant lambda_b,
+    ``integral_action`` (default None: True) turns on tpv_sym's integral action (variant lambda_b,
     translational.py): b_hat removes the constant horizontal part of b(t), so a steady drag beyond
     ``disturbance_bound`` no longer makes the vehicle drift (measured in
     tpv_sym/integrations/README.md); lambda_b = K_P k1 / B_RATE_DIVISOR: near hover
-    b_hat' = lambda_b tanh(s1) against f_d's linear gain K_P, the slow pole lambda_b/K_P = k1/5;
+    b_hat' = lambda_b tanh(s1) against f_d's linear gain K_P, the slow pole lambda_b/K_P = k1/5,
+    and k1/10 under ``noise`` (B_RATE_DIVISOR_NOISE): the noise derivation's loops (k1 = 0.75 k3,
+    K_P at omega_translational) leave the integrator less margin, and at k1/5 the brushless
+    Crazyflie's hover under RotorPy's mocap noise grew into a 0.4 Hz oscillation of p_tilde and
+    b_hat (832 mm RMS for t >= 5 s, seed 1, with lag_uncertainty 1, 391 mm with 1.5; 837 mm with
+    the same parameters and exact measurements, so the loop's margin and not the noise; no F
+    saturation, no supervisor action); at k1/10 4.7 and 4.1 mm on seeds 1 and 2 (below);
     b_hat_bound = B_HAT_RATIO Um, the largest constant push it cancels (crazyflow's 2 m/s wind
     is up to 0.68 Um on the cf2x_L250); the supervisor freezes b_hat while F saturates.  False
-    keeps the paper's (15).
+    keeps the paper's (15).  ``integral_gate=True`` (default False) adds the integral action's
+    gate b_hat_gate = sigma1 (translational.py): b_hat' times r/sqrt(r^2 + 2 V1T), the full rate
+    inside Phi1's layer and less during a start's transient, which otherwise winds b_hat up
+    and leaves a tail at the slow pole (tpv_sym/params/README.md has the flights it won and lost).
     ``compensated_lag`` [s]: the time constant with which the rotors follow the law's command
     after a rotor-lag compensation outside the law (the RotorPy adapter's lag_compensation);
     the attitude bandwidth keeps tau_m's rule, the pole of theta_hat's integral action takes the
@@ -260,9 +270,11 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     False judges it at the told tau (module docstring: the PX4 SIH vehicle's 526 mm).
     ``max_yaw_moment`` [N m] (with ``noise``; default None: off): the largest yaw moment the rotors
     add about hover, for the yaw rule under noise (module docstring, noise.py).
-    Under ``noise`` the integral action is off by default: with RotorPy's mocap noise (seed 1 of
-    examples/flight_family.py, RMS for t >= 5 s) it took the brushless Crazyflie's hover from 4.5 to
-    391 mm (NOISE_DEFAULTS; it can still be asked for).
+    Under ``noise`` the integral action stays on, at its pole k1/10 (above): on the family's noise
+    draws with a 2 m/s wind added it holds the brushless Crazyflie at 4.8 mm, the Crazyflie at 12.9
+    and the Hummingbird at 42.3 (321, 52.8 and 205 mm without it, seed 1), at a cost on the still noise hovers (seeds 1 / 2, mm, with / without): Crazyflie
+    7.2 / 6.3 against 6.0 / 4.5, brushless 4.7 / 4.1 against 4.3 / 3.8, Hummingbird 6.6 / 6.2
+    against 5.1 / 4.8, PX4 SIH 10.7 / 8.0 against 9.6 / 6.9 (tpv_sym/params/README.md).
     ``theta_clip`` (default True) turns on tpv_sym's sampled projection of theta_bar_hat
     (params/variants.py; False keeps the paper's Euler step of (38)).  The switches (yaw,
     yaw_axis_gains, estimate_bounds, pole_lag_margin, theta_clip) take True or False (or 0 / 1);
@@ -346,7 +358,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     limits = {"sample rate (2 pi f_s / 20)": 2 * math.pi * fs / 20, "cap": 60.0}
     noisy = noise is not None
     if integral_action is None:
-        integral_action = NOISE_DEFAULTS["integral_action"] if noisy else True
+        integral_action = True
     lag_u = (NOISE_DEFAULTS.get("lag_uncertainty", LAG_UNCERTAINTY) if noisy else LAG_UNCERTAINTY) \
         if lag_uncertainty is None else finite("lag_uncertainty", lag_uncertainty, ge=1)
     if tau:       # the rotors may be up to lag_u times slower than tau_m says (module docstring)
@@ -492,9 +504,14 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
         for name, (value, reason) in noise_model.dead_zones(sig, law, w_tr).items():
             law[name] = put(name, value, reason)
     if integral_action:
-        law["lambda_b"] = put("lambda_b", K_P * k1 / B_RATE_DIVISOR,
+        b_div = B_RATE_DIVISOR if sig is None else B_RATE_DIVISOR_NOISE
+        law["lambda_b"] = put("lambda_b", K_P * k1 / b_div,
                               f"variant (integral action): b_hat' = lambda_b proj(H tanh s1, b_hat), pole near hover "
-                              f"lambda_b/K_P = k1/{B_RATE_DIVISOR:g} (K_P = {K_P:.4g}; theta_hat's k1/{div:g})")
+                              f"lambda_b/K_P = k1/{b_div:g} (K_P = {K_P:.4g}; theta_hat's k1/{div:g})"
+                              + ("" if sig is None else "; under measurement noise k1/5 made a limit cycle"))
+        if integral_gate:
+            law["b_hat_gate"] = put("b_hat_gate", sigma1, "variant (integral action's gate): b_hat' times "
+                                    "r/sqrt(r^2 + 2 V1T), r = sigma1, Phi1's layer (16) at kappa1(0) = 1")
         law["b_hat_bound"] = put("b_hat_bound", B_HAT_RATIO * Um,
                                  f"variant (integral action): ||b_hat|| <= {B_HAT_RATIO:g} Um (+ the projection's "
                                  f"band {B_HAT_RATIO / 10:g} Um): a constant push up to that is cancelled")

@@ -14,9 +14,10 @@ import casadi as ca
 from ..layout import PAR, REF, X, XC
 from ..model.extraction import twist_angle, wrapped_heading_reference
 from ..model.projection import DEAD_ZONE_BOUND, dead_zone
+from ..model.translational import b_hat_gate
 from ..params.variants import robust_adaptation
 
-__all__ = ["entries", "kappa1_floor_box", "integral_action", "bounded_estimates"]
+__all__ = ["entries", "kappa1_floor_box", "integral_action", "gate_range", "GATE", "bounded_estimates"]
 
 
 def _premises():
@@ -124,6 +125,8 @@ def entries(ck):
 
     # ---- integral action (lambda_b): b_hat cancels the constant horizontal part of b in V1T' -----
     yield integral_action(ck)
+    yield integral_action(ck, gate=GATE)
+    yield gate_range(ck)
     bh = c.c["b_hat"]
     yield ck.identity("15 (variant lambda_b)", "f_d of the law is (15) minus b_hat (so lambda_b = 0, b_hat(0) = 0 "
                       "is the paper's f_d)", e["f_d"] + bh, ca.substitute(e["f_d"], bh, ca.DM.zeros(3)))
@@ -175,11 +178,19 @@ def kappa1_floor_box(ck, law=None):
                     "gains), on s1 = (s, s, s), s in [0, 20]: ||tanh s1|| = sqrt(3) tanh(s) up to sqrt(3) (1 - 8.5e-18).")
 
 
-def integral_action(ck, law=None, claim_b=None):
+GATE = 0.5      # m/s: the gate radius r of the integral action's gated entry (b_hat_gate)
+
+
+def _with_gate(expr, ck, gate):
+    return ca.substitute(expr, ck.ctx.par[PAR.index("b_hat_gate")], ca.DM(gate))
+
+
+def integral_action(ck, law=None, claim_b=None, gate=0.0):
     """The Lyapunov entry of the horizontal integral action (variant lambda_b): with f_d - b_hat and
-    b_hat' = lambda_b proj(H tanh s1, b_hat), tanh(s1)^T (b - b_hat) - (b - b_hat)^T b_hat'/lambda_b
-    <= 0 for a constant horizontal b.  ``law`` replaces the law's b_hat' and ``claim_b`` the
-    disturbance the claim is made for (a test hands wrong ones, which must be refused)."""
+    b_hat' = lambda_b rho proj(H tanh s1, b_hat), rho tanh(s1)^T (b - b_hat) - (b - b_hat)^T
+    b_hat'/lambda_b <= 0 for a constant horizontal b, rho the gate of b_hat_gate = ``gate`` (1 at
+    0, the ungated law).  ``law`` replaces the law's b_hat' and ``claim_b`` the disturbance the
+    claim is made for (a test hands wrong ones, which must be refused)."""
     c, e = ck.ctx, ck.ctx.e
     lam_b = c.par[PAR.index("lambda_b")]
     bh = c.c["b_hat"]
@@ -188,10 +199,15 @@ def integral_action(ck, law=None, claim_b=None):
     b_c = H * c.b if claim_b is None else claim_b    # the constant part b_hat estimates: horizontal
     th = ca.tanh(e["s1"])
     rate = ca.substitute(ca.substitute(e["b_hat_dot"] if law is None else law, lam_b, ca.DM(1)), bh, bh_s)
-    return ck.inequality("21, 15 (variant lambda_b)", "with f_d - b_hat and b_hat' = lambda_b proj(H tanh s1, "
-                         "b_hat), H = diag(1, 1, 0): tanh(s1)^T (b - b_hat) - (b - b_hat)^T b_hat'/lambda_b <= 0 "
-                         "for a constant horizontal b, ||b|| <= b_hat_bound",
-                         ca.dot(th, b_c - bh_s) - ca.dot(b_c - bh_s, rate), ca.DM(0),
+    rho = _with_gate(b_hat_gate(e["s1"], c.P), ck, gate)
+    rate = _with_gate(rate, ck, gate)
+    gated = (f", gated at b_hat_gate = {gate:g} m/s: V = Gamma(V1T) + ||b_c - b_hat||^2/(2 lambda_b), "
+             "Gamma' = rho = r/sqrt(r^2 + 2 V1T)") if gate else ""
+    return ck.inequality("21, 15 (variant lambda_b" + (", b_hat_gate)" if gate else ")"),
+                         "with f_d - b_hat and b_hat' = lambda_b rho proj(H tanh s1, "
+                         "b_hat), H = diag(1, 1, 0): rho tanh(s1)^T (b - b_hat) - (b - b_hat)^T b_hat'/lambda_b <= 0 "
+                         "for a constant horizontal b, ||b|| <= b_hat_bound" + gated,
+                         rho * ca.dot(th, b_c - bh_s) - ca.dot(b_c - bh_s, rate), ca.DM(0),
                          "The law's own b_hat' with b_hat = 2 H d in [-1, 1]^2 x {0} (across the projection's "
                          "ball, radius b_hat_bound = 1) and b the sampled H b, ||b|| < um1 = 1: Lemma 1 p2 for "
                          "the projection (6)-(8).  So V1T + ||b_c - b_hat||^2/(2 lambda_b) sees only the varying "
@@ -199,7 +215,19 @@ def integral_action(ck, law=None, claim_b=None):
                          "constant part stays with um1 and the mass estimate (38), which integrates s1_z "
                          "already (b_hat_z' = 0 at b_hat_z = 0: the projection's correction is along b_hat); "
                          "the recovery supervisor freezes b_hat while F saturates, which keeps b_hat in its "
-                         "ball and V1T's extra term constant over those steps.")
+                         "ball and V1T's extra term constant over those steps.  With the gate, Gamma(V1T) = "
+                         "r^2 (sqrt(1 + 2 V1T/r^2) - 1) is radially unbounded and Gamma' = rho in (0, 1] "
+                         "(entry 'gate'): Gamma(V1T)' = rho V1T', every term of the paper's V1T' scaled by "
+                         "rho, the coupling rho tanh(s1)^T s2 bounded as tanh(s1)^T s2 is.")
+
+
+def gate_range(ck, gate=GATE):
+    """0 < rho <= 1 for the integral action's gate rho = r/sqrt(r^2 + 2 V1T) (b_hat_gate = r)."""
+    rho = _with_gate(b_hat_gate(ck.ctx.e["s1"], ck.ctx.P), ck, gate)
+    return ck.inequality("13, 15 (variant lambda_b, gate)", f"the gate rho of b_hat' (b_hat_gate = {gate:g} m/s) "
+                         "lies in (0, 1]: |rho - 1/2| <= 1/2 and rho > 0", ca.fabs(rho - 0.5) - 0.5 + ca.if_else(rho > 0, 0, 1),
+                         ca.DM(0), "Gamma' = rho > 0 keeps Gamma increasing (V radially unbounded) and rho <= 1 "
+                         "keeps the coupling term rho tanh(s1)^T s2 within the paper's bound.")
 
 
 DEAD_ZONE_PROVED = 1.21        # > DEAD_ZONE_BOUND = (1 + sqrt 2)/2 = 1.2071: the box proof needs a margin
