@@ -376,3 +376,50 @@ def test_crazyflow_rows_judge_the_rising_estimate_against_the_controllers_bound(
     m, status, _ = ff.fly_crazyflow("cf2x_L250", "hover", 1, "tpv_sym", 10.0)
     assert status == "ok" and m["estimate_rising"] == "mu1_hat"
     assert m["estimate_bound_fraction"] == pytest.approx(0.5)
+
+
+# ---- the verifier: the yaw-axis gains, the interval prover's and run's inputs -----------------------
+def test_verify_with_the_yaw_axis_gains_of_the_noise_rule():
+    """verify --params of a for_vehicle(noise=...) derivation (the yaw rule sets c1_yaw_ratio = 0.1 on
+    RotorPy's Hummingbird) stopped with "internal error: AssertionError: the yaw-error family left
+    its construction" (exit 70): the witness assumed Omega = c1 q_tilde, but C1 = c1 diag(1, 1,
+    c1_yaw_ratio) (43).  Now every entry is checked (the scalar-gain claims of (48)-(52) may then be
+    violated: they are stated for the paper's C1 = c1 I)."""
+    from tpv_sym.verify import run
+    yaw, plain = (run(samples=5, params=Params(nu_eps=0.0, c1_yaw_ratio=r)) for r in (0.1, 1.0))
+    assert [e.equation for e in yaw] == [e.equation for e in plain] and len(yaw) > 100
+
+
+def test_verify_params_with_a_yaw_ratio_is_not_an_internal_error(tmp_path, capsys):
+    from tpv_sym.cli.app import main
+    f = tmp_path / "p.toml"
+    f.write_text("c1_yaw_ratio = 0.1\n")
+    assert main(["verify", "--params", str(f), "--samples", "5", "--out", "", "--quiet"]) == 0     # 70 before
+    assert "internal error" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kw, match", [({"tol": math.inf}, r"^tol: must be a finite number"),   # "proved" any g
+                                       ({"tol": math.nan}, r"^tol: must be a finite number"),
+                                       ({"box": [(math.nan, 1.0)]}, r"^box: must be a finite number"),
+                                       ({"box": [(1.0, 0.0)]}, r"^box: interval \[1, 0\] has lo > hi"),  # ValueError
+                                       ({"box": [(0.0, 1.0)] * 2}, r"^box: has 2 intervals for 1 variables"),
+                                       ({"budget": math.nan}, r"^budget: must be > 0")])
+def test_interval_prove_refuses_what_it_cannot_decide(kw, match):
+    """interval.prove called directly (the Checker validates before calling it): tol = inf certified a
+    false claim as proved; lo > hi was a ValueError, a box of the wrong length a CasADi RuntimeError."""
+    import casadi as ca
+    from tpv_sym.verify.interval import prove
+    x = ca.SX.sym("x")
+    with pytest.raises(ParameterError, match=match):
+        prove(x - 5.0, [x], **{"box": [(0.0, 10.0)], **kw})
+    assert prove(x - 5.0, [x], [(0.0, 10.0)], tol=6.0).status == "proved"
+    assert prove(x - 5.0, [x], [(0.0, 10.0)], budget=math.inf).status == "counterexample"
+
+
+@pytest.mark.parametrize("kw, match", [({"seed": -1}, r"^seed: must be a non-negative integer"),    # ValueError
+                                       ({"budget": math.nan}, r"^budget: must be > 0 seconds"),     # ran
+                                       ({"params": {"k1": 1.0}}, r"^params: must be a Params")])    # AttributeError
+def test_verify_run_refuses_bad_arguments(kw, match):
+    from tpv_sym.verify import run
+    with pytest.raises(ParameterError, match=match):
+        run(samples=2, **kw)

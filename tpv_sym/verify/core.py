@@ -71,6 +71,8 @@ class Context:
     def __init__(self, params: Params | None = None):
         # the paper's law exactly; a degenerate set (a zero, negative or NaN gain) is refused here, as
         # the CLI refuses it, instead of giving non-finite samples every check would have to read
+        if params is not None and not isinstance(params, Params):     # a dict: one line, not an AttributeError
+            raise ParameterError("params", f"must be a Params (Params.from_dict for a dict), got {type(params).__name__}")
         self.params = (params or Params(nu_eps=0.0)).validate()
         self.x = ca.SX.sym("x", NX)
         self.xc = ca.SX.sym("xc", NXC)
@@ -144,6 +146,8 @@ class Sampler:
     def __init__(self, params: Params, n: int, seed: int = 0):
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
             raise ParameterError("samples", f"must be a whole number >= 1 (no sample is no evidence), got {n!r}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:     # NumPy's ValueError
+            raise ParameterError("seed", f"must be a non-negative integer, got {seed!r}")
         rng = np.random.default_rng(seed)
         P = params
         self.n = n
@@ -264,6 +268,8 @@ class Checker:
     def __init__(self, ctx: Context, sampler: Sampler, method: str = "sample", budget: float = 30.0):
         if method not in METHODS:
             raise ParameterError("method", f"must be one of {', '.join(METHODS)}, got {method!r}")
+        if isinstance(budget, bool) or not isinstance(budget, (int, float)) or not budget > 0:     # NaN: no limit
+            raise ParameterError("budget", f"must be > 0 seconds, got {budget!r}")
         self.ctx, self.sampler, self.method, self.budget = ctx, sampler, method, budget
         self.sample = method in ("sample", "both")
         self.interval = method in ("interval", "both")

@@ -44,7 +44,8 @@ import numpy as np
 from mpmath import mp
 
 from .. import interrupt
-from ..errors import DomainError, UnsupportedOp
+from ..checks import finite
+from ..errors import DomainError, ParameterError, UnsupportedOp
 from . import enclosure as E
 
 __all__ = ["UnsupportedOp", "DomainError", "MP_PREC", "IV_OPS", "MP_OPS", "Program",
@@ -326,12 +327,24 @@ class Certificate:
 def prove(g, variables, box, *, tol=0.0, exclude=(), max_depth=40, budget=20.0, samples=4096,
           seed=0, names=None, max_boxes=20000) -> Certificate:
     """Decide ``g(x) <= tol`` for every x in ``box`` (list of (lo, hi), one per scalar symbol in
-    ``variables``), outside the ``exclude`` boxes.  See the module docstring for the method."""
+    ``variables``), outside the ``exclude`` boxes.  See the module docstring for the method.  A
+    non-finite ``tol`` or box, lo > hi, a box of another length or a ``budget`` not > 0 (inf: no
+    limit) is a ParameterError: nothing is certified."""
     t0 = time.process_time()
     x = ca.vertcat(*variables)
     g = ca.densify(ca.vec(ca.SX(g)))
     names = names or [str(v) for v in variables]
-    box = [(float(lo), float(hi)) for lo, hi in box]
+    # a claim that cannot be decided as stated is refused, not certified: tol = inf "proved" any g,
+    # lo > hi was a ValueError, a box of the wrong length a CasADi RuntimeError
+    tol = finite("tol", tol)
+    if isinstance(budget, bool) or not isinstance(budget, (int, float)) or not budget > 0:    # inf: no limit
+        raise ParameterError("budget", f"must be > 0 CPU seconds, got {budget!r}")
+    if len(box) != x.numel():
+        raise ParameterError("box", f"has {len(box)} intervals for {x.numel()} variables")
+    box = [(finite("box", lo), finite("box", hi)) for lo, hi in box]
+    for lo, hi in box:
+        if not lo <= hi:
+            raise ParameterError("box", f"interval [{lo:g}, {hi:g}] has lo > hi")
     exclude = [[(float(lo), float(hi)) for lo, hi in e] for e in exclude]
     cert = Certificate("undecided", dict(zip(names, [list(b) for b in box])), tol, excluded=exclude)
     f_num = ca.Function("g", [x], [g])

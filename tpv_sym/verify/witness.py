@@ -134,5 +134,6 @@ def yaw_error_points(ctx, angles, k=(0.5, 0.5, 0.0, 0.0, 0.0)):
                                                ctx.D(ctx.e["omega_d"]), ctx.e["omega_tilde"]])
     assert (np.allclose(np.abs(qt[:, 2]), np.abs(np.sin(a / 2)), atol=1e-12)
             and np.allclose(qt[:, 0:2], 0, atol=1e-12) and np.max(np.abs(np.c_[wd, wd_dot, wt])) < 1e-12
-            and np.allclose(Om, ctx.params.c1 * qt, atol=1e-12)), "the yaw-error family left its construction"
+            and np.allclose(Om, ctx.params.c1 * qt * [1.0, 1.0, ctx.params.c1_yaw_ratio], atol=1e-12)), \
+        "the yaw-error family left its construction"
     return pts
