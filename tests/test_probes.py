@@ -129,6 +129,23 @@ def test_quad_params_that_is_not_a_dict_is_one_line():
         vehicle_params([1, 2], 200.0)
 
 
+@pytest.mark.parametrize("quad, tau_f, says", [({"tau_m": None}, 0.01, "needs the rotors' tau_m > 0"),
+                                                ({"tau_m": 0.0}, 0.01, "needs the rotors' tau_m > 0"),
+                                                ({"tau_m": 0.005}, 0.01, "must be < the rotors' tau_m = 0.005 s"),
+                                                ({"tau_m": 0.005}, 1e9, "must be < the rotors' tau_m")])
+def test_an_explicit_lag_compensation_that_cannot_act_is_refused(quad, tau_f, says):
+    """lag_compensation = tau_f [s] with no rotor time constant, or tau_f >= tau_m: the compensation was
+    dropped silently (for_vehicle then derived for uncompensated rotors while the user asked for a
+    compensation); now one line.  "auto" and 0 still mean none where there is nothing to compensate."""
+    from tpv_sym.integrations.rotorpy import compensated_lag, vehicle_params
+    q = {**_QUAD, **quad}
+    with pytest.raises(ParameterError, match=rf"^lag_compensation: .*{re.escape(says)}"):
+        vehicle_params(q, 200.0, lag_compensation=tau_f)
+    assert compensated_lag("auto", q, 1 / 200.0) is None and compensated_lag(0.0, q, 1 / 200.0) is None
+    with pytest.raises(ParameterError, match=r"^quad_params\['tau_m'\]"):
+        compensated_lag("auto", {"tau_m": "x"}, 1 / 200.0)                    # a ValueError before
+
+
 # ---- crazyflow's sample rate -------------------------------------------------------------------
 @pytest.mark.parametrize("rate", [0, "500"])
 def test_crazyflow_vehicle_params_bad_sample_rate_is_one_line(rate):
@@ -137,6 +154,8 @@ def test_crazyflow_vehicle_params_bad_sample_rate_is_one_line(rate):
     from tpv_sym.integrations import crazyflow as cfm
     with pytest.raises(ParameterError, match=r"^sample_rate: must be a finite number > 0 \(Hz\)"):
         cfm.vehicle_params("cf2x_L250", rate)
+    with pytest.raises(ParameterError, match=r"^rate: must be a finite number > 0 \(Hz\)"):
+        cfm.fly("cf2x_L250", "stock", cfm.Hover(), 1.0, rate=rate)                # ZeroDivisionError in crazyflow
 
 
 # ---- check_reference -------------------------------------------------------------------------

@@ -265,6 +265,7 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     None; derive the Controller's Params with the same, vehicle_params(..., lag_compensation=)).
     Returns the dict of tpv_sym.integrations.rotorpy.flight_metrics (time, state, control, flat,
     exit, checks, and flat_tau when time-scaled)."""
+    rate = finite("rate", rate, gt=0, unit="Hz")     # before crazyflow's import and 1 / rate
     _crazyflow()
     import jax.numpy as jnp
     from crazyflow.control import Control
@@ -273,7 +274,6 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     from crazyflow.sim import Sim
     from scipy.spatial.transform import Rotation
 
-    rate = finite("rate", rate, gt=0, unit="Hz")
     stock = isinstance(controller, str)
     if stock and controller != "stock":
         raise ParameterError("controller", f"must be a tpv_sym Controller or 'stock', got {controller!r}")

@@ -226,17 +226,27 @@ class RotorLagCompensation:
 
 def compensated_lag(option, quad_params, Ts) -> float | None:
     """The time constant tau_f [s] the rotors follow with under ``RotorPyController(lag_compensation=
-    option)`` at the sample period ``Ts``, or None where the compensation is off."""
+    option)`` at the sample period ``Ts``, or None where the compensation is off ("auto" or 0 where
+    there is nothing to compensate).  An explicit tau_f > 0 without the rotors' tau_m, or not below
+    it, is a ParameterError (it cannot make the rotors follow faster)."""
     if option is None or quad_params is None:
         return None
-    tau_m = float(quad_params.get("tau_m") or 0.0)
+    tau_m = finite("quad_params['tau_m']", quad_params.get("tau_m") or 0.0, ge=0, unit="s")
     if isinstance(option, str):
         if option != "auto":
             raise ParameterError("lag_compensation", f"must be 'auto', None or a time constant tau_f [s], got {option!r}")
         tau_f = max(tau_m / LEAD_GAIN, 2 * Ts)
     else:
         tau_f = finite("lag_compensation", option, ge=0, unit="s")
-    if tau_m <= 0 or tau_f == 0 or tau_f >= tau_m:       # nothing to compensate
+        # an explicit tau_f that cannot act was dropped silently: no rotor time constant to compensate, or a
+        # tau_f that would slow the rotors down
+        if tau_f > 0 and not tau_m > 0:
+            raise ParameterError("lag_compensation", f"a time constant tau_f = {tau_f:g} s needs the rotors' tau_m > 0 "
+                                 "(quad_params['tau_m'] is missing or 0); None or 'auto' for no compensation")
+        if tau_f > 0 and tau_f >= tau_m:
+            raise ParameterError("lag_compensation", f"tau_f = {tau_f:g} s must be < the rotors' tau_m = {tau_m:g} s "
+                                 "(it makes them follow faster); None or 'auto' for no compensation")
+    if tau_m <= 0 or tau_f == 0 or tau_f >= tau_m:       # "auto" or 0: nothing to compensate
         return None
     return tau_f
 
