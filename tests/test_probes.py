@@ -402,11 +402,12 @@ def test_verify_with_the_yaw_axis_gains_of_the_noise_rule():
     """verify --params of a for_vehicle(noise=...) derivation (the yaw rule sets c1_yaw_ratio = 0.1 on
     RotorPy's Hummingbird) stopped with "internal error: AssertionError: the yaw-error family left
     its construction" (exit 70): the witness assumed Omega = c1 q_tilde, but C1 = c1 diag(1, 1,
-    c1_yaw_ratio) (43).  Now every entry is checked (the scalar-gain claims of (48)-(52) may then be
-    violated: they are stated for the paper's C1 = c1 I)."""
+    c1_yaw_ratio) (43).  Now every entry is checked: the scalar-gain claims of (48)-(52) as printed
+    (ratios 1 substituted), and the per-axis form of (52) for the parameters' ratios as one more entry."""
     from tpv_sym.verify import run
     yaw, plain = (run(samples=5, params=Params(nu_eps=0.0, c1_yaw_ratio=r)) for r in (0.1, 1.0))
-    assert [e.equation for e in yaw] == [e.equation for e in plain] and len(yaw) > 100
+    extra = [e.equation for e in yaw if e.equation not in {p.equation for p in plain}]
+    assert extra == ["48-52 (per-axis gains)"] and len(yaw) == len(plain) + 1 > 100
 
 
 def test_verify_params_with_a_yaw_ratio_is_not_an_internal_error(tmp_path, capsys):

@@ -243,3 +243,39 @@ def test_a_claim_undefined_along_the_witness_family_fails_there(ctx, both):
     assert e.status == "holds"
     e = both.beyond_samples(e, lhs, rhs, lambda r: witness.s2_family(ctx, r), "the s2 family")
     assert e.status == "violated" and e.witness["family"] == "the s2 family"
+
+
+# ---- (48)-(52) with the yaw-axis gains: the printed form for scalar gains, the per-axis form for the parameters'
+YAW = dict(nu_eps=0.0, c1_yaw_ratio=0.1, c2_yaw_ratio=1.03)     # the noise rule's ratios on RotorPy's Hummingbird
+
+
+def _attitude_statuses(params, mutation=None):
+    from tpv_sym.verify import attitude
+    c = Context(params)
+    if mutation:
+        c.mutate_law(*mutation)
+    ck = Checker(c, Sampler(c.params, 60, seed=0))
+    out = {}
+    for e in attitude.entries(ck):          # lazy: stop after the entries of (50)-(52)
+        if e.equation.startswith("48-52 (axis gains"):
+            break
+        out[e.equation] = e.status
+    return out
+
+
+def test_52_with_per_axis_gains_holds_in_its_own_form_and_as_printed_for_scalar_gains():
+    """C1 = c1 diag(1, 1, 0.1): V_R' <= -c2 ||Omega||^2 - c1 kq ||q_tilde||^2 is false for that law (the
+    verifier reported 48-52 and 50 violated); the printed claims are checked for the paper's scalar
+    gains, and V_R' <= -Omega^T C2 Omega - kq q_tilde^T C1 q_tilde for the parameters' own."""
+    st = _attitude_statuses(Params(**YAW))
+    assert st["48-52"] == "holds" and st["50"] == "misprint"
+    assert st["48-52 (per-axis gains)"] == "holds"
+    assert "48-52 (per-axis gains)" not in _attitude_statuses(Params(nu_eps=0.0))     # the paper's law: as before
+
+
+@pytest.mark.parametrize("mutation, refused", [(("c2_yaw_ratio", 0.5), ["48-52 (per-axis gains)"]),
+                                               (("kq", -1.0), ["48-52", "48-52 (per-axis gains)"]),
+                                               (("c2", 0.5), ["48-52", "48-52 (per-axis gains)"])])
+def test_a_mutated_law_with_per_axis_gains_is_refused(mutation, refused):
+    st = _attitude_statuses(Params(**YAW), mutation)
+    assert all(st[k] == "violated" for k in refused), st

@@ -43,13 +43,15 @@ def entries(ck):
                 - P["c1"] * P["kq"] * ca.dot(qt, qt) + ca.dot(Om, c.d)
                 - (th1 - c.c["vartheta1_hat"]) * nOm - (th2 - c.c["vartheta2_hat"]) * nOm * nwt)
     printed = vr_dot_printed(-1)
+    scalar = _scalar_gains(c)
     yield ck.misprint("50", "V_R = Omega^T J Omega + 2 kq (1 - eta) + vartheta_tilde terms (50), and its "
                       "derivative as printed after (50)", None,
-                      (c.D(VR_printed), printed), (c.D(VR), printed + P["kq"] * ca.dot(qt, Om)),
+                      scalar(c.D(VR_printed), printed), scalar(c.D(VR), printed + P["kq"] * ca.dot(qt, Om)),
                       "Corrected: V_R = 1/2 Omega^T J Omega + 2 kq (1 - eta_tilde) + ...: the 1/2, and eta_tilde "
                       "(the attitude error's scalar part) for the printed eta (the vehicle's own). Its derivative is "
                       "the printed expression plus kq q_tilde^T Omega (which the -kq q_tilde of Gamma (44) cancels "
-                      "once substituted).")
+                      "once substituted). As printed, for the paper's scalar gains (c1_yaw_ratio = c2_yaw_ratio = 1 "
+                      "substituted; the per-axis form is entry '48-52 (per-axis gains)').")
     e_slip = ck.identity("50 (V_R' with -Omega)", "the printed V_R' after (50), with (-Omega - c1 q_tilde + "
                          "R(Q_tilde) omega_d)^x, equals the same with (Omega - c1 q_tilde + R(Q_tilde) omega_d)^x = "
                          "(omega)^x", printed, vr_dot_printed(1),
@@ -69,12 +71,15 @@ def entries(ck):
               - (th1_p - c.c["vartheta1_hat"]) * e["vartheta1_hat_dot"] / P["lambda_vartheta1"]
               - (th2_p - c.c["vartheta2_hat"]) * e["vartheta2_hat_dot"] / P["lambda_vartheta2"])
     yield ck.inequality("48-52", "V_R' <= -c2 ||Omega||^2 - c1 kq ||q_tilde||^2 with vartheta1, vartheta2 of "
-                        "(48)-(49) (nu_eps = 0)", VR_dot, -P["c2"] * nOm ** 2 - P["c1"] * P["kq"] * ca.dot(qt, qt),
+                        "(48)-(49) (nu_eps = 0)", *scalar(VR_dot, -P["c2"] * nOm ** 2 - P["c1"] * P["kq"] * ca.dot(qt, qt)),
                         "J_bar = ||J||, d_bar = ||d||/J_bar, evaluated pointwise: the least constants (48)-(49) "
                         "admit; a larger vartheta only lowers V_R' (it enters as -(vartheta - vartheta_hat) "
                         "vartheta_hat'/lambda), so holding here holds for every admissible constant. With V_R = 1/2 "
-                        "Omega^T J Omega (see 50).", points=witness.yaw_error_points(c, [0.5, 1.0, 2.0]),
+                        "Omega^T J Omega (see 50). As printed, for the paper's scalar gains (c1_yaw_ratio = "
+                        "c2_yaw_ratio = 1 substituted).", points=witness.yaw_error_points(c, [0.5, 1.0, 2.0]),
                         label="the yaw-error points (witness.py)")
+    if (c.params.c1_yaw_ratio, c.params.c2_yaw_ratio) != (1.0, 1.0):
+        yield _per_axis(ck, VR_dot, Om, qt, wd, wd_dot)
     yield from _axis_gains(ck, VR_dot, Om, qt, wd, wd_dot, nwt)
     t = terms(c)
     dV1, dV2 = v_dots(c, t)
@@ -114,6 +119,41 @@ def entries(ck):
                 "which Remark 1's projection bound needs. The conclusion p -> p_d also contradicts the positivity of "
                 "kappa1 that the proof needs (entry 'Thm 1 (target set)').",
                 witness=e54.witness)
+
+
+def _scalar_gains(c):
+    """The paper's scalar gains in expressions of the law: c1_yaw_ratio = c2_yaw_ratio = 1 substituted, so
+    that a printed claim is checked as printed whatever yaw-axis gains the parameters carry."""
+    syms = ca.vertcat(c.par[PAR.index("c1_yaw_ratio")], c.par[PAR.index("c2_yaw_ratio")])
+    return lambda *xs: tuple(ca.substitute(x, syms, ca.DM([1.0, 1.0])) for x in xs)
+
+
+def _per_axis(ck, VR_dot, Om, qt, wd, wd_dot):
+    """(52) for the parameters' own per-axis gains C1 = c1 diag(1, 1, r1), C2 = c2 diag(1, 1, r2) (43)-(44):
+    V_R' <= -Omega^T C2 Omega - kq q_tilde^T C1 q_tilde, with (48)-(49) using ||C1|| = c1 max(1, r1).  Exact
+    in the quadratic terms: Omega^T Gamma gives -Omega^T C2 Omega, and 2 kq (1 - eta_tilde)' = kq q_tilde^T
+    omega_tilde = kq q_tilde^T Omega - kq q_tilde^T C1 q_tilde."""
+    c = ck.ctx
+    P, J, e = c.P, c.J, c.e
+    r1, r2 = P["c1_yaw_ratio"], P["c2_yaw_ratio"]
+    C1 = P["c1"] * ca.vertcat(1, 1, r1)
+    C2 = P["c2"] * ca.vertcat(1, 1, r2)
+    C1n = P["c1"] * ca.fmax(1, r1)
+    Jbar, nwd = ca.mmax(J), ca.norm_2(wd)
+    lhs = (VR_dot       # (48)-(49) with ||C1||: replace the vartheta terms of VR_dot built with c1
+           + Jbar * (P["c1"] - C1n) * nwd * e["vartheta1_hat_dot"] / P["lambda_vartheta1"]
+           + Jbar * 1.5 * (P["c1"] - C1n) * e["vartheta2_hat_dot"] / P["lambda_vartheta2"])
+    rhs = -ca.dot(Om, C2 * Om) - P["kq"] * ca.dot(qt, C1 * qt)
+    p = c.params
+    return ck.inequality("48-52 (per-axis gains)",
+                         f"with the parameters' c1_yaw_ratio = {p.c1_yaw_ratio:.4g}, c2_yaw_ratio = "
+                         f"{p.c2_yaw_ratio:.4g}: V_R' <= -Omega^T C2 Omega - kq q_tilde^T C1 q_tilde, C1 = c1 diag(1, 1, "
+                         "c1_yaw_ratio), C2 = c2 diag(1, 1, c2_yaw_ratio), with (48)-(49) using ||C1|| = c1 max(1, "
+                         "c1_yaw_ratio)", lhs, rhs,
+                         "Extension, not in the paper: the derivation's form of (52) for per-axis gains (attitude.py); "
+                         "entry 48-52 keeps the printed form for the paper's scalar gains. Emitted only when the "
+                         "parameters' yaw ratios differ from 1.",
+                         points=witness.yaw_error_points(c, [0.5, 1.0, 2.0]), label="the yaw-error points (witness.py)")
 
 
 def _axis_gains(ck, VR_dot, Om, qt, wd, wd_dot, nwt):
