@@ -221,13 +221,20 @@ sys.exit(main(["simulate", "--quiet", "--t-final", "1", "--out", sys.argv[2]]))
 """
 
 
+def _sighup_default():
+    """The child's SIGHUP at its default: in a suite started with nohup the child would inherit
+    it ignored, which the command line keeps ignoring by design (test_nohup_keeps_sighup_ignored)."""
+    import signal
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("sig,code", [("SIGINT", 130), ("SIGTERM", 143), ("SIGHUP", 129)])
 def test_signal_during_the_write_keeps_the_finished_run(tmp_path, sig, code):
     import hashlib
     import subprocess
     import sys
     p = subprocess.run([sys.executable, "-c", DURING_WRITE, sig, str(tmp_path)], capture_output=True, text=True,
-                       timeout=120)
+                       timeout=120, preexec_fn=_sighup_default)
     assert p.returncode == code, p.stderr[-800:]
     assert f"interrupted ({sig})" in p.stderr
     doc = json.loads((tmp_path / "params.json").read_text())
@@ -258,7 +265,8 @@ def test_sighup_during_the_run_is_handled_as_sigterm(tmp_path):
     from tpv_sym.sim import native
     if not native.available():
         pytest.skip(native.unavailable_reason())
-    p = subprocess.run([sys.executable, "-c", DURING_RUN, str(tmp_path)], capture_output=True, text=True, timeout=120)
+    p = subprocess.run([sys.executable, "-c", DURING_RUN, str(tmp_path)], capture_output=True, text=True, timeout=120,
+                       preexec_fn=_sighup_default)
     assert p.returncode == 129, p.stderr[-800:]
     doc = json.loads((tmp_path / "params.json").read_text())
     assert doc["status"] == "interrupted" and "SIGHUP" in doc["reason"]
