@@ -283,18 +283,17 @@ def test_yaw_rule_under_noise_keeps_the_yaw_noise_torque_within_its_budget():
 
 
 def test_noise_keeps_the_integral_action_at_a_slower_pole_and_the_lag_margin():
-    """Under noise= NOISE_DEFAULTS is empty: the integral action stays on, its pole at k1/10 (k1/5
+    """Under noise= the integral action stays on, its pole at k1/10 (k1/5
     without noise), and the lag margin stays on (its pole rule judging the slowest rotors); omega_att
     is capped at 1/(LAG_UNCERTAINTY tau_m) either way, and lag_uncertainty=1 removes the margin.
     integral_gate=True adds the gate b_hat_gate = sigma1 (off by default)."""
     from tpv_sym.integrations.rotorpy import vehicle_params
-    from tpv_sym.params.vehicles import B_RATE_DIVISOR, B_RATE_DIVISOR_NOISE, NOISE_DEFAULTS
+    from tpv_sym.params.vehicles import B_RATE_DIVISOR, B_RATE_DIVISOR_NOISE
 
     qp = {**HB_QUAD, "tau_m": 0.05}                     # rotors slow enough for the lag cap to bind
     quiet = vehicle_params(qp, 200.0, lag_compensation=None)
     noisy = vehicle_params(qp, 200.0, noise="mocap", lag_compensation=None)
     asked = vehicle_params(qp, 200.0, noise="mocap", lag_compensation=None, integral_action=True, lag_uncertainty=1)
-    assert NOISE_DEFAULTS == {}
     for p, div in ((quiet, B_RATE_DIVISOR), (noisy, B_RATE_DIVISOR_NOISE), (asked, B_RATE_DIVISOR_NOISE)):
         assert p.lambda_b == pytest.approx((p.k2 + p.um1 / p.sigma1) * p.k1 / div)
     assert B_RATE_DIVISOR_NOISE > B_RATE_DIVISOR and quiet.b_hat_gate == 0

@@ -161,7 +161,7 @@ from ..errors import ParameterError
 from ..checks import finite
 
 __all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS", "B_RATE_DIVISOR", "B_HAT_RATIO",
-           "LAG_UNCERTAINTY", "NOISE_DEFAULTS"]
+           "LAG_UNCERTAINTY"]
 
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
 ENDURANCE = 3600.0            # s, the default flight time over which kappa1, kappa2 stay >= 1/2
@@ -180,9 +180,6 @@ NOISE_LAGGING = 0.375         # under measurement noise: k1/2 only where omega_a
 UM_CAP = 0.5                  # Um <= UM_CAP g by default (module docstring; the um_cap argument)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
 LAG_UNCERTAINTY = 1.5        # ... / (LAG_UNCERTAINTY tau_m): margin for rotors slower than told (module docstring)
-# under measurement noise no default differs from the noise-free one (derive's docstring: the integral
-# action flies there with its pole at k1/10, the lag margin with theta_hat's pole rule at L tau)
-NOISE_DEFAULTS = {}
 
 
 def _positive(name, v):
@@ -359,8 +356,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     noisy = noise is not None
     if integral_action is None:
         integral_action = True
-    lag_u = (NOISE_DEFAULTS.get("lag_uncertainty", LAG_UNCERTAINTY) if noisy else LAG_UNCERTAINTY) \
-        if lag_uncertainty is None else finite("lag_uncertainty", lag_uncertainty, ge=1)
+    # the same margin with or without noise (theta_hat's pole rule judges L tau under noise)
+    lag_u = LAG_UNCERTAINTY if lag_uncertainty is None else finite("lag_uncertainty", lag_uncertainty, ge=1)
     if tau:       # the rotors may be up to lag_u times slower than tau_m says (module docstring)
         limits[f"motor lag ({MOTOR_LAG_FACTOR:g} / ({lag_u:g} tau_m), lag_uncertainty)"] = MOTOR_LAG_FACTOR / (lag_u * tau)
     sig = noise_model.check(noise, max_moment)
