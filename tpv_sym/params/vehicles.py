@@ -353,7 +353,6 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     put("max_reference_acceleration", Um - um1, "Assumption 2: sup||v_d'|| <= Um - um1 (not a law parameter)")
     # -- attitude (43)-(47)
     limits = {"sample rate (2 pi f_s / 20)": 2 * math.pi * fs / 20, "cap": 60.0}
-    noisy = noise is not None
     if integral_action is None:
         integral_action = True
     # the same margin with or without noise (theta_hat's pole rule judges L tau under noise)
