@@ -50,12 +50,11 @@ import casadi as ca
 import numpy as np
 
 from . import quaternion as quat
+from .plant import ZHAT
 from .quaternion import kinematics_matrix
 
-__all__ = ["ZHAT", "thrust", "desired_attitude", "Xi", "omega_d", "yaw_rotation", "desired_attitude_yaw",
+__all__ = ["thrust", "desired_attitude", "Xi", "omega_d", "yaw_rotation", "desired_attitude_yaw",
            "heading", "omega_d_yaw_jacobian", "omega_d_yaw", "desired"]
-
-ZHAT = ca.DM([0, 0, 1])
 
 
 def thrust(F, theta_hat, g):

@@ -57,6 +57,7 @@ from functools import lru_cache
 import casadi as ca
 
 from . import quaternion as quat
+from .plant import ZHAT
 from ..failures import QUAT_TOL, failure
 from ..layout import HEALTH_CODES, NPAR, NTELEMETRY, NX, NXC, PAR, TELEMETRY, X, XC
 
@@ -88,7 +89,6 @@ _REINIT = {HEALTH_CODES.index("kappa1_zero"): XC.index("kappa1"),
            HEALTH_CODES.index("theta_hat_zero"): XC.index("theta_bar_hat")}
 _SAT = HEALTH_CODES.index("F_saturation")
 BAD_QUATERNION = failure("bad_quaternion").health        # 6: the supervisor's own health code
-_ZHAT = ca.DM([0.0, 0.0, 1.0])
 
 
 def _all_finite(v):
@@ -170,7 +170,7 @@ def hold_expressions(x, par, theta_hat, q_usable=None):
     nq = ca.norm_2(q)
     q_ok = ca.logic_and(_all_finite(q), nq > 0.5) if q_usable is None else q_usable
     R = quat.rotation(q / nq)                               # used only where q_ok
-    z_body = R.T @ _ZHAT                                    # body z in the inertial frame
+    z_body = R.T @ ZHAT                                    # body z in the inertial frame
     cos_tilt = ca.fmax(ca.dot(z_body, f) / nf, 0.5)
     d_body = R @ (f / nf)                                   # the wanted body z, seen from the body
     e = ca.vertcat(-d_body[1], d_body[0], 0.0)              # zhat x d_body: axis * sin(angle)

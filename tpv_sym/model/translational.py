@@ -54,13 +54,13 @@ from __future__ import annotations
 
 import casadi as ca
 
+from .plant import ZHAT
 from .projection import dead_zone, proj, proj_bounded
 
-__all__ = ["ZHAT", "HORIZONTAL", "theta_hat", "f_sat", "u_dot", "s1", "Phi1", "kappa1_dot", "f_d", "um2", "Phi2",
+__all__ = ["HORIZONTAL", "theta_hat", "f_sat", "u_dot", "s1", "Phi1", "kappa1_dot", "f_d", "um2", "Phi2",
            "kappa2_dot", "w_law", "mu1_hat_dot", "theta_bar_hat_dot", "log_cosh", "V1T", "b_hat_gate", "b_hat_dot",
            "translational_law"]
 
-ZHAT = ca.DM([0, 0, 1])
 HORIZONTAL = ca.DM([1, 1, 0])      # H of the integral action (variant lambda_b): b_hat acts horizontally
 
 

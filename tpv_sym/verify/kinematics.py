@@ -2,11 +2,10 @@
 import casadi as ca
 
 from ..model import quaternion as quat
+from ..model.plant import ZHAT
 from ..layout import X
 
-__all__ = ["ZHAT", "entries"]
-
-ZHAT = ca.DM([0, 0, 1])
+__all__ = ["entries"]
 
 
 def entries(ck):

@@ -2,13 +2,12 @@
 import casadi as ca
 
 from ..model import quaternion as quat
+from ..model.plant import ZHAT
 from ..model.projection import proj
 from ..model.translational import Phi1
 from . import witness
 
-__all__ = ["ZHAT", "terms", "mu1_pointwise", "vt_dot", "v_dots", "entries"]
-
-ZHAT = ca.DM([0, 0, 1])
+__all__ = ["terms", "mu1_pointwise", "vt_dot", "v_dots", "entries"]
 
 
 def _h(x):
