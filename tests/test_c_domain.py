@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from c_build import compile_shared
-from conftest import random_unit_quaternions
+from conftest import equilibrium, random_unit_quaternions
 from tpv_sym.layout import NREF
 from tpv_sym.params import Params
 
@@ -25,18 +25,6 @@ def finite(f, x, xc, ref, P):
     par = np.tile(P.controller_vector(), (n, 1))
     outs = [np.array(o) for o in f.map(n)(x.T, xc.T, ref.T, par.T)]
     return np.all(np.vstack([np.isfinite(o) for o in outs]), axis=0)
-
-
-def equilibrium(P, kappa1=None, kappa2=None, dv=0.0):
-    """Hover at p = p_d, v = v_d, Q = Q_d = identity, omega = 0: s1 = s2 = 0, Omega = 0."""
-    x = np.r_[1.0, -2.0, 3.0, 0.5 + dv, 0.0, 0.0, 0, 0, 0, 1.0, 0.0, 0.0, 0.0][None, :]
-    ref = np.r_[1.0, -2.0, 3.0, 0.5, 0.0, 0.0, np.zeros(NREF - 6)][None, :]
-    xc = P.xc0()[None, :].copy()
-    if kappa1 is not None:
-        xc[0, 3] = kappa1
-    if kappa2 is not None:
-        xc[0, 4] = kappa2
-    return x, xc, ref
 
 
 @pytest.mark.parametrize("nu_eps", [0.0, 1e-3])

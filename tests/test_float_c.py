@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from c_build import GEN, SOURCES, STRICT
-from conftest import random_unit_quaternions
+from conftest import equilibrium, random_unit_quaternions
 from float_build import (FLOAT_FLAGS, GEN_FLOAT, SampledStep, compile_double_shared, compile_float_shared,
                          gcc_available, relative_inputs)
 from tpv_sym.codegen import generate
@@ -145,17 +145,6 @@ def finite(step, x, xc, ref, P):
         h, _, _, _, tel = step(x[i], xc[i], ref[i], par, TS)
         out.append(h != 5 and np.isfinite(tel).all())
     return np.array(out)
-
-
-def equilibrium(P, kappa1=None, kappa2=None, dv=0.0):
-    x = np.r_[1.0, -2.0, 3.0, 0.5 + dv, 0.0, 0.0, 0, 0, 0, 1.0, 0.0, 0.0, 0.0][None, :]
-    ref = np.r_[1.0, -2.0, 3.0, 0.5, 0.0, 0.0, np.zeros(NREF - 6)][None, :]
-    xc = P.xc0()[None, :].copy()
-    if kappa1 is not None:
-        xc[0, 3] = kappa1
-    if kappa2 is not None:
-        xc[0, 4] = kappa2
-    return x, xc, ref
 
 
 @pytest.mark.parametrize("nu_eps", [0.0, 1e-3])

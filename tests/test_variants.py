@@ -404,10 +404,7 @@ def test_bare_sampled_step_keeps_theta_in_its_interval_on_the_overshoot_case(tmp
     left theta_bar_hat's projection interval: with theta_clip = 1 (for_vehicle's default) it ends on
     the edge -(B + eps), with theta_clip = 0 (the paper's Euler step of (38)) beyond it; the two
     builds agree."""
-    import ctypes
-    import subprocess
-
-    from c_build import GEN, STRICT
+    from float_build import SampledStep, compile_double_shared
     from tpv_sym.model.sampled import sampled_step_function
     args, kw = _OVERSHOOT["vehicle"]
     p = Params.for_vehicle(*args, **kw)
@@ -415,20 +412,13 @@ def test_bare_sampled_step_keeps_theta_in_its_interval_on_the_overshoot_case(tmp
     edge, i = p.proj_B + p.proj_eps, XC.index("theta_bar_hat")
     x, xc, ref = (np.array(_OVERSHOOT[k], float) for k in ("x", "xc", "ref"))
     assert abs(xc[i]) < p.proj_B                                  # starts inside the interval
-    lib = tmp_path / "libsampled.so"
-    subprocess.run(["gcc", *STRICT, "-O2", "-fPIC", "-shared", "-o", str(lib), str(GEN / "tpv_sampled.c"), "-lm"],
-                   check=True, capture_output=True, text=True)
-    c_step = ctypes.CDLL(str(lib)).tpv_sampled_step
-    D = ctypes.POINTER(ctypes.c_double)
-    c_step.argtypes = [D, D, D, D, ctypes.c_double, D, D, D]
+    c_step = SampledStep(compile_double_shared(tmp_path), np.float64)
     Ts = 1 / 200.0
     after = {}
     for clip in (1.0, 0.0):
-        par = np.ascontiguousarray(p.replace(theta_clip=clip).controller_vector(), float)
+        par = p.replace(theta_clip=clip).controller_vector()
         _, _, xc_py, health, _ = sampled_step_function()(x, xc, ref, par, Ts)
-        xc_c, T, G = xc.copy(), ctypes.c_double(), np.zeros(3)
-        code = c_step(*(a.ctypes.data_as(D) for a in (x, xc_c, ref, par)), Ts, ctypes.byref(T),
-                      G.ctypes.data_as(D), None)
+        code, _, _, xc_c, _ = c_step(x, xc, ref, par, Ts)
         assert int(health) == 0 and code == 0
         assert xc_c[i] == pytest.approx(float(xc_py[i]), rel=1e-12)
         after[clip] = xc_c[i]
