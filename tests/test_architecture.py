@@ -47,13 +47,12 @@ def _name(path: Path) -> str:
     return ".".join(rel[:-1] if rel[-1] == "__init__" else rel)
 
 
-def _is_shim(path: Path) -> bool:
-    return "forward(__name__" in path.read_text()
-
-
-MODULES = {_name(p): p for p in sorted(ROOT.rglob("*.py")) if not _is_shim(p)}
-SHIMS = sorted(_name(p) for p in ROOT.rglob("*.py") if _is_shim(p))
+MODULES = {_name(p): p for p in sorted(ROOT.rglob("*.py"))}
 MODULES.pop("tpv_sym._moved")
+# the old import paths (tpv_sym/_moved.py: one import hook, no files)
+SHIMS = sorted(f"tpv_sym.{old}" for old in ast.literal_eval(
+    next(n.value for n in ast.parse((ROOT / "_moved.py").read_text()).body
+         if isinstance(n, ast.Assign) and n.targets[0].id == "MOVED")))
 
 
 def room(module: str) -> str:

@@ -1,8 +1,9 @@
 """tpv_sym: the TPV tracking controller of Kabiri, Atrianfar & Menhaj (Nonlinear
 Dynamics, 2017) as exact CasADi models, simulated with CVODES.
 
-Blocks of the paper's Fig. 1, one module each: reference, translational
-(+ projection), extraction, attitude, plant; composed in closed_loop.
+The blocks of the paper's Fig. 1 are one module each in tpv_sym.model (reference,
+translational with projection, extraction, attitude, plant), composed in
+tpv_sym.model.closed_loop; README.md maps the other rooms.
 
 The names below are imported on first use (PEP 562), so that ``import tpv_sym`` is
 light: the command line installs its signal handling before CasADi and the models load
@@ -12,6 +13,10 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+
+from . import _moved
+
+_moved.install()         # the old flat import paths (tpv_sym.simulate, ...) forward and warn once
 
 # public name -> the module that defines it
 _API = {

@@ -1,4 +1,0 @@
-"""Moved to ``tpv_sym.model.sampled``; this old path forwards there and warns once."""
-from ._moved import forward
-
-forward(__name__, "tpv_sym.model.sampled")
