@@ -675,7 +675,7 @@ def theory_conditions(P: Params, val: dict, samples: int = 1000, seed: int = 0) 
 def _finish(summary, cfg, t0) -> dict:
     summary["wall_s"] = time.perf_counter() - t0
     with interrupt.finishing():        # a signal now waits for summary.json
-        _atomic_text(Path(cfg.out) / "summary.json", json.dumps(summary, indent=2, default=_json) + "\n")
+        atomic_write(Path(cfg.out) / "summary.json", json.dumps(summary, indent=2, default=_json) + "\n")
     return summary
 
 
@@ -739,7 +739,7 @@ def write_preset(path, cfg: TuneConfig, P: Params, val: dict, paper: dict, comma
             "only gains differ.",
             "# Keys not listed keep their Section 5 values."]
     body = [f"{k} = {_toml_value(v)}" for k, v in sorted(changes.items())]
-    return _atomic_text(path, "\n".join(head + [""] + body) + "\n")
+    return atomic_write(path, "\n".join(head + [""] + body) + "\n")
 
 
 def _toml_value(v):
@@ -749,19 +749,13 @@ def _toml_value(v):
 
 
 # ---- files ----------------------------------------------------------------------------------
-def _atomic_text(path, text) -> Path:
-    path = Path(path)
-    atomic_write(path, text)
-    return path
-
-
 def _atomic_csv(path, fields, rows) -> Path:
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=fields, extrasaction="ignore")
     w.writeheader()
     for r in rows:
         w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in fields})
-    return _atomic_text(path, buf.getvalue())
+    return atomic_write(path, buf.getvalue())
 
 
 def command_line(argv) -> str:
