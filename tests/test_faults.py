@@ -1,4 +1,4 @@
-"""Faults: the atomic-write helper (io.py) under a kill during a write, the
+"""Faults: the atomic-write helper (tpv_sym/files.py) under a kill during a write, the
 exit-code framework (cli.main), a closed stdout, a missing home directory."""
 import json
 import os

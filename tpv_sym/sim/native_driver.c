@@ -50,8 +50,8 @@ static int jac(double t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud, N_Vecto
     return tpv_nat_jac(arg, res, u->iw, u->w, 0) ? -1 : 0;
 }
 
-/* The Newton matrix M = I - gamma J (22 x 22 here) is factored by a dense LU with
- * partial pivoting written for a size known at compile time (TPV_NZ, from layout.py),
+/* The Newton matrix M = I - gamma J (TPV_NZ x TPV_NZ, TPV_NZ = NX + NXC of layout.py) is factored
+ * by a dense LU with partial pivoting written for that size, known at compile time,
  * the algorithm of SUNDIALS' SUNLinSol_Dense (row swaps across the whole matrix,
  * unit-lower L and U in place of A, column-major), skipping the zero multipliers of the
  * sparse closed-loop Jacobian.  Profiled on Section 5, SUNDIALS' generic dense kernels

@@ -4,7 +4,7 @@
 CasADi's CVODES interface (BDF, Newton with the exact Jacobian of the SX
 expressions) in chunks, so that a failure keeps everything computed before it
 and says why it stopped.  The result holds named arrays; plotting and file
-output live in plots.py and io.py.
+output live in tpv_sym/plots.py and tpv_sym/files.py.
 """
 from __future__ import annotations
 
@@ -337,7 +337,7 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
                 same result); None: whenever it can be built (gcc and SUNDIALS present,
                 TPV_SYM_NATIVE not 0) and ``compiled`` is not False, else the CasADi path.
                 True insists (native.NativeUnavailable if it cannot be built).
-    sample_rate sampled-data mode (sampled_sim.py): the generated C controller at this rate
+    sample_rate sampled-data mode (sim/sampled.py): the generated C controller at this rate
                 [Hz] with a zero-order hold, the plant by RK4 with ``substeps`` steps per
                 sample; dt must be a whole number of samples.  The same result object; the
                 only mode that runs nu_eps = 0.  rtol, atol, chunk, max_num_steps, compiled
@@ -412,7 +412,7 @@ def _run_casadi(job: Job) -> Outcome:
     st, params, dt = job.settings, job.params, job.settings.dt
     max_num_steps, n_total = st.max_num_steps, job.n_total
     n_chunk = _n_chunk(st.chunk, dt, n_total)
-    # lapacklu: dense LU for the 22x22 Newton matrix, ~10% faster here than the default QR
+    # lapacklu: dense LU for the (NX + NXC)-square Newton matrix, ~10% faster here than the default QR
     opts = {"abstol": st.atol, "reltol": st.rtol, "linear_solver": "lapacklu",
             "disable_internal_warnings": True, "show_eval_warnings": False}
     compiled = compiler_available() if st.compiled is None else st.compiled

@@ -314,7 +314,7 @@ def _write_runs(path: Path, rows: list, fields: list) -> None:
 def run_study(study: Study, out_dir, executor=None, progress=True) -> dict:
     """Run every draw of ``study`` on ``executor`` (default: 2 local processes).
 
-    Files (io.py): summary.json of a previous study in ``out_dir`` is removed first and
+    Files (tpv_sym/files.py): summary.json of a previous study in ``out_dir`` is removed first and
     written last, so it always describes the runs.csv beside it; runs.csv is rewritten
     atomically as runs finish (at most every CHECKPOINT_S) and at the end.  A run whose
     worker raises becomes a row with status 'error'; the study goes on.  On SIGINT or
