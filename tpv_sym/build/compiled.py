@@ -1,10 +1,12 @@
-"""Compiled closed-loop right-hand side for CVODES, cached across processes.
+"""The one build path for compiled code: generate C, compile, cache (checksummed), load.
 
-The CasADi SX virtual machine evaluates the closed loop in ~5 us; the same
-expressions compiled by gcc -O2 take ~1 us, and so does their Jacobian.  This
-module generates C for the integrator's DAE function and its state Jacobian,
-compiles it once into a shared library in a cache directory and loads it with
-``casadi.external``.
+``build()`` / ``build_file()`` (and ``cached_library``, ``load_library`` beneath them)
+serve every compiled artefact: the native and sampled-data drivers, the Controller's
+bindings, and the closed-loop right-hand side for CVODES (``compiled_dae``).  The CasADi
+SX virtual machine evaluates the closed loop in ~5 us; the same expressions compiled by
+gcc -O2 take ~1 us, and so does their Jacobian: ``compiled_dae`` generates C for the
+integrator's DAE function and its state Jacobian, compiles it once into a shared library
+in the cache directory and loads it with ``casadi.external``.
 
 Cache: ``$TPV_SYM_CACHE`` or ``~/.cache/tpv_sym``.  The file name is the SHA-256
 of the generated C source together with the compiler command, flags, CasADi

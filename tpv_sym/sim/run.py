@@ -1,10 +1,12 @@
-"""Closed-loop simulation with CVODES, and the result object.
+"""Closed-loop simulation: ``simulate()``, the result object, and the three backends' runs.
 
-``simulate()`` integrates z = [x, xc] of closed_loop.closed_loop_function with
-CasADi's CVODES interface (BDF, Newton with the exact Jacobian of the SX
-expressions) in chunks, so that a failure keeps everything computed before it
-and says why it stopped.  The result holds named arrays; plotting and file
-output live in tpv_sym/plots.py and tpv_sym/files.py.
+``simulate()`` validates its inputs once and hands a Job to a backend of the registry
+(backends.py): "native" (the SUNDIALS CVODES driver of native.py), "casadi" (below:
+CasADi's CVODES interface, BDF with Newton on the exact Jacobian of the SX expressions)
+or "sampled" (the sampled-data driver of sampled.py).  Every backend keeps the states
+z = [x, xc] computed before a failure and says why it stopped (the diagnosis below is
+shared); the two CVODES backends integrate in chunks, restarting at each.  The result holds
+named arrays; plotting and file output live in tpv_sym/plots.py and tpv_sym/files.py.
 """
 from __future__ import annotations
 

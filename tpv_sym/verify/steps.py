@@ -1,4 +1,4 @@
-"""Numbered steps and stated conditions that had no entry of their own:
+"""Numbered steps and stated conditions checked apart from the blocks' modules:
 the definitions of Sec. 3 and 3.1, the laws (15)-(17), (30)-(31), (37), (43)-(47)
 against their printed formulas, (33), (34), (36)-(37), (51), (55)-(62), Assumptions 1 and 3,
 Remark 1 of Sec. 4 and Theorem 1's proof."""
