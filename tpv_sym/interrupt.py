@@ -10,7 +10,7 @@ interrupted (``report``), and exits 130 (SIGINT), 143 (SIGTERM), 129 (SIGHUP) or
 A second signal ends the process at once (os._exit, exit
 128 + signal number) without waiting for anything, even inside a long C call (a
 thread watches the signal wakeup pipe); worker processes watch their parent and end
-with it (batch.py).
+with it (studies/batch.py).
 
 Compiled loops that run long inside one C call (native_driver.c, sampled_driver.c) read
 the flag of ``c_call()``, a C int the watcher thread sets to the signal number as the

@@ -110,7 +110,7 @@ def _dae_function(dae: dict) -> tuple[ca.Function, ca.Function]:
     The Jacobian function 'jac_<name>' gives d ode/d x, the only block CVODES uses;
     the blocks for t and p are declared structurally zero instead of computed, which is
     valid for forward simulation only (no parametric sensitivities are ever asked of
-    this oracle; it never leaves simulate.py)."""
+    this oracle; it never leaves sim/run.py)."""
     t, x, p, ode = dae["t"], dae["x"], dae["p"], dae["ode"]
     empty = ca.SX(0, 1)
     names_in = ["t", "x", "z", "p", "u"]

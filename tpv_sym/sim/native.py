@@ -40,13 +40,12 @@ from ..errors import NativeUnavailable
 from ..build.cargs import c_args
 from ..failures import c_defines, failure
 from .driver import DriverRun
-from ..build.compiled import BuildError, build, casadi_source, compiler, compiler_available, inline_headers
+from ..build.compiled import CFLAGS, BuildError, build, casadi_source, compiler, compiler_available, inline_headers
 from ..layout import NX, NXC, XC
 
 __all__ = ["NativeUnavailable", "CFLAGS", "LIBS", "DRIVER", "DOMAIN_CODES", "SETUP_FAILED", "INTERRUPTED",
            "CV_FLAGS", "NativeSimulator", "switched_off", "unavailable_reason", "available", "simulator"]
 
-CFLAGS = ["-O2", "-fPIC", "-shared"]
 LIBS = ["-lsundials_cvodes", "-lsundials_nvecserial", "-lsundials_sunmatrixdense", "-lm"]
 DRIVER = Path(__file__).with_name("native_driver.c")
 
@@ -54,7 +53,7 @@ DRIVER = Path(__file__).with_name("native_driver.c")
 DOMAIN_CODES = {f.code: f.name for f in map(failure, ("non_finite", "kappa1_zero", "kappa2_zero", "theta_hat_zero"))}
 SETUP_FAILED = failure("setup_failed").code
 INTERRUPTED = failure("interrupted").code   # the driver saw the flag of interrupt.c_call() set
-# CVODES return flags (cvodes.h) by value, for the reason text of simulate.py.
+# CVODES return flags (cvodes.h) by value, for the reason text of sim/run.py.
 CV_FLAGS = {-1: "CV_TOO_MUCH_WORK", -2: "CV_TOO_MUCH_ACC", -3: "CV_ERR_FAILURE", -4: "CV_CONV_FAILURE",
             -5: "CV_LINIT_FAIL", -6: "CV_LSETUP_FAIL", -7: "CV_LSOLVE_FAIL", -8: "CV_RHSFUNC_FAIL",
             -9: "CV_FIRST_RHSFUNC_ERR", -10: "CV_REPTD_RHSFUNC_ERR", -11: "CV_UNREC_RHSFUNC_ERR",
@@ -154,7 +153,7 @@ class NativeSimulator:
                          t_sat=t_sat.value)
 
     def signals(self, S) -> tuple[np.ndarray, dict]:
-        """(ref, {signal: array}) from the rows of S, shaped as simulate.py records them."""
+        """(ref, {signal: array}) from the rows of S, shaped as sim/run.py records them."""
         o, n = self.offsets["ref"]
         ref = S[:, o:o + n]
         sig = {}

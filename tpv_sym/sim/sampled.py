@@ -34,6 +34,7 @@ import numpy as np
 
 from .. import interrupt, progress
 from ..build.cargs import c_args, int_range
+from ..build.compiled import CFLAGS as BUILD_CFLAGS
 from ..build.compiled import BuildError, build, casadi_source, compiler, compiler_available, inline_headers, warn
 from ..checks import finite
 from ..codegen import export as codegen
@@ -49,7 +50,7 @@ from .driver import DriverRun
 __all__ = ["CFLAGS", "DRIVER", "HEALTH_REASONS", "INTERRUPTED", "SampledLibrary", "library", "check_rate",
            "simulate_sampled"]
 
-CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99"]
+CFLAGS = [*BUILD_CFLAGS, "-std=c99"]
 DRIVER = Path(__file__).with_name("sampled_driver.c")
 # return codes of the driver (TPV_FAIL_*, failures.py): the health codes of tpv_sampled_step, a
 # non-finite plant state, a failed setup; INTERRUPTED: it saw the flag of interrupt.c_call() set
