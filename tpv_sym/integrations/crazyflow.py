@@ -17,7 +17,7 @@ the law commands arrive late, so ||s2|| = ||F - f_d|| (after (21)) does not sett
 (37) keeps integrating it.  RotorLagCompensation sends, instead of the wanted thrust and
 torques, the ones whose rotor speeds make crazyflow's own rotor model (spin-up and spin-down,
 its ``rotor_dyn_coef``) reach the wanted speeds with the time constant tau_f = max(tau_m /
-LEAD_GAIN, 2 Ts), the lead of tpv_sym.integrations.rotorpy's RotorLagCompensation;
+LEAD_GAIN, 2 Ts), the lead of rotor_lag.RotorLagCompensation;
 vehicle_params tells for_vehicle that tau_f (``compensated_lag``: theta_hat's pole rule sees
 tau_f; the attitude bandwidth keeps tau_m's rule) and takes the lag margin from the
 compensation (COMPENSATED_LAG_UNCERTAINTY, vehicle_params).  The compensation runs on a model of the rotors (it reads no rotor speed),
@@ -41,8 +41,10 @@ from ..checks import finite
 from ..flight import frames
 from ..flight.controller import Controller
 from ..params.core import ParameterError, Params
-from .rotorpy import LEAD_GAIN, MODE_CODES, _set_time_scaling, command_rate, envelope, flight_metrics  # noqa: F401
-from .rotorpy import compensated_lag as _compensated_lag
+from .metrics import MODE_CODES, command_rate, flight_metrics  # noqa: F401
+from .rotor_lag import LEAD_GAIN
+from .rotor_lag import compensated_lag as _compensated_lag
+from .rotorpy import _set_time_scaling, envelope  # noqa: F401
 
 __all__ = ["DRONES", "HEAVY_RESERVE", "COMPENSATED_LAG_UNCERTAINTY", "drone_params", "vehicle_params", "compensated_lag", "RotorLagCompensation",
            "Hover", "Circle", "fly", "metrics"]

@@ -37,18 +37,7 @@ Allocation (``allocation=``; not part of the paper, which ends at thrust and tor
   way: tpv_sym/flight/README.md, "Allocation").
 
 Rotor-lag compensation (``lag_compensation=``, prioritized allocation only; not part of the
-paper): RotorPy's rotors follow their speed command with the time constant tau_m
-(omega' = (omega_cmd - omega)/tau_m), 72 ms on the Crazyflie, which the attitude loop sees as a
-lag at its bandwidth.  ``RotorLagCompensation`` sends instead of the allocated speed w the
-command that makes a model of the rotors follow w with the shorter time constant tau_f: the
-lead-lag (1 + tau_m s)/(1 + tau_f s), discretised exactly for the zero-order hold at Ts, its
-model updated with the clipped command (so a command at a rotor limit does not wind it up).
-``"auto"`` (default) takes tau_f = max(tau_m / LEAD_GAIN, 2 Ts): the lead multiplies a step (and
-measurement noise) by at most tau_m / tau_f = LEAD_GAIN = 2, and is off where tau_m <= 2 Ts
-(RotorPy's Hummingbird); a number is tau_f in seconds; None or 0 sends w unchanged.  (With
-LEAD_GAIN = 4 the noise-free flights were as precise, but RotorPy's motion-capture noise reached
-the rotor commands four times over: the PX4 SIH vehicle's hover error with noise went from 8.1
-to 16 mm; with 2, 7.0 mm: tpv_sym/integrations/README.md.)
+paper): rotor_lag.py, "auto" by default.  Flight metrics of the result of ``fly()``: metrics.py.
 """
 from __future__ import annotations
 
@@ -58,13 +47,14 @@ import numpy as np
 
 from ..flight import frames
 from ..model.allocation import prioritized_allocation  # noqa: F401 (part of this module's API)
-from ..flight.controller import HEALTH_NAMES, Controller
+from ..flight.controller import Controller
 from ..flight.envelope import check_reference, envelope
-from ..flight.supervisor import MODES
 from ..layout import TELEMETRY
 from ..checks import finite
 from ..errors import ParameterError
 from ..params.core import Params
+from .metrics import MODE_CODES, command_rate, flight_metrics, path_distance  # noqa: F401 (API)
+from .rotor_lag import LEAD_GAIN, RotorLagCompensation, compensated_lag  # noqa: F401 (API)
 
 __all__ = ["vehicle_params", "check_quad_params", "mocap_noise", "max_moment", "max_yaw_moment", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag",
            "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
@@ -134,12 +124,8 @@ def max_moment(quad_params: dict, g: float = 9.81) -> float:
     """The largest roll/pitch moment [N m] the rotors add about hover without changing the thrust:
     each rotor's force moved by min(f_hover - f_min, f_max - f_hover) with the sign of its arm."""
     check_quad_params(quad_params, rotor_pos=True)
-    n = quad_params["num_rotors"]
-    f_hover = quad_params["mass"] * g / n
-    k = quad_params["k_eta"]
-    df = min(f_hover - k * quad_params["rotor_speed_min"] ** 2, k * quad_params["rotor_speed_max"] ** 2 - f_hover)
     r = np.array([quad_params["rotor_pos"][key] for key in quad_params["rotor_pos"]], float)
-    return float(max(df, 0.0) * min(np.abs(r[:, 0]).sum(), np.abs(r[:, 1]).sum()))
+    return float(_hover_force_margin(quad_params, g) * min(np.abs(r[:, 0]).sum(), np.abs(r[:, 1]).sum()))
 
 
 def max_yaw_moment(quad_params: dict, g: float = 9.81) -> float:
@@ -147,11 +133,16 @@ def max_yaw_moment(quad_params: dict, g: float = 9.81) -> float:
     rotor's force moved by min(f_hover - f_min, f_max - f_hover) with the sign of its direction, its
     drag torque k_m/k_eta times its force."""
     check_quad_params(quad_params, k_m=True)
-    n = quad_params["num_rotors"]
-    f_hover = quad_params["mass"] * g / n
+    return float(_hover_force_margin(quad_params, g) * quad_params["num_rotors"] * quad_params["k_m"]
+                 / quad_params["k_eta"])
+
+
+def _hover_force_margin(quad_params: dict, g: float) -> float:
+    """min(f_hover - f_min, f_max - f_hover) >= 0 [N]: how far each rotor's force can move about hover."""
+    f_hover = quad_params["mass"] * g / quad_params["num_rotors"]
     k = quad_params["k_eta"]
-    df = min(f_hover - k * quad_params["rotor_speed_min"] ** 2, k * quad_params["rotor_speed_max"] ** 2 - f_hover)
-    return float(max(df, 0.0) * n * quad_params["k_m"] / k)
+    return max(min(f_hover - k * quad_params["rotor_speed_min"] ** 2, k * quad_params["rotor_speed_max"] ** 2 - f_hover),
+               0.0)
 
 
 def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: float = 0.2, yaw: bool = False,
@@ -188,67 +179,6 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
     p = Params.for_vehicle(quad_params["mass"], mass_uncertainty, J, max_thrust, sample_rate,
                            motor_time_constant=quad_params.get("tau_m"), yaw=yaw, **kw)
     return p
-
-
-LEAD_GAIN = 2.0        # the largest tau_m / tau_f of the "auto" rotor-lag compensation (module docstring)
-
-
-class RotorLagCompensation:
-    """Rotor speed commands that make first-order rotors (time constant ``tau_m``, sampled with a
-    zero-order hold every ``Ts``) follow the wanted speeds w with the time constant ``tau_f``.
-
-    The model rotor speed x (the rotors' speed if the model is right) moves, over one sample,
-    x+ = a x + (1 - a) c under the command c (a = exp(-Ts/tau_m)); the command is the one that
-    gives x+ = f x + (1 - f) w (f = exp(-Ts/tau_f)), clipped to [w_min, w_max], and x is updated
-    with the clipped command.  In continuous time the lead-lag (1 + tau_m s)/(1 + tau_f s)."""
-
-    def __init__(self, tau_m: float, tau_f: float, Ts: float, w_min: float = 0.0, w_max: float = np.inf):
-        if not (tau_f > 0 and tau_m > 0 and Ts > 0):
-            raise ParameterError("lag_compensation", f"needs tau_m, tau_f, Ts > 0, got {tau_m!r}, {tau_f!r}, {Ts!r}")
-        self.tau_m, self.tau_f, self.Ts = float(tau_m), float(tau_f), float(Ts)
-        self._a, self._f = np.exp(-Ts / tau_m), np.exp(-Ts / tau_f)
-        self.w_min, self.w_max = w_min, w_max
-        self.x = None
-
-    def reset(self, rotor_speeds=None):
-        """Start from the rotors' speeds (None: from the first wanted speeds)."""
-        self.x = None if rotor_speeds is None else np.asarray(rotor_speeds, float).copy()
-
-    def __call__(self, w) -> np.ndarray:
-        w = np.asarray(w, float)
-        if self.x is None:
-            self.x = w.copy()
-        target = self._f * self.x + (1 - self._f) * w
-        c = np.clip((target - self._a * self.x) / (1 - self._a), self.w_min, self.w_max)
-        self.x = self._a * self.x + (1 - self._a) * c
-        return c
-
-
-def compensated_lag(option, quad_params, Ts) -> float | None:
-    """The time constant tau_f [s] the rotors follow with under ``RotorPyController(lag_compensation=
-    option)`` at the sample period ``Ts``, or None where the compensation is off ("auto" or 0 where
-    there is nothing to compensate).  An explicit tau_f > 0 without the rotors' tau_m, or not below
-    it, is a ParameterError (it cannot make the rotors follow faster)."""
-    if option is None or quad_params is None:
-        return None
-    tau_m = finite("quad_params['tau_m']", quad_params.get("tau_m") or 0.0, ge=0, unit="s")
-    if isinstance(option, str):
-        if option != "auto":
-            raise ParameterError("lag_compensation", f"must be 'auto', None or a time constant tau_f [s], got {option!r}")
-        tau_f = max(tau_m / LEAD_GAIN, 2 * Ts)
-    else:
-        tau_f = finite("lag_compensation", option, ge=0, unit="s")
-        # an explicit tau_f that cannot act was dropped silently: no rotor time constant to compensate, or a
-        # tau_f that would slow the rotors down
-        if tau_f > 0 and not tau_m > 0:
-            raise ParameterError("lag_compensation", f"a time constant tau_f = {tau_f:g} s needs the rotors' tau_m > 0 "
-                                 "(quad_params['tau_m'] is missing or 0); None or 'auto' for no compensation")
-        if tau_f > 0 and tau_f >= tau_m:
-            raise ParameterError("lag_compensation", f"tau_f = {tau_f:g} s must be < the rotors' tau_m = {tau_m:g} s "
-                                 "(it makes them follow faster); None or 'auto' for no compensation")
-    if tau_m <= 0 or tau_f == 0 or tau_f >= tau_m:       # "auto" or 0: nothing to compensate
-        return None
-    return tau_f
 
 
 def _lag_compensation(option, quad_params, Ts):
@@ -354,7 +284,6 @@ class RotorPyController:
 
 ALLOCATIONS = ("prioritized", "rotorpy")
 YAW_TOL = 1e-9      # rad, rad/s: a smaller yaw reference is rounding (RotorPy's MinSnap gives 1.6e-12), not a heading
-MODE_CODES = {m: i for i, m in enumerate(MODES)}
 
 
 def hover_rotor_speed(quad_params: dict) -> float:
@@ -508,100 +437,3 @@ def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: flo
         tau = np.asarray(time, float) - np.asarray(control["tpv_lag"], float)
         res["flat_tau"] = {"x": np.array([np.asarray(trajectory.update(float(s))["x"], float) for s in tau])}
     return res
-
-
-def command_rate(t, speeds, statistic=np.median) -> float:
-    """Median (or ``statistic``) over samples and rotors of |d speed command / dt| [rad/s^2]: how rough
-    the commands are."""
-    t, speeds = np.asarray(t, float), np.asarray(speeds, float)
-    if len(t) < 2:
-        return float("nan")
-    return float(statistic(np.abs(np.diff(speeds, axis=0)) / np.diff(t)[:, None]))
-
-
-def path_distance(points, path, chunk: int = 256) -> np.ndarray:
-    """Distance [m] of each of ``points`` (n x 3) to the polyline through ``path`` (m x 3, in order):
-    the error from the geometric path, whatever the schedule along it."""
-    P, A = np.asarray(points, float), np.asarray(path, float)
-    if len(A) == 1:
-        return np.linalg.norm(P - A[0], axis=1)
-    a, d = A[:-1], np.diff(A, axis=0)
-    dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
-    out = np.empty(len(P))
-    for k in range(0, len(P), chunk):
-        p = P[k:k + chunk, None, :]
-        u = np.clip(np.einsum("nmj,mj->nm", p - a[None], d) / dd, 0.0, 1.0)
-        out[k:k + chunk] = np.min(np.linalg.norm(p - (a[None] + u[..., None] * d[None]), axis=2), axis=1)
-    return out
-
-
-def _stay_within(t, e, tol):
-    """First time from which e stays below tol to the end (nan if it never does)."""
-    above = np.nonzero(e >= tol)[0]
-    if above.size == 0:
-        return float(t[0])
-    return float(t[above[-1] + 1]) if above[-1] + 1 < len(t) else float("nan")
-
-
-def flight_metrics(result: dict, quad_params: dict, t_transient: float = 5.0, tol: float = 0.05) -> dict:
-    """Position error ||x - x_d|| (final, RMS overall and for t >= t_transient), the time from which it
-    stays below ``tol``, the yaw error (RMS and max of the wrapped difference between the vehicle's
-    ZYX yaw and the flat output's, for t >= t_transient), the fraction of samples with a commanded
-    rotor speed at or outside [rotor_speed_min, rotor_speed_max] (RotorPy clips those beyond), the largest
-    |F_i|/Um and the worst health code (tpv_sym only), and RotorPy's exit status."""
-    from scipy.spatial.transform import Rotation
-
-    t = np.asarray(result["time"])
-    e = np.linalg.norm(result["state"]["x"] - result["flat"]["x"], axis=1)
-    late = t >= t_transient
-    yaw = Rotation.from_quat(result["state"]["q"]).as_euler("ZYX")[:, 0]
-    dyaw = np.abs(np.angle(np.exp(1j * (yaw - np.asarray(result["flat"]["yaw"], float)))))
-    c = result["control"]
-    speeds = np.asarray(c["cmd_motor_speeds"])
-    # at a limit counts too: tpv_sym's commands are clipped to the limits before RotorPy sees them
-    # (the allocation, the rotor-lag compensation), SE3's are clipped by RotorPy
-    w_lo, w_hi = quad_params["rotor_speed_min"], quad_params["rotor_speed_max"]
-    sat = np.any((speeds >= w_hi - 1e-9 * abs(w_hi)) | (speeds <= w_lo + 1e-9 * abs(w_hi)), axis=1)
-    if "tpv_alloc_reduced" in c:            # prioritized allocation: commands it had to reduce
-        sat = sat | np.asarray(c["tpv_alloc_reduced"], bool)
-    finite = bool(np.all(np.isfinite(result["state"]["x"])))
-    out = {
-        "exit": getattr(result["exit"], "name", str(result["exit"])),
-        "t_end": float(t[-1]),
-        "final_error": float(e[-1]),
-        "rms_error": float(np.sqrt(np.mean(e ** 2))),
-        "rms_error_late": float(np.sqrt(np.mean(e[late] ** 2))) if late.any() else float("nan"),
-        "max_error_late": float(np.max(e[late])) if late.any() else float("nan"),
-        "t_within_5cm" if tol == 0.05 else "t_within": _stay_within(t, e, tol),
-        "yaw_rms_late": float(np.sqrt(np.mean(dyaw[late] ** 2))) if late.any() else float("nan"),
-        "yaw_max_late": float(np.max(dyaw[late])) if late.any() else float("nan"),
-        "rotor_saturation": float(np.mean(sat)),
-        "fly_away": (not finite) or float(np.max(e)) > 5.0,
-    }
-    # the error from the geometric path (the trajectory's points over the flight), and with time
-    # scaling the error from the re-timed reference p(tau) and the lag t - tau
-    path = path_distance(result["state"]["x"], result["flat"]["x"]) if finite else np.full(len(t), np.inf)
-    out["path_error_late"] = float(np.sqrt(np.mean(path[late] ** 2))) if late.any() else float("nan")
-    out["path_error_max_late"] = float(np.max(path[late])) if late.any() else float("nan")
-    if "flat_tau" in result:
-        e_tau = np.linalg.norm(result["state"]["x"] - result["flat_tau"]["x"], axis=1)
-        out["scaled_error_late"] = float(np.sqrt(np.mean(e_tau[late] ** 2))) if late.any() else float("nan")
-    else:
-        out["scaled_error_late"] = out["rms_error_late"]
-    lag = np.asarray(c.get("tpv_lag", np.zeros(len(t))), float)
-    out["lag_end"], out["lag_max"] = float(lag[-1]), float(np.max(lag))
-    out["command_rate"] = command_rate(t, speeds)
-    out["command_rate_mean"] = command_rate(t, speeds, np.mean)
-    if "tpv_health" in c:
-        out["max_F_over_Um"] = float(np.max(c["tpv_F_over_Um"]))
-        h = np.asarray(c["tpv_health"]).astype(int)
-        if "tpv_mode" in c:
-            mode = np.asarray(c["tpv_mode"]).astype(int)
-            for i, name in enumerate(MODES[1:], 1):
-                out[f"{name}_fraction"] = float(np.mean(mode == i))
-            out["law_at_end"] = bool(mode[-1] == 0)
-        est = np.asarray(c["tpv_estimates"], float)
-        out["estimates_max"] = float(np.max(np.abs(est))) if np.all(np.isfinite(est)) else float("inf")
-        out["kappa_min"] = float(np.min(est[:, :2]))
-        out["health"] = "ok" if not h.any() else f"{HEALTH_NAMES[int(h[np.argmax(h > 0)])]} at t = {t[np.argmax(h > 0)]:.2f} s"
-    return out
