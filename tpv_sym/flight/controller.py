@@ -75,7 +75,7 @@ import numpy as np
 from ..build.compiled import CFLAGS, BuildError, build, casadi_source, compiler_available, warn
 from ..codegen import export as codegen
 from ..build.cargs import c_value
-from ..layout import NREF, NTELEMETRY, NX, NXC, REF, TELEMETRY, XC
+from ..layout import NREF, NTELEMETRY, NX, NXC, REF, TELEMETRY, X, XC
 from ..errors import ParameterError
 from ..failures import CONTROLLER_HEALTH, QUAT_TOL, failure
 from ..model.sampled import sampled_step_function
@@ -95,6 +95,7 @@ DEFAULT_SAMPLE_RATE = 1000.0   # Hz, as examples/embed_c/sil.c
 BINDINGS = ("auto", "extension", "ctypes")
 HEALTH_NAMES = CONTROLLER_HEALTH      # failures.py: the law's health codes, then the Controller's own
 BAD_QUATERNION = failure("bad_quaternion").health
+_Q = X.slice("q")
 _A_D, _F = REF.slice("a_d"), TELEMETRY.slice("F")
 _HEALTH = tuple(Health(c == 0, c, name) for c, name in enumerate(HEALTH_NAMES))
 
@@ -271,8 +272,8 @@ def _extension():
 
 # ---- the step, per binding: same interface as _sampled_ext.Stepper -------------
 def _bad_quaternion(x) -> bool:
-    """True when the quaternion x[6:10] is not unit within QUAT_TOL (a NaN is non_finite)."""
-    a, b, c, d = x[6:10].tolist()
+    """True when the quaternion of x is not unit within QUAT_TOL (a NaN is non_finite)."""
+    a, b, c, d = x[_Q].tolist()
     return abs(math.sqrt(a * a + b * b + c * c + d * d) - 1.0) > QUAT_TOL
 
 
@@ -285,7 +286,7 @@ class _PyStepper:
             self._fill(t, x, ref)
             bad_q = _bad_quaternion(self._x)
             if bad_q:
-                self._x[6:10] = np.nan                 # the law's hold command, xc unchanged
+                self._x[_Q] = np.nan                   # the law's hold command, xc unchanged
             thrust, torque, code = self._call()
             self._book(t, BAD_QUATERNION if bad_q and code else code)
             return thrust, torque

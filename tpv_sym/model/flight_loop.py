@@ -51,9 +51,10 @@ def flight_step_function(reference, disturbance) -> ca.Function:
         k3 = f(xn + h / 2 * k2, T, G, dist, pp)
         k4 = f(xn + h * k3, T, G, dist, pp)
         xn = xn + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    q = xn[6:10]
-    xn = ca.vertcat(xn[0:6], q / ca.norm_2(q), xn[10:13])
-    a = 2 * ca.atan2(xn[8], xn[9]) - ref[REF.index("psi_d")]
+    sn = X.split(xn)
+    q = sn["q"] / ca.norm_2(sn["q"])
+    xn = ca.vertcat(sn["p"], sn["v"], q, sn["omega"])
+    a = 2 * ca.atan2(q[2], q[3]) - ref[REF.index("psi_d")]
     err = ca.atan2(ca.sin(a), ca.cos(a))
     return ca.Function("flight_step", [x, xc, t, noise, par, pp, Ts, qwp], [xn, xc_next, t + Ts, health, err],
                        ["x", "xc", "t", "noise", "par", "plant_par", "Ts", "qw_positive"],

@@ -42,7 +42,7 @@ from ..model.loop import loop_functions, signal_blocks
 from ..model.plant import plant_rhs
 from ..model.closed_loop import plant_function
 from ..model.sampled import sampled_step_function
-from ..layout import NPAR, NPLANT_PAR, NREF, NX, NXC
+from ..layout import NPAR, NPLANT_PAR, NREF, NX, NXC, X
 from ..errors import ParameterError
 from ..failures import FAILURES, c_defines, failure
 from .driver import DriverRun
@@ -51,6 +51,7 @@ __all__ = ["CFLAGS", "DRIVER", "HEALTH_REASONS", "INTERRUPTED", "SampledLibrary"
            "simulate_sampled"]
 
 CFLAGS = [*BUILD_CFLAGS, "-std=c99"]
+_Q = X.slice("q")
 DRIVER = Path(__file__).with_name("sampled_driver.c")
 # return codes of the driver (TPV_FAIL_*, failures.py): the health codes of tpv_sampled_step, a
 # non-finite plant state, a failed setup; INTERRUPTED: it saw the flag of interrupt.c_call() set
@@ -214,7 +215,7 @@ def _python_run(params, reference, disturbance, z0, n_samples, Ts, out_every, su
                     k3 = f(ti + h / 2, x + h / 2 * k2, T, G)
                     k4 = f(ti + h, x + h * k3, T, G)
                     x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-                x[6:10] /= np.linalg.norm(x[6:10])
+                x[_Q] /= np.linalg.norm(x[_Q])
                 if not np.all(np.isfinite(x)):
                     code, k = failure("non_finite").code, k + 1
                     break
