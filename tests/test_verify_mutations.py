@@ -207,7 +207,7 @@ def test_the_attitude_bound_is_tried_beyond_the_samples():
         ck = Checker(c, Sampler(c.params, 200, seed=0), method="both", budget=20)
         got = {e.equation: e for e in attitude.entries(ck) if e.equation.startswith("48-52")}
         assert len(got) == 3 and all(e.status == want for e in got.values()), {k: e.status for k, e in got.items()}
-    assert got["48-52"].witness["at"].startswith("the yaw-error points")
+    assert got["48-52"].witness["at"] == witness.ATTITUDE_POINTS
 
 
 def test_the_hold_thrust_bound_covers_the_switch(ctx, monkeypatch):

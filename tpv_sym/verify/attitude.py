@@ -76,8 +76,8 @@ def entries(ck):
                         "admit; a larger vartheta only lowers V_R' (it enters as -(vartheta - vartheta_hat) "
                         "vartheta_hat'/lambda), so holding here holds for every admissible constant. With V_R = 1/2 "
                         "Omega^T J Omega (see 50). As printed, for the paper's scalar gains (c1_yaw_ratio = "
-                        "c2_yaw_ratio = 1 substituted).", points=witness.yaw_error_points(c, [0.5, 1.0, 2.0]),
-                        label="the yaw-error points (witness.py)")
+                        "c2_yaw_ratio = 1 substituted).", points=witness.attitude_error_points(c),
+                        label=witness.ATTITUDE_POINTS)
     if (c.params.c1_yaw_ratio, c.params.c2_yaw_ratio) != (1.0, 1.0):
         yield _per_axis(ck, VR_dot, Om, qt, wd, wd_dot)
     yield from _axis_gains(ck, VR_dot, Om, qt, wd, wd_dot, nwt)
@@ -153,7 +153,7 @@ def _per_axis(ck, VR_dot, Om, qt, wd, wd_dot):
                          "Extension, not in the paper: the derivation's form of (52) for per-axis gains (attitude.py); "
                          "entry 48-52 keeps the printed form for the paper's scalar gains. Emitted only when the "
                          "parameters' yaw ratios differ from 1.",
-                         points=witness.yaw_error_points(c, [0.5, 1.0, 2.0]), label="the yaw-error points (witness.py)")
+                         points=witness.attitude_error_points(c), label=witness.ATTITUDE_POINTS)
 
 
 def _axis_gains(ck, VR_dot, Om, qt, wd, wd_dot, nwt):
@@ -181,4 +181,4 @@ def _axis_gains(ck, VR_dot, Om, qt, wd, wd_dot, nwt):
                             "c1 kq min(1, r1) ||q_tilde||^2 with (48)-(49) using ||C1|| = c1 max(1, r1)", *sub,
                             "Extension, not in the paper: per-axis gains on body z (attitude.py). Theorem 1's "
                             "attitude argument carries over with diagonal C1, C2 (kq scalar).",
-                            points=witness.yaw_error_points(c, [0.5, 1.0, 2.0]), label="the yaw-error points (witness.py)")
+                            points=witness.attitude_error_points(c), label=witness.ATTITUDE_POINTS)

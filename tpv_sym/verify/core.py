@@ -134,8 +134,12 @@ class Sampler:
     x: p, v in [-10, 10]^3 and [-5, 5]^3 m(/s) around the reference, Q uniform on S^3,
     omega in [-3, 3]^3 rad/s, and for a third of the points v set so that ||s1|| is 1e-5 .. 1e-1
     (near the sliding surface, where Phi1 has its high gain); u in [-3 Um, 3 Um]^3 (so |F_i| < Um, (9)); kappa1, kappa2 in
-    [0.01, 2] (> 0, Sec. 4); mu1_hat in [0, 50]; theta_bar_hat in [-(B + eps), B + eps]
-    (Lemma 1 p1); vartheta_hat in [0, 5].  Reference: p_d, v_d, j_d, snap in [-3, 3]^3,
+    [0.01, 2] (> 0, Sec. 4).  The estimates inside the sets the law keeps them in: theta_bar_hat in
+    [-(B + eps), B + eps] ((6)-(8), Lemma 1 p1, and theta_clip's interval); mu1_hat in [0, mu1_hat_bound] and
+    vartheta_i_hat in [0, vartheta_i_hat_bound] where the variant's projection is on (bound > 0), else
+    [0, 50] and [0, 5] (the paper's laws only grow them from their start: no bound to respect); b_hat = 0
+    while lambda_b = 0 (the paper's law keeps it there), else horizontal and uniform in the disc
+    ||b_hat|| <= 1.1 b_hat_bound its projection keeps it in (drawn last).  Reference: p_d, v_d, j_d, snap in [-3, 3]^3,
     ||a_d|| <= Um - um1 (Assumption 2); psi_d, psi_d', psi_d'', psi_d''' in [-3, 3]
     (drawn last, so that the other draws do not depend on them).  ||b|| < um1 (Assumption 2), d in [-0.5, 0.5]^3 N m;
     true m in [1/14, 1/6] kg so that |theta_bar| <= B (Remark 1); J_i in [0.05, 1] kg m^2.
@@ -172,13 +176,23 @@ class Sampler:
         x[near, 3:6] = (ref[:, 3:6] - P.k1 * p_tilde + s1)[near]
         xc = np.c_[box(-3 * P.Um, 3 * P.Um, 3), box(0.01, 2, 2), box(0, 50, 1),
                    box(-(P.proj_B + P.proj_eps), P.proj_B + P.proj_eps, 1), box(0, 5, 2),
-                   np.zeros((n, 3))]      # b_hat: 0, as the paper's law keeps it (variant lambda_b, verify/variants.py)
+                   np.zeros((n, 3))]      # b_hat: 0, as the paper's law keeps it (lambda_b = 0)
+        # the projected estimates inside the sets their projections keep them in (the same draws scaled,
+        # so that the paper's law sees the same points): a claim is judged only on states the law reaches
+        for name, top in (("mu1_hat", 50.0), ("vartheta1_hat", 5.0), ("vartheta2_hat", 5.0)):
+            bound = getattr(P, f"{name}_bound")
+            if bound > 0:                 # proj_bounded: [0, bound] (projection.py, Lemma 1 p1)
+                xc[:, XC.index(name)] *= bound / top
         theta_true = P.theta0 + rng.uniform(-P.proj_B, P.proj_B, n)
         self.values = [x, xc, ref, box(-3, 3, 3), b, box(-0.5, 0.5, 3), (1 / theta_true)[:, None],
                        box(0.05, 1, 3), np.tile(P.controller_vector(), (n, 1)),
                        np.c_[box(0.01, 1, 2), box(0, 20, 3)]]
         ref[:, REF.slice("psi_d").start:] = box(-3, 3, 3)
         self.values.append(box(-3, 3, 1))
+        if P.lambda_b > 0:                # the integral action: b_hat horizontal, ||b_hat|| <= 1.1 b_hat_bound (6)-(8)
+            r = 1.1 * P.b_hat_bound * np.sqrt(rng.uniform(0, 1, n))
+            phi = rng.uniform(0, 2 * np.pi, n)
+            xc[:, XC.slice("b_hat")] = np.c_[r * np.cos(phi), r * np.sin(phi), np.zeros(n)]
 
     def evaluate(self, ctx: Context, exprs):
         """Evaluate expressions (of ctx.inputs) at every sample: list of (n, size) arrays."""
@@ -445,12 +459,21 @@ class Checker:
                 note = f"{note} (not re-checked at 113 bits: mpmath, the proof extra, is not installed)"
             elif "unconfirmed" in witness:
                 note = f"{note} (violated in floating point; {witness['unconfirmed']})"
+        refused = getattr(points, "refused", None) if points is not None else None
+        if status == "violated" and refused:
+            note = f"{note} ({refused}.)".strip()
         if status == "holds" and points is not None and points.n:
             a, b = points.evaluate(self.ctx, [lhs, rhs])
             w, _ = self._confirm(lhs, rhs, a, b, values=points.values)
+            if w is None and refused:       # the points lost what they were built for: no evidence beyond the samples
+                return Entry(eq, claim, "none", "not checkable", res, self.sampler.n,
+                             f"{note} Holds at the samples and at {label}, but {refused}: the claim is not tried "
+                             "where it has no slack.".strip())
             if w is None:
                 note = f"{note} Also holds at {label}.".strip()
             else:
+                if refused:
+                    note = f"{note} ({refused}; they are closed-loop points all the same.)".strip()
                 k = w["sample"]
                 w["at"] = label
                 return Entry(eq, claim, "sampled-inequality", "violated", float(_excess(a, b)[k]), self.sampler.n,
@@ -489,8 +512,15 @@ class Checker:
                 ex = (a - b) / np.maximum(1.0, np.maximum(np.abs(a), np.abs(b)))
             return np.nan_to_num(ex, nan=np.inf).max(axis=1), pts, a, b
 
-        ex, _, _, _ = excess(radii)
+        ex, pts0, _, _ = excess(radii)
         bad = np.flatnonzero(ex > TOL_INEQUALITY)
+        if pts0.refused and entry.status == "violated":    # the sampled witness stands
+            entry.note = f"{entry.note} ({pts0.refused}.)".strip()
+            return entry
+        if pts0.refused and not bad.size:               # the family cannot serve: no evidence beyond the samples
+            return Entry(entry.equation, entry.claim, "none", "not checkable", entry.residual, entry.samples,
+                         f"{entry.note} Holds at the samples, but {pts0.refused}: the claim is not tried where "
+                         "the samples do not reach.".strip(), certificate=entry.certificate)
         if not bad.size:
             entry.note = (f"{entry.note} Also holds along {label} for ||s2|| up to {radii[-1]:.3g}.").strip()
             return entry

@@ -175,10 +175,15 @@ def attitude(ck):
                "+ Omega^T Gamma - vartheta1_tilde ||Omega|| - vartheta2_tilde ||Omega|| ||omega_tilde||")
     note51 = ("With the corrected V_R (entry 50); ||J|| = max J_i and J_bar d_bar = ||d(t)|| (the least values "
               "Assumptions 3-4 allow).")
+    # the printed claim for the paper's scalar gains (the per-axis form: attitude.py), tried also where it has
+    # no slack, with vartheta_i = 1 above the points' vartheta_i_hat (a law not cancelling vartheta_tilde shows)
+    pts = witness.attitude_error_points(c, k=(0.5, 0.5, 1.0, 1.0, 0.0))
     e_der = ck.inequality("51 (corrected)", f"{claim51} + kq q_tilde^T Omega: (51) with the term the derivative "
-                          "of 2 kq (1 - eta_tilde) gives", c.D(VR), rhs51 + P["kq"] * ca.dot(qt, Om), note51)
-    yield ck.misprint_inequality("51", f"{claim51} (51), as printed", c.D(VR), rhs51, e_der,
-                                 witness.yaw_error_points(c, [0.5, 1.0, 2.0]), "the yaw-error points (witness.py)",
+                          "of 2 kq (1 - eta_tilde) gives", paper(c.D(VR)), paper(rhs51 + P["kq"] * ca.dot(qt, Om)),
+                          f"{note51} For the paper's scalar gains (c1_yaw_ratio = c2_yaw_ratio = 1 substituted).",
+                          points=pts, label=witness.ATTITUDE_POINTS)
+    yield ck.misprint_inequality("51", f"{claim51} (51), as printed", paper(c.D(VR)), paper(rhs51), e_der,
+                                 pts, witness.ATTITUDE_POINTS,
                                  f"{note51} The printed right side lacks + kq q_tilde^T Omega, the term the printed "
                                  "derivative after (50) also lacks (entry 50); Omega^T Gamma, with Gamma of (44), "
                                  "cancels it once substituted, so (52) is unaffected. With omega_tilde = omega_d = 0 "

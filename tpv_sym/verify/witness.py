@@ -32,7 +32,8 @@ import numpy as np
 from ..layout import NREF, NX, NXC, X, XC
 from .core import Sampler
 
-__all__ = ["KAPPA1_MIN", "mu1_constant", "s2_family", "yaw_error_points", "Points"]
+__all__ = ["KAPPA1_MIN", "mu1_constant", "s2_family", "yaw_error_points", "tilt_limit", "tilt_error_points",
+           "attitude_error_points", "ATTITUDE_POINTS", "D_ALONG_OMEGA", "Points"]
 
 KAPPA1_MIN = 0.01       # the sampler's lower bound of kappa1 (core.Sampler)
 
@@ -60,13 +61,23 @@ def mu1_constant(params, kappa1_min: float = KAPPA1_MIN) -> dict:
 
 class Points:
     """Explicit closed-loop points in the sampler's layout (core.Context.inputs), evaluated like a
-    Sampler (``values`` a list of (n, size) arrays)."""
+    Sampler (``values`` a list of (n, size) arrays).  ``refused``: None, or the one-line reason why
+    the points do not have the property their family is built for (a law whose gains differ from
+    the parameters' it was constructed with): they are still closed-loop points, so a violation
+    there stands, but a claim holding there proves no more than the samples (core.Checker makes
+    the entry not checkable)."""
 
-    def __init__(self, values):
+    def __init__(self, values, refused=None):
         self.values = [np.asarray(v, float) for v in values]
         self.n = len(self.values[0])
+        self.refused = refused
 
     evaluate = Sampler.evaluate
+
+    def __add__(self, other):
+        """The points of both (refused if either is)."""
+        return Points([np.r_[a, b] for a, b in zip(self.values, other.values)],
+                      "; ".join(r for r in (self.refused, other.refused) if r) or None)
 
 
 def s2_family(ctx, radii, k=(0.01, 0.99, 0.0, 0.0, 0.0)):
@@ -101,8 +112,10 @@ def s2_family(ctx, radii, k=(0.01, 0.99, 0.0, 0.0, 0.0)):
         pts.values[0][:, X.slice("q")] = qd
         pts.values[0][:, X.slice("omega")] = wd
     s2, om = pts.evaluate(ctx, [ctx.e["s2"], ctx.e["Omega"]])
-    assert np.allclose(np.linalg.norm(s2, axis=1), r, rtol=1e-9) and np.max(np.abs(om)) < 1e-9 * max(1, r.max()), \
-        "the s2 family left its construction"
+    if not (np.allclose(np.linalg.norm(s2, axis=1), r, rtol=1e-9) and np.max(np.abs(om)) < 1e-9 * max(1, r.max())):
+        pts.refused = ("the s2 family left its construction (||s2|| = r, Omega = 0 from the parameters' k1: "
+                       f"||s2|| off by up to {np.max(np.abs(np.linalg.norm(s2, axis=1) - r)):.3g}, ||Omega|| up to "
+                       f"{np.max(np.abs(om)):.3g}): the law's gains are not the parameters'")
     return pts
 
 
@@ -126,14 +139,95 @@ def _rest(ctx, n, k):
 def yaw_error_points(ctx, angles, k=(0.5, 0.5, 0.0, 0.0, 0.0)):
     """Points of the yaw-error family of the module docstring, one per angle a (rad)."""
     a = np.asarray(angles, float)
-    pts = Points(_rest(ctx, len(a), k))
+    return _turned(ctx, np.c_[np.zeros((len(a), 2)), np.sin(a / 2)], np.cos(a / 2), k, "yaw-error")
+
+
+def tilt_limit(params) -> float:
+    """The largest tilt of tilt_error_points: the disturbance that holds the tilted hover at rest,
+    ||b|| = 2 g sin(a/2), stays below um1 (Assumption 2) up to a = 2 asin(um1/(2 g))."""
+    return 2 * math.asin(min(1.0, params.um1 / (2 * params.g)))
+
+
+def tilt_error_points(ctx, fractions=(0.3, 0.6, 0.9), axes=((1, 0, 0), (0, 1, 0), (1, 1, 0)),
+                      k=(0.5, 0.5, 0.0, 0.0, 0.0)):
+    """Hover points (as yaw_error_points) tilted about horizontal ``axes`` by the angles ``fractions``
+    of tilt_limit, with omega = 0 and the disturbance b that cancels the tilted thrust's acceleration,
+    so that the vehicle is at rest (v' = 0): Q_d stays the identity and omega_d = omega_d' = 0,
+    omega_tilde = 0, Omega = C1 q_tilde with q_tilde horizontal.  There, as at the yaw-error points,
+    every omega term of (51) and the slack of (48)-(49) vanish (d = 0): V_R' = -Omega^T C2 Omega -
+    kq q_tilde^T C1 q_tilde exactly, now on the tilt axes (the yaw-error points see only body z)."""
+    a = np.asarray(fractions, float) * tilt_limit(ctx.params)
+    n = np.asarray(axes, float)
+    n = n / np.linalg.norm(n, axis=1, keepdims=True)
+    ang = np.repeat(a, len(n))
+    vec = np.tile(n, (len(a), 1)) * np.sin(ang / 2)[:, None]
+    return _turned(ctx, vec, np.cos(ang / 2), k, "tilt-error", at_rest=True)
+
+
+D_ALONG_OMEGA = 0.4     # N m: ||d|| of the attitude-error points' copies with d along Omega (the sampler's d: |d_i| <= 0.5)
+
+
+def attitude_error_points(ctx, k=(0.5, 0.5, 0.0, 0.0, 0.0)):
+    """The yaw-error points (a = 0.5, 1, 2 rad) and the tilt-error points, each also with the disturbance
+    torque d = D_ALONG_OMEGA Omega/||Omega||: where (48)-(52) have no slack on any body axis.  With that
+    d, (48)'s vartheta1 = J_bar d_bar = ||d|| is attained (Omega^T d = ||Omega|| ||d||), so a law whose
+    adaptation does not cancel vartheta1_tilde ||Omega|| (a dead-zone on (46), a wrong rate) shows too.
+    ``k`` as in s2_family (vartheta1, vartheta2 = k[2], k[3] for the claims that take them as constants)."""
+    pts = yaw_error_points(ctx, [0.5, 1.0, 2.0], k) + tilt_error_points(ctx, k=k)
+    along = _d_along_omega(ctx, pts)
+    return pts + along + _in_projection_band(ctx, along)
+
+
+def _in_projection_band(ctx, pts):
+    """A copy of ``pts`` with each projected vartheta_i_hat (vartheta_i_hat_bound > 0) in the middle of
+    its projection's band [B, B + eps] = [bound/1.1, bound], where the projection slows the adaptation
+    (no points when neither estimate is projected): there the cancellation of vartheta_tilde needs the
+    true vartheta_i <= B (Lemma 1 p2), which d along Omega with ||d|| > bound does not give."""
+    P = ctx.params
+    out = Points([v[:0].copy() for v in pts.values], pts.refused)
+    for name in ("vartheta1_hat", "vartheta2_hat"):
+        bound = getattr(P, f"{name}_bound")
+        if bound > 0:
+            out = Points([v.copy() for v in pts.values], pts.refused) if not out.n else out
+            out.values[1][:, XC.index(name)] = bound * (1 + 1.1) / (2 * 1.1)
+    return out
+
+
+def _d_along_omega(ctx, pts):
+    """A copy of ``pts`` with d = D_ALONG_OMEGA Omega/||Omega|| (refused if that moves omega_d or omega_d')."""
+    out = Points([v.copy() for v in pts.values], pts.refused)
+    (Om,) = out.evaluate(ctx, [ctx.e["Omega"]])
+    out.values[5][:] = D_ALONG_OMEGA * Om / np.linalg.norm(Om, axis=1, keepdims=True)
+    wd, wd_dot = out.evaluate(ctx, [ctx.e["omega_d"], ctx.D(ctx.e["omega_d"])])
+    if not out.refused and np.max(np.abs(np.c_[wd, wd_dot])) >= 1e-9:
+        out.refused = "the attitude-error points with d along Omega left their construction (omega_d or omega_d' is not 0)"
+    return out
+
+
+ATTITUDE_POINTS = ("the yaw- and tilt-error points (d = 0, d along Omega, projected vartheta_hat in its band; "
+                   "witness.py)")
+
+
+def _turned(ctx, q_vec, q_eta, k, name, at_rest=False):
+    """The hover point of _rest turned by the unit quaternion (q_vec, q_eta); ``at_rest``: b set to
+    cancel the thrust's acceleration.  ``refused`` names the first property of the family the law
+    does not give (Points)."""
+    n = len(q_eta)
+    pts = Points(_rest(ctx, n, k))
     (qd,) = pts.evaluate(ctx, [ctx.e["Q_d"]])
-    assert np.allclose(qd, [0, 0, 0, 1], atol=1e-12), "Q_d at hover is not the identity"
-    pts.values[0][:, X.slice("q")] = np.c_[np.zeros((len(a), 2)), np.sin(a / 2), np.cos(a / 2)]
+    pts.values[0][:, X.slice("q")] = np.c_[q_vec, q_eta]
+    if at_rest:
+        (v_dot,) = pts.evaluate(ctx, [ctx.x_dot[X.slice("v")]])       # b = 0 at _rest: b enters v' with factor 1
+        pts.values[4][:] = -v_dot
     qt, Om, wd, wd_dot, wt = pts.evaluate(ctx, [ctx.e["Q_tilde"][0:3], ctx.e["Omega"], ctx.e["omega_d"],
                                                ctx.D(ctx.e["omega_d"]), ctx.e["omega_tilde"]])
-    assert (np.allclose(np.abs(qt[:, 2]), np.abs(np.sin(a / 2)), atol=1e-12)
-            and np.allclose(qt[:, 0:2], 0, atol=1e-12) and np.max(np.abs(np.c_[wd, wd_dot, wt])) < 1e-12
-            and np.allclose(Om, ctx.params.c1 * qt * [1.0, 1.0, ctx.params.c1_yaw_ratio], atol=1e-12)), \
-        "the yaw-error family left its construction"
+    C1 = ctx.params.c1 * np.array([1.0, 1.0, ctx.params.c1_yaw_ratio])
+    checks = (("Q_d at hover is not the identity", np.allclose(qd, [0, 0, 0, 1], atol=1e-12)),
+              ("q_tilde is not the turn", np.allclose(np.abs(qt), np.abs(q_vec), atol=1e-12)),
+              ("omega_d, omega_d' or omega_tilde is not 0", np.max(np.abs(np.c_[wd, wd_dot, wt])) < 1e-9),
+              ("Omega is not C1 q_tilde (43) with the parameters' c1, c1_yaw_ratio",
+               np.allclose(Om, C1 * qt, atol=1e-12)))
+    bad = [why for why, ok in checks if not ok]
+    if bad:
+        pts.refused = f"the {name} points left their construction ({bad[0]}): the law's gains are not the parameters'"
     return pts
