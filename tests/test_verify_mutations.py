@@ -250,10 +250,11 @@ YAW = dict(nu_eps=0.0, c1_yaw_ratio=0.1, c2_yaw_ratio=1.03)     # the noise rule
 
 
 def _attitude_statuses(params, mutation=None):
+    """The statuses of attitude.py's entries up to the per-axis one; ``mutation``: (gain, factor) or a list."""
     from tpv_sym.verify import attitude
     c = Context(params)
-    if mutation:
-        c.mutate_law(*mutation)
+    for m in ([mutation] if isinstance(mutation, tuple) else mutation or []):
+        c.mutate_law(*m)
     ck = Checker(c, Sampler(c.params, 60, seed=0))
     out = {}
     for e in attitude.entries(ck):          # lazy: stop after the entries of (50)-(52)
@@ -279,3 +280,101 @@ def test_52_with_per_axis_gains_holds_in_its_own_form_and_as_printed_for_scalar_
 def test_a_mutated_law_with_per_axis_gains_is_refused(mutation, refused):
     st = _attitude_statuses(Params(**YAW), mutation)
     assert all(st[k] == "violated" for k in refused), st
+
+
+def test_a_law_halving_c2_on_the_tilt_axes_only_is_refused():
+    """c2 halved and c2_yaw_ratio doubled in the law: body z keeps its damping, the tilt axes lose half.
+    The samples' slack ((48)-(49) bound the omega terms by norms, a margin far above c2 ||Omega||^2 / 2)
+    and the yaw-error points (no slack, but Omega on body z only) certified it; the tilt-error points
+    (witness.tilt_error_points: at rest, omega_d = omega_d' = 0, q_tilde horizontal) have no slack on x, y."""
+    st = _attitude_statuses(Params(**YAW), [("c2", 0.5), ("c2_yaw_ratio", 2.0)])
+    assert st["48-52"] == st["48-52 (per-axis gains)"] == "violated", st
+
+
+def test_the_tilt_error_points_have_no_slack():
+    """At the tilt-error points V_R' = -Omega^T C2 Omega - kq q_tilde^T C1 q_tilde exactly (the claim of
+    (52) holds with equality), with ||b|| < um1 and q_tilde horizontal."""
+    c = Context(Params(**YAW))
+    pts = witness.tilt_error_points(c)
+    assert pts.refused is None and pts.n == 9
+    qt, Om, b = pts.evaluate(c, [c.e["Q_tilde"][0:3], c.e["Omega"], c.b])
+    assert np.all(np.linalg.norm(b, axis=1) < c.params.um1) and np.allclose(qt[:, 2], 0) and np.all(np.abs(Om) < 1)
+    assert np.linalg.norm(qt[:, 0:2], axis=1).min() > 0.01
+
+
+BOUNDED = dict(nu_eps=0.0, mu1_hat_bound=2.0, vartheta1_hat_bound=0.3, vartheta2_hat_bound=0.7, lambda_b=0.5,
+               b_hat_bound=0.8)
+
+
+def test_the_sampler_draws_the_projected_estimates_inside_their_sets():
+    """mu1_hat, vartheta_i_hat in [0, bound] where the variant projects them (the paper's draws, scaled), b_hat
+    in the disc ||b_hat|| <= 1.1 b_hat_bound under the integral action; the paper's law's draws unchanged."""
+    xc, xc0 = Sampler(Params(**BOUNDED), 300, 0).values[1], Sampler(Params(nu_eps=0.0), 300, 0).values[1]
+    for name, top in (("mu1_hat", 50.0), ("vartheta1_hat", 5.0), ("vartheta2_hat", 5.0)):
+        i, bound = XC.index(name), BOUNDED[f"{name}_bound"]
+        assert 0 <= xc[:, i].min() and xc[:, i].max() <= bound and xc0[:, i].max() > 0.9 * top
+        np.testing.assert_allclose(xc[:, i], xc0[:, i] * bound / top)
+    bh, bh0 = xc[:, XC.slice("b_hat")], xc0[:, XC.slice("b_hat")]
+    r = np.linalg.norm(bh, axis=1)
+    assert np.all(bh0 == 0) and np.all(bh[:, 2] == 0) and r.max() <= 1.1 * 0.8 and r.max() > 0.8
+    others = [j for j in range(xc.shape[1]) if j not in (XC.index("mu1_hat"), XC.index("vartheta1_hat"),
+                                                         XC.index("vartheta2_hat")) and j not in range(
+        XC.slice("b_hat").start, XC.slice("b_hat").stop)]
+    np.testing.assert_array_equal(xc[:, others], xc0[:, others])
+
+
+@pytest.mark.parametrize("variant", [dict(Omega_dead_zone=1.0), dict(vartheta1_hat_bound=0.2)])
+def test_a_variant_breaking_52_is_refused_at_states_the_law_reaches(variant):
+    """A dead-zone on (46)-(47), or a projection of vartheta1_hat whose bound is below the disturbance, breaks
+    the cancellation of vartheta_tilde in V_R' (the README's table of the derivation's variants).  The
+    verifier said so only at samples with vartheta_hat beyond its projection bound, states the law never
+    reaches; now the estimates are drawn inside their sets, and the refusal is at the attitude-error points
+    or a sample (d along Omega: (48)'s vartheta1 = ||d|| attained; vartheta_hat in its projection band)."""
+    from tpv_sym.verify import attitude
+    c = Context(Params(**{**YAW, **variant}))
+    ck = Checker(c, Sampler(c.params, 60, seed=0))
+    got = {e.equation: e for e in attitude.entries(ck) if e.equation.startswith("48-52")}
+    for e in got.values():
+        assert e.status == "violated", (e.equation, e.note)
+        xc = np.asarray(e.witness["point"]["xc"])          # a sample or an attitude-error point: inside the sets
+        for name in ("vartheta1_hat", "vartheta2_hat"):
+            bound = getattr(c.params, f"{name}_bound")
+            assert 0 <= xc[XC.index(name)] <= (bound if bound > 0 else 5.0)
+
+
+# ---- a witness family built for other gains than the law's: a verdict with a reason, never a traceback
+@pytest.mark.parametrize("gain", ["c1", "c1_yaw_ratio"])
+def test_the_attitude_error_points_refuse_a_law_with_other_gains(gain):
+    c = Context(Params(**YAW)).mutate_law(gain, 1.1)
+    pts = witness.attitude_error_points(c)           # an AssertionError before
+    assert "left their construction" in pts.refused
+    ck = Checker(c, Sampler(c.params, 60, seed=0))
+    true_claim = ck.inequality("t", "", 0 * c.x[0], 0 * c.x[0] + 1, points=pts, label="the points")
+    assert true_claim.status == "not checkable" and "left their construction" in true_claim.note
+    st = _attitude_statuses(Params(**YAW), (gain, 1.1))
+    assert st["48-52 (per-axis gains)"] in ("violated", "not checkable"), st
+
+
+def test_the_s2_family_refuses_a_law_with_other_gains():
+    """k1 x 1.1 in the law: the s2 family (built with the parameters' k1) is not on the sliding surface;
+    the groups that use it finish, the entries it cannot serve say why."""
+    from tpv_sym.verify import steps, translational
+    c = Context().mutate_law("k1", 1.1)
+    assert "left its construction" in witness.s2_family(c, [1.0, 10.0]).refused
+    ck = Checker(c, Sampler(c.params, 60, seed=0))
+    got = [e for g in (translational, steps) for e in g.entries(ck)]
+    said = [e for e in got if "left its construction" in e.note]
+    assert {e.equation for e in said} >= {"33", "34", "39"}
+    assert said and all(e.status in ("violated", "not checkable") for e in said)
+
+
+def test_verify_on_a_law_the_families_refuse_exits_0_without_a_traceback(monkeypatch, capsys, tmp_path):
+    """The CLI's report on such a law: written, exit 0 (EXIT_OK, as for any report), no internal error (70)."""
+    import tpv_sym.verify as verify
+    from tpv_sym.cli.app import main
+    monkeypatch.setattr(verify, "Context", lambda params=None: Context(params).mutate_law("c1", 1.1))
+    rc = main(["verify", "--samples", "20", "--quiet", "--out", str(tmp_path / "r.json")])
+    err = capsys.readouterr().err
+    assert rc == 0 and "internal error" not in err and "Traceback" not in err, err
+    meta, entries = verify.load_json(tmp_path / "r.json")
+    assert any("left their construction" in e.note for e in entries)

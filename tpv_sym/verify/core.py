@@ -513,14 +513,19 @@ class Checker:
             return np.nan_to_num(ex, nan=np.inf).max(axis=1), pts, a, b
 
         ex, pts0, _, _ = excess(radii)
+        out = self._along(entry, lhs, rhs, excess, ex, radii, label)
+        if not pts0.refused:
+            return out
+        if out.status == "holds":             # the family cannot serve: no evidence beyond the samples
+            return Entry(out.equation, out.claim, "none", "not checkable", out.residual, out.samples,
+                         f"{out.note} Holds at the samples, but {pts0.refused}: the claim is not tried where "
+                         "the samples do not reach.".strip(), certificate=out.certificate)
+        out.note = f"{out.note} ({pts0.refused}; they are closed-loop points all the same.)".strip()
+        return out
+
+    def _along(self, entry, lhs, rhs, excess, ex, radii, label):
+        """beyond_samples on the family's excess ``ex`` at ``radii`` (``excess``: r -> (ex, pts, a, b))."""
         bad = np.flatnonzero(ex > TOL_INEQUALITY)
-        if pts0.refused and entry.status == "violated":    # the sampled witness stands
-            entry.note = f"{entry.note} ({pts0.refused}.)".strip()
-            return entry
-        if pts0.refused and not bad.size:               # the family cannot serve: no evidence beyond the samples
-            return Entry(entry.equation, entry.claim, "none", "not checkable", entry.residual, entry.samples,
-                         f"{entry.note} Holds at the samples, but {pts0.refused}: the claim is not tried where "
-                         "the samples do not reach.".strip(), certificate=entry.certificate)
         if not bad.size:
             entry.note = (f"{entry.note} Also holds along {label} for ||s2|| up to {radii[-1]:.3g}.").strip()
             return entry
