@@ -378,3 +378,23 @@ def test_verify_on_a_law_the_families_refuse_exits_0_without_a_traceback(monkeyp
     assert rc == 0 and "internal error" not in err and "Traceback" not in err, err
     meta, entries = verify.load_json(tmp_path / "r.json")
     assert any("left their construction" in e.note for e in entries)
+
+
+# ---- theta_clip: the entries read the law's own sampled step, not a copy of the clip
+def _theta_clip_statuses(c):
+    from tpv_sym.verify import projection
+    ck = Checker(c, Sampler(c.params, 100, seed=0))
+    return {e.equation: e.status for e in projection.entries(ck) if "theta_clip" in e.equation}
+
+
+def test_the_theta_clip_entries_read_the_laws_sampled_step(monkeypatch):
+    """theta_clip's sign flipped in the law (the clip off while the parameters say on), or the sampled step
+    clipping to 1.5 (B + eps): the entry p1 held (it checked projection.clip_to_band itself); it is now
+    made on the law's sampled step (Context.sampled_step) and fails."""
+    import tpv_sym.model.sampled as sampled
+    key = "6-8 p1, 38 (variant theta_clip)"
+    assert _theta_clip_statuses(Context()) == dict.fromkeys(_theta_clip_statuses(Context()), "holds")
+    assert _theta_clip_statuses(Context().mutate_law("theta_clip", -1.0))[key] == "violated"
+    clip = sampled.clip_to_band
+    monkeypatch.setattr(sampled, "clip_to_band", lambda t, B, eps, on: clip(t, 1.5 * B, 1.5 * eps, on))
+    assert _theta_clip_statuses(Context())[key] == "violated"

@@ -26,6 +26,7 @@ from ..model.closed_loop import controller_expressions
 from ..layout import NPAR, NREF, NX, NXC, PAR, REF, X, XC
 from ..params.core import Params
 from ..model.plant import plant_rhs
+from ..model.sampled import sampled_expressions
 
 __all__ = ["TOL_IDENTITY", "TOL_INEQUALITY", "MISPRINT_MIN", "TOL_MP", "MP_POINTS", "METHODS", "STATUSES",
            "fmt_residual", "Entry", "Context", "Sampler", "Checker"]
@@ -107,6 +108,7 @@ class Context:
         self._z_dot = ca.vertcat(self.x_dot, self.xc_dot, self.ref_dot)
         self.theta = 1 / self.m                              # true 1/m
         self.theta_tilde = self.theta - e["theta_hat"]       # theta_tilde = theta_bar_tilde
+        self._mutations = []                                 # (symbol, factor) of mutate_law
 
     def D(self, expr):
         """Exact time derivative of expr along the closed loop."""
@@ -116,8 +118,9 @@ class Context:
         """This context with the law (every controller expression, hence the closed loop) flying the
         controller parameter ``name`` scaled by ``factor``, while the claims keep the parameter as it
         is: a mutated law, which the verifier must refuse (tests/test_verify_mutations.py,
-        examples/verify_mutations.py).  Returns self."""
+        examples/verify_mutations.py); sampled_step flies it too.  Returns self."""
         s = self.par[PAR.index(name)]
+        self._mutations.append((s, factor))
         for k, v in list(self.e.items()):
             if isinstance(v, ca.SX):
                 self.e[k] = ca.substitute(v, s, factor * s)
@@ -126,6 +129,16 @@ class Context:
         self._z_dot = ca.vertcat(self.x_dot, self.xc_dot, self.ref_dot)
         self.theta_tilde = self.theta - self.e["theta_hat"]
         return self
+
+
+    def sampled_step(self, Ts):
+        """The law's own sampled step (model/sampled.py) at this context's state with the period ``Ts``: a
+        dict of xc_next and health, with the mutations of mutate_law applied as in the closed loop."""
+        _, _, xc_next, health, _ = sampled_expressions(self.x, self.xc, self.ref, self.par, Ts)
+        out = {"xc_next": xc_next, "health": health}
+        for s, factor in self._mutations:
+            out = {k: ca.substitute(v, s, factor * s) for k, v in out.items()}
+        return out
 
 
 class Sampler:

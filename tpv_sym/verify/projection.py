@@ -1,8 +1,9 @@
 """Lemma 1: properties p1-p4 of the smooth projection (6)-(8), on the code's Upsilon (38)."""
 import casadi as ca
 
+from ..layout import PAR, XC
 from ..model import quaternion as quat
-from ..model.projection import clip_to_band, proj
+from ..model.projection import proj
 from ..model.plant import ZHAT
 
 __all__ = ["entries"]
@@ -49,18 +50,31 @@ def entries(ck):
                       "exponent 2 = n + 1 for n = 1; the code uses n + 1.")
 
     # ---- tpv_sym's sampled projection (variant theta_clip, model/sampled.py) --------------------
-    # a step theta_bar_hat + Ts theta_bar_hat' anywhere in +-3 (B + eps) (from the sampled d), the
-    # true theta_bar = 1/m - theta0 in [-B, B] (Remark 1)
-    step = 3 * (B + eps) * 2 * c.d[0]
-    clipped = clip_to_band(step, B, eps, 1)
-    yield ck.inequality("6-8 p1, 38 (variant theta_clip)", "the clipped Euler step lies in [-(B + eps), B + eps] "
-                        "(p1 in sampled time: theta_hat >= theta0 - B - eps > 0)", ca.fabs(clipped), B + eps + 0 * th,
-                        "A forward-Euler step of (38) can leave the interval p1 keeps in continuous time; the "
-                        "clip puts it back.")
-    yield ck.inequality("38 (variant theta_clip, V)", "(theta_bar - clip(step))^2 <= (theta_bar - step)^2 for "
-                        "|theta_bar| <= B: the clip never increases theta_tilde^2 / (2 lambda_theta) in V",
-                        (theta_bar - clipped) ** 2, (theta_bar - step) ** 2,
+    # the law's own sampled step (Context.sampled_step) with theta_clip = 1, at the sampled states with a
+    # period Ts from 1 ms to 10 s (log-uniform, from the sampled d): Euler steps of (38) inside and far
+    # beyond the interval; the true theta_bar = 1/m - theta0 in [-B, B] (Remark 1)
+    i = XC.index("theta_bar_hat")
+    Ts = 10 ** (-3 + 4 * (c.d[0] + 0.5))
+    clip = c.par[PAR.index("theta_clip")]
+
+    def law(on):
+        st = c.sampled_step(Ts)
+        return [ca.substitute(v, clip, ca.DM(on)) for v in (st["xc_next"][i], st["health"])]
+    euler = th + Ts * e["xc_dot"][i]                   # the step of (38) without the clip
+    nxt, health = law(1.0)
+    yield ck.inequality("6-8 p1, 38 (variant theta_clip)", "the law's sampled step with theta_clip lies in "
+                        "[-(B + eps), B + eps] (p1 in sampled time: theta_hat >= theta0 - B - eps > 0)",
+                        ca.fabs(nxt), B + eps + 0 * th,
+                        "On the law's own sampled step (model/sampled.py), Ts from 1 ms to 10 s: a forward-Euler step "
+                        "of (38) can leave the interval p1 keeps in continuous time; the clip puts it back.")
+    yield ck.inequality("38 (variant theta_clip, V)", "(theta_bar - theta_bar_hat_next)^2 <= (theta_bar - step)^2 "
+                        "for |theta_bar| <= B, step the unclipped Euler step: the clip never increases theta_tilde^2 "
+                        "/ (2 lambda_theta) in V",
+                        ca.if_else(health == 0, (theta_bar - nxt) ** 2, (theta_bar - euler) ** 2),
+                        (theta_bar - euler) ** 2,
                         "The clip is the Euclidean projection onto a convex set that holds theta_bar, so it is "
-                        "non-expansive toward it: the sampled step's V is at most the unclipped one's.")
-    yield ck.identity("38 (variant theta_clip, off)", "with theta_clip = 0 the step is the paper's, bit for bit",
-                      clip_to_band(step, B, eps, 0), step, mp=False)
+                        "non-expansive toward it: the sampled step's V is at most the unclipped one's (where the "
+                        "step is taken: health ok; the supervisor's hold keeps theta_bar_hat).")
+    nxt0, health0 = law(0.0)
+    yield ck.identity("38 (variant theta_clip, off)", "with theta_clip = 0 the law's sampled step is the paper's "
+                      "Euler step of (38), bit for bit", ca.if_else(health0 == 0, nxt0, euler), euler, mp=False)
