@@ -398,3 +398,20 @@ def test_the_theta_clip_entries_read_the_laws_sampled_step(monkeypatch):
     clip = sampled.clip_to_band
     monkeypatch.setattr(sampled, "clip_to_band", lambda t, B, eps, on: clip(t, 1.5 * B, 1.5 * eps, on))
     assert _theta_clip_statuses(Context())[key] == "violated"
+
+
+@pytest.mark.parametrize("leak, eq", [("vartheta1_leak", "50, 46 (variant vartheta1_leak)"),
+                                      ("vartheta2_leak", "50, 47 (variant vartheta2_leak)"),
+                                      ("mu1_leak", "36-37 (variant mu1_leak)")])
+def test_a_leak_10_percent_too_strong_is_refused(leak, eq):
+    """The bound leak (true - hat) hat <= leak true^2/4 is attained only at true = 2 hat, a thin set of the
+    samples.  The sampler drew vartheta1_hat in [0, 5] beyond its projection bound, which put enough samples
+    near it; drawn inside its set [0, 0.2] (true in [0, 20]) none are, and a vartheta1 leak 1.1x in the law
+    held.  The entry now also checks at true = 2 hat, whatever the draws."""
+    import sys
+    from tpv_sym.verify import variants
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parents[1] / "examples"))
+    from verify_mutations import variant_law
+    c = Context(variant_law()).mutate_law(leak, 1.1)
+    ck = Checker(c, Sampler(c.params, 200, seed=0))
+    assert next(e for e in variants.entries(ck) if e.equation == eq).status == "violated"

@@ -104,10 +104,14 @@ def entries(ck):
                                         ("50, 47 (variant vartheta2_leak)", v2, vt2, dv2, "lambda_vartheta2",
                                          "vartheta2_leak")):
         added = -(true - est) * d / P[lam]              # -(1/lambda) tilde * (leak part of hat')
+        bound = L[leak] * true ** 2 / 4
+        # also at true = 2 hat, where the bound is attained: a wrong leak in the law shows there
+        tight = [ca.substitute(x, true, 2 * est) for x in (added, bound)]
         yield keep(ck.inequality(eq, f"the leak adds {leak} (true - hat) hat <= {leak} true^2/4 to V'",
-                            added, L[leak] * true ** 2 / 4,
+                            ca.vertcat(added, tight[0]), ca.vertcat(bound, tight[1]),
                             f"V has tilde^2/(2 {lam}); hat' = {lam} (paper's rate - {leak} hat), so V' gains "
-                            f"{leak} (true - hat) hat = {leak} (true^2/4 - (hat - true/2)^2)."))
+                            f"{leak} (true - hat) hat = {leak} (true^2/4 - (hat - true/2)^2); checked at the sampled "
+                            "true bound and at true = 2 hat, where it is attained."))
 
     yield _conclusion(ck, "Thm 1 (variant)", "the leaks change the paper's bound on V' ((39), (54)) only by a "
                       "constant c", premises,
