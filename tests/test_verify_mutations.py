@@ -415,3 +415,15 @@ def test_a_leak_10_percent_too_strong_is_refused(leak, eq):
     c = Context(variant_law()).mutate_law(leak, 1.1)
     ck = Checker(c, Sampler(c.params, 200, seed=0))
     assert next(e for e in variants.entries(ck) if e.equation == eq).status == "violated"
+
+
+@pytest.mark.parametrize("mutation", [("b_hat_bound", 1.1), ("lambda_b", -1.0)])
+def test_a_law_letting_b_hat_leave_its_disc_is_refused(mutation):
+    """The sampler draws b_hat in the disc ||b_hat|| <= 1.1 b_hat_bound of its projection; a law projecting onto
+    a disc 10 % wider (or integrating the wrong way) leaves it.  No entry stated the disc: the integral
+    action's Lyapunov entry holds for the wider disc too (Lemma 1 p2 for ||b|| <= b_hat_bound)."""
+    from tpv_sym.verify import projection
+    key = "6-8 p1, 15 (variant lambda_b)"
+    for c, want in ((Context(), "holds"), (Context().mutate_law(*mutation), "violated")):
+        ck = Checker(c, Sampler(c.params, 100, seed=0))
+        assert {e.equation: e.status for e in projection.entries(ck)}[key] == want

@@ -78,3 +78,16 @@ def entries(ck):
     nxt0, health0 = law(0.0)
     yield ck.identity("38 (variant theta_clip, off)", "with theta_clip = 0 the law's sampled step is the paper's "
                       "Euler step of (38), bit for bit", ca.if_else(health0 == 0, nxt0, euler), euler, mp=False)
+
+    # ---- the integral action's projection (variant lambda_b, model/translational.py b_hat_dot) -----------
+    # the law's own b_hat' (lambda_b = 1 substituted, as the paper's law has it at 0) on the edge of its disc,
+    # the direction from the sampled d
+    lam_b, bh = c.par[PAR.index("lambda_b")], c.c["b_hat"]
+    direction = ca.vertcat(c.d[0], c.d[1], 0)
+    edge_b = 1.1 * P["b_hat_bound"] * direction / ca.norm_2(direction)
+    rate_b = ca.substitute(ca.substitute(e["b_hat_dot"], lam_b, ca.DM(1)), bh, edge_b)
+    yield ck.inequality("6-8 p1, 15 (variant lambda_b)", "at ||b_hat|| = 1.1 b_hat_bound (B + eps of its projection "
+                        "(6)-(8), eps = b_hat_bound/10), b_hat^T b_hat' <= 0 and b_hat_z' = 0: b_hat stays horizontal "
+                        "in its disc", ca.vertcat(ca.dot(edge_b, rate_b), ca.fabs(rate_b[2])), ca.DM.zeros(2),
+                        "On the law's own b_hat' (Lemma 1 p1): the disc the sampler draws b_hat from under the "
+                        "integral action.")
