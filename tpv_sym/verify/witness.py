@@ -22,6 +22,15 @@ true mass equal to the estimate's 1/theta_hat) turned about the thrust axis by a
 omega = 0: the thrust direction is that of Q_d, so omega_d = omega_d' = 0, omega_tilde = 0 and
 Omega = c1 q_tilde, q_tilde = (0, 0, sin(a/2)).  There every omega term of (51) vanishes and V_R'
 differs from the printed right side of (51) by exactly kq q_tilde^T Omega = c1 kq ||q_tilde||^2.
+``tilt_error_points`` are the same hover points tilted about a horizontal axis, held at rest by the
+disturbance b that cancels the tilted thrust (||b|| < um1): again omega_d = omega_d' = 0, so (52) has
+no slack on the tilt axes either.  ``attitude_error_points`` adds copies with the disturbance torque d
+along Omega (where (48)'s vartheta1 = ||d|| is attained) and with a projected vartheta_i_hat in its
+projection band.
+
+A family is built for the parameters' gains; under a law with other gains (core.Context.mutate_law)
+its points lose their property, and ``Points.refused`` says which (core.Checker then reports the
+refusal as a verdict, never an exception).
 """
 from __future__ import annotations
 
@@ -164,7 +173,7 @@ def tilt_error_points(ctx, fractions=(0.3, 0.6, 0.9), axes=((1, 0, 0), (0, 1, 0)
     return _turned(ctx, vec, np.cos(ang / 2), k, "tilt-error", at_rest=True)
 
 
-D_ALONG_OMEGA = 0.4     # N m: ||d|| of the attitude-error points' copies with d along Omega (the sampler's d: |d_i| <= 0.5)
+D_ALONG_OMEGA = 0.4     # N m: ||d|| of the attitude-error points with d along Omega (the sampler's |d_i| <= 0.5)
 
 
 def attitude_error_points(ctx, k=(0.5, 0.5, 0.0, 0.0, 0.0)):
@@ -197,7 +206,8 @@ def _d_along_omega(ctx, pts):
     """A copy of ``pts`` with d = D_ALONG_OMEGA Omega/||Omega|| (refused if that moves omega_d or omega_d')."""
     out = Points([v.copy() for v in pts.values], pts.refused)
     (Om,) = out.evaluate(ctx, [ctx.e["Omega"]])
-    out.values[5][:] = D_ALONG_OMEGA * Om / np.linalg.norm(Om, axis=1, keepdims=True)
+    n = np.linalg.norm(Om, axis=1, keepdims=True)
+    out.values[5][:] = D_ALONG_OMEGA * np.divide(Om, n, out=np.zeros_like(Om), where=n > 0)
     wd, wd_dot = out.evaluate(ctx, [ctx.e["omega_d"], ctx.D(ctx.e["omega_d"])])
     if not out.refused and np.max(np.abs(np.c_[wd, wd_dot])) >= 1e-9:
         out.refused = "the attitude-error points with d along Omega left their construction (omega_d or omega_d' is not 0)"
