@@ -34,7 +34,8 @@ commands).  Cases:
              body drag)
   noise      the hover with measurement noise (RotorPy's motion-capture noise densities, which
              tpv_sym is told: vehicle_params(..., noise="mocap"), the noise-aware derivation;
-             crazyflow: 1 mm, 1 mm/s, 1 mrad, 1 mrad/s standard deviations) drawn from the seed
+             crazyflow: 1 mm, 1 mm/s, 1 mrad, 1 mrad/s standard deviations, which tpv_sym is
+             told likewise: crazyflow.vehicle_params(..., noise=1e-3)) drawn from the seed
   heavy      the circle with the simulated vehicle 20 % heavier than the controller's model
              (RotorPy: and 1.5 times the inertia, rotors twice as slow)
   yaw_ramp   the circle with a heading ramp yaw = 0.5 t rad (past +-pi at 6.3 s)
@@ -89,6 +90,7 @@ SIMS = ("rotorpy", "crazyflow")
 ROTORPY_VEHICLES = ("crazyflie", "crazyfliebrushless", "hummingbird", "px4_sihsim_quadx")
 CRAZYFLOW_DRONES = ("cf2x_L250", "cf2x_P250", "cf2x_T350", "cf21B_500")   # hb_x500: crazyflow.DRONES says why
 VEHICLES = {"rotorpy": ROTORPY_VEHICLES, "crazyflow": CRAZYFLOW_DRONES}
+CRAZYFLOW_NOISE = 1e-3      # the crazyflow noise case's standard deviation [m, m/s, rad, rad/s]
 CASES = ("hover", "rest", "circle", "beyond", "wind", "noise", "heavy", "yaw_ramp")
 CONTROLLERS = ("tpv_sym", "reference", "paper")
 SEEDS = (1, 2)
@@ -322,7 +324,8 @@ def fly_crazyflow(drone, case, seed, ctl_name, t_final, beyond=1.5, time_scaling
     rate = 500.0
     d = draws(case, seed)
     yaw = case == "yaw_ramp"
-    params = cfm.vehicle_params(drone, rate, yaw=yaw)
+    # the noise case tells the derivation the sensor's noise, as in RotorPy (vehicle_params(..., noise=))
+    params = cfm.vehicle_params(drone, rate, yaw=yaw, noise=CRAZYFLOW_NOISE if case == "noise" else None)
     env = envelope(params)
     kw = {"yaw0": d["yaw0"]}
     if case in ("hover", "wind", "noise"):
@@ -337,7 +340,7 @@ def fly_crazyflow(drone, case, seed, ctl_name, t_final, beyond=1.5, time_scaling
         a = d["wind_direction"]
         kw["wind"] = [WIND_SPEED * math.cos(a), WIND_SPEED * math.sin(a), 0.0]
     if case == "noise":
-        kw["noise"], kw["seed"] = 1e-3, d["noise_seed"]
+        kw["noise"], kw["seed"] = CRAZYFLOW_NOISE, d["noise_seed"]
     if case == "heavy":
         kw["mass_scale"] = 1.2
     p = None

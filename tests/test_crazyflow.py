@@ -20,7 +20,7 @@ FLIGHTS = r"""
 import json, warnings
 import numpy as np
 warnings.simplefilter("ignore")
-from tpv_sym import Controller, ParameterError
+from tpv_sym import Controller, ParameterError, Params
 from tpv_sym.integrations import crazyflow as cfm
 rate = 500.0
 p = cfm.vehicle_params("cf21B_500", rate)
@@ -73,8 +73,35 @@ out["t_half"] = float(np.argmax(rpm[:, 0] > w_h / 2) / rate)
 out["tau"] = [cfm.motor_time_constant(q), tau_f]
 out["derivations"] = [{k: cfm.vehicle_params(d, rate, lag_compensation=c).derivation[k] for k in ("omega_att", "lambda_theta")}
                       for c in (None, "auto")]
+# the noise= pass-through: for_vehicle's noise rules with crazyflow's own max_moment, max_yaw_moment
+d = "cf21B_500"
+exact, noisy = cfm.vehicle_params(d, rate), cfm.vehicle_params(d, rate, noise=1e-3)
+q = cfm.drone_params(d)
+sig = dict.fromkeys(("position", "velocity", "attitude", "rate"), 1e-3)
+direct = Params.for_vehicle(float(q["mass"]), 0.2, tuple(float(j) for j in np.diag(np.asarray(q["J"]).reshape(3, 3))),
+                            4 * float(q["thrust_max"]), rate, g=9.81, motor_time_constant=cfm.motor_time_constant(q),
+                            compensated_lag=cfm.compensated_lag("auto", q, 1 / rate),
+                            lag_uncertainty=cfm.COMPENSATED_LAG_UNCERTAINTY_NOISE, pole_lag_margin=False, noise=sig,
+                            max_moment=cfm.max_moment(d), max_yaw_moment=cfm.max_yaw_moment(d))
+out["noise_derivations"] = [{k: list(v) for k, v in p.derivation.items()} for p in (exact, noisy, direct)]
+out["noise_tau_m"] = cfm.motor_time_constant(q)
+# max_moment, max_yaw_moment: crazyflow's own allocation at the hover thrust reaches a rotor limit there
+a = cfm.allocation_params(d)
+M, L, t2t, k = a["mixing_matrix"], float(a["L"]), float(a["thrust2torque"]), np.ravel(a["rpm2thrust"])
+achieved = []
+for axis, moment in ((0, cfm.max_moment(d)), (2, cfm.max_yaw_moment(d))):
+    row = []
+    for scale in (0.99, 1.05):
+        tq = np.zeros(3)
+        tq[axis] = scale * moment
+        w = np.asarray(force_torque2rotor_vel(jnp.array([float(q["mass"]) * 9.81]), jnp.array(tq), **a), float).ravel()
+        f = k[0] + k[1] * w + k[2] * w * w
+        row.append(float(M[axis] @ f * (L if axis < 2 else t2t)) / (scale * moment))
+    achieved.append(row)
+out["moment_achieved"] = achieved
 errors = []
 for call in (lambda: cfm.vehicle_params("hb_x500", rate),
+             lambda: cfm.vehicle_params("cf2x_L250", rate, compensated_lag=0.01),    # not the compensation's tau_f
              lambda: cfm.fly("cf21B_500", Controller(cfm.vehicle_params("cf21B_500", 250.0), sample_rate=250.0),
                              cfm.Hover(), 0.1, rate)):
     try:
@@ -82,6 +109,8 @@ for call in (lambda: cfm.vehicle_params("hb_x500", rate),
     except ParameterError as e:
         errors.append(e.parameter)
 out["errors"] = errors
+out["told_lag_ok"] = cfm.vehicle_params("cf2x_L250", rate, compensated_lag=cfm.compensated_lag(
+    "auto", cfm.drone_params("cf2x_L250"), 1 / rate)).derivation == cfm.vehicle_params("cf2x_L250", rate).derivation
 print("RESULT " + json.dumps(out))
 """
 
@@ -120,7 +149,8 @@ def test_low_thrust_to_weight_rule(flights):
 
 def test_vehicle_params_and_bad_input(flights):
     assert all(0 < e < u for e, u in zip(flights["envelopes"], flights["Um"]))
-    assert flights["errors"] == ["drone", "rate"]
+    assert flights["errors"] == ["drone", "compensated_lag", "rate"]
+    assert flights["told_lag_ok"]            # the compensation's own tau_f, told again, is no contradiction
 
 
 def test_rotor_lag_compensation(flights):
@@ -137,3 +167,26 @@ def test_rotor_lag_compensation(flights):
     plain, lead = f["derivations"]
     assert plain["omega_att"][0] == pytest.approx(1 / (1.5 * tau_m)) and lead["omega_att"][0] == pytest.approx(1 / tau_m)
     assert "omega_att tau = 0.667" in plain["lambda_theta"][1] and "omega_att tau = 0.5 " in lead["lambda_theta"][1]
+
+
+def test_noise_is_passed_to_for_vehicle(flights):
+    """vehicle_params(noise=) is for_vehicle's noise derivation with crazyflow's max_moment and
+    max_yaw_moment: the same Params as for_vehicle called with them, and the noise rules act (the
+    integral action's pole k1/10 against k1/5, the dead-zones of (37), (46)-(47)), with the lag
+    margin COMPENSATED_LAG_UNCERTAINTY_NOISE and theta_hat's pole judged at the compensated lag.  max_moment and
+    max_yaw_moment are what crazyflow's own allocation delivers at the hover thrust before a rotor
+    reaches a limit: 99 % of them arrives whole, 105 % does not."""
+    f = flights
+    exact, noisy, direct = f["noise_derivations"]
+    assert noisy == direct
+    assert "k1/5" in exact["lambda_b"][1] and "k1/10" in noisy["lambda_b"][1]
+    # theta_hat's pole rule under noise judges the compensated lag as told: omega_att tau_f = 1/(2 L) = 1/3 <= 3/8
+    assert "pole K_I/K_P = k1/2 (omega_att tau = 0.5 " in exact["lambda_theta"][1]
+    assert "pole K_I/K_P = k1/2 (omega_att tau = 0.333 " in noisy["lambda_theta"][1]
+    assert "s2_dead_zone" in noisy and "Omega_dead_zone" in noisy and "s2_dead_zone" not in exact
+    tau_m = f["noise_tau_m"]
+    assert exact["omega_att"][0] == pytest.approx(1 / tau_m)
+    from tpv_sym.integrations.crazyflow import COMPENSATED_LAG_UNCERTAINTY_NOISE   # crazyflow itself is not imported
+    assert noisy["omega_att"][0] == pytest.approx(1 / (COMPENSATED_LAG_UNCERTAINTY_NOISE * tau_m))
+    for (inside, beyond) in f["moment_achieved"]:
+        assert inside == pytest.approx(1.0, abs=1e-4) and beyond < 0.99

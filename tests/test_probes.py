@@ -158,6 +158,39 @@ def test_crazyflow_vehicle_params_bad_sample_rate_is_one_line(rate):
         cfm.fly("cf2x_L250", "stock", cfm.Hover(), 1.0, rate=rate)                # ZeroDivisionError in crazyflow
 
 
+# ---- crazyflow's vehicle_params: a told lag without its compensation, bad noise ------------------
+@pytest.mark.parametrize("kw, match", [
+    ({"compensated_lag": 0.05, "lag_compensation": None},                     # accepted before: told a lag nothing makes
+     r"^compensated_lag: is the time constant of fly\(\)'s rotor-lag compensation, which lag_compensation=None turns off"),
+    ({"compensated_lag": 0.05, "lag_compensation": 0},
+     r"^compensated_lag: .*lag_compensation=0 turns off"),
+    ({"noise": -1e-3}, r"^noise: must be a finite number >= 0"),
+    ({"noise": math.nan}, r"^noise: must be a finite number >= 0"),
+    ({"noise": "mocap"}, r"^noise: must be None, a standard deviation >= 0"),   # RotorPy's word, not crazyflow's
+    ({"noise": True}, r"^noise: must be None, a standard deviation >= 0"),
+    ({"noise": [1e-3]}, r"^noise: must be None, a standard deviation >= 0"),
+    ({"noise": {"pos": 1e-3}}, r"^noise: unknown key 'pos' \(known: position, velocity, attitude, rate\)"),
+    ({"noise": {"rate": -1.0}}, r"^noise\['rate'\]: must be a finite number >= 0"),
+])
+def test_crazyflow_vehicle_params_contradiction_and_bad_noise_are_one_line(kw, match):
+    """ParameterError (the CLI's one line and exit code 2), checked before crazyflow (JAX) is imported;
+    fly() takes the same noise (noise_sigmas)."""
+    from tpv_sym.integrations import crazyflow as cfm
+    with pytest.raises(ParameterError, match=match) as e:
+        cfm.vehicle_params("cf2x_L250", 500.0, **kw)
+    assert "\n" not in str(e.value)
+    if "noise" in kw:
+        with pytest.raises(ParameterError, match=match):
+            cfm.fly("cf2x_L250", "stock", cfm.Hover(), 1.0, noise=kw["noise"])
+
+
+def test_crazyflow_noise_sigmas():
+    from tpv_sym.integrations.crazyflow import noise_sigmas
+    assert noise_sigmas(None) is None and noise_sigmas(0) is None and noise_sigmas({"rate": 0.0}) is None
+    assert noise_sigmas(1e-3) == dict.fromkeys(("position", "velocity", "attitude", "rate"), 1e-3)
+    assert noise_sigmas({"attitude": 2e-3}) == {"position": 0.0, "velocity": 0.0, "attitude": 2e-3, "rate": 0.0}
+
+
 # ---- check_reference -------------------------------------------------------------------------
 def _const(v):
     return lambda t: np.full(REF.size, v)
@@ -387,7 +420,7 @@ def test_crazyflow_rows_judge_the_rising_estimate_against_the_controllers_bound(
         return {"time": t, "control": {"cmd_motor_speeds": np.full((len(t), 4), 2e4), "tpv_estimates": est},
                 "state": {"x": np.ones((len(t), 3))}}
 
-    monkeypatch.setattr(cfm, "vehicle_params", lambda drone, rate, yaw=False: P)
+    monkeypatch.setattr(cfm, "vehicle_params", lambda drone, rate, yaw=False, noise=None: P)
     monkeypatch.setattr(cfm, "fly", fake_fly)
     monkeypatch.setattr(cfm, "metrics", lambda res, drone, t_transient: {"exit": "TIMEOUT"})
     monkeypatch.setattr(cfm, "drone_params", lambda drone: {"rpm_min": 1e3, "rpm_max": 3e4})

@@ -22,6 +22,10 @@ vehicle_params tells for_vehicle that tau_f (``compensated_lag``: theta_hat's po
 tau_f; the attitude bandwidth keeps tau_m's rule) and takes the lag margin from the
 compensation (COMPENSATED_LAG_UNCERTAINTY, vehicle_params).  The compensation runs on a model of the rotors (it reads no rotor speed),
 so a drone whose rotors differ from the file sees the difference as a lag again.
+Measurement noise (``noise=`` of fly and vehicle_params, noise_sigmas): fly adds it to the state
+the controller reads; vehicle_params passes it to Params.for_vehicle's noise rules
+(tpv_sym/params/noise.py) with crazyflow's own max_moment and max_yaw_moment (its allocation's
+arm, thrust2torque and motor thrust limits at hover).
 Every flight starts as crazyflow does: on the floor (z = 0, crazyflow keeps z >= -1 mm), level,
 at rest, rotors at 0 RPM, so every flight starts with a take-off; ``p0`` moves the start.
 
@@ -41,12 +45,14 @@ from ..checks import finite
 from ..flight import frames
 from ..flight.controller import Controller
 from ..params.core import ParameterError, Params
+from ..params.noise import NOISE_KEYS
 from .metrics import MODE_CODES, command_rate, flight_metrics  # noqa: F401
 from .rotor_lag import LEAD_GAIN
 from .rotor_lag import compensated_lag as _compensated_lag
 from .rotorpy import _set_time_scaling, envelope  # noqa: F401
 
-__all__ = ["DRONES", "HEAVY_RESERVE", "COMPENSATED_LAG_UNCERTAINTY", "drone_params", "vehicle_params", "compensated_lag", "RotorLagCompensation",
+__all__ = ["DRONES", "HEAVY_RESERVE", "COMPENSATED_LAG_UNCERTAINTY", "drone_params", "allocation_params", "max_moment",
+           "max_yaw_moment", "noise_sigmas", "vehicle_params", "compensated_lag", "RotorLagCompensation",
            "Hover", "Circle", "fly", "metrics"]
 
 # crazyflow 0.4.0 ships five drone files; hb_x500 has no first-principles parameters (only the
@@ -83,6 +89,65 @@ def drone_params(drone: str) -> dict:
     return p
 
 
+def allocation_params(drone: str) -> dict:
+    """crazyflow's allocation of its force_torque mode for ``drone`` (force_torque2rotor_vel's
+    parameters: arm L, thrust2torque, mixing_matrix, thrust_min/max per motor, rpm2thrust)."""
+    drone_params(drone)                           # checks the name, imports crazyflow
+    from crazyflow.control.core import load_fn_params
+    from crazyflow.control.mellinger.control import force_torque2rotor_vel
+    from crazyflow.drones import Drone
+    return {k: np.asarray(v, float) for k, v in load_fn_params(force_torque2rotor_vel, Drone(drone)).items()}
+
+
+def _force_margin(drone: str, g: float) -> tuple[float, dict]:
+    """min(f_hover - thrust_min, thrust_max - f_hover) per motor [N] at crazyflow's hover, and the allocation."""
+    a = allocation_params(drone)
+    f_hover = float(drone_params(drone)["mass"]) * g / 4
+    df = min(f_hover - float(np.ravel(a["thrust_min"])[0]), float(np.ravel(a["thrust_max"])[0]) - f_hover)
+    return max(df, 0.0), a
+
+
+def max_moment(drone: str, g: float = G) -> float:
+    """The largest roll/pitch moment [N m] crazyflow's rotors add about hover without changing the
+    thrust: its allocation moves motor i's force by M[j, i] tau_j / (4 L) (force_torque2rotor_vel),
+    so each force moved by min(f_hover - thrust_min, thrust_max - f_hover) gives L times the sum of
+    |M[j, :]| times that (the smaller of roll and pitch), as tpv_sym.integrations.rotorpy.max_moment."""
+    df, a = _force_margin(drone, g)
+    M = np.asarray(a["mixing_matrix"], float).reshape(3, 4)
+    return float(df * float(np.ravel(a["L"])[0]) * min(np.abs(M[0]).sum(), np.abs(M[1]).sum()))
+
+
+def max_yaw_moment(drone: str, g: float = G) -> float:
+    """The largest yaw moment [N m] crazyflow's rotors add about hover without changing the thrust:
+    its allocation moves motor i's force by M[2, i] tau_z / (4 thrust2torque), so each force moved
+    by the margin of max_moment gives thrust2torque times the sum of |M[2, :]| times it (the yaw
+    moment the commands can ask for before a rotor reaches a limit; crazyflow's dynamics make the
+    drag torque with rpm2torque, which the allocation approximates by thrust2torque)."""
+    df, a = _force_margin(drone, g)
+    M = np.asarray(a["mixing_matrix"], float).reshape(3, 4)
+    return float(df * float(np.ravel(a["thrust2torque"])[0]) * np.abs(M[2]).sum())
+
+
+def noise_sigmas(noise) -> dict | None:
+    """fly()'s and vehicle_params' ``noise`` as Params.for_vehicle's dict of standard deviations
+    (position [m], velocity [m/s], attitude [rad], rate [rad/s]), or None for exact measurements:
+    None or 0: None; a number >= 0: that standard deviation on every key; a dict with some of the
+    keys (missing 0; all 0: None).  Bad input: one ParameterError naming ``noise``."""
+    if noise is None:
+        return None
+    if isinstance(noise, dict):
+        bad = sorted(set(noise) - set(NOISE_KEYS), key=repr)
+        if bad:
+            raise ParameterError("noise", f"unknown key {bad[0]!r} (known: {', '.join(NOISE_KEYS)})")
+        sig = {k: finite(f"noise[{k!r}]", noise.get(k, 0.0), ge=0) for k in NOISE_KEYS}
+    else:
+        if not (isinstance(noise, (int, float, np.integer, np.floating)) and not isinstance(noise, (bool, np.bool_))):
+            raise ParameterError("noise", f"must be None, a standard deviation >= 0 (m, m/s, rad, rad/s) or a dict "
+                                 f"of them ({', '.join(NOISE_KEYS)}), got {noise!r}"[:300])
+        sig = dict.fromkeys(NOISE_KEYS, finite("noise", noise, ge=0, unit="m, m/s, rad, rad/s"))
+    return sig if any(sig.values()) else None
+
+
 def motor_time_constant(p: dict) -> float:
     """The slower of the rotors' spin-up and spin-down time constants at hover [s]: crazyflow's rotor
     model is w' = a (c - w) + b (c^2 - w^2) (up; c, d down), linearised at the hover speed."""
@@ -97,6 +162,7 @@ def motor_time_constant(p: dict) -> float:
 UNCERTAINTIES = (0.2, 0.15, 0.1, 0.05)
 HEAVY_RESERVE = 0.05    # the moment reserve left at the heaviest mass on a low thrust-to-weight drone
 COMPENSATED_LAG_UNCERTAINTY = 1.0   # for_vehicle's lag_uncertainty where the rotor lag is compensated (vehicle_params)
+COMPENSATED_LAG_UNCERTAINTY_NOISE = 1.5   # ... and under measurement noise (vehicle_params: the noise in the commands)
 
 
 def compensated_lag(option, drone_p: dict, Ts: float) -> float | None:
@@ -166,7 +232,7 @@ class RotorLagCompensation:
 
 
 def vehicle_params(drone: str, sample_rate: float, mass_uncertainty: float | None = None, yaw: bool = False,
-                   lag_compensation="auto", **kw) -> Params:
+                   lag_compensation="auto", noise=None, **kw) -> Params:
     """Params.for_vehicle from crazyflow's parameters of ``drone``: mass, diagonal inertia, maximum
     collective thrust 4 thrust_max, the rotor time constant at hover (motor_time_constant).
     ``yaw=True`` is for_vehicle's yaw recipe (params/vehicles.py): the reference's yaw, the yaw-axis
@@ -186,14 +252,47 @@ def vehicle_params(drone: str, sample_rate: float, mass_uncertainty: float | Non
     rotors up to L times slower than told; the compensation makes crazyflow's rotors follow at
     tau_f = tau_m / LEAD_GAIN, so at omega_att = 1/tau_m (L = COMPENSATED_LAG_UNCERTAINTY = 1)
     they may still be LEAD_GAIN = 2 times slower than the compensation makes them before the
-    bandwidth reaches 1/lag.  An explicit ``lag_uncertainty`` is used as given."""
+    bandwidth reaches 1/lag.  An explicit ``lag_uncertainty`` is used as given; an explicit
+    ``compensated_lag`` must be the compensation's tau_f (one ParameterError otherwise, also with
+    the compensation off: it would tell for_vehicle a lag nothing makes).
+    ``noise`` (default None: exact measurements; a standard deviation for every key, or a dict,
+    as fly's: noise_sigmas) is passed to for_vehicle's noise rules with max_moment and
+    max_yaw_moment of the drone (explicit ones are used as given).  With the lag compensated the
+    margin is then COMPENSATED_LAG_UNCERTAINTY_NOISE = 1.5 (omega_att = 1/(1.5 tau_m)) and
+    theta_hat's pole rule judges the compensated lag as modelled (``pole_lag_margin=False``:
+    omega_att tau_f = 1/3 <= NOISE_LAGGING, the pole at k1/2).  On the hover from the floor with
+    1 mm / 1 mrad noise (examples/flight_family.py, seeds 1, 2; tpv_sym/integrations/README.md)
+    L = 1 had the cf21B_500's mean rotor-command rate at 3.9-4.2 times the stock controller's
+    (1.7-1.8 with 1.5), and the pole judged at L tau_f (k1/5) let the take-off's push on theta_hat
+    decay so slowly that the RMS error over 5-10 s was 16-38 mm on the four drones (5.8-7.7 mm
+    at k1/2; stock 17-91 mm)."""
     sample_rate = finite("sample_rate", sample_rate, gt=0, unit="Hz")     # before 1/sample_rate (0: ZeroDivisionError)
+    sig = noise_sigmas(noise)
+    told = kw.pop("compensated_lag", None)
+    if told is not None and (lag_compensation is None or (isinstance(lag_compensation, (int, float))
+                                                          and not isinstance(lag_compensation, bool)
+                                                          and lag_compensation == 0)):
+        raise ParameterError("compensated_lag", f"is the time constant of fly()'s rotor-lag compensation, which "
+                             f"lag_compensation={lag_compensation!r} turns off; give lag_compensation={told!r} "
+                             f"(vehicle_params then tells for_vehicle that tau_f) or leave compensated_lag out")
     p = drone_params(drone)
     kw.setdefault("g", G)
     tau_f = compensated_lag(lag_compensation, p, 1.0 / sample_rate)
+    if told is not None and (tau_f is None or not math.isclose(finite("compensated_lag", told, ge=0, unit="s"), tau_f,
+                                                                rel_tol=1e-9)):
+        raise ParameterError("compensated_lag", f"vehicle_params takes it from lag_compensation={lag_compensation!r} "
+                             + (f"(tau_f = {tau_f:.6g} s)" if tau_f is not None else "(no compensation here)")
+                             + f", got {told!r}: give lag_compensation={told!r} instead")
     if tau_f is not None:
-        kw.setdefault("compensated_lag", tau_f)
-        kw.setdefault("lag_uncertainty", COMPENSATED_LAG_UNCERTAINTY)
+        kw["compensated_lag"] = tau_f
+        kw.setdefault("lag_uncertainty", COMPENSATED_LAG_UNCERTAINTY if sig is None
+                      else COMPENSATED_LAG_UNCERTAINTY_NOISE)
+    if sig is not None:
+        kw["noise"] = sig
+        if tau_f is not None:       # theta_hat's pole judges the compensated lag as modelled (docstring)
+            kw.setdefault("pole_lag_margin", False)
+        kw.setdefault("max_moment", max_moment(drone, kw["g"]))
+        kw.setdefault("max_yaw_moment", max_yaw_moment(drone, kw["g"]))
     J = np.diag(np.asarray(p["J"]).reshape(3, 3))
     args = (float(p["mass"]), tuple(float(j) for j in J), 4 * float(p["thrust_max"]), sample_rate)
     tries = [(mass_uncertainty, {})] if mass_uncertainty is not None else \
@@ -249,7 +348,7 @@ def _wind_force(p, q, wind):
 
 
 def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, *, p0=None, wind=None,
-        noise: float = 0.0, seed: int = 0, mass_scale: float = 1.0, yaw0: float = 0.0, time_scaling="auto",
+        noise=0.0, seed: int = 0, mass_scale: float = 1.0, yaw0: float = 0.0, time_scaling="auto",
         lag_compensation="auto"):
     """Fly ``drone`` in crazyflow for ``t_final`` s at ``rate`` Hz (the dynamics and the controller at
     the same rate).  ``controller``: a tpv_sym Controller (flown through crazyflow's force_torque
@@ -257,7 +356,9 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     velocity, acceleration and heading).  The drone starts at rest on the floor below the
     reference's start (or at ``p0``) with heading ``yaw0`` [rad] (about world z), rotors at 0 RPM.  ``wind`` [m/s, world]: a constant wind
     through crazyflow's body drag; ``noise``: the standard deviation [m, m/s, rad, rad/s] of
-    Gaussian noise on the state the controller reads (seeded by ``seed``); ``mass_scale``: the
+    Gaussian noise on the state the controller reads (seeded by ``seed``), or a dict of them
+    by key (position, velocity, attitude, rate: noise_sigmas; derive the Controller's Params with the
+    same, vehicle_params(..., noise=)); ``mass_scale``: the
     simulated drone's mass times this (a model mismatch; the controller keeps its own).  A tpv_sym
     Controller's reference is checked first (Controller.check_reference: one warning line beyond
     the envelope); ``time_scaling`` as in tpv_sym.integrations.rotorpy.fly ("auto", the default: the
@@ -268,6 +369,7 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     Returns the dict of tpv_sym.integrations.rotorpy.flight_metrics (time, state, control, flat,
     exit, checks, and flat_tau when time-scaled)."""
     rate = finite("rate", rate, gt=0, unit="Hz")     # before crazyflow's import and 1 / rate
+    sig = noise_sigmas(noise)
     _crazyflow()
     import jax.numpy as jnp
     from crazyflow.control import Control
@@ -322,9 +424,10 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
         ROT[k] = np.asarray(sim.data.controls.rotor_vel, float).reshape(-1)
         f = reference.update(t)
         FX[k], FYAW[k] = f["x"], f.get("yaw", 0.0)
-        if noise:
-            x, v, w = x + rng.normal(0, noise, 3), v + rng.normal(0, noise, 3), w + rng.normal(0, noise, 3)
-            q = (Rotation.from_rotvec(rng.normal(0, noise, 3)) * Rotation.from_quat(q)).as_quat()
+        if sig is not None:
+            x, v = x + rng.normal(0, sig["position"], 3), v + rng.normal(0, sig["velocity"], 3)
+            w = w + rng.normal(0, sig["rate"], 3)
+            q = (Rotation.from_rotvec(rng.normal(0, sig["attitude"], 3)) * Rotation.from_quat(q)).as_quat()
         if stock:
             qd = Rotation.from_euler("z", f.get("yaw", 0.0)).as_quat()
             cmd = np.concatenate([f["x"], f["x_dot"], f["x_ddot"], qd, np.zeros(3)])
