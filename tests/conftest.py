@@ -25,6 +25,25 @@ def equilibrium(P, kappa1=None, kappa2=None, dv=0.0):
     return x, xc, ref
 
 
+# `python -c SIGNAL_DURING_NATIVE_RUN SIGNAME OUT`: `tpv-sym simulate --t-final 2 --out OUT` whose native
+# driver call is followed by the signal SIGNAME sent to itself (as its C call returns, which is when
+# Python runs the handler)
+SIGNAL_DURING_NATIVE_RUN = """
+import os, signal, sys
+from tpv_sym.sim import native
+from tpv_sym.sim.run import dist_mod, ref_mod
+sim, _ = native.simulator(ref_mod.helix(), dist_mod.section5())
+real = sim.fn
+def hooked(*a):
+    rc = real(*a)
+    os.kill(os.getpid(), getattr(signal, sys.argv[1]))
+    return rc
+sim.fn = hooked
+from tpv_sym.cli import main
+sys.exit(main(["simulate", "--quiet", "--t-final", "2", "--out", sys.argv[2]]))
+"""
+
+
 @pytest.fixture(scope="session")
 def section5_run():
     """The default Section 5 run (seed 9, 100 s), shared by the tests that read it."""

@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import pytest
 
+from conftest import SIGNAL_DURING_NATIVE_RUN
 from tpv_sym import Params, simulate
 from tpv_sym.sim import native
 from tpv_sym.build.compiled import cache_dir
@@ -124,26 +125,12 @@ def test_cli_on_the_fallback(tmp_path, capsys, monkeypatch):
 
 # a signal arriving while the native driver runs (sent as its C call returns, which is when
 # Python runs the handler): the run is kept, marked interrupted, and the CLI exits 130/143.
-SIM = """
-import os, signal, sys
-from tpv_sym.sim import native
-from tpv_sym.sim.run import dist_mod, ref_mod
-sim, _ = native.simulator(ref_mod.helix(), dist_mod.section5())
-real = sim.fn
-def hooked(*a):
-    rc = real(*a)
-    os.kill(os.getpid(), getattr(signal, sys.argv[1]))
-    return rc
-sim.fn = hooked
-from tpv_sym.cli import main
-sys.exit(main(["simulate", "--t-final", "2", "--out", sys.argv[2]]))
-"""
 
 
 @pytest.mark.parametrize("sig,code", [("SIGINT", 130), ("SIGTERM", 143)])
 def test_signal_during_the_native_call(tmp_path, sig, code):
     _native_or_skip()
-    p = subprocess.run([sys.executable, "-c", SIM, sig, str(tmp_path)], capture_output=True, text=True, timeout=60)
+    p = subprocess.run([sys.executable, "-c", SIGNAL_DURING_NATIVE_RUN, sig, str(tmp_path)], capture_output=True, text=True, timeout=60)
     assert p.returncode == code, p.stderr[-800:]
     assert f"interrupted ({sig})" in p.stderr and "Traceback" not in p.stderr
     doc = __import__("json").loads((tmp_path / "params.json").read_text())

@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from conftest import SIGNAL_DURING_NATIVE_RUN
 from tpv_sym.build.cargs import c_args, c_value, int_range
 from tpv_sym.cli import app as cli
 from tpv_sym.params import ParameterError, Params
@@ -243,20 +244,6 @@ def test_signal_during_the_write_keeps_the_finished_run(tmp_path, sig, code):
 
 
 # SIGHUP (a closed terminal) during the run: handled as SIGTERM, the partial run is written
-DURING_RUN = """
-import os, signal, sys
-from tpv_sym.sim import native
-from tpv_sym.sim.run import dist_mod, ref_mod
-sim, _ = native.simulator(ref_mod.helix(), dist_mod.section5())
-real = sim.fn
-def hooked(*a):
-    rc = real(*a)
-    os.kill(os.getpid(), signal.SIGHUP)
-    return rc
-sim.fn = hooked
-from tpv_sym.cli import main
-sys.exit(main(["simulate", "--quiet", "--t-final", "2", "--out", sys.argv[1]]))
-"""
 
 
 def test_sighup_during_the_run_is_handled_as_sigterm(tmp_path):
@@ -265,8 +252,8 @@ def test_sighup_during_the_run_is_handled_as_sigterm(tmp_path):
     from tpv_sym.sim import native
     if not native.available():
         pytest.skip(native.unavailable_reason())
-    p = subprocess.run([sys.executable, "-c", DURING_RUN, str(tmp_path)], capture_output=True, text=True, timeout=120,
-                       preexec_fn=_sighup_default)
+    p = subprocess.run([sys.executable, "-c", SIGNAL_DURING_NATIVE_RUN, "SIGHUP", str(tmp_path)], capture_output=True,
+                       text=True, timeout=120, preexec_fn=_sighup_default)
     assert p.returncode == 129, p.stderr[-800:]
     doc = json.loads((tmp_path / "params.json").read_text())
     assert doc["status"] == "interrupted" and "SIGHUP" in doc["reason"]
@@ -281,8 +268,8 @@ def test_nohup_keeps_sighup_ignored(tmp_path):
     from tpv_sym.sim import native
     if not native.available():
         pytest.skip(native.unavailable_reason())
-    p = subprocess.run([sys.executable, "-c", DURING_RUN, str(tmp_path)], capture_output=True, text=True,
-                       timeout=120, preexec_fn=lambda: sig.signal(sig.SIGHUP, sig.SIG_IGN))
+    p = subprocess.run([sys.executable, "-c", SIGNAL_DURING_NATIVE_RUN, "SIGHUP", str(tmp_path)], capture_output=True,
+                       text=True, timeout=120, preexec_fn=lambda: sig.signal(sig.SIGHUP, sig.SIG_IGN))
     assert p.returncode == 0, p.stderr[-800:]
     doc = json.loads((tmp_path / "params.json").read_text())
     assert doc["status"] != "interrupted" and doc["trajectory"]["rows"] == 201

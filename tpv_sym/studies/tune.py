@@ -621,7 +621,8 @@ def _search_summary(study, cfg) -> dict:
 
 
 def targets(best: dict, paper: dict) -> dict:
-    """The issue's targets, measured on the held-out draws."""
+    """The tuning targets, measured on the held-out draws: >= 99 % of the Section 5 draws converge, the
+    median t_conv no slower than the paper's gains', >= 95 % of the wide draws, every failure explained."""
     s5, wide = best["section5"], best.get("wide")
     p5 = paper["section5"]
     return {
