@@ -146,6 +146,26 @@ def test_an_explicit_lag_compensation_that_cannot_act_is_refused(quad, tau_f, sa
         compensated_lag("auto", {"tau_m": "x"}, 1 / 200.0)                    # a ValueError before
 
 
+@pytest.mark.parametrize("change, name, says", [
+    ({"mass": 6.0}, "mass", "needs a hover thrust mass g = 58.86 N, not below the rotors' maximum"),
+    ({"mass": 50.13 / 9.81}, "mass", "not below the rotors' maximum"),                  # hover at the limit
+    ({"rotor_speed_min": 1400.0}, "rotor_speed_min", "minimum thrust num_rotors k_eta rotor_speed_min^2 = 43.67 N")])
+@pytest.mark.parametrize("call", ["max_moment", "max_yaw_moment", "vehicle_params", "vehicle_params noise"])
+def test_a_hover_thrust_outside_the_rotor_range_names_the_input(change, name, says, call):
+    """A quad_params whose hover thrust is at or beyond the rotors' maximum, or below their minimum:
+    max_moment / max_yaw_moment returned 0 and vehicle_params(noise=) said "max_moment: must be a
+    finite number > 0 (N m), got 0.0", a value the user never gave; without noise a minimum thrust
+    above the weight derived silently.  Now one line naming the key and the condition."""
+    from tpv_sym.integrations import rotorpy as R
+    f = {"max_moment": R.max_moment, "max_yaw_moment": R.max_yaw_moment,
+         "vehicle_params": lambda q: R.vehicle_params(q, 200.0),
+         "vehicle_params noise": lambda q: R.vehicle_params(q, 200.0, noise="mocap")}[call]
+    with pytest.raises(ParameterError, match=rf"^quad_params\['{name}'\]: .*{re.escape(says)}") as e:
+        f({**_QUAD, **change})
+    assert "\n" not in str(e.value)
+    assert R.hover_force_margin(_QUAD) == pytest.approx(0.5 * 9.81 / 4)      # f_hover - f_min, f_min = 0
+
+
 # ---- crazyflow's sample rate -------------------------------------------------------------------
 @pytest.mark.parametrize("rate", [0, "500"])
 def test_crazyflow_vehicle_params_bad_sample_rate_is_one_line(rate):

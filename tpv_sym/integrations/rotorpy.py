@@ -56,7 +56,7 @@ from ..params.core import Params
 from .metrics import MODE_CODES, command_rate, flight_metrics, path_distance  # noqa: F401 (API)
 from .rotor_lag import LEAD_GAIN, RotorLagCompensation, compensated_lag  # noqa: F401 (API)
 
-__all__ = ["vehicle_params", "check_quad_params", "mocap_noise", "max_moment", "max_yaw_moment", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag",
+__all__ = ["vehicle_params", "check_quad_params", "hover_force_margin", "mocap_noise", "max_moment", "max_yaw_moment", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag",
            "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
            "reference_acceleration", "envelope", "check_flight", "fly", "flight_metrics", "command_rate",
            "prioritized_allocation", "path_distance", "TIME_SCALING_MODES"]
@@ -120,12 +120,32 @@ def check_quad_params(quad_params, rotor_pos: bool = False, k_m: bool = False, i
     return quad_params
 
 
+def hover_force_margin(quad_params: dict, g: float = 9.81) -> float:
+    """min(f_hover - f_min, f_max - f_hover) [N] per rotor, the force each rotor can move about hover
+    (f = k_eta w^2, f_hover = mass g / num_rotors; rotor_speed_min 0 if absent), if hover is strictly
+    inside the rotors' range; else one ParameterError naming the input and the condition (a vehicle
+    that cannot hover: max_moment was 0, and for_vehicle then blamed that derived value)."""
+    check_quad_params(quad_params)
+    n, k, m = quad_params["num_rotors"], quad_params["k_eta"], quad_params["mass"]
+    lo = quad_params.get("rotor_speed_min") or 0.0
+    T_hover, T_min, T_max = m * g, n * k * lo ** 2, n * k * quad_params["rotor_speed_max"] ** 2
+    if not T_hover < T_max:
+        raise ParameterError("quad_params['mass']", f"{m:.4g} kg needs a hover thrust mass g = {T_hover:.4g} N, not "
+                             f"below the rotors' maximum num_rotors k_eta rotor_speed_max^2 = {T_max:.4g} N")
+    if not T_min < T_hover:
+        raise ParameterError("quad_params['rotor_speed_min']", f"the rotors' minimum thrust num_rotors k_eta "
+                             f"rotor_speed_min^2 = {T_min:.4g} N is not below the hover thrust mass g = "
+                             f"{T_hover:.4g} N ({m:.4g} kg)")
+    return min(T_hover - T_min, T_max - T_hover) / n
+
+
 def max_moment(quad_params: dict, g: float = 9.81) -> float:
     """The largest roll/pitch moment [N m] the rotors add about hover without changing the thrust:
     each rotor's force moved by min(f_hover - f_min, f_max - f_hover) with the sign of its arm."""
     check_quad_params(quad_params, rotor_pos=True)
+    df = hover_force_margin(quad_params, g)
     r = np.array([quad_params["rotor_pos"][key] for key in quad_params["rotor_pos"]], float)
-    return float(_hover_force_margin(quad_params, g) * min(np.abs(r[:, 0]).sum(), np.abs(r[:, 1]).sum()))
+    return float(df * min(np.abs(r[:, 0]).sum(), np.abs(r[:, 1]).sum()))
 
 
 def max_yaw_moment(quad_params: dict, g: float = 9.81) -> float:
@@ -133,16 +153,8 @@ def max_yaw_moment(quad_params: dict, g: float = 9.81) -> float:
     rotor's force moved by min(f_hover - f_min, f_max - f_hover) with the sign of its direction, its
     drag torque k_m/k_eta times its force."""
     check_quad_params(quad_params, k_m=True)
-    return float(_hover_force_margin(quad_params, g) * quad_params["num_rotors"] * quad_params["k_m"]
-                 / quad_params["k_eta"])
-
-
-def _hover_force_margin(quad_params: dict, g: float) -> float:
-    """min(f_hover - f_min, f_max - f_hover) >= 0 [N]: how far each rotor's force can move about hover."""
-    f_hover = quad_params["mass"] * g / quad_params["num_rotors"]
-    k = quad_params["k_eta"]
-    return max(min(f_hover - k * quad_params["rotor_speed_min"] ** 2, k * quad_params["rotor_speed_max"] ** 2 - f_hover),
-               0.0)
+    df = hover_force_margin(quad_params, g)
+    return float(df * quad_params["num_rotors"] * quad_params["k_m"] / quad_params["k_eta"])
 
 
 def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: float = 0.2, yaw: bool = False,
@@ -161,6 +173,7 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
     max_yaw_moment from the rotors (tpv_sym/params/noise.py; max_yaw_moment=None turns the yaw
     rule off)."""
     check_quad_params(quad_params, inertia=True)
+    hover_force_margin(quad_params, kw.get("g", 9.81))        # a vehicle that can hover
     tau_f = compensated_lag(lag_compensation, quad_params, 1.0 / finite("sample_rate", sample_rate, gt=0))
     if tau_f is not None:
         kw.setdefault("compensated_lag", tau_f)
