@@ -1332,6 +1332,48 @@ CASADI_SYMBOL_EXPORT int tpv_sampled_work_bytes(casadi_int *sz_arg, casadi_int* 
 }
 
 
+/* The first entry of par[a..b) that is not finite and >= 0 (> 0 if strict), or -1. */
+static int tpv_par_run(const double *par, int a, int b, int strict) {
+  int i;
+  for (i = a; i < b; ++i) {
+    const double v = par[i];
+    if (!(v >= 0 && v < HUGE_VAL) || (strict && v == 0)) return i;
+  }
+  return -1;
+}
+
+/* par against the domain of tpv_sym.Params.validate (tpv_sym/params/fields.py par_domain_error):
+   each entry finite and within its rule, then Um < g and theta0 > proj_B + proj_eps; returns
+   TPV_HEALTH_OK or TPV_HEALTH_BAD_PAR, *first (if first is not NULL) the index of the first
+   entry outside it, -1 if none. */
+CASADI_SYMBOL_EXPORT int tpv_par_check(const double *par, int *first) {
+  int bad = -1;
+  if ((bad = tpv_par_run(par, 0, 22, 1)) >= 0) goto done;    /* g .. proj_delta: > 0 */
+  if (!(par[22] >= 0 && par[22] < HUGE_VAL && par[22] == floor(par[22]))) { bad = 22; goto done; }    /* proj_n: a whole number >= 0 */
+  if ((bad = tpv_par_run(par, 23, 24, 0)) >= 0) goto done;    /* nu_eps: >= 0 */
+  if (!(par[24] == 0 || par[24] == 1)) { bad = 24; goto done; }    /* shortest_rotation: 0 or 1 */
+  if (!(par[25] == 0 || par[25] == 1)) { bad = 25; goto done; }    /* yaw_tracking: 0 or 1 */
+  if ((bad = tpv_par_run(par, 26, 30, 1)) >= 0) goto done;    /* c1_yaw_ratio .. kappa2_target: > 0 */
+  if ((bad = tpv_par_run(par, 30, 36, 0)) >= 0) goto done;    /* kappa1_leak .. lambda_b: >= 0 */
+  if ((bad = tpv_par_run(par, 36, 37, 1)) >= 0) goto done;    /* b_hat_bound: > 0 */
+  if ((bad = tpv_par_run(par, 37, 43, 0)) >= 0) goto done;    /* b_hat_gate .. Omega_dead_zone: >= 0 */
+  if (!(par[43] == 0 || par[43] == 1)) { bad = 43; goto done; }    /* theta_clip: 0 or 1 */
+  if (!(par[1] < par[0])) { bad = 1; goto done; }    /* Um < g (Theorem 1) */
+  if (!(par[18] > par[19] + par[20])) bad = 18;    /* theta0 > proj_B + proj_eps (Remark 1) */
+done:
+  if (first) *first = bad;
+  return bad < 0 ? 0 : 7;
+}
+
+/* The step's answer to a par outside its domain: no command (0), telemetry 0, xc unchanged. */
+static int tpv_par_reject(double *thrust, double *torque, double *telemetry) {
+  int i;
+  *thrust = 0;
+  for (i = 0; i < 3; ++i) torque[i] = 0;
+  if (telemetry) for (i = 0; i < 37; ++i) telemetry[i] = 0;
+  return 7;
+}
+
 /* Flat wrapper: one sampled step, xc advanced in place; returns the health code. */
 CASADI_SYMBOL_EXPORT int tpv_sampled_step(const double *x, double *xc, const double *ref, const double *par,
                                           double Ts, double *thrust, double *torque, double *telemetry) {
@@ -1341,6 +1383,7 @@ CASADI_SYMBOL_EXPORT int tpv_sampled_step(const double *x, double *xc, const dou
   casadi_real w[102];
   casadi_real xc_next[12], health = 5.0;
   int i;
+  if (tpv_par_check(par, 0)) return tpv_par_reject(thrust, torque, telemetry);
   arg[0] = x; arg[1] = xc; arg[2] = ref; arg[3] = par; arg[4] = &Ts;
   res[0] = thrust; res[1] = torque; res[2] = xc_next; res[3] = &health; res[4] = telemetry;
   tpv_sampled(arg, res, iw, w, 0);

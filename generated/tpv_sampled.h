@@ -26,8 +26,21 @@
  *   finite), and xc is left unchanged: the caller never receives NaN and should switch to its
  *   failsafe.  The law's own thrust and torque stay in telemetry (THRUST_LAW, TORQUE_LAW).
  *
+ *   par is checked first (tpv_par_check below): outside its domain the step returns
+ *   TPV_HEALTH_BAD_PAR (7) without evaluating the law, thrust = 0, torque = 0,
+ *   telemetry (if given) 0, xc unchanged: no gain of par, not even the hold's, can be trusted.
+ *
+ *   int tpv_par_check(const double par[TPV_N_PAR], int *first);
+ *   TPV_HEALTH_OK (0) if par is in the domain tpv_sym.Params.validate admits, else
+ *   TPV_HEALTH_BAD_PAR (7), with *first (first may be NULL) the index TPV_PAR_<NAME> of the
+ *   first entry outside it (-1 when none): each entry in order finite and within its rule
+ *   (tpv_sym/params/fields.py: > 0, >= 0, a switch 0 or 1, proj_n a whole number), then
+ *   Um < g (Theorem 1; Um) and theta0 > proj_B + proj_eps (Remark 1; theta0).  Call it at
+ *   initialisation and after every parameter change (and do not arm on a non-zero code):
+ *   the step's own check then never fires.
+ *
  *   int tpv_sampled(const double** arg, double** res, long long* iw, double* w, int mem):
- *   the same step in CasADi's calling convention, arg = (x, xc, ref, par, Ts),
+ *   the same step in CasADi's calling convention, without the check of par, arg = (x, xc, ref, par, Ts),
  *   res = (thrust, torque[3], xc_next[12], health, telemetry[TPV_NTELEMETRY]).
  *
  * Needs no other generated file.  No heap allocation, no I/O, no global mutable state.
@@ -106,6 +119,7 @@ int tpv_sampled_casadi_real_size(void);
 #define TPV_HEALTH_THETA_HAT_ZERO 3
 #define TPV_HEALTH_F_SATURATION 4
 #define TPV_HEALTH_NON_FINITE 5
+#define TPV_HEALTH_BAD_PAR 7
 #define TPV_TEL_F 0
 #define TPV_TEL_F_D 3
 #define TPV_TEL_Q_D 6
@@ -119,6 +133,7 @@ int tpv_sampled_casadi_real_size(void);
 #define TPV_TEL_THETA_HAT 32
 #define TPV_TEL_THRUST_LAW 33
 #define TPV_TEL_TORQUE_LAW 34
+int tpv_par_check(const double *par, int *first);
 int tpv_sampled_step(const double *x, double *xc, const double *ref, const double *par, double Ts,
                      double *thrust, double *torque, double *telemetry);
 #ifdef __cplusplus

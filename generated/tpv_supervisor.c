@@ -783,7 +783,12 @@ static int tpv_supervisor_run(const double *x, const double *xc_before, double *
 CASADI_SYMBOL_EXPORT int tpv_supervisor_step(const double *x, const double *xc_before, double *xc, int health,
                                              const double *telemetry, const double *par, const double *xc0, double Ts,
                                              double *thrust, double *torque) {
-  int supervised;
+  int i, supervised;
+  if (health == 7) {       /* TPV_HEALTH_BAD_PAR: no gain to hold with (tpv_sampled.h) */
+    *thrust = 0;
+    for (i = 0; i < 3; ++i) torque[i] = 0;
+    return 2;
+  }
   return tpv_supervisor_run(x, xc_before, xc, health, telemetry, par, xc0, Ts, thrust, torque, &supervised);
 }
 
@@ -799,6 +804,10 @@ CASADI_SYMBOL_EXPORT int tpv_supervised_step(const double *x, double *xc, const 
   int i, health, m;
   for (i = 0; i < 12; ++i) xc_before[i] = xc[i];
   health = tpv_sampled_step(x, xc, ref, par, Ts, thrust, torque, tel);
+  if (health == TPV_HEALTH_BAD_PAR) {       /* no gain to hold with: the step's zero command, xc unchanged */
+    if (mode) *mode = 2;     /* TPV_MODE_HOLD */
+    return health;
+  }
   m = tpv_supervisor_run(x, xc_before, xc, health, tel, par, xc0, Ts, thrust, torque, &health);
   if (mode) *mode = m;
   return health;

@@ -43,8 +43,11 @@ def test_controller_reasons_are_the_tables_messages():
 
 
 def test_controller_health_codes_are_the_tables():
-    """The law's codes 0-5 and the Controller's bad_quaternion 6, all from the table (codes stable)."""
-    assert failures.CONTROLLER_HEALTH == HEALTH_CODES + ("bad_quaternion",) == controller.HEALTH_NAMES
+    """The law's codes 0-5, the Controller's bad_quaternion 6 and the generated C's bad_par 7, all from
+    the table (codes stable)."""
+    assert failures.CONTROLLER_HEALTH == HEALTH_CODES + ("bad_quaternion", "bad_par") == controller.HEALTH_NAMES
+    par = failures.failure("bad_par")
+    assert par.health == 7 and par.code not in range(10) and par.code < 90
     bad = failures.failure("bad_quaternion")
     assert bad.health == controller.BAD_QUATERNION == 6 and bad.code not in range(10) and bad.code < 90
     assert [failures.failure(n).health for n in HEALTH_CODES] == [failures.failure(n).code for n in HEALTH_CODES]

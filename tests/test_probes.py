@@ -496,3 +496,121 @@ def test_verify_run_refuses_bad_arguments(kw, match):
     from tpv_sym.verify import run
     with pytest.raises(ParameterError, match=match):
         run(samples=2, **kw)
+
+
+# ---- the generated C's check of par: tpv_par_check, and the steps given a bad par ---------------------
+@pytest.fixture(scope="module")
+def par_libs(tmp_path_factory):
+    """(dtype, CDLL) of the double and float builds of tpv_sampled.c + tpv_supervisor.c."""
+    import subprocess
+    from c_build import GEN, STRICT
+    from float_build import FLOAT_FLAGS, GEN_FLOAT
+    tmp_path = tmp_path_factory.mktemp("par")
+    out = []
+    for dtype, gen, flags in ((np.float64, GEN, STRICT), (np.float32, GEN_FLOAT, FLOAT_FLAGS)):
+        lib = tmp_path / f"libpar_{np.dtype(dtype).name}.so"
+        subprocess.run(["gcc", *flags, "-ffp-contract=off", "-O2", "-fPIC", "-shared", "-o", str(lib),
+                        str(gen / "tpv_sampled.c"), str(gen / "tpv_supervisor.c"), "-lm"], check=True)
+        out.append((np.dtype(dtype), ctypes.CDLL(str(lib))))
+    return out
+
+
+def _c(a, dtype):
+    ct = ctypes.c_float if dtype == np.float32 else ctypes.c_double
+    return a.ctypes.data_as(ctypes.POINTER(ct))
+
+
+def _par_check(lib, dtype, par):
+    first = ctypes.c_int(-99)
+    par = np.array(par, dtype)
+    code = lib.tpv_par_check(_c(par, dtype), ctypes.byref(first))
+    return code, first.value
+
+
+_PAR_NAMES = [n for n, _ in __import__("tpv_sym.layout", fromlist=["PAR"]).PAR.fields]
+_BAD_VALUES = (math.nan, math.inf, -math.inf, -1.0, 0.0, -0.0, 0.5, 2.0, 1e30)
+
+
+@pytest.mark.skipif(not gcc_available(), reason="gcc not installed")
+def test_tpv_par_check_is_params_validate_on_par(par_libs):
+    """The generated tpv_par_check (both builds) against params.fields.par_domain_error for every par
+    entry set to NaN, inf, -inf, -1, 0, -0, 0.5, 2, 1e30 in the Section 5 values and a for_vehicle
+    derivation, 300 random corruptions of 1-3 entries, and the links Um < g, theta0 > proj_B +
+    proj_eps; and par_domain_error against Params.validate for the single-entry corruptions."""
+    from tpv_sym.params.fields import par_domain_error
+    rng = np.random.default_rng(4)
+    bases = [Params(), Params.for_vehicle(**VEHICLE, motor_time_constant=0.02, integral_gate=True)]
+    for dtype, lib in par_libs:
+        lib.tpv_par_check.restype = ctypes.c_int
+        for p in bases:
+            base = p.controller_vector()
+            assert _par_check(lib, dtype, base) == (0, -1) and par_domain_error(base) is None
+            cases = [(i, v) for i in range(base.size) for v in _BAD_VALUES]
+            for i, v in cases:
+                par = base.copy()
+                par[i] = v
+                want = par_domain_error(par)
+                assert _par_check(lib, dtype, par) == ((0, -1) if want is None else (7, want)), (dtype, _PAR_NAMES[i], v)
+                if dtype == np.float64 and _PAR_NAMES[i] not in ("kappa1_target", "kappa2_target"):
+                    try:                                       # the mirror is Params.validate on par
+                        # xc(0) and the true mass inside par's bounds: their conditions are not par's
+                        q = p.replace(**{_PAR_NAMES[i]: v}, theta_bar_hat0=0.0, mu1_hat0=0.0, vartheta1_hat0=0.0,
+                                      vartheta2_hat0=0.0)
+                        if math.isfinite(q.theta0) and q.theta0 > 0:
+                            q = q.replace(m=1 / q.theta0)
+                        q.validate()
+                        valid = True
+                    except ParameterError as e:
+                        valid = "the plant's 1/m" in str(e)        # the true mass's condition, not par's
+                    assert valid == (want is None), (_PAR_NAMES[i], v)
+            for _ in range(300):
+                par = base.copy()
+                idx = rng.choice(base.size, rng.integers(1, 4), replace=False)
+                par[idx] = rng.choice(_BAD_VALUES, idx.size)
+                want = par_domain_error(par)
+                assert _par_check(lib, dtype, par) == ((0, -1) if want is None else (7, want))
+            for link in ({"Um": p.g}, {"theta0": p.proj_B + p.proj_eps / 2}):
+                par = base.copy()
+                for k, v in link.items():
+                    par[_PAR_NAMES.index(k)] = v
+                assert _par_check(lib, dtype, par) == (7, _PAR_NAMES.index(next(iter(link))))
+            assert lib.tpv_par_check(_c(np.array(base, dtype), dtype), None) == 0     # first may be NULL
+
+
+@pytest.mark.skipif(not gcc_available(), reason="gcc not installed")
+@pytest.mark.parametrize("name, value", [("theta_clip", 0.5), ("k1", math.nan), ("lambda_b", math.inf),
+                                         ("s2_dead_zone", -1e-3), ("c1_yaw_ratio", 0.0), ("yaw_tracking", 2.0),
+                                         ("b_hat_gate", -0.1), ("Um", 9.81)])
+def test_the_c_steps_refuse_a_bad_par(par_libs, name, value):
+    """tpv_sampled_step with par outside its domain (a switch at 0.5 or 2, a NaN or inf gain, a negative
+    dead-zone or gate, a zero yaw ratio, Um = g) evaluated the law with it: health 0 and a command
+    (theta_clip = 0.5 flew the clip: its > 0 test), or for NaN / inf health 5 non_finite and the
+    hold command, the cause unnamed.  Now health 7 bad_par, thrust 0, torque 0, telemetry 0, xc
+    unchanged, in both builds; tpv_supervised_step the same in mode hold, and
+    tpv_supervisor_step given health 7 commands 0."""
+    from tpv_sym.layout import NTELEMETRY, NXC
+    p = Params.for_vehicle(**VEHICLE)
+    par = p.controller_vector()
+    par[_PAR_NAMES.index(name)] = value
+    x = np.zeros(13)
+    x[9], x[0] = 1.0, 0.3
+    for dtype, lib in par_libs:
+        ct = ctypes.c_float if dtype == np.float32 else ctypes.c_double
+        args = [np.array(a, dtype) for a in (x, p.xc0(), np.zeros(REF.size), par)]
+        xc = args[1].copy()
+        for supervised in (False, True):
+            T, G, tel, mode = np.full(1, 5, dtype), np.full(3, 5, dtype), np.full(NTELEMETRY, 5, dtype), ctypes.c_int(-1)
+            if supervised:
+                code = lib.tpv_supervised_step(*(_c(a, dtype) for a in args), _c(np.array(p.xc0(), dtype), dtype),
+                                               ct(2e-3), _c(T, dtype), _c(G, dtype), _c(tel, dtype), ctypes.byref(mode))
+                assert mode.value == 2                         # TPV_MODE_HOLD
+            else:
+                code = lib.tpv_sampled_step(*(_c(a, dtype) for a in args), ct(2e-3), _c(T, dtype), _c(G, dtype),
+                                            _c(tel, dtype))
+            assert code == 7 and T[0] == 0 and not G.any() and not tel.any() and np.array_equal(args[1], xc)
+        T, G = np.full(1, 5, dtype), np.full(3, 5, dtype)
+        xcs = np.array(p.xc0(), dtype)
+        mode = lib.tpv_supervisor_step(_c(args[0], dtype), _c(xcs.copy(), dtype), _c(xcs, dtype), 7,
+                                       _c(np.zeros(NTELEMETRY, dtype), dtype), _c(args[3], dtype), _c(xcs, dtype),
+                                       ct(2e-3), _c(T, dtype), _c(G, dtype))
+        assert mode == 2 and T[0] == 0 and not G.any() and xcs.size == NXC

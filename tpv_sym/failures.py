@@ -5,7 +5,8 @@ compiled drivers' return codes and the ``#define``s of their C (``c_defines()``)
 FAILURES.  Codes 0-5 are also the health codes of one sampled step of the law
 (HEALTH_CODES, ``TPV_HEALTH_*`` in generated/tpv_sampled.h); ``Controller.health`` numbers
 them the same and adds its own check of the input, bad_quaternion (health 6: CONTROLLER_HEALTH,
-by each entry's ``health``).
+by each entry's ``health``), and the generated C's check of its par vector, bad_par (health 7:
+tpv_par_check; a Controller validates its Params first and never reports it).
 
 Old spelling: results called a non-finite state ``"nan"``; it is ``"non_finite"`` now,
 as in ``Controller.health``.  For one release a reason code still compares equal to its
@@ -48,6 +49,9 @@ FAILURES = (
     Failure("interrupted", 91, "stopped by a signal (SIGINT, SIGTERM, SIGHUP or SIGXCPU)"),
     Failure("bad_quaternion", 10, f"the quaternion of x is not unit (| ||q|| - 1 | > {QUAT_TOL:g}, or zero), which "
                                   "the law's R(Q) would silently scale", health=6),
+    Failure("bad_par", 11, "a controller parameter (par) outside the domain Params.validate admits (not finite, "
+                           "out of its range, a switch other than 0 or 1, Um >= g or theta0 <= proj_B + proj_eps): "
+                           "no command can be trusted, the generated step computes none", health=7),
 )
 HEALTH_CODES = tuple(f.name for f in FAILURES if f.code <= 5)
 CONTROLLER_HEALTH = tuple(f.name for f in sorted((f for f in FAILURES if f.health is not None),

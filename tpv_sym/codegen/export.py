@@ -49,10 +49,13 @@ from ..files import atomic_write, check_output_dir
 from ..params.core import Params
 from ..scenario import DEFAULT_SEED, initial_state
 from . import precision
-from ..params.fields import DECLARATIONS
+from ..failures import failure
+from ..params.fields import DECLARATIONS, PAR_RULES
 
 __all__ = ["REGENERATE", "REGENERATE_FLOAT", "STEMS", "output_names", "check_destinations", "exported_functions",
            "casadi_c", "write_sampled", "write_supervisor", "generate", "check_float_values", "resolved_params"]
+
+BAD_PAR = failure("bad_par").health      # 7: TPV_HEALTH_BAD_PAR, par outside its domain
 
 REGENERATE = "tpv-sym codegen --out generated"
 REGENERATE_FLOAT = "tpv-sym codegen --real float --out generated/float"
@@ -336,8 +339,21 @@ def _sampled_doc() -> str:
  *   finite), and xc is left unchanged: the caller never receives NaN and should switch to its
  *   failsafe.  The law's own thrust and torque stay in telemetry (THRUST_LAW, TORQUE_LAW).
  *
+ *   par is checked first (tpv_par_check below): outside its domain the step returns
+ *   TPV_HEALTH_BAD_PAR ({BAD_PAR}) without evaluating the law, thrust = 0, torque = 0,
+ *   telemetry (if given) 0, xc unchanged: no gain of par, not even the hold's, can be trusted.
+ *
+ *   int tpv_par_check(const double par[TPV_N_PAR], int *first);
+ *   TPV_HEALTH_OK (0) if par is in the domain tpv_sym.Params.validate admits, else
+ *   TPV_HEALTH_BAD_PAR ({BAD_PAR}), with *first (first may be NULL) the index TPV_PAR_<NAME> of the
+ *   first entry outside it (-1 when none): each entry in order finite and within its rule
+ *   (tpv_sym/params/fields.py: > 0, >= 0, a switch 0 or 1, proj_n a whole number), then
+ *   Um < g (Theorem 1; Um) and theta0 > proj_B + proj_eps (Remark 1; theta0).  Call it at
+ *   initialisation and after every parameter change (and do not arm on a non-zero code):
+ *   the step's own check then never fires.
+ *
  *   int tpv_sampled(const double** arg, double** res, long long* iw, double* w, int mem):
- *   the same step in CasADi's calling convention, arg = (x, xc, ref, par, Ts),
+ *   the same step in CasADi's calling convention, without the check of par, arg = (x, xc, ref, par, Ts),
  *   res = (thrust, torque[3], xc_next[12], health, telemetry[TPV_NTELEMETRY]).
  *
  * Needs no other generated file.  No heap allocation, no I/O, no global mutable state.
@@ -349,15 +365,96 @@ def _sampled_header_block(real: str = "double") -> str:
     lines = ["/* tpv_sampled_step (see the top of this file) */",
              f"#define TPV_NTELEMETRY {NTELEMETRY}"]
     lines += [f"#define TPV_HEALTH_{c.upper()} {i}" for i, c in enumerate(HEALTH_CODES)]
+    lines += [f"#define TPV_HEALTH_BAD_PAR {BAD_PAR}"]
     lines += [f"#define TPV_TEL_{f.upper()} {TELEMETRY.slice(f).start}" for f, _ in TELEMETRY.fields]
     if real == "double":
-        lines += ["int tpv_sampled_step(const double *x, double *xc, const double *ref, const double *par, double Ts,",
+        lines += ["int tpv_par_check(const double *par, int *first);",
+                  "int tpv_sampled_step(const double *x, double *xc, const double *ref, const double *par, double Ts,",
                   "                     double *thrust, double *torque, double *telemetry);", ""]
     else:
-        lines += ["int tpv_sampled_step(const casadi_real *x, casadi_real *xc, const casadi_real *ref,",
+        lines += ["int tpv_par_check(const casadi_real *par, int *first);",
+                  "int tpv_sampled_step(const casadi_real *x, casadi_real *xc, const casadi_real *ref,",
                   "                     const casadi_real *par, casadi_real Ts,",
                   "                     casadi_real *thrust, casadi_real *torque, casadi_real *telemetry);", ""]
     return "\n".join(lines)
+
+
+_PAR_KINDS = ("any finite", "> 0", ">= 0", "0 or 1", "a whole number >= 0")
+
+
+def _par_kind(name: str, rule) -> int:
+    """The kind (_PAR_KINDS) tpv_par_check tests for a par entry's rule (params/fields.py)."""
+    inf = float("inf")
+    kind = {(-inf, inf, False, False): 0, (0.0, inf, True, False): 1, (0.0, inf, False, False): 2,
+            (0.0, 1.0, False, True): 3, (0.0, inf, False, True): 4}.get((rule.lo, rule.hi, rule.lo_open, rule.integer))
+    if kind is None:
+        raise ValueError(f"par entry {name}: its rule ({rule.text!r}) has no kind in tpv_par_check "
+                         f"(codegen/export.py _PAR_KINDS)")
+    return kind
+
+
+def _par_check_c(real: str) -> str:
+    """tpv_par_check: the par vector against the domain of Params.validate (params/fields.py
+    par_domain_error, in the same order), and tpv_par_reject, the step's answer to a bad par."""
+    r = "double" if real == "double" else "casadi_real"
+    f = "" if real == "double" else "f"
+    kinds = [_par_kind(n, rule) for n, rule in zip(CONTROLLER_PARAMS, PAR_RULES)]
+    huge = "HUGE_VAL" if real == "double" else "HUGE_VALF"
+    at = {n: i for i, n in enumerate(CONTROLLER_PARAMS)}
+    # runs of consecutive entries of kind > 0 or >= 0 are one loop each (tpv_par_run); the rest one test
+    # each, in par's order (a table of kinds in one loop cost ~880 instructions per step on a Cortex-M4,
+    # straight-line code for every entry 1.7 kB of text)
+    lines, i = [], 0
+    while i < len(kinds):
+        k, n = kinds[i], CONTROLLER_PARAMS[i]
+        if k in (1, 2):
+            j = i
+            while j < len(kinds) and kinds[j] == k:
+                j += 1
+            names = CONTROLLER_PARAMS[i] + ("" if j == i + 1 else f" .. {CONTROLLER_PARAMS[j - 1]}")
+            lines.append(f"  if ((bad = tpv_par_run(par, {i}, {j}, {k == 1:d})) >= 0) goto done;    "
+                         f"/* {names}: {_PAR_KINDS[k]} */")
+            i = j
+            continue
+        test = {0: "v - v == 0", 3: "v == 0 || v == 1", 4: f"v >= 0 && v < {huge} && v == floor{f}(v)"}[k]
+        lines.append(f"  if (!({test.replace('v', f'par[{i}]')})) {{ bad = {i}; goto done; }}    /* {n}: {_PAR_KINDS[k]} */")
+        i += 1
+    lines.append(f"  if (!(par[{at['Um']}] < par[{at['g']}])) {{ bad = {at['Um']}; goto done; }}    /* Um < g (Theorem 1) */")
+    lines.append(f"  if (!(par[{at['theta0']}] > par[{at['proj_B']}] + par[{at['proj_eps']}])) bad = {at['theta0']};"
+                 "    /* theta0 > proj_B + proj_eps (Remark 1) */")
+    body = "\n".join(lines)
+    return f"""
+/* The first entry of par[a..b) that is not finite and >= 0 (> 0 if strict), or -1. */
+static int tpv_par_run(const {r} *par, int a, int b, int strict) {{
+  int i;
+  for (i = a; i < b; ++i) {{
+    const {r} v = par[i];
+    if (!(v >= 0 && v < {huge}) || (strict && v == 0)) return i;
+  }}
+  return -1;
+}}
+
+/* par against the domain of tpv_sym.Params.validate (tpv_sym/params/fields.py par_domain_error):
+   each entry finite and within its rule, then Um < g and theta0 > proj_B + proj_eps; returns
+   TPV_HEALTH_OK or TPV_HEALTH_BAD_PAR, *first (if first is not NULL) the index of the first
+   entry outside it, -1 if none. */
+CASADI_SYMBOL_EXPORT int tpv_par_check(const {r} *par, int *first) {{
+  int bad = -1;
+{body}
+done:
+  if (first) *first = bad;
+  return bad < 0 ? 0 : {BAD_PAR};
+}}
+
+/* The step's answer to a par outside its domain: no command (0), telemetry 0, xc unchanged. */
+static int tpv_par_reject({r} *thrust, {r} *torque, {r} *telemetry) {{
+  int i;
+  *thrust = 0;
+  for (i = 0; i < 3; ++i) torque[i] = 0;
+  if (telemetry) for (i = 0; i < {NTELEMETRY}; ++i) telemetry[i] = 0;
+  return {BAD_PAR};
+}}
+"""
 
 
 def _sampled_c_float(sz_iw: int, sz_w: int) -> str:
@@ -366,7 +463,7 @@ def _sampled_c_float(sz_iw: int, sz_w: int) -> str:
     f = sampled_step_function()
     decl = (f"  casadi_int iw[{sz_iw}];\n" if sz_iw else "") + (f"  casadi_real w[{sz_w}];\n" if sz_w else "")
     work = ("iw" if sz_iw else "0") + ", " + ("w" if sz_w else "0")
-    return f"""
+    return _par_check_c("float") + f"""
 /* Flat wrapper: one sampled step, xc advanced in place; returns the health code. */
 CASADI_SYMBOL_EXPORT int tpv_sampled_step(const casadi_real *x, casadi_real *xc, const casadi_real *ref,
                                           const casadi_real *par, casadi_real Ts, casadi_real *thrust,
@@ -375,6 +472,7 @@ CASADI_SYMBOL_EXPORT int tpv_sampled_step(const casadi_real *x, casadi_real *xc,
   casadi_real *res[{f.sz_res()}];
 {decl}  casadi_real xc_next[{NXC}], health = 5.0f;
   int i;
+  if (tpv_par_check(par, 0)) return tpv_par_reject(thrust, torque, telemetry);
   arg[0] = x; arg[1] = xc; arg[2] = ref; arg[3] = par; arg[4] = &Ts;
   res[0] = thrust; res[1] = torque; res[2] = xc_next; res[3] = &health; res[4] = telemetry;
   tpv_sampled(arg, res, {work}, 0);
@@ -387,7 +485,7 @@ CASADI_SYMBOL_EXPORT int tpv_sampled_step(const casadi_real *x, casadi_real *xc,
 
 def _sampled_c() -> str:
     f = sampled_step_function()
-    return f"""
+    return _par_check_c("double") + f"""
 /* Flat wrapper: one sampled step, xc advanced in place; returns the health code. */
 CASADI_SYMBOL_EXPORT int tpv_sampled_step(const double *x, double *xc, const double *ref, const double *par,
                                           double Ts, double *thrust, double *torque, double *telemetry) {{
@@ -397,6 +495,7 @@ CASADI_SYMBOL_EXPORT int tpv_sampled_step(const double *x, double *xc, const dou
   casadi_real w[{f.sz_w() + 1}];
   casadi_real xc_next[{NXC}], health = 5.0;
   int i;
+  if (tpv_par_check(par, 0)) return tpv_par_reject(thrust, torque, telemetry);
   arg[0] = x; arg[1] = xc; arg[2] = ref; arg[3] = par; arg[4] = &Ts;
   res[0] = thrust; res[1] = torque; res[2] = xc_next; res[3] = &health; res[4] = telemetry;
   tpv_sampled(arg, res, iw, w, 0);
@@ -466,6 +565,10 @@ def _supervisor_doc() -> str:
  *     body frame (the linearised (44)), omega clamped to +-{OMEGA_MAX:g} rad/s.  Non-finite v counts
  *     as 0; a non-finite quaternion gives thrust g/theta_hat, torque -c2 omega (0 for a non-finite
  *     omega).
+ *   BAD_PAR: health TPV_HEALTH_BAD_PAR ({BAD_PAR}; tpv_sampled_step's check of par,
+ *     tpv_par_check in tpv_sampled.h): mode HOLD with thrust 0, torque 0 and xc unchanged, no
+ *     supervisor (no gain of par can be trusted for a hold).  tpv_supervisor_step does not check
+ *     par itself: call tpv_par_check at initialisation.
  *   The command is finite for every x, xc_before, xc, health and telemetry (NaN and inf
  *   included) when par satisfies tpv_sym.Params.validate and xc0 is finite, the hold's torque
  *   at most kp + c2 {OMEGA_MAX:g} per axis (tests/test_supervisor_c.py; the bounds are checked by `tpv-sym verify`, entries
@@ -529,7 +632,12 @@ static int tpv_supervisor_run(const {r} *x, const {r} *xc_before, {r} *xc, int h
 CASADI_SYMBOL_EXPORT int tpv_supervisor_step(const {r} *x, const {r} *xc_before, {r} *xc, int health,
                                              const {r} *telemetry, const {r} *par, const {r} *xc0, {r} Ts,
                                              {r} *thrust, {r} *torque) {{
-  int supervised;
+  int i, supervised;
+  if (health == {BAD_PAR}) {{       /* TPV_HEALTH_BAD_PAR: no gain to hold with (tpv_sampled.h) */
+    *thrust = 0;
+    for (i = 0; i < 3; ++i) torque[i] = 0;
+    return {MODES.index("hold")};
+  }}
   return tpv_supervisor_run(x, xc_before, xc, health, telemetry, par, xc0, Ts, thrust, torque, &supervised);
 }}
 
@@ -545,6 +653,10 @@ CASADI_SYMBOL_EXPORT int tpv_supervised_step(const {r} *x, {r} *xc, const {r} *r
   int i, health, m;
   for (i = 0; i < {NXC}; ++i) xc_before[i] = xc[i];
   health = tpv_sampled_step(x, xc, ref, par, Ts, thrust, torque, tel);
+  if (health == TPV_HEALTH_BAD_PAR) {{       /* no gain to hold with: the step's zero command, xc unchanged */
+    if (mode) *mode = {MODES.index("hold")};     /* TPV_MODE_HOLD */
+    return health;
+  }}
   m = tpv_supervisor_run(x, xc_before, xc, health, tel, par, xc0, Ts, thrust, torque, &health);
   if (mode) *mode = m;
   return health;

@@ -12,7 +12,10 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-__all__ = ["Rule", "Declaration", "DECLARATIONS", "POSITIVE_RULE", "declaration", "help_text", "markdown_table"]
+from ..layout import CONTROLLER_PARAMS
+
+__all__ = ["Rule", "Declaration", "DECLARATIONS", "POSITIVE_RULE", "PAR_RULES", "declaration", "help_text", "markdown_table",
+           "par_domain_error"]
 
 
 @dataclass(frozen=True)
@@ -22,13 +25,14 @@ class Rule:
     lo: float = -math.inf     # the accepted range (of each entry), as the FMUs' min/max declare it
     hi: float = math.inf
     lo_open: bool = False     # the value must be > lo
+    integer: bool = False     # the value must be a whole number (a switch, proj_n)
 
 
 POSITIVE_RULE = Rule(lambda v: v > 0, "must be > 0", 0.0, lo_open=True)
 _ANY = Rule(lambda v: True, "any finite number")
 _SMOOTHING = Rule(lambda v: v >= 0, "must be >= 0 (0 is the paper's law)", 0.0)
 _ESTIMATE = Rule(lambda v: v >= 0, "estimates of positive bounds must start >= 0", 0.0)
-_INTEGER = Rule(lambda v: v >= 0 and v == int(v), "must be a non-negative integer (Lemma 1, p4)", 0.0)
+_INTEGER = Rule(lambda v: v >= 0 and v == int(v), "must be a non-negative integer (Lemma 1, p4)", 0.0, integer=True)
 _INERTIA = Rule(lambda v: min(v) > 0, "inertia entries must be > 0", 0.0, lo_open=True)
 _LEAK = Rule(lambda v: v >= 0, "must be >= 0 (0 is the paper's law, > 0 the variant)", 0.0)
 _RATIO = Rule(lambda v: v > 0, "must be > 0 (1 is the paper's scalar gain; the yaw-axis gain must stay "
@@ -36,7 +40,7 @@ _RATIO = Rule(lambda v: v > 0, "must be > 0 (1 is the paper's scalar gain; the y
 
 
 def _switch(off: str, on: str) -> Rule:
-    return Rule(lambda v: v in (0, 1), f"must be 0 ({off}) or 1 ({on})", 0.0, 1.0)
+    return Rule(lambda v: v in (0, 1), f"must be 0 ({off}) or 1 ({on})", 0.0, 1.0, integer=True)
 
 
 @dataclass(frozen=True)
@@ -129,6 +133,31 @@ DECLARATIONS = {d.name: d for d in (
     _d("vartheta1_hat0", "N m", "(46)", _ESTIMATE, "vartheta1_hat(0)"),
     _d("vartheta2_hat0", "N m s", "(47)", _ESTIMATE, "vartheta2_hat(0)"),
 )}
+
+
+# The rule of each entry of the controller's par vector (layout.CONTROLLER_PARAMS): its Params
+# field's, and > 0 for the kappa leaks' targets (Params' kappa1_0, kappa2_0).
+PAR_RULES = tuple(POSITIVE_RULE if name in ("kappa1_target", "kappa2_target") else DECLARATIONS[name].rule
+                  for name in CONTROLLER_PARAMS)
+
+
+def par_domain_error(par) -> int | None:
+    """The index into par (layout.CONTROLLER_PARAMS) of the first entry outside the domain
+    Params.validate admits, or None: each entry in order, finite and within its rule, then Um < g
+    (Theorem 1; Um named) and theta0 > proj_B + proj_eps (Remark 1; theta0 named).  The generated
+    C tpv_par_check (codegen/export.py) checks the same, in the same order."""
+    v = [float(x) for x in par]
+    if len(v) != len(CONTROLLER_PARAMS):
+        raise ValueError(f"par has {len(v)} entries, not {len(CONTROLLER_PARAMS)}")
+    for i, (x, rule) in enumerate(zip(v, PAR_RULES)):
+        if not math.isfinite(x) or not rule.ok(x):
+            return i
+    at = {name: i for i, name in enumerate(CONTROLLER_PARAMS)}
+    if not v[at["Um"]] < v[at["g"]]:
+        return at["Um"]
+    if not v[at["theta0"]] > v[at["proj_B"]] + v[at["proj_eps"]]:
+        return at["theta0"]
+    return None
 
 
 def declaration(name: str) -> Declaration:

@@ -104,7 +104,7 @@ int tpv_sampled_simulate(const double *p, const double *z0, long n_samples, doub
             tpv_sd_ref(arg, res, u.iw, u.w, 0);
         }
         const int health = tpv_sampled_step(x, xc, ref, p, Ts, &T, G, NULL);
-        if (health) { code = health; break; }
+        if (health) { code = health == TPV_HEALTH_BAD_PAR ? TPV_FAIL_BAD_PAR : health; break; }   /* 0-5: the codes */
         for (int i = 0; i < substeps; ++i) rk4(&u, t + i * h, h, x, T, G, d);
         const double nq = sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9]);
         for (int i = 6; i < 10; ++i) x[i] /= nq;

@@ -110,7 +110,7 @@ static fmi2Status calculate(tpv_instance *c) {
 /* The conditions of tpv_sym.Params.validate on the controller parameters both FMUs have that
  * link several of them or that a range cannot state (each alone is range-checked by
  * fmi2SetReal); a model's tpv_model_check calls it first. */
-const char *tpv_par_check(const tpv_snapshot *s, char *msg, size_t n) {
+const char *tpv_fmu_par_check(const tpv_snapshot *s, char *msg, size_t n) {
     if (!(P(UM) < P(G))) {
         snprintf(msg, n, "Um = %.17g must be < g = %.17g (Theorem 1 needs F != g zhat, (65))", P(UM), P(G));
         return msg;

@@ -33,7 +33,7 @@ typedef struct {
 } tpv_snapshot;
 
 /* The checks of the controller parameters both FMUs share (tpv_fmi2.c); NULL: consistent. */
-const char *tpv_par_check(const tpv_snapshot *s, char *msg, size_t n);
+const char *tpv_fmu_par_check(const tpv_snapshot *s, char *msg, size_t n);
 
 /* The model's part (one implementation per FMU).  msg receives a one-line reason. */
 const char *tpv_model_check(const tpv_snapshot *s, char *msg, size_t n);    /* NULL: parameters consistent */

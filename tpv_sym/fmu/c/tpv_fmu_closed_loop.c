@@ -33,7 +33,7 @@ static void pack(const tpv_snapshot *s, double *p) {
 }
 
 const char *tpv_model_check(const tpv_snapshot *s, char *msg, size_t n) {
-    if (tpv_par_check(s, msg, n)) return msg;
+    if (tpv_fmu_par_check(s, msg, n)) return msg;
     const double nq = sqrt(P(QX) * P(QX) + P(QY) * P(QY) + P(QZ) * P(QZ) + P(QW) * P(QW));
     if (!(P(THETA0) - P(PROJ_B) <= 1.0 / P(M) && 1.0 / P(M) <= P(THETA0) + P(PROJ_B))) {
         snprintf(msg, n, "the projection interval theta0 +- proj_B = [%.17g, %.17g] 1/kg must contain the plant's "

@@ -30,7 +30,12 @@
 const char *tpv_model_check(const tpv_snapshot *s, char *msg, size_t n) {
     /* the conditions of tpv_sym.Params.validate that link several parameters; each alone
      * is range-checked by fmi2SetReal */
-    if (tpv_par_check(s, msg, n)) return msg;
+    int bad;
+    if (tpv_fmu_par_check(s, msg, n)) return msg;
+    if (tpv_par_check(s->r + TPV_VR_PAR, &bad)) {    /* the step's own check (tpv_sampled.h): the same domain */
+        snprintf(msg, n, "par entry %d is outside the domain of tpv_par_check (tpv_sampled.h)", bad);
+        return msg;
+    }
     if (fabs(P(THETA_BAR_HAT0)) > P(PROJ_B)) {
         snprintf(msg, n, "|theta_bar_hat0| = %.17g must be <= proj_B = %.17g (Lemma 1 starts inside the bound)",
                  fabs(P(THETA_BAR_HAT0)), P(PROJ_B));
