@@ -21,8 +21,8 @@ def test_names_and_codes_are_unique_and_health_is_the_first_six():
 def test_generated_header_numbers_health_as_the_table():
     h = (ROOT / "generated" / "tpv_sampled.h").read_text()
     defined = dict(re.findall(r"#define TPV_HEALTH_(\w+) (\d+)", h))
-    assert {k.lower(): int(v) for k, v in defined.items()} == {f.name.lower(): f.code for f in failures.FAILURES
-                                                              if f.name in HEALTH_CODES}
+    assert {k.lower(): int(v) for k, v in defined.items()} == {f.name.lower(): f.health for f in failures.FAILURES
+                                                              if f.name in HEALTH_CODES + ("bad_par",)}
 
 
 def test_drivers_take_their_codes_from_the_table():

@@ -116,6 +116,13 @@ def test_crazyflie_frames_equal_tpv_sym_frames(cf_lib):
         assert np.allclose(out, frames.frd_to_flu(g.astype(float)), rtol=0, atol=0)
 
 
+def test_crazyflie_self_test_checks_the_parameters(cf_lib):
+    """controllerOutOfTreeTest returned true whatever tpv_cf_par held; now tpv_par_check's verdict
+    (true for the committed header, whose values come from a validated Params)."""
+    cf_lib.controllerOutOfTreeTest.restype = ctypes.c_bool
+    assert cf_lib.controllerOutOfTreeTest() is True
+
+
 def test_crazyflie_controller_feeds_the_float_build_and_holds(cf_lib, tmp_path):
     """Tick 0: the command is tpv_sampled_step's on the converted state (bit for bit, the same float
     code) with the torque in FLU; tick 1: held; non-position setpoints: zero and xc reset."""

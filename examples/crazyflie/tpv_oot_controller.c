@@ -42,7 +42,9 @@ int tpv_cf_mode(void) { return mode; }
 
 void controllerOutOfTreeInit(void) { reset(); }
 
-bool controllerOutOfTreeTest(void) { return true; }
+/* The firmware's start-up self-test: the parameters inside the domain the step admits (tpv_par_check), or the
+   controller reports a failed test instead of flying a step that would command 0 (TPV_HEALTH_BAD_PAR). */
+bool controllerOutOfTreeTest(void) { return tpv_par_check(tpv_cf_par, 0) == TPV_HEALTH_OK; }
 
 void controllerOutOfTree(control_t *control, const setpoint_t *setpoint, const sensorData_t *sensors,
                          const state_t *state, const stabilizerStep_t stabilizerStep) {
