@@ -56,14 +56,27 @@ _NOISE = {"position": 5e-4, "velocity": 5e-3, "attitude": 5e-3, "rate": 5e-2}
 
 
 @pytest.mark.parametrize("name, value", [(n, v) for n in ("theta_clip", "pole_lag_margin", "estimate_bounds", "yaw",
-                                                       "yaw_axis_gains") for v in ("no", math.nan, None, 2, 0.5)
-                                          if (n, v) != ("yaw_axis_gains", None)])     # None: its default
+                                                       "yaw_axis_gains", "integral_action", "integral_gate")
+                                          for v in ("no", math.nan, None, 2, 0.5)
+                                          if (n, v) not in (("yaw_axis_gains", None), ("integral_action", None))])
 def test_for_vehicle_switches_are_true_or_false(name, value):
-    """theta_clip="no" or NaN turned the variant on (truthy), None turned it off, silently; now one line."""
+    """theta_clip="no" or NaN turned the variant on (truthy), None turned it off, silently; now one line.
+    (integral_action and integral_gate: the same, "yes" / NaN / 2 turned the integral action or its
+    gate on, found after the others; None is integral_action's default.)"""
     kw = {"noise": _NOISE, "max_moment": 0.02} if name == "pole_lag_margin" else {}
     with pytest.raises(ParameterError, match=rf"^{name}: must be True or False, got ") as e:
         Params.for_vehicle(**VEHICLE, motor_time_constant=0.02, **kw, **{name: value})
     assert "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("kw, match", [({"leak_time": "20"}, r"^leak_time: must be a finite number > 0 \(s\)"),
+                                       ({"kappa_floor": "x"}, r"^kappa_floor: must be a fraction in \[0, 1\)"),
+                                       ({"J": "abc"}, r"^J: must be 3 numbers")])
+def test_for_vehicle_string_inputs_are_one_line(kw, match):
+    """leak_time="20" and kappa_floor="x" were a TypeError ('>' between str and int), J="abc" a
+    ValueError (float('a')); now one line naming the input."""
+    with pytest.raises(ParameterError, match=match):
+        Params.for_vehicle(**{**VEHICLE, **kw})
 
 
 def test_for_vehicle_switches_take_bools_and_0_or_1():

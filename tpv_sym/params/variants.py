@@ -46,12 +46,12 @@ def leak_fields(f, kappa_floor: float | None = KAPPA_FLOOR, leak_time: float | N
     ``leak_time=None`` the others."""
     kw = {}
     if kappa_floor is not None:
-        if isinstance(kappa_floor, bool) or not 0 <= kappa_floor < 1:
+        if isinstance(kappa_floor, bool) or not isinstance(kappa_floor, (int, float)) or not 0 <= kappa_floor < 1:
             raise ParameterError("kappa_floor", f"must be a fraction in [0, 1), got {kappa_floor!r}")
         kw.update(kappa1_leak=f["sigma1"] / ((1 - kappa_floor) * f["kappa1_0"]),
                   kappa2_leak=f["sigma2"] / ((1 - kappa_floor) * f["kappa2_0"]))
     if leak_time is not None:
-        if isinstance(leak_time, bool) or not leak_time > 0 or leak_time == float("inf"):
+        if isinstance(leak_time, bool) or not isinstance(leak_time, (int, float)) or not 0 < leak_time < float("inf"):
             raise ParameterError("leak_time", f"must be a finite number > 0 (s), got {leak_time!r}")
         kw.update(mu1_leak=1 / (f["lambda_mu1"] * leak_time), vartheta1_leak=1 / (f["lambda_vartheta1"] * leak_time),
                   vartheta2_leak=1 / (f["lambda_vartheta2"] * leak_time))

@@ -274,7 +274,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     against 5.1 / 4.8, PX4 SIH 10.7 / 8.0 against 9.6 / 6.9 (tpv_sym/params/README.md).
     ``theta_clip`` (default True) turns on tpv_sym's sampled projection of theta_bar_hat
     (params/variants.py; False keeps the paper's Euler step of (38)).  The switches (yaw,
-    yaw_axis_gains, estimate_bounds, pole_lag_margin, theta_clip) take True or False (or 0 / 1);
+    yaw_axis_gains, estimate_bounds, pole_lag_margin, theta_clip, integral_action, integral_gate) take
+    True or False (or 0 / 1);
     ``max_moment`` and ``max_yaw_moment`` only with ``noise`` (without it they would be ignored):
     anything else is a ParameterError.  Returns
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
@@ -285,7 +286,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
         raise ParameterError("mass_uncertainty", f"must be a fraction in [0, 0.5), got {d!r}")
     try:
         J = tuple(_positive("J", float(j)) for j in J)
-    except TypeError:
+    except (TypeError, ValueError):
         raise ParameterError("J", f"must be 3 numbers (diagonal inertia, kg m^2), got {J!r}") from None
     if len(J) != 3:
         raise ParameterError("J", f"must be 3 numbers (diagonal inertia, kg m^2), got {len(J)}")
@@ -296,6 +297,9 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     E = _positive("endurance", endurance)
     yaw, estimate_bounds = _switch("yaw", yaw), _switch("estimate_bounds", estimate_bounds)
     pole_lag_margin, theta_clip = _switch("pole_lag_margin", pole_lag_margin), _switch("theta_clip", theta_clip)
+    integral_gate = _switch("integral_gate", integral_gate)
+    if integral_action is not None:
+        integral_action = _switch("integral_action", integral_action)
     if yaw_axis_gains is not None:
         yaw_axis_gains = _switch("yaw_axis_gains", yaw_axis_gains)
     if noise is None:             # the noise-aware rules' inputs would be ignored without noise
