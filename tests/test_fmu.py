@@ -497,6 +497,30 @@ def test_theta_clip_between_0_and_1_is_refused(fmus, kind):
         inst.close()
 
 
+@pytest.mark.parametrize("kind", ["controller", "closed_loop"])
+@pytest.mark.parametrize("est", ["mu1_hat", "vartheta1_hat", "vartheta2_hat"])
+def test_an_estimate_starting_above_its_bound_is_refused(fmus, kind, est):
+    """mu1_hat(0) = 1 with mu1_hat_bound = 0.5 (and vartheta1_hat, vartheta2_hat alike) initialised
+    and flew, though Params.validate refuses it (the projection keeps the estimate in [0, bound]
+    from a start inside); now exitInitializationMode returns fmi2Error with a logger line; a
+    bound of 0 (the projection off) still accepts any start."""
+    start = f"{est}0" if kind == "controller" else est
+    inst = Instance(fmus[kind], cls=FMU2Slave if kind == "controller" else FMU2Model)
+    try:
+        inst.fmu.setupExperiment(startTime=0.0)
+        inst.fmu.enterInitializationMode()
+        inst.set(**{f"{est}_bound": 0.5, start: 1.0})
+        assert _status(inst.fmu.exitInitializationMode) == 3
+        assert f"{est}(0) = 1 must be <= {est}_bound = 0.5" in inst.log.last()
+        inst.fmu.reset()
+        inst.fmu.setupExperiment(startTime=0.0)
+        inst.fmu.enterInitializationMode()
+        inst.set(**{f"{est}_bound": 0.0, start: 1.0})
+        inst.fmu.exitInitializationMode()
+    finally:
+        inst.close()
+
+
 def test_recovery_parameter_is_checked(fmus):
     inst = Instance(fmus["controller"])
     try:

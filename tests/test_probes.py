@@ -627,3 +627,46 @@ def test_the_c_steps_refuse_a_bad_par(par_libs, name, value):
                                        _c(np.zeros(NTELEMETRY, dtype), dtype), _c(args[3], dtype), _c(xcs, dtype),
                                        ct(2e-3), _c(T, dtype), _c(G, dtype))
         assert mode == 2 and T[0] == 0 and not G.any() and xcs.size == NXC
+
+
+# ---- the flight API: rotorpy.fly and crazyflow.fly arguments -------------------------------------
+@pytest.mark.parametrize("kw, name", [({"sim_rate": 0.0}, "sim_rate"), ({"sim_rate": math.nan}, "sim_rate"),
+                                      ({"sim_rate": -100.0}, "sim_rate"), ({"t_final": math.inf}, "t_final"),
+                                      ({"x0": [0, 0]}, "x0"), ({"x0": [math.nan, 0, 0]}, "x0"),
+                                      ({"yaw0": math.nan}, "yaw0"), ({"yaw0": "x"}, "yaw0"),
+                                      ({"rotor_start": -5.0}, "rotor_start"), ({"rotor_start": math.nan}, "rotor_start"),
+                                      ({"seed": -1}, "seed"), ({"seed": 1.5}, "seed"), ({"wind": [1, 2]}, "wind"),
+                                      ({"wind": [math.nan, 0, 0]}, "wind"), ({"wind": "strong"}, "wind"),
+                                      ({"noise": {"pos_noise_density": -1}}, "noise['pos_noise_density']"),
+                                      ({"aero": "no"}, "aero")])
+def test_rotorpy_fly_arguments_are_one_line(kw, name):
+    """rotorpy.fly with sim_rate 0 (ZeroDivisionError), NaN or negative (LinAlgError in RotorPy), an x0 or
+    wind of 2 entries or with a NaN (ValueError from NumPy / SciPy's solver), yaw0 NaN or a string, a
+    NaN rotor_start, seed -1 or 1.5, a string wind: tracebacks before; a negative rotor_start, a
+    negative noise density and aero="no" (truthy: aero on) were flown.  Now one line, before flying."""
+    pytest.importorskip("rotorpy")
+    from rotorpy.trajectories.hover_traj import HoverTraj
+    from tpv_sym.integrations import rotorpy as R
+    args = {"t_final": 0.05, "sim_rate": 200.0, **kw}
+    with pytest.raises(ParameterError, match=rf"^{re.escape(name)}: ") as e:
+        R.fly(_QUAD, "se3", HoverTraj(), args.pop("t_final"), args.pop("sim_rate"), **args)
+    assert "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("kw, name", [({"rate": 500.5}, "rate"), ({"t_final": math.nan}, "t_final"),
+                                      ({"t_final": math.inf}, "t_final"), ({"p0": [0, 0]}, "p0"),
+                                      ({"wind": [math.nan, 0, 0]}, "wind"), ({"yaw0": "x"}, "yaw0"),
+                                      ({"noise": math.nan}, "noise"), ({"noise": -0.1}, "noise"),
+                                      ({"mass_scale": 0.0}, "mass_scale"), ({"mass_scale": math.nan}, "mass_scale"),
+                                      ({"seed": -1}, "seed")])
+def test_crazyflow_fly_arguments_are_one_line(kw, name):
+    """crazyflow.fly: noise = NaN is truthy and drew NaN noise (normal(0, nan)) into every state the
+    controller read, a rate of 500.5 Hz ran crazyflow at int(rate) = 500 Hz against a 500.5 Hz clock,
+    mass_scale 0 or NaN went to crazyflow's mass unchecked; t_final NaN / inf (int(round(nan))), a
+    2-entry p0, a NaN wind, a string yaw0, a negative noise (scale < 0), seed -1: tracebacks from
+    NumPy.  Now one line, before crazyflow (JAX) is imported."""
+    from tpv_sym.integrations import crazyflow as cfm
+    args = {"t_final": 1.0, "rate": 500.0, **kw}
+    with pytest.raises(ParameterError, match=rf"^{name}: ") as e:
+        cfm.fly("cf2x_L250", "stock", cfm.Hover(), args.pop("t_final"), **args)
+    assert "\n" not in str(e.value)

@@ -41,7 +41,7 @@ import sys
 
 import numpy as np
 
-from ..checks import finite
+from ..checks import finite, seed as check_seed, vector
 from ..flight import frames
 from ..flight.controller import Controller
 from ..params.core import ParameterError, Params
@@ -369,6 +369,14 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     Returns the dict of tpv_sym.integrations.rotorpy.flight_metrics (time, state, control, flat,
     exit, checks, and flat_tau when time-scaled)."""
     rate = finite("rate", rate, gt=0, unit="Hz")     # before crazyflow's import and 1 / rate
+    if rate != int(rate):
+        raise ParameterError("rate", f"crazyflow's simulation runs at a whole number of Hz (freq), got {rate!r}")
+    t_final = finite("t_final", t_final, ge=0, unit="s")
+    p0 = None if p0 is None else vector("p0", p0, unit="m")
+    wind = None if wind is None else vector("wind", wind, unit="m/s")
+    yaw0 = finite("yaw0", yaw0, unit="rad")
+    mass_scale = finite("mass_scale", mass_scale, gt=0)
+    seed = check_seed("seed", seed)
     sig = noise_sigmas(noise)
     _crazyflow()
     import jax.numpy as jnp

@@ -50,7 +50,7 @@ from ..model.allocation import prioritized_allocation  # noqa: F401 (part of thi
 from ..flight.controller import Controller
 from ..flight.envelope import check_reference, envelope
 from ..layout import TELEMETRY
-from ..checks import finite
+from ..checks import finite, seed as check_seed, switch, vector
 from ..errors import ParameterError
 from ..params.core import Params
 from .metrics import MODE_CODES, command_rate, flight_metrics, path_distance  # noqa: F401 (API)
@@ -406,6 +406,22 @@ def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: flo
     from rotorpy.world import World
     from scipy.spatial.transform import Rotation
 
+    check_quad_params(quad_params)
+    t_final = finite("t_final", t_final, ge=0, unit="s")
+    sim_rate = finite("sim_rate", sim_rate, gt=0, unit="Hz")
+    x0 = None if x0 is None else vector("x0", x0, unit="m")
+    yaw0 = finite("yaw0", yaw0, unit="rad")
+    if not isinstance(rotor_start, str):
+        rotor_start = finite("rotor_start", rotor_start, ge=0, unit="rad/s")
+    seed, aero = check_seed("seed", seed), switch("aero", aero)
+    if wind is not None and not hasattr(wind, "update"):
+        wind = vector("wind", wind, unit="m/s")
+    if isinstance(noise, dict):
+        for k, v in noise.items():
+            a = np.asarray(v, float) if isinstance(v, (int, float, np.generic, np.ndarray, list, tuple)) else None
+            if a is None or not np.all(np.isfinite(a)) or np.any(a < 0):
+                raise ParameterError(f"noise[{k!r}]", f"must be finite and >= 0 (MotionCapture's mocap_params), "
+                                     f"got {v!r}")
     checks = {}
     if isinstance(controller, RotorPyController):
         _set_time_scaling(controller.controller, trajectory, t_final, time_scaling)

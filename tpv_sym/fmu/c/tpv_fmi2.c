@@ -140,6 +140,24 @@ const char *tpv_fmu_par_check(const tpv_snapshot *s, char *msg, size_t n) {
     return NULL;
 }
 
+/* Params.validate's start of the bounded estimates inside their projections [0, bound] (a bound of 0
+ * leaves the projection off): mu1, vt1, vt2 are the model's mu1_hat(0), vartheta1_hat(0),
+ * vartheta2_hat(0). */
+const char *tpv_fmu_estimate_check(const tpv_snapshot *s, double mu1, double vt1, double vt2, char *msg, size_t n) {
+    const char *name[3] = {"mu1_hat", "vartheta1_hat", "vartheta2_hat"};
+    const double est[3] = {mu1, vt1, vt2};
+    const double bound[3] = {P(MU1_HAT_BOUND), P(VARTHETA1_HAT_BOUND), P(VARTHETA2_HAT_BOUND)};
+    int i;
+    for (i = 0; i < 3; ++i) {
+        if (bound[i] > 0 && est[i] > bound[i]) {
+            snprintf(msg, n, "%s(0) = %.17g must be <= %s_bound = %.17g (the projection keeps the estimate in "
+                     "[0, bound] from a start inside)", name[i], est[i], name[i], bound[i]);
+            return msg;
+        }
+    }
+    return NULL;
+}
+
 #undef P
 
 /* ---------------------------------------------------------------- common functions */

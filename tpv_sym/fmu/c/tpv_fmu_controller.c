@@ -36,6 +36,7 @@ const char *tpv_model_check(const tpv_snapshot *s, char *msg, size_t n) {
         snprintf(msg, n, "par entry %d is outside the domain of tpv_par_check (tpv_sampled.h)", bad);
         return msg;
     }
+    if (tpv_fmu_estimate_check(s, P(MU1_HAT0), P(VARTHETA1_HAT0), P(VARTHETA2_HAT0), msg, n)) return msg;
     if (fabs(P(THETA_BAR_HAT0)) > P(PROJ_B)) {
         snprintf(msg, n, "|theta_bar_hat0| = %.17g must be <= proj_B = %.17g (Lemma 1 starts inside the bound)",
                  fabs(P(THETA_BAR_HAT0)), P(PROJ_B));
