@@ -14,10 +14,14 @@ is counted as refusing it and named ("raised ..."); the witness families report 
 verdict instead (witness.Points.refused), so none is expected to.
 """
 import argparse
+import math
+import sys
 
 from tpv_sym import verify
 from tpv_sym.params.core import Params
 from tpv_sym.params.variants import leak_fields
+from tpv_sym.errors import ParameterError
+from tpv_sym.layout import PAR
 from tpv_sym.verify.core import Checker, Context, Sampler
 
 GAINS = ("k1", "k2", "k3", "lambda1", "lambda2", "sigma1", "sigma2", "lambda_theta", "lambda_mu1", "epsilon",
@@ -59,8 +63,18 @@ def main():
     ap.add_argument("--variants", action="store_true", help="mutate the variants' gains of VARIANT_LAW")
     a = ap.parse_args()
     params = variant_law() if a.variants else None
-    gains = a.gains or (VARIANT_GAINS if a.variants else GAINS)
-    base = statuses(a.samples, params=params)
+    gains = list(dict.fromkeys(a.gains or (VARIANT_GAINS if a.variants else GAINS)))     # each gain once
+    try:
+        for factor in a.factor or []:
+            if not math.isfinite(factor) or factor == 1:
+                raise ParameterError("--factor", f"must be a finite number other than 1 (1 mutates nothing), got {factor!r}")
+        unknown = [g for g in gains if g not in dict(PAR.fields)]
+        if unknown:
+            raise ParameterError("gains", f"{', '.join(unknown)}: not controller parameters (layout.CONTROLLER_PARAMS)")
+        base = statuses(a.samples, params=params)
+    except ParameterError as e:
+        print(f"verify_mutations: {e}", file=sys.stderr)
+        sys.exit(2)
     print(f"| gain x factor in the law{' (variant law)' if a.variants else ''} | entries no longer holding | e.g. |")
     print("|---|---|---|")
     for factor in a.factor or [1.1]:

@@ -670,3 +670,28 @@ def test_crazyflow_fly_arguments_are_one_line(kw, name):
     with pytest.raises(ParameterError, match=rf"^{name}: ") as e:
         cfm.fly("cf2x_L250", "stock", cfm.Hover(), args.pop("t_final"), **args)
     assert "\n" not in str(e.value)
+
+
+# ---- examples/verify_mutations.py and Context.mutate_law ---------------------------------------------
+@pytest.mark.parametrize("argv, says", [(["--factor", "nan", "k1"], "--factor: must be a finite number other than 1"),
+                                        (["--factor", "1", "k1"], "(1 mutates nothing), got 1.0"),
+                                        (["--samples", "0", "k1"], "samples: must be a whole number >= 1"),
+                                        (["bogus", "k1"], "gains: bogus: not controller parameters")])
+def test_verify_mutations_bad_arguments_are_one_line(argv, says):
+    """--samples 0 and an unknown gain were tracebacks (ParameterError, KeyError; exit 1); --factor nan
+    or inf counted a NaN law as 'refused' by 74 entries, --factor 1 swept 20 laws that were not
+    mutated.  Now exit 2, one line, before the sweep."""
+    import subprocess
+    root = Path(__file__).resolve().parents[1]
+    p = subprocess.run([sys.executable, str(root / "examples" / "verify_mutations.py"), *argv], capture_output=True,
+                       text=True, env={**__import__("os").environ, "PYTHONPATH": str(root)}, timeout=120)
+    assert p.returncode == 2 and p.stdout == ""
+    assert p.stderr.strip().startswith("verify_mutations: ") and says in p.stderr and p.stderr.count("\n") == 1
+
+
+@pytest.mark.parametrize("name, factor, match", [("bogus", 1.1, r"^name: must be a controller parameter"),
+                                                 ("k1", math.nan, r"^factor: must be a finite number")])
+def test_mutate_law_refuses_an_unknown_gain_or_a_non_finite_factor(name, factor, match):
+    from tpv_sym.verify.core import Context
+    with pytest.raises(ParameterError, match=match):
+        Context().mutate_law(name, factor)

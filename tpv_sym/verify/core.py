@@ -119,6 +119,9 @@ class Context:
         controller parameter ``name`` scaled by ``factor``, while the claims keep the parameter as it
         is: a mutated law, which the verifier must refuse (tests/test_verify_mutations.py,
         examples/verify_mutations.py); sampled_step flies it too.  Returns self."""
+        if not isinstance(name, str) or name not in dict(PAR.fields):
+            raise ParameterError("name", f"must be a controller parameter (layout.CONTROLLER_PARAMS), got {name!r}")
+        factor = finite("factor", factor)
         s = self.par[PAR.index(name)]
         self._mutations.append((s, factor))
         for k, v in list(self.e.items()):
