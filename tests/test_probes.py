@@ -695,3 +695,28 @@ def test_mutate_law_refuses_an_unknown_gain_or_a_non_finite_factor(name, factor,
     from tpv_sym.verify.core import Context
     with pytest.raises(ParameterError, match=match):
         Context().mutate_law(name, factor)
+
+
+# ---- the command line: an empty --out, a non-finite --yaw-rate ------------------------------------------
+@pytest.mark.parametrize("argv, says", [(["simulate", "--t-final", "0.1"], "out: is empty: give a folder"),
+                                        (["codegen"], "out: is empty: give a folder"),
+                                        (["montecarlo", "--n", "2"], "out: is empty: give a folder"),
+                                        (["fmu", "--kind", "controller"], "out: is empty: give a file name")])
+def test_an_empty_out_is_refused(tmp_path, monkeypatch, capsys, argv, says):
+    """--out '' (an unset shell variable) wrote simulate's, codegen's and montecarlo's files into the
+    current folder (Path('') is '.'); fmu said "'.' is a directory".  Now exit 2, one line, nothing
+    written (verify keeps --out '' for no report)."""
+    from tpv_sym.cli.app import main
+    monkeypatch.chdir(tmp_path)
+    assert main([*argv, "--out", ""]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"tpv-sym: error: {says} ('.' for the current one)" or err == f"tpv-sym: error: {says}"
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("value", ["nan", "inf"])
+def test_simulate_yaw_rate_must_be_finite(tmp_path, capsys, value):
+    """--yaw-rate nan ran and failed in CVODES (step_size, exit 1); now exit 2, one line."""
+    from tpv_sym.cli.app import main
+    assert main(["simulate", "--yaw-rate", value, "--t-final", "0.1", "--out", str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err.strip() == f"tpv-sym: error: yaw_rate: must be a finite number (rad/s), got {value}"

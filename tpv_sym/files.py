@@ -217,7 +217,10 @@ def _why_not_writable(folder: Path) -> str | None:
 def check_output_dir(path, parameter: str = "out", create: bool = True, files=()) -> Path:
     """Check, before any computation, that ``path`` is (or can be made) a writable
     folder, and that none of the ``files`` to be written in it is a directory; create it
-    if ``create``.  Raises ParameterError naming ``parameter``."""
+    if ``create``.  Raises ParameterError naming ``parameter``; an empty path too (Path("") is the
+    current folder: an unset shell variable would write there)."""
+    if isinstance(path, str) and not path.strip():
+        raise ParameterError(parameter, "is empty: give a folder ('.' for the current one)")
     path = Path(path)
     for name in files:
         if (path / name).is_dir():
@@ -246,7 +249,9 @@ def check_output_dir(path, parameter: str = "out", create: bool = True, files=()
 def check_output_file(path, parameter: str) -> Path:
     """Check, before any computation, that the file ``path`` can be written: its folder
     exists (it is not created: a typo should not make folders) and is writable, and
-    ``path`` itself is not a directory."""
+    ``path`` itself is not a directory (nor empty)."""
+    if isinstance(path, str) and not path.strip():
+        raise ParameterError(parameter, "is empty: give a file name")
     path = Path(path)
     if path.is_dir():
         raise ParameterError(parameter, f"{str(path)!r} is a directory, expected a file name")

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import files as io, interrupt
+from ..checks import finite
 from ..errors import ParameterError
 from ..layout import REF, X
 from ..model.extraction import heading
@@ -116,6 +117,7 @@ def run(args) -> int:
                   dt=0.01 if args.dt is None else args.dt,
                   dist_scale=1.0 if args.dist_scale is None else args.dist_scale)
         if args.yaw_rate is not None:   # the yaw extension: psi_d = rate t on the helix
+            finite("yaw_rate", args.yaw_rate, unit="rad/s")     # NaN was a CVODES failure, exit 1
             kw.update(params=params.replace(yaw_tracking=1.0), reference=helix(args.yaw_rate))
         if args.sample_rate is not None:
             kw.update(sample_rate=args.sample_rate, substeps=1 if args.substeps is None else args.substeps)
