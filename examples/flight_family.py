@@ -104,6 +104,7 @@ DRIFT = 0.1                # estimates "growing": an |estimate| up by more than 
 FAILED = ("crash", "fly-away", "unhealthy", "timeout", "error")
 KEY = ("sim", "vehicle", "case", "seed", "controller")
 MAX_T_FINAL = 3600.0       # s: --t-final at most an hour of flight (the family flies 10 s)
+MAX_BEYOND_FACTOR = 100.0  # --beyond-factor at most 100 times the envelope (1e308 was accepted)
 
 
 class RampYaw:
@@ -812,7 +813,7 @@ def parse(argv=None):
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--sims", default=",".join(SIMS))
     ap.add_argument("--cases", default=",".join(CASES))
-    ap.add_argument("--vehicles", default="", help="a subset of the vehicle files (default: all)")
+    ap.add_argument("--vehicles", default=None, help="a subset of the vehicle files (default: all)")
     ap.add_argument("--seeds", default=",".join(map(str, SEEDS)))
     ap.add_argument("--paper-cases", default=",".join(PAPER_CASES),
                     help="cases the paper's law (variants off) also flies; 'none' for none")
@@ -832,7 +833,7 @@ def parse(argv=None):
     try:
         a.sims = _list(a.sims, SIMS, "--sims")
         a.cases = _list(a.cases, CASES, "--cases")
-        a.vehicles = _list(a.vehicles, ROTORPY_VEHICLES + CRAZYFLOW_DRONES, "--vehicles") if a.vehicles else None
+        a.vehicles = None if a.vehicles is None else _list(a.vehicles, ROTORPY_VEHICLES + CRAZYFLOW_DRONES, "--vehicles")
         a.paper_cases = [] if a.paper_cases == "none" else _list(a.paper_cases, CASES, "--paper-cases")
         a.controllers = _list(a.controllers, CONTROLLERS, "--controllers")
         try:
@@ -856,7 +857,7 @@ def parse(argv=None):
         a.paper_seeds = a.paper_seeds[:1]
     for name, ok in (("--workers", a.workers >= 1), ("--t-final", math.isfinite(a.t_final) and 0 < a.t_final <= MAX_T_FINAL),
                      ("--factor", math.isfinite(a.factor) and a.factor >= 1),
-                     ("--beyond-factor", math.isfinite(a.beyond_factor) and a.beyond_factor > 0),
+                     ("--beyond-factor", 0 < a.beyond_factor <= MAX_BEYOND_FACTOR),    # NaN fails both
                      ("--timeout", a.timeout is None or (math.isfinite(a.timeout) and a.timeout > 0))):
         if not ok:
             print(f"flight_family: {name}: {getattr(a, name[2:].replace('-', '_'))} is out of range", file=sys.stderr)

@@ -720,3 +720,14 @@ def test_simulate_yaw_rate_must_be_finite(tmp_path, capsys, value):
     from tpv_sym.cli.app import main
     assert main(["simulate", "--yaw-rate", value, "--t-final", "0.1", "--out", str(tmp_path / "o")]) == 2
     assert capsys.readouterr().err.strip() == f"tpv-sym: error: yaw_rate: must be a finite number (rad/s), got {value}"
+
+
+@pytest.mark.parametrize("args, says", [(["--vehicles", ""], "--vehicles: empty not among"),
+                                        (["--beyond-factor", "1e308"], "--beyond-factor: 1e+308 is out of range")])
+def test_flight_family_empty_vehicles_and_a_huge_beyond_factor(args, says, capsys):
+    """--vehicles '' flew every vehicle (the empty string was the default 'all'; --controllers '' and
+    --cases '' are refused); --beyond-factor 1e308 was accepted.  Now exit 2, one line."""
+    with pytest.raises(SystemExit) as e:
+        ff.main(["--dry-run", *args])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and says in err and len(err.strip().splitlines()) == 1
