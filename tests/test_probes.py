@@ -731,3 +731,28 @@ def test_flight_family_empty_vehicles_and_a_huge_beyond_factor(args, says, capsy
         ff.main(["--dry-run", *args])
     err = capsys.readouterr().err
     assert e.value.code == 2 and says in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_stopped_codegen_leaves_no_tpv_params_h_of_the_old_parameters(tmp_path, monkeypatch, capsys):
+    """codegen --params into a folder generated before, stopped (SIGKILL, a full disk) while it writes the
+    float build: the double build had the new tpv_params.h and float/ still the previous one, beside
+    sources of either run, so the two builds silently held different parameters.  Now both
+    tpv_params.h are removed first and each is written after its build's sources: the stopped run
+    leaves float/ without one (a compile error, not other numbers)."""
+    from tpv_sym.cli.app import main
+    from tpv_sym.codegen import export
+    out = tmp_path / "gen"
+    assert main(["codegen", "--out", str(out)]) == 0
+    f = tmp_path / "p.toml"
+    f.write_text("k1 = 2.0\n")
+    real_write = export._write_stem
+
+    def write(folder, stem, funs, real="double"):
+        if real == "float":
+            raise OSError(28, "No space left on device")
+        return real_write(folder, stem, funs, real)
+
+    monkeypatch.setattr(export, "_write_stem", write)
+    assert main(["codegen", "--params", str(f), "--out", str(out)]) == 2
+    capsys.readouterr()
+    assert "  2.0, /* k1 */" in (out / "tpv_params.h").read_text() and not (out / "float" / "tpv_params.h").exists()

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..codegen.export import check_destinations, check_float_values, generate, resolved_params
+from ..codegen.export import check_destinations, check_float_values, forget_params, generate, resolved_params
 from ..params.core import Params
 from .common import add_preset, load_overrides
 
@@ -31,6 +31,7 @@ def run(args) -> int:
     if args.real == "both":     # one command regenerates the committed generated/ (double, then float/)
         check_float_values(resolved_params(args.params, args.preset))   # the values the float build holds, and
         check_destinations(args.out, Path(args.out) / "float")    # both folders, before any file is written
+        forget_params(args.out, Path(args.out) / "float")         # a stopped run leaves no old tpv_params.h
         paths = generate(args.out, preset=args.preset, real="double", params=args.params)
         paths += generate(Path(args.out) / "float", preset=args.preset, real="float", params=args.params)
     else:

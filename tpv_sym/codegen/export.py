@@ -53,7 +53,8 @@ from ..failures import failure
 from ..params.fields import DECLARATIONS, PAR_RULES
 
 __all__ = ["REGENERATE", "REGENERATE_FLOAT", "STEMS", "output_names", "check_destinations", "exported_functions",
-           "casadi_c", "write_sampled", "write_supervisor", "generate", "check_float_values", "resolved_params"]
+           "casadi_c", "write_sampled", "write_supervisor", "generate", "forget_params", "check_float_values",
+           "resolved_params"]
 
 BAD_PAR = failure("bad_par").health      # 7: TPV_HEALTH_BAD_PAR, par outside its domain
 
@@ -962,6 +963,15 @@ def resolved_params(params, preset: str = "section5") -> Params:
     return custom if custom is not None else Params.preset(preset)
 
 
+def forget_params(*folders) -> None:
+    """Remove tpv_params.h from each folder before a generation rewrites it: generate writes it
+    after every source, so a generation stopped part-way (SIGKILL, a full disk) leaves no
+    tpv_params.h of the previous parameters beside the new files (the double and float builds
+    of one run both begin with it removed)."""
+    for folder in folders:
+        (Path(folder) / "tpv_params.h").unlink(missing_ok=True)
+
+
 def generate(out_dir, preset: str = "section5", real: str = "double", params=None) -> list[Path]:
     """Write the C sources, headers, tpv_params.h and Makefile into out_dir.  ``preset``
     (default the paper's Section 5 values) sets the values of tpv_par_default and xc(0);
@@ -977,6 +987,7 @@ def generate(out_dir, preset: str = "section5", real: str = "double", params=Non
         check_float_values(custom if custom is not None else Params.preset(preset))
     check_destinations(out_dir)
     out = Path(out_dir)
+    forget_params(out)              # written last: present only beside a complete generation
     written = []
     funs_of = exported_functions()
     assert tuple(funs_of) == STEMS, "STEMS lists the files exported_functions() fills"
