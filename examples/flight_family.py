@@ -263,10 +263,44 @@ def _paper_law(params):
     return params.replace(**{name: 0.0 for name in VARIANTS})
 
 
+RATES = {"rotorpy": 200.0, "crazyflow": 500.0}        # Hz, the controllers' sample rates
+
+
+def vehicle_path(sim, vehicle, case, **switches):
+    """The vehicle path's Params for a flight, as a user derives them (the integrations'
+    vehicle_params; the noise case told the noise), with for_vehicle's ``switches``."""
+    yaw = case == "yaw_ramp"
+    if sim == "rotorpy":
+        import importlib
+
+        from tpv_sym.integrations.rotorpy import vehicle_params
+        qp = importlib.import_module(f"rotorpy.vehicles.{vehicle}_params").quad_params
+        return vehicle_params(qp, RATES[sim], yaw=yaw, noise="mocap" if case == "noise" else None, **switches)
+    from tpv_sym.integrations import crazyflow as cfm
+    # the noise case tells the derivation the sensor's noise, as in RotorPy (vehicle_params(..., noise=))
+    return cfm.vehicle_params(vehicle, RATES[sim], yaw=yaw, noise=CRAZYFLOW_NOISE if case == "noise" else None,
+                              **switches)
+
+
+def controller_params(sim, vehicle, case, ctl_name, variant=None, params=None):
+    """The Params tpv_sym's Controller flies: the vehicle path's (``params``, or vehicle_path's),
+    the paper's law from them (``ctl_name`` 'paper'), or, with ``variant`` = (for_vehicle switches,
+    Params field values), derived again with those switches and then those fields set (the
+    departures turned off one at a time by examples/variant_ablation.py)."""
+    params = vehicle_path(sim, vehicle, case) if params is None else params
+    if ctl_name == "paper":
+        return _paper_law(params)
+    if variant is None:
+        return params
+    switches, fields = variant
+    p = vehicle_path(sim, vehicle, case, **switches) if switches else params
+    return p.replace(**fields) if fields else p
+
+
 TIME_SCALING = {"auto": None, "on": True, "off": False}     # None: fly()'s default
 
 
-def fly_rotorpy(vname, case, seed, ctl_name, t_final, beyond=1.5, time_scaling="auto"):
+def fly_rotorpy(vname, case, seed, ctl_name, t_final, beyond=1.5, time_scaling="auto", variant=None):
     import importlib
 
     from rotorpy.controllers.quadrotor_control import SE3Control
@@ -274,14 +308,13 @@ def fly_rotorpy(vname, case, seed, ctl_name, t_final, beyond=1.5, time_scaling="
     from rotorpy.trajectories.hover_traj import HoverTraj
 
     from tpv_sym import Controller
-    from tpv_sym.integrations.rotorpy import (RotorPyController, envelope, flight_metrics, fly, perturbed,
-                                              vehicle_params)
+    from tpv_sym.integrations.rotorpy import RotorPyController, envelope, flight_metrics, fly, perturbed
     qp = importlib.import_module(f"rotorpy.vehicles.{vname}_params").quad_params
-    rate = 200.0
+    rate = RATES["rotorpy"]
     d = draws(case, seed)
     yaw = case == "yaw_ramp"
     # the noise case tells the derivation the sensor's noise, as a user of a mocap system would
-    params = vehicle_params(qp, rate, yaw=yaw, noise="mocap" if case == "noise" else None)
+    params = vehicle_path("rotorpy", vname, case)
     env = envelope(params)
     kw, sim_q = {"yaw0": d["yaw0"]}, qp
     if case in ("hover", "wind", "noise", "rest"):
@@ -306,7 +339,7 @@ def fly_rotorpy(vname, case, seed, ctl_name, t_final, beyond=1.5, time_scaling="
     if ctl_name == "reference":
         ctl = SE3Control(qp)
     else:
-        p = params if ctl_name == "tpv_sym" else _paper_law(params)
+        p = controller_params("rotorpy", vname, case, ctl_name, variant, params)
         ctl = RotorPyController(Controller(p, backend="c", sample_rate=rate, recovery=True), qp)
         if TIME_SCALING[time_scaling] is not None:
             kw["time_scaling"] = TIME_SCALING[time_scaling]
@@ -318,15 +351,14 @@ def fly_rotorpy(vname, case, seed, ctl_name, t_final, beyond=1.5, time_scaling="
     return m, status(m), env
 
 
-def fly_crazyflow(drone, case, seed, ctl_name, t_final, beyond=1.5, time_scaling="auto"):
+def fly_crazyflow(drone, case, seed, ctl_name, t_final, beyond=1.5, time_scaling="auto", variant=None):
     from tpv_sym import Controller
     from tpv_sym.integrations import crazyflow as cfm
     from tpv_sym.integrations.rotorpy import envelope
-    rate = 500.0
+    rate = RATES["crazyflow"]
     d = draws(case, seed)
     yaw = case == "yaw_ramp"
-    # the noise case tells the derivation the sensor's noise, as in RotorPy (vehicle_params(..., noise=))
-    params = cfm.vehicle_params(drone, rate, yaw=yaw, noise=CRAZYFLOW_NOISE if case == "noise" else None)
+    params = vehicle_path("crazyflow", drone, case)
     env = envelope(params)
     kw = {"yaw0": d["yaw0"]}
     if case in ("hover", "wind", "noise"):
@@ -348,7 +380,7 @@ def fly_crazyflow(drone, case, seed, ctl_name, t_final, beyond=1.5, time_scaling
     if ctl_name == "reference":
         ctl = "stock"
     else:
-        p = params if ctl_name == "tpv_sym" else _paper_law(params)
+        p = controller_params("crazyflow", drone, case, ctl_name, variant, params)
         ctl = Controller(p, backend="c", sample_rate=rate, recovery=True)
         if TIME_SCALING[time_scaling] is not None:
             kw["time_scaling"] = TIME_SCALING[time_scaling]
@@ -367,8 +399,9 @@ METRICS = ("rms_error_late", "max_error_late", "rotor_saturation", "rotor_satura
            "hold_fraction", "health", "path_error_late", "lag_end")
 
 
-def run_job(job, t_final, beyond=1.5, time_scaling="auto"):
-    """Fly one job; a flight that raises is a row with status 'error: ...'."""
+def run_job(job, t_final, beyond=1.5, time_scaling="auto", variant=None):
+    """Fly one job; a flight that raises is a row with status 'error: ...'.  ``variant``: tpv_sym's
+    parameters changed as controller_params says."""
     sim, v, case, seed, ctl = job
     fn = fly_rotorpy if sim == "rotorpy" else fly_crazyflow
     row = dict(zip(KEY, job))
@@ -376,7 +409,7 @@ def run_job(job, t_final, beyond=1.5, time_scaling="auto"):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            m, st, env = fn(v, case, seed, ctl, t_final, beyond, time_scaling)
+            m, st, env = fn(v, case, seed, ctl, t_final, beyond, time_scaling, variant)
     except Exception as e:                                  # a flight that cannot run is a row, not a crash
         row["status"] = f"error: {type(e).__name__}: {' '.join(str(e).split())[:120]}"
     else:

@@ -1,0 +1,262 @@
+"""What each departure of the vehicle path costs and buys: Params.for_vehicle's defaults turned off one at a time.
+
+    nice python examples/variant_ablation.py [--out out/ablation] [--workers 1] [--sims rotorpy]
+        [--cases noise,heavy,wind] [--vehicles crazyflie,...] [--seeds 1,2] [--variants all|NAME,...]
+        [--t-final 10] [--timeout S] [--resume] [--dry-run]
+
+On examples/flight_family.py's flights and draws (its flight functions: the same vehicles, paths,
+offsets, headings, winds, noise and mismatch), tpv_sym's Controller flies each case as
+
+  full         the vehicle path: the integrations' vehicle_params (Params.for_vehicle) as a user calls them
+  paper        the paper's law: the same parameters with every variant of tpv_sym.params.variants at 0
+  NAME         the vehicle path with one departure turned off (ABLATIONS below: a for_vehicle switch,
+               or variant fields set to 0, which is the paper's term)
+
+The paper's law keeps for_vehicle's derivation rules (the lag margin, the pole rules, the yaw rule
+under noise: they choose gains, not terms of the law), so the gap between ``full`` and ``paper`` is
+the variants' alone; the rules are ablated against ``full`` like the variants.  Where a departure
+changes nothing in a case's parameters (the dead-zones without noise, the yaw rule on a vehicle
+whose yaw noise torque is within its budget, ...), the flight would be ``full``'s to the last bit:
+it is not flown, and its cell says "= full".
+
+Writes, under --out: variant_ablation.jsonl (the journal: the settings on its first line, one
+flight a line, rewritten atomically after each flight; --resume keeps its flights) and
+variant_ablation.md (RMS position error after the transient per case, vehicle and seed, and per
+departure over the flights: on how many turning it off was better or worse than ``full`` by more
+than 10 %, the median ratio).  Exit status 0 (failed flights are rows), 2 for bad options (one
+line), 130/143/129 when interrupted (the flights flown are kept).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import flight_family as ff  # noqa: E402  (its flights, draws, workers and journal)
+
+# name -> (for_vehicle switches, Params fields, what is turned off)
+ABLATIONS = {
+    "integral_action": ({"integral_action": False}, {}, "the integral action b_hat (lambda_b, b_hat_bound)"),
+    "kappa_leaks": ({"kappa_floor": None}, {}, "the kappa leaks (kappa1_leak, kappa2_leak)"),
+    "estimate_bounds": ({"estimate_bounds": False}, {}, "the projections of mu1_hat, vartheta1_hat, vartheta2_hat"),
+    "theta_clip": ({"theta_clip": False}, {}, "the sampled clip of theta_bar_hat (38)"),
+    "dead_zones": ({}, {"s2_dead_zone": 0.0, "Omega_dead_zone": 0.0}, "the dead-zones of (37), (46)-(47) (noise)"),
+    "lag_margin": ({"lag_uncertainty": 1.0}, {}, "the rotor-lag margin L = 1.5 (L = 1)"),
+    "pole_lag_margin": ({"pole_lag_margin": False}, {}, "theta_hat's pole rule judging L tau under noise"),
+    "yaw_rule": ({"max_yaw_moment": None}, {}, "the yaw rule under noise (yaw-axis gains)"),
+}
+BASES = ("full", "paper")
+NAMES = BASES + tuple(ABLATIONS)
+CASES = ("noise", "heavy", "wind")
+SEEDS = (1, 2)
+WORSE = 1.1                  # "worse" / "better": off / full error ratio beyond 1.1 (or below 1/1.1)
+
+
+class Journal(ff.Journal):
+    NAME = "variant_ablation.jsonl"
+
+
+def variant(name):
+    """flight_family.controller_params' (switches, fields) for ``name``; None for the two bases."""
+    return None if name in BASES else ABLATIONS[name][:2]
+
+
+def flights(sims, cases, vehicles, seeds, names):
+    """(sim, vehicle, case, seed, name) of every flight, seed by seed (a run cut short misses seeds)."""
+    return [(sim, v, c, int(seed), n) for seed in seeds for sim in ff.SIMS if sim in sims
+            for v in ff.VEHICLES[sim] if not vehicles or v in vehicles for c in cases for n in names]
+
+
+def same_as(sim, vehicle, case, names) -> dict:
+    """name -> the earlier name (full first) whose Controller parameters are equal (the flight
+    would be the same to the last bit), or to itself."""
+    seen, out = [], {}
+    base = ff.vehicle_path(sim, vehicle, case)
+    for n in names:
+        p = ff.controller_params(sim, vehicle, case, "paper" if n == "paper" else "tpv_sym", variant(n), base)
+        out[n] = next((m for m, q in seen if q == p), n)
+        seen.append((n, p))
+    return out
+
+
+def run_flight(job, t_final):
+    """One flight of the ablation (flight_family.run_job with the variant's parameters)."""
+    sim, v, case, seed, name = job
+    row = ff.run_job((sim, v, case, seed, "paper" if name == "paper" else "tpv_sym"), t_final, variant=variant(name))
+    row["controller"] = name
+    return row
+
+
+# ---------------------------------------------------------------- the table
+
+def _err(r):
+    return 1e3 * ff._num(r.get("rms_error_late")) if r and r.get("status") == "ok" else float("nan")
+
+
+def _cell(r):
+    if r is None:
+        return "·"
+    st = ff._short(r.get("status"))
+    return ff._fmt(_err(r)) if st == "ok" else st
+
+
+def markdown(rows, names, aliases) -> str:
+    """The errors (mm, RMS t >= t_final/2) per case, vehicle and seed, and per departure how turning
+    it off compares with full over the flights where both flew ok."""
+    by = {tuple(r[k] for k in ff.KEY[:4]): {} for r in rows}
+    for r in rows:
+        by[tuple(r[k] for k in ff.KEY[:4])][r["controller"]] = r
+    cols = list(BASES) + [n for n in names if n not in BASES]
+    head = ["case", "vehicle", "seed"] + [n if n in BASES else f"− {n}" for n in cols]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    ratios = {n: [] for n in cols if n != "full"}
+    order = {c: i for i, c in enumerate(ff.CASES)}
+    for key in sorted(by, key=lambda k: (order.get(k[2], 99), k[0], k[1], k[3])):
+        sim, v, case, seed = key
+        d, al = by[key], aliases.get((sim, v, case), {})
+        cells = []
+        for n in cols:
+            src = al.get(n, n)
+            r = d.get(src)
+            cells.append(_cell(r) if src == n or r is None else f"= {src}")
+            if n != "full":
+                x, y = _err(r), _err(d.get("full"))
+                if math.isfinite(x) and math.isfinite(y) and y > 0:
+                    ratios[n].append((case, x / y))
+        lines.append("| " + " | ".join([case, v if sim == "rotorpy" else f"{v} ({sim})", str(seed)] + cells) + " |")
+    lines += ["", "Turned off (or the paper's law) against full, per case: flights better by more than "
+              f"{WORSE - 1:.0%} / within / worse, median error ratio off/full (1: unchanged, also where not flown: "
+              "the same parameters):", "",
+              "| departure | " + " | ".join(c for c in ff.CASES if any(k[2] == c for k in by)) + " |",
+              "|---|" + "---|" * len({k[2] for k in by})]
+    present = [c for c in ff.CASES if any(k[2] == c for k in by)]
+    for n, rs in ratios.items():
+        cells = []
+        for c in present:
+            x = sorted(q for cc, q in rs if cc == c)
+            if not x:
+                cells.append("-")
+                continue
+            b, w = sum(q < 1 / WORSE for q in x), sum(q > WORSE for q in x)
+            med = x[len(x) // 2] if len(x) % 2 else (x[len(x) // 2 - 1] + x[len(x) // 2]) / 2
+            cells.append(f"{b} / {len(x) - b - w} / {w}, {ff._fmt(med)}")
+        lines.append(f"| {'paper (all variants off)' if n == 'paper' else '− ' + n} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------- the command line
+
+def _fail(text):
+    print(f"variant_ablation: {text}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+def _items(text, allowed, option):
+    items = [x.strip() for x in text.split(",") if x.strip()]
+    bad = [x for x in items if x not in allowed]
+    if bad or not items:
+        _fail(f"{option}: {', '.join(bad) or 'empty'} not among {', '.join(allowed)}")
+    if len(set(items)) != len(items):
+        _fail(f"{option}: {text!r} names one twice")
+    return items
+
+
+def parse(argv=None):
+    """The options, checked: a bad one is one line on stderr and exit status 2."""
+    class Parser(argparse.ArgumentParser):
+        def error(self, message):
+            _fail(message)
+
+    ap = Parser(description=__doc__.splitlines()[0], allow_abbrev=False)
+    ap.add_argument("--out", default="out/ablation")
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--sims", default="rotorpy")
+    ap.add_argument("--cases", default=",".join(CASES))
+    ap.add_argument("--vehicles", default="", help="a subset of the vehicle files (default: all)")
+    ap.add_argument("--seeds", default=",".join(map(str, SEEDS)))
+    ap.add_argument("--variants", default="all", help="the departures turned off: all, or names of "
+                    + ", ".join(ABLATIONS) + " (full and the paper's law always fly)")
+    ap.add_argument("--t-final", type=float, default=10.0)
+    ap.add_argument("--timeout", type=float, default=None, help="s per flight (default 60 t_final)")
+    ap.add_argument("--resume", action="store_true")
+    ap.add_argument("--dry-run", action="store_true", help="print the flights that would be flown, fly none")
+    a = ap.parse_args(argv)
+    a.sims = _items(a.sims, ff.SIMS, "--sims")
+    a.cases = _items(a.cases, ff.CASES, "--cases")
+    a.vehicles = _items(a.vehicles, ff.ROTORPY_VEHICLES + ff.CRAZYFLOW_DRONES, "--vehicles") if a.vehicles else None
+    a.variants = list(ABLATIONS) if a.variants == "all" else _items(a.variants, tuple(ABLATIONS), "--variants")
+    try:
+        a.seeds = [int(s) for s in a.seeds.split(",")]
+    except ValueError:
+        _fail(f"--seeds: {a.seeds!r} is not a comma-separated list of integers")
+    if len(set(a.seeds)) != len(a.seeds) or any(s < 0 for s in a.seeds):
+        _fail(f"--seeds: {a.seeds} must be distinct integers >= 0")
+    for name, ok in (("--workers", a.workers >= 1),
+                     ("--t-final", math.isfinite(a.t_final) and 0 < a.t_final <= ff.MAX_T_FINAL),
+                     ("--timeout", a.timeout is None or (math.isfinite(a.timeout) and a.timeout > 0))):
+        if not ok:
+            _fail(f"{name}: {getattr(a, name[2:].replace('-', '_'))} is out of range")
+    a.timeout = 60.0 * a.t_final if a.timeout is None else a.timeout
+    return a
+
+
+def main(argv=None) -> int:
+    a = parse(argv)
+    from tpv_sym import interrupt
+    from tpv_sym.errors import ParameterError
+    from tpv_sym.files import atomic_write, check_output_dir
+    interrupt.install()
+    names = list(BASES) + a.variants
+    try:
+        out = Path(a.out) if a.dry_run else check_output_dir(a.out, "--out")
+        journal = Journal(out, {"t_final": a.t_final}, a.resume)
+    except ParameterError as e:
+        _fail(str(e))
+    todo = flights(a.sims, a.cases, a.vehicles, a.seeds, names)
+    # the table's columns and cases: this run's and the journal's (--resume with other --variants or --cases)
+    names = [n for n in NAMES if n in names or any(r["controller"] == n for r in journal.rows.values())]
+    keys = dict.fromkeys([j[:3] for j in todo] + [tuple(r[k] for k in ff.KEY[:3]) for r in journal.rows.values()])
+    aliases = {k: same_as(*k, names) for k in keys}
+    rest = [j for j in todo if aliases[j[:3]][j[4]] == j[4] and not journal.done(j)]
+    if a.dry_run:
+        for j in rest:
+            print(" ".join(map(str, j)))
+        print(f"{len(rest)} flights to fly ({sum(aliases[j[:3]][j[4]] != j[4] for j in todo)} of {len(todo)} "
+              "with the parameters of an earlier one, not flown)")
+        return 0
+    journal.write()
+
+    def write():
+        text = markdown(list(journal.rows.values()), names, aliases)
+        atomic_write(out / "variant_ablation.md", text)
+        return text
+
+    t0, n = time.monotonic(), len(rest)
+
+    def on_row(row):
+        journal.add(row)
+        write()
+        k = n - sum(1 for j in rest if not journal.done(j))
+        print(f"[{k}/{n} {time.monotonic() - t0:.0f} s] {' '.join(str(row[x]) for x in ff.KEY)}: {row['status']} "
+              f"{_cell(row)} mm ({row.get('wall_s', 0):.0f} s)", flush=True)
+
+    from tpv_sym.studies.batch import cap_workers
+    workers, note = cap_workers(a.workers, max(1, n))
+    if note:
+        print(f"variant_ablation: {note}", file=sys.stderr)
+    try:
+        ff.run_jobs(rest, a.t_final, workers, a.timeout, on_row, flight=run_flight)
+    except KeyboardInterrupt as e:
+        journal.write()
+        print(f"variant_ablation: interrupted; {len(journal.rows)} flights kept in {journal.path} (--resume)",
+              file=sys.stderr)
+        return 128 + getattr(e, "signum", 2)
+    print(write())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
