@@ -13,7 +13,8 @@ RotorPy's SE3Control (default gains) in RotorPy and crazyflow's stock Mellinger 
 in crazyflow, in the same simulator on the same draws.  On the --paper-cases (default noise, wind,
 heavy; on the first seed) the paper's law flies the same draws too: the same vehicle parameters with every
 robustness variant of tpv_sym.params.variants off, so each variant is measured against the
-paper's law.
+paper's law; examples/variant_ablation.py flies these flights with each departure of the vehicle path
+turned off in turn (the ``variant`` of the flight functions, controller_params).
 
 Vehicles: every vehicle file the simulators ship: RotorPy's crazyflie, crazyfliebrushless,
 hummingbird, px4_sihsim_quadx (200 Hz); crazyflow's cf2x_L250, cf2x_P250, cf2x_T350, cf21B_500

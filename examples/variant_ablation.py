@@ -2,7 +2,7 @@
 
     nice python examples/variant_ablation.py [--out out/ablation] [--workers 1] [--sims rotorpy]
         [--cases noise,heavy,wind] [--vehicles crazyflie,...] [--seeds 1,2] [--variants all|NAME,...]
-        [--t-final 10] [--timeout S] [--resume] [--dry-run]
+        [--t-final 10] [--timeout S] [--resume] [--dry-run] [--table]
 
 On examples/flight_family.py's flights and draws (its flight functions: the same vehicles, paths,
 offsets, headings, winds, noise and mismatch), tpv_sym's Controller flies each case as
@@ -23,7 +23,7 @@ Writes, under --out: variant_ablation.jsonl (the journal: the settings on its fi
 flight a line, rewritten atomically after each flight; --resume keeps its flights) and
 variant_ablation.md (RMS position error after the transient per case, vehicle and seed, and per
 departure over the flights: on how many turning it off was better or worse than ``full`` by more
-than 10 %, the median ratio).  Exit status 0 (failed flights are rows), 2 for bad options (one
+than 10 %, the median ratio; --table writes it again from the journal, flying nothing).  Exit status 0 (failed flights are rows), 2 for bad options (one
 line), 130/143/129 when interrupted (the flights flown are kept).
 """
 from __future__ import annotations
@@ -103,46 +103,59 @@ def _cell(r):
     return ff._fmt(_err(r)) if st == "ok" else st
 
 
+def _ratio(r, full):
+    """off/full error ratio of one flight: inf where only full flew ok, 0 where only r did, None where neither."""
+    x, y = _err(r), _err(full)
+    if math.isfinite(x) and math.isfinite(y):
+        return x / y if y > 0 else None
+    if r is None or full is None or not (math.isfinite(x) or math.isfinite(y)):
+        return None
+    return 0.0 if math.isfinite(x) else math.inf
+
+
+def _median(x):
+    x = sorted(x)
+    m = x[len(x) // 2] if len(x) % 2 else (x[len(x) // 2 - 1] + x[len(x) // 2]) / 2
+    return "∞" if m == math.inf else ff._fmt(m)
+
+
 def markdown(rows, names, aliases) -> str:
-    """The errors (mm, RMS t >= t_final/2) per case, vehicle and seed, and per departure how turning
-    it off compares with full over the flights where both flew ok."""
-    by = {tuple(r[k] for k in ff.KEY[:4]): {} for r in rows}
+    """The errors (mm, RMS t >= t_final/2; seed by seed in a cell) per case and vehicle, and per
+    departure how turning it off compares with full over the flights of both (one that is not ok
+    counts against it)."""
+    by = {}
     for r in rows:
-        by[tuple(r[k] for k in ff.KEY[:4])][r["controller"]] = r
+        by.setdefault(tuple(r[k] for k in ff.KEY[:3]), {}).setdefault(r["seed"], {})[r["controller"]] = r
     cols = list(BASES) + [n for n in names if n not in BASES]
-    head = ["case", "vehicle", "seed"] + [n if n in BASES else f"− {n}" for n in cols]
+    head = ["case", "vehicle", "seeds"] + [n if n in BASES else f"− {n}" for n in cols]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     ratios = {n: [] for n in cols if n != "full"}
-    order = {c: i for i, c in enumerate(ff.CASES)}
-    for key in sorted(by, key=lambda k: (order.get(k[2], 99), k[0], k[1], k[3])):
-        sim, v, case, seed = key
-        d, al = by[key], aliases.get((sim, v, case), {})
+    case_order = list(CASES) + [c for c in ff.CASES if c not in CASES]
+    order = {c: i for i, c in enumerate(case_order)}
+    for key in sorted(by, key=lambda k: (order.get(k[2], 99), k[0], k[1])):
+        sim, v, case = key
+        seeds, al = sorted(by[key]), aliases.get(key, {})
         cells = []
         for n in cols:
             src = al.get(n, n)
-            r = d.get(src)
-            cells.append(_cell(r) if src == n or r is None else f"= {src}")
+            got = [by[key][s].get(src) for s in seeds]
+            cells.append(f"= {src}" if src != n and any(got) else " / ".join(_cell(r) for r in got))
             if n != "full":
-                x, y = _err(r), _err(d.get("full"))
-                if math.isfinite(x) and math.isfinite(y) and y > 0:
-                    ratios[n].append((case, x / y))
-        lines.append("| " + " | ".join([case, v if sim == "rotorpy" else f"{v} ({sim})", str(seed)] + cells) + " |")
+                ratios[n] += [(case, q) for q in (_ratio(r, by[key][s].get("full")) for r, s in zip(got, seeds))
+                              if q is not None]
+        lines.append("| " + " | ".join([case, v if sim == "rotorpy" else f"{v} ({sim})", ",".join(map(str, seeds))]
+                                       + cells) + " |")
+    present = [c for c in case_order if any(k[2] == c for k in by)]
     lines += ["", "Turned off (or the paper's law) against full, per case: flights better by more than "
-              f"{WORSE - 1:.0%} / within / worse, median error ratio off/full (1: unchanged, also where not flown: "
-              "the same parameters):", "",
-              "| departure | " + " | ".join(c for c in ff.CASES if any(k[2] == c for k in by)) + " |",
-              "|---|" + "---|" * len({k[2] for k in by})]
-    present = [c for c in ff.CASES if any(k[2] == c for k in by)]
+              f"{WORSE - 1:.0%} / within / worse (a flight not ok counts as worse), median error ratio off/full "
+              "(1: unchanged; the same parameters count as 1):", "",
+              "| departure | " + " | ".join(present) + " |", "|---|" + "---|" * len(present)]
     for n, rs in ratios.items():
         cells = []
         for c in present:
-            x = sorted(q for cc, q in rs if cc == c)
-            if not x:
-                cells.append("-")
-                continue
+            x = [q for cc, q in rs if cc == c]
             b, w = sum(q < 1 / WORSE for q in x), sum(q > WORSE for q in x)
-            med = x[len(x) // 2] if len(x) % 2 else (x[len(x) // 2 - 1] + x[len(x) // 2]) / 2
-            cells.append(f"{b} / {len(x) - b - w} / {w}, {ff._fmt(med)}")
+            cells.append(f"{b} / {len(x) - b - w} / {w}, {_median(x)}" if x else "-")
         lines.append(f"| {'paper (all variants off)' if n == 'paper' else '− ' + n} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -183,6 +196,7 @@ def parse(argv=None):
     ap.add_argument("--timeout", type=float, default=None, help="s per flight (default 60 t_final)")
     ap.add_argument("--resume", action="store_true")
     ap.add_argument("--dry-run", action="store_true", help="print the flights that would be flown, fly none")
+    ap.add_argument("--table", action="store_true", help="write the table of OUT's journal again, fly none")
     a = ap.parse_args(argv)
     a.sims = _items(a.sims, ff.SIMS, "--sims")
     a.cases = _items(a.cases, ff.CASES, "--cases")
@@ -211,13 +225,15 @@ def main(argv=None) -> int:
     interrupt.install()
     names = list(BASES) + a.variants
     try:
-        out = Path(a.out) if a.dry_run else check_output_dir(a.out, "--out")
-        journal = Journal(out, {"t_final": a.t_final}, a.resume)
+        out = Path(a.out) if a.dry_run or a.table else check_output_dir(a.out, "--out")
+        journal = Journal(out, {"t_final": a.t_final}, a.resume or a.table)
     except ParameterError as e:
         _fail(str(e))
-    todo = flights(a.sims, a.cases, a.vehicles, a.seeds, names)
+    if a.table and not journal.rows:
+        _fail(f"--table: {str(journal.path)!r} holds no flight")
+    todo = [] if a.table else flights(a.sims, a.cases, a.vehicles, a.seeds, names)
     # the table's columns and cases: this run's and the journal's (--resume with other --variants or --cases)
-    names = [n for n in NAMES if n in names or any(r["controller"] == n for r in journal.rows.values())]
+    names = [n for n in NAMES if (n in names and not a.table) or any(r["controller"] == n for r in journal.rows.values())]
     keys = dict.fromkeys([j[:3] for j in todo] + [tuple(r[k] for k in ff.KEY[:3]) for r in journal.rows.values()])
     aliases = {k: same_as(*k, names) for k in keys}
     rest = [j for j in todo if aliases[j[:3]][j[4]] == j[4] and not journal.done(j)]

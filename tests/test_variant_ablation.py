@@ -42,10 +42,11 @@ def test_table_marks_the_same_parameters_and_counts_better_and_worse():
             row("crazyflie", 1, "integral_action", 0.006), row("crazyflie", 1, "theta_clip", 0.02, "fly-away")]
     aliases = {("rotorpy", "crazyflie", "noise"): {"full": "full", "paper": "paper", "integral_action":
                                                    "integral_action", "theta_clip": "theta_clip", "yaw_rule": "full"}}
+    rows += [row("crazyflie", 2, "full", 0.004), row("crazyflie", 2, "theta_clip", 0.004)]
     text = va.markdown(rows, ["full", "paper", "integral_action", "theta_clip", "yaw_rule"], aliases)
-    assert "| noise | crazyflie | 1 | 10 | 5 | 6 | fly-away | = full |" in text
-    assert "| − integral_action | 1 / 0 / 0, 0.6 |" in text and "| − yaw_rule | 0 / 1 / 0, 1 |" in text
-    assert "| − theta_clip | - |" in text                    # not ok: no ratio
+    assert "| noise | crazyflie | 1,2 | 10 / 4 | 5 / · | 6 / · | fly-away / 4 | = full |" in text
+    assert "| − integral_action | 1 / 0 / 0, 0.6 |" in text and "| − yaw_rule | 0 / 2 / 0, 1 |" in text
+    assert "| − theta_clip | 0 / 1 / 1, ∞ |" in text             # not ok where full flew: counted as worse
 
 
 @pytest.mark.parametrize("args, says", [
