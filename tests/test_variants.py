@@ -238,6 +238,23 @@ def test_verifier_entry_of_the_integral_action_holds_and_wrong_claims_are_refuse
     assert integral_action(ck, law=-ctx.e["b_hat_dot"], gate=GATE).status == "violated"
 
 
+def test_integral_action_gate_entry_refuses_a_gate_that_is_not_gamma_prime():
+    """The gated entry holds only when b_hat' is gated by Gamma'(V1T) = rho itself: a b_hat' gated by
+    rho^2 (a stronger gate without its own Gamma), or left ungated under the gated V, is refused."""
+    import casadi as ca
+
+    from tpv_sym.model.translational import b_hat_gate
+    from tpv_sym.verify.core import Checker, Context, Sampler
+    from tpv_sym.verify.variants import GATE, integral_action
+    ctx = Context()
+    ck = Checker(ctx, Sampler(ctx.params, 150, 0), method="sample")
+    rho = b_hat_gate(ctx.e["s1"], ctx.P)
+    assert integral_action(ck, gate=GATE).status == "holds"
+    assert integral_action(ck, law=rho * ctx.e["b_hat_dot"], gate=GATE).status == "violated"
+    ungated = ca.substitute(ctx.e["b_hat_dot"], ctx.par[PAR.index("b_hat_gate")], ca.DM(0))
+    assert integral_action(ck, law=ungated, gate=GATE).status == "violated"
+
+
 def test_integral_action_gate_scales_the_rate_by_rho():
     """b_hat_gate = 0 is the ungated b_hat'; r > 0 multiplies it by rho = r/sqrt(r^2 + 2 sum log cosh
     s1_i), which is 1 at s1 = 0, in (0, 1], and small where ||s1|| is far outside r (a start's

@@ -286,19 +286,25 @@ def test_noise_keeps_the_integral_action_at_a_slower_pole_and_the_lag_margin():
     """Under noise= the integral action stays on, its pole at k1/10 (k1/5
     without noise), and the lag margin stays on (its pole rule judging the slowest rotors); omega_att
     is capped at 1/(LAG_UNCERTAINTY tau_m) either way, and lag_uncertainty=1 removes the margin.
-    integral_gate=True adds the gate b_hat_gate = sigma1 (off by default)."""
+    Without noise the integral action is gated (b_hat_gate = GATE_RATIO sigma1) at the pole k1/2; integral_gate=False
+    keeps the ungated k1/5, and under noise the gate is off unless asked."""
     from tpv_sym.integrations.rotorpy import vehicle_params
-    from tpv_sym.params.vehicles import B_RATE_DIVISOR, B_RATE_DIVISOR_NOISE
+    from tpv_sym.params.vehicles import B_RATE_DIVISOR, B_RATE_DIVISOR_GATED, B_RATE_DIVISOR_NOISE, GATE_RATIO
 
     qp = {**HB_QUAD, "tau_m": 0.05}                     # rotors slow enough for the lag cap to bind
-    quiet = vehicle_params(qp, 200.0, lag_compensation=None)
+    quiet = vehicle_params(qp, 200.0, lag_compensation=None, integral_gate=False)
+    gated = vehicle_params(qp, 200.0, lag_compensation=None)
     noisy = vehicle_params(qp, 200.0, noise="mocap", lag_compensation=None)
     asked = vehicle_params(qp, 200.0, noise="mocap", lag_compensation=None, integral_action=True, lag_uncertainty=1)
-    for p, div in ((quiet, B_RATE_DIVISOR), (noisy, B_RATE_DIVISOR_NOISE), (asked, B_RATE_DIVISOR_NOISE)):
+    for p, div in ((quiet, B_RATE_DIVISOR), (gated, B_RATE_DIVISOR_GATED), (noisy, B_RATE_DIVISOR_NOISE),
+                   (asked, B_RATE_DIVISOR_NOISE)):
         assert p.lambda_b == pytest.approx((p.k2 + p.um1 / p.sigma1) * p.k1 / div)
-    assert B_RATE_DIVISOR_NOISE > B_RATE_DIVISOR and quiet.b_hat_gate == 0
-    gated = vehicle_params(qp, 200.0, lag_compensation=None, integral_gate=True)
-    assert gated.b_hat_gate == pytest.approx(gated.sigma1) and gated.lambda_b == quiet.lambda_b
+    assert B_RATE_DIVISOR_NOISE > B_RATE_DIVISOR > B_RATE_DIVISOR_GATED
+    assert quiet.b_hat_gate == 0 and noisy.b_hat_gate == 0 and gated.b_hat_gate == pytest.approx(GATE_RATIO * gated.sigma1)
+    noisy_gated = vehicle_params(qp, 200.0, noise="mocap", lag_compensation=None, integral_gate=True)
+    assert noisy_gated.b_hat_gate == pytest.approx(GATE_RATIO * noisy.sigma1) and noisy_gated.lambda_b == noisy.lambda_b
+    with pytest.raises(ParameterError, match="integral_gate"):
+        vehicle_params(qp, 200.0, integral_gate="no")
     assert quiet.derivation["omega_att"][0] * qp["tau_m"] <= 1 / LAG_UNCERTAINTY + 1e-12
     w_noisy, w_asked = noisy.derivation["omega_att"][0], asked.derivation["omega_att"][0]
     assert w_noisy == pytest.approx(1 / (LAG_UNCERTAINTY * qp["tau_m"])) and w_asked == pytest.approx(1 / qp["tau_m"])
@@ -418,13 +424,18 @@ def test_heavier_vehicle_hovers_with_the_heavy_reserve_rule_and_sags_with_a_narr
 @pytest.mark.parametrize("v", [HB, CF], ids=["hummingbird", "crazyflie"])
 def test_integral_action_rule(v):
     """for_vehicle's integral action (variant lambda_b, on by default): near hover b_hat' = lambda_b
-    tanh(s1) against f_d's linear gain K_P, so its pole is lambda_b/K_P = k1/B_RATE_DIVISOR; it
-    cancels pushes up to B_HAT_RATIO Um, and b_hat's ball (with the projection's band) stays
-    inside the box of F.  Params() keeps the paper's law (lambda_b = 0)."""
-    from tpv_sym.params.vehicles import B_HAT_RATIO, B_RATE_DIVISOR
+    tanh(s1) against f_d's linear gain K_P, so its pole is lambda_b/K_P = k1/B_RATE_DIVISOR_GATED with
+    the gate (the default, r = sigma1) and k1/B_RATE_DIVISOR without it; it cancels pushes up to
+    B_HAT_RATIO Um, and b_hat's ball (with the projection's band) stays inside the box of F.
+    Params() keeps the paper's law (lambda_b = 0, no gate)."""
+    from tpv_sym.params.vehicles import B_HAT_RATIO, B_RATE_DIVISOR, B_RATE_DIVISOR_GATED, GATE_RATIO
     p = Params.for_vehicle(**v)
     K_P = p.k2 + p.um1 / p.sigma1
-    assert p.lambda_b / K_P == pytest.approx(p.k1 / B_RATE_DIVISOR)
+    assert p.lambda_b / K_P == pytest.approx(p.k1 / B_RATE_DIVISOR_GATED)
+    assert p.b_hat_gate == pytest.approx(GATE_RATIO * p.sigma1) and GATE_RATIO >= 1
+    ungated = Params.for_vehicle(**v, integral_gate=False)
+    assert ungated.lambda_b / K_P == pytest.approx(p.k1 / B_RATE_DIVISOR) and ungated.b_hat_gate == 0
+    assert Params().b_hat_gate == 0
     assert p.b_hat_bound == pytest.approx(B_HAT_RATIO * p.Um) and 1.1 * p.b_hat_bound < p.Um
     off = Params.for_vehicle(**v, integral_action=False)
     assert off.lambda_b == 0 and "lambda_b" not in off.derivation and "lambda_b" in p.derivation

@@ -160,7 +160,8 @@ from . import noise as noise_model, variants
 from ..errors import ParameterError
 from ..checks import finite
 
-__all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS", "B_RATE_DIVISOR", "B_HAT_RATIO",
+__all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS", "B_RATE_DIVISOR",
+           "B_RATE_DIVISOR_GATED", "GATE_RATIO", "B_HAT_RATIO",
            "LAG_UNCERTAINTY"]
 
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
@@ -171,7 +172,9 @@ K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
 V_ERR = 1.5                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
 NU_EPS = 0.5                  # rad/s, the layer of the sign term (45) (0.05 chattered: module docstring)
 B_RATE_DIVISOR = 5.0          # the slow pole of the integral action b_hat at k1 / 5 (variant lambda_b) ...
-B_RATE_DIVISOR_NOISE = 10.0   # ... and at k1 / 10 under measurement noise (derive's docstring)
+B_RATE_DIVISOR_NOISE = 10.0   # ... and at k1 / 10 under measurement noise (derive's docstring) ...
+B_RATE_DIVISOR_GATED = 2.0    # ... and at k1 / 2 with the gate b_hat_gate (the default without noise),
+GATE_RATIO = 3.0              # whose radius is b_hat_gate = GATE_RATIO sigma1 (derive's docstring)
 B_HAT_RATIO = 0.8             # b_hat_bound = B_HAT_RATIO Um: the largest constant push b_hat may cancel
 THETA_RATE_DIVISOR = 2.0      # the pole of the theta_hat integral action at k1 / 2 (module docstring) ...
 THETA_RATE_DIVISOR_LAGGING = 5.0   # ... or k1 / 5 where the rotors lag at the attitude bandwidth
@@ -207,7 +210,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              max_moment: float | None = None, max_yaw_moment: float | None = None, estimate_bounds: bool = True,
              heavy_reserve: float | None = None,
              lag_uncertainty: float | None = None, pole_lag_margin: bool = True,
-             theta_clip: bool = True, integral_gate: bool = False) -> tuple[dict, dict]:
+             theta_clip: bool = True, integral_gate: bool | None = None) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -243,10 +246,16 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     saturation, no supervisor action); at k1/10 4.7 and 4.1 mm on seeds 1 and 2 (below);
     b_hat_bound = B_HAT_RATIO Um, the largest constant push it cancels (crazyflow's 2 m/s wind
     is up to 0.68 Um on the cf2x_L250); the supervisor freezes b_hat while F saturates.  False
-    keeps the paper's (15).  ``integral_gate=True`` (default False) adds the integral action's
-    gate b_hat_gate = sigma1 (translational.py): b_hat' times r/sqrt(r^2 + 2 V1T), the full rate
-    inside Phi1's layer and less during a start's transient, which otherwise winds b_hat up
-    and leaves a tail at the slow pole (tpv_sym/params/README.md has the flights it won and lost).
+    keeps the paper's (15).  ``integral_gate`` (default None: on without ``noise``, off under it)
+    adds the integral action's gate b_hat_gate = 3 sigma1 (GATE_RATIO; translational.py): b_hat'
+    times r/sqrt(r^2 + 2 V1T), the full rate near s1 = 0 and less while ||s1|| is far outside r
+    (a start's transient), and with the gate the pole is k1/2 (B_RATE_DIVISOR_GATED): the
+    ungated k1/5 left the start's windup a tail over the whole flight (RotorPy's Hummingbird
+    hover 0.066 mm RMS after 5 s, SE3 0.0066), and ungated k1/2 wound b_hat up into a limit
+    cycle (the brushless Crazyflie, 149 mm).  r = sigma1 gated a take-off into wind too hard
+    (V1T holds the climb's vertical s1: crazyflow's cf2x_L250, 24 -> 68 mm, stock 62.5; 3 sigma1:
+    17 mm).  tpv_sym/params/README.md has the flights.  False keeps the ungated k1/5; True
+    under ``noise`` gates the k1/10 rule.
     ``compensated_lag`` [s]: the time constant with which the rotors follow the law's command
     after a rotor-lag compensation outside the law (the RotorPy adapter's lag_compensation);
     the attitude bandwidth keeps tau_m's rule, the pole of theta_hat's integral action takes the
@@ -359,6 +368,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     limits = {"sample rate (2 pi f_s / 20)": 2 * math.pi * fs / 20, "cap": 60.0}
     if integral_action is None:
         integral_action = True
+    integral_gate = None if integral_gate is None else _switch("integral_gate", integral_gate)
     # the same margin with or without noise (theta_hat's pole rule judges L tau under noise)
     lag_u = LAG_UNCERTAINTY if lag_uncertainty is None else finite("lag_uncertainty", lag_uncertainty, ge=1)
     if tau:       # the rotors may be up to lag_u times slower than tau_m says (module docstring)
@@ -504,14 +514,19 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
         for name, (value, reason) in noise_model.dead_zones(sig, law, w_tr).items():
             law[name] = put(name, value, reason)
     if integral_action:
-        b_div = B_RATE_DIVISOR if sig is None else B_RATE_DIVISOR_NOISE
+        gate = (sig is None) if integral_gate is None else integral_gate
+        b_div = B_RATE_DIVISOR_NOISE if sig is not None else B_RATE_DIVISOR_GATED if gate else B_RATE_DIVISOR
         law["lambda_b"] = put("lambda_b", K_P * k1 / b_div,
                               f"variant (integral action): b_hat' = lambda_b proj(H tanh s1, b_hat), pole near hover "
                               f"lambda_b/K_P = k1/{b_div:g} (K_P = {K_P:.4g}; theta_hat's k1/{div:g})"
-                              + ("" if sig is None else "; under measurement noise k1/5 made a limit cycle"))
-        if integral_gate:
-            law["b_hat_gate"] = put("b_hat_gate", sigma1, "variant (integral action's gate): b_hat' times "
-                                    "r/sqrt(r^2 + 2 V1T), r = sigma1, Phi1's layer (16) at kappa1(0) = 1")
+                              + ("; under measurement noise k1/5 made a limit cycle" if sig is not None else
+                                 "; the gate keeps the faster pole from winding b_hat up outside Phi1's layer" if gate
+                                 else "; ungated, k1/2 wound b_hat up into a limit cycle"))
+        if gate:
+            law["b_hat_gate"] = put("b_hat_gate", GATE_RATIO * sigma1, "variant (integral action's gate): b_hat' "
+                                    f"times r/sqrt(r^2 + 2 V1T), r = {GATE_RATIO:g} sigma1 (Phi1's layer (16) at "
+                                    "kappa1(0) = 1): a start's ||s1|| of a few r winds b_hat less, and a climb's "
+                                    "vertical s1 does not stop it learning a wind")
         law["b_hat_bound"] = put("b_hat_bound", B_HAT_RATIO * Um,
                                  f"variant (integral action): ||b_hat|| <= {B_HAT_RATIO:g} Um (+ the projection's "
                                  f"band {B_HAT_RATIO / 10:g} Um): a constant push up to that is cancelled")
