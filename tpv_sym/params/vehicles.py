@@ -174,7 +174,7 @@ NU_EPS = 0.5                  # rad/s, the layer of the sign term (45) (0.05 cha
 B_RATE_DIVISOR = 5.0          # the slow pole of the integral action b_hat at k1 / 5 (variant lambda_b) ...
 B_RATE_DIVISOR_NOISE = 10.0   # ... and at k1 / 10 under measurement noise (derive's docstring) ...
 B_RATE_DIVISOR_GATED = 2.0    # ... and at k1 / 2 with the gate b_hat_gate (the default without noise),
-GATE_RATIO = 3.0              # whose radius is b_hat_gate = GATE_RATIO sigma1 (derive's docstring)
+GATE_RATIO = 2.0              # whose radius is b_hat_gate = GATE_RATIO sigma1 (derive's docstring)
 B_HAT_RATIO = 0.8             # b_hat_bound = B_HAT_RATIO Um: the largest constant push b_hat may cancel
 THETA_RATE_DIVISOR = 2.0      # the pole of the theta_hat integral action at k1 / 2 (module docstring) ...
 THETA_RATE_DIVISOR_LAGGING = 5.0   # ... or k1 / 5 where the rotors lag at the attitude bandwidth
@@ -236,8 +236,10 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     ``integral_action`` (default None: True) turns on tpv_sym's integral action (variant lambda_b,
     translational.py): b_hat removes the constant horizontal part of b(t), so a steady drag beyond
     ``disturbance_bound`` no longer makes the vehicle drift (measured in
-    tpv_sym/integrations/README.md); lambda_b = K_P k1 / B_RATE_DIVISOR: near hover
-    b_hat' = lambda_b tanh(s1) against f_d's linear gain K_P, the slow pole lambda_b/K_P = k1/5,
+    tpv_sym/integrations/README.md); lambda_b = K_P k1 / B_RATE_DIVISOR_GATED with the gate
+    (below, the default without noise), K_P k1 / B_RATE_DIVISOR without it: near hover
+    b_hat' = lambda_b tanh(s1) against f_d's linear gain K_P, the slow pole lambda_b/K_P = k1/2
+    (ungated k1/5),
     and k1/10 under ``noise`` (B_RATE_DIVISOR_NOISE): the noise derivation's loops (k1 = 0.75 k3,
     K_P at omega_translational) leave the integrator less margin, and at k1/5 the brushless
     Crazyflie's hover under RotorPy's mocap noise grew into a 0.4 Hz oscillation of p_tilde and
@@ -247,14 +249,15 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     b_hat_bound = B_HAT_RATIO Um, the largest constant push it cancels (crazyflow's 2 m/s wind
     is up to 0.68 Um on the cf2x_L250); the supervisor freezes b_hat while F saturates.  False
     keeps the paper's (15).  ``integral_gate`` (default None: on without ``noise``, off under it)
-    adds the integral action's gate b_hat_gate = 3 sigma1 (GATE_RATIO; translational.py): b_hat'
+    adds the integral action's gate b_hat_gate = 2 sigma1 (GATE_RATIO; translational.py): b_hat'
     times r/sqrt(r^2 + 2 V1T), the full rate near s1 = 0 and less while ||s1|| is far outside r
     (a start's transient), and with the gate the pole is k1/2 (B_RATE_DIVISOR_GATED): the
     ungated k1/5 left the start's windup a tail over the whole flight (RotorPy's Hummingbird
     hover 0.066 mm RMS after 5 s, SE3 0.0066), and ungated k1/2 wound b_hat up into a limit
     cycle (the brushless Crazyflie, 149 mm).  r = sigma1 gated a take-off into wind too hard
-    (V1T holds the climb's vertical s1: crazyflow's cf2x_L250, 24 -> 68 mm, stock 62.5; 3 sigma1:
-    17 mm).  tpv_sym/params/README.md has the flights.  False keeps the ungated k1/5; True
+    (V1T holds the climb's vertical s1: crazyflow's cf2x_L250, 24 -> 68 mm, stock 62.5; 2 sigma1:
+    24.6 mm), and 3 sigma1 left the PX4 SIH vehicle 20 % heavy with slow rotors at a rotor limit
+    on 23 % of the samples after 5 s (2 sigma1: 7 %).  tpv_sym/params/README.md has the flights.  False keeps the ungated k1/5; True
     under ``noise`` gates the k1/10 rule.
     ``compensated_lag`` [s]: the time constant with which the rotors follow the law's command
     after a rotor-lag compensation outside the law (the RotorPy adapter's lag_compensation);
