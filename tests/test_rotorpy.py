@@ -231,7 +231,9 @@ def test_lag_compensation_settles_the_crazyflie_hover():
 def test_time_scaling_auto_keeps_the_hummingbird_on_a_circle_at_twice_its_envelope():
     """A circle at twice the envelope: fly(time_scaling="auto") turns the time scaling on (the
     pre-flight check finds it beyond), the reference is re-timed (a lag, flat_tau), and the vehicle
-    stays near the path (README: 3.5 mm RMS from the path over 5-10 s; it flew away without)."""
+    stays near the path (README: 3.5 mm RMS from the path over 5-10 s; it flew away without).  6 s:
+    the gated integral action approaches the path more slowly than the ungated windup pushed it
+    (68 mm from the path over 2-4 s; the family's beyond case 1.4 mm over 5-10 s)."""
     import math
     from rotorpy.vehicles.hummingbird_params import quad_params as hb
     from tpv_sym.flight.envelope import envelope
@@ -240,10 +242,10 @@ def test_time_scaling_auto_keeps_the_hummingbird_on_a_circle_at_twice_its_envelo
     f = math.sqrt(2.0 * envelope(p)) / (2 * math.pi)
     ctl = RotorPyController(Controller(p, backend="c", sample_rate=rate, recovery=True), hb)
     with pytest.warns(RuntimeWarning, match="flown time-scaled"):
-        res = fly(hb, ctl, _circle(f), 4.0, rate, time_scaling="auto")
-    m = flight_metrics(res, hb, t_transient=2.0)
+        res = fly(hb, ctl, _circle(f), 6.0, rate, time_scaling="auto")
+    m = flight_metrics(res, hb, t_transient=3.0)
     assert ctl.controller.time_scaling is not None and res["checks"]["acceleration_ratio"] > 1.9
-    assert "flat_tau" in res and 0.2 < m["lag_end"] < 4.0 * 0.8
+    assert "flat_tau" in res and 0.2 < m["lag_end"] < 6.0 * 0.8
     assert not m["fly_away"] and m["path_error_late"] < 0.05 and m["scaled_error_late"] < 0.1
     assert m["rms_error_late"] > m["path_error_late"]                 # behind the schedule, on the path
     inside = RotorPyController(Controller(p, backend="c", sample_rate=rate), hb)

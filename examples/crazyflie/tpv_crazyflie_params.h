@@ -44,9 +44,9 @@ static const float tpv_cf_par[TPV_N_PAR] = {
   0.0f, /* mu1_leak */
   0.0f, /* vartheta1_leak */
   0.0f, /* vartheta2_leak */
-  2.847964475126968f, /* lambda_b */
+  7.11991118781742f, /* lambda_b */
   1.7913313332992673f, /* b_hat_bound */
-  0.0f, /* b_hat_gate */
+  0.21189599999999997f, /* b_hat_gate */
   0.9810000000000001f, /* mu1_hat_bound */
   0.00013240740740740745f, /* vartheta1_hat_bound */
   0.0002648148148148149f, /* vartheta2_hat_bound */
