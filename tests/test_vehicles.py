@@ -286,8 +286,8 @@ def test_noise_keeps_the_integral_action_at_a_slower_pole_and_the_lag_margin():
     """Under noise= the integral action stays on, its pole at k1/10 (k1/5
     without noise), and the lag margin stays on (its pole rule judging the slowest rotors); omega_att
     is capped at 1/(LAG_UNCERTAINTY tau_m) either way, and lag_uncertainty=1 removes the margin.
-    Without noise the integral action is gated (b_hat_gate = GATE_RATIO sigma1) at the pole k1/2; integral_gate=False
-    keeps the ungated k1/5, and under noise the gate is off unless asked."""
+    The integral action is gated (b_hat_gate = GATE_RATIO sigma1), at the pole k1/2 without noise and k1/10 under
+    it; integral_gate=False keeps the ungated k1/5 (k1/10 under noise)."""
     from tpv_sym.integrations.rotorpy import vehicle_params
     from tpv_sym.params.vehicles import B_RATE_DIVISOR, B_RATE_DIVISOR_GATED, B_RATE_DIVISOR_NOISE, GATE_RATIO
 
@@ -300,9 +300,10 @@ def test_noise_keeps_the_integral_action_at_a_slower_pole_and_the_lag_margin():
                    (asked, B_RATE_DIVISOR_NOISE)):
         assert p.lambda_b == pytest.approx((p.k2 + p.um1 / p.sigma1) * p.k1 / div)
     assert B_RATE_DIVISOR_NOISE > B_RATE_DIVISOR > B_RATE_DIVISOR_GATED
-    assert quiet.b_hat_gate == 0 and noisy.b_hat_gate == 0 and gated.b_hat_gate == pytest.approx(GATE_RATIO * gated.sigma1)
-    noisy_gated = vehicle_params(qp, 200.0, noise="mocap", lag_compensation=None, integral_gate=True)
-    assert noisy_gated.b_hat_gate == pytest.approx(GATE_RATIO * noisy.sigma1) and noisy_gated.lambda_b == noisy.lambda_b
+    assert quiet.b_hat_gate == 0 and gated.b_hat_gate == pytest.approx(GATE_RATIO * gated.sigma1)
+    assert noisy.b_hat_gate == pytest.approx(GATE_RATIO * noisy.sigma1)
+    noisy_ungated = vehicle_params(qp, 200.0, noise="mocap", lag_compensation=None, integral_gate=False)
+    assert noisy_ungated.b_hat_gate == 0 and noisy_ungated.lambda_b == noisy.lambda_b
     with pytest.raises(ParameterError, match="integral_gate"):
         vehicle_params(qp, 200.0, integral_gate="no")
     assert quiet.derivation["omega_att"][0] * qp["tau_m"] <= 1 / LAG_UNCERTAINTY + 1e-12

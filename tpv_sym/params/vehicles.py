@@ -210,7 +210,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              max_moment: float | None = None, max_yaw_moment: float | None = None, estimate_bounds: bool = True,
              heavy_reserve: float | None = None,
              lag_uncertainty: float | None = None, pole_lag_margin: bool = True,
-             theta_clip: bool = True, integral_gate: bool | None = None) -> tuple[dict, dict]:
+             theta_clip: bool = True, integral_gate: bool = True) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -248,7 +248,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     saturation, no supervisor action); at k1/10 4.7 and 4.1 mm on seeds 1 and 2 (below);
     b_hat_bound = B_HAT_RATIO Um, the largest constant push it cancels (crazyflow's 2 m/s wind
     is up to 0.68 Um on the cf2x_L250); the supervisor freezes b_hat while F saturates.  False
-    keeps the paper's (15).  ``integral_gate`` (default None: on without ``noise``, off under it)
+    keeps the paper's (15).  ``integral_gate`` (default True)
     adds the integral action's gate b_hat_gate = 2 sigma1 (GATE_RATIO; translational.py): b_hat'
     times r/sqrt(r^2 + 2 V1T), the full rate near s1 = 0 and less while ||s1|| is far outside r
     (a start's transient), and with the gate the pole is k1/2 (B_RATE_DIVISOR_GATED): the
@@ -257,8 +257,10 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     cycle (the brushless Crazyflie, 149 mm).  r = sigma1 gated a take-off into wind too hard
     (V1T holds the climb's vertical s1: crazyflow's cf2x_L250, 24 -> 68 mm, stock 62.5; 2 sigma1:
     24.6 mm), and 3 sigma1 left the PX4 SIH vehicle 20 % heavy with slow rotors at a rotor limit
-    on 23 % of the samples after 5 s (2 sigma1: 7 %).  tpv_sym/params/README.md has the flights.  False keeps the ungated k1/5; True
-    under ``noise`` gates the k1/10 rule.
+    on 23 % of the samples after 5 s (2 sigma1: 7 %).  tpv_sym/params/README.md has the flights.
+    Under ``noise`` the pole stays k1/10, gated (RotorPy's mocap noise, seed 1: the Crazyflie
+    7.19 -> 6.37 mm, Hummingbird 6.61 -> 6.06, PX4 SIH 10.7 -> 10.35, brushless 4.71 -> 4.66,
+    command rates within 4 %).  False keeps the ungated rule (k1/5, k1/10 under noise).
     ``compensated_lag`` [s]: the time constant with which the rotors follow the law's command
     after a rotor-lag compensation outside the law (the RotorPy adapter's lag_compensation);
     the attitude bandwidth keeps tau_m's rule, the pole of theta_hat's integral action takes the
@@ -371,7 +373,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     limits = {"sample rate (2 pi f_s / 20)": 2 * math.pi * fs / 20, "cap": 60.0}
     if integral_action is None:
         integral_action = True
-    integral_gate = None if integral_gate is None else _switch("integral_gate", integral_gate)
+    integral_gate = _switch("integral_gate", integral_gate)
     # the same margin with or without noise (theta_hat's pole rule judges L tau under noise)
     lag_u = LAG_UNCERTAINTY if lag_uncertainty is None else finite("lag_uncertainty", lag_uncertainty, ge=1)
     if tau:       # the rotors may be up to lag_u times slower than tau_m says (module docstring)
@@ -517,7 +519,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
         for name, (value, reason) in noise_model.dead_zones(sig, law, w_tr).items():
             law[name] = put(name, value, reason)
     if integral_action:
-        gate = (sig is None) if integral_gate is None else integral_gate
+        gate = integral_gate
         b_div = B_RATE_DIVISOR_NOISE if sig is not None else B_RATE_DIVISOR_GATED if gate else B_RATE_DIVISOR
         law["lambda_b"] = put("lambda_b", K_P * k1 / b_div,
                               f"variant (integral action): b_hat' = lambda_b proj(H tanh s1, b_hat), pole near hover "
