@@ -373,7 +373,6 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     limits = {"sample rate (2 pi f_s / 20)": 2 * math.pi * fs / 20, "cap": 60.0}
     if integral_action is None:
         integral_action = True
-    integral_gate = _switch("integral_gate", integral_gate)
     # the same margin with or without noise (theta_hat's pole rule judges L tau under noise)
     lag_u = LAG_UNCERTAINTY if lag_uncertainty is None else finite("lag_uncertainty", lag_uncertainty, ge=1)
     if tau:       # the rotors may be up to lag_u times slower than tau_m says (module docstring)
