@@ -756,3 +756,13 @@ def test_a_stopped_codegen_leaves_no_tpv_params_h_of_the_old_parameters(tmp_path
     assert main(["codegen", "--params", str(f), "--out", str(out)]) == 2
     capsys.readouterr()
     assert "  2.0, /* k1 */" in (out / "tpv_params.h").read_text() and not (out / "float" / "tpv_params.h").exists()
+
+
+@pytest.mark.parametrize("workers", ["0", "-3"])
+def test_montecarlo_bad_workers_makes_no_folder(tmp_path, capsys, workers):
+    """montecarlo --workers 0 refused the count (exit 2) after it had created the --out folder; now
+    before, so a refused command leaves nothing behind."""
+    from tpv_sym.cli.app import main
+    assert main(["montecarlo", "--n", "2", "--workers", workers, "--out", str(tmp_path / "m")]) == 2
+    assert "workers: must be a positive integer" in capsys.readouterr().err and not (tmp_path / "m").exists()
+

@@ -62,8 +62,8 @@ def run(args) -> int:
                   v0_box=args.v0_box, perturb_mass=args.perturb_mass, perturb_inertia=args.perturb_inertia,
                   dist_scale_min=args.dist_scale[0], dist_scale_max=args.dist_scale[1],
                   sample_rate=args.sample_rate).validate()
+    workers, note = cap_workers(workers, study.n, args.executor)          # a bad count before the folder is made
     check_output_dir(args.out, "out", files=("runs.csv", "summary.json"))   # before any computation
-    workers, note = cap_workers(workers, study.n, args.executor)
     if note:
         print(note, file=sys.stderr)
     executor = make_executor(args.executor, workers, args.scheduler)
