@@ -188,7 +188,7 @@ def parse(argv=None):
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--sims", default="rotorpy")
     ap.add_argument("--cases", default=",".join(CASES))
-    ap.add_argument("--vehicles", default="", help="a subset of the vehicle files (default: all)")
+    ap.add_argument("--vehicles", default=None, help="a subset of the vehicle files (default: all)")
     ap.add_argument("--seeds", default=",".join(map(str, SEEDS)))
     ap.add_argument("--variants", default="all", help="the departures turned off: all, or names of "
                     + ", ".join(ABLATIONS) + " (full and the paper's law always fly)")
@@ -200,7 +200,7 @@ def parse(argv=None):
     a = ap.parse_args(argv)
     a.sims = _items(a.sims, ff.SIMS, "--sims")
     a.cases = _items(a.cases, ff.CASES, "--cases")
-    a.vehicles = _items(a.vehicles, ff.ROTORPY_VEHICLES + ff.CRAZYFLOW_DRONES, "--vehicles") if a.vehicles else None
+    a.vehicles = None if a.vehicles is None else _items(a.vehicles, ff.ROTORPY_VEHICLES + ff.CRAZYFLOW_DRONES, "--vehicles")
     a.variants = list(ABLATIONS) if a.variants == "all" else _items(a.variants, tuple(ABLATIONS), "--variants")
     try:
         a.seeds = [int(s) for s in a.seeds.split(",")]

@@ -53,6 +53,8 @@ def test_table_marks_the_same_parameters_and_counts_better_and_worse():
     (["--variants", "integral_action,nope"], "--variants: nope not among integral_action"),
     (["--variants", "theta_clip,theta_clip"], "--variants: 'theta_clip,theta_clip' names one twice"),
     (["--cases", ""], "--cases: empty not among"),
+    (["--vehicles", ""], "--vehicles: empty not among"),            # not 'every vehicle'
+    (["--table", "--out", "/nonexistent/ablation"], "--table: '/nonexistent/ablation/variant_ablation.jsonl' holds no flight"),
     (["--seeds", "1,x"], "--seeds: '1,x' is not a comma-separated list of integers"),
     (["--workers", "0"], "--workers: 0 is out of range"),
     (["--t-final", "nan"], "--t-final: nan is out of range"),
