@@ -222,7 +222,10 @@ def integral_action(ck, law=None, claim_b=None, gate=0.0):
                          "ball and V1T's extra term constant over those steps.  With the gate, Gamma(V1T) = "
                          "r^2 (sqrt(1 + 2 V1T/r^2) - 1) is radially unbounded and Gamma' = rho in (0, 1] "
                          "(entry 'gate'): Gamma(V1T)' = rho V1T', every term of the paper's V1T' scaled by "
-                         "rho, the coupling rho tanh(s1)^T s2 bounded as tanh(s1)^T s2 is.")
+                         "rho, the coupling rho tanh(s1)^T s2 bounded as tanh(s1)^T s2 is.  Not covered by this "
+                         "entry: the mass estimate (38) cancels its cross term against the unscaled V1T', so "
+                         "with the gate (rho - 1) theta_tilde Upsilon remains in V', without a sign outside "
+                         "the layer while theta_tilde != 0; the entry certifies the b_hat terms only.")
 
 
 def gate_range(ck, gate=GATE):
