@@ -103,6 +103,28 @@
 #define TPV_NREF 15
 #define TPV_NPLANT_PAR 5
 
+/* Offsets of the fields of x, xc and ref (tpv_sym/layout.py; a vector field's entries follow
+ * its offset: q = (qx, qy, qz, qw) at TPV_X_Q .. TPV_X_Q + 3). */
+#define TPV_X_P 0
+#define TPV_X_V 3
+#define TPV_X_Q 6
+#define TPV_X_OMEGA 10
+#define TPV_XC_U 0
+#define TPV_XC_KAPPA1 3
+#define TPV_XC_KAPPA2 4
+#define TPV_XC_MU1_HAT 5
+#define TPV_XC_THETA_BAR_HAT 6
+#define TPV_XC_VARTHETA1_HAT 7
+#define TPV_XC_VARTHETA2_HAT 8
+#define TPV_XC_B_HAT 9
+#define TPV_REF_P_D 0
+#define TPV_REF_V_D 3
+#define TPV_REF_A_D 6
+#define TPV_REF_J_D 9
+#define TPV_REF_PSI_D 12
+#define TPV_REF_PSI_D_DOT 13
+#define TPV_REF_PSI_D_DDOT 14
+
 /* Section 5 values of par (nu_eps as in tpv_sym.Params; set it to 0 for the exact law). */
 static const double tpv_par_default[TPV_N_PAR] = {
   9.8, /* g */

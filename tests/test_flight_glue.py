@@ -190,7 +190,7 @@ def test_crazyflie_controller_compiles_for_cortex_m4(tmp_path):
 @pytest.fixture(scope="module")
 def px4_lib(tmp_path_factory):
     lib = tmp_path_factory.mktemp("px4") / "libpx4.so"
-    run(["gcc", *PX4_FLAGS, "-fPIC", "-shared", PX4 / "tpv_px4.c", "-o", lib, "-lm"])
+    run(["gcc", *PX4_FLAGS, "-fPIC", "-shared", "-I", GEN_FLOAT, PX4 / "tpv_px4.c", "-o", lib, "-lm"])
     return ctypes.CDLL(str(lib))
 
 
@@ -272,7 +272,7 @@ def test_px4_step_is_the_pieces_with_the_supervisor(tmp_path):
 
 @pytest.mark.skipif(ARM_GCC is None, reason="arm-none-eabi-gcc not installed")
 def test_px4_helper_compiles_for_cortex_m4(tmp_path):
-    run([ARM_GCC, *M4, *PX4_FLAGS, "-c", PX4 / "tpv_px4.c", "-o", tmp_path / "px4.o"])
+    run([ARM_GCC, *M4, *PX4_FLAGS, "-I", GEN_FLOAT, "-c", PX4 / "tpv_px4.c", "-o", tmp_path / "px4.o"])
     run([ARM_GCC, *M4, *PX4_FLAGS, "-I", GEN_FLOAT, "-c", PX4 / "tpv_px4_step.c", "-o", tmp_path / "step.o"])
     nm = subprocess.run(["arm-none-eabi-nm", tmp_path / "px4.o", tmp_path / "step.o"], capture_output=True,
                         text=True).stdout

@@ -4,29 +4,29 @@
 #include "tpv_px4.h"
 
 void tpv_px4_state(const float pos_ned[3], const float vel_ned[3], const float pos_sp[3], const float vel_sp[3],
-                   const float q_wxyz[4], const float rates_frd[3], float x[13]) {
+                   const float q_wxyz[4], const float rates_frd[3], float x[TPV_NX]) {
   const float s = q_wxyz[0] < 0.0f ? -1.0f : 1.0f;      /* q and -q: the same attitude; qw >= 0 */
   int i;
   for (i = 0; i < 3; ++i) {
-    x[i] = pos_ned[i] - pos_sp[i];
-    x[3 + i] = vel_ned[i] - vel_sp[i];
-    x[6 + i] = s * q_wxyz[1 + i];
-    x[10 + i] = rates_frd[i];
+    x[TPV_X_P + i] = pos_ned[i] - pos_sp[i];
+    x[TPV_X_V + i] = vel_ned[i] - vel_sp[i];
+    x[TPV_X_Q + i] = s * q_wxyz[1 + i];                  /* qx, qy, qz: the vector part first */
+    x[TPV_X_OMEGA + i] = rates_frd[i];
   }
-  x[9] = s * q_wxyz[0];
+  x[TPV_X_Q + 3] = s * q_wxyz[0];                         /* qw: the scalar part last */
 }
 
-void tpv_px4_reference(const float acc_sp[3], const float jerk_sp[3], float yaw, float yawspeed, float ref[15]) {
+void tpv_px4_reference(const float acc_sp[3], const float jerk_sp[3], float yaw, float yawspeed, float ref[TPV_NREF]) {
   int i;
   for (i = 0; i < 3; ++i) {
-    ref[i] = 0.0f;
-    ref[3 + i] = 0.0f;
-    ref[6 + i] = acc_sp[i];
-    ref[9 + i] = jerk_sp[i];
+    ref[TPV_REF_P_D + i] = 0.0f;
+    ref[TPV_REF_V_D + i] = 0.0f;
+    ref[TPV_REF_A_D + i] = acc_sp[i];
+    ref[TPV_REF_J_D + i] = jerk_sp[i];
   }
-  ref[12] = yaw;
-  ref[13] = yawspeed;
-  ref[14] = 0.0f;
+  ref[TPV_REF_PSI_D] = yaw;
+  ref[TPV_REF_PSI_D_DOT] = yawspeed;
+  ref[TPV_REF_PSI_D_DDOT] = 0.0f;
 }
 
 static float clip(float v, float lo, float hi, int *clipped) {

@@ -20,14 +20,16 @@
 #ifndef TPV_PX4_H
 #define TPV_PX4_H
 
-/* x[13] of the paper from vehicle_local_position, vehicle_attitude, vehicle_angular_velocity
+#include "tpv_params.h"   /* TPV_NX, TPV_NXC, TPV_NREF and the field offsets TPV_X_*, TPV_REF_* (layout.py) */
+
+/* x[TPV_NX] of the paper from vehicle_local_position, vehicle_attitude, vehicle_angular_velocity
  * and the trajectory setpoint's position and velocity. */
 void tpv_px4_state(const float pos_ned[3], const float vel_ned[3], const float pos_sp[3], const float vel_sp[3],
-                   const float q_wxyz[4], const float rates_frd[3], float x[13]);
+                   const float q_wxyz[4], const float rates_frd[3], float x[TPV_NX]);
 
-/* ref[15] with p_d = v_d = 0 (relative state), from the trajectory setpoint's acceleration,
+/* ref[TPV_NREF] with p_d = v_d = 0 (relative state), from the trajectory setpoint's acceleration,
  * jerk (NED), yaw and yawspeed (rad, rad/s). */
-void tpv_px4_reference(const float acc_sp[3], const float jerk_sp[3], float yaw, float yawspeed, float ref[15]);
+void tpv_px4_reference(const float acc_sp[3], const float jerk_sp[3], float yaw, float yawspeed, float ref[TPV_NREF]);
 
 /* Bits of tpv_px4_setpoints' return value: which component was clipped to its range. */
 #define TPV_PX4_THRUST_CLIPPED 1
@@ -54,7 +56,7 @@ int tpv_px4_setpoints(float thrust, const float torque[3], float max_thrust, con
  * slow hold, the estimate at its singularity re-initialised); the law resumes by itself. */
 int tpv_px4_step(const float pos_ned[3], const float vel_ned[3], const float q_wxyz[4], const float rates_frd[3],
                  const float pos_sp[3], const float vel_sp[3], const float acc_sp[3], const float jerk_sp[3],
-                 float yaw, float yawspeed, float xc[12], const float *par, const float xc0[12], float dt,
+                 float yaw, float yawspeed, float xc[TPV_NXC], const float *par, const float xc0[TPV_NXC], float dt,
                  float max_thrust, const float max_torque[3], float thrust_xyz[3], float torque_xyz[3],
                  int *mode);
 

@@ -5,10 +5,10 @@
 
 int tpv_px4_step(const float pos_ned[3], const float vel_ned[3], const float q_wxyz[4], const float rates_frd[3],
                  const float pos_sp[3], const float vel_sp[3], const float acc_sp[3], const float jerk_sp[3],
-                 float yaw, float yawspeed, float xc[12], const float *par, const float xc0[12], float dt,
+                 float yaw, float yawspeed, float xc[TPV_NXC], const float *par, const float xc0[TPV_NXC], float dt,
                  float max_thrust, const float max_torque[3], float thrust_xyz[3], float torque_xyz[3],
                  int *mode) {
-  float x[13], ref[15], thrust, torque[3];
+  float x[TPV_NX], ref[TPV_NREF], thrust, torque[3];
   int health;
   tpv_px4_state(pos_ned, vel_ned, pos_sp, vel_sp, q_wxyz, rates_frd, x);
   tpv_px4_reference(acc_sp, jerk_sp, yaw, yawspeed, ref);

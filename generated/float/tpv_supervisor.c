@@ -782,21 +782,65 @@ static int tpv_supervisor_run(const casadi_real *x, const casadi_real *xc_before
   return (int)mode;
 }
 
-/* Flat wrapper: the supervisor after one sampled step, xc advanced in place; returns the mode. */
+#ifdef TPV_SUPERVISOR_ALONE
+
+/* The first entry of par[a..b) that is not finite and >= 0 (> 0 if strict), or -1. */
+static int tpv_supervisor_par_run(const casadi_real *par, int a, int b, int strict) {
+  int i;
+  for (i = a; i < b; ++i) {
+    const casadi_real v = par[i];
+    if (!(v >= 0 && v < HUGE_VALF) || (strict && v == 0)) return i;
+  }
+  return -1;
+}
+
+/* par against the domain of tpv_sym.Params.validate (tpv_sym/params/fields.py par_domain_error):
+   each entry finite and within its rule, then Um < g and theta0 > proj_B + proj_eps; returns
+   TPV_HEALTH_OK or TPV_HEALTH_BAD_PAR, *first (if first is not NULL) the index of the first
+   entry outside it, -1 if none. */
+/* tpv_par_check of tpv_sampled.c (tpv_sampled.h), copied for TPV_SUPERVISOR_ALONE. */
+static int tpv_supervisor_par_check(const casadi_real *par, int *first) {
+  int bad = -1;
+  if ((bad = tpv_supervisor_par_run(par, 0, 22, 1)) >= 0) goto done;    /* g .. proj_delta: > 0 */
+  if (!(par[22] >= 0 && par[22] < HUGE_VALF && par[22] == floorf(par[22]))) { bad = 22; goto done; }    /* proj_n: a whole number >= 0 */
+  if ((bad = tpv_supervisor_par_run(par, 23, 24, 0)) >= 0) goto done;    /* nu_eps: >= 0 */
+  if (!(par[24] == 0 || par[24] == 1)) { bad = 24; goto done; }    /* shortest_rotation: 0 or 1 */
+  if (!(par[25] == 0 || par[25] == 1)) { bad = 25; goto done; }    /* yaw_tracking: 0 or 1 */
+  if ((bad = tpv_supervisor_par_run(par, 26, 30, 1)) >= 0) goto done;    /* c1_yaw_ratio .. kappa2_target: > 0 */
+  if ((bad = tpv_supervisor_par_run(par, 30, 36, 0)) >= 0) goto done;    /* kappa1_leak .. lambda_b: >= 0 */
+  if ((bad = tpv_supervisor_par_run(par, 36, 37, 1)) >= 0) goto done;    /* b_hat_bound: > 0 */
+  if ((bad = tpv_supervisor_par_run(par, 37, 43, 0)) >= 0) goto done;    /* b_hat_gate .. Omega_dead_zone: >= 0 */
+  if (!(par[43] == 0 || par[43] == 1)) { bad = 43; goto done; }    /* theta_clip: 0 or 1 */
+  if (!(par[1] < par[0])) { bad = 1; goto done; }    /* Um < g (Theorem 1) */
+  if (!(par[18] > par[19] + par[20])) bad = 18;    /* theta0 > proj_B + proj_eps (Remark 1) */
+done:
+  if (first) *first = bad;
+  return bad < 0 ? 0 : 7;
+}
+
+#define TPV_SUPERVISOR_PAR_BAD(par) tpv_supervisor_par_check(par, 0)
+#else
+#include "tpv_sampled.h"
+#define TPV_SUPERVISOR_PAR_BAD(par) tpv_par_check(par, 0)
+#endif
+
+/* Flat wrapper: the supervisor after one sampled step, xc advanced in place; returns the mode.  A
+   par outside its domain (tpv_par_check) or health TPV_HEALTH_BAD_PAR: mode hold, thrust 0, torque 0,
+   xc = xc_before (no gain of par can be trusted, for the law's update as for a hold). */
 CASADI_SYMBOL_EXPORT int tpv_supervisor_step(const casadi_real *x, const casadi_real *xc_before, casadi_real *xc, int health,
                                              const casadi_real *telemetry, const casadi_real *par, const casadi_real *xc0, casadi_real Ts,
                                              casadi_real *thrust, casadi_real *torque) {
   int i, supervised;
-  if (health == 7) {       /* TPV_HEALTH_BAD_PAR: no gain to hold with (tpv_sampled.h) */
+  if (health == 7 || TPV_SUPERVISOR_PAR_BAD(par)) {
     *thrust = 0;
     for (i = 0; i < 3; ++i) torque[i] = 0;
+    for (i = 0; i < 12; ++i) xc[i] = xc_before[i];
     return 2;
   }
   return tpv_supervisor_run(x, xc_before, xc, health, telemetry, par, xc0, Ts, thrust, torque, &supervised);
 }
 
 #ifndef TPV_SUPERVISOR_ALONE
-#include "tpv_sampled.h"
 
 /* Flat wrapper: tpv_sampled_step, then the supervisor; returns the supervised health code. */
 CASADI_SYMBOL_EXPORT int tpv_supervised_step(const casadi_real *x, casadi_real *xc, const casadi_real *ref, const casadi_real *par,

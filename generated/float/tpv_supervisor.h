@@ -61,8 +61,9 @@
  *     omega).
  *   BAD_PAR: health TPV_HEALTH_BAD_PAR (7; tpv_sampled_step's check of par,
  *     tpv_par_check in tpv_sampled.h): mode HOLD with thrust 0, torque 0 and xc unchanged, no
- *     supervisor (no gain of par can be trusted for a hold).  tpv_supervisor_step does not check
- *     par itself: call tpv_par_check at initialisation.
+ *     supervisor (no gain of par can be trusted for a hold).  tpv_supervisor_step checks par
+ *     itself (tpv_par_check; its own copy with TPV_SUPERVISOR_ALONE): a par outside the domain, or
+ *     health TPV_HEALTH_BAD_PAR, returns mode HOLD with thrust 0, torque 0 and xc = xc_before.
  *   The command is finite for every x, xc_before, xc, health and telemetry (NaN and inf
  *   included) when par satisfies tpv_sym.Params.validate and xc0 is finite, the hold's torque
  *   at most kp + c2 1000 per axis (tests/test_supervisor_c.py; the bounds are checked by `tpv-sym verify`, entries

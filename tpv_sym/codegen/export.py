@@ -39,7 +39,7 @@ from ..model import disturbances, reference
 from ..model.allocation import allocation_function
 from ..model.closed_loop import controller_function, plant_function, signals_function
 from ..layout import (CONTROLLER_PARAMS, HEALTH_CODES, NPAR, NPLANT_PAR, NREF, NTELEMETRY, NTIME_SCALING,
-                      NTIME_SCALING_PAR, NX, NXC, PAR, PLANT_PAR, TELEMETRY, TIME_SCALING, TIME_SCALING_PAR, XC)
+                      NTIME_SCALING_PAR, NX, NXC, PAR, PLANT_PAR, TELEMETRY, TIME_SCALING, TIME_SCALING_PAR, REF, X, XC)
 from ..model.sampled import SAT_TOL, sampled_step_function
 from ..model.supervisor import (BAD_QUATERNION, HOLD_TILT, LIMIT_TOL, MODES, QUAT_TOL, SAT_MARGIN, THETA_MIN,
                                 U_LIMIT, V_MAX, OMEGA_MAX, supervisor_function)
@@ -395,10 +395,13 @@ def _par_kind(name: str, rule) -> int:
     return kind
 
 
-def _par_check_c(real: str) -> str:
+def _par_check_c(real: str, alone: bool = False) -> str:
     """tpv_par_check: the par vector against the domain of Params.validate (params/fields.py
-    par_domain_error, in the same order), and tpv_par_reject, the step's answer to a bad par."""
+    par_domain_error, in the same order), and tpv_par_reject, the step's answer to a bad par.
+    ``alone``: the same check as tpv_supervisor.c's own static copy for -DTPV_SUPERVISOR_ALONE
+    (tpv_supervisor_par_run, tpv_supervisor_par_check; no reject), which has no tpv_sampled.c."""
     r = "double" if real == "double" else "casadi_real"
+    run, check = ("tpv_supervisor_par_run", "tpv_supervisor_par_check") if alone else ("tpv_par_run", "tpv_par_check")
     f = "" if real == "double" else "f"
     kinds = [_par_kind(n, rule) for n, rule in zip(CONTROLLER_PARAMS, PAR_RULES)]
     huge = "HUGE_VAL" if real == "double" else "HUGE_VALF"
@@ -414,7 +417,7 @@ def _par_check_c(real: str) -> str:
             while j < len(kinds) and kinds[j] == k:
                 j += 1
             names = CONTROLLER_PARAMS[i] + ("" if j == i + 1 else f" .. {CONTROLLER_PARAMS[j - 1]}")
-            lines.append(f"  if ((bad = tpv_par_run(par, {i}, {j}, {k == 1:d})) >= 0) goto done;    "
+            lines.append(f"  if ((bad = {run}(par, {i}, {j}, {k == 1:d})) >= 0) goto done;    "
                          f"/* {names}: {_PAR_KINDS[k]} */")
             i = j
             continue
@@ -425,9 +428,22 @@ def _par_check_c(real: str) -> str:
     lines.append(f"  if (!(par[{at['theta0']}] > par[{at['proj_B']}] + par[{at['proj_eps']}])) bad = {at['theta0']};"
                  "    /* theta0 > proj_B + proj_eps (Remark 1) */")
     body = "\n".join(lines)
+    head = (f"/* tpv_par_check of tpv_sampled.c (tpv_sampled.h), copied for TPV_SUPERVISOR_ALONE. */\n"
+            f"static int {check}(const {r} *par, int *first) {{") if alone else \
+        f"CASADI_SYMBOL_EXPORT int {check}(const {r} *par, int *first) {{"
+    reject = "" if alone else f"""
+/* The step's answer to a par outside its domain: no command (0), telemetry 0, xc unchanged. */
+static int tpv_par_reject({r} *thrust, {r} *torque, {r} *telemetry) {{
+  int i;
+  *thrust = 0;
+  for (i = 0; i < 3; ++i) torque[i] = 0;
+  if (telemetry) for (i = 0; i < {NTELEMETRY}; ++i) telemetry[i] = 0;
+  return {BAD_PAR};
+}}
+"""
     return f"""
 /* The first entry of par[a..b) that is not finite and >= 0 (> 0 if strict), or -1. */
-static int tpv_par_run(const {r} *par, int a, int b, int strict) {{
+static int {run}(const {r} *par, int a, int b, int strict) {{
   int i;
   for (i = a; i < b; ++i) {{
     const {r} v = par[i];
@@ -440,23 +456,14 @@ static int tpv_par_run(const {r} *par, int a, int b, int strict) {{
    each entry finite and within its rule, then Um < g and theta0 > proj_B + proj_eps; returns
    TPV_HEALTH_OK or TPV_HEALTH_BAD_PAR, *first (if first is not NULL) the index of the first
    entry outside it, -1 if none. */
-CASADI_SYMBOL_EXPORT int tpv_par_check(const {r} *par, int *first) {{
+{head}
   int bad = -1;
 {body}
 done:
   if (first) *first = bad;
   return bad < 0 ? 0 : {BAD_PAR};
 }}
-
-/* The step's answer to a par outside its domain: no command (0), telemetry 0, xc unchanged. */
-static int tpv_par_reject({r} *thrust, {r} *torque, {r} *telemetry) {{
-  int i;
-  *thrust = 0;
-  for (i = 0; i < 3; ++i) torque[i] = 0;
-  if (telemetry) for (i = 0; i < {NTELEMETRY}; ++i) telemetry[i] = 0;
-  return {BAD_PAR};
-}}
-"""
+{reject}"""
 
 
 def _sampled_c_float(sz_iw: int, sz_w: int) -> str:
@@ -569,8 +576,9 @@ def _supervisor_doc() -> str:
  *     omega).
  *   BAD_PAR: health TPV_HEALTH_BAD_PAR ({BAD_PAR}; tpv_sampled_step's check of par,
  *     tpv_par_check in tpv_sampled.h): mode HOLD with thrust 0, torque 0 and xc unchanged, no
- *     supervisor (no gain of par can be trusted for a hold).  tpv_supervisor_step does not check
- *     par itself: call tpv_par_check at initialisation.
+ *     supervisor (no gain of par can be trusted for a hold).  tpv_supervisor_step checks par
+ *     itself (tpv_par_check; its own copy with TPV_SUPERVISOR_ALONE): a par outside the domain, or
+ *     health TPV_HEALTH_BAD_PAR, returns mode HOLD with thrust 0, torque 0 and xc = xc_before.
  *   The command is finite for every x, xc_before, xc, health and telemetry (NaN and inf
  *   included) when par satisfies tpv_sym.Params.validate and xc0 is finite, the hold's torque
  *   at most kp + c2 {OMEGA_MAX:g} per axis (tests/test_supervisor_c.py; the bounds are checked by `tpv-sym verify`, entries
@@ -630,21 +638,31 @@ static int tpv_supervisor_run(const {r} *x, const {r} *xc_before, {r} *xc, int h
   return (int)mode;
 }}
 
-/* Flat wrapper: the supervisor after one sampled step, xc advanced in place; returns the mode. */
+#ifdef TPV_SUPERVISOR_ALONE
+{_par_check_c(real, alone=True)}
+#define TPV_SUPERVISOR_PAR_BAD(par) tpv_supervisor_par_check(par, 0)
+#else
+#include "tpv_sampled.h"
+#define TPV_SUPERVISOR_PAR_BAD(par) tpv_par_check(par, 0)
+#endif
+
+/* Flat wrapper: the supervisor after one sampled step, xc advanced in place; returns the mode.  A
+   par outside its domain (tpv_par_check) or health TPV_HEALTH_BAD_PAR: mode hold, thrust 0, torque 0,
+   xc = xc_before (no gain of par can be trusted, for the law's update as for a hold). */
 CASADI_SYMBOL_EXPORT int tpv_supervisor_step(const {r} *x, const {r} *xc_before, {r} *xc, int health,
                                              const {r} *telemetry, const {r} *par, const {r} *xc0, {r} Ts,
                                              {r} *thrust, {r} *torque) {{
   int i, supervised;
-  if (health == {BAD_PAR}) {{       /* TPV_HEALTH_BAD_PAR: no gain to hold with (tpv_sampled.h) */
+  if (health == {BAD_PAR} || TPV_SUPERVISOR_PAR_BAD(par)) {{
     *thrust = 0;
     for (i = 0; i < 3; ++i) torque[i] = 0;
+    for (i = 0; i < {NXC}; ++i) xc[i] = xc_before[i];
     return {MODES.index("hold")};
   }}
   return tpv_supervisor_run(x, xc_before, xc, health, telemetry, par, xc0, Ts, thrust, torque, &supervised);
 }}
 
 #ifndef TPV_SUPERVISOR_ALONE
-#include "tpv_sampled.h"
 
 /* Flat wrapper: tpv_sampled_step, then the supervisor; returns the supervised health code. */
 CASADI_SYMBOL_EXPORT int tpv_supervised_step(const {r} *x, {r} *xc, const {r} *ref, const {r} *par,
@@ -778,6 +796,11 @@ def _params_header(preset: str = "section5", params: Params | None = None, sourc
     lines += [f"#define TPV_N_PAR {NPAR}", f"#define TPV_NX {NX}", f"#define TPV_NXC {NXC}",
               f"#define TPV_NREF {NREF}",
               f"#define TPV_NPLANT_PAR {NPLANT_PAR}", "",
+              "/* Offsets of the fields of x, xc and ref (tpv_sym/layout.py; a vector field's entries follow",
+              " * its offset: q = (qx, qy, qz, qw) at TPV_X_Q .. TPV_X_Q + 3). */"]
+    lines += [f"#define TPV_{layout.name.upper()}_{f.upper()} {layout.slice(f).start}"
+              for layout in (X, XC, REF) for f, _ in layout.fields]
+    lines += ["",
               ("/* Section 5 values of par (nu_eps as in tpv_sym.Params; set it to 0 for the exact law). */"
                if preset == "section5" and not custom else
                f"/* Values of par from {source} (nu_eps: 0 is the exact law). */" if custom else

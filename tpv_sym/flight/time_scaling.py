@@ -27,9 +27,9 @@ import numpy as np
 from ..errors import ParameterError
 from ..layout import NTIME_SCALING, TIME_SCALING
 from ..model.time_scaling import time_scaling_function
-from .envelope import envelope
+from .envelope import check_reference, envelope
 
-__all__ = ["S_MIN", "F_ON", "TimeScaling", "TimeScaler"]
+__all__ = ["S_MIN", "F_ON", "TimeScaling", "TimeScaler", "TIME_SCALING_OPTIONS", "apply_time_scaling"]
 
 S_MIN = 0.2        # the reference never runs slower than a fifth of its schedule
 F_ON = 0.8         # |F_i| / Um beyond which the reference slows (1: at the box)
@@ -96,3 +96,25 @@ class TimeScaler:
         self.state[:] = np.asarray(nxt).ravel()
         self.s_target = float(s_target)
         return np.asarray(ref, dtype=float).ravel()
+
+
+TIME_SCALING_OPTIONS = ("auto", True, False, None)     # apply_time_scaling's options besides a TimeScaling
+
+
+def apply_time_scaling(controller, reference, t_final: float, option) -> None:
+    """A flight's ``time_scaling`` option on a Controller (the simulator adapters' fly(): RotorPy's and
+    crazyflow's): None leaves it as it is; True, False or a TimeScaling set it
+    (Controller.set_time_scaling); "auto" turns it on (TimeScaling.for_params) when ``reference``
+    leaves the envelope over [0, t_final] (the pre-flight check, flight/envelope.py) and the
+    Controller has none, else leaves it.  Anything else: one ParameterError naming time_scaling."""
+    if not (isinstance(option, TimeScaling) or any(option is o for o in (True, False, None))
+            or (isinstance(option, str) and option == "auto")):
+        raise ParameterError("time_scaling", f"must be 'auto', True, False, None or a TimeScaling, got {option!r}"[:300])
+    if option is None:
+        return
+    if isinstance(option, str):
+        if controller.time_scaling is not None or \
+                not check_reference(controller.params, reference, t_final, warn=False)["beyond_envelope"]:
+            return
+        option = True
+    controller.set_time_scaling(option)

@@ -44,12 +44,12 @@ import numpy as np
 from ..checks import finite, seed as check_seed, vector
 from ..flight import frames
 from ..flight.controller import Controller
+from ..flight.time_scaling import apply_time_scaling
 from ..params.core import ParameterError, Params
 from ..params.noise import NOISE_KEYS
 from .metrics import MODE_CODES, command_rate, flight_metrics  # noqa: F401
 from .rotor_lag import LEAD_GAIN
 from .rotor_lag import compensated_lag as _compensated_lag
-from .rotorpy import _set_time_scaling, envelope  # noqa: F401
 
 __all__ = ["DRONES", "HEAVY_RESERVE", "COMPENSATED_LAG_UNCERTAINTY", "drone_params", "allocation_params", "max_moment",
            "max_yaw_moment", "noise_sigmas", "vehicle_params", "compensated_lag", "RotorLagCompensation",
@@ -415,7 +415,7 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     health, modes, F_over, est = np.zeros(n, int), np.zeros(n, int), np.zeros(n), np.zeros((n, 6))
     checks = {}
     if not stock:
-        _set_time_scaling(controller, reference, t_final, time_scaling)
+        apply_time_scaling(controller, reference, t_final, time_scaling)
         checks = controller.check_reference(reference, t_final, name=f"the reference {type(reference).__name__}")
         controller.reset()
     LAG = np.zeros(n)

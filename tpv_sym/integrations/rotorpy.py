@@ -48,7 +48,8 @@ import numpy as np
 from ..flight import frames
 from ..model.allocation import prioritized_allocation  # noqa: F401 (part of this module's API)
 from ..flight.controller import Controller
-from ..flight.envelope import check_reference, envelope
+from ..flight.envelope import envelope
+from ..flight.time_scaling import TIME_SCALING_OPTIONS as TIME_SCALING_MODES, apply_time_scaling  # noqa: F401 (API)
 from ..layout import TELEMETRY
 from ..checks import finite, seed as check_seed, switch, vector
 from ..errors import ParameterError
@@ -357,25 +358,6 @@ def check_flight(controller, trajectory, t_final: float) -> dict:
     return out
 
 
-TIME_SCALING_MODES = ("auto", True, False, None)
-
-
-def _set_time_scaling(controller, trajectory, t_final, time_scaling) -> None:
-    """fly()'s ``time_scaling`` (a Controller): None leaves it as it is; True/False/a TimeScaling sets it;
-    "auto" turns it on (TimeScaling.for_params) when the reference leaves the envelope (the pre-flight
-    check) and the Controller has none, else leaves it as it is."""
-    if time_scaling not in TIME_SCALING_MODES and not hasattr(time_scaling, "a_max"):
-        raise ParameterError("time_scaling", f"must be 'auto', True, False, None or a TimeScaling, got {time_scaling!r}")
-    if time_scaling is None:
-        return
-    if isinstance(time_scaling, str):
-        if controller.time_scaling is not None or \
-                not check_reference(controller.params, trajectory, t_final, warn=False)["beyond_envelope"]:
-            return
-        time_scaling = True
-    controller.set_time_scaling(time_scaling)
-
-
 def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: float, x0=None, aero: bool = True,
         *, wind=None, noise=None, yaw0: float = 0.0, rotor_start="hover", seed: int | None = None,
         time_scaling="auto"):
@@ -424,7 +406,7 @@ def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: flo
                                      f"got {v!r}")
     checks = {}
     if isinstance(controller, RotorPyController):
-        _set_time_scaling(controller.controller, trajectory, t_final, time_scaling)
+        apply_time_scaling(controller.controller, trajectory, t_final, time_scaling)
         controller.trajectory = trajectory
         checks = check_flight(controller, trajectory, t_final)
         controller.reset()

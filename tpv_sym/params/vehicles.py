@@ -264,7 +264,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     ``compensated_lag`` [s]: the time constant with which the rotors follow the law's command
     after a rotor-lag compensation outside the law (the RotorPy adapter's lag_compensation);
     the attitude bandwidth keeps tau_m's rule, the pole of theta_hat's integral action takes the
-    lag the law sees (module docstring).
+    lag the law sees (module docstring); it needs ``motor_time_constant`` and is at most that (a
+    compensation shortens the rotors' lag): anything else is a ParameterError.
     ``noise`` (default None: exact measurements) is the measurement noise the controller sees, a
     dict of standard deviations per axis and sample at ``sample_rate``: "position" [m], "velocity"
     [m/s], "attitude" [rad], "rate" [rad/s] (missing keys 0), with ``max_moment`` [N m], the
@@ -308,6 +309,12 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     fs = _positive("sample_rate", sample_rate)
     tau = None if motor_time_constant is None else finite("motor_time_constant", motor_time_constant, ge=0, unit="s")
     tau_seen = tau if compensated_lag is None else finite("compensated_lag", compensated_lag, ge=0, unit="s")
+    if compensated_lag is not None and not (tau and tau_seen <= tau):
+        # a compensation makes the rotors follow faster than tau_m, never slower; without tau_m there is
+        # nothing it compensates (the pole rule would judge a lag the bandwidth rule never saw)
+        raise ParameterError("compensated_lag", f"{tau_seen:g} s must be <= motor_time_constant (the rotors' lag "
+                             "that the compensation shortens), got motor_time_constant="
+                             f"{motor_time_constant!r}; leave compensated_lag out for uncompensated rotors")
     E = _positive("endurance", endurance)
     yaw, estimate_bounds = _switch("yaw", yaw), _switch("estimate_bounds", estimate_bounds)
     pole_lag_margin, theta_clip = _switch("pole_lag_margin", pole_lag_margin), _switch("theta_clip", theta_clip)
