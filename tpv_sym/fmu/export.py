@@ -48,6 +48,12 @@ __all__ = ["build_controller_fmu", "build_closed_loop_fmu", "controller_sources"
 CONTROLLER_ID = "tpv_controller"
 CLOSED_LOOP_ID = "tpv_closed_loop"
 DEFAULT_SAMPLE_RATE = 100.0          # Hz: Ts = 0.01 s, the output step of `tpv-sym simulate`
+# The largest Ts c1 the controller FMU accepts (build_controller_fmu's sample_rate, the parameter Ts
+# at initialisation): Params.for_vehicle's sample-rate rule omega_att <= 2 pi f_s / 20 (20 samples per
+# period of the attitude bandwidth, a zero-order-hold lag under 10 deg; params/vehicles.py) with its
+# omega_att = 2 c1 (c1 (45) is the attitude law's own rate, whatever the gains' origin).  Necessary,
+# not sufficient: the Section 5 law sampled at 25 Hz (Ts c1 = 0.04) diverges all the same.
+TS_C1_MAX = math.pi / 20
 # -fvisibility=hidden: only the fmi2* functions (FMI2_Export in fmi2Functions.h) are exported
 BUILD_FLAGS = ["-O2", "-fPIC", "-shared", "-std=c99", "-fvisibility=hidden"]
 _HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
@@ -90,7 +96,8 @@ def _model_header(variables: list[Var], identifier: str, guid: str, interface: s
              f"#define TPV_FMU_{interface.upper()} 1",
              f"#define TPV_FMU_IDENTIFIER {_c_string(identifier)}", f"#define TPV_FMU_GUID {_c_string(guid)}",
              f"#define TPV_N_REAL {len(reals)}", f"#define TPV_N_INT {len(ints)}",
-             f"#define TPV_NX {NX}", f"#define TPV_NXC {NXC}", f"#define TPV_NPAR {NPAR}"]
+             f"#define TPV_NX {NX}", f"#define TPV_NXC {NXC}", f"#define TPV_NPAR {NPAR}",
+             f"#define TPV_FMU_TS_C1_MAX {TS_C1_MAX!r}    /* Ts c1 at most (tpv_sym.fmu.export.TS_C1_MAX) */"]
     lines += [f"#define TPV_VR_{k} {v}" for k, v in blocks.items()]
     lines += [f"#define TPV_VR_{c_name(v.name)} {v.vr}" for v in variables if "(" not in v.name]
     lines += ["", f"#define TPV_N_HEALTH {len(CONTROLLER_HEALTH)}",
@@ -144,6 +151,10 @@ def controller_sources(params: Params | None = None, sample_rate: float = DEFAUL
     """(sources {file name: text}, variables, guid) of the controller FMU."""
     params = _check_params(params)
     Ts = 1.0 / _sample_rate(sample_rate)
+    if not Ts * params.c1 <= TS_C1_MAX * (1 + 1e-12):
+        raise ParameterError("sample_rate", f"{sample_rate:g} Hz (Ts = {Ts:.6g} s) is too slow for these gains: the "
+                             f"sampling rule Ts c1 <= pi/20 (Params.for_vehicle's omega_att <= 2 pi f_s / 20, "
+                             f"omega_att = 2 c1; c1 = {params.c1:.6g} 1/s) needs >= {params.c1 / TS_C1_MAX:.6g} Hz")
     variables = controller_variables(params, Ts, _recovery(recovery))
     with tempfile.TemporaryDirectory() as tmp:
         codegen.write_sampled(tmp)                     # the bytes of generated/tpv_sampled.c/.h

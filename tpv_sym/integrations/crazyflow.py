@@ -378,6 +378,25 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     mass_scale = finite("mass_scale", mass_scale, gt=0)
     seed = check_seed("seed", seed)
     sig = noise_sigmas(noise)
+    stock = isinstance(controller, str)
+    if stock and controller != "stock" or not stock and not isinstance(controller, Controller):
+        raise ParameterError("controller", f"must be a tpv_sym Controller or 'stock', got {controller!r}"[:300])
+    if not callable(getattr(reference, "update", None)):
+        raise ParameterError("reference", f"must have update(t) -> RotorPy's flat outputs (Hover, Circle, RotorPy's "
+                             f"trajectories), got {reference!r}"[:300])
+    if not (isinstance(time_scaling, str) and time_scaling == "auto" or time_scaling is None or time_scaling is False):
+        if stock:               # the stock controller flies the reference's schedule: the option would be ignored
+            raise ParameterError("time_scaling", f"is a tpv_sym Controller's; the stock controller flies the "
+                                 f"reference as it is, got {time_scaling!r}"[:300])
+        if not (time_scaling is True or hasattr(time_scaling, "a_max")):
+            raise ParameterError("time_scaling", f"must be 'auto', True, False, None or a TimeScaling, got "
+                                 f"{time_scaling!r}"[:300])
+    if stock and not (lag_compensation is None or isinstance(lag_compensation, str) and lag_compensation == "auto"):
+        raise ParameterError("lag_compensation", f"is a tpv_sym Controller's (its commands); the stock controller's "
+                             f"are crazyflow's, got {lag_compensation!r}"[:300])
+    if isinstance(lag_compensation, str) and lag_compensation != "auto":
+        raise ParameterError("lag_compensation", f"must be 'auto', None or a time constant tau_f [s], got "
+                             f"{lag_compensation!r}"[:300])
     _crazyflow()
     import jax.numpy as jnp
     from crazyflow.control import Control
@@ -386,9 +405,6 @@ def fly(drone: str, controller, reference, t_final: float, rate: float = 500.0, 
     from crazyflow.sim import Sim
     from scipy.spatial.transform import Rotation
 
-    stock = isinstance(controller, str)
-    if stock and controller != "stock":
-        raise ParameterError("controller", f"must be a tpv_sym Controller or 'stock', got {controller!r}")
     if not stock and abs(controller.sample_rate - rate) > 1e-9 * rate:
         raise ParameterError("rate", f"the Controller samples at {controller.sample_rate:g} Hz; fly at that rate")
     pp = drone_params(drone)

@@ -60,14 +60,38 @@ from .rotor_lag import LEAD_GAIN, RotorLagCompensation, compensated_lag  # noqa:
 __all__ = ["vehicle_params", "check_quad_params", "hover_force_margin", "mocap_noise", "max_moment", "max_yaw_moment", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag",
            "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
            "reference_acceleration", "envelope", "check_flight", "fly", "flight_metrics", "command_rate",
-           "prioritized_allocation", "path_distance", "TIME_SCALING_MODES"]
+           "prioritized_allocation", "path_distance", "TIME_SCALING_MODES", "MOCAP_KEYS", "check_mocap_params"]
+
+
+MOCAP_KEYS = ("pos_noise_density", "vel_noise_density", "att_noise_density", "rate_noise_density",
+              "vel_artifact_max", "vel_artifact_prob", "rate_artifact_max", "rate_artifact_prob")   # mocap_params
+
+
+def check_mocap_params(mocap_params: dict) -> dict:
+    """``mocap_params`` (MotionCapture's, some of MOCAP_KEYS) checked: known keys only (MotionCapture
+    ignores others, so the noise meant would be off), each finite and >= 0, a number or, for a
+    density, 3 numbers (x, y, z); else one ParameterError naming noise or noise[key]."""
+    for k, v in mocap_params.items():
+        if k not in MOCAP_KEYS:
+            raise ParameterError("noise", f"unknown key {k!r} of MotionCapture's mocap_params (known: "
+                                 f"{', '.join(MOCAP_KEYS)})"[:400])
+        try:
+            a = None if isinstance(v, (str, bytes, bool)) else np.asarray(v, float)
+        except (TypeError, ValueError):
+            a = None
+        if a is None or not (a.shape == () or (k.endswith("_density") and a.shape == (3,))) \
+                or not np.all(np.isfinite(a)) or np.any(a < 0):
+            raise ParameterError(f"noise[{k!r}]", "must be finite and >= 0, " + ("a number or 3 (x, y, z)" if
+                                 k.endswith("_density") else "a number") + f" (MotionCapture's mocap_params), got "
+                                 f"{v!r}"[:300])
+    return mocap_params
 
 
 def mocap_noise(sample_rate: float, mocap_params: dict | None = None) -> dict:
     """The standard deviations per sample at ``sample_rate`` of RotorPy's MotionCapture noise (its
     densities times sqrt(sample_rate/2), as MotionCapture draws them; default: its default
     densities), as Params.for_vehicle's ``noise`` dict."""
-    d = {**MOCAP_DENSITIES, **(mocap_params or {})}
+    d = {**MOCAP_DENSITIES, **check_mocap_params(mocap_params or {})}
     scale = float(np.sqrt(sample_rate / 2))
     return {k: float(np.max(np.abs(d[f"{key}_noise_density"]))) * scale
             for k, key in (("position", "pos"), ("velocity", "vel"), ("attitude", "att"), ("rate", "rate"))}
@@ -181,7 +205,7 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
     if noise is not None:
         if isinstance(noise, str) and noise == "mocap":
             noise = mocap_noise(sample_rate)
-        elif isinstance(noise, dict) and any(k.endswith("_noise_density") for k in noise):
+        elif isinstance(noise, dict) and any(k in MOCAP_KEYS for k in noise):     # mixed keys: refused there
             noise = mocap_noise(sample_rate, noise)
         kw["noise"] = noise
         kw.setdefault("max_moment", max_moment(quad_params, kw.get("g", 9.81)))
@@ -212,6 +236,9 @@ class RotorPyController:
     def __init__(self, controller: Controller, quad_params: dict | None = None, world: str = "nwu",
                  allocation: str = "prioritized", ignore_yaw: bool = False, lag_compensation="auto",
                  trajectory=None):
+        if not isinstance(controller, Controller):      # Params has no Ts: an AttributeError below
+            raise ParameterError("controller", f"must be a tpv_sym Controller (Controller(params, sample_rate=...)), "
+                                 f"got {type(controller).__name__}")
         self.controller = controller
         self.trajectory = trajectory        # needed with Controller(time_scaling=...); fly() sets it
         self.ignore_yaw = bool(ignore_yaw)
@@ -399,11 +426,21 @@ def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: flo
     if wind is not None and not hasattr(wind, "update"):
         wind = vector("wind", wind, unit="m/s")
     if isinstance(noise, dict):
-        for k, v in noise.items():
-            a = np.asarray(v, float) if isinstance(v, (int, float, np.generic, np.ndarray, list, tuple)) else None
-            if a is None or not np.all(np.isfinite(a)) or np.any(a < 0):
-                raise ParameterError(f"noise[{k!r}]", f"must be finite and >= 0 (MotionCapture's mocap_params), "
-                                     f"got {v!r}")
+        check_mocap_params(noise)
+    if not callable(getattr(trajectory, "update", None)):
+        raise ParameterError("trajectory", f"must have update(t) -> flat outputs (a RotorPy trajectory), got "
+                             f"{trajectory!r}"[:300])
+    if not callable(getattr(controller, "update", None)):
+        raise ParameterError("controller", f"must be a RotorPy controller (RotorPyController, SE3Control), got "
+                             f"{controller!r}"[:300])
+    if not isinstance(controller, RotorPyController) and not (
+            isinstance(time_scaling, str) and time_scaling == "auto" or time_scaling is None or time_scaling is False):
+        raise ParameterError("time_scaling", f"is a RotorPyController's (a tpv_sym Controller's reference); "
+                             f"{type(controller).__name__} flies the trajectory as it is, got {time_scaling!r}"[:300])
+    if isinstance(controller, RotorPyController) and abs(controller.controller.Ts * sim_rate - 1) > 1e-9:
+        raise ParameterError("sim_rate", f"{sim_rate:g} Hz but the Controller samples at "
+                             f"{1 / controller.controller.Ts:g} Hz (RotorPy calls it every step): use sim_rate = "
+                             "its sample_rate")
     checks = {}
     if isinstance(controller, RotorPyController):
         apply_time_scaling(controller.controller, trajectory, t_final, time_scaling)
@@ -426,9 +463,7 @@ def fly(quad_params: dict, controller, trajectory, t_final: float, sim_rate: flo
         wind = ConstantWind(*np.asarray(wind, float).reshape(3))
     abstraction = getattr(controller, "control_abstraction", "cmd_ctbm")   # SE3Control: RotorPy's cmd_ctbm
     vehicle = Multirotor(quad_params, initial_state=state0, control_abstraction=abstraction, aero=aero)
-    zero = {k: np.zeros(3) if k.endswith("density") else 0.0 for k in (
-        "pos_noise_density", "vel_noise_density", "att_noise_density", "rate_noise_density",
-        "vel_artifact_max", "vel_artifact_prob", "rate_artifact_max", "rate_artifact_prob")}
+    zero = {k: np.zeros(3) if k.endswith("density") else 0.0 for k in MOCAP_KEYS}
     if noise is None:
         mocap = MotionCapture(sampling_rate=sim_rate, mocap_params=zero, with_artifacts=False)
     elif noise == "mocap":

@@ -142,8 +142,11 @@ const char *tpv_fmu_par_check(const tpv_snapshot *s, char *msg, size_t n) {
 
 /* Params.validate's start of the bounded estimates inside their projections [0, bound] (a bound of 0
  * leaves the projection off): mu1, vt1, vt2 are the model's mu1_hat(0), vartheta1_hat(0),
- * vartheta2_hat(0). */
-const char *tpv_fmu_estimate_check(const tpv_snapshot *s, double mu1, double vt1, double vt2, char *msg, size_t n) {
+ * vartheta2_hat(0); b its b_hat(0) (3), which Params keeps at 0: here horizontal (b_hat' has no z
+ * part, translational.py), inside the projection's disc ||b_hat|| <= b_hat_bound, and 0 with
+ * lambda_b = 0 (the paper's law: nothing would update the constant it subtracts from (15)). */
+const char *tpv_fmu_estimate_check(const tpv_snapshot *s, double mu1, double vt1, double vt2, const double *b,
+                                   char *msg, size_t n) {
     const char *name[3] = {"mu1_hat", "vartheta1_hat", "vartheta2_hat"};
     const double est[3] = {mu1, vt1, vt2};
     const double bound[3] = {P(MU1_HAT_BOUND), P(VARTHETA1_HAT_BOUND), P(VARTHETA2_HAT_BOUND)};
@@ -154,6 +157,21 @@ const char *tpv_fmu_estimate_check(const tpv_snapshot *s, double mu1, double vt1
                      "[0, bound] from a start inside)", name[i], est[i], name[i], bound[i]);
             return msg;
         }
+    }
+    if (b[2] != 0.0) {
+        snprintf(msg, n, "b_hat(0) z = %.17g must be 0 (the integral action is horizontal: nothing updates b_hat's "
+                 "z, a constant vertical push)", b[2]);
+        return msg;
+    }
+    if (P(LAMBDA_B) == 0.0 && (b[0] != 0.0 || b[1] != 0.0)) {
+        snprintf(msg, n, "b_hat(0) = (%.17g, %.17g, 0) must be 0 with lambda_b = 0 (the paper's law: nothing "
+                 "updates the constant it subtracts from (15))", b[0], b[1]);
+        return msg;
+    }
+    if (!(hypot(b[0], b[1]) <= P(B_HAT_BOUND))) {
+        snprintf(msg, n, "||b_hat(0)|| = %.17g must be <= b_hat_bound = %.17g (the projection keeps b_hat in its "
+                 "disc from a start inside)", hypot(b[0], b[1]), P(B_HAT_BOUND));
+        return msg;
     }
     return NULL;
 }

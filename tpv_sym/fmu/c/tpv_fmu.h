@@ -34,8 +34,9 @@ typedef struct {
 
 /* The checks of the controller parameters both FMUs share (tpv_fmi2.c); NULL: consistent. */
 const char *tpv_fmu_par_check(const tpv_snapshot *s, char *msg, size_t n);
-/* mu1_hat(0), vartheta1_hat(0), vartheta2_hat(0) within their projection bounds; NULL: inside. */
-const char *tpv_fmu_estimate_check(const tpv_snapshot *s, double mu1, double vt1, double vt2, char *msg, size_t n);
+/* mu1_hat(0), vartheta1_hat(0), vartheta2_hat(0) within their projection bounds, b_hat(0) (b[3]) in its disc; NULL: inside. */
+const char *tpv_fmu_estimate_check(const tpv_snapshot *s, double mu1, double vt1, double vt2, const double *b,
+                                   char *msg, size_t n);
 
 /* The model's part (one implementation per FMU).  msg receives a one-line reason. */
 const char *tpv_model_check(const tpv_snapshot *s, char *msg, size_t n);    /* NULL: parameters consistent */

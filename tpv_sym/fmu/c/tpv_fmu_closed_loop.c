@@ -55,7 +55,7 @@ const char *tpv_model_check(const tpv_snapshot *s, char *msg, size_t n) {
                  "(estimates of positive bounds)", P(MU1_HAT), P(VARTHETA1_HAT), P(VARTHETA2_HAT));
         return msg;
     }
-    if (tpv_fmu_estimate_check(s, P(MU1_HAT), P(VARTHETA1_HAT), P(VARTHETA2_HAT), msg, n)) return msg;
+    if (tpv_fmu_estimate_check(s, P(MU1_HAT), P(VARTHETA1_HAT), P(VARTHETA2_HAT), s->r + TPV_VR_BX_HAT, msg, n)) return msg;
     if (!(fabs(nq - 1.0) <= TPV_QUAT_TOL)) {
         snprintf(msg, n, "the quaternion (qx, qy, qz, qw) must be unit, ||q|| = %.17g", nq);
         return msg;

@@ -36,10 +36,16 @@ const char *tpv_model_check(const tpv_snapshot *s, char *msg, size_t n) {
         snprintf(msg, n, "par entry %d is outside the domain of tpv_par_check (tpv_sampled.h)", bad);
         return msg;
     }
-    if (tpv_fmu_estimate_check(s, P(MU1_HAT0), P(VARTHETA1_HAT0), P(VARTHETA2_HAT0), msg, n)) return msg;
+    if (tpv_fmu_estimate_check(s, P(MU1_HAT0), P(VARTHETA1_HAT0), P(VARTHETA2_HAT0), s->r + TPV_VR_B_HAT0X, msg, n)) return msg;
     if (fabs(P(THETA_BAR_HAT0)) > P(PROJ_B)) {
         snprintf(msg, n, "|theta_bar_hat0| = %.17g must be <= proj_B = %.17g (Lemma 1 starts inside the bound)",
                  fabs(P(THETA_BAR_HAT0)), P(PROJ_B));
+        return msg;
+    }
+    if (!(P(TS) * P(C1) <= TPV_FMU_TS_C1_MAX * (1 + 1e-12))) {
+        snprintf(msg, n, "Ts = %.17g s is too slow for c1 = %.17g: the sampling rule Ts c1 <= pi/20 "
+                 "(Params.for_vehicle's omega_att <= 2 pi / (20 Ts), omega_att = 2 c1) needs Ts <= %.17g s",
+                 P(TS), P(C1), TPV_FMU_TS_C1_MAX / P(C1));
         return msg;
     }
     if (P(RECOVERY) != 0.0 && P(RECOVERY) != 1.0) {
