@@ -3,7 +3,9 @@ bad noise for Params.for_vehicle, bad references for the pre-flight check, the r
 scaling (Function and generated C) with bad settings, a corrupted state and non-finite references;
 Params.for_vehicle's switches, max_yaw_moment and an attitude bandwidth that underflows; RotorPy
 quad_params dicts with missing or bad keys; crazyflow's sample rate; examples/flight_family.py's
-journal and its crazyflow rows' estimate bound."""
+journal and its crazyflow rows' estimate bound; the generated C's check of par (tpv_par_check,
+tpv_supervisor_step alone) and its Python mirror; the adapters' shared rules and the options they
+would ignore; the PX4 glue's layout; the controller FMU's sample time and b_hat(0)."""
 import ctypes
 import json
 import math
@@ -766,3 +768,294 @@ def test_montecarlo_bad_workers_makes_no_folder(tmp_path, capsys, workers):
     assert main(["montecarlo", "--n", "2", "--workers", workers, "--out", str(tmp_path / "m")]) == 2
     assert "workers: must be a positive integer" in capsys.readouterr().err and not (tmp_path / "m").exists()
 
+
+
+# ---- one definition of what the adapters share: no private name imported across modules ----------------
+def test_no_module_imports_a_private_name_of_another():
+    """crazyflow.py imported rotorpy.py's private _set_time_scaling (a rename in rotorpy.py would have
+    broken crazyflow's flights only); the rule both adapters share is now
+    flight.time_scaling.apply_time_scaling.  No module of the package imports a leading-underscore
+    name from another module (a private submodule such as tpv_sym._moved may be imported)."""
+    import ast
+    root = Path(__file__).resolve().parents[1] / "tpv_sym"
+    bad = []
+    for path in root.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                base = path.parent
+                for _ in range(node.level - 1):
+                    base = base.parent
+                mod = base.joinpath(*(node.module or "").split(".")) if node.level else None
+                for a in node.names:
+                    sub = mod is not None and ((mod / a.name).with_suffix(".py").exists() or (mod / a.name).is_dir())
+                    if a.name.startswith("_") and not a.name.startswith("__") and not sub:
+                        bad.append(f"{path.relative_to(root)}: {node.module}.{a.name}")
+    assert bad == []
+
+
+@pytest.mark.parametrize("option", ["AUTO", 1, 0, "on", math.nan, [True]])
+def test_apply_time_scaling_refuses_an_unknown_option(option):
+    """fly(time_scaling=...)'s rule: 'AUTO' or 1 slipped through a membership test (1 == True), now
+    one line naming time_scaling."""
+    from tpv_sym.flight.controller import Controller
+    from tpv_sym.flight.time_scaling import apply_time_scaling
+    ctl = Controller(Params.for_vehicle(**VEHICLE), sample_rate=500.0)
+    with pytest.raises(ParameterError, match=r"^time_scaling: must be 'auto', True, False, None or a TimeScaling"):
+        apply_time_scaling(ctl, lambda t: np.zeros(REF.size), 1.0, option)
+
+
+# ---- examples/px4: sizes and indices from the generated header (layout.py) --------------------------------
+def test_px4_glue_takes_its_sizes_and_indices_from_the_generated_header():
+    """examples/px4 wrote x[13], ref[15], xc[12] and x[9] (qw), x[10 + i] (omega) as literals: a layout
+    change in tpv_sym/layout.py would have compiled and silently mis-packed the state.  Now every size
+    and index is TPV_NX, TPV_NXC, TPV_NREF, TPV_X_*, TPV_REF_* of the generated tpv_params.h, whose
+    offsets are layout.py's (both builds)."""
+    from tpv_sym.layout import X, XC
+    root = Path(__file__).resolve().parents[1]
+    for name in ("tpv_px4.c", "tpv_px4.h", "tpv_px4_step.c"):
+        code = re.sub(r"/\*.*?\*/", "", (root / "examples" / "px4" / name).read_text(), flags=re.S)
+        assert not re.search(r"\b(x|ref|xc|xc0)\[\s*\d", code), name              # x[13], ref[6 + i], xc[12]
+    for gen in ("generated", "generated/float"):
+        text = (root / gen / "tpv_params.h").read_text()
+        defs = dict(re.findall(r"#define (TPV_(?:X|XC|REF)_\w+) (\d+)", text))
+        want = {f"TPV_{lay.name.upper()}_{f.upper()}": str(lay.slice(f).start) for lay in (X, XC, REF)
+                for f, _ in lay.fields}
+        assert defs == want, gen
+
+
+# ---- compensated_lag above the rotors' lag -------------------------------------------------------------
+@pytest.mark.parametrize("kw", [{"motor_time_constant": 0.02, "compensated_lag": 0.05},
+                                {"motor_time_constant": 0.02, "compensated_lag": 1e9},
+                                {"compensated_lag": 0.01}, {"motor_time_constant": 0.0, "compensated_lag": 0.01}])
+def test_a_compensated_lag_above_the_rotors_lag_is_refused(kw):
+    """Params.for_vehicle(compensated_lag=) larger than motor_time_constant (a compensation that would
+    make the rotors slower), or without one to compensate, derived theta_hat's pole for a lag the
+    bandwidth rule never saw; now one line.  Equal (a compensation that does nothing) and smaller
+    derive."""
+    with pytest.raises(ParameterError, match=r"^compensated_lag: .* must be <= motor_time_constant") as e:
+        Params.for_vehicle(**VEHICLE, **kw)
+    assert "\n" not in str(e.value)
+    for lag in (0.02, 0.01, 0.0):
+        Params.for_vehicle(**VEHICLE, motor_time_constant=0.02, compensated_lag=lag)
+
+
+def test_rotorpy_vehicle_params_refuses_a_told_lag_above_tau_m():
+    from tpv_sym.integrations.rotorpy import vehicle_params
+    with pytest.raises(ParameterError, match=r"^compensated_lag: 0\.05 s must be <= motor_time_constant"):
+        vehicle_params(_QUAD, 200.0, compensated_lag=0.05)                       # tau_m = 5 ms
+
+
+# ---- the Python mirror of tpv_par_check, parameter files ------------------------------------------------
+@pytest.mark.parametrize("par", ["abc", None, 5.0, {}, [None] * 44, ["1.5"] * 44, [complex(1, 1)] * 44, [True] * 44,
+                                 np.zeros((2, 44)), list(range(43)), list(range(45))])
+def test_par_domain_error_refuses_what_is_not_a_par_vector(par):
+    """params.fields.par_domain_error (Python's tpv_par_check): a string, None, a matrix or a list of
+    None was a TypeError or ValueError of float(); ["1.5"] * 44 (strings) and [True] * 44 were read as
+    numbers.  Now one ParameterError naming par; NaN and inf stay numbers outside the domain."""
+    from tpv_sym.params.fields import par_domain_error
+    with pytest.raises(ParameterError, match=r"^par: must be 44 real numbers") as e:
+        par_domain_error(par)
+    assert "\n" not in str(e.value)
+    base = Params().controller_vector()
+    assert par_domain_error(tuple(base)) is None and par_domain_error(base.astype(np.float32)) is None
+    assert par_domain_error(np.r_[math.nan, base[1:]]) == 0
+
+
+def test_a_json_key_given_twice_is_refused_and_a_bom_is_read(tmp_path, capsys):
+    """{"k1": 2.0, "k1": 3.0} flew k1 = 3 silently (json keeps the last; TOML refuses a duplicate);
+    a TOML file saved with a UTF-8 byte-order mark was 'Invalid statement (at line 1, column 1)'."""
+    from tpv_sym.cli.app import main
+    (tmp_path / "dup.json").write_text('{"k1": 2.0, "k2": 1.0, "k1": 3.0}')
+    with pytest.raises(ParameterError, match=r"^params: .*dup\.json: key 'k1' is given twice in one object$"):
+        Params.load(tmp_path / "dup.json")
+    assert main(["verify", "--params", str(tmp_path / "dup.json"), "--out", "", "--quiet"]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+    (tmp_path / "bom.toml").write_bytes(b"\xef\xbb\xbfk1 = 2.0\n")
+    assert Params.load(tmp_path / "bom.toml").k1 == 2.0
+
+
+# ---- tpv_supervisor_step checks par itself ---------------------------------------------------------------
+@pytest.fixture(scope="module")
+def supervisor_alone_libs(tmp_path_factory):
+    """tpv_supervisor.c alone (-DTPV_SUPERVISOR_ALONE, no tpv_sampled.c), both builds."""
+    import subprocess
+    from c_build import GEN, STRICT
+    from float_build import FLOAT_FLAGS, GEN_FLOAT
+    if not gcc_available():
+        pytest.skip("gcc not installed")
+    tmp, out = tmp_path_factory.mktemp("alone"), []
+    for dtype, gen, flags in ((np.float64, GEN, STRICT), (np.float32, GEN_FLOAT, FLOAT_FLAGS)):
+        lib = tmp / f"libalone_{np.dtype(dtype).name}.so"
+        subprocess.run(["gcc", *flags, "-DTPV_SUPERVISOR_ALONE", "-O2", "-fPIC", "-shared", "-o", str(lib),
+                        str(gen / "tpv_supervisor.c"), "-lm"], check=True)
+        out.append((np.dtype(dtype), ctypes.CDLL(str(lib))))
+    return out
+
+
+@pytest.mark.parametrize("name, value", [("k1", math.nan), ("theta_clip", 0.5), ("Um", 9.81), ("c2", -1.0),
+                                         ("proj_n", 1.5)])
+def test_tpv_supervisor_step_alone_refuses_a_bad_par(par_libs, supervisor_alone_libs, name, value):
+    """tpv_supervisor_step after a step of the user's own, given health 0 and a par outside its domain
+    (a NaN gain, a switch at 0.5, Um = g), flew the supervisor's law or hold with that par (a NaN gain:
+    a NaN command; c2 < 0: a hold torque pushing the rates up).  Now, as tpv_sampled_step: mode hold,
+    thrust 0, torque 0, xc = xc_before; with TPV_SUPERVISOR_ALONE through its own copy of
+    tpv_par_check (the same domain), without it through tpv_par_check itself; a valid par is
+    supervised as before."""
+    from tpv_sym.layout import NTELEMETRY, TELEMETRY
+    p = Params.for_vehicle(**VEHICLE)
+    good = p.controller_vector()
+    tel = np.zeros(NTELEMETRY)
+    tel[TELEMETRY.slice("thrust_law")] = 3.0                   # the law's thrust, which mode law flies
+    bad = good.copy()
+    bad[_PAR_NAMES.index(name)] = value
+    x = np.zeros(13)
+    x[9], x[0] = 1.0, 0.3
+    for dtype, lib in [*par_libs, *supervisor_alone_libs]:
+        ct = ctypes.c_float if dtype == np.float32 else ctypes.c_double
+        for par, refused in ((bad, True), (good, False)):
+            xb = np.array(p.xc0(), dtype)
+            xc = xb + dtype.type(0.25)                     # what the user's step wrote
+            T, G = np.full(1, 5, dtype), np.full(3, 5, dtype)
+            mode = lib.tpv_supervisor_step(_c(np.array(x, dtype), dtype), _c(xb, dtype), _c(xc, dtype), 0,
+                                           _c(np.array(tel, dtype), dtype), _c(np.array(par, dtype), dtype),
+                                           _c(xb, dtype), ct(2e-3), _c(T, dtype), _c(G, dtype))
+            if refused:
+                assert mode == 2 and T[0] == 0 and not G.any() and np.array_equal(xc, xb), (dtype, name)
+            else:
+                assert mode == 0 and T[0] == 3 and not np.array_equal(xc, xb), (dtype, name)
+
+
+# ---- the controller FMU: a sample time the gains cannot take, b_hat(0) ------------------------------------
+@pytest.fixture(scope="module")
+def probe_fmus(tmp_path_factory):
+    pytest.importorskip("fmpy")
+    from tpv_sym.fmu import build_closed_loop_fmu, build_controller_fmu
+    if not gcc_available():
+        pytest.skip("gcc not installed")
+    d = tmp_path_factory.mktemp("fmu")
+    return {"controller": build_controller_fmu(d / "c.fmu"), "closed_loop": build_closed_loop_fmu(d / "cl.fmu")}
+
+
+def _fmu_start(path, model_exchange=False, **values):
+    """(status of fmi2ExitInitializationMode or of the set, the last logger line) after setting values."""
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import FMU2Model, FMU2Slave
+    from test_fmu import Instance
+    inst = Instance(path, cls=FMU2Model if model_exchange else FMU2Slave)
+    try:
+        inst.fmu.setupExperiment(startTime=0.0)
+        inst.fmu.enterInitializationMode()
+        try:
+            inst.set(**values)
+            inst.fmu.exitInitializationMode()
+            return 0, inst.log.last()
+        except FMICallException as e:
+            return e.status, inst.log.last()
+    finally:
+        inst.close()
+
+
+@pytest.mark.parametrize("values, says", [
+    ({"Ts": 1000.0}, "Ts = 1000 s is too slow for c1 = 1: the sampling rule Ts c1 <= pi/20"),
+    ({"Ts": 0.16}, "needs Ts <= 0.15707963267948966 s"),
+    ({"c1": 20.0}, "Ts = 0.01 s is too slow for c1 = 20"),
+    ({"b_hat0x": 1e6}, "b_hat(0) = (1000000, 0, 0) must be 0 with lambda_b = 0"),
+    ({"b_hat0z": 0.1}, "b_hat(0) z = 0.10000000000000001 must be 0 (the integral action is horizontal"),
+    ({"lambda_b": 1.0, "b_hat0x": 0.8, "b_hat0y": 0.8}, "||b_hat(0)|| = 1.131370849898476 must be <= b_hat_bound = 1"),
+])
+def test_controller_fmu_refuses_a_sample_time_or_b_hat_start_that_makes_no_sense(probe_fmus, values, says):
+    """The controller FMU took Ts = 1000 s (one sample per 17 min for gains whose attitude rate c1 is
+    1/s) and any b_hat(0): 1e6 m/s^2 with lambda_b = 0 (the paper's law) subtracted a constant from
+    (15) that nothing updates, a z part a constant vertical push, one outside b_hat_bound's disc
+    started the projection outside its set.  Now fmi2ExitInitializationMode is fmi2Error with one
+    logger line; Ts c1 <= pi/20 is Params.for_vehicle's sampling rule (omega_att = 2 c1)."""
+    status, line = _fmu_start(probe_fmus["controller"], **values)
+    assert status == 3 and line.startswith("fmi2ExitInitializationMode: ") and says in line and "\n" not in line
+    for ok in ({"Ts": 0.15}, {"lambda_b": 1.0, "b_hat0x": -0.6, "b_hat0y": 0.8}):
+        assert _fmu_start(probe_fmus["controller"], **ok)[0] == 0
+
+
+def test_closed_loop_fmu_refuses_a_b_hat_start_outside_its_set(probe_fmus):
+    status, line = _fmu_start(probe_fmus["closed_loop"], model_exchange=True, bz_hat=0.5)
+    assert status == 3 and "b_hat(0) z = 0.5 must be 0" in line
+
+
+@pytest.mark.parametrize("rate", [0.001, 6.0])
+def test_build_controller_fmu_refuses_a_sample_rate_below_the_sampling_rule(tmp_path, rate):
+    pytest.importorskip("fmpy")
+    from tpv_sym.fmu import build_controller_fmu
+    with pytest.raises(ParameterError, match=r"^sample_rate: .* is too slow for these gains: the sampling rule Ts "
+                                             r"c1 <= pi/20 .* needs >= 6\.3662 Hz$"):
+        build_controller_fmu(tmp_path / "c.fmu", sample_rate=rate)
+    assert not (tmp_path / "c.fmu").exists()
+
+
+# ---- the adapters: arguments the controller would ignore, or that crash in flight ---------------------------
+def _rotorpy():
+    pytest.importorskip("rotorpy")
+    from rotorpy.controllers.quadrotor_control import SE3Control
+    from rotorpy.trajectories.hover_traj import HoverTraj
+    from rotorpy.vehicles.hummingbird_params import quad_params
+    from tpv_sym.integrations import rotorpy as R
+    return R, quad_params, SE3Control(quad_params), HoverTraj()
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"trajectory": None}, r"^trajectory: must have update\(t\)"),                      # AttributeError in RotorPy
+    ({"controller": None}, r"^controller: must be a RotorPy controller"),
+    ({"time_scaling": True}, r"^time_scaling: is a RotorPyController's"),               # ignored with SE3Control
+    ({"time_scaling": "AUTO"}, r"^time_scaling: is a RotorPyController's"),
+    ({"noise": {"pos_density": 1e-3}}, r"^noise: unknown key 'pos_density' of MotionCapture's mocap_params"),  # ignored
+    ({"noise": {"pos_noise_density": [1e-3, 2e-3]}}, r"^noise\['pos_noise_density'\]: must be finite and >= 0, a "
+                                                     r"number or 3"),                    # a NumPy broadcast error
+    ({"noise": {"vel_artifact_max": "5"}}, r"^noise\['vel_artifact_max'\]: must be finite and >= 0, a number")])
+def test_rotorpy_fly_refuses_what_it_would_ignore_or_crash_on(change, match):
+    """rotorpy.fly with no trajectory or controller: AttributeError inside RotorPy's loop;
+    time_scaling=True (or 'AUTO') with SE3Control and a misspelt mocap_params key were ignored
+    silently (exact measurements instead of the noise asked for); a 2-vector density a broadcast
+    error.  Now one line before flying."""
+    R, q, se3, traj = _rotorpy()
+    args = {"controller": se3, "trajectory": traj, **change}
+    with pytest.raises(ParameterError, match=match) as e:
+        R.fly(q, args.pop("controller"), args.pop("trajectory"), 0.05, 200.0, **args)
+    assert "\n" not in str(e.value)
+
+
+def test_rotorpy_controller_and_its_rate_are_checked_before_flying():
+    """RotorPyController(Params) was AttributeError: 'Params' object has no attribute 'Ts'; a
+    Controller at 200 Hz flown at sim_rate 100 was a ParameterError from inside RotorPy's loop after
+    the first step.  Now both before flying."""
+    from tpv_sym import Controller
+    R, q, _, traj = _rotorpy()
+    p = R.vehicle_params(q, 200.0)
+    with pytest.raises(ParameterError, match=r"^controller: must be a tpv_sym Controller .* got Params$"):
+        R.RotorPyController(p, q)
+    ctl = R.RotorPyController(Controller(p, sample_rate=200.0), q)
+    with pytest.raises(ParameterError, match=r"^sim_rate: 100 Hz but the Controller samples at 200 Hz"):
+        R.fly(q, ctl, traj, 0.05, 100.0)
+
+
+@pytest.mark.parametrize("noise, match", [
+    ({"pos_noise_density": -1e-3}, r"^noise\['pos_noise_density'\]: must be finite and >= 0"),   # |.| made it +1e-3
+    ({"position": 1e-3, "pos_noise_density": 1e-3}, r"^noise: unknown key 'position' of MotionCapture's"),  # dropped
+    ({"att_noise_density": "x"}, r"^noise\['att_noise_density'\]: ")])                             # a TypeError
+def test_rotorpy_vehicle_params_checks_mocap_densities(noise, match):
+    R, q, _, _ = _rotorpy()
+    with pytest.raises(ParameterError, match=match):
+        R.vehicle_params(q, 200.0, noise=noise)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"controller": None}, r"^controller: must be a tpv_sym Controller or 'stock', got None"),   # AttributeError
+    ({"reference": None}, r"^reference: must have update\(t\)"),
+    ({"time_scaling": True}, r"^time_scaling: is a tpv_sym Controller's; the stock controller"),   # ignored
+    ({"lag_compensation": 0.05}, r"^lag_compensation: is a tpv_sym Controller's"),                   # ignored
+    ({"lag_compensation": "x"}, r"^lag_compensation: is a tpv_sym Controller's")])
+def test_crazyflow_fly_refuses_what_the_controller_would_ignore(kw, match):
+    """crazyflow.fly('stock', time_scaling=True or lag_compensation=...) ignored the option, a None
+    controller or reference was an AttributeError after crazyflow (JAX) had been imported.  Now one
+    line before the import."""
+    from tpv_sym.integrations import crazyflow as cfm
+    args = {"controller": "stock", "reference": cfm.Hover(), **kw}
+    with pytest.raises(ParameterError, match=match):
+        cfm.fly("cf2x_L250", args.pop("controller"), args.pop("reference"), 0.1, **args)

@@ -82,8 +82,8 @@ def check_mocap_params(mocap_params: dict) -> dict:
         if a is None or not (a.shape == () or (k.endswith("_density") and a.shape == (3,))) \
                 or not np.all(np.isfinite(a)) or np.any(a < 0):
             raise ParameterError(f"noise[{k!r}]", "must be finite and >= 0, " + ("a number or 3 (x, y, z)" if
-                                 k.endswith("_density") else "a number") + f" (MotionCapture's mocap_params), got "
-                                 f"{v!r}"[:300])
+                                 k.endswith("_density") else "a number") + " (MotionCapture's mocap_params), got "
+                                 + " ".join(repr(v).split())[:200])
     return mocap_params
 
 

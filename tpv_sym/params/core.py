@@ -264,7 +264,7 @@ class Params:
         except OSError as e:
             raise ParameterError("params", f"{path} cannot be read ({e.strerror})") from None
         try:
-            text = raw.decode("utf-8")
+            text = raw.decode("utf-8-sig")        # a byte-order mark (Windows editors) is not a statement
         except UnicodeDecodeError:
             raise ParameterError("params", f"{path} is not UTF-8 text (a binary file?)") from None
         if not text.strip():
@@ -361,9 +361,19 @@ class Params:
 def read_json(text: str, what: str, parameter: str = "params"):
     """json.loads(text), with every way a file can defeat the reader (invalid JSON, nesting
     deeper than the parser's recursion, an integer of more digits than Python converts) as
-    one ParameterError naming ``parameter`` and ``what``."""
+    one ParameterError naming ``parameter`` and ``what``; so is a key given twice in one object (JSON
+    keeps the last silently: a file that sets k1 twice meant one of them; TOML refuses it too)."""
+    def unique(pairs):
+        seen = {}
+        for k, v in pairs:
+            if k in seen:
+                raise ParameterError(parameter, f"{what}: key {k!r} is given twice in one object")
+            seen[k] = v
+        return seen
     try:
-        return json.loads(text)
+        return json.loads(text, object_pairs_hook=unique)
+    except ParameterError:
+        raise
     except RecursionError:
         raise ParameterError(parameter, f"{what}: values nested too deeply to read") from None
     except ValueError as e:           # JSONDecodeError, and the int digit limit of int()

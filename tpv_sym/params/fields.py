@@ -12,6 +12,9 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
+import numpy as np
+
+from ..errors import ParameterError
 from ..layout import CONTROLLER_PARAMS
 
 __all__ = ["Rule", "Declaration", "DECLARATIONS", "POSITIVE_RULE", "PAR_RULES", "declaration", "help_text", "markdown_table",
@@ -145,10 +148,21 @@ def par_domain_error(par) -> int | None:
     """The index into par (layout.CONTROLLER_PARAMS) of the first entry outside the domain
     Params.validate admits, or None: each entry in order, finite and within its rule, then Um < g
     (Theorem 1; Um named) and theta0 > proj_B + proj_eps (Remark 1; theta0 named).  The generated
-    C tpv_par_check (codegen/export.py) checks the same, in the same order."""
-    v = [float(x) for x in par]
-    if len(v) != len(CONTROLLER_PARAMS):
-        raise ValueError(f"par has {len(v)} entries, not {len(CONTROLLER_PARAMS)}")
+    C tpv_par_check (codegen/export.py) checks the same, in the same order.  ``par`` not a sequence of
+    len(CONTROLLER_PARAMS) real numbers (a string, None, a complex number, a matrix): ParameterError
+    naming par (NaN and inf are numbers: they are outside the domain, an index)."""
+    n = len(CONTROLLER_PARAMS)
+    try:
+        items = list(par) if not isinstance(par, (str, bytes, dict)) else None
+    except TypeError:
+        items = None
+    numbers = items is not None and all(isinstance(x, (int, float, np.integer, np.floating))
+                                        and not isinstance(x, (bool, np.bool_)) for x in items)
+    if not numbers or len(items) != n:
+        what = f"{len(items)} entries" if numbers else " ".join(repr(par).split())[:120]
+        raise ParameterError("par", f"must be {n} real numbers (layout.CONTROLLER_PARAMS, the generated C's "
+                             f"par[TPV_N_PAR]), got {what}")
+    v = [float(x) for x in items]
     for i, (x, rule) in enumerate(zip(v, PAR_RULES)):
         if not math.isfinite(x) or not rule.ok(x):
             return i
