@@ -62,8 +62,10 @@ still growing towards its projection bound (bounded by construction: it cannot p
 and those with one growing without a bound separately, and is met only without the latter.
 
 Writes, under --out (default out/): flight_family.jsonl (one line per flight, rewritten
-atomically after each flight, with the settings on its first line; --resume skips the flights
-it holds), flight_family.csv (one row per paired case and seed), flight_family.md (the table
+atomically after each flight, with the settings on its first line and per flight a digest of
+tpv_sym's parameters; --resume skips the flights it holds, flies again those whose parameters
+today's code derives otherwise, and refuses such a flight outside the run's selection: the table
+holds one law), flight_family.csv (one row per paired case and seed), flight_family.md (the table
 per case over the seeds, and the summary).  A flight that raises, hangs or kills its worker is a
 row, never the end of the run.  Exit status 0 (also when flights failed: the table says so),
 2 for bad options (one line), 130 when interrupted by SIGINT, 143 by SIGTERM, 129 by SIGHUP (the
@@ -400,9 +402,56 @@ METRICS = ("rms_error_late", "max_error_late", "rotor_saturation", "rotor_satura
            "hold_fraction", "health", "path_error_late", "lag_end")
 
 
+def fingerprint(params) -> str:
+    """A digest of the Params a flight flew (its journal row's "params_sha"): --resume keeps a flight
+    only while today's code derives the same parameters for it."""
+    import hashlib
+    return hashlib.sha256(json.dumps(params.to_dict(), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def params_sha(sim, vehicle, case, ctl, variant=None):
+    """The fingerprint of tpv_sym's Params for a flight (None for the reference controller's)."""
+    return None if ctl == "reference" else fingerprint(controller_params(sim, vehicle, case, ctl, variant))
+
+
+def stale_flights(journal, sha_of=None) -> list:
+    """The journal's flights whose row's "params_sha" is not today's, ``sha_of(job)`` (default
+    params_sha of the job; None: not known, kept), as are rows without one (written before it was
+    recorded) and the reference controller's."""
+    sha_of = sha_of or (lambda j: params_sha(*j[:3], j[4]))
+    today, out = {}, []
+    for j, row in journal.rows.items():
+        old = row.get("params_sha")
+        if old is not None:
+            if j[:3] + j[4:] not in today:
+                today[j[:3] + j[4:]] = sha_of(j)
+            if today[j[:3] + j[4:]] not in (None, old):
+                out.append(j)
+    return out
+
+
+def drop_stale(journal, todo, prog, sha_of=None) -> None:
+    """--resume: the journal's flights flown with other parameters than today's code derives (a law
+    changed since) are flown again when this run asks for them, so the table holds one law; one
+    outside this run's flights is refused (exit 2, one line), since it would stay in the table."""
+    stale = stale_flights(journal, sha_of)
+    outside = [j for j in stale if j not in set(todo)]
+    if outside:
+        from tpv_sym.errors import ParameterError
+        raise ParameterError("--resume", f"{len(outside)} flights of {str(journal.path)!r} outside this run were "
+                             f"flown with other parameters than today's code derives (first: "
+                             f"{' '.join(map(str, outside[0]))}): include them in this run, or fly into another --out")
+    for j in stale:
+        del journal.rows[j]
+    if stale:
+        print(f"{prog}: --resume: {len(stale)} flights were flown with other parameters than today's code derives; "
+              "they are flown again", file=sys.stderr)
+
+
 def run_job(job, t_final, beyond=1.5, time_scaling="auto", variant=None):
     """Fly one job; a flight that raises is a row with status 'error: ...'.  ``variant``: tpv_sym's
-    parameters changed as controller_params says."""
+    parameters changed as controller_params says.  The row records the fingerprint of the
+    parameters flown ("params_sha")."""
     sim, v, case, seed, ctl = job
     fn = fly_rotorpy if sim == "rotorpy" else fly_crazyflow
     row = dict(zip(KEY, job))
@@ -416,6 +465,12 @@ def run_job(job, t_final, beyond=1.5, time_scaling="auto", variant=None):
     else:
         row.update(status=st, envelope=env, **{k: m.get(k) for k in METRICS})
     row["wall_s"] = time.monotonic() - t0
+    try:
+        sha = params_sha(sim, v, case, ctl, variant)
+    except Exception:                     # parameters that cannot be derived: the row's error says why
+        sha = None
+    if sha is not None:
+        row["params_sha"] = sha
     return row
 
 
@@ -915,6 +970,7 @@ def main(argv=None) -> int:
     try:
         out = Path(a.out) if a.dry_run else check_output_dir(a.out, "--out")
         journal = Journal(out, settings, a.resume)
+        drop_stale(journal, todo, "flight_family")
     except ParameterError as e:
         print(f"flight_family: {e}", file=sys.stderr)
         return 2

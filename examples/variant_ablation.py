@@ -20,7 +20,9 @@ whose yaw noise torque is within its budget, ...), the flight would be ``full``'
 it is not flown, and its cell says "= full".
 
 Writes, under --out: variant_ablation.jsonl (the journal: the settings on its first line, one
-flight a line, rewritten atomically after each flight; --resume keeps its flights) and
+flight a line, rewritten atomically after each flight, with a digest of the parameters it flew;
+--resume keeps its flights, flies again those today's code would fly with other parameters, and
+refuses such a flight outside the run's selection, so that the table holds one law) and
 variant_ablation.md (RMS position error after the transient per case, vehicle and seed, and per
 departure over the flights: on how many turning it off was better or worse than ``full`` by more
 than 10 %, the median ratio; --table writes it again from the journal, flying nothing).  Exit status 0 (failed flights are rows), 2 for bad options (one
@@ -70,13 +72,27 @@ def flights(sims, cases, vehicles, seeds, names):
             for v in ff.VEHICLES[sim] if not vehicles or v in vehicles for c in cases for n in names]
 
 
+def params_of(sim, vehicle, case, name, base=None):
+    """The Params the Controller of flight (sim, vehicle, case, *, name) flies."""
+    return ff.controller_params(sim, vehicle, case, "paper" if name == "paper" else "tpv_sym", variant(name), base)
+
+
+fingerprint = ff.fingerprint          # the digest of a flight's Params (its row's "params_sha")
+
+
+def sha_of(job):
+    """Today's fingerprint of an ablation flight's Params (None for a name this code has not)."""
+    sim, v, case, _, name = job
+    return fingerprint(params_of(sim, v, case, name)) if name in NAMES else None
+
+
 def same_as(sim, vehicle, case, names) -> dict:
     """name -> the earlier name (full first) whose Controller parameters are equal (the flight
     would be the same to the last bit), or to itself."""
     seen, out = [], {}
     base = ff.vehicle_path(sim, vehicle, case)
     for n in names:
-        p = ff.controller_params(sim, vehicle, case, "paper" if n == "paper" else "tpv_sym", variant(n), base)
+        p = params_of(sim, vehicle, case, n, base)
         out[n] = next((m for m, q in seen if q == p), n)
         seen.append((n, p))
     return out
@@ -86,8 +102,10 @@ def run_flight(job, t_final):
     """One flight of the ablation (flight_family.run_job with the variant's parameters)."""
     sim, v, case, seed, name = job
     row = ff.run_job((sim, v, case, seed, "paper" if name == "paper" else "tpv_sym"), t_final, variant=variant(name))
-    row["controller"] = name
+    row["controller"] = name                # run_job's params_sha is of the variant's parameters (params_of)
     return row
+
+
 
 
 # ---------------------------------------------------------------- the table
@@ -236,6 +254,11 @@ def main(argv=None) -> int:
     names = [n for n in NAMES if (n in names and not a.table) or any(r["controller"] == n for r in journal.rows.values())]
     keys = dict.fromkeys([j[:3] for j in todo] + [tuple(r[k] for k in ff.KEY[:3]) for r in journal.rows.values()])
     aliases = {k: same_as(*k, names) for k in keys}
+    if not a.table:
+        try:                  # flights of another law are flown again (flight_family.drop_stale)
+            ff.drop_stale(journal, todo, "variant_ablation", sha_of)
+        except ParameterError as e:
+            _fail(str(e))
     rest = [j for j in todo if aliases[j[:3]][j[4]] == j[4] and not journal.done(j)]
     if a.dry_run:
         for j in rest:

@@ -659,6 +659,8 @@ def test_rotorpy_fly_arguments_are_one_line(kw, name):
                                       ({"t_final": math.inf}, "t_final"), ({"p0": [0, 0]}, "p0"),
                                       ({"wind": [math.nan, 0, 0]}, "wind"), ({"yaw0": "x"}, "yaw0"),
                                       ({"noise": math.nan}, "noise"), ({"noise": -0.1}, "noise"),
+                                      ({"noise": [1e-3, 1e-3]}, "noise"), ({"noise": np.full(4, 1e-3)}, "noise"),
+                                      ({"noise": {"pos_noise_density": 1e-3}}, "noise"),
                                       ({"mass_scale": 0.0}, "mass_scale"), ({"mass_scale": math.nan}, "mass_scale"),
                                       ({"seed": -1}, "seed")])
 def test_crazyflow_fly_arguments_are_one_line(kw, name):
@@ -1059,3 +1061,66 @@ def test_crazyflow_fly_refuses_what_the_controller_would_ignore(kw, match):
     args = {"controller": "stock", "reference": cfm.Hover(), **kw}
     with pytest.raises(ParameterError, match=match):
         cfm.fly("cf2x_L250", args.pop("controller"), args.pop("reference"), 0.1, **args)
+
+
+# ---- examples/variant_ablation.py and flight_family.py --resume after the law changed ----------------------
+def test_ablation_resume_flies_again_the_flights_of_other_parameters(tmp_path, capsys, monkeypatch):
+    """A killed ablation resumed after a change of the code (a landed gain rule) kept the old flights
+    beside new ones: one table silently mixing two laws.  Each row now carries a digest of the
+    Params it flew (flight_family.run_job), and --resume flies again a row that today's code would
+    fly with other parameters (one note on stderr), and refuses one outside this run's selection
+    (exit 2, one line: it would stay in the table); rows without a digest (older journals) and
+    rows of today's parameters are kept."""
+    pytest.importorskip("rotorpy")
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+    import variant_ablation as va
+    monkeypatch.setattr(va.ff, "fly_rotorpy", lambda *args: ({}, "ok", 1.0))          # no flight: its row
+    row = va.run_flight(("rotorpy", "hummingbird", "noise", 1, "theta_clip"), 1.0)
+    today = va.fingerprint(va.params_of("rotorpy", "hummingbird", "noise", "theta_clip"))
+    assert row["controller"] == "theta_clip" and row["params_sha"] == today == va.sha_of(
+        ("rotorpy", "hummingbird", "noise", 1, "theta_clip"))
+    assert today != va.fingerprint(va.params_of("rotorpy", "hummingbird", "noise", "full"))
+    argv = ["--sims", "rotorpy", "--vehicles", "hummingbird", "--cases", "noise", "--seeds", "1", "--variants",
+            "theta_clip", "--t-final", "1", "--out", str(tmp_path), "--resume", "--dry-run"]
+
+    def listed(sha, seed=1):
+        rows = [{"settings": {"t_final": 1.0}}, {**row, "seed": seed, "params_sha": sha}]
+        (tmp_path / "variant_ablation.jsonl").write_text("\n".join(json.dumps(r) for r in rows) + "\n")
+        assert va.main(argv) == 0
+        out, err = capsys.readouterr()
+        return [ln for ln in out.splitlines() if ln.startswith("rotorpy")], err
+    for sha in (today, None):
+        jobs, err = listed(sha)
+        assert "rotorpy hummingbird noise 1 full" in jobs and not any(j.endswith(" theta_clip") for j in jobs)
+        assert err == ""
+    jobs, err = listed("0123456789abcdef")
+    assert "rotorpy hummingbird noise 1 theta_clip" in jobs
+    assert err == "variant_ablation: --resume: 1 flights were flown with other parameters than today's code derives; " \
+                  "they are flown again\n"
+    with pytest.raises(SystemExit) as e:
+        listed("0123456789abcdef", seed=2)                             # seed 2 is not in this run
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and err.count("\n") == 1 and "1 flights of" in err and "outside this run were flown " \
+        "with other parameters than today's code derives (first: rotorpy hummingbird noise 2 theta_clip)" in err
+
+
+def test_flight_family_resume_flies_again_the_flights_of_other_parameters(tmp_path, capsys, monkeypatch):
+    """The same for examples/flight_family.py --resume (the family's table mixed two laws after a landed
+    rule change; re-flying tpv_sym alone meant editing the journal by hand); the reference
+    controller's rows carry no digest and are kept."""
+    pytest.importorskip("rotorpy")
+    monkeypatch.setattr(ff, "fly_rotorpy", lambda *args: ({}, "ok", 1.0))
+    rows = [ff.run_job(("rotorpy", "hummingbird", "hover", 1, c), 1.0) for c in ("tpv_sym", "reference")]
+    assert rows[0]["params_sha"] == ff.fingerprint(ff.controller_params("rotorpy", "hummingbird", "hover", "tpv_sym"))
+    assert "params_sha" not in rows[1]
+    argv = ["--sims", "rotorpy", "--vehicles", "hummingbird", "--cases", "hover", "--seeds", "1", "--controllers",
+            "tpv_sym,reference", "--t-final", "1", "--out", str(tmp_path), "--resume", "--dry-run"]
+    settings = {"t_final": 1.0, "beyond_factor": 1.5, "time_scaling": "auto"}     # the defaults
+    for sha, left in ((rows[0]["params_sha"], 0), ("0123456789abcdef", 1)):
+        lines = [{"settings": settings}, {**rows[0], "params_sha": sha}, rows[1]]
+        (tmp_path / "flight_family.jsonl").write_text("\n".join(json.dumps(r) for r in lines) + "\n")
+        assert ff.main(argv) == 0
+        out, err = capsys.readouterr()
+        assert out.splitlines()[-1].startswith(f"{left} flights to fly")
+        assert (out.splitlines()[0] == "rotorpy hummingbird hover 1 tpv_sym") == (left == 1) and \
+            ("flown again" in err) == (left == 1)
