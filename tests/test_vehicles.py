@@ -426,14 +426,25 @@ def test_heavier_vehicle_hovers_with_the_heavy_reserve_rule_and_sags_with_a_narr
 def test_integral_action_rule(v):
     """for_vehicle's integral action (variant lambda_b, on by default): near hover b_hat' = lambda_b
     tanh(s1) against f_d's linear gain K_P, so its pole is lambda_b/K_P = k1/B_RATE_DIVISOR_GATED with
-    the gate (the default, r = sigma1) and k1/B_RATE_DIVISOR without it; it cancels pushes up to
-    B_HAT_RATIO Um, and b_hat's ball (with the projection's band) stays inside the box of F.
-    Params() keeps the paper's law (lambda_b = 0, no gate)."""
-    from tpv_sym.params.vehicles import B_HAT_RATIO, B_RATE_DIVISOR, B_RATE_DIVISOR_GATED, GATE_RATIO
+    the gate (the default, r = GATE_RATIO sigma1, at most GATE_TILT_CAP g/(omega_att lambda_b): the
+    Hummingbird's omega_att = 60 rad/s binds it, the Crazyflie's does not) and k1/B_RATE_DIVISOR
+    without it; it cancels pushes up to B_HAT_RATIO Um, and b_hat's ball (with the projection's
+    band) stays inside the box of F.  Params() keeps the paper's law (lambda_b = 0, no gate)."""
+    from tpv_sym.params.vehicles import (B_HAT_RATIO, B_RATE_DIVISOR, B_RATE_DIVISOR_GATED, GATE_RATIO,
+                                         GATE_TILT_CAP)
     p = Params.for_vehicle(**v)
     K_P = p.k2 + p.um1 / p.sigma1
     assert p.lambda_b / K_P == pytest.approx(p.k1 / B_RATE_DIVISOR_GATED)
-    assert p.b_hat_gate == pytest.approx(GATE_RATIO * p.sigma1) and GATE_RATIO >= 1
+    w_att = p.derivation["omega_att"][0]
+    tilt = GATE_TILT_CAP * p.g / (w_att * p.lambda_b)
+    assert p.b_hat_gate == pytest.approx(min(GATE_RATIO * p.sigma1, tilt)) and GATE_RATIO >= 1
+    assert (tilt < GATE_RATIO * p.sigma1) == (v is HB)          # the cap binds on the Hummingbird only
+    assert ("gate_tilt_cap" in p.derivation["b_hat_gate"][1]) == (v is HB)
+    uncapped = Params.for_vehicle(**v, gate_tilt_cap=None)
+    assert uncapped.b_hat_gate == pytest.approx(GATE_RATIO * p.sigma1) and uncapped.lambda_b == p.lambda_b
+    assert Params.for_vehicle(**v, gate_tilt_cap=1e6).b_hat_gate == pytest.approx(GATE_RATIO * p.sigma1)
+    with pytest.raises(ParameterError, match=r"^gate_tilt_cap: must be a finite number > 0 \(rad/s\^2\), got "):
+        Params.for_vehicle(**v, gate_tilt_cap=0)
     ungated = Params.for_vehicle(**v, integral_gate=False)
     assert ungated.lambda_b / K_P == pytest.approx(p.k1 / B_RATE_DIVISOR) and ungated.b_hat_gate == 0
     assert Params().b_hat_gate == 0

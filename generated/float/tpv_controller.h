@@ -71,7 +71,8 @@
  *   the varying part of b(t) (the vertical is the mass estimate's (38)).  The gate
  *   rho = r/sqrt(r^2 + 2 sum log cosh s1_i), r = b_hat_gate (rho = 1 at r = 0), slows
  *   b_hat while s1 is far outside Phi1's layer (a start's transient).
- *   Params.for_vehicle turns it on (b_hat_bound = 0.8 Um), gated, r = 2 sigma1:
+ *   Params.for_vehicle turns it on (b_hat_bound = 0.8 Um), gated, r = 2 sigma1
+ *   (at most 12 g/(omega_att lambda_b) rad/s^2, gate_tilt_cap):
  *   lambda_b = K_P k1/2, K_P k1/10 under noise (ungated with integral_gate=False:
  *   K_P k1/5, K_P k1/10 under noise);
  *   tpv_supervisor_step freezes b_hat while F saturates (anti-windup).

@@ -161,7 +161,7 @@ from ..errors import ParameterError
 from ..checks import finite
 
 __all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS", "B_RATE_DIVISOR",
-           "B_RATE_DIVISOR_GATED", "GATE_RATIO", "B_HAT_RATIO",
+           "B_RATE_DIVISOR_GATED", "GATE_RATIO", "GATE_TILT_CAP", "B_HAT_RATIO",
            "LAG_UNCERTAINTY"]
 
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
@@ -174,7 +174,8 @@ NU_EPS = 0.5                  # rad/s, the layer of the sign term (45) (0.05 cha
 B_RATE_DIVISOR = 5.0          # the slow pole of the integral action b_hat at k1 / 5 (variant lambda_b) ...
 B_RATE_DIVISOR_NOISE = 10.0   # ... and at k1 / 10 under measurement noise (derive's docstring) ...
 B_RATE_DIVISOR_GATED = 2.0    # ... and at k1 / 2 with the gate b_hat_gate (the default without noise),
-GATE_RATIO = 2.0              # whose radius is b_hat_gate = GATE_RATIO sigma1 (derive's docstring)
+GATE_RATIO = 2.0              # whose radius is b_hat_gate = GATE_RATIO sigma1 (derive's docstring) ...
+GATE_TILT_CAP = 12.0          # rad/s^2: ... and at most GATE_TILT_CAP g / (omega_att lambda_b) (derive's docstring)
 B_HAT_RATIO = 0.8             # b_hat_bound = B_HAT_RATIO Um: the largest constant push b_hat may cancel
 THETA_RATE_DIVISOR = 2.0      # the pole of the theta_hat integral action at k1 / 2 (module docstring) ...
 THETA_RATE_DIVISOR_LAGGING = 5.0   # ... or k1 / 5 where the rotors lag at the attitude bandwidth
@@ -210,7 +211,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              max_moment: float | None = None, max_yaw_moment: float | None = None, estimate_bounds: bool = True,
              heavy_reserve: float | None = None,
              lag_uncertainty: float | None = None, pole_lag_margin: bool = True,
-             theta_clip: bool = True, integral_gate: bool = True) -> tuple[dict, dict]:
+             theta_clip: bool = True, integral_gate: bool = True,
+             gate_tilt_cap: float | None = GATE_TILT_CAP) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -257,7 +259,18 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     cycle (the brushless Crazyflie, 149 mm).  r = sigma1 gated a take-off into wind too hard
     (V1T holds the climb's vertical s1: crazyflow's cf2x_L250, 24 -> 68 mm, stock 62.5; 2 sigma1:
     24.6 mm), and 3 sigma1 left the PX4 SIH vehicle 20 % heavy with slow rotors at a rotor limit
-    on 23 % of the samples after 5 s (2 sigma1: 7 %).  tpv_sym/params/README.md has the flights.
+    on 23 % of the samples after 5 s (2 sigma1: 7 %).  ``gate_tilt_cap`` [rad/s^2] (default
+    GATE_TILT_CAP = 12; None: off) caps r at gate_tilt_cap g / (omega_att lambda_b): outside the
+    layer b_hat' is at most ~lambda_b r (rho ||tanh s1|| <= ~r), a rate of F that the attitude
+    follows as the tilt rate lambda_b r / g at its bandwidth omega_att, so omega_att lambda_b r / g
+    is the tilt acceleration b_hat's swing asks for.  At 2 sigma1 that is 19.8 rad/s^2 on RotorPy's
+    Hummingbird (omega_att at its 60 rad/s cap, lambda_b = 99 m/s^3): a start into wind first learnt
+    the offset's s1, then swung round to the wind and through Phi1's layer, and its rotor commands
+    changed 3.3 times as fast as SE3's on average (seed 1; 2.5 with the cap, r = 1.21 sigma1); every
+    other vehicle file of RotorPy and crazyflow asks 0.45-4.6 rad/s^2, so the cap leaves them at
+    2 sigma1 (an absolute cap on lambda_b r would also bind the brushless Crazyflie, whose circle
+    needs b_hat to follow the rotor drag: 21/32 -> 34/134 mm).  tpv_sym/params/README.md has the
+    flights.
     Under ``noise`` the pole stays k1/10, gated (RotorPy's mocap noise, seed 1: the Crazyflie
     7.19 -> 6.37 mm, Hummingbird 6.61 -> 6.06, PX4 SIH 10.7 -> 10.35, brushless 4.71 -> 4.66,
     command rates within 4 %).  False keeps the ungated rule (k1/5, k1/10 under noise).
@@ -290,7 +303,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     ``theta_clip`` (default True) turns on tpv_sym's sampled projection of theta_bar_hat
     (params/variants.py; False keeps the paper's Euler step of (38)).  The switches (yaw,
     yaw_axis_gains, estimate_bounds, pole_lag_margin, theta_clip, integral_action, integral_gate) take
-    True or False (or 0 / 1);
+    True or False (or 0 / 1), ``gate_tilt_cap`` a number > 0 or None;
     ``max_moment`` and ``max_yaw_moment`` only with ``noise`` (without it they would be ignored):
     anything else is a ParameterError.  Returns
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
@@ -319,6 +332,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     yaw, estimate_bounds = _switch("yaw", yaw), _switch("estimate_bounds", estimate_bounds)
     pole_lag_margin, theta_clip = _switch("pole_lag_margin", pole_lag_margin), _switch("theta_clip", theta_clip)
     integral_gate = _switch("integral_gate", integral_gate)
+    if gate_tilt_cap is not None:
+        gate_tilt_cap = finite("gate_tilt_cap", gate_tilt_cap, gt=0, unit="rad/s^2")
     if integral_action is not None:
         integral_action = _switch("integral_action", integral_action)
     if yaw_axis_gains is not None:
@@ -534,10 +549,19 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
                                  "; the gate keeps the faster pole from winding b_hat up outside Phi1's layer" if gate
                                  else "; ungated, k1/2 wound b_hat up into a limit cycle"))
         if gate:
-            law["b_hat_gate"] = put("b_hat_gate", GATE_RATIO * sigma1, "variant (integral action's gate): b_hat' "
+            r = GATE_RATIO * sigma1
+            # outside Phi1's layer b_hat' <= ~lambda_b r, a rate of F the attitude follows as the tilt rate
+            # lambda_b r / g at the bandwidth omega_att: cap that tilt acceleration (derive's docstring)
+            r_tilt = math.inf if gate_tilt_cap is None else gate_tilt_cap * g / (w_att * law["lambda_b"])
+            law["b_hat_gate"] = put("b_hat_gate", min(r, r_tilt), "variant (integral action's gate): b_hat' "
                                     f"times r/sqrt(r^2 + 2 V1T), r = {GATE_RATIO:g} sigma1 (Phi1's layer (16) at "
                                     "kappa1(0) = 1): a start's ||s1|| of a few r winds b_hat less, and a climb's "
-                                    "vertical s1 does not stop it learning a wind")
+                                    "vertical s1 does not stop it learning a wind"
+                                    + (f"; at most gate_tilt_cap g/(omega_att lambda_b) = {r_tilt:.4g} "
+                                       f"({r_tilt / sigma1:.3g} sigma1): b_hat's largest rate lambda_b r outside the "
+                                       f"layer asks a tilt acceleration omega_att lambda_b r/g <= {gate_tilt_cap:g} "
+                                       "rad/s^2 (its swing through a start into wind roughened the rotor commands)"
+                                       if r_tilt < r else ""))
         law["b_hat_bound"] = put("b_hat_bound", B_HAT_RATIO * Um,
                                  f"variant (integral action): ||b_hat|| <= {B_HAT_RATIO:g} Um (+ the projection's "
                                  f"band {B_HAT_RATIO / 10:g} Um): a constant push up to that is cancelled")
