@@ -4,6 +4,7 @@
         [--cases hover,circle,...] [--vehicles crazyflie,...] [--seeds 1,2] [--t-final 10]
         [--paper-cases noise,wind,heavy] [--paper-seeds 1] [--controllers tpv_sym,reference,paper]
         [--beyond-factor 1.5] [--time-scaling auto|on|off] [--timeout 600] [--factor 3] [--resume] [--dry-run] [--quick]
+        [--switches theta_gate=on,...]
 
 Needs the rotorpy extra and/or the crazyflow extra.  tpv_sym flies every case as a user would:
 parameters from the vehicle file (tpv_sym.integrations.rotorpy.vehicle_params /
@@ -594,6 +595,9 @@ class Journal:
                 if k in old and k in settings and old[k] != settings[k]:
                     raise ParameterError("--resume", f"{str(self.path)!r} was flown with {k} = {old[k]}, "
                                          f"not {settings[k]}")
+            if old.get("switches", {}) != settings.get("switches", {}):
+                raise ParameterError("--resume", f"{str(self.path)!r} was flown with --switches "
+                                     f"{old.get('switches', {})}, not {settings.get('switches', {})}")
             for i, r in enumerate(rows, 2):     # a line that is not a flight: one line, not a traceback
                 if not isinstance(r, dict) or not all(isinstance(r.get(k), (str, int, float)) for k in KEY):
                     raise ParameterError("--resume", f"{str(self.path)!r} line {i} is not a flight (a JSON object "
@@ -890,6 +894,23 @@ def _list(text, allowed, option):
     return items
 
 
+SWITCHES = ("integral_action", "integral_gate", "theta_gate", "theta_clip", "estimate_bounds", "pole_lag_margin",
+            "yaw_axis_gains")          # Params.for_vehicle's switches --switches may set
+_ON_OFF = {"on": True, "off": False}
+
+
+def _switches(text):
+    """--switches NAME=on|off,...: for_vehicle switches of tpv_sym's flights (SWITCHES), as a dict."""
+    out = {}
+    for item in (x.strip() for x in text.split(",") if x.strip()):
+        name, _, value = item.partition("=")
+        if name not in SWITCHES or value not in _ON_OFF or name in out:
+            raise SystemExit(f"flight_family: --switches: {item!r} is not NAME=on|off with NAME one of "
+                             f"{', '.join(SWITCHES)} (each once)")
+        out[name] = _ON_OFF[value]
+    return out
+
+
 def parse(argv=None):
     """The options, checked: a bad one is one line on stderr and exit status 2."""
     class Parser(argparse.ArgumentParser):
@@ -918,6 +939,8 @@ def parse(argv=None):
     ap.add_argument("--resume", action="store_true", help="keep the flights in OUT/flight_family.jsonl, fly the rest")
     ap.add_argument("--dry-run", action="store_true", help="print the flights that would be flown, fly none")
     ap.add_argument("--quick", action="store_true", help="one vehicle per simulator, one seed, 4 s flights")
+    ap.add_argument("--switches", default="", help="for_vehicle switches of tpv_sym's flights, NAME=on|off,... "
+                    "(e.g. theta_gate=on; the journal records them)")
     a = ap.parse_args(argv)
     try:
         a.sims = _list(a.sims, SIMS, "--sims")
@@ -925,6 +948,7 @@ def parse(argv=None):
         a.vehicles = None if a.vehicles is None else _list(a.vehicles, ROTORPY_VEHICLES + CRAZYFLOW_DRONES, "--vehicles")
         a.paper_cases = [] if a.paper_cases == "none" else _list(a.paper_cases, CASES, "--paper-cases")
         a.controllers = _list(a.controllers, CONTROLLERS, "--controllers")
+        a.switches = _switches(a.switches)
         try:
             a.seeds = [int(s) for s in a.seeds.split(",")]
         except ValueError:
@@ -967,6 +991,8 @@ def main(argv=None) -> int:
     from tpv_sym.errors import ParameterError
     from tpv_sym.files import check_output_dir
     settings = {"t_final": a.t_final, "beyond_factor": a.beyond_factor, "time_scaling": a.time_scaling}
+    if a.switches:
+        settings["switches"] = a.switches
     try:
         out = Path(a.out) if a.dry_run else check_output_dir(a.out, "--out")
         journal = Journal(out, settings, a.resume)
@@ -995,9 +1021,11 @@ def main(argv=None) -> int:
         print(f"[{k}/{n} {time.monotonic() - t0:.0f} s] {' '.join(map(str, (row[x] for x in KEY)))}: {row['status']}"
               f" ({row.get('wall_s', 0):.0f} s)", flush=True)
 
+    options = {"beyond": a.beyond_factor, "time_scaling": a.time_scaling}
+    if a.switches:
+        options["variant"] = (a.switches, {})
     try:
-        run_jobs(rest, a.t_final, workers, a.timeout, on_row, flight=run_job,
-                 options={"beyond": a.beyond_factor, "time_scaling": a.time_scaling})
+        run_jobs(rest, a.t_final, workers, a.timeout, on_row, flight=run_job, options=options)
     except KeyboardInterrupt as e:                  # SIGINT, or SIGTERM/SIGHUP as tpv_sym.interrupt's Terminated
         journal.write()                             # the file holds what memory holds (a signal mid-write)
         print(f"flight_family: interrupted; {len(journal.rows)} flights kept in {journal.path} (--resume)",

@@ -175,6 +175,8 @@ def test_journal_keeps_finished_flights_and_resume_skips_them(tmp_path):
     assert not ff.Journal(tmp_path, {"t_final": 10.0}, resume=False).rows     # without --resume: a fresh start
     with pytest.raises(ParameterError, match="t_final = 10.0, not 4.0"):
         ff.Journal(tmp_path, {"t_final": 4.0}, resume=True)
+    with pytest.raises(ParameterError, match=r"with --switches \{\}, not \{'theta_gate': True\}"):
+        ff.Journal(tmp_path, {"t_final": 10.0, "switches": {"theta_gate": True}}, resume=True)
     (tmp_path / ff.Journal.NAME).write_text("not json\n")
     with pytest.raises(ParameterError, match="not a flight journal"):
         ff.Journal(tmp_path, {"t_final": 10.0}, resume=True)
@@ -238,6 +240,9 @@ def test_a_hanging_or_dying_flight_is_a_row_and_the_run_goes_on():
     (["--time-scaling", "maybe"], "--time-scaling: invalid choice: 'maybe'"),
     (["--controllers", "pid"], "--controllers: pid not among tpv_sym, reference, paper"),
     (["--frobnicate"], "unrecognized arguments: --frobnicate"),
+    (["--switches", "theta_gate=yes"], "--switches: 'theta_gate=yes' is not NAME=on|off"),
+    (["--switches", "k1=on"], "--switches: 'k1=on' is not NAME=on|off"),
+    (["--switches", "theta_gate=on,theta_gate=off"], "(each once)"),
 ])
 def test_bad_options_are_one_line_and_exit_2(args, says, capsys):
     with pytest.raises(SystemExit) as e:
