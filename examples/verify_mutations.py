@@ -6,8 +6,8 @@
 A gain whose mutation changes no entry would be one the verifier does not look at; the table is
 in tpv_sym/verify/README.md ("The verifier against an adversary").  ``--factor`` may be given more
 than once (1.1, 0.5, -1: a wrong factor, a halved gain, a sign flip).  ``--variants`` mutates the
-robustness variants' gains (leaks, projection bounds, dead-zones, integral action and its gate,
-theta_clip, the yaw-axis ratios) of a law with every variant on (VARIANT_LAW; the paper's law has
+robustness variants' gains (leaks, projection bounds, dead-zones, integral action and its gate (on b_hat'
+and (38)), theta_clip, the yaw-axis ratios) of a law with every variant on (VARIANT_LAW; the paper's law has
 them at 0, where a factor changes nothing).  The groups on boxes of their own symbols (bounds,
 supervisor) are left out: they do not read the closed loop.  A group that raises on a mutated law
 is counted as refusing it and named ("raised ..."); the witness families report a refusal as a
@@ -28,7 +28,7 @@ GAINS = ("k1", "k2", "k3", "lambda1", "lambda2", "sigma1", "sigma2", "lambda_the
          "c1", "c2", "kq", "lambda_vartheta1", "lambda_vartheta2", "theta0", "proj_B", "um1", "Um", "g")
 VARIANT_GAINS = ("kappa1_leak", "kappa2_leak", "mu1_leak", "vartheta1_leak", "vartheta2_leak", "mu1_hat_bound",
                  "vartheta1_hat_bound", "vartheta2_hat_bound", "s2_dead_zone", "Omega_dead_zone", "lambda_b",
-                 "b_hat_bound", "b_hat_gate", "theta_clip", "c1_yaw_ratio", "c2_yaw_ratio")
+                 "b_hat_bound", "b_hat_gate", "theta_gate", "theta_clip", "c1_yaw_ratio", "c2_yaw_ratio")
 
 
 def variant_law() -> Params:
@@ -36,7 +36,7 @@ def variant_law() -> Params:
     p = Params(nu_eps=0.0)
     return p.replace(**leak_fields(vars(p)), mu1_hat_bound=p.epsilon, vartheta1_hat_bound=0.2,
                      vartheta2_hat_bound=p.c2, s2_dead_zone=0.05, Omega_dead_zone=0.05, lambda_b=0.2,
-                     b_hat_bound=1.0, b_hat_gate=0.5, theta_clip=1.0, c1_yaw_ratio=0.5, c2_yaw_ratio=1.5)
+                     b_hat_bound=1.0, b_hat_gate=0.5, theta_gate=1.0, theta_clip=1.0, c1_yaw_ratio=0.5, c2_yaw_ratio=1.5)
 
 
 def statuses(samples, name=None, factor=1.0, params=None):

@@ -85,19 +85,21 @@
 #define TPV_PAR_B_HAT_BOUND 36
 /* b_hat_gate [m/s], (13), (15), params/variants.py: tpv_sym's variant: gate r of the integral action (variant lambda_b): b_hat' times r/sqrt(r^2 + 2 V1T), V1T = sum log cosh s1_i (13): the full rate while ||s1|| is inside Phi1's layer, less during a start's transient, which would wind b_hat up; must be >= 0 (0 is the paper's law, > 0 the variant) */
 #define TPV_PAR_B_HAT_GATE 37
+/* theta_gate, (38), (13), params/variants.py: tpv_sym's variant: 1, theta_bar_hat' (38) times the integral action's gate r/sqrt(r^2 + 2 V1T), r = b_hat_gate, so that the gate's Lyapunov function Gamma(V1T) + ... cancels the mass estimate's cross term too (translational.py); slows the mass estimate while V1T is large; must be 0 (the paper's law) or 1 (variant) */
+#define TPV_PAR_THETA_GATE 38
 /* mu1_hat_bound [m/s^3], (37), (6)-(8), params/variants.py: tpv_sym's variant: projection (6)-(8) of mu1_hat onto [0, mu1_hat_bound] (smooth, Lemma 1); must be >= 0 (0 is the paper's law, > 0 the variant) */
-#define TPV_PAR_MU1_HAT_BOUND 38
+#define TPV_PAR_MU1_HAT_BOUND 39
 /* vartheta1_hat_bound [N m], (46), (6)-(8), params/variants.py: tpv_sym's variant: projection (6)-(8) of vartheta1_hat onto [0, vartheta1_hat_bound] (smooth, Lemma 1); must be >= 0 (0 is the paper's law, > 0 the variant) */
-#define TPV_PAR_VARTHETA1_HAT_BOUND 39
+#define TPV_PAR_VARTHETA1_HAT_BOUND 40
 /* vartheta2_hat_bound [N m s], (47), (6)-(8), params/variants.py: tpv_sym's variant: projection (6)-(8) of vartheta2_hat onto [0, vartheta2_hat_bound] (smooth, Lemma 1); must be >= 0 (0 is the paper's law, > 0 the variant) */
-#define TPV_PAR_VARTHETA2_HAT_BOUND 40
+#define TPV_PAR_VARTHETA2_HAT_BOUND 41
 /* s2_dead_zone [m/s^2], (37), params/variants.py: tpv_sym's variant: smooth dead-zone of (37): no adaptation of mu1_hat while ||s2|| <= s2_dead_zone (the noise level); must be >= 0 (0 is the paper's law, > 0 the variant) */
-#define TPV_PAR_S2_DEAD_ZONE 41
+#define TPV_PAR_S2_DEAD_ZONE 42
 /* Omega_dead_zone [rad/s], (46)-(47), params/variants.py: tpv_sym's variant: smooth dead-zone of (46)-(47): no adaptation of vartheta1_hat, vartheta2_hat while ||Omega|| <= Omega_dead_zone; must be >= 0 (0 is the paper's law, > 0 the variant) */
-#define TPV_PAR_OMEGA_DEAD_ZONE 42
+#define TPV_PAR_OMEGA_DEAD_ZONE 43
 /* theta_clip, (38), (6)-(8), params/variants.py: tpv_sym's variant: 1, the sampled step of theta_bar_hat clipped to [-(B + eps), B + eps], where Lemma 1 p1 keeps it in continuous time (model/sampled.py); must be 0 (the paper's law) or 1 (variant) */
-#define TPV_PAR_THETA_CLIP 43
-#define TPV_N_PAR 44
+#define TPV_PAR_THETA_CLIP 44
+#define TPV_N_PAR 45
 #define TPV_NX 13
 #define TPV_NXC 12
 #define TPV_NREF 15
@@ -165,6 +167,7 @@ static const double tpv_par_default[TPV_N_PAR] = {
   0.0, /* lambda_b */
   1.0, /* b_hat_bound */
   0.0, /* b_hat_gate */
+  0.0, /* theta_gate */
   0.0, /* mu1_hat_bound */
   0.0, /* vartheta1_hat_bound */
   0.0, /* vartheta2_hat_bound */

@@ -281,6 +281,44 @@ def test_integral_action_gate_scales_the_rate_by_rho():
     assert float(b_hat_gate(ca.DM([5, 0, 0]), {"b_hat_gate": ca.DM(0.0)})) == 1.0
 
 
+def test_theta_gate_scales_the_mass_estimate_by_the_same_rho():
+    """theta_gate = 0 is the paper's (38) exactly (also with the b_hat gate on); theta_gate = 1 multiplies
+    theta_bar_hat' by the rho that gates b_hat', and changes no other rate; without the b_hat gate
+    (b_hat_gate = 0, rho = 1) it changes nothing."""
+    from tpv_sym.layout import REF, X
+    P0 = Params(lambda_b=2.0, b_hat_bound=1.0, b_hat_gate=0.1)
+    P1 = P0.replace(theta_gate=1.0)
+    x, xc, ref = _points(200, seed=4)
+    for a, sl in ((x, X.slice("v")), (ref, REF.slice("v_d")), (x, X.slice("p")), (ref, REF.slice("p_d"))):
+        a[:, sl] *= 0.05
+    d0, d1 = _eval(P0, x, xc, ref)[2], _eval(P1, x, xc, ref)[2]
+    s1 = (x[:, X.slice("v")] - ref[:, REF.slice("v_d")] + P0.k1 * (x[:, X.slice("p")] - ref[:, REF.slice("p_d")])).T
+    rho = 0.1 / np.sqrt(0.01 + 2 * np.sum(np.log(np.cosh(s1)), axis=0))
+    i = XC.index("theta_bar_hat")
+    np.testing.assert_allclose(d1[i], rho * d0[i], rtol=1e-9, atol=1e-15)
+    assert np.any(rho < 0.2) and np.any(np.abs(d0[i]) > 1e-3)
+    others = [k for k in range(XC.size) if k != i]
+    np.testing.assert_array_equal(d1[others], d0[others])
+    ungated = P0.replace(b_hat_gate=0.0)
+    np.testing.assert_array_equal(_eval(ungated.replace(theta_gate=1.0), x, xc, ref)[2], _eval(ungated, x, xc, ref)[2])
+    paper = Params()
+    np.testing.assert_array_equal(_eval(paper.replace(theta_gate=1.0), x, xc, ref)[2], _eval(paper, x, xc, ref)[2])
+
+
+def test_for_vehicle_theta_gate_switch():
+    """for_vehicle's theta_gate (default False: (38) ungated under the integral gate) puts theta_gate = 1
+    with True, only where the integral action's gate is on (rho = 1 elsewhere anyway), and changes no
+    other field."""
+    args = dict(mass=0.03, mass_uncertainty=0.2, J=(1.4e-5, 1.4e-5, 2.2e-5), max_thrust=0.6, sample_rate=500.0)
+    default, on = Params.for_vehicle(**args), Params.for_vehicle(**args, theta_gate=True)
+    assert (default.theta_gate, on.theta_gate) == (0.0, 1.0) and on.b_hat_gate == default.b_hat_gate > 0
+    assert Params.for_vehicle(**args, theta_gate=False).theta_gate == 0.0
+    assert Params.for_vehicle(**args, theta_gate=True, integral_gate=False).theta_gate == 0.0
+    assert Params.for_vehicle(**args, theta_gate=True, integral_action=False).theta_gate == 0.0
+    assert on.replace(theta_gate=0.0).to_dict() == default.to_dict()
+    assert Params().theta_gate == 0.0
+
+
 # ---- projections of mu1_hat, vartheta_i_hat and dead-zones (params/variants.py) ---------------------
 
 BOUNDED = ("mu1_hat_bound", "vartheta1_hat_bound", "vartheta2_hat_bound", "s2_dead_zone", "Omega_dead_zone")

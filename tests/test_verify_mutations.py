@@ -427,3 +427,28 @@ def test_a_law_letting_b_hat_leave_its_disc_is_refused(mutation):
     for c, want in ((Context(), "holds"), (Context().mutate_law(*mutation), "violated")):
         ck = Checker(c, Sampler(c.params, 100, seed=0))
         assert {e.equation: e.status for e in projection.entries(ck)}[key] == want
+
+
+@pytest.mark.parametrize("factor", [0.0, 0.5])
+def test_a_law_leaving_38_ungated_under_the_integral_gate_is_refused(factor):
+    """The gated integral action's complete argument (V1 = Gamma(V1T) + ... + theta_tilde^2/(2 lambda_theta)
+    + ||b_c - b_hat||^2/(2 lambda_b)) needs (38) gated by the same rho: a law flying the paper's (38) under
+    the gate (theta_gate 0), or half-gated, keeps (rho - 1) theta_tilde Upsilon in V1', which the entry on
+    V1' refuses, and the conclusion resting on it is left unsupported.  The gated law itself holds."""
+    from tpv_sym.verify import variants
+    eqs = ("21, 38 (variant lambda_b, b_hat_gate, theta_gate)", "Thm 1 (variant lambda_b, b_hat_gate, theta_gate)")
+    for c, want in ((Context(), ("holds", "holds")), (Context().mutate_law("theta_gate", factor),
+                                                      ("violated", "not checkable"))):
+        ck = Checker(c, Sampler(c.params, 100, seed=0), method="sample")
+        got = {e.equation: e.status for e in variants.complete_gate(ck)}
+        assert (got[eqs[0]], got[eqs[1]]) == want
+
+
+def test_a_law_gating_38_by_another_rho_is_refused():
+    """(38) gated by a gate of another radius than b_hat's (the claim's Gamma has r = b_hat_gate) is refused:
+    the law's b_hat_gate scaled by 2 changes both rates' rho, and neither cross term cancels then."""
+    from tpv_sym.verify import variants
+    c = Context().mutate_law("b_hat_gate", 2.0)
+    ck = Checker(c, Sampler(c.params, 100, seed=0), method="sample")
+    got = {e.equation: e.status for e in variants.complete_gate(ck)}
+    assert got["21, 38 (variant lambda_b, b_hat_gate, theta_gate)"] == "violated"

@@ -117,6 +117,7 @@ CONTROLLER_PARAMS = (
     "mu1_leak", "vartheta1_leak", "vartheta2_leak",   # sigma-modification of (37), (46), (47)
     "lambda_b", "b_hat_bound",            # integral action: b_hat estimates the constant part of b
     "b_hat_gate",                         # its gate on V1T (0: ungated), translational.py
+    "theta_gate",                         # 1: the same gate on the mass estimate (38), translational.py
     "mu1_hat_bound", "vartheta1_hat_bound", "vartheta2_hat_bound",   # projection of (37), (46), (47) onto [0, bound]
     "s2_dead_zone", "Omega_dead_zone",    # dead-zones of (37) on ||s2|| and of (46)-(47) on ||Omega||
     "theta_clip",                         # 1: the sampled step keeps theta_bar_hat in [-(B + eps), B + eps] (p1)

@@ -47,6 +47,7 @@ static const float tpv_cf_par[TPV_N_PAR] = {
   7.11991118781742f, /* lambda_b */
   1.7913313332992673f, /* b_hat_bound */
   0.21189599999999997f, /* b_hat_gate */
+  0.0f, /* theta_gate */
   0.9810000000000001f, /* mu1_hat_bound */
   0.00013240740740740745f, /* vartheta1_hat_bound */
   0.0002648148148148149f, /* vartheta2_hat_bound */

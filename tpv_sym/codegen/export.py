@@ -160,6 +160,10 @@ _DOCS = {
  *   the varying part of b(t) (the vertical is the mass estimate's (38)).  The gate
  *   rho = r/sqrt(r^2 + 2 sum log cosh s1_i), r = b_hat_gate (rho = 1 at r = 0), slows
  *   b_hat while s1 is far outside Phi1's layer (a start's transient).
+ *   theta_gate = 1 (par[TPV_PAR_THETA_GATE]; 0 = the paper's (38)): theta_bar_hat'
+ *   (38) times the same rho, so that the gate's Lyapunov function Gamma(V1T) + ...
+ *   cancels the mass estimate's cross term as well as b_hat's; with 0 and the gate on,
+ *   (rho - 1) theta_tilde Upsilon is left in V' (tpv_sym/model/translational.py).
  *   Params.for_vehicle turns it on (b_hat_bound = 0.8 Um), gated, r = 2 sigma1
  *   (at most 12 g/(omega_att lambda_b) rad/s^2, gate_tilt_cap):
  *   lambda_b = K_P k1/2, K_P k1/10 under noise (ungated with integral_gate=False:

@@ -43,7 +43,25 @@ Variants, not the paper's law (Params fields, 0 = the paper's law exactly; param
   offset winds b_hat up while ||s1|| is far outside Phi1's layer, and its tail decays at the slow
   pole.  With Gamma(V1T) = r^2 (sqrt(1 + 2 V1T/r^2) - 1), Gamma' = rho in (0, 1],
   Gamma(V1T) + ||b_c - b_hat||^2/(2 lambda_b) has the cross term cancelled as above and every
-  other term of V1T' scaled by rho (verify, entries "variant lambda_b, b_hat_gate").
+  other term of V1T' scaled by rho (verify, entries "variant lambda_b, b_hat_gate").  That leaves
+  the mass estimate: Gamma(V1T)' holds rho theta_tilde Upsilon, and (38)'s term theta_tilde^2/(2
+  lambda_theta) of (36) cancels only the unscaled theta_tilde Upsilon, so (rho - 1) theta_tilde
+  Upsilon remains, without a sign outside the layer.
+* theta_gate (0 or 1): (38) gated by the same rho, theta_bar_hat' = lambda_theta rho proj(Upsilon,
+  theta_bar_hat).  Then V = Gamma(V1T) + kappa1^2/(2 lambda1) + V2T (22) + theta_tilde^2/(2
+  lambda_theta) + mu1_tilde^2/(2 lambda_mu1) + ||b_c - b_hat||^2/(2 lambda_b) has
+      V' = rho [-k2 ||tanh s1||^2 - tanh(s1)^T Phi1 + tanh(s1)^T (s2 + F_tilde + b_v)]
+           + kappa1 kappa1'/lambda1 + rho theta_tilde (Upsilon - proj(Upsilon))
+           + rho (b_c - b_hat)^T (H tanh s1 - proj(H tanh s1)) + V2T' - mu1_tilde ||s2||,
+  the theta_tilde and b_c - b_hat cross terms both rho times Lemma 1 p2's sign (<= 0), and with
+  (15)-(17) rho (-tanh^T Phi1) + kappa1 kappa1'/lambda1 <= -rho um1 ||tanh s1|| (rho <= 1): (21) with
+  its s1 terms times rho and no theta_tilde term left, so (39) holds with -rho (k2 - d1 - d2)
+  ||tanh s1||^2 - rho (um1 - ||b_v||) ||tanh s1|| (V2T' is (33): its theta_tilde term is mu1's (35)
+  as in the paper, b_hat' enters s2' bounded).  The projection keeps theta_bar_hat in its interval
+  (rho > 0 only rescales the rate; Lemma 1 p1).  The cost: the mass estimate slows while V1T is
+  large (a take-off, a mismatch), as b_hat does (verify, entry "21, 38 (variant lambda_b,
+  b_hat_gate, theta_gate)"); off in Params.for_vehicle (theta_gate=True turns it on), whose
+  default is thus certified in its b_hat terms only (params README: the measured cost).
 
 Departures from the printed text (the derivation wins; see VERIFICATION.md):
 * (10)-(11): with f(u) = Um tanh(u/Um) (9), df/du = h(u/Um), not h(u); and
@@ -58,7 +76,7 @@ from .plant import ZHAT
 from .projection import dead_zone, proj, proj_bounded
 
 __all__ = ["HORIZONTAL", "theta_hat", "f_sat", "u_dot", "s1", "Phi1", "kappa1_dot", "f_d", "um2", "Phi2",
-           "kappa2_dot", "w_law", "mu1_hat_dot", "theta_bar_hat_dot", "log_cosh", "V1T", "b_hat_gate", "b_hat_dot",
+           "kappa2_dot", "w_law", "mu1_hat_dot", "theta_gate_factor", "theta_bar_hat_dot", "log_cosh", "V1T", "b_hat_gate", "b_hat_dot",
            "translational_law"]
 
 HORIZONTAL = ca.DM([1, 1, 0])      # H of the integral action (variant lambda_b): b_hat acts horizontally
@@ -166,12 +184,20 @@ def mu1_hat_dot(s2_, P, mu1_hat=0):
     return P["lambda_mu1"] * proj_bounded(Upsilon, mu1_hat, P["mu1_hat_bound"], P["proj_n"])
 
 
+def theta_gate_factor(s1_, P):
+    """1 + theta_gate (rho - 1): rho of b_hat_gate(s1) with the variant theta_gate = 1, exactly 1 with 0 (the
+    paper's (38)) and wherever b_hat_gate = 0 (rho = 1)."""
+    return 1 + P["theta_gate"] * (b_hat_gate(s1_, P) - 1)
+
+
 def theta_bar_hat_dot(T, s1_, R, theta_bar_hat, P):
     """theta_bar_hat' = lambda_theta proj(Upsilon, theta_bar_hat),
-    Upsilon = -T tanh(s1)^T R(Q)^T zhat (38), with the projection (6)-(8)."""
+    Upsilon = -T tanh(s1)^T R(Q)^T zhat (38), with the projection (6)-(8); times the integral action's
+    gate rho with the variant theta_gate = 1 (theta_gate_factor; the module docstring has the Lyapunov
+    function it completes)."""
     Upsilon = -T * ca.dot(ca.tanh(s1_), R.T @ ZHAT)
-    return P["lambda_theta"] * proj(Upsilon, theta_bar_hat, P["proj_B"], P["proj_eps"],
-                                    P["proj_delta"], P["proj_n"])
+    return P["lambda_theta"] * theta_gate_factor(s1_, P) * proj(Upsilon, theta_bar_hat, P["proj_B"], P["proj_eps"],
+                                                                P["proj_delta"], P["proj_n"])
 
 
 def translational_law(p, v, ref, xc, P):

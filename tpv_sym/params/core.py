@@ -101,6 +101,9 @@ class Params:
     # 0: b_hat' ungated; > 0: tpv_sym's gate r of the integral action, b_hat' scaled by
     # r/sqrt(r^2 + 2 V1T) (translational.py)
     b_hat_gate: float = 0.0
+    # 0: the paper's (38); 1: tpv_sym's gate of the mass estimate, theta_bar_hat' scaled by the same
+    # r/sqrt(r^2 + 2 V1T) as b_hat' (the Lyapunov function of the gate then covers (38); translational.py)
+    theta_gate: float = 0.0
     # 0: the paper's law; > 0: tpv_sym's projection of the estimate onto [0, bound] (projection.py)
     mu1_hat_bound: float = 0.0
     vartheta1_hat_bound: float = 0.0

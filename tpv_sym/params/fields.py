@@ -115,6 +115,10 @@ DECLARATIONS = {d.name: d for d in (
     _v("b_hat_gate", "m/s", "(13), (15)", "gate r of the integral action (variant lambda_b): b_hat' times "
        "r/sqrt(r^2 + 2 V1T), V1T = sum log cosh s1_i (13): the full rate while ||s1|| is inside Phi1's layer, "
        "less during a start's transient, which would wind b_hat up"),
+    Declaration("theta_gate", "", "(38), (13), params/variants.py", _switch("the paper's law", "variant"),
+                "tpv_sym's variant: 1, theta_bar_hat' (38) times the integral action's gate r/sqrt(r^2 + 2 V1T), "
+                "r = b_hat_gate, so that the gate's Lyapunov function Gamma(V1T) + ... cancels the mass "
+                "estimate's cross term too (translational.py); slows the mass estimate while V1T is large", True),
     _v("mu1_hat_bound", "m/s^3", "(37), (6)-(8)", "projection (6)-(8) of mu1_hat onto [0, mu1_hat_bound] (smooth, "
        "Lemma 1)"),
     _v("vartheta1_hat_bound", "N m", "(46), (6)-(8)", "projection (6)-(8) of vartheta1_hat onto [0, "

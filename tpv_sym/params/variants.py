@@ -3,8 +3,9 @@
 Each variant is a Params field whose value 0 is the paper's law exactly (the added term is
 multiplied by it); ``Params()`` has them all at 0.  ``Params.for_vehicle`` turns the kappa
 leaks, the estimate bounds and the integral action on by default (``kappa_floor=0.5``,
-``estimate_bounds``, ``integral_action``) and the sigma-modifications on request
-(``leak_time``, seconds); the rules are in ``robust_adaptation``, ``leak_fields`` and
+``estimate_bounds``, ``integral_action``) and the sigma-modifications and the gate of the mass
+estimate on request (``leak_time``, seconds; ``theta_gate=True``: the form whose whole V' the
+verifier certifies, not the default for its cost on the flights, params README); the rules are in ``robust_adaptation``, ``leak_fields`` and
 ``bound_fields``.  The law is in model/translational.py, model/attitude.py and model/sampled.py
 (theta_clip), the Lyapunov checks in verify/variants.py, the measurements against the paper's
 law on the same draws in examples/law_variants.py.

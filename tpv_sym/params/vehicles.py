@@ -212,7 +212,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              heavy_reserve: float | None = None,
              lag_uncertainty: float | None = None, pole_lag_margin: bool = True,
              theta_clip: bool = True, integral_gate: bool = True,
-             gate_tilt_cap: float | None = GATE_TILT_CAP) -> tuple[dict, dict]:
+             gate_tilt_cap: float | None = GATE_TILT_CAP, theta_gate: bool = False) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -274,6 +274,15 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     Under ``noise`` the pole stays k1/10, gated (RotorPy's mocap noise, seed 1: the Crazyflie
     7.19 -> 6.37 mm, Hummingbird 6.61 -> 6.06, PX4 SIH 10.7 -> 10.35, brushless 4.71 -> 4.66,
     command rates within 4 %).  False keeps the ungated rule (k1/5, k1/10 under noise).
+    ``theta_gate`` (default False) gates the mass estimate (38) by the same rho (variant theta_gate,
+    translational.py; only with the gate on): the form whose whole V' the verifier certifies (entry
+    "21, 38 (variant lambda_b, b_hat_gate, theta_gate)"); the default, (38) ungated under the gate,
+    is certified in its b_hat terms only ((rho - 1) theta_tilde Upsilon is left in V').  Not the
+    default because it slows the mass estimate while V1T is large: on RotorPy's family (heavy, rest,
+    hover, wind, beyond, 4 vehicles, seeds 1 and 2) 18 of 40 rows more than 10 % worse (the PX4 SIH
+    vehicle's hover 0.17 -> 0.36-0.41 mm, its 20 % heavy flight with a rotor at a limit on 25 / 78 %
+    of the late samples against 7 %), 5 better (the brushless Crazyflie's wind 1.06 -> 0.74 mm;
+    tpv_sym/params/README.md).
     ``compensated_lag`` [s]: the time constant with which the rotors follow the law's command
     after a rotor-lag compensation outside the law (the RotorPy adapter's lag_compensation);
     the attitude bandwidth keeps tau_m's rule, the pole of theta_hat's integral action takes the
@@ -302,7 +311,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     against 5.1 / 4.8, PX4 SIH 10.7 / 8.0 against 9.6 / 6.9 (tpv_sym/params/README.md).
     ``theta_clip`` (default True) turns on tpv_sym's sampled projection of theta_bar_hat
     (params/variants.py; False keeps the paper's Euler step of (38)).  The switches (yaw,
-    yaw_axis_gains, estimate_bounds, pole_lag_margin, theta_clip, integral_action, integral_gate) take
+    yaw_axis_gains, estimate_bounds, pole_lag_margin, theta_clip, integral_action, integral_gate, theta_gate) take
     True or False (or 0 / 1), ``gate_tilt_cap`` a number > 0 or None;
     ``max_moment`` and ``max_yaw_moment`` only with ``noise`` (without it they would be ignored):
     anything else is a ParameterError.  Returns
@@ -331,7 +340,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     E = _positive("endurance", endurance)
     yaw, estimate_bounds = _switch("yaw", yaw), _switch("estimate_bounds", estimate_bounds)
     pole_lag_margin, theta_clip = _switch("pole_lag_margin", pole_lag_margin), _switch("theta_clip", theta_clip)
-    integral_gate = _switch("integral_gate", integral_gate)
+    integral_gate, theta_gate = _switch("integral_gate", integral_gate), _switch("theta_gate", theta_gate)
     if gate_tilt_cap is not None:
         gate_tilt_cap = finite("gate_tilt_cap", gate_tilt_cap, gt=0, unit="rad/s^2")
     if integral_action is not None:
@@ -562,6 +571,11 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
                                        f"layer asks a tilt acceleration omega_att lambda_b r/g <= {gate_tilt_cap:g} "
                                        "rad/s^2 (its swing through a start into wind roughened the rotor commands)"
                                        if r_tilt < r else ""))
+            if theta_gate:
+                law["theta_gate"] = put("theta_gate", 1.0, "variant (the gate on (38) too): theta_bar_hat' times the "
+                                        "same rho as b_hat', so that the gate's Lyapunov function Gamma(V1T) + ... "
+                                        "cancels the mass estimate's cross term (translational.py; verify, entry "
+                                        "'21, 38 (variant lambda_b, b_hat_gate, theta_gate)')")
         law["b_hat_bound"] = put("b_hat_bound", B_HAT_RATIO * Um,
                                  f"variant (integral action): ||b_hat|| <= {B_HAT_RATIO:g} Um (+ the projection's "
                                  f"band {B_HAT_RATIO / 10:g} Um): a constant push up to that is cancelled")

@@ -14,10 +14,13 @@ import casadi as ca
 from ..layout import PAR, REF, X, XC
 from ..model.extraction import twist_angle, wrapped_heading_reference
 from ..model.projection import DEAD_ZONE_BOUND, dead_zone
-from ..model.translational import b_hat_gate
+from ..model.plant import ZHAT
+from ..model.translational import V1T, b_hat_gate
+from . import translational as steps_t
+from .witness import mu1_constant
 from ..params.variants import robust_adaptation
 
-__all__ = ["entries", "kappa1_floor_box", "integral_action", "gate_range", "GATE", "bounded_estimates"]
+__all__ = ["entries", "kappa1_floor_box", "integral_action", "gate_range", "GATE", "complete_gate", "bounded_estimates"]
 
 
 def _premises():
@@ -131,6 +134,7 @@ def entries(ck):
     yield integral_action(ck)
     yield integral_action(ck, gate=GATE)
     yield gate_range(ck)
+    yield from complete_gate(ck)
     bh = c.c["b_hat"]
     yield ck.identity("15 (variant lambda_b)", "f_d of the law is (15) minus b_hat (so lambda_b = 0, b_hat(0) = 0 "
                       "is the paper's f_d)", e["f_d"] + bh, ca.substitute(e["f_d"], bh, ca.DM.zeros(3)))
@@ -223,9 +227,11 @@ def integral_action(ck, law=None, claim_b=None, gate=0.0):
                          "r^2 (sqrt(1 + 2 V1T/r^2) - 1) is radially unbounded and Gamma' = rho in (0, 1] "
                          "(entry 'gate'): Gamma(V1T)' = rho V1T', every term of the paper's V1T' scaled by "
                          "rho, the coupling rho tanh(s1)^T s2 bounded as tanh(s1)^T s2 is.  Not covered by this "
-                         "entry: the mass estimate (38) cancels its cross term against the unscaled V1T', so "
-                         "with the gate (rho - 1) theta_tilde Upsilon remains in V', without a sign outside "
-                         "the layer while theta_tilde != 0; the entry certifies the b_hat terms only.")
+                         "entry: with the paper's (38) (theta_gate = 0) the mass estimate cancels its cross term "
+                         "against the unscaled V1T', so with the gate (rho - 1) theta_tilde Upsilon remains in V', "
+                         "without a sign outside the layer while theta_tilde != 0; the entry certifies the b_hat "
+                         "terms only.  With theta_gate = 1, (38) times rho, the whole V' is certified (entries "
+                         "'21, 38 (variant lambda_b, b_hat_gate, theta_gate)' and '39 (variant ...)').")
 
 
 def gate_range(ck, gate=GATE):
@@ -235,6 +241,91 @@ def gate_range(ck, gate=GATE):
                          "lies in (0, 1]: |rho - 1/2| <= 1/2 and rho > 0", ca.fabs(rho - 0.5) - 0.5 + ca.if_else(rho > 0, 0, 1),
                          ca.DM(0), "Gamma' = rho > 0 keeps Gamma increasing (V radially unbounded) and rho <= 1 "
                          "keeps the coupling term rho tanh(s1)^T s2 within the paper's bound.")
+
+
+def _gate_law(expr, ck, gate, theta_gate):
+    """expr with lambda_b = 1, b_hat_gate = gate, theta_gate = theta_gate and b_hat = 2 H d (horizontal,
+    in [-1, 1]^2 x {0}: inside, across and outside its ball of radius b_hat_bound = 1)."""
+    c = ck.ctx
+    names = ("lambda_b", "b_hat_gate", "theta_gate")
+    syms = ca.vertcat(*[c.par[PAR.index(n)] for n in names], c.c["b_hat"])
+    return ca.substitute(expr, syms, ca.vertcat(1.0, gate, theta_gate, 2 * ca.DM([1, 1, 0]) * c.d))
+
+
+def complete_gate(ck, gate=GATE, theta_gate=1.0):
+    """The gated integral action's complete Lyapunov argument (variant theta_gate = 1: (38) times the same
+    rho as b_hat'), on the law's own closed loop: V1 = Gamma(V1T) + kappa1^2/(2 lambda1) +
+    theta_tilde^2/(2 lambda_theta) + ||b_c - b_hat||^2/(2 lambda_b), Gamma(v) = r^2 (sqrt(1 + 2 v/r^2) - 1),
+    differentiated exactly; and V = V1 + V2T (22) + mu1_tilde^2/(2 lambda_mu1).  ``theta_gate`` is the value
+    substituted into the law (a test mutates the law instead: Context.mutate_law("theta_gate", 0) flies (38)
+    ungated, which the first entry must refuse)."""
+    c, e, P = ck.ctx, ck.ctx.e, ck.ctx.P
+    premises, keep = _premises()
+    t = steps_t.terms(c)
+    th, s2, A = t["th"], e["s2"], t["A"]
+    H = ca.DM([1, 1, 0])
+    b_c, b_v = H * c.b, (1 - H) * c.b          # the constant horizontal part b_hat estimates, the rest
+    r = P["b_hat_gate"]
+    Gamma = r ** 2 * (ca.sqrt(1 + 2 * V1T(e["s1"]) / r ** 2) - 1)
+    bt = b_c - c.c["b_hat"]
+    V1 = (Gamma + c.c["kappa1"] ** 2 / (2 * P["lambda1"]) + c.theta_tilde ** 2 / (2 * P["lambda_theta"])
+          + ca.dot(bt, bt) / (2 * P["lambda_b"]))
+    dV1 = c.D(V1)
+    rho = b_hat_gate(e["s1"], P)
+    # V1' with every cross term gone: the s1 terms of (14)-(17) times rho, Young's steps (18)-(21) not yet taken
+    rest = rho * (-P["k2"] * t["nth"] ** 2 - P["um1"] * t["nth"] + ca.norm_2(b_v) * t["nth"]
+                  + ca.dot(th, s2 + t["F_tilde"]))
+
+    def law(expr):
+        return _gate_law(expr, ck, gate, theta_gate)
+    E1 = keep(ck.inequality(
+        "21, 38 (variant lambda_b, b_hat_gate, theta_gate)",
+        "with theta_bar_hat' = lambda_theta rho proj(Upsilon, theta_bar_hat) and b_hat' = lambda_b rho proj(H tanh "
+        f"s1, b_hat), rho = r/sqrt(r^2 + 2 V1T) (r = b_hat_gate = {gate:g} m/s): V1 = Gamma(V1T) + kappa1^2/(2 "
+        "lambda1) + theta_tilde^2/(2 lambda_theta) + ||b_c - b_hat||^2/(2 lambda_b) has V1' <= rho [-k2 ||tanh s1||^2 "
+        "- (um1 - ||b_v||) ||tanh s1|| + tanh(s1)^T (s2 + F_tilde)]: no theta_tilde or b_c - b_hat term left",
+        law(dV1), law(rest),
+        "V1' exactly along the law's closed loop; b = b_c + b_v with b_c = H b (constant, horizontal, ||b_c|| <= "
+        "b_hat_bound = 1) and b_v its vertical part; lambda_b = 1, b_hat = 2 H d.  Gamma' = rho, so Gamma(V1T)' = "
+        "rho tanh(s1)^T s1' (14): rho theta_tilde Upsilon (38) meets -theta_tilde theta_bar_hat'/lambda_theta = "
+        "-rho theta_tilde proj(Upsilon), and rho tanh(s1)^T (b_c - b_hat) meets -(b_c - b_hat)^T b_hat'/lambda_b = "
+        "-rho (b_c - b_hat)^T proj(H tanh s1): each rho times Lemma 1 p2's sign (<= 0, 0 inside the balls).  "
+        "rho (-tanh(s1)^T Phi1) + kappa1 kappa1'/lambda1 = -um1 ||tanh s1|| (rho ||tanh s1|| + kappa1 sigma1)/"
+        "sqrt(||tanh s1||^2 + (kappa1 sigma1)^2) <= -rho um1 ||tanh s1|| (15)-(17), 0 < rho <= 1 (entry 'gate').  "
+        "The bound is tight (only these two steps and tanh(s1)^T b_v <= ||b_v|| ||tanh s1|| give room), so a law "
+        "that leaves (38) ungated under the gate, whose V1' keeps (rho - 1) theta_tilde Upsilon, fails it.  "
+        "(18)-(21) then bound the bracket as for the paper's law, times rho."))
+    yield E1
+    dV2 = steps_t.v_dots(c, t)[1]
+    mu = mu1_constant(c.params)
+    # (35) for the variant: s1' holds -b_hat (a_bar ||b_hat||, ||b_hat|| <= sqrt 2 here) and s2' holds +b_hat'
+    # (||b_hat'|| <= lambda_b ||H tanh s1|| <= sqrt 2): mu1 + (a_bar + 1) sqrt 2
+    mu1 = mu["mu1"] + (mu["a_bar"] + 1) * 2 ** 0.5
+    VT_dot = dV1 + dV2 - (mu1 - c.c["mu1_hat"]) * e["mu1_hat_dot"] / P["lambda_mu1"]
+    rhs39 = rest - P["k3"] * ca.dot(s2, s2) - P["epsilon"] * t["ns2"] + ca.fmax(ca.dot(s2, A @ s2), 0)
+    E2 = keep(ck.inequality(
+        "39 (variant lambda_b, b_hat_gate, theta_gate)",
+        "V = V1 + V2T + mu1_tilde^2/(2 lambda_mu1) of the gated law has V' <= rho [-k2 ||tanh s1||^2 - (um1 - "
+        "||b_v||) ||tanh s1|| + tanh(s1)^T (s2 + F_tilde)] - k3 ||s2||^2 - epsilon ||s2|| + max(s2^T A s2, 0)",
+        law(VT_dot), law(rhs39),
+        f"The whole V' of the gated law, exactly, with mu1 = {mu1:.4g}: (35) at its sup on the sampler's domain "
+        f"({mu['mu1']:.4g}) plus a_bar sup||b_hat|| and sup||b_hat'|| (b_hat enters s1', b_hat' enters s2').  V2T "
+        "(22) and the mu1 term (36)-(37) are the paper's, unscaled: the gate scales only V1T's terms.  "
+        "max(s2^T A s2, 0), A = k2 h(s1) + phi1 + k1 I, is the term the step (33) bounds linearly, which fails "
+        "for the paper's law as well ('39 (quadratic term put back)'); with it, every term but rho tanh(s1)^T "
+        "(s2 + F_tilde) (Young's (21): rho d ||tanh s1||^2 + ||s2||^2/(4 d2), the q_tilde term mu2 ||q_tilde||^2 "
+        "of (40), which the attitude's V_R takes in (54)) is <= 0."))
+    yield E2
+    yield _conclusion(ck, "Thm 1 (variant lambda_b, b_hat_gate, theta_gate)", "with the gate on b_hat' and (38), "
+                      "V = Gamma(V1T) + kappa1^2/(2 lambda1) + V2T + theta_tilde^2/(2 lambda_theta) + mu1_tilde^2/"
+                      "(2 lambda_mu1) + ||b_c - b_hat||^2/(2 lambda_b) is a Lyapunov function of the translational "
+                      "loop as V_T (36) is of the paper's", premises + [gate_range(ck, gate)],
+                      "By the entries above: V is positive definite and radially unbounded (Gamma(0) = 0, Gamma' = "
+                      "rho > 0, Gamma(v) ~ r sqrt(2 v) for v >> r^2), and V' is the paper's "
+                      "(39) with its s1 terms times rho in (0, 1] and ||b|| replaced by the non-constant part "
+                      "||b_v||: the paper's conclusions (as far as (33), (39) hold for its own law) carry over, "
+                      "the decrease in s1 slowed by rho while V1T is large.  With theta_gate = 0 the entry on V1' "
+                      "fails: (38) ungated leaves (rho - 1) theta_tilde Upsilon.")
 
 
 DEAD_ZONE_PROVED = 1.21        # > DEAD_ZONE_BOUND = (1 + sqrt 2)/2 = 1.2071: the box proof needs a margin
