@@ -849,14 +849,17 @@ def test_rotorpy_vehicle_params_refuses_a_told_lag_above_tau_m():
 
 
 # ---- the Python mirror of tpv_par_check, parameter files ------------------------------------------------
-@pytest.mark.parametrize("par", ["abc", None, 5.0, {}, [None] * 44, ["1.5"] * 44, [complex(1, 1)] * 44, [True] * 44,
-                                 np.zeros((2, 44)), list(range(43)), list(range(45))])
+_NPAR = len(Params().controller_vector())
+
+
+@pytest.mark.parametrize("par", ["abc", None, 5.0, {}, [None] * _NPAR, ["1.5"] * _NPAR, [complex(1, 1)] * _NPAR,
+                                 [True] * _NPAR, np.zeros((2, _NPAR)), list(range(_NPAR - 1)), list(range(_NPAR + 1))])
 def test_par_domain_error_refuses_what_is_not_a_par_vector(par):
     """params.fields.par_domain_error (Python's tpv_par_check): a string, None, a matrix or a list of
-    None was a TypeError or ValueError of float(); ["1.5"] * 44 (strings) and [True] * 44 were read as
+    None was a TypeError or ValueError of float(); ["1.5"] * n (strings) and [True] * n were read as
     numbers.  Now one ParameterError naming par; NaN and inf stay numbers outside the domain."""
     from tpv_sym.params.fields import par_domain_error
-    with pytest.raises(ParameterError, match=r"^par: must be 44 real numbers") as e:
+    with pytest.raises(ParameterError, match=rf"^par: must be {_NPAR} real numbers") as e:
         par_domain_error(par)
     assert "\n" not in str(e.value)
     base = Params().controller_vector()
