@@ -59,11 +59,11 @@ def test_full_report_small_sample():
         assert by_eq[eq].status == "misprint", (eq, by_eq[eq].note)
     for eq in ("Thm 1", "33", "39", "53-54", "34"):
         assert by_eq[eq].status == "violated" and by_eq[eq].witness, eq
-    # with the constant mu1 of (35) (about 1.87e6), (34), (39), (54) hold at the samples and fail beyond
-    # them, on the sliding-surface family, from ||s2|| of about 190
+    # with the constant mu1 of (35) (about 6.2e10 for kappa1 >= 1e-6, the sampler's lowest), (34), (39), (54) hold
+    # at the samples and fail beyond them, on the sliding-surface family at that kappa1, from ||s2|| of about 620
     for eq in ("34", "39", "53-54"):
         w = by_eq[eq].witness
-        assert w["family"] and 150 < w["threshold_s2_norm"] < 250 and w["lhs_mp"] > w["rhs_mp"], eq
+        assert w["family"] and 500 < w["threshold_s2_norm"] < 750 and w["lhs_mp"] > w["rhs_mp"], eq
     assert by_eq["Thm 1 (proof)"].witness == by_eq["53-54"].witness
     for eq in ("33 (corrected)", "39 (quadratic term put back)", "35 (mu1 on the domain)", "16-17 (kappa1' and Phi1)",
                "50 (V_R' with -Omega)", "23", "51 (corrected)"):

@@ -60,7 +60,7 @@ def test_a_printed_form_holds_only_pointwise(ctx, both):
     v = ctx.e["v_tilde"]
     lhs = ca.vertcat(1e6 * v[0], v[1])
     e = both.misprint("t", "", lhs, ca.vertcat(1e6 * v[0], v[1] + 1e-3), lhs, "")
-    assert e.status == "violated"
+    assert e.status == "misprint"         # far from rounding at one sample, the corrected form exact: not "holds"
     assert both.misprint("t", "", lhs, lhs, lhs, "").status == "holds"
 
 
@@ -452,3 +452,172 @@ def test_a_law_gating_38_by_another_rho_is_refused():
     ck = Checker(c, Sampler(c.params, 100, seed=0), method="sample")
     got = {e.equation: e.status for e in variants.complete_gate(ck)}
     assert got["21, 38 (variant lambda_b, b_hat_gate, theta_gate)"] == "violated"
+
+
+def _until(entries, last):
+    """The statuses of a group's entries up to the entry ``last`` (the generators are lazy: the rest is not built)."""
+    out = {}
+    for e in entries:
+        out[e.equation] = e.status
+        if e.equation == last:
+            return out
+    raise AssertionError(f"no entry {last!r}")
+
+
+# ---- kappa_i on the set the law reaches, (0, kappa_i(0)]: a false claim hiding near kappa -> 0
+def test_the_sampler_draws_kappa_in_its_reachable_set():
+    """(17), (31) only decrease kappa_i from kappa_i(0), down to 0: the draws lie in (0, kappa_i(0)], reach
+    both ends (kappa_i(0) and KAPPA_LOW kappa_i(0)) and a decade below 0.01 kappa_i(0), where the sampler's
+    [0.01, 2] never went (and [kappa(0), 2] is not reachable)."""
+    from tpv_sym.verify.core import KAPPA_LOW
+    p = Params(nu_eps=0.0)
+    s = Sampler(p, 400, 0)
+    for name, k0 in (("kappa1", p.kappa1_0), ("kappa2", p.kappa2_0)):
+        k = s.values[1][:, XC.index(name)]
+        assert k.max() == k0 and k.min() == KAPPA_LOW * k0 and np.all(k > 0)
+        assert np.mean(k < 1e-3 * k0) > 0.1 and np.mean(k > 0.5 * k0) > 0.3
+    np.testing.assert_allclose(s.kappa_min, KAPPA_LOW * np.array([p.kappa1_0, p.kappa2_0]))
+
+
+def test_a_law_flooring_the_layer_of_phi1_is_refused_near_kappa_0(monkeypatch):
+    """Phi1 (16) with its layer width kappa1 sigma1 floored at 1e-4 (the width at kappa1 = 0.01, a plausible
+    guard against kappa1 -> 0): the law is the paper's on kappa1 >= 0.01, where the sampler drew, so "15-17"
+    and "16-17" held; below, (15)-(17)'s -tanh(s1)^T Phi1 + kappa1 kappa1'/lambda1 <= -um1 ||tanh s1|| fails
+    for ||tanh s1|| ~ 1e-4, and the printed (16) differs from the law."""
+    import tpv_sym.model.translational as law
+    from tpv_sym.verify import steps, translational
+
+    def floored(s1_, kappa1, P):
+        th = ca.tanh(s1_)
+        return P["um1"] * th / ca.sqrt(ca.dot(th, th) + ca.fmax(kappa1 * P["sigma1"], 1e-4) ** 2)
+
+    def statuses():
+        c = Context()
+        ck = Checker(c, Sampler(c.params, 120, seed=0))
+        got = _until(translational.entries(ck), "15-17") | _until(steps.translational(ck), "16-17")
+        return got["15-17"], got["16-17"]
+    assert statuses() == ("holds", "holds")
+    monkeypatch.setattr(law, "Phi1", floored)
+    assert statuses() == ("violated", "violated")
+
+
+# ---- (43)-(47) with the per-axis gains C1 = c1 diag(1, 1, r1), C2 = c2 diag(1, 1, r2)
+def _axis_law(c1_axes, c2_axes):
+    """model.attitude.attitude_law with the ratios put on other axes or gains: (c1_axes, c2_axes)(P) give the
+    diagonals of C1/c1 and C2/c2 (the paper's rates (46)-(47) on the mutated Omega)."""
+    from tpv_sym.model import attitude as att
+    orig = att.attitude_law
+
+    def law(Q, omega, Q_d, omega_d, v1, v2, P):
+        out = orig(Q, omega, Q_d, omega_d, v1, v2, P)
+        qt, wt = out["Q_tilde"][0:3], out["omega_tilde"]
+        Om = wt + P["c1"] * c1_axes(P) * qt
+        nu = att.unit_direction(Om, P["nu_eps"]) * (v1 + v2 * ca.norm_2(wt))
+        out.update(Omega=Om, nu=nu, Gamma=-P["c2"] * c2_axes(P) * Om - P["kq"] * qt - nu,
+                   vartheta1_hat_dot=P["lambda_vartheta1"] * ca.norm_2(Om),
+                   vartheta2_hat_dot=P["lambda_vartheta2"] * ca.norm_2(wt) * ca.norm_2(Om))
+        return out
+    return law
+
+
+ON_Z1 = lambda P: ca.vertcat(1, 1, P["c1_yaw_ratio"])      # noqa: E731
+ON_Z2 = lambda P: ca.vertcat(1, 1, P["c2_yaw_ratio"])      # noqa: E731
+ON_X1 = lambda P: ca.vertcat(P["c1_yaw_ratio"], 1, 1)      # noqa: E731
+ON_X2 = lambda P: ca.vertcat(P["c2_yaw_ratio"], 1, 1)      # noqa: E731
+NONE = lambda P: ca.DM.ones(3)                              # noqa: E731
+
+
+@pytest.mark.parametrize("axes", [(ON_Z1, ON_Z2), (ON_X1, ON_X2), (ON_Z1, NONE), (NONE, ON_Z2)],
+                         ids=["the law", "ratios on body x", "ratio on c1 only", "ratio on c2 only"])
+def test_a_law_with_the_yaw_ratio_on_the_wrong_axis_or_gain_is_refused(monkeypatch, axes):
+    """The paper's parameters (ratios 1): entries 43, 44-45 check the law with the ratios at 1 and the
+    axis-gain entries bound V_R' with min/max over the axes, so a law putting c1_yaw_ratio, c2_yaw_ratio on
+    body x, or on one gain only, held everywhere; '43-47 (per-axis yaw gains)' draws the ratios per sample and
+    compares the law and its Lyapunov terms with the matrix gains."""
+    import tpv_sym.model.closed_loop as closed_loop
+    from tpv_sym.verify import attitude, steps
+    monkeypatch.setattr(closed_loop, "attitude_law", _axis_law(*axes))
+    c = Context()
+    ck = Checker(c, Sampler(c.params, 60, seed=0))
+    got = _until(attitude.entries(ck), "48-52 (axis gains 0.6, 0.7)") | _until(steps.attitude(ck),
+                                                                                "43-47 (per-axis yaw gains)")
+    old = [k for k in got if k in ("43", "44-45", "46-47") or k.startswith("48-52")]
+    assert len(old) == 6 and all(got[k] == "holds" for k in old), got
+    assert got["43-47 (per-axis yaw gains)"] == ("holds" if axes == (ON_Z1, ON_Z2) else "violated")
+
+
+# ---- the variants' entries against plausible bugs in the law (examples/verify_law_mutations.py sweeps them)
+def _variant_statuses(monkeypatch=None, patches=(), mutation=None, samples=100):
+    """The statuses of variants.py's entries on the law with every variant on, with ``patches``
+    ((module, name, replacement): set in every tpv_sym module holding the original) or a mutate_law."""
+    import sys
+    from tpv_sym.verify import variants
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parents[1] / "examples"))
+    from verify_mutations import variant_law
+    for module, name, new in patches:
+        orig = getattr(module, name)
+        for m in [m for m in list(sys.modules.values()) if getattr(m, "__name__", "").startswith("tpv_sym")]:
+            if getattr(m, name, None) is orig:
+                monkeypatch.setattr(m, name, new)
+    c = Context(variant_law())
+    if mutation:
+        c.mutate_law(*mutation)
+    ck = Checker(c, Sampler(c.params, samples, seed=0))
+    return {e.equation: e.status for e in variants.entries(ck)}
+
+
+def test_a_vartheta1_leak_of_the_wrong_sign_is_refused():
+    """vartheta1_leak x -1 in the law: the leak then adds -leak (true - hat) hat, above leak true^2/4 only where
+    the true bound is below about 0.4 hat; the samples draw the true bound in [0, 20] and vartheta1_hat inside
+    its projection set [0, 0.2], so at 60 samples none was (at 100 one is: chance), and the entry held.  It is
+    now also tried at true = 0."""
+    st = _variant_statuses(mutation=("vartheta1_leak", -1.0), samples=60)
+    assert st["50, 46 (variant vartheta1_leak)"] == "violated"
+    assert st["Thm 1 (variant)"] == "not checkable"
+
+
+def test_a_dead_zone_on_the_square_of_the_norm_is_refused(monkeypatch):
+    """(37)'s dead-zone D(||s2||^2, r) instead of D(||s2||, r): (1 - D) ||s2|| reaches sqrt(r) >> 1.21 r for the
+    law's r = 0.05, but only where ||s2|| is near sqrt(r); the samples' ||s2|| is seldom below 1 and the entry's
+    radius is drawn up to twice it, where sqrt(r) < 1.21 r.  The small-error points put ||s2|| at the law's radius."""
+    import tpv_sym.model.translational as law
+    from tpv_sym.model.projection import dead_zone, proj_bounded
+
+    def mu1_hat_dot(s2_, P, mu1_hat=0):
+        n2 = ca.norm_2(s2_)
+        ups = dead_zone(n2 ** 2, P["s2_dead_zone"]) * n2 - P["mu1_leak"] * mu1_hat
+        return P["lambda_mu1"] * proj_bounded(ups, mu1_hat, P["mu1_hat_bound"], P["proj_n"])
+    st = _variant_statuses(monkeypatch, [(law, "mu1_hat_dot", mu1_hat_dot)])
+    assert st["37 (variant s2_dead_zone)"] == "violated"
+
+
+def test_a_dead_zone_with_r_for_r_squared_is_refused(monkeypatch):
+    """D = u^2/(u^2 + r): equal to the law at r = 1, where the box proof is made, and below it at the samples'
+    radii (> 1: a larger r only shrinks (1 - D) x there).  The box proof now rests on an entry checking that D
+    depends on x/r only, and the small-error points try the law's own radii."""
+    import tpv_sym.model.projection as projection
+
+    def dead_zone(x, r):
+        u = ca.fmax(x - r, 0)
+        return ca.if_else(r > 0, u ** 2 / (u ** 2 + ca.if_else(r > 0, r, 1)), 1)
+    st = _variant_statuses(monkeypatch, [(projection, "dead_zone", dead_zone)])
+    assert st["37, 46-47 (variant dead-zones, scale)"] == "violated"
+    assert st["37 (variant s2_dead_zone)"] == st["46 (variant Omega_dead_zone)"] == "violated"
+
+
+def test_the_variant_law_holds_its_variant_entries():
+    """Every variants.py entry holds for the law with every variant on, but the gated (38)'s (theta_gate, which
+    variant_law leaves off under the gate: refused by design, test_a_law_leaving_38_ungated...)."""
+    st = _variant_statuses()
+    assert all(v == "holds" for k, v in st.items() if "theta_gate" not in k), {k: v for k, v in st.items() if v != "holds"}
+
+
+def test_a_heading_wrap_reading_the_twist_about_body_x_is_refused(monkeypatch):
+    """extraction.twist_angle about body x (2 atan2(q_x, eta)), a bug in the function the law and the entry both
+    imported: "64 (yaw, heading wrap)" compared the law's wrapped reference with that same twist, so it held; it
+    now reads the twist about body z itself."""
+    import tpv_sym.model.extraction as extraction
+    st = _variant_statuses()
+    assert st["64 (yaw, heading wrap)"] == "holds"
+    st = _variant_statuses(monkeypatch, [(extraction, "twist_angle", lambda Q: 2 * ca.atan2(Q[0], Q[3]))])
+    assert st["64 (yaw, heading wrap)"] == "violated"

@@ -25,11 +25,16 @@ from ..model.projection import proj
 from ..model.reference import helix
 from ..model.translational import Phi1, Phi2, f_sat, kappa1_dot, kappa2_dot, theta_hat
 from ..model.plant import ZHAT
+from .core import KAPPA_LOW, kappa_range
 
-__all__ = ["MARGIN", "S2_MAX", "MU1_HAT", "UPS_MAX", "entries"]
+__all__ = ["MARGIN", "KAPPA_MARGIN", "S2_MAX", "MU1_HAT", "UPS_MAX", "entries"]
 
 MARGIN = 1e-3          # distance from the face where a claim is tight (see the module docstring)
 S2_MAX = 10.0          # ||s2|| box of (30)-(32), (60)
+KAPPA_MARGIN = 1e-2    # kappa_i/kappa_i(0) where the box of a claim tight at kappa_i = 0 starts
+TIGHT = ("Both sides meet as kappa -> 0, which no enclosure proves up to that face: the box starts at "
+         f"kappa = {KAPPA_MARGIN:g} kappa(0); the samples cover (0, {KAPPA_MARGIN:g} kappa(0)] down to "
+         f"KAPPA_LOW kappa(0) = {KAPPA_LOW:g} kappa(0) (core.Sampler).")
 MU1_HAT = 5.0          # mu1_hat(0) of Sec. 5: (30)-(31), (60) are linear in um2 = mu1_hat + epsilon > 0
 UPS_MAX = 10.0         # |Upsilon| <= sqrt(3) T_max = 6.9 (T_max from the (63) entry): box [-10, 10]
 
@@ -43,7 +48,12 @@ def entries(ck):
     P = {k: float(v) for k, v in PAR.split(ca.DM(p.controller_vector())).items()}
     g, Um, um1 = P["g"], P["Um"], P["um1"]
     B, eps, dl, n = P["proj_B"], P["proj_eps"], P["proj_delta"], P["proj_n"]
-    kap = (0.01, 2.0)            # kappa_i > 0 (Sec. 4), the sampler's range
+    # kappa_i in (0, kappa_i(0)], the set the law reaches ((17), (31) only decrease it); the box from the
+    # sampler's lower end KAPPA_LOW kappa_i(0), near 0, where (15)-(17) and (59) become tight
+    (lo1, hi1), (lo2, hi2) = kappa_range(p, 1), kappa_range(p, 2)      # [floor, kappa(0)] with the leaks
+    kap1, kap2 = (max(lo1, KAPPA_LOW * hi1), hi1), (max(lo2, KAPPA_LOW * hi2), hi2)
+    # where both sides meet at kappa = 0 ((15)-(17), (18), (30)-(32)) the box starts at KAPPA_MARGIN kappa_i(0)
+    tight1, tight2 = (max(lo1, KAPPA_MARGIN * hi1), hi1), (max(lo2, KAPPA_MARGIN * hi2), hi2)
 
     # ---- (9), (20): saturation and the slope of tanh -----------------------------------
     u, = _sym("u")
@@ -68,13 +78,13 @@ def entries(ck):
     r = ca.sqrt(xn ** 2 + c ** 2)
     yield ck.proof("18 (box)", "||tanh s1||^2/sqrt(||tanh s1||^2 + (kappa1 sigma1)^2) >= ||tanh s1|| (1 - kappa1 "
                    "sigma1/sqrt(.)) (18)", xn * (1 - c / r), xn ** 2 / r, [xn, k1],
-                   [(MARGIN, math.sqrt(3)), kap], note="At ||tanh s1|| = 0 both sides are 0.")
+                   [(MARGIN, math.sqrt(3)), tight1], note=f"At ||tanh s1|| = 0 both sides are 0. {TIGHT}")
     sn, = _sym("norm_s2")
     c2_ = k2 * P["sigma2"]
     r2 = ca.sqrt(sn ** 2 + c2_ ** 2)
     yield ck.proof("32 (box)", "||s2||^2/sqrt(||s2||^2 + (kappa2 sigma2)^2) >= ||s2|| (1 - kappa2 sigma2/sqrt(.)) (32)",
-                   sn * (1 - c2_ / r2), sn ** 2 / r2, [sn, k2], [(MARGIN, S2_MAX), kap],
-                   note=f"||s2|| <= {S2_MAX:g}; at ||s2|| = 0 both sides are 0.")
+                   sn * (1 - c2_ / r2), sn ** 2 / r2, [sn, k2], [(MARGIN, S2_MAX), tight2],
+                   note=f"||s2|| <= {S2_MAX:g}; at ||s2|| = 0 both sides are 0. {TIGHT}")
 
     # ---- (15)-(17), (30)-(31), (59)-(60) on the code's Phi1, kappa1', Phi2, kappa2' -------------
     # s1 = (s, s, s): ||tanh s1|| = sqrt(3) tanh(s) covers the whole range (0, sqrt(3)) (on one axis
@@ -90,21 +100,21 @@ def entries(ck):
              "sides are 0.")
     yield ck.proof("15-17 (box)", "-tanh(s1)^T Phi1 + kappa1 kappa1'/lambda1 <= -um1 ||tanh s1|| with Phi1 (16), "
                    "kappa1' (17)", -ca.dot(th, Phi1(s1, k1, P)) + k1 * kappa1_dot(s1, k1, P) / P["lambda1"],
-                   -um1 * nth, [s, k1], [(MARGIN, S1_MAX), kap], note=cover)
+                   -um1 * nth, [s, k1], [(MARGIN, S1_MAX), tight1], note=f"{cover} {TIGHT}")
     yield ck.proof("59 (box)", "kappa1 kappa1' >= -lambda1 um1 ||tanh s1|| (59) with kappa1' (17)",
-                   -P["lambda1"] * um1 * nth, k1 * kappa1_dot(s1, k1, P), [s, k1], [(MARGIN, S1_MAX), kap],
+                   -P["lambda1"] * um1 * nth, k1 * kappa1_dot(s1, k1, P), [s, k1], [(MARGIN, S1_MAX), kap1],
                    note=cover)
     mu, = _sym("mu1_hat")
     s2 = ca.vertcat(s, 0, 0)
     um2 = mu + P["epsilon"]
     yield ck.proof("30-31 (box)", "-s2^T Phi2 + kappa2 kappa2'/lambda2 <= -um2 ||s2|| with Phi2 (30), kappa2' (31), "
                    "um2 = mu1_hat + epsilon", -ca.dot(s2, Phi2(s2, k2, mu, P)) + k2 * kappa2_dot(s2, k2, mu, P)
-                   / P["lambda2"], -um2 * ca.norm_2(s2), [s, k2, mu], [(MARGIN, S2_MAX), kap, (MU1_HAT, MU1_HAT)],
+                   / P["lambda2"], -um2 * ca.norm_2(s2), [s, k2, mu], [(MARGIN, S2_MAX), tight2, (MU1_HAT, MU1_HAT)],
                    note="s2 = (s, 0, 0); both sides are um2 times a function of (s2, kappa2) ((30)-(31) are linear "
-                   "in um2), so one value of mu1_hat > -epsilon stands for all; at s2 = 0 both sides are 0.")
+                   "in um2), so one value of mu1_hat > -epsilon stands for all; at s2 = 0 both sides are 0. " + TIGHT)
     yield ck.proof("60 (box)", "kappa2 kappa2' >= -lambda2 um2 ||s2|| (60) with kappa2' (31)",
                    -P["lambda2"] * um2 * ca.norm_2(s2), k2 * kappa2_dot(s2, k2, mu, P), [s, k2, mu],
-                   [(MARGIN, S2_MAX), kap, (MU1_HAT, MU1_HAT)],
+                   [(MARGIN, S2_MAX), kap2, (MU1_HAT, MU1_HAT)],
                    note="s2 = (s, 0, 0); linear in um2 as in (30-31), so one mu1_hat stands for all; at s2 = 0 both "
                    "sides are 0.")
 

@@ -28,8 +28,8 @@ from ..params.core import Params
 from ..model.plant import plant_rhs
 from ..model.sampled import sampled_expressions
 
-__all__ = ["TOL_IDENTITY", "TOL_INEQUALITY", "MISPRINT_MIN", "TOL_MP", "MP_POINTS", "METHODS", "STATUSES",
-           "fmt_residual", "Entry", "Context", "Sampler", "Checker"]
+__all__ = ["KAPPA_LOW", "kappa_range", "kappa_fractions", "TOL_IDENTITY", "TOL_INEQUALITY", "MISPRINT_MIN", "TOL_MP",
+           "MP_POINTS", "METHODS", "STATUSES", "fmt_residual", "Entry", "Context", "Sampler", "Checker"]
 
 TOL_IDENTITY = 1e-9     # relative residual counted as rounding
 TOL_INEQUALITY = 1e-10  # relative slack counted as rounding for an inequality
@@ -144,13 +144,44 @@ class Context:
         return out
 
 
+KAPPA_LOW = 1e-6        # the sampler's lower end of kappa_i, relative to kappa_i(0): "near 0" of (0, kappa_i(0)]
+
+
+def kappa_range(P, i):
+    """(lo, hi) of kappa_i on the states the law reaches: (17), (31) only decrease kappa_i from kappa_i(0), down
+    to 0 (lo = 0: the open end; kappa1_zero); with the variant's leak (kappa_i_leak > 0) kappa_i is pulled to
+    kappa_i_target and never goes below the floor kappa_i_target - sigma_i/kappa_i_leak (entries '17, 31 (variant
+    ...)'): lo = min(kappa_i(0), max(floor, 0)), hi = max(kappa_i(0), kappa_i_target)."""
+    k0, leak = getattr(P, f"kappa{i}_0"), getattr(P, f"kappa{i}_leak")
+    if leak > 0:
+        target = getattr(P, f"kappa{i}_target")
+        return min(k0, max(target - getattr(P, f"sigma{i}") / leak, 0.0)), max(k0, target)
+    return 0.0, k0
+
+
+def kappa_fractions(u, floor=0.0):
+    """kappa_i/hi in (floor, 1] (``floor`` = lo/hi of kappa_range) from uniform draws ``u`` in [0, 1) (rows:
+    samples), by the row's index: 0, 2 mod 4 uniform in (floor, 1]; 1 mod 4 log-uniform in [end, 1]; 3 mod 4 an
+    end of the domain, 1 and ``end`` in turn, end = max(floor, KAPPA_LOW) (Sampler)."""
+    u, floor = np.asarray(u, float), np.asarray(floor, float)
+    end = np.maximum(floor, KAPPA_LOW)
+    k = np.arange(len(u))[:, None] % 4
+    ends = np.where((np.arange(len(u)) // 4 % 2 == 0)[:, None], 1.0, end)
+    return np.where(k == 1, end ** u, np.where(k == 3, ends, floor + (1.0 - floor) * (1.0 - u)))
+
+
 class Sampler:
     """Random points of the domain Theorem 1 assumes (Section 5 gains, nu_eps = 0).
 
     x: p, v in [-10, 10]^3 and [-5, 5]^3 m(/s) around the reference, Q uniform on S^3,
-    omega in [-3, 3]^3 rad/s, and for a third of the points v set so that ||s1|| is 1e-5 .. 1e-1
-    (near the sliding surface, where Phi1 has its high gain); u in [-3 Um, 3 Um]^3 (so |F_i| < Um, (9)); kappa1, kappa2 in
-    [0.01, 2] (> 0, Sec. 4).  The estimates inside the sets the law keeps them in: theta_bar_hat in
+    omega in [-3, 3]^3 rad/s, and for a third of the points v set so that ||s1|| is 1e-5 .. 1e-1 (half of
+    them) or 1e-2 .. 1e2 times kappa1 sigma1 (the other half): near the sliding surface, where Phi1 has its
+    high gain, and in the layer where Phi1 (16) turns, whatever kappa1; u in [-3 Um, 3 Um]^3 (so |F_i| < Um, (9)).
+    kappa_i in (0, kappa_i(0)], the set the law reaches: (17), (31) only decrease kappa_i from kappa_i(0), down
+    to 0 (kappa1_zero; with the kappa leaks in [floor, kappa_i(0)] instead, kappa_range): half uniform in
+    (0, kappa_i(0)], a quarter log-uniform in [KAPPA_LOW, 1] kappa_i(0) (near 0, where Phi1,
+    Phi2 (16), (30) become steep and a false claim would hide), a quarter at the ends kappa_i(0) and
+    KAPPA_LOW kappa_i(0) (``kappa_min``).  The estimates inside the sets the law keeps them in: theta_bar_hat in
     [-(B + eps), B + eps] ((6)-(8), Lemma 1 p1, and theta_clip's interval); mu1_hat in [0, mu1_hat_bound] and
     vartheta_i_hat in [0, vartheta_i_hat_bound] where the variant's projection is on (bound > 0), else
     [0, 50] and [0, 5] (the paper's laws only grow them from their start: no bound to respect); b_hat = 0
@@ -187,12 +218,19 @@ class Sampler:
         # A third of the points near the sliding surface s1 = v_tilde + k1 p_tilde ~ 0, where
         # Phi1 (16) has its high gain um1/(kappa1 sigma1): scales 1e-5 .. 1e-1.
         near = np.arange(n) % 3 == 0
-        s1 = rng.normal(size=(n, 3)) * 10 ** rng.uniform(-5, -1, (n, 1))
-        p_tilde = x[:, 0:3] - ref[:, 0:3]
-        x[near, 3:6] = (ref[:, 3:6] - P.k1 * p_tilde + s1)[near]
-        xc = np.c_[box(-3 * P.Um, 3 * P.Um, 3), box(0.01, 2, 2), box(0, 50, 1),
+        s1_dir, s1_exp = rng.normal(size=(n, 3)), rng.uniform(-5, -1, (n, 1))
+        xc = np.c_[box(-3 * P.Um, 3 * P.Um, 3), box(0, 1, 2), box(0, 50, 1),
                    box(-(P.proj_B + P.proj_eps), P.proj_B + P.proj_eps, 1), box(0, 5, 2),
                    np.zeros((n, 3))]      # b_hat: 0, as the paper's law keeps it (lambda_b = 0)
+        kap = XC.slice("kappa1").start, XC.slice("kappa2").start
+        lo, hi = np.array([kappa_range(P, 1), kappa_range(P, 2)]).T
+        xc[:, kap] = hi * kappa_fractions(xc[:, kap], lo / hi)
+        self.kappa_min = np.maximum(lo, KAPPA_LOW * hi)
+        # s1 near the surface: absolute scales, or relative to the layer width kappa1 sigma1 of Phi1 (16)
+        scale = np.where((np.arange(n) % 6 == 3)[:, None], xc[:, kap[:1]] * P.sigma1 * 10 ** (s1_exp + 3),
+                         10 ** s1_exp)
+        p_tilde = x[:, 0:3] - ref[:, 0:3]
+        x[near, 3:6] = (ref[:, 3:6] - P.k1 * p_tilde + s1_dir * scale)[near]
         # the projected estimates inside the sets their projections keep them in (the same draws scaled,
         # so that the paper's law sees the same points): a claim is judged only on states the law reaches
         for name, top in (("mu1_hat", 50.0), ("vartheta1_hat", 5.0), ("vartheta2_hat", 5.0)):
@@ -429,6 +467,10 @@ class Checker:
         # "holds" needs the printed form right at every sample (pointwise, as identity asks), not only
         # relative to the largest value over all samples
         r_pp = float(np.max(_rel(a, b))) if a.size else 0.0
+        # "far from rounding": relative to the quantity's size, or at one sample (over kappa in (0, kappa(0)]
+        # a quantity spans decades, and a printed form wrong where it is small is small relative to its largest)
+        r_point = r_pp
+        r_far = max(r_printed, r_point)
         r_corr, ac, bc = self._residual(lc, rc)
         cert = None
         method = "sampled-identity"
@@ -442,14 +484,15 @@ class Checker:
             r_corr = r_corr if cc["mp_residual"] <= TOL_MP else max(r_corr, 1.0)
             r_pp = r_pp if cp["mp_residual"] <= TOL_MP else max(r_pp, 1.0)
             method = "mp-identity"
-        if r_corr <= TOL_IDENTITY and r_printed >= MISPRINT_MIN:
+        if r_corr <= TOL_IDENTITY and r_far >= MISPRINT_MIN:
             status = "misprint"
         elif r_pp <= TOL_IDENTITY:
             status = "holds"
         else:
             status = "violated"
         note = (f"{note} Printed form: residual {fmt_residual(r_printed)} (relative to the size of the "
-                f"quantity); corrected form: residual {fmt_residual(r_corr)}.")
+                f"quantity), {fmt_residual(r_point)} at the worst sample; corrected form: residual "
+                f"{fmt_residual(r_corr)}.")
         if cert:
             note += (f" At 113 bits: corrected {cert['mp_residual_corrected']:.2g}, printed "
                      f"{cert['mp_residual_printed']:.2g} (pointwise relative).")
@@ -603,7 +646,8 @@ class Checker:
         elif self.sample:
             f = ca.Function("g", [x], [g, ca.densify(ca.vec(ca.SX(lhs))), ca.densify(ca.vec(ca.SX(rhs)))])
             gv, lv, rv = (np.array(o).reshape(-1, len(pts)).T for o in f.map(len(pts))(pts.T))
-            ex = (gv - tol) / np.maximum(1.0, np.maximum(np.abs(lv), np.abs(rv)))
+            with np.errstate(invalid="ignore", divide="ignore", over="ignore"):     # a non-finite side: res = inf below
+                ex = (gv - tol) / np.maximum(1.0, np.maximum(np.abs(lv), np.abs(rv)))
             res = float(np.max(ex)) if ex.size else 0.0
             if not np.all(np.isfinite(gv)):
                 res = float("inf")

@@ -11,7 +11,7 @@ from ..model.plant import ZHAT
 from . import witness
 from .translational import FAMILY, mu1_note, mu1_pointwise, mu1_value, s2_family, terms, v_dots
 
-__all__ = ["translational", "attitude", "stability", "entries"]
+__all__ = ["translational", "attitude", "per_axis_gains", "stability", "entries"]
 
 
 def translational(ck):
@@ -122,7 +122,7 @@ def translational(ck):
                         "constant with every term at its sup on the sampler's domain (witness.mu1_constant)",
                         mu1_pointwise(c, t), mu["mu1"] + 0 * ns2,
                         f"{mu1_note(mu)} The pointwise side uses ||phi1||_F and ||phi2||; the bound is attained "
-                        "as s1 -> 0 with kappa1 = 0.01.")
+                        "as s1 -> 0 at the sampler's lowest kappa1.")
     yield ck.statement("35 (mu1 constant)", "mu1 of (35) is a constant", "not checkable",
                        "mu1 bounds a function of phi1_bar = sup ||phi1|| and phi2_bar, which are finite only if kappa1 "
                        "stays away from 0 (phi1 grows like um1/(kappa1 sigma1)); that is (61), derived in Sec. 4 from "
@@ -157,6 +157,7 @@ def attitude(ck):
     yield ck.identity("46-47", "vartheta1_hat' = lambda_vartheta1 ||Omega|| (46), vartheta2_hat' = lambda_vartheta2 "
                       "||omega_tilde|| ||Omega|| (47)", ca.vertcat(e["vartheta1_hat_dot"], e["vartheta2_hat_dot"]),
                       ca.vertcat(P["lambda_vartheta1"] * nOm, P["lambda_vartheta2"] * nwt * nOm))
+    yield per_axis_gains(ck)
     # (51) with the corrected V_R (1/2 Omega^T J Omega, see 50), ||J|| = max J_i, J_bar d_bar >= ||d||
     Qt = e["Q_tilde"]
     J = c.J
@@ -189,6 +190,53 @@ def attitude(ck):
                                  "cancels it once substituted, so (52) is unaffected. With omega_tilde = omega_d = 0 "
                                  "and Omega = c1 q_tilde the printed side is short by c1 kq ||q_tilde||^2.")
     yield e_der
+
+
+# the variants of (46)-(47) (params/variants.py), at the paper's 0 in the per-axis entry: they have entries of their own
+RATE_VARIANTS = ("vartheta1_leak", "vartheta2_leak", "vartheta1_hat_bound", "vartheta2_hat_bound", "Omega_dead_zone")
+
+
+def per_axis_gains(ck):
+    """(43)-(47) and the terms of V_R' (50)-(52) they give, with tpv_sym's per-axis gains C1 = c1 diag(1, 1, r1),
+    C2 = c2 diag(1, 1, r2) (model/attitude.py; for_vehicle's yaw_axis_gains and noise yaw rule set r1, r2): the
+    law against the formulas with the matrix gains, at ratios drawn per sample, log-uniform in [0.1, 10] (from
+    the sampled d, which none of these expressions reads), whatever the parameters' ratios.  The Lyapunov
+    terms are exact: Omega^T Gamma = -Omega^T C2 Omega - kq q_tilde^T Omega - ||Omega|| (vartheta1_hat +
+    vartheta2_hat ||omega_tilde||) and 2 kq (1 - eta_tilde)' = kq q_tilde^T omega_tilde = kq q_tilde^T Omega -
+    kq q_tilde^T C1 q_tilde, the quadratic terms of (52) in its per-axis form."""
+    c = ck.ctx
+    e, P = c.e, c.P
+    ratios = ca.vertcat(c.par[PAR.index("c1_yaw_ratio")], c.par[PAR.index("c2_yaw_ratio")])
+    drawn = 10 ** (2 * c.d[0:2])                  # d_i in [-0.5, 0.5]: ratios in [0.1, 10]
+    rate_syms = ca.vertcat(*[c.par[PAR.index(n)] for n in RATE_VARIANTS])
+    Om, wt, Qt = e["Omega"], e["omega_tilde"], e["Q_tilde"]
+    qt = Qt[0:3]
+    nOm, nwt = ca.norm_2(Om), ca.norm_2(wt)
+    C1 = P["c1"] * ca.vertcat(1, 1, ratios[0])
+    C2 = P["c2"] * ca.vertcat(1, 1, ratios[1])
+    nu = Om / nOm * (c.c["vartheta1_hat"] + c.c["vartheta2_hat"] * nwt)
+    law = ca.vertcat(Om, e["Gamma"], e["nu"], e["vartheta1_hat_dot"], e["vartheta2_hat_dot"],
+                     ca.dot(Om, e["Gamma"]), c.D(2 * P["kq"] * (1 - Qt[3])))
+    formula = ca.vertcat(wt + C1 * qt, -C2 * Om - P["kq"] * qt - nu, nu,
+                         P["lambda_vartheta1"] * nOm, P["lambda_vartheta2"] * nwt * nOm,
+                         -ca.dot(Om, C2 * Om) - P["kq"] * ca.dot(qt, Om) - nOm * (c.c["vartheta1_hat"]
+                                                                                + c.c["vartheta2_hat"] * nwt),
+                         P["kq"] * ca.dot(qt, Om) - P["kq"] * ca.dot(qt, C1 * qt))
+
+    def at_drawn(x):
+        x = ca.substitute(x, rate_syms, ca.DM.zeros(len(RATE_VARIANTS)))
+        return ca.substitute(x, ratios, drawn)
+    return ck.identity("43-47 (per-axis yaw gains)", "with C1 = c1 diag(1, 1, c1_yaw_ratio), C2 = c2 diag(1, 1, "
+                       "c2_yaw_ratio): Omega = omega_tilde + C1 q_tilde (43), Gamma = -C2 Omega - kq q_tilde - nu (44), "
+                       "nu (45), vartheta_i_hat' (46)-(47); Omega^T Gamma = -Omega^T C2 Omega - kq q_tilde^T Omega - "
+                       "||Omega|| (vartheta1_hat + vartheta2_hat ||omega_tilde||) and (2 kq (1 - eta_tilde))' = "
+                       "kq q_tilde^T Omega - kq q_tilde^T C1 q_tilde (the terms of V_R' (50)-(52))",
+                       at_drawn(law), at_drawn(formula),
+                       "Extension, not in the paper: the per-axis gains of model/attitude.py, with c1_yaw_ratio, "
+                       "c2_yaw_ratio drawn per sample log-uniform in [0.1, 10] whatever the parameters' (entries "
+                       "43, 44-45 check the paper's scalar gains); the variants of (46)-(47) at the paper's 0 (their "
+                       "own entries). The two Lyapunov terms give the quadratic part of (52) with matrix gains: "
+                       "-Omega^T C2 Omega - kq q_tilde^T C1 q_tilde (entry '48-52 (per-axis gains)').")
 
 
 def _mean_b_time(P, kappa1_0, lambda1, sigma1, t_max=2e4, dt=0.1):

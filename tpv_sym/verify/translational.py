@@ -218,7 +218,7 @@ def entries(ck):
                         "condition Theorem 1 does not state.")
 
 
-FAMILY = ("the family s1 = 0, kappa1 = 0.01, q_tilde = 0, Omega = 0, F = 0, b = d = 0, s2 = (r, 0, 0) "
+FAMILY = ("the family s1 = 0, kappa1 = KAPPA_LOW kappa1(0) (the sampler's lower end), q_tilde = 0, Omega = 0, F = 0, b = d = 0, s2 = (r, 0, 0) "
           "(witness.s2_family; delta1 = 0.01, delta2 = 0.99)")
 
 

@@ -12,15 +12,17 @@ s2 (entries "17", "31"; kappa1's also proved on a box of ||tanh s1||).
 import casadi as ca
 
 from ..layout import PAR, REF, X, XC
-from ..model.extraction import twist_angle, wrapped_heading_reference
+from ..model.extraction import wrapped_heading_reference
 from ..model.projection import DEAD_ZONE_BOUND, dead_zone
 from ..model.plant import ZHAT
 from ..model.translational import V1T, b_hat_gate
 from . import translational as steps_t
 from .witness import mu1_constant
 from ..params.variants import robust_adaptation
+from . import witness
 
-__all__ = ["entries", "kappa1_floor_box", "integral_action", "gate_range", "GATE", "complete_gate", "bounded_estimates"]
+__all__ = ["entries", "paper_part", "VARIANT_FIELDS", "kappa1_floor_box", "integral_action", "gate_range", "GATE",
+           "complete_gate", "bounded_estimates"]
 
 
 def _premises():
@@ -59,6 +61,7 @@ def entries(ck):
         return ca.substitute(expr, leak_syms, ca.DM.zeros(len(names)))
 
     L = dict(zip(names, (float(v) for v in leak_vals.nonzeros())))
+    yield keep(paper_part(ck))
     xc_dot = e["xc_dot"]
     k1, k2, mu = c.c["kappa1"], c.c["kappa2"], c.c["mu1_hat"]
     v1, v2 = c.c["vartheta1_hat"], c.c["vartheta2_hat"]
@@ -98,9 +101,16 @@ def entries(ck):
 
     # ---- sigma-modification: the term each leak adds to V_T (36), V_R (50) -----------------------
     mu1, vt1, vt2 = c.k[4], c.k[2], c.k[3]           # the true bounds mu1 (35), vartheta1, vartheta2 (48)-(49)
-    dmu = on(xc_dot[XC.index("mu1_hat")]) - off(xc_dot[XC.index("mu1_hat")])
-    dv1 = on(xc_dot[XC.index("vartheta1_hat")]) - off(xc_dot[XC.index("vartheta1_hat")])
-    dv2 = on(xc_dot[XC.index("vartheta2_hat")]) - off(xc_dot[XC.index("vartheta2_hat")])
+    # the leak's part of the rate before the projection onto [0, bound] (bounds at 0: proj_bounded is then the
+    # identity): the derivation puts the leak into Upsilon and the projection's effect is Lemma 1 p2's (the entries
+    # 'p2' of bounded_estimates); with the projection on, on - off also holds the projection's nonlinearity
+    bound_syms = ca.vertcat(*[c.par[PAR.index(n)] for n in ("mu1_hat_bound", "vartheta1_hat_bound",
+                                                            "vartheta2_hat_bound")])
+
+    def leak_part(k):
+        rate = ca.substitute(xc_dot[XC.index(k)], bound_syms, ca.DM.zeros(3))
+        return on(rate) - off(rate)
+    dmu, dv1, dv2 = leak_part("mu1_hat"), leak_part("vartheta1_hat"), leak_part("vartheta2_hat")
     for eq, est, true, d, lam, leak in (("36-37 (variant mu1_leak)", mu, mu1, dmu, "lambda_mu1", "mu1_leak"),
                                         ("50, 46 (variant vartheta1_leak)", v1, vt1, dv1, "lambda_vartheta1",
                                          "vartheta1_leak"),
@@ -108,13 +118,17 @@ def entries(ck):
                                          "vartheta2_leak")):
         added = -(true - est) * d / P[lam]              # -(1/lambda) tilde * (leak part of hat')
         bound = L[leak] * true ** 2 / 4
-        # also at true = 2 hat, where the bound is attained: a wrong leak in the law shows there
+        # also at true = 2 hat, where the bound is attained (a leak too strong shows there), and at true = 0, the
+        # end of the true bound's domain where the leak's term must be <= 0 (a leak of the wrong sign shows there;
+        # the sampled true bound in [0, 20] is rarely below the estimate's [0, bound])
         tight = [ca.substitute(x, true, 2 * est) for x in (added, bound)]
+        zero = [ca.substitute(x, true, ca.DM(0)) for x in (added, bound)]
         yield keep(ck.inequality(eq, f"the leak adds {leak} (true - hat) hat <= {leak} true^2/4 to V'",
-                            ca.vertcat(added, tight[0]), ca.vertcat(bound, tight[1]),
+                            ca.vertcat(added, tight[0], zero[0]), ca.vertcat(bound, tight[1], zero[1]),
                             f"V has tilde^2/(2 {lam}); hat' = {lam} (paper's rate - {leak} hat), so V' gains "
                             f"{leak} (true - hat) hat = {leak} (true^2/4 - (hat - true/2)^2); checked at the sampled "
-                            "true bound and at true = 2 hat, where it is attained."))
+                            "true bound, at true = 2 hat, where it is attained, and at true = 0. The law's rate with its "
+                            "projection off: the projection acts on the leaked rate, and what it adds is entry p2's."))
 
     yield _conclusion(ck, "Thm 1 (variant)", "the leaks change the paper's bound on V' ((39), (54)) only by a "
                       "constant c", premises,
@@ -155,10 +169,49 @@ def entries(ck):
                       "psi_d + 2 pi k within pi of 2 atan2(q_z, eta): -Q shifts that angle by 2 pi, k by 1, "
                       "and Q_z(psi_d + 2 pi k) changes sign with Q; the paper's (44) alone depends on the sign "
                       "(it steers eta_tilde to +1).")
-    err = wrapped_heading_reference(c.r["psi_d"], q) - twist_angle(q)
-    yield ck.inequality("64 (yaw, heading wrap)", "the heading error the law uses lies in [-pi, pi]",
+    # against the verifier's own twist of Q about body z, not the law's twist_angle (a law reading the twist about
+    # another axis would pass its own)
+    err = wrapped_heading_reference(c.r["psi_d"], q) - 2 * ca.atan2(q[2], q[3])
+    yield ck.inequality("64 (yaw, heading wrap)", "the heading reference the law uses lies within pi of the vehicle's "
+                        "heading 2 atan2(q_z, eta) (its twist about body z)",
                         ca.fabs(err), ca.DM(ca.pi) * (1 + 1e-12),
-                        "A heading reference ramping past pi is followed the short way round.")
+                        "A heading reference ramping past pi is followed the short way round. The twist is the "
+                        "verifier's own formula, not the law's.")
+
+
+# every variant of the adaptive laws (params/variants.py) and the integral action, at 0 in paper_part
+VARIANT_FIELDS = ("kappa1_leak", "kappa2_leak", "mu1_leak", "vartheta1_leak", "vartheta2_leak", "mu1_hat_bound",
+                  "vartheta1_hat_bound", "vartheta2_hat_bound", "s2_dead_zone", "Omega_dead_zone", "lambda_b")
+
+
+def paper_part(ck):
+    """The law with its variants at 0 (and b_hat at its start 0) against the printed (15)-(17), (30)-(31), (37),
+    (46)-(47): the variants' entries check what each variant adds to the law; the paper's entries check the
+    law as it is, which with the variants on is not the paper's.  Without this entry a wrong paper part of a
+    rate whose variant is on would be checked by neither."""
+    c = ck.ctx
+    e, P = c.e, c.P
+    syms = ca.vertcat(*[c.par[PAR.index(n)] for n in VARIANT_FIELDS], c.c["b_hat"])
+    at0 = lambda x: ca.substitute(x, syms, ca.DM.zeros(syms.numel()))      # noqa: E731
+    th = ca.tanh(e["s1"])
+    nth = ca.norm_2(th)
+    rt1 = ca.sqrt(nth ** 2 + (c.c["kappa1"] * P["sigma1"]) ** 2)
+    s2, um2 = e["s2"], c.c["mu1_hat"] + P["epsilon"]
+    ns2 = ca.norm_2(s2)
+    rt2 = ca.sqrt(ns2 ** 2 + (c.c["kappa2"] * P["sigma2"]) ** 2)
+    nOm, nwt = ca.norm_2(e["Omega"]), ca.norm_2(e["omega_tilde"])
+    xd = e["xc_dot"]
+    law = ca.vertcat(e["f_d"], e["Phi1"], e["kappa1_dot"], e["Phi2"], e["kappa2_dot"], e["mu1_hat_dot"],
+                     e["vartheta1_hat_dot"], e["vartheta2_hat_dot"], e["b_hat_dot"], xd[XC.slice("b_hat")])
+    printed = ca.vertcat(-P["k2"] * th - e["Phi1"] + c.r["a_d"] - P["k1"] * e["v_tilde"], P["um1"] * th / rt1,
+                         -P["lambda1"] * P["um1"] * nth * P["sigma1"] / rt1, um2 * s2 / rt2,
+                         -P["lambda2"] * um2 * ns2 * P["sigma2"] / rt2, P["lambda_mu1"] * ns2,
+                         P["lambda_vartheta1"] * nOm, P["lambda_vartheta2"] * nwt * nOm, ca.DM.zeros(6))
+    return ck.identity("15-17, 30-31, 37, 46-47 (variants at 0)", "the law with every variant at 0 (leaks, "
+                       "projection bounds, dead-zones, lambda_b; b_hat = 0) is the printed (15), (16)-(17), (30)-(31), "
+                       "(37), (46)-(47), and b_hat' = 0", at0(law), at0(printed),
+                       "What the variants' entries rest on: each of them checks the term its variant adds (the "
+                       "difference of the law with and without it); this checks what remains.")
 
 
 def kappa1_floor_box(ck, law=None):
@@ -350,6 +403,8 @@ def bounded_estimates(ck, law=None):
         names = list(vals)
         return ca.substitute(expr, ca.vertcat(*[sym[n] for n in names]), ca.vertcat(*[vals[n] for n in names]))
 
+    small = witness.small_error_points(c, ck.sampler)     # where the dead-zones act and Phi2's layer turns
+    pt = {"points": small, "label": witness.SMALL_ERRORS}
     s2n = ca.norm_2(c.e["s2"])
     On = ca.norm_2(c.e["Omega"])
     otn = ca.norm_2(c.e["omega_tilde"])
@@ -372,19 +427,19 @@ def bounded_estimates(ck, law=None):
                             ca.substitute(with_(rate, **on), hat, ca.DM(bound)), ca.DM(0),
                             f"The law's own rate at the edge B + eps = {bname} (B = {bname}/1.1, eps = B/10) of the "
                             "projection (6)-(8): at the edge varpi1 = (eps^2 + 2 eps B)^(n+1), so hat proj <= hat "
-                            "Upsilon (1 - hat^2/B^2) <= 0 (Lemma 1 p1)."))
+                            "Upsilon (1 - hat^2/B^2) <= 0 (Lemma 1 p1).", **pt))
         yield keep(ck.inequality(f"{eq}, 6-8 (variant {bname}, lower edge)", f"at {est} = 0 the rate is >= 0: the "
                             "estimate stays >= 0",
                             -ca.substitute(with_(rate, **on), hat, ca.DM(0)), ca.DM(0),
                             "The paper's rate is a norm, the leak and the projection vanish at 0 (varpi1 = 0 "
-                            "inside the ball)."))
+                            "inside the ball).", **pt))
         noproj = with_(rate, **{**on, bname: 0})
         yield keep(ck.inequality(f"{eq}, 6-8 (variant {bname}, p2)", f"(true - {est}) (projected rate - rate) >= 0: the "
                             "projection keeps the cancellation of V's cross term (Lemma 1 p2)",
                             ca.substitute(-(true_s - hat) * (with_(rate, **on) - noproj) / P[lam], hat, hat_s),
                             ca.DM(0),
                             f"{est} uniform in [0, {bname}] and its true bound in [0, {bname}/1.1]: where the "
-                            "projection acts (hat > B >= true) it subtracts a nonnegative multiple of hat."))
+                            "projection acts (hat > B >= true) it subtracts a nonnegative multiple of hat.", **pt))
         # dead-zone: r drawn from 0 to twice the sampled norm, so that points lie inside and outside the ball
         r_s = 2 * (c.d[i] + 0.5) * x
         paper = with_(rate, **{bname: 0, leak: 0, dz: 0})
@@ -396,14 +451,22 @@ def bounded_estimates(ck, law=None):
                             f"V has (true - {est})^2/(2 {lam}); the paper's rate cancels the cross term, the zoned "
                             "rate leaves (true - hat) (1 - D) x, bounded by the sup of (1 - D(x, r)) x = "
                             f"{DEAD_ZONE_BOUND:.5g} r (the box proof below).  With the estimate bounded (the "
-                            "projection) V' <= -W + c: ultimate boundedness."))
+                            "projection) V' <= -W + c: ultimate boundedness.", **pt))
         yield keep(ck.inequality(f"{eq} (variant {dz}, sign)", "the zoned rate lies between 0 and the paper's "
                             "(0 <= D <= 1: the dead-zone only slows the adaptation)",
                             ca.fabs(zoned - paper / 2), paper / 2 * (1 + 1e-12),
-                            "D = u^2/(u^2 + r^2) in [0, 1]; the paper's rate is >= 0."))
+                            "D = u^2/(u^2 + r^2) in [0, 1]; the paper's rate is >= 0.", **pt))
         inside = with_(rate, **{bname: 0, leak: 0, dz: 1e9})
         yield keep(ck.identity(f"{eq} (variant {dz}, off inside)", f"with the norm inside the ball the rate of {est} is 0",
                           inside, ca.DM(0), "r = 1e9 above every sampled norm: u = 0, D = 0 exactly.", mp=False))
+    # the box proof below is at r = 1: it covers every r only if D(x, r) = D(x/r, 1), which is checked on the law's
+    # dead_zone (a radius entering otherwise, e.g. r for r^2, would pass the box at r = 1)
+    xs = ca.norm_2(c.e["s2"]) * 10 ** (6 * c.d[0])
+    rs = 10 ** (6 * c.d[1])
+    yield keep(ck.identity("37, 46-47 (variant dead-zones, scale)", "D(x, r) = D(x/r, 1) for x, r > 0 (the dead-zone "
+                           "depends on x/r only, so the box at r = 1 covers every radius)", dead_zone(xs, rs),
+                           dead_zone(xs / rs, ca.DM(1)), "x = ||s2|| 10^(6 d1), r = 10^(6 d2) (d the sampled torque): "
+                           "x/r across many decades either side of 1."))
     t = ca.SX.sym("t")
     yield keep(ck.proof("37, 46-47 (variant dead-zones, box)", f"(1 - D(t, 1)) t <= {DEAD_ZONE_PROVED} for t in [0, 50] "
                    "(t = x/r; D(x, r) = D(x/r, 1))", (1 - dead_zone(t, ca.DM(1))) * t, DEAD_ZONE_PROVED, [t],

@@ -4,13 +4,14 @@ one-parameter family of closed-loop points along which ||s2|| grows.
 mu1 of (35) is "an unknown constant" bounding a function of phi1_bar = sup ||phi1||,
 phi2_bar = sup ||phi2||, ||b|| and |theta_tilde| T.  ``mu1_constant`` evaluates that bound
 with each term at its sup over the domain the sampler draws from (core.Sampler): kappa1 >=
-KAPPA1_MIN, ||b|| < um1, |theta_tilde| <= 2 B + eps, T <= T_max of (63).  V_T' (36) contains
+lowest_kappa1 = KAPPA_LOW kappa1(0) (no constant exists on all of (0, kappa1(0)]: phi1_bar grows like
+1/kappa1), ||b|| < um1, |theta_tilde| <= 2 B + eps, T <= T_max of (63).  V_T' (36) contains
 -(mu1 - mu1_hat) mu1_hat'/lambda_mu1 = -(mu1 - mu1_hat) ||s2||, so a larger mu1 only lowers V_T':
 a violation of (34), (39) or (54) with this mu1 is one for every admissible smaller constant too,
 and phi1_bar is taken as the Frobenius norm's sup (>= the 2-norm's) for the same reason.
 
 ``s2_family`` is the family of closed-loop points on the sliding surface (s1 = 0, kappa1 =
-KAPPA1_MIN, Q = Q_d so q_tilde = 0, omega = omega_d so Omega = 0, F = 0, b = d = 0, the
+lowest_kappa1, Q = Q_d so q_tilde = 0, omega = omega_d so Omega = 0, F = 0, b = d = 0, the
 Section 5 reference at rest, mass and initial estimates) with s2 = (r, 0, 0): there
 phi1 = um1/(kappa1 sigma1) I, and s2^T A s2 ~ (k2 + k1 + um1/(kappa1 sigma1)) r^2 grows
 faster than any term linear in ||s2||.  ``Checker.beyond_samples`` (core.py) locates the
@@ -39,15 +40,19 @@ import math
 import numpy as np
 
 from ..layout import NREF, NX, NXC, X, XC
-from .core import Sampler
+from .core import KAPPA_LOW, Sampler, kappa_range
 
-__all__ = ["KAPPA1_MIN", "mu1_constant", "s2_family", "yaw_error_points", "tilt_limit", "tilt_error_points",
+__all__ = ["lowest_kappa1", "small_error_points", "SMALL_ERRORS", "mu1_constant", "s2_family", "yaw_error_points", "tilt_limit", "tilt_error_points",
            "attitude_error_points", "ATTITUDE_POINTS", "D_ALONG_OMEGA", "Points"]
 
-KAPPA1_MIN = 0.01       # the sampler's lower bound of kappa1 (core.Sampler)
+def lowest_kappa1(params) -> float:
+    """The sampler's lower end of kappa1: KAPPA_LOW kappa1(0) (core.Sampler: kappa1 in (0, kappa1(0)]), or the
+    leak's floor (core.kappa_range)."""
+    lo, hi = kappa_range(params, 1)
+    return max(lo, KAPPA_LOW * hi)
 
 
-def mu1_constant(params, kappa1_min: float = KAPPA1_MIN) -> dict:
+def mu1_constant(params, kappa1_min: float | None = None) -> dict:
     """The left side of (35) with every term at its sup on the sampler's domain.
 
     phi1_bar: ||phi1||_F <= sqrt(3) um1/(kappa1 sigma1), attained at s1 = 0 ((25) corrected:
@@ -57,15 +62,22 @@ def mu1_constant(params, kappa1_min: float = KAPPA1_MIN) -> dict:
     |theta_bar_hat| <= B + eps, Lemma 1 p1); T = ||F - g zhat||/theta_hat <= sqrt(2 Um^2 + (g + Um)^2)
     /(theta0 - B - eps) (63)."""
     P = params
-    phi1_bar = math.sqrt(3) * P.um1 / (kappa1_min * P.sigma1)
-    phi2_bar = P.um1 ** 2 * P.lambda1 * P.sigma1 / (4 * kappa1_min)
-    T_max = math.sqrt(2 * P.Um ** 2 + (P.g + P.Um) ** 2) / (P.theta0 - P.proj_B - P.proj_eps)
+    kappa1_min = lowest_kappa1(P) if kappa1_min is None else kappa1_min
+    with np.errstate(over="ignore", invalid="ignore"):      # huge gains: inf, not OverflowError
+        return _mu1_constant(P, np.float64(kappa1_min))
+
+
+def _mu1_constant(P, kappa1_min):
+    um1, Um = np.float64(P.um1), np.float64(P.Um)
+    phi1_bar = math.sqrt(3) * um1 / (kappa1_min * P.sigma1)
+    phi2_bar = um1 ** 2 * P.lambda1 * P.sigma1 / (4 * kappa1_min)
+    T_max = np.sqrt(2 * Um ** 2 + (P.g + Um) ** 2) / (P.theta0 - P.proj_B - P.proj_eps)
     theta_T = (2 * P.proj_B + P.proj_eps) * T_max
     s3 = math.sqrt(3)
     second = (s3 * P.k2 + s3 * (1 + P.um1) + P.um1 + s3 + phi2_bar + 2 * math.sqrt(12) * P.g + theta_T)
     a_bar = P.k2 + phi1_bar + P.k1
-    return {"mu1": a_bar * second, "a_bar": a_bar, "phi1_bar": phi1_bar, "phi2_bar": phi2_bar, "T_max": T_max,
-            "kappa1_min": kappa1_min}
+    return {k: float(v) for k, v in (("mu1", a_bar * second), ("a_bar", a_bar), ("phi1_bar", phi1_bar),
+                                     ("phi2_bar", phi2_bar), ("T_max", T_max), ("kappa1_min", kappa1_min))}
 
 
 class Points:
@@ -100,11 +112,12 @@ def s2_family(ctx, radii, k=(0.01, 0.99, 0.0, 0.0, 0.0)):
     # s2 = F - f_d with F = 0 (u = 0), s1 = 0: f_d = v_d' - k1 v_tilde = k1^2 p_tilde (15), so
     # p_tilde = -s2/k1^2 and v_tilde = -k1 p_tilde (12).
     p = np.zeros((n, 3))
-    p[:, 0] = -r / P.k1 ** 2
+    with np.errstate(over="ignore"):          # a huge k1 (a Python float's ** would raise): p -> 0, refused below
+        p[:, 0] = -r / np.float64(P.k1) ** 2
     x[:, X.slice("p")] = p
     x[:, X.slice("v")] = -P.k1 * p
     x[:, X.slice("q")] = [0, 0, 0, 1]
-    xc[:, XC.slice("kappa1")] = KAPPA1_MIN
+    xc[:, XC.slice("kappa1")] = lowest_kappa1(P)
     xc[:, XC.slice("kappa2")] = P.kappa2_0
     xc[:, XC.slice("mu1_hat")] = P.mu1_hat0
     xc[:, XC.slice("theta_bar_hat")] = P.theta_bar_hat0
@@ -241,3 +254,45 @@ def _turned(ctx, q_vec, q_eta, k, name, at_rest=False):
     if bad:
         pts.refused = f"the {name} points left their construction ({bad[0]}): the law's gains are not the parameters'"
     return pts
+
+
+SMALL_ERRORS = ("the small-error points (the samples with ||s2|| and ||Omega|| set to 0.1 to 10 times the law's "
+                "dead-zone radii, or Phi2's layer kappa2 sigma2 and 0.05 rad/s where a dead-zone is off; witness.py)")
+
+
+def small_error_points(ctx, sampler, seed=1):
+    """Copies of the samples with s2 and Omega small: ||s2|| = r2 10^U(-1, 1), r2 = s2_dead_zone (or the
+    sample's kappa2 sigma2, Phi2's layer, with the dead-zone off), and ||Omega|| = rO 10^U(-1, 1),
+    rO = Omega_dead_zone (or 0.05 rad/s), in random directions; u (F = f_d + s2, |F_i| < Um) and omega
+    (Omega is omega plus terms that do not depend on omega) are set to give them, and the samples where F
+    would leave the saturation box are dropped.  At the samples themselves ||s2|| is seldom below 1 and
+    the dead-zones' radii are small: a rate whose dead-zone or layer is wrong only near 0 shows here.
+    ``refused`` when the law does not give the targets (a mutated law)."""
+    P = ctx.params
+    rng = np.random.default_rng(seed)
+    pts = Points([v.copy() for v in sampler.values])
+    n = pts.n
+
+    def directions():
+        d = rng.normal(size=(n, 3))
+        return d / np.linalg.norm(d, axis=1, keepdims=True)
+    xc = pts.values[1]
+    r2 = P.s2_dead_zone if P.s2_dead_zone > 0 else xc[:, XC.index("kappa2")] * P.sigma2
+    rO = P.Omega_dead_zone if P.Omega_dead_zone > 0 else 0.05
+    s2_t = directions() * (r2 * 10 ** rng.uniform(-1, 1, n))[:, None]
+    Om_t = directions() * (rO * 10 ** rng.uniform(-1, 1, n))[:, None]
+    (fd,) = pts.evaluate(ctx, [ctx.e["f_d"]])
+    F = fd + s2_t
+    keep = np.all(np.abs(F) < P.Um * (1 - 1e-6), axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        xc[:, XC.slice("u")] = np.where(keep[:, None], P.Um * np.arctanh(F / P.Um), xc[:, XC.slice("u")])
+    (Om,) = pts.evaluate(ctx, [ctx.e["Omega"]])
+    pts.values[0][:, X.slice("omega")] += Om_t - Om
+    out = Points([v[keep] for v in pts.values])
+    if not out.n:                     # every sample's f_d outside the saturation box (few samples): no point
+        return out
+    s2, Om = out.evaluate(ctx, [ctx.e["s2"], ctx.e["Omega"]])
+    if not (np.allclose(s2, s2_t[keep], rtol=1e-6, atol=1e-9) and np.allclose(Om, Om_t[keep], rtol=1e-6, atol=1e-9)):
+        out.refused = ("the small-error points left their construction (s2 = F - f_d or Omega affine in omega with "
+                       "slope 1 does not give the targets): the law is not the one they were built for")
+    return out
