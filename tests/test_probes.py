@@ -809,14 +809,14 @@ def test_apply_time_scaling_refuses_an_unknown_option(option):
 
 # ---- examples/px4: sizes and indices from the generated header (layout.py) --------------------------------
 def test_px4_glue_takes_its_sizes_and_indices_from_the_generated_header():
-    """examples/px4 wrote x[13], ref[15], xc[12] and x[9] (qw), x[10 + i] (omega) as literals: a layout
-    change in tpv_sym/layout.py would have compiled and silently mis-packed the state.  Now every size
-    and index is TPV_NX, TPV_NXC, TPV_NREF, TPV_X_*, TPV_REF_* of the generated tpv_params.h, whose
-    offsets are layout.py's (both builds)."""
+    """examples/px4 (and the Crazyflie's tpv_cf_frames.h) wrote x[13], ref[15], xc[12] and x[9] (qw),
+    x[10 + i] (omega) as literals: a layout change in tpv_sym/layout.py would have compiled and
+    silently mis-packed the state.  Now every size and index is TPV_NX, TPV_NXC, TPV_NREF, TPV_X_*,
+    TPV_REF_* of the generated tpv_params.h, whose offsets are layout.py's (both builds)."""
     from tpv_sym.layout import X, XC
     root = Path(__file__).resolve().parents[1]
-    for name in ("tpv_px4.c", "tpv_px4.h", "tpv_px4_step.c"):
-        code = re.sub(r"/\*.*?\*/", "", (root / "examples" / "px4" / name).read_text(), flags=re.S)
+    for name in ("px4/tpv_px4.c", "px4/tpv_px4.h", "px4/tpv_px4_step.c", "crazyflie/tpv_cf_frames.h"):
+        code = re.sub(r"/\*.*?\*/", "", (root / "examples" / name).read_text(), flags=re.S)
         assert not re.search(r"\b(x|ref|xc|xc0)\[\s*\d", code), name              # x[13], ref[6 + i], xc[12]
     for gen in ("generated", "generated/float"):
         text = (root / gen / "tpv_params.h").read_text()
@@ -994,6 +994,19 @@ def test_build_controller_fmu_refuses_a_sample_rate_below_the_sampling_rule(tmp_
                                              r"c1 <= pi/20 .* needs >= 6\.3662 Hz$"):
         build_controller_fmu(tmp_path / "c.fmu", sample_rate=rate)
     assert not (tmp_path / "c.fmu").exists()
+
+
+@pytest.mark.parametrize("fs", [13.7, 50.0, 77.0, 500.0])
+def test_a_for_vehicle_set_passes_the_fmu_sampling_rule_at_its_own_rate(fs):
+    """The rule is for_vehicle's own (omega_att <= 2 pi f_s / 20, c1 = omega_att / 2): a set derived at
+    f_s builds at f_s (at 77 Hz Ts c1 is pi/20 to one ulp above) and, where the sample rate set its
+    bandwidth, is refused 10 % slower."""
+    from tpv_sym.fmu.export import controller_sources
+    p = Params.for_vehicle(**{**VEHICLE, "sample_rate": fs})
+    controller_sources(p, fs)
+    if p.derivation["omega_att"][1].startswith("attitude bandwidth, limited by the sample rate"):
+        with pytest.raises(ParameterError, match=r"^sample_rate: "):
+            controller_sources(p, 0.9 * fs)
 
 
 # ---- the adapters: arguments the controller would ignore, or that crash in flight ---------------------------
