@@ -425,7 +425,10 @@ def stale_flights(journal, sha_of=None) -> list:
         old = row.get("params_sha")
         if old is not None:
             if j[:3] + j[4:] not in today:
-                today[j[:3] + j[4:]] = sha_of(j)
+                try:
+                    today[j[:3] + j[4:]] = sha_of(j)
+                except Exception:         # not derivable here (a vehicle file gone, an extra missing): kept
+                    today[j[:3] + j[4:]] = None
             if today[j[:3] + j[4:]] not in (None, old):
                 out.append(j)
     return out
