@@ -417,9 +417,14 @@ def params_sha(sim, vehicle, case, ctl, variant=None):
 
 def stale_flights(journal, sha_of=None) -> list:
     """The journal's flights whose row's "params_sha" is not today's, ``sha_of(job)`` (default
-    params_sha of the job; None: not known, kept), as are rows without one (written before it was
-    recorded) and the reference controller's."""
-    sha_of = sha_of or (lambda j: params_sha(*j[:3], j[4]))
+    params_sha of the job with the run's switches; None: not known, kept), as are rows without one
+    (written before it was recorded) and the reference controller's."""
+    if sha_of is None:            # the run's for_vehicle switches (settings "switches") are part of its flights
+        switches = journal.settings.get("switches") or None
+        variant = (dict(switches), {}) if switches else None
+
+        def sha_of(j):
+            return params_sha(*j[:3], j[4], variant)
     today, out = {}, []
     for j, row in journal.rows.items():
         old = row.get("params_sha")

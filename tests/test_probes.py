@@ -1141,3 +1141,18 @@ def test_flight_family_resume_flies_again_the_flights_of_other_parameters(tmp_pa
         assert out.splitlines()[-1].startswith(f"{left} flights to fly")
         assert (out.splitlines()[0] == "rotorpy hummingbird hover 1 tpv_sym") == (left == 1) and \
             ("flown again" in err) == (left == 1)
+
+
+def test_flight_family_stale_flights_judge_a_row_with_the_runs_switches(tmp_path):
+    """A run with for_vehicle switches (the journal's settings "switches", flight_family --switches)
+    records the switched parameters' digest (run_job's variant); --resume judges its rows with the
+    same switches, so it re-flies none of them (judged without, every tpv_sym row looked stale)."""
+    pytest.importorskip("rotorpy")
+    job = ("rotorpy", "hummingbird", "hover", 1, "tpv_sym")
+    switched = ff.params_sha(*job[:3], job[4], ({"theta_clip": False}, {}))
+    assert switched != ff.params_sha(*job[:3], job[4])
+    settings = {"t_final": 1.0, "switches": {"theta_clip": False}}
+    for sha, stale in ((switched, []), (ff.params_sha(*job[:3], job[4]), [job])):
+        rows = [{"settings": settings}, {**dict(zip(ff.KEY, job)), "status": "ok", "params_sha": sha}]
+        (tmp_path / "flight_family.jsonl").write_text("\n".join(json.dumps(r) for r in rows) + "\n")
+        assert ff.stale_flights(ff.Journal(tmp_path, settings, resume=True)) == stale
