@@ -10,7 +10,8 @@ offsets, headings, winds, noise and mismatch), tpv_sym's Controller flies each c
   full         the vehicle path: the integrations' vehicle_params (Params.for_vehicle) as a user calls them
   paper        the paper's law: the same parameters with every variant of tpv_sym.params.variants at 0
   NAME         the vehicle path with one departure turned off (ABLATIONS below: a for_vehicle switch,
-               or variant fields set to 0, which is the paper's term)
+               or variant fields set to 0, which is the paper's term; integral_gate: the integral action
+               ungated, for_vehicle's integral_gate=False rule)
 
 The paper's law keeps for_vehicle's derivation rules (the lag margin, the pole rules, the yaw rule
 under noise: they choose gains, not terms of the law), so the gap between ``full`` and ``paper`` is
@@ -42,6 +43,7 @@ import flight_family as ff  # noqa: E402  (its flights, draws, workers and journ
 # name -> (for_vehicle switches, Params fields, what is turned off)
 ABLATIONS = {
     "integral_action": ({"integral_action": False}, {}, "the integral action b_hat (lambda_b, b_hat_bound)"),
+    "integral_gate": ({"integral_gate": False}, {}, "the integral action's gate (b_hat_gate; off: ungated, pole k1/5)"),
     "kappa_leaks": ({"kappa_floor": None}, {}, "the kappa leaks (kappa1_leak, kappa2_leak)"),
     "estimate_bounds": ({"estimate_bounds": False}, {}, "the projections of mu1_hat, vartheta1_hat, vartheta2_hat"),
     "theta_clip": ({"theta_clip": False}, {}, "the sampled clip of theta_bar_hat (38)"),

@@ -75,11 +75,15 @@ def test_a_departure_that_changes_no_parameter_is_not_flown_but_named_after_the_
     # the Hummingbird's omega_att is set by its sample rate, so the lag margin and the pole rule that judges
     # it change nothing; its yaw rule acts under noise (the Crazyflie's yaw noise torque is within budget)
     assert noise["lag_margin"] == noise["pole_lag_margin"] == "full"
-    assert all(noise[n] == n for n in ("paper", "integral_action", "kappa_leaks", "estimate_bounds", "theta_clip",
-                                       "dead_zones", "yaw_rule"))
+    assert all(noise[n] == n for n in ("paper", "integral_action", "integral_gate", "kappa_leaks", "estimate_bounds",
+                                       "theta_clip", "dead_zones", "yaw_rule"))
     assert va.same_as("rotorpy", "crazyflie", "noise", names)["yaw_rule"] == "full"
     still = va.same_as("rotorpy", "crazyflie", "wind", names)          # no noise: no dead-zones, no noise rules
     assert still["dead_zones"] == still["pole_lag_margin"] == still["yaw_rule"] == "full"
     assert still["lag_margin"] == "lag_margin"
     off = va.ff.controller_params("rotorpy", "crazyflie", "wind", "tpv_sym", va.variant("integral_action"))
     assert off.lambda_b == 0 and off.kappa1_leak > 0 and off.theta_clip == 1      # only that one off
+    full = va.ff.controller_params("rotorpy", "crazyflie", "wind", "tpv_sym")
+    ungated = va.ff.controller_params("rotorpy", "crazyflie", "wind", "tpv_sym", va.variant("integral_gate"))
+    assert full.b_hat_gate > 0 and ungated.b_hat_gate == 0                          # the ungated rule ...
+    assert ungated.lambda_b == pytest.approx(full.lambda_b * vehicles.B_RATE_DIVISOR_GATED / vehicles.B_RATE_DIVISOR)
