@@ -13,13 +13,13 @@ counts are in tpv_sym/verify/README.md ("The verifier against an adversary").
 """
 import argparse
 import contextlib
-import math
 import sys
 from pathlib import Path
 
 import casadi as ca
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import verify_mutations  # noqa: E402
 from verify_mutations import variant_law  # noqa: E402
 
 from tpv_sym import verify  # noqa: E402
@@ -27,7 +27,6 @@ from tpv_sym.errors import ParameterError  # noqa: E402
 from tpv_sym.layout import PAR, XC  # noqa: E402
 from tpv_sym.model import attitude, extraction, projection, sampled, translational  # noqa: E402
 from tpv_sym.model.closed_loop import controller_expressions  # noqa: E402
-from tpv_sym.verify.core import Checker, Context, Sampler  # noqa: E402
 
 H = translational.HORIZONTAL
 
@@ -259,17 +258,9 @@ def mutated(module, attr, new):
 
 
 def statuses(samples, seed, params):
-    ctx = Context(params)
-    ck = Checker(ctx, Sampler(ctx.params, samples, seed), method="sample")
-    out = {}
-    for group in verify.GROUPS:
-        if group is verify.supervisor:
-            continue
-        try:
-            out.update((e.equation, e.status) for e in group.entries(ck))
-        except Exception as exc:        # noqa: BLE001 - a group refusing the mutated law
-            out[group.__name__] = f"raised {type(exc).__name__}"
-    return out
+    """verify_mutations.statuses of the unmutated Context (the mutation is patched into the model
+    modules), with the interval bounds group too."""
+    return verify_mutations.statuses(samples, params=params, seed=seed, skip=(verify.supervisor,))
 
 
 def main():

@@ -39,14 +39,16 @@ def variant_law() -> Params:
                      b_hat_bound=1.0, b_hat_gate=0.5, theta_gate=1.0, theta_clip=1.0, c1_yaw_ratio=0.5, c2_yaw_ratio=1.5)
 
 
-def statuses(samples, name=None, factor=1.0, params=None):
+def statuses(samples, name=None, factor=1.0, params=None, seed=0, skip=(verify.bounds, verify.supervisor)):
+    """{equation: status} of the groups not in ``skip`` for the law with ``name`` x ``factor``
+    (a group refusing the mutated law: {its module: 'raised ...'}); verify_law_mutations uses it too."""
     ctx = Context(params)
     if name:
         ctx.mutate_law(name, factor)
-    ck = Checker(ctx, Sampler(ctx.params, samples, 0), method="sample")
+    ck = Checker(ctx, Sampler(ctx.params, samples, seed), method="sample")
     out = {}
     for group in verify.GROUPS:
-        if group in (verify.bounds, verify.supervisor):
+        if group in skip:
             continue
         try:
             out.update((e.equation, e.status) for e in group.entries(ck))
