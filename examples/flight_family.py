@@ -57,16 +57,22 @@ relative increase over the last quarter of the flight and whether it is still gr
 (estimate_drift), which estimate that is and, where a variant projects it onto [0, bound]
 (mu1_hat_bound, vartheta1_hat_bound, vartheta2_hat_bound), its value at the end over that bound
 (rising_estimate), the fractions of samples tpv_sym's supervisor spent saturated and
-holding.  The summary states, per condition of the flight-grade criterion, whether it is met
-(a "small factor" is --factor); "estimates stay bounded" counts the flights with an estimate
-still growing towards its projection bound (bounded by construction: it cannot pass the bound)
-and those with one growing without a bound separately, and is met only without the latter.
+holding, and the first unhealthy step (first_unhealthy, _code, _t: its health name, code and
+time; "none": healthy throughout; "n/a" for the reference controllers, which report no health;
+"unknown" where a row does not say): the status judges the end, so an "ok" flight may have
+passed through an unhealthy step and recovered.  The summary states, per condition of the
+flight-grade criterion, whether it is met (a "small factor" is --factor), and names the flights
+that ended ok after an unhealthy step; "estimates stay bounded" counts the flights with an
+estimate still growing towards its projection bound (bounded by construction: it cannot pass
+the bound) and those with one growing without a bound separately, and is met only without the
+latter.
 
 Writes, under --out (default out/): flight_family.jsonl (one line per flight, rewritten
 atomically after each flight, with the settings on its first line and per flight a digest of
-tpv_sym's parameters; --resume skips the flights it holds, flies again those whose parameters
-today's code derives otherwise, and refuses such a flight outside the run's selection: the table
-holds one law), flight_family.csv (one row per paired case and seed), flight_family.md (the table
+what it depends on, params_sha: tpv_sym's parameters, or the reference controller's settings and
+the path tpv_sym's envelope times; --resume skips the flights it holds, flies again those whose
+digest today's code derives otherwise, and refuses such a flight outside the run's selection:
+the table holds one law; a row without a digest, from an older journal, is kept), flight_family.csv (one row per paired case and seed), flight_family.md (the table
 per case over the seeds, and the summary).  A flight that raises, hangs or kills its worker is a
 row, never the end of the run.  Exit status 0 (also when flights failed: the table says so),
 2 for bad options (one line), 130 when interrupted by SIGINT, 143 by SIGTERM, 129 by SIGHUP (the
@@ -109,6 +115,11 @@ FAILED = ("crash", "fly-away", "unhealthy", "timeout", "error")
 KEY = ("sim", "vehicle", "case", "seed", "controller")
 MAX_T_FINAL = 3600.0       # s: --t-final at most an hour of flight (the family flies 10 s)
 MAX_BEYOND_FACTOR = 100.0  # --beyond-factor at most 100 times the envelope (1e308 was accepted)
+CIRCLE_RADIUS = {"rotorpy": 1.0, "crazyflow": 0.5}       # m, the circle cases' radius per simulator
+CIRCLE_FACTOR = 0.6        # the circle's centripetal acceleration, times the envelope (beyond: --beyond-factor)
+HOVER_CASES = ("hover", "rest", "wind", "noise")
+HEAVY = {"rotorpy": {"mass_scale": 1.2, "inertia_scale": 1.5, "motor_lag_scale": 2.0},     # the mismatched vehicle
+         "crazyflow": {"mass_scale": 1.2}}
 
 
 class RampYaw:
@@ -124,6 +135,16 @@ class RampYaw:
 def _circle_freq(envelope, radius, factor):
     """The frequency of a circle of ``radius`` whose centripetal acceleration is factor * envelope."""
     return math.sqrt(factor * envelope / radius) / (2 * math.pi)
+
+
+def circle(sim, case, envelope, beyond=1.5):
+    """(radius [m], frequency [Hz]) of a circle case's path in ``sim``: its centripetal acceleration
+    CIRCLE_FACTOR (beyond: ``beyond``) times tpv_sym's ``envelope``, for every controller; None for
+    the hover cases."""
+    if case in HOVER_CASES:
+        return None
+    r = CIRCLE_RADIUS[sim]
+    return r, _circle_freq(envelope, r, beyond if case == "beyond" else CIRCLE_FACTOR)
 
 
 def draws(case: str, seed: int) -> dict:
@@ -242,6 +263,30 @@ def rising_estimate(t, estimates, params=None) -> tuple[str | None, float | None
     return name, (float(e[-1, cols[j]]) / bound if bound > 0 else None)
 
 
+NOT_APPLICABLE = "n/a"      # first_unhealthy of the reference controllers: they report no health
+UNKNOWN = "unknown"         # ... of a row written before it was recorded (or a flight that did not finish)
+
+
+def first_unhealthy(t, health) -> dict:
+    """The first step whose health is not ok: {"first_unhealthy": its health name (Controller.health's;
+    "none" when every step was healthy), "first_unhealthy_code": its code (0: none),
+    "first_unhealthy_t": its time [s] (None: none)}.  A flight's status judges its end, so a flight
+    that passes through an unhealthy step and recovers is "ok": this says that it did and when.
+    ``health`` None (a controller without a supervisor): NOT_APPLICABLE."""
+    if health is None:
+        return {"first_unhealthy": NOT_APPLICABLE, "first_unhealthy_code": None, "first_unhealthy_t": None}
+    from tpv_sym.failures import CONTROLLER_HEALTH        # Controller.health's codes: the law's, then its own
+    names = dict(enumerate(CONTROLLER_HEALTH))
+    h = np.asarray(health).astype(int).reshape(-1)
+    bad = np.flatnonzero(h != 0)
+    if bad.size == 0:
+        return {"first_unhealthy": "none", "first_unhealthy_code": 0, "first_unhealthy_t": None}
+    k = int(bad[0])
+    code = int(h[k])
+    return {"first_unhealthy": names.get(code, f"code {code}"), "first_unhealthy_code": code,
+            "first_unhealthy_t": float(np.asarray(t, float)[k])}
+
+
 def _extra(res, limits, t_final, m, params=None):
     """Late saturation and estimate drift from a flight's arrays (``params``: the Controller's, for
     the estimates' projection bounds)."""
@@ -253,7 +298,7 @@ def _extra(res, limits, t_final, m, params=None):
     if "tpv_alloc_reduced" in c:
         sat = sat | np.asarray(c["tpv_alloc_reduced"], bool)
     frac, run = late_saturation(t, sat, t_final / 2)
-    out = {"rotor_saturation_late": frac, "saturated_run_s": run}
+    out = {"rotor_saturation_late": frac, "saturated_run_s": run, **first_unhealthy(t, c.get("tpv_health"))}
     if "tpv_estimates" in c:
         est = np.asarray(c["tpv_estimates"], float)
         out["estimates_drift"], out["estimates_growing"] = estimate_drift(t, est)
@@ -321,15 +366,16 @@ def fly_rotorpy(vname, case, seed, ctl_name, t_final, beyond=1.5, time_scaling="
     params = vehicle_path("rotorpy", vname, case)
     env = envelope(params)
     kw, sim_q = {"yaw0": d["yaw0"]}, qp
-    if case in ("hover", "wind", "noise", "rest"):
+    path = circle("rotorpy", case, env, beyond)
+    if path is None:
         traj = HoverTraj(x0=np.zeros(3))
         kw["x0"] = np.asarray(d["offset"])
         if case == "rest":
             kw["rotor_start"] = "rest"
             kw["x0"][2] = 0.0               # a take-off: from the ground plane of the reference
     else:
-        f = _circle_freq(env, 1.0, beyond if case == "beyond" else 0.6)
-        traj = ThreeDCircularTraj(center=np.zeros(3), radius=np.array([1.0, 1.0, 0.0]), freq=np.array([f, f, f]),
+        radius, f = path
+        traj = ThreeDCircularTraj(center=np.zeros(3), radius=np.array([radius, radius, 0.0]), freq=np.array([f, f, f]),
                                   **({"yaw_traj": RampYaw()} if yaw else {}))
         kw["x0"] = np.asarray(traj.update(0.0)["x"], float) + np.asarray(d["offset"])
     if case == "wind":
@@ -338,7 +384,7 @@ def fly_rotorpy(vname, case, seed, ctl_name, t_final, beyond=1.5, time_scaling="
     if case == "noise":
         kw["noise"], kw["seed"] = "mocap", d["noise_seed"]
     if case == "heavy":
-        sim_q = perturbed(qp, mass_scale=1.2, inertia_scale=1.5, motor_lag_scale=2.0)
+        sim_q = perturbed(qp, **HEAVY["rotorpy"])
     p = None
     if ctl_name == "reference":
         ctl = SE3Control(qp)
@@ -365,11 +411,11 @@ def fly_crazyflow(drone, case, seed, ctl_name, t_final, beyond=1.5, time_scaling
     params = vehicle_path("crazyflow", drone, case)
     env = envelope(params)
     kw = {"yaw0": d["yaw0"]}
-    if case in ("hover", "wind", "noise"):
+    path = circle("crazyflow", case, env, beyond)
+    if path is None:
         ref = cfm.Hover((0.0, 0.0, 1.0))
     else:
-        radius = 0.5
-        f = _circle_freq(env, radius, beyond if case == "beyond" else 0.6)
+        radius, f = path
         ref = cfm.Circle(radius, f, (0.0, 0.0, 1.0), yaw_rate=YAW_RATE if yaw else 0.0)
     x_start = np.asarray(ref.update(0.0)["x"], float)
     kw["p0"] = [x_start[0] + d["offset"][0], x_start[1] + d["offset"][1], 0.0]
@@ -379,7 +425,7 @@ def fly_crazyflow(drone, case, seed, ctl_name, t_final, beyond=1.5, time_scaling
     if case == "noise":
         kw["noise"], kw["seed"] = CRAZYFLOW_NOISE, d["noise_seed"]
     if case == "heavy":
-        kw["mass_scale"] = 1.2
+        kw.update(HEAVY["crazyflow"])
     p = None
     if ctl_name == "reference":
         ctl = "stock"
@@ -400,7 +446,8 @@ def fly_crazyflow(drone, case, seed, ctl_name, t_final, beyond=1.5, time_scaling
 METRICS = ("rms_error_late", "max_error_late", "rotor_saturation", "rotor_saturation_late", "saturated_run_s",
            "command_rate", "command_rate_mean", "estimates_max", "estimates_drift", "estimates_growing",
            "estimate_rising", "estimate_bound_fraction", "saturated_fraction",
-           "hold_fraction", "health", "path_error_late", "lag_end")
+           "hold_fraction", "health", "path_error_late", "lag_end", "first_unhealthy", "first_unhealthy_code",
+           "first_unhealthy_t")
 
 
 def fingerprint(params) -> str:
@@ -410,21 +457,76 @@ def fingerprint(params) -> str:
     return hashlib.sha256(json.dumps(params.to_dict(), sort_keys=True).encode()).hexdigest()[:16]
 
 
-def params_sha(sim, vehicle, case, ctl, variant=None):
-    """The fingerprint of tpv_sym's Params for a flight (None for the reference controller's)."""
-    return None if ctl == "reference" else fingerprint(controller_params(sim, vehicle, case, ctl, variant))
+def _plain(x):
+    """``x`` as JSON's types (NumPy arrays as lists, dict keys as strings), for a digest."""
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, np.ndarray):
+        return _plain(x.tolist())
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return x.item()
+    return x if isinstance(x, (str, int, float, bool)) or x is None else repr(x)
+
+
+def _version(package):
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version(package)
+    except PackageNotFoundError:
+        return None
+
+
+def reference_inputs(sim, vehicle, case, beyond=1.5) -> dict:
+    """What a reference controller's flight depends on besides the draws and the journal's
+    settings: the path (a circle case's radius and frequency, set by tpv_sym's envelope: circle),
+    the case's wind, noise, mismatch and heading ramp, the sample rate, and the controller's
+    settings (RotorPy: SE3Control's gains and vehicle parameters, the vehicle file; crazyflow:
+    its version and the drone's parameters; its Mellinger gains are the version's)."""
+    from tpv_sym.integrations.rotorpy import envelope
+    path = circle(sim, case, envelope(vehicle_path(sim, vehicle, case)), beyond)
+    out = {"sim": sim, "rate": RATES[sim], "path": path, "wind": WIND_SPEED if case == "wind" else None,
+           "noise": (CRAZYFLOW_NOISE if sim == "crazyflow" else "mocap") if case == "noise" else None,
+           "mismatch": HEAVY[sim] if case == "heavy" else None, "yaw_rate": YAW_RATE if case == "yaw_ramp" else None,
+           "rest": case == "rest"}
+    if sim == "rotorpy":
+        import importlib
+
+        from rotorpy.controllers.quadrotor_control import SE3Control
+        qp = importlib.import_module(f"rotorpy.vehicles.{vehicle}_params").quad_params
+        out["controller"] = {"name": "SE3Control", "rotorpy": _version("rotorpy"), "settings": vars(SE3Control(qp)),
+                             "quad_params": qp}
+    else:
+        from tpv_sym.integrations import crazyflow as cfm
+        out["controller"] = {"name": "stock", "crazyflow": _version("crazyflow"), "drone": cfm.drone_params(vehicle)}
+    return _plain(out)
+
+
+def params_sha(sim, vehicle, case, ctl, variant=None, beyond=1.5):
+    """The digest of what a flight depends on (its journal row's "params_sha"): tpv_sym's Params
+    (fingerprint; ``variant`` as controller_params), or for the reference controller
+    reference_inputs (its settings and the path tpv_sym's envelope times; ``beyond``: the beyond
+    case's factor)."""
+    if ctl == "reference":
+        import hashlib
+        return hashlib.sha256(json.dumps(reference_inputs(sim, vehicle, case, beyond), sort_keys=True)
+                              .encode()).hexdigest()[:16]
+    return fingerprint(controller_params(sim, vehicle, case, ctl, variant))
 
 
 def stale_flights(journal, sha_of=None) -> list:
     """The journal's flights whose row's "params_sha" is not today's, ``sha_of(job)`` (default
-    params_sha of the job with the run's switches; None: not known, kept), as are rows without one
-    (written before it was recorded) and the reference controller's."""
+    params_sha of the job with the run's switches and beyond factor; None: not known, kept); rows
+    without one (written before it was recorded; the reference controller's before it had one) are
+    kept."""
     if sha_of is None:            # the run's for_vehicle switches (settings "switches") are part of its flights
         switches = journal.settings.get("switches") or None
         variant = (dict(switches), {}) if switches else None
+        beyond = journal.settings.get("beyond_factor", 1.5)
 
         def sha_of(j):
-            return params_sha(*j[:3], j[4], variant)
+            return params_sha(*j[:3], j[4], variant, beyond)
     today, out = {}, []
     for j, row in journal.rows.items():
         old = row.get("params_sha")
@@ -459,8 +561,8 @@ def drop_stale(journal, todo, prog, sha_of=None) -> None:
 
 def run_job(job, t_final, beyond=1.5, time_scaling="auto", variant=None):
     """Fly one job; a flight that raises is a row with status 'error: ...'.  ``variant``: tpv_sym's
-    parameters changed as controller_params says.  The row records the fingerprint of the
-    parameters flown ("params_sha")."""
+    parameters changed as controller_params says.  The row records the digest of what it flew
+    ("params_sha": params_sha)."""
     sim, v, case, seed, ctl = job
     fn = fly_rotorpy if sim == "rotorpy" else fly_crazyflow
     row = dict(zip(KEY, job))
@@ -475,7 +577,7 @@ def run_job(job, t_final, beyond=1.5, time_scaling="auto", variant=None):
         row.update(status=st, envelope=env, **{k: m.get(k) for k in METRICS})
     row["wall_s"] = time.monotonic() - t0
     try:
-        sha = params_sha(sim, v, case, ctl, variant)
+        sha = params_sha(sim, v, case, ctl, variant, beyond)
     except Exception:                     # parameters that cannot be derived: the row's error says why
         sha = None
     if sha is not None:
@@ -653,6 +755,36 @@ def _short(st):
     return None if st is None else st.split(":")[0]
 
 
+def unhealthy_event(row) -> tuple:
+    """(health name, time [s] or None) of a journal row's first unhealthy step (first_unhealthy):
+    "none" when every step was healthy, NOT_APPLICABLE for the reference controller, UNKNOWN where
+    the row does not say (a flight that did not finish; a row of an older journal without the
+    field nor flight_metrics' "health", which names the same first step to 0.01 s); (None, None)
+    for no row."""
+    if not row:
+        return None, None
+    if row.get("controller") == "reference":
+        return NOT_APPLICABLE, None
+    name = row.get("first_unhealthy")
+    if isinstance(name, str):
+        t = row.get("first_unhealthy_t")
+        return name, float(t) if isinstance(t, (int, float)) and math.isfinite(t) else None
+    h = row.get("health")                   # older rows: "ok" or "NAME at t = 0.24 s"
+    if h == "ok":
+        return "none", None
+    if isinstance(h, str):
+        name, sep, rest = h.partition(" at t = ")
+        try:
+            return (name, float(rest.removesuffix(" s"))) if sep and name.isidentifier() else (UNKNOWN, None)
+        except ValueError:
+            pass
+    return UNKNOWN, None
+
+
+def _event(name, t):
+    return name if t is None else f"{name} at {t:.2f} s"
+
+
 def pair(rows):
     """One row per (sim, vehicle, case, seed): tpv_sym next to the reference controller (and the
     paper's law where it flew)."""
@@ -665,6 +797,7 @@ def pair(rows):
         d = by[key]
         a, b, p = d.get("tpv_sym", {}), d.get("reference", {}), d.get("paper", {})
         ok_a = a.get("status") == "ok"
+        events = {k: unhealthy_event(r) for k, r in (("tpv", a), ("ref", b), ("paper", p))}
         # beyond the envelope the path is the measure (time scaling trades the schedule for it)
         err = "path_error_late" if key[2] == "beyond" and a.get("path_error_late") is not None \
             and b.get("path_error_late") is not None else "rms_error_late"
@@ -690,7 +823,10 @@ def pair(rows):
                     "estimate_bound_fraction": _num(a.get("estimate_bound_fraction")),
                     "paper_estimates_max": _num(p.get("estimates_max")),
                     "saturated": _num(a.get("saturated_fraction")), "hold": _num(a.get("hold_fraction")),
-                    "envelope": _num(a.get("envelope")), "tpv_detail": a.get("status"), "ref_detail": b.get("status")})
+                    "envelope": _num(a.get("envelope")),
+                    **{f"{k}_first_unhealthy": ev[0] for k, ev in events.items()},
+                    **{f"{k}_first_unhealthy_t": ev[1] for k, ev in events.items() if k != "ref"},
+                    "tpv_detail": a.get("status"), "ref_detail": b.get("status")})
     return out
 
 
@@ -699,7 +835,8 @@ COLUMNS = ["sim", "vehicle", "case", "seed", "tpv_status", "ref_status", "paper_
            "lag_s", "vs_paper", "tpv_rotor_sat", "ref_rotor_sat", "tpv_sat_run_s", "tpv_cmd_rate",
            "ref_cmd_rate", "cmd_rate_ratio", "estimates_max", "estimates_drift", "estimates_growing",
            "estimate_rising", "estimate_bound_fraction", "paper_estimates_max", "saturated",
-           "hold", "envelope", "tpv_detail", "ref_detail"]
+           "hold", "envelope", "tpv_first_unhealthy", "tpv_first_unhealthy_t", "paper_first_unhealthy",
+           "paper_first_unhealthy_t", "ref_first_unhealthy", "tpv_detail", "ref_detail"]
 
 
 def _fmt(v):
@@ -745,7 +882,7 @@ def markdown(paired):
     worst ratios, saturation, estimates, and the paper's law where it flew."""
     head = ["sim", "vehicle", "case", "seeds", "tpv_sym", "ref.", "tpv_sym err [mm]", "ref. err [mm]", "ratio (worst)",
             "rotor sat. late tpv/ref (worst)", "cmd rate ratio (worst)", "max estimate", "est. drift (last quarter)",
-            "saturated", "hold", "paper's law: status, err [mm]"]
+            "saturated", "hold", "paper's law: status, err [mm]", "first unhealthy step (tpv_sym; paper's law)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for (sim, v, c), rs in by_case([r for r in paired if r["tpv_status"] is not None]).items():
         paper = ""
@@ -762,8 +899,37 @@ def markdown(paired):
             f"{_fmt(_worst([r['tpv_rotor_sat'] for r in rs]))} / {_fmt(_worst([r['ref_rotor_sat'] for r in rs]))}",
             _fmt(_worst([r["cmd_rate_ratio"] for r in rs])), _fmt(_worst([r["estimates_max"] for r in rs])),
             _drift_cell(rs), _fmt(_worst([r["saturated"] for r in rs])),
-            _fmt(_worst([r["hold"] for r in rs])), paper]) + " |")
+            _fmt(_worst([r["hold"] for r in rs])), paper, _events_cell(rs)]) + " |")
     return "\n".join(lines)
+
+
+def _events(rs, who):
+    """The first unhealthy steps of ``who`` (tpv, paper) over the seeds of a case: one text where
+    they agree, else per seed."""
+    ev = [(r["seed"], r[f"{who}_first_unhealthy"], r[f"{who}_first_unhealthy_t"]) for r in rs
+          if r[f"{who}_first_unhealthy"] is not None]
+    texts = [_event(n, t) for _, n, t in ev]
+    if len(set(texts)) <= 1:                # the same on every seed it flew (the status cell names the seeds)
+        return texts[0] if texts else ""
+    return ", ".join(f"seed {seed}: {x}" for (seed, _, _), x in zip(ev, texts))
+
+
+def _events_cell(rs):
+    """The table's cell: tpv_sym's first unhealthy steps, then the paper's law's where it flew."""
+    paper = _events(rs, "paper")
+    return _events(rs, "tpv") + (f"; paper's law: {paper}" if paper else "")
+
+
+def _recovered(paired, who):
+    """The paired rows where ``who`` ended ok after an unhealthy step (the status judges the end)."""
+    return [r for r in paired if r[f"{who}_status"] == "ok"
+            and r[f"{who}_first_unhealthy"] not in (None, "none", UNKNOWN, NOT_APPLICABLE)]
+
+
+def _recovered_text(rs, who):
+    return ", ".join(f"{r['vehicle']} {r['case']} seed {r['seed']}: "
+                     f"{_event(r[who + '_first_unhealthy'], r[who + '_first_unhealthy_t'])}" for r in rs[:6]) + (
+        f" and {len(rs) - 6} more" if len(rs) > 6 else "")
 
 
 def _toward_bound(r) -> bool:
@@ -798,10 +964,15 @@ def criteria(paired, factor=FACTOR):
     tpv = [r["tpv_status"] for r in paired]
     counts = {s: tpv.count(s) for s in FAILED}
     missing = tpv.count(None)
+    rec = _recovered(paired, "tpv")
+    unknown = sum(r["tpv_first_unhealthy"] == UNKNOWN for r in paired if r["tpv_status"] == "ok")
     out = [("no crash, fly-away or unhealthy end", n > 0 and not any(counts.values()) and not missing,
             f"{n} paired flights: tpv_sym ok on {tpv.count('ok')}; "
             + ", ".join(f"{k} {v}" for k, v in counts.items()) + (f", not flown {missing}" if missing else "")
-            + f" (reference not ok on {sum(r['ref_status'] != 'ok' for r in paired)})")]
+            + f" (reference not ok on {sum(r['ref_status'] != 'ok' for r in paired)})"
+            + f"; ok at the end after an unhealthy step (recovered) on {len(rec)}"
+            + (f" ({_recovered_text(rec, 'tpv')})" if rec else "")
+            + (f"; first unhealthy step not recorded on {unknown}" if unknown else ""))]
     both = [r for r in paired if r["ref_status"] == "ok"]
     ratios = [r["err_ratio"] for r in both if math.isfinite(r["err_ratio"])]
     lost = len(both) - len(ratios)                        # tpv_sym failed where the reference flew
@@ -855,7 +1026,9 @@ def criteria(paired, factor=FACTOR):
                     f"law's: median {_fmt(float(np.median(ratios))) if ratios else '-'}, at most 1 on "
                     f"{sum(x <= 1 for x in ratios)}/{len(ratios)}; largest estimate "
                     f"{_fmt(_worst([r['paper_estimates_max'] for r in vp]))} (paper) against "
-                    f"{_fmt(_worst([r['estimates_max'] for r in vp]))}"))
+                    f"{_fmt(_worst([r['estimates_max'] for r in vp]))}; paper's law ok at the end after an "
+                    f"unhealthy step on {len(_recovered(vp, 'paper'))}"
+                    + (f" ({_recovered_text(_recovered(vp, 'paper'), 'paper')})" if _recovered(vp, "paper") else "")))
     return out
 
 

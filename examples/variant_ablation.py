@@ -26,7 +26,8 @@ flight a line, rewritten atomically after each flight, with a digest of the para
 refuses such a flight outside the run's selection, so that the table holds one law) and
 variant_ablation.md (RMS position error after the transient per case, vehicle and seed, and per
 departure over the flights: on how many turning it off was better or worse than ``full`` by more
-than 10 %, the median ratio; --table writes it again from the journal, flying nothing).  Exit status 0 (failed flights are rows), 2 for bad options (one
+than 10 %, the median ratio; the flights that passed through an unhealthy step with the first one,
+row field "first_unhealthy"; --table writes it again from the journal, flying nothing).  Exit status 0 (failed flights are rows), 2 for bad options (one
 line), 130/143/129 when interrupted (the flights flown are kept).
 """
 from __future__ import annotations
@@ -177,7 +178,21 @@ def markdown(rows, names, aliases) -> str:
             b, w = sum(q < 1 / WORSE for q in x), sum(q > WORSE for q in x)
             cells.append(f"{b} / {len(x) - b - w} / {w}, {_median(x)}" if x else "-")
         lines.append(f"| {'paper (all variants off)' if n == 'paper' else '− ' + n} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + [""] + unhealthy_lines(rows)) + "\n"
+
+
+def unhealthy_lines(rows) -> list:
+    """The flights that passed through an unhealthy step (a status judges the end, so an "ok"
+    flight may have): each with its first one (flight_family.unhealthy_event), and how many rows
+    do not say (older journals, flights that did not finish)."""
+    ev = [(r, *ff.unhealthy_event(r)) for r in rows]
+    hit = [(r, n, t) for r, n, t in ev if n not in ("none", ff.UNKNOWN, ff.NOT_APPLICABLE)]
+    unknown = sum(n == ff.UNKNOWN for _, n, _ in ev)
+    out = [f"Flights that passed through an unhealthy step (the first one; the status judges the end): {len(hit)} "
+           f"of {len(rows)}" + (f" (not recorded on {unknown})" if unknown else "") + (":" if hit else ".")]
+    out += [f"- {r['case']} {r['vehicle']} seed {r['seed']} {r['controller']} ({ff._short(r.get('status'))}): "
+            f"{ff._event(n, t)}" for r, n, t in hit]
+    return out
 
 
 # ---------------------------------------------------------------- the command line

@@ -337,3 +337,99 @@ def test_killed_mid_run_then_resumed_keeps_every_flight_once(tmp_path, sig, code
     assert all(after[k] == v for k, v in before.items())
     flown = [ln for ln in r.stdout.splitlines() if ln.startswith("[") and "/" in ln.split()[0]]
     assert len(flown) == 36 - len(before)                  # one progress line per flight flown on resume
+
+
+# ---- the first unhealthy step of a flight, and the reference rows' digest ----------------------------------------
+def test_the_first_unhealthy_step_is_recorded_with_its_code_and_time():
+    t = np.arange(0, 1, 0.01)
+    h = np.zeros(len(t), int)
+    assert ff.first_unhealthy(t, h) == {"first_unhealthy": "none", "first_unhealthy_code": 0, "first_unhealthy_t": None}
+    h[24:30], h[60] = 3, 4                         # theta_hat_zero from 0.24 s, recovered; F_saturation later
+    assert ff.first_unhealthy(t, h) == {"first_unhealthy": "theta_hat_zero", "first_unhealthy_code": 3,
+                                        "first_unhealthy_t": pytest.approx(0.24)}
+    h[5] = 7
+    assert ff.first_unhealthy(t, h)["first_unhealthy"] == "bad_par"     # the Controller's own codes too
+    assert ff.first_unhealthy(t, None)["first_unhealthy"] == ff.NOT_APPLICABLE
+    assert {"first_unhealthy", "first_unhealthy_code", "first_unhealthy_t"} <= set(ff.METRICS)
+
+
+def test_an_ok_flight_through_an_unhealthy_step_is_named_in_the_table_csv_and_summary(tmp_path):
+    """The status judges a flight's end: the paper's law on the Hummingbird's mismatch passed
+    theta_hat_zero at 0.24 s and counted "ok" with nothing saying so.  Its first unhealthy step is a
+    column of the csv and the table, and the summary names the flights that recovered; a row of an
+    older journal says "unknown" (or its "health", the same first step to 0.01 s), and --resume does
+    not fly it again for that."""
+    rows = _family([1, 1], [2, 2])
+    rows[0].update(first_unhealthy="none", first_unhealthy_code=0, first_unhealthy_t=None)
+    rows[2].update(first_unhealthy="theta_hat_zero", first_unhealthy_code=3, first_unhealthy_t=0.2449)
+    rows.append(_row(seed=0, ctl="paper", err=0.003))
+    rows[-1]["health"] = "F_saturation at t = 0.33 s"             # an older row: flight_metrics' health only
+    p = ff.pair(rows)
+    assert [(r["tpv_first_unhealthy"], r["tpv_first_unhealthy_t"]) for r in p] == [("none", None),
+                                                                                 ("theta_hat_zero", 0.2449)]
+    assert p[0]["paper_first_unhealthy"] == "F_saturation" and p[0]["paper_first_unhealthy_t"] == 0.33
+    assert p[1]["paper_first_unhealthy"] is None and {r["ref_first_unhealthy"] for r in p} == {ff.NOT_APPLICABLE}
+    cell = [ln for ln in ff.markdown(p).splitlines() if "| hover |" in ln][0]
+    assert cell.endswith("| seed 0: none, seed 1: theta_hat_zero at 0.24 s; paper's law: F_saturation at 0.33 s |")
+    crit = ff.criteria(p)
+    assert crit[0][1] and "ok at the end after an unhealthy step (recovered) on 1 (crazyflie hover seed 1: " \
+        "theta_hat_zero at 0.24 s)" in crit[0][2]
+    assert "paper's law ok at the end after an unhealthy step on 1 (crazyflie hover seed 0: F_saturation at 0.33 s)" \
+        in crit[-1][2]
+    del rows[0]["first_unhealthy"]                                  # an older row that does not say
+    assert ff.unhealthy_event(rows[0]) == (ff.UNKNOWN, None)
+    assert ff.unhealthy_event({**rows[0], "health": "ok"}) == ("none", None)
+    assert ff.unhealthy_event({**rows[0], "health": "garbage at t = x s"}) == (ff.UNKNOWN, None)
+    assert "first unhealthy step not recorded on 1" in ff.criteria(ff.pair(rows))[0][2]
+    ff.write_outputs(tmp_path, rows)
+    import csv
+    with open(tmp_path / "flight_family.csv") as f:
+        got = list(csv.DictReader(f))
+    assert [r["tpv_first_unhealthy"] for r in got] == ["unknown", "theta_hat_zero"]
+    assert got[1]["tpv_first_unhealthy_t"] == "0.245" and got[0]["ref_first_unhealthy"] == "n/a"
+    j = ff.Journal(tmp_path, {"t_final": 10.0}, resume=False)        # --resume keeps rows without the field
+    for r in rows:
+        j.add(r)
+    assert ff.main(["--out", str(tmp_path), "--sims", "rotorpy", "--vehicles", "crazyflie", "--cases", "hover",
+                    "--seeds", "0,1", "--paper-cases", "hover", "--resume", "--dry-run"]) == 0
+
+
+def test_the_ablation_table_lists_the_flights_through_an_unhealthy_step():
+    import variant_ablation as va
+    rows = [_row(case="heavy", ctl="paper", seed=1), _row(case="heavy", ctl="full", seed=1), _row(case="heavy", seed=2)]
+    rows[0].update(first_unhealthy="theta_hat_zero", first_unhealthy_t=0.24)
+    rows[1].update(first_unhealthy="none")
+    text = va.markdown(rows, ["full", "paper"], {})
+    assert "passed through an unhealthy step (the first one; the status judges the end): 1 of 3 (not recorded on 1):" \
+        in text and "- heavy crazyflie seed 1 paper (ok): theta_hat_zero at 0.24 s" in text
+
+
+def test_reference_rows_carry_a_digest_of_the_path_and_controller_they_flew(tmp_path, monkeypatch):
+    """The reference controllers fly the circle cases at a fraction of tpv_sym's envelope, but their
+    rows had no digest, so --resume kept them when the envelope changed.  Now their params_sha is
+    of reference_inputs: a circle row's changes with the envelope and the beyond factor, a hover
+    row's does not; --resume flies again a reference row whose digest is not today's and keeps one
+    without a digest (older journals)."""
+    pytest.importorskip("rotorpy")
+    monkeypatch.setattr(ff, "fly_rotorpy", lambda *args: ({}, "ok", 1.0))
+    job = ("rotorpy", "crazyflie", "circle", 1, "reference")
+    row = ff.run_job(job, 1.0)
+    sha = {c: ff.params_sha("rotorpy", "crazyflie", c, "reference") for c in ("hover", "circle", "beyond")}
+    assert row["params_sha"] == sha["circle"] and len(set(sha.values())) == 3
+    assert ff.params_sha("rotorpy", "crazyflie", "beyond", "reference", beyond=2.0) != sha["beyond"]
+    assert ff.params_sha("rotorpy", "crazyflie", "circle", "reference", beyond=2.0) == sha["circle"]
+    assert ff.reference_inputs("rotorpy", "crazyflie", "circle")["controller"]["name"] == "SE3Control"
+    settings = {"t_final": 1.0, "beyond_factor": 1.5, "time_scaling": "auto"}
+
+    def stale(rows):
+        lines = [{"settings": settings}] + rows
+        (tmp_path / "flight_family.jsonl").write_text("\n".join(json.dumps(r) for r in lines) + "\n")
+        return ff.stale_flights(ff.Journal(tmp_path, settings, resume=True))
+    hover = {**row, "case": "hover", "params_sha": sha["hover"]}
+    assert stale([row, hover]) == []
+    old = {k: v for k, v in row.items() if k != "params_sha"} | {"seed": 2}
+    assert stale([old]) == []                                        # no digest: kept, as before
+    from tpv_sym.integrations import rotorpy
+    env = rotorpy.envelope
+    monkeypatch.setattr(rotorpy, "envelope", lambda p: 0.9 * env(p))      # a rule that derives another envelope
+    assert stale([row, hover, old]) == [job]                        # the envelope changed: the circle again

@@ -1124,12 +1124,13 @@ def test_ablation_resume_flies_again_the_flights_of_other_parameters(tmp_path, c
 def test_flight_family_resume_flies_again_the_flights_of_other_parameters(tmp_path, capsys, monkeypatch):
     """The same for examples/flight_family.py --resume (the family's table mixed two laws after a landed
     rule change; re-flying tpv_sym alone meant editing the journal by hand); the reference
-    controller's rows carry no digest and are kept."""
+    controller's row carries the digest of its own inputs (flight_family.reference_inputs), today's
+    here, so it is kept."""
     pytest.importorskip("rotorpy")
     monkeypatch.setattr(ff, "fly_rotorpy", lambda *args: ({}, "ok", 1.0))
     rows = [ff.run_job(("rotorpy", "hummingbird", "hover", 1, c), 1.0) for c in ("tpv_sym", "reference")]
     assert rows[0]["params_sha"] == ff.fingerprint(ff.controller_params("rotorpy", "hummingbird", "hover", "tpv_sym"))
-    assert "params_sha" not in rows[1]
+    assert rows[1]["params_sha"] == ff.params_sha("rotorpy", "hummingbird", "hover", "reference")
     argv = ["--sims", "rotorpy", "--vehicles", "hummingbird", "--cases", "hover", "--seeds", "1", "--controllers",
             "tpv_sym,reference", "--t-final", "1", "--out", str(tmp_path), "--resume", "--dry-run"]
     settings = {"t_final": 1.0, "beyond_factor": 1.5, "time_scaling": "auto"}     # the defaults
