@@ -1157,3 +1157,23 @@ def test_flight_family_stale_flights_judge_a_row_with_the_runs_switches(tmp_path
         rows = [{"settings": settings}, {**dict(zip(ff.KEY, job)), "status": "ok", "params_sha": sha}]
         (tmp_path / "flight_family.jsonl").write_text("\n".join(json.dumps(r) for r in rows) + "\n")
         assert ff.stale_flights(ff.Journal(tmp_path, settings, resume=True)) == stale
+
+
+# ---- probes6: the newest par entries in the FMUs ----------------------------------------------------------------
+def test_both_fmus_refuse_every_switch_of_par_between_0_and_1(probe_fmus):
+    """theta_gate = 0.5 (inside the declared [0, 1] that fmi2SetReal checks) initialised the closed-loop
+    FMU, which then integrated (38) times 1 + 0.5 (rho - 1), a law Params.validate refuses; the
+    controller FMU refused it as "par entry 38 is outside the domain of tpv_par_check", an index.
+    Now every whole-number par entry (each switch, from its declaration's rule; a new one needs no
+    C) is checked on leaving initialization in both FMUs: fmi2Error, one logger line naming it."""
+    from tpv_sym.layout import CONTROLLER_PARAMS
+    from tpv_sym.params.fields import DECLARATIONS
+    whole = [n for n in CONTROLLER_PARAMS if n in DECLARATIONS and DECLARATIONS[n].rule.integer]
+    assert {"theta_gate", "theta_clip", "shortest_rotation", "yaw_tracking", "proj_n"} <= set(whole)
+    for kind in ("controller", "closed_loop"):
+        for name in whole:
+            status, line = _fmu_start(probe_fmus[kind], model_exchange=kind == "closed_loop", **{name: 0.5})
+            assert status == 3 and line.startswith(f"fmi2ExitInitializationMode: {name} = 0.5 must be") and \
+                "\n" not in line, (kind, name, line)
+        for ok in (0.0, 1.0):
+            assert _fmu_start(probe_fmus[kind], model_exchange=kind == "closed_loop", theta_gate=ok)[0] == 0

@@ -109,7 +109,7 @@ def _model_header(variables: list[Var], identifier: str, guid: str, interface: s
     for v in reals:
         start = 0.0 if v.start is None else v.start
         lines.append(f"    {{{_c_string(v.name)}, {_c_real(start)}, {_c_real(v.lo)}, {_c_real(v.hi)}, "
-                     f"{_KIND[v.kind]}, {int(v.lo_open)}}},")
+                     f"{_KIND[v.kind]}, {int(v.lo_open)}, {int(v.whole)}}},")
     lines += ["};", "", "#endif /* TPV_FMU_MODEL_H */", ""]
     return "\n".join(lines)
 

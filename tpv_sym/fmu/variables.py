@@ -40,6 +40,7 @@ class Var:
     lo: float = -INF               # accepted range, checked by fmi2SetReal (FMI min/max)
     hi: float = INF
     lo_open: bool = False          # the value must be > lo
+    whole: bool = False            # a whole number (a switch 0 / 1, proj_n): checked on leaving initialization
     kind: str = "input"            # the C wrapper's view: input | parameter | state | calculated
     type: str = "Real"
     derivative_of: str | None = None
@@ -125,7 +126,9 @@ def _parameters(params) -> list[Var]:
     out = []
     for name, v in zip(CONTROLLER_PARAMS, vals):
         unit, doc, (lo, hi, op) = _PAR_DOC[name]
-        out.append(Var(name, "parameter", "fixed", doc, unit, float(v), lo, hi, op, kind="parameter"))
+        d = DECLARATIONS.get(name)
+        out.append(Var(name, "parameter", "fixed", doc, unit, float(v), lo, hi, op,
+                       whole=bool(d is not None and d.rule.integer), kind="parameter"))
     return out
 
 

@@ -111,6 +111,7 @@ static fmi2Status calculate(tpv_instance *c) {
  * link several of them or that a range cannot state (each alone is range-checked by
  * fmi2SetReal); a model's tpv_model_check calls it first. */
 const char *tpv_fmu_par_check(const tpv_snapshot *s, char *msg, size_t n) {
+    int k;
     if (!(P(UM) < P(G))) {
         snprintf(msg, n, "Um = %.17g must be < g = %.17g (Theorem 1 needs F != g zhat, (65))", P(UM), P(G));
         return msg;
@@ -136,6 +137,16 @@ const char *tpv_fmu_par_check(const tpv_snapshot *s, char *msg, size_t n) {
     if (P(PROJ_N) != floor(P(PROJ_N))) {
         snprintf(msg, n, "proj_n = %.17g must be a non-negative integer (Lemma 1, p4)", P(PROJ_N));
         return msg;
+    }
+    for (k = 0; k < TPV_N_REAL; ++k) {       /* every other switch of par (fmi2SetReal checks [0, 1] only) */
+        const tpv_real_var *var = &tpv_reals[k];
+        if (var->whole && s->r[k] != floor(s->r[k])) {
+            if (var->lo == 0.0 && var->hi == 1.0)
+                snprintf(msg, n, "%s = %.17g must be 0 (the paper's law) or 1 (the variant)", var->name, s->r[k]);
+            else
+                snprintf(msg, n, "%s = %.17g must be a whole number", var->name, s->r[k]);
+            return msg;
+        }
     }
     return NULL;
 }

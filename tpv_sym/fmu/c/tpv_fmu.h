@@ -17,6 +17,7 @@ typedef struct {
     double start, lo, hi;       /* start value; accepted range [lo, hi] (FMI min, max) */
     int kind;                   /* TPV_INPUT, ... */
     int lo_open;                /* 1: the value must be > lo, not >= lo (a gain that must be positive) */
+    int whole;                  /* 1: a whole number (a switch 0 / 1, proj_n), checked by tpv_fmu_par_check */
 } tpv_real_var;
 
 #include "tpv_fmu_model.h"

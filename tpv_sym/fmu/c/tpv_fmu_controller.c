@@ -33,7 +33,8 @@ const char *tpv_model_check(const tpv_snapshot *s, char *msg, size_t n) {
     int bad;
     if (tpv_fmu_par_check(s, msg, n)) return msg;
     if (tpv_par_check(s->r + TPV_VR_PAR, &bad)) {    /* the step's own check (tpv_sampled.h): the same domain */
-        snprintf(msg, n, "par entry %d is outside the domain of tpv_par_check (tpv_sampled.h)", bad);
+        snprintf(msg, n, "%s = %.17g is outside the domain of tpv_par_check (tpv_sampled.h; par entry %d)",
+                 bad >= 0 ? tpv_reals[TPV_VR_PAR + bad].name : "par", bad >= 0 ? s->r[TPV_VR_PAR + bad] : 0.0, bad);
         return msg;
     }
     if (tpv_fmu_estimate_check(s, P(MU1_HAT0), P(VARTHETA1_HAT0), P(VARTHETA2_HAT0), s->r + TPV_VR_B_HAT0X, msg, n)) return msg;
