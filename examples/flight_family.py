@@ -677,6 +677,26 @@ def run_jobs(todo, t_final, workers, timeout, on_row, flight=run_job, context="s
                 s["proc"].kill()
 
 
+TEXT_FIELDS = ("status", "params_sha", "estimate_rising", "first_unhealthy", "health")   # a string or null
+
+
+def row_error(r) -> str | None:
+    """Why a journal line is not a flight (None: it is one): a JSON object with KEY's sim, vehicle,
+    case, controller as strings and seed an integer (a string "1" or true would be another flight
+    than seed 1, or the same: the table would hold it twice or mix it up), and TEXT_FIELDS strings
+    or null (the table reads them as text)."""
+    if not isinstance(r, dict):
+        return f"not a JSON object with {', '.join(KEY)}"
+    for k in KEY:
+        v = r.get(k)
+        if not (isinstance(v, int) and not isinstance(v, bool) if k == "seed" else isinstance(v, str)):
+            return f"{k} must be {'an integer' if k == 'seed' else 'a string'}, got {json.dumps(v)[:40]}"
+    for k in TEXT_FIELDS:
+        if r.get(k) is not None and not isinstance(r[k], str):
+            return f"{k} must be a string or null, got {json.dumps(r[k])[:40]}"
+    return None
+
+
 class Journal:
     """The flights flown so far (flight_family.jsonl): the settings on the first line, then one
     flight a line; the file is rewritten atomically after each flight, so a killed run leaves
@@ -691,16 +711,21 @@ class Journal:
         self.path = Path(folder) / self.NAME
         self.settings, self.rows = dict(settings), {}
         if resume and self.path.exists():
-            lines = [ln for ln in self.path.read_text().splitlines() if ln.strip()]
             try:
-                first = json.loads(lines[0]) if lines else {}
+                lines = [ln for ln in self.path.read_text(encoding="utf-8").splitlines() if ln.strip()]
+            except (OSError, UnicodeDecodeError) as e:       # a folder in its place, binary bytes
+                raise ParameterError("--resume", f"{str(self.path)!r} cannot be read as a flight journal "
+                                     f"({' '.join(str(e).split())[:120]})") from None
+            try:
+                first = json.loads(lines[0]) if lines else {"settings": {}}
                 rows = [json.loads(ln) for ln in lines[1:]]
             except json.JSONDecodeError as e:
                 raise ParameterError("--resume", f"{str(self.path)!r} is not a flight journal ({e})") from None
-            if not isinstance(first, dict):
+            if not isinstance(first, dict) or not isinstance(first.get("settings"), dict):
+                # a flight as the first line (the settings line deleted) would be taken for the settings and lost
                 raise ParameterError("--resume", f"{str(self.path)!r} is not a flight journal (its first line is "
-                                     "not the settings)")
-            old = first.get("settings", {})
+                                     "not the settings, {\"settings\": {...}})")
+            old = first["settings"]
             for k in ("t_final", "beyond_factor", "time_scaling"):
                 if k in old and k in settings and old[k] != settings[k]:
                     raise ParameterError("--resume", f"{str(self.path)!r} was flown with {k} = {old[k]}, "
@@ -709,9 +734,10 @@ class Journal:
                 raise ParameterError("--resume", f"{str(self.path)!r} was flown with --switches "
                                      f"{old.get('switches', {})}, not {settings.get('switches', {})}")
             for i, r in enumerate(rows, 2):     # a line that is not a flight: one line, not a traceback
-                if not isinstance(r, dict) or not all(isinstance(r.get(k), (str, int, float)) for k in KEY):
-                    raise ParameterError("--resume", f"{str(self.path)!r} line {i} is not a flight (a JSON object "
-                                         f"with {', '.join(KEY)}): {json.dumps(r)[:80]}")
+                why = row_error(r)
+                if why:
+                    raise ParameterError("--resume", f"{str(self.path)!r} line {i} is not a flight ({why}): "
+                                         f"{json.dumps(r)[:80]}")
                 self.rows[tuple(r[k] for k in KEY)] = r
 
     def done(self, job) -> bool:
@@ -1052,6 +1078,9 @@ def summary(rows, factor=FACTOR, expected=None):
     return "\n".join(lines)
 
 
+OUTPUTS = ("flight_family.jsonl", "flight_family.csv", "flight_family.md")     # what a run writes under --out
+
+
 def write_outputs(folder, rows, factor=FACTOR, expected=None):
     from tpv_sym.files import atomic_write
     paired = pair(rows)
@@ -1175,7 +1204,7 @@ def main(argv=None) -> int:
     if a.switches:
         settings["switches"] = a.switches
     try:
-        out = Path(a.out) if a.dry_run else check_output_dir(a.out, "--out")
+        out = Path(a.out) if a.dry_run else check_output_dir(a.out, "--out", files=OUTPUTS)
         journal = Journal(out, settings, a.resume)
         drop_stale(journal, todo, "flight_family")
     except ParameterError as e:

@@ -260,7 +260,8 @@ def main(argv=None) -> int:
     interrupt.install()
     names = list(BASES) + a.variants
     try:
-        out = Path(a.out) if a.dry_run or a.table else check_output_dir(a.out, "--out")
+        out = Path(a.out) if a.dry_run or a.table else check_output_dir(a.out, "--out", files=(Journal.NAME,
+                                                                                             "variant_ablation.md"))
         journal = Journal(out, {"t_final": a.t_final}, a.resume or a.table)
     except ParameterError as e:
         _fail(str(e))

@@ -1177,3 +1177,69 @@ def test_both_fmus_refuse_every_switch_of_par_between_0_and_1(probe_fmus):
                 "\n" not in line, (kind, name, line)
         for ok in (0.0, 1.0):
             assert _fmu_start(probe_fmus[kind], model_exchange=kind == "closed_loop", theta_gate=ok)[0] == 0
+
+
+# ---- probes6: hand-edited and damaged journals of flight_family.py / variant_ablation.py ---------------------------
+_ROW = {"sim": "rotorpy", "vehicle": "crazyflie", "case": "hover", "seed": 1, "controller": "reference", "status": "ok"}
+
+
+@pytest.mark.parametrize("bad, says", [
+    ({"seed": "1"}, 'seed must be an integer, got "1"'),
+    ({"seed": True}, "seed must be an integer, got true"),
+    ({"seed": 1.0}, "seed must be an integer, got 1.0"),
+    ({"controller": 3}, "controller must be a string, got 3"),
+    ({"status": 5}, "status must be a string or null, got 5"),
+    ({"params_sha": [1, 2]}, "params_sha must be a string or null, got [1, 2]"),
+    ({"estimate_rising": 3}, "estimate_rising must be a string or null, got 3"),
+    ({"first_unhealthy": 3}, "first_unhealthy must be a string or null, got 3"),
+])
+def test_a_journal_row_of_the_wrong_types_is_refused_before_flying(tmp_path, bad, says):
+    """A hand-edited journal row with seed "1" (or true) was kept beside the flight of seed 1, which
+    --resume flew again, and the table then raised TypeError sorting 1 against "1" (after the
+    flights: the run's table lost); a status or estimate_rising of another type raised
+    AttributeError / TypeError there.  Now --resume refuses the line up front: one line naming it
+    and the field."""
+    lines = [{"settings": _SETTINGS}, _ROW, {**_ROW, "seed": 2, **bad}]
+    (tmp_path / ff.Journal.NAME).write_text("\n".join(json.dumps(r) for r in lines) + "\n")
+    with pytest.raises(ParameterError, match="line 3 is not a flight") as e:
+        ff.Journal(tmp_path, _SETTINGS, resume=True)
+    assert says in str(e.value) and "\n" not in str(e.value)
+    del lines[2]
+    (tmp_path / ff.Journal.NAME).write_text("\n".join(json.dumps(r) for r in lines) + "\n")
+    assert list(ff.Journal(tmp_path, _SETTINGS, resume=True).rows) == [tuple(_ROW[k] for k in ff.KEY)]
+
+
+@pytest.mark.parametrize("first", [_ROW, {"settings": [1]}, {"settings": None}, {"t_final": 1.0}])
+def test_a_journal_without_its_settings_line_is_refused_not_eaten(tmp_path, first):
+    """With its settings line deleted, a journal's first flight was taken for the settings: --resume
+    flew it again and the rewritten journal had lost the row; {"settings": [1]} or null raised
+    AttributeError / TypeError.  Now: one line, the journal untouched."""
+    text = "\n".join(json.dumps(r) for r in [first, {**_ROW, "seed": 2}]) + "\n"
+    (tmp_path / ff.Journal.NAME).write_text(text)
+    with pytest.raises(ParameterError, match=r"is not a flight journal \(its first line is not the settings"):
+        ff.Journal(tmp_path, _SETTINGS, resume=True)
+    assert (tmp_path / ff.Journal.NAME).read_text() == text
+
+
+def test_a_journal_that_cannot_be_read_is_one_line(tmp_path, capsys):
+    """Binary bytes in the journal (UnicodeDecodeError) or a folder in its place (IsADirectoryError):
+    tracebacks before, with --resume and without (the first write).  Now exit 2, one line, before
+    any flight; variant_ablation.py alike."""
+    import variant_ablation as va
+    (tmp_path / "bin").mkdir()
+    (tmp_path / "bin" / ff.Journal.NAME).write_bytes(b'{"settings": {}}\n\xff\xfe\n')
+    (tmp_path / "dir" / ff.Journal.NAME).mkdir(parents=True)
+    (tmp_path / "dir" / va.Journal.NAME).mkdir(parents=True)
+    argv = ["--sims", "rotorpy", "--vehicles", "crazyflie", "--cases", "hover", "--seeds", "1"]
+    for out, extra, says in (("bin", ["--resume"], "cannot be read as a flight journal ('utf-8' codec"),
+                             ("dir", ["--resume", "--dry-run"], "cannot be read as a flight journal ([Errno 21] Is a "
+                                                                "directory"),
+                             ("dir", ["--resume"], "flight_family.jsonl' is a directory, so flight_family.jsonl cannot"),
+                             ("dir", [], "flight_family.jsonl' is a directory, so flight_family.jsonl cannot be written")):
+        assert ff.main(argv + extra + ["--out", str(tmp_path / out)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and says in err, err
+    with pytest.raises(SystemExit) as e:
+        va.main(argv[:6] + ["--out", str(tmp_path / "dir")])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and err.count("\n") == 1 and "variant_ablation.jsonl' is a directory" in err
