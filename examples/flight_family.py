@@ -72,7 +72,8 @@ atomically after each flight, with the settings on its first line and per flight
 what it depends on, params_sha: tpv_sym's parameters, or the reference controller's settings and
 the path tpv_sym's envelope times; --resume skips the flights it holds, flies again those whose
 digest today's code derives otherwise, and refuses such a flight outside the run's selection:
-the table holds one law; a row without a digest, from an older journal, is kept), flight_family.csv (one row per paired case and seed), flight_family.md (the table
+the table holds one law; a row without a digest, from an older journal, is kept, with a note
+where it flew a circle timed by another envelope than today's), flight_family.csv (one row per paired case and seed), flight_family.md (the table
 per case over the seeds, and the summary).  A flight that raises, hangs or kills its worker is a
 row, never the end of the run.  Exit status 0 (also when flights failed: the table says so),
 2 for bad options (one line), 130 when interrupted by SIGINT, 143 by SIGTERM, 129 by SIGHUP (the
@@ -541,6 +542,26 @@ def stale_flights(journal, sha_of=None) -> list:
     return out
 
 
+def envelope_changed(journal) -> list:
+    """(job, envelope flown, today's) of the journal's rows without a digest (older journals) on a
+    circle case whose recorded envelope, which timed their path, is not today's: they are kept
+    (drop_stale notes them), since nothing else says what they flew."""
+    from tpv_sym.integrations.rotorpy import envelope
+    today, out = {}, []
+    for j, row in journal.rows.items():
+        old = row.get("envelope")
+        if row.get("params_sha") is not None or j[2] in HOVER_CASES or not isinstance(old, (int, float)):
+            continue
+        if j[:3] not in today:
+            try:
+                today[j[:3]] = envelope(vehicle_path(*j[:3]))
+            except Exception:             # not derivable here (an extra missing): nothing to say
+                today[j[:3]] = None
+        if today[j[:3]] is not None and not math.isclose(old, today[j[:3]], rel_tol=1e-9):
+            out.append((j, float(old), today[j[:3]]))
+    return out
+
+
 def drop_stale(journal, todo, prog, sha_of=None) -> None:
     """--resume: the journal's flights flown with other parameters than today's code derives (a law
     changed since) are flown again when this run asks for them, so the table holds one law; one
@@ -557,6 +578,12 @@ def drop_stale(journal, todo, prog, sha_of=None) -> None:
     if stale:
         print(f"{prog}: --resume: {len(stale)} flights were flown with other parameters than today's code derives; "
               "they are flown again", file=sys.stderr)
+    moved = envelope_changed(journal) if sha_of is None else []
+    if moved:
+        j, old, new = moved[0]
+        print(f"{prog}: --resume: note: {len(moved)} flights without a digest (an older journal) flew a circle timed "
+              f"by another envelope than today's (first: {' '.join(map(str, j))}, {old:.6g} m/s^2, today "
+              f"{new:.6g}); they are kept: delete their lines to fly them again", file=sys.stderr)
 
 
 def run_job(job, t_final, beyond=1.5, time_scaling="auto", variant=None):

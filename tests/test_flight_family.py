@@ -433,3 +433,23 @@ def test_reference_rows_carry_a_digest_of_the_path_and_controller_they_flew(tmp_
     env = rotorpy.envelope
     monkeypatch.setattr(rotorpy, "envelope", lambda p: 0.9 * env(p))      # a rule that derives another envelope
     assert stale([row, hover, old]) == [job]                        # the envelope changed: the circle again
+
+
+def test_reference_rows_without_a_digest_on_another_envelope_are_kept_with_a_note(tmp_path, capsys):
+    """A reference row of an older journal (no digest) on a circle case records the envelope that
+    timed its path: --resume keeps it (as before), and says so when today's envelope differs."""
+    pytest.importorskip("rotorpy")
+    from tpv_sym.integrations.rotorpy import envelope
+    today = envelope(ff.vehicle_path("rotorpy", "crazyflie", "circle"))
+    argv = ["--sims", "rotorpy", "--vehicles", "crazyflie", "--cases", "circle,hover", "--seeds", "1", "--controllers",
+            "reference", "--out", str(tmp_path), "--resume", "--dry-run"]
+    for env, noted in ((today, False), (0.5 * today, True)):
+        rows = [{"settings": {"t_final": 10.0}}, _row(case="circle", ctl="reference") | {"envelope": env},
+                _row(case="hover", ctl="reference") | {"envelope": 0.5 * today}]
+        (tmp_path / ff.Journal.NAME).write_text("\n".join(json.dumps(r) for r in rows) + "\n")
+        assert ff.main(argv) == 0
+        out, err = capsys.readouterr()
+        assert out.splitlines()[-1] == "0 flights to fly (2 of 2 already in the journal)"
+        assert (err == "flight_family: --resume: note: 1 flights without a digest (an older journal) flew a circle "
+                f"timed by another envelope than today's (first: rotorpy crazyflie circle 1 reference, {0.5 * today:.6g} "
+                f"m/s^2, today {today:.6g}); they are kept: delete their lines to fly them again\n") if noted else err == ""
