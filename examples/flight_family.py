@@ -468,7 +468,8 @@ def _plain(x):
         return [_plain(v) for v in x]
     if isinstance(x, (np.floating, np.integer, np.bool_)):
         return x.item()
-    return x if isinstance(x, (str, int, float, bool)) or x is None else repr(x)
+    # another object by its type's name: a repr may hold its address, which would change the digest every run
+    return x if isinstance(x, (str, int, float, bool)) or x is None else type(x).__qualname__
 
 
 def _version(package):

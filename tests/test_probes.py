@@ -1243,3 +1243,22 @@ def test_a_journal_that_cannot_be_read_is_one_line(tmp_path, capsys):
         va.main(argv[:6] + ["--out", str(tmp_path / "dir")])
     err = capsys.readouterr().err
     assert e.value.code == 2 and err.count("\n") == 1 and "variant_ablation.jsonl' is a directory" in err
+
+
+def test_flight_family_switches_are_boolean_switches_of_for_vehicle():
+    """--switches NAME=on|off hands for_vehicle NAME=True/False: each NAME must be a switch of the
+    derivation (default a bool, or None for 'decided by the noise'), never a number such as
+    gate_tilt_cap or lag_uncertainty (True would be refused in every flight, each row an error), and
+    not yaw (set by the heading-ramp case)."""
+    import inspect
+
+    from tpv_sym.params import vehicles
+    keywords = inspect.signature(vehicles.derive).parameters
+    for name in ff.SWITCHES:
+        assert name in keywords and (keywords[name].default is None or isinstance(keywords[name].default, bool)), name
+    assert "yaw" not in ff.SWITCHES and "gate_tilt_cap" not in ff.SWITCHES
+    for text, says in (("gate_tilt_cap=on", "'gate_tilt_cap=on' is not NAME=on|off"),
+                       ("yaw=on", "'yaw=on' is not NAME=on|off"), ("theta_gate=on=off", "is not NAME=on|off")):
+        with pytest.raises(SystemExit) as e:
+            ff._switches(text)
+        assert says in str(e.value)
