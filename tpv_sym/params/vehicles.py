@@ -161,7 +161,7 @@ from ..errors import ParameterError
 from ..checks import finite
 
 __all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS", "B_RATE_DIVISOR",
-           "B_RATE_DIVISOR_GATED", "GATE_RATIO", "GATE_TILT_CAP", "B_HAT_RATIO",
+           "B_RATE_DIVISOR_GATED", "THETA_RATE_DIVISOR_GATED", "GATE_RATIO", "GATE_TILT_CAP", "B_HAT_RATIO",
            "LAG_UNCERTAINTY"]
 
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
@@ -178,7 +178,8 @@ GATE_RATIO = 2.0              # whose radius is b_hat_gate = GATE_RATIO sigma1 (
 GATE_TILT_CAP = 12.0          # rad/s^2: ... and at most GATE_TILT_CAP g / (omega_att lambda_b) (derive's docstring)
 B_HAT_RATIO = 0.8             # b_hat_bound = B_HAT_RATIO Um: the largest constant push b_hat may cancel
 THETA_RATE_DIVISOR = 2.0      # the pole of the theta_hat integral action at k1 / 2 (module docstring) ...
-THETA_RATE_DIVISOR_LAGGING = 5.0   # ... or k1 / 5 where the rotors lag at the attitude bandwidth
+THETA_RATE_DIVISOR_LAGGING = 5.0   # ... or k1 / 5 where the rotors lag at the attitude bandwidth ...
+THETA_RATE_DIVISOR_GATED = 1.4     # ... and k1 / 1.4 with (38) gated (theta_gate; derive's docstring)
 LAGGING = 0.75                # omega_att tau > LAGGING: the rotors lag at the bandwidth (omega_att = 1/tau_m gives 1)
 NOISE_LAGGING = 0.375         # under measurement noise: k1/2 only where omega_att tau <= NOISE_LAGGING (module docstring)
 UM_CAP = 0.5                  # Um <= UM_CAP g by default (module docstring; the um_cap argument)
@@ -500,6 +501,11 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     # brushless Crazyflie's z oscillate (59, 30 mm RMS on RotorPy's mocap noise; k1/5: 12, 4.8 mm): params/noise.py
     # under noise k1/2 only where the rotors keep up with the bandwidth (omega_att tau <= NOISE_LAGGING)
     div = THETA_RATE_DIVISOR if lag_pole <= (LAGGING if sig is None else NOISE_LAGGING) else THETA_RATE_DIVISOR_LAGGING
+    # (38) gated (theta_gate) learns at rho < 1 while V1T is large: its pole near hover is k1/1.4 instead of k1/2
+    # (the gate also keeps that faster pole from the limit cycles it flew ungated; derive's docstring)
+    theta_gated = theta_gate and integral_action and integral_gate and sig is None
+    if theta_gated and div == THETA_RATE_DIVISOR:
+        div = THETA_RATE_DIVISOR_GATED
     lam = K_P * k1 / (div * m * m * g * g)
     # one forward-Euler step of (38) moves theta_hat by at most lambda_theta Ts sqrt(3) T_worst
     # (|Upsilon| <= T ||tanh s1||); keep that below half the distance from the band's edge to 0
@@ -509,6 +515,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
         f"integral action of (38) near hover: its pole K_I/K_P = k1/{div:g} "
         + (f"(omega_att tau{' L' if lag_pole != lag else ''} = {lag_pole:.3g} <= "
            f"{LAGGING if sig is None else NOISE_LAGGING:g}) " if div == THETA_RATE_DIVISOR else
+           f"(omega_att tau = {lag:.3g} <= {LAGGING:g}; (38) gated, theta_gate) " if div == THETA_RATE_DIVISOR_GATED else
            f"(under measurement noise, omega_att tau{' L' if lag_pole != lag else ''} = {lag_pole:.3g} > "
            f"{NOISE_LAGGING:g}) " if sig is not None else
            f"(the rotors lag at the bandwidth: omega_att tau = {lag:.3g} > {LAGGING:g}) ")
