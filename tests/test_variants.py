@@ -12,6 +12,7 @@ from tpv_sym.model.flight_loop import NNOISE, flight_chunk
 from tpv_sym.model.reference import Reference, helix
 from tpv_sym.params import ParameterError, Params
 from tpv_sym.params.variants import VARIANTS, is_paper_law, kappa_floors, robust_adaptation
+from tpv_sym.params.vehicles import THETA_RATE_DIVISOR, THETA_RATE_DIVISOR_GATED
 from tpv_sym.scenario import initial_state
 
 
@@ -308,14 +309,22 @@ def test_theta_gate_scales_the_mass_estimate_by_the_same_rho():
 def test_for_vehicle_theta_gate_switch():
     """for_vehicle's theta_gate (default False: (38) ungated under the integral gate) puts theta_gate = 1
     with True, only where the integral action's gate is on (rho = 1 elsewhere anyway), and changes no
-    other field."""
+    other field but lambda_theta: the gated (38)'s pole near hover is k1/1.4 instead of k1/2 (without
+    noise and where the rotors keep up; under noise the rule is unchanged)."""
     args = dict(mass=0.03, mass_uncertainty=0.2, J=(1.4e-5, 1.4e-5, 2.2e-5), max_thrust=0.6, sample_rate=500.0)
     default, on = Params.for_vehicle(**args), Params.for_vehicle(**args, theta_gate=True)
     assert (default.theta_gate, on.theta_gate) == (0.0, 1.0) and on.b_hat_gate == default.b_hat_gate > 0
     assert Params.for_vehicle(**args, theta_gate=False).theta_gate == 0.0
     assert Params.for_vehicle(**args, theta_gate=True, integral_gate=False).theta_gate == 0.0
     assert Params.for_vehicle(**args, theta_gate=True, integral_action=False).theta_gate == 0.0
-    assert on.replace(theta_gate=0.0).to_dict() == default.to_dict()
+    assert on.replace(theta_gate=0.0, lambda_theta=default.lambda_theta).to_dict() == default.to_dict()
+    assert on.lambda_theta == pytest.approx(default.lambda_theta * THETA_RATE_DIVISOR / THETA_RATE_DIVISOR_GATED)
+    assert THETA_RATE_DIVISOR_GATED < THETA_RATE_DIVISOR
+    assert Params.for_vehicle(**args, theta_gate=True, integral_gate=False).to_dict() == \
+        Params.for_vehicle(**args, integral_gate=False).to_dict()
+    noisy = dict(noise={"position": 1e-3, "velocity": 1e-2, "attitude": 1e-3, "rate": 1e-2}, max_moment=0.01)
+    noisy_on = Params.for_vehicle(**args, **noisy, theta_gate=True)
+    assert noisy_on.theta_gate == 1.0 and noisy_on.lambda_theta == Params.for_vehicle(**args, **noisy).lambda_theta
     assert Params().theta_gate == 0.0
 
 

@@ -161,7 +161,7 @@ from ..errors import ParameterError
 from ..checks import finite
 
 __all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS", "B_RATE_DIVISOR",
-           "B_RATE_DIVISOR_GATED", "THETA_RATE_DIVISOR_GATED", "GATE_RATIO", "GATE_TILT_CAP", "B_HAT_RATIO",
+           "B_RATE_DIVISOR_GATED", "THETA_RATE_DIVISOR", "THETA_RATE_DIVISOR_GATED", "GATE_RATIO", "GATE_TILT_CAP", "B_HAT_RATIO",
            "LAG_UNCERTAINTY"]
 
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
@@ -278,12 +278,16 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     ``theta_gate`` (default False) gates the mass estimate (38) by the same rho (variant theta_gate,
     translational.py; only with the gate on): the form whose whole V' the verifier certifies (entry
     "21, 38 (variant lambda_b, b_hat_gate, theta_gate)"); the default, (38) ungated under the gate,
-    is certified in its b_hat terms only ((rho - 1) theta_tilde Upsilon is left in V').  Not the
-    default because it slows the mass estimate while V1T is large: on RotorPy's family (heavy, rest,
-    hover, wind, beyond, 4 vehicles, seeds 1 and 2) 18 of 40 rows more than 10 % worse (the PX4 SIH
-    vehicle's hover 0.17 -> 0.36-0.41 mm, its 20 % heavy flight with a rotor at a limit on 25 / 78 %
-    of the late samples against 7 %), 5 better (the brushless Crazyflie's wind 1.06 -> 0.74 mm;
-    tpv_sym/params/README.md).
+    is certified in its b_hat terms only ((rho - 1) theta_tilde Upsilon is left in V').  Gated, the
+    mass estimate learns at rho < 1 while V1T is large, so its pole near hover is k1/1.4
+    (THETA_RATE_DIVISOR_GATED) instead of k1/2 where the rotors keep up, without noise (under noise
+    the rule is unchanged): at k1/2 gated, 18 of RotorPy's 40 heavy/rest/hover/wind/beyond rows were
+    more than 10 % worse than the default (the PX4 SIH vehicle's hover 0.17 -> 0.36 mm), at k1/1.4
+    7 worse and 16 better; ungated, the faster pole oscillates the Crazyflies' z (the Crazyflie's
+    take-off 2.17 mm at k1/1.4 ungated, 0.27 gated).  Not the default because of the mismatch: the
+    PX4 SIH vehicle 20 % heavy starts its circle with rho ~ 0.09, learns the mass late, sags 0.74 m
+    (0.20 m ungated) and ends the transient after 5 s with a rotor at a limit on 32-35 % of the late
+    samples (tpv_sym/params/README.md has the flights).
     ``compensated_lag`` [s]: the time constant with which the rotors follow the law's command
     after a rotor-lag compensation outside the law (the RotorPy adapter's lag_compensation);
     the attitude bandwidth keeps tau_m's rule, the pole of theta_hat's integral action takes the
