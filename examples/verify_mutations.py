@@ -40,21 +40,12 @@ def variant_law() -> Params:
 
 
 def statuses(samples, name=None, factor=1.0, params=None, seed=0, skip=(verify.bounds, verify.supervisor)):
-    """{equation: status} of the groups not in ``skip`` for the law with ``name`` x ``factor``
-    (a group refusing the mutated law: {its module: 'raised ...'}); verify_law_mutations uses it too."""
+    """verify.statuses of the groups not in ``skip`` for the law with ``name`` x ``factor`` ({its module:
+    'raised ...'} for a group refusing the mutated law); verify_law_mutations uses it too."""
     ctx = Context(params)
     if name:
         ctx.mutate_law(name, factor)
-    ck = Checker(ctx, Sampler(ctx.params, samples, seed), method="sample")
-    out = {}
-    for group in verify.GROUPS:
-        if group in skip:
-            continue
-        try:
-            out.update((e.equation, e.status) for e in group.entries(ck))
-        except Exception as exc:        # noqa: BLE001 - a group refusing the mutated law
-            out[group.__name__] = f"raised {type(exc).__name__}"
-    return out
+    return verify.statuses(Checker(ctx, Sampler(ctx.params, samples, seed), method="sample"), skip)
 
 
 def main():

@@ -12,7 +12,7 @@ import pytest
 from tpv_sym.errors import ParameterError
 from tpv_sym.layout import PAR, XC
 from tpv_sym.params.core import Params
-from tpv_sym.verify import witness
+from tpv_sym.verify import statuses, witness
 from tpv_sym.verify.core import Checker, Context, Sampler
 from tpv_sym.verify.interval import mp_residual
 
@@ -138,7 +138,8 @@ def test_mutated_leaks_fail_their_sampled_entries(ctx):
         finally:
             ctx.e["xc_dot"] = original
         assert got.status == "violated", eq
-    assert all(e.status == "holds" for e in variants.entries(ck) if e.equation in [c[3] for c in cases])
+    st = statuses(ck, groups=(variants,))
+    assert all(st[c[3]] == "holds" for c in cases)
 
 
 def test_a_supervisor_law_wider_than_its_claim_fails(ctx, monkeypatch):
@@ -178,7 +179,7 @@ def test_a_conclusion_does_not_outlive_its_premises(ctx):
     that breaks one of them they are no longer 'holds'."""
     from tpv_sym.verify import variants
     ck = Checker(ctx, Sampler(ctx.params, 150, seed=0), method="sample")
-    good = {e.equation: e.status for e in variants.entries(ck)}
+    good = statuses(ck, groups=(variants,))
     assert good["Thm 1 (variant)"] == good["Thm 1 (variant projections, dead-zones)"] == "holds"
     leak = ctx.par[PAR.index("mu1_leak")]
     original = ctx.e["xc_dot"]
@@ -250,18 +251,13 @@ YAW = dict(nu_eps=0.0, c1_yaw_ratio=0.1, c2_yaw_ratio=1.03)     # the noise rule
 
 
 def _attitude_statuses(params, mutation=None):
-    """The statuses of attitude.py's entries up to the per-axis one; ``mutation``: (gain, factor) or a list."""
+    """The statuses of attitude.py's entries (up to the per-axis one where it is); ``mutation``: (gain, factor)
+    or a list."""
     from tpv_sym.verify import attitude
     c = Context(params)
     for m in ([mutation] if isinstance(mutation, tuple) else mutation or []):
         c.mutate_law(*m)
-    ck = Checker(c, Sampler(c.params, 60, seed=0))
-    out = {}
-    for e in attitude.entries(ck):          # lazy: stop after the entries of (50)-(52)
-        if e.equation.startswith("48-52 (axis gains"):
-            break
-        out[e.equation] = e.status
-    return out
+    return statuses(Checker(c, Sampler(c.params, 60, seed=0)), groups=(attitude,), until="48-52 (per-axis gains)")
 
 
 def test_52_with_per_axis_gains_holds_in_its_own_form_and_as_printed_for_scalar_gains():
@@ -308,19 +304,43 @@ BOUNDED = dict(nu_eps=0.0, mu1_hat_bound=2.0, vartheta1_hat_bound=0.3, vartheta2
 
 def test_the_sampler_draws_the_projected_estimates_inside_their_sets():
     """mu1_hat, vartheta_i_hat in [0, bound] where the variant projects them (the paper's draws, scaled), b_hat
-    in the disc ||b_hat|| <= 1.1 b_hat_bound under the integral action; the paper's law's draws unchanged."""
+    in the disc ||b_hat|| <= 1.1 b_hat_bound under the integral action; the paper's law's draws unchanged.  Rows
+    5 mod 6 put every projected estimate at an edge of its projection instead (B or B + eps)."""
     xc, xc0 = Sampler(Params(**BOUNDED), 300, 0).values[1], Sampler(Params(nu_eps=0.0), 300, 0).values[1]
+    edge = np.arange(300) % 6 == 5
     for name, top in (("mu1_hat", 50.0), ("vartheta1_hat", 5.0), ("vartheta2_hat", 5.0)):
         i, bound = XC.index(name), BOUNDED[f"{name}_bound"]
-        assert 0 <= xc[:, i].min() and xc[:, i].max() <= bound and xc0[:, i].max() > 0.9 * top
-        np.testing.assert_allclose(xc[:, i], xc0[:, i] * bound / top)
+        assert 0 <= xc[:, i].min() and xc[:, i].max() <= bound and xc0[~edge, i].max() > 0.9 * top
+        np.testing.assert_allclose(xc[~edge, i], xc0[~edge, i] * bound / top)
+        near = np.minimum(np.abs(xc[edge, i] - bound), np.abs(xc[edge, i] - bound / 1.1)) / bound
+        assert near.max() <= 1e-3 and np.mean(near == 0) > 0.1 and np.any(xc[edge, i] > bound / 1.1)
     bh, bh0 = xc[:, XC.slice("b_hat")], xc0[:, XC.slice("b_hat")]
     r = np.linalg.norm(bh, axis=1)
-    assert np.all(bh0 == 0) and np.all(bh[:, 2] == 0) and r.max() <= 1.1 * 0.8 and r.max() > 0.8
+    assert np.all(bh0 == 0) and np.all(bh[:, 2] == 0) and r.max() <= 1.1 * 0.8 * (1 + 1e-12) and r.max() > 0.8
+    assert np.all(np.minimum(np.abs(r[edge] - 0.88), np.abs(r[edge] - 0.8)) <= 1e-3 * 0.88)
+    th = np.abs(xc[edge, XC.index("theta_bar_hat")])
+    B, eps = Params().proj_B, Params().proj_eps
+    assert np.all(np.minimum(np.abs(th - B), np.abs(th - B - eps)) <= 1e-3 * (B + eps)) and th.max() <= B + eps
     others = [j for j in range(xc.shape[1]) if j not in (XC.index("mu1_hat"), XC.index("vartheta1_hat"),
-                                                         XC.index("vartheta2_hat")) and j not in range(
-        XC.slice("b_hat").start, XC.slice("b_hat").stop)]
-    np.testing.assert_array_equal(xc[:, others], xc0[:, others])
+                                                         XC.index("vartheta2_hat"), *range(XC.slice("u").start, XC.slice("u").stop))
+              and j not in range(XC.slice("b_hat").start, XC.slice("b_hat").stop)]
+    np.testing.assert_array_equal(xc[~edge][:, others], xc0[~edge][:, others])
+
+
+def test_the_sampler_draws_points_near_the_targets():
+    """Near s2 = 0 (rows 1 mod 6: ||s2|| from 1e-6, or in Phi2's layer), Omega = 0 (rows 4 mod 6) and all of s1,
+    s2, Omega at once (rows 0 mod 12), with the law's own f_d and Omega; the near-s1 rows (0 mod 3) also reach
+    into Phi1's layer (||s1|| ~ kappa1 sigma1).  Before, no sample had ||s2|| or ||Omega|| below 0.1."""
+    c = Context()
+    s = Sampler(c.params, 600, 0)
+    s1, s2, Om = (np.linalg.norm(v, axis=1) for v in s.evaluate(c, [c.e["s1"], c.e["s2"], c.e["Omega"]]))
+    i = np.arange(600)
+    assert np.mean(s2[i % 6 == 1] < 1e-2) > 0.5 and s2.min() < 1e-5
+    assert np.mean(Om[i % 6 == 4] < 1e-2) > 0.5 and Om.min() < 1e-5
+    both = (i % 12 == 0) & (s2 < 1e-2) & (Om < 1e-2) & (s1 < 1e-2)
+    assert np.count_nonzero(both) >= 10
+    layer = s1 / (s.values[1][:, XC.index("kappa1")] * c.params.sigma1)
+    assert np.count_nonzero((i % 3 == 0) & (layer > 0.5) & (layer < 2)) >= 10
 
 
 @pytest.mark.parametrize("variant", [dict(Omega_dead_zone=1.0), dict(vartheta1_hat_bound=0.2)])
@@ -383,8 +403,8 @@ def test_verify_on_a_law_the_families_refuse_exits_0_without_a_traceback(monkeyp
 # ---- theta_clip: the entries read the law's own sampled step, not a copy of the clip
 def _theta_clip_statuses(c):
     from tpv_sym.verify import projection
-    ck = Checker(c, Sampler(c.params, 100, seed=0))
-    return {e.equation: e.status for e in projection.entries(ck) if "theta_clip" in e.equation}
+    got = statuses(Checker(c, Sampler(c.params, 100, seed=0)), groups=(projection,))
+    return {k: v for k, v in got.items() if "theta_clip" in k}
 
 
 def test_the_theta_clip_entries_read_the_laws_sampled_step(monkeypatch):
@@ -425,8 +445,7 @@ def test_a_law_letting_b_hat_leave_its_disc_is_refused(mutation):
     from tpv_sym.verify import projection
     key = "6-8 p1, 15 (variant lambda_b)"
     for c, want in ((Context(), "holds"), (Context().mutate_law(*mutation), "violated")):
-        ck = Checker(c, Sampler(c.params, 100, seed=0))
-        assert {e.equation: e.status for e in projection.entries(ck)}[key] == want
+        assert statuses(Checker(c, Sampler(c.params, 100, seed=0)), groups=(projection,))[key] == want
 
 
 @pytest.mark.parametrize("factor", [0.0, 0.5])
@@ -440,7 +459,7 @@ def test_a_law_leaving_38_ungated_under_the_integral_gate_is_refused(factor):
     for c, want in ((Context(), ("holds", "holds")), (Context().mutate_law("theta_gate", factor),
                                                       ("violated", "not checkable"))):
         ck = Checker(c, Sampler(c.params, 100, seed=0), method="sample")
-        got = {e.equation: e.status for e in variants.complete_gate(ck)}
+        got = statuses(ck, groups=(variants.complete_gate,))
         assert (got[eqs[0]], got[eqs[1]]) == want
 
 
@@ -450,18 +469,15 @@ def test_a_law_gating_38_by_another_rho_is_refused():
     from tpv_sym.verify import variants
     c = Context().mutate_law("b_hat_gate", 2.0)
     ck = Checker(c, Sampler(c.params, 100, seed=0), method="sample")
-    got = {e.equation: e.status for e in variants.complete_gate(ck)}
+    got = statuses(ck, groups=(variants.complete_gate,))
     assert got["21, 38 (variant lambda_b, b_hat_gate, theta_gate)"] == "violated"
 
 
-def _until(entries, last):
+def _until(ck, group, last):
     """The statuses of a group's entries up to the entry ``last`` (the generators are lazy: the rest is not built)."""
-    out = {}
-    for e in entries:
-        out[e.equation] = e.status
-        if e.equation == last:
-            return out
-    raise AssertionError(f"no entry {last!r}")
+    out = statuses(ck, groups=(group,), until=last)
+    assert last in out, f"no entry {last!r}"
+    return out
 
 
 # ---- kappa_i on the set the law reaches, (0, kappa_i(0)]: a false claim hiding near kappa -> 0
@@ -494,7 +510,7 @@ def test_a_law_flooring_the_layer_of_phi1_is_refused_near_kappa_0(monkeypatch):
     def statuses():
         c = Context()
         ck = Checker(c, Sampler(c.params, 120, seed=0))
-        got = _until(translational.entries(ck), "15-17") | _until(steps.translational(ck), "16-17")
+        got = _until(ck, translational, "15-17") | _until(ck, steps.translational, "16-17")
         return got["15-17"], got["16-17"]
     assert statuses() == ("holds", "holds")
     monkeypatch.setattr(law, "Phi1", floored)
@@ -539,8 +555,7 @@ def test_a_law_with_the_yaw_ratio_on_the_wrong_axis_or_gain_is_refused(monkeypat
     monkeypatch.setattr(closed_loop, "attitude_law", _axis_law(*axes))
     c = Context()
     ck = Checker(c, Sampler(c.params, 60, seed=0))
-    got = _until(attitude.entries(ck), "48-52 (axis gains 0.6, 0.7)") | _until(steps.attitude(ck),
-                                                                                "43-47 (per-axis yaw gains)")
+    got = _until(ck, attitude, "48-52 (axis gains 0.6, 0.7)") | _until(ck, steps.attitude, "43-47 (per-axis yaw gains)")
     old = [k for k in got if k in ("43", "44-45", "46-47") or k.startswith("48-52")]
     assert len(old) == 6 and all(got[k] == "holds" for k in old), got
     assert got["43-47 (per-axis yaw gains)"] == ("holds" if axes == (ON_Z1, ON_Z2) else "violated")
@@ -562,8 +577,7 @@ def _variant_statuses(monkeypatch=None, patches=(), mutation=None, samples=100):
     c = Context(variant_law())
     if mutation:
         c.mutate_law(*mutation)
-    ck = Checker(c, Sampler(c.params, samples, seed=0))
-    return {e.equation: e.status for e in variants.entries(ck)}
+    return statuses(Checker(c, Sampler(c.params, samples, seed=0)), groups=(variants,))
 
 
 def test_a_vartheta1_leak_of_the_wrong_sign_is_refused():

@@ -22,7 +22,7 @@ from .core import STATUSES, Checker, Context, Entry, Sampler, fmt_residual
 
 __all__ = ["Path", "interrupt", "progress_mod", "atomic_write", "Params", "attitude", "bounds", "coverage",
            "extraction", "kinematics", "projection", "steps", "supervisor", "translational", "yaw", "STATUSES", "Checker",
-           "Context", "Entry", "Sampler", "fmt_residual", "GROUPS", "count", "run", "to_json", "load_json",
+           "Context", "Entry", "Sampler", "fmt_residual", "GROUPS", "count", "run", "statuses", "to_json", "load_json",
            "METHOD_ORDER", "table", "markdown"]
 
 # One module per group of equations, each with entries(ck).  A new group (e.g. an extension's
@@ -88,6 +88,27 @@ def run(samples: int = 200, seed: int = 0, params: Params | None = None, progres
             e.entries = out
             raise
     return sorted(out, key=coverage.order_key)
+
+
+def statuses(ck, skip=(), groups=None, until=None) -> dict:
+    """{equation: status} of the entries that ``groups`` (default GROUPS; a module with entries(ck) or a function
+    ck -> entries) but those in ``skip`` yield, checked by ``ck``: what a mutation study compares between a law
+    and a mutated one (examples/verify_mutations.py, verify_law_mutations.py, tests/test_verify_mutations.py).
+    A group that raises ends with {its name: 'raised <exception>'} (never a status of an entry it did not
+    check); ``until``: stop after the entry of that equation (the groups are lazy: the rest is not built)."""
+    out = {}
+    for group in GROUPS if groups is None else groups:
+        if group in skip:
+            continue
+        name = getattr(group, "__name__", repr(group))
+        try:
+            for e in (group.entries(ck) if hasattr(group, "entries") else group(ck)):
+                out[e.equation] = e.status
+                if e.equation == until:
+                    return out
+        except Exception as exc:        # noqa: BLE001 - a group refusing the (mutated) law
+            out[name] = f"raised {type(exc).__name__}"
+    return out
 
 
 def to_json(entries, path=None, meta=None) -> str:

@@ -247,6 +247,82 @@ class Sampler:
             r = 1.1 * P.b_hat_bound * np.sqrt(rng.uniform(0, 1, n))
             phi = rng.uniform(0, 2 * np.pi, n)
             xc[:, XC.slice("b_hat")] = np.c_[r * np.cos(phi), r * np.sin(phi), np.zeros(n)]
+        self._at_projection_edges(P, rng)
+        self._near_targets(P, rng)
+
+    def _at_projection_edges(self, P, rng):
+        """Rows 5 mod 6: every projected estimate at an edge of its projection (6)-(8), B or B + eps (from
+        within 1e-12 to 1e-3 relative, a quarter exactly on it, B from both sides): theta_bar_hat (B =
+        proj_B, eps = proj_eps), mu1_hat and vartheta_i_hat where their projection is on (B = bound/1.1, B +
+        eps = bound), ||b_hat|| under the integral action (B = b_hat_bound, B + eps = 1.1 B).  Where
+        varpi1 (7) switches on and where p1 acts: uniform draws come within 1e-6 of them once in 1e5."""
+        n, xc = self.n, self.values[1]
+        rows = np.flatnonzero(np.arange(n) % 6 == 5)
+        if not rows.size:
+            return
+
+        def at_edges(B, eps):
+            k = len(rows)
+            outer = rng.uniform(0, 1, k) < 0.5                     # B + eps (only from inside) or B (both sides)
+            t = np.where(rng.uniform(0, 1, k) < 0.25, 0.0, 10 ** rng.uniform(-12, -3, k))
+            side = np.where(outer, -1.0, np.where(rng.uniform(0, 1, k) < 0.5, -1.0, 1.0))
+            return np.where(outer, B + eps, B) * (1 + side * t)
+        sign = np.where(rng.uniform(0, 1, len(rows)) < 0.5, -1.0, 1.0)
+        xc[rows, XC.index("theta_bar_hat")] = sign * at_edges(P.proj_B, P.proj_eps)
+        for name in ("mu1_hat", "vartheta1_hat", "vartheta2_hat"):
+            bound = getattr(P, f"{name}_bound")
+            if bound > 0:
+                xc[rows, XC.index(name)] = at_edges(bound / 1.1, bound - bound / 1.1)
+        if P.lambda_b > 0:
+            phi = rng.uniform(0, 2 * np.pi, len(rows))
+            r = at_edges(P.b_hat_bound, 0.1 * P.b_hat_bound)
+            xc[rows, XC.slice("b_hat")] = np.c_[r * np.cos(phi), r * np.sin(phi), np.zeros(len(rows))]
+
+    def _near_targets(self, P, rng):
+        """s2 and Omega small, where the law's targets are: rows 1 mod 6 with ||s2|| from 1e-6 to 1 (half) or
+        1e-2 to 1e2 times kappa2 sigma2 (Phi2's layer (30), half), rows 4 mod 6 with ||Omega|| from 1e-6 to
+        1 rad/s, rows 0 mod 12 (already near s1 = 0) with both: near the target set s1 = s2 = Omega = 0.  u
+        is set to give F = f_d + s2 with the law's own f_d (15) (rows where F would leave the saturation box
+        |F_i| < Um keep their u), then omega to give Omega (affine in omega with slope 1: Omega = omega -
+        R(Q_tilde) omega_d + c1 q_tilde, omega_d not depending on omega).  At the other samples ||s2|| and
+        ||Omega|| are seldom below 0.1: a law wrong only near its targets shows here."""
+        n = self.n
+        i = np.arange(n)
+        s2_rows, om_rows = (i % 6 == 1) | (i % 12 == 0), (i % 6 == 4) | (i % 12 == 0)
+        if not (s2_rows.any() or om_rows.any()):
+            return
+        x, xc, ref, par = (ca.SX.sym(k, m) for k, m in (("x", NX), ("xc", NXC), ("ref", NREF), ("par", NPAR)))
+        e = controller_expressions(x, xc, ref, par)
+        f = ca.Function("targets", [x, xc, ref, par], [e["f_d"], e["Omega"]])
+        X_, XC_, REF_, PAR_ = (self.values[k] for k in (0, 1, 2, 8))
+
+        def law():
+            fd, om = f.map(n, "serial")(X_.T, XC_.T, REF_.T, PAR_.T)
+            return np.array(fd).T, np.array(om).T
+
+        def directions():
+            d = rng.normal(size=(n, 3))
+            return d / np.linalg.norm(d, axis=1, keepdims=True)
+        layer = XC_[:, XC.index("kappa2")] * P.sigma2
+        scale = np.where(i % 2 == 0, 10 ** rng.uniform(-6, 0, n), layer * 10 ** rng.uniform(-2, 2, n))
+        s2_t = directions() * scale[:, None]
+        om_t = directions() * 10 ** rng.uniform(-6, 0, n)[:, None]
+        # the errors of the s2 rows shrunk by 10^U(-3, 0) (keeping s1 = v_tilde + k1 p_tilde small where it was drawn
+        # so): with ||v_tilde|| up to 5 m/s, k1 v_tilde alone takes f_d out of the saturation box |F_i| < Um, where
+        # s2 cannot be small
+        shrink = np.where(s2_rows, 10 ** rng.uniform(-3, 0, n), 1.0)[:, None]
+        p_t, v_t = X_[:, X.slice("p")] - REF_[:, REF.slice("p_d")], X_[:, X.slice("v")] - REF_[:, REF.slice("v_d")]
+        s1_off = v_t + P.k1 * p_t
+        X_[:, X.slice("p")] = REF_[:, REF.slice("p_d")] + shrink * p_t
+        X_[:, X.slice("v")] = REF_[:, REF.slice("v_d")] + np.where(
+            (i % 3 == 0)[:, None], s1_off - P.k1 * shrink * p_t, shrink * v_t)
+        fd, _ = law()
+        F = fd + s2_t
+        ok = s2_rows & np.all(np.abs(F) < P.Um * (1 - 1e-6), axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            XC_[ok, XC.slice("u")] = (P.Um * np.arctanh(F / P.Um))[ok]
+        _, om = law()
+        X_[om_rows, X.slice("omega")] += (om_t - om)[om_rows]
 
     def evaluate(self, ctx: Context, exprs):
         """Evaluate expressions (of ctx.inputs) at every sample: list of (n, size) arrays."""
@@ -360,20 +436,22 @@ class Checker:
         values = self.sampler.values if values is None else values
         return {n: np.asarray(v[k]).ravel().tolist() for n, v in zip(self.ctx.input_names, values)}
 
-    def _mp(self, lhs, rhs, order):
-        """Relative residual at the first MP_POINTS points of ``order`` at 113 bits (within the budget)."""
+    def _mp(self, lhs, rhs, order, count=MP_POINTS):
+        """Relative residual at the first ``count`` points of ``order`` at 113 bits (within the budget)."""
         interval = _interval()
         t0 = time.process_time()
-        worst, done = 0.0, 0
-        for k in order[:MP_POINTS]:
+        worst, done, at = 0.0, 0, None
+        for k in order[:count]:
             interrupt.check()         # verify.run defers a signal to here (interrupt.guard)
-            worst = max(worst, interval.mp_residual(self.ctx.inputs, self.sampler.values, lhs, rhs, [k],
-                                                    prep=self._unit_q))
+            r = interval.mp_residual(self.ctx.inputs, self.sampler.values, lhs, rhs, [k], prep=self._unit_q)
+            if at is None or r > worst:
+                worst, at = max(worst, r), int(k)
             done += 1
-            if time.process_time() - t0 > self.budget:
+            # past MP_POINTS, a residual beyond rounding decides (the remaining points can only confirm it)
+            if time.process_time() - t0 > self.budget or (done >= MP_POINTS and worst > TOL_MP):
                 break
         return {"mp_bits": interval.MP_PREC, "points": [int(k) for k in order[:done]], "mp_residual": worst,
-                "seconds": round(time.process_time() - t0, 3)}
+                "worst_point": at, "seconds": round(time.process_time() - t0, 3)}
 
     def identity(self, eq, claim, lhs, rhs, note="", mp=True):
         """lhs == rhs at every sample; with the interval method also symbolically (CasADi's
@@ -391,12 +469,22 @@ class Checker:
                          witness=self._witness_identity(a, b, lhs, rhs) if status == "violated" else None)
         r = _rel(a, b).reshape(len(a), -1).max(axis=1) if a.size else np.zeros(0)
         order = list(np.argsort(-r, kind="stable"))           # the worst float points first
-        cert = self._mp(lhs, rhs, order)
-        status = "holds" if cert["mp_residual"] <= TOL_MP else "violated"
+        # every sample whose float residual is beyond rounding must vanish at 113 bits, not only the worst few: the
+        # worst may be rounding (cancellation at a large value) while a smaller one elsewhere is real
+        bad = int(np.count_nonzero(r > TOL_IDENTITY))
+        cert = self._mp(lhs, rhs, order, count=max(MP_POINTS, bad))
+        unchecked = bad - sum(1 for k in cert["points"] if r[k] > TOL_IDENTITY)
+        status = "holds" if cert["mp_residual"] <= TOL_MP and not unchecked else "violated"
         note = (f"{note} Not reduced to zero by CasADi's simplify; 113-bit evaluation at {len(cert['points'])} "
                 f"points (Q projected onto the unit sphere at 113 bits): residual {cert['mp_residual']:.2g}.").strip()
-        return Entry(eq, claim, "mp-identity", status, res, self.sampler.n, note, certificate=cert,
-                     witness=self._witness_identity(a, b, lhs, rhs) if status == "violated" else None)
+        if unchecked and cert["mp_residual"] <= TOL_MP:
+            note += (f" The float residual exceeds rounding at {bad} samples; {unchecked} of them were not re-checked "
+                     "within the budget, so the float verdict stands.")
+        witness = None
+        if status == "violated":     # the point worst at 113 bits (not the worst float point, which may be rounding)
+            witness = (self._witness(cert["worst_point"], lhs, rhs, a, b, excess=False)
+                       if cert["mp_residual"] > TOL_MP else self._witness_identity(a, b, lhs, rhs))
+        return Entry(eq, claim, "mp-identity", status, res, self.sampler.n, note, certificate=cert, witness=witness)
 
     def _witness_identity(self, a, b, lhs, rhs):
         r = _rel(a, b)
