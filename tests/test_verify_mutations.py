@@ -54,6 +54,21 @@ def test_a_real_excess_behind_a_rounding_only_one_is_found(ctx, both):
     assert e.status == "holds" and "vanishes at 113 bits" in e.note
 
 
+def test_a_real_identity_residual_behind_rounding_only_ones_is_found(ctx, both):
+    """An identity whose float residual is rounding at the worst points (an exact 0 computed with O(100) error
+    at every sample) and real (1e-3 (v_x - 5)) at ten others: the 113-bit evaluation re-checked only the 4
+    worst float points, found 0 there and certified it (mp-identity, holds).  Every sample beyond rounding
+    in floating point must now vanish at 113 bits; without the real part it holds."""
+    p0 = ctx.x[0]
+    noise = (p0 * 1e8 + 1) ** 2 - p0 ** 2 * 1e16 - 2e8 * p0 - 1
+    real = 1e-3 * ca.fmax(ctx.x[4] - 5, 0) + 1e-3 * ca.fmax(ctx.x[3] - 5, 0)
+    e = both.identity("t", "noise + real == 0", noise + real, 0 * p0)
+    assert e.method == "mp-identity" and e.status == "violated", e.note
+    assert abs(e.witness["lhs_mp"] - e.witness["rhs_mp"]) > 1e-6       # the witness is a real point, not rounding
+    e = both.identity("t", "noise == 0", noise, 0 * p0)
+    assert e.method == "mp-identity" and e.status == "holds", e.note
+
+
 def test_a_printed_form_holds_only_pointwise(ctx, both):
     """A printed form off by 1e-3 in a component of size 1, while another component reaches 1e7:
     small relative to the largest value over all samples, not at each sample."""
@@ -562,6 +577,16 @@ def test_a_law_with_the_yaw_ratio_on_the_wrong_axis_or_gain_is_refused(monkeypat
 
 
 # ---- the variants' entries against plausible bugs in the law (examples/verify_law_mutations.py sweeps them)
+def _patch_everywhere(monkeypatch, module, name, new):
+    """``module.name`` replaced by ``new`` in every tpv_sym module holding the original (the law and the modules
+    that imported it)."""
+    import sys
+    orig = getattr(module, name)
+    for m in [m for m in list(sys.modules.values()) if getattr(m, "__name__", "").startswith("tpv_sym")]:
+        if getattr(m, name, None) is orig:
+            monkeypatch.setattr(m, name, new)
+
+
 def _variant_statuses(monkeypatch=None, patches=(), mutation=None, samples=100):
     """The statuses of variants.py's entries on the law with every variant on, with ``patches``
     ((module, name, replacement): set in every tpv_sym module holding the original) or a mutate_law."""
@@ -570,10 +595,7 @@ def _variant_statuses(monkeypatch=None, patches=(), mutation=None, samples=100):
     sys.path.insert(0, str(__import__("pathlib").Path(__file__).parents[1] / "examples"))
     from verify_mutations import variant_law
     for module, name, new in patches:
-        orig = getattr(module, name)
-        for m in [m for m in list(sys.modules.values()) if getattr(m, "__name__", "").startswith("tpv_sym")]:
-            if getattr(m, name, None) is orig:
-                monkeypatch.setattr(m, name, new)
+        _patch_everywhere(monkeypatch, module, name, new)
     c = Context(variant_law())
     if mutation:
         c.mutate_law(*mutation)
@@ -620,10 +642,11 @@ def test_a_dead_zone_with_r_for_r_squared_is_refused(monkeypatch):
 
 
 def test_the_variant_law_holds_its_variant_entries():
-    """Every variants.py entry holds for the law with every variant on, but the gated (38)'s (theta_gate, which
-    variant_law leaves off under the gate: refused by design, test_a_law_leaving_38_ungated...)."""
+    """Every variants.py entry holds for the law with every variant on, the gated (38)'s too (they check the gate
+    with the other variants at 0, whose terms have entries of their own; they failed before for the kappa1 leak's
+    term, which left every mutation of the gate unseen on such a law)."""
     st = _variant_statuses()
-    assert all(v == "holds" for k, v in st.items() if "theta_gate" not in k), {k: v for k, v in st.items() if v != "holds"}
+    assert all(v == "holds" for v in st.values()), {k: v for k, v in st.items() if v != "holds"}
 
 
 def test_a_heading_wrap_reading_the_twist_about_body_x_is_refused(monkeypatch):
@@ -635,3 +658,101 @@ def test_a_heading_wrap_reading_the_twist_about_body_x_is_refused(monkeypatch):
     assert st["64 (yaw, heading wrap)"] == "holds"
     st = _variant_statuses(monkeypatch, [(extraction, "twist_angle", lambda Q: 2 * ca.atan2(Q[0], Q[3]))])
     assert st["64 (yaw, heading wrap)"] == "violated"
+
+
+# ---- mutations living only near the targets s2 = 0, Omega = 0 (the Sampler's rows near them)
+def _guard(module, name, value, norm, radius):
+    """``module.name`` returning ``value`` (0) where the norm of its argument ``norm`` picks is below ``radius``: a
+    plausible guard against 0/0 that changes the law only near its target."""
+    orig = getattr(module, name)
+
+    def law(*args):
+        out = orig(*args)
+        return ca.if_else(ca.norm_2(norm(args)) < radius, value * out, out)
+    return orig, law
+
+
+@pytest.mark.parametrize("case", ["Phi2 0 for ||s2|| < 1e-3", "kappa2' 0 for ||s2|| < 1e-3",
+                                  "nu 0 for ||Omega|| < 1e-3"])
+def test_a_law_wrong_only_near_its_targets_is_refused(monkeypatch, case):
+    """Phi2 (30), kappa2' (31) or nu's direction (45) set to 0 near s2 = 0 or Omega = 0: at the samples ||s2|| and
+    ||Omega|| were never below 0.1 (u and omega drawn in boxes), so every entry held; the Sampler's rows near the
+    targets (s2, Omega small by the law's own f_d and Omega) refuse each."""
+    import tpv_sym.model.attitude as att
+    import tpv_sym.model.translational as tr
+    from tpv_sym.verify import steps
+    module, name, eq = {"Phi2 0 for ||s2|| < 1e-3": (tr, "Phi2", "30-31, 37"),
+                        "kappa2' 0 for ||s2|| < 1e-3": (tr, "kappa2_dot", "30-31, 37"),
+                        "nu 0 for ||Omega|| < 1e-3": (att, "unit_direction", "44-45")}[case]
+    _, law = _guard(module, name, 0, lambda a: a[0], 1e-3)
+    _patch_everywhere(monkeypatch, module, name, law)
+    c = Context()
+    ck = Checker(c, Sampler(c.params, 100, seed=0))
+    got = statuses(ck, groups=(steps.translational, steps.attitude), until=eq)
+    assert got[eq] == "violated", got
+
+
+# ---- the gated (38) (variant theta_gate): plausible bugs in the gate of theta_bar_hat' and b_hat'
+def _theta_gate_mutations():
+    import tpv_sym.model.translational as tr
+    from tpv_sym.model.plant import ZHAT
+    from tpv_sym.model.projection import proj
+    rho = tr.b_hat_gate
+
+    def factor(f):
+        return lambda s1_, P: 1 + P["theta_gate"] * (f(rho(s1_, P)) - 1)
+
+    def rate(gated):
+        """theta_bar_hat' = lambda_theta [(1 - theta_gate) proj(Upsilon) + theta_gate gated(rho, Upsilon, proj)]."""
+        def law(T, s1_, R, th, P):
+            ups = -T * ca.dot(ca.tanh(s1_), R.T @ ZHAT)
+            pr = lambda u: proj(u, th, P["proj_B"], P["proj_eps"], P["proj_delta"], P["proj_n"])     # noqa: E731
+            return P["lambda_theta"] * ((1 - P["theta_gate"]) * pr(ups) + P["theta_gate"] * gated(rho(s1_, P), ups, pr))
+        return law
+
+    def b_ungated(s1_, b_hat, P):
+        B = P["b_hat_bound"]
+        return P["lambda_b"] * proj(tr.HORIZONTAL * ca.tanh(s1_), b_hat, B, B / 10, B / 10, P["proj_n"])
+
+    def rho_v1t(s1_, P):          # r/sqrt(r^2 + V1T): the 2 of 2 V1T lost
+        r = P["b_hat_gate"]
+        return ca.if_else(r > 0, r / ca.sqrt(r * r + tr.V1T(s1_)), 1.0)
+    return {"rho^2 on theta": (tr, "theta_gate_factor", factor(lambda r: r ** 2)),
+            "rho of the wrong sign": (tr, "theta_gate_factor", factor(lambda r: -r)),
+            "2 - rho on theta": (tr, "theta_gate_factor", factor(lambda r: 2 - r)),
+            "radius 2 r on theta": (tr, "theta_gate_factor",
+                                    lambda s1_, P: 1 + P["theta_gate"] * (rho(s1_, {**P, "b_hat_gate": 2 * P["b_hat_gate"]}) - 1)),
+            "gated rate, proj dropped": (tr, "theta_bar_hat_dot", rate(lambda r, u, pr: r * u)),
+            "gated rate, sign flipped": (tr, "theta_bar_hat_dot", rate(lambda r, u, pr: -r * pr(u))),
+            "the gate on theta, not on b_hat": (tr, "b_hat_dot", b_ungated),
+            "rho = r/sqrt(r^2 + V1T)": (tr, "b_hat_gate", rho_v1t),
+            "rho inside the projection (valid)": (tr, "theta_bar_hat_dot", rate(lambda r, u, pr: pr(r * u)))}
+
+
+@pytest.mark.parametrize("law", ["paper", "variants"])
+@pytest.mark.parametrize("case", list(_theta_gate_mutations()))
+def test_a_wrong_gate_of_38_is_refused(monkeypatch, case, law):
+    """Each mutation of the gate breaks '21, 38 (...)' or the new '6-8 p1, 38 (variant theta_gate)' and leaves the
+    conclusion unsupported; proj dropped from the gated rate held every entry (the cross term then cancels
+    exactly: V1' is fine, but theta_hat may reach 0, where T (63) is not defined), and on the law with every
+    variant on the gate's entries failed for the kappa1 leak's term, so no mutation of the gate was seen there.
+    proj(rho Upsilon) instead of rho proj(Upsilon) is a valid law (Lemma 1 p2 holds for any Upsilon)."""
+    import sys
+    from tpv_sym.verify import variants
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parents[1] / "examples"))
+    from verify_mutations import variant_law
+    params = Params(nu_eps=0.0) if law == "paper" else variant_law()
+    eqs = ("21, 38 (variant lambda_b, b_hat_gate, theta_gate)", "6-8 p1, 38 (variant theta_gate)",
+           "Thm 1 (variant lambda_b, b_hat_gate, theta_gate)")
+
+    def gate_statuses():
+        c = Context(params)
+        got = statuses(Checker(c, Sampler(c.params, 100, seed=0)), groups=(variants.complete_gate,))
+        return [got[k] for k in eqs]
+    assert gate_statuses() == ["holds"] * 3
+    _patch_everywhere(monkeypatch, *_theta_gate_mutations()[case])
+    got = gate_statuses()
+    if case.endswith("(valid)"):
+        assert got == ["holds"] * 3
+    else:
+        assert "violated" in got[:2] and got[2] == "not checkable", got

@@ -296,13 +296,20 @@ def gate_range(ck, gate=GATE):
                          "keeps the coupling term rho tanh(s1)^T s2 within the paper's bound.")
 
 
+# the variants the gated argument does not need, at 0 in it (each has entries of its own, and a term bounded by a
+# constant, entry 'Thm 1 (variant)'): so the gate's entries check the gate on a law with them on too
+OTHER_VARIANTS = tuple(n for n in VARIANT_FIELDS if n != "lambda_b")
+
+
 def _gate_law(expr, ck, gate, theta_gate):
-    """expr with lambda_b = 1, b_hat_gate = gate, theta_gate = theta_gate and b_hat = 2 H d (horizontal,
-    in [-1, 1]^2 x {0}: inside, across and outside its ball of radius b_hat_bound = 1)."""
+    """expr with lambda_b = 1, b_hat_gate = gate, theta_gate = theta_gate, b_hat = 2 H d (horizontal, in
+    [-1, 1]^2 x {0}: inside, across and outside its ball of radius b_hat_bound = 1) and the other variants
+    (OTHER_VARIANTS: leaks, projection bounds, dead-zones) at 0."""
     c = ck.ctx
-    names = ("lambda_b", "b_hat_gate", "theta_gate")
+    names = ("lambda_b", "b_hat_gate", "theta_gate") + OTHER_VARIANTS
     syms = ca.vertcat(*[c.par[PAR.index(n)] for n in names], c.c["b_hat"])
-    return ca.substitute(expr, syms, ca.vertcat(1.0, gate, theta_gate, 2 * ca.DM([1, 1, 0]) * c.d))
+    return ca.substitute(expr, syms, ca.vertcat(1.0, gate, theta_gate, ca.DM.zeros(len(OTHER_VARIANTS)),
+                                                2 * ca.DM([1, 1, 0]) * c.d))
 
 
 def complete_gate(ck, gate=GATE, theta_gate=1.0):
@@ -369,6 +376,19 @@ def complete_gate(ck, gate=GATE, theta_gate=1.0):
         "(s2 + F_tilde) (Young's (21): rho d ||tanh s1||^2 + ||s2||^2/(4 d2), the q_tilde term mu2 ||q_tilde||^2 "
         "of (40), which the attitude's V_R takes in (54)) is <= 0."))
     yield E2
+    # Lemma 1 p1 for the law's gated (38): the Lyapunov entries hold for a rate without its projection too (the
+    # cross term then cancels exactly), but theta_hat = theta0 + theta_bar_hat must stay > 0 for T (63)
+    i = XC.index("theta_bar_hat")
+    th = c.c["theta_bar_hat"]
+    edge = ca.if_else(th < 0, -1, 1) * (P["proj_B"] + P["proj_eps"])
+    E3 = keep(ck.inequality(
+        "6-8 p1, 38 (variant theta_gate)", "at |theta_bar_hat| = B + eps the law's gated theta_bar_hat' points "
+        "inward (theta_bar_hat theta_bar_hat' <= 0): theta_hat stays in theta0 + [-(B + eps), B + eps], > 0",
+        law(edge * ca.substitute(e["xc_dot"][i], th, edge)), ca.DM(0),
+        "On the law's own rate with the gate on (theta_gate = 1, r = b_hat_gate), at the edge of the sampled sign: "
+        "rho > 0 times proj (6)-(8) keeps p1.  The entries on V1', V' hold for a gated rate without the projection "
+        "as well (its cross term cancels exactly), which would let theta_hat reach 0, where T (63) is not defined."))
+    yield E3
     yield _conclusion(ck, "Thm 1 (variant lambda_b, b_hat_gate, theta_gate)", "with the gate on b_hat' and (38), "
                       "V = Gamma(V1T) + kappa1^2/(2 lambda1) + V2T + theta_tilde^2/(2 lambda_theta) + mu1_tilde^2/"
                       "(2 lambda_mu1) + ||b_c - b_hat||^2/(2 lambda_b) is a Lyapunov function of the translational "
@@ -467,6 +487,17 @@ def bounded_estimates(ck, law=None):
                            "depends on x/r only, so the box at r = 1 covers every radius)", dead_zone(xs, rs),
                            dead_zone(xs / rs, ca.DM(1)), "x = ||s2|| 10^(6 d1), r = 10^(6 d2) (d the sampled torque): "
                            "x/r across many decades either side of 1."))
+    # C^1 across x = r, as model.projection.dead_zone states: one-sided values and slopes (times r) at r (1 +- h)
+    ts, rr = ca.SX.sym("ts"), ca.SX.sym("rr")
+    D = ca.Function("D", [ts, rr], [dead_zone(ts, rr), rr * ca.jacobian(dead_zone(ts, rr), ts)])
+    h = 1e-12
+    above, below = D(rs * (1 + h), rs), D(rs * (1 - h), rs)
+    yield ck.identity("37, 46-47 (variant dead-zones, C1)", "D(x, r) and its slope are continuous across x = r "
+                      "(the dead-zone is C^1: D = 0 and dD/dx = 0 on both sides)", ca.vertcat(*above),
+                      ca.vertcat(*below), "One-sided values and r dD/dx at x = r (1 +- 1e-12), r = 10^(6 d2) from the "
+                      "sampled torque, on the law's dead_zone (a continuity check, not an identity: no 113-bit "
+                      "evaluation).  A switch (D = 1 beyond r) or u/(u + r) breaks it: the rates (37), (46)-(47) "
+                      "would jump or kink where the noise ball ends.", mp=False)
     t = ca.SX.sym("t")
     yield keep(ck.proof("37, 46-47 (variant dead-zones, box)", f"(1 - D(t, 1)) t <= {DEAD_ZONE_PROVED} for t in [0, 50] "
                    "(t = x/r; D(x, r) = D(x/r, 1))", (1 - dead_zone(t, ca.DM(1))) * t, DEAD_ZONE_PROVED, [t],
