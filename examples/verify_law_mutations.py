@@ -27,6 +27,7 @@ from tpv_sym.errors import ParameterError  # noqa: E402
 from tpv_sym.layout import PAR, XC  # noqa: E402
 from tpv_sym.model import attitude, extraction, projection, sampled, translational  # noqa: E402
 from tpv_sym.model.closed_loop import controller_expressions  # noqa: E402
+from tpv_sym.model.plant import ZHAT  # noqa: E402
 
 H = translational.HORIZONTAL
 
@@ -133,6 +134,33 @@ def _clip(body):
 
 T = translational
 _F_D, _K1, _SAMPLED = T.f_d, T.kappa1_dot, sampled.sampled_expressions
+_RHO = T.b_hat_gate
+
+
+def _theta_factor(f):
+    """theta_gate_factor with rho replaced by f(rho): 1 + theta_gate (f(rho) - 1)."""
+    return lambda s1_, P: 1 + P["theta_gate"] * (f(_RHO(s1_, P)) - 1)
+
+
+def _theta_rate(gated):
+    """(38) with its gated part rebuilt: lambda_theta [(1 - theta_gate) proj(Upsilon) + theta_gate gated(rho,
+    Upsilon, proj)] (gated = rho proj(Upsilon) is the law)."""
+    def f(thrust, s1_, R, th, P):
+        ups = -thrust * ca.dot(ca.tanh(s1_), R.T @ ZHAT)
+
+        def pr(u):
+            return projection.proj(u, th, P["proj_B"], P["proj_eps"], P["proj_delta"], P["proj_n"])
+        return P["lambda_theta"] * ((1 - P["theta_gate"]) * pr(ups) + P["theta_gate"] * gated(_RHO(s1_, P), ups, pr))
+    return f
+
+
+def _guarded(orig, norm, radius):
+    """orig returning 0 where the norm of norm(args) is below radius: a guard against 0/0 that changes the law
+    only near its target."""
+    def f(*args):
+        out = orig(*args)
+        return ca.if_else(ca.norm_2(norm(args)) < radius, 0 * out, out)
+    return f
 
 
 def _K1_PAPER(s1_, kappa1, P):
@@ -187,7 +215,10 @@ MUTATIONS = {
     "dead_zone: u = max(x - 2 r, 0)": (projection, "dead_zone", _dead_zone(
         lambda u, r, x: ca.fmax(x - 2 * r, 0) ** 2 / (ca.fmax(x - 2 * r, 0) ** 2 + r ** 2)), False),
     "dead_zone: r for r^2": (projection, "dead_zone", _dead_zone(lambda u, r, x: u ** 2 / (u ** 2 + r)), False),
-    "dead_zone: u/(u + r), not squared": (projection, "dead_zone", _dead_zone(lambda u, r, x: u / (u + r)), True),
+    "dead_zone: u/(u + r), not squared (not C^1)": (projection, "dead_zone", _dead_zone(lambda u, r, x: u / (u + r)),
+                                                    False),
+    "dead_zone: a switch at r (not smooth)": (projection, "dead_zone", _dead_zone(
+        lambda u, r, x: ca.if_else(x > r, 1, 0)), False),
     # ---- theta_clip (the sampled step's clip)
     "clip: to [0, B + eps]": (projection, "clip_to_band", _clip(lambda t, B, eps: ca.fmin(ca.fmax(t, 0), B + eps)),
                               False),
@@ -232,6 +263,23 @@ MUTATIONS = {
             - P["vartheta2_leak"] * v2, v2, P["vartheta2_hat_bound"], P["proj_n"]))), False),
     "f_d: k1 v_tilde dropped": (T, "f_d", lambda s1_, v, a, k, P, b_hat=0: _F_D(s1_, v, a, k, P, b_hat)
                                 + P["k1"] * v, False),
+    # ---- the gated (38) (theta_gate) and the gate rho itself
+    "theta gate: rho^2": (T, "theta_gate_factor", _theta_factor(lambda r: r ** 2), False),
+    "theta gate: rho of the wrong sign": (T, "theta_gate_factor", _theta_factor(lambda r: -r), False),
+    "theta gate: 2 - rho": (T, "theta_gate_factor", _theta_factor(lambda r: 2 - r), False),
+    "theta gate: radius 2 r": (T, "theta_gate_factor", lambda s1_, P: 1 + P["theta_gate"] * (
+        T.b_hat_gate(s1_, {**P, "b_hat_gate": 2 * P["b_hat_gate"]}) - 1), False),
+    "theta gate: gated rate without proj": (T, "theta_bar_hat_dot", _theta_rate(lambda r, u, pr: r * u), False),
+    "theta gate: rho inside proj": (T, "theta_bar_hat_dot", _theta_rate(lambda r, u, pr: pr(r * u)), True),
+    "b_hat gate: dropped (theta gated)": (T, "b_hat_dot", lambda s1_, bh, P: P["lambda_b"] * projection.proj(
+        H * ca.tanh(s1_), bh, P["b_hat_bound"], P["b_hat_bound"] / 10, P["b_hat_bound"] / 10, P["proj_n"]), False),
+    "gate: rho = r/sqrt(r^2 + V1T)": (T, "b_hat_gate", lambda s1_, P: ca.if_else(
+        P["b_hat_gate"] > 0, P["b_hat_gate"] / ca.sqrt(P["b_hat_gate"] ** 2 + T.V1T(s1_)), 1.0), False),
+    # ---- a law wrong only near its targets (0/0 guards)
+    "Phi2: 0 for ||s2|| < 1e-3": (T, "Phi2", _guarded(T.Phi2, lambda a: a[0], 1e-3), False),
+    "kappa2': 0 for ||s2|| < 1e-3": (T, "kappa2_dot", _guarded(T.kappa2_dot, lambda a: a[0], 1e-3), False),
+    "nu direction: 0 for ||Omega|| < 1e-3": (attitude, "unit_direction", _guarded(attitude.unit_direction,
+                                                                                  lambda a: a[0], 1e-3), False),
     # ---- heading wrap (yaw extension)
     "heading wrap: floor without + 1/2": (extraction, "_wrap_turns", lambda psi_d, Q: ca.floor(
         (psi_d - extraction.twist_angle(Q)) / (2 * ca.pi)), False),

@@ -223,17 +223,21 @@ def per_axis_gains(ck):
                                                                                 + c.c["vartheta2_hat"] * nwt),
                          P["kq"] * ca.dot(qt, Om) - P["kq"] * ca.dot(qt, C1 * qt))
 
+    def at_own(x):
+        return ca.substitute(x, rate_syms, ca.DM.zeros(len(RATE_VARIANTS)))
+
     def at_drawn(x):
-        x = ca.substitute(x, rate_syms, ca.DM.zeros(len(RATE_VARIANTS)))
-        return ca.substitute(x, ratios, drawn)
+        return ca.substitute(at_own(x), ratios, drawn)
+    # at the drawn ratios, and at the parameters' own (where the Sampler's rows near Omega = 0 are, built with them)
     return ck.identity("43-47 (per-axis yaw gains)", "with C1 = c1 diag(1, 1, c1_yaw_ratio), C2 = c2 diag(1, 1, "
                        "c2_yaw_ratio): Omega = omega_tilde + C1 q_tilde (43), Gamma = -C2 Omega - kq q_tilde - nu (44), "
                        "nu (45), vartheta_i_hat' (46)-(47); Omega^T Gamma = -Omega^T C2 Omega - kq q_tilde^T Omega - "
                        "||Omega|| (vartheta1_hat + vartheta2_hat ||omega_tilde||) and (2 kq (1 - eta_tilde))' = "
                        "kq q_tilde^T Omega - kq q_tilde^T C1 q_tilde (the terms of V_R' (50)-(52))",
-                       at_drawn(law), at_drawn(formula),
+                       ca.vertcat(at_drawn(law), at_own(law)), ca.vertcat(at_drawn(formula), at_own(formula)),
                        "Extension, not in the paper: the per-axis gains of model/attitude.py, with c1_yaw_ratio, "
-                       "c2_yaw_ratio drawn per sample log-uniform in [0.1, 10] whatever the parameters' (entries "
+                       "c2_yaw_ratio drawn per sample log-uniform in [0.1, 10] whatever the parameters', and at the "
+                       "parameters' own ratios (where the samples near Omega = 0 lie) (entries "
                        "43, 44-45 check the paper's scalar gains); the variants of (46)-(47) at the paper's 0 (their "
                        "own entries). The two Lyapunov terms give the quadratic part of (52) with matrix gains: "
                        "-Omega^T C2 Omega - kq q_tilde^T C1 q_tilde (entry '48-52 (per-axis gains)').")

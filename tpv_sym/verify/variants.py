@@ -191,7 +191,9 @@ def paper_part(ck):
     rate whose variant is on would be checked by neither."""
     c = ck.ctx
     e, P = c.e, c.P
-    syms = ca.vertcat(*[c.par[PAR.index(n)] for n in VARIANT_FIELDS], c.c["b_hat"])
+    # b_hat stays as sampled (lambda_b = 0 keeps it constant; f_d - b_hat has entry '15 (variant lambda_b)'), so that
+    # s2 = F - f_d is the state's: the samples near s2 = 0 stay near it here
+    syms = ca.vertcat(*[c.par[PAR.index(n)] for n in VARIANT_FIELDS])
     at0 = lambda x: ca.substitute(x, syms, ca.DM.zeros(syms.numel()))      # noqa: E731
     th = ca.tanh(e["s1"])
     nth = ca.norm_2(th)
@@ -203,13 +205,14 @@ def paper_part(ck):
     xd = e["xc_dot"]
     law = ca.vertcat(e["f_d"], e["Phi1"], e["kappa1_dot"], e["Phi2"], e["kappa2_dot"], e["mu1_hat_dot"],
                      e["vartheta1_hat_dot"], e["vartheta2_hat_dot"], e["b_hat_dot"], xd[XC.slice("b_hat")])
-    printed = ca.vertcat(-P["k2"] * th - e["Phi1"] + c.r["a_d"] - P["k1"] * e["v_tilde"], P["um1"] * th / rt1,
+    printed = ca.vertcat(-P["k2"] * th - e["Phi1"] + c.r["a_d"] - P["k1"] * e["v_tilde"] - c.c["b_hat"],
+                         P["um1"] * th / rt1,
                          -P["lambda1"] * P["um1"] * nth * P["sigma1"] / rt1, um2 * s2 / rt2,
                          -P["lambda2"] * um2 * ns2 * P["sigma2"] / rt2, P["lambda_mu1"] * ns2,
                          P["lambda_vartheta1"] * nOm, P["lambda_vartheta2"] * nwt * nOm, ca.DM.zeros(6))
     return ck.identity("15-17, 30-31, 37, 46-47 (variants at 0)", "the law with every variant at 0 (leaks, "
-                       "projection bounds, dead-zones, lambda_b; b_hat = 0) is the printed (15), (16)-(17), (30)-(31), "
-                       "(37), (46)-(47), and b_hat' = 0", at0(law), at0(printed),
+                       "projection bounds, dead-zones, lambda_b) is the printed (15) minus the constant b_hat, (16)-(17), "
+                       "(30)-(31), (37), (46)-(47), and b_hat' = 0", at0(law), at0(printed),
                        "What the variants' entries rest on: each of them checks the term its variant adds (the "
                        "difference of the law with and without it); this checks what remains.")
 
