@@ -756,3 +756,32 @@ def test_a_wrong_gate_of_38_is_refused(monkeypatch, case, law):
         assert got == ["holds"] * 3
     else:
         assert "violated" in got[:2] and got[2] == "not checkable", got
+
+
+# ---- the report never says "holds" for what it did not check
+def test_an_argument_holds_only_while_its_premises_do(ctx):
+    """'61' is argued from the box proof '59 (box)' (kappa1 kappa1' >= -lambda1 um1 ||tanh s1||), '36' from '13 (box)':
+    they said holds whatever those entries said, and in a report without the bounds group (skipped) too."""
+    from tpv_sym.verify import Entry, settle
+    ok = [Entry("59 (box)", "", "interval-proof", "holds", 0.0, 1), Entry("61", "", "argument", "holds", 0.0, 0,
+                                                                          rests_on=["59 (box)"])]
+    assert [e.status for e in settle(ok)] == ["holds", "holds"]
+    for premise in ([Entry("59 (box)", "", "interval-proof", "violated", 1.0, 1)], []):
+        got = settle(premise + [Entry("61", "", "argument", "holds", 0.0, 0, rests_on=["59 (box)"])])[-1]
+        assert got.status == "not checkable" and "59 (box)" in got.note
+    from tpv_sym.verify import steps
+    ck = Checker(ctx, Sampler(ctx.params, 20, seed=0))
+    got = statuses(ck, groups=(steps.stability,))           # the bounds group not run: nothing to rest on
+    assert got["61"] == "not checkable"
+
+
+def test_an_item_holds_only_if_each_of_its_entries_does():
+    """Item (35) was reported 'holds' with its entry '35 (mu1 constant)' not checkable (the item table took the
+    most serious status, with 'not checkable' the least)."""
+    from tpv_sym.verify import Entry, coverage
+    es = [Entry("35 (box)", "", "interval-proof", "holds", 0.0, 1), Entry("35 (mu1 constant)", "", "none",
+                                                                        "not checkable", 0.0, 0)]
+    row = next(r for r in coverage.table(es) if r[0] == "(35)")
+    assert row[1] == "not checkable"
+    es.append(Entry("35", "", "argument", "misprint", 0.0, 0))
+    assert next(r for r in coverage.table(es) if r[0] == "(35)")[1] == "misprint"

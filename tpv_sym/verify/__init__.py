@@ -22,7 +22,7 @@ from .core import STATUSES, Checker, Context, Entry, Sampler, fmt_residual
 
 __all__ = ["Path", "interrupt", "progress_mod", "atomic_write", "Params", "attitude", "bounds", "coverage",
            "extraction", "kinematics", "projection", "steps", "supervisor", "translational", "yaw", "STATUSES", "Checker",
-           "Context", "Entry", "Sampler", "fmt_residual", "GROUPS", "count", "run", "statuses", "to_json", "load_json",
+           "Context", "Entry", "Sampler", "fmt_residual", "GROUPS", "count", "run", "settle", "statuses", "to_json", "load_json",
            "METHOD_ORDER", "table", "markdown"]
 
 # One module per group of equations, each with entries(ck).  A new group (e.g. an extension's
@@ -45,7 +45,7 @@ class _Counter(Checker):
 
     identity = inequality = misprint = misprint_inequality = proof = _placeholder
 
-    def statement(self, eq, claim, status, note, method="argument", witness=None):
+    def statement(self, eq, claim, status, note, method="argument", witness=None, rests_on=()):
         return Entry(eq, claim, method, status, 0.0, 0)
 
 
@@ -85,9 +85,27 @@ def run(samples: int = 200, seed: int = 0, params: Params | None = None, progres
                     bar.update(1)
                     interrupt.check()
         except KeyboardInterrupt as e:      # SIGINT/SIGTERM: the caller gets the finished entries
-            e.entries = out
+            e.entries = settle(out)
             raise
-    return sorted(out, key=coverage.order_key)
+    return sorted(settle(out), key=coverage.order_key)
+
+
+def settle(entries):
+    """The entries with every argument that rests on others (Entry.rests_on) holding only while each of them is
+    in the report and holds: else not checkable, naming them (an argument never says 'holds' for premises that
+    were not checked, were skipped or failed).  Returns the list (changed in place)."""
+    by_eq = {}
+    for e in entries:
+        by_eq.setdefault(e.equation, []).append(e.status)
+    for e in entries:
+        if e.status != "holds" or not e.rests_on:
+            continue
+        failing = [f"{q} ({', '.join(by_eq[q])})" if q in by_eq else f"{q} (not in this report)" for q in e.rests_on
+                   if not (q in by_eq and all(s == "holds" for s in by_eq[q]))]
+        if failing:
+            e.status, e.method = "not checkable", "none"
+            e.note = f"The argument rests on entries that do not hold here: {'; '.join(failing)}.  {e.note}".strip()
+    return entries
 
 
 def statuses(ck, skip=(), groups=None, until=None) -> dict:
@@ -96,19 +114,21 @@ def statuses(ck, skip=(), groups=None, until=None) -> dict:
     and a mutated one (examples/verify_mutations.py, verify_law_mutations.py, tests/test_verify_mutations.py).
     A group that raises ends with {its name: 'raised <exception>'} (never a status of an entry it did not
     check); ``until``: stop after the entry of that equation (the groups are lazy: the rest is not built)."""
-    out = {}
+    out, entries = {}, []
     for group in GROUPS if groups is None else groups:
         if group in skip:
             continue
         name = getattr(group, "__name__", repr(group))
         try:
             for e in (group.entries(ck) if hasattr(group, "entries") else group(ck)):
-                out[e.equation] = e.status
+                entries.append(e)
                 if e.equation == until:
-                    return out
+                    break
         except Exception as exc:        # noqa: BLE001 - a group refusing the (mutated) law
             out[name] = f"raised {type(exc).__name__}"
-    return out
+        if entries and entries[-1].equation == until:
+            break
+    return {**{e.equation: e.status for e in settle(entries)}, **out}
 
 
 def to_json(entries, path=None, meta=None) -> str:

@@ -61,6 +61,7 @@ class Entry:
     certificate: dict | None = None   # interval proof / high-precision evaluation, see interval.py
     witness: dict | None = None       # the point of a violation, re-evaluated
     covers: list = field(default_factory=list)   # paper items, see coverage.items_of
+    rests_on: list = field(default_factory=list)  # entries an argument rests on (verify.settle: holds only while they do)
 
     def to_dict(self):
         return asdict(self)
@@ -784,8 +785,9 @@ class Checker:
         return (f"The sampled float excess g = {wit['g']:.3g} at {wit['point']} is rounding: the rigorous "
                 f"300-bit enclosure there is <= tol {tol:g}.")
 
-    def statement(self, eq, claim, status, note, method="argument", witness=None):
-        """An entry decided by a stated argument (or not checkable, with the reason)."""
+    def statement(self, eq, claim, status, note, method="argument", witness=None, rests_on=()):
+        """An entry decided by a stated argument (or not checkable, with the reason); ``rests_on``: the equations
+        of the entries the argument uses, which must hold for it to (verify.settle, after every group ran)."""
         assert status in STATUSES, status
         return Entry(eq, claim, method if status != "not checkable" else "none", status, 0.0, 0, note,
-                     witness=witness)
+                     witness=witness, rests_on=list(rests_on))

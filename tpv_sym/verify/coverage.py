@@ -36,7 +36,8 @@ def _build_items():
 
 
 ITEMS = _build_items()
-SEVERITY = ("violated", "inconsistent", "misprint", "holds", "not checkable")   # most serious first
+# most serious first; an item holds only if every entry of it does (one not checkable entry: not checkable)
+SEVERITY = ("violated", "inconsistent", "misprint", "not checkable", "holds")
 
 _KEYWORDS = (
     (re.compile(r"\bp[1-4]\b"), "Lemma 1"),

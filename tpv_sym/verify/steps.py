@@ -117,7 +117,7 @@ def translational(ck):
     yield ck.statement("36", "V_T of (36) is positive definite", "holds",
                        "A sum of ln cosh(s1i) >= 0 (entry '13 (box)'), 1/2 ||s2||^2 and squares of kappa1, kappa2, "
                        "theta_bar_tilde, mu1_tilde over positive constants; zero only at the origin of (s1, s2) with "
-                       "zero kappas and estimation errors.")
+                       "zero kappas and estimation errors.", rests_on=["13 (box)"])
     yield ck.inequality("35 (mu1 on the domain)", f"the left side of (35) at each point <= mu1 = {mu['mu1']:.6g}, the "
                         "constant with every term at its sup on the sampler's domain (witness.mu1_constant)",
                         mu1_pointwise(c, t), mu["mu1"] + 0 * ns2,
@@ -291,7 +291,7 @@ def stability(ck):
                        "integrating and using (57) gives (61) as an inequality. Conditional on (57), which rests on "
                        "(54) (violated, '53-54'); the bound gives kappa1 > 0 only if kappa1(0)^2 > 2 um1 lambda1 gamma1, "
                        "and along the theorem's own conclusion kappa1 reaches 0 in finite time (entry 'Thm 1 (target "
-                       "set)').")
+                       "set)').", rests_on=["59 (box)"])
     yield ck.statement("62", "kappa2(t)^2 >= kappa2(0)^2 - 2 lambda2 epsilon gamma2^2 and kappa2(t) >= sqrt(kappa2(0)^2 "
                        "- 2 um2 lambda2 epsilon gamma2^2) (62)", "inconsistent",
                        "Integrating (60) needs an upper bound of um2(t) = mu1_hat(t) + epsilon; by (37) and (58) "
