@@ -785,3 +785,19 @@ def test_an_item_holds_only_if_each_of_its_entries_does():
     assert row[1] == "not checkable"
     es.append(Entry("35", "", "argument", "misprint", 0.0, 0))
     assert next(r for r in coverage.table(es) if r[0] == "(35)")[1] == "misprint"
+
+
+def test_a_sampled_step_wrong_on_another_integrator_is_refused(monkeypatch):
+    """The sampled step with kappa1's Euler step halved: the sampled step's entries read theta_bar_hat only, so
+    they held; '38 (variant theta_clip, off)' now compares every integrator with xc + Ts xc'."""
+    import tpv_sym.model.sampled as sampled
+    orig = sampled.sampled_expressions
+
+    def half_kappa1(x, xc, ref, par, Ts):
+        thrust, torque, nxt, health, tel = orig(x, xc, ref, par, Ts)
+        i = XC.index("kappa1")
+        return thrust, torque, ca.vertcat(nxt[:i], (nxt[i] + xc[i]) / 2, nxt[i + 1:]), health, tel
+    key = "38 (variant theta_clip, off)"
+    assert _theta_clip_statuses(Context())[key] == "holds"
+    monkeypatch.setattr(sampled, "sampled_expressions", half_kappa1)
+    assert _theta_clip_statuses(Context())[key] == "violated"

@@ -57,9 +57,9 @@ def entries(ck):
     Ts = 10 ** (-3 + 4 * (c.d[0] + 0.5))
     clip = c.par[PAR.index("theta_clip")]
 
-    def law(on):
+    def law(on, k=i):
         st = c.sampled_step(Ts)
-        return [ca.substitute(v, clip, ca.DM(on)) for v in (st["xc_next"][i], st["health"])]
+        return [ca.substitute(v, clip, ca.DM(on)) for v in (st["xc_next"][k], st["health"])]
     euler = th + Ts * e["xc_dot"][i]                   # the step of (38) without the clip
     nxt, health = law(1.0)
     yield ck.inequality("6-8 p1, 38 (variant theta_clip)", "the law's sampled step with theta_clip lies in "
@@ -75,9 +75,13 @@ def entries(ck):
                         "The clip is the Euclidean projection onto a convex set that holds theta_bar, so it is "
                         "non-expansive toward it: the sampled step's V is at most the unclipped one's (where the "
                         "step is taken: health ok; the supervisor's hold keeps theta_bar_hat).")
-    nxt0, health0 = law(0.0)
-    yield ck.identity("38 (variant theta_clip, off)", "with theta_clip = 0 the law's sampled step is the paper's "
-                      "Euler step of (38), bit for bit", ca.if_else(health0 == 0, nxt0, euler), euler, mp=False)
+    nxt0, health0 = law(0.0, slice(None))
+    euler_all = c.xc + Ts * e["xc_dot"]              # every integrator of the law: (10), (17), (31), (37), (38), ...
+    yield ck.identity("38 (variant theta_clip, off)", "with theta_clip = 0 the law's sampled step is the forward-Euler "
+                      "step of every integrator of the law (xc + Ts xc'; (38)'s the paper's), bit for bit",
+                      ca.if_else(health0 == 0, nxt0, euler_all), euler_all, mp=False,
+                      note="Where the step is taken (health ok; the supervisor's hold keeps xc).  The other entries "
+                      "are on the continuous law: this ties the sampled step the controller flies to it.")
 
     # ---- the integral action's projection (variant lambda_b, model/translational.py b_hat_dot) -----------
     # the law's own b_hat' (lambda_b = 1 substituted, as the paper's law has it at 0) on the edge of its disc,
