@@ -799,5 +799,5 @@ def test_a_sampled_step_wrong_on_another_integrator_is_refused(monkeypatch):
         return thrust, torque, ca.vertcat(nxt[:i], (nxt[i] + xc[i]) / 2, nxt[i + 1:]), health, tel
     key = "38 (variant theta_clip, off)"
     assert _theta_clip_statuses(Context())[key] == "holds"
-    monkeypatch.setattr(sampled, "sampled_expressions", half_kappa1)
+    _patch_everywhere(monkeypatch, sampled, "sampled_expressions", half_kappa1)
     assert _theta_clip_statuses(Context())[key] == "violated"
