@@ -79,7 +79,7 @@ def test_full_report_small_sample():
     assert items["(23)"] == "holds" and items["(22)"] == items["(50)"] == items["(51)"] == "misprint"
     for e in entries:
         assert set(e.to_dict()) == {"equation", "claim", "method", "status", "residual", "samples", "note",
-                                    "certificate", "witness", "covers"}
+                                    "certificate", "witness", "covers", "rests_on"}
         assert e.method in ("symbolic", "sampled-identity", "sampled-inequality", "argument", "none"), e.method
         assert e.status in STATUSES
     # every numbered equation and statement of the paper has an entry

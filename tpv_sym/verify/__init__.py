@@ -223,7 +223,8 @@ def markdown(entries, samples: int, seed: int, method: str = "sample", budget: f
            "## Coverage of the paper", "",
            f"{len(rows)} items (every numbered equation, assumption, lemma, remark, the theorem and the "
            "definitions of Sec. 3 and 3.1): " + ", ".join(f"{v} {k}" for k, v in ist.items()) + ". An item's "
-           "status is the most serious of its entries' (violated, inconsistent, misprint, holds, not checkable).",
+           "status is the most serious of its entries' (violated, inconsistent, misprint, not checkable, holds): it holds "
+           "only if every entry of it does.",
            "", "| item | status | methods | entries |", "|---|---|---|---|"]
     for item, status, methods, labels in rows:
         out.append(f"| {item} | **{status}** | {', '.join(methods)} | {_cell('; '.join(labels))} |")
