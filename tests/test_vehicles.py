@@ -204,10 +204,37 @@ def test_noise_aware_bandwidths_meet_the_torque_budget_and_change_nothing_withou
     budget = nm.NOISE_TORQUE_FRACTION * M / 2
     assert nm.attitude_torque(sig, J, w_att) == pytest.approx(budget, rel=1e-6)           # the cap is active
     assert nm.translational_torque(sig, J, w_att, w_t, noisy.k1) <= budget * (1 + 1e-6)
-    assert w_t < w_att < plain.derivation["omega_att"][0] and noisy.s2_dead_zone > 0 and plain.s2_dead_zone == 0
+    assert w_t < w_att < plain.derivation["omega_att"][0] and noisy.Omega_dead_zone > 0 and plain.Omega_dead_zone == 0
     assert noisy.k3 == pytest.approx(w_t / 2) and noisy.sigma1 == pytest.approx(noisy.um1 / w_t)
     same = Params.for_vehicle(0.5, 0.2, (3.65e-3, 3.68e-3, 7.03e-3), 50.1, 200.0, 0.005, noise=None)
     assert same == Params.for_vehicle(0.5, 0.2, (3.65e-3, 3.68e-3, 7.03e-3), 50.1, 200.0, 0.005)
+
+
+def test_dead_zone_of_mu1_hat_only_where_its_projection_is_off():
+    """Under noise the dead-zone of (37) (s2_dead_zone) is left out while mu1_hat's projection onto
+    [0, epsilon] bounds it (the default, mu1_dead_zone=None); it is set at the noise level with
+    estimate_bounds=False (else (37) grows without bound under noise) or mu1_dead_zone=True.  The
+    dead-zone of (46)-(47) stays in every case; without noise there is none, and asking for one is
+    refused (it would be ignored)."""
+    from tpv_sym.integrations.rotorpy import mocap_noise, vehicle_params
+    from tpv_sym.params import noise as nm
+    noisy = vehicle_params(HB_QUAD, 200.0, noise="mocap")
+    asked = vehicle_params(HB_QUAD, 200.0, noise="mocap", mu1_dead_zone=True)
+    unbounded = vehicle_params(HB_QUAD, 200.0, noise="mocap", estimate_bounds=False)
+    assert noisy.s2_dead_zone == 0 and noisy.mu1_hat_bound == noisy.epsilon > 0
+    assert "mu1_dead_zone" in noisy.derivation["s2_dead_zone"][1]
+    zone = nm.dead_zones(mocap_noise(200.0), vars(noisy), noisy.derivation["omega_translational"][0])
+    assert asked.s2_dead_zone == pytest.approx(zone["s2_dead_zone"][0]) and asked.s2_dead_zone > 0
+    assert unbounded.s2_dead_zone == pytest.approx(zone["s2_dead_zone"][0]) and unbounded.mu1_hat_bound == 0
+    assert noisy.Omega_dead_zone == asked.Omega_dead_zone == unbounded.Omega_dead_zone > 0
+    assert asked.replace(s2_dead_zone=0.0) == noisy.replace(derivation=asked.derivation)
+    assert vehicle_params(HB_QUAD, 200.0, mu1_dead_zone=False) == vehicle_params(HB_QUAD, 200.0)
+    with pytest.raises(ParameterError) as e:
+        vehicle_params(HB_QUAD, 200.0, mu1_dead_zone=True)
+    assert e.value.parameter == "mu1_dead_zone"
+    with pytest.raises(ParameterError) as e:
+        vehicle_params(HB_QUAD, 200.0, noise="mocap", mu1_dead_zone=0.5)
+    assert e.value.parameter == "mu1_dead_zone"
 
 
 def test_mass_estimate_pole_under_noise_follows_the_rotor_lag():

@@ -44,7 +44,10 @@ limit on 15 % of the samples; with the rule none, and its hover error 10.1 -> 5.
 Dead-zones (variants s2_dead_zone, Omega_dead_zone): the adaptations (37), (46)-(47) integrate
 norms, which noise keeps positive; their dead-zones are set at DEAD_ZONE_SIGMAS sqrt(3) times the
 predicted per-axis noise of s2 (that of f_d, sigma_fd above) and of Omega (sigma_w + c1 sigma_q/2
-+ the noise of omega_d, w_t sigma_fd / g).
++ the noise of omega_d, w_t sigma_fd / g).  vehicles.py keeps the dead-zone of (37) only where mu1_hat is
+not projected onto [0, epsilon] (estimate_bounds=False) or mu1_dead_zone=True: with the projection it
+is bounded without one, and the dead-zone cost the PX4 SIH vehicle's hover under RotorPy's mocap noise
+21-22 % (10.35 / 7.67 -> 8.18 / 5.97 mm, seeds 1 / 2; tpv_sym/params/README.md).
 """
 from __future__ import annotations
 

@@ -122,7 +122,8 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   attitude noise passes 0.15 of max_moment to the torque, and the translational loops above
   (k3, sigma1, sigma2, hence k1, K_P, lambda_theta) run at a translational bandwidth
   omega_translational <= omega_att chosen likewise for the noise of s1 through Phi1, the s2 loop
-  and omega_d (66); the dead-zones of (37), (46)-(47) go to the predicted noise level
+  and omega_d (66); the dead-zone of (46)-(47) goes to the predicted noise level, and that of (37)
+  only where mu1_hat is not projected (estimate_bounds=False) or with mu1_dead_zone=True
   (params/noise.py, the rule and its reason).  The pole of lambda_theta is k1/2 under noise only
   where the slowest rotors the lag margin allows keep up with the attitude bandwidth,
   L omega_att tau <= NOISE_LAGGING = 3/8 (half of LAGGING), k1/5 elsewhere: with k1/2 the PX4 SIH
@@ -213,7 +214,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              heavy_reserve: float | None = None,
              lag_uncertainty: float | None = None, pole_lag_margin: bool = True,
              theta_clip: bool = True, integral_gate: bool = True,
-             gate_tilt_cap: float | None = GATE_TILT_CAP, theta_gate: bool = False) -> tuple[dict, dict]:
+             gate_tilt_cap: float | None = GATE_TILT_CAP, theta_gate: bool = False,
+             mu1_dead_zone: bool | None = None) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -298,7 +300,13 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     [m/s], "attitude" [rad], "rate" [rad/s] (missing keys 0), with ``max_moment`` [N m], the
     largest roll/pitch moment the rotors add about hover: the bandwidths are then chosen so that
     the noise passed to the torque stays a small fraction of it (noise.py, rule and reason),
-    and the dead-zones of the adaptations are set at the noise level.  ``estimate_bounds``
+    and the dead-zones of the adaptations are set at the noise level.  ``mu1_dead_zone`` (with
+    ``noise``; default None: only when ``estimate_bounds`` is False): the dead-zone of (37) on
+    ||s2|| (s2_dead_zone); with the projection of mu1_hat onto [0, epsilon] on, mu1_hat is bounded
+    without it, and on RotorPy's mocap noise the dead-zone cost the PX4 SIH vehicle's hover 21-22 %
+    (seeds 1 / 2: 10.35 / 7.67 mm with it, 8.18 / 5.97 without; the other three within 2 %, mean
+    command rate +1-4 %; tpv_sym/params/README.md); the dead-zone of (46)-(47) (Omega_dead_zone)
+    stays, it keeps the command rate 5-20 % lower.  ``estimate_bounds``
     (default True) turns on tpv_sym's projections of mu1_hat, vartheta1_hat, vartheta2_hat onto
     bounded sets (params/variants.py: epsilon, c2 nu_eps, c2); False keeps (37), (46)-(47).  ``heavy_reserve`` (a fraction <= MOMENT_RESERVE, default None = off): the low thrust-to-weight
     rule of Um (module docstring).
@@ -346,6 +354,11 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     yaw, estimate_bounds = _switch("yaw", yaw), _switch("estimate_bounds", estimate_bounds)
     pole_lag_margin, theta_clip = _switch("pole_lag_margin", pole_lag_margin), _switch("theta_clip", theta_clip)
     integral_gate, theta_gate = _switch("integral_gate", integral_gate), _switch("theta_gate", theta_gate)
+    if mu1_dead_zone is not None:
+        mu1_dead_zone = _switch("mu1_dead_zone", mu1_dead_zone)
+        if mu1_dead_zone and noise is None:
+            raise ParameterError("mu1_dead_zone", "True is used only with noise= (the dead-zone sits at the noise "
+                                 "level, params/noise.py); without noise it would be ignored")
     if gate_tilt_cap is not None:
         gate_tilt_cap = finite("gate_tilt_cap", gate_tilt_cap, gt=0, unit="rad/s^2")
     if integral_action is not None:
@@ -557,7 +570,14 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
                                 "(Lemma 1 p1 in sampled time): a saturated transient's Euler step overshot the band of "
                                 "(6)-(8) and threw theta_hat to 0 (the Hummingbird 20 % heavy)")
     if sig is not None:
-        for name, (value, reason) in noise_model.dead_zones(sig, law, w_tr).items():
+        zones = noise_model.dead_zones(sig, law, w_tr)
+        if not (not estimate_bounds if mu1_dead_zone is None else mu1_dead_zone):
+            # mu1_hat's projection onto [0, epsilon] bounds (37) under noise; the dead-zone cost the PX4 SIH
+            # vehicle's noisy hover 21-22 % (derive's docstring, mu1_dead_zone)
+            zones["s2_dead_zone"] = (0.0, "no dead-zone of (37) (mu1_dead_zone): mu1_hat is bounded by its projection "
+                                     f"onto [0, epsilon]; at {zones['s2_dead_zone'][0]:.3g} (the noise level) it cost "
+                                     "the hover error under noise (params README)")
+        for name, (value, reason) in zones.items():
             law[name] = put(name, value, reason)
     if integral_action:
         gate = integral_gate
