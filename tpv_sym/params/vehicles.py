@@ -305,7 +305,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     ||s2|| (s2_dead_zone); with the projection of mu1_hat onto [0, epsilon] on, mu1_hat is bounded
     without it, and on RotorPy's mocap noise the dead-zone cost the PX4 SIH vehicle's hover 21-22 %
     (seeds 1 / 2: 10.35 / 7.67 mm with it, 8.18 / 5.97 without; the other three within 2 %, mean
-    command rate +1-4 %; tpv_sym/params/README.md); the dead-zone of (46)-(47) (Omega_dead_zone)
+    command rate +1-4 %; 60 s, seed 1: 5.14 -> 4.62 mm, mu1_hat settled below its bound;
+    tpv_sym/params/README.md); the dead-zone of (46)-(47) (Omega_dead_zone)
     stays, it keeps the command rate 5-20 % lower.  ``estimate_bounds``
     (default True) turns on tpv_sym's projections of mu1_hat, vartheta1_hat, vartheta2_hat onto
     bounded sets (params/variants.py: epsilon, c2 nu_eps, c2); False keeps (37), (46)-(47).  ``heavy_reserve`` (a fraction <= MOMENT_RESERVE, default None = off): the low thrust-to-weight
