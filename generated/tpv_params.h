@@ -99,7 +99,11 @@
 #define TPV_PAR_OMEGA_DEAD_ZONE 43
 /* theta_clip, (38), (6)-(8), params/variants.py: tpv_sym's variant: 1, the sampled step of theta_bar_hat clipped to [-(B + eps), B + eps], where Lemma 1 p1 keeps it in continuous time (model/sampled.py); must be 0 (the paper's law) or 1 (variant) */
 #define TPV_PAR_THETA_CLIP 44
-#define TPV_N_PAR 45
+/* drag_ned_xy [1/s], (1a), (15), (29), translational.py: tpv_sym's drag extension: the known linear drag of the horizontal velocity in the paper's inertial frame (NED), b = -D_ned v_ned + b_v, D_ned = diag(drag_ned_xy, drag_ned_xy, drag_ned_z), compensated for the reference: f_d (15) + D_ned v_d, w (29) + D_ned v_d'; um1 bounds b_v and the tracking error's drag D_ned v_tilde; must be >= 0 (0 is the paper's law, > 0 the drag extension) */
+#define TPV_PAR_DRAG_NED_XY 45
+/* drag_ned_z [1/s], (1a), (15), (29), translational.py: tpv_sym's drag extension: the known linear drag of the vertical velocity (NED z), the last entry of D_ned (drag_ned_xy); must be >= 0 (0 is the paper's law, > 0 the drag extension) */
+#define TPV_PAR_DRAG_NED_Z 46
+#define TPV_N_PAR 47
 #define TPV_NX 13
 #define TPV_NXC 12
 #define TPV_NREF 15
@@ -174,6 +178,8 @@ static const double tpv_par_default[TPV_N_PAR] = {
   0.0, /* s2_dead_zone */
   0.0, /* Omega_dead_zone */
   0.0, /* theta_clip */
+  0.0, /* drag_ned_xy */
+  0.0, /* drag_ned_z */
 };
 
 /* Section 5 plant: m, J (diagonal), g. */

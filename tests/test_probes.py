@@ -596,7 +596,8 @@ def test_tpv_par_check_is_params_validate_on_par(par_libs):
 @pytest.mark.skipif(not gcc_available(), reason="gcc not installed")
 @pytest.mark.parametrize("name, value", [("theta_clip", 0.5), ("k1", math.nan), ("lambda_b", math.inf),
                                          ("s2_dead_zone", -1e-3), ("c1_yaw_ratio", 0.0), ("yaw_tracking", 2.0),
-                                         ("b_hat_gate", -0.1), ("theta_gate", 0.5), ("Um", 9.81)])
+                                         ("b_hat_gate", -0.1), ("theta_gate", 0.5), ("drag_ned_xy", -0.1),
+                                         ("Um", 9.81)])
 def test_the_c_steps_refuse_a_bad_par(par_libs, name, value):
     """tpv_sampled_step with par outside its domain (a switch at 0.5 or 2, a NaN or inf gain, a negative
     dead-zone or gate, a zero yaw ratio, Um = g) evaluated the law with it: health 0 and a command

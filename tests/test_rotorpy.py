@@ -258,3 +258,47 @@ def test_path_distance_is_the_distance_to_the_polyline():
     path = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0]])
     pts = np.array([[0.5, 0.2, 0], [1.3, 0.5, 0], [2, 2, 0], [0.5, 0, 1]])
     assert np.allclose(path_distance(pts, path), [0.2, 0.3, math.sqrt(2), 1.0])
+
+
+@pytest.mark.parametrize("vehicle", ["crazyflie", "crazyfliebrushless", "hummingbird", "px4_sihsim_quadx"])
+def test_rotor_drag_ned_is_rotorpys_own_drag_at_hover(vehicle):
+    """rotor_drag_ned against RotorPy's own wrench (Multirotor.compute_body_wrench, aero on) at hover rotor
+    speeds, level, no body rates: the central difference of the force over a small body airspeed along x
+    and z, per unit mass, is -D_xy and -D_z (the odd quadratic parasitic drag c_D |v| v is below 1e-6 of
+    it at 0.01 mm/s; the translational lift k_h v^2 is even and cancels)."""
+    import importlib
+
+    from rotorpy.vehicles.multirotor import Multirotor
+
+    from tpv_sym.integrations.rotorpy import hover_rotor_speed, rotor_drag_ned
+    qp = importlib.import_module(f"rotorpy.vehicles.{vehicle}_params").quad_params
+    body = Multirotor(qp, aero=True)
+    w = np.full(qp["num_rotors"], hover_rotor_speed(qp))
+    h = 1e-5
+
+    def slope(axis):
+        e = np.zeros(3)
+        e[axis] = h
+        return -(body.compute_body_wrench(np.zeros(3), w, e)[0][axis]
+                 - body.compute_body_wrench(np.zeros(3), w, -e)[0][axis]) / (2 * h * qp["mass"])
+    D_xy, D_z = rotor_drag_ned(qp)
+    assert D_xy == pytest.approx(slope(0), rel=1e-6, abs=1e-6) and D_xy == pytest.approx(slope(1), rel=1e-6, abs=1e-6)
+    assert D_z == pytest.approx(slope(2), rel=1e-6, abs=1e-6)
+    assert (D_xy > 0.1) == (vehicle != "px4_sihsim_quadx")        # the PX4 SIH file has no rotor drag
+
+
+def test_vehicle_params_turns_the_drag_extension_on_from_the_vehicle_file():
+    """vehicle_params(drag=True) (default) sets drag_ned_xy, drag_ned_z = rotor_drag_ned and changes no other
+    field; drag=False and a file without rotor drag (PX4 SIH) give the Params without the extension."""
+    from rotorpy.vehicles.crazyfliebrushless_params import quad_params as bcf
+    from rotorpy.vehicles.px4_sihsim_quadx_params import quad_params as px4
+
+    from tpv_sym.integrations.rotorpy import rotor_drag_ned
+    on, off = vehicle_params(bcf, 200.0), vehicle_params(bcf, 200.0, drag=False)
+    assert (on.drag_ned_xy, on.drag_ned_z) == rotor_drag_ned(bcf) and (off.drag_ned_xy, off.drag_ned_z) == (0, 0)
+    assert on.replace(drag_ned_xy=0.0, drag_ned_z=0.0).to_dict() == off.to_dict()
+    assert vehicle_params(px4, 200.0).to_dict() == vehicle_params(px4, 200.0, drag=False).to_dict()
+    assert "drag_ned_xy" not in vehicle_params(px4, 200.0).derivation
+    with pytest.raises(ParameterError) as e:
+        vehicle_params(bcf, 200.0, drag=2)
+    assert e.value.parameter == "drag"

@@ -801,3 +801,30 @@ def test_a_sampled_step_wrong_on_another_integrator_is_refused(monkeypatch):
     assert _theta_clip_statuses(Context())[key] == "holds"
     _patch_everywhere(monkeypatch, sampled, "sampled_expressions", half_kappa1)
     assert _theta_clip_statuses(Context())[key] == "violated"
+
+
+@pytest.mark.parametrize("name, factor", [("drag_ned_xy", -1.0), ("drag_ned_z", -1.0), ("drag_ned_xy", 1.1),
+                                          ("drag_ned_z", 0.0)])
+def test_a_law_compensating_the_drag_wrongly_is_refused(name, factor):
+    """The drag extension's entry on s1' (verify/drag.py, D_ned = DRAG in the law and in the plant): a law
+    with a drag term of the wrong sign, 10 % too large or missing on one axis leaves D_ned v_d in s1' and
+    is refused; the law itself holds on all three entries."""
+    from tpv_sym.verify import drag
+    for c, want in ((Context(), "holds"), (Context().mutate_law(name, factor), "violated")):
+        ck = Checker(c, Sampler(c.params, 100, seed=0), method="sample")
+        got = {e.equation: e.status for e in drag.drag_extension(ck)}
+        assert got["14-15 (drag extension)"] == want
+        if want == "holds":
+            assert set(got.values()) == {"holds"}
+
+
+def test_a_law_without_the_drag_derivative_in_w_is_refused():
+    """w (29) without D_ned v_d' (f_d's drag term left for s2 to follow) puts D_ned v_d' into s2': the entry
+    '29 (drag extension)' refuses it."""
+    from tpv_sym.model.translational import w_law
+    from tpv_sym.verify import drag
+    c = Context()
+    w = w_law(c.e["s2"], c.e["v_tilde"], c.r["j_d"], c.c["kappa2"], c.c["mu1_hat"], c.P)
+    ck = Checker(c, Sampler(c.params, 100, seed=0), method="sample")
+    got = {e.equation: e.status for e in drag.drag_extension(ck, w=w)}
+    assert got["29 (drag extension)"] == "violated" and got["14-15 (drag extension)"] == "holds"

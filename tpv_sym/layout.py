@@ -121,6 +121,7 @@ CONTROLLER_PARAMS = (
     "mu1_hat_bound", "vartheta1_hat_bound", "vartheta2_hat_bound",   # projection of (37), (46), (47) onto [0, bound]
     "s2_dead_zone", "Omega_dead_zone",    # dead-zones of (37) on ||s2|| and of (46)-(47) on ||Omega||
     "theta_clip",                         # 1: the sampled step keeps theta_bar_hat in [-(B + eps), B + eps] (p1)
+    "drag_ned_xy", "drag_ned_z",          # known linear drag D_ned = diag(xy, xy, z) [1/s]: f_d + D_ned v_ned (15)
 )
 PAR = Layout("par", tuple((name, 1) for name in CONTROLLER_PARAMS))
 NPAR = PAR.size

@@ -54,6 +54,8 @@ static const float tpv_cf_par[TPV_N_PAR] = {
   0.0f, /* s2_dead_zone */
   0.0f, /* Omega_dead_zone */
   1.0f, /* theta_clip */
+  0.0f, /* drag_ned_xy */
+  0.0f, /* drag_ned_z */
 };
 
 static const float tpv_cf_xc0[TPV_NXC] = {

@@ -170,6 +170,13 @@ _DOCS = {
  *   K_P k1/5, K_P k1/10 under noise);
  *   tpv_supervisor_step freezes b_hat while F saturates (anti-windup).
  *
+ * Drag extension (par[TPV_PAR_DRAG_NED_XY], TPV_PAR_DRAG_NED_Z [1/s]; 0, 0 = the paper's
+ *   law exactly): a known linear drag b = -D_ned v + b_v, D_ned = diag(xy, xy, z) in the
+ *   inertial frame (NED), compensated for the reference: f_d (15) + D_ned v_d and w (29)
+ *   + D_ned v_d' (its exact derivative, so s2' is the paper's); um1 bounds b_v and the
+ *   tracking error's drag D_ned v_tilde (tpv_sym/verify/drag.py).  RotorPy's vehicle_params
+ *   derives D_ned from the rotor drag k_d, k_z at hover.
+ *
  * Domain in which every output is finite (tested at its edges in
  * tests/test_c_domain.py): a unit quaternion; kappa1 sigma1 >= 1e-150 and
  * kappa2 sigma2 >= 1e-150 (below ~1e-161 (kappa sigma)^2 underflows to 0 and

@@ -57,7 +57,7 @@ from ..params.core import Params
 from .metrics import MODE_CODES, command_rate, flight_metrics, path_distance  # noqa: F401 (API)
 from .rotor_lag import LEAD_GAIN, RotorLagCompensation, compensated_lag  # noqa: F401 (API)
 
-__all__ = ["vehicle_params", "check_quad_params", "hover_force_margin", "mocap_noise", "max_moment", "max_yaw_moment", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag",
+__all__ = ["vehicle_params", "rotor_drag_ned", "check_quad_params", "hover_force_margin", "mocap_noise", "max_moment", "max_yaw_moment", "RotorPyController", "RotorLagCompensation", "LEAD_GAIN", "compensated_lag",
            "ALLOCATIONS", "MODE_CODES", "hover_rotor_speed", "perturbed",
            "reference_acceleration", "envelope", "check_flight", "fly", "flight_metrics", "command_rate",
            "prioritized_allocation", "path_distance", "TIME_SCALING_MODES", "MOCAP_KEYS", "check_mocap_params"]
@@ -182,8 +182,24 @@ def max_yaw_moment(quad_params: dict, g: float = 9.81) -> float:
     return float(df * quad_params["num_rotors"] * quad_params["k_m"] / quad_params["k_eta"])
 
 
+def rotor_drag_ned(quad_params: dict, g: float = 9.81) -> tuple[float, float]:
+    """(D_xy, D_z) [1/s]: RotorPy's rotor drag (its H force, Multirotor.compute_body_wrench) per unit
+    mass, linear in the airspeed, at hover: -omega_i diag(k_d, k_d, k_z) v_body on each of the
+    num_rotors rotors, so D_xy = num_rotors omega_hover k_d / mass, D_z = num_rotors omega_hover k_z /
+    mass (omega_hover = sqrt(mass g / (num_rotors k_eta))).  RotorPy applies it in the body frame
+    to the airspeed; the law's drag extension takes it in the inertial frame (NED) on the ground
+    velocity, exact for a level vehicle in still air (the rest, the tilt's coupling of k_d and k_z,
+    the wind's drag, the rotor speeds' change with thrust, RotorPy's parasitic c_D |v| v and
+    translational lift k_h, stays in b_v).  (0, 0) without k_d, k_z (the PX4 SIH vehicle)."""
+    check_quad_params(quad_params)
+    n, m = quad_params["num_rotors"], quad_params["mass"]
+    w_hover = float(np.sqrt(m * g / (n * quad_params["k_eta"])))
+    k_d, k_z = (finite(f"quad_params[{k!r}]", quad_params.get(k) or 0.0, ge=0) for k in ("k_d", "k_z"))
+    return n * w_hover * k_d / m, n * w_hover * k_z / m
+
+
 def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: float = 0.2, yaw: bool = False,
-                   lag_compensation="auto", noise=None, **kw) -> Params:
+                   lag_compensation="auto", noise=None, drag: bool = True, **kw) -> Params:
     """Params.for_vehicle from a RotorPy ``quad_params`` dict (crazyflie_params, hummingbird_params):
     nominal mass, diagonal inertia, maximum collective thrust = num_rotors k_eta rotor_speed_max^2,
     motor time constant tau_m.  ``yaw=True`` is for_vehicle's yaw recipe (params/vehicles.py): the
@@ -196,8 +212,14 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
     MotionCapture's densities, or Params.for_vehicle's dict of standard deviations (keys position,
     velocity, attitude, rate): for_vehicle's noise-aware bandwidths, with max_moment and
     max_yaw_moment from the rotors (tpv_sym/params/noise.py; max_yaw_moment=None turns the yaw
-    rule off)."""
+    rule off).  ``drag`` (default True): the law's drag extension compensates RotorPy's rotor drag
+    (rotor_drag_ned, for_vehicle's drag_ned; off where the vehicle file has none, k_d = k_z = 0);
+    False leaves it all to the disturbance bound and the integral action."""
     check_quad_params(quad_params, inertia=True)
+    if switch("drag", drag) and "drag_ned" not in kw:
+        D = rotor_drag_ned(quad_params, kw.get("g", 9.81))
+        if any(D):
+            kw["drag_ned"] = D
     hover_force_margin(quad_params, kw.get("g", 9.81))        # a vehicle that can hover
     tau_f = compensated_lag(lag_compensation, quad_params, 1.0 / finite("sample_rate", sample_rate, gt=0))
     if tau_f is not None:

@@ -62,6 +62,18 @@ Variants, not the paper's law (Params fields, 0 = the paper's law exactly; param
   large (a take-off, a mismatch), as b_hat does (verify, entry "21, 38 (variant lambda_b,
   b_hat_gate, theta_gate)"); off in Params.for_vehicle (theta_gate=True turns it on), whose
   default is thus certified in its b_hat terms only (params README: the measured cost).
+* drag_ned_xy, drag_ned_z (the drag extension, [1/s]): the plant (1a) with a known linear drag,
+  b = -D_ned v + b_v, D_ned = diag(drag_ned_xy, drag_ned_xy, drag_ned_z) in the paper's inertial
+  frame (NED).  The law compensates the reference's drag:
+      f_d = (15) + D_ned v_d,   w = (29) + D_ned v_d',
+  the second the exact derivative of the first, so s2' is the paper's and mu1 (35) unchanged, and
+  s1' is the paper's with b_v - D_ned v_tilde in place of b.  -D_ned v_tilde is the plant's damping
+  of the tracking error: tanh(s1)^T (-D_ned v_tilde) <= k1 max(D) ||tanh s1|| ||p_tilde|| (v_tilde =
+  s1 - k1 p_tilde, tanh(s1)^T D_ned s1 >= 0), so (21) holds with ||b|| replaced by ||b_v|| + k1
+  max(D) ||p_tilde||: um1 must exceed the rest of b and the tracking error's drag, no longer the
+  drag of the whole speed (verify/drag.py).  The measured velocity v in place of v_d would cancel
+  the drag exactly, but it is positive velocity feedback that the rotors deliver late: on RotorPy's
+  brushless Crazyflie it flew the hover in wind at 37 mm against 1.1 without (params README).
 
 Departures from the printed text (the derivation wins; see VERIFICATION.md):
 * (10)-(11): with f(u) = Um tanh(u/Um) (9), df/du = h(u/Um), not h(u); and
@@ -75,7 +87,7 @@ import casadi as ca
 from .plant import ZHAT
 from .projection import dead_zone, proj, proj_bounded
 
-__all__ = ["HORIZONTAL", "theta_hat", "f_sat", "u_dot", "s1", "Phi1", "kappa1_dot", "f_d", "um2", "Phi2",
+__all__ = ["HORIZONTAL", "theta_hat", "f_sat", "u_dot", "s1", "Phi1", "kappa1_dot", "drag_ned", "f_d", "um2", "Phi2",
            "kappa2_dot", "w_law", "mu1_hat_dot", "theta_gate_factor", "theta_bar_hat_dot", "log_cosh", "V1T", "b_hat_gate", "b_hat_dot",
            "translational_law"]
 
@@ -117,10 +129,19 @@ def kappa1_dot(s1_, kappa1, P):
     return paper + P["lambda1"] * P["um1"] * P["kappa1_leak"] * (P["kappa1_target"] - kappa1)
 
 
-def f_d(s1_, v_tilde, a_d, kappa1, P, b_hat=0):
+def drag_ned(v_ned, P):
+    """D_ned v_ned, D_ned = diag(drag_ned_xy, drag_ned_xy, drag_ned_z) [1/s] (0 with the paper's law):
+    the drag extension's known linear drag -D_ned v_ned, a vector and D_ned in the paper's inertial
+    frame (NED)."""
+    return ca.vertcat(P["drag_ned_xy"] * v_ned[0], P["drag_ned_xy"] * v_ned[1], P["drag_ned_z"] * v_ned[2])
+
+
+def f_d(s1_, v_tilde, a_d, kappa1, P, b_hat=0, v_d=None):
     """f_d = -k2 tanh(s1) - Phi1 + v_d' - k1 v_tilde (15), minus the variant's b_hat (0 with the
-    paper's law: lambda_b = 0 keeps b_hat at its start 0)."""
-    return -P["k2"] * ca.tanh(s1_) - Phi1(s1_, kappa1, P) + a_d - P["k1"] * v_tilde - b_hat
+    paper's law: lambda_b = 0 keeps b_hat at its start 0), plus the drag extension's feedforward
+    D_ned v_d of the reference's drag (drag_ned; 0 with the paper's law; ``v_d`` None: no term)."""
+    fd = -P["k2"] * ca.tanh(s1_) - Phi1(s1_, kappa1, P) + a_d - P["k1"] * v_tilde - b_hat
+    return fd if v_d is None else fd + drag_ned(v_d, P)
 
 
 def log_cosh(x):
@@ -170,9 +191,12 @@ def kappa2_dot(s2_, kappa2, mu1_hat, P):
     return paper + P["lambda2"] * u2 * P["kappa2_leak"] * (P["kappa2_target"] - kappa2)
 
 
-def w_law(s2_, v_tilde, j_d, kappa2, mu1_hat, P):
-    """w = -k3 s2 - Phi2 + v_d'' + k1^2 v_tilde (29); F' = w."""
-    return -P["k3"] * s2_ - Phi2(s2_, kappa2, mu1_hat, P) + j_d + P["k1"] ** 2 * v_tilde
+def w_law(s2_, v_tilde, j_d, kappa2, mu1_hat, P, a_d=None):
+    """w = -k3 s2 - Phi2 + v_d'' + k1^2 v_tilde (29); F' = w.  Plus D_ned v_d', the exact derivative
+    of the drag extension's feedforward D_ned v_d in f_d (0 with the paper's law; ``a_d`` = v_d'
+    None: no term), so that s2' is the paper's."""
+    w = -P["k3"] * s2_ - Phi2(s2_, kappa2, mu1_hat, P) + j_d + P["k1"] ** 2 * v_tilde
+    return w if a_d is None else w + drag_ned(a_d, P)
 
 
 def mu1_hat_dot(s2_, P, mu1_hat=0):
@@ -209,9 +233,9 @@ def translational_law(p, v, ref, xc, P):
     v_tilde = v - ref["v_d"]
     F = f_sat(xc["u"], P)                                               # (9)
     s1_ = s1(p_tilde, v_tilde, P)                                       # (12)
-    fd = f_d(s1_, v_tilde, ref["a_d"], xc["kappa1"], P, xc["b_hat"])    # (15), minus b_hat (variant)
+    fd = f_d(s1_, v_tilde, ref["a_d"], xc["kappa1"], P, xc["b_hat"], ref["v_d"])  # (15) - b_hat + D_ned v_d
     s2_ = F - fd                                                        # s2 = f(u) - f_d, after (21)
-    w = w_law(s2_, v_tilde, ref["j_d"], xc["kappa2"], xc["mu1_hat"], P)  # (29)
+    w = w_law(s2_, v_tilde, ref["j_d"], xc["kappa2"], xc["mu1_hat"], P, ref["a_d"])  # (29) + D_ned v_d'
     return {
         "p_tilde": p_tilde, "v_tilde": v_tilde, "F": F, "s1": s1_, "f_d": fd, "s2": s2_, "w": w,
         "Phi1": Phi1(s1_, xc["kappa1"], P),

@@ -114,6 +114,11 @@ class Params:
     # 0: the paper's law; 1: tpv_sym's sampled projection, the Euler step of (38) clipped to the
     # interval [-(B + eps), B + eps] that Lemma 1 p1 keeps in continuous time (model/sampled.py)
     theta_clip: float = 0.0
+    # 0, 0: the paper's law; > 0: tpv_sym's drag extension, a known linear drag -D_ned v_ned of the
+    # velocity in the paper's inertial frame (NED), D_ned = diag(drag_ned_xy, drag_ned_xy, drag_ned_z)
+    # [1/s], compensated for the reference: f_d (15) + D_ned v_d, w (29) + D_ned v_d' (translational.py)
+    drag_ned_xy: float = 0.0
+    drag_ned_z: float = 0.0
     # initial estimates (Section 5); the paper's mu2_hat(0) = 5 is used by no law
     u0: tuple = (0.0, 0.0, 0.0)                     # F(0) = f(u0); not given in the paper
     kappa1_0: float = 1.0

@@ -38,6 +38,7 @@ _ESTIMATE = Rule(lambda v: v >= 0, "estimates of positive bounds must start >= 0
 _INTEGER = Rule(lambda v: v >= 0 and v == int(v), "must be a non-negative integer (Lemma 1, p4)", 0.0, integer=True)
 _INERTIA = Rule(lambda v: min(v) > 0, "inertia entries must be > 0", 0.0, lo_open=True)
 _LEAK = Rule(lambda v: v >= 0, "must be >= 0 (0 is the paper's law, > 0 the variant)", 0.0)
+_DRAG = Rule(lambda v: v >= 0, "must be >= 0 (0 is the paper's law, > 0 the drag extension)", 0.0)
 _RATIO = Rule(lambda v: v > 0, "must be > 0 (1 is the paper's scalar gain; the yaw-axis gain must stay "
                                "positive for (52))", 0.0, lo_open=True)
 
@@ -132,6 +133,12 @@ DECLARATIONS = {d.name: d for d in (
     Declaration("theta_clip", "", "(38), (6)-(8), params/variants.py", _switch("the paper's law", "variant"),
                 "tpv_sym's variant: 1, the sampled step of theta_bar_hat clipped to [-(B + eps), B + eps], where "
                 "Lemma 1 p1 keeps it in continuous time (model/sampled.py)", True),
+    Declaration("drag_ned_xy", "1/s", "(1a), (15), (29), translational.py", _DRAG, "tpv_sym's drag extension: the "
+                "known linear drag of the horizontal velocity in the paper's inertial frame (NED), b = -D_ned v_ned + "
+                "b_v, D_ned = diag(drag_ned_xy, drag_ned_xy, drag_ned_z), compensated for the reference: f_d (15) + "
+                "D_ned v_d, w (29) + D_ned v_d'; um1 bounds b_v and the tracking error's drag D_ned v_tilde", True),
+    Declaration("drag_ned_z", "1/s", "(1a), (15), (29), translational.py", _DRAG, "tpv_sym's drag extension: the "
+                "known linear drag of the vertical velocity (NED z), the last entry of D_ned (drag_ned_xy)", True),
     _d("u0", "m/s^2", "(9)-(10)", _ANY, "u(0), F(0) = f(u0); not given in the paper"),
     _d("kappa1_0", "", "(17)", POSITIVE_RULE, "kappa1(0)"),
     _d("kappa2_0", "", "(31)", POSITIVE_RULE, "kappa2(0)"),

@@ -215,7 +215,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              lag_uncertainty: float | None = None, pole_lag_margin: bool = True,
              theta_clip: bool = True, integral_gate: bool = True,
              gate_tilt_cap: float | None = GATE_TILT_CAP, theta_gate: bool = False,
-             mu1_dead_zone: bool | None = None) -> tuple[dict, dict]:
+             mu1_dead_zone: bool | None = None, drag_ned=None) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -327,6 +327,10 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     (params/variants.py; False keeps the paper's Euler step of (38)).  The switches (yaw,
     yaw_axis_gains, estimate_bounds, pole_lag_margin, theta_clip, integral_action, integral_gate, theta_gate) take
     True or False (or 0 / 1), ``gate_tilt_cap`` a number > 0 or None;
+    ``drag_ned`` (default None: off): the vehicle's known linear drag (D_xy, D_z) [1/s] in the paper's
+    inertial frame (NED), b = -diag(D_xy, D_xy, D_z) v_ned + b_v: the drag extension (drag_ned_xy,
+    drag_ned_z; translational.py) compensates it in f_d (15), and um1 still bounds the rest b_v
+    (integrations/rotorpy.py rotor_drag_ned derives it from RotorPy's k_d, k_z).
     ``max_moment`` and ``max_yaw_moment`` only with ``noise`` (without it they would be ignored):
     anything else is a ParameterError.  Returns
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
@@ -611,6 +615,16 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
         law["b_hat_bound"] = put("b_hat_bound", B_HAT_RATIO * Um,
                                  f"variant (integral action): ||b_hat|| <= {B_HAT_RATIO:g} Um (+ the projection's "
                                  f"band {B_HAT_RATIO / 10:g} Um): a constant push up to that is cancelled")
+    if drag_ned is not None:
+        try:
+            dxy, dz = (finite("drag_ned", float(v), ge=0, unit="1/s") for v in drag_ned)
+        except (TypeError, ValueError):
+            raise ParameterError("drag_ned", f"must be 2 numbers (D_xy, D_z) >= 0 [1/s], got {drag_ned!r}"[:300]) \
+                from None
+        why = ("drag extension: f_d (15) + D_ned v_ned, the vehicle's known linear drag of the {} velocity "
+               "(NED), so that um1 bounds only the rest of b (translational.py)")
+        law["drag_ned_xy"] = put("drag_ned_xy", dxy, why.format("horizontal"))
+        law["drag_ned_z"] = put("drag_ned_z", dz, why.format("vertical"))
     return {"g": g, "m": m, "J": J, **law}, D
 
 

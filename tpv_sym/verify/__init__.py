@@ -16,18 +16,18 @@ from pathlib import Path
 from .. import interrupt, progress as progress_mod
 from ..files import atomic_write
 from ..params.core import Params
-from . import (attitude, bounds, coverage, extraction, kinematics, projection, steps, supervisor, translational, variants,
-               yaw)
+from . import (attitude, bounds, coverage, drag, extraction, kinematics, projection, steps, supervisor, translational,
+               variants, yaw)
 from .core import STATUSES, Checker, Context, Entry, Sampler, fmt_residual
 
-__all__ = ["Path", "interrupt", "progress_mod", "atomic_write", "Params", "attitude", "bounds", "coverage",
+__all__ = ["Path", "interrupt", "progress_mod", "atomic_write", "Params", "attitude", "bounds", "coverage", "drag",
            "extraction", "kinematics", "projection", "steps", "supervisor", "translational", "yaw", "STATUSES", "Checker",
            "Context", "Entry", "Sampler", "fmt_residual", "GROUPS", "count", "run", "settle", "statuses", "to_json", "load_json",
            "METHOD_ORDER", "table", "markdown"]
 
 # One module per group of equations, each with entries(ck).  A new group (e.g. an extension's
 # claims) is registered by adding its module here; its entries need not cover a paper item.
-GROUPS = (kinematics, translational, projection, attitude, extraction, yaw, steps, bounds, variants, supervisor)
+GROUPS = (kinematics, translational, projection, attitude, extraction, yaw, steps, bounds, variants, drag, supervisor)
 
 
 def _iter(ck):

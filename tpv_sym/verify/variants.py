@@ -181,7 +181,8 @@ def entries(ck):
 
 # every variant of the adaptive laws (params/variants.py) and the integral action, at 0 in paper_part
 VARIANT_FIELDS = ("kappa1_leak", "kappa2_leak", "mu1_leak", "vartheta1_leak", "vartheta2_leak", "mu1_hat_bound",
-                  "vartheta1_hat_bound", "vartheta2_hat_bound", "s2_dead_zone", "Omega_dead_zone", "lambda_b")
+                  "vartheta1_hat_bound", "vartheta2_hat_bound", "s2_dead_zone", "Omega_dead_zone", "lambda_b",
+                  "drag_ned_xy", "drag_ned_z")
 
 
 def paper_part(ck):
@@ -204,15 +205,16 @@ def paper_part(ck):
     nOm, nwt = ca.norm_2(e["Omega"]), ca.norm_2(e["omega_tilde"])
     xd = e["xc_dot"]
     law = ca.vertcat(e["f_d"], e["Phi1"], e["kappa1_dot"], e["Phi2"], e["kappa2_dot"], e["mu1_hat_dot"],
-                     e["vartheta1_hat_dot"], e["vartheta2_hat_dot"], e["b_hat_dot"], xd[XC.slice("b_hat")])
+                     e["vartheta1_hat_dot"], e["vartheta2_hat_dot"], e["b_hat_dot"], xd[XC.slice("b_hat")], e["w"])
     printed = ca.vertcat(-P["k2"] * th - e["Phi1"] + c.r["a_d"] - P["k1"] * e["v_tilde"] - c.c["b_hat"],
                          P["um1"] * th / rt1,
                          -P["lambda1"] * P["um1"] * nth * P["sigma1"] / rt1, um2 * s2 / rt2,
                          -P["lambda2"] * um2 * ns2 * P["sigma2"] / rt2, P["lambda_mu1"] * ns2,
-                         P["lambda_vartheta1"] * nOm, P["lambda_vartheta2"] * nwt * nOm, ca.DM.zeros(6))
+                         P["lambda_vartheta1"] * nOm, P["lambda_vartheta2"] * nwt * nOm, ca.DM.zeros(6),
+                         -P["k3"] * s2 - um2 * s2 / rt2 + c.r["j_d"] + P["k1"] ** 2 * e["v_tilde"])
     return ck.identity("15-17, 30-31, 37, 46-47 (variants at 0)", "the law with every variant at 0 (leaks, "
-                       "projection bounds, dead-zones, lambda_b) is the printed (15) minus the constant b_hat, (16)-(17), "
-                       "(30)-(31), (37), (46)-(47), and b_hat' = 0", at0(law), at0(printed),
+                       "projection bounds, dead-zones, lambda_b, drag_ned) is the printed (15) minus the constant "
+                       "b_hat, (16)-(17), (29)-(31), (37), (46)-(47), and b_hat' = 0", at0(law), at0(printed),
                        "What the variants' entries rest on: each of them checks the term its variant adds (the "
                        "difference of the law with and without it); this checks what remains.")
 
