@@ -42,6 +42,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).parent))
 
 from tpv_sym import Params, closed_loop_function, helix, simulate  # noqa: E402
+from tpv_sym.files import atomic_write  # noqa: E402
 from tpv_sym.model.disturbances import section5  # noqa: E402
 from tpv_sym.sim.run import initial_state  # noqa: E402
 
@@ -344,7 +345,7 @@ def main():
     if args.json:
         doc = {"machine": mach, "versions": vers, "threads": {k: os.environ[k] for k in THREAD_ENV},
                "load_average": [load0, load1], "rows": rows, "args": vars(args)}
-        Path(args.json).write_text(json.dumps(doc, indent=2) + "\n")
+        atomic_write(args.json, json.dumps(doc, indent=2) + "\n")
 
 
 if __name__ == "__main__":

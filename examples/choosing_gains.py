@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 from tpv_sym import Params
+from tpv_sym.files import atomic_write
 from tpv_sym.studies.batch import read_runs
 from tpv_sym.studies.tune import metrics, wilson
 
@@ -92,7 +93,7 @@ def main(argv=None):
         print(row(name, dist, m))
         fig.append((folders.split(","), name, P, rows))
     if args.json:
-        Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
+        atomic_write(args.json, json.dumps(out, indent=2) + "\n")
     if args.figure:
         import csv
         import tempfile

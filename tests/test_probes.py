@@ -797,6 +797,18 @@ def test_no_module_imports_a_private_name_of_another():
     assert bad == []
 
 
+def test_scripts_write_the_files_a_user_names_atomically():
+    """make_params.py, choosing_gains.py and benchmarks/peers.py wrote their --out/--json files with
+    Path.write_text: a killed run could leave half a header or half a JSON document.  No example or
+    benchmark writes a file named by its command line (``--out``, ``--json``) other than through
+    tpv_sym.files (atomic_write / atomic_open)."""
+    repo = Path(__file__).resolve().parents[1]
+    pattern = re.compile(r"(Path\(args\.\w+\)|\bout)\.write_(text|bytes)\(|open\(args\.\w+, *[\"'][wa]")
+    bad = [f"{path.relative_to(repo)}:{i}" for folder in ("examples", "benchmarks") for path in (repo / folder).rglob("*.py")
+           for i, line in enumerate(path.read_text().splitlines(), 1) if pattern.search(line)]
+    assert bad == []
+
+
 @pytest.mark.parametrize("option", ["AUTO", 1, 0, "on", math.nan, [True]])
 def test_apply_time_scaling_refuses_an_unknown_option(option):
     """fly(time_scaling=...)'s rule: 'AUTO' or 1 slipped through a membership test (1 == True), now

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from tpv_sym import Params
 from tpv_sym.codegen.precision import float_literal
+from tpv_sym.files import atomic_write
 from tpv_sym.layout import CONTROLLER_PARAMS, XC
 
 HERE = Path(__file__).resolve().parent
@@ -41,5 +42,5 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(HERE / "tpv_crazyflie_params.h"))
     out = Path(ap.parse_args().out)
-    out.write_text(header())
+    atomic_write(out, header())
     print(f"wrote {out}")
