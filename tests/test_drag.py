@@ -2,7 +2,6 @@
 documented terms in the law, the same in the generated C, derived from RotorPy's own drag model."""
 import ctypes
 import shutil
-import subprocess
 
 import casadi as ca
 import numpy as np
@@ -16,7 +15,7 @@ from tpv_sym.model.reference import helix
 from tpv_sym.params.variants import is_paper_law
 from tpv_sym.sim.run import initial_state
 
-from c_build import GEN, STRICT
+from c_build import compile_shared
 
 DRAG = {"drag_ned_xy": 0.75, "drag_ned_z": 1.8}
 VEHICLE = dict(mass=0.044, mass_uncertainty=0.2, J=(3.3e-5, 3.6e-5, 5.9e-5), max_thrust=1.56, sample_rate=200.0,
@@ -80,10 +79,7 @@ def test_the_law_adds_the_references_drag_to_f_d_and_its_derivative_to_w(point):
 def test_generated_sampled_step_flies_the_drag_term_as_python(tmp_path):
     """generated/tpv_sampled.c (par with the two drag entries) against the Python Controller on the helix, whose
     v_d, a_d are never 0: equal to 1e-12, and different from the same step without the drag (not vacuous)."""
-    lib = tmp_path / "libs.so"
-    subprocess.run(["gcc", *STRICT, "-O2", "-fPIC", "-shared", "-o", str(lib), str(GEN / "tpv_sampled.c"), "-lm"],
-                   check=True, capture_output=True, text=True)
-    fn = ctypes.CDLL(str(lib)).tpv_sampled_step
+    fn = ctypes.CDLL(str(compile_shared(tmp_path))).tpv_sampled_step
     Pp = ctypes.POINTER(ctypes.c_double)
     fn.argtypes = [Pp, Pp, Pp, Pp, ctypes.c_double, Pp, Pp, Pp]
     p = Params(**DRAG)
