@@ -70,8 +70,10 @@ latter.
 Writes, under --out (default out/): flight_family.jsonl (one line per flight, rewritten
 atomically after each flight, with the settings on its first line and per flight a digest of
 what it depends on, params_sha: tpv_sym's parameters, or the reference controller's settings and
-the path tpv_sym's envelope times; --resume skips the flights it holds, flies again those whose
-digest today's code derives otherwise, and refuses such a flight outside the run's selection:
+the path tpv_sym's envelope times; --resume skips the flights it holds, flies again those that did
+not finish (timeout, error) and those whose
+digest today's code derives otherwise, and refuses such a flight outside the run's selection (and a
+journal holding a flight twice):
 the table holds one law; a row without a digest, from an older journal, is kept, with a note
 where it flew a circle timed by another envelope than today's), flight_family.csv (one row per paired case and seed), flight_family.md (the table
 per case over the seeds, and the summary).  A flight that raises, hangs or kills its worker is a
@@ -587,6 +589,28 @@ def drop_stale(journal, todo, prog, sha_of=None) -> None:
               f"{new:.6g}); they are kept: delete their lines to fly them again", file=sys.stderr)
 
 
+RETRIED = ("timeout", "error")      # statuses of a flight that did not finish: --resume flies it again
+
+
+def retry_unfinished(journal, todo, prog) -> None:
+    """--resume: the journal's flights that did not finish (a timeout, an error: a hung or killed worker, a
+    crash of the machine, a flight that raised) are flown again when this run asks for them, with a note
+    naming how many and the first; those outside this run's flights stay in the table as they are, noted."""
+    failed = [j for j, r in journal.rows.items() if str(r.get("status") or "").startswith(RETRIED)]
+    wanted = set(todo)
+    again, kept = [j for j in failed if j in wanted], [j for j in failed if j not in wanted]
+    if again:
+        j = again[0]
+        print(f"{prog}: --resume: {len(again)} flights of the journal did not finish (timeout or error; first: "
+              f"{' '.join(map(str, j))}: {' '.join(str(journal.rows[j]['status']).split())[:80]}); they are flown "
+              "again", file=sys.stderr)
+    for j in again:
+        del journal.rows[j]
+    if kept:
+        print(f"{prog}: --resume: note: {len(kept)} flights that did not finish are outside this run's selection "
+              f"({'first: ' + ' '.join(map(str, kept[0]))}); they stay in the table as they are", file=sys.stderr)
+
+
 def run_job(job, t_final, beyond=1.5, time_scaling="auto", variant=None):
     """Fly one job; a flight that raises is a row with status 'error: ...'.  ``variant``: tpv_sym's
     parameters changed as controller_params says.  The row records the digest of what it flew
@@ -761,12 +785,18 @@ class Journal:
             if old.get("switches", {}) != settings.get("switches", {}):
                 raise ParameterError("--resume", f"{str(self.path)!r} was flown with --switches "
                                      f"{old.get('switches', {})}, not {settings.get('switches', {})}")
+            line_of = {}
             for i, r in enumerate(rows, 2):     # a line that is not a flight: one line, not a traceback
                 why = row_error(r)
                 if why:
                     raise ParameterError("--resume", f"{str(self.path)!r} line {i} is not a flight ({why}): "
                                          f"{json.dumps(r)[:80]}")
-                self.rows[tuple(r[k] for k in KEY)] = r
+                key = tuple(r[k] for k in KEY)
+                if key in line_of:              # the journal writes each flight once: two lines are an edit
+                    raise ParameterError("--resume", f"{str(self.path)!r} line {i} repeats the flight of line "
+                                         f"{line_of[key]} ({' '.join(map(str, key))}): delete one of the two")
+                line_of[key] = i
+                self.rows[key] = r
 
     def done(self, job) -> bool:
         return tuple(job) in self.rows
@@ -1235,6 +1265,7 @@ def main(argv=None) -> int:
         out = Path(a.out) if a.dry_run else check_output_dir(a.out, "--out", files=OUTPUTS)
         journal = Journal(out, settings, a.resume)
         drop_stale(journal, todo, "flight_family")
+        retry_unfinished(journal, todo, "flight_family")
     except ParameterError as e:
         print(f"flight_family: {e}", file=sys.stderr)
         return 2

@@ -22,8 +22,9 @@ it is not flown, and its cell says "= full".
 
 Writes, under --out: variant_ablation.jsonl (the journal: the settings on its first line, one
 flight a line, rewritten atomically after each flight, with a digest of the parameters it flew;
---resume keeps its flights, flies again those today's code would fly with other parameters, and
-refuses such a flight outside the run's selection, so that the table holds one law) and
+--resume keeps its flights, flies again those that did not finish (timeout, error) and those today's
+code would fly with other parameters, and refuses such a flight outside the run's selection, so that
+the table holds one law, and a journal holding a flight twice) and
 variant_ablation.md (RMS position error after the transient per case, vehicle and seed, and per
 departure over the flights: on how many turning it off was better or worse than ``full`` by more
 than 10 %, the median ratio; the flights that passed through an unhealthy step with the first one,
@@ -275,6 +276,7 @@ def main(argv=None) -> int:
     if not a.table:
         try:                  # flights of another law are flown again (flight_family.drop_stale)
             ff.drop_stale(journal, todo, "variant_ablation", sha_of)
+            ff.retry_unfinished(journal, todo, "variant_ablation")
         except ParameterError as e:
             _fail(str(e))
     rest = [j for j in todo if aliases[j[:3]][j[4]] == j[4] and not journal.done(j)]

@@ -751,14 +751,14 @@ def test_a_stopped_codegen_leaves_no_tpv_params_h_of_the_old_parameters(tmp_path
     assert main(["codegen", "--out", str(out)]) == 0
     f = tmp_path / "p.toml"
     f.write_text("k1 = 2.0\n")
-    real_write = export._write_stem
+    real_write = export.atomic_write
 
-    def write(folder, stem, funs, real="double"):
-        if real == "float":
+    def write(path, text, *a, **k):
+        if Path(path).parent.name == "float":
             raise OSError(28, "No space left on device")
-        return real_write(folder, stem, funs, real)
+        return real_write(path, text, *a, **k)
 
-    monkeypatch.setattr(export, "_write_stem", write)
+    monkeypatch.setattr(export, "atomic_write", write)
     assert main(["codegen", "--params", str(f), "--out", str(out)]) == 2
     capsys.readouterr()
     assert "  2.0, /* k1 */" in (out / "tpv_params.h").read_text() and not (out / "float" / "tpv_params.h").exists()
@@ -1275,3 +1275,171 @@ def test_flight_family_switches_are_boolean_switches_of_for_vehicle():
         with pytest.raises(SystemExit) as e:
             ff._switches(text)
         assert says in str(e.value)
+
+
+# ---- probes7: the surfaces of the drag extension, verify.statuses / settle, codegen's outputs, journals ----------
+def test_for_vehicle_drag_ned_is_two_numbers_not_a_string_or_bools():
+    """drag_ned="12" was read as (1, 2) (a string is a sequence of digits), (True, False) as (1, 0)."""
+    for bad in ("12", (True, False), (np.True_, 0.5), ("0.5", 1.0)):
+        with pytest.raises(ParameterError, match=r"^drag_ned: must be 2 numbers") as e:
+            Params.for_vehicle(**VEHICLE, drag_ned=bad)
+        assert "\n" not in str(e.value)
+    p = Params.for_vehicle(**VEHICLE, drag_ned=[np.float64(0.5), 1])
+    assert (p.drag_ned_xy, p.drag_ned_z) == (0.5, 1.0)
+
+
+def test_rotorpy_vehicle_params_refuses_drag_off_with_a_drag_given():
+    """vehicle_params(drag=False, drag_ned=(0.1, 0.2)) flew the drag extension at (0.1, 0.2), silently over
+    the drag=False asked for; now one line naming drag.  drag=True with drag_ned given takes drag_ned."""
+    from tpv_sym.integrations.rotorpy import vehicle_params
+    with pytest.raises(ParameterError, match=r"^drag: False turns the drag extension off, but drag_ned = "):
+        vehicle_params(_QUAD, 200.0, drag=False, drag_ned=(0.1, 0.2))
+    on = vehicle_params(_QUAD, 200.0, drag_ned=(0.1, 0.2))
+    assert (on.drag_ned_xy, on.drag_ned_z) == (0.1, 0.2)
+    assert vehicle_params(_QUAD, 200.0, drag=False).drag_ned_xy == 0.0     # no k_d, k_z: 0 either way
+
+
+def test_simulate_with_the_drag_extension_says_the_simulated_plant_has_no_drag(monkeypatch, capsys):
+    """Params with drag_ned_xy > 0 in simulate (`tpv-sym simulate --params`, montecarlo) flew the law's
+    feedforward D_ned v_d against the plant (1a), which has no drag: a push the law's argument does not
+    cover, reported as the extension's result with nothing said.  Now one warning line; none without."""
+    from tpv_sym.build import compiled
+    from tpv_sym.sim.run import simulate
+    monkeypatch.setattr(compiled, "_WARNED", set())
+    simulate(Params(), t_final=0.05, dt=0.01, seed=1)
+    assert "drag" not in capsys.readouterr().err
+    simulate(Params(drag_ned_xy=0.5), t_final=0.05, dt=0.01, seed=1)
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "drag_ned_xy = 0.5, drag_ned_z = 0 1/s: the simulated plant (1a) has no " \
+        "linear drag" in err, err
+
+
+def test_the_drag_entries_check_the_drag_of_verify_params():
+    """verify --params with drag_ned_xy = 0.3, drag_ned_z = 0.5 checked the drag extension's entries at
+    D = (0.8, 1.8) (verify/drag.py's DRAG), not the law the report is of; now at the parameters' own D
+    (DRAG where they have none)."""
+    from tpv_sym.verify import Checker, Context, Sampler, drag
+    for params, D in ((Params(nu_eps=0.0, drag_ned_xy=0.3, drag_ned_z=0.5), "diag(0.3, 0.3, 0.5)"),
+                      (Params(nu_eps=0.0), "diag(0.8, 0.8, 1.8)")):
+        c = Context(params)
+        got = list(drag.entries(Checker(c, Sampler(c.params, 30, seed=0))))
+        assert [e.status for e in got] == ["holds"] * 3
+        assert f"D_ned = {D} 1/s in the law and in the plant" in got[0].note, got[0].note
+
+
+def test_settle_an_argument_holds_only_through_premises_that_hold_and_never_in_a_circle():
+    """settle read the premises' statuses before settling them: A resting on B resting on a violated C
+    still held (B became not checkable, A kept its holds); A and B resting on each other (or A on itself)
+    both held, an argument certified from itself; rests_on='13 (box)' (a string) was read character by
+    character by Checker.statement."""
+    from tpv_sym.verify import Entry, settle
+
+    def E(eq, status="holds", rests_on=()):
+        return Entry(eq, "", "argument", status, 0.0, 0, rests_on=rests_on)
+    chain = settle([E("A", rests_on=["B"]), E("B", rests_on=["C"]), E("C", "violated")])
+    assert [e.status for e in chain] == ["not checkable", "not checkable", "violated"]
+    assert "B (not checkable)" in chain[0].note
+    cycle = settle([E("A", rests_on=["B"]), E("B", rests_on=["A"]), E("D", rests_on=["A"])])
+    assert [e.status for e in cycle] == ["not checkable"] * 3 and "circular: A -> B -> A" in cycle[1].note
+    assert settle([E("A", rests_on=["A"])])[0].status == "not checkable"
+    good = settle([E("A", rests_on=["B"]), E("B", rests_on=["C"]), E("C", "holds")])
+    assert [e.status for e in good] == ["holds"] * 3
+    from tpv_sym.verify import Checker, Context, Sampler
+    c = Context()
+    e = Checker(c, Sampler(c.params, 1, seed=0)).statement("61", "", "holds", "", rests_on="59 (box)")
+    assert e.rests_on == ["59 (box)"]
+
+
+def test_statuses_refuses_an_unknown_group_and_takes_a_groups_name():
+    """verify.statuses(ck, groups=["drag"]) reported {"'drag'": "raised TypeError"} as if the group had
+    refused the law, skip=["drag"] skipped nothing, until=61 (a number) ran every group; now one line
+    naming groups / skip / until, and a group may be named as its module ("drag", "tpv_sym.verify.drag")."""
+    from tpv_sym.verify import Checker, Context, Sampler, statuses
+    c = Context()
+    ck = Checker(c, Sampler(c.params, 10, seed=0))
+    for kw, says in (({"groups": ["bogus"]}, "groups: unknown group 'bogus'; the groups are kinematics, "),
+                     ({"skip": ["drag2"]}, "skip: unknown group 'drag2'"),
+                     ({"groups": [5]}, "groups: 5 is not a group"), ({"groups": 5}, "groups: must be groups"),
+                     ({"until": 61}, "until: must be the equation of an entry")):
+        with pytest.raises(ParameterError) as e:
+            statuses(ck, **kw)
+        assert str(e.value).startswith(says) and "\n" not in str(e.value), e.value
+    drag_eqs = ["14-15 (drag extension)", "29 (drag extension)", "21 (drag extension)"]
+    assert list(statuses(ck, groups=["drag"])) == drag_eqs == list(statuses(ck, groups="tpv_sym.verify.drag"))
+    assert statuses(ck, groups=["drag", "projection"], skip=["projection"]).keys() == set(drag_eqs)
+    assert list(statuses(ck, groups=["drag"], until="29 (drag extension)")) == drag_eqs[:2]
+
+
+def test_verify_markdown_into_the_reports_file_is_refused(tmp_path, capsys):
+    """verify --out r.txt --markdown ./r.txt wrote the JSON report, then the table over it: 'wrote' twice,
+    the report gone.  Now exit 2, one line, before any computation."""
+    from tpv_sym.cli.app import main
+    r = tmp_path / "r.txt"
+    assert main(["verify", "--samples", "1", "--quiet", "--out", str(r), "--markdown", str(tmp_path / "." / "r.txt")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "markdown: " in err and "is the --out report's file too" in err
+    assert not r.exists()
+
+
+def test_a_signal_while_codegen_computes_leaves_the_folders_as_they_were(tmp_path, monkeypatch, capsys):
+    """SIGTERM to `codegen --params` into a generated folder while it computed the float build: the double
+    build was already rewritten (its tpv_params.h new) and float/ held no tpv_params.h (exit 143): half a
+    regeneration.  Now every file is computed first and written as one step: a signal while computing
+    leaves both folders byte for byte as they were."""
+    import os
+    import signal
+
+    from tpv_sym.cli.app import main
+    from tpv_sym.codegen import export
+    out = tmp_path / "gen"
+    assert main(["codegen", "--out", str(out)]) == 0
+    before = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    f = tmp_path / "p.toml"
+    f.write_text("k1 = 2.0\n")
+    real_c = export.casadi_c
+
+    def casadi_c(stem, funs, real="double"):
+        if real == "float" and stem == "tpv_plant":
+            os.kill(os.getpid(), signal.SIGTERM)        # tpv_sym.interrupt's handler raises Terminated here
+        return real_c(stem, funs, real)
+
+    monkeypatch.setattr(export, "casadi_c", casadi_c)
+    assert main(["codegen", "--params", str(f), "--out", str(out)]) == 143
+    assert "interrupted (SIGTERM)" in capsys.readouterr().err
+    assert {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+
+
+def _ff_journal(tmp_path, rows):
+    (tmp_path / ff.Journal.NAME).write_text("\n".join(json.dumps(r) for r in [{"settings": _SETTINGS}, *rows]) + "\n")
+
+
+_FF_ARGV = ["--sims", "rotorpy", "--vehicles", "crazyflie", "--cases", "hover", "--seeds", "1", "--paper-cases",
+            "none", "--resume", "--dry-run"]
+
+
+def test_resume_flies_again_the_flights_that_did_not_finish(tmp_path, capsys):
+    """--resume kept a row 'timeout: stopped after 600 s' (or 'error: worker died', after a crash) as a
+    finished flight: the table held the timeout for good, with nothing said.  Now it is flown again, with
+    a note; one outside the run's selection stays, noted."""
+    rows = [{**_ROW, "controller": "tpv_sym", "status": "timeout: stopped after 600 s"},
+            {**_ROW, "controller": "reference", "status": "ok"},
+            {**_ROW, "seed": 2, "controller": "tpv_sym", "status": "error: worker died (exit code -9)"}]
+    _ff_journal(tmp_path, rows)
+    assert ff.main(_FF_ARGV + ["--out", str(tmp_path)]) == 0
+    out, err = capsys.readouterr()
+    assert out.splitlines() == ["rotorpy crazyflie hover 1 tpv_sym", "1 flights to fly (1 of 2 already in the journal)"]
+    assert "--resume: 1 flights of the journal did not finish (timeout or error; first: rotorpy crazyflie hover 1 " \
+        "tpv_sym: timeout: stopped after 600 s); they are flown again" in err
+    assert "1 flights that did not finish are outside this run's selection (first: rotorpy crazyflie hover 2 " \
+        "tpv_sym)" in err
+
+
+def test_resume_refuses_a_journal_holding_a_flight_twice(tmp_path, capsys):
+    """A journal with two lines of one flight (two journals concatenated, a hand edit) kept the last line
+    silently; the journal itself never writes a flight twice.  Now exit 2, one line naming both lines."""
+    _ff_journal(tmp_path, [{**_ROW, "status": "ok", "rms_error_late": 0.01}, {**_ROW, "seed": 2, "status": "ok"},
+                           {**_ROW, "status": "crash"}])
+    assert ff.main(_FF_ARGV + ["--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "line 4 repeats the flight of line 2 (rotorpy crazyflie hover 1 reference): " \
+        "delete one of the two" in err, err

@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..codegen.export import check_destinations, check_float_values, forget_params, generate, resolved_params
+from .. import interrupt
+from ..codegen.export import check_destinations, check_float_values, render, resolved_params, write_rendered
 from ..params.core import Params
 from .common import add_preset, load_overrides
 
@@ -31,11 +32,14 @@ def run(args) -> int:
     if args.real == "both":     # one command regenerates the committed generated/ (double, then float/)
         check_float_values(resolved_params(args.params, args.preset))   # the values the float build holds, and
         check_destinations(args.out, Path(args.out) / "float")    # both folders, before any file is written
-        forget_params(args.out, Path(args.out) / "float")         # a stopped run leaves no old tpv_params.h
-        paths = generate(args.out, preset=args.preset, real="double", params=args.params)
-        paths += generate(Path(args.out) / "float", preset=args.preset, real="float", params=args.params)
+        builds = [(args.out, "double"), (Path(args.out) / "float", "float")]
     else:
-        paths = generate(args.out, preset=args.preset, real=args.real, params=args.params)
-    for p in paths:
-        print(f"wrote {p}")
+        check_destinations(args.out)
+        builds = [(args.out, args.real)]
+    # every file computed first, then written as one step (a signal while computing leaves the folders as
+    # they were; one while writing waits for the last file; each build's tpv_params.h is written last)
+    rendered = [(folder, render(preset=args.preset, real=real, params=args.params)) for folder, real in builds]
+    with interrupt.finishing():         # a first signal now waits for the last file and its line
+        for p in write_rendered(rendered):
+            print(f"wrote {p}")
     return 0

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from .. import interrupt, verify
 from ..errors import ParameterError
@@ -52,6 +53,9 @@ def run(args) -> int:
     for name in ("out", "markdown"):                     # before any computation
         if getattr(args, name):
             check_output_file(getattr(args, name), name)
+    if args.out and args.markdown and Path(args.out).resolve() == Path(args.markdown).resolve():
+        raise ParameterError("markdown", f"{args.markdown!r} is the --out report's file too: the table would "
+                             "replace the JSON report; give another name")
     params = None
     if args.preset or args.params:
         base = Params.preset(args.preset or "section5")

@@ -44,6 +44,7 @@ from ..model.sampled import SAT_TOL, sampled_step_function
 from ..model.supervisor import (BAD_QUATERNION, HOLD_TILT, LIMIT_TOL, MODES, QUAT_TOL, SAT_MARGIN, THETA_MIN,
                                 U_LIMIT, V_MAX, OMEGA_MAX, supervisor_function)
 from ..model.time_scaling import ACC_SHARE, time_scaling_function
+from .. import interrupt
 from ..errors import ParameterError
 from ..files import atomic_write, check_output_dir
 from ..params.core import Params
@@ -54,7 +55,7 @@ from ..params.fields import DECLARATIONS, PAR_RULES
 
 __all__ = ["REGENERATE", "REGENERATE_FLOAT", "STEMS", "output_names", "check_destinations", "exported_functions",
            "casadi_c", "write_sampled", "write_supervisor", "generate", "forget_params", "check_float_values",
-           "resolved_params"]
+           "resolved_params", "render", "write_rendered"]
 
 BAD_PAR = failure("bad_par").health      # 7: TPV_HEALTH_BAD_PAR, par outside its domain
 
@@ -905,7 +906,15 @@ _MAKEFILE_FLOAT = _MAKEFILE.replace(REGENERATE, REGENERATE_FLOAT).replace(
 
 
 def _write_stem(out: Path, stem: str, funs, real: str = "double") -> list[Path]:
-    src, header = casadi_c(stem, funs, real)       # each file then lands atomically
+    files = _render_stem(stem, funs, real)          # each file then lands atomically
+    for name, text in files.items():
+        atomic_write(out / name, text)
+    return [out / name for name in files]
+
+
+def _render_stem(stem: str, funs, real: str = "double") -> dict:
+    """{file name: text} of the .c and .h of ``stem``."""
+    src, header = casadi_c(stem, funs, real)
     if real == "float":
         src = _float_source(stem, src)
     if stem == "tpv_sampled":   # the flat wrapper, inside the extern "C" block of both files
@@ -926,14 +935,11 @@ def _write_stem(out: Path, stem: str, funs, real: str = "double") -> list[Path]:
         sizes = dict(_WORK_SIZE.findall(src))
         wrapper = wrapper_c(real, int(sizes.get("iw", 0)), int(sizes.get("w", 0)))
         src = src[:src.rindex("#ifdef __cplusplus")] + wrapper.lstrip("\n") + tail
-    c, h = out / f"{stem}.c", out / f"{stem}.h"
-    atomic_write(c, src)
     doc = {"tpv_sampled": _sampled_doc, "tpv_supervisor": _supervisor_doc}.get(stem, lambda: _DOCS[stem])()
     doc += _COMMON_DOC + " */\n"
     if real == "float":
         doc = _float_doc(doc, stem)
-    atomic_write(h, doc + header)
-    return [c, h]
+    return {f"{stem}.c": src, f"{stem}.h": doc + header}
 
 
 def write_sampled(out_dir) -> Path:
@@ -1008,28 +1014,61 @@ def forget_params(*folders) -> None:
         (Path(folder) / "tpv_params.h").unlink(missing_ok=True)
 
 
-def generate(out_dir, preset: str = "section5", real: str = "double", params=None) -> list[Path]:
-    """Write the C sources, headers, tpv_params.h and Makefile into out_dir.  ``preset``
-    (default the paper's Section 5 values) sets the values of tpv_par_default and xc(0);
-    ``params`` (a Params object such as a tuned set or ``Params.for_vehicle(...)``, or the path
-    of a TOML/JSON file of overrides of the preset) sets them instead, validated first.
-    ``real`` is "double" (default) or "float", the single-precision build for an FPU without
-    double support (tpv_sym/codegen/precision.py)."""
+def _checked_inputs(preset: str, real: str, params) -> tuple:
+    """generate's arguments checked (ParameterError before anything is computed or written): (the Params of
+    ``params`` or None, where they come from)."""
     if real not in precision.REALS:
         raise ParameterError("real", f"must be one of {', '.join(precision.REALS)}, got {real!r}")
     Params.preset(preset)                        # unknown name: ParameterError before writing
     custom, source = _resolve_params(params, preset)
     if real == "float":
         check_float_values(custom if custom is not None else Params.preset(preset))
-    check_destinations(out_dir)
-    out = Path(out_dir)
-    forget_params(out)              # written last: present only beside a complete generation
-    written = []
+    return custom, source
+
+
+def render(preset: str = "section5", real: str = "double", params=None) -> dict:
+    """{file name: text} of every file generate writes (the C sources and headers, then tpv_params.h and
+    the Makefile), computed without writing anything; arguments as generate's."""
+    custom, source = _checked_inputs(preset, real, params)
+    files = {}
     funs_of = exported_functions()
     assert tuple(funs_of) == STEMS, "STEMS lists the files exported_functions() fills"
     for stem, funs in funs_of.items():
-        written += _write_stem(out, stem, funs, real)
+        files.update(_render_stem(stem, funs, real))
+        interrupt.check()           # a signal ends the run here, before any file is written
     header = _params_header(preset, custom, source)
-    atomic_write(out / "tpv_params.h", header if real == "double" else _float_params_header(header))
-    atomic_write(out / "Makefile", _MAKEFILE if real == "double" else _MAKEFILE_FLOAT)
-    return written + [out / "tpv_params.h", out / "Makefile"]
+    files["tpv_params.h"] = header if real == "double" else _float_params_header(header)
+    files["Makefile"] = _MAKEFILE if real == "double" else _MAKEFILE_FLOAT
+    return files
+
+
+def write_rendered(builds) -> list[Path]:
+    """Write ``builds``, [(folder, render()'s files)]: each file lands atomically, every folder's tpv_params.h
+    is removed first and written after its sources (forget_params: a write stopped part-way by SIGKILL or a
+    full disk leaves no tpv_params.h beside sources of another run).  Call it inside interrupt.finishing()
+    (generate does), so that a first SIGINT/SIGTERM waits for the last file.  Returns the paths written."""
+    written = []
+    forget_params(*(folder for folder, _ in builds))
+    for folder, files in builds:
+        out = Path(folder)
+        out.mkdir(parents=True, exist_ok=True)
+        for name, text in files.items():
+            atomic_write(out / name, text)
+            written.append(out / name)
+    return written
+
+
+def generate(out_dir, preset: str = "section5", real: str = "double", params=None) -> list[Path]:
+    """Write the C sources, headers, tpv_params.h and Makefile into out_dir.  ``preset``
+    (default the paper's Section 5 values) sets the values of tpv_par_default and xc(0);
+    ``params`` (a Params object such as a tuned set or ``Params.for_vehicle(...)``, or the path
+    of a TOML/JSON file of overrides of the preset) sets them instead, validated first.
+    ``real`` is "double" (default) or "float", the single-precision build for an FPU without
+    double support (tpv_sym/codegen/precision.py).  Every file is computed before the first is
+    written (render, write_rendered): a run stopped by a signal while it computes leaves out_dir as
+    it was."""
+    _checked_inputs(preset, real, params)
+    check_destinations(out_dir)
+    files = render(preset, real, params)
+    with interrupt.finishing():         # a first signal now waits for the last file
+        return write_rendered([(out_dir, files)])

@@ -216,7 +216,10 @@ def vehicle_params(quad_params: dict, sample_rate: float, mass_uncertainty: floa
     (rotor_drag_ned, for_vehicle's drag_ned; off where the vehicle file has none, k_d = k_z = 0);
     False leaves it all to the disturbance bound and the integral action."""
     check_quad_params(quad_params, inertia=True)
-    if switch("drag", drag) and "drag_ned" not in kw:
+    if not switch("drag", drag) and kw.get("drag_ned") is not None:
+        raise ParameterError("drag", "False turns the drag extension off, but drag_ned = "
+                             f"{kw['drag_ned']!r} turns it on; give one of them"[:200])
+    if drag and "drag_ned" not in kw:
         D = rotor_drag_ned(quad_params, kw.get("g", 9.81))
         if any(D):
             kw["drag_ned"] = D

@@ -617,6 +617,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
                                  f"band {B_HAT_RATIO / 10:g} Um): a constant push up to that is cancelled")
     if drag_ned is not None:
         try:
+            if isinstance(drag_ned, (str, bytes)) or any(isinstance(v, (bool, np.bool_, str, bytes)) for v in drag_ned):
+                raise TypeError     # "12" read as (1, 2), (True, False) as (1, 0)
             dxy, dz = (finite("drag_ned", float(v), ge=0, unit="1/s") for v in drag_ned)
         except (TypeError, ValueError):
             raise ParameterError("drag_ned", f"must be 2 numbers (D_xy, D_z) >= 0 [1/s], got {drag_ned!r}"[:300]) \

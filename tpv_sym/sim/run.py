@@ -41,7 +41,7 @@ from .settings import MAX_NUM_STEPS_LIMIT, Settings, positive  # noqa: F401 (MAX
 
 __all__ = ["DEFAULT_SEED", "initial_state", "check_state", "random_unit_quaternion", "CONVERGENCE_RADIUS",
            "MAX_ROWS", "BYTES_PER_ROW", "MAX_NUM_STEPS_LIMIT", "check_horizon", "SimulationResult",
-           "convergence_time", "simulate"]
+           "convergence_time", "simulate", "DRAG_WITHOUT_PLANT_DRAG"]
 
 CONVERGENCE_RADIUS = 0.05  # m: "converged" means ||p_tilde|| stays below 5 cm
 # Limits checked before any computation (tpv_sym/cli/README.md, "Reliability").  Measured
@@ -49,6 +49,11 @@ CONVERGENCE_RADIUS = 0.05  # m: "converged" means ||p_tilde|| stays below 5 cm
 # and trajectory.csv takes ~930 bytes per row.
 MAX_ROWS = 2_000_000         # output rows t_final/dt + 1: ~7 GB of memory, ~1.9 GB of CSV
 BYTES_PER_ROW = 4096         # memory estimate per output row (measured ~3.5 KB, rounded up)
+# The drag extension assumes a plant b = -D_ned v + b_v; the simulated plant (1a) has only b(t)
+DRAG_WITHOUT_PLANT_DRAG = ("drag_ned_xy = {:g}, drag_ned_z = {:g} 1/s: the simulated plant (1a) has no linear drag "
+                           "(its b is the disturbance b(t)), so the drag extension's feedforward D_ned v_d acts on it "
+                           "as an unmodelled push; the extension is for a vehicle with that drag (RotorPy's "
+                           "vehicle_params)")
 
 
 def _available_memory() -> int | None:
@@ -372,6 +377,8 @@ def simulate(params: Params | None = None, *, seed: int | None = DEFAULT_SEED, x
     # and, for a longer horizon, 1e5 evenly spaced samples, so its cost does not grow with the
     # horizon (tpv_sym.params.assumptions).
     check_assumption2(params, reference, disturbance, t_final, dist_scale)
+    if params.drag_ned_xy or params.drag_ned_z:
+        warn(DRAG_WITHOUT_PLANT_DRAG.format(params.drag_ned_xy, params.drag_ned_z))
     if x0 is None:
         x0 = initial_state(seed)
     else:

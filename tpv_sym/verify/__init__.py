@@ -14,6 +14,7 @@ import json
 from pathlib import Path
 
 from .. import interrupt, progress as progress_mod
+from ..errors import ParameterError
 from ..files import atomic_write
 from ..params.core import Params
 from . import (attitude, bounds, coverage, drag, extraction, kinematics, projection, steps, supervisor, translational,
@@ -90,32 +91,92 @@ def run(samples: int = 200, seed: int = 0, params: Params | None = None, progres
     return sorted(settle(out), key=coverage.order_key)
 
 
+def _premises(e) -> list:
+    """Entry.rests_on as a list of equations (one equation given as a string is one premise, not its characters)."""
+    return [e.rests_on] if isinstance(e.rests_on, str) else list(e.rests_on)
+
+
 def settle(entries):
     """The entries with every argument that rests on others (Entry.rests_on) holding only while each of them is
-    in the report and holds: else not checkable, naming them (an argument never says 'holds' for premises that
-    were not checked, were skipped or failed).  Returns the list (changed in place)."""
+    in the report and holds, itself settled first (a premise that rests on a failing entry fails too): else not
+    checkable, naming them; an argument that rests on itself, directly or through others, is circular and not
+    checkable either (an argument never says 'holds' for premises that were not checked, were skipped, failed or
+    are only argued from it).  Returns the list (changed in place)."""
     by_eq = {}
     for e in entries:
-        by_eq.setdefault(e.equation, []).append(e.status)
-    for e in entries:
-        if e.status != "holds" or not e.rests_on:
-            continue
-        failing = [f"{q} ({', '.join(by_eq[q])})" if q in by_eq else f"{q} (not in this report)" for q in e.rests_on
-                   if not (q in by_eq and all(s == "holds" for s in by_eq[q]))]
+        by_eq.setdefault(e.equation, []).append(e)
+    state = {}                  # id(entry) -> "open" while its premises are settled, then "done"
+
+    def resolve(e, path):
+        if state.get(id(e)) == "done" or e.status != "holds" or not _premises(e):
+            state[id(e)] = "done"
+            return
+        state[id(e)] = "open"
+        failing = []
+        for q in _premises(e):
+            if q not in by_eq:
+                failing.append(f"{q} (not in this report)")
+                continue
+            for p in by_eq[q]:
+                if state.get(id(p)) == "open":        # p is on the way to e: e rests on itself
+                    failing.append(f"{q} (circular: {' -> '.join(path + [q])})")
+                    break
+                resolve(p, path + [q])
+            else:
+                sts = [p.status for p in by_eq[q]]
+                if not all(s == "holds" for s in sts):
+                    failing.append(f"{q} ({', '.join(sts)})")
         if failing:
             e.status, e.method = "not checkable", "none"
             e.note = f"The argument rests on entries that do not hold here: {'; '.join(failing)}.  {e.note}".strip()
+        state[id(e)] = "done"
+
+    for e in entries:
+        resolve(e, [e.equation])
     return entries
 
 
+def _groups(groups, what: str) -> list:
+    """``groups`` (of statuses: ``groups`` or ``skip``) as a list of groups: each a module of GROUPS, named or
+    given (a name: its module's, "drag" or "tpv_sym.verify.drag"), or a function ck -> entries; one group alone
+    is a list of it.  Anything else, or an unknown name, is a ParameterError naming ``what`` (an unknown name
+    in ``skip`` skipped nothing, in ``groups`` it was reported as a group that raised TypeError)."""
+    if isinstance(groups, str) or callable(groups) or hasattr(groups, "entries"):
+        groups = [groups]
+    try:
+        groups = list(groups)
+    except TypeError:
+        raise ParameterError(what, f"must be groups of verify.GROUPS (modules, their names or functions ck -> "
+                             f"entries), got {type(groups).__name__}") from None
+    names = {m.__name__.rsplit(".", 1)[-1]: m for m in GROUPS}
+    out = []
+    for g in groups:
+        if isinstance(g, str):
+            if g.rsplit(".", 1)[-1] not in names or g not in (g.rsplit(".", 1)[-1], names[g.rsplit(".", 1)[-1]].__name__):
+                raise ParameterError(what, f"unknown group {g!r}; the groups are {', '.join(names)}")
+            g = names[g.rsplit(".", 1)[-1]]
+        elif not (hasattr(g, "entries") or callable(g)):
+            raise ParameterError(what, f"{g!r}"[:60] + " is not a group (a module of verify.GROUPS, its name, or a "
+                                 "function ck -> entries)")
+        out.append(g)
+    return out
+
+
 def statuses(ck, skip=(), groups=None, until=None) -> dict:
-    """{equation: status} of the entries that ``groups`` (default GROUPS; a module with entries(ck) or a function
-    ck -> entries) but those in ``skip`` yield, checked by ``ck``: what a mutation study compares between a law
-    and a mutated one (examples/verify_mutations.py, verify_law_mutations.py, tests/test_verify_mutations.py).
-    A group that raises ends with {its name: 'raised <exception>'} (never a status of an entry it did not
-    check); ``until``: stop after the entry of that equation (the groups are lazy: the rest is not built)."""
+    """{equation: status} of the entries that ``groups`` (default GROUPS; a module with entries(ck), its name such
+    as "drag", or a function ck -> entries) but those in ``skip`` yield, checked by ``ck``: what a mutation study
+    compares between a law and a mutated one (examples/verify_mutations.py, verify_law_mutations.py,
+    tests/test_verify_mutations.py).  A group that raises ends with {its name: 'raised <exception>'} (never a
+    status of an entry it did not check); ``until``: stop after the entry of that equation (the groups are lazy:
+    the rest is not built; an equation the groups do not yield, as an entry a law without the variant lacks,
+    runs them all).  An unknown group name, in ``groups`` or ``skip``, or an ``until`` that is not an equation
+    (a string) is a ParameterError."""
+    skip = _groups(skip, "skip")
+    groups = GROUPS if groups is None else _groups(groups, "groups")
+    if until is not None and not isinstance(until, str):
+        raise ParameterError("until", f"must be the equation of an entry (a string such as '61'), got {until!r}"[:120])
     out, entries = {}, []
-    for group in GROUPS if groups is None else groups:
+    for group in groups:
         if group in skip:
             continue
         name = getattr(group, "__name__", repr(group))

@@ -790,4 +790,4 @@ class Checker:
         of the entries the argument uses, which must hold for it to (verify.settle, after every group ran)."""
         assert status in STATUSES, status
         return Entry(eq, claim, method if status != "not checkable" else "none", status, 0.0, 0, note,
-                     witness=witness, rests_on=list(rests_on))
+                     witness=witness, rests_on=[rests_on] if isinstance(rests_on, str) else list(rests_on))

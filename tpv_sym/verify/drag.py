@@ -9,15 +9,16 @@ drag left, -D_ned v_tilde, is the plant's damping of the tracking error: tanh(s1
 <= k1 max(D) ||tanh s1|| ||p_tilde|| (entry "21"), so (21) holds with ||b|| replaced by ||b_v|| +
 k1 max(D) ||p_tilde|| and Theorem 1 needs um1 > sup ||b_v|| + k1 max(D) sup ||p_tilde|| instead of
 um1 > sup ||D_ned v|| + ||b_v||: the whole velocity's drag no longer counts against um1, only the
-tracking error's.  The entries substitute D = DRAG into the law and into the plant (the claim's D),
-so a law compensating the drag with the wrong sign or the wrong size is refused.
+tracking error's.  The entries substitute D into the law and into the plant (the claim's D): the checked parameters' own
+drag where they set it, else DRAG; so a law compensating the drag with the wrong sign or the wrong size
+is refused.
 """
 import casadi as ca
 
 from ..layout import PAR
 from . import translational as steps_t
 
-__all__ = ["DRAG", "entries", "drag_extension"]
+__all__ = ["DRAG", "entries", "checked_drag", "drag_extension"]
 
 DRAG = (0.8, 1.8)        # 1/s: (D_xy, D_z) of the entries, about RotorPy's brushless Crazyflie's rotor drag
 
@@ -30,10 +31,18 @@ def entries(ck):
     yield from drag_extension(ck)
 
 
-def drag_extension(ck, drag=DRAG, w=None):
-    """The entries of the drag extension with the law's and the plant's D_ned = ``drag`` (D_xy, D_z);
-    ``w`` replaces the law's w (29) in the entry "29" (a test hands one without the derivative's
-    feedforward, which must be refused)."""
+def checked_drag(params) -> tuple:
+    """(D_xy, D_z) the entries check: the parameters' own where they set the drag extension (a report of
+    ``verify --params`` certifies the law as flown), else DRAG."""
+    own = (float(params.drag_ned_xy), float(params.drag_ned_z))
+    return own if any(own) else DRAG
+
+
+def drag_extension(ck, drag=None, w=None):
+    """The entries of the drag extension with the law's and the plant's D_ned = ``drag`` (D_xy, D_z; None:
+    checked_drag of the checked parameters); ``w`` replaces the law's w (29) in the entry "29" (a test hands
+    one without the derivative's feedforward, which must be refused)."""
+    drag = checked_drag(ck.ctx.params) if drag is None else tuple(drag)
     c, e, P, r = ck.ctx, ck.ctx.e, ck.ctx.P, ck.ctx.r
     syms = ca.vertcat(c.par[PAR.index("drag_ned_xy")], c.par[PAR.index("drag_ned_z")])
     D = ca.DM(list(drag))
