@@ -71,11 +71,10 @@ Writes, under --out (default out/): flight_family.jsonl (one line per flight, re
 atomically after each flight, with the settings on its first line and per flight a digest of
 what it depends on, params_sha: tpv_sym's parameters, or the reference controller's settings and
 the path tpv_sym's envelope times; --resume skips the flights it holds, flies again those that did
-not finish (timeout, error) and those whose
-digest today's code derives otherwise, and refuses such a flight outside the run's selection (and a
-journal holding a flight twice):
-the table holds one law; a row without a digest, from an older journal, is kept, with a note
-where it flew a circle timed by another envelope than today's), flight_family.csv (one row per paired case and seed), flight_family.md (the table
+not finish (timeout, error: noted) and those whose digest today's code derives otherwise, and
+refuses such a flight outside the run's selection: the table holds one law; a row without a
+digest, from an older journal, is kept, with a note where it flew a circle timed by another
+envelope than today's; a journal holding a flight twice is refused), flight_family.csv (one row per paired case and seed), flight_family.md (the table
 per case over the seeds, and the summary).  A flight that raises, hangs or kills its worker is a
 row, never the end of the run.  Exit status 0 (also when flights failed: the table says so),
 2 for bad options (one line), 130 when interrupted by SIGINT, 143 by SIGTERM, 129 by SIGHUP (the

@@ -59,9 +59,10 @@ _NOISE = {"position": 5e-4, "velocity": 5e-3, "attitude": 5e-3, "rate": 5e-2}
 
 @pytest.mark.parametrize("name, value", [(n, v) for n in ("theta_clip", "pole_lag_margin", "estimate_bounds", "yaw",
                                                        "yaw_axis_gains", "integral_action", "integral_gate",
-                                                       "theta_gate")
+                                                       "theta_gate", "mu1_dead_zone")
                                           for v in ("no", math.nan, None, 2, 0.5)
-                                          if (n, v) not in (("yaw_axis_gains", None), ("integral_action", None))])
+                                          if (n, v) not in (("yaw_axis_gains", None), ("integral_action", None),
+                                                            ("mu1_dead_zone", None))])
 def test_for_vehicle_switches_are_true_or_false(name, value):
     """theta_clip="no" or NaN turned the variant on (truthy), None turned it off, silently; now one line.
     (integral_action and integral_gate: the same, "yes" / NaN / 2 turned the integral action or its
