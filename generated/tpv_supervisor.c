@@ -102,10 +102,10 @@ static const casadi_int casadi_s0[3] = {13, 1, 1};
 static const casadi_int casadi_s1[3] = {12, 1, 1};
 static const casadi_int casadi_s2[3] = {1, 1, 1};
 static const casadi_int casadi_s3[3] = {37, 1, 1};
-static const casadi_int casadi_s4[3] = {47, 1, 1};
+static const casadi_int casadi_s4[3] = {48, 1, 1};
 static const casadi_int casadi_s5[3] = {3, 1, 1};
 
-/* tpv_supervisor:(x[13],xc_before[12],xc[12],health,telemetry[37],par[47],xc0[12],Ts)->(thrust,torque[3],xc_next[12],mode,health_out) */
+/* tpv_supervisor:(x[13],xc_before[12],xc[12],health,telemetry[37],par[48],xc0[12],Ts)->(thrust,torque[3],xc_next[12],mode,health_out) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
@@ -811,6 +811,7 @@ static int tpv_supervisor_par_check(const double *par, int *first) {
   if ((bad = tpv_supervisor_par_run(par, 39, 44, 0)) >= 0) goto done;    /* mu1_hat_bound .. Omega_dead_zone: >= 0 */
   if (!(par[44] == 0 || par[44] == 1)) { bad = 44; goto done; }    /* theta_clip: 0 or 1 */
   if ((bad = tpv_supervisor_par_run(par, 45, 47, 0)) >= 0) goto done;    /* drag_ned_xy .. drag_ned_z: >= 0 */
+  if (!(par[47] >= 0 && par[47] <= 1)) { bad = 47; goto done; }    /* b_hat_gate_floor: in [0, 1] */
   if (!(par[1] < par[0])) { bad = 1; goto done; }    /* Um < g (Theorem 1) */
   if (!(par[18] > par[19] + par[20])) bad = 18;    /* theta0 > proj_B + proj_eps (Remark 1) */
 done:

@@ -30,11 +30,12 @@ M4 = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-f
       "-ffp-contract=off", "-ffunction-sections", "-fdata-sections"]
 LINK = ["-nostartfiles", "-T", str(HERE / "mps2_an386.ld"), "--specs=nosys.specs", "-Wl,--gc-sections"]
 TEXT_BUDGET_FLOAT = 22 * 1024      # 18 kB until the variants of the adaptive laws (19352 B with them; 21452 B with
-# the integral action's gate, whose log cosh brings logf; 21924 B with tpv_par_check; 22040 B with the drag extension)
+# the integral action's gate, whose log cosh brings logf; 21924 B with tpv_par_check; 22040 B with the drag extension;
+# 22084 B with the gate's floor)
 # tpv_supervised_step: the sampled step, the supervisor, their libm (26516 B, 2026-12-17; 26628 B with a
 # theta_bar_hat clamp in the supervisor and the b_hat freeze; 26584 B with the clamp in the sampled step
 # instead, theta_clip; 27636 B with the integral action's gate; 28116 B with tpv_par_check; 28232 B with the drag
-# extension)
+# extension; 28276 B with the gate's floor)
 TEXT_BUDGET_SUPERVISED = 28 * 1024
 STACK_BUDGET = 1024
 ENTRY_POINTS = {"tpv_controller.c": ["tpv_controller", "tpv_controller_signals"], "tpv_plant.c": ["tpv_plant"],

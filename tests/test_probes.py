@@ -598,6 +598,7 @@ def test_tpv_par_check_is_params_validate_on_par(par_libs):
 @pytest.mark.parametrize("name, value", [("theta_clip", 0.5), ("k1", math.nan), ("lambda_b", math.inf),
                                          ("s2_dead_zone", -1e-3), ("c1_yaw_ratio", 0.0), ("yaw_tracking", 2.0),
                                          ("b_hat_gate", -0.1), ("theta_gate", 0.5), ("drag_ned_xy", -0.1),
+                                         ("b_hat_gate_floor", 1.5), ("b_hat_gate_floor", -0.1),
                                          ("Um", 9.81)])
 def test_the_c_steps_refuse_a_bad_par(par_libs, name, value):
     """tpv_sampled_step with par outside its domain (a switch at 0.5 or 2, a NaN or inf gain, a negative
@@ -1191,6 +1192,19 @@ def test_both_fmus_refuse_every_switch_of_par_between_0_and_1(probe_fmus):
                 "\n" not in line, (kind, name, line)
         for ok in (0.0, 1.0):
             assert _fmu_start(probe_fmus[kind], model_exchange=kind == "closed_loop", theta_gate=ok)[0] == 0
+
+
+def test_both_fmus_take_the_gate_floor_in_0_1_and_refuse_it_outside(probe_fmus):
+    """b_hat_gate_floor (rule [0, 1], not a switch: 0.5 is a floor) is a parameter of both FMUs: 0, 0.28 and 1
+    initialise; -0.1 and 1.5 are refused when set (the declared min/max), with one logger line naming it."""
+    for kind in ("controller", "closed_loop"):
+        me = kind == "closed_loop"
+        for ok in (0.0, 0.28, 1.0):
+            assert _fmu_start(probe_fmus[kind], model_exchange=me, lambda_b=1.0, b_hat_gate=0.5, theta_gate=1.0,
+                              b_hat_gate_floor=ok)[0] == 0, (kind, ok)
+        for bad in (-0.1, 1.5):
+            status, line = _fmu_start(probe_fmus[kind], model_exchange=me, b_hat_gate_floor=bad)
+            assert status == 3 and "b_hat_gate_floor" in line and "\n" not in line, (kind, bad, line)
 
 
 # ---- probes6: hand-edited and damaged journals of flight_family.py / variant_ablation.py ---------------------------

@@ -275,11 +275,42 @@ def test_integral_action_gate_scales_the_rate_by_rho():
     np.testing.assert_allclose(d1[b], rho * d0[b], rtol=1e-9, atol=1e-15)
     assert np.all((rho > 0) & (rho <= 1)) and np.any(rho < 0.2)
     from tpv_sym.model.translational import b_hat_gate
-    P = {"b_hat_gate": ca.DM(0.1)}
+    P = {"b_hat_gate": ca.DM(0.1), "b_hat_gate_floor": ca.DM(0.0)}
     assert float(b_hat_gate(ca.DM([0, 0, 0]), P)) == 1.0
     big = float(b_hat_gate(ca.DM([1e4, -1e4, 0]), P))
     assert 0 < big < 1e-3 and np.isfinite(big)
-    assert float(b_hat_gate(ca.DM([5, 0, 0]), {"b_hat_gate": ca.DM(0.0)})) == 1.0
+    assert float(b_hat_gate(ca.DM([5, 0, 0]), {**P, "b_hat_gate": ca.DM(0.0)})) == 1.0
+
+
+def test_gate_floor_lifts_both_rates_by_the_same_rho():
+    """b_hat_gate_floor = 0 is today's gate bit for bit; rho_min > 0 multiplies b_hat' and (with theta_gate) (38)
+    by rho_min + (1 - rho_min) rho instead of rho, in [rho_min, 1], and changes no other rate; without the gate
+    (b_hat_gate = 0, rho = 1) the floor changes nothing.  Params() keeps it at 0."""
+    from tpv_sym.layout import REF, X
+    P0 = Params(lambda_b=2.0, b_hat_bound=1.0, b_hat_gate=0.1, theta_gate=1.0)
+    P1 = P0.replace(b_hat_gate_floor=0.3)
+    x, xc, ref = _points(200, seed=5)
+    for a, sl in ((x, X.slice("v")), (ref, REF.slice("v_d")), (x, X.slice("p")), (ref, REF.slice("p_d"))):
+        a[:, sl] *= 0.05
+    xc[:, XC.slice("b_hat")] = 0.0
+    ungated = P0.replace(b_hat_gate=0.0, theta_gate=0.0)
+    d0, d1, du = (_eval(p, x, xc, ref)[2] for p in (P0, P1, ungated))
+    s1 = (x[:, X.slice("v")] - ref[:, REF.slice("v_d")] + P0.k1 * (x[:, X.slice("p")] - ref[:, REF.slice("p_d")])).T
+    rho = 0.1 / np.sqrt(0.01 + 2 * np.sum(np.log(np.cosh(s1)), axis=0))
+    rho_f = 0.3 + 0.7 * rho
+    rates = [XC.index("theta_bar_hat")] + list(range(*XC.slice("b_hat").indices(XC.size)))
+    np.testing.assert_allclose(d1[rates], rho_f * du[rates], rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(d0[rates], rho * du[rates], rtol=1e-9, atol=1e-15)
+    assert np.any(rho < 0.2) and np.all((rho_f >= 0.3) & (rho_f <= 1))
+    others = [k for k in range(XC.size) if k not in rates]
+    np.testing.assert_array_equal(d1[others], d0[others])
+    np.testing.assert_array_equal(_eval(P0.replace(b_hat_gate_floor=0.0), x, xc, ref)[2], d0)
+    no_gate = P1.replace(b_hat_gate=0.0)
+    np.testing.assert_array_equal(_eval(no_gate, x, xc, ref)[2], _eval(no_gate.replace(b_hat_gate_floor=0.0), x, xc, ref)[2])
+    assert Params().b_hat_gate_floor == 0.0
+    for bad in (-0.1, 1.5, float("nan")):
+        with pytest.raises(ParameterError, match="b_hat_gate_floor"):
+            Params(b_hat_gate_floor=bad).validate()
 
 
 def test_theta_gate_scales_the_mass_estimate_by_the_same_rho():
@@ -326,6 +357,25 @@ def test_for_vehicle_theta_gate_switch():
     noisy_on = Params.for_vehicle(**args, **noisy, theta_gate=True)
     assert noisy_on.theta_gate == 1.0 and noisy_on.lambda_theta == Params.for_vehicle(**args, **noisy).lambda_theta
     assert Params().theta_gate == 0.0
+
+
+def test_for_vehicle_gate_floor_rule():
+    """for_vehicle(theta_gate=True, gate_floor=True) adds the gate's floor GATE_FLOOR = THETA_RATE_DIVISOR_GATED /
+    THETA_RATE_DIVISOR_LAGGING (the gated (38) at its floor learns at the lagging rotors' pole k1/5) and changes
+    nothing else; without theta_gate (or the gate) the switch changes nothing, and the default has no floor."""
+    from tpv_sym.params.vehicles import B_RATE_DIVISOR, B_RATE_DIVISOR_GATED, GATE_FLOOR, THETA_RATE_DIVISOR_LAGGING
+    assert GATE_FLOOR == pytest.approx(THETA_RATE_DIVISOR_GATED / THETA_RATE_DIVISOR_LAGGING, rel=1e-12)
+    assert GATE_FLOOR * B_RATE_DIVISOR < B_RATE_DIVISOR_GATED        # b_hat at its floor slower than the ungated k1/5
+    args = dict(mass=0.03, mass_uncertainty=0.2, J=(1.4e-5, 1.4e-5, 2.2e-5), max_thrust=0.6, sample_rate=500.0)
+    gated, floored = Params.for_vehicle(**args, theta_gate=True), Params.for_vehicle(**args, theta_gate=True, gate_floor=True)
+    assert (gated.b_hat_gate_floor, floored.b_hat_gate_floor) == (0.0, GATE_FLOOR)
+    assert floored.replace(b_hat_gate_floor=0.0).to_dict() == gated.to_dict()
+    assert "b_hat_gate_floor" in floored.derivation
+    for kw in ({}, {"integral_gate": False}, {"integral_action": False}):
+        assert Params.for_vehicle(**args, **kw, gate_floor=True).to_dict() == Params.for_vehicle(**args, **kw).to_dict()
+    assert Params.for_vehicle(**args).b_hat_gate_floor == 0.0
+    with pytest.raises(ParameterError, match="gate_floor"):
+        Params.for_vehicle(**args, gate_floor="yes")
 
 
 # ---- projections of mu1_hat, vartheta_i_hat and dead-zones (params/variants.py) ---------------------

@@ -758,6 +758,46 @@ def test_a_wrong_gate_of_38_is_refused(monkeypatch, case, law):
         assert "violated" in got[:2] and got[2] == "not checkable", got
 
 
+# ---- the gate's floor (b_hat_gate_floor): both rates must carry the same floored rho = Gamma_f'(V1T)
+def _floor_dropped():
+    import tpv_sym.model.translational as tr
+
+    def without_floor(f):
+        return lambda *a: f(*a[:-1], {**a[-1], "b_hat_gate_floor": 0})
+    return {"from b_hat'": (tr, "b_hat_dot", without_floor(tr.b_hat_dot)),
+            "from (38)": (tr, "theta_gate_factor", without_floor(tr.theta_gate_factor)),
+            "from the gate (both rates)": (tr, "b_hat_gate", without_floor(tr.b_hat_gate))}
+
+
+@pytest.mark.parametrize("case", list(_floor_dropped()))
+def test_a_law_dropping_the_gate_floor_is_refused(monkeypatch, case):
+    """The floored entries (Gamma_f = rho_min V1T + (1 - rho_min) Gamma, rho = Gamma_f') hold for the law, and a law
+    that drops the floor from b_hat', from (38), or from the gate of both is refused: the cross term of the rate
+    left unfloored keeps (rho_f - rho) times itself in V1', which '21, 38 (..., b_hat_gate_floor)' refuses, and
+    the conclusion resting on it is left unsupported; b_hat's own entry refuses its unfloored rate, the range
+    entry a gate below rho_min.  The entries without the floor (b_hat_gate_floor 0 substituted) still hold: the
+    floor is seen only where the argument uses it."""
+    from tpv_sym.verify import variants
+    tag = ", b_hat_gate_floor)"
+    eqs = ("21, 38 (variant lambda_b, b_hat_gate, theta_gate" + tag, "Thm 1 (variant lambda_b, b_hat_gate, theta_gate"
+           + tag, "21, 15 (variant lambda_b, b_hat_gate" + tag, "13, 15 (variant lambda_b, gate" + tag,
+           "21, 38 (variant lambda_b, b_hat_gate, theta_gate)", "Thm 1 (variant lambda_b, b_hat_gate, theta_gate)")
+
+    def gate_statuses():
+        c = Context()
+        ck = Checker(c, Sampler(c.params, 100, seed=0), method="sample")
+        got = statuses(ck, groups=(variants.complete_gate, lambda ck: variants.complete_gate(ck, floor=variants.GATE_FLOOR),
+                                   lambda ck: [variants.integral_action(ck, gate=variants.GATE, floor=variants.GATE_FLOOR),
+                                               variants.gate_range(ck, floor=variants.GATE_FLOOR)]))
+        return [got[k] for k in eqs]
+    assert gate_statuses() == ["holds"] * 6
+    _patch_everywhere(monkeypatch, *_floor_dropped()[case])
+    want = {"from b_hat'": ["violated", "not checkable", "violated", "holds", "holds", "holds"],
+            "from (38)": ["violated", "not checkable", "holds", "holds", "holds", "holds"],
+            "from the gate (both rates)": ["violated", "not checkable", "violated", "violated", "holds", "holds"]}[case]
+    assert gate_statuses() == want
+
+
 # ---- the report never says "holds" for what it did not check
 def test_an_argument_holds_only_while_its_premises_do(ctx):
     """'61' is argued from the box proof '59 (box)' (kappa1 kappa1' >= -lambda1 um1 ||tanh s1||), '36' from '13 (box)':

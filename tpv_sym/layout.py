@@ -122,6 +122,7 @@ CONTROLLER_PARAMS = (
     "s2_dead_zone", "Omega_dead_zone",    # dead-zones of (37) on ||s2|| and of (46)-(47) on ||Omega||
     "theta_clip",                         # 1: the sampled step keeps theta_bar_hat in [-(B + eps), B + eps] (p1)
     "drag_ned_xy", "drag_ned_z",          # known linear drag D_ned = diag(xy, xy, z) [1/s]: f_d + D_ned v_ned (15)
+    "b_hat_gate_floor",                   # the gate's floor rho_min: rho_min + (1 - rho_min) rho (0: the gate), translational.py
 )
 PAR = Layout("par", tuple((name, 1) for name in CONTROLLER_PARAMS))
 NPAR = PAR.size

@@ -56,6 +56,7 @@ static const float tpv_cf_par[TPV_N_PAR] = {
   1.0f, /* theta_clip */
   0.0f, /* drag_ned_xy */
   0.0f, /* drag_ned_z */
+  0.0f, /* b_hat_gate_floor */
 };
 
 static const float tpv_cf_xc0[TPV_NXC] = {

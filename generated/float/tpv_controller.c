@@ -92,12 +92,12 @@ CASADI_SYMBOL_EXPORT int tpv_controller_casadi_real_size(void) { return (int) si
 static const casadi_int casadi_s0[3] = {13, 1, 1};
 static const casadi_int casadi_s1[3] = {12, 1, 1};
 static const casadi_int casadi_s2[3] = {15, 1, 1};
-static const casadi_int casadi_s3[3] = {47, 1, 1};
+static const casadi_int casadi_s3[3] = {48, 1, 1};
 static const casadi_int casadi_s4[3] = {1, 1, 1};
 static const casadi_int casadi_s5[3] = {3, 1, 1};
 static const casadi_int casadi_s6[3] = {4, 1, 1};
 
-/* tpv_controller:(x[13],xc[12],ref[15],par[47])->(thrust,torque[3],xc_dot[12]) */
+/* tpv_controller:(x[13],xc[12],ref[15],par[48])->(thrust,torque[3],xc_dot[12]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
@@ -660,41 +660,45 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[2]!=0) res[2][5]=a68;
   a68=arg[3]? arg[3][10] : 0;
   a75=arg[3]? arg[3][38] : 0;
-  a66=arg[3]? arg[3][37] : 0;
-  a06=(a14<a66);
-  a56=casadi_sq(a66);
+  a66=arg[3]? arg[3][47] : 0;
+  a06=(a15-a66);
+  a56=arg[3]? arg[3][37] : 0;
+  a48=(a14<a56);
+  a43=casadi_sq(a56);
   a57=casadi_fabs(a57);
-  a48=-2.f;
-  a43=(a48*a57);
-  a43=expf(a43);
-  a43=(a15+a43);
-  a43=logf(a43);
-  a57=(a57+a43);
-  a43=6.9314718055994529e-01f;
-  a57=(a57-a43);
+  a61=-2.f;
+  a04=(a61*a57);
+  a04=expf(a04);
+  a04=(a15+a04);
+  a04=logf(a04);
+  a57=(a57+a04);
+  a04=6.9314718055994529e-01f;
+  a57=(a57-a04);
   a50=casadi_fabs(a50);
-  a61=(a48*a50);
+  a53=(a61*a50);
+  a53=expf(a53);
+  a53=(a15+a53);
+  a53=logf(a53);
+  a50=(a50+a53);
+  a50=(a50-a04);
+  a57=(a57+a50);
+  a62=casadi_fabs(a62);
+  a61=(a61*a62);
   a61=expf(a61);
   a61=(a15+a61);
   a61=logf(a61);
-  a50=(a50+a61);
-  a50=(a50-a43);
-  a57=(a57+a50);
-  a62=casadi_fabs(a62);
-  a48=(a48*a62);
-  a48=expf(a48);
-  a48=(a15+a48);
-  a48=logf(a48);
-  a62=(a62+a48);
-  a62=(a62-a43);
+  a62=(a62+a61);
+  a62=(a62-a04);
   a57=(a57+a62);
   a57=(2.f*a57);
-  a56=(a56+a57);
-  a56=sqrtf(a56);
-  a66=(a66/a56);
-  a66=(a06?a66:0);
-  a06=(!a06);
-  a06=(a06?a15:0);
+  a43=(a43+a57);
+  a43=sqrtf(a43);
+  a56=(a56/a43);
+  a56=(a48?a56:0);
+  a48=(!a48);
+  a48=(a48?a15:0);
+  a56=(a56+a48);
+  a06=(a06*a56);
   a66=(a66+a06);
   a06=(a66-a15);
   a75=(a75*a06);
@@ -787,18 +791,18 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a29=(a33*a32);
   a56=casadi_sq(a29);
   a06=(a09/a64);
-  a57=casadi_sq(a06);
-  a56=(a56+a57);
+  a48=casadi_sq(a06);
+  a56=(a56+a48);
   a56=sqrtf(a56);
   a29=(a29+a56);
   a18=(a18*a29);
   a06=(2.f*a06);
   a06=(a06*a09);
-  a57=(a57+a06);
-  a57=powf(a57,a65);
-  a57=(2.f*a57);
-  a57=(a57*a63);
-  a18=(a18/a57);
+  a48=(a48+a06);
+  a48=powf(a48,a65);
+  a48=(2.f*a48);
+  a48=(a48*a63);
+  a18=(a18/a48);
   a18=(a18*a33);
   a18=(a32-a18);
   a75=(a75?a18:0);
@@ -972,7 +976,7 @@ CASADI_SYMBOL_EXPORT int tpv_controller_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* tpv_controller_signals:(x[13],xc[12],ref[15],par[47])->(F[3],Q_d[4],omega_d[3]) */
+/* tpv_controller_signals:(x[13],xc[12],ref[15],par[48])->(F[3],Q_d[4],omega_d[3]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;

@@ -75,6 +75,10 @@
  *   (38) times the same rho, so that the gate's Lyapunov function Gamma(V1T) + ...
  *   cancels the mass estimate's cross term as well as b_hat's; with 0 and the gate on,
  *   (rho - 1) theta_tilde Upsilon is left in V' (tpv_sym/model/translational.py).
+ *   b_hat_gate_floor = rho_min in [0, 1] (par[TPV_PAR_B_HAT_GATE_FLOOR]; 0 = the gate
+ *   as above): both rates gated by rho_min + (1 - rho_min) rho instead, the derivative
+ *   of Gamma_f = rho_min V1T + (1 - rho_min) Gamma: the estimates keep at least rho_min
+ *   of their rate while V1T is large.
  *   Params.for_vehicle turns it on (b_hat_bound = 0.8 Um), gated, r = 2 sigma1
  *   (at most 12 g/(omega_att lambda_b) rad/s^2, gate_tilt_cap):
  *   lambda_b = K_P k1/2, K_P k1/10 under noise (ungated with integral_gate=False:

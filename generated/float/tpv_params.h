@@ -104,7 +104,9 @@
 #define TPV_PAR_DRAG_NED_XY 45
 /* drag_ned_z [1/s], (1a), (15), (29), translational.py: tpv_sym's drag extension: the known linear drag of the vertical velocity (NED z), the last entry of D_ned (drag_ned_xy); must be >= 0 (0 is the paper's law, > 0 the drag extension) */
 #define TPV_PAR_DRAG_NED_Z 46
-#define TPV_N_PAR 47
+/* b_hat_gate_floor, (13), (15), (38), translational.py: tpv_sym's variant: the floor rho_min of the integral action's gate, b_hat' (and with theta_gate (38)) times rho_min + (1 - rho_min) r/sqrt(r^2 + 2 V1T) = Gamma_f'(V1T), Gamma_f = rho_min V1T + (1 - rho_min) Gamma (still radially unbounded): the estimates learn at least rho_min of their rate while V1T is large; must be in [0, 1] (0 is the gate without a floor, 1 no gate) */
+#define TPV_PAR_B_HAT_GATE_FLOOR 47
+#define TPV_N_PAR 48
 #define TPV_NX 13
 #define TPV_NXC 12
 #define TPV_NREF 15
@@ -181,6 +183,7 @@ static const float tpv_par_default[TPV_N_PAR] = {
   0.0f, /* theta_clip */
   0.0f, /* drag_ned_xy */
   0.0f, /* drag_ned_z */
+  0.0f, /* b_hat_gate_floor */
 };
 
 /* Section 5 plant: m, J (diagonal), g. */

@@ -165,6 +165,10 @@ _DOCS = {
  *   (38) times the same rho, so that the gate's Lyapunov function Gamma(V1T) + ...
  *   cancels the mass estimate's cross term as well as b_hat's; with 0 and the gate on,
  *   (rho - 1) theta_tilde Upsilon is left in V' (tpv_sym/model/translational.py).
+ *   b_hat_gate_floor = rho_min in [0, 1] (par[TPV_PAR_B_HAT_GATE_FLOOR]; 0 = the gate
+ *   as above): both rates gated by rho_min + (1 - rho_min) rho instead, the derivative
+ *   of Gamma_f = rho_min V1T + (1 - rho_min) Gamma: the estimates keep at least rho_min
+ *   of their rate while V1T is large.
  *   Params.for_vehicle turns it on (b_hat_bound = 0.8 Um), gated, r = 2 sigma1
  *   (at most 12 g/(omega_att lambda_b) rad/s^2, gate_tilt_cap):
  *   lambda_b = K_P k1/2, K_P k1/10 under noise (ungated with integral_gate=False:
@@ -394,14 +398,14 @@ def _sampled_header_block(real: str = "double") -> str:
     return "\n".join(lines)
 
 
-_PAR_KINDS = ("any finite", "> 0", ">= 0", "0 or 1", "a whole number >= 0")
+_PAR_KINDS = ("any finite", "> 0", ">= 0", "0 or 1", "a whole number >= 0", "in [0, 1]")
 
 
 def _par_kind(name: str, rule) -> int:
     """The kind (_PAR_KINDS) tpv_par_check tests for a par entry's rule (params/fields.py)."""
     inf = float("inf")
     kind = {(-inf, inf, False, False): 0, (0.0, inf, True, False): 1, (0.0, inf, False, False): 2,
-            (0.0, 1.0, False, True): 3, (0.0, inf, False, True): 4}.get((rule.lo, rule.hi, rule.lo_open, rule.integer))
+            (0.0, 1.0, False, True): 3, (0.0, inf, False, True): 4, (0.0, 1.0, False, False): 5}.get((rule.lo, rule.hi, rule.lo_open, rule.integer))
     if kind is None:
         raise ValueError(f"par entry {name}: its rule ({rule.text!r}) has no kind in tpv_par_check "
                          f"(codegen/export.py _PAR_KINDS)")
@@ -434,7 +438,8 @@ def _par_check_c(real: str, alone: bool = False) -> str:
                          f"/* {names}: {_PAR_KINDS[k]} */")
             i = j
             continue
-        test = {0: "v - v == 0", 3: "v == 0 || v == 1", 4: f"v >= 0 && v < {huge} && v == floor{f}(v)"}[k]
+        test = {0: "v - v == 0", 3: "v == 0 || v == 1", 4: f"v >= 0 && v < {huge} && v == floor{f}(v)",
+                5: "v >= 0 && v <= 1"}[k]
         lines.append(f"  if (!({test.replace('v', f'par[{i}]')})) {{ bad = {i}; goto done; }}    /* {n}: {_PAR_KINDS[k]} */")
         i += 1
     lines.append(f"  if (!(par[{at['Um']}] < par[{at['g']}])) {{ bad = {at['Um']}; goto done; }}    /* Um < g (Theorem 1) */")

@@ -62,6 +62,14 @@ Variants, not the paper's law (Params fields, 0 = the paper's law exactly; param
   large (a take-off, a mismatch), as b_hat does (verify, entry "21, 38 (variant lambda_b,
   b_hat_gate, theta_gate)"); off in Params.for_vehicle (theta_gate=True turns it on), whose
   default is thus certified in its b_hat terms only (params README: the measured cost).
+* b_hat_gate_floor: the floor rho_min in [0, 1] of the gate, rho_f = rho_min + (1 - rho_min) rho on
+  b_hat' and (with theta_gate) on (38).  rho ~ r/sqrt(2 V1T) outside the layer starves both
+  estimates while V1T is large (a start 0.6 m off a circle with the mass 20 % off: rho ~ 0.09 for a
+  second, the mass learnt ten times slower); rho_f >= rho_min bounds that.  rho_f = Gamma_f'(V1T)
+  of Gamma_f(V) = rho_min V + (1 - rho_min) Gamma(V), positive definite and radially unbounded for
+  rho_min > 0 as Gamma is, Gamma_f' in [rho_min, 1]: the argument above holds with Gamma_f for Gamma
+  and rho_f for rho, both estimates gated by the same rho_f (verify, entries "(variant ...,
+  b_hat_gate_floor)"); rho_min = 0 is the gate above exactly, rho_min = 1 no gate.
 * drag_ned_xy, drag_ned_z (the drag extension, [1/s]): the plant (1a) with a known linear drag,
   b = -D_ned v + b_v, D_ned = diag(drag_ned_xy, drag_ned_xy, drag_ned_z) in the paper's inertial
   frame (NED).  The law compensates the reference's drag:
@@ -156,10 +164,13 @@ def V1T(s1_):
 
 
 def b_hat_gate(s1_, P):
-    """rho = r/sqrt(r^2 + 2 V1T) in (0, 1], r = b_hat_gate (1 where r = 0, the ungated law): the gate of
-    the integral action (variant), ~ r/sqrt(r^2 + ||s1||^2) near s1 = 0."""
-    r = P["b_hat_gate"]
-    return ca.if_else(r > 0, r / ca.sqrt(r * r + 2 * V1T(s1_)), 1.0)
+    """rho_f = rho_min + (1 - rho_min) rho in [rho_min, 1], rho = r/sqrt(r^2 + 2 V1T) in (0, 1], r =
+    b_hat_gate (rho = 1 where r = 0, the ungated law), rho_min = b_hat_gate_floor (0: rho_f = rho
+    exactly): the gate of the integral action (variant), ~ r/sqrt(r^2 + ||s1||^2) near s1 = 0, and
+    Gamma_f'(V1T) of Gamma_f = rho_min V1T + (1 - rho_min) Gamma (module docstring)."""
+    r, f = P["b_hat_gate"], P["b_hat_gate_floor"]
+    rho = ca.if_else(r > 0, r / ca.sqrt(r * r + 2 * V1T(s1_)), 1.0)
+    return f + (1 - f) * rho
 
 
 def b_hat_dot(s1_, b_hat, P):
@@ -209,8 +220,8 @@ def mu1_hat_dot(s2_, P, mu1_hat=0):
 
 
 def theta_gate_factor(s1_, P):
-    """1 + theta_gate (rho - 1): rho of b_hat_gate(s1) with the variant theta_gate = 1, exactly 1 with 0 (the
-    paper's (38)) and wherever b_hat_gate = 0 (rho = 1)."""
+    """1 + theta_gate (rho_f - 1): the gate rho_f of b_hat_gate(s1) (with its floor) with the variant
+    theta_gate = 1, exactly 1 with 0 (the paper's (38)) and wherever b_hat_gate = 0 (rho = 1)."""
     return 1 + P["theta_gate"] * (b_hat_gate(s1_, P) - 1)
 
 

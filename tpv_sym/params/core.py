@@ -119,6 +119,10 @@ class Params:
     # [1/s], compensated for the reference: f_d (15) + D_ned v_d, w (29) + D_ned v_d' (translational.py)
     drag_ned_xy: float = 0.0
     drag_ned_z: float = 0.0
+    # 0: the gate b_hat_gate as it is; in (0, 1]: tpv_sym's floor of the gate, rho_min + (1 - rho_min) rho
+    # on b_hat' and (with theta_gate) on (38), Gamma_f' of Gamma_f = rho_min V1T + (1 - rho_min) Gamma
+    # (translational.py)
+    b_hat_gate_floor: float = 0.0
     # initial estimates (Section 5); the paper's mu2_hat(0) = 5 is used by no law
     u0: tuple = (0.0, 0.0, 0.0)                     # F(0) = f(u0); not given in the paper
     kappa1_0: float = 1.0

@@ -39,6 +39,7 @@ _INTEGER = Rule(lambda v: v >= 0 and v == int(v), "must be a non-negative intege
 _INERTIA = Rule(lambda v: min(v) > 0, "inertia entries must be > 0", 0.0, lo_open=True)
 _LEAK = Rule(lambda v: v >= 0, "must be >= 0 (0 is the paper's law, > 0 the variant)", 0.0)
 _DRAG = Rule(lambda v: v >= 0, "must be >= 0 (0 is the paper's law, > 0 the drag extension)", 0.0)
+_FLOOR = Rule(lambda v: 0 <= v <= 1, "must be in [0, 1] (0 is the gate without a floor, 1 no gate)", 0.0, 1.0)
 _RATIO = Rule(lambda v: v > 0, "must be > 0 (1 is the paper's scalar gain; the yaw-axis gain must stay "
                                "positive for (52))", 0.0, lo_open=True)
 
@@ -139,6 +140,10 @@ DECLARATIONS = {d.name: d for d in (
                 "D_ned v_d, w (29) + D_ned v_d'; um1 bounds b_v and the tracking error's drag D_ned v_tilde", True),
     Declaration("drag_ned_z", "1/s", "(1a), (15), (29), translational.py", _DRAG, "tpv_sym's drag extension: the "
                 "known linear drag of the vertical velocity (NED z), the last entry of D_ned (drag_ned_xy)", True),
+    Declaration("b_hat_gate_floor", "", "(13), (15), (38), translational.py", _FLOOR, "tpv_sym's variant: the floor "
+                "rho_min of the integral action's gate, b_hat' (and with theta_gate (38)) times rho_min + (1 - rho_min) "
+                "r/sqrt(r^2 + 2 V1T) = Gamma_f'(V1T), Gamma_f = rho_min V1T + (1 - rho_min) Gamma (still radially "
+                "unbounded): the estimates learn at least rho_min of their rate while V1T is large", True),
     _d("u0", "m/s^2", "(9)-(10)", _ANY, "u(0), F(0) = f(u0); not given in the paper"),
     _d("kappa1_0", "", "(17)", POSITIVE_RULE, "kappa1(0)"),
     _d("kappa2_0", "", "(31)", POSITIVE_RULE, "kappa2(0)"),

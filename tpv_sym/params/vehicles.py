@@ -163,7 +163,7 @@ from ..checks import finite
 
 __all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS", "B_RATE_DIVISOR",
            "B_RATE_DIVISOR_GATED", "THETA_RATE_DIVISOR", "THETA_RATE_DIVISOR_GATED", "GATE_RATIO", "GATE_TILT_CAP", "B_HAT_RATIO",
-           "LAG_UNCERTAINTY"]
+           "LAG_UNCERTAINTY", "GATE_FLOOR"]
 
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
 ENDURANCE = 3600.0            # s, the default flight time over which kappa1, kappa2 stay >= 1/2
@@ -181,6 +181,9 @@ B_HAT_RATIO = 0.8             # b_hat_bound = B_HAT_RATIO Um: the largest consta
 THETA_RATE_DIVISOR = 2.0      # the pole of the theta_hat integral action at k1 / 2 (module docstring) ...
 THETA_RATE_DIVISOR_LAGGING = 5.0   # ... or k1 / 5 where the rotors lag at the attitude bandwidth ...
 THETA_RATE_DIVISOR_GATED = 1.4     # ... and k1 / 1.4 with (38) gated (theta_gate; derive's docstring)
+# the gate's floor rho_min (gate_floor): the gated (38) at its floor learns at rho_min k1/1.4 = k1/5, the lagging
+# rotors' pole, and b_hat at its floor at rho_min k1/2 = k1/7.1, below the ungated rule's k1/5 (derive's docstring)
+GATE_FLOOR = 0.28             # = THETA_RATE_DIVISOR_GATED / THETA_RATE_DIVISOR_LAGGING (tests/test_variants.py)
 LAGGING = 0.75                # omega_att tau > LAGGING: the rotors lag at the bandwidth (omega_att = 1/tau_m gives 1)
 NOISE_LAGGING = 0.375         # under measurement noise: k1/2 only where omega_att tau <= NOISE_LAGGING (module docstring)
 UM_CAP = 0.5                  # Um <= UM_CAP g by default (module docstring; the um_cap argument)
@@ -214,7 +217,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              heavy_reserve: float | None = None,
              lag_uncertainty: float | None = None, pole_lag_margin: bool = True,
              theta_clip: bool = True, integral_gate: bool = True,
-             gate_tilt_cap: float | None = GATE_TILT_CAP, theta_gate: bool = False,
+             gate_tilt_cap: float | None = GATE_TILT_CAP, theta_gate: bool = False, gate_floor: bool = False,
              mu1_dead_zone: bool | None = None, drag_ned=None) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
@@ -290,6 +293,15 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     PX4 SIH vehicle 20 % heavy starts its circle with rho ~ 0.09, learns the mass late, sags 0.74 m
     (0.20 m ungated) and ends the transient after 5 s with a rotor at a limit on 32-35 % of the late
     samples (tpv_sym/params/README.md has the flights).
+    ``gate_floor`` (default False; only with ``theta_gate``) adds the gate's floor b_hat_gate_floor =
+    rho_min = GATE_FLOOR = THETA_RATE_DIVISOR_GATED/THETA_RATE_DIVISOR_LAGGING = 0.28 (translational.py):
+    both rates times rho_min + (1 - rho_min) rho, the derivative of Gamma_f = rho_min V1T + (1 - rho_min)
+    Gamma, so the whole V' stays certified (verify, entries "(variant ..., b_hat_gate_floor)").  The
+    reason for 0.28: at its floor the gated (38) still learns at k1/5, the pole the rule gives lagging
+    rotors, instead of rho ~ 0.09 of k1/1.4 at a start far off, and b_hat at k1/7.1, slower than the
+    ungated rule's k1/5 (which did not wind b_hat into a limit cycle).  Not the default: on the PX4
+    SIH vehicle's mismatch it learns the mass sooner but winds b_hat up further (tpv_sym/params/README.md
+    has the flights).
     ``compensated_lag`` [s]: the time constant with which the rotors follow the law's command
     after a rotor-lag compensation outside the law (the RotorPy adapter's lag_compensation);
     the attitude bandwidth keeps tau_m's rule, the pole of theta_hat's integral action takes the
@@ -359,6 +371,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     yaw, estimate_bounds = _switch("yaw", yaw), _switch("estimate_bounds", estimate_bounds)
     pole_lag_margin, theta_clip = _switch("pole_lag_margin", pole_lag_margin), _switch("theta_clip", theta_clip)
     integral_gate, theta_gate = _switch("integral_gate", integral_gate), _switch("theta_gate", theta_gate)
+    gate_floor = _switch("gate_floor", gate_floor)
     if mu1_dead_zone is not None:
         mu1_dead_zone = _switch("mu1_dead_zone", mu1_dead_zone)
         if mu1_dead_zone and noise is None:
@@ -612,6 +625,14 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
                                         "same rho as b_hat', so that the gate's Lyapunov function Gamma(V1T) + ... "
                                         "cancels the mass estimate's cross term (translational.py; verify, entry "
                                         "'21, 38 (variant lambda_b, b_hat_gate, theta_gate)')")
+                if gate_floor:
+                    law["b_hat_gate_floor"] = put(
+                        "b_hat_gate_floor", GATE_FLOOR, f"variant (the gate's floor): both rates times rho_min + (1 - "
+                        f"rho_min) rho, rho_min = k1/{THETA_RATE_DIVISOR_LAGGING:g} over theta_hat's k1/{div:g} "
+                        f"(THETA_RATE_DIVISOR_GATED/THETA_RATE_DIVISOR_LAGGING): while V1T is large (a start far off, a "
+                        f"mismatch) the mass estimate still learns at the lagging rotors' pole k1/"
+                        f"{THETA_RATE_DIVISOR_LAGGING:g}, b_hat at k1/{b_div / GATE_FLOOR:.3g}, below the ungated "
+                        f"rule's k1/{B_RATE_DIVISOR:g} (verify, entries '(variant ..., b_hat_gate_floor)')")
         law["b_hat_bound"] = put("b_hat_bound", B_HAT_RATIO * Um,
                                  f"variant (integral action): ||b_hat|| <= {B_HAT_RATIO:g} Um (+ the projection's "
                                  f"band {B_HAT_RATIO / 10:g} Um): a constant push up to that is cancelled")

@@ -22,7 +22,7 @@ from ..params.variants import robust_adaptation
 from . import witness
 
 __all__ = ["entries", "paper_part", "VARIANT_FIELDS", "kappa1_floor_box", "integral_action", "gate_range", "GATE",
-           "complete_gate", "bounded_estimates"]
+           "GATE_FLOOR", "complete_gate", "bounded_estimates"]
 
 
 def _premises():
@@ -149,6 +149,10 @@ def entries(ck):
     yield integral_action(ck, gate=GATE)
     yield gate_range(ck)
     yield from complete_gate(ck)
+    # the gate with its floor (b_hat_gate_floor): Gamma_f = rho_min V1T + (1 - rho_min) Gamma on both rates
+    yield integral_action(ck, gate=GATE, floor=GATE_FLOOR)
+    yield gate_range(ck, floor=GATE_FLOOR)
+    yield from complete_gate(ck, floor=GATE_FLOOR)
     bh = c.c["b_hat"]
     yield ck.identity("15 (variant lambda_b)", "f_d of the law is (15) minus b_hat (so lambda_b = 0, b_hat(0) = 0 "
                       "is the paper's f_d)", e["f_d"] + bh, ca.substitute(e["f_d"], bh, ca.DM.zeros(3)))
@@ -245,17 +249,34 @@ def kappa1_floor_box(ck, law=None):
 
 
 GATE = 0.5      # m/s: the gate radius r of the integral action's gated entry (b_hat_gate)
+GATE_FLOOR = 0.25   # the floor rho_min of the floored entries (b_hat_gate_floor; 0: the gate without a floor)
 
 
-def _with_gate(expr, ck, gate):
-    return ca.substitute(expr, ck.ctx.par[PAR.index("b_hat_gate")], ca.DM(gate))
+def _with_gate(expr, ck, gate, floor=0.0):
+    """expr with b_hat_gate = gate and b_hat_gate_floor = floor."""
+    par = ck.ctx.par
+    return ca.substitute(expr, ca.vertcat(par[PAR.index("b_hat_gate")], par[PAR.index("b_hat_gate_floor")]),
+                         ca.vertcat(gate, floor))
 
 
-def integral_action(ck, law=None, claim_b=None, gate=0.0):
+def _claim_gate(s1_, gate, floor=0.0):
+    """The verifier's own Gamma_f'(V1T) = rho_min + (1 - rho_min) r/sqrt(r^2 + 2 V1T) (1 where r = 0), the gate
+    the claims' Gamma_f(V) = rho_min V + (1 - rho_min) r^2 (sqrt(1 + 2 V/r^2) - 1) differentiates to: not the
+    law's b_hat_gate, so that a law whose gate drops the floor (or mis-states rho) is refused, not echoed."""
+    rho = gate / ca.sqrt(gate ** 2 + 2 * V1T(s1_)) if gate else ca.DM(1)
+    return floor + (1 - floor) * rho
+
+
+def _floor_tag(floor):
+    return f", b_hat_gate_floor" if floor else ""
+
+
+def integral_action(ck, law=None, claim_b=None, gate=0.0, floor=0.0):
     """The Lyapunov entry of the horizontal integral action (variant lambda_b): with f_d - b_hat and
     b_hat' = lambda_b rho proj(H tanh s1, b_hat), rho tanh(s1)^T (b - b_hat) - (b - b_hat)^T
     b_hat'/lambda_b <= 0 for a constant horizontal b, rho the gate of b_hat_gate = ``gate`` (1 at
-    0, the ungated law).  ``law`` replaces the law's b_hat' and ``claim_b`` the disturbance the
+    0, the ungated law) with the floor b_hat_gate_floor = ``floor`` (rho_min + (1 - rho_min) rho, the
+    claim's own Gamma_f').  ``law`` replaces the law's b_hat' and ``claim_b`` the disturbance the
     claim is made for (a test hands wrong ones, which must be refused)."""
     c, e = ck.ctx, ck.ctx.e
     lam_b = c.par[PAR.index("lambda_b")]
@@ -265,11 +286,15 @@ def integral_action(ck, law=None, claim_b=None, gate=0.0):
     b_c = H * c.b if claim_b is None else claim_b    # the constant part b_hat estimates: horizontal
     th = ca.tanh(e["s1"])
     rate = ca.substitute(ca.substitute(e["b_hat_dot"] if law is None else law, lam_b, ca.DM(1)), bh, bh_s)
-    rho = _with_gate(b_hat_gate(e["s1"], c.P), ck, gate)
-    rate = _with_gate(rate, ck, gate)
+    rho = _claim_gate(e["s1"], gate, floor)
+    rate = _with_gate(rate, ck, gate, floor)
     gated = (f", gated at b_hat_gate = {gate:g} m/s: V = Gamma(V1T) + ||b_c - b_hat||^2/(2 lambda_b), "
              "Gamma' = rho = r/sqrt(r^2 + 2 V1T)") if gate else ""
-    return ck.inequality("21, 15 (variant lambda_b" + (", b_hat_gate)" if gate else ")"),
+    if gate and floor:
+        gated = (f", gated at b_hat_gate = {gate:g} m/s with the floor b_hat_gate_floor = rho_min = {floor:g}: V = "
+                 "Gamma_f(V1T) + ||b_c - b_hat||^2/(2 lambda_b), Gamma_f = rho_min V1T + (1 - rho_min) Gamma, Gamma_f' "
+                 "= rho = rho_min + (1 - rho_min) r/sqrt(r^2 + 2 V1T)")
+    return ck.inequality("21, 15 (variant lambda_b" + (", b_hat_gate" + _floor_tag(floor) + ")" if gate else ")"),
                          "with f_d - b_hat and b_hat' = lambda_b rho proj(H tanh s1, "
                          "b_hat), H = diag(1, 1, 0): rho tanh(s1)^T (b - b_hat) - (b - b_hat)^T b_hat'/lambda_b <= 0 "
                          "for a constant horizontal b, ||b|| <= b_hat_bound" + gated,
@@ -292,9 +317,20 @@ def integral_action(ck, law=None, claim_b=None, gate=0.0):
                          "'21, 38 (variant lambda_b, b_hat_gate, theta_gate)' and '39 (variant ...)').")
 
 
-def gate_range(ck, gate=GATE):
-    """0 < rho <= 1 for the integral action's gate rho = r/sqrt(r^2 + 2 V1T) (b_hat_gate = r)."""
-    rho = _with_gate(b_hat_gate(ck.ctx.e["s1"], ck.ctx.P), ck, gate)
+def gate_range(ck, gate=GATE, floor=0.0):
+    """0 < rho <= 1 for the integral action's gate rho = r/sqrt(r^2 + 2 V1T) (b_hat_gate = r); with the floor
+    b_hat_gate_floor = ``floor`` = rho_min > 0, rho_min <= rho <= 1 (the law's own gate, with its floor)."""
+    rho = _with_gate(b_hat_gate(ck.ctx.e["s1"], ck.ctx.P), ck, gate, floor)
+    if floor:
+        return ck.inequality("13, 15 (variant lambda_b, gate, b_hat_gate_floor)", f"the floored gate rho of b_hat' "
+                             f"(b_hat_gate = {gate:g} m/s, b_hat_gate_floor = {floor:g}) lies in [rho_min, 1]: "
+                             "|rho - (1 + rho_min)/2| <= (1 - rho_min)/2",
+                             ca.fabs(rho - (1 + floor) / 2) - (1 - floor) / 2, ca.DM(0),
+                             "Gamma_f' = rho >= rho_min > 0: Gamma_f(V) >= rho_min V grows at least linearly "
+                             "(V radially unbounded, the estimates learn at least rho_min of their rate however "
+                             "large V1T is), and rho <= 1 keeps the coupling term rho tanh(s1)^T s2 within the "
+                             "paper's bound.  On the law's own gate: a floor the law ignores fails the lower "
+                             "edge wherever r/sqrt(r^2 + 2 V1T) < rho_min.")
     return ck.inequality("13, 15 (variant lambda_b, gate)", f"the gate rho of b_hat' (b_hat_gate = {gate:g} m/s) "
                          "lies in (0, 1]: |rho - 1/2| <= 1/2 and rho > 0", ca.fabs(rho - 0.5) - 0.5 + ca.if_else(rho > 0, 0, 1),
                          ca.DM(0), "Gamma' = rho > 0 keeps Gamma increasing (V radially unbounded) and rho <= 1 "
@@ -306,45 +342,53 @@ def gate_range(ck, gate=GATE):
 OTHER_VARIANTS = tuple(n for n in VARIANT_FIELDS if n != "lambda_b")
 
 
-def _gate_law(expr, ck, gate, theta_gate):
-    """expr with lambda_b = 1, b_hat_gate = gate, theta_gate = theta_gate, b_hat = 2 H d (horizontal, in
-    [-1, 1]^2 x {0}: inside, across and outside its ball of radius b_hat_bound = 1) and the other variants
-    (OTHER_VARIANTS: leaks, projection bounds, dead-zones) at 0."""
+def _gate_law(expr, ck, gate, theta_gate, floor=0.0):
+    """expr with lambda_b = 1, b_hat_gate = gate, theta_gate = theta_gate, b_hat_gate_floor = floor, b_hat = 2 H d
+    (horizontal, in [-1, 1]^2 x {0}: inside, across and outside its ball of radius b_hat_bound = 1) and the other
+    variants (OTHER_VARIANTS: leaks, projection bounds, dead-zones) at 0."""
     c = ck.ctx
-    names = ("lambda_b", "b_hat_gate", "theta_gate") + OTHER_VARIANTS
+    names = ("lambda_b", "b_hat_gate", "theta_gate", "b_hat_gate_floor") + OTHER_VARIANTS
     syms = ca.vertcat(*[c.par[PAR.index(n)] for n in names], c.c["b_hat"])
-    return ca.substitute(expr, syms, ca.vertcat(1.0, gate, theta_gate, ca.DM.zeros(len(OTHER_VARIANTS)),
+    return ca.substitute(expr, syms, ca.vertcat(1.0, gate, theta_gate, floor, ca.DM.zeros(len(OTHER_VARIANTS)),
                                                 2 * ca.DM([1, 1, 0]) * c.d))
 
 
-def complete_gate(ck, gate=GATE, theta_gate=1.0):
+def complete_gate(ck, gate=GATE, theta_gate=1.0, floor=0.0):
     """The gated integral action's complete Lyapunov argument (variant theta_gate = 1: (38) times the same
     rho as b_hat'), on the law's own closed loop: V1 = Gamma(V1T) + kappa1^2/(2 lambda1) +
     theta_tilde^2/(2 lambda_theta) + ||b_c - b_hat||^2/(2 lambda_b), Gamma(v) = r^2 (sqrt(1 + 2 v/r^2) - 1),
     differentiated exactly; and V = V1 + V2T (22) + mu1_tilde^2/(2 lambda_mu1).  ``theta_gate`` is the value
     substituted into the law (a test mutates the law instead: Context.mutate_law("theta_gate", 0) flies (38)
-    ungated, which the first entry must refuse)."""
+    ungated, which the first entry must refuse).  ``floor`` = rho_min > 0 (b_hat_gate_floor): the same
+    argument with Gamma_f(v) = rho_min v + (1 - rho_min) Gamma(v) for Gamma and its derivative rho_min + (1 -
+    rho_min) rho for rho, both rates floored (entries named '..., b_hat_gate_floor)')."""
     c, e, P = ck.ctx, ck.ctx.e, ck.ctx.P
+    tag = _floor_tag(floor)
     premises, keep = _premises()
     t = steps_t.terms(c)
     th, s2, A = t["th"], e["s2"], t["A"]
     H = ca.DM([1, 1, 0])
     b_c, b_v = H * c.b, (1 - H) * c.b          # the constant horizontal part b_hat estimates, the rest
     r = P["b_hat_gate"]
-    Gamma = r ** 2 * (ca.sqrt(1 + 2 * V1T(e["s1"]) / r ** 2) - 1)
+    # Gamma_f = rho_min V1T + (1 - rho_min) Gamma (Gamma at rho_min = 0), differentiated exactly below
+    Gamma = floor * V1T(e["s1"]) + (1 - floor) * r ** 2 * (ca.sqrt(1 + 2 * V1T(e["s1"]) / r ** 2) - 1)
     bt = b_c - c.c["b_hat"]
     V1 = (Gamma + c.c["kappa1"] ** 2 / (2 * P["lambda1"]) + c.theta_tilde ** 2 / (2 * P["lambda_theta"])
           + ca.dot(bt, bt) / (2 * P["lambda_b"]))
     dV1 = c.D(V1)
-    rho = b_hat_gate(e["s1"], P)
+    rho = floor + (1 - floor) * r / ca.sqrt(r ** 2 + 2 * V1T(e["s1"]))    # Gamma_f', the claim's own (not the law's)
     # V1' with every cross term gone: the s1 terms of (14)-(17) times rho, Young's steps (18)-(21) not yet taken
     rest = rho * (-P["k2"] * t["nth"] ** 2 - P["um1"] * t["nth"] + ca.norm_2(b_v) * t["nth"]
                   + ca.dot(th, s2 + t["F_tilde"]))
 
     def law(expr):
-        return _gate_law(expr, ck, gate, theta_gate)
+        return _gate_law(expr, ck, gate, theta_gate, floor)
+    floored = (f"  With the floor rho_min = b_hat_gate_floor = {floor:g}: Gamma_f = rho_min V1T + (1 - rho_min) Gamma "
+               "for Gamma and rho = Gamma_f' = rho_min + (1 - rho_min) r/sqrt(r^2 + 2 V1T) in [rho_min, 1] on both "
+               "rates; a law that floors one rate and not the other keeps (rho_f - rho) times that cross term.") \
+        if floor else ""
     E1 = keep(ck.inequality(
-        "21, 38 (variant lambda_b, b_hat_gate, theta_gate)",
+        "21, 38 (variant lambda_b, b_hat_gate, theta_gate" + tag + ")",
         "with theta_bar_hat' = lambda_theta rho proj(Upsilon, theta_bar_hat) and b_hat' = lambda_b rho proj(H tanh "
         f"s1, b_hat), rho = r/sqrt(r^2 + 2 V1T) (r = b_hat_gate = {gate:g} m/s): V1 = Gamma(V1T) + kappa1^2/(2 "
         "lambda1) + theta_tilde^2/(2 lambda_theta) + ||b_c - b_hat||^2/(2 lambda_b) has V1' <= rho [-k2 ||tanh s1||^2 "
@@ -359,7 +403,7 @@ def complete_gate(ck, gate=GATE, theta_gate=1.0):
         "sqrt(||tanh s1||^2 + (kappa1 sigma1)^2) <= -rho um1 ||tanh s1|| (15)-(17), 0 < rho <= 1 (entry 'gate').  "
         "The bound is tight (only these two steps and tanh(s1)^T b_v <= ||b_v|| ||tanh s1|| give room), so a law "
         "that leaves (38) ungated under the gate, whose V1' keeps (rho - 1) theta_tilde Upsilon, fails it.  "
-        "(18)-(21) then bound the bracket as for the paper's law, times rho."))
+        "(18)-(21) then bound the bracket as for the paper's law, times rho." + floored))
     yield E1
     dV2 = steps_t.v_dots(c, t)[1]
     mu = mu1_constant(c.params)
@@ -369,7 +413,7 @@ def complete_gate(ck, gate=GATE, theta_gate=1.0):
     VT_dot = dV1 + dV2 - (mu1 - c.c["mu1_hat"]) * e["mu1_hat_dot"] / P["lambda_mu1"]
     rhs39 = rest - P["k3"] * ca.dot(s2, s2) - P["epsilon"] * t["ns2"] + ca.fmax(ca.dot(s2, A @ s2), 0)
     E2 = keep(ck.inequality(
-        "39 (variant lambda_b, b_hat_gate, theta_gate)",
+        "39 (variant lambda_b, b_hat_gate, theta_gate" + tag + ")",
         "V = V1 + V2T + mu1_tilde^2/(2 lambda_mu1) of the gated law has V' <= rho [-k2 ||tanh s1||^2 - (um1 - "
         "||b_v||) ||tanh s1|| + tanh(s1)^T (s2 + F_tilde)] - k3 ||s2||^2 - epsilon ||s2|| + max(s2^T A s2, 0)",
         law(VT_dot), law(rhs39),
@@ -379,7 +423,7 @@ def complete_gate(ck, gate=GATE, theta_gate=1.0):
         "max(s2^T A s2, 0), A = k2 h(s1) + phi1 + k1 I, is the term the step (33) bounds linearly, which fails "
         "for the paper's law as well ('39 (quadratic term put back)'); with it, every term but rho tanh(s1)^T "
         "(s2 + F_tilde) (Young's (21): rho d ||tanh s1||^2 + ||s2||^2/(4 d2), the q_tilde term mu2 ||q_tilde||^2 "
-        "of (40), which the attitude's V_R takes in (54)) is <= 0."))
+        "of (40), which the attitude's V_R takes in (54)) is <= 0." + floored))
     yield E2
     # Lemma 1 p1 for the law's gated (38): the Lyapunov entries hold for a rate without its projection too (the
     # cross term then cancels exactly), but theta_hat = theta0 + theta_bar_hat must stay > 0 for T (63)
@@ -387,17 +431,18 @@ def complete_gate(ck, gate=GATE, theta_gate=1.0):
     th = c.c["theta_bar_hat"]
     edge = ca.if_else(th < 0, -1, 1) * (P["proj_B"] + P["proj_eps"])
     E3 = keep(ck.inequality(
-        "6-8 p1, 38 (variant theta_gate)", "at |theta_bar_hat| = B + eps the law's gated theta_bar_hat' points "
+        "6-8 p1, 38 (variant theta_gate" + tag + ")", "at |theta_bar_hat| = B + eps the law's gated theta_bar_hat' points "
         "inward (theta_bar_hat theta_bar_hat' <= 0): theta_hat stays in theta0 + [-(B + eps), B + eps], > 0",
         law(edge * ca.substitute(e["xc_dot"][i], th, edge)), ca.DM(0),
         "On the law's own rate with the gate on (theta_gate = 1, r = b_hat_gate), at the edge of the sampled sign: "
         "rho > 0 times proj (6)-(8) keeps p1.  The entries on V1', V' hold for a gated rate without the projection "
         "as well (its cross term cancels exactly), which would let theta_hat reach 0, where T (63) is not defined."))
     yield E3
-    yield _conclusion(ck, "Thm 1 (variant lambda_b, b_hat_gate, theta_gate)", "with the gate on b_hat' and (38), "
+    yield _conclusion(ck, "Thm 1 (variant lambda_b, b_hat_gate, theta_gate" + tag + ")", "with the gate"
+                      + (f" (floor rho_min = {floor:g}, Gamma_f for Gamma)" if floor else "") + " on b_hat' and (38), "
                       "V = Gamma(V1T) + kappa1^2/(2 lambda1) + V2T + theta_tilde^2/(2 lambda_theta) + mu1_tilde^2/"
                       "(2 lambda_mu1) + ||b_c - b_hat||^2/(2 lambda_b) is a Lyapunov function of the translational "
-                      "loop as V_T (36) is of the paper's", premises + [gate_range(ck, gate)],
+                      "loop as V_T (36) is of the paper's", premises + [gate_range(ck, gate, floor)],
                       "By the entries above: V is positive definite and radially unbounded (Gamma(0) = 0, Gamma' = "
                       "rho > 0, Gamma(v) ~ r sqrt(2 v) for v >> r^2), and V' is the paper's "
                       "(39) with its s1 terms times rho in (0, 1] and ||b|| replaced by the non-constant part "
