@@ -28,7 +28,8 @@ GAINS = ("k1", "k2", "k3", "lambda1", "lambda2", "sigma1", "sigma2", "lambda_the
          "c1", "c2", "kq", "lambda_vartheta1", "lambda_vartheta2", "theta0", "proj_B", "um1", "Um", "g")
 VARIANT_GAINS = ("kappa1_leak", "kappa2_leak", "mu1_leak", "vartheta1_leak", "vartheta2_leak", "mu1_hat_bound",
                  "vartheta1_hat_bound", "vartheta2_hat_bound", "s2_dead_zone", "Omega_dead_zone", "lambda_b",
-                 "b_hat_bound", "b_hat_gate", "theta_gate", "theta_clip", "c1_yaw_ratio", "c2_yaw_ratio")
+                 "b_hat_bound", "b_hat_gate", "theta_gate", "b_hat_gate_floor", "theta_clip", "c1_yaw_ratio",
+                 "c2_yaw_ratio")
 
 
 def variant_law() -> Params:
@@ -36,7 +37,8 @@ def variant_law() -> Params:
     p = Params(nu_eps=0.0)
     return p.replace(**leak_fields(vars(p)), mu1_hat_bound=p.epsilon, vartheta1_hat_bound=0.2,
                      vartheta2_hat_bound=p.c2, s2_dead_zone=0.05, Omega_dead_zone=0.05, lambda_b=0.2,
-                     b_hat_bound=1.0, b_hat_gate=0.5, theta_gate=1.0, theta_clip=1.0, c1_yaw_ratio=0.5, c2_yaw_ratio=1.5)
+                     b_hat_bound=1.0, b_hat_gate=0.5, theta_gate=1.0, b_hat_gate_floor=0.25, theta_clip=1.0,
+                     c1_yaw_ratio=0.5, c2_yaw_ratio=1.5)
 
 
 def statuses(samples, name=None, factor=1.0, params=None, seed=0, skip=(verify.bounds, verify.supervisor)):

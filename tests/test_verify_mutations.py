@@ -798,6 +798,20 @@ def test_a_law_dropping_the_gate_floor_is_refused(monkeypatch, case):
     assert gate_statuses() == want
 
 
+@pytest.mark.parametrize("factor", [1.1, -1.0, 0.0])
+def test_a_law_flying_another_gate_floor_is_refused(factor):
+    """The floor in the law scaled (1.1: both rates at rho_min 0.275 against the claim's Gamma_f at 0.25; -1: a
+    gate dipping below rho; 0: the floor dropped from both) is refused by the floored V1' entry, and its
+    conclusion is left unsupported."""
+    from tpv_sym.verify import variants
+    eqs = ("21, 38 (variant lambda_b, b_hat_gate, theta_gate, b_hat_gate_floor)",
+           "Thm 1 (variant lambda_b, b_hat_gate, theta_gate, b_hat_gate_floor)")
+    c = Context().mutate_law("b_hat_gate_floor", factor)
+    got = statuses(Checker(c, Sampler(c.params, 100, seed=0), method="sample"),
+                   groups=(lambda ck: variants.complete_gate(ck, floor=variants.GATE_FLOOR),))
+    assert (got[eqs[0]], got[eqs[1]]) == ("violated", "not checkable")
+
+
 # ---- the report never says "holds" for what it did not check
 def test_an_argument_holds_only_while_its_premises_do(ctx):
     """'61' is argued from the box proof '59 (box)' (kappa1 kappa1' >= -lambda1 um1 ||tanh s1||), '36' from '13 (box)':
