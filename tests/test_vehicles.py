@@ -479,3 +479,32 @@ def test_integral_action_rule(v):
     off = Params.for_vehicle(**v, integral_action=False)
     assert off.lambda_b == 0 and "lambda_b" not in off.derivation and "lambda_b" in p.derivation
     assert Params().lambda_b == 0
+
+
+@pytest.mark.parametrize("v", [HB, CF], ids=["hummingbird", "crazyflie"])
+def test_s2_loop_gain_stays_within_the_sampled_limit(v):
+    """The s2 loop's linear gain with mu1_hat at its bound (um2 = 2 epsilon), k3 + 2 epsilon/(kappa2(0)
+    sigma2), stays within 2 pi f_s / S2_LOOP_SAMPLES: the limit binds on the Hummingbird (omega_att at
+    its 60 rad/s cap: 1.5 omega_att = 90 rad/s under the Phi2 rule alone), not on the Crazyflie
+    (omega_att 9.3 rad/s); only sigma2 and what is derived from it (lambda2, kappa2_leak) change, and
+    s2_loop_samples=None is the Phi2 rule alone."""
+    from tpv_sym.params.vehicles import PHI2_RATIO, S2_LOOP_SAMPLES
+    p, alone = Params.for_vehicle(**v), Params.for_vehicle(**v, s2_loop_samples=None)
+    limit = 2 * math.pi * v["sample_rate"] / S2_LOOP_SAMPLES
+
+    def gain(q):
+        return q.k3 + 2 * q.epsilon / (q.kappa2_0 * q.sigma2)
+    assert alone.sigma2 == pytest.approx(alone.epsilon / (PHI2_RATIO * alone.derivation["omega_att"][0]))
+    assert gain(p) <= limit * (1 + 1e-12)
+    assert (gain(alone) > limit) == (v is HB)
+    new, old = p.to_dict(), alone.to_dict()
+    changed = {k for k in new if new[k] != old[k]}
+    assert changed == ({"sigma2", "lambda2", "kappa2_leak"} if v is HB else set())
+    if v is HB:
+        assert gain(p) == pytest.approx(limit) and p.sigma2 > 1.8 * alone.sigma2
+        assert "s2_loop_samples" in p.derivation["sigma2"][1]
+        assert p.lambda2 == pytest.approx(0.5 / (3600.0 * 2 * p.epsilon * p.sigma2))   # the endurance rule follows
+    with pytest.raises(ParameterError, match=r"^s2_loop_samples: "):
+        Params.for_vehicle(**v, s2_loop_samples=0)
+    with pytest.raises(ParameterError, match=r"^s2_loop_samples: .* not above k3"):
+        Params.for_vehicle(**v, s2_loop_samples=1e4)

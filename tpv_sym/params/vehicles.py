@@ -84,6 +84,25 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   gave lifetimes of 47 min for the Crazyflie's kappa1 in the worst case.)
   lambda_mu1 = 0.05 so mu1_hat grows slowly.  The Euler update of xc is
   stable when (k3 + um2/(kappa2 sigma2)) Ts < 1/2, which is checked.
+* The s2 loop's sampled limit (``s2_loop_samples`` N, default S2_LOOP_SAMPLES = 20; None: off):
+  F follows f_d through (29)-(30) with the linear gain k3 + um2/(kappa2 sigma2) at s2 = 0, and
+  um2 = mu1_hat + epsilon grows to 2 epsilon (mu1_hat's bound), so the rule above lets it reach
+  k3 + 2 PHI2_RATIO omega_translational = 1.5 omega_translational.  That gain is kept within the
+  sampled limit of the attitude that realises F, 2 pi f_s / N (the attitude's own 20 samples per
+  radian): sigma2 = 2 epsilon / (2 pi f_s / N - k3) where the rule above gives a smaller one.  It
+  binds only where omega_translational is above 2/3 of that limit (RotorPy's Hummingbird at 200 Hz,
+  omega_att at its 60 rad/s cap: sigma2 0.0327 -> 0.0598); every other vehicle file of RotorPy and
+  crazyflow, and every noise= derivation there, is unchanged.  Why: RotorPy's Hummingbird 20 %
+  heavy with 1.5 times the inertia and rotors twice as slow as told (examples/flight_family.py's
+  heavy case), on its circle, once the drag extension had taken the error to 0.1 mm: s2 sat at
+  the centre of Phi2's layer (||s2|| ~ 1e-3, sigma2 = 0.033), where its gain is highest, and a
+  13.5 Hz mode of the sampled loop grew at about 0.6/s (the rotor commands +-50 rad/s after 15 s;
+  their median rate over 10 s 13-19 times SE3's); without the extension the unmodelled drag held
+  s2 at half the layer (0.018), where Phi2's incremental gain is lower, and the mode decayed.
+  The lag alone, the inertia alone, or the same flight sampled at 400 Hz: it decays.  With the
+  limit it decays at about 2/s and the errors are unchanged (tpv_sym/params/README.md has the
+  rows); Phi1's gain lowered instead (sigma1 x 1.3) removed it too but cost the nominal circle 12 %
+  (the p_tilde loop carries the error), k3 at 2/3 left a 20 rad/s limit cycle.
   These ratios (K3_RATIO, K1_RATIO, K2_RATIO, PHI1_RATIO, PHI2_RATIO, V_ERR,
   MOTOR_LAG_FACTOR) were chosen once on RotorPy's two vehicles (tpv_sym/integrations/README.md): with omega_att <= 2/tau_m the Crazyflie flew away
   (F_saturation), and without the cap on k1 the Hummingbird did (k1 = 15);
@@ -163,7 +182,7 @@ from ..checks import finite
 
 __all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS", "B_RATE_DIVISOR",
            "B_RATE_DIVISOR_GATED", "THETA_RATE_DIVISOR", "THETA_RATE_DIVISOR_GATED", "GATE_RATIO", "GATE_TILT_CAP", "B_HAT_RATIO",
-           "LAG_UNCERTAINTY"]
+           "LAG_UNCERTAINTY", "S2_LOOP_SAMPLES"]
 
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
 ENDURANCE = 3600.0            # s, the default flight time over which kappa1, kappa2 stay >= 1/2
@@ -186,6 +205,7 @@ NOISE_LAGGING = 0.375         # under measurement noise: k1/2 only where omega_a
 UM_CAP = 0.5                  # Um <= UM_CAP g by default (module docstring; the um_cap argument)
 MOTOR_LAG_FACTOR = 1.0       # omega_att <= MOTOR_LAG_FACTOR / tau_m (2.0 flew the Crazyflie away, F_saturation)
 LAG_UNCERTAINTY = 1.5        # ... / (LAG_UNCERTAINTY tau_m): margin for rotors slower than told (module docstring)
+S2_LOOP_SAMPLES = 20.0       # the s2 loop's gain k3 + 2 epsilon/sigma2 <= 2 pi f_s / S2_LOOP_SAMPLES (module docstring)
 
 
 def _positive(name, v):
@@ -215,7 +235,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              lag_uncertainty: float | None = None, pole_lag_margin: bool = True,
              theta_clip: bool = True, integral_gate: bool = True,
              gate_tilt_cap: float | None = GATE_TILT_CAP, theta_gate: bool = False,
-             mu1_dead_zone: bool | None = None, drag_ned=None) -> tuple[dict, dict]:
+             mu1_dead_zone: bool | None = None, drag_ned=None,
+             s2_loop_samples: float | None = S2_LOOP_SAMPLES) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -331,6 +352,10 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     inertial frame (NED), b = -diag(D_xy, D_xy, D_z) v_ned + b_v: the drag extension (drag_ned_xy,
     drag_ned_z; translational.py) compensates it in f_d (15), and um1 still bounds the rest b_v
     (integrations/rotorpy.py rotor_drag_ned derives it from RotorPy's k_d, k_z).
+    ``s2_loop_samples`` N (default S2_LOOP_SAMPLES = 20; None: off, the rule sigma2 = 2 epsilon /
+    omega_att alone): sigma2 is at least 2 epsilon / (2 pi f_s / N - k3), so that the s2 loop's
+    linear gain k3 + um2/(kappa2 sigma2) stays within 2 pi f_s / N as mu1_hat grows um2 to 2 epsilon
+    (module docstring: the Hummingbird's 13.5 Hz dither with a heavier, slower vehicle).
     ``max_moment`` and ``max_yaw_moment`` only with ``noise`` (without it they would be ignored):
     anything else is a ParameterError.  Returns
     (fields, derivation): the Params fields and {name: (value, reason)} (module docstring)."""
@@ -506,9 +531,24 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
         + ("" if sig is None else " (omega_translational under noise)"))
     eps2 = put("epsilon", um1, "um2(0) = epsilon = um1: Phi2 as strong as Phi1")
     put("mu1_hat0", 0.0, "mu1_hat(0) = 0, um2 = mu1_hat + epsilon")
-    sigma2 = put("sigma2", eps2 / (PHI2_RATIO * w_tr),
-                 f"Phi2 (30) gain um2/(kappa2 sigma2) = {PHI2_RATIO:.3g} omega_att inside its layer"
-                 + ("" if sig is None else " (omega_translational under noise)"))
+    sigma2 = eps2 / (PHI2_RATIO * w_tr)
+    why2 = (f"Phi2 (30) gain um2/(kappa2 sigma2) = {PHI2_RATIO:.3g} omega_att inside its layer"
+            + ("" if sig is None else " (omega_translational under noise)"))
+    if s2_loop_samples is not None:
+        # mu1_hat (37) grows um2 up to 2 epsilon (its bound), so the s2 loop's linear gain at s2 = 0 reaches
+        # k3 + 2 epsilon/sigma2 (kappa2 = 1): keep that within the sampled limit of the attitude that realises F
+        # (module docstring: the Hummingbird's 1.5 omega_att dithered at 13.5 Hz with a slower, heavier vehicle)
+        n2 = finite("s2_loop_samples", s2_loop_samples, gt=0)
+        w2 = 2 * math.pi * fs / n2
+        if not w2 > k3:
+            raise ParameterError("s2_loop_samples", f"{n2:g} leaves the s2 loop 2 pi f_s / s2_loop_samples = "
+                                 f"{w2:.4g} rad/s, not above k3 = {k3:.4g}")
+        if k3 + 2 * eps2 / sigma2 > w2:
+            sigma2 = 2 * eps2 / (w2 - k3)
+            why2 = (f"the s2 loop's gain k3 + 2 epsilon/sigma2 (um2 at mu1_hat's bound, kappa2 = 1) = 2 pi f_s / "
+                    f"{n2:g} = {w2:.4g} rad/s, the sampled limit (s2_loop_samples; {PHI2_RATIO:.3g} omega_att at "
+                    f"um2(0) would give {k3 + 2 * PHI2_RATIO * w_tr:.4g})")
+    sigma2 = put("sigma2", sigma2, why2)
     put("lambda1", 0.5 / (E * um1 * sigma1),
         f"kappa1 >= 1/2 for the endurance {E:g} s in the worst case |kappa1'| <= lambda1 um1 sigma1 (17)")
     put("lambda_mu1", 0.05, "slow growth of mu1_hat (37)")
