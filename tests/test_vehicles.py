@@ -257,6 +257,33 @@ def test_mass_estimate_pole_under_noise_follows_the_rotor_lag():
     assert fast == pytest.approx(1 / 2) and slow == pytest.approx(1 / 5)
 
 
+CF_QUAD = {"mass": 0.03, "Ixx": 1.43e-05, "Iyy": 1.43e-05, "Izz": 2.89e-05, "num_rotors": 4, "k_eta": 2.3e-08,
+           "k_m": 7.8e-10, "rotor_speed_min": 0, "rotor_speed_max": 2500, "tau_m": 0.072,
+           "rotor_pos": {f"r{i}": np.array([sx * 0.03040559, sy * 0.03040559, 0.0])
+                         for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, -1), (-1, 1)), 1)}}   # RotorPy's
+
+
+def test_integral_action_pole_under_noise_is_the_gated_one_where_k1_is_capped():
+    """Under noise b_hat's pole lambda_b/K_P is k1/2 (B_RATE_DIVISOR_GATED, as without noise) where
+    Um/V_ERR caps k1 at or below K1_RATIO k3, the noise-free position loop (RotorPy's Crazyflie), and
+    k1/10 (B_RATE_DIVISOR_NOISE) where the noise's ratio 0.75 k3 sets k1 (the Hummingbird); ungated
+    k1/10 under noise in both; without noise the gated pole is k1/2."""
+    from tpv_sym.integrations.rotorpy import vehicle_params
+    from tpv_sym.params.vehicles import B_RATE_DIVISOR_GATED, B_RATE_DIVISOR_NOISE, K1_RATIO, V_ERR
+
+    def pole(p):
+        return p.lambda_b / (p.k2 + p.um1 / p.sigma1) / p.k1
+
+    cf, hb = vehicle_params(CF_QUAD, 200.0, noise="mocap"), vehicle_params(HB_QUAD, 200.0, noise="mocap")
+    assert cf.k1 == pytest.approx(cf.Um / V_ERR) and cf.k1 <= K1_RATIO * cf.k3
+    assert hb.k1 > K1_RATIO * hb.k3
+    assert pole(cf) == pytest.approx(1 / B_RATE_DIVISOR_GATED) and pole(hb) == pytest.approx(1 / B_RATE_DIVISOR_NOISE)
+    for q in (CF_QUAD, HB_QUAD):
+        assert pole(vehicle_params(q, 200.0, noise="mocap", integral_gate=False)) == pytest.approx(1 / B_RATE_DIVISOR_NOISE)
+        assert pole(vehicle_params(q, 200.0)) == pytest.approx(1 / B_RATE_DIVISOR_GATED)
+    assert "noise-free position loop" in cf.derivation["lambda_b"][1]
+
+
 def test_noise_pole_rule_judges_the_lag_margins_slowest_rotors():
     """With the lag margin L and a rotor-lag compensation that halves the lag the law sees
     (omega_att tau_f = 1/(2 L) = 1/3 <= NOISE_LAGGING, as RotorPy's PX4 SIH vehicle), the told rotors

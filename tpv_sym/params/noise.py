@@ -61,6 +61,8 @@ __all__ = ["NOISE_KEYS", "NOISE_TORQUE_FRACTION", "W_MIN", "DEAD_ZONE_SIGMAS", "
 
 NOISE_KEYS = ("position", "velocity", "attitude", "rate")
 NOISE_TORQUE_FRACTION = 0.15     # std of the noise torque / max_moment (module docstring)
+PHI1_RATIO = 1.0                 # Phi1 (16)'s gain um1/sigma1 = PHI1_RATIO omega_translational under noise
+GATE_RATIO = 2.0                 # b_hat_gate = GATE_RATIO sigma1 under noise
 K1_RATIO = 0.75                  # k1 = K1_RATIO k3 = 3 w_t/8 under noise (vehicles.py: 1/2 without)
 G = 9.81
 W_MIN = 0.01                     # rad/s: a bandwidth below it (a time constant over 100 s) is refused

@@ -501,9 +501,10 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     k2 = put("k2", K2_RATIO * Um, f"the saturated term of f_d (15) uses {K2_RATIO:.3g} of the box")
     put("kappa1_0", 1.0, "kappa1(0) = 1; sigma1 sets the layer")
     put("kappa2_0", 1.0, "kappa2(0) = 1; sigma2 sets the layer")
-    sigma1 = put("sigma1", um1 / (PHI1_RATIO * w_tr),
-        f"Phi1 (16) gain um1/(kappa1 sigma1) = {PHI1_RATIO:.3g} omega_att inside its layer"
-        + ("" if sig is None else " (omega_translational under noise)"))
+    phi1_ratio = PHI1_RATIO if sig is None else noise_model.PHI1_RATIO
+    sigma1 = put("sigma1", um1 / (phi1_ratio * w_tr),
+        f"Phi1 (16) gain um1/(kappa1 sigma1) = {phi1_ratio:.3g} omega_att inside its layer"
+        + ("" if sig is None else " (omega_translational and the ratio under noise: noise.py)"))
     eps2 = put("epsilon", um1, "um2(0) = epsilon = um1: Phi2 as strong as Phi1")
     put("mu1_hat0", 0.0, "mu1_hat(0) = 0, um2 = mu1_hat + epsilon")
     sigma2 = put("sigma2", eps2 / (PHI2_RATIO * w_tr),
@@ -586,15 +587,22 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
             law[name] = put(name, value, reason)
     if integral_action:
         gate = integral_gate
-        b_div = B_RATE_DIVISOR_NOISE if sig is not None else B_RATE_DIVISOR_GATED if gate else B_RATE_DIVISOR
+        # under noise k1/10 where the noise's position ratio sets k1 (k1 > K1_RATIO k3: the loops' margin); where
+        # Um/V_ERR caps k1 below K1_RATIO k3, as without noise, the gated pole k1/2 (params/noise.py)
+        capped = gate and k1 <= K1_RATIO * k3
+        b_div = (B_RATE_DIVISOR_GATED if capped else B_RATE_DIVISOR_NOISE) if sig is not None \
+            else B_RATE_DIVISOR_GATED if gate else B_RATE_DIVISOR
         law["lambda_b"] = put("lambda_b", K_P * k1 / b_div,
                               f"variant (integral action): b_hat' = lambda_b proj(H tanh s1, b_hat), pole near hover "
                               f"lambda_b/K_P = k1/{b_div:g} (K_P = {K_P:.4g}; theta_hat's k1/{div:g})"
-                              + ("; under measurement noise k1/5 made a limit cycle" if sig is not None else
+                              + (f"; under measurement noise k1 = Um/{V_ERR:g} m/s <= {K1_RATIO:g} k3 (the noise-free "
+                                 "position loop): the gated pole (params/noise.py)" if sig is not None and b_div ==
+                                 B_RATE_DIVISOR_GATED else
+                                 "; under measurement noise (k1 > K1_RATIO k3) k1/5 made a limit cycle" if sig is not None else
                                  "; the gate keeps the faster pole from winding b_hat up outside Phi1's layer" if gate
                                  else "; ungated, k1/2 wound b_hat up into a limit cycle"))
         if gate:
-            r = GATE_RATIO * sigma1
+            r = (GATE_RATIO if sig is None else noise_model.GATE_RATIO) * sigma1
             # outside Phi1's layer b_hat' <= ~lambda_b r, a rate of F the attitude follows as the tilt rate
             # lambda_b r / g at the bandwidth omega_att: cap that tilt acceleration (derive's docstring)
             r_tilt = math.inf if gate_tilt_cap is None else gate_tilt_cap * g / (w_att * law["lambda_b"])
