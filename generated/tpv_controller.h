@@ -74,8 +74,8 @@
  *   (rho - 1) theta_tilde Upsilon is left in V' (tpv_sym/model/translational.py).
  *   Params.for_vehicle turns it on (b_hat_bound = 0.8 Um), gated, r = 2 sigma1
  *   (at most 12 g/(omega_att lambda_b) rad/s^2, gate_tilt_cap):
- *   lambda_b = K_P k1/2, K_P k1/10 under noise (ungated with integral_gate=False:
- *   K_P k1/5, K_P k1/10 under noise);
+ *   lambda_b = K_P k1/2, under noise K_P k1/10 where k1 > k3/2 (ungated with
+ *   integral_gate=False: K_P k1/5, K_P k1/10 under noise);
  *   tpv_supervisor_step freezes b_hat while F saturates (anti-windup).
  *
  * Drag extension (par[TPV_PAR_DRAG_NED_XY], TPV_PAR_DRAG_NED_Z [1/s]; 0, 0 = the paper's

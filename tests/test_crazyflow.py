@@ -172,14 +172,16 @@ def test_rotor_lag_compensation(flights):
 def test_noise_is_passed_to_for_vehicle(flights):
     """vehicle_params(noise=) is for_vehicle's noise derivation with crazyflow's max_moment and
     max_yaw_moment: the same Params as for_vehicle called with them, and the noise rules act (the
-    integral action's pole k1/10, ungated, against the gated k1/2, the dead-zones of (37), (46)-(47)), with the lag
+    integral action's pole the gated k1/2 as without noise, k1 being capped at Um/V_ERR <= k3/2, the dead-zones
+    of (37), (46)-(47)), with the lag
     margin COMPENSATED_LAG_UNCERTAINTY_NOISE and theta_hat's pole judged at the compensated lag.  max_moment and
     max_yaw_moment are what crazyflow's own allocation delivers at the hover thrust before a rotor
     reaches a limit: 99 % of them arrives whole, 105 % does not."""
     f = flights
     exact, noisy, direct = f["noise_derivations"]
     assert noisy == direct
-    assert "k1/2" in exact["lambda_b"][1] and "k1/10" in noisy["lambda_b"][1]
+    assert "k1/2" in exact["lambda_b"][1] and "k1/2" in noisy["lambda_b"][1]
+    assert "noise-free position loop" in noisy["lambda_b"][1] and noisy["k1"][0] <= noisy["k3"][0] / 2
     # theta_hat's pole rule under noise judges the compensated lag as told: omega_att tau_f = 1/(2 L) = 1/3 <= 3/8
     assert "pole K_I/K_P = k1/2 (omega_att tau = 0.5 " in exact["lambda_theta"][1]
     assert "pole K_I/K_P = k1/2 (omega_att tau = 0.333 " in noisy["lambda_theta"][1]

@@ -32,6 +32,22 @@ the PX4 vehicle's and the brushless Crazyflie's z oscillate under the mocap nois
 RMS, against 12 and 4.8 mm with k1/5; omega_att tau = 0.5), and brought the Hummingbird's
 (omega_att tau = 0.24) z back from the transient sooner (13.2 -> 10.1 mm, seed 1).
 
+Integral action (variant lambda_b, vehicles.py): under noise b_hat's pole lambda_b/K_P is k1/10
+(B_RATE_DIVISOR_NOISE) where the noise's ratio sets k1 = K1_RATIO w_t (above the noise-free
+k1 = w_t/4: the loops leave the integrator less margin, and at k1/5 the brushless Crazyflie's hover
+grew into a 0.4 Hz oscillation with exact measurements too), but the gated k1/2 of the noise-free
+derivation where Um/V_ERR caps k1 at or below w_t/4 (k1 <= 0.5 k3): that position loop is the
+noise-free one, and at k1/10 the start's windup of b_hat left a tail over the whole flight that the
+paper's law (no b_hat) does not have.  Measured on the flight family's noisy hovers (RMS error over
+5-10 s, seeds 1 / 2, mm, k1/10 -> k1/2; the paper's law, seed 1, in brackets): crazyflow with
+1 mm / 1 mrad noise, cf2x_L250 4.79 / 4.82 -> 3.82 / 3.84 [3.86], cf2x_P250 3.66 / 3.50 -> 1.54 /
+1.56 [1.28], cf2x_T350 2.13 / 2.15 -> 0.99 / 1.61 [0.44], cf21B_500 2.66 / 2.64 -> 1.43 / 1.51
+[1.60]; RotorPy's Crazyflie under its mocap noise 6.32 / 5.20 -> 6.41 / 4.98 [5.78] (the brushless
+Crazyflie, Hummingbird and PX4 SIH vehicle have k1 = 0.75 k3: unchanged); mean command rates within
+2 %.  With the family's 2 m/s wind added to the noise (seed 1) the faster pole learns the wind:
+RotorPy's Crazyflie 17.1 -> 6.2 mm, cf2x_T350 26.1 -> 1.5, cf2x_L250 (a take-off into the wind)
+367 -> 28.
+
 Yaw (``max_yaw_moment``, vehicles.py): the yaw moment is the rotors' drag torque, 0.20 of the
 tilt moment on RotorPy's Hummingbird, 0.12 on its PX4 SIH vehicle (0.6-1.1 on the Crazyflies), and the scalar gains pass J_ref w^2 sigma_q + 2 J_ref w sigma_w
 to body z as to the tilt axes.  Where that exceeds half the budget NOISE_TORQUE_FRACTION
@@ -61,8 +77,6 @@ __all__ = ["NOISE_KEYS", "NOISE_TORQUE_FRACTION", "W_MIN", "DEAD_ZONE_SIGMAS", "
 
 NOISE_KEYS = ("position", "velocity", "attitude", "rate")
 NOISE_TORQUE_FRACTION = 0.15     # std of the noise torque / max_moment (module docstring)
-PHI1_RATIO = 1.0                 # Phi1 (16)'s gain um1/sigma1 = PHI1_RATIO omega_translational under noise
-GATE_RATIO = 2.0                 # b_hat_gate = GATE_RATIO sigma1 under noise
 K1_RATIO = 0.75                  # k1 = K1_RATIO k3 = 3 w_t/8 under noise (vehicles.py: 1/2 without)
 G = 9.81
 W_MIN = 0.01                     # rad/s: a bandwidth below it (a time constant over 100 s) is refused

@@ -245,7 +245,9 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     (below, the default without noise), K_P k1 / B_RATE_DIVISOR without it: near hover
     b_hat' = lambda_b tanh(s1) against f_d's linear gain K_P, the slow pole lambda_b/K_P = k1/2
     (ungated k1/5),
-    and k1/10 under ``noise`` (B_RATE_DIVISOR_NOISE): the noise derivation's loops (k1 = 0.75 k3,
+    and k1/10 under ``noise`` (B_RATE_DIVISOR_NOISE) where the noise's ratio sets k1 (k1 > K1_RATIO
+    k3; where Um/V_ERR caps k1 at or below K1_RATIO k3 the gated pole is k1/2 under noise too:
+    params/noise.py, rule and flights): the noise derivation's loops (k1 = 0.75 k3,
     K_P at omega_translational) leave the integrator less margin, and at k1/5 the brushless
     Crazyflie's hover under RotorPy's mocap noise grew into a 0.4 Hz oscillation of p_tilde and
     b_hat (832 mm RMS for t >= 5 s, seed 1, with lag_uncertainty 1, 391 mm with 1.5; 837 mm with
@@ -274,7 +276,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     2 sigma1 (an absolute cap on lambda_b r would also bind the brushless Crazyflie, whose circle
     needs b_hat to follow the rotor drag: 21/32 -> 34/134 mm).  tpv_sym/params/README.md has the
     flights.
-    Under ``noise`` the pole stays k1/10, gated (RotorPy's mocap noise, seed 1: the Crazyflie
+    Under ``noise`` (k1 > K1_RATIO k3) the pole stays k1/10, gated (RotorPy's mocap noise, seed 1: the Crazyflie
     7.19 -> 6.37 mm, Hummingbird 6.61 -> 6.06, PX4 SIH 10.7 -> 10.35, brushless 4.71 -> 4.66,
     command rates within 4 %).  False keeps the ungated rule (k1/5, k1/10 under noise).
     ``theta_gate`` (default False) gates the mass estimate (38) by the same rho (variant theta_gate,
@@ -501,10 +503,9 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     k2 = put("k2", K2_RATIO * Um, f"the saturated term of f_d (15) uses {K2_RATIO:.3g} of the box")
     put("kappa1_0", 1.0, "kappa1(0) = 1; sigma1 sets the layer")
     put("kappa2_0", 1.0, "kappa2(0) = 1; sigma2 sets the layer")
-    phi1_ratio = PHI1_RATIO if sig is None else noise_model.PHI1_RATIO
-    sigma1 = put("sigma1", um1 / (phi1_ratio * w_tr),
-        f"Phi1 (16) gain um1/(kappa1 sigma1) = {phi1_ratio:.3g} omega_att inside its layer"
-        + ("" if sig is None else " (omega_translational and the ratio under noise: noise.py)"))
+    sigma1 = put("sigma1", um1 / (PHI1_RATIO * w_tr),
+        f"Phi1 (16) gain um1/(kappa1 sigma1) = {PHI1_RATIO:.3g} omega_att inside its layer"
+        + ("" if sig is None else " (omega_translational under noise)"))
     eps2 = put("epsilon", um1, "um2(0) = epsilon = um1: Phi2 as strong as Phi1")
     put("mu1_hat0", 0.0, "mu1_hat(0) = 0, um2 = mu1_hat + epsilon")
     sigma2 = put("sigma2", eps2 / (PHI2_RATIO * w_tr),
@@ -602,7 +603,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
                                  "; the gate keeps the faster pole from winding b_hat up outside Phi1's layer" if gate
                                  else "; ungated, k1/2 wound b_hat up into a limit cycle"))
         if gate:
-            r = (GATE_RATIO if sig is None else noise_model.GATE_RATIO) * sigma1
+            r = GATE_RATIO * sigma1
             # outside Phi1's layer b_hat' <= ~lambda_b r, a rate of F the attitude follows as the tilt rate
             # lambda_b r / g at the bandwidth omega_att: cap that tilt acceleration (derive's docstring)
             r_tilt = math.inf if gate_tilt_cap is None else gate_tilt_cap * g / (w_att * law["lambda_b"])
