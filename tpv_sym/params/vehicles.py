@@ -269,7 +269,9 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     (below, the default without noise), K_P k1 / B_RATE_DIVISOR without it: near hover
     b_hat' = lambda_b tanh(s1) against f_d's linear gain K_P, the slow pole lambda_b/K_P = k1/2
     (ungated k1/5),
-    and k1/10 under ``noise`` (B_RATE_DIVISOR_NOISE): the noise derivation's loops (k1 = 0.75 k3,
+    and k1/10 under ``noise`` (B_RATE_DIVISOR_NOISE) where the noise's ratio sets k1 (k1 > K1_RATIO
+    k3; where Um/V_ERR caps k1 at or below K1_RATIO k3 the gated pole is k1/2 under noise too:
+    params/noise.py, rule and flights): the noise derivation's loops (k1 = 0.75 k3,
     K_P at omega_translational) leave the integrator less margin, and at k1/5 the brushless
     Crazyflie's hover under RotorPy's mocap noise grew into a 0.4 Hz oscillation of p_tilde and
     b_hat (832 mm RMS for t >= 5 s, seed 1, with lag_uncertainty 1, 391 mm with 1.5; 837 mm with
@@ -298,7 +300,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     2 sigma1 (an absolute cap on lambda_b r would also bind the brushless Crazyflie, whose circle
     needs b_hat to follow the rotor drag: 21/32 -> 34/134 mm).  tpv_sym/params/README.md has the
     flights.
-    Under ``noise`` the pole stays k1/10, gated (RotorPy's mocap noise, seed 1: the Crazyflie
+    Under ``noise`` (k1 > K1_RATIO k3) the pole stays k1/10, gated (RotorPy's mocap noise, seed 1: the Crazyflie
     7.19 -> 6.37 mm, Hummingbird 6.61 -> 6.06, PX4 SIH 10.7 -> 10.35, brushless 4.71 -> 4.66,
     command rates within 4 %).  False keeps the ungated rule (k1/5, k1/10 under noise).
     ``theta_gate`` (default False) gates the mass estimate (38) by the same rho (variant theta_gate,
@@ -639,11 +641,18 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
             law[name] = put(name, value, reason)
     if integral_action:
         gate = integral_gate
-        b_div = B_RATE_DIVISOR_NOISE if sig is not None else B_RATE_DIVISOR_GATED if gate else B_RATE_DIVISOR
+        # under noise k1/10 where the noise's position ratio sets k1 (k1 > K1_RATIO k3: the loops' margin); where
+        # Um/V_ERR caps k1 below K1_RATIO k3, as without noise, the gated pole k1/2 (params/noise.py)
+        capped = gate and k1 <= K1_RATIO * k3
+        b_div = (B_RATE_DIVISOR_GATED if capped else B_RATE_DIVISOR_NOISE) if sig is not None \
+            else B_RATE_DIVISOR_GATED if gate else B_RATE_DIVISOR
         law["lambda_b"] = put("lambda_b", K_P * k1 / b_div,
                               f"variant (integral action): b_hat' = lambda_b proj(H tanh s1, b_hat), pole near hover "
                               f"lambda_b/K_P = k1/{b_div:g} (K_P = {K_P:.4g}; theta_hat's k1/{div:g})"
-                              + ("; under measurement noise k1/5 made a limit cycle" if sig is not None else
+                              + (f"; under measurement noise k1 = Um/{V_ERR:g} m/s <= {K1_RATIO:g} k3 (the noise-free "
+                                 "position loop): the gated pole (params/noise.py)" if sig is not None and b_div ==
+                                 B_RATE_DIVISOR_GATED else
+                                 "; under measurement noise (k1 > K1_RATIO k3) k1/5 made a limit cycle" if sig is not None else
                                  "; the gate keeps the faster pole from winding b_hat up outside Phi1's layer" if gate
                                  else "; ungated, k1/2 wound b_hat up into a limit cycle"))
         if gate:
