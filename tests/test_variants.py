@@ -101,18 +101,23 @@ def test_yaw_law_is_the_same_for_q_and_minus_q():
     assert np.max(np.abs(paper_a - paper_b)) > 1e-3          # the check can fail: (44) depends on the sign
 
 
-def _fly(P, ref, dist, x0, seconds, rate=100.0, noise=None, seed=0):
+def _fly(P, ref, dist, x0, seconds, rate=100.0, noise=None, seed=0, modes=None):
+    """(t, x, xc, health, heading_error) of a sampled flight (flight_loop.flight_chunk); with a list
+    ``modes`` the flight is supervised (as Controller(recovery=True)) and its modes are appended."""
     n = 500
-    F = flight_chunk(ref, dist, n)
+    sup = modes is not None
+    F = flight_chunk(ref, dist, n, supervised=sup)
     z = np.r_[x0, P.xc0(), 0.0]
     rng = np.random.default_rng(seed)
     zs, hs, es = [], [], []
     for _ in range(int(round(seconds * rate / n))):
         w = np.zeros((NNOISE, n)) if noise is None else rng.normal(size=(NNOISE, n)) * noise[:, None]
-        Z, h, e = F(z, w, P.controller_vector(), P.plant_vector(), 1 / rate, 1.0)
+        Z, h, e, *m = F(z, w, P.controller_vector(), P.plant_vector(), 1 / rate, 1.0, *([P.xc0()] if sup else []))
         Z = np.array(Z)
         z = Z[:, -1]
         zs.append(Z.T), hs.append(np.array(h).ravel()), es.append(np.array(e).ravel())
+        if sup:
+            modes.extend(np.array(m[0]).ravel().astype(int))
     Z = np.vstack(zs)
     return Z[:, -1], Z[:, :NX], Z[:, NX:-1], np.concatenate(hs), np.concatenate(es)
 
@@ -179,9 +184,10 @@ def test_sigma_modification_bounds_the_estimates_under_noise():
     assert v60 - v30 < 0.25 * (p60 - p30) and v60 < 0.5 * p60  # levelling off (forgetting time 20 s), well below
 
 
-def _crazyflie_hover(push, seconds=15.0, **kw):
+def _crazyflie_hover(push, seconds=15.0, modes=None, **kw):
     """Hover at the origin under the constant push b = ``push`` [m/s^2] with the Crazyflie's
-    vehicle_params at 200 Hz (``kw``: for_vehicle options); (params, x, xc, health)."""
+    vehicle_params at 200 Hz (``kw``: for_vehicle options; ``modes``: a list, the flight supervised,
+    _fly); (params, x, xc, health)."""
     from tpv_sym.integrations.rotorpy import vehicle_params
     quad = {"mass": 0.03, "Ixx": 1.43e-5, "Iyy": 1.43e-5, "Izz": 2.89e-5, "num_rotors": 4, "k_eta": 2.3e-08,
             "rotor_speed_max": 2500, "tau_m": 0.072}
@@ -189,7 +195,7 @@ def _crazyflie_hover(push, seconds=15.0, **kw):
     drag = Disturbance.from_callable(lambda t: ca.vertcat(push[0] + 0 * t, push[1], push[2]),
                                      lambda t: ca.vertcat(0 * t, 0, 0))
     P = vehicle_params(quad, 200.0, **kw)
-    _, x, xc, h, _ = _fly(P, ref, drag, _level(), seconds, rate=200.0)
+    _, x, xc, h, _ = _fly(P, ref, drag, _level(), seconds, rate=200.0, modes=modes)
     return P, x, xc, h
 
 
@@ -207,6 +213,29 @@ def test_integral_action_removes_a_constant_drag_beyond_the_bound():
     b_hat = xc_v[:, XC.slice("b_hat")]
     assert np.max(np.linalg.norm(b_hat, axis=1)) <= variant.b_hat_bound * 1.1 + 1e-9   # projection (6)-(8) p1
     assert b_hat[-1, 0] == pytest.approx(1.5, abs=0.02)       # the whole push, once p_tilde has settled
+
+
+def test_a_faster_k1_saturates_F_briefly_and_the_supervisor_flies_on(monkeypatch):
+    """The same push with k1 = Um/(1 m/s) = 2.24/s (vehicles.V_ERR 1.0 instead of 1.5): F reaches
+    its box at 0.675 s.  The sampled step alone then returns its hold command with xc frozen, the
+    box stays reached, so the law never comes back (healthy on 1 later step of 2866) and the vehicle
+    ends about 100 m away; supervised, as Controller(recovery=True) and the integrations fly it,
+    the saturated steps fly the law's own command with u clamped and the estimates frozen, no step
+    holds, and the vehicle holds the push (1.4 mm at 15 s, b_hat 1.486)."""
+    from tpv_sym.params import vehicles
+    from tpv_sym.model.supervisor import MODES
+    monkeypatch.setattr(vehicles, "V_ERR", 1.0)
+    P, x_p, _, h_p = _crazyflie_hover((1.5, 0.0, 0.0))
+    assert P.k1 == pytest.approx(P.Um / 1.0) and P.k1 < P.k3 / 2
+    first = int(np.argmax(h_p != 0))
+    assert h_p[first] == 4 and np.mean(h_p[first:] != 0) > 0.99   # F_saturation, then (1 step of 2866) never the law
+    assert np.linalg.norm(x_p[-1, 0:3]) > 10.0
+    modes = []
+    _, x_s, xc_s, h_s = _crazyflie_hover((1.5, 0.0, 0.0), modes=modes)
+    modes = np.array(modes)
+    assert np.all(h_s == 0) and np.any(modes == MODES.index("saturated")) and not np.any(modes == MODES.index("hold"))
+    assert np.linalg.norm(x_s[-1, 0:3]) < 0.01
+    assert xc_s[-1, XC.slice("b_hat")][0] == pytest.approx(1.5, abs=0.03)
 
 
 def test_integral_action_is_horizontal_and_the_mass_estimate_takes_the_vertical():
