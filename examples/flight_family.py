@@ -1161,7 +1161,7 @@ def _list(text, allowed, option):
     return items
 
 
-SWITCHES = ("integral_action", "integral_gate", "theta_gate", "theta_clip", "estimate_bounds", "pole_lag_margin",
+SWITCHES = ("integral_action", "integral_gate", "theta_gate", "theta_clip", "estimate_bounds", "pole_lag_margin", "pair_damping",
             "yaw_axis_gains")          # Params.for_vehicle's switches --switches may set
 _ON_OFF = {"on": True, "off": False}
 

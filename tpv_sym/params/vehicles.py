@@ -68,7 +68,8 @@ Derivation (symbols as in the paper; the law itself is unchanged):
   boundary layers of Phi1 (16) and Phi2 (30) have linear gains um1/(kappa1
   sigma1) and um2/(kappa2 sigma2) inside; with kappa(0) = 1 they are set to
   omega_att and omega_att / 2: sigma1 = um1 / omega_att, sigma2 = 2 um2(0) / omega_att,
-  um2(0) = epsilon = um1, mu1_hat(0) = 0.  The adaptive layers shrink as kappa
+  um2(0) = epsilon = um1, mu1_hat(0) = 0 (the opt-in pair_damping, without noise: Phi1's gain
+  0.35 omega_att and k1 <= Um / (1 m/s); derive's docstring).  The adaptive layers shrink as kappa
   decays.  kappa1, kappa2 only ever decrease, (17), (31), and stay positive
   only while the integrals of ||tanh s1||, ||s2|| stay bounded (61)-(62),
   which a sampled vehicle with rotor lag does not give (s1, s2 never settle
@@ -163,7 +164,7 @@ from ..checks import finite
 
 __all__ = ["derive", "print_derivation", "MOMENT_RESERVE", "ENDURANCE", "NU_EPS", "B_RATE_DIVISOR",
            "B_RATE_DIVISOR_GATED", "THETA_RATE_DIVISOR", "THETA_RATE_DIVISOR_GATED", "GATE_RATIO", "GATE_TILT_CAP", "B_HAT_RATIO",
-           "LAG_UNCERTAINTY"]
+           "LAG_UNCERTAINTY", "V_ERR", "PAIR_PHI1_RATIO", "PAIR_V_ERR"]
 
 MOMENT_RESERVE = 0.2          # fraction of the maximum thrust kept for body moments
 ENDURANCE = 3600.0            # s, the default flight time over which kappa1, kappa2 stay >= 1/2
@@ -171,6 +172,8 @@ ENDURANCE = 3600.0            # s, the default flight time over which kappa1, ka
 K3_RATIO, K1_RATIO, PHI1_RATIO, PHI2_RATIO = 1 / 2, 1 / 2, 1.0, 1 / 2
 K2_RATIO = 1 / 8              # k2 = K2_RATIO Um
 V_ERR = 1.5                   # m/s: the velocity error at which -k1 v_tilde alone fills the box (k1 <= Um/V_ERR)
+PAIR_PHI1_RATIO = 0.35        # pair_damping (opt-in, without noise): Phi1's gain 0.35 omega_att ...
+PAIR_V_ERR = 1.0              # ... and k1 <= Um / (1 m/s) (derive's docstring)
 NU_EPS = 0.5                  # rad/s, the layer of the sign term (45) (0.05 chattered: module docstring)
 B_RATE_DIVISOR = 5.0          # the slow pole of the integral action b_hat at k1 / 5 (variant lambda_b) ...
 B_RATE_DIVISOR_NOISE = 10.0   # ... and at k1 / 10 under measurement noise (derive's docstring) ...
@@ -215,7 +218,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
              lag_uncertainty: float | None = None, pole_lag_margin: bool = True,
              theta_clip: bool = True, integral_gate: bool = True,
              gate_tilt_cap: float | None = GATE_TILT_CAP, theta_gate: bool = False,
-             mu1_dead_zone: bool | None = None, drag_ned=None) -> tuple[dict, dict]:
+             mu1_dead_zone: bool | None = None, drag_ned=None, pair_damping: bool = False) -> tuple[dict, dict]:
     """The field values of Params (``Params.for_vehicle`` builds and validates them) for a vehicle of nominal ``mass`` [kg] known within +- ``mass_uncertainty`` (a fraction,
     0 <= d < 0.5), diagonal inertia ``J`` [kg m^2] (3 numbers), ``max_thrust`` [N] (all rotors),
     controller ``sample_rate`` [Hz], optional rotor ``motor_time_constant`` [s] and a bound
@@ -290,6 +293,20 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     PX4 SIH vehicle 20 % heavy starts its circle with rho ~ 0.09, learns the mass late, sags 0.74 m
     (0.20 m ungated) and ends the transient after 5 s with a rotor at a limit on 32-35 % of the late
     samples (tpv_sym/params/README.md has the flights).
+    ``pair_damping`` (default False; without ``noise`` only, ignored under it) sets Phi1's gain
+    inside its layer at PAIR_PHI1_RATIO = 0.35 omega_att (sigma1 = um1/(0.35 omega_att), so the gate
+    radius GATE_RATIO sigma1 widens with it) and caps k1 at Um/(PAIR_V_ERR = 1 m/s) instead of
+    Um/(1.5 m/s).  Linearised about hover, one horizontal axis has the loop (s + k1)(s^2 + (K2 - k1)
+    s + K2 K_P), K2 = k3 + um2/(kappa2 sigma2) ~ omega_att and K_P = k2 + um1/sigma1: with K_P ~
+    omega_att the pair sits at the attitude bandwidth, whose lag leaves it lightly damped (RotorPy's
+    Crazyflie: a 0.6 s period decaying at 0.6/s, most of its hover's error after 5 s); below it the
+    pair is damped and a faster k1 pole fits.  k1 alone at Um/(1 m/s) is worse (theta_hat's pole k1/2
+    puts the Crazyflie's take-off's z into a 140 mm cycle, 0.44 mm default), Phi1's gain alone at
+    0.4 omega_att too (its hover 1.03 mm).  The saturation of F that the faster k1 reaches under a
+    push (1.5 m/s^2 on the Crazyflie) is flown through by the recovery supervisor, as the integrations
+    fly (Controller(recovery=True)); without it the sampled step's hold freezes xc for good
+    (tests/test_variants.py).  Opt-in: it costs the moving flights up to 1.7x (the PX4 SIH circle
+    0.29 -> 0.50 mm) while the sub-mm tails shrink 3-5x (tpv_sym/integrations/README.md has the flights).
     ``compensated_lag`` [s]: the time constant with which the rotors follow the law's command
     after a rotor-lag compensation outside the law (the RotorPy adapter's lag_compensation);
     the attitude bandwidth keeps tau_m's rule, the pole of theta_hat's integral action takes the
@@ -325,7 +342,8 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     against 5.1 / 4.8, PX4 SIH 10.7 / 8.0 against 9.6 / 6.9 (tpv_sym/params/README.md).
     ``theta_clip`` (default True) turns on tpv_sym's sampled projection of theta_bar_hat
     (params/variants.py; False keeps the paper's Euler step of (38)).  The switches (yaw,
-    yaw_axis_gains, estimate_bounds, pole_lag_margin, theta_clip, integral_action, integral_gate, theta_gate) take
+    yaw_axis_gains, estimate_bounds, pole_lag_margin, theta_clip, integral_action, integral_gate, theta_gate,
+    pair_damping) take
     True or False (or 0 / 1), ``gate_tilt_cap`` a number > 0 or None;
     ``drag_ned`` (default None: off): the vehicle's known linear drag (D_xy, D_z) [1/s] in the paper's
     inertial frame (NED), b = -diag(D_xy, D_xy, D_z) v_ned + b_v: the drag extension (drag_ned_xy,
@@ -359,6 +377,7 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     yaw, estimate_bounds = _switch("yaw", yaw), _switch("estimate_bounds", estimate_bounds)
     pole_lag_margin, theta_clip = _switch("pole_lag_margin", pole_lag_margin), _switch("theta_clip", theta_clip)
     integral_gate, theta_gate = _switch("integral_gate", integral_gate), _switch("theta_gate", theta_gate)
+    pair_damping = _switch("pair_damping", pair_damping)
     if mu1_dead_zone is not None:
         mu1_dead_zone = _switch("mu1_dead_zone", mu1_dead_zone)
         if mu1_dead_zone and noise is None:
@@ -494,16 +513,22 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     k3 = put("k3", K3_RATIO * w_tr, f"s2 -> 0 at {K3_RATIO:.3g} omega_att, slower than the attitude"
              + ("" if sig is None else " (omega_translational under noise)"))
     k1_ratio = K1_RATIO if sig is None else noise_model.K1_RATIO
-    k1 = min(k1_ratio * k3, Um / V_ERR)
-    put("k1", k1, f"p_tilde -> 0 on s1 = 0 at min({k1_ratio:.3g} k3, Um/({V_ERR:g} m/s)): slower than s2, and "
-        f"-k1 v_tilde of (15) fills the box only at a velocity error of {V_ERR:g} m/s"
-        + ("" if sig is None else " (the ratio under noise: noise.py)"))
+    damped = pair_damping and sig is None          # pair_damping (derive's docstring): noise-free only
+    v_err = PAIR_V_ERR if damped else V_ERR
+    k1 = min(k1_ratio * k3, Um / v_err)
+    put("k1", k1, f"p_tilde -> 0 on s1 = 0 at min({k1_ratio:.3g} k3, Um/({v_err:g} m/s)): slower than s2, and "
+        f"-k1 v_tilde of (15) fills the box only at a velocity error of {v_err:g} m/s"
+        + ("" if sig is None else " (the ratio under noise: noise.py)")
+        + (" (pair_damping; beyond it F saturates and the recovery supervisor flies on)" if damped else ""))
+    phi1 = PAIR_PHI1_RATIO if damped else PHI1_RATIO
     k2 = put("k2", K2_RATIO * Um, f"the saturated term of f_d (15) uses {K2_RATIO:.3g} of the box")
     put("kappa1_0", 1.0, "kappa1(0) = 1; sigma1 sets the layer")
     put("kappa2_0", 1.0, "kappa2(0) = 1; sigma2 sets the layer")
-    sigma1 = put("sigma1", um1 / (PHI1_RATIO * w_tr),
-        f"Phi1 (16) gain um1/(kappa1 sigma1) = {PHI1_RATIO:.3g} omega_att inside its layer"
-        + ("" if sig is None else " (omega_translational under noise)"))
+    sigma1 = put("sigma1", um1 / (phi1 * w_tr),
+        f"Phi1 (16) gain um1/(kappa1 sigma1) = {phi1:.3g} omega_att inside its layer"
+        + ("" if sig is None else " (omega_translational under noise)")
+        + (": pair_damping, the pair s^2 + (K2 - k1) s + K2 K_P of (15), (29) below the attitude loop"
+           if damped else ""))
     eps2 = put("epsilon", um1, "um2(0) = epsilon = um1: Phi2 as strong as Phi1")
     put("mu1_hat0", 0.0, "mu1_hat(0) = 0, um2 = mu1_hat + epsilon")
     sigma2 = put("sigma2", eps2 / (PHI2_RATIO * w_tr),
