@@ -59,7 +59,7 @@ _NOISE = {"position": 5e-4, "velocity": 5e-3, "attitude": 5e-3, "rate": 5e-2}
 
 @pytest.mark.parametrize("name, value", [(n, v) for n in ("theta_clip", "pole_lag_margin", "estimate_bounds", "yaw",
                                                        "yaw_axis_gains", "integral_action", "integral_gate",
-                                                       "theta_gate", "mu1_dead_zone")
+                                                       "theta_gate", "mu1_dead_zone", "pair_damping")
                                           for v in ("no", math.nan, None, 2, 0.5)
                                           if (n, v) not in (("yaw_axis_gains", None), ("integral_action", None),
                                                             ("mu1_dead_zone", None))])

@@ -404,9 +404,10 @@ def test_heavy_reserve_covers_a_heavier_vehicle_where_the_thrust_allows():
     assert e.value.parameter == "heavy_reserve"
 
 
-def _hover_heavier(p, mass_scale, seconds):
+def _hover_heavier(p, mass_scale, seconds, supervised=False):
     """Hover at the origin with the simulated vehicle mass_scale times heavier than p.m (tpv_sym's
-    sampled law and plant, 500 Hz); (x, xc, health)."""
+    sampled law and plant, 500 Hz; ``supervised``: with the recovery supervisor, as
+    Controller(recovery=True)); (x, xc, health)."""
     import casadi as ca
     from tpv_sym.model.disturbances import Disturbance
     from tpv_sym.model.flight_loop import NNOISE, flight_chunk
@@ -414,14 +415,16 @@ def _hover_heavier(p, mass_scale, seconds):
     from tpv_sym.layout import NX
     n, rate = 500, LOW["sample_rate"]
     F = flight_chunk(Reference.from_callable(lambda t: ca.vertcat(0 * t, 0, 0)),
-                     Disturbance.from_callable(lambda t: ca.vertcat(0 * t, 0, 0), lambda t: ca.vertcat(0 * t, 0, 0)), n)
+                     Disturbance.from_callable(lambda t: ca.vertcat(0 * t, 0, 0), lambda t: ca.vertcat(0 * t, 0, 0)), n,
+                     supervised=supervised)
     x0 = np.zeros(NX)
     x0[9] = 1
     z = np.r_[x0, p.xc0(), 0.0]
     plant = np.r_[mass_scale * p.m, p.J, p.g]
     zs, hs = [], []
     for _ in range(int(seconds * rate / n)):
-        Z, h, _ = F(z, np.zeros((NNOISE, n)), p.controller_vector(), plant, 1 / rate, 1.0)
+        Z, h, *_ = F(z, np.zeros((NNOISE, n)), p.controller_vector(), plant, 1 / rate, 1.0,
+                     *([p.xc0()] if supervised else []))
         Z = np.array(Z)
         z = Z[:, -1]
         zs.append(Z.T), hs.append(np.array(h).ravel())
@@ -447,6 +450,36 @@ def test_heavier_vehicle_hovers_with_the_heavy_reserve_rule_and_sags_with_a_narr
     th_w = wide.theta0 + xc_w[-1, XC.index("theta_bar_hat")]
     assert 1 / th_w == pytest.approx(1.2 * LOW["mass"], rel=0.01)
 
+
+
+def test_pair_damping_lowers_phi1s_gain_and_raises_k1_without_noise_only():
+    """pair_damping (opt-in): Phi1's gain PAIR_PHI1_RATIO omega_att and k1 <= Um/PAIR_V_ERR; the
+    rules built on sigma1 and k1 follow (b_hat's pole, theta_hat's pole); off it is the default,
+    and under noise the switch changes nothing."""
+    from tpv_sym.params.vehicles import PAIR_PHI1_RATIO, PAIR_V_ERR, V_ERR
+    base, off, on = Params.for_vehicle(**CF), Params.for_vehicle(**CF, pair_damping=False), \
+        Params.for_vehicle(**CF, pair_damping=True)
+    assert off == base and PAIR_V_ERR < V_ERR and PAIR_PHI1_RATIO < 1
+    w = base.derivation["omega_att"][0]
+    assert base.k1 == pytest.approx(base.Um / V_ERR) and on.k1 == pytest.approx(min(on.k3 / 2, on.Um / PAIR_V_ERR))
+    assert on.k1 > base.k1 and on.sigma1 == pytest.approx(on.um1 / (PAIR_PHI1_RATIO * w))
+    K_P = on.k2 + on.um1 / on.sigma1
+    assert on.lambda_theta * CF["mass"] ** 2 * on.g ** 2 / K_P == pytest.approx(on.k1 / 2)   # theta's pole k1/2
+    noise = {"position": 5e-4, "velocity": 5e-3, "attitude": 5e-3, "rate": 5e-2}
+    assert Params.for_vehicle(**CF, noise=noise, max_moment=0.002, pair_damping=True) == \
+        Params.for_vehicle(**CF, noise=noise, max_moment=0.002)
+
+
+def test_pair_damping_sinks_the_heavier_vehicle_only_without_the_supervisor():
+    """With pair_damping the 1.49 T/W vehicle 20 % heavier than told reaches F's box in its sag: the
+    sampled step alone holds with xc frozen for good and the vehicle sinks (51 m in 8 s), supervised
+    (as Controller(recovery=True) and the integrations fly) it flies on and holds its hover after a
+    1.0 m sag (3 mm at 8 s)."""
+    p = Params.for_vehicle(**LOW, heavy_reserve=0.05, pair_damping=True)
+    x_p, _, h_p = _hover_heavier(p, 1.2, 8.0)
+    assert np.any(h_p == 4) and x_p[-1, 2] > 5.0
+    x_s, xc_s, h_s = _hover_heavier(p, 1.2, 8.0, supervised=True)
+    assert np.all(h_s == 0) and np.linalg.norm(x_s[-1, 0:3]) < 0.01 and x_s[:, 2].max() < 1.5
 
 
 @pytest.mark.parametrize("v", [HB, CF], ids=["hummingbird", "crazyflie"])
