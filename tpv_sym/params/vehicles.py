@@ -305,8 +305,10 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     0.4 omega_att too (its hover 1.03 mm).  The saturation of F that the faster k1 reaches under a
     push (1.5 m/s^2 on the Crazyflie) is flown through by the recovery supervisor, as the integrations
     fly (Controller(recovery=True)); without it the sampled step's hold freezes xc for good
-    (tests/test_variants.py).  Opt-in: it costs the moving flights up to 1.7x (the PX4 SIH circle
-    0.29 -> 0.50 mm) while the sub-mm tails shrink 3-5x (tpv_sym/integrations/README.md has the flights).
+    (tests/test_variants.py).  Opt-in: on RotorPy's 56 noise-free rows 38 are better (the Crazyflie's
+    hover 0.47 -> 0.09 mm, its 20 % heavy flight 33 -> 7.6 mm) and 14 worse, all moving paths (the
+    Hummingbird's circle 0.10 -> 0.16 mm, the PX4 SIH circle 0.29 -> 0.50 mm, its mismatch on seed 2
+    26 -> 33 mm); tpv_sym/integrations/README.md has the flights.
     ``compensated_lag`` [s]: the time constant with which the rotors follow the law's command
     after a rotor-lag compensation outside the law (the RotorPy adapter's lag_compensation);
     the attitude bandwidth keeps tau_m's rule, the pole of theta_hat's integral action takes the
