@@ -308,7 +308,10 @@ def derive(mass, mass_uncertainty, J, max_thrust, sample_rate, motor_time_consta
     (tests/test_variants.py).  Opt-in: on RotorPy's 56 noise-free rows 38 are better (the Crazyflie's
     hover 0.47 -> 0.09 mm, its 20 % heavy flight 33 -> 7.6 mm) and 14 worse, all moving paths (the
     Hummingbird's circle 0.10 -> 0.16 mm, the PX4 SIH circle 0.29 -> 0.50 mm, its mismatch on seed 2
-    26 -> 33 mm); tpv_sym/integrations/README.md has the flights.
+    26 -> 33 mm); in crazyflow all 12 hover, circle and mismatch flights are worse (F at its box on
+    4-14 % of the samples; cf2x_P250's hover 1.7 -> 41 mm); tpv_sym/integrations/README.md has the
+    flights.  Its faster k1 reaches F's box where the earlier rule did not: fly it with
+    Controller(recovery=True).
     ``compensated_lag`` [s]: the time constant with which the rotors follow the law's command
     after a rotor-lag compensation outside the law (the RotorPy adapter's lag_compensation);
     the attitude bandwidth keeps tau_m's rule, the pole of theta_hat's integral action takes the
