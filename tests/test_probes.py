@@ -1396,7 +1396,17 @@ def test_verify_markdown_into_the_reports_file_is_refused(tmp_path, capsys):
     assert not r.exists()
 
 
-def test_a_signal_while_codegen_computes_leaves_the_folders_as_they_were(tmp_path, monkeypatch, capsys):
+@pytest.fixture
+def signal_state():
+    """A test that signals this process (through the command line's handlers): the received signal is
+    cleared afterwards (interrupt.install() resets it), so no later interrupt.check() in this process
+    raises it."""
+    yield
+    from tpv_sym import interrupt
+    interrupt.install()
+
+
+def test_a_signal_while_codegen_computes_leaves_the_folders_as_they_were(tmp_path, monkeypatch, capsys, signal_state):
     """SIGTERM to `codegen --params` into a generated folder while it computed the float build: the double
     build was already rewritten (its tpv_params.h new) and float/ held no tpv_params.h (exit 143): half a
     regeneration.  Now every file is computed first and written as one step: a signal while computing
@@ -1458,3 +1468,62 @@ def test_resume_refuses_a_journal_holding_a_flight_twice(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "line 4 repeats the flight of line 2 (rotorpy crazyflie hover 1 reference): " \
         "delete one of the two" in err, err
+
+
+def test_a_signal_casadi_loses_while_the_fmu_is_built_ends_the_build(tmp_path, monkeypatch, capsys, signal_state):
+    """SIGTERM to `tpv-sym fmu` about 6 s in (while CasADi generated the sources) was lost inside CasADi's
+    code and the FMU was written, exit 0 (measured: 1 of 5 delays).  Now the build checks for a signal
+    before it writes the file: exit 143, the previous file kept.  The lost exception is made here as
+    tune's was (a handler raising inside a weakref callback)."""
+    import signal
+    import weakref
+
+    from tpv_sym.cli.app import main
+    from tpv_sym.fmu import export
+    pytest.importorskip("fmpy")
+    if not gcc_available():
+        pytest.skip("gcc not installed")
+    out = tmp_path / "c.fmu"
+    out.write_bytes(b"previous")
+    real = export._compile
+
+    def compile_losing_a_signal(*a, **k):
+        class Box:
+            pass
+        b = Box()
+        ref = weakref.ref(b, lambda _: signal.raise_signal(signal.SIGTERM))    # noqa: F841 (its callback runs)
+        del b                                    # the handler's Terminated is printed "Exception ignored", lost
+        return real(*a, **k)
+
+    monkeypatch.setattr(export, "_compile", compile_losing_a_signal)
+    assert main(["fmu", "--kind", "controller", "--out", str(out)]) == 143
+    assert "interrupted (SIGTERM)" in capsys.readouterr().err and out.read_bytes() == b"previous"
+
+
+def test_a_signal_casadi_loses_while_codegen_computes_ends_it_before_writing(tmp_path, monkeypatch, capsys, signal_state):
+    """The same for `codegen`: a signal whose exception CasADi's code generation lost was never seen (every
+    file written, exit 0); now checked after each file's sources are computed: exit 143, nothing written."""
+    import signal
+    import weakref
+
+    from tpv_sym.cli.app import main
+    from tpv_sym.codegen import export
+    out = tmp_path / "gen"
+    real_c = export.casadi_c
+    lost = []
+
+    def casadi_c(stem, funs, real="double"):
+        if stem == "tpv_plant" and not lost:         # once: a second signal would end the process at once
+            lost.append(stem)
+
+            class Box:
+                pass
+            b = Box()
+            ref = weakref.ref(b, lambda _: signal.raise_signal(signal.SIGTERM))    # noqa: F841
+            del b
+        return real_c(stem, funs, real)
+
+    monkeypatch.setattr(export, "casadi_c", casadi_c)
+    assert main(["codegen", "--out", str(out)]) == 143
+    assert "interrupted (SIGTERM)" in capsys.readouterr().err
+    assert not [p for p in out.rglob("*") if p.is_file()]

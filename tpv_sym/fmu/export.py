@@ -29,6 +29,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .. import interrupt
 from ..build.compiled import build_file, compiler, compiler_available, warn
 from ..codegen import export as codegen
 from ..errors import BuildError, ParameterError
@@ -286,7 +287,11 @@ def _write_fmu(path, src: dict, c_files: list[str], xml: str, identifier: str, i
             add(f"sources/{name}", src[name].encode())
         add("documentation/index.html", _documentation(identifier, interface, c_files).encode())
         add("documentation/licenses/fmi2-headers-BSD-2-Clause.txt", _static("LICENSE.txt").encode())
-    atomic_write(path, buf.getvalue())
+    # a signal whose KeyboardInterrupt CasADi's code generation lost (the FMU was written, exit 0) ends the
+    # build here, before the file; one arriving in the write waits for it (interrupt.finishing)
+    interrupt.check()
+    with interrupt.finishing():
+        atomic_write(path, buf.getvalue())
     return path
 
 
