@@ -9,15 +9,19 @@ offsets, headings, winds, noise and mismatch), tpv_sym's Controller flies each c
 
   full         the vehicle path: the integrations' vehicle_params (Params.for_vehicle) as a user calls them
   paper        the paper's law: the same parameters with every variant of tpv_sym.params.variants at 0
+               (flight_family.py's paper row: the drag extension's fields among them)
   NAME         the vehicle path with one departure turned off (ABLATIONS below: a for_vehicle switch,
                or variant fields set to 0, which is the paper's term; integral_gate: the integral action
-               ungated, for_vehicle's integral_gate=False rule)
+               ungated, for_vehicle's integral_gate=False rule; mu1_dead_zone: for_vehicle's rule that
+               drops the dead-zone of (37) under noise turned off, mu1_dead_zone=True; drag: the drag
+               extension's fields at 0, RotorPy's vehicle_params(drag=False))
 
 The paper's law keeps for_vehicle's derivation rules (the lag margin, the pole rules, the yaw rule
 under noise: they choose gains, not terms of the law), so the gap between ``full`` and ``paper`` is
 the variants' alone; the rules are ablated against ``full`` like the variants.  Where a departure
 changes nothing in a case's parameters (the dead-zones without noise, the yaw rule on a vehicle
-whose yaw noise torque is within its budget, ...), the flight would be ``full``'s to the last bit:
+whose yaw noise torque is within its budget, the drag extension on crazyflow and the PX4 vehicle,
+which have no rotor drag, ...), the flight would be ``full``'s to the last bit:
 it is not flown, and its cell says "= full".
 
 Writes, under --out: variant_ablation.jsonl (the journal: the settings on its first line, one
@@ -49,11 +53,17 @@ ABLATIONS = {
     "kappa_leaks": ({"kappa_floor": None}, {}, "the kappa leaks (kappa1_leak, kappa2_leak)"),
     "estimate_bounds": ({"estimate_bounds": False}, {}, "the projections of mu1_hat, vartheta1_hat, vartheta2_hat"),
     "theta_clip": ({"theta_clip": False}, {}, "the sampled clip of theta_bar_hat (38)"),
-    "dead_zones": ({}, {"s2_dead_zone": 0.0, "Omega_dead_zone": 0.0}, "the dead-zones of (37), (46)-(47) (noise)"),
+    "dead_zones": ({}, {"s2_dead_zone": 0.0, "Omega_dead_zone": 0.0}, "the dead-zones of (46)-(47), and of (37) where "
+                   "for_vehicle keeps it (noise)"),
+    "mu1_dead_zone": ({"mu1_dead_zone": True}, {}, "the rule dropping (37)'s dead-zone under noise where mu1_hat is "
+                      "projected (on: the dead-zone kept)"),
+    "drag": ({}, {"drag_ned_xy": 0.0, "drag_ned_z": 0.0}, "the drag extension (drag_ned_xy, drag_ned_z: RotorPy's "
+             "vehicle_params(drag=False))"),
     "lag_margin": ({"lag_uncertainty": 1.0}, {}, "the rotor-lag margin L = 1.5 (L = 1)"),
     "pole_lag_margin": ({"pole_lag_margin": False}, {}, "theta_hat's pole rule judging L tau under noise"),
     "yaw_rule": ({"max_yaw_moment": None}, {}, "the yaw rule under noise (yaw-axis gains)"),
 }
+NOISE_SWITCHES = ("mu1_dead_zone",)     # for_vehicle switches of a rule of noise= (refused without it)
 BASES = ("full", "paper")
 NAMES = BASES + tuple(ABLATIONS)
 CASES = ("noise", "heavy", "wind")
@@ -65,9 +75,16 @@ class Journal(ff.Journal):
     NAME = "variant_ablation.jsonl"
 
 
-def variant(name):
-    """flight_family.controller_params' (switches, fields) for ``name``; None for the two bases."""
-    return None if name in BASES else ABLATIONS[name][:2]
+def variant(name, case=None):
+    """flight_family.controller_params' (switches, fields) for ``name`` in ``case``; None for the two
+    bases.  A switch of NOISE_SWITCHES is left out of a case without noise (for_vehicle refuses it
+    there: the rule it turns off acts only under noise=), so that the flight is ``full``'s."""
+    if name in BASES:
+        return None
+    switches, fields = ABLATIONS[name][:2]
+    if case != "noise":
+        switches = {k: v for k, v in switches.items() if k not in NOISE_SWITCHES}
+    return switches, fields
 
 
 def flights(sims, cases, vehicles, seeds, names):
@@ -78,7 +95,8 @@ def flights(sims, cases, vehicles, seeds, names):
 
 def params_of(sim, vehicle, case, name, base=None):
     """The Params the Controller of flight (sim, vehicle, case, *, name) flies."""
-    return ff.controller_params(sim, vehicle, case, "paper" if name == "paper" else "tpv_sym", variant(name), base)
+    return ff.controller_params(sim, vehicle, case, "paper" if name == "paper" else "tpv_sym", variant(name, case),
+                                base)
 
 
 fingerprint = ff.fingerprint          # the digest of a flight's Params (its row's "params_sha")
@@ -105,7 +123,7 @@ def same_as(sim, vehicle, case, names) -> dict:
 def run_flight(job, t_final):
     """One flight of the ablation (flight_family.run_job with the variant's parameters)."""
     sim, v, case, seed, name = job
-    row = ff.run_job((sim, v, case, seed, "paper" if name == "paper" else "tpv_sym"), t_final, variant=variant(name))
+    row = ff.run_job((sim, v, case, seed, "paper" if name == "paper" else "tpv_sym"), t_final, variant=variant(name, case))
     row["controller"] = name                # run_job's params_sha is of the variant's parameters (params_of)
     return row
 

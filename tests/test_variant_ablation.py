@@ -76,7 +76,7 @@ def test_a_departure_that_changes_no_parameter_is_not_flown_but_named_after_the_
     # it change nothing; its yaw rule acts under noise (the Crazyflie's yaw noise torque is within budget)
     assert noise["lag_margin"] == noise["pole_lag_margin"] == "full"
     assert all(noise[n] == n for n in ("paper", "integral_action", "integral_gate", "kappa_leaks", "estimate_bounds",
-                                       "theta_clip", "dead_zones", "yaw_rule"))
+                                       "theta_clip", "dead_zones", "mu1_dead_zone", "drag", "yaw_rule"))
     assert va.same_as("rotorpy", "crazyflie", "noise", names)["yaw_rule"] == "full"
     still = va.same_as("rotorpy", "crazyflie", "wind", names)          # no noise: no dead-zones, no noise rules
     assert still["dead_zones"] == still["pole_lag_margin"] == still["yaw_rule"] == "full"
@@ -87,3 +87,57 @@ def test_a_departure_that_changes_no_parameter_is_not_flown_but_named_after_the_
     ungated = va.ff.controller_params("rotorpy", "crazyflie", "wind", "tpv_sym", va.variant("integral_gate"))
     assert full.b_hat_gate > 0 and ungated.b_hat_gate == 0                          # the ungated rule ...
     assert ungated.lambda_b == pytest.approx(full.lambda_b * vehicles.B_RATE_DIVISOR_GATED / vehicles.B_RATE_DIVISOR)
+
+
+def _changed(a, b) -> set:
+    """The Params fields in which ``a`` and ``b`` differ (not the derivation's text)."""
+    return {k for k, v in a.to_dict().items() if v != b.to_dict()[k]}
+
+
+def test_each_field_ablation_changes_only_its_fields_and_each_switch_only_what_its_rule_derives():
+    pytest.importorskip("rotorpy")
+    for case in ("noise", "heavy"):
+        full = va.params_of("rotorpy", "crazyfliebrushless", case, "full")
+        for name, (switches, fields, _) in va.ABLATIONS.items():
+            if fields:
+                assert _changed(full, va.params_of("rotorpy", "crazyfliebrushless", case, name)) <= set(fields), name
+    full = va.params_of("rotorpy", "crazyfliebrushless", "noise", "full")
+    kept = va.params_of("rotorpy", "crazyfliebrushless", "noise", "mu1_dead_zone")
+    assert _changed(full, kept) == {"s2_dead_zone"}                  # the dead-zone of (37), kept
+    assert full.s2_dead_zone == 0 < kept.s2_dead_zone and kept.mu1_hat_bound > 0       # mu1_hat still projected
+
+
+def test_the_drag_ablation_is_rotorpys_vehicle_params_without_drag_and_the_paper_row_has_no_drag():
+    pytest.importorskip("rotorpy")
+    import importlib
+
+    from tpv_sym.integrations.rotorpy import vehicle_params
+    for v in ("crazyflie", "crazyfliebrushless", "hummingbird"):
+        qp = importlib.import_module(f"rotorpy.vehicles.{v}_params").quad_params
+        full, off = (va.params_of("rotorpy", v, "heavy", n) for n in ("full", "drag"))
+        assert _changed(full, off) == {"drag_ned_xy", "drag_ned_z"} and full.drag_ned_xy > 0 and full.drag_ned_z > 0
+        assert off == vehicle_params(qp, va.ff.RATES["rotorpy"], drag=False)           # the user's switch
+        paper = va.params_of("rotorpy", v, "heavy", "paper")
+        assert paper.drag_ned_xy == paper.drag_ned_z == 0                 # the paper's law has no drag extension
+        assert paper == va.ff.controller_params("rotorpy", v, "heavy", "paper") == va.ff._paper_law(off)
+    # the PX4 SIH file has no rotor drag: nothing to turn off, not flown
+    assert va.same_as("rotorpy", "px4_sihsim_quadx", "heavy", list(va.NAMES))["drag"] == "full"
+    assert va.same_as("rotorpy", "hummingbird", "heavy", list(va.NAMES))["drag"] == "drag"
+
+
+def test_mu1_dead_zone_is_switched_only_under_noise_elsewhere_the_flight_is_full():
+    pytest.importorskip("rotorpy")
+    assert va.variant("mu1_dead_zone", "noise") == ({"mu1_dead_zone": True}, {})
+    assert va.variant("mu1_dead_zone", "wind") == ({}, {})           # for_vehicle refuses the switch without noise=
+    for case in ("wind", "heavy"):
+        assert va.same_as("rotorpy", "crazyflie", case, list(va.NAMES))["mu1_dead_zone"] == "full"
+    assert va.same_as("rotorpy", "crazyflie", "noise", list(va.NAMES))["mu1_dead_zone"] == "mu1_dead_zone"
+
+
+def test_on_crazyflow_the_drag_ablation_is_full_and_mu1_dead_zone_flies_under_noise():
+    pytest.importorskip("crazyflow")
+    drone = va.ff.CRAZYFLOW_DRONES[0]
+    noise = va.same_as("crazyflow", drone, "noise", list(va.NAMES))
+    assert noise["drag"] == "full" and noise["mu1_dead_zone"] == "mu1_dead_zone"     # crazyflow's Params: no drag
+    full, kept = (va.params_of("crazyflow", drone, "noise", n) for n in ("full", "mu1_dead_zone"))
+    assert _changed(full, kept) == {"s2_dead_zone"}
