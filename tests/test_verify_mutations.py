@@ -488,6 +488,48 @@ def test_a_law_gating_38_by_another_rho_is_refused():
     assert got["21, 38 (variant lambda_b, b_hat_gate, theta_gate)"] == "violated"
 
 
+# RotorPy's crazyflie_params (tests/test_variants.py has the same dict): for_vehicle's default flies b_hat gated
+CRAZYFLIE = {"mass": 0.03, "Ixx": 1.43e-5, "Iyy": 1.43e-5, "Izz": 2.89e-5, "num_rotors": 4, "k_eta": 2.3e-08,
+             "rotor_speed_max": 2500, "tau_m": 0.072}
+
+
+def _own_gate(params):
+    from tpv_sym.verify import variants
+    c = Context(params)
+    return variants.own_gate(Checker(c, Sampler(c.params, 100, seed=0), method="sample"))
+
+
+def test_verify_params_reports_the_given_laws_own_gate():
+    """The gate entries above substitute their own lambda_b, r and theta_gate = 1; the entry of --params evaluates
+    the checked parameters' own law: the paper's (no integral action) holds, for_vehicle's default (b_hat gated,
+    (38) ungated: theta_gate = 0) is refused with the uncancelled (rho - 1) theta_tilde Upsilon named, and the same
+    vehicle with theta_gate = True holds.  The gate entries hold for all three (they are not about the law flown)."""
+    from tpv_sym.integrations.rotorpy import vehicle_params
+    from tpv_sym.verify import variants
+    default = vehicle_params(CRAZYFLIE, 500.0)
+    gated = vehicle_params(CRAZYFLIE, 500.0, theta_gate=True)
+    assert (default.theta_gate, gated.theta_gate) == (0.0, 1.0) and default.lambda_b > 0 < default.b_hat_gate
+    got = {name: _own_gate(p) for name, p in (("paper", Params()), ("default", default), ("gated", gated))}
+    assert {k: e.status for k, e in got.items()} == {"paper": "holds", "default": "violated", "gated": "holds"}
+    assert got["default"].equation == variants.OWN_GATE
+    assert "(rho - 1) theta_tilde Upsilon is left uncancelled" in got["default"].note
+    assert "theta_gate = 0," in got["default"].claim and "theta_gate = 1," in got["gated"].claim
+    # the entry is in the report of run() for the given parameters
+    c = Context(default)
+    assert statuses(Checker(c, Sampler(c.params, 60, seed=0)), groups=("variants",))[variants.OWN_GATE] == "violated"
+
+
+def test_the_own_gate_entry_refuses_a_mutated_law():
+    """The entry reads the law, not the parameters' names: the gated vehicle's law flying (38) half-gated (a
+    mutation of the law, the parameters unchanged) or with another gate radius is refused."""
+    from tpv_sym.integrations.rotorpy import vehicle_params
+    from tpv_sym.verify import variants
+    gated = vehicle_params(CRAZYFLIE, 500.0, theta_gate=True)
+    for name, factor in (("theta_gate", 0.5), ("b_hat_gate", 2.0)):
+        c = Context(gated).mutate_law(name, factor)
+        assert variants.own_gate(Checker(c, Sampler(c.params, 100, seed=0), method="sample")).status == "violated"
+
+
 def _until(ck, group, last):
     """The statuses of a group's entries up to the entry ``last`` (the generators are lazy: the rest is not built)."""
     out = statuses(ck, groups=(group,), until=last)

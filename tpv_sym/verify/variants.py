@@ -22,7 +22,7 @@ from ..params.variants import robust_adaptation
 from . import witness
 
 __all__ = ["entries", "paper_part", "VARIANT_FIELDS", "kappa1_floor_box", "integral_action", "gate_range", "GATE",
-           "GATE_FLOOR", "complete_gate", "bounded_estimates"]
+           "GATE_FLOOR", "complete_gate", "own_gate", "OWN_GATE", "bounded_estimates"]
 
 
 def _premises():
@@ -153,6 +153,7 @@ def entries(ck):
     yield integral_action(ck, gate=GATE, floor=GATE_FLOOR)
     yield gate_range(ck, floor=GATE_FLOOR)
     yield from complete_gate(ck, floor=GATE_FLOOR)
+    yield own_gate(ck)
     bh = c.c["b_hat"]
     yield ck.identity("15 (variant lambda_b)", "f_d of the law is (15) minus b_hat (so lambda_b = 0, b_hat(0) = 0 "
                       "is the paper's f_d)", e["f_d"] + bh, ca.substitute(e["f_d"], bh, ca.DM.zeros(3)))
@@ -449,6 +450,64 @@ def complete_gate(ck, gate=GATE, theta_gate=1.0, floor=0.0):
                       "||b_v||: the paper's conclusions (as far as (33), (39) hold for its own law) carry over, "
                       "the decrease in s1 slowed by rho while V1T is large.  With theta_gate = 0 the entry on V1' "
                       "fails: (38) ungated leaves (rho - 1) theta_tilde Upsilon.")
+
+
+OWN_GATE = "21, 38 (variant of --params: its own lambda_b, b_hat_gate, theta_gate)"
+
+
+def own_gate(ck):
+    """The entry on V1' of complete_gate for the checked parameters' own law (``verify --params``): their lambda_b,
+    b_hat_gate = r, theta_gate and b_hat_gate_floor = rho_min in the law, the other variants at 0 (each has entries
+    of its own), b_hat and b as the sampler draws them for these parameters (b_hat = 0 while lambda_b = 0).  The
+    claim: V1 = Gamma_f(V1T) + kappa1^2/(2 lambda1) + theta_tilde^2/(2 lambda_theta) (+ ||b_c - b_hat||^2/(2
+    lambda_b) where lambda_b > 0, b_c the horizontal part of b within b_hat's ball) has V1' <= rho [-k2 ||tanh
+    s1||^2 - (um1 - ||b_v||) ||tanh s1|| + tanh(s1)^T (s2 + F_tilde)], b_v = b - b_c, rho = Gamma_f' the
+    verifier's own (1 where the law has no gate acting: r = 0, or lambda_b = theta_gate = 0).  For the paper's
+    law (every variant 0) it is (21) before Young's steps; for the gated b_hat with (38) ungated (theta_gate =
+    0, for_vehicle's default) (rho - 1) theta_tilde Upsilon is left in V1' and the entry is violated."""
+    c, e, P, p = ck.ctx, ck.ctx.e, ck.ctx.P, ck.ctx.params
+    lam_b, r, tg, floor = (float(p.lambda_b), float(p.b_hat_gate), float(p.theta_gate), float(p.b_hat_gate_floor))
+    gated = r > 0 and (lam_b > 0 or tg > 0)          # the gate acts on a rate of the law
+    t = steps_t.terms(c)
+    th, s2 = t["th"], e["s2"]
+    H = ca.DM([1, 1, 0])
+    hb = H * c.b
+    B = P["b_hat_bound"]
+    # the constant part b_hat estimates: horizontal and within its ball (Lemma 1 p2's domain); none without b_hat'
+    b_c = hb * ca.fmin(1, B / ca.fmax(ca.norm_2(hb), 1e-300)) if lam_b > 0 else ca.DM.zeros(3)
+    b_v = c.b - b_c
+    v1t = V1T(e["s1"])
+    Gamma = floor * v1t + (1 - floor) * r ** 2 * (ca.sqrt(1 + 2 * v1t / r ** 2) - 1) if gated else v1t
+    rho = floor + (1 - floor) * r / ca.sqrt(r ** 2 + 2 * v1t) if gated else ca.DM(1)
+    V1 = Gamma + c.c["kappa1"] ** 2 / (2 * P["lambda1"]) + c.theta_tilde ** 2 / (2 * P["lambda_theta"])
+    if lam_b > 0:
+        bt = b_c - c.c["b_hat"]
+        V1 += ca.dot(bt, bt) / (2 * P["lambda_b"])
+    rest = rho * (-P["k2"] * t["nth"] ** 2 - P["um1"] * t["nth"] + ca.norm_2(b_v) * t["nth"] + ca.dot(th, s2 + t["F_tilde"]))
+    names = ("lambda_b", "b_hat_gate", "theta_gate", "b_hat_gate_floor") + OTHER_VARIANTS
+    syms = ca.vertcat(*[c.par[PAR.index(n)] for n in names])
+    vals = ca.vertcat(lam_b, r, tg, floor, ca.DM.zeros(len(OTHER_VARIANTS)))
+
+    def law(expr):
+        return ca.substitute(expr, syms, vals)
+    own = f"lambda_b = {lam_b:.4g}, b_hat_gate = {r:.4g} m/s, theta_gate = {tg:g}, b_hat_gate_floor = {floor:g}"
+    if not gated:
+        why = ("No gate acts (b_hat_gate = 0, or no b_hat' and theta_gate = 0): rho = 1, V1 without Gamma; with "
+               "lambda_b = 0 (no integral action) b_hat = 0, b_v = b and this is the paper's (21) before Young's steps.")
+    elif tg == 1:
+        why = ("b_hat' and (38) are gated by the same rho (theta_gate = 1): both cross terms cancel (Lemma 1 p2), "
+               "as in '21, 38 (variant lambda_b, b_hat_gate, theta_gate)'.")
+    else:
+        why = (f"theta_gate = {tg:g} with the gate on: (38) is not gated by b_hat's rho, so its cross term cancels "
+               "against the unscaled V1T' and (rho - 1) theta_tilde Upsilon is left uncancelled in V1' (no sign "
+               "outside Phi1's layer while theta_tilde != 0): this law's whole V' has no certified Lyapunov function.")
+    return ck.inequality(OWN_GATE, "the checked parameters' own law (" + own + "): V1 = Gamma_f(V1T) + kappa1^2/(2 "
+                         "lambda1) + theta_tilde^2/(2 lambda_theta) + ||b_c - b_hat||^2/(2 lambda_b) has V1' <= rho "
+                         "[-k2 ||tanh s1||^2 - (um1 - ||b_v||) ||tanh s1|| + tanh(s1)^T (s2 + F_tilde)]",
+                         law(c.D(V1)), law(rest),
+                         why + "  V1' exactly along the law's closed loop with these parameters' own gate values, the "
+                         "other variants (leaks, bounds, dead-zones, drag) at 0 (each has entries of its own); b_c = "
+                         "the horizontal part of b within b_hat_bound, b_v = b - b_c; rho = Gamma_f' the verifier's own.")
 
 
 DEAD_ZONE_PROVED = 1.21        # > DEAD_ZONE_BOUND = (1 + sqrt 2)/2 = 1.2071: the box proof needs a margin
