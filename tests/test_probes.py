@@ -1470,6 +1470,9 @@ def test_resume_refuses_a_journal_holding_a_flight_twice(tmp_path, capsys):
         "delete one of the two" in err, err
 
 
+# the signal is raised inside a weakref callback, whose exception Python swallows (prints as unraisable):
+# that is the lost signal these tests stage, so the warning pytest makes of it is expected
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_a_signal_casadi_loses_while_the_fmu_is_built_ends_the_build(tmp_path, monkeypatch, capsys, signal_state):
     """SIGTERM to `tpv-sym fmu` about 6 s in (while CasADi generated the sources) was lost inside CasADi's
     code and the FMU was written, exit 0 (measured: 1 of 5 delays).  Now the build checks for a signal
@@ -1500,6 +1503,9 @@ def test_a_signal_casadi_loses_while_the_fmu_is_built_ends_the_build(tmp_path, m
     assert "interrupted (SIGTERM)" in capsys.readouterr().err and out.read_bytes() == b"previous"
 
 
+# the signal is raised inside a weakref callback, whose exception Python swallows (prints as unraisable):
+# that is the lost signal these tests stage, so the warning pytest makes of it is expected
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_a_signal_casadi_loses_while_codegen_computes_ends_it_before_writing(tmp_path, monkeypatch, capsys, signal_state):
     """The same for `codegen`: a signal whose exception CasADi's code generation lost was never seen (every
     file written, exit 0); now checked after each file's sources are computed: exit 143, nothing written."""
